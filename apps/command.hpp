@@ -1,0 +1,24 @@
+#pragma once
+// Subcommand registry of the `piezotune` binary. Each subcommand lives in its own
+// file, registers its CLI11 options and a runner returning the exit code:
+// 0 success, 1 a negative verdict (verify fails, tune infeasible), 2 bad input.
+
+#include <functional>
+#include <map>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace piezotune::app {
+
+using Runner = std::function<int()>;
+using CommandTable = std::map<CLI::App*, Runner>;
+
+void RegisterSimulate(CLI::App& root, CommandTable& table);
+void RegisterGenerate(CLI::App& root, CommandTable& table);
+
+// Shared option helpers.
+// Adds --threads with its check (0: all cores).
+void AddThreadsOption(CLI::App& command, int& threads);
+
+}  // namespace piezotune::app

@@ -1,0 +1,68 @@
+// piezotune generate: synthetic "recorded" open-loop data from a model.
+#include <iostream>
+#include <optional>
+
+#include "command.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/io/results_io.hpp"
+#include "piezotune/sim/simulator.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+struct GenerateOptions {
+  std::string model, experiment, out;
+  double sample_time = 0.0;
+  std::optional<double> duration;
+  double quantization = 0.0, noise_std = 0.0;
+  int delay = 0;
+  std::uint64_t seed = 1;
+};
+
+int RunGenerate(const GenerateOptions& o) {
+  const ModelFile model = ReadModelFile(o.model);
+  Scenario s;
+  s.plant = s.model = model.parameters;
+  s.mode = LoopMode::kOpenLoop;
+  s.input = ParseSignal(o.experiment, "--experiment");
+  if (s.input->kind == SignalKind::kSweep || s.input->kind == SignalKind::kCsv)
+    throw InputError("--experiment '" + o.experiment + "': expected step, sine, multisine or chirp");
+  s.reference.kind = SignalKind::kStep;  // no reference in open loop: a zero step
+  s.sample_time = o.sample_time;
+  s.duration = o.duration ? *o.duration : s.input->duration;
+  if (!(s.duration > 0.0))
+    throw InputError("--experiment '" + o.experiment + "': give duration=S in the experiment or --duration");
+  s.measurement = {o.quantization, o.noise_std, o.delay};
+  s.seed = o.seed;
+  Trace trace;
+  const ScenarioResult result = SimulateScenario(s, &trace);
+  if (result.diverged) throw InputError(o.model + ": the model diverged under --experiment " + o.experiment);
+  WriteRecordCsv(o.out, trace);
+  std::cerr << "piezotune generate: wrote " << trace.t.size() << " samples (t_s, u_V, y_m) to "
+            << o.out << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void RegisterGenerate(CLI::App& root, CommandTable& table) {
+  auto o = std::make_shared<GenerateOptions>();
+  CLI::App* c = root.add_subcommand("generate", "Write synthetic open-loop data (t_s, u_V, y_m) from a model");
+  c->add_option("--model", o->model, "model.json (SI units)")->required();
+  c->add_option("--experiment", o->experiment,
+                "Input voltage [V]: step:height=5,duration=0.05 | sine:amplitude=..,frequency=..,"
+                "offset=..,duration=.. | multisine:amplitude=..,from=..,to=..,points=..,duration=.. | "
+                "chirp:amplitude=..,from=..,to=..,duration=..")->required();
+  c->add_option("--sample-time", o->sample_time, "Sample time [s]")->required()->check(CLI::PositiveNumber);
+  c->add_option("--duration", o->duration, "Record length [s] (default: the experiment's duration)")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--quantization", o->quantization, "Sensor quantisation step [m]")->check(CLI::NonNegativeNumber);
+  c->add_option("--noise-std", o->noise_std, "Sensor noise standard deviation [m]")->check(CLI::NonNegativeNumber);
+  c->add_option("--delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, 64));
+  c->add_option("--seed", o->seed, "Noise seed");
+  c->add_option("--out", o->out, "Output CSV (written atomically)")->required();
+  table[c] = [o] { return RunGenerate(*o); };
+}
+
+}  // namespace piezotune::app

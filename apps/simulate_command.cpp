@@ -1,0 +1,107 @@
+// piezotune simulate: one closed-loop run (or a harmonic sweep) of a gain-table column.
+#include <iostream>
+#include <optional>
+
+#include "command.hpp"
+#include "piezotune/io/csv.hpp"
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/io/results_io.hpp"
+#include "piezotune/sim/batch.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+struct SimulateOptions {
+  std::string model, gains, column = "0", reference, trace;
+  std::optional<double> duration, sample_time, quantization, noise_std;
+  std::uint64_t seed = 1;
+  int threads = 0;
+};
+
+int RunSimulate(const SimulateOptions& o) {
+  const ModelFile model = ReadModelFile(o.model);
+  const GainTable table = ReadGainTable(o.gains);
+  const GainColumn& column = table.column(o.column);
+  Signal reference = column.reference;
+  if (!o.reference.empty()) reference = ParseSignal(o.reference, "--reference");
+  if (reference.kind == SignalKind::kCsv) LoadCsvReference(reference);
+  Scenario base = ScenarioForColumn(model.parameters, table, column);
+  if (o.sample_time) base.sample_time = *o.sample_time;
+  if (o.quantization) base.measurement.quantization = *o.quantization;
+  if (o.noise_std) base.measurement.noise_std = *o.noise_std;
+  base.seed = o.seed;
+
+  nlohmann::json out = {{"model", o.model}, {"gains", o.gains}, {"column", column.name},
+                        {"reference", reference.ToString()}, {"sample_time_s", base.sample_time},
+                        {"variant", VariantToJson(base.variant)},
+                        {"gains_used", GainSetToJson(base.gains)}};
+  if (reference.kind == SignalKind::kSweep) {
+    std::vector<Scenario> scenarios;
+    for (const Signal& sine : ExpandSweep(reference)) {
+      Scenario s = base;
+      s.reference = sine;
+      s.duration = o.duration ? *o.duration : DefaultDuration(sine);
+      scenarios.push_back(s);
+    }
+    const auto results = RunBatch(scenarios, {o.threads});
+    std::vector<double> frequencies, gains;
+    nlohmann::json points = nlohmann::json::array();
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      frequencies.push_back(scenarios[i].reference.frequency);
+      gains.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
+      points.push_back({{"frequency_hz", frequencies.back()},
+                        {"gain", NumberOrNull(gains.back())},
+                        {"phase_rad", NumberOrNull(results[i].metrics.fundamental_phase)},
+                        {"max_error_percent", NumberOrNull(results[i].metrics.max_error_percent)},
+                        {"max_abs_u_cmd_V", results[i].metrics.max_abs_u_cmd},
+                        {"diverged", results[i].diverged}});
+    }
+    out["sweep"] = points;
+    out["bandwidth_hz"] = NumberOrNull(BandwidthFromSweep(frequencies, gains));
+    out["bandwidth_note"] = "first frequency where the fundamental of x over xd falls below -3 dB";
+  } else {
+    base.reference = reference;
+    base.duration = o.duration ? *o.duration : DefaultDuration(reference);
+    Trace trace;
+    const ScenarioResult result = SimulateScenario(base, o.trace.empty() ? nullptr : &trace);
+    out["duration_s"] = base.duration;
+    out["result"] = ResultToJson(result);
+    if (!o.trace.empty()) WriteTraceCsv(o.trace, trace);
+  }
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddThreadsOption(CLI::App& command, int& threads) {
+  command.add_option("--threads", threads, "Worker threads (0: all cores); results do not depend on it")
+      ->check(CLI::Range(0, 1024));
+}
+
+void RegisterSimulate(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<SimulateOptions>();
+  CLI::App* c = root.add_subcommand("simulate", "Simulate one gain-table column in closed loop and print its metrics as JSON");
+  c->add_option("--model", options->model, "model.json (SI units)")->required();
+  c->add_option("--gains", options->gains, "gains.json gain table")->required();
+  c->add_option("--column", options->column, "Column name or 0-based index (default 0)");
+  c->add_option("--reference", options->reference,
+                "sine:frequency=10,amplitude=50e-6 | step:height=50e-6 | "
+                "sweep:from=1,to=1000,points=30 | csv:FILE (default: the column's reference)");
+  c->add_option("--duration", options->duration, "Run length [s] (default max(1 s, 10 periods))")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--sample-time", options->sample_time, "Controller sample time Ts [s] (default: the table's)")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--quantization", options->quantization, "Sensor quantisation step [m]")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--noise-std", options->noise_std, "Sensor noise standard deviation [m]")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--seed", options->seed, "Noise seed");
+  AddThreadsOption(*c, options->threads);
+  c->add_option("--trace", options->trace, "Write the per-sample trace to this CSV");
+  table[c] = [options] { return RunSimulate(*options); };
+}
+
+}  // namespace piezotune::app

@@ -1,0 +1,1 @@
+# piezotune::identification (Ceres) - see issue 3

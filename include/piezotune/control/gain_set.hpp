@@ -1,0 +1,48 @@
+#pragma once
+// The tunable gains of one gain-table column and the variant switches that choose
+// the observer and controller forms (DESIGN sections 4 and 5). Variants are data,
+// never compile-time forks.
+
+#include <limits>
+#include <string>
+
+namespace piezotune {
+
+struct GainSet {
+  double beta = 0.0;     // observer correction on x1_hat [m^(1/2)/s]
+  double alpha = 0.0;    // observer correction on x2_hat [m/s^2]
+  double lambda1 = 0.0;  // backstepping gain [1/s]
+  double lambda2 = 0.0;  // backstepping gain [1/s]
+  double gamma = 0.0;    // adaptation gain of theta_hat [1/s]
+  double theta_max = std::numeric_limits<double>::infinity();  // |theta_hat| bound [m], inf: none
+
+  void Validate() const;  // positive, finite gains; theta_max > 0
+};
+
+enum class ControlLawForm { kPaper, kLyapunov };             // DESIGN 5: K as printed / derived
+enum class NominalTerm { kNone, kState, kReference };         // n = 0, y + b*x2_hat, xd + b*xd'
+enum class ObserverModel { kPaper, kModelBased };             // m = 0, m = -h_hat + c_hat
+enum class ObserverDiscretization { kEuler, kImplicit };      // explicit sub-steps, implicit
+
+struct Variant {
+  ControlLawForm control_law = ControlLawForm::kPaper;
+  NominalTerm nominal_term = NominalTerm::kNone;
+  bool hysteresis_feedforward = false;
+  ObserverModel observer_model = ObserverModel::kPaper;
+  ObserverDiscretization discretization = ObserverDiscretization::kEuler;
+  int substeps = 20;  // observer sub-steps per controller sample
+
+  void Validate() const;
+};
+
+std::string ToString(ControlLawForm v);
+std::string ToString(NominalTerm v);
+std::string ToString(ObserverModel v);
+std::string ToString(ObserverDiscretization v);
+// Parse the names ToString produces; throw std::invalid_argument listing the choices.
+ControlLawForm ParseControlLawForm(const std::string& text);
+NominalTerm ParseNominalTerm(const std::string& text);
+ObserverModel ParseObserverModel(const std::string& text);
+ObserverDiscretization ParseObserverDiscretization(const std::string& text);
+
+}  // namespace piezotune

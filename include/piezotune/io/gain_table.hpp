@@ -1,0 +1,79 @@
+#pragma once
+// gains.json, the gain table (DESIGN section 10): schema id and version; the model's
+// file and checksum; Ts, U, the variant and discretisation; one column per reference
+// with its gains and the metrics achieved; the settings and seed that reproduce it;
+// the toolkit's version; and "complete" (false for an interrupted tune).
+//
+//   {"schema": "piezotune.gains", "version": 1, "complete": true,
+//    "model": {"file": "...", "sha256": "..."},
+//    "sample_time": 2e-4, "saturation": 10,
+//    "variant": {"control_law": "paper", "nominal_term": "none",
+//                "hysteresis_feedforward": false, "observer_model": "paper",
+//                "discretization": "euler", "substeps": 20},
+//    "columns": [{"name": "1Hz", "reference": "sine:amplitude=5e-05,frequency=1",
+//                 "gains": {"beta": .., "alpha": .., "lambda1": .., "lambda2": ..,
+//                           "gamma": .., "theta_max": null},
+//                 "metrics": {...}}],
+//    "settings": {...}, "seed": 1, "toolkit_version": "0.1.0"}
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "piezotune/control/gain_set.hpp"
+#include "piezotune/sim/signal.hpp"
+
+namespace piezotune {
+
+inline constexpr const char* kGainTableSchema = "piezotune.gains";
+inline constexpr int kGainTableSchemaVersion = 1;
+
+struct GainColumn {
+  std::string name;
+  Signal reference;        // xd(t) the column was tuned for
+  GainSet gains;
+  nlohmann::json metrics;  // what these gains achieved (object; may be null)
+};
+
+struct GainTable {
+  std::string model_file, model_sha256;
+  double sample_time = 2e-4;  // Ts [s]
+  double saturation = 10.0;   // U [V]
+  Variant variant;
+  std::vector<GainColumn> columns;
+  nlohmann::json settings;    // what reproduces the table (spec, budget, ...)
+  std::uint64_t seed = 0;
+  bool complete = true;
+  std::string toolkit_version;
+
+  // Selects a column by name, or by 0-based index given as digits; throws InputError.
+  const GainColumn& column(const std::string& name_or_index) const;
+};
+
+// Reads and validates; throws InputError naming the file and JSON path.
+GainTable ReadGainTable(const std::filesystem::path& path);
+// Refuses any non-finite gain (InputError); theta_max = inf is written as null.
+nlohmann::json GainTableToJson(const GainTable& table);
+void WriteGainTable(const std::filesystem::path& path, const GainTable& table);
+
+nlohmann::json VariantToJson(const Variant& variant);
+Variant VariantFromJson(const class JsonView& view);
+nlohmann::json GainSetToJson(const GainSet& gains);
+GainSet GainSetFromJson(const class JsonView& view);
+
+}  // namespace piezotune
+
+#include "piezotune/sim/scenario.hpp"
+
+namespace piezotune {
+
+// A closed-loop scenario for one column: the model is both the simulated plant and
+// the controller's model, with the table's Ts, U (overriding the model's), variant and
+// the column's gains and reference; the duration is DefaultDuration(reference).
+Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
+                           const GainColumn& column);
+
+}  // namespace piezotune

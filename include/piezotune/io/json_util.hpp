@@ -1,0 +1,68 @@
+#pragma once
+// Reading JSON with errors that name the file and the JSON path:
+//   "spec.json: /references/0/frequency: expected a number > 0, got -3"
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "piezotune/io/input_error.hpp"
+
+namespace piezotune {
+
+// Parses a file; a syntax error names file, line and column.
+nlohmann::json ParseJsonFile(const std::filesystem::path& path);
+
+// A read-only view of one JSON value with its file and path, for typed access.
+class JsonView {
+ public:
+  JsonView(const nlohmann::json& value, std::string file, std::string path = "")
+      : value_(&value), file_(std::move(file)), path_(std::move(path)) {}
+
+  const nlohmann::json& value() const { return *value_; }
+  const std::string& path() const { return path_; }
+  bool has(const std::string& key) const;
+  JsonView at(const std::string& key) const;         // required member
+  std::optional<JsonView> find(const std::string& key) const;  // optional member
+  std::vector<JsonView> elements() const;            // array elements
+  std::size_t size() const;
+
+  double number() const;  // finite number
+  double number_in(double lo, double hi, const std::string& condition) const;
+  double positive() const;
+  std::int64_t integer() const;
+  std::string string() const;
+  bool boolean() const;
+  void require_object() const;
+  // Throws InputError "<file>: <path>: <message>".
+  [[noreturn]] void Fail(const std::string& message) const;
+
+  // Shorthand for members.
+  double number(const std::string& key) const { return at(key).number(); }
+  double positive(const std::string& key) const { return at(key).positive(); }
+  double number_or(const std::string& key, double fallback) const;
+  std::string string(const std::string& key) const { return at(key).string(); }
+  std::string string_or(const std::string& key, const std::string& fallback) const;
+  bool boolean_or(const std::string& key, bool fallback) const;
+  std::int64_t integer_or(const std::string& key, std::int64_t fallback) const;
+
+ private:
+  const nlohmann::json* value_;
+  std::string file_, path_;
+};
+
+// Checks the schema id and version of a document; fails naming /schema or /version.
+void RequireSchema(const JsonView& root, const std::string& schema, int max_version);
+
+// The toolkit's version string ("0.1.0").
+std::string ToolkitVersion();
+
+// A number for output: finite values as they are, non-finite as null (metrics only;
+// gains and parameters are refused by their writers instead).
+nlohmann::json NumberOrNull(double value);
+
+}  // namespace piezotune

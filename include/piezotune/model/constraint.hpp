@@ -1,0 +1,15 @@
+#pragma once
+// Validation messages in one form, after Ceres':
+//   "<Struct>::<field> = <value>. Violated constraint: <condition>"
+
+#include <string>
+#include <string_view>
+
+namespace piezotune {
+
+std::string FormatNumber(double value);  // shortest round-trip text of a double
+
+// Throws std::invalid_argument with the message above unless `ok`.
+void Require(bool ok, std::string_view field, double value, std::string_view condition);
+
+}  // namespace piezotune

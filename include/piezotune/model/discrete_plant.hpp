@@ -1,0 +1,181 @@
+#pragma once
+// Exact sampled-data propagation of the plant over one zero-order-hold sample Ts.
+//
+// State: linear part q = [x, x', c_1..c_N] and the Bouc-Wen state h. With the applied
+// voltage v held over [t_k, t_k+1), h jumps once at t_k (BoucWenJump, exact) and then
+// stays constant, so the linear part is an LTI system with inputs w = [v, h]:
+//   q' = Ac*q + Bc*w,   Ac, Bc from a*x'' + b*x' + x = dp*v - h + sum c_i,
+//                                   tau_i*c_i' + c_i = k_i*v,
+// propagated exactly by q_k+1 = Phi*q_k + Gamma*w with
+//   [Phi Gamma; 0 I] = expm([Ac Bc; 0 0]*Ts).
+// The exponential is taken of the balanced system (x' scaled by 1/sqrt(a), so the
+// matrix norm is about Ts/sqrt(a) instead of Ts/a) by scaling and squaring with a
+// degree-18 Taylor series, in the scalar type T so Ceres can differentiate it.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+#include "piezotune/model/bouc_wen.hpp"
+#include "piezotune/model/plant_parameters.hpp"
+#include "piezotune/model/scalar.hpp"
+
+namespace piezotune {
+
+inline constexpr int kMaxLinearStates = 2 + kMaxCreepElements;
+
+// The plant's coefficients in scalar type T (double or ceres::Jet).
+template <typename T>
+struct PlantCoefficients {
+  T a, b, dp, A, B, C;
+  int num_creep = 0;
+  std::array<T, kMaxCreepElements> tau{}, k{};
+
+  static PlantCoefficients FromParameters(const PlantParameters& p) {
+    PlantCoefficients c;
+    c.a = T(p.a); c.b = T(p.b); c.dp = T(p.dp);
+    c.A = T(p.A); c.B = T(p.B); c.C = T(p.C);
+    c.num_creep = p.num_creep();
+    if (c.num_creep > kMaxCreepElements) {
+      throw std::invalid_argument("PlantParameters::creep has more than " +
+                                  std::to_string(kMaxCreepElements) + " elements");
+    }
+    for (int i = 0; i < c.num_creep; ++i) {
+      c.tau[i] = T(p.creep[i].tau);
+      c.k[i] = T(p.creep[i].k);
+    }
+    return c;
+  }
+};
+
+template <typename T>
+struct PlantState {
+  std::array<T, kMaxLinearStates> q{};  // [x (m), x' (m/s), c_1..c_N (m)]
+  T h = T(0.0);       // Bouc-Wen state [m]
+  T v_prev = T(0.0);  // voltage applied over the previous sample [V]
+};
+
+namespace internal {
+
+// Dense square matrix of runtime size n <= N, value semantics, no heap.
+template <typename T, int N>
+struct SmallMatrix {
+  int n = 0;
+  std::array<T, N * N> m{};
+  T& operator()(int i, int j) { return m[i * N + j]; }
+  const T& operator()(int i, int j) const { return m[i * N + j]; }
+};
+
+template <typename T, int N>
+SmallMatrix<T, N> Multiply(const SmallMatrix<T, N>& x, const SmallMatrix<T, N>& y) {
+  SmallMatrix<T, N> r;
+  r.n = x.n;
+  for (int i = 0; i < x.n; ++i)
+    for (int j = 0; j < x.n; ++j) {
+      T sum = T(0.0);
+      for (int l = 0; l < x.n; ++l) sum += x(i, l) * y(l, j);
+      r(i, j) = sum;
+    }
+  return r;
+}
+
+// expm(M) by scaling and squaring with a Taylor series of degree 18 on ||M/2^s|| <= 1/2.
+template <typename T, int N>
+SmallMatrix<T, N> Expm(SmallMatrix<T, N> x) {
+  double norm = 0.0;  // infinity norm of the value part
+  for (int i = 0; i < x.n; ++i) {
+    double row = 0.0;
+    for (int j = 0; j < x.n; ++j) row += std::abs(ScalarValue(x(i, j)));
+    norm = std::max(norm, row);
+  }
+  int squarings = 0;
+  if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
+  const double scale = std::ldexp(1.0, -squarings);
+  for (auto& e : x.m) e *= T(scale);
+  constexpr int kTaylorDegree = 18;
+  SmallMatrix<T, N> result, term;
+  result.n = term.n = x.n;
+  for (int i = 0; i < x.n; ++i) result(i, i) = term(i, i) = T(1.0);
+  for (int degree = 1; degree <= kTaylorDegree; ++degree) {
+    term = Multiply(term, x);
+    for (auto& e : term.m) e *= T(1.0 / degree);
+    for (int i = 0; i < x.n * N; ++i) result.m[i] += term.m[i];
+  }
+  for (int s = 0; s < squarings; ++s) result = Multiply(result, result);
+  return result;
+}
+
+}  // namespace internal
+
+// The plant discretised exactly for one sample time. Const after construction: the
+// state lives in PlantState, so one DiscretePlant serves any number of runs.
+template <typename T>
+class DiscretePlant {
+ public:
+  DiscretePlant(const PlantCoefficients<T>& c, double sample_time) : coefficients_(c) {
+    using std::sqrt;
+    n_ = 2 + c.num_creep;
+    const int m = n_ + 2;  // augmented with the inputs v and h
+    // Balanced coordinates: qb = D^-1 q with D = diag(1, w, 1, ...), w = 1/sqrt(a).
+    const T w = T(1.0) / sqrt(c.a);
+    internal::SmallMatrix<T, kMaxLinearStates + 2> aug;
+    aug.n = m;
+    aug(0, 1) = w;                 // x' = w*x'_b
+    aug(1, 0) = -w;                // x'_b' = (1/(a w)) (-x - b w x'_b + dp v - h + sum c)
+    aug(1, 1) = -c.b * w * w;      //       with 1/(a w) = w
+    aug(1, n_) = c.dp * w;         // v
+    aug(1, n_ + 1) = -w;           // h
+    for (int i = 0; i < c.num_creep; ++i) {
+      aug(1, 2 + i) = w;
+      aug(2 + i, 2 + i) = T(-1.0) / c.tau[i];
+      aug(2 + i, n_) = c.k[i] / c.tau[i];
+    }
+    for (auto& e : aug.m) e *= T(sample_time);
+    const auto e = internal::Expm(aug);
+    // Undo the balancing: Phi = D*Phib*D^-1, Gamma = D*Gammab.
+    auto scale = [&](int i) { return i == 1 ? w : T(1.0); };
+    for (int i = 0; i < n_; ++i) {
+      for (int j = 0; j < n_; ++j) phi_[i * kMaxLinearStates + j] = scale(i) * e(i, j) / scale(j);
+      gamma_v_[i] = scale(i) * e(i, n_);
+      gamma_h_[i] = scale(i) * e(i, n_ + 1);
+    }
+  }
+
+  int num_linear_states() const { return n_; }
+  const PlantCoefficients<T>& coefficients() const { return coefficients_; }
+
+  // Advances the state by one sample with the applied (already saturated) voltage v.
+  void Step(PlantState<T>& s, const T& v) const {
+    s.h = BoucWenJump(s.h, v - s.v_prev, coefficients_.A, coefficients_.B, coefficients_.C);
+    std::array<T, kMaxLinearStates> next{};
+    for (int i = 0; i < n_; ++i) {
+      T sum = gamma_v_[i] * v + gamma_h_[i] * s.h;
+      for (int j = 0; j < n_; ++j) sum += phi_[i * kMaxLinearStates + j] * s.q[j];
+      next[i] = sum;
+    }
+    s.q = next;
+    s.v_prev = v;
+  }
+
+ private:
+  PlantCoefficients<T> coefficients_;
+  int n_ = 2;
+  std::array<T, kMaxLinearStates * kMaxLinearStates> phi_{};
+  std::array<T, kMaxLinearStates> gamma_v_{}, gamma_h_{};
+};
+
+// Open-loop plant response to a held input sequence: y[k] = x at t_k for the voltages
+// v[0..k-1] applied before it (v is saturated to +-U by the caller). The plant-only
+// driver used where no controller is in the loop (identification residuals on Jets);
+// the closed loop and everything with sensors runs in SimulateScenario.
+template <typename T, typename InputRange, typename OutputIterator>
+void PlantResponse(const DiscretePlant<T>& plant, PlantState<T> state, const InputRange& v,
+                   OutputIterator deflection) {
+  for (const auto& vk : v) {
+    *deflection++ = state.q[0];
+    plant.Step(state, T(vk));
+  }
+}
+
+}  // namespace piezotune

@@ -1,0 +1,43 @@
+#pragma once
+// Parameters of the piezocantilever plant (DESIGN section 3), SI units throughout:
+//
+//   a*x'' + b*x' + x = dp*sat(u) - h + c            x: tip deflection [m]
+//   sat(u) = min(max(u, -U), U)                      u: command voltage [V]
+//   h' = A*v' - B*|v'|*h - C*v'*|h|,  v = sat(u)     Bouc-Wen, n = 1
+//   c = sum_i c_i,  tau_i*c_i' + c_i = k_i*v         creep, 0..kMaxCreepElements
+//
+// Defaults are the seed paper's identified values (Table 1 and section 4).
+
+#include <string>
+#include <vector>
+
+namespace piezotune {
+
+inline constexpr int kMaxCreepElements = 4;
+
+struct CreepElement {
+  double tau = 1.0;  // time constant [s]
+  double k = 0.0;    // static gain [m/V]
+};
+
+struct PlantParameters {
+  double a = 4.4209e-9;   // inertia coefficient [s^2]            (seed paper, sec. 4)
+  double b = 3.7378e-6;   // damping coefficient [s]              (seed paper, sec. 4)
+  double dp = 6.8e-6;     // piezoelectric gain [m/V]             (seed paper, Table 1)
+  double A = 3.08e-6;     // Bouc-Wen A [m/V]                     (seed paper, Table 1)
+  double B = 0.2556;      // Bouc-Wen B [1/V]                     (seed paper, Table 1)
+  double C = 0.0411;      // Bouc-Wen C [1/V]                     (seed paper, Table 1)
+  double U = 10.0;        // amplifier voltage limit [V]          (seed paper, sec. 5)
+  std::vector<CreepElement> creep;  // off by default: the paper gives no creep figures
+
+  // Throws std::invalid_argument naming the field and the violated condition, e.g.
+  // "PlantParameters::B = 0.01. Violated constraint: B > |C| (Bouc-Wen boundedness)".
+  void Validate() const;
+
+  double natural_frequency() const;  // 1/sqrt(a) [rad/s]
+  double damping_ratio() const;      // b/(2 sqrt(a)) [-]
+  double hysteresis_saturation() const;  // A/(B+C) [m], |h| limit under monotone input
+  int num_creep() const { return static_cast<int>(creep.size()); }
+};
+
+}  // namespace piezotune

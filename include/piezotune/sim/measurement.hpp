@@ -1,0 +1,52 @@
+#pragma once
+// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k, with Q rounding to the quantisation
+// step q (q = 0: no quantisation), n_k seeded white Gaussian noise and d a delay in
+// samples between the deflection and the measurement the controller sees.
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include "piezotune/sim/random.hpp"
+
+namespace piezotune {
+
+inline constexpr int kMaxMeasurementDelay = 64;  // samples
+
+struct MeasurementModel {
+  double quantization = 0.0;  // q [m]; the paper's Keyence LC2420: 50e-9
+  double noise_std = 0.0;     // sigma_y [m]
+  int delay = 0;              // d [samples], 0..kMaxMeasurementDelay
+
+  void Validate() const;  // throws std::invalid_argument naming the field
+};
+
+// Run-time state of the sensor for one run.
+class Sensor {
+ public:
+  Sensor(const MeasurementModel& model, std::uint64_t seed) : model_(model), random_(seed) {}
+
+  // Feeds the deflection at t_k and returns the measurement y_k.
+  double Measure(double x) {
+    double delayed = x;
+    if (model_.delay > 0) {
+      const int slot = count_ % (model_.delay + 1);
+      history_[slot] = x;
+      const int oldest = (count_ + 1) % (model_.delay + 1);
+      delayed = count_ >= model_.delay ? history_[oldest] : 0.0;
+    }
+    ++count_;
+    double y = delayed;
+    if (model_.quantization > 0.0) y = model_.quantization * std::round(y / model_.quantization);
+    if (model_.noise_std > 0.0) y += model_.noise_std * random_.Normal();
+    return y;
+  }
+
+ private:
+  MeasurementModel model_;
+  Random random_;
+  std::array<double, kMaxMeasurementDelay + 1> history_{};
+  int count_ = 0;
+};
+
+}  // namespace piezotune

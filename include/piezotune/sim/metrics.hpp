@@ -1,0 +1,49 @@
+#pragma once
+// Metrics of one run (DESIGN section 6), all on the true deflection x, not on y.
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace piezotune {
+
+inline constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
+
+struct ScenarioMetrics {
+  // Steady state: last 2 periods of a periodic reference, else the last 20% of the run.
+  double max_error = kNotMeasured;          // max |x - xd| [m]
+  double max_error_percent = kNotMeasured;  // of the reference scale [%]
+  double rms_error = kNotMeasured;          // [m]
+  double rms_error_percent = kNotMeasured;  // [%]
+  double max_abs_u_cmd = 0.0;               // before saturation [V]
+  double max_abs_u_applied = 0.0;           // after saturation [V]
+  double saturated_fraction = 0.0;          // samples with |u_cmd| > U [-]
+  // First t after which |x1_hat - x| <= 1% of the reference scale and
+  // |x2_hat - x'| <= 2% of the peak reference rate hold for the rest of the run [s];
+  // +inf when never, NaN when the reference has no peak rate.
+  double observer_convergence_time = kNotMeasured;
+  // Step references: 10-90% rise, 2% settling, overshoot, final error.
+  double rise_time = kNotMeasured;          // [s]
+  double settling_time = kNotMeasured;      // [s], +inf if not settled at the end
+  double overshoot_percent = kNotMeasured;  // [%]
+  double final_error = kNotMeasured;        // x - height at the end [m]
+  // Sine references: least-squares fundamental of x over the steady-state window.
+  double fundamental_gain = kNotMeasured;   // |X1| / amplitude [-]
+  double fundamental_phase = kNotMeasured;  // [rad], lag negative
+};
+
+struct ScenarioResult {
+  ScenarioMetrics metrics;
+  bool diverged = false;   // a non-finite or runaway state: the run is infeasible
+  std::int64_t samples = 0;  // samples simulated (less than planned if diverged)
+  std::uint64_t seed = 0;    // the scenario's seed, which reproduces it
+};
+
+// Closed-loop bandwidth from a harmonic sweep: the first frequency where the gain
+// falls below -3 dB (1/sqrt(2)), interpolated linearly in log frequency and dB
+// between the bracketing points. +inf if never below, the first frequency if already
+// below there; NaN if any gain is not finite.
+double BandwidthFromSweep(const std::vector<double>& frequencies,
+                          const std::vector<double>& gains);
+
+}  // namespace piezotune

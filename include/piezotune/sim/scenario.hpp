@@ -1,0 +1,42 @@
+#pragma once
+// A scenario: everything one run needs (DESIGN section 6): the simulated plant, the
+// model the observer and controller believe, the reference, the sensor, Ts, gains,
+// variant, duration and seed. A plain value; a batch of scenarios shares nothing mutable.
+
+#include <cstdint>
+#include <optional>
+
+#include "piezotune/control/gain_set.hpp"
+#include "piezotune/model/plant_parameters.hpp"
+#include "piezotune/sim/measurement.hpp"
+#include "piezotune/sim/signal.hpp"
+
+namespace piezotune {
+
+inline constexpr double kDefaultSampleTime = 2e-4;  // [s], the paper's dSPACE Ts
+
+enum class LoopMode {
+  kClosedLoop,  // observer + controller drive the plant
+  kOpenLoop,    // the plant is driven by `input` [V] (or xd/dp of the model if unset);
+                // the observer runs alongside, the controller is not applied
+};
+
+struct Scenario {
+  PlantParameters plant;  // the simulated truth (U is the amplifier's limit)
+  PlantParameters model;  // what the observer and controller know (nominal)
+  Signal reference;       // xd(t) [m]; sine, step, multisine, chirp or csv
+  std::optional<Signal> input;  // open loop: voltage u(t) [V]
+  MeasurementModel measurement;
+  double sample_time = kDefaultSampleTime;  // Ts [s]
+  double duration = 1.0;                    // run length [s]
+  GainSet gains;
+  Variant variant;
+  LoopMode mode = LoopMode::kClosedLoop;
+  std::uint64_t seed = 1;  // sensor noise stream
+
+  // Throws std::invalid_argument naming the field ("Scenario::sample_time = 0. ...").
+  void Validate() const;
+  std::int64_t num_samples() const;
+};
+
+}  // namespace piezotune

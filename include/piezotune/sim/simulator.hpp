@@ -1,0 +1,30 @@
+#pragma once
+// The one simulation loop of piezotune. Tuning, verify, report, generate and the
+// benchmarks all run scenarios through SimulateScenario.
+//
+// Order within sample k (DESIGN section 6): measure y_k; compute u_k from y_k, the
+// observer state at t_k and theta_hat_k; theta_hat_k+1 = theta_hat_k + Ts*gamma*z_k;
+// integrate the observer from t_k to t_k+1 with y_k and v_k = sat(u_k) held; propagate
+// the plant exactly with v_k. Metrics use the samples x_k.
+
+#include <vector>
+
+#include "piezotune/sim/metrics.hpp"
+#include "piezotune/sim/scenario.hpp"
+
+namespace piezotune {
+
+// Per-sample signals of one run, filled only when asked for.
+struct Trace {
+  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, u_cmd, u_applied, h, theta_hat;
+  void Reserve(std::size_t n);
+};
+
+// Deflection beyond which a run counts as diverged [m]; far outside any piezocantilever.
+inline constexpr double kDivergenceLimit = 1.0;
+
+// Runs one scenario. A diverging run returns diverged = true (not an exception); only
+// an invalid scenario throws (std::invalid_argument, from Scenario::Validate).
+ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace = nullptr);
+
+}  // namespace piezotune

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the Debian packages piezotune builds and tests with. Idempotent:
+# packages already present are left alone, and apt is only asked when one is missing.
+set -euo pipefail
+packages=(cmake ninja-build g++ pkg-config
+          libeigen3-dev libceres-dev libnlopt-cxx-dev libtbb-dev
+          nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install_deps: all ${#packages[@]} packages present" >&2
+  exit 0
+fi
+sudo_cmd=""
+[ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+echo "install_deps: installing ${missing[*]}" >&2
+$sudo_cmd apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,77 @@
+#include "piezotune/control/gain_set.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/measurement.hpp"
+
+namespace piezotune {
+
+void GainSet::Validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  Require(positive(beta), "GainSet::beta", beta, "beta > 0 (finite)");
+  Require(positive(alpha), "GainSet::alpha", alpha, "alpha > 0 (finite)");
+  Require(positive(lambda1), "GainSet::lambda1", lambda1, "lambda1 > 0 (finite)");
+  Require(positive(lambda2), "GainSet::lambda2", lambda2, "lambda2 > 0 (finite)");
+  Require(std::isfinite(gamma) && gamma >= 0.0, "GainSet::gamma", gamma, "gamma >= 0 (finite)");
+  Require(theta_max > 0.0, "GainSet::theta_max", theta_max, "theta_max > 0 (inf: no bound)");
+}
+
+void Variant::Validate() const {
+  Require(substeps >= 1 && substeps <= 10000, "Variant::substeps", substeps,
+          "1 <= substeps <= 10000");
+}
+
+void MeasurementModel::Validate() const {
+  Require(std::isfinite(quantization) && quantization >= 0.0, "MeasurementModel::quantization",
+          quantization, "quantization >= 0 [m]");
+  Require(std::isfinite(noise_std) && noise_std >= 0.0, "MeasurementModel::noise_std",
+          noise_std, "noise_std >= 0 [m]");
+  Require(delay >= 0 && delay <= kMaxMeasurementDelay, "MeasurementModel::delay", delay,
+          "0 <= delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
+}
+
+namespace {
+
+template <typename E, std::size_t N>
+E ParseChoice(const std::string& text, const char* what, const std::pair<const char*, E> (&choices)[N]) {
+  std::string list;
+  for (const auto& [name, value] : choices) {
+    if (text == name) return value;
+    list += list.empty() ? name : std::string(", ") + name;
+  }
+  throw std::invalid_argument(std::string(what) + " '" + text + "' is not one of: " + list);
+}
+
+constexpr std::pair<const char*, ControlLawForm> kLaws[] = {
+    {"paper", ControlLawForm::kPaper}, {"lyapunov", ControlLawForm::kLyapunov}};
+constexpr std::pair<const char*, NominalTerm> kNominal[] = {
+    {"none", NominalTerm::kNone}, {"state", NominalTerm::kState},
+    {"reference", NominalTerm::kReference}};
+constexpr std::pair<const char*, ObserverModel> kObservers[] = {
+    {"paper", ObserverModel::kPaper}, {"model_based", ObserverModel::kModelBased}};
+constexpr std::pair<const char*, ObserverDiscretization> kDiscretizations[] = {
+    {"euler", ObserverDiscretization::kEuler}, {"implicit", ObserverDiscretization::kImplicit}};
+
+template <typename E, std::size_t N>
+std::string NameOf(E value, const std::pair<const char*, E> (&choices)[N]) {
+  for (const auto& [name, v] : choices)
+    if (v == value) return name;
+  return "?";
+}
+
+}  // namespace
+
+std::string ToString(ControlLawForm v) { return NameOf(v, kLaws); }
+std::string ToString(NominalTerm v) { return NameOf(v, kNominal); }
+std::string ToString(ObserverModel v) { return NameOf(v, kObservers); }
+std::string ToString(ObserverDiscretization v) { return NameOf(v, kDiscretizations); }
+ControlLawForm ParseControlLawForm(const std::string& t) { return ParseChoice(t, "control law", kLaws); }
+NominalTerm ParseNominalTerm(const std::string& t) { return ParseChoice(t, "nominal term", kNominal); }
+ObserverModel ParseObserverModel(const std::string& t) { return ParseChoice(t, "observer model", kObservers); }
+ObserverDiscretization ParseObserverDiscretization(const std::string& t) {
+  return ParseChoice(t, "observer discretization", kDiscretizations);
+}
+
+}  // namespace piezotune

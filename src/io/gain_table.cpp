@@ -1,0 +1,175 @@
+#include "piezotune/io/gain_table.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "piezotune/io/atomic_file.hpp"
+#include "piezotune/io/json_util.hpp"
+
+namespace piezotune {
+
+namespace {
+
+template <typename F>
+auto Translate(const JsonView& view, F&& parse) {
+  try {
+    return parse();
+  } catch (const std::invalid_argument& e) {
+    view.Fail(e.what());
+  }
+}
+
+}  // namespace
+
+nlohmann::json VariantToJson(const Variant& v) {
+  return {{"control_law", ToString(v.control_law)},
+          {"nominal_term", ToString(v.nominal_term)},
+          {"hysteresis_feedforward", v.hysteresis_feedforward},
+          {"observer_model", ToString(v.observer_model)},
+          {"discretization", ToString(v.discretization)},
+          {"substeps", v.substeps}};
+}
+
+Variant VariantFromJson(const JsonView& view) {
+  view.require_object();
+  Variant v;
+  if (auto f = view.find("control_law"))
+    v.control_law = Translate(*f, [&] { return ParseControlLawForm(f->string()); });
+  if (auto f = view.find("nominal_term"))
+    v.nominal_term = Translate(*f, [&] { return ParseNominalTerm(f->string()); });
+  v.hysteresis_feedforward = view.boolean_or("hysteresis_feedforward", false);
+  if (auto f = view.find("observer_model"))
+    v.observer_model = Translate(*f, [&] { return ParseObserverModel(f->string()); });
+  if (auto f = view.find("discretization"))
+    v.discretization = Translate(*f, [&] { return ParseObserverDiscretization(f->string()); });
+  if (auto f = view.find("substeps")) {
+    const auto n = f->integer();
+    if (n < 1 || n > 10000) f->Fail("expected 1..10000 sub-steps, got " + std::to_string(n));
+    v.substeps = static_cast<int>(n);
+  }
+  return v;
+}
+
+nlohmann::json GainSetToJson(const GainSet& g) {
+  return {{"beta", g.beta}, {"alpha", g.alpha}, {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
+          {"gamma", g.gamma}, {"theta_max", NumberOrNull(g.theta_max)}};
+}
+
+GainSet GainSetFromJson(const JsonView& view) {
+  GainSet g;
+  g.beta = view.positive("beta");
+  g.alpha = view.positive("alpha");
+  g.lambda1 = view.positive("lambda1");
+  g.lambda2 = view.positive("lambda2");
+  g.gamma = view.at("gamma").number_in(0.0, std::numeric_limits<double>::max(), "gamma >= 0");
+  if (auto t = view.find("theta_max")) g.theta_max = t->positive();
+  return g;
+}
+
+const GainColumn& GainTable::column(const std::string& key) const {
+  for (const auto& c : columns)
+    if (c.name == key) return c;
+  if (!key.empty() && key.find_first_not_of("0123456789") == std::string::npos) {
+    const auto index = std::stoul(key);
+    if (index < columns.size()) return columns[index];
+  }
+  std::string names;
+  for (const auto& c : columns) names += (names.empty() ? "" : ", ") + c.name;
+  throw InputError("gain table has no column '" + key + "' (columns: " + names + ")");
+}
+
+GainTable ReadGainTable(const std::filesystem::path& path) {
+  const nlohmann::json doc = ParseJsonFile(path);
+  const JsonView root(doc, path.string());
+  RequireSchema(root, kGainTableSchema, kGainTableSchemaVersion);
+  GainTable table;
+  if (auto model = root.find("model")) {
+    table.model_file = model->string_or("file", "");
+    table.model_sha256 = model->string_or("sha256", "");
+  }
+  table.sample_time = root.positive("sample_time");
+  table.saturation = root.positive("saturation");
+  table.variant = VariantFromJson(root.at("variant"));
+  const auto columns = root.at("columns").elements();
+  if (columns.empty()) root.at("columns").Fail("expected at least one column");
+  for (const JsonView& c : columns) {
+    GainColumn column;
+    column.name = c.string("name");
+    const JsonView ref = c.at("reference");
+    column.reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
+    column.gains = GainSetFromJson(c.at("gains"));
+    if (c.has("metrics")) column.metrics = c.value().at("metrics");
+    table.columns.push_back(std::move(column));
+  }
+  if (root.has("settings")) table.settings = doc.at("settings");
+  table.seed = static_cast<std::uint64_t>(root.integer_or("seed", 0));
+  table.complete = root.boolean_or("complete", true);
+  table.toolkit_version = root.string_or("toolkit_version", "");
+  return table;
+}
+
+nlohmann::json GainTableToJson(const GainTable& table) {
+  auto refuse = [](double v, const std::string& where) {
+    if (!std::isfinite(v)) throw InputError("gain table: " + where + ": refusing to write a non-finite value");
+  };
+  refuse(table.sample_time, "/sample_time");
+  refuse(table.saturation, "/saturation");
+  nlohmann::json columns = nlohmann::json::array();
+  for (std::size_t i = 0; i < table.columns.size(); ++i) {
+    const GainColumn& c = table.columns[i];
+    const std::string where = "/columns/" + std::to_string(i) + "/gains/";
+    refuse(c.gains.beta, where + "beta");
+    refuse(c.gains.alpha, where + "alpha");
+    refuse(c.gains.lambda1, where + "lambda1");
+    refuse(c.gains.lambda2, where + "lambda2");
+    refuse(c.gains.gamma, where + "gamma");
+    if (std::isnan(c.gains.theta_max)) refuse(c.gains.theta_max, where + "theta_max");
+    nlohmann::json column = {{"name", c.name},
+                             {"reference", c.reference.ToString()},
+                             {"gains", GainSetToJson(c.gains)}};
+    if (!c.metrics.is_null()) column["metrics"] = c.metrics;
+    columns.push_back(column);
+  }
+  return {{"schema", kGainTableSchema},
+          {"version", kGainTableSchemaVersion},
+          {"complete", table.complete},
+          {"model", {{"file", table.model_file}, {"sha256", table.model_sha256}}},
+          {"units", "SI: sample_time [s], saturation [V], gains as in DESIGN sections 4-5"},
+          {"sample_time", table.sample_time},
+          {"saturation", table.saturation},
+          {"variant", VariantToJson(table.variant)},
+          {"columns", columns},
+          {"settings", table.settings},
+          {"seed", table.seed},
+          {"toolkit_version", table.toolkit_version.empty() ? ToolkitVersion() : table.toolkit_version}};
+}
+
+void WriteGainTable(const std::filesystem::path& path, const GainTable& table) {
+  nlohmann::json doc;
+  try {
+    doc = GainTableToJson(table);
+  } catch (const InputError& e) {
+    throw InputError(path.string() + ": " + e.what());
+  }
+  WriteFileAtomically(path, doc.dump(2) + "\n");
+}
+
+}  // namespace piezotune
+
+namespace piezotune {
+
+Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
+                           const GainColumn& column) {
+  Scenario s;
+  s.plant = model;
+  s.plant.U = table.saturation;
+  s.model = s.plant;
+  s.reference = column.reference;
+  s.sample_time = table.sample_time;
+  s.duration = DefaultDuration(column.reference);
+  s.gains = column.gains;
+  s.variant = table.variant;
+  return s;
+}
+
+}  // namespace piezotune

@@ -1,0 +1,144 @@
+#include "piezotune/io/json_util.hpp"
+
+#include <cmath>
+
+#include "piezotune/io/atomic_file.hpp"
+#include "piezotune/model/constraint.hpp"
+
+#ifndef PIEZOTUNE_VERSION
+#define PIEZOTUNE_VERSION "0.0.0"
+#endif
+
+namespace piezotune {
+
+namespace {
+std::string Describe(const nlohmann::json& v) {
+  std::string text = v.dump();
+  if (text.size() > 40) text = text.substr(0, 37) + "...";
+  return text;
+}
+}  // namespace
+
+nlohmann::json ParseJsonFile(const std::filesystem::path& path) {
+  const std::string text = ReadWholeFile(path);
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // Translate the byte offset into line and column.
+    std::size_t line = 1, column = 1;
+    const std::size_t end = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
+    for (std::size_t i = 0; i < end; ++i) {
+      if (text[i] == '\n') { ++line; column = 1; } else { ++column; }
+    }
+    std::string what = e.what();
+    const auto pos = what.find("syntax error");
+    if (pos != std::string::npos) what = what.substr(pos);
+    throw InputError(path.string() + ": line " + std::to_string(line) + ", column " +
+                     std::to_string(column) + ": invalid JSON (" + what + ")");
+  }
+}
+
+void JsonView::Fail(const std::string& message) const {
+  throw InputError(file_ + ": " + (path_.empty() ? "/" : path_) + ": " + message);
+}
+
+bool JsonView::has(const std::string& key) const {
+  return value_->is_object() && value_->contains(key);
+}
+
+void JsonView::require_object() const {
+  if (!value_->is_object()) Fail("expected an object, got " + Describe(*value_));
+}
+
+JsonView JsonView::at(const std::string& key) const {
+  require_object();
+  const auto it = value_->find(key);
+  if (it == value_->end()) JsonView(*value_, file_, path_ + "/" + key).Fail("missing field");
+  return JsonView(*it, file_, path_ + "/" + key);
+}
+
+std::optional<JsonView> JsonView::find(const std::string& key) const {
+  require_object();
+  const auto it = value_->find(key);
+  if (it == value_->end() || it->is_null()) return std::nullopt;
+  return JsonView(*it, file_, path_ + "/" + key);
+}
+
+std::vector<JsonView> JsonView::elements() const {
+  if (!value_->is_array()) Fail("expected an array, got " + Describe(*value_));
+  std::vector<JsonView> out;
+  for (std::size_t i = 0; i < value_->size(); ++i)
+    out.emplace_back((*value_)[i], file_, path_ + "/" + std::to_string(i));
+  return out;
+}
+
+std::size_t JsonView::size() const { return value_->size(); }
+
+double JsonView::number() const {
+  if (!value_->is_number()) Fail("expected a number, got " + Describe(*value_));
+  const double v = value_->get<double>();
+  if (!std::isfinite(v)) Fail("expected a finite number");
+  return v;
+}
+
+double JsonView::number_in(double lo, double hi, const std::string& condition) const {
+  const double v = number();
+  if (!(v >= lo && v <= hi)) Fail("expected " + condition + ", got " + FormatNumber(v));
+  return v;
+}
+
+double JsonView::positive() const {
+  const double v = number();
+  if (!(v > 0.0)) Fail("expected a number > 0, got " + FormatNumber(v));
+  return v;
+}
+
+std::int64_t JsonView::integer() const {
+  if (!value_->is_number_integer()) Fail("expected an integer, got " + Describe(*value_));
+  return value_->get<std::int64_t>();
+}
+
+std::string JsonView::string() const {
+  if (!value_->is_string()) Fail("expected a string, got " + Describe(*value_));
+  return value_->get<std::string>();
+}
+
+bool JsonView::boolean() const {
+  if (!value_->is_boolean()) Fail("expected true or false, got " + Describe(*value_));
+  return value_->get<bool>();
+}
+
+double JsonView::number_or(const std::string& key, double fallback) const {
+  const auto v = find(key);
+  return v ? v->number() : fallback;
+}
+std::string JsonView::string_or(const std::string& key, const std::string& fallback) const {
+  const auto v = find(key);
+  return v ? v->string() : fallback;
+}
+bool JsonView::boolean_or(const std::string& key, bool fallback) const {
+  const auto v = find(key);
+  return v ? v->boolean() : fallback;
+}
+std::int64_t JsonView::integer_or(const std::string& key, std::int64_t fallback) const {
+  const auto v = find(key);
+  return v ? v->integer() : fallback;
+}
+
+void RequireSchema(const JsonView& root, const std::string& schema, int max_version) {
+  root.require_object();
+  const std::string id = root.string("schema");
+  if (id != schema) root.at("schema").Fail("expected \"" + schema + "\", got \"" + id + "\"");
+  const auto version = root.at("version").integer();
+  if (version < 1 || version > max_version)
+    root.at("version").Fail("unknown schema version " + std::to_string(version) +
+                            " (this toolkit reads 1.." + std::to_string(max_version) + ")");
+}
+
+std::string ToolkitVersion() { return PIEZOTUNE_VERSION; }
+
+nlohmann::json NumberOrNull(double value) {
+  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+}
+
+}  // namespace piezotune

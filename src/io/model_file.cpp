@@ -1,0 +1,91 @@
+#include "piezotune/io/model_file.hpp"
+
+#include <cmath>
+
+#include "piezotune/io/atomic_file.hpp"
+#include "piezotune/io/json_util.hpp"
+
+namespace piezotune {
+
+ModelFile ReadModelFile(const std::filesystem::path& path) {
+  const nlohmann::json doc = ParseJsonFile(path);
+  const JsonView root(doc, path.string());
+  RequireSchema(root, kModelSchema, kModelSchemaVersion);
+  ModelFile model;
+  const JsonView p = root.at("parameters");
+  PlantParameters& q = model.parameters;
+  q.a = p.positive("a");
+  q.b = p.positive("b");
+  q.dp = p.positive("dp");
+  q.A = p.positive("A");
+  q.B = p.number("B");
+  q.C = p.number("C");
+  if (!(q.B > std::abs(q.C))) p.at("B").Fail("expected B > |C| = " + std::to_string(std::abs(q.C)) + " (Bouc-Wen boundedness)");
+  q.U = p.positive("U");
+  if (const auto creep = p.find("creep")) {
+    for (const JsonView& element : creep->elements()) {
+      CreepElement c;
+      c.tau = element.positive("tau");
+      c.k = element.number("k");
+      q.creep.push_back(c);
+    }
+    if (q.num_creep() > kMaxCreepElements)
+      creep->Fail("at most " + std::to_string(kMaxCreepElements) + " creep elements");
+  }
+  if (const auto cov = root.find("covariance")) {
+    for (const JsonView& name : cov->at("parameters").elements()) model.covariance.names.push_back(name.string());
+    const auto rows = cov->at("matrix").elements();
+    if (rows.size() != model.covariance.names.size())
+      cov->at("matrix").Fail("expected " + std::to_string(model.covariance.names.size()) + " rows");
+    for (const JsonView& row : rows) {
+      std::vector<double> values;
+      for (const JsonView& v : row.elements()) values.push_back(v.number());
+      if (values.size() != rows.size()) row.Fail("expected " + std::to_string(rows.size()) + " columns");
+      model.covariance.matrix.push_back(values);
+    }
+  }
+  if (root.has("fit_report")) model.fit_report = doc.at("fit_report");
+  if (const auto sources = root.find("sources")) {
+    for (const JsonView& s : sources->elements())
+      model.sources.push_back({s.string("file"), s.string_or("sha256", "")});
+  }
+  model.description = root.string_or("description", "");
+  try {
+    q.Validate();
+  } catch (const std::invalid_argument& e) {
+    root.at("parameters").Fail(e.what());
+  }
+  return model;
+}
+
+nlohmann::json ModelToJson(const ModelFile& model) {
+  const PlantParameters& q = model.parameters;
+  nlohmann::json creep = nlohmann::json::array();
+  for (const auto& c : q.creep) creep.push_back({{"tau", c.tau}, {"k", c.k}});
+  nlohmann::json doc = {
+      {"schema", kModelSchema},
+      {"version", kModelSchemaVersion},
+      {"units", "SI: a [s^2], b [s], dp [m/V], A [m/V], B [1/V], C [1/V], U [V], tau [s], k [m/V]"},
+      {"parameters", {{"a", q.a}, {"b", q.b}, {"dp", q.dp}, {"A", q.A}, {"B", q.B}, {"C", q.C},
+                      {"U", q.U}, {"creep", creep}}},
+  };
+  if (!model.description.empty()) doc["description"] = model.description;
+  if (!model.covariance.empty())
+    doc["covariance"] = {{"parameters", model.covariance.names}, {"matrix", model.covariance.matrix}};
+  if (!model.fit_report.is_null()) doc["fit_report"] = model.fit_report;
+  nlohmann::json sources = nlohmann::json::array();
+  for (const auto& s : model.sources) sources.push_back({{"file", s.file}, {"sha256", s.sha256}});
+  doc["sources"] = sources;
+  doc["toolkit_version"] = ToolkitVersion();
+  return doc;
+}
+
+void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
+  model.parameters.Validate();
+  for (const auto& row : model.covariance.matrix)
+    for (double v : row)
+      if (!std::isfinite(v)) throw InputError(path.string() + ": /covariance/matrix: refusing to write a non-finite value");
+  WriteFileAtomically(path, ModelToJson(model).dump(2) + "\n");
+}
+
+}  // namespace piezotune

@@ -1,0 +1,37 @@
+#include "piezotune/sim/scenario.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "piezotune/model/constraint.hpp"
+
+namespace piezotune {
+
+void Scenario::Validate() const {
+  plant.Validate();
+  model.Validate();
+  measurement.Validate();
+  variant.Validate();
+  if (mode == LoopMode::kClosedLoop) gains.Validate();
+  Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
+          "sample_time > 0 [s]");
+  Require(std::isfinite(duration) && duration >= sample_time, "Scenario::duration", duration,
+          "duration >= sample_time [s]");
+  Require(duration / sample_time <= 1e10, "Scenario::duration", duration,
+          "at most 1e10 samples");
+  if (reference.kind == SignalKind::kSweep)
+    throw std::invalid_argument(
+        "Scenario::reference is a sweep: expand it into one sine scenario per frequency");
+  reference.Validate("Scenario::reference");
+  if (input) {
+    if (input->kind == SignalKind::kSweep)
+      throw std::invalid_argument("Scenario::input cannot be a sweep");
+    input->Validate("Scenario::input");
+  }
+}
+
+std::int64_t Scenario::num_samples() const {
+  return static_cast<std::int64_t>(std::llround(duration / sample_time));
+}
+
+}  // namespace piezotune

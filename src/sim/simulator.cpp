@@ -1,0 +1,226 @@
+#include "piezotune/sim/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "piezotune/control/bounded_backstepping.hpp"
+#include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/observer/super_twisting.hpp"
+
+namespace piezotune {
+
+void Trace::Reserve(std::size_t n) {
+  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &u_cmd, &u_applied, &h, &theta_hat})
+    v->reserve(n);
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kObserverPositionTolerance = 0.01;  // of the reference scale (DESIGN 6)
+constexpr double kObserverVelocityTolerance = 0.02;  // of the peak reference rate (DESIGN 6)
+constexpr double kSettlingBand = 0.02;                // 2% settling (DESIGN 6)
+constexpr double kNonPeriodicWindow = 0.2;            // last 20% of a non-periodic run
+constexpr double kRunawayVoltage = 1e12;              // |u_cmd| beyond this: diverged [V]
+
+// Online metrics: everything is accumulated sample by sample, nothing is stored.
+class MetricsAccumulator {
+ public:
+  MetricsAccumulator(const Scenario& s, std::int64_t n) : reference_(s.reference), n_(n), ts_(s.sample_time) {
+    const double period = reference_.period();
+    std::int64_t window = period > 0.0 ? std::llround(2.0 * period / ts_)
+                                       : std::llround(kNonPeriodicWindow * static_cast<double>(n));
+    window = std::clamp<std::int64_t>(window, 1, n);
+    window_start_ = n - window;
+    scale_ = reference_.scale();
+    position_tolerance_ = kObserverPositionTolerance * scale_;
+    velocity_tolerance_ = kObserverVelocityTolerance * reference_.peak_rate();
+    omega_ = 2.0 * 3.14159265358979323846 * reference_.frequency;
+    u_limit_ = s.plant.U;
+  }
+
+  void Add(std::int64_t k, double x, double x_dot, double xd, const ObserverState& obs,
+           double u_cmd, double v) {
+    const double t = static_cast<double>(k) * ts_;
+    max_u_cmd_ = std::max(max_u_cmd_, std::abs(u_cmd));
+    max_u_applied_ = std::max(max_u_applied_, std::abs(v));
+    if (std::abs(u_cmd) > u_limit_) ++saturated_;
+    if (std::abs(obs.x1_hat - x) > position_tolerance_ ||
+        std::abs(obs.x2_hat - x_dot) > velocity_tolerance_)
+      last_observer_violation_ = k;
+    if (k >= window_start_) {
+      const double e = x - xd;
+      max_error_ = std::max(max_error_, std::abs(e));
+      sum_squared_error_ += e * e;
+      ++window_count_;
+      if (reference_.kind == SignalKind::kSine) {
+        const double s = std::sin(omega_ * t), c = std::cos(omega_ * t);
+        const double basis[3] = {s, c, 1.0};
+        for (int i = 0; i < 3; ++i) {
+          for (int j = 0; j < 3; ++j) normal_[i][j] += basis[i] * basis[j];
+          rhs_[i] += basis[i] * x;
+        }
+      }
+    }
+    if (reference_.kind == SignalKind::kStep && t >= reference_.step_time && reference_.height != 0.0) {
+      const double fraction = x / reference_.height;
+      if (t10_ < 0.0 && fraction >= 0.1) t10_ = t;
+      if (t90_ < 0.0 && fraction >= 0.9) t90_ = t;
+      peak_fraction_ = std::max(peak_fraction_, fraction);
+      if (std::abs(fraction - 1.0) > kSettlingBand) last_unsettled_ = k;
+      last_x_ = x;
+    }
+  }
+
+  ScenarioMetrics Finish(std::int64_t samples_done) const {
+    ScenarioMetrics m;
+    m.max_abs_u_cmd = max_u_cmd_;
+    m.max_abs_u_applied = max_u_applied_;
+    m.saturated_fraction = samples_done > 0 ? static_cast<double>(saturated_) / static_cast<double>(samples_done) : 0.0;
+    if (window_count_ > 0) {
+      m.max_error = max_error_;
+      m.rms_error = std::sqrt(sum_squared_error_ / static_cast<double>(window_count_));
+      if (scale_ > 0.0) {
+        m.max_error_percent = 100.0 * m.max_error / scale_;
+        m.rms_error_percent = 100.0 * m.rms_error / scale_;
+      }
+    }
+    if (velocity_tolerance_ > 0.0) {
+      if (last_observer_violation_ < 0) m.observer_convergence_time = 0.0;
+      else if (last_observer_violation_ >= n_ - 1) m.observer_convergence_time = kInf;
+      else m.observer_convergence_time = static_cast<double>(last_observer_violation_ + 1) * ts_;
+    }
+    if (reference_.kind == SignalKind::kStep && reference_.height != 0.0) {
+      m.rise_time = (t10_ >= 0.0 && t90_ >= 0.0) ? t90_ - t10_ : kInf;
+      if (last_unsettled_ < 0) m.settling_time = 0.0;
+      else if (last_unsettled_ >= n_ - 1) m.settling_time = kInf;
+      else m.settling_time = static_cast<double>(last_unsettled_ + 1) * ts_ - reference_.step_time;
+      m.overshoot_percent = 100.0 * std::max(0.0, peak_fraction_ - 1.0);
+      m.final_error = last_x_ - reference_.height;
+    }
+    if (reference_.kind == SignalKind::kSine && window_count_ >= 3 && reference_.amplitude != 0.0) {
+      double coeff[3];
+      if (Solve3(coeff)) {
+        m.fundamental_gain = std::hypot(coeff[0], coeff[1]) / std::abs(reference_.amplitude);
+        m.fundamental_phase = std::atan2(coeff[1], coeff[0]) - (reference_.amplitude < 0 ? 3.14159265358979323846 : 0.0);
+      }
+    }
+    return m;
+  }
+
+ private:
+  // Solves the 3x3 normal equations of the fundamental fit by Cramer's rule.
+  bool Solve3(double out[3]) const {
+    auto det = [](const double a[3][3]) {
+      return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+             a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+             a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    };
+    const double d = det(normal_);
+    if (!(std::abs(d) > 0.0)) return false;
+    for (int col = 0; col < 3; ++col) {
+      double a[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) a[i][j] = j == col ? rhs_[i] : normal_[i][j];
+      out[col] = det(a) / d;
+    }
+    return true;
+  }
+
+  const Signal& reference_;
+  std::int64_t n_;
+  double ts_;
+  std::int64_t window_start_ = 0;
+  double scale_ = 0.0, position_tolerance_ = 0.0, velocity_tolerance_ = 0.0, omega_ = 0.0, u_limit_ = 0.0;
+  double max_u_cmd_ = 0.0, max_u_applied_ = 0.0;
+  std::int64_t saturated_ = 0;
+  std::int64_t last_observer_violation_ = -1;
+  double max_error_ = 0.0, sum_squared_error_ = 0.0;
+  std::int64_t window_count_ = 0;
+  double normal_[3][3] = {}, rhs_[3] = {};
+  double t10_ = -1.0, t90_ = -1.0, peak_fraction_ = -kInf, last_x_ = 0.0;
+  std::int64_t last_unsettled_ = -1;
+};
+
+}  // namespace
+
+ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
+  scenario.Validate();
+  const double ts = scenario.sample_time;
+  const std::int64_t n = scenario.num_samples();
+  const PlantParameters& model = scenario.model;
+  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(scenario.plant), ts);
+  // The controller's own model of hysteresis and creep, driven by the applied voltage.
+  const DiscretePlant<double> model_plant(PlantCoefficients<double>::FromParameters(model), ts);
+  const bool model_based = scenario.variant.observer_model == ObserverModel::kModelBased;
+  const bool track_model = model_based || scenario.variant.hysteresis_feedforward;
+  const SuperTwistingObserver observer(model.a, model.b, model.dp, scenario.gains,
+                                       scenario.variant.discretization,
+                                       scenario.variant.substeps, ts);
+  const BoundedBackstepping controller(model.a, model.b, model.dp, scenario.gains,
+                                       scenario.variant, ts);
+  const bool closed_loop = scenario.mode == LoopMode::kClosedLoop;
+  const double u_limit = scenario.plant.U;
+  const double inv_model_dp = 1.0 / model.dp;
+
+  PlantState<double> state, model_state;
+  ObserverState obs;
+  double theta_hat = 0.0;
+  Sensor sensor(scenario.measurement, scenario.seed);
+  MetricsAccumulator metrics(scenario, n);
+  if (trace) trace->Reserve(static_cast<std::size_t>(n));
+
+  ScenarioResult result;
+  result.seed = scenario.seed;
+  std::int64_t k = 0;
+  for (; k < n; ++k) {
+    const double t = static_cast<double>(k) * ts;
+    const double x = state.q[0], x_dot = state.q[1];
+    const SignalSample r = scenario.reference.Evaluate(t);
+    const double y = sensor.Measure(x);
+    double u_cmd;
+    if (closed_loop) {
+      const ControlOutput out = controller.Compute(y, obs.x2_hat, r, theta_hat, model_state.h);
+      u_cmd = out.u_cmd;
+      theta_hat = controller.UpdateTheta(theta_hat, out.z);
+    } else {
+      u_cmd = scenario.input ? scenario.input->Evaluate(t).value : r.value * inv_model_dp;
+    }
+    if (!(std::abs(u_cmd) < kRunawayVoltage)) {
+      result.diverged = true;
+      break;
+    }
+    const double v = std::clamp(u_cmd, -u_limit, u_limit);
+    metrics.Add(k, x, x_dot, r.value, obs, u_cmd, v);
+    if (trace) {
+      trace->t.push_back(t); trace->xd.push_back(r.value); trace->x.push_back(x);
+      trace->y.push_back(y); trace->x1_hat.push_back(obs.x1_hat); trace->x2_hat.push_back(obs.x2_hat);
+      trace->x_dot.push_back(x_dot); trace->u_cmd.push_back(u_cmd); trace->u_applied.push_back(v);
+      trace->h.push_back(state.h); trace->theta_hat.push_back(theta_hat);
+    }
+    double m = 0.0;
+    if (track_model) {
+      double creep_hat = 0.0;  // the model's creep at t_k
+      for (int i = 2; i < model_plant.num_linear_states(); ++i) creep_hat += model_state.q[i];
+      model_plant.Step(model_state, v);  // h_hat now follows v_k
+      m = -model_state.h + creep_hat;
+    }
+    observer.Step(obs, y, v, model_based ? m : 0.0);
+    plant.Step(state, v);
+    if (!(std::abs(state.q[0]) < kDivergenceLimit) || !std::isfinite(obs.x2_hat)) {
+      result.diverged = true;
+      ++k;
+      break;
+    }
+  }
+  result.samples = k;
+  result.metrics = metrics.Finish(k);
+  if (result.diverged) {
+    result.metrics.max_error = result.metrics.max_error_percent = kInf;
+    result.metrics.rms_error = result.metrics.rms_error_percent = kInf;
+  }
+  return result;
+}
+
+}  // namespace piezotune

@@ -1,0 +1,25 @@
+include(GoogleTest)
+
+# piezotune_add_test(<name> SOURCES ... LIBS ...): one GoogleTest binary, tests discovered.
+function(piezotune_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    PIEZOTUNE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    PIEZOTUNE_BINARY="$<TARGET_FILE:piezotune>")
+  piezotune_configure_target(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+piezotune_add_test(core_test
+  SOURCES
+    model/bouc_wen_test.cpp
+    model/discrete_plant_test.cpp
+    model/plant_parameters_test.cpp
+    sim/signal_test.cpp
+    sim/simulator_test.cpp
+    sim/batch_test.cpp
+    sim/paper_table2_test.cpp
+  LIBS piezotune::core piezotune::io)

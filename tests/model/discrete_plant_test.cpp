@@ -1,0 +1,146 @@
+#include "piezotune/model/discrete_plant.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "piezotune/sim/simulator.hpp"
+
+namespace piezotune {
+namespace {
+
+// Fine-step oracle of the continuous model, independent of the closed forms: the
+// Bouc-Wen jump at each sample instant is integrated as dh/dv with RK4 in v, and the
+// linear part (x, x', creep) with RK4 in time at step Ts/kOracleSubsteps.
+constexpr int kOracleSubsteps = 1000;  // RK4 step Ts/1000 (issue 2)
+constexpr int kJumpSubsteps = 200;
+
+struct OracleState {
+  double x = 0, xd = 0, h = 0, v_prev = 0;
+  std::vector<double> c;
+};
+
+void OracleStep(OracleState& s, const PlantParameters& p, double v, double ts) {
+  const double dv = v - s.v_prev;
+  if (dv != 0.0) {
+    const double sg = dv > 0 ? 1.0 : -1.0;
+    auto f = [&](double h) { return p.A - p.B * sg * h - p.C * std::abs(h); };
+    const double dw = dv / kJumpSubsteps;
+    for (int i = 0; i < kJumpSubsteps; ++i) {
+      const double k1 = f(s.h), k2 = f(s.h + 0.5 * dw * k1), k3 = f(s.h + 0.5 * dw * k2),
+                   k4 = f(s.h + dw * k3);
+      s.h += dw / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+  }
+  s.v_prev = v;
+  const int nc = p.num_creep();
+  const int n = 2 + nc;
+  auto rate = [&](const std::vector<double>& q) {
+    std::vector<double> r(n);
+    double creep = 0.0;
+    for (int i = 0; i < nc; ++i) creep += q[2 + i];
+    r[0] = q[1];
+    r[1] = (p.dp * v - s.h + creep - q[0] - p.b * q[1]) / p.a;
+    for (int i = 0; i < nc; ++i) r[2 + i] = (p.creep[i].k * v - q[2 + i]) / p.creep[i].tau;
+    return r;
+  };
+  std::vector<double> q(n);
+  q[0] = s.x; q[1] = s.xd;
+  for (int i = 0; i < nc; ++i) q[2 + i] = s.c[i];
+  const double dt = ts / kOracleSubsteps;
+  std::vector<double> tmp(n);
+  for (int step = 0; step < kOracleSubsteps; ++step) {
+    const auto k1 = rate(q);
+    for (int i = 0; i < n; ++i) tmp[i] = q[i] + 0.5 * dt * k1[i];
+    const auto k2 = rate(tmp);
+    for (int i = 0; i < n; ++i) tmp[i] = q[i] + 0.5 * dt * k2[i];
+    const auto k3 = rate(tmp);
+    for (int i = 0; i < n; ++i) tmp[i] = q[i] + dt * k3[i];
+    const auto k4 = rate(tmp);
+    for (int i = 0; i < n; ++i) q[i] += dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+  }
+  s.x = q[0]; s.xd = q[1];
+  for (int i = 0; i < nc; ++i) s.c[i] = q[2 + i];
+}
+
+struct Comparison {
+  double x_relative = 0.0, h_relative = 0.0;
+};
+
+Comparison Compare(const PlantParameters& p, const std::vector<double>& v, double ts) {
+  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(p), ts);
+  PlantState<double> exact;
+  OracleState oracle;
+  oracle.c.assign(p.num_creep(), 0.0);
+  double max_dx = 0, max_x = 0, max_dh = 0, max_h = 0;
+  for (double vk : v) {
+    plant.Step(exact, vk);
+    OracleStep(oracle, p, vk, ts);
+    max_dx = std::max(max_dx, std::abs(exact.q[0] - oracle.x));
+    max_x = std::max(max_x, std::abs(oracle.x));
+    max_dh = std::max(max_dh, std::abs(exact.h - oracle.h));
+    max_h = std::max(max_h, std::abs(oracle.h));
+  }
+  return {max_dx / max_x, max_dh / max_h};
+}
+
+// Issue 2: exact propagation within 1e-6 relative of the fine-step oracle over 1 s.
+constexpr double kRelativeTolerance = 1e-6;
+constexpr double kTs = 2e-4;
+constexpr int kOneSecond = 5000;
+
+TEST(DiscretePlantTest, MatchesOracleForSineAndStepInputs) {
+  const PlantParameters p;
+  std::vector<double> v(kOneSecond);
+  for (int k = 0; k < kOneSecond; ++k)
+    v[k] = 8.0 * std::sin(2 * std::numbers::pi * 7.0 * k * kTs) + (k > 2500 ? 2.0 : 0.0);
+  const Comparison c = Compare(p, v, kTs);
+  EXPECT_LT(c.x_relative, kRelativeTolerance);
+  EXPECT_LT(c.h_relative, kRelativeTolerance);
+}
+
+TEST(DiscretePlantTest, MatchesOracleWithCreepElements) {
+  PlantParameters p;
+  p.creep = {{0.05, 0.3e-6}, {0.8, 0.2e-6}};  // illustrative creep, not from the paper
+  std::vector<double> v(kOneSecond);
+  for (int k = 0; k < kOneSecond; ++k) v[k] = k < 100 ? 0.0 : 5.0 + 0.5 * std::sin(0.01 * k);
+  const Comparison c = Compare(p, v, kTs);
+  EXPECT_LT(c.x_relative, kRelativeTolerance);
+  EXPECT_LT(c.h_relative, kRelativeTolerance);
+}
+
+TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringClosedLoopInput) {
+  // The paper's 10 Hz Table 2 gains saturate and chatter: record their applied voltage.
+  Scenario s;
+  s.reference = ParseSignal("sine:amplitude=50e-6,frequency=10", "test");
+  s.duration = 1.0;
+  s.gains = {2.0e3, 9e5, 3.0e3, 3.0e3, 0.3};
+  Trace trace;
+  SimulateScenario(s, &trace);
+  ASSERT_EQ(trace.u_applied.size(), static_cast<std::size_t>(kOneSecond));
+  int sign_changes = 0, saturated = 0;
+  for (std::size_t k = 1; k < trace.u_applied.size(); ++k) {
+    sign_changes += (trace.u_applied[k] > 0) != (trace.u_applied[k - 1] > 0);
+    saturated += std::abs(trace.u_applied[k]) >= s.plant.U;
+  }
+  ASSERT_GT(saturated, 100) << "the recorded input should saturate";
+  ASSERT_GT(sign_changes, 200) << "the recorded input should chatter";
+  const Comparison c = Compare(s.plant, trace.u_applied, kTs);
+  EXPECT_LT(c.x_relative, kRelativeTolerance);
+  EXPECT_LT(c.h_relative, kRelativeTolerance);
+}
+
+TEST(DiscretePlantTest, StaticGainOfTheLinearPart) {
+  // With h held at 0 (constant v after the jump, no further change), x -> dp*v - h.
+  PlantParameters p;
+  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(p), kTs);
+  PlantState<double> s;
+  for (int k = 0; k < 20000; ++k) plant.Step(s, 3.0);
+  EXPECT_NEAR(s.q[0], p.dp * 3.0 - s.h, 1e-15);
+  EXPECT_NEAR(s.q[1], 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace piezotune

@@ -1,0 +1,1 @@
+# piezotune::tuning (NLopt) - see issue 4
