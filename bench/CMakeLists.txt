@@ -1,0 +1,11 @@
+# Google Benchmark programs (option PIEZOTUNE_BUILD_BENCHMARKS). Speed targets are
+# measured here, never by timed unit tests.
+
+# piezotune_add_benchmark(<name> SOURCES ... LIBS ...): one Google Benchmark binary.
+function(piezotune_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  piezotune_configure_target(${name})
+endfunction()
