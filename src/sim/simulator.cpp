@@ -180,6 +180,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
     const SignalSample r = scenario.reference.Evaluate(t);
     const double y = sensor.Measure(x);
     double u_cmd;
+    const double theta_k = theta_hat;
     if (closed_loop) {
       const ControlOutput out = controller.Compute(y, obs.x2_hat, r, theta_hat, model_state.h);
       u_cmd = out.u_cmd;
@@ -197,7 +198,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
       trace->t.push_back(t); trace->xd.push_back(r.value); trace->x.push_back(x);
       trace->y.push_back(y); trace->x1_hat.push_back(obs.x1_hat); trace->x2_hat.push_back(obs.x2_hat);
       trace->x_dot.push_back(x_dot); trace->u_cmd.push_back(u_cmd); trace->u_applied.push_back(v);
-      trace->h.push_back(state.h); trace->theta_hat.push_back(theta_hat);
+      trace->h.push_back(state.h); trace->theta_hat.push_back(theta_k);
     }
     double m = 0.0;
     if (track_model) {
