@@ -1,4 +1,5 @@
 // piezotune simulate: one closed-loop run (or a harmonic sweep) of a gain-table column.
+#include <cstdio>
 #include <iostream>
 #include <optional>
 
@@ -68,6 +69,13 @@ int RunSimulate(const SimulateOptions& o) {
     const ScenarioResult result = SimulateScenario(base, o.trace.empty() ? nullptr : &trace);
     out["duration_s"] = base.duration;
     out["result"] = ResultToJson(result);
+    const ScenarioMetrics& m = result.metrics;
+    std::fprintf(stderr,
+                 "piezotune simulate: %s, %s: steady-state max error %.3g %% (RMS %.3g %%), "
+                 "max |u_cmd| %.3g V, saturated %.1f %% of samples%s\n",
+                 column.name.c_str(), reference.ToString().c_str(), m.max_error_percent,
+                 m.rms_error_percent, m.max_abs_u_cmd, 100.0 * m.saturated_fraction,
+                 result.diverged ? ", DIVERGED" : "");
     if (!o.trace.empty()) WriteTraceCsv(o.trace, trace);
   }
   std::cout << out.dump(2) << "\n";

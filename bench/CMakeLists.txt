@@ -9,3 +9,5 @@ function(piezotune_add_benchmark name)
   target_compile_definitions(${name} PRIVATE PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   piezotune_configure_target(${name})
 endfunction()
+
+piezotune_add_benchmark(simulator_benchmark SOURCES simulator_benchmark.cpp LIBS piezotune::core)
