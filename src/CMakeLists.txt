@@ -35,3 +35,6 @@ target_compile_definitions(piezotune_io PRIVATE PIEZOTUNE_VERSION="${PROJECT_VER
 
 install(TARGETS piezotune_core piezotune_io EXPORT piezotuneTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
+# Progress display on stderr (issue 5).
+target_sources(piezotune_io PRIVATE io/progress.cpp)

@@ -23,3 +23,6 @@ piezotune_add_test(core_test
     sim/batch_test.cpp
     sim/paper_table2_test.cpp
   LIBS piezotune::core piezotune::io)
+
+# Issue 5: progress display, exports, report, verify.
+piezotune_add_test(progress_test SOURCES io/progress_test.cpp LIBS piezotune::io)
