@@ -21,4 +21,8 @@ void RegisterGenerate(CLI::App& root, CommandTable& table);
 // Adds --threads with its check (0: all cores).
 void AddThreadsOption(CLI::App& command, int& threads);
 
+// Validators with one-line messages ("expected a number > 0, got -1").
+const CLI::Validator& Positive();
+const CLI::Validator& NonNegative();
+
 }  // namespace piezotune::app

@@ -3,6 +3,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "piezotune/io/input_error.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
 #include "piezotune/sim/simulator.hpp"
@@ -54,11 +55,11 @@ void RegisterGenerate(CLI::App& root, CommandTable& table) {
                 "Input voltage [V]: step:height=5,duration=0.05 | sine:amplitude=..,frequency=..,"
                 "offset=..,duration=.. | multisine:amplitude=..,from=..,to=..,points=..,duration=.. | "
                 "chirp:amplitude=..,from=..,to=..,duration=..")->required();
-  c->add_option("--sample-time", o->sample_time, "Sample time [s]")->required()->check(CLI::PositiveNumber);
+  c->add_option("--sample-time", o->sample_time, "Sample time [s]")->required()->check(Positive());
   c->add_option("--duration", o->duration, "Record length [s] (default: the experiment's duration)")
-      ->check(CLI::PositiveNumber);
-  c->add_option("--quantization", o->quantization, "Sensor quantisation step [m]")->check(CLI::NonNegativeNumber);
-  c->add_option("--noise-std", o->noise_std, "Sensor noise standard deviation [m]")->check(CLI::NonNegativeNumber);
+      ->check(Positive());
+  c->add_option("--quantization", o->quantization, "Sensor quantisation step [m]")->check(NonNegative());
+  c->add_option("--noise-std", o->noise_std, "Sensor noise standard deviation [m]")->check(NonNegative());
   c->add_option("--delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, 64));
   c->add_option("--seed", o->seed, "Noise seed");
   c->add_option("--out", o->out, "Output CSV (written atomically)")->required();

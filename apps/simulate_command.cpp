@@ -1,4 +1,5 @@
 // piezotune simulate: one closed-loop run (or a harmonic sweep) of a gain-table column.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <optional>
@@ -6,6 +7,7 @@
 #include "command.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
 #include "piezotune/sim/batch.hpp"
@@ -84,6 +86,28 @@ int RunSimulate(const SimulateOptions& o) {
 
 }  // namespace
 
+namespace {
+CLI::Validator NumberValidator(const char* condition, bool (*ok)(double)) {
+  return CLI::Validator(
+      [condition, ok](std::string& text) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || !ok(value))
+          return std::string("expected a number ") + condition + ", got " + text;
+        return {};
+      },
+      std::string("NUMBER ") + condition);
+}
+}  // namespace
+
+const CLI::Validator& Positive() {
+  static const CLI::Validator v = NumberValidator("> 0", [](double x) { return x > 0.0; });
+  return v;
+}
+const CLI::Validator& NonNegative() {
+  static const CLI::Validator v = NumberValidator(">= 0", [](double x) { return x >= 0.0; });
+  return v;
+}
+
 void AddThreadsOption(CLI::App& command, int& threads) {
   command.add_option("--threads", threads, "Worker threads (0: all cores); results do not depend on it")
       ->check(CLI::Range(0, 1024));
@@ -99,13 +123,13 @@ void RegisterSimulate(CLI::App& root, CommandTable& table) {
                 "sine:frequency=10,amplitude=50e-6 | step:height=50e-6 | "
                 "sweep:from=1,to=1000,points=30 | csv:FILE (default: the column's reference)");
   c->add_option("--duration", options->duration, "Run length [s] (default max(1 s, 10 periods))")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   c->add_option("--sample-time", options->sample_time, "Controller sample time Ts [s] (default: the table's)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   c->add_option("--quantization", options->quantization, "Sensor quantisation step [m]")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
   c->add_option("--noise-std", options->noise_std, "Sensor noise standard deviation [m]")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
   c->add_option("--seed", options->seed, "Noise seed");
   AddThreadsOption(*c, options->threads);
   c->add_option("--trace", options->trace, "Write the per-sample trace to this CSV");

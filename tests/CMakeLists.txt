@@ -24,5 +24,10 @@ piezotune_add_test(core_test
     sim/paper_table2_test.cpp
   LIBS piezotune::core piezotune::io)
 
+piezotune_add_test(apps_test
+  SOURCES apps/simulate_cli_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(apps_test piezotune)
+
 # Issue 5: progress display, exports, report, verify.
 piezotune_add_test(progress_test SOURCES io/progress_test.cpp LIBS piezotune::io)
