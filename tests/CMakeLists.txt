@@ -31,3 +31,5 @@ add_dependencies(apps_test piezotune)
 
 # Issue 5: progress display, exports, report, verify.
 piezotune_add_test(progress_test SOURCES io/progress_test.cpp LIBS piezotune::io)
+
+piezotune_add_test(io_test SOURCES io/csv_test.cpp LIBS piezotune::io)

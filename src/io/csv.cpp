@@ -1,0 +1,645 @@
+#include "piezotune/io/csv.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <system_error>
+
+#include "piezotune/io/input_error.hpp"
+
+namespace piezotune {
+
+namespace {
+
+constexpr std::size_t kChunkBytes = std::size_t{1} << 20;     // one read; lines may span two
+constexpr std::size_t kMaxLineBytes = std::size_t{1} << 24;   // a longer line is not CSV data
+constexpr std::size_t kRowsBeforeEstimate = 4096;             // rows sampled for bytes/row
+constexpr double kCapacitySlack = 1.05;                       // margin on the row estimate
+constexpr std::size_t kMaxCellEcho = 40;                      // chars of a bad cell quoted back
+constexpr std::size_t kMinRecordSamples = 2;                  // a sample time needs two
+constexpr std::size_t kMinReferenceSamples = 2;               // a spline needs two knots
+
+// ---- messages -------------------------------------------------------------------------
+
+[[noreturn]] void Fail(const std::string& file, const std::string& what) {
+  throw InputError(file + ": " + what);
+}
+[[noreturn]] void Fail(const std::string& file, std::uint64_t line, const std::string& what) {
+  throw InputError(file + ": line " + std::to_string(line) + ": " + what);
+}
+
+// Compact number for messages ("0.005", "1.2e-05").
+std::string Short(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
+  return buffer;
+}
+
+std::string Quote(std::string_view text) {
+  std::string out(1, '\'');
+  out.append(text.substr(0, kMaxCellEcho));
+  if (text.size() > kMaxCellEcho) out.append("...");
+  out.push_back('\'');
+  return out;
+}
+
+// ---- names and units ------------------------------------------------------------------
+
+enum class Quantity { kTime, kVoltage, kLength };
+
+struct Unit {
+  std::string_view name;  // lower case
+  double to_si;
+};
+
+constexpr Unit kTimeUnits[] = {{"s", 1.0},     {"sec", 1.0},      {"ms", 1e-3},
+                               {"us", 1e-6},   {"\xC2\xB5s", 1e-6}, {"\xCE\xBCs", 1e-6},
+                               {"ns", 1e-9}};
+constexpr Unit kVoltageUnits[] = {{"v", 1.0}, {"mv", 1e-3}, {"kv", 1e3}};
+constexpr Unit kLengthUnits[] = {{"m", 1.0},
+                                 {"mm", 1e-3},
+                                 {"um", 1e-6},
+                                 {"\xC2\xB5m", 1e-6},  // µm (micro sign)
+                                 {"\xCE\xBCm", 1e-6},  // μm (Greek mu)
+                                 {"nm", 1e-9}};
+
+std::span<const Unit> UnitsOf(Quantity q) {
+  switch (q) {
+    case Quantity::kTime: return kTimeUnits;
+    case Quantity::kVoltage: return kVoltageUnits;
+    case Quantity::kLength: return kLengthUnits;
+  }
+  return {};
+}
+
+std::string_view QuantityName(Quantity q) {
+  switch (q) {
+    case Quantity::kTime: return "time";
+    case Quantity::kVoltage: return "voltage";
+    case Quantity::kLength: return "length";
+  }
+  return "";
+}
+
+std::string UnitList(Quantity q) {
+  switch (q) {
+    case Quantity::kTime: return "s, ms, us, ns";
+    case Quantity::kVoltage: return "V, mV, kV";
+    case Quantity::kLength: return "m, mm, um, nm";
+  }
+  return "";
+}
+
+std::string_view ExampleUnit(Quantity q) {
+  switch (q) {
+    case Quantity::kTime: return "ms";
+    case Quantity::kVoltage: return "mV";
+    case Quantity::kLength: return "um";
+  }
+  return "";
+}
+
+std::string Lower(std::string_view text) {  // ASCII only: leaves UTF-8 bytes alone
+  std::string out(text);
+  for (char& c : out)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return out;
+}
+
+std::optional<double> FindUnit(Quantity q, std::string_view unit) {
+  const std::string lower = Lower(unit);
+  for (const Unit& u : UnitsOf(q))
+    if (u.name == lower) return u.to_si;
+  return std::nullopt;
+}
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+std::string_view Unquote(std::string_view s) {
+  s = Trim(s);
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = Trim(s.substr(1, s.size() - 2));
+  return s;
+}
+
+// A lower-case header name split into a base name and a unit: "y [um]" and "y(um)" ->
+// ("y", "um"); with `underscore_base` given, "y_um" -> ("y", "um") when the name starts
+// with that base; without it, the text after the last '_' is the unit.
+struct NameParts {
+  std::string_view base, unit;
+  bool has_unit = false;
+};
+
+std::optional<NameParts> BracketParts(std::string_view name) {
+  if (name.empty()) return std::nullopt;
+  const char close = name.back();
+  if (close != ']' && close != ')') return std::nullopt;
+  const std::size_t open = name.rfind(close == ']' ? '[' : '(');
+  if (open == std::string_view::npos || open == 0) return std::nullopt;
+  return NameParts{Trim(name.substr(0, open)), Trim(name.substr(open + 1, name.size() - open - 2)),
+                   true};
+}
+
+// Whether `name` is `base` with an optional unit; the unit is returned in `unit`.
+bool MatchesBase(std::string_view name, std::string_view base, NameParts& parts) {
+  if (const auto bracket = BracketParts(name)) {
+    if (bracket->base != base) return false;
+    parts = *bracket;
+    return true;
+  }
+  if (name == base) {
+    parts = NameParts{name, {}, false};
+    return true;
+  }
+  if (name.size() > base.size() + 1 && name.substr(0, base.size()) == base &&
+      name[base.size()] == '_') {
+    parts = NameParts{base, name.substr(base.size() + 1), true};
+    return true;
+  }
+  return false;
+}
+
+NameParts SplitExplicit(std::string_view name) {
+  if (const auto bracket = BracketParts(name)) return *bracket;
+  const std::size_t underscore = name.rfind('_');
+  if (underscore == std::string_view::npos || underscore + 1 == name.size()) return {name, {}, false};
+  return {name.substr(0, underscore), name.substr(underscore + 1), true};
+}
+
+constexpr std::string_view kTimeNames[] = {"t", "time"};
+constexpr std::string_view kInputNames[] = {"u", "voltage", "input", "v", "u_applied", "u_in", "v_in"};
+constexpr std::string_view kOutputNames[] = {"y", "displacement", "output", "x", "deflection",
+                                             "position"};
+constexpr std::string_view kReferenceNames[] = {"xd", "x_d", "reference", "ref", "r", "y_ref", "y"};
+
+std::string NameList(std::span<const std::string_view> names) {
+  std::string out;
+  for (std::string_view n : names) out += (out.empty() ? "" : ", ") + std::string(n);
+  return out;
+}
+
+// What the caller wants from the header: one column of a quantity.
+struct ColumnSpec {
+  std::string_view role;     // "time", "input", "output", "reference"
+  std::string_view option;   // CsvOptions field prefix ("time": time_column), empty: none
+  Quantity quantity;
+  std::span<const std::string_view> names;  // accepted names, best first
+  std::string column;        // chosen by option, empty: by name
+  std::string unit;          // given by option, empty: from the name, else SI
+};
+
+// "; or set time_unit" for messages, or nothing when the caller has no such option.
+std::string Hint(const ColumnSpec& spec, std::string_view field) {
+  if (spec.option.empty()) return "";
+  return "; or set " + std::string(spec.option) + "_" + std::string(field);
+}
+
+struct ColumnPick {
+  std::size_t index = 0;  // field index in a row
+  std::string name;       // as in the header
+  double to_si = 1.0;
+};
+
+struct Header {
+  char delimiter = ',';
+  std::vector<std::string> names;  // trimmed and unquoted, as written
+  std::vector<std::string> lower;
+};
+
+std::string HeaderList(const Header& header) {
+  std::string out;
+  for (const std::string& n : header.names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+Header ParseHeader(const std::string& file, std::string_view line) {
+  Header header;
+  const std::array<char, 3> candidates = {',', ';', '\t'};
+  std::size_t best = 0;
+  for (char c : candidates) {
+    const auto count = static_cast<std::size_t>(std::count(line.begin(), line.end(), c));
+    if (count > best) {
+      best = count;
+      header.delimiter = c;
+    }
+  }
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = line.find(header.delimiter, start);
+    const std::string_view field = line.substr(start, end == std::string_view::npos ? end : end - start);
+    header.names.emplace_back(Unquote(field));
+    header.lower.push_back(Lower(header.names.back()));
+    if (end == std::string_view::npos) break;
+    start = end + 1;
+  }
+  for (std::size_t i = 0; i < header.lower.size(); ++i) {
+    if (header.lower[i].empty()) continue;
+    for (std::size_t j = 0; j < i; ++j)
+      if (header.lower[j] == header.lower[i])
+        Fail(file, 1, "duplicate column name '" + header.names[i] + "' (columns " +
+                          std::to_string(j + 1) + " and " + std::to_string(i + 1) + ")");
+  }
+  return header;
+}
+
+// The SI factor of column `index` from its name's unit (`parts`, views into the
+// lower-case name) and the option's unit.
+double ResolveUnit(const std::string& file, const ColumnSpec& spec, const Header& header,
+                   std::size_t index, const NameParts& parts) {
+  const std::string& column = header.names[index];
+  // The unit as written (lower-casing keeps positions).
+  const std::string unit_text(parts.has_unit ? std::string_view(column).substr(
+                                                   static_cast<std::size_t>(parts.unit.data() - header.lower[index].data()),
+                                                   parts.unit.size())
+                                             : std::string_view());
+  const std::optional<double> from_name =
+      parts.has_unit ? FindUnit(spec.quantity, parts.unit) : std::optional<double>(1.0);
+  if (!spec.unit.empty()) {
+    const std::optional<double> given = FindUnit(spec.quantity, spec.unit);
+    if (!given)
+      Fail(file, std::string(spec.option) + "_unit '" + spec.unit + "' is not a " +
+                     std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) + ")");
+    if (parts.has_unit && from_name && *from_name != *given)
+      Fail(file, 1, "column '" + column + "' is in " + unit_text + " but " +
+                        std::string(spec.option) + "_unit is '" + spec.unit + "' (rename the column)");
+    return *given;
+  }
+  if (!from_name)
+    Fail(file, 1, "column '" + column + "': unit '" + unit_text + "' is not a " +
+                      std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) +
+                      Hint(spec, "unit") + ")");
+  return *from_name;
+}
+
+ColumnPick PickColumn(const std::string& file, const Header& header, const ColumnSpec& spec) {
+  if (!spec.column.empty()) {
+    const std::string wanted = Lower(Unquote(spec.column));
+    for (std::size_t i = 0; i < header.lower.size(); ++i) {
+      if (header.lower[i] != wanted) continue;
+      return {i, header.names[i], ResolveUnit(file, spec, header, i, SplitExplicit(header.lower[i]))};
+    }
+    Fail(file, 1, "no column '" + spec.column + "' (" + std::string(spec.option) +
+                      "_column); header: " + HeaderList(header));
+  }
+  // Best-ranked column whose name is an accepted name with a unit of its quantity (or
+  // none); a column that matches a name but carries a foreign suffix is only reported
+  // when nothing better exists.
+  constexpr std::size_t kNoRank = std::numeric_limits<std::size_t>::max();
+  std::size_t best_rank = kNoRank, best = 0, tied = kNoRank;
+  std::optional<std::pair<std::size_t, NameParts>> rejected;
+  for (std::size_t i = 0; i < header.lower.size(); ++i) {
+    for (std::size_t rank = 0; rank < spec.names.size() && rank <= best_rank; ++rank) {
+      NameParts parts;
+      if (!MatchesBase(header.lower[i], spec.names[rank], parts)) continue;
+      if (parts.has_unit && spec.unit.empty() && !FindUnit(spec.quantity, parts.unit)) {
+        if (!rejected) rejected.emplace(i, parts);
+        continue;
+      }
+      if (rank < best_rank) {
+        best_rank = rank;
+        best = i;
+        tied = kNoRank;
+      } else if (rank == best_rank) {
+        tied = i;
+      }
+      break;
+    }
+  }
+  if (best_rank != kNoRank) {
+    if (tied != kNoRank)
+      Fail(file, 1, "columns '" + header.names[best] + "' and '" + header.names[tied] +
+                        "' both name the " + std::string(spec.role) + " (rename one" +
+                        Hint(spec, "column") + ")");
+    NameParts parts;
+    MatchesBase(header.lower[best], spec.names[best_rank], parts);
+    return {best, header.names[best], ResolveUnit(file, spec, header, best, parts)};
+  }
+  if (rejected) ResolveUnit(file, spec, header, rejected->first, rejected->second);  // throws
+  Fail(file, 1, "no " + std::string(spec.role) + " column (accepted names: " + NameList(spec.names) +
+                    ", with an optional unit suffix such as _" + std::string(ExampleUnit(spec.quantity)) +
+                    Hint(spec, "column") + "); header: " + HeaderList(header));
+}
+
+// ---- streaming ------------------------------------------------------------------------
+
+// Lines of a file, read in chunks; a line is valid until the next call.
+class LineReader {
+ public:
+  LineReader(const std::filesystem::path& path, const std::string& file)
+      : file_(file), stream_(std::fopen(path.c_str(), "rb"), &std::fclose) {
+    if (!stream_) Fail(file_, "cannot open (" + std::string(std::strerror(errno)) + ")");
+    std::error_code error;
+    const auto size = std::filesystem::file_size(path, error);
+    file_size_ = error ? 0 : size;
+    buffer_.resize(kChunkBytes);
+  }
+
+  // The next line without its line end (LF or CRLF); false at the end of the file.
+  bool Next(std::string_view& line) {
+    while (true) {
+      const char* begin = buffer_.data() + begin_;
+      if (const void* nl = std::memchr(begin, '\n', end_ - begin_)) {
+        const char* stop = static_cast<const char*>(nl);
+        const std::size_t consumed = static_cast<std::size_t>(stop - begin) + 1;
+        begin_ += consumed;
+        offset_ += consumed;
+        if (stop > begin && stop[-1] == '\r') --stop;
+        line = std::string_view(begin, static_cast<std::size_t>(stop - begin));
+        ++line_number_;
+        return true;
+      }
+      if (eof_) {
+        if (begin_ == end_) return false;
+        line = std::string_view(begin, end_ - begin_);
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        offset_ += end_ - begin_;
+        begin_ = end_;
+        ++line_number_;
+        return true;
+      }
+      Refill();
+    }
+  }
+
+  std::uint64_t line_number() const { return line_number_; }
+  std::uint64_t offset() const { return offset_; }  // bytes consumed, BOM included
+  std::uint64_t file_size() const { return file_size_; }
+
+ private:
+  void Refill() {
+    const std::size_t left = end_ - begin_;
+    if (left == buffer_.size()) {  // one line fills the buffer
+      if (buffer_.size() >= kMaxLineBytes)
+        Fail(file_, line_number_ + 1, "line longer than " + std::to_string(kMaxLineBytes >> 20) +
+                                          " MiB (not a CSV text file?)");
+      buffer_.resize(buffer_.size() * 2);
+    }
+    std::memmove(buffer_.data(), buffer_.data() + begin_, left);
+    begin_ = 0;
+    end_ = left;
+    const std::size_t got = std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, stream_.get());
+    if (got == 0) {
+      if (std::ferror(stream_.get())) Fail(file_, "read error (" + std::string(std::strerror(errno)) + ")");
+      eof_ = true;
+    }
+    if (first_read_) {
+      first_read_ = false;
+      if (got >= 3 && std::memcmp(buffer_.data(), "\xEF\xBB\xBF", 3) == 0) {  // UTF-8 BOM
+        begin_ = 3;
+        offset_ = 3;
+      }
+    }
+    end_ += got;
+  }
+
+  std::string file_;
+  std::unique_ptr<std::FILE, decltype(&std::fclose)> stream_;
+  std::vector<char> buffer_;
+  std::size_t begin_ = 0, end_ = 0;
+  std::uint64_t offset_ = 0, line_number_ = 0, file_size_ = 0;
+  bool eof_ = false, first_read_ = true;
+};
+
+enum class CellStatus { kOk, kEmpty, kNotNumber, kNotFinite, kOutOfRange };
+
+// One numeric cell: surrounding blanks and quotes, a leading '+' and (when the
+// delimiter is not ',') a decimal comma are accepted.
+CellStatus ParseCell(const char* begin, const char* end, bool decimal_comma, double& value) {
+  while (begin < end && (*begin == ' ' || *begin == '\t')) ++begin;
+  while (end > begin && (end[-1] == ' ' || end[-1] == '\t')) --end;
+  if (end - begin >= 2 && *begin == '"' && end[-1] == '"') {
+    ++begin;
+    --end;
+  }
+  if (begin == end) return CellStatus::kEmpty;
+  if (*begin == '+') {
+    ++begin;  // std::from_chars rejects a leading '+'
+    if (begin == end || *begin == '-' || *begin == '+') return CellStatus::kNotNumber;
+  }
+  char copy[64];
+  if (decimal_comma && std::memchr(begin, ',', static_cast<std::size_t>(end - begin))) {
+    const auto n = static_cast<std::size_t>(end - begin);
+    if (n > sizeof(copy)) return CellStatus::kNotNumber;
+    std::replace_copy(begin, end, copy, ',', '.');
+    begin = copy;
+    end = copy + n;
+  }
+  const auto [stop, error] = std::from_chars(begin, end, value);
+  if (error == std::errc::result_out_of_range) return CellStatus::kOutOfRange;
+  if (error != std::errc() || stop != end) return CellStatus::kNotNumber;
+  if (!std::isfinite(value)) return CellStatus::kNotFinite;
+  return CellStatus::kOk;
+}
+
+// The numeric columns of a file; columns[0] is time, strictly increasing.
+struct Table {
+  std::vector<std::vector<double>> columns;
+  std::vector<ColumnPick> picks;
+  double dt_min = std::numeric_limits<double>::infinity(), dt_max = 0.0;
+  std::uint64_t dt_min_line = 0, dt_max_line = 0;
+  std::size_t rows() const { return columns.front().size(); }
+};
+
+Table ReadTable(const std::filesystem::path& path, const std::string& file,
+                std::span<const ColumnSpec> specs, std::size_t min_samples) {
+  LineReader reader(path, file);
+  std::string_view line;
+  constexpr std::string_view kExpected = "expected a header row such as t,u,y, then data rows";
+  if (!reader.Next(line)) Fail(file, "empty file (" + std::string(kExpected) + ")");
+  if (Trim(line).empty()) {
+    std::string_view next;
+    while (reader.Next(next))
+      if (!Trim(next).empty()) Fail(file, 1, "empty header (" + std::string(kExpected) + ")");
+    Fail(file, "empty file (" + std::string(kExpected) + ")");
+  }
+  const Header header = ParseHeader(file, line);
+
+  Table table;
+  std::vector<int> slot_of_field(header.names.size(), -1);
+  for (const ColumnSpec& spec : specs) {
+    ColumnPick pick = PickColumn(file, header, spec);
+    if (slot_of_field[pick.index] >= 0)
+      Fail(file, 1, "column '" + pick.name + "' cannot be both the " +
+                        std::string(specs[static_cast<std::size_t>(slot_of_field[pick.index])].role) +
+                        " and the " + std::string(spec.role));
+    slot_of_field[pick.index] = static_cast<int>(table.picks.size());
+    table.picks.push_back(std::move(pick));
+  }
+  const std::size_t num_fields = header.names.size(), num_slots = specs.size();
+  table.columns.resize(num_slots);
+  const char delimiter = header.delimiter;
+  const bool decimal_comma = delimiter != ',';
+  const std::uint64_t data_start = reader.offset();
+
+  std::array<double, 4> values{};
+  double t_previous = 0.0;
+  std::uint64_t blank_line = 0;
+  while (reader.Next(line)) {
+    const std::uint64_t line_number = reader.line_number();
+    if (Trim(line).empty()) {
+      if (blank_line == 0) blank_line = line_number;
+      continue;
+    }
+    if (blank_line != 0)
+      Fail(file, blank_line, "blank line inside the data (only trailing blank lines are allowed)");
+
+    const char* p = line.data();
+    const char* const end = p + line.size();
+    std::size_t field = 0;
+    while (true) {
+      const auto* d = static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
+      const char* field_end = d ? d : end;
+      if (field < num_fields && slot_of_field[field] >= 0) {
+        const auto slot = static_cast<std::size_t>(slot_of_field[field]);
+        const CellStatus status = ParseCell(p, field_end, decimal_comma, values[slot]);
+        if (status != CellStatus::kOk) {
+          const std::string_view cell = Trim(std::string_view(p, static_cast<std::size_t>(field_end - p)));
+          const std::string column = "column '" + table.picks[slot].name + "': ";
+          switch (status) {
+            case CellStatus::kEmpty: Fail(file, line_number, column + "empty cell");
+            case CellStatus::kNotFinite: Fail(file, line_number, column + Quote(cell) + " is not finite");
+            case CellStatus::kOutOfRange:
+              Fail(file, line_number, column + Quote(cell) + " is out of the range of a double");
+            default: Fail(file, line_number, column + Quote(cell) + " is not a number");
+          }
+        }
+      }
+      ++field;
+      if (!d) break;
+      p = d + 1;
+    }
+    if (field != num_fields)
+      Fail(file, line_number, std::to_string(field) + " fields, expected " + std::to_string(num_fields) +
+                                  " as in the header");
+
+    const std::size_t row = table.columns[0].size();
+    const double t = values[0] * table.picks[0].to_si;
+    if (row > 0) {
+      const double dt = t - t_previous;
+      if (!(dt > 0.0))
+        Fail(file, line_number, "time " + Short(t) + " s is not after " + Short(t_previous) +
+                                    " s on the previous row (time must increase strictly)");
+      if (dt < table.dt_min) {
+        table.dt_min = dt;
+        table.dt_min_line = line_number;
+      }
+      if (dt > table.dt_max) {
+        table.dt_max = dt;
+        table.dt_max_line = line_number;
+      }
+    }
+    t_previous = t;
+
+    // Reserve from the bytes per row seen so far instead of letting the vectors double
+    // (a doubling copy would hold 3x the data for a moment).
+    if (row >= kRowsBeforeEstimate && (row == kRowsBeforeEstimate || row == table.columns[0].capacity()) &&
+        reader.file_size() > reader.offset()) {
+      const double per_row = static_cast<double>(reader.offset() - data_start) / static_cast<double>(row + 1);
+      const double left = static_cast<double>(reader.file_size() - reader.offset()) / per_row;
+      // At least 1/8 more each time, so a short estimate cannot cause many copies.
+      const std::size_t capacity =
+          std::max(row + static_cast<std::size_t>(left * kCapacitySlack) + 16, row + row / 8);
+      for (auto& column : table.columns) column.reserve(capacity);
+    }
+    for (std::size_t s = 0; s < num_slots; ++s)
+      table.columns[s].push_back(s == 0 ? t : values[s] * table.picks[s].to_si);
+  }
+  const std::size_t rows = table.columns[0].size();
+  if (rows == 0) Fail(file, "no data rows after the header");
+  if (rows < min_samples)
+    Fail(file, std::to_string(rows) + " samples, at least " + std::to_string(min_samples) + " needed");
+  for (auto& column : table.columns)
+    if (column.capacity() > column.size() + column.size() / 4) column.shrink_to_fit();
+  return table;
+}
+
+ColumnSpec Spec(std::string_view role, Quantity quantity, std::span<const std::string_view> names,
+                const std::string& column, const std::string& unit) {
+  return {role, role, quantity, names, column, unit};
+}
+
+// u and y linearly interpolated at t0 + k*Ts, then t replaced by that grid.
+void ResampleUniform(Record& r) {
+  const std::size_t n = r.t.size();
+  const double t0 = r.t.front(), ts = r.sample_time;
+  auto grid = [&](std::size_t k) { return k + 1 == n ? r.t.back() : t0 + static_cast<double>(k) * ts; };
+  for (std::vector<double>* values : {&r.u, &r.y}) {
+    std::vector<double> out(n);
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double tk = grid(k);
+      while (j + 2 < n && r.t[j + 1] <= tk) ++j;
+      const double w = std::clamp((tk - r.t[j]) / (r.t[j + 1] - r.t[j]), 0.0, 1.0);
+      out[k] = (*values)[j] + w * ((*values)[j + 1] - (*values)[j]);
+    }
+    values->swap(out);
+  }
+  for (std::size_t k = 0; k < n; ++k) r.t[k] = grid(k);
+}
+
+}  // namespace
+
+Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) {
+  const std::string file = path.string();
+  if (!(options.jitter_tolerance >= 0.0))
+    Fail(file, "jitter_tolerance " + Short(options.jitter_tolerance) + " must be >= 0");
+  const std::array<ColumnSpec, 3> specs = {
+      Spec("time", Quantity::kTime, kTimeNames, options.time_column, options.time_unit),
+      Spec("input", Quantity::kVoltage, kInputNames, options.input_column, options.input_unit),
+      Spec("output", Quantity::kLength, kOutputNames, options.output_column, options.output_unit)};
+  Table table = ReadTable(path, file, specs, std::max(options.min_samples, kMinRecordSamples));
+
+  Record r;
+  r.file = file;
+  r.time_column = table.picks[0].name;
+  r.input_column = table.picks[1].name;
+  r.output_column = table.picks[2].name;
+  r.t = std::move(table.columns[0]);
+  r.u = std::move(table.columns[1]);
+  r.y = std::move(table.columns[2]);
+  const std::size_t n = r.t.size();
+  r.sample_time = (r.t.back() - r.t.front()) / static_cast<double>(n - 1);
+  const double above = (table.dt_max - r.sample_time) / r.sample_time;
+  const double below = (r.sample_time - table.dt_min) / r.sample_time;
+  r.jitter = std::max({above, below, 0.0});
+  if (r.jitter > options.jitter_tolerance) {
+    if (!options.resample) {
+      const bool long_interval = above >= below;
+      const double dt = long_interval ? table.dt_max : table.dt_min;
+      Fail(file, long_interval ? table.dt_max_line : table.dt_min_line,
+           "non-uniform sampling: interval " + Short(dt) + " s vs mean " + Short(r.sample_time) +
+               " s (jitter " + Short(100.0 * r.jitter) + "% > jitter_tolerance " +
+               Short(100.0 * options.jitter_tolerance) +
+               "%; set resample to interpolate onto a uniform grid)");
+    }
+    ResampleUniform(r);
+    r.resampled = true;
+  }
+  return r;
+}
+
+void LoadCsvReference(Signal& signal) {
+  if (signal.csv_path.empty()) throw InputError("csv reference: no file given (expected csv:PATH)");
+  const std::filesystem::path path(signal.csv_path);
+  const std::array<ColumnSpec, 2> specs = {
+      ColumnSpec{"time", "", Quantity::kTime, kTimeNames, "", ""},
+      ColumnSpec{"reference", "", Quantity::kLength, kReferenceNames, "", ""}};
+  Table table = ReadTable(path, path.string(), specs, kMinReferenceSamples);
+  signal.samples =
+      std::make_shared<const CubicSpline>(std::move(table.columns[0]), std::move(table.columns[1]));
+}
+
+}  // namespace piezotune

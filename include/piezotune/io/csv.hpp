@@ -1,14 +1,38 @@
 #pragma once
-// Recorded data from CSV (DESIGN section 10; issue 3 item 1). Header row; time, input
-// and output columns found by name or chosen by option; unit suffixes on the names
-// (_s _ms _us, _V _mV, _m _mm _um _nm) or units given by option; converted to SI once,
-// here. Comma or semicolon, CRLF, UTF-8 BOM. Checks: strictly increasing time, uniform
-// sampling within a tolerance (jitter reported; resampling only on request), finite
-// values, enough samples, the columns present. Streams the file: memory is the
-// numeric columns kept, not the text.
+// Recorded data from CSV (DESIGN section 10; issue 3 item 1), converted to SI once, here.
+//
+// Format. A header row, then one row per sample. Delimiter ',' ';' or tab, detected
+// from the header (with ';' or tab a decimal comma in a cell is accepted). CRLF or LF,
+// an optional UTF-8 BOM, optional double quotes around a field, blank lines only at
+// the end. Columns that are not used are not parsed (they may hold text).
+//
+// Columns. Found by name, case-insensitively, best name first:
+//   time:      t, time
+//   input:     u, voltage, input, v, u_applied, u_in, v_in
+//   output:    y, displacement, output, x, deflection, position
+//   reference: xd, x_d, reference, ref, r, y_ref, y            (LoadCsvReference)
+// each optionally followed by a unit as a suffix `_<unit>` or in brackets `[<unit>]` or
+// `(<unit>)`: "t_ms", "u_mV", "y_um", "Displacement [µm]", "time (s)". Or chosen by
+// CsvOptions::*_column (the whole header name, case-insensitive).
+//
+// Units (case-insensitive): time s, sec, ms, us, µs, ns; voltage V, mV, kV; length m, mm,
+// um, µm, nm. No unit: SI. A unit given in CsvOptions::*_unit applies to the column
+// whatever its name says, except that a name carrying a different known unit is an
+// error. A column whose suffix is not a unit of its quantity is an error naming it.
+//
+// Errors: InputError "<file>: line <n>: <what>" (line 1 is the header) or
+// "<file>: <what>" for whole-file problems: cannot open, empty file, no data rows, too
+// few samples, a missing, ambiguous or duplicate column, an unknown unit, a cell that is
+// empty, not a number, NaN/inf or out of range (naming the column), a row with the wrong
+// number of fields, a blank line inside the data, time not strictly increasing, and
+// sampling that is not uniform within CsvOptions::jitter_tolerance (the worst interval
+// and its line are named) unless CsvOptions::resample is set.
+//
+// Streams the file in fixed-size chunks: memory is the numeric columns kept (8 bytes per
+// value, reserved from an estimate of the row count), not the text.
 
+#include <cstddef>
 #include <filesystem>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,27 +43,33 @@ namespace piezotune {
 struct CsvOptions {
   std::string time_column, input_column, output_column;  // empty: found by name
   std::string time_unit, input_unit, output_unit;        // empty: from suffix, else SI
-  double jitter_tolerance = 0.01;  // max |dt - Ts| / Ts accepted without --resample
-  bool resample = false;           // linear resampling to a uniform grid, on request
-  std::size_t min_samples = 10;
+  // Max |dt - Ts| / Ts accepted without resampling [-]; 1% is well above the rounding of
+  // time stamps printed with 6 significant digits and well below a dropped sample.
+  double jitter_tolerance = 0.01;
+  // On jitter above the tolerance: resample u and y linearly to the uniform grid
+  // t0 + k*Ts (same first and last time, same number of samples) instead of failing.
+  bool resample = false;
+  std::size_t min_samples = 10;  // fewer data rows is an error (at least 2 always)
 };
 
 // A uniformly sampled record in SI units: t [s], u [V], y [m].
 struct Record {
   std::string file;
   std::vector<double> t, u, y;
-  double sample_time = 0.0;  // [s]
-  double jitter = 0.0;       // max |dt - Ts| / Ts seen in the file [-]
-  bool resampled = false;
+  double sample_time = 0.0;  // mean interval (t.back() - t.front()) / (size() - 1) [s]
+  double jitter = 0.0;       // max |dt - Ts| / Ts seen in the file, before resampling [-]
+  bool resampled = false;    // true when jitter > tolerance and options.resample
   std::string time_column, input_column, output_column;  // as found in the header
   std::size_t size() const { return t.size(); }
 };
 
-// Throws InputError "<file>: line <n>: <what>" for every bad case.
+// Throws InputError for every bad case listed above.
 Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options = {});
 
-// Loads the file of a csv reference signal (columns t and xd, or the first two numeric
-// columns; units as above, SI default) into `signal.samples`.
+// Loads the file `signal.csv_path` of a csv reference (a time column and a reference
+// column, names and units as above, SI default, non-uniform sampling allowed, at least
+// 2 samples) into `signal.samples`, the interpolating natural cubic spline of xd(t) [m].
+// Throws InputError.
 void LoadCsvReference(Signal& signal);
 
 }  // namespace piezotune
