@@ -11,3 +11,5 @@ function(piezotune_add_benchmark name)
 endfunction()
 
 piezotune_add_benchmark(simulator_benchmark SOURCES simulator_benchmark.cpp LIBS piezotune::core)
+
+piezotune_add_benchmark(csv_benchmark SOURCES csv_benchmark.cpp LIBS piezotune::io benchmark::benchmark_main)
