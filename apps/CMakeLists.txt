@@ -2,6 +2,7 @@ add_executable(piezotune
   main.cpp
   generate_command.cpp
   simulate_command.cpp
+  export_command.cpp
 )
 target_link_libraries(piezotune PRIVATE piezotune::io CLI11::CLI11)
 target_compile_definitions(piezotune PRIVATE PIEZOTUNE_VERSION="${PROJECT_VERSION}")

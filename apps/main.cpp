@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   piezotune::app::CommandTable table;
   piezotune::app::RegisterGenerate(root, table);
   piezotune::app::RegisterSimulate(root, table);
+  piezotune::app::RegisterExport(root, table);
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -38,3 +38,4 @@ install(TARGETS piezotune_core piezotune_io EXPORT piezotuneTargets
 
 # Progress display on stderr (issue 5).
 target_sources(piezotune_io PRIVATE io/progress.cpp)
+target_sources(piezotune_io PRIVATE io/export.cpp)

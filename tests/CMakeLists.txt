@@ -33,3 +33,11 @@ add_dependencies(apps_test piezotune)
 piezotune_add_test(progress_test SOURCES io/progress_test.cpp LIBS piezotune::io)
 
 piezotune_add_test(io_test SOURCES io/csv_test.cpp LIBS piezotune::io)
+
+# The export test compiles the generated C header with the system's C and C++ compilers.
+find_program(PIEZOTUNE_TEST_C_COMPILER NAMES gcc cc clang)
+piezotune_add_test(export_test SOURCES io/export_test.cpp LIBS piezotune::io)
+target_compile_definitions(export_test PRIVATE
+  PIEZOTUNE_C_COMPILER="${PIEZOTUNE_TEST_C_COMPILER}" PIEZOTUNE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
+piezotune_add_test(export_cli_test SOURCES apps/export_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(export_cli_test piezotune)

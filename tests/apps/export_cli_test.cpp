@@ -1,0 +1,67 @@
+// The `export` subcommand through the real binary.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../test_support.hpp"
+
+namespace piezotune {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+using namespace testing_support;
+
+const std::string kTable = DataFile("paper_table2.json");
+
+TEST(ExportCliTest, PrintsToStdoutOrWritesTheFile) {
+  const TempDir dir;
+  auto r = RunPiezotune("export --gains " + kTable + " --format csv");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1 + 3);  // header + 3 columns
+  EXPECT_THAT(r.out, HasSubstr("\n10Hz,\"sine:amplitude=5e-05,frequency=10\",2000,9e+05,3000,3000,0.3,inf,"));
+
+  const auto header = dir / "gains.h";
+  r = RunPiezotune("export --gains " + kTable + " --format c-header --column 30Hz --out " + header.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "");  // the file, not stdout
+  EXPECT_THAT(r.err, HasSubstr("wrote " + header.string()));
+  const std::string text = ReadText(header);
+  EXPECT_THAT(text, HasSubstr("piezotune_gains_30Hz"));
+  EXPECT_THAT(text, Not(HasSubstr("piezotune_gains_1Hz")));
+  EXPECT_THAT(text, HasSubstr("#define PIEZOTUNE_NUM_COLUMNS 1"));
+
+  r = RunPiezotune("export --gains " + kTable + " --format json --column 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["columns"].size(), 1u);
+  EXPECT_EQ(j["columns"][0]["name"], "10Hz");
+  EXPECT_EQ(j["columns"][0]["gains"]["alpha"], 9e5);
+
+  r = RunPiezotune("export --gains " + kTable + " --format matlab");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("piezotune_gains_30Hz.alpha = 5800000;"));
+}
+
+TEST(ExportCliTest, BadInputIsExitCode2AndLeavesNoFile) {
+  const TempDir dir;
+  const auto out = dir / "gains.h";
+  auto r = RunPiezotune("export --gains " + kTable + " --format xml --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--format"));
+  r = RunPiezotune("export --gains " + kTable + " --format c-header --column 99Hz --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("no column '99Hz'"));
+  WriteText(dir / "bad.json", R"({"schema": "piezotune.gains", "version": 1, "sample_time": -1})");
+  r = RunPiezotune("export --gains " + (dir / "bad.json").string() + " --format csv --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("bad.json: /sample_time"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // No temporary file left behind either.
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_EQ(entry.path().filename(), "bad.json");
+}
+
+}  // namespace
+}  // namespace piezotune
