@@ -1,4 +1,5 @@
-# piezotune_configure_target(<target>): C++20, warnings, optional sanitizers.
+# piezotune_configure_target(<target>): C++20, warnings, optional sanitizers
+# (PIEZOTUNE_SANITIZE: address = ASan+UBSan, thread = TSan, fuzzer = libFuzzer+ASan+UBSan, clang).
 function(piezotune_configure_target target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
@@ -9,6 +10,11 @@ function(piezotune_configure_target target)
   if(PIEZOTUNE_SANITIZE STREQUAL "address")
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
                            -fno-sanitize-recover=undefined)
+    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+  elseif(PIEZOTUNE_SANITIZE STREQUAL "fuzzer")
+    # libFuzzer builds (clang): everything instrumented, fuzz targets add -fsanitize=fuzzer.
+    target_compile_options(${target} PUBLIC -fsanitize=fuzzer-no-link,address,undefined
+                           -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
   elseif(PIEZOTUNE_SANITIZE STREQUAL "thread")
     target_compile_options(${target} PUBLIC -fsanitize=thread -fno-omit-frame-pointer)

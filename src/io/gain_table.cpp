@@ -69,7 +69,7 @@ GainSet GainSetFromJson(const JsonView& view) {
 const GainColumn& GainTable::column(const std::string& key) const {
   for (const auto& c : columns)
     if (c.name == key) return c;
-  if (!key.empty() && key.find_first_not_of("0123456789") == std::string::npos) {
+  if (!key.empty() && key.size() < 6 && key.find_first_not_of("0123456789") == std::string::npos) {
     const auto index = std::stoul(key);
     if (index < columns.size()) return columns[index];
   }
@@ -79,8 +79,11 @@ const GainColumn& GainTable::column(const std::string& key) const {
 }
 
 GainTable ReadGainTable(const std::filesystem::path& path) {
-  const nlohmann::json doc = ParseJsonFile(path);
-  const JsonView root(doc, path.string());
+  return GainTableFromJson(ParseJsonFile(path), path.string());
+}
+
+GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) {
+  const JsonView root(doc, file);
   RequireSchema(root, kGainTableSchema, kGainTableSchemaVersion);
   GainTable table;
   if (auto model = root.find("model")) {

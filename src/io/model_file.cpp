@@ -4,12 +4,16 @@
 
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/json_util.hpp"
+#include "piezotune/model/constraint.hpp"
 
 namespace piezotune {
 
 ModelFile ReadModelFile(const std::filesystem::path& path) {
-  const nlohmann::json doc = ParseJsonFile(path);
-  const JsonView root(doc, path.string());
+  return ModelFromJson(ParseJsonFile(path), path.string());
+}
+
+ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
+  const JsonView root(doc, file);
   RequireSchema(root, kModelSchema, kModelSchemaVersion);
   ModelFile model;
   const JsonView p = root.at("parameters");
@@ -20,7 +24,7 @@ ModelFile ReadModelFile(const std::filesystem::path& path) {
   q.A = p.positive("A");
   q.B = p.number("B");
   q.C = p.number("C");
-  if (!(q.B > std::abs(q.C))) p.at("B").Fail("expected B > |C| = " + std::to_string(std::abs(q.C)) + " (Bouc-Wen boundedness)");
+  if (!(q.B > std::abs(q.C))) p.at("B").Fail("expected B > |C| = " + FormatNumber(std::abs(q.C)) + " (Bouc-Wen boundedness)");
   q.U = p.positive("U");
   if (const auto creep = p.find("creep")) {
     for (const JsonView& element : creep->elements()) {

@@ -55,6 +55,8 @@ struct GainTable {
 
 // Reads and validates; throws InputError naming the file and JSON path.
 GainTable ReadGainTable(const std::filesystem::path& path);
+// The same from a parsed document; `file` names it in messages.
+GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file);
 // Refuses any non-finite gain (InputError); theta_max = inf is written as null.
 nlohmann::json GainTableToJson(const GainTable& table);
 void WriteGainTable(const std::filesystem::path& path, const GainTable& table);

@@ -43,6 +43,8 @@ struct ModelFile {
 
 // Reads and validates; throws InputError "<file>: /parameters/B: ..." on bad input.
 ModelFile ReadModelFile(const std::filesystem::path& path);
+// The same from a parsed document; `file` names it in messages.
+ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file);
 nlohmann::json ModelToJson(const ModelFile& model);
 // Validates (refusing non-finite numbers) and writes atomically.
 void WriteModelFile(const std::filesystem::path& path, const ModelFile& model);
