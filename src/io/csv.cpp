@@ -45,9 +45,18 @@ std::string Short(double value) {
   return buffer;
 }
 
+// 'text' for messages, shortened, with control characters (a stray \r) made visible.
 std::string Quote(std::string_view text) {
   std::string out(1, '\'');
-  out.append(text.substr(0, kMaxCellEcho));
+  for (const char c : text.substr(0, kMaxCellEcho)) {
+    if (static_cast<unsigned char>(c) < 0x20) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof(escaped), "\\x%02X", static_cast<unsigned>(c));
+      out.append(escaped);
+    } else {
+      out.push_back(c);
+    }
+  }
   if (text.size() > kMaxCellEcho) out.append("...");
   out.push_back('\'');
   return out;

@@ -370,6 +370,7 @@ TEST(CsvReadRecordErrorTest, BadCellsNameLineAndColumn) {
   ExpectError(head + "0.003,4,1e999\n" + tail, {}, "line 5: column 'y': '1e999' is out of the range");
   ExpectError(head + "x,4,6\n" + tail, {}, "line 5: column 't': 'x' is not a number");
   ExpectError(head + "0.003,+-4,6\n" + tail, {}, "line 5: column 'u_V': '+-4' is not a number");
+  ExpectError(head + "0.003,4\r,6\n" + tail, {}, "line 5: column 'u_V': '4\\x0D' is not a number");
   // Decimal commas only with ';' or tab delimiters; here "1,5" is two fields.
   ExpectError(head + "0.003,1,5,6\n" + tail, {}, "line 5: 4 fields, expected 3 as in the header");
 }
