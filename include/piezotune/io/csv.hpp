@@ -3,8 +3,9 @@
 //
 // Format. A header row, then one row per sample. Delimiter ',' ';' or tab, detected
 // from the header (with ';' or tab a decimal comma in a cell is accepted). CRLF or LF,
-// an optional UTF-8 BOM, optional double quotes around a field, blank lines only at
-// the end. Columns that are not used are not parsed (they may hold text).
+// an optional UTF-8 BOM, optional double quotes around a field (no delimiter inside
+// them), blank lines only at the end. Columns that are not used are not parsed (they
+// may hold text).
 //
 // Columns. Found by name, case-insensitively, best name first:
 //   time:      t, time
