@@ -1,4 +1,7 @@
 // The `simulate` and `generate` subcommands, through the real binary.
+#include <cmath>
+#include <sstream>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -82,6 +85,42 @@ TEST(SimulateCliTest, BadInputIsOneLineWithExitCode2AndNoOutput) {
   r = RunPiezotune("simulate --model " + kModel);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("--gains"));
+}
+
+TEST(SimulateCliTest, CsvReferenceFollowsARecordedTrajectory) {
+  const TempDir dir;
+  // A 5 Hz, 30 um sine sampled at 2 kHz, in micrometres: the spline through it is the
+  // reference, so the run must track it like the analytic sine of the same shape.
+  std::string text = "t_s,xd_um\n";
+  for (int k = 0; k <= 2000; ++k) {
+    const double t = k * 5e-4;
+    text += std::to_string(t) + "," + std::to_string(30.0 * std::sin(2 * M_PI * 5 * t)) + "\n";
+  }
+  WriteText(dir / "ref.csv", text);
+  const std::string common = "simulate --model " + kModel + " --gains " + kTable + " --column 10Hz --sample-time 1e-5 ";
+  const auto trace = dir / "trace.csv";
+  const auto csv = RunPiezotune(common + "--reference csv:" + (dir / "ref.csv").string() +
+                                " --trace " + trace.string());
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(csv.out)["duration_s"].get<double>(), 1.0);  // the record's length
+  // The reference the loop saw is the spline through the samples: within the cells'
+  // printed precision (1e-6 um) plus the spline's O(h^4) error (1e-14 m) of the sine.
+  constexpr double kTolerance = 1e-11;  // [m]
+  std::istringstream lines(ReadText(trace));
+  std::string line;
+  std::getline(lines, line);
+  int checked = 0;
+  while (std::getline(lines, line)) {
+    const double t = std::stod(line.substr(0, line.find(',')));
+    const double xd = std::stod(line.substr(line.find(',') + 1));
+    ASSERT_NEAR(xd, 30e-6 * std::sin(2 * M_PI * 5 * t), kTolerance) << "t = " << t;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 100000);
+  WriteText(dir / "bad.csv", "t_s,xd_um\n0,1\n0.1,x\n");
+  const auto bad = RunPiezotune(common + "--reference csv:" + (dir / "bad.csv").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("bad.csv: line 3"));
 }
 
 TEST(SimulateCliTest, HelpExitsZero) {
