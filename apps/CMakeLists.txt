@@ -3,8 +3,10 @@ add_executable(piezotune
   generate_command.cpp
   simulate_command.cpp
   export_command.cpp
+  report_command.cpp
 )
 target_link_libraries(piezotune PRIVATE piezotune::io CLI11::CLI11)
 target_compile_definitions(piezotune PRIVATE PIEZOTUNE_VERSION="${PROJECT_VERSION}")
 piezotune_configure_target(piezotune)
 install(TARGETS piezotune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+target_link_libraries(piezotune PRIVATE piezotune::report)

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterGenerate(root, table);
   piezotune::app::RegisterSimulate(root, table);
   piezotune::app::RegisterExport(root, table);
+  piezotune::app::RegisterReport(root, table);
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

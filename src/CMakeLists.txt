@@ -39,3 +39,16 @@ install(TARGETS piezotune_core piezotune_io EXPORT piezotuneTargets
 # Progress display on stderr (issue 5).
 target_sources(piezotune_io PRIVATE io/progress.cpp)
 target_sources(piezotune_io PRIVATE io/export.cpp)
+
+# piezotune::report: the HTML report (gnuplot SVG plots) and verify (issue 5).
+add_library(piezotune_report
+  report/plot.cpp
+  report/html.cpp
+  report/report.cpp
+)
+add_library(piezotune::report ALIAS piezotune_report)
+set_target_properties(piezotune_report PROPERTIES EXPORT_NAME report OUTPUT_NAME piezotune_report)
+target_link_libraries(piezotune_report PUBLIC piezotune_io)
+piezotune_configure_target(piezotune_report)
+install(TARGETS piezotune_report EXPORT piezotuneTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -41,3 +41,6 @@ target_compile_definitions(export_test PRIVATE
   PIEZOTUNE_C_COMPILER="${PIEZOTUNE_TEST_C_COMPILER}" PIEZOTUNE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 piezotune_add_test(export_cli_test SOURCES apps/export_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(export_cli_test piezotune)
+piezotune_add_test(report_test SOURCES report/plot_test.cpp report/report_test.cpp LIBS piezotune::report)
+piezotune_add_test(report_cli_test SOURCES apps/report_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(report_cli_test piezotune)

@@ -1,0 +1,56 @@
+// piezotune report: one self-contained HTML page with the plots a control engineer expects.
+#include <iostream>
+
+#include "command.hpp"
+#include "piezotune/io/atomic_file.hpp"
+#include "piezotune/io/csv.hpp"
+#include "piezotune/report/report.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+struct ReportCommandOptions {
+  std::string model, gains, spec, out;
+  std::vector<std::string> data;
+  bool resample = false, quiet = false;
+  int threads = 0;
+};
+
+int RunReport(const ReportCommandOptions& o) {
+  report::ReportInputs in;
+  in.model_path = o.model;
+  in.model = ReadModelFile(o.model);
+  if (!o.gains.empty()) {
+    in.gains_path = o.gains;
+    in.gains = ReadGainTable(o.gains);
+  }
+  CsvOptions csv;
+  csv.resample = o.resample;
+  for (const std::string& file : o.data) in.records.push_back(ReadRecord(file, csv));
+  report::ReportOptions options;
+  options.threads = o.threads;
+  options.progress = ProgressForCommand(o.quiet);
+  const std::string html = report::BuildReport(in, options);
+  WriteFileAtomically(o.out, html);
+  if (!o.quiet) std::cerr << "piezotune report: wrote " << o.out << " (" << html.size() / 1024 << " KiB)\n";
+  return 0;
+}
+
+}  // namespace
+
+void RegisterReport(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<ReportCommandOptions>();
+  CLI::App* c = root.add_subcommand(
+      "report", "Write one self-contained HTML report (model, records, gain table, closed-loop plots)");
+  c->add_option("--model", options->model, "model.json (SI units)")->required();
+  c->add_option("--gains", options->gains, "gains.json gain table: adds the closed-loop sections");
+  c->add_option("--data", options->data, "Recorded CSV (t, u, y); repeat for several records");
+  c->add_flag("--resample", options->resample, "Resample --data records with jittered time stamps");
+  c->add_option("--out", options->out, "Output HTML file, written atomically")->required();
+  AddThreadsOption(*c, options->threads);
+  c->add_flag("--quiet", options->quiet, "No progress on stderr");
+  table[c] = [options] { return RunReport(*options); };
+}
+
+}  // namespace piezotune::app
