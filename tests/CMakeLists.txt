@@ -44,3 +44,11 @@ add_dependencies(export_cli_test piezotune)
 piezotune_add_test(report_test SOURCES report/plot_test.cpp report/report_test.cpp LIBS piezotune::report)
 piezotune_add_test(report_cli_test SOURCES apps/report_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(report_cli_test piezotune)
+
+# Browser test of the report: headless Chromium renders it, every plot is measured in the
+# live page, and a screenshot is left in tests/browser/report.png. Skips (77) without
+# chromium or gnuplot.
+add_test(NAME report_browser_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/report_browser_test.sh
+          $<TARGET_FILE:piezotune> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser)
+set_tests_properties(report_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -34,6 +34,9 @@ constexpr double kStepWindow = 0.01;      // [s]
 // the +-U lines and the applied voltage stay readable.
 constexpr double kVoltageView = 1.6;
 constexpr double kMinusThreeDb = -3.0103;  // 20 log10(1/sqrt(2)) [dB]
+// Magnitude plots stop here: below it a closed loop has long stopped following, and a
+// few near-zero gains (failing gains) would squash the readable part of the curve.
+constexpr double kSweepFloor = -60.0;      // [dB]
 
 const char* kBlue = "#1f77b4";
 const char* kOrange = "#ff7f0e";
@@ -522,13 +525,22 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
     s.title = "sweep points";
     sweep.series.push_back(s);
     sweep.horizontal.push_back({kMinusThreeDb, "−3 dB", kRed, true});
+    double lowest = 0.0, highest = 0.0;
+    for (const double d : db)
+      if (std::isfinite(d)) lowest = std::min(lowest, d), highest = std::max(highest, d);
+    std::string clipped;
+    if (lowest < kSweepFloor) {
+      sweep.y_range = std::pair(kSweepFloor, std::max(highest, 0.0) + 3.0);
+      clipped = " The view stops at " + FormatValue(kSweepFloor, 3) + " dB; the lowest gain is " +
+                FormatValue(lowest, 4) + " dB.";
+    }
     if (std::isfinite(runs.bandwidth))
       sweep.vertical.push_back({runs.bandwidth, "bandwidth " + FormatScaled(runs.bandwidth, 1.0, "Hz"), kGreen, true});
     page.Figure(sweep, "Gain of the fundamental of x over xd, least squares over whole periods, one closed-loop "
                        "run per frequency. Bandwidth (first crossing of −3 dB): " +
                            FormatScaled(runs.bandwidth, 1.0, "Hz") +
                            (runs.sweep_diverged ? "; " + std::to_string(runs.sweep_diverged) + " runs diverged" : "") +
-                           ".");
+                           "." + clipped);
   }
   h << "</div></section>\n";
 }

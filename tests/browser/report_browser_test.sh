@@ -1,0 +1,121 @@
+#!/usr/bin/env bash
+# Browser test of the HTML report (issue 5 item 3). Headless Chromium loads the report of
+# the bundled data, a probe script measures every plot in the live page (layout box of
+# each <svg>, its drawn content and data paths), and a full-page screenshot is taken.
+#
+# Usage: report_browser_test.sh PIEZOTUNE_BINARY SOURCE_DIR OUTPUT_DIR
+# Exit codes: 0 pass, 1 fail, 77 skipped (chromium or gnuplot absent; CTest SKIP_RETURN_CODE).
+# Leaves OUTPUT_DIR/report.html, report.png (the screenshot) and probe.txt for a human.
+#
+# Inputs (override with environment variables): PIEZOTUNE_REPORT_MODEL (default
+# data/paper_model.json), PIEZOTUNE_REPORT_GAINS (default data/paper_table2.json) and
+# a quasi-static record generated from the model with the paper's sensor.
+set -euo pipefail
+
+bin=$1
+src=$2
+out=$3
+
+chromium=$(command -v chromium || command -v chromium-browser || true)
+if [ -z "$chromium" ]; then
+  echo "SKIP: chromium not installed (scripts/install_deps.sh installs it)"
+  exit 77
+fi
+if ! command -v gnuplot > /dev/null; then
+  echo "SKIP: gnuplot not installed (scripts/install_deps.sh installs it)"
+  exit 77
+fi
+
+model=${PIEZOTUNE_REPORT_MODEL:-$src/data/paper_model.json}
+gains=${PIEZOTUNE_REPORT_GAINS:-$src/data/paper_table2.json}
+width=1300  # [px] of the browser window: two plots side by side
+mkdir -p "$out"
+rm -f "$out/report.html" "$out/report.png" "$out/probe.txt" "$out/probe.html" "$out/dom.html"
+profile=$(mktemp -d)
+trap 'rm -rf "$profile"' EXIT
+
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+
+# Headless Chromium, offline and quiet: no network services, a fresh profile.
+browse() {
+  timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --no-first-run \
+    --disable-background-networking --disable-component-update --disable-sync \
+    --disable-default-apps --disable-extensions --hide-scrollbars \
+    --user-data-dir="$profile" --virtual-time-budget=10000 "$@" 2> "$out/chromium.log"
+}
+
+"$bin" generate --model "$model" --experiment sine:amplitude=10,frequency=1,duration=2 \
+  --sample-time 1e-4 --quantization 50e-9 --noise-std 20e-9 --seed 1 --out "$out/quasi_static.csv"
+"$bin" report --quiet --model "$model" --gains "$gains" --data "$out/quasi_static.csv" \
+  --out "$out/report.html"
+
+# The probe: the report itself has no script; a copy gets one that runs after load and
+# writes its measurements into the page, which --dump-dom then prints.
+probe_script='<script>
+window.addEventListener("load", function () {
+  var lines = [];
+  var figures = document.querySelectorAll("figure.plot");
+  lines.push("figures " + figures.length);
+  lines.push("declared " + document.body.dataset.plots);
+  figures.forEach(function (figure, i) {
+    var svg = figure.querySelector("svg");
+    if (!svg) { lines.push("plot " + i + " no-svg"); return; }
+    var box = svg.getBoundingClientRect();
+    var content = svg.getBBox();
+    var longest = 0;
+    svg.querySelectorAll("g[id*=gnuplot_plot_] path").forEach(function (p) {
+      longest = Math.max(longest, (p.getAttribute("d") || "").length);
+    });
+    var title = (svg.querySelector("title") || {}).textContent || "";
+    lines.push("plot " + i + " box " + Math.round(box.width) + "x" + Math.round(box.height) +
+               " content " + Math.round(content.width) + "x" + Math.round(content.height) +
+               " attr " + svg.getAttribute("width") + "x" + svg.getAttribute("height") +
+               " data-path " + longest + " title " + title);
+  });
+  lines.push("height " + document.documentElement.scrollHeight);
+  var pre = document.createElement("pre");
+  pre.id = "probe";
+  pre.textContent = lines.join(String.fromCharCode(10));
+  document.body.appendChild(pre);
+});
+</script>'
+[ "$(tail -n 1 "$out/report.html")" = "</body></html>" ] || fail "the report does not end with </body></html>"
+{ head -n -1 "$out/report.html"; printf '%s\n</body></html>\n' "$probe_script"; } > "$out/probe.html"
+browse --window-size="$width,1000" --dump-dom "file://$(realpath "$out/probe.html")" > "$out/dom.html" || fail "chromium --dump-dom failed: $(tail -3 "$out/chromium.log")"
+sed -n '/<pre id="probe">/,/<\/pre>/p' "$out/dom.html" | sed -e 's/<pre id="probe">//' -e 's/<\/pre>.*//' \
+  > "$out/probe.txt"
+[ -s "$out/probe.txt" ] || fail "the probe did not run (no <pre id=probe> in the DOM)"
+cat "$out/probe.txt"
+
+figures=$(awk '$1 == "figures" { print $2 }' "$out/probe.txt")
+declared=$(awk '$1 == "declared" { print $2 }' "$out/probe.txt")
+[ -n "$figures" ] && [ "$figures" -gt 0 ] || fail "no plots in the page"
+[ "$figures" = "$declared" ] || fail "$figures figures in the page, the report declares $declared"
+# Every plot: a laid-out box of at least 300x150 px, drawn content of at least 200x100,
+# width/height attributes, and a data path of at least a few points (d of >= 20 chars).
+awk '$1 == "plot" {
+       split($4, box, "x"); split($6, content, "x"); split($8, attr, "x");
+       if ($3 != "box" || box[1] < 300 || box[2] < 150 || content[1] < 200 || content[2] < 100 ||
+           attr[1] + 0 <= 0 || attr[2] + 0 <= 0 || $10 < 20) { print "bad plot: " $0; bad = 1 }
+     }
+     END { exit bad }' "$out/probe.txt" || fail "a plot did not render"
+plots_ok=$(awk '$1 == "plot"' "$out/probe.txt" | wc -l)
+[ "$plots_ok" = "$figures" ] || fail "measured $plots_ok plots of $figures"
+
+# Screenshot of the whole page at the same width (height from the probe, capped where
+# Chromium's surface ends) of the report as it is, without the probe.
+height=$(awk '$1 == "height" { print $2 }' "$out/probe.txt")
+[ "$height" -gt 16000 ] && height=16000
+browse --window-size="$width,$height" --screenshot="$out/report.png" "file://$(realpath "$out/report.html")" \
+  > /dev/null || fail "chromium --screenshot failed: $(tail -3 "$out/chromium.log")"
+[ -s "$out/report.png" ] || fail "no screenshot written"
+signature=$(head -c 8 "$out/report.png" | od -An -tx1 | tr -d ' \n')
+[ "$signature" = "89504e470d0a1a0a" ] || fail "the screenshot is not a PNG"
+png_width=$((16#$(od -An -tx1 -j16 -N4 "$out/report.png" | tr -d ' \n')))
+png_height=$((16#$(od -An -tx1 -j20 -N4 "$out/report.png" | tr -d ' \n')))
+[ "$png_width" -eq "$width" ] && [ "$png_height" -eq "$height" ] ||
+  fail "screenshot is ${png_width}x${png_height}, expected ${width}x$height"
+echo "PASS: $figures plots rendered; screenshot $out/report.png (${png_width}x${png_height})"
