@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Sanitizer runs (issue 6): the whole test suite under ASan+UBSan, and the batch-runner
+# and tuning tests under TSan. Usage: bash scripts/sanitize.sh [address|thread|all]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+which="${1:-all}"
+jobs="$(nproc)"
+if [ "$which" = address ] || [ "$which" = all ]; then
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPIEZOTUNE_SANITIZE=address > /dev/null
+  cmake --build build-asan -j "$jobs"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -j "$jobs"
+fi
+if [ "$which" = thread ] || [ "$which" = all ]; then
+  cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPIEZOTUNE_SANITIZE=thread > /dev/null
+  # Only what runs threads: the batch runner (core_test) and the tuner (tuning_test).
+  targets=(core_test)
+  if cmake --build build-tsan --target help | grep -q '^tuning_test:'; then targets+=(tuning_test); fi
+  cmake --build build-tsan -j "$jobs" --target "${targets[@]}"
+  regex="Batch|Determinis|Thread"
+  TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+    ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R "$regex"
+fi
