@@ -10,3 +10,6 @@ target_compile_definitions(piezotune PRIVATE PIEZOTUNE_VERSION="${PROJECT_VERSIO
 piezotune_configure_target(piezotune)
 install(TARGETS piezotune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 target_link_libraries(piezotune PRIVATE piezotune::report)
+# Issue 4: tune.
+target_sources(piezotune PRIVATE tune_command.cpp)
+target_link_libraries(piezotune PRIVATE piezotune::tuning)

@@ -28,3 +28,8 @@ const CLI::Validator& Positive();
 const CLI::Validator& NonNegative();
 
 }  // namespace piezotune::app
+
+// Issue 4: tune (tune_command.cpp).
+namespace piezotune::app {
+void RegisterTune(CLI::App& root, CommandTable& table);
+}  // namespace piezotune::app

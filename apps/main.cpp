@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterSimulate(root, table);
   piezotune::app::RegisterExport(root, table);
   piezotune::app::RegisterReport(root, table);
+  piezotune::app::RegisterTune(root, table);
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -52,3 +52,4 @@ target_link_libraries(piezotune_report PUBLIC piezotune_io)
 piezotune_configure_target(piezotune_report)
 install(TARGETS piezotune_report EXPORT piezotuneTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+target_sources(piezotune_io PRIVATE io/spec_file.cpp)

@@ -52,3 +52,15 @@ add_test(NAME report_browser_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/report_browser_test.sh
           $<TARGET_FILE:piezotune> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser)
 set_tests_properties(report_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Issue 4: tuning (spec.json, decision space, robust scenario set, objective, tuner, CLI).
+piezotune_add_test(tuning_test
+  SOURCES
+    tuning/spec_file_test.cpp
+    tuning/gain_space_test.cpp
+    tuning/scenario_set_test.cpp
+    tuning/objective_test.cpp
+    tuning/tuner_test.cpp
+  LIBS piezotune::tuning)
+piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::io)
+add_dependencies(tune_cli_test piezotune)

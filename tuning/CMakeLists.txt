@@ -1,1 +1,16 @@
-# piezotune::tuning (NLopt) - see issue 4
+# piezotune::tuning: robust, voltage-limited gain tuning with NLopt over the batch
+# simulator (issue 4). Depends on the core and io; NLopt stays an implementation detail.
+add_library(piezotune_tuning
+  gain_space.cpp
+  scenario_set.cpp
+  objective.cpp
+  assessment.cpp
+  tuner.cpp
+  gain_table_export.cpp
+)
+add_library(piezotune::tuning ALIAS piezotune_tuning)
+set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning)
+target_link_libraries(piezotune_tuning PUBLIC piezotune::core piezotune::io PRIVATE NLopt::nlopt_cxx)
+piezotune_configure_target(piezotune_tuning)
+install(TARGETS piezotune_tuning EXPORT piezotuneTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

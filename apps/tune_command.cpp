@@ -1,0 +1,235 @@
+// piezotune tune: robust, voltage-limited gain tuning of every spec reference (one
+// gain-table column each), written as a gain table. Exit 0: tuned (the table says
+// whether the requirements are met), 1: infeasible (no gains keep |u| within the
+// limit), 2: bad input, 130: interrupted (the best feasible result so far is written
+// with "complete": false when every column has one).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include "command.hpp"
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/io/progress.hpp"
+#include "piezotune/io/sha256.hpp"
+#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/gain_table_export.hpp"
+#include "piezotune/tuning/tuner.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT, the shell's convention
+
+// Set by SIGINT; polled by the tuner before each objective evaluation.
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be signal safe");
+
+extern "C" void OnInterrupt(int) {
+  g_stop_requested.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the program at once
+}
+
+struct TuneCommandOptions {
+  std::string model, spec, out;
+  int threads = 0;
+  std::optional<std::uint64_t> seed;
+  bool time = false, quiet = false;
+};
+
+std::string Fixed(double v, int digits) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", digits, v);
+  return text;
+}
+
+std::string Sci(double v) {
+  if (!std::isfinite(v)) return Fixed(v, 0);
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", v);
+  return text;
+}
+
+std::string VariantText(const Variant& v) {
+  return ToString(v.control_law) + ", n=" + ToString(v.nominal_term) +
+         (v.hysteresis_feedforward ? ", hysteresis ff" : "") + ", observer " +
+         ToString(v.observer_model) + ", " + ToString(v.discretization) + " N=" +
+         std::to_string(v.substeps);
+}
+
+std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
+  if (std::isinf(a.bandwidth)) return ">" + Fixed(sweep.to, 0);
+  return Fixed(a.bandwidth, 1);
+}
+
+void PrintHeader(std::ostream& out) {
+  char line[256];
+  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %10s %12s  %s\n", "column",
+                "beta", "alpha", "lambda1", "lambda2", "gamma", "error %", "max|u| V", "settling ms",
+                "step|u| V", "bandwidth Hz", "meets");
+  out << line;
+}
+
+void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment& a) {
+  const SpecColumn& c = spec.column(a.name);
+  std::string error = Fixed(a.reference.worst_error_percent, 3);
+  if (c.requirements.max_error_percent) error += "/" + Fixed(*c.requirements.max_error_percent, 1);
+  std::string settling = Fixed(1e3 * a.step.worst_settling_time, 2);
+  if (c.requirements.settling_time) settling += "/" + Fixed(1e3 * *c.requirements.settling_time, 1);
+  std::string bandwidth = BandwidthText(a, spec.sweep);
+  if (c.requirements.min_bandwidth) bandwidth += "/" + Fixed(*c.requirements.min_bandwidth, 0);
+  std::string failed = a.reference.finite() && a.step.diverged == 0 ? "" : "diverged";
+  for (const RequirementCheck& check : a.checks)
+    if (!check.met) failed += (failed.empty() ? "" : ",") + check.name;
+  char line[320];
+  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %10s %12s  %s\n",
+                a.name.c_str(), Sci(a.gains.beta).c_str(), Sci(a.gains.alpha).c_str(),
+                Sci(a.gains.lambda1).c_str(), Sci(a.gains.lambda2).c_str(),
+                Sci(a.gains.gamma).c_str(), error.c_str(), Fixed(a.reference.max_abs_u_cmd, 2).c_str(),
+                settling.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
+                a.meets ? "yes" : ("no: " + failed).c_str());
+  out << line;
+}
+
+std::string RobustText(const TuningSpec& spec, const ScenarioFactory& factory) {
+  std::ostringstream s;
+  s << factory.plants().size() << " plant" << (factory.plants().size() == 1 ? "" : "s");
+  if (spec.robustness.kind == RobustnessKind::kBox)
+    s << " (nominal + " << spec.robustness.samples << " draws in +-" << spec.robustness.percent << "%)";
+  if (spec.robustness.kind == RobustnessKind::kCovariance)
+    s << " (covariance draws at " << spec.robustness.scale << " sigma)";
+  s << " x " << factory.noise_seeds() << " noise seed" << (factory.noise_seeds() == 1 ? "" : "s");
+  return s.str();
+}
+
+int RunTune(const TuneCommandOptions& o) {
+  const ModelFile model = ReadModelFile(o.model);
+  TuningSpec spec = ReadSpecFile(o.spec);
+  if (o.seed) spec.seed = *o.seed;
+
+  g_stop_requested = false;
+  std::signal(SIGINT, OnInterrupt);
+  struct RestoreSignal {
+    ~RestoreSignal() { std::signal(SIGINT, SIG_DFL); }
+  } restore;
+
+  const int evaluations_per_column =
+      (spec.algorithm.global == GlobalAlgorithm::kNone ? 0 : spec.algorithm.global_evaluations) +
+      (spec.algorithm.local == LocalAlgorithm::kNone ? 0 : spec.algorithm.local_evaluations);
+  const std::int64_t planned = static_cast<std::int64_t>(evaluations_per_column) *
+                               static_cast<std::int64_t>(spec.columns.size() * spec.variants_to_search().size());
+  Progress progress("tune", planned, ProgressForCommand(o.quiet));
+  TuneOptions options;
+  options.threads = o.threads;
+  options.stop = &g_stop_requested;
+  options.progress = [&](const TuneProgress& p) {
+    // Work is counted in simulated samples (a 1 Hz run costs ten 10 Hz runs) and shown
+    // as the equivalent share of the planned evaluations, so the ETA is honest.
+    const double share = p.work_total > 0 ? static_cast<double>(p.work_done) / static_cast<double>(p.work_total) : 0.0;
+    const auto equivalent = static_cast<std::int64_t>(share * static_cast<double>(planned));
+    progress.Update(equivalent, "evaluations " + std::to_string(p.evaluations) + ", best cost " + p.detail);
+  };
+  const TuneResult result = Tune(spec, model, o.model, options);
+  progress.Finish();
+  const bool interrupted = g_stop_requested.load();
+
+  const ScenarioFactory factory(spec, model, o.model);
+  const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
+  std::cout << "piezotune tune: " << o.spec << " on " << o.model << (interrupted ? " (INTERRUPTED)" : "") << "\n";
+  std::cout << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation
+            << " V, quantisation " << spec.measurement.quantization << " m, noise " << spec.measurement.noise_std
+            << " m; robust set: " << RobustText(spec, factory) << "; seed " << spec.seed << "\n";
+  std::cout << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
+               "reference scale; settling = 2% settling of " << spec.step_test.ToString()
+            << "; bandwidth = -3 dB of " << spec.sweep.ToString() << "; a/b = achieved/required\n";
+  if (result.variants.size() > 1) {
+    std::cout << "\nvariants searched (score = worst achieved/required ratio, <= 1 meets every requirement):\n";
+    for (std::size_t v = 0; v < result.variants.size(); ++v) {
+      const VariantOutcome& vo = result.variants[v];
+      std::cout << (static_cast<int>(v) == result.winner ? "  * " : "    ") << VariantText(vo.variant)
+                << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << "; error %";
+      for (const ColumnAssessment& a : vo.assessments)
+        std::cout << " " << a.name << " " << Fixed(a.reference.worst_error_percent, 3);
+      std::cout << "\n";
+    }
+  }
+  std::cout << "\ntuned (" << VariantText(winner.variant) << "):\n";
+  PrintHeader(std::cout);
+  for (const ColumnAssessment& a : winner.assessments) PrintRow(std::cout, spec, a);
+
+  if (spec.baseline) {
+    const GainTable baseline = ReadGainTable(spec.baseline->file);
+    const Variant variant = spec.baseline->use_spec_variant ? spec.variant : baseline.variant;
+    std::cout << "\nbaseline " << spec.baseline->file.string() << " (" << VariantText(variant)
+              << ", in this spec's setting):\n";
+    PrintHeader(std::cout);
+    for (const SpecColumn& c : spec.columns) {
+      for (const GainColumn& b : baseline.columns) {
+        if (b.name != c.name) continue;
+        PrintRow(std::cout, spec, AssessColumn(spec, factory, c, b.gains, variant, o.threads));
+      }
+    }
+  }
+
+  if (o.time) {
+    const double evals_per_second = result.wall_seconds > 0 ? result.evaluations / result.wall_seconds : 0.0;
+    const double share = result.column_seconds > 0 ? result.batch_seconds / result.column_seconds : 0.0;
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "\ntiming: wall %.2f s (assessment %.2f s), %d evaluations, %.1f evaluations/s, "
+                  "%.1f Msamples simulated (%.1f Msamples/s), %.1f%% of the optimisers' thread time inside RunBatch\n",
+                  result.wall_seconds, result.assessment_seconds, result.evaluations, evals_per_second,
+                  1e-6 * static_cast<double>(result.samples),
+                  result.wall_seconds > 0 ? 1e-6 * static_cast<double>(result.samples) / result.wall_seconds : 0.0,
+                  100.0 * share);
+    std::cout << line;
+    for (const ColumnOutcome& c : winner.columns)
+      std::cout << "  " << c.name << ": " << c.evaluations << " evaluations (" << c.global.algorithm << " "
+                << c.global.evaluations << ", " << c.global.termination << "; " << c.local.algorithm << " "
+                << c.local.evaluations << ", " << c.local.termination << "), " << Fixed(c.seconds, 2) << " s, "
+                << Fixed(c.seconds > 0 ? 100.0 * c.batch_seconds / c.seconds : 0.0, 1) << "% in RunBatch\n";
+  }
+
+  if (!winner.feasible) {
+    for (const ColumnOutcome& c : winner.columns) {
+      if (c.feasible) continue;
+      std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep max |u_cmd| <= "
+                << spec.max_abs_u << " V over the robust set";
+      if (c.evaluations > 0)
+        std::cout << " (least violating: max |u_cmd| = " << Fixed(c.best.metrics.max_abs_u_cmd, 2) << " V"
+                  << (c.best.metrics.diverged > 0 ? ", diverged runs" : "") << ")";
+      std::cout << "\n";
+    }
+    std::cout << "no gain table written\n";
+    return interrupted ? kExitInterrupted : 1;
+  }
+  const GainTable table = MakeGainTable(spec, o.model, Sha256OfFile(o.model), result);
+  WriteGainTable(o.out, table);
+  std::cout << "\ngain table: " << o.out << (table.complete ? "" : " (\"complete\": false: interrupted)") << "\n";
+  return interrupted ? kExitInterrupted : 0;
+}
+
+}  // namespace
+
+void RegisterTune(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<TuneCommandOptions>();
+  CLI::App* c = root.add_subcommand(
+      "tune", "Tune the observer and controller gains of every spec reference (robust, |u| <= U) "
+              "and write a gain table");
+  c->add_option("--model", options->model, "model.json (SI units)")->required();
+  c->add_option("--spec", options->spec, "spec.json tuning specification")->required();
+  c->add_option("--out", options->out, "gains.json to write (atomically)")->required();
+  AddThreadsOption(*c, options->threads);
+  c->add_option("--seed", options->seed, "Override the spec's seed");
+  c->add_flag("--time", options->time, "Print timing: evaluations/s and the share of time in RunBatch");
+  c->add_flag("--quiet", options->quiet, "No progress line on stderr");
+  table[c] = [options] { return RunTune(*options); };
+}
+
+}  // namespace piezotune::app

@@ -1,0 +1,173 @@
+#pragma once
+// spec.json, the tuning specification (DESIGN sections 9 and 10): what `tune` searches
+// and what `verify` checks. SI units throughout.
+//
+//   {"schema": "piezotune.spec", "version": 1,
+//    "sample_time": 2e-4, "saturation": 10,                      Ts [s], U [V]
+//    "measurement": {"quantization": 50e-9, "noise_std": 20e-9, "delay": 0},   [m], [samples]
+//    "variant": {...},                        as in gains.json (VariantFromJson)
+//    "variant_candidates": [{...}, ...],      optional: overrides of "variant" to search
+//    "search_variants": false,                tune all candidates and keep the best
+//    "references": [                          one gain-table column each
+//      {"name": "1Hz", "reference": "sine:amplitude=5e-05,frequency=1",
+//       "requirements": {"max_error_percent": 1},
+//       "objective": {...}},                  optional per-column override of "objective"
+//      {"name": "step", "reference": "step:height=5e-05,duration=0.1",
+//       "requirements": {"settling_time": 7.5e-3, "min_bandwidth": 72}}],
+//    "robustness": {"kind": "box", "percent": 10, "parameters": ["a","b","dp","A","B","C"],
+//                   "samples": 16, "include_nominal": true, "noise_seeds": 1},
+//                  (or "kind": "nominal", or "kind": "covariance" with "samples" and
+//                   "scale": the number of standard deviations, drawn from model.json)
+//    "objective": {"aggregate": "worst_case" | "mean",
+//                  "weights": {"error": 1, "observer_convergence": 0,
+//                              "settling_time": 0, "voltage": 0, "bandwidth": 0}},
+//    "bounds": {"beta": [lo, hi], "alpha": [lo, hi], "lambda1": [lo, hi],
+//               "lambda2": [lo, hi], "gamma": [lo, hi],      gains (searched in log10)
+//               "lambda1_equals_lambda2": false, "theta_max": [lo, hi] | null},
+//    "algorithm": {"global": "isres", "global_evaluations": 300, "population": 0,
+//                  "local": "cobyla", "local_evaluations": 150,
+//                  "local_step": 0.3, "xtol": 1e-3},          log10 units
+//    "seed": 1,
+//    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V]
+//    "sweep": "sweep:from=1,to=1000,points=25,amplitude=5e-05",   bandwidth sweep
+//    "step_test": "step:height=5e-05,duration=0.1",               settling of every column
+//    "baseline": {"file": "paper_table2.json", "variant": "table" | "spec"}}
+//
+// Column requirements: max_error_percent (steady-state error of the column's own
+// reference, worst case over the robust set), settling_time [s] (2% settling of the
+// step test with the column's gains) and min_bandwidth [Hz] (-3 dB point of the sweep
+// with the column's gains). The bandwidth and settling of a column are measured with
+// that column's gains; a spec that wants them for steps gives a step column and puts
+// the requirements there. Objective weights: cost = error*E[%] +
+// observer_convergence*O[ms] + settling_time*S[ms] + voltage*100*max|u|/U +
+// bandwidth*100*max(0, required/achieved - 1), each aggregated over the robust set.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "piezotune/control/gain_set.hpp"
+#include "piezotune/sim/measurement.hpp"
+#include "piezotune/sim/signal.hpp"
+
+namespace piezotune {
+
+inline constexpr const char* kSpecSchema = "piezotune.spec";
+inline constexpr int kSpecSchemaVersion = 1;
+
+enum class Aggregate { kWorstCase, kMean };
+enum class RobustnessKind { kNominal, kBox, kCovariance };
+// Global stages: isres and orig_direct_l take the |u| constraint natively; direct_l,
+// crs2 and mlsl_lds run inside an augmented Lagrangian (NLopt AUGLAG).
+enum class GlobalAlgorithm { kNone, kIsres, kOrigDirectL, kDirectL, kCrs2, kMlslLds };
+// Local polish: cobyla natively; bobyqa, sbplx, neldermead inside AUGLAG.
+enum class LocalAlgorithm { kNone, kCobyla, kBobyqa, kSbplx, kNelderMead };
+
+std::string ToString(Aggregate v);
+std::string ToString(RobustnessKind v);
+std::string ToString(GlobalAlgorithm v);
+std::string ToString(LocalAlgorithm v);
+
+struct ObjectiveWeights {
+  double error = 1.0;                 // per % of steady-state error
+  double observer_convergence = 0.0;  // per ms of observer convergence
+  double settling_time = 0.0;         // per ms of 2% settling (step references)
+  double voltage = 0.0;               // per % of U used by max |u_cmd|
+  double bandwidth = 0.0;             // per % of bandwidth missing (nominal sweep)
+};
+
+struct ObjectiveSpec {
+  Aggregate aggregate = Aggregate::kWorstCase;
+  ObjectiveWeights weights;
+};
+
+struct ColumnRequirements {
+  std::optional<double> max_error_percent;  // [%]
+  std::optional<double> settling_time;      // [s]
+  std::optional<double> min_bandwidth;      // [Hz]
+  bool empty() const { return !max_error_percent && !settling_time && !min_bandwidth; }
+};
+
+struct SpecColumn {
+  std::string name;
+  Signal reference;  // the run length is DefaultDuration(reference)
+  ColumnRequirements requirements;
+  ObjectiveSpec objective;  // the spec's objective unless overridden
+  bool objective_overridden = false;
+};
+
+struct RobustnessSpec {
+  RobustnessKind kind = RobustnessKind::kNominal;
+  double percent = 0.0;  // box: half width in % of each nominal value
+  std::vector<std::string> parameters;  // box: which of a, b, dp, A, B, C
+  int samples = 0;              // box / covariance draws
+  double scale = 1.0;           // covariance: standard deviations (draws of scale*N(0, P))
+  bool include_nominal = true;  // the nominal plant is scenario 0
+  int noise_seeds = 1;          // sensor-noise realisations per plant
+};
+
+struct Range {
+  double lower = 0.0, upper = 0.0;
+};
+
+struct GainBounds {
+  Range beta{1e0, 1e6}, alpha{1e1, 1e10}, lambda1{1e0, 1e6}, lambda2{1e0, 1e6},
+      gamma{1e-4, 1e4};
+  bool lambda1_equals_lambda2 = false;
+  std::optional<Range> theta_max;  // [m]; unset: no bound (theta_max = inf)
+};
+
+struct AlgorithmSpec {
+  GlobalAlgorithm global = GlobalAlgorithm::kIsres;
+  int global_evaluations = 300;
+  int population = 0;  // isres/crs2 population, 0: NLopt's default
+  LocalAlgorithm local = LocalAlgorithm::kCobyla;
+  int local_evaluations = 150;
+  double local_step = 0.3;  // initial step of the polish [log10 units]
+  double xtol = 1e-3;       // absolute tolerance on the decision vector [log10 units]
+};
+
+struct BaselineSpec {
+  std::filesystem::path file;  // resolved against the spec's folder
+  std::string file_text;       // as written in the spec
+  bool use_spec_variant = false;  // "spec": the spec's variant, "table": the table's
+};
+
+struct TuningSpec {
+  std::string file;  // where it was read from ("" if built in code)
+  std::string description;
+  double sample_time = 2e-4;  // Ts [s]
+  double saturation = 10.0;   // U [V], the amplifier's limit in every scenario
+  MeasurementModel measurement;
+  Variant variant;
+  std::vector<Variant> variant_candidates;  // empty: just `variant`
+  bool search_variants = false;
+  std::vector<SpecColumn> columns;
+  RobustnessSpec robustness;
+  ObjectiveSpec objective;
+  GainBounds bounds;
+  AlgorithmSpec algorithm;
+  std::uint64_t seed = 1;
+  double max_abs_u = 10.0;  // requirement on max |u_cmd| [V] (default: saturation)
+  Signal sweep;             // bandwidth sweep
+  Signal step_test;         // step for the settling of every column
+  std::optional<BaselineSpec> baseline;
+
+  // The variants `tune` searches: the candidates if searching, else `variant`.
+  std::vector<Variant> variants_to_search() const;
+  const SpecColumn& column(const std::string& name) const;  // throws InputError
+};
+
+// Reads and validates; throws InputError "<file>: <JSON path>: <what>".
+TuningSpec ReadSpecFile(const std::filesystem::path& path);
+TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
+                        const std::filesystem::path& folder = {});
+nlohmann::json SpecToJson(const TuningSpec& spec);
+// Validates by reading the JSON back, then writes atomically.
+void WriteSpecFile(const std::filesystem::path& path, const TuningSpec& spec);
+
+}  // namespace piezotune

@@ -1,0 +1,54 @@
+#pragma once
+// What a gain-table column achieves in a spec's setting, and whether it meets the
+// column's requirements (the numbers `tune` prints and stores, and `verify` checks).
+// One RunBatch call per column over: the column's reference on the robust set, the
+// spec's step test on the robust set, and the spec's harmonic sweep on the robust set.
+// Every number is the worst case over the robust set:
+//   error      max steady-state error of the column's reference [%]
+//   max |u|    max |u_cmd| over the column's reference runs [V] (what the tuner constrains)
+//   settling   2% settling time of the step test [s] (a step column: its own runs)
+//   bandwidth  the lowest -3 dB frequency over the plants (BandwidthFromSweep) [Hz],
+//              +inf when the gain stays above -3 dB up to the sweep's last frequency
+// The step test and the sweep show what the column's gains do on other references;
+// only the requirements the spec gives the column are checked.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "piezotune/tuning/objective.hpp"
+#include "piezotune/tuning/scenario_set.hpp"
+
+namespace piezotune {
+
+struct RequirementCheck {
+  std::string name;       // "max_error_percent", "max_abs_u", "settling_time", "min_bandwidth"
+  double required = 0.0;
+  double achieved = kNotMeasured;
+  bool upper_bound = true;  // achieved <= required (else achieved >= required)
+  bool met = false;
+  // achieved/required for upper bounds, required/achieved for lower bounds: <= 1 meets.
+  double ratio() const;
+};
+
+struct ColumnAssessment {
+  std::string name;
+  GainSet gains;
+  Variant variant;
+  AggregateMetrics reference;  // the column's own reference, robust set
+  AggregateMetrics step;       // the step test, robust set
+  double bandwidth = kNotMeasured;          // worst over the robust set [Hz]
+  double nominal_bandwidth = kNotMeasured;  // nominal plant [Hz]
+  std::vector<RequirementCheck> checks;
+  bool meets = false;  // every check met (and nothing diverged)
+  double score() const;  // max ratio over the checks (+inf if any run diverged)
+};
+
+ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
+                              const SpecColumn& column, const GainSet& gains,
+                              const Variant& variant, int threads);
+
+nlohmann::json AssessmentToJson(const ColumnAssessment& assessment);
+
+}  // namespace piezotune

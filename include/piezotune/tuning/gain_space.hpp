@@ -1,0 +1,36 @@
+#pragma once
+// The tuner's decision vector (DESIGN section 9): log10 of the gains,
+//   x = log10(beta, alpha, lambda1, lambda2, gamma [, theta_max])
+// with lambda2 left out when the spec ties lambda1 = lambda2, and theta_max only when
+// the spec bounds it. Bounds come from the spec (GainBounds), in the same log10 units.
+
+#include <string>
+#include <vector>
+
+#include "piezotune/control/gain_set.hpp"
+#include "piezotune/io/spec_file.hpp"
+
+namespace piezotune {
+
+class GainSpace {
+ public:
+  // Throws std::invalid_argument if a bound is not finite and positive.
+  explicit GainSpace(const GainBounds& bounds);
+
+  int dimension() const { return static_cast<int>(names_.size()); }
+  const std::vector<std::string>& names() const { return names_; }  // "log10_beta", ...
+  const std::vector<double>& lower() const { return lower_; }
+  const std::vector<double>& upper() const { return upper_; }
+  std::vector<double> center() const;
+
+  GainSet ToGains(const std::vector<double>& x) const;
+  // The decision vector of a gain set, clamped into the bounds.
+  std::vector<double> FromGains(const GainSet& gains) const;
+
+ private:
+  bool tied_lambdas_, has_theta_;
+  std::vector<std::string> names_;
+  std::vector<double> lower_, upper_;
+};
+
+}  // namespace piezotune

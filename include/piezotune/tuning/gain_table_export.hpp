@@ -1,0 +1,17 @@
+#pragma once
+// The gain table of a tuning run (gains.json, DESIGN section 10): the winning variant,
+// one column per spec reference with its gains and assessed metrics, the settings that
+// reproduce it (the spec itself, the budget used, every variant searched) and the seed.
+
+#include <string>
+
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/tuning/tuner.hpp"
+
+namespace piezotune {
+
+GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
+                        const std::string& model_sha256, const TuneResult& result);
+
+}  // namespace piezotune

@@ -1,0 +1,76 @@
+#pragma once
+// One objective evaluation of the tuner = ONE RunBatch call over a column's scenario
+// set (DESIGN section 9): the column's reference on every plant and noise seed of the
+// robust set (plus, when the column's objective weighs bandwidth, a harmonic sweep on
+// the nominal plant in the same batch).
+//
+//   cost = w_error*E + w_observer*O[ms] + w_settling*S[ms] + w_voltage*100*max|u_cmd|/U_max
+//          + w_bandwidth*100*max(0, required/achieved - 1)
+// with E the steady-state error ScenarioMetrics::max_error_percent, O the observer
+// convergence time and S the 2% settling time, each aggregated over the robust set
+// as the spec says (worst case or mean); a run that never settles or never converges
+// counts its whole run length.
+//   violation = max over runs of max|u_cmd| / U_max - 1     (feasible iff <= 0)
+// The hard constraint |u_cmd| <= U_max is left to the optimiser (never clamped). A
+// diverged run or a non-finite metric makes the point infeasible with violation
+// kDivergedViolation and cost kInfeasibleCost, never an exception.
+
+#include <cstdint>
+#include <vector>
+
+#include "piezotune/io/spec_file.hpp"
+#include "piezotune/sim/batch.hpp"
+
+namespace piezotune {
+
+inline constexpr double kInfeasibleCost = 1e4;     // cost of a diverged point [cost units]
+inline constexpr double kDivergedViolation = 1e2;  // violation of a diverged point [-]
+inline constexpr double kMaxErrorForCost = 1e4;    // errors above this are capped [%]
+
+// Metrics of one set of runs, aggregated.
+struct AggregateMetrics {
+  int runs = 0, diverged = 0;
+  double worst_error_percent = kNotMeasured;  // max over runs [%]
+  double mean_error_percent = kNotMeasured;   // [%]
+  double max_abs_u_cmd = 0.0;                 // max over runs [V]
+  double worst_settling_time = kNotMeasured;  // [s], +inf if a run never settles
+  double mean_settling_time = kNotMeasured;   // [s]
+  double worst_overshoot_percent = kNotMeasured;
+  double worst_observer_convergence = kNotMeasured;  // [s], +inf if never
+  double mean_observer_convergence = kNotMeasured;   // [s]
+  bool finite() const { return runs > 0 && diverged == 0; }
+};
+
+AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
+                               const std::vector<ScenarioResult>& results, std::size_t begin,
+                               std::size_t end);
+
+struct Evaluation {
+  double cost = kInfeasibleCost;
+  double violation = kDivergedViolation;
+  bool feasible = false;  // no divergence, finite metrics and violation <= 0
+  AggregateMetrics metrics;
+  double nominal_bandwidth = kNotMeasured;  // [Hz], when the objective weighs bandwidth
+  double batch_seconds = 0.0;               // wall time inside RunBatch
+};
+
+class ColumnObjective {
+ public:
+  // robust: the column's scenarios (gains are replaced on each evaluation); sweep: the
+  // nominal sweep scenarios (empty unless the objective weighs bandwidth).
+  ColumnObjective(std::vector<Scenario> robust, std::vector<Scenario> sweep,
+                  ObjectiveSpec objective, double u_max, double required_bandwidth, int threads);
+
+  Evaluation Evaluate(const GainSet& gains) const;
+  std::int64_t samples_per_evaluation() const { return samples_; }
+  const std::vector<Scenario>& robust() const { return robust_; }
+
+ private:
+  std::vector<Scenario> robust_, sweep_;
+  ObjectiveSpec objective_;
+  double u_max_, required_bandwidth_;
+  int threads_;
+  std::int64_t samples_ = 0;
+};
+
+}  // namespace piezotune

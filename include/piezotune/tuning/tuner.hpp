@@ -1,0 +1,96 @@
+#pragma once
+// Robust gain tuning (DESIGN section 9, issue 4). For every variant to search and
+// every column of the spec: a global NLopt stage (isres, orig_direct_l, or direct_l /
+// crs2 / mlsl_lds inside AUGLAG) and then a local polish (cobyla, or bobyqa / sbplx /
+// neldermead inside AUGLAG) from the best point found, both under the hard constraint
+// max |u_cmd| <= U over every scenario. Each objective evaluation is one RunBatch call
+// (ColumnObjective). Gains tuned for one column are independent of the others, so the
+// columns (and variants) are separate problems: up to `threads` of them run at once,
+// each on its own thread with its own NLopt RNG stream (nlopt::srand with a seed
+// derived from the spec's seed, variant and column), and each calls RunBatch with
+// `threads` workers. The results depend on the spec and seed only, never on the
+// thread count or the scheduling.
+//
+// The best feasible point seen in either stage is the column's result (not whatever
+// the optimiser returns last). A column with no feasible point is reported infeasible
+// with its least-violating point. A stop request (the flag, e.g. set by SIGINT) ends
+// every stage at its next evaluation; the result then has complete = false.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/assessment.hpp"
+#include "piezotune/tuning/gain_space.hpp"
+#include "piezotune/tuning/objective.hpp"
+
+namespace piezotune {
+
+struct StageReport {
+  std::string algorithm;  // e.g. "isres", "auglag(bobyqa)"
+  int evaluations = 0;
+  std::string termination;  // NLopt's reason, "budget", "interrupted" or "skipped"
+};
+
+struct ColumnOutcome {
+  std::string name;
+  GainSet gains;               // best feasible (or least violating if none)
+  std::vector<double> x;       // its decision vector (log10)
+  Evaluation best;
+  bool feasible = false;
+  int evaluations = 0;
+  StageReport global, local;
+  double seconds = 0.0;        // wall time of this column's optimisation
+  double batch_seconds = 0.0;  // of which inside RunBatch
+  std::int64_t samples = 0;    // simulated samples
+  bool interrupted = false;
+};
+
+struct VariantOutcome {
+  Variant variant;
+  std::vector<ColumnOutcome> columns;         // spec order
+  std::vector<ColumnAssessment> assessments;  // spec order (empty if interrupted early)
+  bool feasible = false;                       // every column feasible
+  double score = 0.0;  // max requirement ratio over the columns (<= 1: all met)
+};
+
+struct TuneProgress {
+  std::int64_t work_done = 0, work_total = 0;  // simulated samples
+  int evaluations = 0;
+  std::string detail;  // "1Hz 0.31 | 10Hz 0.42 | 30Hz 1.2* ..." (* infeasible so far)
+};
+
+struct TuneOptions {
+  int threads = 0;  // 0: all hardware threads
+  const std::atomic<bool>* stop = nullptr;
+  std::function<void(const TuneProgress&)> progress;  // called from worker threads, serialised
+};
+
+struct TuneResult {
+  std::vector<VariantOutcome> variants;  // in the order searched
+  int winner = 0;                        // index of the variant kept
+  bool complete = true;                  // false if stopped early
+  bool feasible = false;                 // the winner is feasible in every column
+  double wall_seconds = 0.0;
+  double assessment_seconds = 0.0;
+  int evaluations = 0;
+  std::int64_t samples = 0;
+  double batch_seconds = 0.0;   // summed over columns
+  double column_seconds = 0.0;  // summed over columns
+};
+
+// One column: global stage then polish. `seed` seeds the NLopt RNG of this thread.
+ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& space,
+                         const AlgorithmSpec& algorithm, std::uint64_t seed,
+                         const std::atomic<bool>* stop,
+                         const std::function<void(int evaluations, const Evaluation& best,
+                                                  bool feasible)>& on_evaluation = {});
+
+TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
+                const TuneOptions& options = {});
+
+}  // namespace piezotune

@@ -1,0 +1,411 @@
+#include "piezotune/io/spec_file.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "piezotune/io/atomic_file.hpp"
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/json_util.hpp"
+#include "piezotune/model/constraint.hpp"
+
+namespace piezotune {
+
+namespace {
+
+constexpr const char* kDefaultSweep = "sweep:from=1,to=1000,points=25,amplitude=5e-05";
+constexpr const char* kDefaultStepTest = "step:height=5e-05,duration=0.1";
+constexpr int kMaxEvaluations = 1000000;   // per stage and column: a sanity bound
+constexpr int kMaxSamples = 100000;        // robust draws: a sanity bound
+constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
+
+template <typename E, std::size_t N>
+E Choose(const JsonView& view, const std::pair<const char*, E> (&choices)[N]) {
+  const std::string text = view.string();
+  std::string list;
+  for (const auto& [name, value] : choices) {
+    if (text == name) return value;
+    list += list.empty() ? name : std::string(", ") + name;
+  }
+  view.Fail("'" + text + "' is not one of: " + list);
+}
+
+template <typename E, std::size_t N>
+std::string NameOf(E value, const std::pair<const char*, E> (&choices)[N]) {
+  for (const auto& [name, v] : choices)
+    if (v == value) return name;
+  return "?";
+}
+
+constexpr std::pair<const char*, Aggregate> kAggregates[] = {
+    {"worst_case", Aggregate::kWorstCase}, {"mean", Aggregate::kMean}};
+constexpr std::pair<const char*, RobustnessKind> kRobustness[] = {
+    {"nominal", RobustnessKind::kNominal}, {"box", RobustnessKind::kBox},
+    {"covariance", RobustnessKind::kCovariance}};
+constexpr std::pair<const char*, GlobalAlgorithm> kGlobals[] = {
+    {"none", GlobalAlgorithm::kNone},         {"isres", GlobalAlgorithm::kIsres},
+    {"orig_direct_l", GlobalAlgorithm::kOrigDirectL}, {"direct_l", GlobalAlgorithm::kDirectL},
+    {"crs2", GlobalAlgorithm::kCrs2},         {"mlsl_lds", GlobalAlgorithm::kMlslLds}};
+constexpr std::pair<const char*, LocalAlgorithm> kLocals[] = {
+    {"none", LocalAlgorithm::kNone},     {"cobyla", LocalAlgorithm::kCobyla},
+    {"bobyqa", LocalAlgorithm::kBobyqa}, {"sbplx", LocalAlgorithm::kSbplx},
+    {"neldermead", LocalAlgorithm::kNelderMead}};
+
+Signal SignalFrom(const JsonView& view) {
+  const std::string text = view.string();
+  Signal s;
+  try {
+    s = ParseSignal(text, "signal");
+    if (s.kind != SignalKind::kSweep) s.Validate("signal");
+  } catch (const std::invalid_argument& e) {
+    view.Fail(e.what());
+  }
+  return s;
+}
+
+double NonNegative(const JsonView& view) {
+  return view.number_in(0.0, std::numeric_limits<double>::max(), "a number >= 0");
+}
+
+void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known) {
+  view.require_object();
+  for (const auto& [key, value] : view.value().items()) {
+    (void)value;
+    if (std::none_of(known.begin(), known.end(), [&](const char* k) { return key == k; })) {
+      std::string list;
+      for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      view.at(key).Fail("unknown field (expected one of: " + list + ")");
+    }
+  }
+}
+
+ObjectiveSpec ObjectiveFrom(const JsonView& view, ObjectiveSpec base) {
+  CheckUnknownKeys(view, {"aggregate", "weights"});
+  if (auto a = view.find("aggregate")) base.aggregate = Choose(*a, kAggregates);
+  if (auto w = view.find("weights")) {
+    CheckUnknownKeys(*w, {"error", "observer_convergence", "settling_time", "voltage", "bandwidth"});
+    auto weight = [&](const char* key, double& out) {
+      if (auto v = w->find(key)) out = NonNegative(*v);
+    };
+    weight("error", base.weights.error);
+    weight("observer_convergence", base.weights.observer_convergence);
+    weight("settling_time", base.weights.settling_time);
+    weight("voltage", base.weights.voltage);
+    weight("bandwidth", base.weights.bandwidth);
+  }
+  const ObjectiveWeights& w = base.weights;
+  if (w.error + w.observer_convergence + w.settling_time + w.voltage + w.bandwidth <= 0.0)
+    view.Fail("expected at least one objective weight > 0");
+  return base;
+}
+
+Range RangeFrom(const JsonView& view) {
+  const auto e = view.elements();
+  if (e.size() != 2) view.Fail("expected [lower, upper]");
+  Range r{e[0].positive(), e[1].positive()};
+  if (!(r.lower <= r.upper)) view.Fail("expected lower <= upper, got [" + FormatNumber(r.lower) +
+                                       ", " + FormatNumber(r.upper) + "]");
+  return r;
+}
+
+ColumnRequirements RequirementsFrom(const JsonView& view) {
+  CheckUnknownKeys(view, {"max_error_percent", "settling_time", "min_bandwidth"});
+  ColumnRequirements r;
+  if (auto v = view.find("max_error_percent")) r.max_error_percent = v->positive();
+  if (auto v = view.find("settling_time")) r.settling_time = v->positive();
+  if (auto v = view.find("min_bandwidth")) r.min_bandwidth = v->positive();
+  return r;
+}
+
+nlohmann::json WeightsToJson(const ObjectiveSpec& o) {
+  return {{"aggregate", ToString(o.aggregate)},
+          {"weights",
+           {{"error", o.weights.error},
+            {"observer_convergence", o.weights.observer_convergence},
+            {"settling_time", o.weights.settling_time},
+            {"voltage", o.weights.voltage},
+            {"bandwidth", o.weights.bandwidth}}}};
+}
+
+nlohmann::json RangeToJson(const Range& r) { return nlohmann::json::array({r.lower, r.upper}); }
+
+}  // namespace
+
+std::string ToString(Aggregate v) { return NameOf(v, kAggregates); }
+std::string ToString(RobustnessKind v) { return NameOf(v, kRobustness); }
+std::string ToString(GlobalAlgorithm v) { return NameOf(v, kGlobals); }
+std::string ToString(LocalAlgorithm v) { return NameOf(v, kLocals); }
+
+std::vector<Variant> TuningSpec::variants_to_search() const {
+  if (search_variants && !variant_candidates.empty()) return variant_candidates;
+  return {variant};
+}
+
+const SpecColumn& TuningSpec::column(const std::string& name) const {
+  for (const auto& c : columns)
+    if (c.name == name) return c;
+  throw InputError(file + ": no reference named '" + name + "'");
+}
+
+TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
+                        const std::filesystem::path& folder) {
+  const JsonView root(doc, file);
+  RequireSchema(root, kSpecSchema, kSpecSchemaVersion);
+  CheckUnknownKeys(root, {"schema", "version", "description", "sample_time", "saturation",
+                          "measurement", "variant", "variant_candidates", "search_variants",
+                          "references", "robustness", "objective", "bounds", "algorithm",
+                          "seed", "requirements", "sweep", "step_test", "baseline", "units"});
+  TuningSpec spec;
+  spec.file = file;
+  spec.description = root.string_or("description", "");
+  spec.sample_time = root.positive("sample_time");
+  spec.saturation = root.positive("saturation");
+
+  if (auto m = root.find("measurement")) {
+    CheckUnknownKeys(*m, {"quantization", "noise_std", "delay"});
+    if (auto v = m->find("quantization")) spec.measurement.quantization = NonNegative(*v);
+    if (auto v = m->find("noise_std")) spec.measurement.noise_std = NonNegative(*v);
+    if (auto v = m->find("delay")) {
+      const auto d = v->integer();
+      if (d < 0 || d > kMaxMeasurementDelay)
+        v->Fail("expected 0.." + std::to_string(kMaxMeasurementDelay) + " samples, got " + std::to_string(d));
+      spec.measurement.delay = static_cast<int>(d);
+    }
+  }
+
+  nlohmann::json variant_json = nlohmann::json::object();
+  if (auto v = root.find("variant")) {
+    spec.variant = VariantFromJson(*v);
+    variant_json = v->value();
+  }
+  if (auto list = root.find("variant_candidates")) {
+    for (const JsonView& c : list->elements()) {
+      c.require_object();
+      nlohmann::json merged = variant_json;
+      merged.merge_patch(c.value());
+      const JsonView merged_view(merged, file, c.path());
+      spec.variant_candidates.push_back(VariantFromJson(merged_view));
+    }
+  }
+  if (auto s = root.find("search_variants")) spec.search_variants = s->boolean();
+  if (spec.search_variants && spec.variant_candidates.empty())
+    root.at("search_variants").Fail("search_variants is true but variant_candidates is empty");
+
+  if (auto o = root.find("objective")) spec.objective = ObjectiveFrom(*o, spec.objective);
+
+  const JsonView references = root.at("references");
+  const auto refs = references.elements();
+  if (refs.empty()) references.Fail("expected at least one reference");
+  std::set<std::string> names;
+  for (const JsonView& r : refs) {
+    CheckUnknownKeys(r, {"name", "reference", "requirements", "objective"});
+    SpecColumn c;
+    c.name = r.string("name");
+    if (c.name.empty()) r.at("name").Fail("expected a non-empty name");
+    if (!names.insert(c.name).second) r.at("name").Fail("duplicate reference name '" + c.name + "'");
+    c.reference = SignalFrom(r.at("reference"));
+    if (c.reference.kind == SignalKind::kSweep || c.reference.kind == SignalKind::kCsv)
+      r.at("reference").Fail("expected a sine, step, multisine or chirp reference (one column each)");
+    if (auto q = r.find("requirements")) c.requirements = RequirementsFrom(*q);
+    c.objective = spec.objective;
+    if (auto o = r.find("objective")) {
+      c.objective = ObjectiveFrom(*o, spec.objective);
+      c.objective_overridden = true;
+    }
+    if (c.objective.weights.bandwidth > 0.0 && !c.requirements.min_bandwidth)
+      r.Fail("objective weight 'bandwidth' needs requirements/min_bandwidth (the target it is measured against)");
+    spec.columns.push_back(std::move(c));
+  }
+
+  if (auto rb = root.find("robustness")) {
+    CheckUnknownKeys(*rb, {"kind", "percent", "parameters", "samples", "scale", "include_nominal", "noise_seeds"});
+    RobustnessSpec& r = spec.robustness;
+    r.kind = Choose(rb->at("kind"), kRobustness);
+    if (r.kind == RobustnessKind::kBox) {
+      r.percent = rb->at("percent").number_in(0.0, 99.0, "0 <= percent <= 99");
+      if (auto p = rb->find("parameters")) {
+        for (const JsonView& name : p->elements()) {
+          const std::string n = name.string();
+          if (std::none_of(std::begin(kBoxParameters), std::end(kBoxParameters),
+                           [&](const char* k) { return n == k; }))
+            name.Fail("'" + n + "' is not one of: a, b, dp, A, B, C");
+          r.parameters.push_back(n);
+        }
+      } else {
+        r.parameters.assign(std::begin(kBoxParameters), std::end(kBoxParameters));
+      }
+    }
+    if (r.kind == RobustnessKind::kCovariance) {
+      if (auto v = rb->find("scale")) r.scale = v->number_in(1e-6, 10.0, "0 < scale <= 10 standard deviations");
+    }
+    if (r.kind != RobustnessKind::kNominal) {
+      const auto n = rb->at("samples").integer();
+      if (n < 1 || n > kMaxSamples) rb->at("samples").Fail("expected 1.." + std::to_string(kMaxSamples) + " samples");
+      r.samples = static_cast<int>(n);
+    }
+    r.include_nominal = rb->boolean_or("include_nominal", true);
+    if (r.kind == RobustnessKind::kNominal && !r.include_nominal)
+      rb->at("include_nominal").Fail("kind 'nominal' needs include_nominal = true");
+    const auto seeds = rb->integer_or("noise_seeds", 1);
+    if (seeds < 1 || seeds > 1000) rb->at("noise_seeds").Fail("expected 1..1000 noise seeds");
+    r.noise_seeds = static_cast<int>(seeds);
+  }
+
+  if (auto b = root.find("bounds")) {
+    CheckUnknownKeys(*b, {"beta", "alpha", "lambda1", "lambda2", "gamma", "lambda1_equals_lambda2", "theta_max"});
+    GainBounds& g = spec.bounds;
+    if (auto v = b->find("beta")) g.beta = RangeFrom(*v);
+    if (auto v = b->find("alpha")) g.alpha = RangeFrom(*v);
+    if (auto v = b->find("lambda1")) g.lambda1 = RangeFrom(*v);
+    if (auto v = b->find("lambda2")) g.lambda2 = RangeFrom(*v);
+    if (auto v = b->find("gamma")) g.gamma = RangeFrom(*v);
+    g.lambda1_equals_lambda2 = b->boolean_or("lambda1_equals_lambda2", false);
+    if (auto v = b->find("theta_max")) g.theta_max = RangeFrom(*v);
+  }
+
+  if (auto a = root.find("algorithm")) {
+    CheckUnknownKeys(*a, {"global", "global_evaluations", "population", "local", "local_evaluations", "local_step", "xtol"});
+    AlgorithmSpec& g = spec.algorithm;
+    if (auto v = a->find("global")) g.global = Choose(*v, kGlobals);
+    if (auto v = a->find("local")) g.local = Choose(*v, kLocals);
+    auto count = [&](const char* key, int& out, int lo) {
+      if (auto v = a->find(key)) {
+        const auto n = v->integer();
+        if (n < lo || n > kMaxEvaluations)
+          v->Fail("expected " + std::to_string(lo) + ".." + std::to_string(kMaxEvaluations) + ", got " + std::to_string(n));
+        out = static_cast<int>(n);
+      }
+    };
+    count("global_evaluations", g.global_evaluations, 0);
+    count("local_evaluations", g.local_evaluations, 0);
+    count("population", g.population, 0);
+    if (auto v = a->find("local_step")) g.local_step = v->number_in(1e-6, 10.0, "1e-6 <= local_step <= 10 (log10 units)");
+    if (auto v = a->find("xtol")) g.xtol = v->number_in(0.0, 1.0, "0 <= xtol <= 1 (log10 units)");
+    if ((g.global == GlobalAlgorithm::kNone || g.global_evaluations == 0) &&
+        (g.local == LocalAlgorithm::kNone || g.local_evaluations == 0))
+      a->Fail("expected a global or a local stage with evaluations > 0");
+  }
+
+  if (auto s = root.find("seed")) {
+    const auto seed = s->integer();
+    if (seed < 0) s->Fail("expected a seed >= 0");
+    spec.seed = static_cast<std::uint64_t>(seed);
+  }
+
+  spec.max_abs_u = spec.saturation;
+  if (auto q = root.find("requirements")) {
+    CheckUnknownKeys(*q, {"max_abs_u"});
+    if (auto v = q->find("max_abs_u")) spec.max_abs_u = v->positive();
+  }
+
+  {
+    static const nlohmann::json kSweepText = kDefaultSweep;
+    const nlohmann::json* sweep = root.has("sweep") ? &doc.at("sweep") : &kSweepText;
+    const JsonView view(*sweep, file, "/sweep");
+    spec.sweep = SignalFrom(view);
+    if (spec.sweep.kind != SignalKind::kSweep) view.Fail("expected a sweep:from=..,to=..,points=.. signal");
+    static const nlohmann::json kStepText = kDefaultStepTest;
+    const nlohmann::json* step = root.has("step_test") ? &doc.at("step_test") : &kStepText;
+    const JsonView step_view(*step, file, "/step_test");
+    spec.step_test = SignalFrom(step_view);
+    if (spec.step_test.kind != SignalKind::kStep) step_view.Fail("expected a step:height=.. signal");
+  }
+
+  if (auto b = root.find("baseline")) {
+    CheckUnknownKeys(*b, {"file", "variant"});
+    BaselineSpec baseline;
+    baseline.file_text = b->string("file");
+    baseline.file = std::filesystem::path(baseline.file_text);
+    if (baseline.file.is_relative() && !folder.empty()) baseline.file = folder / baseline.file;
+    const std::string which = b->string_or("variant", "table");
+    if (which != "table" && which != "spec") b->at("variant").Fail("expected \"table\" or \"spec\", got \"" + which + "\"");
+    baseline.use_spec_variant = which == "spec";
+    spec.baseline = baseline;
+  }
+  return spec;
+}
+
+TuningSpec ReadSpecFile(const std::filesystem::path& path) {
+  const nlohmann::json doc = ParseJsonFile(path);
+  return SpecFromJson(doc, path.string(), path.parent_path());
+}
+
+nlohmann::json SpecToJson(const TuningSpec& spec) {
+  nlohmann::json refs = nlohmann::json::array();
+  for (const SpecColumn& c : spec.columns) {
+    nlohmann::json r = {{"name", c.name}, {"reference", c.reference.ToString()}};
+    nlohmann::json q = nlohmann::json::object();
+    if (c.requirements.max_error_percent) q["max_error_percent"] = *c.requirements.max_error_percent;
+    if (c.requirements.settling_time) q["settling_time"] = *c.requirements.settling_time;
+    if (c.requirements.min_bandwidth) q["min_bandwidth"] = *c.requirements.min_bandwidth;
+    if (!q.empty()) r["requirements"] = q;
+    if (c.objective_overridden) r["objective"] = WeightsToJson(c.objective);
+    refs.push_back(r);
+  }
+  nlohmann::json doc = {{"schema", kSpecSchema},
+                        {"version", kSpecSchemaVersion},
+                        {"sample_time", spec.sample_time},
+                        {"saturation", spec.saturation},
+                        {"measurement",
+                         {{"quantization", spec.measurement.quantization},
+                          {"noise_std", spec.measurement.noise_std},
+                          {"delay", spec.measurement.delay}}},
+                        {"variant", VariantToJson(spec.variant)},
+                        {"search_variants", spec.search_variants},
+                        {"references", refs},
+                        {"objective", WeightsToJson(spec.objective)},
+                        {"seed", spec.seed},
+                        {"requirements", {{"max_abs_u", spec.max_abs_u}}},
+                        {"sweep", spec.sweep.ToString()},
+                        {"step_test", spec.step_test.ToString()}};
+  if (!spec.description.empty()) doc["description"] = spec.description;
+  if (!spec.variant_candidates.empty()) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const Variant& v : spec.variant_candidates) list.push_back(VariantToJson(v));
+    doc["variant_candidates"] = list;
+  }
+  const RobustnessSpec& r = spec.robustness;
+  nlohmann::json robustness = {{"kind", ToString(r.kind)},
+                               {"include_nominal", r.include_nominal},
+                               {"noise_seeds", r.noise_seeds}};
+  if (r.kind == RobustnessKind::kBox) {
+    robustness["percent"] = r.percent;
+    robustness["parameters"] = r.parameters;
+  }
+  if (r.kind == RobustnessKind::kCovariance) robustness["scale"] = r.scale;
+  if (r.kind != RobustnessKind::kNominal) robustness["samples"] = r.samples;
+  doc["robustness"] = robustness;
+  const GainBounds& b = spec.bounds;
+  doc["bounds"] = {{"beta", RangeToJson(b.beta)},       {"alpha", RangeToJson(b.alpha)},
+                   {"lambda1", RangeToJson(b.lambda1)}, {"lambda2", RangeToJson(b.lambda2)},
+                   {"gamma", RangeToJson(b.gamma)},
+                   {"lambda1_equals_lambda2", b.lambda1_equals_lambda2},
+                   {"theta_max", b.theta_max ? RangeToJson(*b.theta_max) : nlohmann::json(nullptr)}};
+  const AlgorithmSpec& a = spec.algorithm;
+  doc["algorithm"] = {{"global", ToString(a.global)},
+                      {"global_evaluations", a.global_evaluations},
+                      {"population", a.population},
+                      {"local", ToString(a.local)},
+                      {"local_evaluations", a.local_evaluations},
+                      {"local_step", a.local_step},
+                      {"xtol", a.xtol}};
+  if (spec.baseline)
+    doc["baseline"] = {{"file", spec.baseline->file_text.empty() ? spec.baseline->file.string()
+                                                                  : spec.baseline->file_text},
+                       {"variant", spec.baseline->use_spec_variant ? "spec" : "table"}};
+  return doc;
+}
+
+void WriteSpecFile(const std::filesystem::path& path, const TuningSpec& spec) {
+  const nlohmann::json doc = SpecToJson(spec);
+  try {
+    SpecFromJson(doc, path.string());
+  } catch (const InputError& e) {
+    throw InputError(std::string("refusing to write an invalid spec: ") + e.what());
+  }
+  WriteFileAtomically(path, doc.dump(2) + "\n");
+}
+
+}  // namespace piezotune

@@ -1,0 +1,100 @@
+#include "piezotune/tuning/objective.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "piezotune/tuning/scenario_set.hpp"
+#include "small_spec.hpp"
+
+namespace piezotune {
+namespace {
+
+using testing_support::PaperModel;
+using testing_support::SmallSpec;
+
+// Table 2's 30 Hz column (DESIGN section 7).
+const GainSet kTable2At30Hz{6.0e3, 5.8e6, 6.5e3, 6.5e3, 0.4};
+
+struct Fixture {
+  TuningSpec spec = SmallSpec();
+  ScenarioFactory factory{spec, PaperModel(), "m.json"};
+  std::vector<Scenario> Robust(const GainSet& g, const Variant* variant = nullptr) const {
+    return factory.Robust(spec.columns[0].reference, variant ? *variant : spec.variant, g);
+  }
+  Variant paper;  // the paper's form: eq. 23 as printed, n = 0, explicit Euler N = 20
+};
+
+TEST(ColumnObjectiveTest, WorstCaseCostAndViolationAreThoseOfOneBatch) {
+  const Fixture f;
+  const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
+  const ColumnObjective objective(f.Robust(gains), {}, f.spec.objective, 10.0, 0.0, 1);
+  const Evaluation e = objective.Evaluate(gains);
+
+  const auto results = RunBatch(f.Robust(gains), {1});
+  double worst = 0.0, max_u = 0.0;
+  for (const ScenarioResult& r : results) {
+    ASSERT_FALSE(r.diverged);
+    worst = std::max(worst, r.metrics.max_error_percent);
+    max_u = std::max(max_u, r.metrics.max_abs_u_cmd);
+  }
+  EXPECT_EQ(e.cost, worst);  // same runs, same arithmetic: bit-identical
+  EXPECT_EQ(e.violation, max_u / 10.0 - 1.0);
+  EXPECT_EQ(e.feasible, max_u <= 10.0);
+  EXPECT_EQ(e.metrics.runs, 4);
+  EXPECT_EQ(objective.samples_per_evaluation(), CountSamples(f.Robust(gains)));
+}
+
+TEST(ColumnObjectiveTest, MeanAggregateAveragesTheRuns) {
+  const Fixture f;
+  ObjectiveSpec mean = f.spec.objective;
+  mean.aggregate = Aggregate::kMean;
+  const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
+  const Evaluation e = ColumnObjective(f.Robust(gains), {}, mean, 10.0, 0.0, 1).Evaluate(gains);
+  double sum = 0.0;
+  for (const ScenarioResult& r : RunBatch(f.Robust(gains), {1})) sum += r.metrics.max_error_percent;
+  EXPECT_NEAR(e.cost, sum / 4.0, 1e-12 * sum);
+  EXPECT_LT(e.cost, e.metrics.worst_error_percent);
+}
+
+TEST(ColumnObjectiveTest, VoltageAboveTheLimitIsAViolationNotAClamp) {
+  const Fixture f;
+  // Table 2's 30 Hz gains in the paper's own form chatter far beyond 10 V at
+  // Ts = 0.2 ms (DESIGN section 7).
+  const Evaluation e = ColumnObjective(f.Robust(kTable2At30Hz, &f.paper), {}, f.spec.objective, 10.0, 0.0, 1)
+                           .Evaluate(kTable2At30Hz);
+  EXPECT_FALSE(e.feasible);
+  EXPECT_GT(e.metrics.max_abs_u_cmd, 10.0);
+  EXPECT_DOUBLE_EQ(e.violation, std::min(e.metrics.max_abs_u_cmd / 10.0 - 1.0, kDivergedViolation));
+}
+
+TEST(ColumnObjectiveTest, DivergingRunsAreInfeasibleNotErrors) {
+  const Fixture f;
+  // Explicit Euler of the super-twisting terms with these gains is unstable.
+  const GainSet wild{1e6, 1e10, 1e6, 1e6, 1e4};
+  const auto scenarios = f.Robust(wild, &f.paper);
+  const auto results = RunBatch(scenarios, {1});
+  ASSERT_TRUE(std::any_of(results.begin(), results.end(), [](const ScenarioResult& r) { return r.diverged; }))
+      << "precondition: these gains must make some run diverge";
+  const Evaluation e = ColumnObjective(scenarios, {}, f.spec.objective, 10.0, 0.0, 1).Evaluate(wild);
+  EXPECT_FALSE(e.feasible);
+  EXPECT_EQ(e.violation, kDivergedViolation);
+  EXPECT_EQ(e.cost, kInfeasibleCost);
+  EXPECT_GT(e.metrics.diverged, 0);
+}
+
+TEST(ColumnObjectiveTest, SettlingWeightCountsMillisecondsOnSteps) {
+  const Fixture f;
+  const SpecColumn& step = f.spec.columns[1];
+  const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
+  const auto scenarios = f.factory.Robust(step.reference, f.spec.variant, gains);
+  const Evaluation e = ColumnObjective(scenarios, {}, step.objective, 10.0, 0.0, 1).Evaluate(gains);
+  ASSERT_TRUE(e.metrics.finite());
+  const double settling = std::isfinite(e.metrics.worst_settling_time) ? e.metrics.worst_settling_time
+                                                                        : scenarios[0].duration;
+  EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 1e3 * settling, 1e-9 * e.cost);
+}
+
+}  // namespace
+}  // namespace piezotune

@@ -1,0 +1,139 @@
+#include "piezotune/io/spec_file.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "../test_support.hpp"
+#include "piezotune/io/input_error.hpp"
+#include "small_spec.hpp"
+
+namespace piezotune {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+using testing_support::DataFile;
+using testing_support::SmallSpecJson;
+using testing_support::TempDir;
+
+TEST(SpecFileTest, ReadsThePaperExperimentalSetting) {
+  const TuningSpec spec = ReadSpecFile(DataFile("paper_spec.json"));
+  EXPECT_DOUBLE_EQ(spec.sample_time, 2e-4);
+  EXPECT_DOUBLE_EQ(spec.saturation, 10.0);
+  EXPECT_DOUBLE_EQ(spec.max_abs_u, 10.0);
+  EXPECT_DOUBLE_EQ(spec.measurement.quantization, 50e-9);
+  EXPECT_DOUBLE_EQ(spec.measurement.noise_std, 20e-9);
+  ASSERT_EQ(spec.columns.size(), 4u);
+  const double frequencies[] = {1.0, 10.0, 30.0};
+  const double targets[] = {1.0, 2.0, 3.0};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(spec.columns[i].reference.kind, SignalKind::kSine);
+    EXPECT_DOUBLE_EQ(spec.columns[i].reference.amplitude, 50e-6);
+    EXPECT_DOUBLE_EQ(spec.columns[i].reference.frequency, frequencies[i]);
+    EXPECT_DOUBLE_EQ(*spec.columns[i].requirements.max_error_percent, targets[i]);
+  }
+  const SpecColumn& step = spec.columns[3];
+  EXPECT_EQ(step.reference.kind, SignalKind::kStep);
+  EXPECT_DOUBLE_EQ(step.reference.height, 50e-6);
+  EXPECT_DOUBLE_EQ(*step.requirements.settling_time, 7.5e-3);
+  EXPECT_DOUBLE_EQ(*step.requirements.min_bandwidth, 72.0);
+  EXPECT_EQ(spec.robustness.kind, RobustnessKind::kBox);
+  EXPECT_DOUBLE_EQ(spec.robustness.percent, 10.0);
+  EXPECT_GE(spec.robustness.samples, 16);
+  EXPECT_EQ(spec.robustness.parameters, (std::vector<std::string>{"a", "b", "dp", "A", "B", "C"}));
+  ASSERT_TRUE(spec.baseline.has_value());
+  EXPECT_TRUE(std::filesystem::exists(spec.baseline->file)) << spec.baseline->file;
+}
+
+TEST(SpecFileTest, ReadsThePaperSimulationSetting) {
+  const TuningSpec spec = ReadSpecFile(DataFile("paper_spec_simulation.json"));
+  EXPECT_DOUBLE_EQ(spec.sample_time, 1e-5);
+  EXPECT_DOUBLE_EQ(spec.measurement.quantization, 0.0);
+  EXPECT_DOUBLE_EQ(spec.measurement.noise_std, 0.0);
+  EXPECT_EQ(spec.robustness.kind, RobustnessKind::kNominal);
+  EXPECT_EQ(spec.variant.control_law, ControlLawForm::kPaper);
+  EXPECT_EQ(spec.variant.nominal_term, NominalTerm::kNone);
+  EXPECT_FALSE(spec.variant.hysteresis_feedforward);
+  ASSERT_EQ(spec.columns.size(), 3u);
+  for (const SpecColumn& c : spec.columns) EXPECT_DOUBLE_EQ(*c.requirements.max_error_percent, 0.5);
+}
+
+TEST(SpecFileTest, JsonRoundTripIsExact) {
+  const TuningSpec spec = ReadSpecFile(DataFile("paper_spec.json"));
+  const nlohmann::json once = SpecToJson(spec);
+  const TuningSpec again = SpecFromJson(once, "again.json", DataFile(""));
+  EXPECT_EQ(SpecToJson(again), once);
+}
+
+TEST(SpecFileTest, WriteThenReadGivesTheSameSpec) {
+  const TempDir dir;
+  const TuningSpec spec = SpecFromJson(SmallSpecJson(), "small.json");
+  WriteSpecFile(dir / "spec.json", spec);
+  EXPECT_EQ(SpecToJson(ReadSpecFile(dir / "spec.json")), SpecToJson(spec));
+}
+
+TEST(SpecFileTest, VariantCandidatesOverrideTheBaseVariant) {
+  nlohmann::json doc = SmallSpecJson();
+  doc["variant_candidates"] = {nlohmann::json::object(), {{"nominal_term", "reference"}}};
+  doc["search_variants"] = true;
+  const TuningSpec spec = SpecFromJson(doc, "v.json");
+  ASSERT_EQ(spec.variants_to_search().size(), 2u);
+  EXPECT_EQ(spec.variants_to_search()[0].nominal_term, NominalTerm::kNone);
+  EXPECT_EQ(spec.variants_to_search()[1].nominal_term, NominalTerm::kReference);
+  // Fields not overridden keep the base variant's values.
+  EXPECT_EQ(spec.variants_to_search()[1].control_law, ControlLawForm::kLyapunov);
+}
+
+struct BadSpecCase {
+  const char* pointer;  // JSON pointer to change
+  const char* value;    // new value as JSON text ("<remove>" to delete)
+  const char* path;     // JSON path the message must name
+  const char* what;     // and what it must say
+};
+
+class BadSpecTest : public ::testing::TestWithParam<BadSpecCase> {};
+
+TEST_P(BadSpecTest, NamesTheFileAndTheJsonPath) {
+  const BadSpecCase& c = GetParam();
+  nlohmann::json doc = SmallSpecJson();
+  const nlohmann::json::json_pointer pointer(c.pointer);
+  if (std::string(c.value) == "<remove>") {
+    doc[pointer.parent_pointer()].erase(pointer.back());
+  } else {
+    doc[pointer] = nlohmann::json::parse(c.value);
+  }
+  try {
+    SpecFromJson(doc, "bad_spec.json");
+    FAIL() << "accepted " << c.pointer << " = " << c.value;
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), AllOf(StartsWith("bad_spec.json: "), HasSubstr(c.path), HasSubstr(c.what)));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadSpecTest,
+    ::testing::Values(
+        BadSpecCase{"/schema", R"("piezotune.gains")", "/schema", "piezotune.spec"},
+        BadSpecCase{"/sample_time", "-1", "/sample_time", "> 0"},
+        BadSpecCase{"/references", "[]", "/references", "at least one"},
+        BadSpecCase{"/references/0/reference", R"("sine:freq=1")", "/references/0/reference", "freq"},
+        BadSpecCase{"/references/1/name", R"("30Hz")", "/references/1/name", "duplicate"},
+        BadSpecCase{"/references/0/reference", R"("sweep:from=1,to=10,points=3")", "/references/0/reference", "one column each"},
+        BadSpecCase{"/algorithm/global", R"("simplex")", "/algorithm/global", "not one of"},
+        BadSpecCase{"/algorithm/local_evaluations", "-3", "/algorithm/local_evaluations", "0.."},
+        BadSpecCase{"/bounds/beta", "[10, 1]", "/bounds/beta", "lower <= upper"},
+        BadSpecCase{"/bounds/alpha", "[0, 1]", "/bounds/alpha/0", "> 0"},
+        BadSpecCase{"/robustness/samples", "0", "/robustness/samples", "1.."},
+        BadSpecCase{"/robustness/parameters", R"(["a", "tau"])", "/robustness/parameters/1", "'tau'"},
+        BadSpecCase{"/robustness/kind", R"("corners")", "/robustness/kind", "not one of"},
+        BadSpecCase{"/objective/weights/error", "0", "/objective", "at least one objective weight"},
+        BadSpecCase{"/references/0/objective", R"({"weights": {"bandwidth": 1}})", "/references/0", "min_bandwidth"},
+        BadSpecCase{"/search_variants", "true", "/search_variants", "variant_candidates"},
+        BadSpecCase{"/variant/substeps", "0", "/variant/substeps", "sub-steps"},
+        BadSpecCase{"/sweep", R"("sine:amplitude=1,frequency=2")", "/sweep", "sweep"},
+        BadSpecCase{"/budget", "3", "/budget", "unknown field"},
+        BadSpecCase{"/saturation", "<remove>", "/saturation", "missing"}));
+
+}  // namespace
+}  // namespace piezotune

@@ -1,0 +1,148 @@
+// `piezotune tune` through the real binary: outputs, exit codes, determinism across
+// thread counts, bad input, infeasible specs and SIGINT.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "../test_support.hpp"
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "small_spec.hpp"
+
+namespace piezotune {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+using testing_support::DataFile;
+using testing_support::ReadText;
+using testing_support::RunPiezotune;
+using testing_support::SmallSpecJson;
+using testing_support::TempDir;
+using testing_support::WriteText;
+
+std::string Quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+struct CliFixture {
+  TempDir dir;
+  std::filesystem::path model = DataFile("paper_model.json");
+  std::filesystem::path Spec(const nlohmann::json& doc, const std::string& name = "spec.json") {
+    WriteText(dir / name, doc.dump(2));
+    return dir / name;
+  }
+};
+
+TEST(TuneCliTest, WritesTheGainTableAndPrintsTunedAndBaselineRows) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["baseline"] = {{"file", DataFile("paper_table2.json")}, {"variant", "table"}};
+  doc["references"][0]["name"] = "30Hz";
+  const auto out = f.dir / "gains.json";
+  const auto r = RunPiezotune("tune --model " + Quote(f.model) + " --spec " + Quote(f.Spec(doc)) +
+                              " --out " + Quote(out) + " --time");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const GainTable table = ReadGainTable(out);
+  EXPECT_TRUE(table.complete);
+  ASSERT_EQ(table.columns.size(), 2u);
+  EXPECT_EQ(table.columns[0].name, "30Hz");
+  EXPECT_EQ(table.columns[1].name, "step");
+  EXPECT_EQ(table.variant.control_law, ControlLawForm::kLyapunov);
+  EXPECT_DOUBLE_EQ(table.sample_time, 2e-4);
+  EXPECT_EQ(table.seed, 7u);
+  EXPECT_FALSE(table.model_sha256.empty());
+  const auto& metrics = table.columns[0].metrics;
+  EXPECT_LE(metrics.at("reference").at("max_abs_u_cmd_V").get<double>(), 10.0);
+  EXPECT_TRUE(metrics.at("tuning").at("feasible").get<bool>());
+  EXPECT_EQ(table.settings.at("spec").at("schema"), "piezotune.spec");
+  EXPECT_THAT(r.out, HasSubstr("tuned ("));
+  EXPECT_THAT(r.out, HasSubstr("baseline "));
+  EXPECT_THAT(r.out, HasSubstr("timing: wall"));
+  EXPECT_THAT(r.out, HasSubstr("gain table: " + out.string()));
+  EXPECT_THAT(r.err, HasSubstr("tune"));  // the progress line
+}
+
+TEST(TuneCliTest, SameSeedSameGainsOnOneAndTwoThreads) {
+  CliFixture f;
+  const auto spec = f.Spec(SmallSpecJson());
+  const auto a = f.dir / "a.json", b = f.dir / "b.json";
+  const std::string common = "tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) + " --seed 11";
+  ASSERT_EQ(RunPiezotune(common + " --threads 1 --out " + Quote(a)).exit_code, 0);
+  ASSERT_EQ(RunPiezotune(common + " --threads 2 --out " + Quote(b)).exit_code, 0);
+  const GainTable ta = ReadGainTable(a), tb = ReadGainTable(b);
+  ASSERT_EQ(ta.columns.size(), tb.columns.size());
+  for (std::size_t i = 0; i < ta.columns.size(); ++i)
+    EXPECT_EQ(GainSetToJson(ta.columns[i].gains), GainSetToJson(tb.columns[i].gains));
+  EXPECT_EQ(ta.seed, 11u);
+}
+
+TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  // Feeds forward 7.4 V whatever the gains; gamma <= 1e-3 keeps theta_hat from
+  // cancelling it (as in TunerTest.SpecWithoutFeasibleGainsIsReportedNotThrown).
+  doc["variant"]["nominal_term"] = "reference";
+  doc["bounds"]["gamma"] = {1e-4, 1e-3};
+  doc["saturation"] = 5.0;
+  doc["references"].erase(1);
+  const auto out = f.dir / "gains.json";
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(f.Spec(doc)) +
+                              " --out " + Quote(out));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("infeasible: column 30Hz"));
+  EXPECT_THAT(r.out, HasSubstr("no gain table written"));
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(TuneCliTest, BadSpecExitsTwoWithOneLineNamingFileAndPath) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["algorithm"]["global"] = "simplex";
+  const auto spec = f.Spec(doc, "bad.json");
+  const auto out = f.dir / "gains.json";
+  const auto r = RunPiezotune("tune --model " + Quote(f.model) + " --spec " + Quote(spec) + " --out " + Quote(out));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr(spec.string() + ": /algorithm/global: 'simplex' is not one of"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(TuneCliTest, SigintWritesTheBestFeasibleResultMarkedIncomplete) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["algorithm"]["global_evaluations"] = 200000;  // minutes: SIGINT comes first
+  const auto spec = f.Spec(doc);
+  const auto out = f.dir / "gains.json", log = f.dir / "stdout.txt";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    execl(PIEZOTUNE_BINARY, PIEZOTUNE_BINARY, "tune", "--quiet", "--model", f.model.c_str(), "--spec",
+          spec.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Long enough for both columns to have feasible points (each evaluation takes about
+  // a millisecond), far shorter than the budget.
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << ReadText(log);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << ReadText(log);
+  ASSERT_TRUE(std::filesystem::exists(out)) << ReadText(log);
+  const GainTable table = ReadGainTable(out);
+  EXPECT_FALSE(table.complete);
+  EXPECT_EQ(table.columns.size(), 2u);
+  EXPECT_THAT(ReadText(log), HasSubstr("INTERRUPTED"));
+}
+
+}  // namespace
+}  // namespace piezotune

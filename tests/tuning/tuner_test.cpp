@@ -1,0 +1,146 @@
+#include "piezotune/tuning/tuner.hpp"
+
+#include <gtest/gtest.h>
+
+#include "small_spec.hpp"
+
+namespace piezotune {
+namespace {
+
+using testing_support::PaperModel;
+using testing_support::SmallSpec;
+
+void ExpectWithinBounds(const GainSpace& space, const std::vector<double>& x) {
+  ASSERT_EQ(x.size(), space.lower().size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_GE(x[i], space.lower()[i]) << space.names()[i];
+    EXPECT_LE(x[i], space.upper()[i]) << space.names()[i];
+  }
+}
+
+TEST(TunerTest, SameSpecAndSeedGiveIdenticalGainsOnOneAndTwoThreads) {
+  const TuningSpec spec = SmallSpec();
+  TuneOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const TuneResult a = Tune(spec, PaperModel(), "m.json", one);
+  const TuneResult b = Tune(spec, PaperModel(), "m.json", two);
+  ASSERT_EQ(a.variants.size(), 1u);
+  for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+    const ColumnOutcome& x = a.variants[0].columns[c];
+    const ColumnOutcome& y = b.variants[0].columns[c];
+    EXPECT_EQ(x.x, y.x) << spec.columns[c].name;  // bit-identical decision vectors
+    EXPECT_EQ(x.evaluations, y.evaluations);
+    EXPECT_EQ(x.best.cost, y.best.cost);
+  }
+  EXPECT_EQ(a.evaluations, b.evaluations);
+}
+
+TEST(TunerTest, OtherSeedExploresOtherPoints) {
+  TuningSpec spec = SmallSpec();
+  TuneOptions options;
+  const TuneResult a = Tune(spec, PaperModel(), "m.json", options);
+  spec.seed += 1;
+  const TuneResult b = Tune(spec, PaperModel(), "m.json", options);
+  EXPECT_NE(a.variants[0].columns[0].x, b.variants[0].columns[0].x);
+}
+
+TEST(TunerTest, TunedGainsAreFeasibleAndBeatTable2InTheSameSetting) {
+  const TuningSpec spec = SmallSpec();
+  const TuneResult result = Tune(spec, PaperModel(), "m.json");
+  ASSERT_TRUE(result.feasible);
+  EXPECT_TRUE(result.complete);
+  const VariantOutcome& v = result.variants[0];
+  ASSERT_EQ(v.assessments.size(), 2u);
+  const ColumnAssessment& tuned = v.assessments[0];
+  // The hard constraint holds on every run of the robust set.
+  EXPECT_LE(tuned.reference.max_abs_u_cmd, spec.max_abs_u);
+  EXPECT_EQ(tuned.reference.diverged, 0);
+  // Table 2's 30 Hz column in the same setting (variant of the paper, Euler N = 20).
+  const ScenarioFactory factory(spec, PaperModel(), "m.json");
+  Variant paper;
+  const ColumnAssessment table2 =
+      AssessColumn(spec, factory, spec.columns[0], GainSet{6.0e3, 5.8e6, 6.5e3, 6.5e3, 0.4}, paper, 0);
+  EXPECT_LT(tuned.reference.worst_error_percent, table2.reference.worst_error_percent);
+  // The tuner's own best cost is the assessed worst-case error (same runs).
+  EXPECT_EQ(v.columns[0].best.cost, tuned.reference.worst_error_percent);
+}
+
+TEST(TunerTest, EveryAlgorithmRunsWithinItsBudgetAndBounds) {
+  const TuningSpec base = SmallSpec();
+  const GainSpace space(base.bounds);
+  const ScenarioFactory factory(base, PaperModel(), "m.json");
+  const SpecColumn& column = base.columns[0];
+  const ColumnObjective objective(factory.Robust(column.reference, base.variant, space.ToGains(space.center())),
+                                  {}, column.objective, base.max_abs_u, 0.0, 0);
+  for (GlobalAlgorithm g : {GlobalAlgorithm::kIsres, GlobalAlgorithm::kOrigDirectL, GlobalAlgorithm::kDirectL,
+                            GlobalAlgorithm::kCrs2, GlobalAlgorithm::kMlslLds}) {
+    for (LocalAlgorithm l : {LocalAlgorithm::kCobyla, LocalAlgorithm::kBobyqa, LocalAlgorithm::kSbplx,
+                             LocalAlgorithm::kNelderMead}) {
+      SCOPED_TRACE(ToString(g) + " + " + ToString(l));
+      AlgorithmSpec a;
+      a.global = g;
+      a.local = l;
+      a.global_evaluations = 30;
+      a.local_evaluations = 12;
+      const ColumnOutcome out = TuneColumn(objective, space, a, 3, nullptr);
+      EXPECT_GT(out.global.evaluations, 0);
+      EXPECT_LE(out.global.evaluations, a.global_evaluations);
+      EXPECT_LE(out.local.evaluations, a.local_evaluations);
+      EXPECT_EQ(out.evaluations, out.global.evaluations + out.local.evaluations);
+      ExpectWithinBounds(space, out.x);
+    }
+  }
+}
+
+TEST(TunerTest, StopRequestEndsTheRunAsIncomplete) {
+  const TuningSpec spec = SmallSpec();
+  std::atomic<bool> stop{true};
+  TuneOptions options;
+  options.stop = &stop;
+  const TuneResult result = Tune(spec, PaperModel(), "m.json", options);
+  EXPECT_FALSE(result.complete);
+  EXPECT_EQ(result.evaluations, 0);
+  EXPECT_FALSE(result.feasible);
+  for (const ColumnOutcome& c : result.variants[0].columns) {
+    EXPECT_TRUE(c.interrupted);
+    EXPECT_EQ(c.global.termination, "interrupted");
+  }
+}
+
+TEST(TunerTest, SpecWithoutFeasibleGainsIsReportedNotThrown) {
+  TuningSpec spec = SmallSpec();
+  // With n = reference the controller feeds forward xd/dp (7.4 V for 50 um); only
+  // theta_hat could cancel it, and gamma <= 1e-3 keeps theta_hat tiny over 0.1 s: no
+  // gains keep |u_cmd| <= 5 V.
+  spec.variant.nominal_term = NominalTerm::kReference;
+  spec.bounds.gamma = {1e-4, 1e-3};
+  spec.saturation = 5.0;
+  spec.max_abs_u = 5.0;
+  spec.columns.resize(1);
+  const TuneResult result = Tune(spec, PaperModel(), "m.json");
+  EXPECT_TRUE(result.complete);
+  EXPECT_FALSE(result.feasible);
+  const ColumnOutcome& c = result.variants[0].columns[0];
+  EXPECT_FALSE(c.feasible);
+  EXPECT_GT(c.evaluations, 0);
+  EXPECT_GT(c.best.violation, 0.0);
+}
+
+TEST(TunerTest, VariantSearchKeepsTheBestCandidate) {
+  TuningSpec spec = SmallSpec();
+  spec.columns.resize(1);
+  Variant paper;  // the paper's own form: Euler N = 20, n = none
+  spec.variant_candidates = {paper, spec.variant};
+  spec.search_variants = true;
+  const TuneResult result = Tune(spec, PaperModel(), "m.json");
+  ASSERT_EQ(result.variants.size(), 2u);
+  const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
+  for (const VariantOutcome& v : result.variants) {
+    ASSERT_EQ(v.assessments.size(), 1u);
+    if (v.feasible == winner.feasible) EXPECT_LE(winner.score, v.score);
+  }
+}
+
+}  // namespace
+}  // namespace piezotune

@@ -1,0 +1,112 @@
+#include "piezotune/tuning/assessment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/json_util.hpp"
+
+namespace piezotune {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+nlohmann::json AggregateToJson(const AggregateMetrics& m) {
+  return {{"runs", m.runs},
+          {"diverged", m.diverged},
+          {"worst_error_percent", NumberOrNull(m.worst_error_percent)},
+          {"mean_error_percent", NumberOrNull(m.mean_error_percent)},
+          {"max_abs_u_cmd_V", m.max_abs_u_cmd},
+          {"worst_settling_time_s", NumberOrNull(m.worst_settling_time)},
+          {"worst_overshoot_percent", NumberOrNull(m.worst_overshoot_percent)},
+          {"worst_observer_convergence_s", NumberOrNull(m.worst_observer_convergence)}};
+}
+
+}  // namespace
+
+double RequirementCheck::ratio() const {
+  if (std::isnan(achieved)) return kInf;
+  if (upper_bound) return required > 0.0 ? achieved / required : kInf;
+  return achieved > 0.0 ? required / achieved : kInf;
+}
+
+double ColumnAssessment::score() const {
+  if (!reference.finite() || step.diverged > 0) return kInf;
+  double s = 0.0;
+  for (const RequirementCheck& c : checks) s = std::max(s, c.ratio());
+  return s;
+}
+
+ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
+                              const SpecColumn& column, const GainSet& gains,
+                              const Variant& variant, int threads) {
+  const bool is_step = column.reference.kind == SignalKind::kStep;
+  std::vector<Scenario> batch = factory.Robust(column.reference, variant, gains);
+  const std::size_t own_end = batch.size();
+  if (!is_step) {
+    const auto step = factory.Robust(spec.step_test, variant, gains);
+    batch.insert(batch.end(), step.begin(), step.end());
+  }
+  const std::size_t step_end = batch.size();
+  const auto sweep = factory.Sweep(spec.sweep, true, variant, gains);
+  batch.insert(batch.end(), sweep.begin(), sweep.end());
+  const std::vector<ScenarioResult> results = RunBatch(batch, {threads});
+
+  ColumnAssessment a;
+  a.name = column.name;
+  a.gains = gains;
+  a.variant = variant;
+  a.reference = AggregateRuns(batch, results, 0, own_end);
+  a.step = is_step ? a.reference : AggregateRuns(batch, results, own_end, step_end);
+
+  const std::size_t points = ExpandSweep(spec.sweep).size();
+  const std::size_t plants = factory.plants().size();
+  a.bandwidth = kInf;
+  for (std::size_t p = 0; p < plants; ++p) {
+    std::vector<double> f, g;
+    for (std::size_t k = 0; k < points; ++k) {
+      const std::size_t i = step_end + p * points + k;
+      f.push_back(batch[i].reference.frequency);
+      g.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
+    }
+    const double bw = BandwidthFromSweep(f, g);
+    a.bandwidth = std::isnan(bw) || std::isnan(a.bandwidth) ? kNotMeasured : std::min(a.bandwidth, bw);
+    if (p == 0 && spec.robustness.include_nominal) a.nominal_bandwidth = bw;
+  }
+
+  const ColumnRequirements& q = column.requirements;
+  if (q.max_error_percent)
+    a.checks.push_back({"max_error_percent", *q.max_error_percent, a.reference.worst_error_percent, true});
+  a.checks.push_back({"max_abs_u", spec.max_abs_u, a.reference.max_abs_u_cmd, true});
+  if (q.settling_time)
+    a.checks.push_back({"settling_time", *q.settling_time, a.step.worst_settling_time, true});
+  if (q.min_bandwidth) a.checks.push_back({"min_bandwidth", *q.min_bandwidth, a.bandwidth, false});
+  a.meets = a.reference.finite() && a.step.diverged == 0;
+  for (RequirementCheck& c : a.checks) {
+    c.met = !std::isnan(c.achieved) && (c.upper_bound ? c.achieved <= c.required : c.achieved >= c.required);
+    a.meets = a.meets && c.met;
+  }
+  return a;
+}
+
+nlohmann::json AssessmentToJson(const ColumnAssessment& a) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const RequirementCheck& c : a.checks)
+    checks.push_back({{"name", c.name},
+                      {"required", c.required},
+                      {"achieved", NumberOrNull(c.achieved)},
+                      {"bound", c.upper_bound ? "upper" : "lower"},
+                      {"met", c.met}});
+  return {{"scope", "worst case over the robust set"},
+          {"reference", AggregateToJson(a.reference)},
+          {"step_test", AggregateToJson(a.step)},
+          {"bandwidth_hz", NumberOrNull(a.bandwidth)},
+          {"bandwidth_above_sweep", std::isinf(a.bandwidth) && a.bandwidth > 0.0},
+          {"nominal_bandwidth_hz", NumberOrNull(a.nominal_bandwidth)},
+          {"requirements", checks},
+          {"meets_requirements", a.meets}};
+}
+
+}  // namespace piezotune

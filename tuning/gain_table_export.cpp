@@ -1,0 +1,74 @@
+#include "piezotune/tuning/gain_table_export.hpp"
+
+#include "piezotune/io/json_util.hpp"
+
+namespace piezotune {
+
+namespace {
+
+nlohmann::json StageToJson(const StageReport& s) {
+  return {{"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"termination", s.termination}};
+}
+
+nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
+  return {{"cost", NumberOrNull(o.best.cost)},
+          {"violation", NumberOrNull(o.best.violation)},
+          {"feasible", o.feasible},
+          {"evaluations", o.evaluations},
+          {"global", StageToJson(o.global)},
+          {"local", StageToJson(o.local)},
+          {"interrupted", o.interrupted}};
+}
+
+}  // namespace
+
+GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
+                        const std::string& model_sha256, const TuneResult& result) {
+  const VariantOutcome& winner = result.variants.at(static_cast<std::size_t>(result.winner));
+  GainTable table;
+  table.model_file = model_file;
+  table.model_sha256 = model_sha256;
+  table.sample_time = spec.sample_time;
+  table.saturation = spec.saturation;
+  table.variant = winner.variant;
+  for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+    GainColumn column;
+    column.name = spec.columns[c].name;
+    column.reference = spec.columns[c].reference;
+    column.gains = winner.columns[c].gains;
+    nlohmann::json metrics = nlohmann::json::object();
+    for (const ColumnAssessment& a : winner.assessments)
+      if (a.name == column.name) metrics = AssessmentToJson(a);
+    metrics["tuning"] = OutcomeToJson(winner.columns[c]);
+    column.metrics = metrics;
+    table.columns.push_back(std::move(column));
+  }
+  nlohmann::json searched = nlohmann::json::array();
+  for (const VariantOutcome& v : result.variants) {
+    nlohmann::json columns = nlohmann::json::array();
+    for (std::size_t c = 0; c < v.columns.size(); ++c) {
+      nlohmann::json entry = {{"name", spec.columns[c].name},
+                              {"gains", GainSetToJson(v.columns[c].gains)},
+                              {"tuning", OutcomeToJson(v.columns[c])}};
+      for (const ColumnAssessment& a : v.assessments)
+        if (a.name == spec.columns[c].name) entry["metrics"] = AssessmentToJson(a);
+      columns.push_back(entry);
+    }
+    searched.push_back({{"variant", VariantToJson(v.variant)},
+                        {"feasible", v.feasible},
+                        {"score", NumberOrNull(v.score)},
+                        {"columns", columns}});
+  }
+  table.settings = {{"spec", SpecToJson(spec)},
+                    {"spec_file", spec.file},
+                    {"winner", result.winner},
+                    {"variants_searched", searched},
+                    {"evaluations", result.evaluations},
+                    {"score_note", "score = worst requirement ratio (achieved/required; <= 1 meets)"}};
+  table.seed = spec.seed;
+  table.complete = result.complete;
+  table.toolkit_version = ToolkitVersion();
+  return table;
+}
+
+}  // namespace piezotune

@@ -1,0 +1,455 @@
+#include "piezotune/tuning/tuner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+#include <nlopt.hpp>
+#include <tbb/info.h>
+
+#include "piezotune/io/input_error.hpp"
+#include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/random.hpp"
+
+namespace piezotune {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::uint64_t kOptimizerStream = 0x4e4c4f5054ULL;  // "NLOPT": per-column RNG seeds
+// MLSL's own local searches (inside AUGLAG): a few evaluations each, so the global
+// budget goes to exploring, not to polishing; the polish stage comes after.
+constexpr int kMlslLocalEvaluations = 20;
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+struct StopFlags {
+  const std::atomic<bool>* user = nullptr;
+  const std::atomic<bool>* internal = nullptr;
+  bool requested() const {
+    return (user && user->load(std::memory_order_relaxed)) ||
+           (internal && internal->load(std::memory_order_relaxed));
+  }
+};
+
+using EvaluationCallback = std::function<void(int, const Evaluation&, bool)>;
+
+// The state of one column's search: a one-point cache (NLopt asks for the objective
+// and then the constraint at the same x), the best points seen, the stage budget.
+class Search {
+ public:
+  Search(const ColumnObjective& objective, const GainSpace& space, StopFlags stop,
+         const EvaluationCallback& callback)
+      : objective_(objective), space_(space), stop_(stop), callback_(callback) {}
+
+  void BeginStage(int budget) {
+    stage_budget_ = budget;
+    stage_evaluations_ = 0;
+    stop_reason_.clear();
+  }
+  int stage_evaluations() const { return stage_evaluations_; }
+  const std::string& stop_reason() const { return stop_reason_; }
+  std::exception_ptr error() const { return error_; }
+
+  // Thunks for NLopt's C-style callbacks. Throwing nlopt::forced_stop from a callback
+  // makes NLopt's C++ wrapper stop the run gracefully.
+  static double Cost(unsigned n, const double* x, double* gradient, void* data) {
+    (void)gradient;
+    return static_cast<Search*>(data)->At(n, x).cost;
+  }
+  static double Violation(unsigned n, const double* x, double* gradient, void* data) {
+    (void)gradient;
+    return static_cast<Search*>(data)->At(n, x).violation;
+  }
+
+  bool has_feasible() const { return has_feasible_; }
+  const Evaluation& best() const { return has_feasible_ ? best_feasible_ : least_violating_; }
+  const std::vector<double>& best_x() const { return has_feasible_ ? best_feasible_x_ : least_violating_x_; }
+  bool has_any() const { return evaluations_ > 0; }
+  int evaluations() const { return evaluations_; }
+  double batch_seconds() const { return batch_seconds_; }
+
+ private:
+  const Evaluation& At(unsigned n, const double* x) {
+    if (has_last_ && std::equal(x, x + n, last_x_.begin())) return last_;
+    if (stop_.requested()) {
+      stop_reason_ = "interrupted";
+      throw nlopt::forced_stop();
+    }
+    if (stage_evaluations_ >= stage_budget_) {
+      stop_reason_ = "budget";
+      throw nlopt::forced_stop();
+    }
+    try {
+      last_x_.assign(x, x + n);
+      last_ = objective_.Evaluate(space_.ToGains(last_x_));
+      has_last_ = true;
+    } catch (...) {
+      has_last_ = false;
+      error_ = std::current_exception();
+      stop_reason_ = "error";
+      throw nlopt::forced_stop();
+    }
+    ++stage_evaluations_;
+    ++evaluations_;
+    batch_seconds_ += last_.batch_seconds;
+    if (last_.feasible && (!has_feasible_ || last_.cost < best_feasible_.cost)) {
+      has_feasible_ = true;
+      best_feasible_ = last_;
+      best_feasible_x_ = last_x_;
+    }
+    if (least_violating_x_.empty() || last_.violation < least_violating_.violation ||
+        (last_.violation == least_violating_.violation && last_.cost < least_violating_.cost)) {
+      least_violating_ = last_;
+      least_violating_x_ = last_x_;
+    }
+    if (callback_) callback_(evaluations_, best(), has_feasible_);
+    return last_;
+  }
+
+  const ColumnObjective& objective_;
+  const GainSpace& space_;
+  StopFlags stop_;
+  const EvaluationCallback& callback_;
+  bool has_last_ = false;
+  std::vector<double> last_x_;
+  Evaluation last_;
+  int stage_budget_ = 0, stage_evaluations_ = 0, evaluations_ = 0;
+  std::string stop_reason_;
+  std::exception_ptr error_;
+  bool has_feasible_ = false;
+  Evaluation best_feasible_, least_violating_;
+  std::vector<double> best_feasible_x_, least_violating_x_;
+  double batch_seconds_ = 0.0;
+};
+
+std::string ResultName(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS: return "success";
+    case nlopt::STOPVAL_REACHED: return "stopval reached";
+    case nlopt::FTOL_REACHED: return "ftol reached";
+    case nlopt::XTOL_REACHED: return "xtol reached";
+    case nlopt::MAXEVAL_REACHED: return "budget";
+    case nlopt::MAXTIME_REACHED: return "maxtime reached";
+    default: return "nlopt result " + std::to_string(static_cast<int>(r));
+  }
+}
+
+// Runs one configured optimiser from x; fills the stage report.
+void RunStage(nlopt::opt& opt, Search& search, std::vector<double> x, int budget,
+              StageReport& report) {
+  search.BeginStage(budget);
+  opt.set_min_objective(&Search::Cost, &search);
+  opt.add_inequality_constraint(&Search::Violation, &search, 0.0);
+  opt.set_maxeval(budget);
+  double value = 0.0;
+  try {
+    report.termination = ResultName(opt.optimize(x, value));
+  } catch (const nlopt::forced_stop&) {
+    report.termination = search.stop_reason().empty() ? "forced stop" : search.stop_reason();
+  } catch (const nlopt::roundoff_limited&) {
+    report.termination = "roundoff limited";
+  }
+  report.evaluations = search.stage_evaluations();
+  if (search.error()) std::rethrow_exception(search.error());
+}
+
+void SetBounds(nlopt::opt& opt, const GainSpace& space) {
+  opt.set_lower_bounds(space.lower());
+  opt.set_upper_bounds(space.upper());
+}
+
+void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
+                 StageReport& report) {
+  const unsigned n = static_cast<unsigned>(space.dimension());
+  report.algorithm = ToString(a.global);
+  if (a.global == GlobalAlgorithm::kNone || a.global_evaluations == 0) {
+    report.termination = "skipped";
+    return;
+  }
+  const int budget = a.global_evaluations;
+  if (a.global == GlobalAlgorithm::kIsres || a.global == GlobalAlgorithm::kOrigDirectL) {
+    nlopt::opt opt(a.global == GlobalAlgorithm::kIsres ? nlopt::GN_ISRES : nlopt::GN_ORIG_DIRECT_L, n);
+    SetBounds(opt, space);
+    if (a.population > 0 && a.global == GlobalAlgorithm::kIsres)
+      opt.set_population(static_cast<unsigned>(a.population));
+    RunStage(opt, search, space.center(), budget, report);
+    return;
+  }
+  // No native nonlinear constraints: an augmented Lagrangian around the global method.
+  nlopt::algorithm inner_algorithm = nlopt::GN_DIRECT_L;
+  if (a.global == GlobalAlgorithm::kCrs2) inner_algorithm = nlopt::GN_CRS2_LM;
+  if (a.global == GlobalAlgorithm::kMlslLds) inner_algorithm = nlopt::G_MLSL_LDS;
+  nlopt::opt inner(inner_algorithm, n);
+  SetBounds(inner, space);
+  inner.set_maxeval(budget);
+  if (a.population > 0 && a.global == GlobalAlgorithm::kCrs2)
+    inner.set_population(static_cast<unsigned>(a.population));
+  if (a.global == GlobalAlgorithm::kMlslLds) {
+    nlopt::opt local(nlopt::LN_BOBYQA, n);
+    local.set_xtol_abs(std::max(a.xtol, 1e-2));
+    local.set_maxeval(kMlslLocalEvaluations);
+    inner.set_local_optimizer(local);
+  }
+  nlopt::opt outer(nlopt::AUGLAG, n);
+  SetBounds(outer, space);
+  outer.set_local_optimizer(inner);
+  report.algorithm = "auglag(" + report.algorithm + ")";
+  RunStage(outer, search, space.center(), budget, report);
+}
+
+void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
+                std::vector<double> start, StageReport& report) {
+  const unsigned n = static_cast<unsigned>(space.dimension());
+  report.algorithm = ToString(a.local);
+  if (a.local == LocalAlgorithm::kNone || a.local_evaluations == 0) {
+    report.termination = "skipped";
+    return;
+  }
+  const std::vector<double> step(n, a.local_step);
+  const std::vector<double> xtol(n, a.xtol);
+  if (a.local == LocalAlgorithm::kCobyla) {
+    nlopt::opt opt(nlopt::LN_COBYLA, n);
+    SetBounds(opt, space);
+    opt.set_initial_step(step);
+    opt.set_xtol_abs(xtol);
+    RunStage(opt, search, start, a.local_evaluations, report);
+    return;
+  }
+  nlopt::algorithm inner_algorithm = nlopt::LN_BOBYQA;
+  if (a.local == LocalAlgorithm::kSbplx) inner_algorithm = nlopt::LN_SBPLX;
+  if (a.local == LocalAlgorithm::kNelderMead) inner_algorithm = nlopt::LN_NELDERMEAD;
+  nlopt::opt inner(inner_algorithm, n);
+  SetBounds(inner, space);
+  inner.set_initial_step(step);
+  inner.set_xtol_abs(xtol);
+  inner.set_maxeval(a.local_evaluations);
+  nlopt::opt outer(nlopt::AUGLAG, n);
+  SetBounds(outer, space);
+  outer.set_xtol_abs(xtol);
+  outer.set_local_optimizer(inner);
+  report.algorithm = "auglag(" + report.algorithm + ")";
+  RunStage(outer, search, start, a.local_evaluations, report);
+}
+
+ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
+                             const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
+                             const EvaluationCallback& on_evaluation) {
+  const auto start = Clock::now();
+  // NLopt's RNG is thread-local: seeding here makes this column's stochastic stages
+  // reproducible whatever else runs on other threads.
+  nlopt::srand(static_cast<unsigned long>(seed));
+  Search search(objective, space, stop, on_evaluation);
+  ColumnOutcome out;
+  GlobalStage(space, algorithm, search, out.global);
+  std::vector<double> polish_start = search.has_any() ? search.best_x() : space.center();
+  if (stop.requested()) {
+    out.local.algorithm = ToString(algorithm.local);
+    out.local.termination = "interrupted";
+  } else {
+    LocalStage(space, algorithm, search, polish_start, out.local);
+  }
+  out.interrupted = stop.requested();
+  out.evaluations = search.evaluations();
+  out.feasible = search.has_feasible();
+  if (search.has_any()) {
+    out.x = search.best_x();
+    out.best = search.best();
+  } else {
+    out.x = space.center();
+  }
+  out.gains = space.ToGains(out.x);
+  out.seconds = Since(start);
+  out.batch_seconds = search.batch_seconds();
+  out.samples = static_cast<std::int64_t>(out.evaluations) * objective.samples_per_evaluation();
+  return out;
+}
+
+std::string ShortNumber(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << v;
+  return s.str();
+}
+
+// Ranks variants: feasible in every column first, then more columns meeting their
+// requirements, then the lower worst requirement ratio, then the lower total cost.
+bool Better(const VariantOutcome& a, const VariantOutcome& b) {
+  auto meets = [](const VariantOutcome& v) {
+    return std::count_if(v.assessments.begin(), v.assessments.end(),
+                         [](const ColumnAssessment& c) { return c.meets; });
+  };
+  auto cost = [](const VariantOutcome& v) {
+    double total = 0.0;
+    for (const ColumnOutcome& c : v.columns) total += c.best.cost;
+    return total;
+  };
+  if (a.feasible != b.feasible) return a.feasible;
+  if (meets(a) != meets(b)) return meets(a) > meets(b);
+  if (a.score != b.score) return a.score < b.score;
+  return cost(a) < cost(b);
+}
+
+}  // namespace
+
+ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& space,
+                         const AlgorithmSpec& algorithm, std::uint64_t seed,
+                         const std::atomic<bool>* stop,
+                         const std::function<void(int, const Evaluation&, bool)>& on_evaluation) {
+  return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation);
+}
+
+TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
+                const TuneOptions& options) {
+  const auto start = Clock::now();
+  const ScenarioFactory factory(spec, model, model_file);
+  const GainSpace space(spec.bounds);
+  const std::vector<Variant> variants = spec.variants_to_search();
+  const GainSet probe_gains = space.ToGains(space.center());
+
+  struct Task {
+    std::size_t variant = 0, column = 0;
+    std::unique_ptr<ColumnObjective> objective;
+    std::int64_t planned = 0;  // samples if the whole budget is used
+  };
+  std::vector<Task> tasks;
+  const int budget = (spec.algorithm.global == GlobalAlgorithm::kNone ? 0 : spec.algorithm.global_evaluations) +
+                     (spec.algorithm.local == LocalAlgorithm::kNone ? 0 : spec.algorithm.local_evaluations);
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+      const SpecColumn& column = spec.columns[c];
+      std::vector<Scenario> robust = factory.Robust(column.reference, variants[v], probe_gains);
+      std::vector<Scenario> sweep;
+      if (column.objective.weights.bandwidth > 0.0)
+        sweep = factory.Sweep(spec.sweep, false, variants[v], probe_gains);
+      for (const auto* set : {&robust, &sweep})
+        for (const Scenario& s : *set) {
+          try {
+            s.Validate();
+          } catch (const std::invalid_argument& e) {
+            throw InputError(spec.file + ": /references/" + std::to_string(c) + ": " + e.what());
+          }
+        }
+      Task t;
+      t.variant = v;
+      t.column = c;
+      t.objective = std::make_unique<ColumnObjective>(
+          std::move(robust), std::move(sweep), column.objective, spec.max_abs_u,
+          column.requirements.min_bandwidth.value_or(0.0), options.threads);
+      t.planned = static_cast<std::int64_t>(budget) * t.objective->samples_per_evaluation();
+      tasks.push_back(std::move(t));
+    }
+  }
+  // Longest first: the pool then ends together.
+  std::vector<std::size_t> order(tasks.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return tasks[a].planned > tasks[b].planned; });
+
+  TuneResult result;
+  result.variants.resize(variants.size());
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    result.variants[v].variant = variants[v];
+    result.variants[v].columns.resize(spec.columns.size());
+  }
+
+  // Progress, serialised.
+  std::mutex progress_mutex;
+  TuneProgress progress;
+  for (const Task& t : tasks) progress.work_total += t.planned;
+  struct Best {
+    double cost = kInf;
+    bool feasible = false, seen = false;
+  };
+  std::vector<Best> best_per_column(spec.columns.size());
+  auto report = [&](const Task& task, const Evaluation& best, bool feasible) {
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    progress.work_done += task.objective->samples_per_evaluation();
+    ++progress.evaluations;
+    Best& b = best_per_column[task.column];
+    if (!b.seen || (feasible && (!b.feasible || best.cost < b.cost)) || (!b.feasible && !feasible && best.cost < b.cost)) {
+      b.cost = best.cost;
+      b.feasible = feasible;
+      b.seen = true;
+    }
+    if (!options.progress) return;
+    std::string detail;
+    for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+      if (!detail.empty()) detail += " | ";
+      const Best& bc = best_per_column[c];
+      detail += spec.columns[c].name + " " + (bc.seen ? ShortNumber(bc.cost) + (bc.feasible ? "" : "*") : "-");
+    }
+    progress.detail = detail;
+    options.progress(progress);
+  };
+
+  std::atomic<bool> abort{false};
+  const StopFlags stop{options.stop, &abort};
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= order.size()) return;
+      Task& task = tasks[order[k]];
+      try {
+        const std::uint64_t seed = Random::Derive(
+            Random::Derive(spec.seed, kOptimizerStream + task.variant), task.column);
+        ColumnOutcome outcome = TuneColumnImpl(
+            *task.objective, space, spec.algorithm, seed, stop,
+            [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); });
+        outcome.name = spec.columns[task.column].name;
+        result.variants[task.variant].columns[task.column] = std::move(outcome);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+        abort = true;
+      }
+    }
+  };
+  const int hardware = tbb::info::default_concurrency();
+  const int threads = options.threads > 0 ? options.threads : hardware;
+  const std::size_t pool = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), tasks.size());
+  std::vector<std::thread> workers;
+  for (std::size_t i = 1; i < pool; ++i) workers.emplace_back(worker);
+  worker();
+  for (std::thread& t : workers) t.join();
+  if (failure) std::rethrow_exception(failure);
+
+  result.complete = !(options.stop && options.stop->load());
+  const auto assess_start = Clock::now();
+  for (VariantOutcome& v : result.variants) {
+    v.feasible = true;
+    v.score = 0.0;
+    for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+      const ColumnOutcome& o = v.columns[c];
+      v.feasible = v.feasible && o.feasible;
+      result.evaluations += o.evaluations;
+      result.samples += o.samples;
+      result.batch_seconds += o.batch_seconds;
+      result.column_seconds += o.seconds;
+      if (o.evaluations == 0) continue;
+      v.assessments.push_back(AssessColumn(spec, factory, spec.columns[c], o.gains, v.variant, options.threads));
+      v.score = std::max(v.score, v.assessments.back().score());
+    }
+    if (v.assessments.size() != spec.columns.size()) v.score = kInf;
+  }
+  result.assessment_seconds = Since(assess_start);
+  for (std::size_t v = 1; v < result.variants.size(); ++v)
+    if (Better(result.variants[v], result.variants[result.winner])) result.winner = static_cast<int>(v);
+  result.feasible = result.variants[result.winner].feasible;
+  result.wall_seconds = Since(start);
+  return result;
+}
+
+}  // namespace piezotune
