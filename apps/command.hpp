@@ -29,6 +29,18 @@ const CLI::Validator& NonNegative();
 
 }  // namespace piezotune::app
 
+// Issue 3: identification (identify_command.cpp, validate_command.cpp).
+namespace piezotune {
+struct CsvOptions;
+}  // namespace piezotune
+namespace piezotune::app {
+void RegisterIdentify(CLI::App& root, CommandTable& table);
+void RegisterValidate(CLI::App& root, CommandTable& table);
+// Adds --time-col, --input-col, --output-col, --time-unit, --input-unit, --output-unit
+// and --resample, forwarded to the CSV reader.
+void AddCsvOptions(CLI::App& command, CsvOptions& csv);
+}  // namespace piezotune::app
+
 // Issue 4: tune (tune_command.cpp).
 namespace piezotune::app {
 void RegisterTune(CLI::App& root, CommandTable& table);

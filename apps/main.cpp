@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterGenerate(root, table);
   piezotune::app::RegisterSimulate(root, table);
   piezotune::app::RegisterExport(root, table);
+  piezotune::app::RegisterIdentify(root, table);
+  piezotune::app::RegisterValidate(root, table);
   piezotune::app::RegisterReport(root, table);
   piezotune::app::RegisterTune(root, table);
   try {

@@ -1,1 +1,18 @@
-# piezotune::identification (Ceres) - see issue 3
+# piezotune::identification: ARMAX and grey-box output-error fits of the plant in Ceres,
+# with covariance, identifiability and fit scores (issue 3). Depends on the core and io.
+add_library(piezotune_identification
+  src/fit_metrics.cpp
+  src/record_model.cpp
+  src/parameterization.cpp
+  src/armax.cpp
+  src/output_error_fit.cpp
+  src/grey_box.cpp
+  src/fit_report.cpp
+)
+add_library(piezotune::identification ALIAS piezotune_identification)
+set_target_properties(piezotune_identification PROPERTIES
+  EXPORT_NAME identification OUTPUT_NAME piezotune_identification)
+target_link_libraries(piezotune_identification PUBLIC piezotune::core piezotune::io Ceres::ceres)
+piezotune_configure_target(piezotune_identification)
+install(TARGETS piezotune_identification EXPORT piezotuneTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

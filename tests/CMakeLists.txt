@@ -53,6 +53,21 @@ add_test(NAME report_browser_test
           $<TARGET_FILE:piezotune> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser)
 set_tests_properties(report_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# Issue 3: identification (ARMAX, grey-box output error, uncertainty, CLI).
+piezotune_add_test(identification_test
+  SOURCES
+    identification/fit_metrics_test.cpp
+    identification/record_model_test.cpp
+    identification/parameterization_test.cpp
+    identification/armax_test.cpp
+    identification/grey_box_test.cpp
+    identification/real_data_test.cpp
+  LIBS piezotune::identification)
+piezotune_add_test(identify_cli_test
+  SOURCES identification/identify_cli_test.cpp
+  LIBS piezotune::io)
+add_dependencies(identify_cli_test piezotune)
+
 # Issue 4: tuning (spec.json, decision space, robust scenario set, objective, tuner, CLI).
 piezotune_add_test(tuning_test
   SOURCES

@@ -1,0 +1,95 @@
+// piezotune identify: the plant from recorded CSV (ARMAX, grey-box output error), with
+// standard errors, correlations, identifiability and fit scores; writes model.json.
+#include <iostream>
+#include <optional>
+
+#include "command.hpp"
+#include "piezotune/identification/fit_report.hpp"
+#include "piezotune/identification/grey_box.hpp"
+#include "piezotune/io/csv.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/io/sha256.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+using identification::IdentificationOptions;
+
+struct IdentifyOptions {
+  std::vector<std::string> data, validate, fixed;
+  std::string structure = "joint", armax = "2,2,2,1", model_in, out;
+  int creep = 0, max_delay = 0;
+  CsvOptions csv;
+};
+
+int RunIdentify(const IdentifyOptions& o) {
+  IdentificationOptions options;
+  options.structure = identification::ParseStructure(o.structure, "--structure");
+  options.armax = identification::ParseArmaxOrders(o.armax, "--armax");
+  options.fixed = o.fixed;
+  options.num_creep = o.creep;
+  options.max_delay = o.max_delay;
+  std::vector<SourceFile> sources;
+  if (!o.model_in.empty()) {
+    options.initial = ReadModelFile(o.model_in).parameters;
+    sources.push_back({o.model_in, Sha256OfFile(o.model_in)});
+  }
+  std::vector<Record> fit, held_out;
+  for (const std::string& file : o.data) {
+    fit.push_back(ReadRecord(file, o.csv));
+    sources.push_back({file, Sha256OfFile(file)});
+  }
+  for (const std::string& file : o.validate) {
+    held_out.push_back(ReadRecord(file, o.csv));
+    sources.push_back({file, Sha256OfFile(file)});
+  }
+  for (const Record& r : fit)
+    if (r.resampled) std::cerr << "piezotune identify: " << r.file << ": resampled to a uniform grid (--resample)\n";
+  const identification::IdentificationResult result = identification::Identify(fit, held_out, options);
+  std::cout << identification::FormatFitReport(result);
+  if (options.structure == identification::Structure::kArmax && result.armax && !result.armax->continuous.valid) {
+    std::cerr << "piezotune identify: no model written: " << result.identifiability << "\n";
+    return 1;
+  }
+  std::string description = "identified by piezotune identify --structure " + o.structure + " from";
+  for (const std::string& file : o.data) description += " " + file;
+  WriteModelFile(o.out, identification::ToModelFile(result, sources, description));
+  std::cerr << "piezotune identify: wrote " << o.out << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddCsvOptions(CLI::App& c, CsvOptions& csv) {
+  c.add_option("--time-col", csv.time_column, "Time column name (default: found by name: t, time, ...)");
+  c.add_option("--input-col", csv.input_column, "Input column name (default: u, voltage, ...)");
+  c.add_option("--output-col", csv.output_column, "Output column name (default: y, displacement, ...)");
+  c.add_option("--time-unit", csv.time_unit, "Time unit: s, ms, us, ns (default: from the name's suffix, else s)");
+  c.add_option("--input-unit", csv.input_unit, "Input unit: V, mV, kV (default: suffix, else V)");
+  c.add_option("--output-unit", csv.output_unit, "Output unit: m, mm, um, nm (default: suffix, else m)");
+  c.add_flag("--resample", csv.resample, "Resample a non-uniformly sampled record to a uniform grid");
+}
+
+void RegisterIdentify(CLI::App& root, CommandTable& table) {
+  auto o = std::make_shared<IdentifyOptions>();
+  CLI::App* c = root.add_subcommand(
+      "identify", "Identify the plant (a, b, dp, A, B, C, creep) from recorded CSV; writes model.json");
+  c->add_option("--data", o->data, "Recorded CSV to fit (t, u, y); repeat for several records")->required();
+  c->add_option("--validate", o->validate, "Held-out CSV, scored but not fitted; repeatable");
+  c->add_option("--structure", o->structure,
+                "armax | dynamics (a, b, dp) | hysteresis (dp, A, B, C, creep) | joint (all)")
+      ->capture_default_str();
+  c->add_option("--fix", o->fixed, "Parameters held at their initial values: a,b,dp,A,B,C,tau1,k1,...,offset,h0")
+      ->delimiter(',');
+  c->add_option("--armax", o->armax, "ARMAX orders na,nb,nc,nk (structure armax)")->capture_default_str();
+  c->add_option("--model-in", o->model_in, "Initial model.json: start values and held parameters");
+  c->add_option("--creep", o->creep, "Creep elements to fit without --model-in")->check(CLI::Range(0, kMaxCreepElements));
+  c->add_option("--max-delay", o->max_delay, "Try input delays 0..N samples")
+      ->check(CLI::Range(0, identification::kMaxInputDelay));
+  c->add_option("--out", o->out, "Output model.json (written atomically)")->required();
+  AddCsvOptions(*c, o->csv);
+  table[c] = [o] { return RunIdentify(*o); };
+}
+
+}  // namespace piezotune::app

@@ -1,0 +1,68 @@
+// piezotune validate: scores a model on a recorded CSV (free-run simulation and one-step
+// prediction: fit %, RMSE, max error) and prints the scores as JSON.
+#include <iostream>
+#include <optional>
+
+#include "command.hpp"
+#include "piezotune/identification/fit_report.hpp"
+#include "piezotune/identification/grey_box.hpp"
+#include "piezotune/io/csv.hpp"
+#include "piezotune/io/input_error.hpp"
+#include "piezotune/io/json_util.hpp"
+#include "piezotune/io/model_file.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+struct ValidateOptions {
+  std::string model, data;
+  std::vector<std::string> refit;
+  std::optional<int> delay;
+  CsvOptions csv;
+};
+
+int RunValidate(const ValidateOptions& o) {
+  const ModelFile model = ReadModelFile(o.model);
+  identification::ValidationOptions options;
+  for (const std::string& name : o.refit) {
+    if (name == "offset") options.refit_offset = true;
+    else if (name == "h0") options.refit_h0 = true;
+    else throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0)");
+  }
+  // The delay the identification chose, unless given.
+  options.delay = 0;
+  if (model.fit_report.is_object() && model.fit_report.contains("input_delay_samples")) {
+    const JsonView delay(model.fit_report.at("input_delay_samples"), o.model, "/fit_report/input_delay_samples");
+    options.delay = static_cast<int>(delay.integer());
+    if (options.delay < 0 || options.delay > identification::kMaxInputDelay)
+      delay.Fail("expected 0.." + std::to_string(identification::kMaxInputDelay));
+  }
+  if (o.delay) options.delay = *o.delay;
+  const Record record = ReadRecord(o.data, o.csv);
+  const identification::RecordFit fit = identification::ValidateRecord(model.parameters, record, options);
+  nlohmann::json out = identification::RecordFitToJson(fit);
+  out.erase("role");
+  out["model"] = o.model;
+  out["refit"] = o.refit;
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void RegisterValidate(CLI::App& root, CommandTable& table) {
+  auto o = std::make_shared<ValidateOptions>();
+  CLI::App* c = root.add_subcommand(
+      "validate", "Score a model on recorded CSV: fit %, RMSE, max error (free-run and one-step), as JSON");
+  c->add_option("--model", o->model, "model.json (SI units)")->required();
+  c->add_option("--data", o->data, "Recorded CSV (t, u, y)")->required();
+  c->add_option("--refit", o->refit, "Fit these record quantities first: offset, h0 (default: both 0)")
+      ->delimiter(',');
+  c->add_option("--delay", o->delay, "Input delay [samples] (default: the model's fit_report, else 0)")
+      ->check(CLI::Range(0, identification::kMaxInputDelay));
+  AddCsvOptions(*c, o->csv);
+  table[c] = [o] { return RunValidate(*o); };
+}
+
+}  // namespace piezotune::app

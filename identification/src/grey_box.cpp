@@ -1,0 +1,732 @@
+#include "piezotune/identification/grey_box.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <numeric>
+#include <set>
+
+#include <Eigen/Dense>
+#include <ceres/ceres.h>
+
+#include "output_error_fit.hpp"
+#include "piezotune/identification/parameterization.hpp"
+#include "piezotune/io/input_error.hpp"
+#include "piezotune/model/bouc_wen.hpp"
+#include "piezotune/model/constraint.hpp"
+
+namespace piezotune::identification {
+
+namespace {
+
+constexpr int kMaxIdentifiabilityRounds = 4;
+constexpr double kCreepStartGain = 0.05;  // k_i start as a fraction of dp [-]
+// Hysteresis start grid: B times the input half-range (B*U: the paper's 2.6 at 10 V)
+// and C/B; together they span narrow to wide and fat to thin loops.
+constexpr std::array<double, 5> kGridBTimesHalfRange = {0.3, 1.0, 2.5, 5.0, 10.0};
+constexpr std::array<double, 3> kGridCOverB = {-0.5, 0.0, 0.5};
+// Relative pivot below which the start's least-squares columns count as dependent.
+constexpr double kStartRankThreshold = 1e-8;
+constexpr std::size_t kMinRecordSamples = 10;
+// B - |C| below this fraction of B: the constraint B > |C| is active (reported).
+constexpr double kActiveMargin = 1e-3;
+constexpr int kValidationIterations = 100;  // offset/h0 refit: 1-2 unknowns, converges in a few
+
+bool Contains(const std::vector<std::string>& names, const std::string& name) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+std::string Join(const std::vector<std::string>& names, const char* separator = ", ") {
+  std::string out;
+  for (const auto& n : names) {
+    if (!out.empty()) out += separator;
+    out += n;
+  }
+  return out;
+}
+
+double Spread(const std::vector<double>& y) {
+  double mean = 0.0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(y.size());
+  double s = 0.0;
+  for (double v : y) s += (v - mean) * (v - mean);
+  return std::sqrt(s / static_cast<double>(y.size()));
+}
+
+struct Start {
+  PlantParameters plant;
+  std::vector<RecordState> states;
+  std::string description;
+  std::optional<ArmaxResult> armax;
+};
+
+// Which unknowns are estimated: structure minus --fix. Order as OutputErrorFit.
+std::vector<bool> FreeMask(const IdentificationOptions& o, int num_creep, std::size_t num_records) {
+  const std::vector<std::string> plant = PlantUnknownNames(num_creep);
+  std::vector<bool> free(plant.size() + 2 * num_records, false);
+  for (std::size_t i = 0; i < plant.size(); ++i) {
+    const std::string& n = plant[i];
+    const bool dynamics = n == "a" || n == "b";
+    bool on = false;
+    switch (o.structure) {
+      case Structure::kDynamics: on = dynamics || n == "dp"; break;
+      case Structure::kHysteresis: on = !dynamics; break;
+      case Structure::kJoint: on = true; break;
+      case Structure::kArmax: on = false; break;
+    }
+    free[i] = on && !Contains(o.fixed, n);
+  }
+  for (std::size_t r = 0; r < num_records; ++r) {
+    free[plant.size() + 2 * r] = !Contains(o.fixed, "offset");
+    free[plant.size() + 2 * r + 1] = !Contains(o.fixed, "h0");
+  }
+  return free;
+}
+
+double HalfRange(std::span<const Record> records, double saturation) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Record& r : records)
+    for (double u : r.u) {
+      const double v = std::clamp(u, -saturation, saturation);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  return std::max(0.5 * (hi - lo), 1e-12);
+}
+
+// The hysteresis and offset start by variable projection on a (B, C) grid (header).
+void HysteresisStart(std::span<const Record> records, const std::vector<bool>& free, Start& start) {
+  PlantParameters& p = start.plant;
+  const bool dp_free = free[2], a_free = free[3], b_free = free[4], c_free = free[5];
+  const std::size_t plant_size = 6 + 2 * p.creep.size();
+  std::vector<int> offset_free;
+  for (std::size_t r = 0; r < records.size(); ++r)
+    if (free[plant_size + 2 * r]) offset_free.push_back(static_cast<int>(r));
+
+  PlantCoefficients<double> linear = PlantCoefficients<double>::FromParameters(p);
+  linear.num_creep = 0;
+  linear.dp = 1.0;
+  linear.A = 0.0;
+  std::vector<std::vector<double>> v(records.size()), lv(records.size());
+  std::size_t total = 0;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    v[r] = PlantInput(records[r], p.U, 0);
+    lv[r].reserve(v[r].size());
+    ModelDeflection(linear, records[r].sample_time, v[r], 0.0, std::back_inserter(lv[r]));
+    total += v[r].size();
+  }
+  std::vector<std::pair<double, double>> grid;
+  const double half = HalfRange(records, p.U);
+  if (b_free && c_free) {
+    for (double bu : kGridBTimesHalfRange)
+      for (double cb : kGridCOverB) grid.emplace_back(bu / half, cb * bu / half);
+  } else if (b_free) {
+    for (double bu : kGridBTimesHalfRange)
+      if (bu / half > std::abs(p.C)) grid.emplace_back(bu / half, p.C);
+  } else if (c_free) {
+    for (double cb : kGridCOverB) grid.emplace_back(p.B, cb * p.B);
+  }
+  if (grid.empty()) grid.emplace_back(p.B, p.C);
+
+  const int columns = (dp_free ? 1 : 0) + (a_free ? 1 : 0) + static_cast<int>(offset_free.size());
+  double best_ssr = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_solution;
+  std::pair<double, double> best_point = grid.front();
+  for (const auto& [B, C] : grid) {
+    PlantCoefficients<double> hysteretic = linear;
+    hysteretic.A = 1.0;
+    hysteretic.B = B;
+    hysteretic.C = C;
+    Eigen::MatrixXd m(total, std::max(columns, 1));
+    Eigen::VectorXd rhs(total);
+    m.setZero();
+    std::size_t row = 0;
+    for (std::size_t r = 0; r < records.size(); ++r) {
+      std::vector<double> lvg;
+      lvg.reserve(v[r].size());
+      ModelDeflection(hysteretic, records[r].sample_time, v[r], 0.0, std::back_inserter(lvg));
+      const auto offset_column = std::find(offset_free.begin(), offset_free.end(), static_cast<int>(r));
+      for (std::size_t k = 0; k < v[r].size(); ++k, ++row) {
+        const double lg = lv[r][k] - lvg[k];  // L[g]
+        int col = 0;
+        rhs(row) = records[r].y[k];
+        if (dp_free) m(row, col++) = lv[r][k];
+        else rhs(row) -= p.dp * lv[r][k];
+        if (a_free) m(row, col++) = -lg;
+        else rhs(row) += p.A * lg;
+        if (offset_column != offset_free.end())
+          m(row, col + static_cast<int>(offset_column - offset_free.begin())) = 1.0;
+      }
+    }
+    Eigen::VectorXd solution = Eigen::VectorXd::Zero(std::max(columns, 1));
+    if (columns > 0) {
+      // A rank-deficient grid point (a lone step makes L[v] and L[g] proportional) says
+      // nothing about dp and A: skip it rather than start from a basic solution.
+      Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(m);
+      qr.setThreshold(kStartRankThreshold);
+      if (qr.rank() < columns) continue;
+      solution = qr.solve(rhs);
+    }
+    const double ssr = (rhs - m * solution).squaredNorm();
+    int col = 0;
+    const bool dp_ok = !dp_free || solution(col++) > 0.0;
+    const bool a_ok = !a_free || solution(col++) > 0.0;
+    if (dp_ok && a_ok && std::isfinite(ssr) && ssr < best_ssr) {
+      best_ssr = ssr;
+      best_solution = solution;
+      best_point = {B, C};
+    }
+  }
+  if (!std::isfinite(best_ssr)) {
+    start.description += "; hysteresis start: no grid point gave independent dp, A > 0, kept the seed paper's";
+    if (dp_free || a_free) {  // at least the level: dp from a linear static fit, A in the paper's ratio
+      double num = 0.0, den = 0.0;
+      for (std::size_t r = 0; r < records.size(); ++r)
+        for (std::size_t k = 0; k < v[r].size(); ++k) {
+          num += (records[r].y[k] - records[r].y[0]) * (lv[r][k] - lv[r][0]);
+          den += (lv[r][k] - lv[r][0]) * (lv[r][k] - lv[r][0]);
+        }
+      const double gain = den > 0.0 ? num / den : 0.0;  // dp - A (paper: A/dp = 0.45)
+      const PlantParameters paper;
+      if (gain > 0.0 && dp_free && a_free) {
+        p.dp = gain / (1.0 - paper.A / paper.dp);
+        p.A = p.dp * paper.A / paper.dp;
+      }
+    }
+    return;
+  }
+  int col = 0;
+  if (dp_free) p.dp = best_solution(col++);
+  if (a_free) p.A = best_solution(col++);
+  p.B = best_point.first;
+  p.C = best_point.second;
+  for (std::size_t i = 0; i < offset_free.size(); ++i) start.states[offset_free[i]].offset = best_solution(col + i);
+  start.description += "; hysteresis start: linear least squares on a (B, C) grid, B = " +
+                       FormatNumber(p.B) + " 1/V, C = " + FormatNumber(p.C) + " 1/V";
+}
+
+Start AutomaticStart(std::span<const Record> records, const IdentificationOptions& o,
+                     const std::vector<bool>& free) {
+  Start start;
+  PlantParameters& p = start.plant;  // the seed paper's values
+  start.states.assign(records.size(), RecordState{});
+  start.description = "automatic";
+  if (free[0] || free[1]) {
+    std::size_t fastest = 0;
+    for (std::size_t r = 1; r < records.size(); ++r)
+      if (records[r].sample_time < records[fastest].sample_time) fastest = r;
+    std::string why;
+    try {
+      ArmaxResult armax = FitArmax(records.subspan(fastest, 1), ArmaxOrders{});
+      const ContinuousDynamics& c = armax.continuous;
+      if (!c.valid) why = c.reason;
+      else if (!(c.b < 2.0 * std::sqrt(c.a))) why = "over-damped poles";
+      else if (!(armax.simulation.front().fit_percent >= kArmaxStartMinFit))
+        why = "free-run fit " + FormatNumber(armax.simulation.front().fit_percent) + "% < " +
+              FormatNumber(kArmaxStartMinFit) + "%";
+      if (why.empty()) {
+        p.a = c.a;
+        p.b = c.b;
+        start.description += "; a, b from ARMAX(2,2,2,1) on " + records[fastest].file;
+      }
+      start.armax = std::move(armax);
+    } catch (const InputError& e) {
+      why = e.what();
+    }
+    if (!why.empty()) start.description += "; a, b: seed paper values (ARMAX start rejected: " + why + ")";
+  } else {
+    start.description += "; a, b: seed paper values";
+  }
+  double length = 0.0;
+  for (const Record& r : records) length = std::max(length, r.t.back() - r.t.front());
+  for (int i = 0; i < o.num_creep; ++i)
+    p.creep.push_back({std::max(length, 1e-6) / 3.0 * std::pow(10.0, -i), 0.0});
+  HysteresisStart(records, free, start);
+  for (auto& element : p.creep) element.k = kCreepStartGain * p.dp;
+  p.Validate();
+  return start;
+}
+
+Start GivenStart(std::span<const Record> records, const PlantParameters& initial,
+                 const std::vector<bool>& free) {
+  Start start;
+  start.plant = initial;
+  start.description = "from --model-in";
+  const std::size_t plant_size = 6 + 2 * initial.creep.size();
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    RecordState s;
+    if (free[plant_size + 2 * r]) {
+      const std::vector<double> y_hat = SimulateRecord(initial, s, records[r]);
+      double sum = 0.0;
+      for (std::size_t k = 0; k < y_hat.size(); ++k) sum += records[r].y[k] - y_hat[k];
+      s.offset = sum / static_cast<double>(y_hat.size());
+    }
+    start.states.push_back(s);
+  }
+  return start;
+}
+
+// SI scale of each unknown for the relative standard error test (header).
+std::vector<double> UnknownScales(const PlantParameters& p, std::span<const Record> records) {
+  std::vector<double> s = {p.a, p.b, p.dp, p.A, p.B, p.B};
+  for (const auto& c : p.creep) {
+    s.push_back(c.tau);
+    s.push_back(p.dp);
+  }
+  for (const Record& r : records) {
+    s.push_back(std::max(Spread(r.y), kLengthScale * 1e-6));
+    s.push_back(p.hysteresis_saturation());
+  }
+  return s;
+}
+
+struct Flag {
+  int unknown;
+  std::string note;
+};
+
+// Degrees-of-freedom correction N / (N - p) of the score covariance.
+double DofFactor(std::size_t n, std::size_t p) {
+  return static_cast<double>(n) / std::max(1.0, static_cast<double>(n) - static_cast<double>(p));
+}
+
+// One pass of the identifiability test of the header over `set` (unknown indices), with
+// the sandwich covariance (J'J)^-1 S (J'J)^-1 (output_error_fit.hpp). Returns the flagged
+// unknowns, in the order found.
+std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, const std::vector<double>& scales) {
+  std::vector<Flag> flags;
+  if (set.empty()) return flags;
+  Eigen::VectorXd residuals;
+  const Eigen::MatrixXd jacobian = fit.Jacobian(set, &residuals);
+  const Eigen::MatrixXd score_covariance =
+      fit.ScoreCovariance(jacobian, residuals) * DofFactor(fit.num_residuals(), set.size());
+  const Eigen::MatrixXd si = fit.SiJacobian();
+  std::vector<int> columns(set.size());
+  std::iota(columns.begin(), columns.end(), 0);
+  while (!columns.empty()) {
+    const int m = static_cast<int>(columns.size());
+    Eigen::MatrixXd j(jacobian.rows(), m), meat(m, m);
+    for (int c = 0; c < m; ++c) {
+      j.col(c) = jacobian.col(columns[c]);
+      for (int r = 0; r < m; ++r) meat(r, c) = score_covariance(columns[r], columns[c]);
+    }
+    const Eigen::MatrixXd information = j.transpose() * j;
+    Eigen::VectorXd scale(m);
+    int zero_column = -1;
+    for (int c = 0; c < m; ++c) {
+      scale(c) = std::sqrt(information(c, c));
+      if (!(scale(c) > 0.0)) zero_column = c;
+    }
+    auto flag = [&](int c, std::string note) {
+      flags.push_back({set[columns[c]], std::move(note)});
+      columns.erase(columns.begin() + c);
+    };
+    if (zero_column >= 0) {
+      flag(zero_column, "the output does not depend on it");
+      continue;
+    }
+    const Eigen::MatrixXd normalized = scale.cwiseInverse().asDiagonal() * information * scale.cwiseInverse().asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(normalized);
+    const double ratio = eigen.eigenvalues()(0) / eigen.eigenvalues()(m - 1);
+    if (ratio < kRankTolerance) {
+      const Eigen::VectorXd direction = eigen.eigenvectors().col(0);
+      int worst = 0;
+      direction.cwiseAbs().maxCoeff(&worst);
+      std::vector<std::string> partners;
+      for (int c = 0; c < m; ++c)
+        if (c != worst && std::abs(direction(c)) > 0.1) partners.push_back(fit.name(set[columns[c]]));
+      flag(worst, "J^T J singular (eigenvalue ratio " + FormatNumber(ratio) + ")" +
+                      (partners.empty() ? "" : ", confounded with " + Join(partners)));
+      continue;
+    }
+    // Sandwich covariance in theta, then SI by the delta method over these columns.
+    const Eigen::MatrixXd bread = scale.cwiseInverse().asDiagonal() *
+                                  normalized.ldlt().solve(Eigen::MatrixXd::Identity(m, m)) *
+                                  scale.cwiseInverse().asDiagonal();
+    const Eigen::MatrixXd covariance = bread * meat * bread;
+    Eigen::MatrixXd g(m, m);
+    for (int r = 0; r < m; ++r)
+      for (int c = 0; c < m; ++c) g(r, c) = si(set[columns[r]], set[columns[c]]);
+    const Eigen::MatrixXd covariance_si = g * covariance * g.transpose();
+    int worst = -1;
+    double worst_ratio = 1.0;
+    for (int c = 0; c < m; ++c) {
+      const double r = std::sqrt(std::max(0.0, covariance_si(c, c))) / scales[set[columns[c]]];
+      if (!(r <= worst_ratio)) {
+        worst_ratio = r;
+        worst = c;
+      }
+    }
+    if (worst >= 0) {
+      flag(worst, "standard error " + FormatNumber(std::round(100.0 * worst_ratio)) + "% of its scale");
+      continue;
+    }
+    break;
+  }
+  return flags;
+}
+
+// a and b when the model's resonance is above the Nyquist frequency of every record:
+// the samples alias the resonance, and what the fit makes of a and b is not the plant's.
+std::vector<Flag> UnresolvedResonance(const PlantParameters& p, std::span<const Record> records,
+                                      const std::vector<bool>& free) {
+  std::vector<Flag> flags;
+  double fastest = records.front().sample_time;
+  for (const Record& r : records) fastest = std::min(fastest, r.sample_time);
+  const double resonance = p.natural_frequency() / (2.0 * std::numbers::pi);  // [Hz]
+  const double nyquist = 0.5 / fastest;                                      // [Hz]
+  if (resonance < nyquist) return flags;
+  const std::string note = "resonance " + FormatNumber(std::round(resonance)) +
+                           " Hz above the Nyquist frequency of every record (at most " +
+                           FormatNumber(nyquist) + " Hz)";
+  if (free[0]) flags.push_back({0, note});
+  if (free[1]) flags.push_back({1, note});
+  return flags;
+}
+
+struct Fitted {
+  std::unique_ptr<OutputErrorFit> fit;
+  ceres::Solver::Summary summary;
+};
+
+Fitted FitOnce(const Start& start, std::span<const Record> records, int delay, const std::vector<bool>& free,
+               const IdentificationOptions& o) {
+  const bool c_within_fixed_b = !free[4] && free[5];
+  Fitted f;
+  f.fit = std::make_unique<OutputErrorFit>(start.plant, start.states, c_within_fixed_b, records, delay);
+  f.fit->SetFree(free);
+  f.summary = f.fit->Solve(o.max_iterations);
+  return f;
+}
+
+}  // namespace
+
+std::string StructureName(Structure s) {
+  switch (s) {
+    case Structure::kArmax: return "armax";
+    case Structure::kDynamics: return "dynamics";
+    case Structure::kHysteresis: return "hysteresis";
+    case Structure::kJoint: return "joint";
+  }
+  return "?";
+}
+
+Structure ParseStructure(std::string_view text, std::string_view what) {
+  for (Structure s : {Structure::kArmax, Structure::kDynamics, Structure::kHysteresis, Structure::kJoint})
+    if (text == StructureName(s)) return s;
+  throw InputError(std::string(what) + " '" + std::string(text) +
+                   "': expected armax, dynamics, hysteresis or joint");
+}
+
+void IdentificationOptions::Validate() const {
+  if (max_delay < 0 || max_delay > kMaxInputDelay)
+    throw InputError("--max-delay " + std::to_string(max_delay) + ": expected 0.." + std::to_string(kMaxInputDelay));
+  if (num_creep < 0 || num_creep > kMaxCreepElements)
+    throw InputError("--creep " + std::to_string(num_creep) + ": expected 0.." + std::to_string(kMaxCreepElements));
+  if (initial && num_creep != 0 && num_creep != initial->num_creep())
+    throw InputError("--creep " + std::to_string(num_creep) + ": conflicts with the " +
+                     std::to_string(initial->num_creep()) + " creep elements of --model-in");
+  if (max_iterations < 1) throw InputError("max_iterations must be >= 1");
+  const int creep = initial ? initial->num_creep() : num_creep;
+  std::vector<std::string> allowed = PlantUnknownNames(creep);
+  allowed.push_back("offset");
+  allowed.push_back("h0");
+  for (const auto& name : fixed)
+    if (!Contains(allowed, name))
+      throw InputError("--fix: unknown parameter '" + name + "' (expected some of " + Join(allowed) + ")");
+  armax.Validate();
+  if (initial) initial->Validate();
+}
+
+RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record, const ValidationOptions& options) {
+  if (record.size() < kMinRecordSamples)
+    throw InputError(record.file + ": " + std::to_string(record.size()) + " samples, at least " +
+                     std::to_string(kMinRecordSamples) + " needed");
+  RecordState state;
+  state.delay = options.delay;
+  if (options.refit_offset || options.refit_h0) {
+    const std::size_t plant_size = 6 + 2 * parameters.creep.size();
+    std::vector<bool> free(plant_size + 2, false);
+    free[plant_size] = options.refit_offset;
+    free[plant_size + 1] = options.refit_h0;
+    const std::span<const Record> one(&record, 1);
+    Start start = GivenStart(one, parameters, free);
+    start.states.front().delay = options.delay;
+    OutputErrorFit fit(parameters, start.states, false, one, options.delay);
+    fit.SetFree(free);
+    fit.Solve(kValidationIterations);
+    state = fit.states().front();
+  }
+  RecordFit out;
+  out.file = record.file;
+  out.held_out = true;
+  out.samples = record.size();
+  out.sample_time = record.sample_time;
+  out.state = state;
+  out.simulation = ComputeFit(record.y, SimulateRecord(parameters, state, record));
+  out.one_step = ComputeFit(record.y, PredictRecordOneStep(parameters, state, record));
+  return out;
+}
+
+IdentificationResult Identify(std::span<const Record> records, std::span<const Record> held_out,
+                              const IdentificationOptions& o) {
+  o.Validate();
+  if (records.empty()) throw InputError("identify: no fitting records (--data)");
+  for (const Record& r : records)
+    if (r.size() < kMinRecordSamples || !(r.sample_time > 0.0))
+      throw InputError(r.file + ": " + std::to_string(r.size()) + " samples, at least " +
+                       std::to_string(kMinRecordSamples) + " with a positive sample time needed");
+  IdentificationResult result;
+  result.structure = o.structure;
+  const int num_creep = o.initial ? o.initial->num_creep() : o.num_creep;
+  const std::vector<std::string> plant_names = PlantUnknownNames(num_creep);
+  const int plant_size = static_cast<int>(plant_names.size());
+
+  if (o.structure == Structure::kArmax) {
+    PlantParameters p = o.initial ? *o.initial : PlantParameters{};
+    ArmaxResult armax = FitArmax(records, o.armax);
+    const ContinuousDynamics& c = armax.continuous;
+    result.start = o.initial ? "from --model-in" : "seed paper values";
+    if (!c.valid) {
+      result.identifiability = "ARMAX " + o.armax.ToString() + ": no continuous dynamics: " + c.reason;
+      result.not_identifiable = {"a", "b", "dp"};
+    } else {
+      p.a = c.a;
+      p.b = c.b;
+      p.dp = c.dp;
+      result.identifiability = "a, b, dp from ARMAX " + o.armax.ToString() +
+                               " by the ZOH pole map; dp is the record's small-signal static gain";
+    }
+    result.parameters = p;
+    const std::vector<double> se = {c.a_std_error, c.b_std_error, c.dp_std_error};
+    PlantParameters start = o.initial ? *o.initial : PlantParameters{};
+    const std::vector<double> initial_values = {start.a, start.b, start.dp};
+    for (int i = 0; i < plant_size; ++i) {
+      ParameterEstimate e;
+      e.name = plant_names[i];
+      e.unit = UnitOf(e.name);
+      e.free = i < 3;
+      e.identifiable = !e.free || c.valid;
+      const std::vector<double> values = {p.a, p.b, p.dp, p.A, p.B, p.C};
+      e.value = i < 6 ? values[i] : (i % 2 == 0 ? p.creep[(i - 6) / 2].tau : p.creep[(i - 6) / 2].k);
+      e.initial = i < 3 ? initial_values[i] : e.value;
+      if (i < 3 && c.valid) e.std_error = se[i];
+      result.estimates.push_back(e);
+    }
+    if (c.valid && std::isfinite(c.a_std_error)) {
+      result.covariance.names = {"a", "b", "dp"};
+      for (int r = 0; r < 3; ++r) {
+        std::vector<double> row;
+        for (int col = 0; col < 3; ++col) row.push_back(c.covariance(r, col));
+        result.covariance.matrix.push_back(row);
+      }
+    }
+    result.residual_std = armax.noise_std;
+    result.solver = {armax.termination, armax.converged, armax.iterations, 0.0, armax.final_cost, 0.0};
+    for (std::size_t r = 0; r < records.size(); ++r) {
+      RecordFit f;
+      f.file = records[r].file;
+      f.samples = records[r].size();
+      f.sample_time = records[r].sample_time;
+      f.state.offset = armax.y_offsets[r];
+      f.simulation = armax.simulation[r];
+      f.one_step = armax.one_step[r];
+      result.records.push_back(f);
+    }
+    if (c.valid) {
+      ValidationOptions vo{!Contains(o.fixed, "offset"), !Contains(o.fixed, "h0"), 0};
+      for (const Record& r : held_out) result.records.push_back(ValidateRecord(p, r, vo));
+    }
+    result.num_residuals = 0;
+    for (const Record& r : records) result.num_residuals += r.size();
+    result.num_estimated = o.armax.num_coefficients() + static_cast<int>(records.size());
+    result.armax = std::move(armax);
+    return result;
+  }
+
+  std::vector<bool> free = FreeMask(o, num_creep, records.size());
+  Start start = o.initial ? GivenStart(records, *o.initial, free) : AutomaticStart(records, o, free);
+  result.start = start.description;
+  result.armax = start.armax;
+  const Start initial = start;
+
+  // Delay search.
+  Fitted best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int d = 0; d <= o.max_delay; ++d) {
+    Start s = start;
+    for (auto& state : s.states) state.delay = d;
+    Fitted f = FitOnce(s, records, d, free, o);
+    const double cost = f.summary.IsSolutionUsable() ? f.summary.final_cost : std::numeric_limits<double>::infinity();
+    result.delay_costs.push_back(cost);
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = std::move(f);
+      result.delay = d;
+    }
+  }
+  if (!best.fit) throw InputError(records.front().file + ": the output-error fit failed (" +
+                                  std::string("no usable solution for any delay") + ")");
+  result.solver.initial_cost = best.summary.initial_cost;
+
+  // Identifiability rounds: flag, hold at the initial value, refit.
+  std::vector<Flag> held_by_data;
+  for (int round = 0; round < kMaxIdentifiabilityRounds; ++round) {
+    std::vector<int> set;
+    for (int u = 0; u < best.fit->num_unknowns(); ++u)
+      if (free[u]) set.push_back(u);
+    const std::vector<double> scales = UnknownScales(best.fit->parameters(), records);
+    std::vector<Flag> flags = UnresolvedResonance(best.fit->parameters(), records, free);
+    if (flags.empty()) flags = FindUnidentifiable(*best.fit, set, scales);
+    if (flags.empty()) break;
+    Start s;
+    s.plant = best.fit->parameters();
+    s.states = best.fit->states();
+    const PlantParameters& p0 = initial.plant;
+    for (const Flag& f : flags) {
+      held_by_data.push_back(f);
+      free[f.unknown] = false;
+      const int u = f.unknown;
+      if (u < plant_size) {
+        switch (u) {
+          case 0: s.plant.a = p0.a; break;
+          case 1: s.plant.b = p0.b; break;
+          case 2: s.plant.dp = p0.dp; break;
+          case 3: s.plant.A = p0.A; break;
+          case 4: s.plant.B = std::max(p0.B, 1.01 * std::abs(s.plant.C)); break;
+          case 5: s.plant.C = std::clamp(p0.C, -0.99 * s.plant.B, 0.99 * s.plant.B); break;
+          default:
+            if ((u - 6) % 2 == 0) s.plant.creep[(u - 6) / 2].tau = p0.creep[(u - 6) / 2].tau;
+            else s.plant.creep[(u - 6) / 2].k = p0.creep[(u - 6) / 2].k;
+        }
+      } else if ((u - plant_size) % 2 == 0) {
+        s.states[(u - plant_size) / 2].offset = 0.0;
+      } else {
+        s.states[(u - plant_size) / 2].h0 = 0.0;
+      }
+    }
+    best = FitOnce(s, records, result.delay, free, o);
+  }
+
+  OutputErrorFit& fit = *best.fit;
+  result.parameters = fit.parameters();
+  result.solver.termination = best.summary.message;
+  result.solver.converged = best.summary.termination_type == ceres::CONVERGENCE;
+  result.solver.iterations = static_cast<int>(best.summary.iterations.size());
+  result.solver.final_cost = best.summary.final_cost;
+  result.solver.seconds = best.summary.total_time_in_seconds;
+  result.num_residuals = fit.num_residuals();
+
+  std::vector<int> set;
+  for (int u = 0; u < fit.num_unknowns(); ++u)
+    if (free[u]) set.push_back(u);
+  result.num_estimated = static_cast<int>(set.size());
+  const double dof = static_cast<double>(fit.num_residuals()) - static_cast<double>(set.size());
+  const double sigma2_scaled = 2.0 * best.summary.final_cost / std::max(dof, 1.0);
+  result.residual_std = std::sqrt(sigma2_scaled) * kLengthScale;
+
+  // Covariance of the estimated unknowns: the bread (J'J)^-1 from ceres::Covariance, the
+  // white-noise form sigma^2 (J'J)^-1 and the sandwich (J'J)^-1 S (J'J)^-1 (reported), SI
+  // by the delta method.
+  Eigen::MatrixXd covariance_si, white_si;
+  bool covariance_ok = false;
+  if (!set.empty()) {
+    Eigen::MatrixXd bread;
+    covariance_ok = fit.Covariance(set, bread);
+    if (covariance_ok) {
+      Eigen::VectorXd residuals;
+      const Eigen::MatrixXd jacobian = fit.Jacobian(set, &residuals);
+      const Eigen::MatrixXd meat =
+          fit.ScoreCovariance(jacobian, residuals) * DofFactor(fit.num_residuals(), set.size());
+      const Eigen::MatrixXd si = fit.SiJacobian();
+      const int m = static_cast<int>(set.size());
+      Eigen::MatrixXd g(m, m);
+      for (int r = 0; r < m; ++r)
+        for (int c = 0; c < m; ++c) g(r, c) = si(set[r], set[c]);
+      covariance_si = g * (bread * meat * bread) * g.transpose();
+      white_si = sigma2_scaled * g * bread * g.transpose();
+      result.residual_correlation_factor = std::sqrt(covariance_si.diagonal().sum() / white_si.diagonal().sum());
+    }
+  }
+  const std::vector<RecordState> states = fit.states();
+  const std::vector<double> values = fit.SiValues();
+  const std::vector<double> initial_values = OutputErrorFit::SiValuesOf(initial.plant, initial.states);
+  for (int u = 0; u < fit.num_unknowns(); ++u) {
+    ParameterEstimate e;
+    e.name = fit.name(u);
+    e.unit = UnitOf(u < plant_size ? e.name : (((u - plant_size) % 2 == 0) ? "offset" : "h0"));
+    e.record = u < plant_size ? -1 : (u - plant_size) / 2;
+    e.value = values[u];
+    e.initial = initial_values[u];
+    e.free = free[u];
+    for (const Flag& f : held_by_data)
+      if (f.unknown == u) {
+        e.free = true;
+        e.identifiable = false;
+        e.note = f.note;
+      }
+    if (e.name == "B" && e.free && e.identifiable && e.value - std::abs(result.parameters.C) < kActiveMargin * e.value)
+      e.note = "at the boundary B > |C| (B - |C| = " + FormatNumber(e.value - std::abs(result.parameters.C)) +
+               " 1/V): the data ask for B <= |C|";
+    const auto at = std::find(set.begin(), set.end(), u);
+    if (at != set.end() && covariance_ok) {
+      const auto i = at - set.begin();
+      e.std_error = std::sqrt(std::max(0.0, covariance_si(i, i)));
+      e.std_error_white = std::sqrt(std::max(0.0, white_si(i, i)));
+    }
+    result.estimates.push_back(e);
+  }
+  if (covariance_ok) {
+    const int m = static_cast<int>(set.size());
+    result.correlation.assign(m, std::vector<double>(m, 0.0));
+    for (int r = 0; r < m; ++r) {
+      result.correlation_names.push_back(fit.name(set[r]));
+      for (int c = 0; c < m; ++c)
+        result.correlation[r][c] = covariance_si(r, c) / std::sqrt(covariance_si(r, r) * covariance_si(c, c));
+    }
+    std::vector<int> plant_rows;
+    for (int i = 0; i < m; ++i)
+      if (set[i] < plant_size) plant_rows.push_back(i);
+    for (int r : plant_rows) {
+      result.covariance.names.push_back(fit.name(set[r]));
+      std::vector<double> row;
+      for (int c : plant_rows) row.push_back(covariance_si(r, c));
+      result.covariance.matrix.push_back(row);
+    }
+  }
+  for (const Flag& f : held_by_data) result.not_identifiable.push_back(fit.name(f.unknown));
+  {
+    std::vector<std::string> parts;
+    std::vector<std::string> dynamics, others;
+    for (const auto& n : result.not_identifiable)
+      (n == "a" || n == "b" ? dynamics : others).push_back(n);
+    if (!dynamics.empty())
+      parts.push_back("dynamics not identifiable from these records (" + Join(dynamics) +
+                      " held at the initial values)");
+    if (!others.empty())
+      parts.push_back(Join(others) + " not identifiable from these records (held at the initial values)");
+    if (!covariance_ok && !set.empty()) parts.push_back("covariance not available (ceres::Covariance failed)");
+    result.identifiability = parts.empty() ? "all estimated parameters are identifiable from these records"
+                                           : Join(parts, "; ");
+  }
+
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    RecordFit f;
+    f.file = records[r].file;
+    f.samples = records[r].size();
+    f.sample_time = records[r].sample_time;
+    f.state = states[r];
+    f.simulation = ComputeFit(records[r].y, SimulateRecord(result.parameters, f.state, records[r]));
+    f.one_step = ComputeFit(records[r].y, PredictRecordOneStep(result.parameters, f.state, records[r]));
+    result.records.push_back(f);
+  }
+  ValidationOptions vo{!Contains(o.fixed, "offset"), !Contains(o.fixed, "h0"), result.delay};
+  for (const Record& r : held_out) result.records.push_back(ValidateRecord(result.parameters, r, vo));
+  return result;
+}
+
+}  // namespace piezotune::identification

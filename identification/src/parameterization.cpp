@@ -1,0 +1,90 @@
+#include "piezotune/identification/parameterization.hpp"
+
+#include <stdexcept>
+
+#include <ceres/jet.h>
+
+namespace piezotune::identification {
+
+std::vector<std::string> PlantUnknownNames(int num_creep) {
+  std::vector<std::string> names = {"a", "b", "dp", "A", "B", "C"};
+  for (int i = 1; i <= num_creep; ++i) {
+    const std::string index = std::to_string(i);
+    names.push_back(std::string("tau").append(index));  // append: GCC 12 -Wrestrict false positive on "tau" + s
+    names.push_back(std::string("k").append(index));
+  }
+  return names;
+}
+
+std::string UnitOf(const std::string& name) {
+  if (name == "a") return "s^2";
+  if (name == "b") return "s";
+  if (name == "dp" || name == "A") return "m/V";
+  if (name == "B" || name == "C") return "1/V";
+  if (name.starts_with("tau")) return "s";
+  if (name.starts_with("k")) return "m/V";
+  return "m";  // offset, h0
+}
+
+PlantParameterization::PlantParameterization(const PlantParameters& reference, bool c_within_fixed_b)
+    : reference_(reference), c_within_fixed_b_(c_within_fixed_b) {
+  reference_.Validate();
+  c_scale_ = reference_.B;
+  b_margin_ = reference_.B - std::abs(reference_.C);
+  k_scale_ = reference_.dp;
+}
+
+std::vector<double> PlantParameterization::ToInternal(const PlantParameters& p) const {
+  if (p.num_creep() != reference_.num_creep())
+    throw std::invalid_argument("PlantParameterization: creep element count differs from the reference");
+  std::vector<double> theta(size(), 0.0);
+  theta[0] = std::log(p.a / reference_.a);
+  theta[1] = std::log(p.b / reference_.b);
+  theta[2] = std::log(p.dp / reference_.dp);
+  theta[3] = std::log(p.A / reference_.A);
+  if (c_within_fixed_b_) {
+    theta[4] = 0.0;
+    theta[5] = std::atanh(p.C / reference_.B);
+  } else {
+    theta[5] = p.C / c_scale_;
+    theta[4] = std::log((p.B - std::abs(p.C)) / b_margin_);
+  }
+  for (int i = 0; i < p.num_creep(); ++i) {
+    theta[6 + 2 * i] = std::log(p.creep[i].tau / reference_.creep[i].tau);
+    theta[7 + 2 * i] = p.creep[i].k / k_scale_;
+  }
+  return theta;
+}
+
+PlantParameters PlantParameterization::ToParameters(const std::vector<double>& theta) const {
+  std::vector<const double*> blocks(theta.size());
+  for (std::size_t i = 0; i < theta.size(); ++i) blocks[i] = &theta[i];
+  const PlantCoefficients<double> c = Coefficients(blocks.data());
+  PlantParameters p = reference_;
+  p.a = c.a; p.b = c.b; p.dp = c.dp; p.A = c.A; p.B = c.B; p.C = c.C;
+  for (int i = 0; i < c.num_creep; ++i) p.creep[i] = {c.tau[i], c.k[i]};
+  return p;
+}
+
+Eigen::MatrixXd PlantParameterization::Jacobian(const std::vector<double>& theta) const {
+  using Jet = ceres::Jet<double, kMaxPlantUnknowns>;
+  const int n = size();
+  std::vector<Jet> values(n);
+  std::vector<const Jet*> blocks(n);
+  for (int i = 0; i < n; ++i) {
+    values[i] = Jet(theta[i], i);
+    blocks[i] = &values[i];
+  }
+  const PlantCoefficients<Jet> c = Coefficients(blocks.data());
+  std::vector<const Jet*> out = {&c.a, &c.b, &c.dp, &c.A, &c.B, &c.C};
+  for (int i = 0; i < c.num_creep; ++i) {
+    out.push_back(&c.tau[i]);
+    out.push_back(&c.k[i]);
+  }
+  Eigen::MatrixXd jacobian(n, n);
+  for (int r = 0; r < n; ++r)
+    for (int col = 0; col < n; ++col) jacobian(r, col) = out[r]->v[col];
+  return jacobian;
+}
+
+}  // namespace piezotune::identification

@@ -1,0 +1,83 @@
+#pragma once
+// The plant parameters in the solver's coordinates (DESIGN section 8).
+//
+// Ceres needs O(1) unknowns: a ~ 4e-9 s^2 next to B ~ 0.26 1/V would wreck the trust
+// region and the covariance. Each quantity is one parameter block of size 1, so that any
+// subset can be held constant, with theta -> SI:
+//
+//   a, b, dp, A, tau_i   p = p_ref * exp(theta)             positive, theta = log(p/p_ref)
+//   C                    C = C_scale * theta                C_scale = B_ref
+//   B                    B = |C| + B_margin_ref * exp(theta)   B > |C| by construction
+//     (held B, free C:   C = B * tanh(theta)                |C| < B by construction)
+//   k_i                  k = k_scale * theta                k_scale = dp_ref
+//
+// p_ref are the initial values, so every theta starts at 0 (C and k_i at their scaled
+// initial values). The per-record offset and h0 are theta * kLengthScale.
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/model/plant_parameters.hpp"
+
+namespace piezotune::identification {
+
+inline constexpr double kLengthScale = 1e-6;  // [m] per unit of offset, h0 and residuals
+inline constexpr int kMaxPlantUnknowns = 6 + 2 * kMaxCreepElements;
+
+// Names and units of the plant unknowns, in solver order: a b dp A B C tau1 k1 tau2 k2 ...
+std::vector<std::string> PlantUnknownNames(int num_creep);
+std::string UnitOf(const std::string& name);  // "s^2", "m/V", ...; offset/h0: "m"
+
+class PlantParameterization {
+ public:
+  // `reference` gives p_ref, the scales and U. `c_within_fixed_b`: B is held at its
+  // reference value while C is free (the tanh form above).
+  PlantParameterization(const PlantParameters& reference, bool c_within_fixed_b);
+
+  int size() const { return 6 + 2 * reference_.num_creep(); }
+  const PlantParameters& reference() const { return reference_; }
+
+  // theta of given SI parameters (same number of creep elements as the reference).
+  std::vector<double> ToInternal(const PlantParameters& p) const;
+  PlantParameters ToParameters(const std::vector<double>& theta) const;
+  // d p_SI / d theta, size() x size() (diagonal except for B and C).
+  Eigen::MatrixXd Jacobian(const std::vector<double>& theta) const;
+
+  // Coefficients from the blocks theta[0..size()-1][0], in any scalar type.
+  template <typename T>
+  PlantCoefficients<T> Coefficients(const T* const* theta) const {
+    using std::abs;
+    using std::exp;
+    using std::tanh;
+    PlantCoefficients<T> c;
+    c.a = T(reference_.a) * exp(theta[0][0]);
+    c.b = T(reference_.b) * exp(theta[1][0]);
+    c.dp = T(reference_.dp) * exp(theta[2][0]);
+    c.A = T(reference_.A) * exp(theta[3][0]);
+    if (c_within_fixed_b_) {
+      c.B = T(reference_.B);
+      c.C = c.B * tanh(theta[5][0]);
+    } else {
+      c.C = T(c_scale_) * theta[5][0];
+      c.B = abs(c.C) + T(b_margin_) * exp(theta[4][0]);
+    }
+    c.num_creep = reference_.num_creep();
+    for (int i = 0; i < c.num_creep; ++i) {
+      c.tau[i] = T(reference_.creep[i].tau) * exp(theta[6 + 2 * i][0]);
+      c.k[i] = T(k_scale_) * theta[7 + 2 * i][0];
+    }
+    return c;
+  }
+
+ private:
+  PlantParameters reference_;
+  bool c_within_fixed_b_ = false;
+  double c_scale_ = 1.0, b_margin_ = 1.0, k_scale_ = 1.0;
+};
+
+}  // namespace piezotune::identification

@@ -1,0 +1,56 @@
+#pragma once
+// Test records made the way `piezotune generate` makes them: the core's open-loop
+// SimulateScenario with the paper's sensor (50 nm quantisation, 20 nm noise), seeded.
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "piezotune/io/csv.hpp"
+#include "piezotune/sim/random.hpp"
+#include "piezotune/sim/simulator.hpp"
+
+namespace piezotune::identification::testing {
+
+inline constexpr double kPaperQuantization = 50e-9;  // [m], Keyence LC2420
+inline constexpr double kPaperNoise = 20e-9;         // [m]
+
+inline Record GenerateRecord(const PlantParameters& plant, const std::string& experiment, double sample_time,
+                             double duration, std::uint64_t seed,
+                             MeasurementModel sensor = {kPaperQuantization, kPaperNoise, 0}) {
+  Scenario s;
+  s.plant = s.model = plant;
+  s.mode = LoopMode::kOpenLoop;
+  s.input = ParseSignal(experiment, "test");
+  s.reference.kind = SignalKind::kStep;
+  s.sample_time = sample_time;
+  s.duration = duration;
+  s.measurement = sensor;
+  s.seed = seed;
+  Trace trace;
+  SimulateScenario(s, &trace);
+  Record r;
+  r.file = experiment;
+  r.t = trace.t;
+  r.u = trace.u_applied;
+  r.y = trace.y;
+  r.sample_time = sample_time;
+  r.time_column = "t_s";
+  r.input_column = "u_V";
+  r.output_column = "y_m";
+  return r;
+}
+
+// The paper's sensor with the noise ahead of the quantiser, as in an ADC:
+// y = q*round((x + sigma*n)/q). The core's sensor quantises first and adds the noise
+// after, which makes the quantisation error a fixed function of the deflection, the
+// same for every seed; here it is dithered by the noise and varies with the seed.
+inline Record GenerateAdcRecord(const PlantParameters& plant, const std::string& experiment, double sample_time,
+                                double duration, std::uint64_t seed) {
+  Record r = GenerateRecord(plant, experiment, sample_time, duration, seed, MeasurementModel{});
+  Random random(seed);
+  for (double& y : r.y) y = kPaperQuantization * std::round((y + kPaperNoise * random.Normal()) / kPaperQuantization);
+  return r;
+}
+
+}  // namespace piezotune::identification::testing
