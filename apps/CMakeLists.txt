@@ -4,6 +4,7 @@ add_executable(piezotune
   simulate_command.cpp
   export_command.cpp
   report_command.cpp
+  verify_command.cpp
 )
 target_link_libraries(piezotune PRIVATE piezotune::io CLI11::CLI11)
 target_compile_definitions(piezotune PRIVATE PIEZOTUNE_VERSION="${PROJECT_VERSION}")

@@ -18,6 +18,7 @@ void RegisterSimulate(CLI::App& root, CommandTable& table);
 void RegisterGenerate(CLI::App& root, CommandTable& table);
 void RegisterExport(CLI::App& root, CommandTable& table);
 void RegisterReport(CLI::App& root, CommandTable& table);
+void RegisterVerify(CLI::App& root, CommandTable& table);
 
 // Shared option helpers.
 // Adds --threads with its check (0: all cores).

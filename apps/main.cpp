@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterIdentify(root, table);
   piezotune::app::RegisterValidate(root, table);
   piezotune::app::RegisterReport(root, table);
+  piezotune::app::RegisterVerify(root, table);
   piezotune::app::RegisterTune(root, table);
   try {
     root.parse(argc, argv);

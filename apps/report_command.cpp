@@ -4,6 +4,7 @@
 #include "command.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
+#include "piezotune/io/spec_file.hpp"
 #include "piezotune/report/report.hpp"
 
 namespace piezotune::app {
@@ -31,6 +32,21 @@ int RunReport(const ReportCommandOptions& o) {
   report::ReportOptions options;
   options.threads = o.threads;
   options.progress = ProgressForCommand(o.quiet);
+  if (!o.spec.empty()) {
+    // The spec's setting: its sensor in the closed-loop runs, its step test and sweep,
+    // and (with a gain table) the verify rows.
+    const TuningSpec spec = ReadSpecFile(o.spec);
+    in.spec_path = o.spec;
+    in.measurement = spec.measurement;
+    options.step = spec.step_test.ToString();
+    options.sweep = spec.sweep.ToString();
+    if (in.gains) {
+      report::VerifyOptions verify;
+      verify.threads = o.threads;
+      verify.progress = options.progress;
+      in.verification = report::VerifyGainTable(in.model, o.model, *in.gains, spec, verify);
+    }
+  }
   const std::string html = report::BuildReport(in, options);
   WriteFileAtomically(o.out, html);
   if (!o.quiet) std::cerr << "piezotune report: wrote " << o.out << " (" << html.size() / 1024 << " KiB)\n";
@@ -45,6 +61,8 @@ void RegisterReport(CLI::App& root, CommandTable& table) {
       "report", "Write one self-contained HTML report (model, records, gain table, closed-loop plots)");
   c->add_option("--model", options->model, "model.json (SI units)")->required();
   c->add_option("--gains", options->gains, "gains.json gain table: adds the closed-loop sections");
+  c->add_option("--spec", options->spec,
+                "spec.json: its sensor, step test and sweep, and with --gains the verify rows");
   c->add_option("--data", options->data, "Recorded CSV (t, u, y); repeat for several records");
   c->add_flag("--resample", options->resample, "Resample --data records with jittered time stamps");
   c->add_option("--out", options->out, "Output HTML file, written atomically")->required();

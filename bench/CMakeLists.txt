@@ -13,3 +13,5 @@ endfunction()
 piezotune_add_benchmark(simulator_benchmark SOURCES simulator_benchmark.cpp LIBS piezotune::core)
 
 piezotune_add_benchmark(csv_benchmark SOURCES csv_benchmark.cpp LIBS piezotune::io benchmark::benchmark_main)
+
+piezotune_add_benchmark(verify_benchmark SOURCES verify_benchmark.cpp LIBS piezotune::report)

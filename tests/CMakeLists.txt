@@ -41,7 +41,8 @@ target_compile_definitions(export_test PRIVATE
   PIEZOTUNE_C_COMPILER="${PIEZOTUNE_TEST_C_COMPILER}" PIEZOTUNE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 piezotune_add_test(export_cli_test SOURCES apps/export_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(export_cli_test piezotune)
-piezotune_add_test(report_test SOURCES report/plot_test.cpp report/report_test.cpp LIBS piezotune::report)
+piezotune_add_test(report_test SOURCES report/plot_test.cpp report/report_test.cpp report/verify_test.cpp
+  LIBS piezotune::report)
 piezotune_add_test(report_cli_test SOURCES apps/report_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(report_cli_test piezotune)
 
@@ -79,3 +80,5 @@ piezotune_add_test(tuning_test
   LIBS piezotune::tuning)
 piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::io)
 add_dependencies(tune_cli_test piezotune)
+piezotune_add_test(verify_cli_test SOURCES apps/verify_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(verify_cli_test piezotune)

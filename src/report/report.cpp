@@ -557,7 +557,11 @@ void VerifySection(Page& page, const std::string& spec_path, const VerifyResult&
                     FormatValue(r.achieved, 4) + " " + HtmlEscape(r.unit), FormatValue(r.margin, 3),
                     r.pass ? "<span class=\"pass\">pass</span>" : "<span class=\"fail\">FAIL</span>"});
   h << HtmlTable({"column", "requirement", "required", "achieved (worst case)", "margin", ""}, rows, "numbers")
-    << "<p class=\"note\">" << v.scenarios << " closed-loop runs over the spec's robust set.</p></section>\n";
+    << "<p class=\"note\">Worst case over the spec's robust set: " << v.plants << " plant"
+    << (v.plants == 1 ? "" : "s") << " × " << v.noise_seeds << " noise seed" << (v.noise_seeds == 1 ? "" : "s")
+    << ", " << v.scenarios << " closed-loop runs (the same assessment as <code>piezotune verify</code>).";
+  for (const std::string& note : v.notes) h << " Note: " << HtmlEscape(note) << ".";
+  h << "</p></section>\n";
 }
 
 const char* kStyle = R"(
@@ -644,9 +648,9 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
   RecordsSection(page, in.records, comparisons, options);
   if (in.gains) {
     GainTableSection(page, *in.gains, in.gains_path, runs);
+    if (in.verification) VerifySection(page, in.spec_path, *in.verification);
     for (std::size_t i = 0; i < columns; ++i) ColumnSection(page, in.gains->columns[i], runs[i], *in.gains, options);
   }
-  if (in.verification) VerifySection(page, in.spec_path, *in.verification);
 
   const std::vector<std::string> svgs = RenderSvg(page.plots());
   progress.Update(++done, "plots drawn");
@@ -676,10 +680,10 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
   if (!in.records.empty()) out << "<a href=\"#records\">Records</a>";
   if (in.gains) {
     out << "<a href=\"#gains\">Gain table</a>";
+    if (in.verification) out << "<a href=\"#verify\">Verification</a>";
     for (const auto& c : in.gains->columns)
       out << "<a href=\"#column-" << HtmlEscape(c.name) << "\">" << HtmlEscape(c.name) << "</a>";
   }
-  if (in.verification) out << "<a href=\"#verify\">Verification</a>";
   out << "</nav>\n" << body << "</body></html>\n";
   return out.str();
 }

@@ -81,10 +81,15 @@ TEST(BuildReportTest, SelfContainedPageWithEveryPlotAndTheSimulatorsNumbers) {
   in.gains_path = DataFile("paper_table2.json");
   in.gains = ReadGainTable(in.gains_path);
   in.records.push_back(MakeRecord(in.model.parameters));
+  in.spec_path = "spec.json";
+  in.verification = VerifyResult{};
+  in.verification->rows.push_back({"10Hz", "max_error_percent", "<=", "%", 2.0, 225.0, -223.0, false});
   ReportOptions options;
   options.progress.mode = ProgressMode::kSilent;
   const std::string html = BuildReport(in, options);
 
+  EXPECT_THAT(html, HasSubstr("Verification against spec.json: <span class=\"fail\">FAILED</span>"));
+  EXPECT_THAT(html, HasSubstr("<td>10Hz</td><td>max_error_percent</td><td>&lt;= 2 %</td><td>225 %</td>"));
   // 1 model loop + 2 per record + 7 per column (tracking, error, voltage, two observer
   // plots, step, sweep).
   const std::size_t plots = 1 + 2 * in.records.size() + 7 * in.gains->columns.size();

@@ -1,9 +1,27 @@
 #pragma once
 // `verify`: does a gain table still meet its spec on a model? One row per column and
 // requirement (issue 5 item 1).
+//
+// Every column of the gain table is assessed by the tuner's own AssessColumn (tuning/
+// assessment.hpp) on the spec's robust set (ScenarioFactory, tuning/scenario_set.hpp):
+// the spec column of the same name gives the reference and the requirements, the gain
+// table gives the gains and the variant, the spec gives the sensor, U and the robust
+// set, so verify and tune judge a table by the same simulations. Ts is the table's (what
+// the target runs); a spec Ts that differs is noted. Rows: each requirement the spec
+// sets for the column, plus max |u_cmd| <= the spec's limit for every column, plus a
+// "diverged_runs = 0" row when any run diverged. A spec column the table lacks is a
+// failing "column_present" row. A table column the spec lacks is bad input.
+//
+// Units in rows: max_error_percent [%], max_abs_u [V], settling_time [s],
+// min_bandwidth [Hz], diverged_runs and column_present [-].
 
 #include <string>
 #include <vector>
+
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/io/progress.hpp"
+#include "piezotune/io/spec_file.hpp"
 
 namespace piezotune::report {
 
@@ -22,7 +40,26 @@ struct VerifyResult {
   std::vector<VerifyRow> rows;
   bool all_pass = false;
   std::size_t scenarios = 0;  // closed-loop runs simulated
+  std::size_t plants = 0;     // plants in the robust set
+  int noise_seeds = 0;        // sensor-noise realisations per plant
   double seconds = 0.0;       // wall time of the simulations
+  std::vector<std::string> notes;  // e.g. a Ts that differs between table and spec
+
+  std::vector<const VerifyRow*> failures() const;
 };
+
+struct VerifyOptions {
+  int threads = 0;  // RunBatch threads (0: all); the verdict does not depend on it
+  ProgressOptions progress;
+};
+
+// Throws InputError for a table column the spec does not know.
+VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_file,
+                             const GainTable& table, const TuningSpec& spec,
+                             const VerifyOptions& options = {});
+
+// The rows as a fixed-width table for people (settling in ms) and as JSON (SI).
+std::string VerifyTable(const VerifyResult& result);
+nlohmann::json VerifyToJson(const VerifyResult& result);
 
 }  // namespace piezotune::report

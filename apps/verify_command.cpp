@@ -1,0 +1,74 @@
+// piezotune verify: does a gain table meet its spec on a model? For users' CI: exit 0
+// when every requirement holds, 1 when any fails, 2 on bad input.
+#include <iostream>
+
+#include "command.hpp"
+#include "piezotune/io/sha256.hpp"
+#include "piezotune/report/verify.hpp"
+
+namespace piezotune::app {
+
+namespace {
+
+struct VerifyCommandOptions {
+  std::string model, gains, spec;
+  bool json = false, quiet = false;
+  int threads = 0;
+};
+
+int RunVerify(const VerifyCommandOptions& o) {
+  const ModelFile model = ReadModelFile(o.model);
+  const GainTable table = ReadGainTable(o.gains);
+  const TuningSpec spec = ReadSpecFile(o.spec);
+  report::VerifyOptions options;
+  options.threads = o.threads;
+  options.progress = ProgressForCommand(o.quiet);
+  report::VerifyResult result = report::VerifyGainTable(model, o.model, table, spec, options);
+  if (!table.model_sha256.empty() && table.model_sha256 != Sha256OfFile(o.model))
+    result.notes.push_back(o.gains + " was made for a model with another checksum (" +
+                           table.model_file + "); verified on " + o.model + " as given");
+  if (!table.complete) result.notes.push_back(o.gains + " is marked incomplete (an interrupted tune)");
+
+  if (o.json) {
+    nlohmann::json j = report::VerifyToJson(result);
+    j["model"] = o.model;
+    j["gains"] = o.gains;
+    j["spec"] = o.spec;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << report::VerifyTable(result);
+  }
+  for (const std::string& note : result.notes) std::cerr << "piezotune verify: note: " << note << "\n";
+  const auto failures = result.failures();
+  std::cerr << "piezotune verify: " << (result.all_pass ? "PASS" : "FAIL") << ": " << o.gains << " against "
+            << o.spec << " on " << o.model << ", " << result.rows.size() - failures.size() << " of "
+            << result.rows.size() << " rows pass (worst case over " << result.plants << " plant"
+            << (result.plants == 1 ? "" : "s") << " x " << result.noise_seeds << " noise seed"
+            << (result.noise_seeds == 1 ? "" : "s") << ", " << result.scenarios << " runs, "
+            << FormatDuration(result.seconds) << ")";
+  if (!failures.empty()) {
+    std::cerr << "; failing:";
+    for (std::size_t i = 0; i < failures.size(); ++i)
+      std::cerr << (i ? "," : "") << " " << failures[i]->column << "/" << failures[i]->requirement;
+  }
+  std::cerr << "\n";
+  return result.all_pass ? 0 : 1;
+}
+
+}  // namespace
+
+void RegisterVerify(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<VerifyCommandOptions>();
+  CLI::App* c = root.add_subcommand(
+      "verify", "Check every gain-table column against the spec's requirements over its robust set "
+                "(exit 0 pass, 1 fail, 2 bad input)");
+  c->add_option("--model", options->model, "model.json (SI units)")->required();
+  c->add_option("--gains", options->gains, "gains.json gain table")->required();
+  c->add_option("--spec", options->spec, "spec.json with the requirements and the robust set")->required();
+  c->add_flag("--json", options->json, "Print the rows as JSON instead of a table");
+  AddThreadsOption(*c, options->threads);
+  c->add_flag("--quiet", options->quiet, "No progress on stderr");
+  table[c] = [options] { return RunVerify(*options); };
+}
+
+}  // namespace piezotune::app

@@ -1,0 +1,181 @@
+#include "piezotune/report/verify.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+#include "piezotune/io/input_error.hpp"
+#include "piezotune/io/json_util.hpp"
+#include "piezotune/model/constraint.hpp"
+#include "piezotune/tuning/assessment.hpp"
+#include "piezotune/tuning/scenario_set.hpp"
+
+namespace piezotune::report {
+
+namespace {
+
+std::string UnitOf(const std::string& requirement) {
+  if (requirement == "max_error_percent") return "%";
+  if (requirement == "max_abs_u") return "V";
+  if (requirement == "settling_time") return "s";
+  if (requirement == "min_bandwidth") return "Hz";
+  return "";
+}
+
+VerifyRow RowFrom(const std::string& column, const RequirementCheck& check) {
+  VerifyRow row;
+  row.column = column;
+  row.requirement = check.name;
+  row.comparison = check.upper_bound ? "<=" : ">=";
+  row.unit = UnitOf(check.name);
+  row.required = check.required;
+  row.achieved = check.achieved;
+  // inf - inf is NaN: an infinite bandwidth against a finite requirement is an infinite
+  // margin, which the plain difference gives; a NaN achievement gives a NaN margin.
+  row.margin = check.upper_bound ? check.required - check.achieved : check.achieved - check.required;
+  row.pass = check.met;
+  return row;
+}
+
+// Display of one number in the text table: settling in ms, others in their unit.
+std::string Show(double value, const std::string& unit) {
+  if (std::isnan(value)) return "n/a";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char text[48];
+  if (unit == "s") std::snprintf(text, sizeof text, "%.4g ms", value * 1e3);
+  else if (unit.empty()) std::snprintf(text, sizeof text, "%.4g", value);
+  else std::snprintf(text, sizeof text, "%.4g %s", value, unit.c_str());
+  return text;
+}
+
+}  // namespace
+
+std::vector<const VerifyRow*> VerifyResult::failures() const {
+  std::vector<const VerifyRow*> out;
+  for (const VerifyRow& row : rows)
+    if (!row.pass) out.push_back(&row);
+  return out;
+}
+
+VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_file,
+                             const GainTable& table, const TuningSpec& spec,
+                             const VerifyOptions& options) {
+  VerifyResult result;
+  TuningSpec setting = spec;
+  if (table.sample_time != spec.sample_time) {
+    result.notes.push_back("the gain table's Ts = " + FormatNumber(table.sample_time) +
+                           " s differs from the spec's " + FormatNumber(spec.sample_time) +
+                           " s; simulated at the table's Ts, which is what the target runs");
+    setting.sample_time = table.sample_time;
+  }
+  if (table.saturation != spec.saturation)
+    result.notes.push_back("the gain table's U = " + FormatNumber(table.saturation) +
+                           " V differs from the spec's " + FormatNumber(spec.saturation) +
+                           " V; simulated with the spec's amplifier limit");
+  // Every table column must be one the spec has requirements for.
+  std::vector<const SpecColumn*> spec_columns;
+  for (const GainColumn& column : table.columns) {
+    const SpecColumn* match = nullptr;
+    for (const SpecColumn& c : spec.columns)
+      if (c.name == column.name) match = &c;
+    if (!match) {
+      std::string names;
+      for (const SpecColumn& c : spec.columns) names += (names.empty() ? "" : ", ") + c.name;
+      throw InputError(spec.file + ": no reference named '" + column.name +
+                       "' for the gain table's column of that name (spec references: " + names + ")");
+    }
+    spec_columns.push_back(match);
+  }
+
+  const ScenarioFactory factory(setting, model, model_file);
+  result.plants = factory.plants().size();
+  result.noise_seeds = factory.noise_seeds();
+  Progress progress("verify", static_cast<std::int64_t>(table.columns.size()), options.progress);
+  const auto start = std::chrono::steady_clock::now();
+  std::set<std::string> covered;
+  for (std::size_t i = 0; i < table.columns.size(); ++i) {
+    const GainColumn& column = table.columns[i];
+    const SpecColumn& spec_column = *spec_columns[i];
+    covered.insert(spec_column.name);
+    const ColumnAssessment a =
+        AssessColumn(setting, factory, spec_column, column.gains, table.variant, options.threads);
+    result.scenarios += static_cast<std::size_t>(a.reference.runs) +
+                        (spec_column.reference.kind == SignalKind::kStep ? 0 : static_cast<std::size_t>(a.step.runs)) +
+                        factory.plants().size() * ExpandSweep(setting.sweep).size();
+    for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
+    const int diverged = a.reference.diverged + (spec_column.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
+    if (diverged > 0) {
+      VerifyRow row;
+      row.column = column.name;
+      row.requirement = "diverged_runs";
+      row.comparison = "<=";
+      row.required = 0;
+      row.achieved = diverged;
+      row.margin = -diverged;
+      row.pass = false;
+      result.rows.push_back(row);
+    }
+    progress.Update(static_cast<std::int64_t>(i + 1), "column " + column.name);
+  }
+  for (const SpecColumn& c : spec.columns) {
+    if (covered.count(c.name)) continue;
+    VerifyRow row;
+    row.column = c.name;
+    row.requirement = "column_present";
+    row.comparison = ">=";
+    row.required = 1;
+    row.achieved = 0;
+    row.margin = -1;
+    row.pass = false;
+    result.rows.push_back(row);
+  }
+  progress.Finish();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.all_pass = result.failures().empty();
+  return result;
+}
+
+std::string VerifyTable(const VerifyResult& r) {
+  std::ostringstream out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %s\n", "column", "requirement",
+                "required", "achieved", "margin", "result");
+  out << line;
+  for (const VerifyRow& row : r.rows) {
+    const std::string required = row.comparison + " " + Show(row.required, row.unit);
+    std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %s\n", row.column.c_str(),
+                  row.requirement.c_str(), required.c_str(), Show(row.achieved, row.unit).c_str(),
+                  Show(row.margin, row.unit).c_str(), row.pass ? "pass" : "FAIL");
+    out << line;
+  }
+  return out.str();
+}
+
+nlohmann::json VerifyToJson(const VerifyResult& r) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const VerifyRow& row : r.rows)
+    rows.push_back({{"column", row.column},
+                    {"requirement", row.requirement},
+                    {"comparison", row.comparison},
+                    {"unit", row.unit},
+                    {"required", row.required},
+                    {"achieved", NumberOrNull(row.achieved)},
+                    {"achieved_is_infinite", std::isinf(row.achieved)},
+                    {"margin", NumberOrNull(row.margin)},
+                    {"pass", row.pass}});
+  nlohmann::json failing = nlohmann::json::array();
+  for (const VerifyRow* row : r.failures()) failing.push_back(row->column + "/" + row->requirement);
+  return {{"pass", r.all_pass},
+          {"rows", rows},
+          {"failing", failing},
+          {"scope", "worst case over the spec's robust set"},
+          {"plants", r.plants},
+          {"noise_seeds", r.noise_seeds},
+          {"scenarios", r.scenarios},
+          {"seconds", r.seconds},
+          {"notes", r.notes}};
+}
+
+}  // namespace piezotune::report

@@ -1,0 +1,92 @@
+// The `verify` subcommand through the real binary: exit 0 pass, 1 fail, 2 bad input.
+#include <filesystem>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../test_support.hpp"
+
+namespace piezotune {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+using namespace testing_support;
+
+const std::string kModel = DataFile("paper_model.json");
+const std::string kTable = DataFile("paper_table2.json");
+
+// A one-column spec in the Table 2 setting with a given error requirement.
+std::string LooseSpec(double max_error_percent) {
+  return R"({"schema": "piezotune.spec", "version": 1, "sample_time": 2e-4, "saturation": 10,
+    "measurement": {"quantization": 0, "noise_std": 0, "delay": 0},
+    "references": [{"name": "1Hz", "reference": "sine:amplitude=5e-05,frequency=1",
+                    "requirements": {"max_error_percent": )" + std::to_string(max_error_percent) + R"(}}],
+    "robustness": {"kind": "nominal"}, "requirements": {"max_abs_u": 10},
+    "sweep": "sweep:from=1,to=100,points=3,amplitude=5e-05",
+    "step_test": "step:height=5e-05,duration=0.05"})";
+}
+
+TEST(VerifyCliTest, PaperTable2FailsThePaperSpecNamingTheFailingRows) {
+  const std::string spec = DataFile("paper_spec.json");
+  if (!std::filesystem::exists(spec)) GTEST_SKIP() << "data/paper_spec.json not bundled yet (issue 4)";
+  const auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + spec);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  // Table 2 misses the error targets at every frequency (DESIGN section 7).
+  for (const std::string column : {"1Hz", "10Hz", "30Hz"}) {
+    EXPECT_THAT(r.err, HasSubstr(column + "/max_error_percent")) << r.err;
+    EXPECT_THAT(r.out, ::testing::ContainsRegex(column + " +max_error_percent +<= [0-9.]+ % .* FAIL"));
+  }
+  EXPECT_THAT(r.err, HasSubstr("piezotune verify: FAIL"));
+  EXPECT_THAT(r.out, HasSubstr("column       requirement        required"));
+}
+
+TEST(VerifyCliTest, PassesWhenEveryRequirementHoldsAndPrintsJson) {
+  const TempDir dir;
+  WriteText(dir / "loose.json", LooseSpec(30));  // Table 2 at 1 Hz reaches about 23 %
+  WriteText(dir / "tight.json", LooseSpec(5));
+  const std::string table = "--gains " + kTable;
+  // Only the 1 Hz column: the spec knows no other.
+  const auto one = dir / "one.json";
+  auto r = RunPiezotune("export " + table + " --format json --column 1Hz --out " + one.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunPiezotune("verify --model " + kModel + " --gains " + one.string() + " --spec " + (dir / "loose.json").string());
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.err, HasSubstr("piezotune verify: PASS"));
+  EXPECT_THAT(r.err, HasSubstr("2 of 2 rows pass"));
+  EXPECT_THAT(r.out, Not(HasSubstr("FAIL")));
+
+  r = RunPiezotune("verify --json --quiet --model " + kModel + " --gains " + one.string() + " --spec " +
+                   (dir / "tight.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["pass"]);
+  EXPECT_EQ(j["failing"], nlohmann::json::array({"1Hz/max_error_percent"}));
+  EXPECT_EQ(j["rows"][0]["required"], 5.0);
+  EXPECT_GT(j["rows"][0]["achieved"].get<double>(), 20.0);
+  EXPECT_THAT(r.err, Not(HasSubstr("verify: 1/1")));  // --quiet: no progress line
+}
+
+TEST(VerifyCliTest, BadInputIsExitCode2) {
+  const TempDir dir;
+  WriteText(dir / "loose.json", LooseSpec(30));
+  // The full Table 2 has 10Hz and 30Hz columns the one-column spec does not know.
+  auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + (dir / "loose.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("no reference named '10Hz'"));
+  WriteText(dir / "wrong.json", R"({"schema": "piezotune.gains", "version": 1})");
+  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + (dir / "wrong.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("wrong.json: /schema"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + (dir / "absent.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("absent.json"));
+  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--spec"));
+}
+
+}  // namespace
+}  // namespace piezotune
