@@ -15,3 +15,6 @@ piezotune_add_benchmark(simulator_benchmark SOURCES simulator_benchmark.cpp LIBS
 piezotune_add_benchmark(csv_benchmark SOURCES csv_benchmark.cpp LIBS piezotune::io benchmark::benchmark_main)
 
 piezotune_add_benchmark(verify_benchmark SOURCES verify_benchmark.cpp LIBS piezotune::report)
+
+# Issue 3: identification speed (joint fit on 200k samples, ARMAX on 50k).
+piezotune_add_benchmark(identification_benchmark SOURCES identification_benchmark.cpp LIBS piezotune::identification)

@@ -22,6 +22,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kArmaxStride = 8;  // Jet width of the dynamic autodiff passes
+constexpr int kInstrumentalPasses = 3;  // Steiglitz-McBride passes of the linear start
 // Pseudo-inverse cut for the coefficient covariance: directions whose eigenvalue is below
 // this fraction of the largest carry no information from the record.
 constexpr double kCovarianceReciprocalCondition = 1e-14;
@@ -282,18 +283,54 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
     }
   }
   const Eigen::VectorXd arx = phi.colPivHouseholderQr().solve(target);
+  // Refined instrumental variables (Steiglitz-McBride): instruments from the noise-free
+  // simulation of the current A, B. Consistent under output noise where ARX is not, so
+  // the PEM starts next to its optimum.
+  Eigen::VectorXd iv = arx;
+  std::vector<double> a_tail(na);
+  for (int pass = 0; pass < kInstrumentalPasses; ++pass) {
+    for (int i = 0; i < na; ++i) a_tail[i] = iv(i);
+    if (!RootsInsideUnitCircle(a_tail)) break;
+    Eigen::MatrixXd z(total, na + nb);
+    std::size_t row = 0;
+    for (std::size_t r = 0; r < scaled.size(); ++r) {
+      const auto& s = scaled[r];
+      const auto n = static_cast<std::ptrdiff_t>(s.y.size());
+      std::vector<double> x(n, 0.0);  // A x = B du, zero before the record
+      for (std::ptrdiff_t k = 0; k < n; ++k) {
+        double value = 0.0;
+        for (int i = 1; i <= na; ++i)
+          if (k - i >= 0) value -= iv(i - 1) * x[k - i];
+        for (int j = 1; j <= nb; ++j) {
+          const std::ptrdiff_t lag = k - orders.nk - j + 1;
+          if (lag >= 0) value += iv(na + j - 1) * s.du[lag];
+        }
+        x[k] = value;
+      }
+      for (std::ptrdiff_t k = 0; k < n; ++k, ++row) {
+        for (int i = 1; i <= na; ++i) z(row, i - 1) = k - i >= 0 ? -x[k - i] : 0.0;
+        for (int j = 0; j < nb; ++j) z(row, na + j) = phi(row, na + j);
+      }
+    }
+    const Eigen::MatrixXd zt_phi = z.transpose() * phi;
+    const Eigen::VectorXd next = zt_phi.colPivHouseholderQr().solve(z.transpose() * target);
+    if (!next.allFinite()) break;
+    iv = next;
+  }
+  for (int i = 0; i < na; ++i) a_tail[i] = iv(i);
+  const Eigen::VectorXd& linear = RootsInsideUnitCircle(a_tail) ? iv : arx;
+  // Starts: C = A (the output-error structure), then C = 0 if that one fails.
   std::vector<std::vector<double>> starts;
   std::vector<double> start(p_count, 0.0);
-  for (int i = 0; i < na + nb; ++i) start[i] = arx(i);
-  starts.push_back(start);  // C = 0
-  if (nc > 0) {
-    std::vector<double> c_tail(nc, 0.0);
-    for (int i = 0; i < std::min(na, nc); ++i) c_tail[i] = arx(i);
-    if (RootsInsideUnitCircle(c_tail)) {
-      std::copy(c_tail.begin(), c_tail.end(), start.begin() + na + nb);
-      starts.push_back(start);  // C = A_arx
-    }
+  for (int i = 0; i < na + nb; ++i) start[i] = linear(i);
+  std::vector<double> c_tail(nc, 0.0);
+  for (int i = 0; i < std::min(na, nc); ++i) c_tail[i] = linear(i);
+  if (nc > 0 && RootsInsideUnitCircle(c_tail)) {
+    std::copy(c_tail.begin(), c_tail.end(), start.begin() + na + nb);
+    starts.push_back(start);
+    std::fill(start.begin() + na + nb, start.end(), 0.0);
   }
+  starts.push_back(start);  // C = 0
 
   ArmaxResult result;
   result.orders = orders;
@@ -328,6 +365,7 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
       best_offsets = off;
       best_summary = summary;
     }
+    if (summary.termination_type == ceres::CONVERGENCE) break;  // the first start that converges
   }
   if (best_theta.empty()) throw InputError(records.front().file + ": ARMAX fit failed (no usable solution)");
 

@@ -573,42 +573,32 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
                                   std::string("no usable solution for any delay") + ")");
   result.solver.initial_cost = best.summary.initial_cost;
 
-  // Identifiability rounds: flag, hold at the initial value, refit.
+  // Identifiability rounds. An unresolved resonance: a, b back to their initial values
+  // and refit (the fitted ones are aliasing artefacts). A singular or undetermined
+  // direction: held where the fit left it, which changes neither the fit nor the rest.
   std::vector<Flag> held_by_data;
   for (int round = 0; round < kMaxIdentifiabilityRounds; ++round) {
     std::vector<int> set;
     for (int u = 0; u < best.fit->num_unknowns(); ++u)
       if (free[u]) set.push_back(u);
-    const std::vector<double> scales = UnknownScales(best.fit->parameters(), records);
     std::vector<Flag> flags = UnresolvedResonance(best.fit->parameters(), records, free);
-    if (flags.empty()) flags = FindUnidentifiable(*best.fit, set, scales);
+    const bool reset_dynamics = !flags.empty();
+    if (flags.empty()) flags = FindUnidentifiable(*best.fit, set, UnknownScales(best.fit->parameters(), records));
     if (flags.empty()) break;
+    for (Flag& f : flags) {
+      f.note += reset_dynamics ? "; held at the initial value" : "; held at the fitted value";
+      held_by_data.push_back(f);
+      free[f.unknown] = false;
+    }
+    if (!reset_dynamics) {
+      best.fit->SetFree(free);
+      continue;
+    }
     Start s;
     s.plant = best.fit->parameters();
     s.states = best.fit->states();
-    const PlantParameters& p0 = initial.plant;
-    for (const Flag& f : flags) {
-      held_by_data.push_back(f);
-      free[f.unknown] = false;
-      const int u = f.unknown;
-      if (u < plant_size) {
-        switch (u) {
-          case 0: s.plant.a = p0.a; break;
-          case 1: s.plant.b = p0.b; break;
-          case 2: s.plant.dp = p0.dp; break;
-          case 3: s.plant.A = p0.A; break;
-          case 4: s.plant.B = std::max(p0.B, 1.01 * std::abs(s.plant.C)); break;
-          case 5: s.plant.C = std::clamp(p0.C, -0.99 * s.plant.B, 0.99 * s.plant.B); break;
-          default:
-            if ((u - 6) % 2 == 0) s.plant.creep[(u - 6) / 2].tau = p0.creep[(u - 6) / 2].tau;
-            else s.plant.creep[(u - 6) / 2].k = p0.creep[(u - 6) / 2].k;
-        }
-      } else if ((u - plant_size) % 2 == 0) {
-        s.states[(u - plant_size) / 2].offset = 0.0;
-      } else {
-        s.states[(u - plant_size) / 2].h0 = 0.0;
-      }
-    }
+    s.plant.a = initial.plant.a;
+    s.plant.b = initial.plant.b;
     best = FitOnce(s, records, result.delay, free, o);
   }
 
@@ -705,10 +695,8 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
     for (const auto& n : result.not_identifiable)
       (n == "a" || n == "b" ? dynamics : others).push_back(n);
     if (!dynamics.empty())
-      parts.push_back("dynamics not identifiable from these records (" + Join(dynamics) +
-                      " held at the initial values)");
-    if (!others.empty())
-      parts.push_back(Join(others) + " not identifiable from these records (held at the initial values)");
+      parts.push_back("dynamics not identifiable from these records (" + Join(dynamics) + " held)");
+    if (!others.empty()) parts.push_back(Join(others) + " not identifiable from these records (held)");
     if (!covariance_ok && !set.empty()) parts.push_back("covariance not available (ceres::Covariance failed)");
     result.identifiability = parts.empty() ? "all estimated parameters are identifiable from these records"
                                            : Join(parts, "; ");

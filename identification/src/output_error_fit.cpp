@@ -12,6 +12,12 @@ namespace {
 constexpr double kFunctionTolerance = 1e-10;
 constexpr double kParameterTolerance = 1e-10;
 constexpr double kGradientTolerance = 1e-12;
+// Bounds on the log coordinates: a factor e^30 ~ 1e13 either way from the start, far
+// outside any physical change, keeps exp() finite. B's margin over |C| stops at e^-20 of
+// its start, so B > |C| survives rounding; likewise |tanh| < 1 for C within a held B.
+constexpr double kMaxLogChange = 30.0;
+constexpr double kMinLogMargin = -20.0;
+constexpr double kMaxTanhArgument = 10.0;
 
 }  // namespace
 
@@ -43,6 +49,21 @@ OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<R
     problem_->AddResidualBlock(cost, nullptr, blocks);
     num_residuals_ += records[r].size();
     record_sizes_.push_back(records[r].size());
+  }
+  if (records.empty()) return;
+  for (int i = 0; i < p; ++i) {
+    const bool logarithmic = i < 4 || i == 4 || (i >= 6 && (i - 6) % 2 == 0);  // a b dp A, B's margin, tau
+    if (i == 4 && c_within_fixed_b) continue;  // B itself is held
+    if (i == 5) {
+      if (c_within_fixed_b) {
+        problem_->SetParameterLowerBound(&theta_[i], 0, -kMaxTanhArgument);
+        problem_->SetParameterUpperBound(&theta_[i], 0, kMaxTanhArgument);
+      }
+      continue;
+    }
+    if (!logarithmic) continue;
+    problem_->SetParameterLowerBound(&theta_[i], 0, i == 4 ? kMinLogMargin : -kMaxLogChange);
+    problem_->SetParameterUpperBound(&theta_[i], 0, kMaxLogChange);
   }
 }
 

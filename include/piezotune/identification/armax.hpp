@@ -10,9 +10,10 @@
 // with dy, du and e zero before the record (the plant at rest). The prediction errors
 //   e_k = dy_k + sum_i a_i dy_k-i - sum_j b_j du_k-nk-j+1 - sum_i c_i e_k-i
 // are minimised over (a, b, c, y_offset per record) in Ceres, the C(q) recursion
-// differentiated with Jets. Starts: the least-squares ARX fit with C = 0, and the same
-// with C = A_arx (the output-error start, exact for white measurement noise, C = A);
-// the better PEM optimum is kept.
+// differentiated with Jets. Start: the least-squares ARX fit refined by instrumental
+// variables (Steiglitz-McBride passes, consistent under output noise), with C = A (the
+// output-error structure, exact for white measurement noise); C = 0 if that start does
+// not converge.
 //
 // ZOH pole mapping (na = 2). a x'' + b x' + x = dp v has the poles
 //   s_1,2 = (-b +- sqrt(b^2 - 4a)) / (2a);

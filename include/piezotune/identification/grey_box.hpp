@@ -45,8 +45,10 @@
 //    of the largest) along a direction it dominates;
 //  - its standard error exceeds its own scale: |value| for a, b, dp, A, B, tau; B for C;
 //    dp for k; the record's output spread for an offset; A/(B+C) for h0.
-// Such unknowns are held at their initial values, the fit is repeated, and the
-// covariance is the conditional one of the rest. When a or b is among them the report
+// Such unknowns are held: a and b of an unresolved resonance at their initial values
+// (what the fit made of them is aliasing) with the fit repeated, the others where the fit
+// left them (the data are indifferent along their direction, so the fit stays the same).
+// The covariance is the conditional one of the rest. When a or b is among them the report
 // says that the dynamics are not identifiable from these records. A B pressed against
 // B > |C| is reported in its note.
 

@@ -1,0 +1,117 @@
+// Identification speed (issue 3). Targets on the 2-core reference machine:
+//  - joint 6-parameter output-error fit (a, b, dp, A, B, C) on 200k samples <= 10 s,
+//  - ARMAX(2,2,2,1) on 50k samples <= 1 s.
+// The whole pipeline is timed: start, fit, identifiability, covariance and the scores.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "piezotune/identification/armax.hpp"
+#include "piezotune/identification/grey_box.hpp"
+#include "piezotune/sim/simulator.hpp"
+
+namespace piezotune::identification {
+namespace {
+
+// A record as `piezotune generate` makes it, with the paper's sensor.
+Record Generate(const std::string& experiment, double sample_time, double duration, std::uint64_t seed) {
+  Scenario s;
+  s.mode = LoopMode::kOpenLoop;
+  s.input = ParseSignal(experiment, "bench");
+  s.reference.kind = SignalKind::kStep;
+  s.sample_time = sample_time;
+  s.duration = duration;
+  s.measurement = {50e-9, 20e-9, 0};
+  s.seed = seed;
+  Trace trace;
+  SimulateScenario(s, &trace);
+  Record r;
+  r.file = experiment;
+  r.t = trace.t;
+  r.u = trace.u_applied;
+  r.y = trace.y;
+  r.sample_time = sample_time;
+  return r;
+}
+
+// 200k samples at 100 kHz: a +-10 V chirp from 0.5 Hz to 3 kHz drives the hysteresis
+// through full loops and the dynamics through the 2.39 kHz resonance.
+const Record& JointRecord() {
+  static const Record r = Generate("chirp:amplitude=10,from=0.5,to=3000,duration=2", 1e-5, 2.0, 1);
+  return r;
+}
+
+void ReportErrors(benchmark::State& state, const IdentificationResult& r) {
+  const PlantParameters truth;
+  auto relative = [](double x, double y) { return std::abs(x / y - 1.0); };
+  state.counters["samples"] = static_cast<double>(r.num_residuals);
+  state.counters["estimated"] = r.num_estimated;
+  state.counters["ceres_iterations"] = r.solver.iterations;
+  state.counters["max_rel_error"] =
+      std::max({relative(r.parameters.a, truth.a), relative(r.parameters.b, truth.b),
+                relative(r.parameters.dp, truth.dp), relative(r.parameters.A, truth.A),
+                relative(r.parameters.B, truth.B), relative(r.parameters.C, truth.C)});
+}
+
+// From a start 5-30% off every parameter (as from a --model-in of a similar actuator).
+void BM_JointFit200kFromPerturbedModel(benchmark::State& state) {
+  const Record& record = JointRecord();
+  PlantParameters start;
+  start.a *= 1.05;
+  start.b *= 1.3;
+  start.dp *= 0.9;
+  start.A *= 1.1;
+  start.B *= 0.85;
+  start.C *= 1.3;
+  IdentificationOptions o;
+  o.initial = start;
+  o.fixed = {"offset", "h0"};  // exactly the six plant parameters
+  IdentificationResult r;
+  for (auto _ : state) {
+    r = Identify(std::span<const Record>(&record, 1), {}, o);
+    double a = r.parameters.a;  // a copy: DoNotOptimize on a member double clobbers it with GCC 12
+    benchmark::DoNotOptimize(a);
+  }
+  ReportErrors(state, r);
+}
+BENCHMARK(BM_JointFit200kFromPerturbedModel)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The automatic start: ARMAX(2,2,2,1) on a 20 ms step record for a, b, then the
+// hysteresis grid; 2000 + 198000 samples, the chirp 2% shorter so the total is 200k.
+void BM_JointFit200kAutomaticStart(benchmark::State& state) {
+  static const std::vector<Record> records = {
+      Generate("step:height=5,time=0.002", 1e-5, 0.02, 3),
+      Generate("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
+  IdentificationOptions o;
+  o.fixed = {"offset", "h0"};
+  IdentificationResult r;
+  for (auto _ : state) {
+    r = Identify(records, {}, o);
+    double a = r.parameters.a;  // a copy: DoNotOptimize on a member double clobbers it with GCC 12
+    benchmark::DoNotOptimize(a);
+  }
+  ReportErrors(state, r);
+}
+BENCHMARK(BM_JointFit200kAutomaticStart)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// 50k samples at 100 kHz: a 5 V step at 2 ms, 0.5 s long.
+void BM_Armax50k(benchmark::State& state) {
+  static const Record record = Generate("step:height=5,time=0.002", 1e-5, 0.5, 2);
+  ArmaxResult r;
+  for (auto _ : state) {
+    r = FitArmax(std::span<const Record>(&record, 1), ArmaxOrders{2, 2, 2, 1});
+    double a = r.continuous.a;  // a copy: DoNotOptimize on a member double clobbers it with GCC 12
+    benchmark::DoNotOptimize(a);
+  }
+  const PlantParameters truth;
+  state.counters["samples"] = static_cast<double>(record.size());
+  state.counters["rel_error_a"] = std::abs(r.continuous.a / truth.a - 1.0);
+  state.counters["rel_error_b"] = std::abs(r.continuous.b / truth.b - 1.0);
+  state.counters["ceres_iterations"] = r.iterations;
+}
+BENCHMARK(BM_Armax50k)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace piezotune::identification
+
+BENCHMARK_MAIN();
