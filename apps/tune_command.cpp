@@ -3,6 +3,7 @@
 // whether the requirements are met), 1: infeasible (no gains keep |u| within the
 // limit), 2: bad input, 130: interrupted (the best feasible result so far is written
 // with "complete": false when every column has one).
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -12,6 +13,7 @@
 
 #include "command.hpp"
 #include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/input_error.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/io/sha256.hpp"
@@ -38,7 +40,7 @@ struct TuneCommandOptions {
   std::string model, spec, out;
   int threads = 0;
   std::optional<std::uint64_t> seed;
-  bool time = false, quiet = false;
+  bool time = false, quiet = false, search_variants = false;
 };
 
 std::string Fixed(double v, int digits) {
@@ -112,6 +114,11 @@ int RunTune(const TuneCommandOptions& o) {
   const ModelFile model = ReadModelFile(o.model);
   TuningSpec spec = ReadSpecFile(o.spec);
   if (o.seed) spec.seed = *o.seed;
+  if (o.search_variants) {
+    if (spec.variant_candidates.empty())
+      throw InputError(o.spec + ": /variant_candidates: --search-variants needs a list of candidate variants");
+    spec.search_variants = true;
+  }
 
   g_stop_requested = false;
   std::signal(SIGINT, OnInterrupt);
@@ -149,11 +156,15 @@ int RunTune(const TuneCommandOptions& o) {
                "reference scale; settling = 2% settling of " << spec.step_test.ToString()
             << "; bandwidth = -3 dB of " << spec.sweep.ToString() << "; a/b = achieved/required\n";
   if (result.variants.size() > 1) {
-    std::cout << "\nvariants searched (score = worst achieved/required ratio, <= 1 meets every requirement):\n";
+    std::cout << "\nvariants searched (score = worst achieved/required ratio over the error, settling and bandwidth "
+                 "requirements, <= 1 meets them):\n";
     for (std::size_t v = 0; v < result.variants.size(); ++v) {
       const VariantOutcome& vo = result.variants[v];
+      const auto meeting = std::count_if(vo.assessments.begin(), vo.assessments.end(),
+                                         [](const ColumnAssessment& a) { return a.meets; });
       std::cout << (static_cast<int>(v) == result.winner ? "  * " : "    ") << VariantText(vo.variant)
-                << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << "; error %";
+                << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << ", " << meeting << "/"
+                << spec.columns.size() << " columns meet; error %";
       for (const ColumnAssessment& a : vo.assessments)
         std::cout << " " << a.name << " " << Fixed(a.reference.worst_error_percent, 3);
       std::cout << "\n";
@@ -229,6 +240,8 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   c->add_option("--seed", options->seed, "Override the spec's seed");
   c->add_flag("--time", options->time, "Print timing: evaluations/s and the share of time in RunBatch");
   c->add_flag("--quiet", options->quiet, "No progress line on stderr");
+  c->add_flag("--search-variants", options->search_variants,
+              "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
   table[c] = [options] { return RunTune(*options); };
 }
 

@@ -34,8 +34,11 @@ double RequirementCheck::ratio() const {
 
 double ColumnAssessment::score() const {
   if (!reference.finite() || step.diverged > 0) return kInf;
+  // max |u| is the tuner's hard constraint: pass or fail (meets), not a figure of
+  // merit, since tuned gains sit at the limit by design.
   double s = 0.0;
-  for (const RequirementCheck& c : checks) s = std::max(s, c.ratio());
+  for (const RequirementCheck& c : checks)
+    if (c.name != "max_abs_u") s = std::max(s, c.ratio());
   return s;
 }
 

@@ -42,7 +42,9 @@ struct ColumnAssessment {
   double nominal_bandwidth = kNotMeasured;  // nominal plant [Hz]
   std::vector<RequirementCheck> checks;
   bool meets = false;  // every check met (and nothing diverged)
-  double score() const;  // max ratio over the checks (+inf if any run diverged)
+  // Max ratio over the checks other than max_abs_u (the hard constraint, counted in
+  // `meets`); 0 without such checks; +inf if any run diverged.
+  double score() const;
 };
 
 ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
