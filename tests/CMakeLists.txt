@@ -63,6 +63,7 @@ piezotune_add_test(identification_test
     identification/armax_test.cpp
     identification/grey_box_test.cpp
     identification/real_data_test.cpp
+    identification/output_error_fit_test.cpp
   LIBS piezotune::identification)
 piezotune_add_test(identify_cli_test
   SOURCES identification/identify_cli_test.cpp

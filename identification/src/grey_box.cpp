@@ -24,6 +24,13 @@ namespace {
 
 constexpr int kMaxIdentifiabilityRounds = 4;
 constexpr double kCreepStartGain = 0.05;  // k_i start as a fraction of dp [-]
+// Creep time constants start at a third of the longest record, then a decade apart each.
+constexpr double kCreepStartFraction = 1.0 / 3.0;
+constexpr double kMinCreepStart = 1e-6;   // [s], floor for the record length above
+constexpr double kMinHalfRange = 1e-12;   // [V], a constant input still gives a finite grid
+constexpr double kMinOutputSpread = 1e-12;  // [m], scale of an offset on a constant record
+// Unknowns with at least this weight in a null direction are named as confounded.
+constexpr double kPartnerComponent = 0.1;
 // Hysteresis start grid: B times the input half-range (B*U: the paper's 2.6 at 10 V)
 // and C/B; together they span narrow to wide and fat to thin loops.
 constexpr std::array<double, 5> kGridBTimesHalfRange = {0.3, 1.0, 2.5, 5.0, 10.0};
@@ -95,7 +102,7 @@ double HalfRange(std::span<const Record> records, double saturation) {
       lo = std::min(lo, v);
       hi = std::max(hi, v);
     }
-  return std::max(0.5 * (hi - lo), 1e-12);
+  return std::max(0.5 * (hi - lo), kMinHalfRange);
 }
 
 // The hysteresis and offset start by variable projection on a (B, C) grid (header).
@@ -244,7 +251,7 @@ Start AutomaticStart(std::span<const Record> records, const IdentificationOption
   double length = 0.0;
   for (const Record& r : records) length = std::max(length, r.t.back() - r.t.front());
   for (int i = 0; i < o.num_creep; ++i)
-    p.creep.push_back({std::max(length, 1e-6) / 3.0 * std::pow(10.0, -i), 0.0});
+    p.creep.push_back({std::max(length, kMinCreepStart) * kCreepStartFraction * std::pow(10.0, -i), 0.0});
   HysteresisStart(records, free, start);
   for (auto& element : p.creep) element.k = kCreepStartGain * p.dp;
   p.Validate();
@@ -278,7 +285,7 @@ std::vector<double> UnknownScales(const PlantParameters& p, std::span<const Reco
     s.push_back(p.dp);
   }
   for (const Record& r : records) {
-    s.push_back(std::max(Spread(r.y), kLengthScale * 1e-6));
+    s.push_back(std::max(Spread(r.y), kMinOutputSpread));
     s.push_back(p.hysteresis_saturation());
   }
   return s;
@@ -338,7 +345,7 @@ std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, 
       direction.cwiseAbs().maxCoeff(&worst);
       std::vector<std::string> partners;
       for (int c = 0; c < m; ++c)
-        if (c != worst && std::abs(direction(c)) > 0.1) partners.push_back(fit.name(set[columns[c]]));
+        if (c != worst && std::abs(direction(c)) > kPartnerComponent) partners.push_back(fit.name(set[columns[c]]));
       flag(worst, "J^T J singular (eigenvalue ratio " + FormatNumber(ratio) + ")" +
                       (partners.empty() ? "" : ", confounded with " + Join(partners)));
       continue;
@@ -380,9 +387,9 @@ std::vector<Flag> UnresolvedResonance(const PlantParameters& p, std::span<const 
   const double resonance = p.natural_frequency() / (2.0 * std::numbers::pi);  // [Hz]
   const double nyquist = 0.5 / fastest;                                      // [Hz]
   if (resonance < nyquist) return flags;
-  const std::string note = "resonance " + FormatNumber(std::round(resonance)) +
-                           " Hz above the Nyquist frequency of every record (at most " +
-                           FormatNumber(nyquist) + " Hz)";
+  const std::string note = "the fitted resonance, " + FormatNumber(std::round(resonance)) +
+                           " Hz, is above the Nyquist frequency of every record (at most " +
+                           FormatNumber(nyquist) + " Hz): the samples alias it";
   if (free[0]) flags.push_back({0, note});
   if (free[1]) flags.push_back({1, note});
   return flags;
