@@ -12,15 +12,6 @@ namespace {
 constexpr double kFunctionTolerance = 1e-10;
 constexpr double kParameterTolerance = 1e-10;
 constexpr double kGradientTolerance = 1e-12;
-// Bounds on the log coordinates: a factor e^30 ~ 1e13 either way from the start, far
-// outside any physical change, keeps exp() finite. B's margin over |C| stops at 1e-4 B:
-// B > |C| holds with room, and the Bouc-Wen jump's back branch (rate B - |C|) keeps its
-// precision (its closed form cancels terms of size A/(B - |C|)); the loop shape differs
-// from the limit B = |C| by far less than any sensor resolves. Likewise |tanh| < 1 for
-// C within a held B.
-constexpr double kMaxLogChange = 30.0;
-constexpr double kMinMarginFraction = 1e-4;
-constexpr double kMaxTanhArgument = 10.0;
 
 }  // namespace
 
@@ -52,23 +43,6 @@ OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<R
     problem_->AddResidualBlock(cost, nullptr, blocks);
     num_residuals_ += records[r].size();
     record_sizes_.push_back(records[r].size());
-  }
-  if (records.empty()) return;
-  for (int i = 0; i < p; ++i) {
-    const bool logarithmic = i < 4 || i == 4 || (i >= 6 && (i - 6) % 2 == 0);  // a b dp A, B's margin, tau
-    if (i == 4 && c_within_fixed_b) continue;  // B itself is held
-    if (i == 5) {
-      if (c_within_fixed_b) {
-        problem_->SetParameterLowerBound(&theta_[i], 0, -kMaxTanhArgument);
-        problem_->SetParameterUpperBound(&theta_[i], 0, kMaxTanhArgument);
-      }
-      continue;
-    }
-    if (!logarithmic) continue;
-    double lower = -kMaxLogChange;
-    if (i == 4) lower = std::min(0.0, std::log(kMinMarginFraction * start.B / (start.B - std::abs(start.C))));
-    problem_->SetParameterLowerBound(&theta_[i], 0, lower);
-    problem_->SetParameterUpperBound(&theta_[i], 0, kMaxLogChange);
   }
 }
 

@@ -1,5 +1,6 @@
 #include "piezotune/identification/parameterization.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <ceres/jet.h>
@@ -30,7 +31,9 @@ PlantParameterization::PlantParameterization(const PlantParameters& reference, b
     : reference_(reference), c_within_fixed_b_(c_within_fixed_b) {
   reference_.Validate();
   c_scale_ = reference_.B;
-  b_margin_ = reference_.B - std::abs(reference_.C);
+  const double margin = reference_.B - std::abs(reference_.C);
+  b_floor_ = std::min(kMinMarginFraction * reference_.B, 0.5 * margin);
+  b_margin_ = margin - b_floor_;
   k_scale_ = reference_.dp;
 }
 
@@ -44,10 +47,11 @@ std::vector<double> PlantParameterization::ToInternal(const PlantParameters& p) 
   theta[3] = std::log(p.A / reference_.A);
   if (c_within_fixed_b_) {
     theta[4] = 0.0;
-    theta[5] = std::atanh(p.C / reference_.B);
+    constexpr double kMaxTanh = 1.0 - 1e-12;  // atanh finite for a C at the edge
+    theta[5] = std::atanh(std::clamp(p.C / ((1.0 - kMinMarginFraction) * reference_.B), -kMaxTanh, kMaxTanh));
   } else {
     theta[5] = p.C / c_scale_;
-    theta[4] = std::log((p.B - std::abs(p.C)) / b_margin_);
+    theta[4] = std::log((p.B - std::abs(p.C) - b_floor_) / b_margin_);
   }
   for (int i = 0; i < p.num_creep(); ++i) {
     theta[6 + 2 * i] = std::log(p.creep[i].tau / reference_.creep[i].tau);

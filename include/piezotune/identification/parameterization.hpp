@@ -7,12 +7,17 @@
 //
 //   a, b, dp, A, tau_i   p = p_ref * exp(theta)             positive, theta = log(p/p_ref)
 //   C                    C = C_scale * theta                C_scale = B_ref
-//   B                    B = |C| + B_margin_ref * exp(theta)   B > |C| by construction
-//     (held B, free C:   C = B * tanh(theta)                |C| < B by construction)
+//   B                    B = |C| + floor + B_margin_ref * exp(theta)     B > |C| always
+//     (held B, free C:   C = (1 - kMinMarginFraction) * B * tanh(theta)  |C| < B always)
 //   k_i                  k = k_scale * theta                k_scale = dp_ref
 //
 // p_ref are the initial values, so every theta starts at 0 (C and k_i at their scaled
-// initial values). The per-record offset and h0 are theta * kLengthScale.
+// initial values). floor = kMinMarginFraction * B_ref (or half the start's margin if that
+// is smaller) keeps B - |C| away from 0 without solver bounds (bounds make Ceres' trust
+// region add gradient line searches, three Jacobians per step): the Bouc-Wen jump's back
+// branch has the rate B - |C|, and its closed form cancels terms of size A/(B - |C|). The
+// loop of B - |C| = 1e-4 B differs from the limit B = |C| by far less than any sensor
+// resolves. The per-record offset and h0 are theta * kLengthScale.
 
 #include <array>
 #include <cmath>
@@ -28,6 +33,7 @@ namespace piezotune::identification {
 
 inline constexpr double kLengthScale = 1e-6;  // [m] per unit of offset, h0 and residuals
 inline constexpr int kMaxPlantUnknowns = 6 + 2 * kMaxCreepElements;
+inline constexpr double kMinMarginFraction = 1e-4;  // B - |C| >= this * B_ref [-]
 
 // Names and units of the plant unknowns, in solver order: a b dp A B C tau1 k1 tau2 k2 ...
 std::vector<std::string> PlantUnknownNames(int num_creep);
@@ -61,10 +67,10 @@ class PlantParameterization {
     c.A = T(reference_.A) * exp(theta[3][0]);
     if (c_within_fixed_b_) {
       c.B = T(reference_.B);
-      c.C = c.B * tanh(theta[5][0]);
+      c.C = T(1.0 - kMinMarginFraction) * c.B * tanh(theta[5][0]);
     } else {
       c.C = T(c_scale_) * theta[5][0];
-      c.B = abs(c.C) + T(b_margin_) * exp(theta[4][0]);
+      c.B = abs(c.C) + T(b_floor_) + T(b_margin_) * exp(theta[4][0]);
     }
     c.num_creep = reference_.num_creep();
     for (int i = 0; i < c.num_creep; ++i) {
@@ -77,7 +83,7 @@ class PlantParameterization {
  private:
   PlantParameters reference_;
   bool c_within_fixed_b_ = false;
-  double c_scale_ = 1.0, b_margin_ = 1.0, k_scale_ = 1.0;
+  double c_scale_ = 1.0, b_floor_ = 0.0, b_margin_ = 1.0, k_scale_ = 1.0;
 };
 
 }  // namespace piezotune::identification
