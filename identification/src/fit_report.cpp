@@ -174,8 +174,8 @@ std::string FormatFitReport(const IdentificationResult& r) {
   out += "residual std: ";
   out += Length(r.residual_std);
   if (std::isfinite(r.residual_correlation_factor))
-    out += ", standard errors x" + Format("%.2f", r.residual_correlation_factor) +
-           " of the white-noise ones (correlated residuals)";
+    out += "; standard errors allow for residual correlation: x" + Format("%.2f", r.residual_correlation_factor) +
+           " the white-noise ones";
   out += "\n\n";
 
   out += Pad("parameter", 12) + PadLeft("value", 14) + "  " + Pad("unit", 5) + PadLeft("std error", 12) +
