@@ -20,6 +20,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMicrometre = 1e6;   // m -> µm
 constexpr double kMillimetre = 1e3;   // m -> mm
+constexpr double kNanometre = 1e9;    // m -> nm
 constexpr double kMillisecond = 1e3;  // s -> ms
 // Quasi-static loop: 1 Hz is three decades below the resonance (2.4 kHz for the paper's
 // plant), so the loop shows hysteresis, not dynamics; two periods, the second drawn.
@@ -108,10 +109,17 @@ double ParameterValue(const PlantParameters& p, const std::string& name) {
   return kNotMeasured;
 }
 
+// A bandwidth for people: +inf from BandwidthFromSweep means the gain stayed above
+// -3 dB up to the sweep's last frequency.
+std::string BandwidthText(double bandwidth, const std::vector<double>& frequencies) {
+  if (std::isinf(bandwidth) && bandwidth > 0 && !frequencies.empty())
+    return "&gt; " + FormatScaled(frequencies.back(), 1.0, "Hz") + " (above the sweep)";
+  return FormatScaled(bandwidth, 1.0, "Hz");
+}
+
 // ---------------------------------------------------------------- model section
 
-void ModelSection(Page& page, const ReportInputs& in, const std::vector<Record>& records,
-                  const std::vector<std::vector<double>>& record_outputs, const ReportOptions& options) {
+void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& options) {
   const PlantParameters& p = in.model.parameters;
   const ParameterCovariance& cov = in.model.covariance;
   auto& h = page.html;
@@ -207,20 +215,10 @@ void ModelSection(Page& page, const ReportInputs& in, const std::vector<Record>&
   plot.x_label = "u [V]";
   plot.y_label = "y [µm]";
   plot.key = "top left";
-  for (std::size_t r = 0; r < records.size(); ++r) {
-    Series measured = MakeSeries("measured: " + std::filesystem::path(records[r].file).filename().string(),
-                                 records[r].u, Scaled(records[r].y, kMicrometre), options.max_points);
-    measured.points = true;
-    measured.line_width = 0.6;  // marker size for points
-    plot.series.push_back(std::move(measured));
-    plot.series.push_back(MakeSeries("model on that input", records[r].u,
-                                     Scaled(record_outputs[r], kMicrometre), options.max_points));
-    plot.series.back().dashed = true;
-  }
   plot.series.push_back(MakeSeries("model, ±U sine at 1 Hz", u, Scaled(x, kMicrometre), options.max_points, kGrey));
   h << "<div class=\"plots\">\n";
-  page.Figure(plot, "The model's loop under a quasi-static sine of amplitude U (second period), "
-                    "and each record's measured loop with the model's answer to the same input.");
+  page.Figure(plot, "The model's loop under a quasi-static sine of amplitude U (second period); "
+                    "each record's measured loop is under Records.");
   h << "</div></section>\n";
 }
 
@@ -288,8 +286,8 @@ void RecordsSection(Page& page, const std::vector<Record>& records,
     const RecordComparison& c = comparisons[r];
     rows.push_back({HtmlEscape(rec.file), std::to_string(rec.size()), FormatScaled(rec.sample_time, kMillisecond, "ms"),
                     c.diverged ? "<b>diverged</b>" : FormatValue(c.fit_percent, 4),
-                    FormatScaled(c.rmse, kMicrometre, "µm"), FormatScaled(c.max_error, kMicrometre, "µm"),
-                    FormatScaled(c.offset, kMicrometre, "µm")});
+                    FormatScaled(c.rmse, kNanometre, "nm"), FormatScaled(c.max_error, kNanometre, "nm"),
+                    FormatScaled(c.offset, kNanometre, "nm")});
   }
   h << HtmlTable({"record", "samples", "Ts", "fit [%]", "RMSE", "max |error|", "offset"}, rows, "numbers");
   h << "<div class=\"plots\">\n";
@@ -307,15 +305,33 @@ void RecordsSection(Page& page, const std::vector<Record>& records,
     out.series.push_back(MakeSeries("simulated ŷ", t, Scaled(c.y_hat, kMicrometre), options.max_points, kOrange));
     out.series.back().dashed = true;
     page.Figure(out, HtmlEscape(name) + ": fit " + FormatValue(c.fit_percent, 4) + " %, offset " +
-                         FormatScaled(c.offset, kMicrometre, "µm") + ".");
+                         FormatScaled(c.offset, kNanometre, "nm") + ".");
     Plot residual;
     residual.title = name + ": residual y − ŷ";
     residual.x_label = axis.label;
     residual.y_label = "y − ŷ [µm]";
     residual.series.push_back(MakeSeries("residual", t, Difference(rec.y, c.y_hat, kMicrometre), options.max_points, kRed));
     residual.horizontal.push_back({0.0, "zero", kGrey, false});
-    page.Figure(residual, HtmlEscape(name) + ": RMSE " + FormatScaled(c.rmse, kMicrometre, "µm") +
-                              ", max " + FormatScaled(c.max_error, kMicrometre, "µm") + ".");
+    page.Figure(residual, HtmlEscape(name) + ": RMSE " + FormatScaled(c.rmse, kNanometre, "nm") +
+                              ", max " + FormatScaled(c.max_error, kNanometre, "nm") + ".");
+    Plot loop;
+    loop.title = name + ": loop y against u";
+    loop.x_label = "u [V]";
+    loop.y_label = "y [µm]";
+    loop.key = "top left";
+    Series measured = MakeSeries("measured", rec.u, Scaled(rec.y, kMicrometre), options.max_points, kBlue);
+    measured.points = true;
+    measured.line_width = 0.6;  // marker size 0.3
+    loop.series.push_back(std::move(measured));
+    // A line through the model's points reads well while every sample is drawn; once a
+    // long record is downsampled, lines would join distant samples, so points again.
+    Series modelled = MakeSeries("modelled", rec.u, Scaled(c.y_hat, kMicrometre), options.max_points, kOrange);
+    if (rec.size() > options.max_points) {
+      modelled.points = true;
+      modelled.line_width = 0.4;  // marker size 0.2, on top of the measured points
+    }
+    loop.series.push_back(std::move(modelled));
+    page.Figure(loop, HtmlEscape(name) + ": measured points and the model's output for the same input.");
   }
   h << "</div></section>\n";
 }
@@ -357,12 +373,14 @@ void GainTableSection(Page& page, const GainTable& table, const std::string& pat
                     runs[i].result.diverged ? "<b>diverged</b>" : FormatValue(m.max_error_percent, 3),
                     FormatValue(m.max_abs_u_cmd, 3), FormatValue(m.observer_convergence_time * kMillisecond, 3),
                     FormatValue(runs[i].step_result.metrics.settling_time * kMillisecond, 3),
-                    FormatValue(runs[i].bandwidth, 3)});
+                    std::isinf(runs[i].bandwidth) && runs[i].bandwidth > 0 && !runs[i].frequencies.empty()
+                        ? "&gt; " + FormatValue(runs[i].frequencies.back(), 4)
+                        : FormatValue(runs[i].bandwidth, 3)});
   }
   h << HtmlTable({"column", "reference", "β [m<sup>½</sup>/s]", "α [m/s²]", "λ<sub>1</sub> [1/s]",
                   "λ<sub>2</sub> [1/s]", "γ [1/s]", "θ<sub>max</sub>", "max error [%]", "max |u<sub>cmd</sub>| [V]",
                   "observer conv. [ms]", "step settling [ms]", "bandwidth [Hz]"},
-                 rows, "numbers")
+                 rows, "numbers left2")
     << "<p class=\"note\">Right of the gains: what this report's nominal simulation of each column "
        "achieves on the model (steady-state max |x − xd| in % of the amplitude, the 2% settling "
        "time of the step response, the −3 dB bandwidth of the harmonic sweep).</p>\n</section>\n";
@@ -387,7 +405,7 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
                    FormatScaled(runs.step_result.metrics.rise_time, kMillisecond, "ms"),
                    FormatScaled(runs.step_result.metrics.settling_time, kMillisecond, "ms"),
                    FormatValue(runs.step_result.metrics.overshoot_percent, 3) + " %",
-                   FormatScaled(runs.bandwidth, 1.0, "Hz")}},
+                   BandwidthText(runs.bandwidth, runs.frequencies)}},
                  "numbers");
   h << "<div class=\"plots\">\n";
   if (tr.t.empty()) {
@@ -493,6 +511,7 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
     step.x_label = step_axis.label;
     step.y_label = "deflection [µm]";
     step.key = "bottom right";
+    step.x_range = std::pair(0.0, step_window * step_axis.scale);
     step.series.push_back(MakeSeries("reference xd", ts, Scaled(st.xd, kMicrometre, step_count), n, kGrey));
     step.series.back().dashed = true;
     step.series.push_back(MakeSeries("deflection x", ts, Scaled(st.x, kMicrometre, step_count), n, kBlue));
@@ -538,7 +557,7 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
       sweep.vertical.push_back({runs.bandwidth, "bandwidth " + FormatScaled(runs.bandwidth, 1.0, "Hz"), kGreen, true});
     page.Figure(sweep, "Gain of the fundamental of x over xd, least squares over whole periods, one closed-loop "
                        "run per frequency. Bandwidth (first crossing of −3 dB): " +
-                           FormatScaled(runs.bandwidth, 1.0, "Hz") +
+                           BandwidthText(runs.bandwidth, runs.frequencies) +
                            (runs.sweep_diverged ? "; " + std::to_string(runs.sweep_diverged) + " runs diverged" : "") +
                            "." + clipped);
   }
@@ -551,12 +570,21 @@ void VerifySection(Page& page, const std::string& spec_path, const VerifyResult&
     << (v.all_pass ? "<span class=\"pass\">all requirements met</span>" : "<span class=\"fail\">FAILED</span>")
     << "</h2>\n";
   std::vector<std::vector<std::string>> rows;
-  for (const VerifyRow& r : v.rows)
+  for (const VerifyRow& r : v.rows) {
+    // Times in ms, as everywhere else on the page.
+    const bool seconds = r.unit == "s";
+    const double scale = seconds ? kMillisecond : 1.0;
+    const std::string unit = seconds ? "ms" : r.unit;
     rows.push_back({HtmlEscape(r.column), HtmlEscape(r.requirement),
-                    HtmlEscape(r.comparison) + " " + FormatValue(r.required, 4) + " " + HtmlEscape(r.unit),
-                    FormatValue(r.achieved, 4) + " " + HtmlEscape(r.unit), FormatValue(r.margin, 3),
+                    HtmlEscape(r.comparison) + " " + FormatScaled(r.required, scale, unit),
+                    r.requirement == "min_bandwidth" && std::isinf(r.achieved) && r.achieved > 0
+                        ? "above the sweep"
+                        : FormatScaled(r.achieved, scale, unit),
+                    FormatScaled(r.margin, scale, unit),
                     r.pass ? "<span class=\"pass\">pass</span>" : "<span class=\"fail\">FAIL</span>"});
-  h << HtmlTable({"column", "requirement", "required", "achieved (worst case)", "margin", ""}, rows, "numbers")
+  }
+  h << HtmlTable({"column", "requirement", "required", "achieved (worst case)", "margin", ""}, rows,
+                 "numbers left2")
     << "<p class=\"note\">Worst case over the spec's robust set: " << v.plants << " plant"
     << (v.plants == 1 ? "" : "s") << " × " << v.noise_seeds << " noise seed" << (v.noise_seeds == 1 ? "" : "s")
     << ", " << v.scenarios << " closed-loop runs (the same assessment as <code>piezotune verify</code>).";
@@ -571,6 +599,7 @@ h3{font-size:1.05em;margin:.8em 0 .3em}
 table{border-collapse:collapse;margin:.4em 0;background:#fff;font-size:.9em}
 th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}th{background:#eef3f8}
 table.numbers td{text-align:right;font-variant-numeric:tabular-nums}table.numbers td:first-child{text-align:left}
+table.left2 td:nth-child(2){text-align:left}
 span.corr{display:block;padding:1px 4px}
 .plots{display:grid;grid-template-columns:repeat(auto-fill,minmax(600px,1fr));gap:14px;margin-top:10px}
 figure.plot{margin:0;background:#fff;border:1px solid #ddd;padding:6px}
@@ -593,10 +622,8 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
   std::int64_t done = 0;
 
   std::vector<RecordComparison> comparisons;
-  std::vector<std::vector<double>> record_outputs;
   for (const Record& record : in.records) {
     comparisons.push_back(CompareRecord(p, record));
-    record_outputs.push_back(comparisons.back().y_hat);
     progress.Update(++done, "record " + std::filesystem::path(record.file).filename().string());
   }
 
@@ -644,7 +671,7 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
 
   Page page;
   auto& h = page.html;
-  ModelSection(page, in, in.records, record_outputs, options);
+  ModelSection(page, in, options);
   RecordsSection(page, in.records, comparisons, options);
   if (in.gains) {
     GainTableSection(page, *in.gains, in.gains_path, runs);

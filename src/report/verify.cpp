@@ -145,8 +145,12 @@ std::string VerifyTable(const VerifyResult& r) {
   out << line;
   for (const VerifyRow& row : r.rows) {
     const std::string required = row.comparison + " " + Show(row.required, row.unit);
+    // An infinite bandwidth means the gain never fell below -3 dB within the sweep.
+    const std::string achieved = row.requirement == "min_bandwidth" && std::isinf(row.achieved) && row.achieved > 0
+                                     ? "above sweep"
+                                     : Show(row.achieved, row.unit);
     std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %s\n", row.column.c_str(),
-                  row.requirement.c_str(), required.c_str(), Show(row.achieved, row.unit).c_str(),
+                  row.requirement.c_str(), required.c_str(), achieved.c_str(),
                   Show(row.margin, row.unit).c_str(), row.pass ? "pass" : "FAIL");
     out << line;
   }

@@ -41,7 +41,7 @@ TEST(ReportCliTest, WritesOneHtmlFileFromModelGainsAndData) {
   ASSERT_TRUE(std::regex_search(html, m, fit_cell));
   EXPECT_GT(std::stod(m[1]), 99.9);
   EXPECT_LT(std::stod(m[1]), 100.0);  // the noise is there
-  EXPECT_THAT(html, HasSubstr("data-plots=\"24\""));
+  EXPECT_THAT(html, HasSubstr("data-plots=\"25\""));
 
   r = RunPiezotune("report --quiet --model " + kModel + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;

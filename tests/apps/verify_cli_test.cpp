@@ -30,7 +30,6 @@ std::string LooseSpec(double max_error_percent) {
 
 TEST(VerifyCliTest, PaperTable2FailsThePaperSpecNamingTheFailingRows) {
   const std::string spec = DataFile("paper_spec.json");
-  if (!std::filesystem::exists(spec)) GTEST_SKIP() << "data/paper_spec.json not bundled yet (issue 4)";
   const auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + spec);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   // Table 2 misses the error targets at every frequency (DESIGN section 7).
@@ -40,6 +39,32 @@ TEST(VerifyCliTest, PaperTable2FailsThePaperSpecNamingTheFailingRows) {
   }
   EXPECT_THAT(r.err, HasSubstr("piezotune verify: FAIL"));
   EXPECT_THAT(r.out, HasSubstr("column       requirement        required"));
+}
+
+TEST(VerifyCliTest, TheTunedTablePassesThePaperSpecWithTheTunersOwnNumbers) {
+  // tests/report/data/paper_spec_tuned.json is what `tune` made for data/paper_spec.json
+  // (see the README beside it); its metrics are the tuner's assessment.
+  const std::string tuned = std::string(PIEZOTUNE_SOURCE_DIR) + "/tests/report/data/paper_spec_tuned.json";
+  const auto r = RunPiezotune("verify --json --model " + kModel + " --gains " + tuned + " --spec " +
+                              DataFile("paper_spec.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.err, HasSubstr("piezotune verify: PASS"));
+  EXPECT_THAT(r.err, HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 noise seed"));
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["pass"]);
+  // Row by row, verify's worst case is the number the tuner stored, bit for bit: both
+  // come from the same assessment of the same seeded robust set.
+  const auto table = nlohmann::json::parse(ReadText(tuned));
+  std::size_t compared = 0;
+  for (const auto& column : table["columns"])
+    for (const auto& stored : column["metrics"]["requirements"])
+      for (const auto& row : j["rows"])
+        if (row["column"] == column["name"] && row["requirement"] == stored["name"]) {
+          EXPECT_EQ(row["achieved"], stored["achieved"]) << row["column"] << "/" << row["requirement"];
+          EXPECT_EQ(row["required"], stored["required"]);
+          ++compared;
+        }
+  EXPECT_EQ(compared, 9u);
 }
 
 TEST(VerifyCliTest, PassesWhenEveryRequirementHoldsAndPrintsJson) {

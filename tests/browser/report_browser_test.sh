@@ -7,9 +7,10 @@
 # Exit codes: 0 pass, 1 fail, 77 skipped (chromium or gnuplot absent; CTest SKIP_RETURN_CODE).
 # Leaves OUTPUT_DIR/report.html, report.png (the screenshot) and probe.txt for a human.
 #
-# Inputs (override with environment variables): PIEZOTUNE_REPORT_MODEL (default
-# data/paper_model.json), PIEZOTUNE_REPORT_GAINS (default data/paper_table2.json) and
-# a quasi-static record generated from the model with the paper's sensor.
+# The bundled pipeline: the model identified from the bundled records (data/*.csv, as
+# in data/README.md), the gain table tuned for data/paper_spec.json
+# (tests/report/data/paper_spec_tuned.json, see its README), the spec, and every bundled
+# record. Override with PIEZOTUNE_REPORT_MODEL / PIEZOTUNE_REPORT_GAINS.
 set -euo pipefail
 
 bin=$1
@@ -26,11 +27,14 @@ if ! command -v gnuplot > /dev/null; then
   exit 77
 fi
 
-model=${PIEZOTUNE_REPORT_MODEL:-$src/data/paper_model.json}
-gains=${PIEZOTUNE_REPORT_GAINS:-$src/data/paper_table2.json}
+gains=${PIEZOTUNE_REPORT_GAINS:-$src/tests/report/data/paper_spec_tuned.json}
+spec=$src/data/paper_spec.json
+fit_records=("$src/data/step_5V_100kHz.csv" "$src/data/sine_10V_0.1Hz.csv" "$src/data/sine_10V_1Hz.csv")
+held_out=("$src/data/heldout_sine_7V_0.5Hz.csv" "$src/data/heldout_chirp_5V_10Hz-1kHz.csv")
 width=1300  # [px] of the browser window: two plots side by side
 mkdir -p "$out"
-rm -f "$out/report.html" "$out/report.png" "$out/probe.txt" "$out/probe.html" "$out/dom.html"
+rm -f "$out/report.html" "$out/report.png" "$out/probe.txt" "$out/probe.html" "$out/dom.html" \
+  "$out/identified_model.json"
 profile=$(mktemp -d)
 trap 'rm -rf "$profile"' EXIT
 
@@ -47,10 +51,19 @@ browse() {
     --user-data-dir="$profile" --virtual-time-budget=10000 "$@" 2> "$out/chromium.log"
 }
 
-"$bin" generate --model "$model" --experiment sine:amplitude=10,frequency=1,duration=2 \
-  --sample-time 1e-4 --quantization 50e-9 --noise-std 20e-9 --seed 1 --out "$out/quasi_static.csv"
-"$bin" report --quiet --model "$model" --gains "$gains" --data "$out/quasi_static.csv" \
-  --out "$out/report.html"
+# identify -> model.json; then the report of model, tuned gains, spec and records.
+identify_args=()
+for f in "${fit_records[@]}"; do identify_args+=(--data "$f"); done
+for f in "${held_out[@]}"; do identify_args+=(--validate "$f"); done
+model=${PIEZOTUNE_REPORT_MODEL:-$out/identified_model.json}
+if [ -z "${PIEZOTUNE_REPORT_MODEL:-}" ]; then
+  "$bin" identify "${identify_args[@]}" --structure joint --out "$model" > "$out/identify.txt" ||
+    fail "identify failed: $(tail -3 "$out/identify.txt")"
+fi
+data_args=()
+for f in "${fit_records[@]}" "${held_out[@]}"; do data_args+=(--data "$f"); done
+"$bin" report --quiet --model "$model" --gains "$gains" --spec "$spec" "${data_args[@]}" \
+  --out "$out/report.html" || fail "report failed"
 
 # The probe: the report itself has no script; a copy gets one that runs after load and
 # writes its measurements into the page, which --dump-dom then prints.
@@ -69,11 +82,12 @@ window.addEventListener("load", function () {
     svg.querySelectorAll("g[id*=gnuplot_plot_] path").forEach(function (p) {
       longest = Math.max(longest, (p.getAttribute("d") || "").length);
     });
+    var points = svg.querySelectorAll("g[id*=gnuplot_plot_] use").length;
     var title = (svg.querySelector("title") || {}).textContent || "";
     lines.push("plot " + i + " box " + Math.round(box.width) + "x" + Math.round(box.height) +
                " content " + Math.round(content.width) + "x" + Math.round(content.height) +
                " attr " + svg.getAttribute("width") + "x" + svg.getAttribute("height") +
-               " data-path " + longest + " title " + title);
+               " data-path " + longest + " points " + points + " title " + title);
   });
   lines.push("height " + document.documentElement.scrollHeight);
   var pre = document.createElement("pre");
@@ -95,11 +109,12 @@ declared=$(awk '$1 == "declared" { print $2 }' "$out/probe.txt")
 [ -n "$figures" ] && [ "$figures" -gt 0 ] || fail "no plots in the page"
 [ "$figures" = "$declared" ] || fail "$figures figures in the page, the report declares $declared"
 # Every plot: a laid-out box of at least 300x150 px, drawn content of at least 200x100,
-# width/height attributes, and a data path of at least a few points (d of >= 20 chars).
+# width/height attributes, and data drawn: a line of a few points (a path d of >= 20
+# characters) or at least 10 markers.
 awk '$1 == "plot" {
        split($4, box, "x"); split($6, content, "x"); split($8, attr, "x");
        if ($3 != "box" || box[1] < 300 || box[2] < 150 || content[1] < 200 || content[2] < 100 ||
-           attr[1] + 0 <= 0 || attr[2] + 0 <= 0 || $10 < 20) { print "bad plot: " $0; bad = 1 }
+           attr[1] + 0 <= 0 || attr[2] + 0 <= 0 || ($10 < 20 && $12 < 10)) { print "bad plot: " $0; bad = 1 }
      }
      END { exit bad }' "$out/probe.txt" || fail "a plot did not render"
 plots_ok=$(awk '$1 == "plot"' "$out/probe.txt" | wc -l)

@@ -90,9 +90,9 @@ TEST(BuildReportTest, SelfContainedPageWithEveryPlotAndTheSimulatorsNumbers) {
 
   EXPECT_THAT(html, HasSubstr("Verification against spec.json: <span class=\"fail\">FAILED</span>"));
   EXPECT_THAT(html, HasSubstr("<td>10Hz</td><td>max_error_percent</td><td>&lt;= 2 %</td><td>225 %</td>"));
-  // 1 model loop + 2 per record + 7 per column (tracking, error, voltage, two observer
-  // plots, step, sweep).
-  const std::size_t plots = 1 + 2 * in.records.size() + 7 * in.gains->columns.size();
+  // 1 model loop + 3 per record (output, residual, loop) + 7 per column (tracking,
+  // error, voltage, two observer plots, step, sweep).
+  const std::size_t plots = 1 + 3 * in.records.size() + 7 * in.gains->columns.size();
   EXPECT_EQ(Count(html, "<svg"), plots);
   EXPECT_EQ(Count(html, "<figure class=\"plot\""), plots);
   EXPECT_THAT(html, HasSubstr("data-plots=\"" + std::to_string(plots) + "\""));

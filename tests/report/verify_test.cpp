@@ -114,7 +114,7 @@ TEST(VerifyTest, TableAndJsonShowEveryRow) {
                     std::numeric_limits<double>::infinity(), true});
   const std::string text = VerifyTable(r);
   EXPECT_THAT(text, HasSubstr("step         settling_time      <= 7.5 ms      9 ms           -1.5 ms        FAIL"));
-  EXPECT_THAT(text, HasSubstr("min_bandwidth      >= 72 Hz       inf            inf            pass"));
+  EXPECT_THAT(text, HasSubstr("min_bandwidth      >= 72 Hz       above sweep    inf            pass"));
   const nlohmann::json j = VerifyToJson(r);
   EXPECT_EQ(j["rows"][0]["achieved"], 9e-3);
   EXPECT_TRUE(j["rows"][1]["achieved"].is_null());

@@ -6,8 +6,8 @@
 //  - Model: parameters with standard errors (square roots of model.json's covariance
 //    diagonal), the correlation matrix, derived figures (resonance, damping, hysteresis
 //    saturation), the fit report, and the hysteresis loop y(u) of the model under a
-//    quasi-static sine of amplitude U (with the measured loops of the records).
-//  - Records (--data): measured vs simulated output and the residual for each record,
+//    quasi-static sine of amplitude U.
+//  - Records (--data): for each record the measured vs simulated output, the residual,
 //    and its loop y against u, measured and modelled. The simulation is the model's
 //    free run on the record's input (SimulateScenario, LoopMode::kOpenLoop, from rest),
 //    plus the constant output offset that fits the record best (least squares), as
