@@ -14,7 +14,7 @@ namespace {
 void VerifyPaperSpec(benchmark::State& state, const char* gains) {
   const std::string root = PIEZOTUNE_SOURCE_DIR;
   const std::string spec_file = root + "/data/paper_spec.json";
-  const std::string gains_file = root + "/data/" + gains;
+  const std::string gains_file = root + "/" + gains;
   if (!std::filesystem::exists(spec_file) || !std::filesystem::exists(gains_file)) {
     state.SkipWithError("data/paper_spec.json or the gain table is not bundled");
     return;
@@ -35,7 +35,11 @@ void VerifyPaperSpec(benchmark::State& state, const char* gains) {
   state.counters["runs_per_s"] = benchmark::Counter(static_cast<double>(runs), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-BENCHMARK_CAPTURE(VerifyPaperSpec, table2, "paper_table2.json")
+// The paper's Table 2 (fails; euler N = 20) and the table `tune` made for the spec
+// (passes; implicit N = 1), each on all threads (0) and on one.
+BENCHMARK_CAPTURE(VerifyPaperSpec, table2, "data/paper_table2.json")
+    ->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK_CAPTURE(VerifyPaperSpec, tuned, "tests/report/data/paper_spec_tuned.json")
     ->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 }  // namespace
