@@ -18,6 +18,7 @@ struct GenerateOptions {
   std::optional<double> duration;
   double quantization = 0.0, noise_std = 0.0;
   int delay = 0;
+  bool noise_first = false;
   std::uint64_t seed = 1;
 };
 
@@ -34,7 +35,7 @@ int RunGenerate(const GenerateOptions& o) {
   s.duration = o.duration ? *o.duration : s.input->duration;
   if (!(s.duration > 0.0))
     throw InputError("--experiment '" + o.experiment + "': give duration=S in the experiment or --duration");
-  s.measurement = {o.quantization, o.noise_std, o.delay};
+  s.measurement = {o.quantization, o.noise_std, o.delay, o.noise_first};
   s.seed = o.seed;
   Trace trace;
   const ScenarioResult result = SimulateScenario(s, &trace);
@@ -60,6 +61,8 @@ void RegisterGenerate(CLI::App& root, CommandTable& table) {
       ->check(Positive());
   c->add_option("--quantization", o->quantization, "Sensor quantisation step [m]")->check(NonNegative());
   c->add_option("--noise-std", o->noise_std, "Sensor noise standard deviation [m]")->check(NonNegative());
+  c->add_flag("--noise-before-quantization", o->noise_first,
+              "Add the noise ahead of the quantiser, as in an ADC (default: quantise, then add noise)");
   c->add_option("--delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, 64));
   c->add_option("--seed", o->seed, "Noise seed");
   c->add_option("--out", o->out, "Output CSV (written atomically)")->required();

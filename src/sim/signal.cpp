@@ -32,10 +32,7 @@ CubicSpline::CubicSpline(std::vector<double> t, std::vector<double> s)
     c[i] = h1 / denom;
     d[i] = (rhs - h0 * d[i - 1]) / denom;
   }
-  for (std::size_t i = n - 2; i >= 1; --i) {
-    second_[i] = d[i] - c[i] * second_[i + 1];
-    if (i == 1) break;
-  }
+  for (std::size_t i = n - 1; i-- > 1;) second_[i] = d[i] - c[i] * second_[i + 1];
 }
 
 SignalSample CubicSpline::Evaluate(double t) const {

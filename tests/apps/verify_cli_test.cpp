@@ -1,4 +1,5 @@
 // The `verify` subcommand through the real binary: exit 0 pass, 1 fail, 2 bad input.
+#include <cmath>
 #include <filesystem>
 
 #include <gmock/gmock.h>
@@ -52,15 +53,24 @@ TEST(VerifyCliTest, TheTunedTablePassesThePaperSpecWithTheTunersOwnNumbers) {
   EXPECT_THAT(r.err, HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 noise seed"));
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["pass"]);
-  // Row by row, verify's worst case is the number the tuner stored, bit for bit: both
-  // come from the same assessment of the same seeded robust set.
+  // Row by row, verify's worst case is the number the tuner stored: both come from the
+  // same assessment of the same seeded robust set. The stored table was made by an
+  // earlier build; rounding-level changes in the simulator since then move these
+  // saturating, chattering runs by ~1e-13 relative, so the comparison allows 1e-9
+  // relative (bit-identity on one build is what tests/tuning's determinism tests show).
+  constexpr double kRelative = 1e-9;
   const auto table = nlohmann::json::parse(ReadText(tuned));
   std::size_t compared = 0;
   for (const auto& column : table["columns"])
     for (const auto& stored : column["metrics"]["requirements"])
       for (const auto& row : j["rows"])
         if (row["column"] == column["name"] && row["requirement"] == stored["name"]) {
-          EXPECT_EQ(row["achieved"], stored["achieved"]) << row["column"] << "/" << row["requirement"];
+          if (stored["achieved"].is_number() && row["achieved"].is_number()) {
+            const double achieved = row["achieved"], expected = stored["achieved"];
+            EXPECT_NEAR(achieved, expected, kRelative * std::abs(expected)) << row["column"] << "/" << row["requirement"];
+          } else {
+            EXPECT_EQ(row["achieved"], stored["achieved"]) << row["column"] << "/" << row["requirement"];
+          }
           EXPECT_EQ(row["required"], stored["required"]);
           ++compared;
         }

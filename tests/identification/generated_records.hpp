@@ -7,7 +7,6 @@
 #include <string>
 
 #include "piezotune/io/csv.hpp"
-#include "piezotune/sim/random.hpp"
 #include "piezotune/sim/simulator.hpp"
 
 namespace piezotune::identification::testing {
@@ -42,15 +41,14 @@ inline Record GenerateRecord(const PlantParameters& plant, const std::string& ex
 }
 
 // The paper's sensor with the noise ahead of the quantiser, as in an ADC:
-// y = q*round((x + sigma*n)/q). The core's sensor quantises first and adds the noise
-// after, which makes the quantisation error a fixed function of the deflection, the
-// same for every seed; here it is dithered by the noise and varies with the seed.
+// y = q*round((x + sigma*n)/q) (MeasurementModel::noise_before_quantization). The default
+// order quantises first and adds the noise after, which makes the quantisation error a
+// fixed function of the deflection, the same for every seed; here it is dithered by the
+// noise and varies with the seed.
 inline Record GenerateAdcRecord(const PlantParameters& plant, const std::string& experiment, double sample_time,
                                 double duration, std::uint64_t seed) {
-  Record r = GenerateRecord(plant, experiment, sample_time, duration, seed, MeasurementModel{});
-  Random random(seed);
-  for (double& y : r.y) y = kPaperQuantization * std::round((y + kPaperNoise * random.Normal()) / kPaperQuantization);
-  return r;
+  return GenerateRecord(plant, experiment, sample_time, duration, seed,
+                        MeasurementModel{kPaperQuantization, kPaperNoise, 0, true});
 }
 
 }  // namespace piezotune::identification::testing

@@ -38,6 +38,16 @@ TEST(BoucWenJumpTest, MatchesFineIntegrationOnBothBranchesAndAcrossZero) {
   }
 }
 
+TEST(BoucWenJumpTest, StaysPreciseWhenBApproachesAbsC) {
+  // B - |C| = 1e-6 B: h_inf on the back branch is 1e6 times the saturation. The closed
+  // form must not lose the result to cancellation (compare with fine integration).
+  const double A = 3.08e-6, C = -0.2, B = 0.2 * (1 + 1e-6);
+  for (double h0 : {5e-6, -5e-6})
+    for (double dv : {0.3, -0.3, 3.0, -3.0})
+      EXPECT_NEAR(BoucWenJump(h0, dv, A, B, C), IntegrateJump(h0, dv, A, B, C), 1e-14)
+          << "h0 = " << h0 << ", dv = " << dv;
+}
+
 TEST(BoucWenJumpTest, SplitJumpsComposeExactly) {
   const PlantParameters p;
   // Rate independence: one jump of 7 V equals seven jumps of 1 V, also through h = 0.

@@ -120,13 +120,17 @@ TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringClosedLoopInput) {
   Trace trace;
   SimulateScenario(s, &trace);
   ASSERT_EQ(trace.u_applied.size(), static_cast<std::size_t>(kOneSecond));
-  int sign_changes = 0, saturated = 0;
-  for (std::size_t k = 1; k < trace.u_applied.size(); ++k) {
-    sign_changes += (trace.u_applied[k] > 0) != (trace.u_applied[k - 1] > 0);
+  // Chatter: the voltage reverses direction from one sample to the next many times per
+  // reference period (a smooth 10 Hz input reverses 20 times a second).
+  int reversals = 0, saturated = 0;
+  for (std::size_t k = 2; k < trace.u_applied.size(); ++k) {
+    const double step = trace.u_applied[k] - trace.u_applied[k - 1];
+    const double previous = trace.u_applied[k - 1] - trace.u_applied[k - 2];
+    reversals += step * previous < 0.0;
     saturated += std::abs(trace.u_applied[k]) >= s.plant.U;
   }
   ASSERT_GT(saturated, 100) << "the recorded input should saturate";
-  ASSERT_GT(sign_changes, 200) << "the recorded input should chatter";
+  ASSERT_GT(reversals, 200) << "the recorded input should chatter";
   const Comparison c = Compare(s.plant, trace.u_applied, kTs);
   EXPECT_LT(c.x_relative, kRelativeTolerance);
   EXPECT_LT(c.h_relative, kRelativeTolerance);

@@ -140,6 +140,16 @@ TEST(SimulatorTest, MeasurementQuantisesDelaysAndIsSeeded) {
   for (std::size_t k = 2; k < trace.y.size(); ++k) {
     EXPECT_NEAR(trace.y[k], 50e-9 * std::round(trace.x[k - 2] / 50e-9), 1e-21);
   }
+  // ADC order: the noise dithers the quantiser, so every sample is on the grid.
+  s.measurement = {50e-9, 20e-9, 0, true};
+  Trace adc;
+  SimulateScenario(s, &adc);
+  int off_grid_moves = 0;
+  for (std::size_t k = 0; k < adc.y.size(); ++k) {
+    EXPECT_NEAR(adc.y[k] / 50e-9, std::round(adc.y[k] / 50e-9), 1e-9);
+    off_grid_moves += std::abs(adc.y[k] - 50e-9 * std::round(adc.x[k] / 50e-9)) > 1e-12;
+  }
+  EXPECT_GT(off_grid_moves, 0);  // the noise moved some samples to another level
   s.measurement = {0.0, 20e-9, 0};
   Trace a, b, c;
   SimulateScenario(s, &a);

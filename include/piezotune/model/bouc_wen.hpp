@@ -17,10 +17,12 @@
 
 namespace piezotune {
 
+// Written as h0 - (h_inf - h0)*expm1(-k*w) and log1p(-h0/h_inf) so that no large,
+// nearly equal terms cancel when B - |C| is small (h_inf large).
 template <typename T>
 T BoucWenJump(const T& h0, const T& dv, const T& A, const T& B, const T& C) {
-  using std::exp;
-  using std::log;
+  using std::expm1;
+  using std::log1p;
   const double dv_value = ScalarValue(dv);
   if (dv_value == 0.0) return h0;
   const double s = dv_value > 0.0 ? 1.0 : -1.0;
@@ -31,18 +33,18 @@ T BoucWenJump(const T& h0, const T& dv, const T& A, const T& B, const T& C) {
   if (!opposite) {
     const T k = B + C;  // s*r = +1
     const T h_inf = s * A / k;
-    return h_inf + (h0 - h_inf) * exp(-k * w);
+    return h0 - (h_inf - h0) * expm1(-k * w);
   }
   // h0 is on the branch opposite to the input direction: s*r = -1.
   const T k_back = B - C;
   const T h_inf_back = s * A / k_back;
-  const T w0 = log(T(1.0) - h0 / h_inf_back) / k_back;  // progress at which h reaches 0
+  const T w0 = log1p(-h0 / h_inf_back) / k_back;  // progress at which h reaches 0
   if (ScalarValue(w) <= ScalarValue(w0)) {
-    return h_inf_back + (h0 - h_inf_back) * exp(-k_back * w);
+    return h0 - (h_inf_back - h0) * expm1(-k_back * w);
   }
   const T k = B + C;
   const T h_inf = s * A / k;
-  return h_inf * (T(1.0) - exp(-k * (w - w0)));
+  return -h_inf * expm1(-k * (w - w0));
 }
 
 }  // namespace piezotune

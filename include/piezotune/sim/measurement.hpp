@@ -1,7 +1,10 @@
 #pragma once
-// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k, with Q rounding to the quantisation
-// step q (q = 0: no quantisation), n_k seeded white Gaussian noise and d a delay in
-// samples between the deflection and the measurement the controller sees.
+// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k (DESIGN section 3's order), with Q
+// rounding to the quantisation step q (q = 0: no quantisation), n_k seeded white
+// Gaussian noise and d a delay in samples between the deflection and the measurement
+// the controller sees. With noise_before_quantization, y_k = Q(x_{k-d} + sigma_y * n_k),
+// as in an ADC: the noise dithers the quantiser, so the quantisation error is no longer
+// a fixed function of the deflection (the same for every seed).
 
 #include <array>
 #include <cmath>
@@ -17,6 +20,7 @@ struct MeasurementModel {
   double quantization = 0.0;  // q [m]; the paper's Keyence LC2420: 50e-9
   double noise_std = 0.0;     // sigma_y [m]
   int delay = 0;              // d [samples], 0..kMaxMeasurementDelay
+  bool noise_before_quantization = false;  // ADC order, see above
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -37,8 +41,10 @@ class Sensor {
     }
     ++count_;
     double y = delayed;
+    const bool noise_first = model_.noise_before_quantization;
+    if (noise_first && model_.noise_std > 0.0) y += model_.noise_std * random_.Normal();
     if (model_.quantization > 0.0) y = model_.quantization * std::round(y / model_.quantization);
-    if (model_.noise_std > 0.0) y += model_.noise_std * random_.Normal();
+    if (!noise_first && model_.noise_std > 0.0) y += model_.noise_std * random_.Normal();
     return y;
   }
 
