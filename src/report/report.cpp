@@ -545,13 +545,16 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
     sweep.series.push_back(s);
     sweep.horizontal.push_back({kMinusThreeDb, "−3 dB", kRed, true});
     double lowest = 0.0, highest = 0.0;
-    for (const double d : db)
-      if (std::isfinite(d)) lowest = std::min(lowest, d), highest = std::max(highest, d);
-    std::string clipped;
+    for (const double d : db) {
+      if (!std::isfinite(d)) continue;
+      lowest = std::min(lowest, d);
+      highest = std::max(highest, d);
+    }
+    std::string floor_note;
     if (lowest < kSweepFloor) {
       sweep.y_range = std::pair(kSweepFloor, std::max(highest, 0.0) + 3.0);
-      clipped = " The view stops at " + FormatValue(kSweepFloor, 3) + " dB; the lowest gain is " +
-                FormatValue(lowest, 4) + " dB.";
+      floor_note = " The view stops at " + FormatValue(kSweepFloor, 3) + " dB; the lowest gain is " +
+                   FormatValue(lowest, 4) + " dB.";
     }
     if (std::isfinite(runs.bandwidth))
       sweep.vertical.push_back({runs.bandwidth, "bandwidth " + FormatScaled(runs.bandwidth, 1.0, "Hz"), kGreen, true});
@@ -559,7 +562,7 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
                        "run per frequency. Bandwidth (first crossing of −3 dB): " +
                            BandwidthText(runs.bandwidth, runs.frequencies) +
                            (runs.sweep_diverged ? "; " + std::to_string(runs.sweep_diverged) + " runs diverged" : "") +
-                           "." + clipped);
+                           "." + floor_note);
   }
   h << "</div></section>\n";
 }
