@@ -440,7 +440,9 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
     error.horizontal.push_back({-m.max_error * kMicrometre, "", kPurple, true});
   }
   page.Figure(error, "Steady-state max |x − xd| = " + FormatScaled(m.max_error, kMicrometre, "µm") + " (" +
-                         FormatValue(m.max_error_percent, 3) + " % of the amplitude), over the last two periods.");
+                         FormatValue(m.max_error_percent, 3) + " % of the " +
+                         (column.reference.periodic() ? "amplitude), over the last two periods."
+                                                      : "reference scale), over the last 20% of the run."));
 
   Plot voltage;
   voltage.title = name + ": control voltage";
