@@ -194,7 +194,9 @@ TEST(GreyBoxTest, InputDelaySearchFindsTheDelay) {
   EXPECT_EQ(r.delay, 2);
   ASSERT_EQ(r.delay_costs.size(), 5u);
   for (int d = 0; d < 5; ++d) {
-    if (d != 2) EXPECT_GT(r.delay_costs[d], 2.0 * r.delay_costs[2]) << d;
+    if (d != 2) {
+      EXPECT_GT(r.delay_costs[d], 2.0 * r.delay_costs[2]) << d;
+    }
   }
 }
 

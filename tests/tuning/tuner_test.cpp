@@ -138,7 +138,9 @@ TEST(TunerTest, VariantSearchKeepsTheBestCandidate) {
   const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
   for (const VariantOutcome& v : result.variants) {
     ASSERT_EQ(v.assessments.size(), 1u);
-    if (v.feasible == winner.feasible) EXPECT_LE(winner.score, v.score);
+    if (v.feasible == winner.feasible) {
+      EXPECT_LE(winner.score, v.score);
+    }
   }
 }
 
