@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# The main job on the bundled data: install, build, then simulate the seed paper's
-# model with its published Table 2 gains and print the metrics.
+# The main job on the bundled data: install, build, then
+#   identify the actuator from the bundled records (Ceres, joint grey-box fit),
+#   tune the observer and controller gains for the paper's experimental spec (NLopt
+#   against the TBB batch simulator), export the gain table for a real-time target,
+#   verify it against the spec and write an HTML report.
 # Usage: bash scripts/run.sh [output folder, default out/]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,9 +14,29 @@ cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$build_dir" -j "$(nproc)" --target piezotune
 mkdir -p "$out"
 bin="$build_dir/apps/piezotune"
-for column in 1Hz 10Hz 30Hz; do
-  echo "== Table 2, column $column (paper variant, Ts = 0.2 ms, euler N = 20)"
-  "$bin" simulate --model data/paper_model.json --gains data/paper_table2.json --column "$column" \
-    --trace "$out/trace_table2_$column.csv" > "$out/metrics_table2_$column.json"
-done
-echo "Metrics and traces are in $out/"
+records=(--data data/step_5V_100kHz.csv --data data/sine_10V_0.1Hz.csv --data data/sine_10V_1Hz.csv)
+heldout=(--validate data/heldout_sine_7V_0.5Hz.csv --validate data/heldout_chirp_5V_10Hz-1kHz.csv)
+
+echo "== 1/5 identify: joint fit of a, b, dp, A, B, C on the bundled records"
+"$bin" identify "${records[@]}" "${heldout[@]}" --structure joint --out "$out/model.json"
+
+echo "== 2/5 tune: data/paper_spec.json (worst case over the robust set, |u| <= U)"
+"$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json"
+
+echo "== 3/5 export: C header for the real-time target"
+"$bin" export --gains "$out/gains.json" --format c-header --out "$out/gains.h"
+"$bin" export --gains "$out/gains.json" --format matlab --out "$out/gains.m"
+
+echo "== 4/5 verify: the tuned table against the spec"
+"$bin" verify --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json
+
+echo "== 5/5 report"
+"$bin" report --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json \
+  --data data/step_5V_100kHz.csv --data data/sine_10V_1Hz.csv --data data/heldout_sine_7V_0.5Hz.csv \
+  --out "$out/report.html" --quiet
+
+echo
+echo "gain table:  $out/gains.json"
+echo "C header:    $out/gains.h    MATLAB: $out/gains.m"
+echo "model:       $out/model.json"
+echo "report:      $out/report.html"
