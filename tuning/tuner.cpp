@@ -7,12 +7,14 @@
 #include <limits>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include <nlopt.hpp>
 #include <tbb/info.h>
 
+#include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/random.hpp"
@@ -69,6 +71,16 @@ class Search {
   static double Violation(unsigned n, const double* x, double* gradient, void* data) {
     (void)gradient;
     return static_cast<Search*>(data)->At(n, x).violation;
+  }
+
+  // Evaluates one point outside any NLopt run (the start point) as a stage of its own.
+  void EvaluateOutside(const std::vector<double>& x) {
+    BeginStage(1);
+    try {
+      At(static_cast<unsigned>(x.size()), x.data());
+    } catch (const nlopt::forced_stop&) {
+      if (error_) std::rethrow_exception(error_);
+    }
   }
 
   bool has_feasible() const { return has_feasible_; }
@@ -150,7 +162,9 @@ void RunStage(nlopt::opt& opt, Search& search, std::vector<double> x, int budget
   search.BeginStage(budget);
   opt.set_min_objective(&Search::Cost, &search);
   opt.add_inequality_constraint(&Search::Violation, &search, 0.0);
-  opt.set_maxeval(budget);
+  // NLopt counts calls, the search counts new evaluations: a stage's first call may be
+  // the cached start point, so NLopt gets one more and the search enforces `budget`.
+  opt.set_maxeval(budget + 1);
   double value = 0.0;
   try {
     report.termination = ResultName(opt.optimize(x, value));
@@ -168,21 +182,20 @@ void SetBounds(nlopt::opt& opt, const GainSpace& space) {
   opt.set_upper_bounds(space.upper());
 }
 
-void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
-                 StageReport& report) {
+void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, const std::vector<double>& x0,
+                 int budget, Search& search, StageReport& report) {
   const unsigned n = static_cast<unsigned>(space.dimension());
   report.algorithm = ToString(a.global);
-  if (a.global == GlobalAlgorithm::kNone || a.global_evaluations == 0) {
+  if (a.global == GlobalAlgorithm::kNone || budget <= 0) {
     report.termination = "skipped";
     return;
   }
-  const int budget = a.global_evaluations;
   if (a.global == GlobalAlgorithm::kIsres || a.global == GlobalAlgorithm::kOrigDirectL) {
     nlopt::opt opt(a.global == GlobalAlgorithm::kIsres ? nlopt::GN_ISRES : nlopt::GN_ORIG_DIRECT_L, n);
     SetBounds(opt, space);
     if (a.population > 0 && a.global == GlobalAlgorithm::kIsres)
       opt.set_population(static_cast<unsigned>(a.population));
-    RunStage(opt, search, space.center(), budget, report);
+    RunStage(opt, search, x0, budget, report);
     return;
   }
   // No native nonlinear constraints: an augmented Lagrangian around the global method.
@@ -191,7 +204,7 @@ void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
   if (a.global == GlobalAlgorithm::kMlslLds) inner_algorithm = nlopt::G_MLSL_LDS;
   nlopt::opt inner(inner_algorithm, n);
   SetBounds(inner, space);
-  inner.set_maxeval(budget);
+  inner.set_maxeval(budget + 1);
   if (a.population > 0 && a.global == GlobalAlgorithm::kCrs2)
     inner.set_population(static_cast<unsigned>(a.population));
   if (a.global == GlobalAlgorithm::kMlslLds) {
@@ -204,7 +217,7 @@ void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
   SetBounds(outer, space);
   outer.set_local_optimizer(inner);
   report.algorithm = "auglag(" + report.algorithm + ")";
-  RunStage(outer, search, space.center(), budget, report);
+  RunStage(outer, search, x0, budget, report);
 }
 
 void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
@@ -232,7 +245,7 @@ void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
   SetBounds(inner, space);
   inner.set_initial_step(step);
   inner.set_xtol_abs(xtol);
-  inner.set_maxeval(a.local_evaluations);
+  inner.set_maxeval(a.local_evaluations + 1);
   nlopt::opt outer(nlopt::AUGLAG, n);
   SetBounds(outer, space);
   outer.set_xtol_abs(xtol);
@@ -243,20 +256,45 @@ void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
 
 ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
                              const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
-                             const EvaluationCallback& on_evaluation) {
-  const auto start = Clock::now();
+                             const EvaluationCallback& on_evaluation,
+                             const std::vector<double>* start) {
+  const auto started = Clock::now();
   // NLopt's RNG is thread-local: seeding here makes this column's stochastic stages
   // reproducible whatever else runs on other threads.
   nlopt::srand(static_cast<unsigned long>(seed));
   Search search(objective, space, stop, on_evaluation);
   ColumnOutcome out;
-  GlobalStage(space, algorithm, search, out.global);
-  std::vector<double> polish_start = search.has_any() ? search.best_x() : space.center();
+  const std::vector<double> x0 = start ? *start : space.center();
+  int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
+  int start_evaluations = 0;
+  double start_cost = kInf;
+  if (start && !stop.requested()) {
+    search.EvaluateOutside(x0);  // counted in the global stage's budget
+    start_evaluations = search.evaluations();
+    if (start_evaluations > 0) start_cost = search.best().cost;
+    global_budget = std::max(global_budget - start_evaluations, 0);
+  }
+  GlobalStage(space, algorithm, x0, global_budget, search, out.global);
+  out.global.evaluations += start_evaluations;
+  const std::vector<double> polish_start = search.has_any() ? search.best_x() : space.center();
   if (stop.requested()) {
     out.local.algorithm = ToString(algorithm.local);
     out.local.termination = "interrupted";
-  } else {
+  } else if (!start || polish_start == x0 || !(start_cost < search.best().cost)) {
     LocalStage(space, algorithm, search, polish_start, out.local);
+  } else {
+    // The start has a lower cost than the best point kept (which is feasible), so it is
+    // infeasible yet promising: the global stage ranks any feasible point above it. Two
+    // polishes, half the budget each: from the global stage's best and from the start.
+    AlgorithmSpec half = algorithm;
+    half.local_evaluations = algorithm.local_evaluations / 2;
+    StageReport first, second;
+    LocalStage(space, half, search, polish_start, first);
+    half.local_evaluations = algorithm.local_evaluations - first.evaluations;
+    if (!stop.requested()) LocalStage(space, half, search, x0, second);
+    out.local.algorithm = first.algorithm + " from the global best, then from the start";
+    out.local.evaluations = first.evaluations + second.evaluations;
+    out.local.termination = first.termination + "; " + (second.termination.empty() ? "interrupted" : second.termination);
   }
   out.interrupted = stop.requested();
   out.evaluations = search.evaluations();
@@ -268,7 +306,7 @@ ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& 
     out.x = space.center();
   }
   out.gains = space.ToGains(out.x);
-  out.seconds = Since(start);
+  out.seconds = Since(started);
   out.batch_seconds = search.batch_seconds();
   out.samples = static_cast<std::int64_t>(out.evaluations) * objective.samples_per_evaluation();
   return out;
@@ -304,8 +342,9 @@ bool Better(const VariantOutcome& a, const VariantOutcome& b) {
 ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& space,
                          const AlgorithmSpec& algorithm, std::uint64_t seed,
                          const std::atomic<bool>* stop,
-                         const std::function<void(int, const Evaluation&, bool)>& on_evaluation) {
-  return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation);
+                         const std::function<void(int, const Evaluation&, bool)>& on_evaluation,
+                         const std::vector<double>* start) {
+  return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation, start);
 }
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
@@ -315,6 +354,15 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   const GainSpace space(spec.bounds);
   const std::vector<Variant> variants = spec.variants_to_search();
   const GainSet probe_gains = space.ToGains(space.center());
+
+  // Start points: the baseline's column of the same name, or the centre.
+  std::vector<std::optional<std::vector<double>>> starts(spec.columns.size());
+  if (spec.start == StartPoint::kBaseline) {
+    const GainTable baseline = ReadGainTable(spec.baseline->file);
+    for (std::size_t c = 0; c < spec.columns.size(); ++c)
+      for (const GainColumn& b : baseline.columns)
+        if (b.name == spec.columns[c].name) starts[c] = space.FromGains(b.gains);
+  }
 
   struct Task {
     std::size_t variant = 0, column = 0;
@@ -407,7 +455,8 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
             Random::Derive(spec.seed, kOptimizerStream + task.variant), task.column);
         ColumnOutcome outcome = TuneColumnImpl(
             *task.objective, space, spec.algorithm, seed, stop,
-            [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); });
+            [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); },
+            starts[task.column] ? &*starts[task.column] : nullptr);
         outcome.name = spec.columns[task.column].name;
         result.variants[task.variant].columns[task.column] = std::move(outcome);
       } catch (...) {

@@ -44,6 +44,8 @@ constexpr std::pair<const char*, Aggregate> kAggregates[] = {
 constexpr std::pair<const char*, RobustnessKind> kRobustness[] = {
     {"nominal", RobustnessKind::kNominal}, {"box", RobustnessKind::kBox},
     {"covariance", RobustnessKind::kCovariance}};
+constexpr std::pair<const char*, StartPoint> kStarts[] = {
+    {"center", StartPoint::kCenter}, {"baseline", StartPoint::kBaseline}};
 constexpr std::pair<const char*, GlobalAlgorithm> kGlobals[] = {
     {"none", GlobalAlgorithm::kNone},         {"isres", GlobalAlgorithm::kIsres},
     {"orig_direct_l", GlobalAlgorithm::kOrigDirectL}, {"direct_l", GlobalAlgorithm::kDirectL},
@@ -137,6 +139,7 @@ std::string ToString(Aggregate v) { return NameOf(v, kAggregates); }
 std::string ToString(RobustnessKind v) { return NameOf(v, kRobustness); }
 std::string ToString(GlobalAlgorithm v) { return NameOf(v, kGlobals); }
 std::string ToString(LocalAlgorithm v) { return NameOf(v, kLocals); }
+std::string ToString(StartPoint v) { return NameOf(v, kStarts); }
 
 std::vector<Variant> TuningSpec::variants_to_search() const {
   if (search_variants && !variant_candidates.empty()) return variant_candidates;
@@ -156,7 +159,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   CheckUnknownKeys(root, {"schema", "version", "description", "sample_time", "saturation",
                           "measurement", "variant", "variant_candidates", "search_variants",
                           "references", "robustness", "objective", "bounds", "algorithm",
-                          "seed", "requirements", "sweep", "step_test", "baseline", "units"});
+                          "seed", "start", "requirements", "sweep", "step_test", "baseline", "units"});
   TuningSpec spec;
   spec.file = file;
   spec.description = root.string_or("description", "");
@@ -324,6 +327,11 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
     baseline.use_spec_variant = which == "spec";
     spec.baseline = baseline;
   }
+  if (auto s = root.find("start")) {
+    spec.start = Choose(*s, kStarts);
+    if (spec.start == StartPoint::kBaseline && !spec.baseline)
+      s->Fail("start \"baseline\" needs a \"baseline\" gain table");
+  }
   return spec;
 }
 
@@ -357,6 +365,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
                         {"references", refs},
                         {"objective", WeightsToJson(spec.objective)},
                         {"seed", spec.seed},
+                        {"start", ToString(spec.start)},
                         {"requirements", {{"max_abs_u", spec.max_abs_u}}},
                         {"sweep", spec.sweep.ToString()},
                         {"step_test", spec.step_test.ToString()}};

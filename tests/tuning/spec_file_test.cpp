@@ -133,6 +133,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadSpecCase{"/variant/substeps", "0", "/variant/substeps", "sub-steps"},
         BadSpecCase{"/sweep", R"("sine:amplitude=1,frequency=2")", "/sweep", "sweep"},
         BadSpecCase{"/budget", "3", "/budget", "unknown field"},
+        BadSpecCase{"/start", R"("baseline")", "/start", "needs a \"baseline\""},
+        BadSpecCase{"/start", R"("random")", "/start", "not one of"},
         BadSpecCase{"/saturation", "<remove>", "/saturation", "missing"}));
 
 }  // namespace

@@ -93,6 +93,26 @@ TEST(TunerTest, EveryAlgorithmRunsWithinItsBudgetAndBounds) {
   }
 }
 
+TEST(TunerTest, StartPointIsEvaluatedFirstAndKeptIfNothingBeatsIt) {
+  const TuningSpec spec = SmallSpec();
+  const GainSpace space(spec.bounds);
+  const ScenarioFactory factory(spec, PaperModel(), "m.json");
+  const SpecColumn& column = spec.columns[0];
+  const ColumnObjective objective(factory.Robust(column.reference, spec.variant, space.ToGains(space.center())),
+                                  {}, column.objective, spec.max_abs_u, 0.0, 0);
+  // A good feasible point from a normal run, then a run that starts there with a
+  // budget too small to find anything better by chance.
+  const ColumnOutcome tuned = TuneColumn(objective, space, spec.algorithm, 1, nullptr);
+  ASSERT_TRUE(tuned.feasible);
+  AlgorithmSpec tiny = spec.algorithm;
+  tiny.global_evaluations = 3;
+  tiny.local_evaluations = 0;
+  const ColumnOutcome out = TuneColumn(objective, space, tiny, 2, nullptr, {}, &tuned.x);
+  EXPECT_EQ(out.global.evaluations, 3);
+  EXPECT_TRUE(out.feasible);
+  EXPECT_LE(out.best.cost, tuned.best.cost);
+}
+
 TEST(TunerTest, StopRequestEndsTheRunAsIncomplete) {
   const TuningSpec spec = SmallSpec();
   std::atomic<bool> stop{true};

@@ -28,6 +28,7 @@
 //                  "local": "cobyla", "local_evaluations": 150,
 //                  "local_step": 0.3, "xtol": 1e-3},          log10 units
 //    "seed": 1,
+//    "start": "center" | "baseline",         where the search starts (see StartPoint)
 //    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V]
 //    "sweep": "sweep:from=1,to=1000,points=25,amplitude=5e-05",   bandwidth sweep
 //    "step_test": "step:height=5e-05,duration=0.1",               settling of every column
@@ -131,6 +132,13 @@ struct AlgorithmSpec {
   double xtol = 1e-3;       // absolute tolerance on the decision vector [log10 units]
 };
 
+// Where each column's search starts: the centre of the (log10) bounds, or the
+// baseline table's column of the same name (clamped into the bounds), which is then
+// evaluated first, seeds the global stage's first population (isres, crs2; DIRECT
+// ignores a start point) and competes for the polish start like any other point.
+enum class StartPoint { kCenter, kBaseline };
+std::string ToString(StartPoint v);
+
 struct BaselineSpec {
   std::filesystem::path file;  // resolved against the spec's folder
   std::string file_text;       // as written in the spec
@@ -152,6 +160,7 @@ struct TuningSpec {
   GainBounds bounds;
   AlgorithmSpec algorithm;
   std::uint64_t seed = 1;
+  StartPoint start = StartPoint::kCenter;
   double max_abs_u = 10.0;  // requirement on max |u_cmd| [V] (default: saturation)
   Signal sweep;             // bandwidth sweep
   Signal step_test;         // step for the settling of every column

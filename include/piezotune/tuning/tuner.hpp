@@ -84,11 +84,14 @@ struct TuneResult {
 };
 
 // One column: global stage then polish. `seed` seeds the NLopt RNG of this thread.
+// `start` (a decision vector inside the bounds) is evaluated first and given to the
+// global stage as its initial point; without it the search starts at the centre.
 ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& space,
                          const AlgorithmSpec& algorithm, std::uint64_t seed,
                          const std::atomic<bool>* stop,
                          const std::function<void(int evaluations, const Evaluation& best,
-                                                  bool feasible)>& on_evaluation = {});
+                                                  bool feasible)>& on_evaluation = {},
+                         const std::vector<double>* start = nullptr);
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options = {});
