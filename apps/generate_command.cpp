@@ -24,19 +24,14 @@ struct GenerateOptions {
 
 int RunGenerate(const GenerateOptions& o) {
   const ModelFile model = ReadModelFile(o.model);
-  Scenario s;
-  s.plant = s.model = model.parameters;
-  s.mode = LoopMode::kOpenLoop;
-  s.input = ParseSignal(o.experiment, "--experiment");
-  if (s.input->kind == SignalKind::kSweep || s.input->kind == SignalKind::kCsv)
+  const Signal input = ParseSignal(o.experiment, "--experiment");
+  if (input.kind == SignalKind::kSweep || input.kind == SignalKind::kCsv)
     throw InputError("--experiment '" + o.experiment + "': expected step, sine, multisine or chirp");
-  s.reference.kind = SignalKind::kStep;  // no reference in open loop: a zero step
-  s.sample_time = o.sample_time;
-  s.duration = o.duration ? *o.duration : s.input->duration;
-  if (!(s.duration > 0.0))
+  const double duration = o.duration ? *o.duration : input.duration;
+  if (!(duration > 0.0))
     throw InputError("--experiment '" + o.experiment + "': give duration=S in the experiment or --duration");
-  s.measurement = {o.quantization, o.noise_std, o.delay, o.noise_first};
-  s.seed = o.seed;
+  const Scenario s = OpenLoopScenario(model.parameters, input, o.sample_time, duration,
+                                      {o.quantization, o.noise_std, o.delay, o.noise_first}, o.seed);
   Trace trace;
   const ScenarioResult result = SimulateScenario(s, &trace);
   if (result.diverged) throw InputError(o.model + ": the model diverged under --experiment " + o.experiment);

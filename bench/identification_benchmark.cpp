@@ -15,23 +15,11 @@ namespace {
 
 // A record as `piezotune generate` makes it, with the paper's sensor.
 Record Generate(const std::string& experiment, double sample_time, double duration, std::uint64_t seed) {
-  Scenario s;
-  s.mode = LoopMode::kOpenLoop;
-  s.input = ParseSignal(experiment, "bench");
-  s.reference.kind = SignalKind::kStep;
-  s.sample_time = sample_time;
-  s.duration = duration;
-  s.measurement = {50e-9, 20e-9, 0};
-  s.seed = seed;
   Trace trace;
-  SimulateScenario(s, &trace);
-  Record r;
-  r.file = experiment;
-  r.t = trace.t;
-  r.u = trace.u_applied;
-  r.y = trace.y;
-  r.sample_time = sample_time;
-  return r;
+  SimulateScenario(OpenLoopScenario(PlantParameters{}, ParseSignal(experiment, "bench"), sample_time, duration,
+                                    {50e-9, 20e-9, 0}, seed),
+                   &trace);
+  return RecordFromTrace(trace, experiment, sample_time);
 }
 
 // 200k samples at 100 kHz: a +-10 V chirp from 0.5 Hz to 3 kHz drives the hysteresis

@@ -4,6 +4,11 @@ function(piezotune_configure_target target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 reports impossible memcpy overlaps in inlined std::string concatenation
+    # ("literal" + std::string&&), GCC bug 105329; fixed in GCC 13.
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(PIEZOTUNE_WARNINGS_AS_ERRORS)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

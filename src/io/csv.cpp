@@ -651,4 +651,17 @@ void LoadCsvReference(Signal& signal) {
       std::make_shared<const CubicSpline>(std::move(table.columns[0]), std::move(table.columns[1]));
 }
 
+Record RecordFromTrace(const Trace& trace, std::string file, double sample_time) {
+  Record r;
+  r.file = std::move(file);
+  r.t = trace.t;
+  r.u = trace.u_applied;
+  r.y = trace.y;
+  r.sample_time = sample_time;
+  r.time_column = "t_s";
+  r.input_column = "u_V";
+  r.output_column = "y_m";
+  return r;
+}
+
 }  // namespace piezotune

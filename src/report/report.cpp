@@ -197,14 +197,9 @@ void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& optio
   h << "</div></div>\n";
 
   // The model's quasi-static loop, and the measured ones.
-  Scenario loop;
-  loop.plant = loop.model = p;
-  loop.mode = LoopMode::kOpenLoop;
-  loop.reference.kind = SignalKind::kStep;  // no reference in open loop: a zero step
-  loop.input = ParseSignal("sine:amplitude=" + FormatNumber(p.U) + ",frequency=" + FormatNumber(kLoopFrequency),
-                           "loop input");
-  loop.sample_time = kLoopSampleTime;
-  loop.duration = 2.0 / kLoopFrequency;
+  const Scenario loop = OpenLoopScenario(
+      p, ParseSignal("sine:amplitude=" + FormatNumber(p.U) + ",frequency=" + FormatNumber(kLoopFrequency), "loop input"),
+      kLoopSampleTime, 2.0 / kLoopFrequency);
   Trace trace;
   SimulateScenario(loop, &trace);
   const std::size_t half = trace.t.size() / 2;
@@ -230,17 +225,11 @@ RecordComparison CompareRecord(const PlantParameters& p, const Record& record) {
   const std::size_t n = record.size();
   std::vector<double> t(n);
   for (std::size_t k = 0; k < n; ++k) t[k] = record.t[k] - record.t.front();
-  Scenario s;
-  s.plant = s.model = p;
-  s.mode = LoopMode::kOpenLoop;
-  s.reference.kind = SignalKind::kStep;
   Signal input;
   input.kind = SignalKind::kCsv;
   input.csv_path = record.file;
   input.samples = std::make_shared<CubicSpline>(t, record.u);
-  s.input = input;
-  s.sample_time = record.sample_time;
-  s.duration = static_cast<double>(n) * record.sample_time;
+  const Scenario s = OpenLoopScenario(p, input, record.sample_time, static_cast<double>(n) * record.sample_time);
   Trace trace;
   RecordComparison c;
   c.diverged = SimulateScenario(s, &trace).diverged;

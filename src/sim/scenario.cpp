@@ -30,6 +30,20 @@ void Scenario::Validate() const {
   }
 }
 
+Scenario OpenLoopScenario(const PlantParameters& plant, const Signal& input, double sample_time,
+                          double duration, const MeasurementModel& measurement, std::uint64_t seed) {
+  Scenario s;
+  s.plant = s.model = plant;
+  s.mode = LoopMode::kOpenLoop;
+  s.input = input;
+  s.reference.kind = SignalKind::kStep;  // no reference in open loop: a zero step
+  s.sample_time = sample_time;
+  s.duration = duration;
+  s.measurement = measurement;
+  s.seed = seed;
+  return s;
+}
+
 std::int64_t Scenario::num_samples() const {
   return static_cast<std::int64_t>(std::llround(duration / sample_time));
 }

@@ -17,27 +17,10 @@ inline constexpr double kPaperNoise = 20e-9;         // [m]
 inline Record GenerateRecord(const PlantParameters& plant, const std::string& experiment, double sample_time,
                              double duration, std::uint64_t seed,
                              MeasurementModel sensor = {kPaperQuantization, kPaperNoise, 0}) {
-  Scenario s;
-  s.plant = s.model = plant;
-  s.mode = LoopMode::kOpenLoop;
-  s.input = ParseSignal(experiment, "test");
-  s.reference.kind = SignalKind::kStep;
-  s.sample_time = sample_time;
-  s.duration = duration;
-  s.measurement = sensor;
-  s.seed = seed;
   Trace trace;
-  SimulateScenario(s, &trace);
-  Record r;
-  r.file = experiment;
-  r.t = trace.t;
-  r.u = trace.u_applied;
-  r.y = trace.y;
-  r.sample_time = sample_time;
-  r.time_column = "t_s";
-  r.input_column = "u_V";
-  r.output_column = "y_m";
-  return r;
+  SimulateScenario(OpenLoopScenario(plant, ParseSignal(experiment, "test"), sample_time, duration, sensor, seed),
+                   &trace);
+  return RecordFromTrace(trace, experiment, sample_time);
 }
 
 // The paper's sensor with the noise ahead of the quantiser, as in an ADC:

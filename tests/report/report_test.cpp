@@ -21,21 +21,12 @@ using namespace testing_support;
 
 // An open-loop record of `plant` under a +-10 V, 1 Hz sine sampled at 0.1 ms, 1 s.
 Record MakeRecord(const PlantParameters& plant) {
-  Scenario s;
-  s.plant = s.model = plant;
-  s.mode = LoopMode::kOpenLoop;
-  s.reference.kind = SignalKind::kStep;
-  s.input = ParseSignal("sine:amplitude=10,frequency=1", "test");
-  s.sample_time = 1e-4;
-  s.duration = 1.0;
   Trace trace;
-  EXPECT_FALSE(SimulateScenario(s, &trace).diverged);
-  Record r;
-  r.file = "generated.csv";
-  r.t = trace.t;
-  r.u = trace.u_applied;
-  r.y = trace.x;
-  r.sample_time = s.sample_time;
+  EXPECT_FALSE(SimulateScenario(OpenLoopScenario(plant, ParseSignal("sine:amplitude=10,frequency=1", "test"), 1e-4, 1.0),
+                                &trace)
+                   .diverged);
+  Record r = RecordFromTrace(trace, "generated.csv", 1e-4);
+  r.y = trace.x;  // noise-free: the true deflection
   return r;
 }
 

@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "piezotune/sim/signal.hpp"
+#include "piezotune/sim/simulator.hpp"
 
 namespace piezotune {
 
@@ -66,6 +67,10 @@ struct Record {
 
 // Throws InputError for every bad case listed above.
 Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options = {});
+
+// The record an open-loop run would have produced: t, the applied voltage and the
+// measured output y of `trace`, named `file`, sampled at `sample_time`.
+Record RecordFromTrace(const Trace& trace, std::string file, double sample_time);
 
 // Loads the file `signal.csv_path` of a csv reference (a time column and a reference
 // column, names and units as above, SI default, non-uniform sampling allowed, at least

@@ -39,4 +39,11 @@ struct Scenario {
   std::int64_t num_samples() const;
 };
 
+// An open-loop experiment: `plant` (also the observer's model) driven from rest by the
+// voltage `input` [V], sensed by `measurement`; no reference (a zero step). What
+// `piezotune generate` records and what the report and tests compare records with.
+Scenario OpenLoopScenario(const PlantParameters& plant, const Signal& input, double sample_time,
+                          double duration, const MeasurementModel& measurement = {},
+                          std::uint64_t seed = 1);
+
 }  // namespace piezotune
