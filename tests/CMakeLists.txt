@@ -41,6 +41,23 @@ target_compile_definitions(export_test PRIVATE
   PIEZOTUNE_C_COMPILER="${PIEZOTUNE_TEST_C_COMPILER}" PIEZOTUNE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 piezotune_add_test(export_cli_test SOURCES apps/export_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(export_cli_test piezotune)
+
+# Issue 3: identification (ARMAX, grey-box output error, uncertainty, CLI).
+piezotune_add_test(identification_test
+  SOURCES
+    identification/fit_metrics_test.cpp
+    identification/record_model_test.cpp
+    identification/parameterization_test.cpp
+    identification/armax_test.cpp
+    identification/grey_box_test.cpp
+    identification/real_data_test.cpp
+    identification/output_error_fit_test.cpp
+  LIBS piezotune::identification)
+
+piezotune_add_test(bad_input_test
+  SOURCES bad_input/bad_input_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(bad_input_test piezotune)
 piezotune_add_test(report_test SOURCES report/plot_test.cpp report/report_test.cpp report/verify_test.cpp
   LIBS piezotune::report)
 piezotune_add_test(report_cli_test SOURCES apps/report_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
@@ -54,22 +71,6 @@ add_test(NAME report_browser_test
           $<TARGET_FILE:piezotune> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser)
 set_tests_properties(report_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
-# Issue 3: identification (ARMAX, grey-box output error, uncertainty, CLI).
-piezotune_add_test(identification_test
-  SOURCES
-    identification/fit_metrics_test.cpp
-    identification/record_model_test.cpp
-    identification/parameterization_test.cpp
-    identification/armax_test.cpp
-    identification/grey_box_test.cpp
-    identification/real_data_test.cpp
-    identification/output_error_fit_test.cpp
-  LIBS piezotune::identification)
-piezotune_add_test(identify_cli_test
-  SOURCES identification/identify_cli_test.cpp
-  LIBS piezotune::io)
-add_dependencies(identify_cli_test piezotune)
-
 # Issue 4: tuning (spec.json, decision space, robust scenario set, objective, tuner, CLI).
 piezotune_add_test(tuning_test
   SOURCES
@@ -81,5 +82,9 @@ piezotune_add_test(tuning_test
   LIBS piezotune::tuning)
 piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::io)
 add_dependencies(tune_cli_test piezotune)
+piezotune_add_test(identify_cli_test
+  SOURCES identification/identify_cli_test.cpp
+  LIBS piezotune::io)
+add_dependencies(identify_cli_test piezotune)
 piezotune_add_test(verify_cli_test SOURCES apps/verify_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(verify_cli_test piezotune)
