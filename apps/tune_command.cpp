@@ -242,6 +242,9 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   c->add_flag("--quiet", options->quiet, "No progress line on stderr");
   c->add_flag("--search-variants", options->search_variants,
               "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
+  c->footer("Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains keep "
+            "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best feasible "
+            "result so far is written with \"complete\": false).");
   table[c] = [options] { return RunTune(*options); };
 }
 

@@ -451,8 +451,10 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       if (k >= order.size()) return;
       Task& task = tasks[order[k]];
       try {
-        const std::uint64_t seed = Random::Derive(
-            Random::Derive(spec.seed, kOptimizerStream + task.variant), task.column);
+        // Per column, not per variant: a variant tuned inside a search gets the same
+        // gains as when it is the spec's only variant.
+        const std::uint64_t seed =
+            Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
         ColumnOutcome outcome = TuneColumnImpl(
             *task.objective, space, spec.algorithm, seed, stop,
             [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); },

@@ -82,6 +82,32 @@ TEST(TuneCliTest, SameSeedSameGainsOnOneAndTwoThreads) {
   EXPECT_EQ(ta.seed, 11u);
 }
 
+TEST(TuneCliTest, SearchVariantsTunesEveryCandidateAndKeepsTheWinner) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["references"].erase(1);
+  doc["variant_candidates"] = {{{"control_law", "paper"}}, nlohmann::json::object()};
+  const auto spec = f.Spec(doc);
+  const auto out = f.dir / "gains.json";
+  const auto r = RunPiezotune("tune --quiet --search-variants --model " + Quote(f.model) + " --spec " +
+                              Quote(spec) + " --out " + Quote(out));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("variants searched"));
+  EXPECT_THAT(r.out, HasSubstr("    paper, n=none"));
+  EXPECT_THAT(r.out, HasSubstr("lyapunov, n=none"));
+  const GainTable table = ReadGainTable(out);
+  const auto& searched = table.settings.at("variants_searched");
+  ASSERT_EQ(searched.size(), 2u);
+  const int winner = table.settings.at("winner").get<int>();
+  EXPECT_EQ(VariantToJson(table.variant), searched.at(winner).at("variant"));
+
+  doc.erase("variant_candidates");
+  const auto r2 = RunPiezotune("tune --quiet --search-variants --model " + Quote(f.model) + " --spec " +
+                               Quote(f.Spec(doc, "plain.json")) + " --out " + Quote(f.dir / "x.json"));
+  EXPECT_EQ(r2.exit_code, 2);
+  EXPECT_THAT(r2.err, HasSubstr("/variant_candidates: --search-variants needs"));
+}
+
 TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
   CliFixture f;
   nlohmann::json doc = SmallSpecJson();

@@ -7,7 +7,8 @@
 // (ColumnObjective). Gains tuned for one column are independent of the others, so the
 // columns (and variants) are separate problems: up to `threads` of them run at once,
 // each on its own thread with its own NLopt RNG stream (nlopt::srand with a seed
-// derived from the spec's seed, variant and column), and each calls RunBatch with
+// derived from the spec's seed and the column; so a variant found by a search gets the
+// same gains when tuned alone), and each calls RunBatch with
 // `threads` workers. The results depend on the spec and seed only, never on the
 // thread count or the scheduling.
 //
