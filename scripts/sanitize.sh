@@ -13,11 +13,10 @@ if [ "$which" = address ] || [ "$which" = all ]; then
 fi
 if [ "$which" = thread ] || [ "$which" = all ]; then
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPIEZOTUNE_SANITIZE=thread > /dev/null
-  # Only what runs threads: the batch runner (core_test) and the tuner (tuning_test).
-  targets=(core_test)
-  if cmake --build build-tsan --target help | grep -q '^tuning_test:'; then targets+=(tuning_test); fi
-  cmake --build build-tsan -j "$jobs" --target "${targets[@]}"
-  regex="Batch|Determinis|Thread"
+  # Only what runs threads: the batch runner (core_test) and the tuner (tuning_test),
+  # the tests of theirs that run batches on several threads.
+  cmake --build build-tsan -j "$jobs" --target core_test tuning_test
+  regex="Batch|OneAndTwoThreads|ColumnObjective|StopRequest|FeasibleGains"
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
     ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R "$regex"
 fi

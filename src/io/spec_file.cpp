@@ -73,8 +73,8 @@ double NonNegative(const JsonView& view) {
 
 void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known) {
   view.require_object();
-  for (const auto& [key, value] : view.value().items()) {
-    (void)value;
+  for (const auto& item : view.value().items()) {
+    const std::string& key = item.key();  // a named variable: clang 14 cannot capture bindings
     if (std::none_of(known.begin(), known.end(), [&](const char* k) { return key == k; })) {
       std::string list;
       for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
