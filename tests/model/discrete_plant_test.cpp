@@ -1,6 +1,7 @@
 #include "piezotune/model/discrete_plant.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 
@@ -83,6 +84,7 @@ Comparison Compare(const PlantParameters& p, const std::vector<double>& v, doubl
     max_dh = std::max(max_dh, std::abs(exact.h - oracle.h));
     max_h = std::max(max_h, std::abs(oracle.h));
   }
+  std::printf("exact vs RK4 oracle: max relative error x %.2e, h %.2e\n", max_dx / max_x, max_dh / max_h);
   return {max_dx / max_x, max_dh / max_h};
 }
 
