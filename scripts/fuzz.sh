@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 seconds="${1:-30}"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPIEZOTUNE_SANITIZE=fuzzer -DPIEZOTUNE_BUILD_FUZZERS=ON -DPIEZOTUNE_BUILD_TESTS=OFF > /dev/null
-cmake --build build-fuzz -j "$(nproc)"
+targets=()
+for corpus in tests/fuzz/corpus/*/; do targets+=("$(basename "$corpus")_fuzzer"); done
+cmake --build build-fuzz -j "$(nproc)" --target "${targets[@]}"
 mkdir -p build-fuzz/findings
 status=0
 for corpus in tests/fuzz/corpus/*/; do
