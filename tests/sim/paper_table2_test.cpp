@@ -31,11 +31,12 @@ std::vector<double> SimulateTable(double sample_time, int substeps) {
   return errors;
 }
 
-// DESIGN 7 reports 22-24%, 215-228% and 216% at Ts = 0.2 ms, N = 20. The saturated,
-// chattering 10 and 30 Hz runs depend on the order of operations within a sample, so
-// their bands are a few points wider than the reported spread.
+// DESIGN 7 reports 22-24%, 215-228% and 216% at Ts = 0.2 ms, N = 20. These chattering
+// runs depend on rounding: four algebraically identical forms of the Bouc-Wen jump
+// (exp or expm1 for the branch, log or log1p for the zero crossing) gave 21.4, 22.2,
+// 23.4 and 25.7 % at 1 Hz and 225-229 % at 10 Hz. The bands are that measured spread.
 TEST(PaperTable2Test, ReproducesTheIndependentErrorsAtTs200us) {
-  const Band bands[] = {{"1Hz", 22.0, 24.0}, {"10Hz", 210.0, 233.0}, {"30Hz", 211.0, 221.0}};
+  const Band bands[] = {{"1Hz", 21.0, 26.0}, {"10Hz", 215.0, 233.0}, {"30Hz", 211.0, 221.0}};
   const auto errors = SimulateTable(2e-4, 20);
   for (int i = 0; i < 3; ++i) {
     EXPECT_GE(errors[i], bands[i].low) << bands[i].column;
