@@ -72,9 +72,9 @@ std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
 
 void PrintHeader(std::ostream& out) {
   char line[256];
-  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %10s %12s  %s\n", "column",
-                "beta", "alpha", "lambda1", "lambda2", "gamma", "error %", "max|u| V", "settling ms",
-                "step|u| V", "bandwidth Hz", "meets");
+  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
+                "column", "beta", "alpha", "lambda1", "lambda2", "gamma", "error %", "max|u| V", "settling ms",
+                "overshoot %", "step|u| V", "bandwidth Hz", "meets");
   out << line;
 }
 
@@ -84,17 +84,19 @@ void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment&
   if (c.requirements.max_error_percent) error += "/" + Fixed(*c.requirements.max_error_percent, 1);
   std::string settling = Fixed(1e3 * a.step.worst_settling_time, 2);
   if (c.requirements.settling_time) settling += "/" + Fixed(1e3 * *c.requirements.settling_time, 1);
+  std::string overshoot = Fixed(a.step.worst_overshoot_percent, 1);
+  if (c.requirements.max_overshoot_percent) overshoot += "/" + Fixed(*c.requirements.max_overshoot_percent, 1);
   std::string bandwidth = BandwidthText(a, spec.sweep);
   if (c.requirements.min_bandwidth) bandwidth += "/" + Fixed(*c.requirements.min_bandwidth, 0);
   std::string failed = a.reference.finite() && a.step.diverged == 0 ? "" : "diverged";
   for (const RequirementCheck& check : a.checks)
     if (!check.met) failed += (failed.empty() ? "" : ",") + check.name;
   char line[320];
-  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %10s %12s  %s\n",
+  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
                 a.name.c_str(), Sci(a.gains.beta).c_str(), Sci(a.gains.alpha).c_str(),
                 Sci(a.gains.lambda1).c_str(), Sci(a.gains.lambda2).c_str(),
                 Sci(a.gains.gamma).c_str(), error.c_str(), Fixed(a.reference.max_abs_u_cmd, 2).c_str(),
-                settling.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
+                settling.c_str(), overshoot.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
                 a.meets ? "yes" : ("no: " + failed).c_str());
   out << line;
 }
@@ -153,7 +155,7 @@ int RunTune(const TuneCommandOptions& o) {
             << " V, quantisation " << spec.measurement.quantization << " m, noise " << spec.measurement.noise_std
             << " m; robust set: " << RobustText(spec, factory) << "; seed " << spec.seed << "\n";
   std::cout << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
-               "reference scale; settling = 2% settling of " << spec.step_test.ToString()
+               "reference scale; settling (2%) and overshoot: of " << spec.step_test.ToString()
             << "; bandwidth = -3 dB of " << spec.sweep.ToString() << "; a/b = achieved/required\n";
   if (result.variants.size() > 1) {
     std::cout << "\nvariants searched (score = worst achieved/required ratio over the error, settling and bandwidth "

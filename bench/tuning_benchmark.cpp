@@ -35,6 +35,8 @@ void TuneSpec(benchmark::State& state, const std::string& spec_name) {
   state.counters["Msamples_per_s"] = 1e-6 * static_cast<double>(result.samples) / result.wall_seconds;
   state.counters["runbatch_share"] = result.batch_seconds / result.column_seconds;
   state.counters["feasible"] = result.feasible ? 1 : 0;
+  for (const ColumnOutcome& c : result.variants[static_cast<std::size_t>(result.winner)].columns)
+    state.counters["evaluations_" + c.name] = c.evaluations;
   int met = 0;
   for (const ColumnAssessment& a : result.variants[static_cast<std::size_t>(result.winner)].assessments)
     met += a.meets ? 1 : 0;

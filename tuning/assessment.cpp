@@ -28,7 +28,10 @@ nlohmann::json AggregateToJson(const AggregateMetrics& m) {
 
 double RequirementCheck::ratio() const {
   if (std::isnan(achieved)) return kInf;
-  if (upper_bound) return required > 0.0 ? achieved / required : kInf;
+  if (upper_bound) {
+    if (required > 0.0) return achieved / required;
+    return achieved <= required ? 0.0 : kInf;  // a zero bound: met or not
+  }
   return achieved > 0.0 ? required / achieved : kInf;
 }
 
@@ -85,6 +88,8 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
   a.checks.push_back({"max_abs_u", spec.max_abs_u, a.reference.max_abs_u_cmd, true});
   if (q.settling_time)
     a.checks.push_back({"settling_time", *q.settling_time, a.step.worst_settling_time, true});
+  if (q.max_overshoot_percent)
+    a.checks.push_back({"max_overshoot_percent", *q.max_overshoot_percent, a.step.worst_overshoot_percent, true});
   if (q.min_bandwidth) a.checks.push_back({"min_bandwidth", *q.min_bandwidth, a.bandwidth, false});
   a.meets = a.reference.finite() && a.step.diverged == 0;
   for (RequirementCheck& c : a.checks) {

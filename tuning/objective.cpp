@@ -63,6 +63,7 @@ AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
   a.worst_observer_convergence = convergence.Worst();
   a.mean_observer_convergence = convergence.Mean();
   a.worst_overshoot_percent = overshoot.Worst();
+  a.mean_overshoot_percent = overshoot.Mean();
   return a;
 }
 
@@ -127,6 +128,11 @@ Evaluation ColumnObjective::Evaluate(const GainSet& gains) const {
     // Not measured without a peak reference rate (steps); the term is absent there.
     const double t = worst ? m.worst_observer_convergence : m.mean_observer_convergence;
     if (!std::isnan(t)) cost += w.observer_convergence * kMillisecondsPerSecond * finite_or(t, longest);
+  }
+  if (w.overshoot > 0.0) {
+    // Measured on step references only; the term is absent elsewhere.
+    const double p = worst ? m.worst_overshoot_percent : m.mean_overshoot_percent;
+    if (!std::isnan(p)) cost += w.overshoot * p;
   }
   if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / u_max_;
   if (w.bandwidth > 0.0 && required_bandwidth_ > 0.0) {

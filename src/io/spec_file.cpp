@@ -87,18 +87,19 @@ ObjectiveSpec ObjectiveFrom(const JsonView& view, ObjectiveSpec base) {
   CheckUnknownKeys(view, {"aggregate", "weights"});
   if (auto a = view.find("aggregate")) base.aggregate = Choose(*a, kAggregates);
   if (auto w = view.find("weights")) {
-    CheckUnknownKeys(*w, {"error", "observer_convergence", "settling_time", "voltage", "bandwidth"});
+    CheckUnknownKeys(*w, {"error", "observer_convergence", "settling_time", "overshoot", "voltage", "bandwidth"});
     auto weight = [&](const char* key, double& out) {
       if (auto v = w->find(key)) out = NonNegative(*v);
     };
     weight("error", base.weights.error);
     weight("observer_convergence", base.weights.observer_convergence);
     weight("settling_time", base.weights.settling_time);
+    weight("overshoot", base.weights.overshoot);
     weight("voltage", base.weights.voltage);
     weight("bandwidth", base.weights.bandwidth);
   }
   const ObjectiveWeights& w = base.weights;
-  if (w.error + w.observer_convergence + w.settling_time + w.voltage + w.bandwidth <= 0.0)
+  if (w.error + w.observer_convergence + w.settling_time + w.overshoot + w.voltage + w.bandwidth <= 0.0)
     view.Fail("expected at least one objective weight > 0");
   return base;
 }
@@ -113,10 +114,11 @@ Range RangeFrom(const JsonView& view) {
 }
 
 ColumnRequirements RequirementsFrom(const JsonView& view) {
-  CheckUnknownKeys(view, {"max_error_percent", "settling_time", "min_bandwidth"});
+  CheckUnknownKeys(view, {"max_error_percent", "settling_time", "max_overshoot_percent", "min_bandwidth"});
   ColumnRequirements r;
   if (auto v = view.find("max_error_percent")) r.max_error_percent = v->positive();
   if (auto v = view.find("settling_time")) r.settling_time = v->positive();
+  if (auto v = view.find("max_overshoot_percent")) r.max_overshoot_percent = NonNegative(*v);
   if (auto v = view.find("min_bandwidth")) r.min_bandwidth = v->positive();
   return r;
 }
@@ -127,6 +129,7 @@ nlohmann::json WeightsToJson(const ObjectiveSpec& o) {
            {{"error", o.weights.error},
             {"observer_convergence", o.weights.observer_convergence},
             {"settling_time", o.weights.settling_time},
+            {"overshoot", o.weights.overshoot},
             {"voltage", o.weights.voltage},
             {"bandwidth", o.weights.bandwidth}}}};
 }
@@ -347,6 +350,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
     nlohmann::json q = nlohmann::json::object();
     if (c.requirements.max_error_percent) q["max_error_percent"] = *c.requirements.max_error_percent;
     if (c.requirements.settling_time) q["settling_time"] = *c.requirements.settling_time;
+    if (c.requirements.max_overshoot_percent) q["max_overshoot_percent"] = *c.requirements.max_overshoot_percent;
     if (c.requirements.min_bandwidth) q["min_bandwidth"] = *c.requirements.min_bandwidth;
     if (!q.empty()) r["requirements"] = q;
     if (c.objective_overridden) r["objective"] = WeightsToJson(c.objective);

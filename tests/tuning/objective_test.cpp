@@ -96,5 +96,23 @@ TEST(ColumnObjectiveTest, SettlingWeightCountsMillisecondsOnSteps) {
   EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 1e3 * settling, 1e-9 * e.cost);
 }
 
+TEST(ColumnObjectiveTest, OvershootWeightCountsPercentOnSteps) {
+  const Fixture f;
+  const SpecColumn& step = f.spec.columns[1];
+  ObjectiveSpec objective;
+  objective.weights.error = 1.0;
+  objective.weights.overshoot = 0.5;
+  const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
+  const auto scenarios = f.factory.Robust(step.reference, f.spec.variant, gains);
+  const Evaluation e = ColumnObjective(scenarios, {}, objective, 10.0, 0.0, 1).Evaluate(gains);
+  ASSERT_TRUE(e.metrics.finite());
+  ASSERT_TRUE(std::isfinite(e.metrics.worst_overshoot_percent));
+  EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 0.5 * e.metrics.worst_overshoot_percent, 1e-9 * e.cost);
+  // On a sine the overshoot is not measured and the term is absent.
+  const auto sines = f.Robust(gains);
+  const Evaluation sine = ColumnObjective(sines, {}, objective, 10.0, 0.0, 1).Evaluate(gains);
+  EXPECT_EQ(sine.cost, sine.metrics.worst_error_percent);
+}
+
 }  // namespace
 }  // namespace piezotune

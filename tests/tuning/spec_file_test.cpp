@@ -133,6 +133,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadSpecCase{"/variant/substeps", "0", "/variant/substeps", "sub-steps"},
         BadSpecCase{"/sweep", R"("sine:amplitude=1,frequency=2")", "/sweep", "sweep"},
         BadSpecCase{"/budget", "3", "/budget", "unknown field"},
+        BadSpecCase{"/objective/weights/overshoot", "-1", "/objective/weights/overshoot", ">= 0"},
+        BadSpecCase{"/references/1/requirements/max_overshoot_percent", "-5",
+                    "/references/1/requirements/max_overshoot_percent", ">= 0"},
         BadSpecCase{"/start", R"("baseline")", "/start", "needs a \"baseline\""},
         BadSpecCase{"/start", R"("random")", "/start", "not one of"},
         BadSpecCase{"/saturation", "<remove>", "/saturation", "missing"}));

@@ -20,7 +20,8 @@
 //                   "scale": the number of standard deviations, drawn from model.json)
 //    "objective": {"aggregate": "worst_case" | "mean",
 //                  "weights": {"error": 1, "observer_convergence": 0,
-//                              "settling_time": 0, "voltage": 0, "bandwidth": 0}},
+//                              "settling_time": 0, "overshoot": 0, "voltage": 0,
+//                              "bandwidth": 0}},
 //    "bounds": {"beta": [lo, hi], "alpha": [lo, hi], "lambda1": [lo, hi],
 //               "lambda2": [lo, hi], "gamma": [lo, hi],      gains (searched in log10)
 //               "lambda1_equals_lambda2": false, "theta_max": [lo, hi] | null},
@@ -36,11 +37,11 @@
 //
 // Column requirements: max_error_percent (steady-state error of the column's own
 // reference, worst case over the robust set), settling_time [s] (2% settling of the
-// step test with the column's gains) and min_bandwidth [Hz] (-3 dB point of the sweep
-// with the column's gains). The bandwidth and settling of a column are measured with
+// step test with the column's gains), max_overshoot_percent (of that step) and
+// min_bandwidth [Hz] (-3 dB point of the sweep with the column's gains). The bandwidth and settling of a column are measured with
 // that column's gains; a spec that wants them for steps gives a step column and puts
 // the requirements there. Objective weights: cost = error*E[%] +
-// observer_convergence*O[ms] + settling_time*S[ms] + voltage*100*max|u|/U +
+// observer_convergence*O[ms] + settling_time*S[ms] + overshoot*P[%] + voltage*100*max|u|/U +
 // bandwidth*100*max(0, required/achieved - 1), each aggregated over the robust set.
 
 #include <cstdint>
@@ -77,6 +78,7 @@ struct ObjectiveWeights {
   double error = 1.0;                 // per % of steady-state error
   double observer_convergence = 0.0;  // per ms of observer convergence
   double settling_time = 0.0;         // per ms of 2% settling (step references)
+  double overshoot = 0.0;             // per % of overshoot (step references)
   double voltage = 0.0;               // per % of U used by max |u_cmd|
   double bandwidth = 0.0;             // per % of bandwidth missing (nominal sweep)
 };
@@ -89,8 +91,11 @@ struct ObjectiveSpec {
 struct ColumnRequirements {
   std::optional<double> max_error_percent;  // [%]
   std::optional<double> settling_time;      // [s]
+  std::optional<double> max_overshoot_percent;  // [%]
   std::optional<double> min_bandwidth;      // [Hz]
-  bool empty() const { return !max_error_percent && !settling_time && !min_bandwidth; }
+  bool empty() const {
+    return !max_error_percent && !settling_time && !max_overshoot_percent && !min_bandwidth;
+  }
 };
 
 struct SpecColumn {

@@ -23,7 +23,9 @@
 namespace piezotune {
 
 struct RequirementCheck {
-  std::string name;       // "max_error_percent", "max_abs_u", "settling_time", "min_bandwidth"
+  // "max_error_percent", "max_abs_u", "settling_time", "max_overshoot_percent",
+  // "min_bandwidth"
+  std::string name;
   double required = 0.0;
   double achieved = kNotMeasured;
   bool upper_bound = true;  // achieved <= required (else achieved >= required)

@@ -4,10 +4,11 @@
 // robust set (plus, when the column's objective weighs bandwidth, a harmonic sweep on
 // the nominal plant in the same batch).
 //
-//   cost = w_error*E + w_observer*O[ms] + w_settling*S[ms] + w_voltage*100*max|u_cmd|/U_max
+//   cost = w_error*E + w_observer*O[ms] + w_settling*S[ms] + w_overshoot*P[%]
+//          + w_voltage*100*max|u_cmd|/U_max
 //          + w_bandwidth*100*max(0, required/achieved - 1)
 // with E the steady-state error ScenarioMetrics::max_error_percent, O the observer
-// convergence time and S the 2% settling time, each aggregated over the robust set
+// convergence time, S the 2% settling time and P the overshoot, each aggregated over the robust set
 // as the spec says (worst case or mean); a run that never settles or never converges
 // counts its whole run length.
 //   violation = max over runs of max|u_cmd| / U_max - 1     (feasible iff <= 0)
@@ -35,7 +36,8 @@ struct AggregateMetrics {
   double max_abs_u_cmd = 0.0;                 // max over runs [V]
   double worst_settling_time = kNotMeasured;  // [s], +inf if a run never settles
   double mean_settling_time = kNotMeasured;   // [s]
-  double worst_overshoot_percent = kNotMeasured;
+  double worst_overshoot_percent = kNotMeasured;  // [%]
+  double mean_overshoot_percent = kNotMeasured;   // [%]
   double worst_observer_convergence = kNotMeasured;  // [s], +inf if never
   double mean_observer_convergence = kNotMeasured;   // [s]
   bool finite() const { return runs > 0 && diverged == 0; }
