@@ -1,8 +1,8 @@
 // piezotune tune: robust, voltage-limited gain tuning of every spec reference (one
 // gain-table column each), written as a gain table. Exit 0: tuned (the table says
 // whether the requirements are met), 1: infeasible (no gains keep |u| within the
-// limit), 2: bad input, 130: interrupted (the best feasible result so far is written
-// with "complete": false when every column has one).
+// limit), 2: bad input, 130: interrupted (the best feasible gains so far are written,
+// for the columns that have some, with "complete": false).
 #include <algorithm>
 #include <atomic>
 #include <csignal>
@@ -210,21 +210,37 @@ int RunTune(const TuneCommandOptions& o) {
   }
 
   if (!winner.feasible) {
+    int feasible_columns = 0;
     for (const ColumnOutcome& c : winner.columns) {
-      if (c.feasible) continue;
-      std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep max |u_cmd| <= "
-                << spec.max_abs_u << " V over the robust set";
+      if (c.feasible) {
+        ++feasible_columns;
+        continue;
+      }
+      if (interrupted) {
+        std::cout << "\ninterrupted: column " << c.name << ": no feasible gains yet (" << c.evaluations
+                  << " evaluations)";
+      } else {
+        std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep max |u_cmd| <= "
+                  << spec.max_abs_u << " V over the robust set";
+      }
       if (c.evaluations > 0)
         std::cout << " (least violating: max |u_cmd| = " << Fixed(c.best.metrics.max_abs_u_cmd, 2) << " V"
                   << (c.best.metrics.diverged > 0 ? ", diverged runs" : "") << ")";
       std::cout << "\n";
     }
-    std::cout << "no gain table written\n";
-    return interrupted ? kExitInterrupted : 1;
+    // A complete run with an infeasible column is a negative verdict: nothing written.
+    // An interrupted one keeps what it has: the feasible columns, marked incomplete.
+    if (!interrupted || feasible_columns == 0) {
+      std::cout << "no gain table written\n";
+      return interrupted ? kExitInterrupted : 1;
+    }
   }
   const GainTable table = MakeGainTable(spec, o.model, Sha256OfFile(o.model), result);
   WriteGainTable(o.out, table);
-  std::cout << "\ngain table: " << o.out << (table.complete ? "" : " (\"complete\": false: interrupted)") << "\n";
+  std::cout << "\ngain table: " << o.out << (table.complete ? "" : " (\"complete\": false: interrupted)");
+  if (table.columns.size() < spec.columns.size())
+    std::cout << ", " << table.columns.size() << " of " << spec.columns.size() << " columns";
+  std::cout << "\n";
   return interrupted ? kExitInterrupted : 0;
 }
 
@@ -246,7 +262,7 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
               "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
   c->footer("Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains keep "
             "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best feasible "
-            "result so far is written with \"complete\": false).");
+            "gains so far are written, for the columns that have some, with \"complete\": false).");
   table[c] = [options] { return RunTune(*options); };
 }
 

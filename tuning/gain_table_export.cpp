@@ -31,7 +31,12 @@ GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
   table.sample_time = spec.sample_time;
   table.saturation = spec.saturation;
   table.variant = winner.variant;
+  nlohmann::json left_out = nlohmann::json::array();
   for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+    if (!winner.columns[c].feasible) {
+      left_out.push_back(spec.columns[c].name);
+      continue;
+    }
     GainColumn column;
     column.name = spec.columns[c].name;
     column.reference = spec.columns[c].reference;
@@ -64,6 +69,7 @@ GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
                     {"winner", result.winner},
                     {"variants_searched", searched},
                     {"evaluations", result.evaluations},
+                    {"columns_without_feasible_gains", left_out},
                     {"score_note", "score = worst requirement ratio (achieved/required; <= 1 meets)"}};
   table.seed = spec.seed;
   table.complete = result.complete;

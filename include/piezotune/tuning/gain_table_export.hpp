@@ -2,6 +2,9 @@
 // The gain table of a tuning run (gains.json, DESIGN section 10): the winning variant,
 // one column per spec reference with its gains and assessed metrics, the settings that
 // reproduce it (the spec itself, the budget used, every variant searched) and the seed.
+// Columns without feasible gains (only possible in an interrupted run; a complete run
+// with one is infeasible and writes nothing) are left out and listed in
+// settings.columns_without_feasible_gains; "complete" is the run's.
 
 #include <string>
 
