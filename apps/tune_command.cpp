@@ -142,7 +142,8 @@ int RunTune(const TuneCommandOptions& o) {
     // as the equivalent share of the planned evaluations, so the ETA is honest.
     const double share = p.work_total > 0 ? static_cast<double>(p.work_done) / static_cast<double>(p.work_total) : 0.0;
     const auto equivalent = static_cast<std::int64_t>(share * static_cast<double>(planned));
-    progress.Update(equivalent, "evaluations " + std::to_string(p.evaluations) + ", best cost " + p.detail);
+    progress.Update(equivalent, "evaluations " + std::to_string(p.evaluations) +
+                                    ", best cost (* infeasible so far) " + p.detail);
   };
   const TuneResult result = Tune(spec, model, o.model, options);
   progress.Finish();
