@@ -19,7 +19,7 @@ using identification::IdentificationOptions;
 struct IdentifyOptions {
   std::vector<std::string> data, validate, fixed;
   std::string structure = "joint", armax = "2,2,2,1", model_in, out;
-  int creep = 0, max_delay = 0;
+  int creep = 0, max_delay = 0, threads = 0;
   CsvOptions csv;
 };
 
@@ -30,6 +30,7 @@ int RunIdentify(const IdentifyOptions& o) {
   options.fixed = o.fixed;
   options.num_creep = o.creep;
   options.max_delay = o.max_delay;
+  options.threads = o.threads;
   std::vector<SourceFile> sources;
   if (!o.model_in.empty()) {
     options.initial = ReadModelFile(o.model_in).parameters;
@@ -88,6 +89,7 @@ void RegisterIdentify(CLI::App& root, CommandTable& table) {
   c->add_option("--max-delay", o->max_delay, "Try input delays 0..N samples")
       ->check(CLI::Range(0, identification::kMaxInputDelay));
   c->add_option("--out", o->out, "Output model.json (written atomically)")->required();
+  AddThreadsOption(*c, o->threads);
   AddCsvOptions(*c, o->csv);
   table[c] = [o] { return RunIdentify(*o); };
 }

@@ -9,6 +9,7 @@ add_library(piezotune_core
   sim/simulator.cpp
   sim/metrics.cpp
   sim/batch.cpp
+  sim/parallel.cpp
 )
 add_library(piezotune::core ALIAS piezotune_core)
 set_target_properties(piezotune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME piezotune_core)

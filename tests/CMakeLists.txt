@@ -32,7 +32,7 @@ add_dependencies(apps_test piezotune)
 # Issue 5: progress display, exports, report, verify.
 piezotune_add_test(progress_test SOURCES io/progress_test.cpp LIBS piezotune::io)
 
-piezotune_add_test(io_test SOURCES io/csv_test.cpp LIBS piezotune::io)
+piezotune_add_test(io_test SOURCES io/csv_test.cpp io/atomic_file_test.cpp LIBS piezotune::io)
 
 # The export test compiles the generated C header with the system's C and C++ compilers.
 find_program(PIEZOTUNE_TEST_C_COMPILER NAMES gcc cc clang)

@@ -136,8 +136,7 @@ nlohmann::json FitReportToJson(const IdentificationResult& r) {
         {"iterations", r.solver.iterations},
         {"initial_cost", NumberOrNull(r.solver.initial_cost)},
         {"final_cost", NumberOrNull(r.solver.final_cost)},
-        {"cost_unit", "0.5 * sum of squared residuals in um^2"},
-        {"seconds", NumberOrNull(r.solver.seconds)}}},
+        {"cost_unit", "0.5 * sum of squared residuals in um^2"}}},
       {"residual_std_m", NumberOrNull(r.residual_std)},
       {"residual_correlation_factor", NumberOrNull(r.residual_correlation_factor)},
       {"std_error_method",
@@ -169,8 +168,9 @@ std::string FormatFitReport(const IdentificationResult& r) {
   out += "start: ";
   out += r.start + "\n";
   out += "solver: ";
-  out += r.solver.termination + " (" + std::to_string(r.solver.iterations) + " iterations" +
-         (r.solver.seconds > 0.0 ? ", " + Format("%.3g", r.solver.seconds) + " s" : std::string()) + ")\n";
+  out += r.solver.termination + " (" + std::to_string(r.solver.iterations) + " iterations)\n";
+  // The one line that differs between runs; model.json holds no timing.
+  if (r.solver.seconds > 0.0) out += "solver time: " + Format("%.3g", r.solver.seconds) + " s\n";
   out += "residual std: ";
   out += Length(r.residual_std);
   if (std::isfinite(r.residual_correlation_factor))

@@ -17,6 +17,7 @@
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/parallel.hpp"
 
 namespace piezotune::identification {
 
@@ -106,7 +107,7 @@ double HalfRange(std::span<const Record> records, double saturation) {
 }
 
 // The hysteresis and offset start by variable projection on a (B, C) grid (header).
-void HysteresisStart(std::span<const Record> records, const std::vector<bool>& free, Start& start) {
+void HysteresisStart(std::span<const Record> records, const std::vector<bool>& free, int threads, Start& start) {
   PlantParameters& p = start.plant;
   const bool dp_free = free[2], a_free = free[3], b_free = free[4], c_free = free[5];
   const std::size_t plant_size = 6 + 2 * p.creep.size();
@@ -140,10 +141,14 @@ void HysteresisStart(std::span<const Record> records, const std::vector<bool>& f
   if (grid.empty()) grid.emplace_back(p.B, p.C);
 
   const int columns = (dp_free ? 1 : 0) + (a_free ? 1 : 0) + static_cast<int>(offset_free.size());
-  double best_ssr = std::numeric_limits<double>::infinity();
-  Eigen::VectorXd best_solution;
-  std::pair<double, double> best_point = grid.front();
-  for (const auto& [B, C] : grid) {
+  struct GridFit {
+    bool usable = false;  // full rank, dp > 0 and A > 0 where free, finite SSR
+    double ssr = std::numeric_limits<double>::infinity();
+    Eigen::VectorXd solution;
+  };
+  std::vector<GridFit> fits(grid.size());
+  ParallelFor(grid.size(), threads, [&](std::size_t g) {
+    const auto [B, C] = grid[g];
     PlantCoefficients<double> hysteretic = linear;
     hysteretic.A = 1.0;
     hysteretic.B = B;
@@ -175,18 +180,24 @@ void HysteresisStart(std::span<const Record> records, const std::vector<bool>& f
       // nothing about dp and A: skip it rather than start from a basic solution.
       Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(m);
       qr.setThreshold(kStartRankThreshold);
-      if (qr.rank() < columns) continue;
+      if (qr.rank() < columns) return;
       solution = qr.solve(rhs);
     }
     const double ssr = (rhs - m * solution).squaredNorm();
     int col = 0;
     const bool dp_ok = !dp_free || solution(col++) > 0.0;
     const bool a_ok = !a_free || solution(col++) > 0.0;
-    if (dp_ok && a_ok && std::isfinite(ssr) && ssr < best_ssr) {
-      best_ssr = ssr;
-      best_solution = solution;
-      best_point = {B, C};
-    }
+    fits[g] = {dp_ok && a_ok && std::isfinite(ssr), ssr, std::move(solution)};
+  });
+  // The best in grid order (the first of equals): the same start on any thread count.
+  double best_ssr = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_solution;
+  std::pair<double, double> best_point = grid.front();
+  for (std::size_t g = 0; g < grid.size(); ++g) {
+    if (!fits[g].usable || !(fits[g].ssr < best_ssr)) continue;
+    best_ssr = fits[g].ssr;
+    best_solution = fits[g].solution;
+    best_point = grid[g];
   }
   if (!std::isfinite(best_ssr)) {
     start.description += "; hysteresis start: no grid point gave independent dp, A > 0, kept the seed paper's";
@@ -252,7 +263,7 @@ Start AutomaticStart(std::span<const Record> records, const IdentificationOption
   for (const Record& r : records) length = std::max(length, r.t.back() - r.t.front());
   for (int i = 0; i < o.num_creep; ++i)
     p.creep.push_back({std::max(length, kMinCreepStart) * kCreepStartFraction * std::pow(10.0, -i), 0.0});
-  HysteresisStart(records, free, start);
+  HysteresisStart(records, free, o.threads, start);
   for (auto& element : p.creep) element.k = kCreepStartGain * p.dp;
   p.Validate();
   return start;
@@ -561,19 +572,24 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
   result.armax = start.armax;
   const Start initial = start;
 
-  // Delay search.
+  // Delay search: one independent fit per delay, in parallel (each Ceres solve on one
+  // thread); the smallest cost wins, the shortest delay of equals.
+  std::vector<Fitted> by_delay(static_cast<std::size_t>(o.max_delay) + 1);
+  ParallelFor(by_delay.size(), o.threads, [&](std::size_t d) {
+    Start s = start;
+    for (auto& state : s.states) state.delay = static_cast<int>(d);
+    by_delay[d] = FitOnce(s, records, static_cast<int>(d), free, o);
+  });
   Fitted best;
   double best_cost = std::numeric_limits<double>::infinity();
-  for (int d = 0; d <= o.max_delay; ++d) {
-    Start s = start;
-    for (auto& state : s.states) state.delay = d;
-    Fitted f = FitOnce(s, records, d, free, o);
+  for (std::size_t d = 0; d < by_delay.size(); ++d) {
+    Fitted& f = by_delay[d];
     const double cost = f.summary.IsSolutionUsable() ? f.summary.final_cost : std::numeric_limits<double>::infinity();
     result.delay_costs.push_back(cost);
     if (cost < best_cost) {
       best_cost = cost;
       best = std::move(f);
-      result.delay = d;
+      result.delay = static_cast<int>(d);
     }
   }
   if (!best.fit) throw InputError(records.front().file + ": the output-error fit failed (" +

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/model/name_table.hpp"
 #include "piezotune/sim/measurement.hpp"
 
 namespace piezotune {
@@ -21,6 +22,10 @@ void GainSet::Validate() const {
 void Variant::Validate() const {
   Require(substeps >= 1 && substeps <= 10000, "Variant::substeps", substeps,
           "1 <= substeps <= 10000");
+  // y is held over the sample: implicit sub-steps after the first pin x1_hat to y and
+  // drive x2_hat to 0, so the implicit form is defined for one sub-step only.
+  Require(discretization != ObserverDiscretization::kImplicit || substeps == 1, "Variant::substeps", substeps,
+          "substeps = 1 with the implicit discretization");
 }
 
 void MeasurementModel::Validate() const {
@@ -35,13 +40,9 @@ void MeasurementModel::Validate() const {
 namespace {
 
 template <typename E, std::size_t N>
-E ParseChoice(const std::string& text, const char* what, const std::pair<const char*, E> (&choices)[N]) {
-  std::string list;
-  for (const auto& [name, value] : choices) {
-    if (text == name) return value;
-    list += list.empty() ? name : std::string(", ") + name;
-  }
-  throw std::invalid_argument(std::string(what) + " '" + text + "' is not one of: " + list);
+E ParseChoice(const std::string& text, const char* what, const NameTable<E, N>& choices) {
+  if (const std::optional<E> value = FindByName(text, choices)) return *value;
+  throw std::invalid_argument(std::string(what) + " '" + text + "' is not one of: " + NameList(choices));
 }
 
 constexpr std::pair<const char*, ControlLawForm> kLaws[] = {
@@ -53,13 +54,6 @@ constexpr std::pair<const char*, ObserverModel> kObservers[] = {
     {"paper", ObserverModel::kPaper}, {"model_based", ObserverModel::kModelBased}};
 constexpr std::pair<const char*, ObserverDiscretization> kDiscretizations[] = {
     {"euler", ObserverDiscretization::kEuler}, {"implicit", ObserverDiscretization::kImplicit}};
-
-template <typename E, std::size_t N>
-std::string NameOf(E value, const std::pair<const char*, E> (&choices)[N]) {
-  for (const auto& [name, v] : choices)
-    if (v == value) return name;
-  return "?";
-}
 
 }  // namespace
 

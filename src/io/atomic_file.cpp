@@ -53,6 +53,13 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
     ::unlink(temporary.c_str());
     throw InputError(path.string() + ": cannot rename into place (" + reason + ")");
   }
+  // The rename is durable once the folder's entry is on disk too (best effort: some
+  // file systems cannot fsync a folder, and the file is in place either way).
+  const int folder_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY);
+  if (folder_fd >= 0) {
+    ::fsync(folder_fd);
+    ::close(folder_fd);
+  }
 }
 
 std::string ReadWholeFile(const std::filesystem::path& path) {

@@ -3,12 +3,14 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/model/name_table.hpp"
 
 namespace piezotune {
 
@@ -17,6 +19,10 @@ namespace {
 // MATLAB's namelengthmax.
 constexpr std::size_t kMatlabMaxIdentifier = 63;
 constexpr const char* kPrefix = "piezotune_gains_";
+constexpr std::pair<const char*, ExportFormat> kFormats[] = {{"json", ExportFormat::kJson},
+                                                             {"c-header", ExportFormat::kCHeader},
+                                                             {"matlab", ExportFormat::kMatlab},
+                                                             {"csv", ExportFormat::kCsv}};
 
 const char* kUnitsNote =
     "Units (SI): beta [m^(1/2)/s], alpha [m/s^2], lambda1, lambda2 [1/s], gamma [1/s], "
@@ -37,8 +43,17 @@ struct ColumnValues {
   std::string theta_max;  // empty when unbounded
 };
 
-std::vector<ColumnValues> Columns(const GainTable& table) {
-  std::vector<ColumnValues> out;
+// Everything every format writes, validated once: the columns, Ts and U.
+struct TableValues {
+  std::vector<ColumnValues> columns;
+  std::string sample_time, saturation;
+};
+
+TableValues Values(const GainTable& table) {
+  TableValues values;
+  values.sample_time = Number(table.sample_time, "/sample_time");
+  values.saturation = Number(table.saturation, "/saturation");
+  std::vector<ColumnValues>& out = values.columns;
   std::map<std::string, std::string> seen;  // identifier -> column name
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const GainColumn& c = table.columns[i];
@@ -59,7 +74,7 @@ std::vector<ColumnValues> Columns(const GainTable& table) {
     else if (std::isnan(c.gains.theta_max)) Number(c.gains.theta_max, where + "theta_max");
     out.push_back(std::move(v));
   }
-  return out;
+  return values;
 }
 
 // Text that is safe inside a /* */ comment or after a %: no "*/", no line break.
@@ -127,10 +142,8 @@ std::string Provenance(const GainTable& table, const std::string& source) {
 }
 
 std::string CHeader(const GainTable& table, const std::string& source) {
-  const auto columns = Columns(table);
+  const auto [columns, sample_time, saturation] = Values(table);
   const Variant& v = table.variant;
-  const std::string sample_time = Number(table.sample_time, "/sample_time");
-  const std::string saturation = Number(table.saturation, "/saturation");
   std::ostringstream out;
   std::istringstream provenance(Provenance(table, source));
   std::string first;
@@ -213,10 +226,8 @@ std::string CHeader(const GainTable& table, const std::string& source) {
 }
 
 std::string Matlab(const GainTable& table, const std::string& source) {
-  const auto columns = Columns(table);
+  const auto [columns, sample_time, saturation] = Values(table);
   const Variant& v = table.variant;
-  const std::string sample_time = Number(table.sample_time, "/sample_time");
-  const std::string saturation = Number(table.saturation, "/saturation");
   std::ostringstream out;
   std::istringstream provenance(Provenance(table, source));
   for (std::string text; std::getline(provenance, text);) out << "% " << text << "\n";
@@ -263,10 +274,8 @@ std::string Matlab(const GainTable& table, const std::string& source) {
 }
 
 std::string Csv(const GainTable& table) {
-  const auto columns = Columns(table);
+  const auto [columns, sample_time, saturation] = Values(table);
   const Variant& v = table.variant;
-  const std::string sample_time = Number(table.sample_time, "/sample_time");
-  const std::string saturation = Number(table.saturation, "/saturation");
   std::ostringstream out;
   out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,"
          "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps\n";
@@ -284,22 +293,11 @@ std::string Csv(const GainTable& table) {
 }  // namespace
 
 ExportFormat ParseExportFormat(const std::string& text) {
-  if (text == "json") return ExportFormat::kJson;
-  if (text == "c-header") return ExportFormat::kCHeader;
-  if (text == "matlab") return ExportFormat::kMatlab;
-  if (text == "csv") return ExportFormat::kCsv;
-  throw std::invalid_argument("export format '" + text + "' is not one of: json, c-header, matlab, csv");
+  if (const std::optional<ExportFormat> format = FindByName(text, kFormats)) return *format;
+  throw std::invalid_argument("export format '" + text + "' is not one of: " + NameList(kFormats));
 }
 
-std::string ToString(ExportFormat format) {
-  switch (format) {
-    case ExportFormat::kJson: return "json";
-    case ExportFormat::kCHeader: return "c-header";
-    case ExportFormat::kMatlab: return "matlab";
-    case ExportFormat::kCsv: return "csv";
-  }
-  return "?";
-}
+std::string ToString(ExportFormat format) { return NameOf(format, kFormats); }
 
 int ExportCode(ControlLawForm value) { return value == ControlLawForm::kPaper ? 0 : 1; }
 int ExportCode(NominalTerm value) {

@@ -46,6 +46,9 @@ Variant VariantFromJson(const JsonView& view) {
     const auto n = f->integer();
     if (n < 1 || n > 10000) f->Fail("expected 1..10000 sub-steps, got " + std::to_string(n));
     v.substeps = static_cast<int>(n);
+    if (v.discretization == ObserverDiscretization::kImplicit && v.substeps > 1)
+      f->Fail("the implicit discretization takes 1 sub-step, got " + std::to_string(n) +
+              " (y is held over the sample: further implicit sub-steps pin x1_hat to y and x2_hat to 0)");
   }
   return v;
 }

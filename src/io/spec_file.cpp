@@ -10,6 +10,7 @@
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/model/name_table.hpp"
 
 namespace piezotune {
 
@@ -22,21 +23,10 @@ constexpr int kMaxSamples = 100000;        // robust draws: a sanity bound
 constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
 
 template <typename E, std::size_t N>
-E Choose(const JsonView& view, const std::pair<const char*, E> (&choices)[N]) {
+E Choose(const JsonView& view, const NameTable<E, N>& choices) {
   const std::string text = view.string();
-  std::string list;
-  for (const auto& [name, value] : choices) {
-    if (text == name) return value;
-    list += list.empty() ? name : std::string(", ") + name;
-  }
-  view.Fail("'" + text + "' is not one of: " + list);
-}
-
-template <typename E, std::size_t N>
-std::string NameOf(E value, const std::pair<const char*, E> (&choices)[N]) {
-  for (const auto& [name, v] : choices)
-    if (v == value) return name;
-  return "?";
+  if (const std::optional<E> value = FindByName(text, choices)) return *value;
+  view.Fail("'" + text + "' is not one of: " + NameList(choices));
 }
 
 constexpr std::pair<const char*, Aggregate> kAggregates[] = {

@@ -1,5 +1,8 @@
 // The bad-input corpus (issue 6): every case in cases.json through the real binary.
+#include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
@@ -62,6 +65,100 @@ TEST(BadInputCorpusTest, CountsEveryFileOnce) {
   for (const auto& entry : std::filesystem::recursive_directory_iterator(kCorpus))
     if (entry.is_regular_file() && (entry.path().extension() == ".csv" || entry.path().parent_path().filename() == "json")) ++files;
   EXPECT_EQ(files, used.size());
+}
+
+// BOM, CRLF, semicolons with decimal commas and tabs are lab-file shapes, not errors:
+// each reads to the same numbers as the plain file, so `validate` prints the same scores.
+TEST(AcceptedShapesTest, BomCrlfSemicolonsAndTabsScoreLikeThePlainFile) {
+  const TempDir dir;
+  std::vector<std::vector<std::string>> rows;
+  for (int i = 0; i < 500; ++i) {
+    char t[32], u[32], y[32];
+    const double volts = 5.0 * std::sin(2.0 * 3.14159265358979323846 * 20.0 * 1e-4 * i);
+    std::snprintf(t, sizeof t, "%.4f", 1e-4 * i);
+    std::snprintf(u, sizeof u, "%.6f", volts);
+    std::snprintf(y, sizeof y, "%.6e", 1.1e-6 * volts);
+    rows.push_back({t, u, y});
+  }
+  auto write = [&](const std::string& name, const std::string& prefix, const std::string& separator,
+                   const std::string& newline, bool decimal_comma) {
+    std::string text = prefix + "t_s" + separator + "u_V" + separator + "y_m" + newline;
+    for (const auto& row : rows) {
+      for (std::size_t c = 0; c < row.size(); ++c) {
+        std::string cell = row[c];
+        if (decimal_comma) std::replace(cell.begin(), cell.end(), '.', ',');
+        text += (c ? separator : "") + cell;
+      }
+      text += newline;
+    }
+    WriteText(dir / name, text);
+    return dir / name;
+  };
+  const std::string model = std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_model.json";
+  auto scores = [&](const std::filesystem::path& file) {
+    const auto r = RunPiezotune("validate --model " + model + " --data " + file.string());
+    EXPECT_EQ(r.exit_code, 0) << file << ": " << r.err;
+    auto doc = nlohmann::json::parse(r.out.empty() ? "{}" : r.out);
+    doc.erase("file");
+    return doc;
+  };
+  const nlohmann::json plain = scores(write("plain.csv", "", ",", "\n", false));
+  ASSERT_EQ(plain.at("samples").get<int>(), 500);
+  EXPECT_EQ(scores(write("bom_crlf.csv", "\xEF\xBB\xBF", ",", "\r\n", false)), plain);
+  EXPECT_EQ(scores(write("semicolons.csv", "", ";", "\n", true)), plain);
+  EXPECT_EQ(scores(write("tabs.tsv", "\xEF\xBB\xBF", "\t", "\r\n", false)), plain);
+}
+
+// A 10-million-row record (300 MB of text): `validate` reads and scores all of it, and
+// the same file with a NaN in its last row is refused naming that line. Peak memory is
+// bounded by the numeric data (3 columns of doubles), not by the text.
+TEST(LargeFileTest, TenMillionRowsFinishWithBoundedMemoryAndALastRowErrorNamesItsLine) {
+  constexpr long kRows = 10'000'000;
+  const TempDir dir;
+  const auto file = dir / "long_record.csv";
+  {
+    std::FILE* out = std::fopen(file.c_str(), "wb");
+    ASSERT_NE(out, nullptr);
+    std::fputs("t_us,u_V,y_m\n", out);
+    const double w = 2.0 * 3.14159265358979323846 * 1.0;  // 1 Hz, sampled at 50 kHz
+    for (long i = 0; i < kRows; ++i) {
+      const double u = 5.0 * std::sin(w * 2e-5 * static_cast<double>(i));
+      std::fprintf(out, "%ld,%.6g,%.6g\n", 20 * i, u, 1.0e-6 * u);
+    }
+    ASSERT_EQ(std::fclose(out), 0);
+  }
+  const double numeric_mib = 3.0 * 8.0 * kRows / (1 << 20);
+  const auto log = dir / "log.txt";
+  const std::string model = std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_model.json";
+
+  const ChildOutcome good = WaitForChild(SpawnPiezotune({"validate", "--model", model, "--data", file}, log));
+  ASSERT_EQ(good.exit_code, 0) << ReadText(log);
+  const std::string text = ReadText(log);
+  const auto report = nlohmann::json::parse(text.substr(text.find('{')));
+  EXPECT_EQ(report.at("samples").get<long>(), kRows);
+  EXPECT_EQ(report.at("simulation").at("samples").get<long>(), kRows);
+  const double good_mib = good.max_rss_kib / 1024.0;
+  std::printf("validate, %ld rows: peak RSS %.0f MiB (numeric data %.0f MiB, text %.0f MiB)\n", kRows, good_mib,
+              numeric_mib, std::filesystem::file_size(file) / double(1 << 20));
+
+  {
+    std::FILE* out = std::fopen(file.c_str(), "ab");
+    ASSERT_NE(out, nullptr);
+    std::fprintf(out, "%ld,0,nan\n", 20 * kRows);
+    ASSERT_EQ(std::fclose(out), 0);
+  }
+  const ChildOutcome bad = WaitForChild(SpawnPiezotune({"validate", "--model", model, "--data", file}, log));
+  EXPECT_EQ(bad.exit_code, 2);
+  const std::string error = ReadText(log);
+  EXPECT_EQ(std::count(error.begin(), error.end(), '\n'), 1) << error;
+  EXPECT_THAT(error, ::testing::HasSubstr(file.string() + ": line 10000002"));
+  EXPECT_THAT(error, ::testing::HasSubstr("y_m"));
+  const double bad_mib = bad.max_rss_kib / 1024.0;
+  std::printf("validate, NaN in row %ld: peak RSS %.0f MiB\n", kRows + 1, bad_mib);
+  if (kUnderSanitizer) GTEST_SKIP() << "memory bound not checked under a sanitizer (shadow memory, quarantine)";
+  // The record (t, u, y) and the two model outputs of the same length, plus slack.
+  EXPECT_LT(good_mib, 2.5 * numeric_mib);
+  EXPECT_LT(bad_mib, 2.5 * numeric_mib);
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 // `piezotune identify` and `piezotune validate` through the real binary.
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -43,6 +46,39 @@ TEST(IdentifyCliTest, JointFitOfTheBundledRecordsWritesAModel) {
   EXPECT_GE(report["records"][3]["simulation"]["fit_percent"].get<double>(), 99.0);
   EXPECT_TRUE(report["records"][3]["one_step_prediction"].contains("rmse_m"));
   EXPECT_EQ(report["correlation"]["parameters"].size(), 12u);  // 6 plant + offset, h0 of 3 records
+}
+
+// Everything but the solver's wall time, which the terminal report prints on a line of
+// its own (model.json holds no timing).
+std::string WithoutSolverTime(const std::string& report) {
+  std::string kept;
+  std::istringstream lines(report);
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("solver time: ", 0) != 0) kept += line + "\n";
+  return kept;
+}
+
+TEST(IdentifyCliTest, ByteIdenticalModelAndReportOnOneAndTwoThreadsAndAcrossRuns) {
+  const TempDir dir;
+  // The parallel parts: the hysteresis start grid and one fit per input delay.
+  const std::string common = "identify --structure hysteresis --max-delay 2 --data " + kSlow + " --data " + kFast +
+                             " --validate " + kHeldOut;
+  std::vector<std::string> models, reports;
+  for (const std::string threads : {"1", "2", "2"}) {
+    const auto out = dir / ("model_" + std::to_string(models.size()) + ".json");
+    const auto r = RunPiezotune(common + " --threads " + threads + " --out " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("solver time: "));
+    models.push_back(ReadText(out));
+    reports.push_back(WithoutSolverTime(r.out));
+  }
+  const auto doc = nlohmann::json::parse(models[0]);
+  EXPECT_EQ(doc["fit_report"]["delay_costs"].size(), 3u);
+  EXPECT_FALSE(doc["fit_report"]["solver"].contains("seconds"));
+  for (std::size_t i = 1; i < models.size(); ++i) {
+    EXPECT_EQ(models[i], models[0]) << "run " << i;
+    EXPECT_EQ(reports[i], reports[0]) << "run " << i;
+  }
 }
 
 TEST(IdentifyCliTest, ValidatePrintsScoresAsJson) {

@@ -35,7 +35,7 @@ GainTable AwkwardTable() {
   t.variant.hysteresis_feedforward = true;
   t.variant.observer_model = ObserverModel::kModelBased;
   t.variant.discretization = ObserverDiscretization::kImplicit;
-  t.variant.substeps = 7;
+  t.variant.substeps = 1;  // implicit takes one sub-step; 1 also differs from the default 20
   t.seed = 42;
   GainColumn a;
   a.name = "1Hz";
@@ -124,7 +124,7 @@ TEST(ExportTest, HeaderNumbersParseBackToTheJsonValuesBitForBit) {
     EXPECT_EQ(blocks[i]["observer_model"], "PIEZOTUNE_OBSERVER_MODEL_MODEL_BASED");
     EXPECT_EQ(blocks[i]["discretization"], "PIEZOTUNE_DISCRETIZATION_IMPLICIT");
     EXPECT_EQ(blocks[i]["hysteresis_feedforward"], "1");
-    EXPECT_EQ(blocks[i]["substeps"], "7");
+    EXPECT_EQ(blocks[i]["substeps"], "1");
   }
   EXPECT_EQ(blocks[0]["has_theta_bound"], "1");
   EXPECT_EQ(blocks[1]["name"], R"("30 Hz \"fast\"\?")");
@@ -254,7 +254,7 @@ TEST(ExportTest, MatlabScriptDefinesTheSameValues) {
     EXPECT_EQ(f["observer_model"], "'model_based'");
     EXPECT_EQ(f["discretization_code"], "1");
     EXPECT_EQ(f["hysteresis_feedforward"], "true");
-    EXPECT_EQ(f["substeps"], "7");
+    EXPECT_EQ(f["substeps"], "1");
   }
   EXPECT_EQ(fields[ids[0]]["has_theta_bound"], "true");
   EXPECT_EQ(fields[ids[1]]["has_theta_bound"], "false");
@@ -300,7 +300,7 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
     const auto want = Numbers(table, table.columns[i]);
     for (std::size_t k = 0; k < 8; ++k) ExpectSameBits(ParseNumber(cells[2 + k]), want.at(keys[k]), keys[k]);
     EXPECT_EQ(cells[10], "lyapunov");
-    EXPECT_EQ(cells[15], "7");
+    EXPECT_EQ(cells[15], "1");
   }
   EXPECT_EQ(second[7], "inf");
 }
@@ -314,7 +314,7 @@ TEST(ExportTest, JsonExportReadsBackAsTheSameTable) {
   for (std::size_t i = 0; i < table.columns.size(); ++i)
     for (const auto& [key, want] : Numbers(table, table.columns[i]))
       ExpectSameBits(Numbers(again, again.columns[i]).at(key), want, key);
-  EXPECT_EQ(again.variant.substeps, 7);
+  EXPECT_EQ(again.variant.substeps, 1);
 }
 
 TEST(ExportTest, RefusesClashingIdentifiersAndNonFiniteGains) {

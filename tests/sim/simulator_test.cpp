@@ -116,6 +116,25 @@ TEST(SimulatorTest, DivergingRunIsAResultNotACrash) {
   EXPECT_TRUE(std::isinf(r.metrics.max_error_percent));
 }
 
+TEST(SimulatorTest, OverflowToInfOrNaNIsDivergedWithInfiniteErrorNeverANumberThatLooksGood) {
+  // Gains near the largest double overflow the observer to inf in the first samples,
+  // and inf - inf is NaN: the run must end as diverged, its errors +inf, none NaN.
+  for (const ControlLawForm law : {ControlLawForm::kPaper, ControlLawForm::kLyapunov}) {
+    Scenario s = SineScenario(10.0);
+    s.variant.control_law = law;
+    s.variant.substeps = 1;
+    s.gains = {1e300, 1e300, 1e300, 1e300, 1e300};
+    ScenarioResult r;
+    ASSERT_NO_THROW(r = SimulateScenario(s));
+    EXPECT_TRUE(r.diverged);
+    EXPECT_LT(r.samples, 10) << "caught at once";
+    for (const double e : {r.metrics.max_error, r.metrics.max_error_percent, r.metrics.rms_error,
+                           r.metrics.rms_error_percent})
+      EXPECT_TRUE(std::isinf(e) && e > 0) << e;
+    EXPECT_FALSE(std::isnan(r.metrics.max_abs_u_cmd));
+  }
+}
+
 TEST(SimulatorTest, InvalidScenarioThrowsNamingTheField) {
   Scenario s = SineScenario(10.0);
   s.sample_time = 0.0;

@@ -131,6 +131,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadSpecCase{"/references/0/objective", R"({"weights": {"bandwidth": 1}})", "/references/0", "min_bandwidth"},
         BadSpecCase{"/search_variants", "true", "/search_variants", "variant_candidates"},
         BadSpecCase{"/variant/substeps", "0", "/variant/substeps", "sub-steps"},
+        BadSpecCase{"/variant/substeps", "4", "/variant/substeps", "implicit discretization takes 1 sub-step"},
         BadSpecCase{"/sweep", R"("sine:amplitude=1,frequency=2")", "/sweep", "sweep"},
         BadSpecCase{"/budget", "3", "/budget", "unknown field"},
         BadSpecCase{"/objective/weights/overshoot", "-1", "/objective/weights/overshoot", ">= 0"},

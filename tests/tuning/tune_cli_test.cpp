@@ -1,12 +1,11 @@
 // `piezotune tune` through the real binary: outputs, exit codes, determinism across
-// thread counts, bad input, infeasible specs and SIGINT.
-#include <fcntl.h>
+// thread counts, bad input, infeasible specs, SIGINT and SIGKILL.
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <chrono>
-#include <thread>
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -24,7 +23,11 @@ using ::testing::Not;
 using testing_support::DataFile;
 using testing_support::ReadText;
 using testing_support::RunPiezotune;
+using testing_support::ChildOutcome;
 using testing_support::SmallSpecJson;
+using testing_support::SpawnPiezotune;
+using testing_support::WaitForChild;
+using testing_support::WaitForLog;
 using testing_support::TempDir;
 using testing_support::WriteText;
 
@@ -68,18 +71,19 @@ TEST(TuneCliTest, WritesTheGainTableAndPrintsTunedAndBaselineRows) {
   EXPECT_THAT(r.err, HasSubstr("tune"));  // the progress line
 }
 
-TEST(TuneCliTest, SameSeedSameGainsOnOneAndTwoThreads) {
+TEST(TuneCliTest, SameSeedByteIdenticalGainTablesOnOneAndTwoThreadsAndAcrossRuns) {
   CliFixture f;
   const auto spec = f.Spec(SmallSpecJson());
-  const auto a = f.dir / "a.json", b = f.dir / "b.json";
+  const auto a = f.dir / "a.json", b = f.dir / "b.json", c = f.dir / "c.json";
   const std::string common = "tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) + " --seed 11";
   ASSERT_EQ(RunPiezotune(common + " --threads 1 --out " + Quote(a)).exit_code, 0);
   ASSERT_EQ(RunPiezotune(common + " --threads 2 --out " + Quote(b)).exit_code, 0);
-  const GainTable ta = ReadGainTable(a), tb = ReadGainTable(b);
-  ASSERT_EQ(ta.columns.size(), tb.columns.size());
-  for (std::size_t i = 0; i < ta.columns.size(); ++i)
-    EXPECT_EQ(GainSetToJson(ta.columns[i].gains), GainSetToJson(tb.columns[i].gains));
-  EXPECT_EQ(ta.seed, 11u);
+  ASSERT_EQ(RunPiezotune(common + " --threads 2 --out " + Quote(c)).exit_code, 0);
+  // The table holds no timestamp or timing: every byte must agree.
+  const std::string ta = ReadText(a);
+  EXPECT_EQ(ta, ReadText(b));
+  EXPECT_EQ(ta, ReadText(c));
+  EXPECT_EQ(ReadGainTable(a).seed, 11u);
 }
 
 TEST(TuneCliTest, SearchVariantsTunesEveryCandidateAndKeepsTheWinner) {
@@ -139,35 +143,58 @@ TEST(TuneCliTest, BadSpecExitsTwoWithOneLineNamingFileAndPath) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+// The tuner's progress line (every 5 s when stderr is a file) ends with the best cost of
+// each column, "-" before its first evaluation and "*" while it has no feasible point.
+bool EveryColumnFeasible(const std::string& log) {
+  const auto line = log.rfind("infeasible so far) ");
+  if (line == std::string::npos) return false;
+  const std::string costs = log.substr(line, log.find('\n', line) - line);
+  return costs.find('*') == std::string::npos && costs.find(" -") == std::string::npos;
+}
+
 TEST(TuneCliTest, SigintWritesTheBestFeasibleResultMarkedIncomplete) {
   CliFixture f;
   nlohmann::json doc = SmallSpecJson();
   doc["algorithm"]["global_evaluations"] = 200000;  // minutes: SIGINT comes first
   const auto spec = f.Spec(doc);
-  const auto out = f.dir / "gains.json", log = f.dir / "stdout.txt";
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    execl(PIEZOTUNE_BINARY, PIEZOTUNE_BINARY, "tune", "--quiet", "--model", f.model.c_str(), "--spec",
-          spec.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  // Long enough for both columns to have feasible points (each evaluation takes about
-  // a millisecond), far shorter than the budget.
-  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  const auto out = f.dir / "gains.json", log = f.dir / "log.txt";
+  const pid_t pid = SpawnPiezotune({"tune", "--model", f.model, "--spec", spec, "--out", out}, log);
+  ASSERT_GT(pid, 0);
+  // Mid-run, once both columns have feasible gains (far short of the budget).
+  const bool ready = WaitForLog(log, EveryColumnFeasible, 300.0);
   ASSERT_EQ(kill(pid, SIGINT), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status)) << ReadText(log);
-  EXPECT_EQ(WEXITSTATUS(status), 130) << ReadText(log);
+  const ChildOutcome outcome = WaitForChild(pid);
+  ASSERT_TRUE(ready) << ReadText(log);
+  EXPECT_EQ(outcome.exit_code, 130) << ReadText(log);
   ASSERT_TRUE(std::filesystem::exists(out)) << ReadText(log);
   const GainTable table = ReadGainTable(out);
   EXPECT_FALSE(table.complete);
   EXPECT_EQ(table.columns.size(), 2u);
   EXPECT_THAT(ReadText(log), HasSubstr("INTERRUPTED"));
+}
+
+TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["algorithm"]["global_evaluations"] = 200000;
+  const auto spec = f.Spec(doc);
+  const auto out = f.dir / "gains.json", log = f.dir / "log.txt";
+  std::filesystem::copy_file(DataFile("paper_table2.json"), out);  // what the user had
+  const std::string previous = ReadText(out);
+  const pid_t pid = SpawnPiezotune({"tune", "--model", f.model, "--spec", spec, "--out", out}, log);
+  ASSERT_GT(pid, 0);
+  // Mid-run: once evaluations are under way, and with feasible gains in hand.
+  const bool ready = WaitForLog(log, EveryColumnFeasible, 300.0);
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  const ChildOutcome outcome = WaitForChild(pid);
+  ASSERT_TRUE(ready) << ReadText(log);
+  EXPECT_EQ(outcome.signal, SIGKILL);
+  EXPECT_EQ(ReadText(out), previous);
+  std::vector<std::string> left;
+  for (const auto& entry : std::filesystem::directory_iterator(f.dir.path()))
+    left.push_back(entry.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_THAT(left, ::testing::ElementsAre("gains.json", "log.txt", "spec.json"));
 }
 
 }  // namespace

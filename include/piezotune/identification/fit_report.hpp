@@ -5,7 +5,7 @@
 //
 //   {"structure": "joint", "method": "...", "start": "...",
 //    "input_delay_samples": 0, "delay_costs": [...],
-//    "solver": {"termination", "converged", "iterations", "initial_cost", "final_cost", "seconds"},
+//    "solver": {"termination", "converged", "iterations", "initial_cost", "final_cost"},
 //    "residual_std_m", "num_residuals", "num_estimated",
 //    "parameters": [{"name", "unit", "record", "value", "initial", "std_error",
 //                    "relative_std_error", "free", "identifiable", "note"}],

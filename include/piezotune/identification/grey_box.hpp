@@ -87,6 +87,9 @@ struct IdentificationOptions {
   int max_delay = 0;       // input delays 0..max_delay are tried [samples]
   ArmaxOrders armax;       // structure armax
   int max_iterations = 200;
+  // Threads for the independent parts (start grid, one fit per delay); every Ceres solve
+  // runs on one thread, so the result is bit-identical for any count. 0: all cores.
+  int threads = 0;
 
   void Validate() const;  // throws InputError naming the option
 };

@@ -1,7 +1,9 @@
 #pragma once
 // Atomic writes: the content goes to a temporary file in the target's folder, is
 // flushed to disk, and is renamed over the target. An interrupted or failed run never
-// leaves a half-written file, and never touches what was there before.
+// leaves a half-written file, and never touches what was there before; a process killed
+// between creating and renaming the temporary can leave a hidden ".NAME.tmp.XXXXXX"
+// beside the target, which is never read.
 
 #include <filesystem>
 #include <string>

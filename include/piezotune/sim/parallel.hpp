@@ -1,0 +1,14 @@
+#pragma once
+// The one parallel loop of piezotune, on TBB: body(i) for i in [0, count) on up to
+// `threads` threads (0: all hardware threads). Each index is claimed by exactly one
+// worker; bodies that write only their own result slot give results that are
+// bit-identical for any thread count. The first exception a body throws is rethrown.
+
+#include <cstddef>
+#include <functional>
+
+namespace piezotune {
+
+void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& body);
+
+}  // namespace piezotune
