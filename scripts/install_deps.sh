@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Installs the Debian packages piezotune builds and tests with. Idempotent:
 # packages already present are left alone, and apt is only asked when one is missing.
+# Usage: bash scripts/install_deps.sh [sanitizers]   (sanitizers: also clang and its
+# sanitizer and libFuzzer runtimes, for scripts/asan_build.sh)
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libtbb-dev
           nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
           gnuplot-nox chromium)
+if [ "${1:-}" = sanitizers ]; then packages+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,22 +1,20 @@
 #!/usr/bin/env bash
-# Sanitizer runs (issue 6): the whole test suite under ASan+UBSan, and the batch-runner
-# and tuning tests under TSan. Usage: bash scripts/sanitize.sh [address|thread|all]
+# Sanitizer runs (issue 6): the whole test suite under ASan+UBSan (clang, the build that
+# the fuzzers share: scripts/asan_build.sh), and the batch-runner and tuning tests under
+# TSan. Usage: bash scripts/sanitize.sh [address|thread|all]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 which="${1:-all}"
 jobs="$(nproc)"
-# -O1 with line tables only: reports name file and line, and the build takes about a third
-# of the time of RelWithDebInfo (full debug info of the Eigen/Ceres/JSON templates is what
-# costs). Assertions stay on.
-flags=(-DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" "-DCMAKE_C_FLAGS=-O1 -g1")
 if [ "$which" = address ] || [ "$which" = all ]; then
-  cmake -S . -B build-asan -G Ninja "${flags[@]}" -DPIEZOTUNE_SANITIZE=address > /dev/null
-  cmake --build build-asan -j "$jobs"
+  bash scripts/asan_build.sh
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs"
 fi
 if [ "$which" = thread ] || [ "$which" = all ]; then
-  cmake -S . -B build-tsan -G Ninja "${flags[@]}" -DPIEZOTUNE_SANITIZE=thread > /dev/null
+  # -O1 with line tables only, as the ASan build (scripts/asan_build.sh).
+  cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" \
+    -DPIEZOTUNE_SANITIZE=thread > /dev/null
   # Only what runs threads: the batch runner (core_test) and the tuner (tuning_test),
   # the tests of theirs that run batches on several threads.
   cmake --build build-tsan -j "$jobs" --target core_test tuning_test

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -136,6 +137,20 @@ TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringClosedLoopInput) {
   const Comparison c = Compare(s.plant, trace.u_applied, kTs);
   EXPECT_LT(c.x_relative, kRelativeTolerance);
   EXPECT_LT(c.h_relative, kRelativeTolerance);
+}
+
+TEST(DiscretePlantTest, NonFiniteCoefficientsGiveNaNNotUndefinedBehaviour) {
+  // What an optimiser's trial point can hand the plant (a = 0, inf or NaN):
+  // the propagation is then undefined, and the state must come out NaN (diverged, a
+  // failed residual), not from an integer overflow in the scaling (found by UBSan).
+  for (const double a : {0.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+    PlantCoefficients<double> c = PlantCoefficients<double>::FromParameters(PlantParameters{});
+    c.a = a;
+    const DiscretePlant<double> plant(c, 2e-4);
+    PlantState<double> state;
+    plant.Step(state, 1.0);
+    EXPECT_TRUE(std::isnan(state.q[0])) << "a = " << a << ": x = " << state.q[0];
+  }
 }
 
 TEST(DiscretePlantTest, StaticGainOfTheLinearPart) {

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "piezotune/model/bouc_wen.hpp"
@@ -88,6 +89,13 @@ SmallMatrix<T, N> Expm(SmallMatrix<T, N> x) {
     double row = 0.0;
     for (int j = 0; j < x.n; ++j) row += std::abs(ScalarValue(x(i, j)));
     norm = std::max(norm, row);
+  }
+  if (!std::isfinite(norm)) {
+    // A non-finite generator (an optimiser's trial point far outside the model's range):
+    // the propagation is undefined, so every entry is NaN, which callers treat as
+    // diverged (simulator) or a failed residual evaluation (Ceres rejects the step).
+    for (auto& e : x.m) e = T(std::numeric_limits<double>::quiet_NaN());
+    return x;
   }
   int squarings = 0;
   if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
