@@ -152,42 +152,44 @@ bool EveryColumnFeasible(const std::string& log) {
   return costs.find('*') == std::string::npos && costs.find(" -") == std::string::npos;
 }
 
+// Starts a `tune` with a budget of minutes, sends `signal` once every column has
+// feasible gains (far short of the budget), and waits for it to end.
+ChildOutcome SignalALongTuneMidRun(CliFixture& f, const std::filesystem::path& out, int signal) {
+  nlohmann::json doc = SmallSpecJson();
+  doc["algorithm"]["global_evaluations"] = 200000;
+  const auto spec = f.Spec(doc);
+  const auto log = f.dir / "log.txt";
+  const pid_t pid = SpawnPiezotune({"tune", "--model", f.model, "--spec", spec, "--out", out}, log);
+  if (pid <= 0) {
+    ADD_FAILURE() << "fork failed";
+    return {};
+  }
+  const bool ready = WaitForLog(log, EveryColumnFeasible, 300.0);
+  kill(pid, signal);
+  const ChildOutcome outcome = WaitForChild(pid);
+  EXPECT_TRUE(ready) << "no progress line with every column feasible:\n" << ReadText(log);
+  return outcome;
+}
+
 TEST(TuneCliTest, SigintWritesTheBestFeasibleResultMarkedIncomplete) {
   CliFixture f;
-  nlohmann::json doc = SmallSpecJson();
-  doc["algorithm"]["global_evaluations"] = 200000;  // minutes: SIGINT comes first
-  const auto spec = f.Spec(doc);
-  const auto out = f.dir / "gains.json", log = f.dir / "log.txt";
-  const pid_t pid = SpawnPiezotune({"tune", "--model", f.model, "--spec", spec, "--out", out}, log);
-  ASSERT_GT(pid, 0);
-  // Mid-run, once both columns have feasible gains (far short of the budget).
-  const bool ready = WaitForLog(log, EveryColumnFeasible, 300.0);
-  ASSERT_EQ(kill(pid, SIGINT), 0);
-  const ChildOutcome outcome = WaitForChild(pid);
-  ASSERT_TRUE(ready) << ReadText(log);
-  EXPECT_EQ(outcome.exit_code, 130) << ReadText(log);
-  ASSERT_TRUE(std::filesystem::exists(out)) << ReadText(log);
+  const auto out = f.dir / "gains.json";
+  const ChildOutcome outcome = SignalALongTuneMidRun(f, out, SIGINT);
+  const std::string log = ReadText(f.dir / "log.txt");
+  EXPECT_EQ(outcome.exit_code, 130) << log;
+  ASSERT_TRUE(std::filesystem::exists(out)) << log;
   const GainTable table = ReadGainTable(out);
   EXPECT_FALSE(table.complete);
   EXPECT_EQ(table.columns.size(), 2u);
-  EXPECT_THAT(ReadText(log), HasSubstr("INTERRUPTED"));
+  EXPECT_THAT(log, HasSubstr("INTERRUPTED"));
 }
 
 TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
   CliFixture f;
-  nlohmann::json doc = SmallSpecJson();
-  doc["algorithm"]["global_evaluations"] = 200000;
-  const auto spec = f.Spec(doc);
-  const auto out = f.dir / "gains.json", log = f.dir / "log.txt";
+  const auto out = f.dir / "gains.json";
   std::filesystem::copy_file(DataFile("paper_table2.json"), out);  // what the user had
   const std::string previous = ReadText(out);
-  const pid_t pid = SpawnPiezotune({"tune", "--model", f.model, "--spec", spec, "--out", out}, log);
-  ASSERT_GT(pid, 0);
-  // Mid-run: once evaluations are under way, and with feasible gains in hand.
-  const bool ready = WaitForLog(log, EveryColumnFeasible, 300.0);
-  ASSERT_EQ(kill(pid, SIGKILL), 0);
-  const ChildOutcome outcome = WaitForChild(pid);
-  ASSERT_TRUE(ready) << ReadText(log);
+  const ChildOutcome outcome = SignalALongTuneMidRun(f, out, SIGKILL);
   EXPECT_EQ(outcome.signal, SIGKILL);
   EXPECT_EQ(ReadText(out), previous);
   std::vector<std::string> left;
