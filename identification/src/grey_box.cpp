@@ -572,24 +572,29 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
   result.armax = start.armax;
   const Start initial = start;
 
-  // Delay search: one independent fit per delay, in parallel (each Ceres solve on one
-  // thread); the smallest cost wins, the shortest delay of equals.
-  std::vector<Fitted> by_delay(static_cast<std::size_t>(o.max_delay) + 1);
-  ParallelFor(by_delay.size(), o.threads, [&](std::size_t d) {
-    Start s = start;
-    for (auto& state : s.states) state.delay = static_cast<int>(d);
-    by_delay[d] = FitOnce(s, records, static_cast<int>(d), free, o);
-  });
+  // Delay search: one independent fit per delay (each Ceres solve on one thread), a wave
+  // of one per thread at a time, so at most that many fits are held; the smallest cost
+  // wins, the shortest delay of equals.
   Fitted best;
   double best_cost = std::numeric_limits<double>::infinity();
-  for (std::size_t d = 0; d < by_delay.size(); ++d) {
-    Fitted& f = by_delay[d];
-    const double cost = f.summary.IsSolutionUsable() ? f.summary.final_cost : std::numeric_limits<double>::infinity();
-    result.delay_costs.push_back(cost);
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = std::move(f);
-      result.delay = static_cast<int>(d);
+  const int delays = o.max_delay + 1, wave = ResolveThreads(o.threads);
+  for (int first = 0; first < delays; first += wave) {
+    std::vector<Fitted> fits(static_cast<std::size_t>(std::min(wave, delays - first)));
+    ParallelFor(fits.size(), wave, [&](std::size_t i) {
+      const int d = first + static_cast<int>(i);
+      Start s = start;
+      for (auto& state : s.states) state.delay = d;
+      fits[i] = FitOnce(s, records, d, free, o);
+    });
+    for (std::size_t i = 0; i < fits.size(); ++i) {
+      const ceres::Solver::Summary& summary = fits[i].summary;
+      const double cost = summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
+      result.delay_costs.push_back(cost);
+      if (cost < best_cost) {
+        best_cost = cost;
+        best = std::move(fits[i]);
+        result.delay = first + static_cast<int>(i);
+      }
     }
   }
   if (!best.fit) throw InputError(records.front().file + ": the output-error fit failed (" +

@@ -32,6 +32,8 @@ nlohmann::json VariantToJson(const Variant& v) {
 
 Variant VariantFromJson(const JsonView& view) {
   view.require_object();
+  CheckUnknownKeys(view, {"control_law", "nominal_term", "hysteresis_feedforward", "observer_model",
+                          "discretization", "substeps"});
   Variant v;
   if (auto f = view.find("control_law"))
     v.control_law = Translate(*f, [&] { return ParseControlLawForm(f->string()); });
@@ -42,13 +44,16 @@ Variant VariantFromJson(const JsonView& view) {
     v.observer_model = Translate(*f, [&] { return ParseObserverModel(f->string()); });
   if (auto f = view.find("discretization"))
     v.discretization = Translate(*f, [&] { return ParseObserverDiscretization(f->string()); });
+  // The implicit form takes one sub-step (Variant::Validate), and that is its default.
+  const bool implicit = v.discretization == ObserverDiscretization::kImplicit;
+  if (implicit) v.substeps = 1;
   if (auto f = view.find("substeps")) {
     const auto n = f->integer();
     if (n < 1 || n > 10000) f->Fail("expected 1..10000 sub-steps, got " + std::to_string(n));
-    v.substeps = static_cast<int>(n);
-    if (v.discretization == ObserverDiscretization::kImplicit && v.substeps > 1)
+    if (implicit && n > 1)
       f->Fail("the implicit discretization takes 1 sub-step, got " + std::to_string(n) +
               " (y is held over the sample: further implicit sub-steps pin x1_hat to y and x2_hat to 0)");
+    v.substeps = static_cast<int>(n);
   }
   return v;
 }

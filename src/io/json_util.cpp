@@ -1,5 +1,6 @@
 #include "piezotune/io/json_util.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "piezotune/io/atomic_file.hpp"
@@ -123,6 +124,18 @@ bool JsonView::boolean_or(const std::string& key, bool fallback) const {
 std::int64_t JsonView::integer_or(const std::string& key, std::int64_t fallback) const {
   const auto v = find(key);
   return v ? v->integer() : fallback;
+}
+
+void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known) {
+  view.require_object();
+  for (const auto& item : view.value().items()) {
+    const std::string& key = item.key();  // a named variable: clang 14 cannot capture bindings
+    if (std::none_of(known.begin(), known.end(), [&](const char* k) { return key == k; })) {
+      std::string list;
+      for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      view.at(key).Fail("unknown field (expected one of: " + list + ")");
+    }
+  }
 }
 
 void RequireSchema(const JsonView& root, const std::string& schema, int max_version) {

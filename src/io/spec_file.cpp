@@ -61,18 +61,6 @@ double NonNegative(const JsonView& view) {
   return view.number_in(0.0, std::numeric_limits<double>::max(), "a number >= 0");
 }
 
-void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known) {
-  view.require_object();
-  for (const auto& item : view.value().items()) {
-    const std::string& key = item.key();  // a named variable: clang 14 cannot capture bindings
-    if (std::none_of(known.begin(), known.end(), [&](const char* k) { return key == k; })) {
-      std::string list;
-      for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-      view.at(key).Fail("unknown field (expected one of: " + list + ")");
-    }
-  }
-}
-
 ObjectiveSpec ObjectiveFrom(const JsonView& view, ObjectiveSpec base) {
   CheckUnknownKeys(view, {"aggregate", "weights"});
   if (auto a = view.find("aggregate")) base.aggregate = Choose(*a, kAggregates);

@@ -32,8 +32,10 @@ namespace {
 char tsan_tasks_written = 0, tsan_work_done = 0;
 }  // namespace
 
+int ResolveThreads(int threads) { return threads > 0 ? threads : tbb::info::default_concurrency(); }
+
 void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& body) {
-  if (threads <= 0) threads = tbb::info::default_concurrency();
+  threads = ResolveThreads(threads);
   const int workers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), count));
   if (workers <= 1) {
     for (std::size_t i = 0; i < count; ++i) body(i);

@@ -85,6 +85,19 @@ TEST(SpecFileTest, VariantCandidatesOverrideTheBaseVariant) {
   EXPECT_EQ(spec.variants_to_search()[1].control_law, ControlLawForm::kLyapunov);
 }
 
+TEST(SpecFileTest, TheImplicitObserverDefaultsToOneSubStepAndRoundTrips) {
+  // Found by the spec fuzzer: without "substeps", implicit took the euler default of 20,
+  // which the writer then wrote out and the reader refused.
+  nlohmann::json doc = SmallSpecJson();
+  doc["variant"].erase("substeps");
+  const TuningSpec spec = SpecFromJson(doc, "v.json");
+  EXPECT_EQ(spec.variant.discretization, ObserverDiscretization::kImplicit);
+  EXPECT_EQ(spec.variant.substeps, 1);
+  EXPECT_EQ(SpecFromJson(SpecToJson(spec), "again.json").variant.substeps, 1);
+  doc["variant"]["discretization"] = "euler";
+  EXPECT_EQ(SpecFromJson(doc, "v.json").variant.substeps, Variant{}.substeps);
+}
+
 struct BadSpecCase {
   const char* pointer;  // JSON pointer to change
   const char* value;    // new value as JSON text ("<remove>" to delete)
@@ -131,6 +144,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadSpecCase{"/references/0/objective", R"({"weights": {"bandwidth": 1}})", "/references/0", "min_bandwidth"},
         BadSpecCase{"/search_variants", "true", "/search_variants", "variant_candidates"},
         BadSpecCase{"/variant/substeps", "0", "/variant/substeps", "sub-steps"},
+        BadSpecCase{"/variant/suasteps", "1", "/variant/suasteps", "unknown field"},
         BadSpecCase{"/variant/substeps", "4", "/variant/substeps", "implicit discretization takes 1 sub-step"},
         BadSpecCase{"/sweep", R"("sine:amplitude=1,frequency=2")", "/sweep", "sweep"},
         BadSpecCase{"/budget", "3", "/budget", "unknown field"},

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,6 +55,10 @@ class JsonView {
   const nlohmann::json* value_;
   std::string file_, path_;
 };
+
+// Fails naming the first key of the object `view` that is not in `known` (a typo must
+// not be ignored silently).
+void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known);
 
 // Checks the schema id and version of a document; fails naming /schema or /version.
 void RequireSchema(const JsonView& root, const std::string& schema, int max_version);

@@ -11,4 +11,7 @@ namespace piezotune {
 
 void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& body);
 
+// The number of threads ParallelFor uses for `threads` (0: all hardware threads).
+int ResolveThreads(int threads);
+
 }  // namespace piezotune
