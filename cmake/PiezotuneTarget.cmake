@@ -1,5 +1,6 @@
 # piezotune_configure_target(<target>): C++20, warnings, optional sanitizers
-# (PIEZOTUNE_SANITIZE: address = ASan+UBSan, thread = TSan, fuzzer = libFuzzer+ASan+UBSan, clang).
+# (PIEZOTUNE_SANITIZE: address = ASan+UBSan, thread = TSan, fuzzer = libFuzzer coverage + ASan+UBSan,
+# clang: the build scripts/asan_build.sh makes for the whole test suite and the fuzz targets).
 function(piezotune_configure_target target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
