@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/input_error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
@@ -17,7 +18,7 @@ namespace piezotune::app {
 namespace {
 
 struct SimulateOptions {
-  std::string model, gains, column = "0", reference, trace;
+  std::string model, gains, column = "0", reference, trace, variant;
   std::optional<double> duration, sample_time, quantization, noise_std;
   std::uint64_t seed = 1;
   int threads = 0;
@@ -34,6 +35,16 @@ int RunSimulate(const SimulateOptions& o) {
   if (o.sample_time) base.sample_time = *o.sample_time;
   if (o.quantization) base.measurement.quantization = *o.quantization;
   if (o.noise_std) base.measurement.noise_std = *o.noise_std;
+  if (!o.variant.empty()) {
+    // Merged over the table's variant, as a spec's variant_candidates over its variant.
+    const nlohmann::json patch = nlohmann::json::parse(o.variant, nullptr, /*allow_exceptions=*/false);
+    if (patch.is_discarded() || !patch.is_object())
+      throw InputError("--variant: expected a JSON object such as {\"control_law\": \"lyapunov\"}, got " +
+                       o.variant);
+    nlohmann::json merged = VariantToJson(base.variant);
+    merged.merge_patch(patch);
+    base.variant = VariantFromJson(JsonView(merged, "--variant"));
+  }
   base.seed = o.seed;
 
   nlohmann::json out = {{"model", o.model}, {"gains", o.gains}, {"column", column.name},
@@ -130,6 +141,9 @@ void RegisterSimulate(CLI::App& root, CommandTable& table) {
       ->check(NonNegative());
   c->add_option("--noise-std", options->noise_std, "Sensor noise standard deviation [m]")
       ->check(NonNegative());
+  c->add_option("--variant", options->variant,
+                "JSON fields over the table's variant, e.g. '{\"control_law\": \"lyapunov\"}' (control_law, "
+                "nominal_term, hysteresis_feedforward, observer_model, discretization, substeps)");
   c->add_option("--seed", options->seed, "Noise seed");
   AddThreadsOption(*c, options->threads);
   c->add_option("--trace", options->trace, "Write the per-sample trace to this CSV");

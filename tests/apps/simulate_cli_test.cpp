@@ -45,6 +45,36 @@ TEST(SimulateCliTest, SweepReportsBandwidth) {
   EXPECT_TRUE(j.contains("bandwidth_hz"));
 }
 
+TEST(SimulateCliTest, VariantOverrideReachesTheSimulationAndIsValidated) {
+  const std::string common = "simulate --model " + kModel + " --gains " + kTable + " --column 10Hz --duration 0.5";
+  const auto table = RunPiezotune(common);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  const auto r = RunPiezotune(common + R"( --variant '{"control_law": "lyapunov", "discretization": "implicit", )"
+                                       R"("substeps": 1}')");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto base = nlohmann::json::parse(table.out), over = nlohmann::json::parse(r.out);
+  EXPECT_EQ(base["variant"]["control_law"], "paper");
+  EXPECT_EQ(over["variant"]["control_law"], "lyapunov");
+  EXPECT_EQ(over["variant"]["discretization"], "implicit");
+  EXPECT_EQ(over["variant"]["substeps"], 1);
+  EXPECT_EQ(over["variant"]["nominal_term"], base["variant"]["nominal_term"]);  // not overridden
+  EXPECT_NE(over["result"]["metrics"]["max_error_percent"], base["result"]["metrics"]["max_error_percent"]);
+
+  const std::pair<const char*, const char*> bad[] = {
+      {R"('{"control_law": "pid"}')", "--variant: /control_law: control law 'pid' is not one of"},
+      {R"('nope')", "--variant: expected a JSON object"},
+      {R"('{"discretization": "implicit"}')", "--variant: /substeps: the implicit discretization takes 1 sub-step"},
+      {R"('{"substep": 2}')", "--variant: /substep: unknown field"},
+  };
+  for (const auto& [variant, message] : bad) {
+    const auto e = RunPiezotune(common + " --variant " + variant);
+    EXPECT_EQ(e.exit_code, 2) << variant;
+    EXPECT_THAT(e.err, HasSubstr(message)) << variant;
+    EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 1) << e.err;
+    EXPECT_TRUE(e.out.empty()) << e.out;
+  }
+}
+
 TEST(SimulateCliTest, BadInputIsOneLineWithExitCode2AndNoOutput) {
   const TempDir dir;
   const auto trace = dir / "trace.csv";
