@@ -9,14 +9,13 @@
 #include <numeric>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include <nlopt.hpp>
-#include <tbb/info.h>
 
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
 
 namespace piezotune {
@@ -442,39 +441,29 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
 
   std::atomic<bool> abort{false};
   const StopFlags stop{options.stop, &abort};
-  std::atomic<std::size_t> next{0};
   std::exception_ptr failure;
   std::mutex failure_mutex;
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= order.size()) return;
-      Task& task = tasks[order[k]];
-      try {
-        // Per column, not per variant: a variant tuned inside a search gets the same
-        // gains as when it is the spec's only variant.
-        const std::uint64_t seed =
-            Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
-        ColumnOutcome outcome = TuneColumnImpl(
-            *task.objective, space, spec.algorithm, seed, stop,
-            [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); },
-            starts[task.column] ? &*starts[task.column] : nullptr);
-        outcome.name = spec.columns[task.column].name;
-        result.variants[task.variant].columns[task.column] = std::move(outcome);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        abort = true;
-      }
+  // One column optimisation per index (longest first), each on one thread of the pool;
+  // its evaluations run their batches on TBB as well (RunBatch nests in ParallelFor).
+  ParallelFor(order.size(), options.threads, [&](std::size_t k) {
+    if (abort) return;
+    Task& task = tasks[order[k]];
+    try {
+      // Per column, not per variant: a variant tuned inside a search gets the same
+      // gains as when it is the spec's only variant.
+      const std::uint64_t seed = Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
+      ColumnOutcome outcome = TuneColumnImpl(
+          *task.objective, space, spec.algorithm, seed, stop,
+          [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); },
+          starts[task.column] ? &*starts[task.column] : nullptr);
+      outcome.name = spec.columns[task.column].name;
+      result.variants[task.variant].columns[task.column] = std::move(outcome);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      abort = true;
     }
-  };
-  const int hardware = tbb::info::default_concurrency();
-  const int threads = options.threads > 0 ? options.threads : hardware;
-  const std::size_t pool = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), tasks.size());
-  std::vector<std::thread> workers;
-  for (std::size_t i = 1; i < pool; ++i) workers.emplace_back(worker);
-  worker();
-  for (std::thread& t : workers) t.join();
+  });
   if (failure) std::rethrow_exception(failure);
 
   result.complete = !(options.stop && options.stop->load());

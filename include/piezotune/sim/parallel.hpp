@@ -1,8 +1,10 @@
 #pragma once
-// The one parallel loop of piezotune, on TBB: body(i) for i in [0, count) on up to
-// `threads` threads (0: all hardware threads). Each index is claimed by exactly one
-// worker; bodies that write only their own result slot give results that are
-// bit-identical for any thread count. The first exception a body throws is rethrown.
+// The one parallel loop of piezotune (batch runner, tuner columns, identification), on
+// TBB: body(i) for i in [0, count) on up to `threads` threads (0: all hardware threads).
+// Each index is claimed by exactly one worker; bodies that write only their own result
+// slot give results that are bit-identical for any thread count. Calls nest (a tuner
+// column runs its batches in ParallelFor too). The first exception a body throws is
+// rethrown.
 
 #include <cstddef>
 #include <functional>
