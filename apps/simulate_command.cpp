@@ -41,9 +41,7 @@ int RunSimulate(const SimulateOptions& o) {
     if (patch.is_discarded() || !patch.is_object())
       throw InputError("--variant: expected a JSON object such as {\"control_law\": \"lyapunov\"}, got " +
                        o.variant);
-    nlohmann::json merged = VariantToJson(base.variant);
-    merged.merge_patch(patch);
-    base.variant = VariantFromJson(JsonView(merged, "--variant"));
+    base.variant = PatchedVariant(VariantToJson(base.variant), JsonView(patch, "--variant"));
   }
   base.seed = o.seed;
 

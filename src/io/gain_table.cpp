@@ -58,6 +58,13 @@ Variant VariantFromJson(const JsonView& view) {
   return v;
 }
 
+Variant PatchedVariant(const nlohmann::json& base, const JsonView& patch) {
+  patch.require_object();
+  nlohmann::json merged = base;
+  merged.merge_patch(patch.value());
+  return VariantFromJson(JsonView(merged, patch.file(), patch.path()));
+}
+
 nlohmann::json GainSetToJson(const GainSet& g) {
   return {{"beta", g.beta}, {"alpha", g.alpha}, {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
           {"gamma", g.gamma}, {"theta_max", NumberOrNull(g.theta_max)}};

@@ -166,11 +166,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   }
   if (auto list = root.find("variant_candidates")) {
     for (const JsonView& c : list->elements()) {
-      c.require_object();
-      nlohmann::json merged = variant_json;
-      merged.merge_patch(c.value());
-      const JsonView merged_view(merged, file, c.path());
-      spec.variant_candidates.push_back(VariantFromJson(merged_view));
+      spec.variant_candidates.push_back(PatchedVariant(variant_json, c));
     }
   }
   if (auto s = root.find("search_variants")) spec.search_variants = s->boolean();

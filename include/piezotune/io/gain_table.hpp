@@ -63,6 +63,10 @@ void WriteGainTable(const std::filesystem::path& path, const GainTable& table);
 
 nlohmann::json VariantToJson(const Variant& variant);
 Variant VariantFromJson(const class JsonView& view);
+// `base` (variant JSON) with the fields of the object `patch` merged over it (RFC 7386),
+// read as a variant; errors name `file` and `patch`'s path. Spec variant_candidates and
+// `simulate --variant` are read this way.
+Variant PatchedVariant(const nlohmann::json& base, const class JsonView& patch);
 nlohmann::json GainSetToJson(const GainSet& gains);
 GainSet GainSetFromJson(const class JsonView& view);
 

@@ -25,6 +25,7 @@ class JsonView {
       : value_(&value), file_(std::move(file)), path_(std::move(path)) {}
 
   const nlohmann::json& value() const { return *value_; }
+  const std::string& file() const { return file_; }
   const std::string& path() const { return path_; }
   bool has(const std::string& key) const;
   JsonView at(const std::string& key) const;         // required member
