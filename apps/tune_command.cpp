@@ -108,8 +108,35 @@ std::string RobustText(const TuningSpec& spec, const ScenarioFactory& factory) {
     s << " (nominal + " << spec.robustness.samples << " draws in +-" << spec.robustness.percent << "%)";
   if (spec.robustness.kind == RobustnessKind::kCovariance)
     s << " (covariance draws at " << spec.robustness.scale << " sigma)";
+  if (spec.robustness.kind == RobustnessKind::kBox && spec.robustness.corners)
+    s << " with its " << (std::size_t{1} << spec.robustness.parameters.size()) << " corners";
+  s << " x delay";
+  for (const int d : factory.delays()) s << " " << d;
+  s << " sample" << (factory.delays().size() == 1 && factory.delays().front() == 1 ? "" : "s");
   s << " x " << factory.noise_seeds() << " noise seed" << (factory.noise_seeds() == 1 ? "" : "s");
   return s.str();
+}
+
+// Per column: the feasibility bound (no controller needs less) and the worst plant found.
+void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOutcome& winner) {
+  out << "\nfeasibility bound (peak |u| of the plant's exact inverse) and worst case found:\n";
+  for (std::size_t c = 0; c < winner.assessments.size(); ++c) {
+    const ColumnAssessment& a = winner.assessments[c];
+    out << "  " << a.name << ": bound " << Fixed(a.nominal_bound, 2) << " V nominal, " << Fixed(a.worst_bound.bound, 2)
+        << " V worst (" << a.worst_bound.plant << ")";
+    if (!a.infeasible.empty())
+      out << "; " << a.infeasible.size() << " plant" << (a.infeasible.size() == 1 ? "" : "s") << " above U = "
+          << Fixed(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
+    out << "\n    worst error at " << a.worst_plant;
+    for (const ColumnOutcome& o : winner.columns) {
+      if (o.name != a.name) continue;
+      out << "; analysis: " << o.analysis.rounds << " round" << (o.analysis.rounds == 1 ? "" : "s") << ", "
+          << o.analysis.search_evaluations << " box-search plants, active set " << o.analysis.active_plants
+          << " plants";
+      if (!o.analysis.worst_plant.empty()) out << ", worst plant found: " << o.analysis.worst_plant;
+    }
+    out << "\n";
+  }
 }
 
 int RunTune(const TuneCommandOptions& o) {
@@ -148,6 +175,15 @@ int RunTune(const TuneCommandOptions& o) {
   const TuneResult result = Tune(spec, model, o.model, options);
   progress.Finish();
   const bool interrupted = g_stop_requested.load();
+  if (result.refused) {
+    std::cout << "infeasible: " << o.spec << " asks for references that no controller can track under U = "
+              << spec.saturation << " V on these plants (\"infeasible\": \"error\"):\n";
+    for (const InfeasiblePlant& p : result.infeasible)
+      std::cout << "  " << p.column << ": " << p.plant << ": needs " << Fixed(p.bound, 2) << " V > U = "
+                << Fixed(spec.saturation, 2) << " V\n";
+    std::cout << "no gain table written (set \"infeasible\": \"exclude\" to tune over the feasible part)\n";
+    return 1;
+  }
 
   const ScenarioFactory factory(spec, model, o.model);
   const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
@@ -176,6 +212,7 @@ int RunTune(const TuneCommandOptions& o) {
   std::cout << "\ntuned (" << VariantText(winner.variant) << "):\n";
   PrintHeader(std::cout);
   for (const ColumnAssessment& a : winner.assessments) PrintRow(std::cout, spec, a);
+  PrintRobustness(std::cout, spec, winner);
 
   if (spec.baseline) {
     const GainTable baseline = ReadGainTable(spec.baseline->file);

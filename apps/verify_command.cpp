@@ -37,6 +37,18 @@ int RunVerify(const VerifyCommandOptions& o) {
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << report::VerifyTable(result);
+    for (const auto& c : result.robustness) {
+      std::cout << c.column << ": worst error at " << c.worst_plant << "; feasibility bound "
+                << c.feasibility.value("worst_bound_V", 0.0) << " V worst (" << c.feasibility.value("worst_bound_plant", "")
+                << ")";
+      const auto& infeasible = c.feasibility.at("infeasible_plants");
+      if (!infeasible.empty())
+        std::cout << "; " << infeasible.size() << " plants above U "
+                  << (c.feasibility.value("policy", "") == "exclude" ? "excluded" : "included (and failing)");
+      std::cout << "\n";
+      for (const auto& p : infeasible)
+        std::cout << "  " << p.at("plant").get<std::string>() << ": needs " << p.at("bound_V").get<double>() << " V\n";
+    }
   }
   for (const std::string& note : result.notes) std::cerr << "piezotune verify: note: " << note << "\n";
   const auto failures = result.failures();

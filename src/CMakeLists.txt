@@ -8,6 +8,7 @@ add_library(piezotune_core
   sim/scenario.cpp
   sim/simulator.cpp
   sim/metrics.cpp
+  sim/feasibility.cpp
   sim/batch.cpp
   sim/parallel.cpp
 )

@@ -20,6 +20,7 @@ piezotune_add_test(core_test
     model/plant_parameters_test.cpp
     sim/signal_test.cpp
     sim/simulator_test.cpp
+    sim/feasibility_test.cpp
     sim/batch_test.cpp
     sim/paper_table2_test.cpp
   LIBS piezotune::core piezotune::io)

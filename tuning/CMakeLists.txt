@@ -5,6 +5,7 @@ add_library(piezotune_tuning
   scenario_set.cpp
   objective.cpp
   assessment.cpp
+  worst_case.cpp
   tuner.cpp
   gain_table_export.cpp
 )

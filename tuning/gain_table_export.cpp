@@ -17,7 +17,14 @@ nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
           {"evaluations", o.evaluations},
           {"global", StageToJson(o.global)},
           {"local", StageToJson(o.local)},
-          {"interrupted", o.interrupted}};
+          {"interrupted", o.interrupted},
+          {"worst_case_analysis",
+           {{"rounds", o.analysis.rounds},
+            {"box_search_plants", o.analysis.search_evaluations},
+            {"added_to_active_set", o.analysis.added},
+            {"active_plants", o.analysis.active_plants},
+            {"worst_plant", o.analysis.worst_plant},
+            {"worst_cost", NumberOrNull(o.analysis.worst_badness)}}}};
 }
 
 }  // namespace
@@ -41,9 +48,13 @@ GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
     column.name = spec.columns[c].name;
     column.reference = spec.columns[c].reference;
     column.gains = winner.columns[c].gains;
+    column.variant = spec.columns[c].variant;
     nlohmann::json metrics = nlohmann::json::object();
-    for (const ColumnAssessment& a : winner.assessments)
-      if (a.name == column.name) metrics = AssessmentToJson(a);
+    for (const ColumnAssessment& a : winner.assessments) {
+      if (a.name != column.name) continue;
+      metrics = AssessmentToJson(a);
+      column.feasibility = FeasibilityToJson(a, spec.saturation);
+    }
     metrics["tuning"] = OutcomeToJson(winner.columns[c]);
     column.metrics = metrics;
     table.columns.push_back(std::move(column));

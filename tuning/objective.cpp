@@ -34,18 +34,23 @@ AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
                                const std::vector<ScenarioResult>& results, std::size_t begin,
                                std::size_t end) {
   AggregateMetrics a;
-  WorstMean error, settling, convergence, overshoot;
+  a.worst_run = begin;
+  WorstMean error, settling, convergence, overshoot, position_estimate, velocity_estimate;
   for (std::size_t i = begin; i < end; ++i) {
     const ScenarioResult& r = results[i];
     const ScenarioMetrics& m = r.metrics;
     ++a.runs;
     a.max_abs_u_cmd = std::max(a.max_abs_u_cmd, m.max_abs_u_cmd);
     if (r.diverged || !std::isfinite(m.max_error_percent) || !std::isfinite(m.max_abs_u_cmd)) {
+      if (a.diverged == 0) a.worst_run = i;
       ++a.diverged;
       continue;
     }
     const double length = scenarios[i].duration;
+    if (!(m.max_error_percent <= error.worst)) a.worst_run = i;
     error.Add(m.max_error_percent, length);
+    position_estimate.Add(m.observer_position_rms_percent, length);
+    velocity_estimate.Add(m.observer_velocity_rms_percent, length);
     settling.Add(m.settling_time, length);
     convergence.Add(m.observer_convergence_time, length);
     overshoot.Add(m.overshoot_percent, length);
@@ -64,56 +69,23 @@ AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
   a.mean_observer_convergence = convergence.Mean();
   a.worst_overshoot_percent = overshoot.Worst();
   a.mean_overshoot_percent = overshoot.Mean();
+  a.worst_position_estimate_rms_percent = position_estimate.Worst();
+  a.worst_velocity_estimate_rms_percent = velocity_estimate.Worst();
   return a;
 }
 
-ColumnObjective::ColumnObjective(std::vector<Scenario> robust, std::vector<Scenario> sweep,
-                                 ObjectiveSpec objective, double u_max, double required_bandwidth,
-                                 int threads)
-    : robust_(std::move(robust)), sweep_(std::move(sweep)), objective_(objective),
-      u_max_(u_max), required_bandwidth_(required_bandwidth), threads_(threads) {
-  for (const auto* set : {&robust_, &sweep_})
-    for (const Scenario& s : *set) samples_ += s.num_samples();
-}
-
-Evaluation ColumnObjective::Evaluate(const GainSet& gains) const {
-  std::vector<Scenario> batch;
-  batch.reserve(robust_.size() + sweep_.size());
-  for (const auto* set : {&robust_, &sweep_})
-    for (Scenario s : *set) {
-      s.gains = gains;
-      batch.push_back(std::move(s));
-    }
-  const auto start = std::chrono::steady_clock::now();
-  const std::vector<ScenarioResult> results = RunBatch(batch, {threads_});
+Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<ScenarioResult>& results,
+                     std::size_t begin, std::size_t end, const ObjectiveSpec& objective,
+                     const ColumnConstraints& constraints) {
   Evaluation e;
-  e.batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  e.metrics = AggregateRuns(batch, results, 0, robust_.size());
-
-  bool sweep_finite = true;
-  if (!sweep_.empty()) {
-    std::vector<double> frequencies, sweep_gains;
-    for (std::size_t i = robust_.size(); i < batch.size(); ++i) {
-      frequencies.push_back(batch[i].reference.frequency);
-      const ScenarioResult& r = results[i];
-      const double g = r.diverged ? kNotMeasured : r.metrics.fundamental_gain;
-      sweep_finite = sweep_finite && std::isfinite(g) && !r.diverged;
-      sweep_gains.push_back(g);
-    }
-    e.nominal_bandwidth = BandwidthFromSweep(frequencies, sweep_gains);
-  }
-  if (!e.metrics.finite() || !sweep_finite || !std::isfinite(e.metrics.max_abs_u_cmd)) {
-    e.cost = kInfeasibleCost;
-    e.violation = kDivergedViolation;
-    e.feasible = false;
-    return e;
-  }
-  const bool worst = objective_.aggregate == Aggregate::kWorstCase;
+  e.metrics = AggregateRuns(batch, results, begin, end);
+  if (!e.metrics.finite() || !std::isfinite(e.metrics.max_abs_u_cmd)) return e;
+  const bool worst = objective.aggregate == Aggregate::kWorstCase;
   const AggregateMetrics& m = e.metrics;
   auto finite_or = [](double v, double fallback) { return std::isfinite(v) ? v : fallback; };
   double longest = 0.0;
-  for (const Scenario& s : robust_) longest = std::max(longest, s.duration);
-  const ObjectiveWeights& w = objective_.weights;
+  for (std::size_t i = begin; i < end; ++i) longest = std::max(longest, batch[i].duration);
+  const ObjectiveWeights& w = objective.weights;
   double cost = 0.0;
   if (w.error > 0.0) {
     const double error = worst ? m.worst_error_percent : m.mean_error_percent;
@@ -134,15 +106,64 @@ Evaluation ColumnObjective::Evaluate(const GainSet& gains) const {
     const double p = worst ? m.worst_overshoot_percent : m.mean_overshoot_percent;
     if (!std::isnan(p)) cost += w.overshoot * p;
   }
-  if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / u_max_;
-  if (w.bandwidth > 0.0 && required_bandwidth_ > 0.0) {
+  if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / constraints.u_max;
+  e.cost = std::min(cost, kInfeasibleCost);
+  double violation = m.max_abs_u_cmd / constraints.u_max - 1.0;
+  if (constraints.max_overshoot_percent && !std::isnan(m.worst_overshoot_percent)) {
+    const double limit = *constraints.max_overshoot_percent;
+    violation = std::max(violation, limit > 0.0 ? m.worst_overshoot_percent / limit - 1.0
+                                                : m.worst_overshoot_percent / kPercent);
+  }
+  e.violation = std::min(violation, kDivergedViolation);
+  e.feasible = e.violation <= 0.0;
+  return e;
+}
+
+ColumnObjective::ColumnObjective(std::vector<Scenario> robust, std::vector<Scenario> sweep,
+                                 ObjectiveSpec objective, ColumnConstraints constraints,
+                                 double required_bandwidth, int threads)
+    : robust_(std::move(robust)), sweep_(std::move(sweep)), objective_(objective),
+      constraints_(constraints), required_bandwidth_(required_bandwidth), threads_(threads) {
+  for (const auto* set : {&robust_, &sweep_})
+    for (const Scenario& s : *set) samples_ += s.num_samples();
+}
+
+Evaluation ColumnObjective::Evaluate(const GainSet& gains) const {
+  std::vector<Scenario> batch;
+  batch.reserve(robust_.size() + sweep_.size());
+  for (const auto* set : {&robust_, &sweep_})
+    for (Scenario s : *set) {
+      s.gains = gains;
+      batch.push_back(std::move(s));
+    }
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<ScenarioResult> results = RunBatch(batch, {threads_});
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  Evaluation e = ScoreRuns(batch, results, 0, robust_.size(), objective_, constraints_);
+  e.batch_seconds = seconds;
+  if (sweep_.empty()) return e;
+  std::vector<double> frequencies, sweep_gains;
+  bool sweep_finite = true;
+  for (std::size_t i = robust_.size(); i < batch.size(); ++i) {
+    frequencies.push_back(batch[i].reference.frequency);
+    const ScenarioResult& r = results[i];
+    const double g = r.diverged ? kNotMeasured : r.metrics.fundamental_gain;
+    sweep_finite = sweep_finite && std::isfinite(g) && !r.diverged;
+    sweep_gains.push_back(g);
+  }
+  e.nominal_bandwidth = BandwidthFromSweep(frequencies, sweep_gains);
+  if (!sweep_finite) {
+    e.cost = kInfeasibleCost;
+    e.violation = kDivergedViolation;
+    e.feasible = false;
+    return e;
+  }
+  const double w = objective_.weights.bandwidth;
+  if (w > 0.0 && required_bandwidth_ > 0.0) {
     const double bw = e.nominal_bandwidth;
     const double shortfall = bw > 0.0 ? std::max(0.0, required_bandwidth_ / bw - 1.0) : kInfeasibleCost;
-    cost += w.bandwidth * kPercent * std::min(shortfall, kInfeasibleCost);
+    e.cost = std::min(e.cost + w * kPercent * std::min(shortfall, kInfeasibleCost), kInfeasibleCost);
   }
-  e.cost = std::min(cost, kInfeasibleCost);
-  e.violation = std::min(m.max_abs_u_cmd / u_max_ - 1.0, kDivergedViolation);
-  e.feasible = e.violation <= 0.0;
   return e;
 }
 

@@ -1,12 +1,16 @@
 #include "piezotune/tuning/scenario_set.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 
 #include <Eigen/Dense>
 
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/feasibility.hpp"
+#include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
 
 namespace piezotune {
@@ -14,6 +18,7 @@ namespace piezotune {
 namespace {
 
 constexpr std::uint64_t kPlantStream = 0x504c414e54ULL;  // "PLANT": the robust-set draws
+constexpr std::uint64_t kSearchStream = 0x5345415243ULL;  // "SEARC": worst-case search plants
 constexpr int kMaxDrawAttempts = 1000;  // redraws of a sample that violates Validate()
 // Relative size of a negative covariance eigenvalue still taken as round-off.
 constexpr double kEigenvalueTolerance = 1e-9;
@@ -37,9 +42,9 @@ bool Valid(const PlantParameters& p) {
   }
 }
 
-std::vector<PlantParameters> BoxDraws(const PlantParameters& nominal, const RobustnessSpec& r,
-                                      Random& random) {
-  std::vector<PlantParameters> out;
+std::vector<RobustPlant> BoxDraws(const PlantParameters& nominal, const RobustnessSpec& r,
+                                  Random& random) {
+  std::vector<RobustPlant> out;
   const double half = r.percent / 100.0;
   for (int i = 0; i < r.samples; ++i) {
     for (int attempt = 0;; ++attempt) {
@@ -47,13 +52,11 @@ std::vector<PlantParameters> BoxDraws(const PlantParameters& nominal, const Robu
         throw InputError("robustness box of +-" + FormatNumber(r.percent) +
                          "% gives no valid plant (PlantParameters::Validate) in " +
                          std::to_string(kMaxDrawAttempts) + " draws");
-      PlantParameters p = nominal;
-      for (const std::string& name : r.parameters) {
-        double* field = Field(p, name);
-        *field *= 1.0 + half * (2.0 * random.Uniform() - 1.0);
-      }
-      if (Valid(p)) {
-        out.push_back(p);
+      std::vector<double> offsets;
+      for (std::size_t j = 0; j < r.parameters.size(); ++j) offsets.push_back(half * (2.0 * random.Uniform() - 1.0));
+      RobustPlant p = BoxPlant(nominal, r, offsets, "draw " + std::to_string(i + 1));
+      if (Valid(p.parameters)) {
+        out.push_back(std::move(p));
         break;
       }
     }
@@ -61,9 +64,9 @@ std::vector<PlantParameters> BoxDraws(const PlantParameters& nominal, const Robu
   return out;
 }
 
-std::vector<PlantParameters> CovarianceDraws(const ModelFile& model, const std::string& model_file,
-                                             const RobustnessSpec& r, const PlantParameters& nominal,
-                                             Random& random) {
+std::vector<RobustPlant> CovarianceDraws(const ModelFile& model, const std::string& model_file,
+                                         const RobustnessSpec& r, const PlantParameters& nominal,
+                                         Random& random) {
   // The marginal of the parameters the tuner perturbs (a, b, dp, A, B, C): the
   // sub-block of the covariance, exact for a Gaussian; other entries (creep, offsets)
   // are left at their nominal values.
@@ -95,7 +98,7 @@ std::vector<PlantParameters> CovarianceDraws(const ModelFile& model, const std::
   // P = V diag(max(l, 0)) V^T = S S^T with S = V diag(sqrt(max(l, 0))).
   const Eigen::MatrixXd s =
       eigen.eigenvectors() * values.cwiseMax(0.0).cwiseSqrt().asDiagonal();
-  std::vector<PlantParameters> out;
+  std::vector<RobustPlant> out;
   for (int k = 0; k < r.samples; ++k) {
     for (int attempt = 0;; ++attempt) {
       if (attempt == kMaxDrawAttempts)
@@ -108,7 +111,7 @@ std::vector<PlantParameters> CovarianceDraws(const ModelFile& model, const std::
       PlantParameters q = nominal;
       for (int i = 0; i < n; ++i) *Field(q, names[i]) += d(i);
       if (Valid(q)) {
-        out.push_back(q);
+        out.push_back({q, "draw " + std::to_string(k + 1), {}});
         break;
       }
     }
@@ -116,17 +119,57 @@ std::vector<PlantParameters> CovarianceDraws(const ModelFile& model, const std::
   return out;
 }
 
+// Every corner of the box; corner c has parameter i at +% when bit i of c is set.
+std::vector<RobustPlant> BoxCorners(const PlantParameters& nominal, const RobustnessSpec& r) {
+  std::vector<RobustPlant> out;
+  const double half = r.percent / 100.0;
+  const std::size_t p = r.parameters.size();
+  for (std::size_t c = 0; c < (std::size_t{1} << p); ++c) {
+    std::vector<double> offsets(p);
+    for (std::size_t i = 0; i < p; ++i) offsets[i] = (c >> i) & 1U ? half : -half;
+    RobustPlant plant = BoxPlant(nominal, r, offsets, "corner");
+    if (!Valid(plant.parameters))
+      throw InputError("robustness box of +-" + FormatNumber(r.percent) + "%: the " + plant.label +
+                       " is not a valid plant (PlantParameters::Validate)");
+    out.push_back(std::move(plant));
+  }
+  return out;
+}
+
+std::string Percent(double fraction) {
+  const long tenths = std::lround(fraction * 1000.0);
+  std::string text = (tenths >= 0 ? "+" : "-") + std::to_string(std::labs(tenths) / 10);
+  if (std::labs(tenths) % 10 != 0) text += "." + std::to_string(std::labs(tenths) % 10);
+  return text + " %";
+}
+
 }  // namespace
 
-std::vector<PlantParameters> SamplePlants(const ModelFile& model, const std::string& model_file,
-                                          const RobustnessSpec& robustness, double saturation,
-                                          std::uint64_t seed) {
+RobustPlant BoxPlant(const PlantParameters& nominal, const RobustnessSpec& robustness,
+                     const std::vector<double>& offsets, const std::string& kind) {
+  RobustPlant out{nominal, kind, offsets};
+  std::string where;
+  for (std::size_t i = 0; i < robustness.parameters.size(); ++i) {
+    *Field(out.parameters, robustness.parameters[i]) *= 1.0 + offsets[i];
+    where += (where.empty() ? " " : ", ") + robustness.parameters[i] + " " + Percent(offsets[i]);
+  }
+  out.label += where;
+  return out;
+}
+
+std::vector<RobustPlant> SamplePlants(const ModelFile& model, const std::string& model_file,
+                                      const RobustnessSpec& robustness, double saturation,
+                                      std::uint64_t seed) {
   PlantParameters nominal = model.parameters;
   nominal.U = saturation;
-  std::vector<PlantParameters> plants;
-  if (robustness.include_nominal) plants.push_back(nominal);
+  std::vector<RobustPlant> plants;
+  if (robustness.include_nominal) plants.push_back({nominal, "nominal", {}});
+  if (robustness.kind == RobustnessKind::kBox && robustness.corners) {
+    const std::vector<RobustPlant> corners = BoxCorners(nominal, robustness);
+    plants.insert(plants.end(), corners.begin(), corners.end());
+  }
   Random random(Random::Derive(seed, kPlantStream));
-  std::vector<PlantParameters> draws;
+  std::vector<RobustPlant> draws;
   if (robustness.kind == RobustnessKind::kBox) draws = BoxDraws(nominal, robustness, random);
   if (robustness.kind == RobustnessKind::kCovariance)
     draws = CovarianceDraws(model, model_file, robustness, nominal, random);
@@ -135,21 +178,55 @@ std::vector<PlantParameters> SamplePlants(const ModelFile& model, const std::str
 }
 
 ScenarioFactory::ScenarioFactory(const TuningSpec& spec, const ModelFile& model,
-                                 const std::string& model_file)
-    : sample_time_(spec.sample_time), measurement_(spec.measurement), seed_(spec.seed),
-      noise_seeds_(spec.robustness.noise_seeds), nominal_(model.parameters),
+                                 const std::string& model_file, int threads)
+    : sample_time_(spec.sample_time), measurement_(spec.measurement), delays_(spec.delays),
+      seed_(spec.seed), noise_seeds_(spec.robustness.noise_seeds),
+      exclude_infeasible_(spec.infeasible == InfeasiblePolicy::kExclude), threads_(threads),
+      nominal_(model.parameters),
       plants_(SamplePlants(model, model_file, spec.robustness, spec.saturation, spec.seed)) {
   nominal_.U = spec.saturation;
+  std::vector<Signal> references{spec.step_test};
+  for (const SpecColumn& c : spec.columns) references.push_back(c.reference);
+  for (const Signal& r : references) {
+    const std::string key = r.ToString();
+    const bool known = std::any_of(feasibility_.begin(), feasibility_.end(),
+                                   [&](const auto& entry) { return entry.first == key; });
+    if (!known) feasibility_.emplace_back(key, ComputeFeasibility(r));
+  }
+}
+
+ReferenceFeasibility ScenarioFactory::ComputeFeasibility(const Signal& reference) const {
+  ReferenceFeasibility f;
+  f.bounds.resize(plants_.size());
+  const double duration = DefaultDuration(reference);
+  ParallelFor(plants_.size(), threads_, [&](std::size_t i) {
+    f.bounds[i] = InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration).peak_voltage;
+  });
+  for (std::size_t i = 0; i < plants_.size(); ++i) {
+    const bool feasible = f.bounds[i] <= nominal_.U;
+    if (!feasible) f.infeasible.push_back(i);
+    if (feasible || !exclude_infeasible_) f.included.push_back(i);
+    if (f.bounds[i] > f.bounds[f.worst]) f.worst = i;
+  }
+  return f;
+}
+
+ReferenceFeasibility ScenarioFactory::Feasibility(const Signal& reference) const {
+  const std::string key = reference.ToString();
+  for (const auto& [text, f] : feasibility_)
+    if (text == key) return f;
+  return ComputeFeasibility(reference);
 }
 
 Scenario ScenarioFactory::Base(const PlantParameters& plant, const Signal& reference,
-                               const Variant& variant, const GainSet& gains,
+                               const Variant& variant, const GainSet& gains, int delay,
                                std::uint64_t seed) const {
   Scenario s;
   s.plant = plant;
   s.model = nominal_;
   s.reference = reference;
   s.measurement = measurement_;
+  s.measurement.delay = delay;
   s.sample_time = sample_time_;
   s.duration = DefaultDuration(reference);
   s.gains = gains;
@@ -160,30 +237,64 @@ Scenario ScenarioFactory::Base(const PlantParameters& plant, const Signal& refer
 
 std::vector<Scenario> ScenarioFactory::Robust(const Signal& reference, const Variant& variant,
                                               const GainSet& gains) const {
+  return Robust(reference, variant, gains, Feasibility(reference).included);
+}
+
+std::vector<Scenario> ScenarioFactory::Robust(const Signal& reference, const Variant& variant,
+                                              const GainSet& gains,
+                                              const std::vector<std::size_t>& plants) const {
   std::vector<Scenario> out;
-  std::uint64_t index = 0;
-  for (const PlantParameters& plant : plants_)
+  for (const std::size_t p : plants) {
+    std::uint64_t index = static_cast<std::uint64_t>(p) * runs_per_plant();
+    for (const int delay : delays_)
+      for (int n = 0; n < noise_seeds_; ++n)
+        out.push_back(Base(plants_.at(p).parameters, reference, variant, gains, delay,
+                           Random::Derive(seed_, index++)));
+  }
+  return out;
+}
+
+std::vector<Scenario> ScenarioFactory::ForPlant(const PlantParameters& plant, std::uint64_t index,
+                                                const Signal& reference, const Variant& variant,
+                                                const GainSet& gains) const {
+  std::vector<Scenario> out;
+  const std::uint64_t stream = Random::Derive(Random::Derive(seed_, kSearchStream), index);
+  std::uint64_t run = 0;
+  for (const int delay : delays_)
     for (int n = 0; n < noise_seeds_; ++n)
-      out.push_back(Base(plant, reference, variant, gains, Random::Derive(seed_, index++)));
+      out.push_back(Base(plant, reference, variant, gains, delay, Random::Derive(stream, run++)));
   return out;
 }
 
 std::vector<Scenario> ScenarioFactory::Nominal(const Signal& reference, const Variant& variant,
                                                const GainSet& gains) const {
-  return {Base(nominal_, reference, variant, gains, Random::Derive(seed_, 0))};
+  return {Base(nominal_, reference, variant, gains, delays_.front(), Random::Derive(seed_, 0))};
 }
 
-std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust,
-                                             const Variant& variant, const GainSet& gains) const {
+std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust, const Variant& variant,
+                                             const GainSet& gains) const {
+  std::vector<std::size_t> all(plants_.size());
+  std::iota(all.begin(), all.end(), std::size_t{0});
+  return Sweep(sweep, robust, variant, gains, all);
+}
+
+std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust, const Variant& variant,
+                                             const GainSet& gains,
+                                             const std::vector<std::size_t>& plants) const {
   std::vector<Scenario> out;
   const std::vector<Signal> sines = ExpandSweep(sweep);
-  const std::vector<PlantParameters> nominal_only{nominal_};
-  const auto& plants = robust ? plants_ : nominal_only;
-  std::uint64_t index = 0;
-  for (const PlantParameters& plant : plants) {
-    const std::uint64_t seed = Random::Derive(seed_, index);
-    index += static_cast<std::uint64_t>(noise_seeds_);
-    for (const Signal& sine : sines) out.push_back(Base(plant, sine, variant, gains, seed));
+  if (!robust) {
+    for (const Signal& sine : sines)
+      out.push_back(Base(nominal_, sine, variant, gains, delays_.front(), Random::Derive(seed_, 0)));
+    return out;
+  }
+  for (const std::size_t p : plants) {
+    std::uint64_t index = static_cast<std::uint64_t>(p) * runs_per_plant();
+    for (const int delay : delays_) {
+      const std::uint64_t seed = Random::Derive(seed_, index);
+      index += static_cast<std::uint64_t>(noise_seeds_);
+      for (const Signal& sine : sines) out.push_back(Base(plants_.at(p).parameters, sine, variant, gains, delay, seed));
+    }
   }
   return out;
 }

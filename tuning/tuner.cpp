@@ -17,6 +17,7 @@
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
+#include "piezotune/tuning/worst_case.hpp"
 
 namespace piezotune {
 
@@ -346,13 +347,76 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
   return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation, start);
 }
 
+double Badness(const Evaluation& e) {
+  return e.feasible ? e.cost : kInfeasibleCost * (1.0 + std::max(e.violation, 0.0));
+}
+
+namespace {
+
+// One column of one variant: the robust set, the active set, and the worst-case rounds.
+struct Task {
+  std::size_t variant = 0, column = 0;
+  Variant run_variant;  // the column's own variant, else the searched one
+  ColumnConstraints constraints;
+  std::vector<std::size_t> whole;   // plants of the robust set this column runs
+  std::vector<std::size_t> active;  // the first active set (indices into plants())
+  std::vector<Scenario> sweep;      // nominal sweep when the objective weighs bandwidth
+  std::int64_t whole_samples = 0;   // samples of one run of the whole set
+  std::int64_t plant_samples = 0;   // of one plant (every delay and noise seed)
+  std::int64_t planned = 0;         // samples if the whole budget is used
+};
+
+// The first active set: the nominal plant (if in the set) and the `count` others with
+// the highest feasibility bound; every plant when there is no analysis.
+std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const AnalysisSpec& analysis,
+                                        bool has_nominal) {
+  if (analysis.rounds == 0) return f.included;
+  std::vector<std::size_t> rest, out;
+  for (const std::size_t p : f.included) {
+    if (has_nominal && p == 0) out.push_back(p);
+    else rest.push_back(p);
+  }
+  std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) { return f.bounds[a] > f.bounds[b]; });
+  rest.resize(std::min<std::size_t>(rest.size(), static_cast<std::size_t>(analysis.initial_plants)));
+  out.insert(out.end(), rest.begin(), rest.end());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void Accumulate(ColumnOutcome& into, const ColumnOutcome& round) {
+  into.evaluations += round.evaluations;
+  into.batch_seconds += round.batch_seconds;
+  into.samples += round.samples;
+  into.local.evaluations += round.local.evaluations;
+  into.local.termination = round.local.termination;
+  into.interrupted = into.interrupted || round.interrupted;
+  into.seconds += round.seconds;
+}
+
+}  // namespace
+
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options) {
   const auto start = Clock::now();
-  const ScenarioFactory factory(spec, model, model_file);
+  const ScenarioFactory factory(spec, model, model_file, options.threads);
   const GainSpace space(spec.bounds);
   const std::vector<Variant> variants = spec.variants_to_search();
   const GainSet probe_gains = space.ToGains(space.center());
+  TuneResult result;
+
+  // Plants no controller can track under U: refused, or excluded from the column's runs.
+  std::vector<ReferenceFeasibility> feasibility;
+  for (const SpecColumn& column : spec.columns) {
+    feasibility.push_back(factory.Feasibility(column.reference));
+    for (const std::size_t p : feasibility.back().infeasible)
+      result.infeasible.push_back({column.name, factory.plants()[p].label, feasibility.back().bounds[p]});
+  }
+  if (spec.infeasible == InfeasiblePolicy::kError && !result.infeasible.empty()) {
+    result.refused = true;
+    result.complete = false;
+    result.wall_seconds = Since(start);
+    return result;
+  }
 
   // Start points: the baseline's column of the same name, or the centre.
   std::vector<std::optional<std::vector<double>>> starts(spec.columns.size());
@@ -363,22 +427,26 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
         if (b.name == spec.columns[c].name) starts[c] = space.FromGains(b.gains);
   }
 
-  struct Task {
-    std::size_t variant = 0, column = 0;
-    std::unique_ptr<ColumnObjective> objective;
-    std::int64_t planned = 0;  // samples if the whole budget is used
-  };
   std::vector<Task> tasks;
-  const int budget = (spec.algorithm.global == GlobalAlgorithm::kNone ? 0 : spec.algorithm.global_evaluations) +
-                     (spec.algorithm.local == LocalAlgorithm::kNone ? 0 : spec.algorithm.local_evaluations);
+  const AlgorithmSpec& algorithm = spec.algorithm;
+  const int budget = (algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations) +
+                     (algorithm.local == LocalAlgorithm::kNone ? 0 : algorithm.local_evaluations);
+  const bool has_nominal = spec.robustness.include_nominal;
   for (std::size_t v = 0; v < variants.size(); ++v) {
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {
       const SpecColumn& column = spec.columns[c];
-      std::vector<Scenario> robust = factory.Robust(column.reference, variants[v], probe_gains);
-      std::vector<Scenario> sweep;
+      Task t;
+      t.variant = v;
+      t.column = c;
+      t.run_variant = column.variant ? *column.variant : variants[v];
+      t.constraints.u_max = spec.max_abs_u;
+      if (column.reference.kind == SignalKind::kStep) t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
+      t.whole = feasibility[c].included;
+      t.active = FirstActiveSet(feasibility[c], spec.analysis, has_nominal);
       if (column.objective.weights.bandwidth > 0.0)
-        sweep = factory.Sweep(spec.sweep, false, variants[v], probe_gains);
-      for (const auto* set : {&robust, &sweep})
+        t.sweep = factory.Sweep(spec.sweep, false, t.run_variant, probe_gains);
+      const std::vector<Scenario> whole = factory.Robust(column.reference, t.run_variant, probe_gains, t.whole);
+      for (const std::vector<Scenario>* set : {&whole, static_cast<const std::vector<Scenario>*>(&t.sweep)})
         for (const Scenario& s : *set) {
           try {
             s.Validate();
@@ -386,13 +454,12 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
             throw InputError(spec.file + ": /references/" + std::to_string(c) + ": " + e.what());
           }
         }
-      Task t;
-      t.variant = v;
-      t.column = c;
-      t.objective = std::make_unique<ColumnObjective>(
-          std::move(robust), std::move(sweep), column.objective, spec.max_abs_u,
-          column.requirements.min_bandwidth.value_or(0.0), options.threads);
-      t.planned = static_cast<std::int64_t>(budget) * t.objective->samples_per_evaluation();
+      t.whole_samples = CountSamples(whole);
+      const std::int64_t per_plant = whole.empty() ? 0 : t.whole_samples / static_cast<std::int64_t>(t.whole.size());
+      t.plant_samples = per_plant;
+      const std::int64_t active = per_plant * static_cast<std::int64_t>(t.active.size()) + CountSamples(t.sweep);
+      t.planned = budget * active + spec.analysis.rounds * (CountSamples(whole) + spec.analysis.search_evaluations * per_plant +
+                                                            algorithm.local_evaluations * (active + per_plant));
       tasks.push_back(std::move(t));
     }
   }
@@ -402,7 +469,6 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return tasks[a].planned > tasks[b].planned; });
 
-  TuneResult result;
   result.variants.resize(variants.size());
   for (std::size_t v = 0; v < variants.size(); ++v) {
     result.variants[v].variant = variants[v];
@@ -418,15 +484,17 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
     bool feasible = false, seen = false;
   };
   std::vector<Best> best_per_column(spec.columns.size());
-  auto report = [&](const Task& task, const Evaluation& best, bool feasible) {
+  auto report = [&](const Task& task, std::int64_t samples, const Evaluation* best, bool feasible) {
     std::lock_guard<std::mutex> lock(progress_mutex);
-    progress.work_done += task.objective->samples_per_evaluation();
-    ++progress.evaluations;
-    Best& b = best_per_column[task.column];
-    if (!b.seen || (feasible && (!b.feasible || best.cost < b.cost)) || (!b.feasible && !feasible && best.cost < b.cost)) {
-      b.cost = best.cost;
-      b.feasible = feasible;
-      b.seen = true;
+    progress.work_done = std::min(progress.work_done + samples, progress.work_total);
+    if (best) {
+      ++progress.evaluations;
+      Best& b = best_per_column[task.column];
+      if (!b.seen || (feasible && (!b.feasible || best->cost < b.cost)) || (!b.feasible && !feasible && best->cost < b.cost)) {
+        b.cost = best->cost;
+        b.feasible = feasible;
+        b.seen = true;
+      }
     }
     if (!options.progress) return;
     std::string detail;
@@ -447,16 +515,107 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   // its evaluations run their batches on TBB as well (RunBatch nests in ParallelFor).
   ParallelFor(order.size(), options.threads, [&](std::size_t k) {
     if (abort) return;
-    Task& task = tasks[order[k]];
+    const Task& task = tasks[order[k]];
+    const SpecColumn& column = spec.columns[task.column];
     try {
       // Per column, not per variant: a variant tuned inside a search gets the same
       // gains as when it is the spec's only variant.
       const std::uint64_t seed = Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
-      ColumnOutcome outcome = TuneColumnImpl(
-          *task.objective, space, spec.algorithm, seed, stop,
-          [&](int, const Evaluation& best, bool feasible) { report(task, best, feasible); },
-          starts[task.column] ? &*starts[task.column] : nullptr);
-      outcome.name = spec.columns[task.column].name;
+      std::vector<Scenario> active = factory.Robust(column.reference, task.run_variant, probe_gains, task.active);
+      auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a, const std::vector<double>* x0) {
+        const ColumnObjective objective(set, task.sweep, column.objective, task.constraints,
+                                        column.requirements.min_bandwidth.value_or(0.0), options.threads);
+        const std::int64_t samples = objective.samples_per_evaluation();
+        return TuneColumnImpl(objective, space, a, seed, stop,
+                              [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
+                              x0);
+      };
+      ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr);
+      // Worst-case rounds: analyse the whole set and the box at the gains, grow the
+      // active set by the worst plant if it is significantly worse, polish again.
+      WorstCaseAnalysis& analysis = outcome.analysis;
+      analysis.active_plants = task.active.size();
+      std::vector<std::size_t> active_plants = task.active;
+      struct Candidate {
+        GainSet gains;
+        std::vector<double> x;
+        Evaluation whole;
+        std::string worst;
+        double worst_badness;
+      };
+      std::optional<Candidate> kept;
+      AlgorithmSpec polish = algorithm;
+      polish.global = GlobalAlgorithm::kNone;
+      const int rounds = spec.analysis.rounds;
+      for (int round = 0; round <= rounds && !stop.requested(); ++round) {
+        const bool last = round == rounds;
+        const WorstCaseSearch search{last ? 0 : spec.analysis.search_evaluations,
+                                     static_cast<std::uint64_t>(round) * 1000003ULL};
+        const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, task.run_variant,
+                                                   outcome.gains, task.whole, column.objective, task.constraints,
+                                                   search, options.threads);
+        report(task, task.whole_samples + w.search_evaluations * task.plant_samples, nullptr, false);
+        ++analysis.rounds;
+        analysis.search_evaluations += w.search_evaluations;
+        // The worst plant of the set not yet active, and the search's plant.
+        const PlantScore* worst_outside = nullptr;
+        const PlantScore* worst_any = nullptr;
+        for (std::size_t i = 0; i < w.plants.size(); ++i) {
+          const PlantScore& p = w.plants[i];
+          if (!worst_any || p.badness > worst_any->badness) worst_any = &p;
+          const bool is_active = std::find(active_plants.begin(), active_plants.end(), task.whole[i]) != active_plants.end();
+          if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
+        }
+        Candidate candidate{outcome.gains, outcome.x, w.whole_set, worst_any ? worst_any->plant.label : "",
+                            worst_any ? worst_any->badness : 0.0};
+        if (w.searched && w.searched->badness > candidate.worst_badness) {
+          candidate.worst = w.searched->plant.label;
+          candidate.worst_badness = w.searched->badness;
+        }
+        const auto better = [](const Candidate& a, const Candidate& b) {
+          if (a.whole.feasible != b.whole.feasible) return a.whole.feasible;
+          return Badness(a.whole) < Badness(b.whole);
+        };
+        if (!kept || better(candidate, *kept)) kept = candidate;
+        if (last) break;
+        // Significantly worse than what the active set saw at these gains?
+        const double threshold = Badness(outcome.best) * (1.0 + spec.analysis.significance);
+        bool grew = false;
+        if (worst_outside && worst_outside->badness > threshold) {
+          const std::size_t index = task.whole[static_cast<std::size_t>(worst_outside - w.plants.data())];
+          active_plants.push_back(index);
+          const std::vector<Scenario> more = factory.Robust(column.reference, task.run_variant, probe_gains, {index});
+          active.insert(active.end(), more.begin(), more.end());
+          analysis.added.push_back(worst_outside->plant.label);
+          grew = true;
+        }
+        if (w.searched && w.searched->badness > std::max(threshold, worst_outside ? worst_outside->badness : 0.0)) {
+          const std::vector<Scenario> more = factory.ForPlant(w.searched->plant.parameters, w.searched->run_index,
+                                                              column.reference, task.run_variant, probe_gains);
+          active.insert(active.end(), more.begin(), more.end());
+          analysis.added.push_back(w.searched->plant.label);
+          grew = true;
+        }
+        if (!grew) break;
+        analysis.active_plants = active.size() / factory.runs_per_plant();
+        const ColumnOutcome polished = tune_on(active, polish, &outcome.x);
+        Accumulate(outcome, polished);
+        outcome.gains = polished.gains;
+        outcome.x = polished.x;
+        outcome.best = polished.best;
+        outcome.feasible = polished.feasible;
+      }
+      if (kept) {
+        outcome.gains = kept->gains;
+        outcome.x = kept->x;
+        outcome.best = kept->whole;
+        outcome.feasible = kept->whole.feasible;
+        analysis.whole_set = kept->whole;
+        analysis.worst_plant = kept->worst;
+        analysis.worst_badness = kept->worst_badness;
+      }
+      outcome.interrupted = outcome.interrupted || stop.requested();
+      outcome.name = column.name;
       result.variants[task.variant].columns[task.column] = std::move(outcome);
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);
@@ -468,7 +627,8 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
 
   result.complete = !(options.stop && options.stop->load());
   const auto assess_start = Clock::now();
-  for (VariantOutcome& v : result.variants) {
+  for (std::size_t vi = 0; vi < result.variants.size(); ++vi) {
+    VariantOutcome& v = result.variants[vi];
     v.feasible = true;
     v.score = 0.0;
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {
@@ -479,7 +639,8 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       result.batch_seconds += o.batch_seconds;
       result.column_seconds += o.seconds;
       if (o.evaluations == 0) continue;
-      v.assessments.push_back(AssessColumn(spec, factory, spec.columns[c], o.gains, v.variant, options.threads));
+      const Variant& run_variant = spec.columns[c].variant ? *spec.columns[c].variant : v.variant;
+      v.assessments.push_back(AssessColumn(spec, factory, spec.columns[c], o.gains, run_variant, options.threads));
       v.score = std::max(v.score, v.assessments.back().score());
     }
     if (v.assessments.size() != spec.columns.size()) v.score = kInf;

@@ -26,6 +26,9 @@ void Variant::Validate() const {
   // drive x2_hat to 0, so the implicit form is defined for one sub-step only.
   Require(discretization != ObserverDiscretization::kImplicit || substeps == 1, "Variant::substeps", substeps,
           "substeps = 1 with the implicit discretization");
+  Require(compensated_delay >= 0 && compensated_delay <= kMaxMeasurementDelay,
+          "Variant::compensated_delay", compensated_delay,
+          "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
 }
 
 void MeasurementModel::Validate() const {
@@ -54,6 +57,8 @@ constexpr std::pair<const char*, ObserverModel> kObservers[] = {
     {"paper", ObserverModel::kPaper}, {"model_based", ObserverModel::kModelBased}};
 constexpr std::pair<const char*, ObserverDiscretization> kDiscretizations[] = {
     {"euler", ObserverDiscretization::kEuler}, {"implicit", ObserverDiscretization::kImplicit}};
+constexpr std::pair<const char*, DelayCompensation> kDelayCompensations[] = {
+    {"none", DelayCompensation::kNone}, {"aligned", DelayCompensation::kAligned}};
 
 }  // namespace
 
@@ -61,11 +66,15 @@ std::string ToString(ControlLawForm v) { return NameOf(v, kLaws); }
 std::string ToString(NominalTerm v) { return NameOf(v, kNominal); }
 std::string ToString(ObserverModel v) { return NameOf(v, kObservers); }
 std::string ToString(ObserverDiscretization v) { return NameOf(v, kDiscretizations); }
+std::string ToString(DelayCompensation v) { return NameOf(v, kDelayCompensations); }
 ControlLawForm ParseControlLawForm(const std::string& t) { return ParseChoice(t, "control law", kLaws); }
 NominalTerm ParseNominalTerm(const std::string& t) { return ParseChoice(t, "nominal term", kNominal); }
 ObserverModel ParseObserverModel(const std::string& t) { return ParseChoice(t, "observer model", kObservers); }
 ObserverDiscretization ParseObserverDiscretization(const std::string& t) {
   return ParseChoice(t, "observer discretization", kDiscretizations);
+}
+DelayCompensation ParseDelayCompensation(const std::string& t) {
+  return ParseChoice(t, "delay compensation", kDelayCompensations);
 }
 
 }  // namespace piezotune

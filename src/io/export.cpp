@@ -143,7 +143,6 @@ std::string Provenance(const GainTable& table, const std::string& source) {
 
 std::string CHeader(const GainTable& table, const std::string& source) {
   const auto [columns, sample_time, saturation] = Values(table);
-  const Variant& v = table.variant;
   std::ostringstream out;
   std::istringstream provenance(Provenance(table, source));
   std::string first;
@@ -170,6 +169,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
   enumeration("nominal_term", {"none", "state", "reference"});
   enumeration("observer_model", {"paper", "model_based"});
   enumeration("discretization", {"euler", "implicit"});
+  enumeration("delay_compensation", {"none", "aligned"});
   out << "\n"
       << "typedef struct piezotune_gains {\n"
       << "  const char *name;                         /* gain-table column */\n"
@@ -189,6 +189,8 @@ std::string CHeader(const GainTable& table, const std::string& source) {
       << "  enum piezotune_observer_model observer_model;\n"
       << "  enum piezotune_discretization discretization;\n"
       << "  int substeps;                             /* observer sub-steps per Ts */\n"
+      << "  enum piezotune_delay_compensation delay_compensation;\n"
+      << "  int compensated_delay;                    /* d_c [controller samples] */\n"
       << "} piezotune_gains;\n\n"
       << "#define PIEZOTUNE_NUM_COLUMNS " << columns.size() << "\n";
   auto line = [&](const std::string& value, const std::string& field) {
@@ -197,6 +199,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
     out << text << "/* " << field << " */\n";
   };
   for (const ColumnValues& c : columns) {
+    const Variant& v = table.variant_of(*c.column);
     out << "\nstatic const piezotune_gains " << kPrefix << c.identifier << " PIEZOTUNE_UNUSED = {\n";
     line(CString(c.column->name), "name");
     line(CString(c.column->reference.ToString()), "reference");
@@ -215,6 +218,8 @@ std::string CHeader(const GainTable& table, const std::string& source) {
     line("PIEZOTUNE_OBSERVER_MODEL_" + Upper(ToString(v.observer_model)), "observer_model");
     line("PIEZOTUNE_DISCRETIZATION_" + Upper(ToString(v.discretization)), "discretization");
     line(std::to_string(v.substeps), "substeps");
+    line("PIEZOTUNE_DELAY_COMPENSATION_" + Upper(ToString(v.delay_compensation)), "delay_compensation");
+    line(std::to_string(v.compensated_delay), "compensated_delay");
     out << "};\n";
   }
   out << "\nstatic const piezotune_gains *const piezotune_gain_columns[PIEZOTUNE_NUM_COLUMNS] "
@@ -227,7 +232,6 @@ std::string CHeader(const GainTable& table, const std::string& source) {
 
 std::string Matlab(const GainTable& table, const std::string& source) {
   const auto [columns, sample_time, saturation] = Values(table);
-  const Variant& v = table.variant;
   std::ostringstream out;
   std::istringstream provenance(Provenance(table, source));
   for (std::string text; std::getline(provenance, text);) out << "% " << text << "\n";
@@ -235,6 +239,7 @@ std::string Matlab(const GainTable& table, const std::string& source) {
       << "% " << kUnitsNote << "\n"
       << "% The *_code fields are the integer codes of the C header's enums.\n";
   for (const ColumnValues& c : columns) {
+    const Variant& v = table.variant_of(*c.column);
     const std::string name = kPrefix + c.identifier;
     if (name.size() > kMatlabMaxIdentifier)
       throw InputError("gain table: column '" + c.column->name + "' gives the MATLAB identifier '" +
@@ -265,6 +270,9 @@ std::string Matlab(const GainTable& table, const std::string& source) {
     field("discretization", MatlabString(ToString(v.discretization), "discretization"));
     field("discretization_code", std::to_string(ExportCode(v.discretization)));
     field("substeps", std::to_string(v.substeps));
+    field("delay_compensation", MatlabString(ToString(v.delay_compensation), "delay_compensation"));
+    field("delay_compensation_code", std::to_string(ExportCode(v.delay_compensation)));
+    field("compensated_delay", std::to_string(v.compensated_delay));
   }
   out << "\npiezotune_gain_columns = {";
   for (std::size_t i = 0; i < columns.size(); ++i)
@@ -275,17 +283,19 @@ std::string Matlab(const GainTable& table, const std::string& source) {
 
 std::string Csv(const GainTable& table) {
   const auto [columns, sample_time, saturation] = Values(table);
-  const Variant& v = table.variant;
   std::ostringstream out;
   out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,"
-         "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps\n";
+         "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
+         "delay_compensation,compensated_delay\n";
   for (const ColumnValues& c : columns) {
+    const Variant& v = table.variant_of(*c.column);
     out << CsvField(c.column->name) << ',' << CsvField(c.column->reference.ToString()) << ','
         << c.beta << ',' << c.alpha << ',' << c.lambda1 << ',' << c.lambda2 << ',' << c.gamma << ','
         << (c.bounded ? c.theta_max : "inf") << ',' << sample_time << ',' << saturation << ','
         << ToString(v.control_law) << ',' << ToString(v.nominal_term) << ','
         << (v.hysteresis_feedforward ? 1 : 0) << ',' << ToString(v.observer_model) << ','
-        << ToString(v.discretization) << ',' << v.substeps << '\n';
+        << ToString(v.discretization) << ',' << v.substeps << ',' << ToString(v.delay_compensation) << ','
+        << v.compensated_delay << '\n';
   }
   return out.str();
 }
@@ -309,6 +319,7 @@ int ExportCode(NominalTerm value) {
   return -1;
 }
 int ExportCode(ObserverModel value) { return value == ObserverModel::kPaper ? 0 : 1; }
+int ExportCode(DelayCompensation value) { return value == DelayCompensation::kNone ? 0 : 1; }
 int ExportCode(ObserverDiscretization value) {
   return value == ObserverDiscretization::kEuler ? 0 : 1;
 }

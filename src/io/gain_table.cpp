@@ -5,6 +5,7 @@
 
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/json_util.hpp"
+#include "piezotune/sim/measurement.hpp"
 
 namespace piezotune {
 
@@ -27,13 +28,15 @@ nlohmann::json VariantToJson(const Variant& v) {
           {"hysteresis_feedforward", v.hysteresis_feedforward},
           {"observer_model", ToString(v.observer_model)},
           {"discretization", ToString(v.discretization)},
-          {"substeps", v.substeps}};
+          {"substeps", v.substeps},
+          {"delay_compensation", ToString(v.delay_compensation)},
+          {"compensated_delay", v.compensated_delay}};
 }
 
 Variant VariantFromJson(const JsonView& view) {
   view.require_object();
   CheckUnknownKeys(view, {"control_law", "nominal_term", "hysteresis_feedforward", "observer_model",
-                          "discretization", "substeps"});
+                          "discretization", "substeps", "delay_compensation", "compensated_delay"});
   Variant v;
   if (auto f = view.find("control_law"))
     v.control_law = Translate(*f, [&] { return ParseControlLawForm(f->string()); });
@@ -54,6 +57,14 @@ Variant VariantFromJson(const JsonView& view) {
       f->Fail("the implicit discretization takes 1 sub-step, got " + std::to_string(n) +
               " (y is held over the sample: further implicit sub-steps pin x1_hat to y and x2_hat to 0)");
     v.substeps = static_cast<int>(n);
+  }
+  if (auto f = view.find("delay_compensation"))
+    v.delay_compensation = Translate(*f, [&] { return ParseDelayCompensation(f->string()); });
+  if (auto f = view.find("compensated_delay")) {
+    const auto d = f->integer();
+    if (d < 0 || d > kMaxMeasurementDelay)
+      f->Fail("expected 0.." + std::to_string(kMaxMeasurementDelay) + " samples, got " + std::to_string(d));
+    v.compensated_delay = static_cast<int>(d);
   }
   return v;
 }
@@ -116,7 +127,9 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
     const JsonView ref = c.at("reference");
     column.reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
     column.gains = GainSetFromJson(c.at("gains"));
+    if (auto v = c.find("variant")) column.variant = VariantFromJson(*v);
     if (c.has("metrics")) column.metrics = c.value().at("metrics");
+    if (c.has("feasibility")) column.feasibility = c.value().at("feasibility");
     table.columns.push_back(std::move(column));
   }
   if (root.has("settings")) table.settings = doc.at("settings");
@@ -145,7 +158,9 @@ nlohmann::json GainTableToJson(const GainTable& table) {
     nlohmann::json column = {{"name", c.name},
                              {"reference", c.reference.ToString()},
                              {"gains", GainSetToJson(c.gains)}};
+    if (c.variant) column["variant"] = VariantToJson(*c.variant);
     if (!c.metrics.is_null()) column["metrics"] = c.metrics;
+    if (!c.feasibility.is_null()) column["feasibility"] = c.feasibility;
     columns.push_back(column);
   }
   return {{"schema", kGainTableSchema},
@@ -186,7 +201,7 @@ Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
   s.sample_time = table.sample_time;
   s.duration = DefaultDuration(column.reference);
   s.gains = column.gains;
-  s.variant = table.variant;
+  s.variant = table.variant_of(column);
   return s;
 }
 

@@ -17,6 +17,8 @@ nlohmann::json MetricsToJson(const ScenarioMetrics& m) {
           {"max_abs_u_applied_V", NumberOrNull(m.max_abs_u_applied)},
           {"saturated_fraction", NumberOrNull(m.saturated_fraction)},
           {"observer_convergence_time_s", NumberOrNull(m.observer_convergence_time)},
+          {"observer_position_rms_percent", NumberOrNull(m.observer_position_rms_percent)},
+          {"observer_velocity_rms_percent", NumberOrNull(m.observer_velocity_rms_percent)},
           {"rise_time_s", NumberOrNull(m.rise_time)},
           {"settling_time_s", NumberOrNull(m.settling_time)},
           {"overshoot_percent", NumberOrNull(m.overshoot_percent)},
@@ -60,9 +62,9 @@ void WriteColumns(const std::filesystem::path& path, const char* header,
 
 void WriteTraceCsv(const std::filesystem::path& path, const Trace& t) {
   WriteColumns(path,
-               "t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,u_cmd_V,u_applied_V,h_m,"
+               "t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,x_dot_mean_m_per_s,u_cmd_V,u_applied_V,h_m,"
                "theta_hat_m",
-               {&t.t, &t.xd, &t.x, &t.y, &t.x1_hat, &t.x2_hat, &t.x_dot, &t.u_cmd, &t.u_applied,
+               {&t.t, &t.xd, &t.x, &t.y, &t.x1_hat, &t.x2_hat, &t.x_dot, &t.x_dot_mean, &t.u_cmd, &t.u_applied,
                 &t.h, &t.theta_hat});
 }
 

@@ -34,6 +34,8 @@ constexpr std::pair<const char*, Aggregate> kAggregates[] = {
 constexpr std::pair<const char*, RobustnessKind> kRobustness[] = {
     {"nominal", RobustnessKind::kNominal}, {"box", RobustnessKind::kBox},
     {"covariance", RobustnessKind::kCovariance}};
+constexpr std::pair<const char*, InfeasiblePolicy> kInfeasible[] = {
+    {"error", InfeasiblePolicy::kError}, {"exclude", InfeasiblePolicy::kExclude}};
 constexpr std::pair<const char*, StartPoint> kStarts[] = {
     {"center", StartPoint::kCenter}, {"baseline", StartPoint::kBaseline}};
 constexpr std::pair<const char*, GlobalAlgorithm> kGlobals[] = {
@@ -92,12 +94,17 @@ Range RangeFrom(const JsonView& view) {
 }
 
 ColumnRequirements RequirementsFrom(const JsonView& view) {
-  CheckUnknownKeys(view, {"max_error_percent", "settling_time", "max_overshoot_percent", "min_bandwidth"});
+  CheckUnknownKeys(view, {"max_error_percent", "settling_time", "max_overshoot_percent", "min_bandwidth",
+                          "max_peaking_db", "max_velocity_estimate_error_percent"});
   ColumnRequirements r;
   if (auto v = view.find("max_error_percent")) r.max_error_percent = v->positive();
   if (auto v = view.find("settling_time")) r.settling_time = v->positive();
   if (auto v = view.find("max_overshoot_percent")) r.max_overshoot_percent = NonNegative(*v);
   if (auto v = view.find("min_bandwidth")) r.min_bandwidth = v->positive();
+  if (auto v = view.find("max_peaking_db"))
+    r.max_peaking_db = v->number_in(-1e3, 1e3, "a gain in dB (-1000..1000)");
+  if (auto v = view.find("max_velocity_estimate_error_percent"))
+    r.max_velocity_estimate_error_percent = v->positive();
   return r;
 }
 
@@ -121,6 +128,7 @@ std::string ToString(RobustnessKind v) { return NameOf(v, kRobustness); }
 std::string ToString(GlobalAlgorithm v) { return NameOf(v, kGlobals); }
 std::string ToString(LocalAlgorithm v) { return NameOf(v, kLocals); }
 std::string ToString(StartPoint v) { return NameOf(v, kStarts); }
+std::string ToString(InfeasiblePolicy v) { return NameOf(v, kInfeasible); }
 
 std::vector<Variant> TuningSpec::variants_to_search() const {
   if (search_variants && !variant_candidates.empty()) return variant_candidates;
@@ -140,7 +148,8 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   CheckUnknownKeys(root, {"schema", "version", "description", "sample_time", "saturation",
                           "measurement", "variant", "variant_candidates", "search_variants",
                           "references", "robustness", "objective", "bounds", "algorithm",
-                          "seed", "start", "requirements", "sweep", "step_test", "baseline", "units"});
+                          "seed", "start", "requirements", "sweep", "step_test", "baseline", "units",
+                          "infeasible", "analysis"});
   TuningSpec spec;
   spec.file = file;
   spec.description = root.string_or("description", "");
@@ -152,11 +161,43 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
     if (auto v = m->find("quantization")) spec.measurement.quantization = NonNegative(*v);
     if (auto v = m->find("noise_std")) spec.measurement.noise_std = NonNegative(*v);
     if (auto v = m->find("delay")) {
-      const auto d = v->integer();
-      if (d < 0 || d > kMaxMeasurementDelay)
-        v->Fail("expected 0.." + std::to_string(kMaxMeasurementDelay) + " samples, got " + std::to_string(d));
-      spec.measurement.delay = static_cast<int>(d);
+      auto one = [](const JsonView& d) {
+        const auto value = d.integer();
+        if (value < 0 || value > kMaxMeasurementDelay)
+          d.Fail("expected 0.." + std::to_string(kMaxMeasurementDelay) + " samples, got " + std::to_string(value));
+        return static_cast<int>(value);
+      };
+      spec.delays.clear();
+      if (v->value().is_array()) {
+        for (const JsonView& d : v->elements()) {
+          const int delay = one(d);
+          if (std::find(spec.delays.begin(), spec.delays.end(), delay) != spec.delays.end())
+            d.Fail("delay " + std::to_string(delay) + " is listed twice");
+          spec.delays.push_back(delay);
+        }
+        if (spec.delays.empty()) v->Fail("expected at least one delay");
+      } else {
+        spec.delays.push_back(one(*v));
+      }
+      spec.measurement.delay = spec.delays.front();
     }
+  }
+  if (auto p = root.find("infeasible")) spec.infeasible = Choose(*p, kInfeasible);
+  if (auto a = root.find("analysis")) {
+    CheckUnknownKeys(*a, {"rounds", "initial_plants", "significance", "search_evaluations"});
+    AnalysisSpec& g = spec.analysis;
+    auto count = [&](const char* key, int& out, int lo, int hi) {
+      if (auto v = a->find(key)) {
+        const auto n = v->integer();
+        if (n < lo || n > hi)
+          v->Fail("expected " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + std::to_string(n));
+        out = static_cast<int>(n);
+      }
+    };
+    count("rounds", g.rounds, 0, 100);
+    count("initial_plants", g.initial_plants, 0, kMaxSamples);
+    count("search_evaluations", g.search_evaluations, 0, kMaxEvaluations);
+    if (auto v = a->find("significance")) g.significance = v->number_in(0.0, 10.0, "0 <= significance <= 10");
   }
 
   nlohmann::json variant_json = nlohmann::json::object();
@@ -180,7 +221,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   if (refs.empty()) references.Fail("expected at least one reference");
   std::set<std::string> names;
   for (const JsonView& r : refs) {
-    CheckUnknownKeys(r, {"name", "reference", "requirements", "objective"});
+    CheckUnknownKeys(r, {"name", "reference", "requirements", "objective", "variant"});
     SpecColumn c;
     c.name = r.string("name");
     if (c.name.empty()) r.at("name").Fail("expected a non-empty name");
@@ -194,13 +235,17 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
       c.objective = ObjectiveFrom(*o, spec.objective);
       c.objective_overridden = true;
     }
+    if (auto v = r.find("variant")) {
+      c.variant = PatchedVariant(variant_json, *v);
+    }
     if (c.objective.weights.bandwidth > 0.0 && !c.requirements.min_bandwidth)
       r.Fail("objective weight 'bandwidth' needs requirements/min_bandwidth (the target it is measured against)");
     spec.columns.push_back(std::move(c));
   }
 
   if (auto rb = root.find("robustness")) {
-    CheckUnknownKeys(*rb, {"kind", "percent", "parameters", "samples", "scale", "include_nominal", "noise_seeds"});
+    CheckUnknownKeys(*rb, {"kind", "percent", "parameters", "samples", "scale", "include_nominal", "noise_seeds",
+                           "corners"});
     RobustnessSpec& r = spec.robustness;
     r.kind = Choose(rb->at("kind"), kRobustness);
     if (r.kind == RobustnessKind::kBox) {
@@ -216,13 +261,19 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
       } else {
         r.parameters.assign(std::begin(kBoxParameters), std::end(kBoxParameters));
       }
+      r.corners = rb->boolean_or("corners", true);
+    } else if (auto c = rb->find("corners")) {
+      c->Fail("corners are a property of a box (kind \"box\")");
     }
     if (r.kind == RobustnessKind::kCovariance) {
       if (auto v = rb->find("scale")) r.scale = v->number_in(1e-6, 10.0, "0 < scale <= 10 standard deviations");
     }
     if (r.kind != RobustnessKind::kNominal) {
+      // A box with its corners may have no random draws.
+      const int lowest = r.kind == RobustnessKind::kBox && r.corners ? 0 : 1;
       const auto n = rb->at("samples").integer();
-      if (n < 1 || n > kMaxSamples) rb->at("samples").Fail("expected 1.." + std::to_string(kMaxSamples) + " samples");
+      if (n < lowest || n > kMaxSamples)
+        rb->at("samples").Fail("expected " + std::to_string(lowest) + ".." + std::to_string(kMaxSamples) + " samples");
       r.samples = static_cast<int>(n);
     }
     r.include_nominal = rb->boolean_or("include_nominal", true);
@@ -326,8 +377,12 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
     if (c.requirements.settling_time) q["settling_time"] = *c.requirements.settling_time;
     if (c.requirements.max_overshoot_percent) q["max_overshoot_percent"] = *c.requirements.max_overshoot_percent;
     if (c.requirements.min_bandwidth) q["min_bandwidth"] = *c.requirements.min_bandwidth;
+    if (c.requirements.max_peaking_db) q["max_peaking_db"] = *c.requirements.max_peaking_db;
+    if (c.requirements.max_velocity_estimate_error_percent)
+      q["max_velocity_estimate_error_percent"] = *c.requirements.max_velocity_estimate_error_percent;
     if (!q.empty()) r["requirements"] = q;
     if (c.objective_overridden) r["objective"] = WeightsToJson(c.objective);
+    if (c.variant) r["variant"] = VariantToJson(*c.variant);
     refs.push_back(r);
   }
   nlohmann::json doc = {{"schema", kSpecSchema},
@@ -337,7 +392,13 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
                         {"measurement",
                          {{"quantization", spec.measurement.quantization},
                           {"noise_std", spec.measurement.noise_std},
-                          {"delay", spec.measurement.delay}}},
+                          {"delay", spec.delays}}},
+                        {"infeasible", ToString(spec.infeasible)},
+                        {"analysis",
+                         {{"rounds", spec.analysis.rounds},
+                          {"initial_plants", spec.analysis.initial_plants},
+                          {"significance", spec.analysis.significance},
+                          {"search_evaluations", spec.analysis.search_evaluations}}},
                         {"variant", VariantToJson(spec.variant)},
                         {"search_variants", spec.search_variants},
                         {"references", refs},
@@ -360,6 +421,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
   if (r.kind == RobustnessKind::kBox) {
     robustness["percent"] = r.percent;
     robustness["parameters"] = r.parameters;
+    robustness["corners"] = r.corners;
   }
   if (r.kind == RobustnessKind::kCovariance) robustness["scale"] = r.scale;
   if (r.kind != RobustnessKind::kNominal) robustness["samples"] = r.samples;

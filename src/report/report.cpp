@@ -471,18 +471,28 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
   velocity.title = name + ": observer velocity estimate";
   velocity.x_label = obs_axis.label;
   velocity.y_label = "velocity [mm/s]";
-  velocity.series.push_back(MakeSeries("true x'", t_obs, Scaled(tr.x_dot, kMillimetre, count), n, kBlue));
+  velocity.series.push_back(MakeSeries("sampled x'(t_k)", t_obs, Scaled(tr.x_dot, kMillimetre, count), n, kGrey));
+  velocity.series.back().line_width = 0.8;
+  velocity.series.push_back(MakeSeries("mean velocity (x_{k+1} − x_k)/Ts", t_obs, Scaled(tr.x_dot_mean, kMillimetre, count), n, kBlue));
   velocity.series.push_back(MakeSeries("estimate x̂₂", t_obs, Scaled(tr.x2_hat, kMillimetre, count), n, kOrange));
   velocity.series.back().dashed = true;
   if (std::isfinite(m.observer_convergence_time) && m.observer_convergence_time <= window) {
     position.vertical.push_back({m.observer_convergence_time * obs_axis.scale, "converged", kGreen, true});
     velocity.vertical.push_back({m.observer_convergence_time * obs_axis.scale, "converged", kGreen, true});
   }
-  const std::string convergence = "Observer convergence (|x̂₁ − x| ≤ 1% of the amplitude and |x̂₂ − x'| ≤ 2% "
-                                  "of the peak rate for the rest of the run): " +
-                                  FormatScaled(m.observer_convergence_time, kMillisecond, "ms") + ".";
+  const std::string convergence = "Observer convergence (|x̂₁ − x| ≤ 1% of the amplitude and |x̂₂ − x̄'| ≤ 2% "
+                                  "of the peak rate for the rest of the run, x̄' the mean velocity over the sample): " +
+                                  FormatScaled(m.observer_convergence_time, kMillisecond, "ms") + ". Steady-state RMS of x̂₁ − x: " +
+                                  FormatNumber(m.observer_position_rms_percent) + " % of the amplitude; of x̂₂ − x̄': " +
+                                  FormatNumber(m.observer_velocity_rms_percent) + " % of the peak rate.";
   page.Figure(position, "The first " + FormatScaled(window, kMillisecond, "ms") + ". " + convergence);
-  page.Figure(velocity, "The first " + FormatScaled(window, kMillisecond, "ms") + ".");
+  page.Figure(velocity, "The first " + FormatScaled(window, kMillisecond, "ms") +
+                            ". x̂₂ is compared with the mean velocity over each sample: the plant rings at its resonance "
+                            "(near the Nyquist rate) on every zero-order-hold step, which the sampled x'(t_k) shows and no "
+                            "observer at this sample time can follow. The sensor's quantisation q also puts a grain of "
+                            "q/Ts on any velocity estimate (" +
+                            FormatNumber(runs.nominal.measurement.quantization / runs.nominal.sample_time * kMillimetre) +
+                            " mm/s here).");
 
   // Step response.
   const ScenarioMetrics& sm = runs.step_result.metrics;

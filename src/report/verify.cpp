@@ -21,6 +21,9 @@ std::string UnitOf(const std::string& requirement) {
   if (requirement == "max_abs_u") return "V";
   if (requirement == "settling_time") return "s";
   if (requirement == "min_bandwidth") return "Hz";
+  if (requirement == "max_peaking_db") return "dB";
+  if (requirement == "max_velocity_estimate_error_percent" || requirement == "max_overshoot_percent") return "%";
+  if (requirement == "feasibility_bound") return "V";
   return "";
 }
 
@@ -100,11 +103,13 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
     const SpecColumn& spec_column = *spec_columns[i];
     covered.insert(spec_column.name);
     const ColumnAssessment a =
-        AssessColumn(setting, factory, spec_column, column.gains, table.variant, options.threads);
+        AssessColumn(setting, factory, spec_column, column.gains, table.variant_of(column), options.threads);
     result.scenarios += static_cast<std::size_t>(a.reference.runs) +
                         (spec_column.reference.kind == SignalKind::kStep ? 0 : static_cast<std::size_t>(a.step.runs)) +
-                        factory.plants().size() * ExpandSweep(setting.sweep).size();
+                        factory.Feasibility(spec_column.reference).included.size() * factory.delays().size() *
+                            ExpandSweep(setting.sweep).size();
     for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
+    result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation)});
     const int diverged = a.reference.diverged + (spec_column.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
     if (diverged > 0) {
       VerifyRow row;
@@ -171,7 +176,11 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
                     {"pass", row.pass}});
   nlohmann::json failing = nlohmann::json::array();
   for (const VerifyRow* row : r.failures()) failing.push_back(row->column + "/" + row->requirement);
+  nlohmann::json robustness = nlohmann::json::array();
+  for (const auto& c : r.robustness)
+    robustness.push_back({{"column", c.column}, {"worst_plant", c.worst_plant}, {"feasibility", c.feasibility}});
   return {{"pass", r.all_pass},
+          {"robustness", robustness},
           {"rows", rows},
           {"failing", failing},
           {"scope", "worst case over the spec's robust set"},

@@ -11,7 +11,7 @@
 namespace piezotune {
 
 void Trace::Reserve(std::size_t n) {
-  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &u_cmd, &u_applied, &h, &theta_hat})
+  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &x_dot_mean, &u_cmd, &u_applied, &h, &theta_hat})
     v->reserve(n);
 }
 
@@ -35,24 +35,30 @@ class MetricsAccumulator {
     window_start_ = n - window;
     scale_ = reference_.scale();
     position_tolerance_ = kObserverPositionTolerance * scale_;
-    velocity_tolerance_ = kObserverVelocityTolerance * reference_.peak_rate();
+    peak_rate_ = reference_.peak_rate();
+    velocity_tolerance_ = kObserverVelocityTolerance * peak_rate_;
     omega_ = 2.0 * 3.14159265358979323846 * reference_.frequency;
     u_limit_ = s.plant.U;
   }
 
-  void Add(std::int64_t k, double x, double x_dot, double xd, const ObserverState& obs,
+  // x_dot_mean = (x_{k+1} - x_k)/Ts, the mean velocity over sample k: what the
+  // observer's x2_hat is compared with (the sampled x'(t_k) carries the resonance's
+  // ringing, which no observer at this Ts can or should follow; DESIGN 6).
+  void Add(std::int64_t k, double x, double x_dot_mean, double xd, const ObserverState& obs,
            double u_cmd, double v) {
     const double t = static_cast<double>(k) * ts_;
     max_u_cmd_ = std::max(max_u_cmd_, std::abs(u_cmd));
     max_u_applied_ = std::max(max_u_applied_, std::abs(v));
     if (std::abs(u_cmd) > u_limit_) ++saturated_;
-    if (std::abs(obs.x1_hat - x) > position_tolerance_ ||
-        std::abs(obs.x2_hat - x_dot) > velocity_tolerance_)
+    const double position_error = obs.x1_hat - x, velocity_error = obs.x2_hat - x_dot_mean;
+    if (std::abs(position_error) > position_tolerance_ || std::abs(velocity_error) > velocity_tolerance_)
       last_observer_violation_ = k;
     if (k >= window_start_) {
       const double e = x - xd;
       max_error_ = std::max(max_error_, std::abs(e));
       sum_squared_error_ += e * e;
+      sum_squared_position_error_ += position_error * position_error;
+      sum_squared_velocity_error_ += velocity_error * velocity_error;
       ++window_count_;
       if (reference_.kind == SignalKind::kSine) {
         const double s = std::sin(omega_ * t), c = std::cos(omega_ * t);
@@ -81,10 +87,14 @@ class MetricsAccumulator {
     if (window_count_ > 0) {
       m.max_error = max_error_;
       m.rms_error = std::sqrt(sum_squared_error_ / static_cast<double>(window_count_));
+      const double count = static_cast<double>(window_count_);
       if (scale_ > 0.0) {
         m.max_error_percent = 100.0 * m.max_error / scale_;
         m.rms_error_percent = 100.0 * m.rms_error / scale_;
+        m.observer_position_rms_percent = 100.0 * std::sqrt(sum_squared_position_error_ / count) / scale_;
       }
+      if (peak_rate_ > 0.0)
+        m.observer_velocity_rms_percent = 100.0 * std::sqrt(sum_squared_velocity_error_ / count) / peak_rate_;
     }
     if (velocity_tolerance_ > 0.0) {
       if (last_observer_violation_ < 0) m.observer_convergence_time = 0.0;
@@ -132,11 +142,12 @@ class MetricsAccumulator {
   std::int64_t n_;
   double ts_;
   std::int64_t window_start_ = 0;
-  double scale_ = 0.0, position_tolerance_ = 0.0, velocity_tolerance_ = 0.0, omega_ = 0.0, u_limit_ = 0.0;
+  double scale_ = 0.0, peak_rate_ = 0.0, position_tolerance_ = 0.0, velocity_tolerance_ = 0.0, omega_ = 0.0, u_limit_ = 0.0;
   double max_u_cmd_ = 0.0, max_u_applied_ = 0.0;
   std::int64_t saturated_ = 0;
   std::int64_t last_observer_violation_ = -1;
   double max_error_ = 0.0, sum_squared_error_ = 0.0;
+  double sum_squared_position_error_ = 0.0, sum_squared_velocity_error_ = 0.0;
   std::int64_t window_count_ = 0;
   double normal_[3][3] = {}, rhs_[3] = {};
   double t10_ = -1.0, t90_ = -1.0, peak_fraction_ = -kInf, last_x_ = 0.0;
@@ -173,6 +184,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
 
   ScenarioResult result;
   result.seed = scenario.seed;
+  const double feedback_shift = static_cast<double>(scenario.variant.feedback_shift()) * ts;
   std::int64_t k = 0;
   for (; k < n; ++k) {
     const double t = static_cast<double>(k) * ts;
@@ -182,7 +194,9 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
     double u_cmd;
     const double theta_k = theta_hat;
     if (closed_loop) {
-      const ControlOutput out = controller.Compute(y, obs.x2_hat, r, theta_hat, model_state.h);
+      // Aligned delay compensation: the feedback terms see the reference at t_{k-d_c}.
+      const SignalSample feedback = feedback_shift > 0.0 ? scenario.reference.Evaluate(t - feedback_shift) : r;
+      const ControlOutput out = controller.Compute(y, obs.x2_hat, feedback, r, theta_hat, model_state.h);
       u_cmd = out.u_cmd;
       theta_hat = controller.UpdateTheta(theta_hat, out.z);
     } else {
@@ -193,13 +207,8 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
       break;
     }
     const double v = std::clamp(u_cmd, -u_limit, u_limit);
-    metrics.Add(k, x, x_dot, r.value, obs, u_cmd, v);
-    if (trace) {
-      trace->t.push_back(t); trace->xd.push_back(r.value); trace->x.push_back(x);
-      trace->y.push_back(y); trace->x1_hat.push_back(obs.x1_hat); trace->x2_hat.push_back(obs.x2_hat);
-      trace->x_dot.push_back(x_dot); trace->u_cmd.push_back(u_cmd); trace->u_applied.push_back(v);
-      trace->h.push_back(state.h); trace->theta_hat.push_back(theta_k);
-    }
+    const ObserverState obs_k = obs;
+    const double h_k = state.h;
     double m = 0.0;
     if (track_model) {
       double creep_hat = 0.0;  // the model's creep at t_k
@@ -209,6 +218,15 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
     }
     observer.Step(obs, y, v, model_based ? m : 0.0);
     plant.Step(state, v);
+    const double x_dot_mean = (state.q[0] - x) / ts;
+    metrics.Add(k, x, x_dot_mean, r.value, obs_k, u_cmd, v);
+    if (trace) {
+      trace->t.push_back(t); trace->xd.push_back(r.value); trace->x.push_back(x);
+      trace->y.push_back(y); trace->x1_hat.push_back(obs_k.x1_hat); trace->x2_hat.push_back(obs_k.x2_hat);
+      trace->x_dot.push_back(x_dot); trace->x_dot_mean.push_back(x_dot_mean);
+      trace->u_cmd.push_back(u_cmd); trace->u_applied.push_back(v);
+      trace->h.push_back(h_k); trace->theta_hat.push_back(theta_k);
+    }
     if (!(std::abs(state.q[0]) < kDivergenceLimit) || !std::isfinite(obs.x2_hat)) {
       result.diverged = true;
       ++k;

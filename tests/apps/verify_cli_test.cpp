@@ -43,11 +43,13 @@ TEST(VerifyCliTest, PaperTable2FailsThePaperSpecNamingTheFailingRows) {
 }
 
 TEST(VerifyCliTest, TheTunedTablePassesThePaperSpecWithTheTunersOwnNumbers) {
-  // tests/report/data/paper_spec_tuned.json is what `tune` made for data/paper_spec.json
-  // (see the README beside it); its metrics are the tuner's assessment.
-  const std::string tuned = std::string(PIEZOTUNE_SOURCE_DIR) + "/tests/report/data/paper_spec_tuned.json";
-  const auto r = RunPiezotune("verify --json --model " + kModel + " --gains " + tuned + " --spec " +
-                              DataFile("paper_spec.json"));
+  // tests/report/data/paper_spec_tuned.json (a version 1 gain table) is what `tune` made
+  // for tests/report/data/paper_spec_v1.json (see the README beside it); its metrics are
+  // the tuner's assessment.
+  const std::string data = std::string(PIEZOTUNE_SOURCE_DIR) + "/tests/report/data/";
+  const std::string tuned = data + "paper_spec_tuned.json";
+  const auto r = RunPiezotune("verify --json --model " + kModel + " --gains " + tuned + " --spec " + data +
+                              "paper_spec_v1.json");
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr("piezotune verify: PASS"));
   EXPECT_THAT(r.err, HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 noise seed"));

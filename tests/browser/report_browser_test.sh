@@ -8,7 +8,7 @@
 # Leaves OUTPUT_DIR/report.html, report.png (the screenshot) and probe.txt for a human.
 #
 # The bundled pipeline: the model identified from the bundled records (data/*.csv, as
-# in data/README.md), the gain table tuned for data/paper_spec.json
+# in data/README.md), the gain table tuned for tests/report/data/paper_spec_v1.json
 # (tests/report/data/paper_spec_tuned.json, see its README), the spec, and every bundled
 # record. Override with PIEZOTUNE_REPORT_MODEL / PIEZOTUNE_REPORT_GAINS.
 set -euo pipefail
@@ -28,7 +28,7 @@ if ! command -v gnuplot > /dev/null; then
 fi
 
 gains=${PIEZOTUNE_REPORT_GAINS:-$src/tests/report/data/paper_spec_tuned.json}
-spec=$src/data/paper_spec.json
+spec=$src/tests/report/data/paper_spec_v1.json
 fit_records=("$src/data/step_5V_100kHz.csv" "$src/data/sine_10V_0.1Hz.csv" "$src/data/sine_10V_1Hz.csv")
 held_out=("$src/data/heldout_sine_7V_0.5Hz.csv" "$src/data/heldout_chirp_5V_10Hz-1kHz.csv")
 width=1300  # [px] of the browser window: two plots side by side

@@ -274,7 +274,8 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
   EXPECT_FALSE(std::getline(in, extra));
   EXPECT_EQ(header,
             "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,"
-            "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps");
+            "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
+            "delay_compensation,compensated_delay");
   auto split = [](const std::string& line) {
     std::vector<std::string> cells;
     std::string cell;
@@ -290,7 +291,7 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
     return cells;
   };
   const auto first = split(row1), second = split(row2);
-  ASSERT_EQ(first.size(), 16u);
+  ASSERT_EQ(first.size(), 18u);
   ASSERT_EQ(second.size(), 16u);
   EXPECT_EQ(second[0], "30 Hz \"fast\"?");
   EXPECT_EQ(first[1], "sine:amplitude=5e-05,frequency=1");

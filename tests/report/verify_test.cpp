@@ -79,7 +79,7 @@ TEST(VerifyTest, SameVerdictAndNumbersOnOneAndTwoThreads) {
   one.progress.mode = two.progress.mode = ProgressMode::kSilent;
   const VerifyResult a = VerifyGainTable(model, "paper_model.json", table, spec, one);
   const VerifyResult b = VerifyGainTable(model, "paper_model.json", table, spec, two);
-  EXPECT_EQ(a.plants, 4u);
+  EXPECT_EQ(a.plants, 12u);  // nominal, the 2^3 corners of the box, 3 draws
   ASSERT_EQ(a.rows.size(), b.rows.size());
   for (std::size_t i = 0; i < a.rows.size(); ++i) {
     EXPECT_EQ(a.rows[i].achieved, b.rows[i].achieved) << a.rows[i].requirement;

@@ -29,7 +29,7 @@ struct Fixture {
 TEST(ColumnObjectiveTest, WorstCaseCostAndViolationAreThoseOfOneBatch) {
   const Fixture f;
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
-  const ColumnObjective objective(f.Robust(gains), {}, f.spec.objective, 10.0, 0.0, 1);
+  const ColumnObjective objective(f.Robust(gains), {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1);
   const Evaluation e = objective.Evaluate(gains);
 
   const auto results = RunBatch(f.Robust(gains), {1});
@@ -51,7 +51,7 @@ TEST(ColumnObjectiveTest, MeanAggregateAveragesTheRuns) {
   ObjectiveSpec mean = f.spec.objective;
   mean.aggregate = Aggregate::kMean;
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
-  const Evaluation e = ColumnObjective(f.Robust(gains), {}, mean, 10.0, 0.0, 1).Evaluate(gains);
+  const Evaluation e = ColumnObjective(f.Robust(gains), {}, mean, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
   double sum = 0.0;
   for (const ScenarioResult& r : RunBatch(f.Robust(gains), {1})) sum += r.metrics.max_error_percent;
   EXPECT_NEAR(e.cost, sum / 4.0, 1e-12 * sum);
@@ -62,7 +62,7 @@ TEST(ColumnObjectiveTest, VoltageAboveTheLimitIsAViolationNotAClamp) {
   const Fixture f;
   // Table 2's 30 Hz gains in the paper's own form chatter far beyond 10 V at
   // Ts = 0.2 ms (DESIGN section 7).
-  const Evaluation e = ColumnObjective(f.Robust(kTable2At30Hz, &f.paper), {}, f.spec.objective, 10.0, 0.0, 1)
+  const Evaluation e = ColumnObjective(f.Robust(kTable2At30Hz, &f.paper), {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1)
                            .Evaluate(kTable2At30Hz);
   EXPECT_FALSE(e.feasible);
   EXPECT_GT(e.metrics.max_abs_u_cmd, 10.0);
@@ -77,7 +77,7 @@ TEST(ColumnObjectiveTest, DivergingRunsAreInfeasibleNotErrors) {
   const auto results = RunBatch(scenarios, {1});
   ASSERT_TRUE(std::any_of(results.begin(), results.end(), [](const ScenarioResult& r) { return r.diverged; }))
       << "precondition: these gains must make some run diverge";
-  const Evaluation e = ColumnObjective(scenarios, {}, f.spec.objective, 10.0, 0.0, 1).Evaluate(wild);
+  const Evaluation e = ColumnObjective(scenarios, {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(wild);
   EXPECT_FALSE(e.feasible);
   EXPECT_EQ(e.violation, kDivergedViolation);
   EXPECT_EQ(e.cost, kInfeasibleCost);
@@ -89,7 +89,7 @@ TEST(ColumnObjectiveTest, SettlingWeightCountsMillisecondsOnSteps) {
   const SpecColumn& step = f.spec.columns[1];
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
   const auto scenarios = f.factory.Robust(step.reference, f.spec.variant, gains);
-  const Evaluation e = ColumnObjective(scenarios, {}, step.objective, 10.0, 0.0, 1).Evaluate(gains);
+  const Evaluation e = ColumnObjective(scenarios, {}, step.objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
   ASSERT_TRUE(e.metrics.finite());
   const double settling = std::isfinite(e.metrics.worst_settling_time) ? e.metrics.worst_settling_time
                                                                         : scenarios[0].duration;
@@ -104,13 +104,13 @@ TEST(ColumnObjectiveTest, OvershootWeightCountsPercentOnSteps) {
   objective.weights.overshoot = 0.5;
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
   const auto scenarios = f.factory.Robust(step.reference, f.spec.variant, gains);
-  const Evaluation e = ColumnObjective(scenarios, {}, objective, 10.0, 0.0, 1).Evaluate(gains);
+  const Evaluation e = ColumnObjective(scenarios, {}, objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
   ASSERT_TRUE(e.metrics.finite());
   ASSERT_TRUE(std::isfinite(e.metrics.worst_overshoot_percent));
   EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 0.5 * e.metrics.worst_overshoot_percent, 1e-9 * e.cost);
   // On a sine the overshoot is not measured and the term is absent.
   const auto sines = f.Robust(gains);
-  const Evaluation sine = ColumnObjective(sines, {}, objective, 10.0, 0.0, 1).Evaluate(gains);
+  const Evaluation sine = ColumnObjective(sines, {}, objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
   EXPECT_EQ(sine.cost, sine.metrics.worst_error_percent);
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // A small tuning spec for fast tests: short runs (0.1 s at Ts = 0.2 ms, 500 samples),
-// a robust set of the nominal plant and 3 box draws, tiny budgets and a 4-point sweep.
+// a robust set of the nominal plant and 3 box draws (no corners), tiny budgets, one
+// worst-case analysis round and a 4-point sweep.
 
 #include <string>
 
@@ -25,7 +26,8 @@ inline nlohmann::json SmallSpecJson() {
        "requirements": {"settling_time": 0.02},
        "objective": {"weights": {"error": 1, "settling_time": 1}}}
     ],
-    "robustness": {"kind": "box", "percent": 10, "samples": 3, "noise_seeds": 1},
+    "robustness": {"kind": "box", "percent": 10, "samples": 3, "noise_seeds": 1, "corners": false},
+    "analysis": {"rounds": 1, "initial_plants": 1, "search_evaluations": 6},
     "objective": {"aggregate": "worst_case", "weights": {"error": 1}},
     "bounds": {"beta": [1, 1e5], "alpha": [10, 1e9], "lambda1": [1, 1e5], "lambda2": [1, 1e5],
                "gamma": [1e-4, 1e2]},

@@ -119,7 +119,7 @@ TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
   // cancelling it (as in TunerTest.SpecWithoutFeasibleGainsIsReportedNotThrown).
   doc["variant"]["nominal_term"] = "reference";
   doc["bounds"]["gamma"] = {1e-4, 1e-3};
-  doc["saturation"] = 5.0;
+  doc["requirements"] = {{"max_abs_u", 5.0}};  // U stays 10 V, above every plant's bound
   doc["references"].erase(1);
   const auto out = f.dir / "gains.json";
   const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(f.Spec(doc)) +
@@ -128,6 +128,30 @@ TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
   EXPECT_THAT(r.out, HasSubstr("infeasible: column 30Hz"));
   EXPECT_THAT(r.out, HasSubstr("no gain table written"));
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// The paper plant's +-10 % box: the 8 corners with dp -10 %, A +10 %, B -10 % need more
+// than U = 10 V for the exact inverse of a 50 um sine (10.22 V with C -10 %, 10.16 V with
+// C +10 %; DESIGN 6b, checked by an independent implementation) or step (10.10 and
+// 10.05 V). Under "infeasible": "error", tune names them and writes nothing.
+TEST(TuneCliTest, PlantsNoControllerCanTrackUnderUAreNamedAndRefusedUnderError) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["robustness"]["corners"] = true;
+  doc["infeasible"] = "error";
+  const auto out = f.dir / "gains.json";
+  std::filesystem::copy_file(DataFile("paper_table2.json"), out);
+  const std::string before = ReadText(out);
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(f.Spec(doc)) +
+                              " --out " + Quote(out));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("30Hz: corner a -10 %, b -10 %, dp -10 %, A +10 %, B -10 %, C -10 %: needs 10.22 V > U = 10.00 V"));
+  EXPECT_THAT(r.out, HasSubstr("step: corner a -10 %, b -10 %, dp -10 %, A +10 %, B -10 %, C +10 %: needs 10.05 V"));
+  EXPECT_THAT(r.out, HasSubstr("no gain table written"));
+  std::size_t lines = 0;
+  for (std::size_t at = r.out.find("needs "); at != std::string::npos; at = r.out.find("needs ", at + 1)) ++lines;
+  EXPECT_EQ(lines, 16u);  // 8 corners x 2 columns
+  EXPECT_EQ(ReadText(out), before);  // what the user had is untouched
 }
 
 TEST(TuneCliTest, BadSpecExitsTwoWithOneLineNamingFileAndPath) {

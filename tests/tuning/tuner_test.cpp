@@ -72,7 +72,7 @@ TEST(TunerTest, EveryAlgorithmRunsWithinItsBudgetAndBounds) {
   const ScenarioFactory factory(base, PaperModel(), "m.json");
   const SpecColumn& column = base.columns[0];
   const ColumnObjective objective(factory.Robust(column.reference, base.variant, space.ToGains(space.center())),
-                                  {}, column.objective, base.max_abs_u, 0.0, 0);
+                                  {}, column.objective, ColumnConstraints{base.max_abs_u, {}}, 0.0, 0);
   for (GlobalAlgorithm g : {GlobalAlgorithm::kIsres, GlobalAlgorithm::kOrigDirectL, GlobalAlgorithm::kDirectL,
                             GlobalAlgorithm::kCrs2, GlobalAlgorithm::kMlslLds}) {
     for (LocalAlgorithm l : {LocalAlgorithm::kCobyla, LocalAlgorithm::kBobyqa, LocalAlgorithm::kSbplx,
@@ -99,7 +99,7 @@ TEST(TunerTest, StartPointIsEvaluatedFirstAndKeptIfNothingBeatsIt) {
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
   const SpecColumn& column = spec.columns[0];
   const ColumnObjective objective(factory.Robust(column.reference, spec.variant, space.ToGains(space.center())),
-                                  {}, column.objective, spec.max_abs_u, 0.0, 0);
+                                  {}, column.objective, ColumnConstraints{spec.max_abs_u, {}}, 0.0, 0);
   // A good feasible point from a normal run, then a run that starts there with a
   // budget too small to find anything better by chance.
   const ColumnOutcome tuned = TuneColumn(objective, space, spec.algorithm, 1, nullptr);
@@ -132,10 +132,10 @@ TEST(TunerTest, SpecWithoutFeasibleGainsIsReportedNotThrown) {
   TuningSpec spec = SmallSpec();
   // With n = reference the controller feeds forward xd/dp (7.4 V for 50 um); only
   // theta_hat could cancel it, and gamma <= 1e-3 keeps theta_hat tiny over 0.1 s: no
-  // gains keep |u_cmd| <= 5 V.
+  // gains keep |u_cmd| <= 5 V. (U stays 10 V, above the plants' feasibility bound of
+  // 8.9 V, so this is the tuner's constraint failing, not the physics.)
   spec.variant.nominal_term = NominalTerm::kReference;
   spec.bounds.gamma = {1e-4, 1e-3};
-  spec.saturation = 5.0;
   spec.max_abs_u = 5.0;
   spec.columns.resize(1);
   const TuneResult result = Tune(spec, PaperModel(), "m.json");

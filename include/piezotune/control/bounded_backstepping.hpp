@@ -1,7 +1,7 @@
 #pragma once
 // Bounded adaptive backstepping (seed eq. 13-24, DESIGN section 5):
 //
-//   xi1 = y - xd,  xi2 = x2_hat - xd',  s1 = tanh(xi1),  z = xi2 + lambda1*s1
+//   xi1 = y - xd_fb,  xi2 = x2_hat - xd_fb',  s1 = tanh(xi1),  z = xi2 + lambda1*s1
 //   u   = (1/dp)*( -theta_hat + n + f + a*(xd'' - K) )
 //   theta_hat' = gamma*z,  |theta_hat| <= theta_max (projection, optional)
 //
@@ -11,6 +11,8 @@
 //   f: h_hat with hysteresis feedforward (the model's Bouc-Wen after v_{k-1}), else 0.
 //
 // xi1 is in metres, so tanh(xi1) is the paper's bounded function of a tiny argument.
+// The feedback reference xd_fb is the reference at t_k, or at t_{k - d_c} with
+// delay_compensation aligned (DESIGN 6b); a*xd'', n and f use the reference at t_k.
 
 #include <algorithm>
 #include <cmath>
@@ -35,10 +37,11 @@ class BoundedBackstepping {
         form_(variant.control_law), nominal_(variant.nominal_term),
         feedforward_(variant.hysteresis_feedforward) {}
 
-  ControlOutput Compute(double y, double x2_hat, const SignalSample& r, double theta_hat,
-                        double h_hat) const {
-    const double xi1 = y - r.value;
-    const double xi2 = x2_hat - r.rate;
+  // feedback: the reference the feedback terms compare with; r: the reference at t_k.
+  ControlOutput Compute(double y, double x2_hat, const SignalSample& feedback,
+                        const SignalSample& r, double theta_hat, double h_hat) const {
+    const double xi1 = y - feedback.value;
+    const double xi2 = x2_hat - feedback.rate;
     const double s1 = std::tanh(xi1);
     const double z = xi2 + lambda1_ * s1;
     const double k = form_ == ControlLawForm::kPaper

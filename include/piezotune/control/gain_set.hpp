@@ -23,6 +23,9 @@ enum class ControlLawForm { kPaper, kLyapunov };             // DESIGN 5: K as p
 enum class NominalTerm { kNone, kState, kReference };         // n = 0, y + b*x2_hat, xd + b*xd'
 enum class ObserverModel { kPaper, kModelBased };             // m = 0, m = -h_hat + c_hat
 enum class ObserverDiscretization { kEuler, kImplicit };      // explicit sub-steps, implicit
+// How the controller accounts for a measurement delay (DESIGN 6b): none, or the feedback
+// terms (xi1, xi2, z) compare y_k and x2_hat with the reference at t_{k - d_c}.
+enum class DelayCompensation { kNone, kAligned };
 
 struct Variant {
   ControlLawForm control_law = ControlLawForm::kPaper;
@@ -31,18 +34,26 @@ struct Variant {
   ObserverModel observer_model = ObserverModel::kPaper;
   ObserverDiscretization discretization = ObserverDiscretization::kEuler;
   int substeps = 20;  // observer sub-steps per controller sample
+  DelayCompensation delay_compensation = DelayCompensation::kNone;
+  int compensated_delay = 0;  // d_c, the controller's assumed delay [controller samples]
 
   void Validate() const;
+  // d_c if the feedback terms are aligned, else 0: the shift of the feedback reference.
+  int feedback_shift() const {
+    return delay_compensation == DelayCompensation::kAligned ? compensated_delay : 0;
+  }
 };
 
 std::string ToString(ControlLawForm v);
 std::string ToString(NominalTerm v);
 std::string ToString(ObserverModel v);
 std::string ToString(ObserverDiscretization v);
+std::string ToString(DelayCompensation v);
 // Parse the names ToString produces; throw std::invalid_argument listing the choices.
 ControlLawForm ParseControlLawForm(const std::string& text);
 NominalTerm ParseNominalTerm(const std::string& text);
 ObserverModel ParseObserverModel(const std::string& text);
 ObserverDiscretization ParseObserverDiscretization(const std::string& text);
+DelayCompensation ParseDelayCompensation(const std::string& text);
 
 }  // namespace piezotune

@@ -37,6 +37,7 @@ int ExportCode(ControlLawForm value);        // paper 0, lyapunov 1
 int ExportCode(NominalTerm value);           // none 0, state 1, reference 2
 int ExportCode(ObserverModel value);         // paper 0, model_based 1
 int ExportCode(ObserverDiscretization value);  // euler 0, implicit 1
+int ExportCode(DelayCompensation value);     // none 0, aligned 1
 
 // The identifier suffix for a column name ("1Hz" -> "1Hz", "30 Hz/a" -> "30_Hz_a").
 std::string ColumnIdentifier(const std::string& name);

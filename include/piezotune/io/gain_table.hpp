@@ -3,21 +3,28 @@
 // file and checksum; Ts, U, the variant and discretisation; one column per reference
 // with its gains and the metrics achieved; the settings and seed that reproduce it;
 // the toolkit's version; and "complete" (false for an interrupted tune).
+// Version 2 adds a per-column "variant" (overrides the table's for that column), the
+// variant fields delay_compensation and compensated_delay, and a per-column
+// "feasibility" object (the feasibility bound and the plants a tune excluded). Version 1
+// tables still read: their columns use the table's variant, with no delay compensation.
 //
-//   {"schema": "piezotune.gains", "version": 1, "complete": true,
+//   {"schema": "piezotune.gains", "version": 2, "complete": true,
 //    "model": {"file": "...", "sha256": "..."},
 //    "sample_time": 2e-4, "saturation": 10,
 //    "variant": {"control_law": "paper", "nominal_term": "none",
 //                "hysteresis_feedforward": false, "observer_model": "paper",
-//                "discretization": "euler", "substeps": 20},
+//                "discretization": "euler", "substeps": 20,
+//                "delay_compensation": "none", "compensated_delay": 0},
 //    "columns": [{"name": "1Hz", "reference": "sine:amplitude=5e-05,frequency=1",
 //                 "gains": {"beta": .., "alpha": .., "lambda1": .., "lambda2": ..,
 //                           "gamma": .., "theta_max": null},
-//                 "metrics": {...}}],
+//                 "variant": {...},                     optional, this column's own
+//                 "metrics": {...}, "feasibility": {...}}],
 //    "settings": {...}, "seed": 1, "toolkit_version": "0.1.0"}
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,13 +36,15 @@
 namespace piezotune {
 
 inline constexpr const char* kGainTableSchema = "piezotune.gains";
-inline constexpr int kGainTableSchemaVersion = 1;
+inline constexpr int kGainTableSchemaVersion = 2;
 
 struct GainColumn {
   std::string name;
   Signal reference;        // xd(t) the column was tuned for
   GainSet gains;
-  nlohmann::json metrics;  // what these gains achieved (object; may be null)
+  std::optional<Variant> variant;  // this column's own variant; unset: the table's
+  nlohmann::json metrics;      // what these gains achieved (object; may be null)
+  nlohmann::json feasibility;  // bound, worst plant and excluded plants (may be null)
 };
 
 struct GainTable {
@@ -51,6 +60,10 @@ struct GainTable {
 
   // Selects a column by name, or by 0-based index given as digits; throws InputError.
   const GainColumn& column(const std::string& name_or_index) const;
+  // The variant a column runs with: its own, else the table's.
+  const Variant& variant_of(const GainColumn& column) const {
+    return column.variant ? *column.variant : variant;
+  }
 };
 
 // Reads and validates; throws InputError naming the file and JSON path.

@@ -15,7 +15,8 @@ namespace piezotune {
 nlohmann::json MetricsToJson(const ScenarioMetrics& metrics);
 nlohmann::json ResultToJson(const ScenarioResult& result);
 
-// t_s, xd_m, x_m, y_m, x1_hat_m, x2_hat_m_per_s, x_dot_m_per_s, u_cmd_V, u_applied_V,
+// t_s, xd_m, x_m, y_m, x1_hat_m, x2_hat_m_per_s, x_dot_m_per_s (sampled x'(t_k)),
+// x_dot_mean_m_per_s ((x_{k+1} - x_k)/Ts), u_cmd_V, u_applied_V,
 // h_m, theta_hat_m; written atomically.
 void WriteTraceCsv(const std::filesystem::path& path, const Trace& trace);
 

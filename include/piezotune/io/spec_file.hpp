@@ -4,7 +4,10 @@
 //
 //   {"schema": "piezotune.spec", "version": 1,
 //    "sample_time": 2e-4, "saturation": 10,                      Ts [s], U [V]
-//    "measurement": {"quantization": 50e-9, "noise_std": 20e-9, "delay": 0},   [m], [samples]
+//    "measurement": {"quantization": 50e-9, "noise_std": 20e-9, "delay": [0, 1]},  [m], [samples]
+//                  (delay: one value or a list; every listed delay is in the robust set)
+//    "infeasible": "error" | "exclude",     plants whose feasibility bound exceeds U:
+//                  exit 1 / tune over the feasible part and record the excluded plants
 //    "variant": {...},                        as in gains.json (VariantFromJson)
 //    "variant_candidates": [{...}, ...],      optional: overrides of "variant" to search
 //    "search_variants": false,                tune all candidates and keep the best
@@ -13,9 +16,12 @@
 //       "requirements": {"max_error_percent": 1},
 //       "objective": {...}},                  optional per-column override of "objective"
 //      {"name": "step", "reference": "step:height=5e-05,duration=0.1",
-//       "requirements": {"settling_time": 7.5e-3, "min_bandwidth": 72}}],
+//       "requirements": {"settling_time": 7.5e-3, "min_bandwidth": 72},
+//       "variant": {...}}],                   optional: this column's own variant, patched
+//                                             over "variant" (then no variant search)
 //    "robustness": {"kind": "box", "percent": 10, "parameters": ["a","b","dp","A","B","C"],
-//                   "samples": 16, "include_nominal": true, "noise_seeds": 1},
+//                   "samples": 16, "include_nominal": true, "noise_seeds": 1,
+//                   "corners": true},        box: all 2^p corners join the set (p <= 6: 64)
 //                  (or "kind": "nominal", or "kind": "covariance" with "samples" and
 //                   "scale": the number of standard deviations, drawn from model.json)
 //    "objective": {"aggregate": "worst_case" | "mean",
@@ -28,6 +34,8 @@
 //    "algorithm": {"global": "isres", "global_evaluations": 300, "population": 0,
 //                  "local": "cobyla", "local_evaluations": 150,
 //                  "local_step": 0.3, "xtol": 1e-3},          log10 units
+//    "analysis": {"rounds": 3, "initial_plants": 3, "significance": 0.05,
+//                 "search_evaluations": 40},  worst-case analysis (tuner.hpp)
 //    "seed": 1,
 //    "start": "center" | "baseline",         where the search starts (see StartPoint)
 //    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V]
@@ -37,8 +45,12 @@
 //
 // Column requirements: max_error_percent (steady-state error of the column's own
 // reference, worst case over the robust set), settling_time [s] (2% settling of the
-// step test with the column's gains), max_overshoot_percent (of that step) and
-// min_bandwidth [Hz] (-3 dB point of the sweep with the column's gains). The bandwidth and settling of a column are measured with
+// step test with the column's gains), max_overshoot_percent (of that step; also a hard
+// constraint of the tuner on the column's own runs when its reference is a step),
+// min_bandwidth [Hz] (-3 dB point of the sweep with the column's gains), max_peaking_db
+// (the largest gain of that sweep over every plant, in dB) and
+// max_velocity_estimate_error_percent (steady-state RMS of x2_hat - (x_{k+1}-x_k)/Ts in %
+// of the reference's peak rate). The bandwidth and settling of a column are measured with
 // that column's gains; a spec that wants them for steps gives a step column and puts
 // the requirements there. Objective weights: cost = error*E[%] +
 // observer_convergence*O[ms] + settling_time*S[ms] + overshoot*P[%] + voltage*100*max|u|/U +
@@ -93,8 +105,11 @@ struct ColumnRequirements {
   std::optional<double> settling_time;      // [s]
   std::optional<double> max_overshoot_percent;  // [%]
   std::optional<double> min_bandwidth;      // [Hz]
+  std::optional<double> max_peaking_db;     // [dB]
+  std::optional<double> max_velocity_estimate_error_percent;  // [%]
   bool empty() const {
-    return !max_error_percent && !settling_time && !max_overshoot_percent && !min_bandwidth;
+    return !max_error_percent && !settling_time && !max_overshoot_percent && !min_bandwidth &&
+           !max_peaking_db && !max_velocity_estimate_error_percent;
   }
 };
 
@@ -104,6 +119,7 @@ struct SpecColumn {
   ColumnRequirements requirements;
   ObjectiveSpec objective;  // the spec's objective unless overridden
   bool objective_overridden = false;
+  std::optional<Variant> variant;  // the column's own variant (no variant search)
 };
 
 struct RobustnessSpec {
@@ -114,6 +130,19 @@ struct RobustnessSpec {
   double scale = 1.0;           // covariance: standard deviations (draws of scale*N(0, P))
   bool include_nominal = true;  // the nominal plant is scenario 0
   int noise_seeds = 1;          // sensor-noise realisations per plant
+  bool corners = true;          // box: every corner of the box joins the set
+};
+
+// What tune does with plants whose feasibility bound exceeds U (sim/feasibility.hpp).
+enum class InfeasiblePolicy { kError, kExclude };
+std::string ToString(InfeasiblePolicy v);
+
+// The worst-case analysis after a column is tuned (tuner.hpp).
+struct AnalysisSpec {
+  int rounds = 3;            // analysis + retune rounds at most (0: tune on the whole set)
+  int initial_plants = 3;    // hardest plants (highest bound) in the first active set
+  double significance = 0.05;  // a plant joins when its cost exceeds the set's by this fraction
+  int search_evaluations = 40;  // NLopt evaluations of the box search per round
 };
 
 struct Range {
@@ -155,7 +184,10 @@ struct TuningSpec {
   std::string description;
   double sample_time = 2e-4;  // Ts [s]
   double saturation = 10.0;   // U [V], the amplifier's limit in every scenario
-  MeasurementModel measurement;
+  MeasurementModel measurement;       // its delay is the first of `delays`
+  std::vector<int> delays{0};         // measurement delays in the robust set [samples]
+  InfeasiblePolicy infeasible = InfeasiblePolicy::kError;
+  AnalysisSpec analysis;
   Variant variant;
   std::vector<Variant> variant_candidates;  // empty: just `variant`
   bool search_variants = false;

@@ -13,7 +13,9 @@
 // failing "column_present" row. A table column the spec lacks is bad input.
 //
 // Units in rows: max_error_percent [%], max_abs_u [V], settling_time [s],
-// min_bandwidth [Hz], diverged_runs and column_present [-].
+// min_bandwidth [Hz], max_peaking_db [dB], max_velocity_estimate_error_percent [%],
+// feasibility_bound [V] (a plant above U that the spec does not exclude), diverged_runs
+// and column_present [-].
 
 #include <string>
 #include <vector>
@@ -44,6 +46,13 @@ struct VerifyResult {
   int noise_seeds = 0;        // sensor-noise realisations per plant
   double seconds = 0.0;       // wall time of the simulations
   std::vector<std::string> notes;  // e.g. a Ts that differs between table and spec
+  // Per column: the worst plant (and delay) of the error, and the feasibility bound with
+  // the plants above U (left out of the runs when the spec says "infeasible": "exclude").
+  struct ColumnRobustness {
+    std::string column, worst_plant;
+    nlohmann::json feasibility;
+  };
+  std::vector<ColumnRobustness> robustness;
 
   std::vector<const VerifyRow*> failures() const;
 };

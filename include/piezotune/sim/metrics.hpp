@@ -18,10 +18,19 @@ struct ScenarioMetrics {
   double max_abs_u_cmd = 0.0;               // before saturation [V]
   double max_abs_u_applied = 0.0;           // after saturation [V]
   double saturated_fraction = 0.0;          // samples with |u_cmd| > U [-]
+  // Observer health. The velocity estimate is compared with the mean velocity over the
+  // sample, (x_{k+1} - x_k)/Ts, not with the sampled x'(t_k): the plant rings at its
+  // resonance (2.39 kHz for the paper's plant, just below the 2.5 kHz Nyquist rate at
+  // Ts = 0.2 ms) on every zero-order-hold step, and that ringing at the sampling
+  // instants is not something a sampled observer can or should estimate.
   // First t after which |x1_hat - x| <= 1% of the reference scale and
-  // |x2_hat - x'| <= 2% of the peak reference rate hold for the rest of the run [s];
-  // +inf when never, NaN when the reference has no peak rate.
+  // |x2_hat - x_dot_mean| <= 2% of the peak reference rate hold for the rest of the run
+  // [s]; +inf when never, NaN when the reference has no peak rate.
   double observer_convergence_time = kNotMeasured;
+  // RMS over the steady-state window of x1_hat - x, in % of the reference scale, and of
+  // x2_hat - x_dot_mean, in % of the peak reference rate (NaN without a peak rate).
+  double observer_position_rms_percent = kNotMeasured;  // [%]
+  double observer_velocity_rms_percent = kNotMeasured;  // [%]
   // Step references: 10-90% rise, 2% settling, overshoot, final error.
   double rise_time = kNotMeasured;          // [s]
   double settling_time = kNotMeasured;      // [s], +inf if not settled at the end

@@ -14,9 +14,10 @@
 
 namespace piezotune {
 
-// Per-sample signals of one run, filled only when asked for.
+// Per-sample signals of one run, filled only when asked for. x_dot is the sampled
+// x'(t_k); x_dot_mean = (x_{k+1} - x_k)/Ts, the mean velocity over sample k.
 struct Trace {
-  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, u_cmd, u_applied, h, theta_hat;
+  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, x_dot_mean, u_cmd, u_applied, h, theta_hat;
   void Reserve(std::size_t n);
 };
 

@@ -2,13 +2,17 @@
 // What a gain-table column achieves in a spec's setting, and whether it meets the
 // column's requirements (the numbers `tune` prints and stores, and `verify` checks).
 // One RunBatch call per column over: the column's reference on the robust set, the
-// spec's step test on the robust set, and the spec's harmonic sweep on the robust set.
+// spec's step test on the robust set, and the spec's harmonic sweep on the robust set
+// (every plant at every delay; with "infeasible": "exclude", the plants whose
+// feasibility bound for that reference exceeds U are left out and listed).
 // Every number is the worst case over the robust set:
 //   error      max steady-state error of the column's reference [%]
 //   max |u|    max |u_cmd| over the column's reference runs [V] (what the tuner constrains)
 //   settling   2% settling time of the step test [s] (a step column: its own runs)
 //   bandwidth  the lowest -3 dB frequency over the plants (BandwidthFromSweep) [Hz],
 //              +inf when the gain stays above -3 dB up to the sweep's last frequency
+//   peaking    the largest fundamental gain of the sweep over the plants [dB]
+//   velocity estimate  steady-state RMS of x2_hat - (x_{k+1}-x_k)/Ts [% of peak rate]
 // The step test and the sweep show what the column's gains do on other references;
 // only the requirements the spec gives the column are checked.
 
@@ -34,14 +38,28 @@ struct RequirementCheck {
   double ratio() const;
 };
 
+// A plant of the robust set and its feasibility bound for a reference.
+struct PlantBound {
+  std::string plant;
+  double bound = 0.0;  // [V]
+};
+
 struct ColumnAssessment {
   std::string name;
   GainSet gains;
   Variant variant;
   AggregateMetrics reference;  // the column's own reference, robust set
   AggregateMetrics step;       // the step test, robust set
+  std::string worst_plant;     // plant and delay of the largest reference error
   double bandwidth = kNotMeasured;          // worst over the robust set [Hz]
   double nominal_bandwidth = kNotMeasured;  // nominal plant [Hz]
+  double peaking_db = kNotMeasured;         // max sweep gain over the robust set [dB]
+  // Feasibility bound of the column's reference: nominal, the worst plant, and the
+  // plants above U (excluded from the runs with "infeasible": "exclude").
+  double nominal_bound = kNotMeasured;  // [V]
+  PlantBound worst_bound;
+  std::vector<PlantBound> infeasible;
+  bool excluded = false;  // the infeasible plants were left out
   std::vector<RequirementCheck> checks;
   bool meets = false;  // every check met (and nothing diverged)
   // Max ratio over the checks other than max_abs_u (the hard constraint, counted in
@@ -54,5 +72,11 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
                               const Variant& variant, int threads);
 
 nlohmann::json AssessmentToJson(const ColumnAssessment& assessment);
+// The feasibility part of an assessment, as stored in a gain table's column.
+nlohmann::json FeasibilityToJson(const ColumnAssessment& assessment, double saturation);
+
+// "plant label, delay d" of run `run` of factory.Robust(reference, ..., plants).
+std::string RunLabel(const ScenarioFactory& factory, const std::vector<std::size_t>& plants,
+                     std::size_t run);
 
 }  // namespace piezotune

@@ -12,11 +12,14 @@
 // as the spec says (worst case or mean); a run that never settles or never converges
 // counts its whole run length.
 //   violation = max over runs of max|u_cmd| / U_max - 1     (feasible iff <= 0)
+//               and, for a column with a step reference and max_overshoot_percent P_max,
+//               max over runs of overshoot / P_max - 1 (overshoot - 1 % if P_max = 0)
 // The hard constraint |u_cmd| <= U_max is left to the optimiser (never clamped). A
 // diverged run or a non-finite metric makes the point infeasible with violation
 // kDivergedViolation and cost kInfeasibleCost, never an exception.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "piezotune/io/spec_file.hpp"
@@ -40,6 +43,11 @@ struct AggregateMetrics {
   double mean_overshoot_percent = kNotMeasured;   // [%]
   double worst_observer_convergence = kNotMeasured;  // [s], +inf if never
   double mean_observer_convergence = kNotMeasured;   // [s]
+  // Steady-state RMS of x1_hat - x [% of scale] and x2_hat - (x_{k+1}-x_k)/Ts [% of the
+  // peak reference rate], worst over the runs.
+  double worst_position_estimate_rms_percent = kNotMeasured;
+  double worst_velocity_estimate_rms_percent = kNotMeasured;
+  std::size_t worst_run = 0;  // index of the run with the largest error (or the first diverged)
   bool finite() const { return runs > 0 && diverged == 0; }
 };
 
@@ -56,21 +64,39 @@ struct Evaluation {
   double batch_seconds = 0.0;               // wall time inside RunBatch
 };
 
+// The hard constraints of a column's runs.
+struct ColumnConstraints {
+  double u_max = 10.0;                       // max |u_cmd| [V]
+  std::optional<double> max_overshoot_percent;  // step references only [%]
+};
+
+// Cost and violation of the runs [begin, end) of a batch, without the bandwidth term
+// (which needs the sweep): what Evaluate computes for the column's robust runs, and what
+// the worst-case analysis computes for the runs of one plant.
+Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<ScenarioResult>& results,
+                     std::size_t begin, std::size_t end, const ObjectiveSpec& objective,
+                     const ColumnConstraints& constraints);
+
 class ColumnObjective {
  public:
   // robust: the column's scenarios (gains are replaced on each evaluation); sweep: the
   // nominal sweep scenarios (empty unless the objective weighs bandwidth).
   ColumnObjective(std::vector<Scenario> robust, std::vector<Scenario> sweep,
-                  ObjectiveSpec objective, double u_max, double required_bandwidth, int threads);
+                  ObjectiveSpec objective, ColumnConstraints constraints, double required_bandwidth,
+                  int threads);
 
   Evaluation Evaluate(const GainSet& gains) const;
+  const ObjectiveSpec& objective() const { return objective_; }
+  const ColumnConstraints& constraints() const { return constraints_; }
+  int threads() const { return threads_; }
   std::int64_t samples_per_evaluation() const { return samples_; }
   const std::vector<Scenario>& robust() const { return robust_; }
 
  private:
   std::vector<Scenario> robust_, sweep_;
   ObjectiveSpec objective_;
-  double u_max_, required_bandwidth_;
+  ColumnConstraints constraints_;
+  double required_bandwidth_;
   int threads_;
   std::int64_t samples_ = 0;
 };

@@ -12,6 +12,17 @@
 // `threads` workers. The results depend on the spec and seed only, never on the
 // thread count or the scheduling.
 //
+// Worst case over the box, not over draws (the spec's "analysis"): a column is first
+// tuned on a small active set (the nominal plant and the `initial_plants` plants with the
+// highest feasibility bound, each at every delay). Then an analysis step simulates the
+// whole robust set at the tuned gains and an NLopt search (BOBYQA, from the worst plant)
+// looks in the box for the plant that maximises the column's cost at those gains (a
+// violation of a hard constraint counts above any cost). If the worst plant is
+// significantly worse than the active set's (by the fraction `significance`), it joins
+// the active set and the column is polished again from its gains. This repeats up to
+// `rounds` times (MATLAB systune's robust loop, here on the nonlinear sampled-data loop).
+// The result is the round's gains that do best on the whole set.
+//
 // The best feasible point seen in either stage is the column's result (not whatever
 // the optimiser returns last). A column with no feasible point is reported infeasible
 // with its least-violating point. A stop request (the flag, e.g. set by SIGINT) ends
@@ -37,6 +48,17 @@ struct StageReport {
   std::string termination;  // NLopt's reason, "budget", "interrupted" or "skipped"
 };
 
+// What the worst-case analysis of a column did and found.
+struct WorstCaseAnalysis {
+  int rounds = 0;                   // analysis steps run
+  int search_evaluations = 0;       // plants simulated by the box searches
+  std::vector<std::string> added;   // plants that joined the active set, in order
+  std::size_t active_plants = 0;    // plants in the final active set
+  std::string worst_plant;          // the worst plant found at the final gains ("" if none)
+  double worst_badness = 0.0;       // its cost (kInfeasibleCost * (1 + violation) if violating)
+  Evaluation whole_set;             // the final gains on the whole robust set
+};
+
 struct ColumnOutcome {
   std::string name;
   GainSet gains;               // best feasible (or least violating if none)
@@ -49,6 +71,7 @@ struct ColumnOutcome {
   double batch_seconds = 0.0;  // of which inside RunBatch
   std::int64_t samples = 0;    // simulated samples
   bool interrupted = false;
+  WorstCaseAnalysis analysis;
 };
 
 struct VariantOutcome {
@@ -71,7 +94,17 @@ struct TuneOptions {
   std::function<void(const TuneProgress&)> progress;  // called from worker threads, serialised
 };
 
+// A plant whose feasibility bound for a column's reference exceeds U.
+struct InfeasiblePlant {
+  std::string column, plant;
+  double bound = 0.0;  // [V]
+};
+
 struct TuneResult {
+  // Plants no controller can track under U, per column; with "infeasible": "error" and
+  // any listed, nothing is tuned and `refused` is set.
+  std::vector<InfeasiblePlant> infeasible;
+  bool refused = false;
   std::vector<VariantOutcome> variants;  // in the order searched
   int winner = 0;                        // index of the variant kept
   bool complete = true;                  // false if stopped early
@@ -93,6 +126,10 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
                          const std::function<void(int evaluations, const Evaluation& best,
                                                   bool feasible)>& on_evaluation = {},
                          const std::vector<double>* start = nullptr);
+
+// The cost by which the analysis ranks plants: the cost if feasible, else
+// kInfeasibleCost * (1 + violation), so any violation ranks above any cost.
+double Badness(const Evaluation& evaluation);
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options = {});
