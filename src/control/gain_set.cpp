@@ -26,7 +26,7 @@ void Variant::Validate() const {
   // drive x2_hat to 0, so the implicit form is defined for one sub-step only.
   Require(discretization != ObserverDiscretization::kImplicit || substeps == 1, "Variant::substeps", substeps,
           "substeps = 1 with the implicit discretization");
-  Require(compensated_delay >= 0 && compensated_delay <= kMaxMeasurementDelay,
+  Require(std::isfinite(compensated_delay) && compensated_delay >= 0.0 && compensated_delay <= kMaxMeasurementDelay,
           "Variant::compensated_delay", compensated_delay,
           "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
 }

@@ -190,7 +190,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
       << "  enum piezotune_discretization discretization;\n"
       << "  int substeps;                             /* observer sub-steps per Ts */\n"
       << "  enum piezotune_delay_compensation delay_compensation;\n"
-      << "  int compensated_delay;                    /* d_c [controller samples] */\n"
+      << "  double compensated_delay;                 /* d_c [controller samples] */\n"
       << "} piezotune_gains;\n\n"
       << "#define PIEZOTUNE_NUM_COLUMNS " << columns.size() << "\n";
   auto line = [&](const std::string& value, const std::string& field) {
@@ -219,7 +219,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
     line("PIEZOTUNE_DISCRETIZATION_" + Upper(ToString(v.discretization)), "discretization");
     line(std::to_string(v.substeps), "substeps");
     line("PIEZOTUNE_DELAY_COMPENSATION_" + Upper(ToString(v.delay_compensation)), "delay_compensation");
-    line(std::to_string(v.compensated_delay), "compensated_delay");
+    line(Number(v.compensated_delay, "compensated_delay"), "compensated_delay");
     out << "};\n";
   }
   out << "\nstatic const piezotune_gains *const piezotune_gain_columns[PIEZOTUNE_NUM_COLUMNS] "
@@ -272,7 +272,7 @@ std::string Matlab(const GainTable& table, const std::string& source) {
     field("substeps", std::to_string(v.substeps));
     field("delay_compensation", MatlabString(ToString(v.delay_compensation), "delay_compensation"));
     field("delay_compensation_code", std::to_string(ExportCode(v.delay_compensation)));
-    field("compensated_delay", std::to_string(v.compensated_delay));
+    field("compensated_delay", Number(v.compensated_delay, "compensated_delay"));
   }
   out << "\npiezotune_gain_columns = {";
   for (std::size_t i = 0; i < columns.size(); ++i)
@@ -295,7 +295,7 @@ std::string Csv(const GainTable& table) {
         << ToString(v.control_law) << ',' << ToString(v.nominal_term) << ','
         << (v.hysteresis_feedforward ? 1 : 0) << ',' << ToString(v.observer_model) << ','
         << ToString(v.discretization) << ',' << v.substeps << ',' << ToString(v.delay_compensation) << ','
-        << v.compensated_delay << '\n';
+        << Number(v.compensated_delay, "compensated_delay") << '\n';
   }
   return out.str();
 }

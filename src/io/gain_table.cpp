@@ -60,12 +60,9 @@ Variant VariantFromJson(const JsonView& view) {
   }
   if (auto f = view.find("delay_compensation"))
     v.delay_compensation = Translate(*f, [&] { return ParseDelayCompensation(f->string()); });
-  if (auto f = view.find("compensated_delay")) {
-    const auto d = f->integer();
-    if (d < 0 || d > kMaxMeasurementDelay)
-      f->Fail("expected 0.." + std::to_string(kMaxMeasurementDelay) + " samples, got " + std::to_string(d));
-    v.compensated_delay = static_cast<int>(d);
-  }
+  if (auto f = view.find("compensated_delay"))
+    v.compensated_delay = f->number_in(0.0, kMaxMeasurementDelay,
+                                       "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " samples");
   return v;
 }
 

@@ -184,7 +184,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
 
   ScenarioResult result;
   result.seed = scenario.seed;
-  const double feedback_shift = static_cast<double>(scenario.variant.feedback_shift()) * ts;
+  const double feedback_shift = scenario.variant.feedback_shift() * ts;
   std::int64_t k = 0;
   for (; k < n; ++k) {
     const double t = static_cast<double>(k) * ts;

@@ -292,7 +292,7 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
   };
   const auto first = split(row1), second = split(row2);
   ASSERT_EQ(first.size(), 18u);
-  ASSERT_EQ(second.size(), 16u);
+  ASSERT_EQ(second.size(), 18u);
   EXPECT_EQ(second[0], "30 Hz \"fast\"?");
   EXPECT_EQ(first[1], "sine:amplitude=5e-05,frequency=1");
   const char* keys[] = {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max", "sample_time", "saturation"};
@@ -335,6 +335,45 @@ TEST(ExportTest, RefusesClashingIdentifiersAndNonFiniteGains) {
               ::testing::ThrowsMessage<InputError>(HasSubstr("control character")));
   EXPECT_THAT([] { ParseExportFormat("xml"); },
               ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("json, c-header, matlab, csv")));
+}
+
+}  // namespace
+}  // namespace piezotune
+
+namespace piezotune {
+namespace {
+
+// Version 2 of the gain table adds per-column variants and delay compensation; a
+// version 1 table (no such fields) still reads, every column on the table's variant.
+TEST(GainTableVersionTest, AVersionOneTableStillReadsAndAColumnVariantRoundTrips) {
+  const nlohmann::json v1 = nlohmann::json::parse(R"({
+    "schema": "piezotune.gains", "version": 1, "sample_time": 2e-4, "saturation": 10,
+    "variant": {"control_law": "lyapunov", "nominal_term": "reference", "discretization": "implicit"},
+    "columns": [{"name": "1Hz", "reference": "sine:amplitude=5e-05,frequency=1",
+                 "gains": {"beta": 1, "alpha": 2, "lambda1": 3, "lambda2": 4, "gamma": 0.5}}]})");
+  GainTable table = GainTableFromJson(v1, "v1.json");
+  ASSERT_EQ(table.columns.size(), 1u);
+  EXPECT_FALSE(table.columns[0].variant.has_value());
+  EXPECT_EQ(table.variant_of(table.columns[0]).delay_compensation, DelayCompensation::kNone);
+  EXPECT_EQ(table.variant_of(table.columns[0]).compensated_delay, 0);
+
+  GainColumn step = table.columns[0];
+  step.name = "step";
+  step.variant = table.variant;
+  step.variant->nominal_term = NominalTerm::kNone;
+  step.variant->delay_compensation = DelayCompensation::kAligned;
+  step.variant->compensated_delay = 1;
+  table.columns.push_back(step);
+  const nlohmann::json written = GainTableToJson(table);
+  EXPECT_EQ(written.at("version"), 2);
+  const GainTable back = GainTableFromJson(written, "v2.json");
+  EXPECT_FALSE(back.columns[0].variant.has_value());
+  ASSERT_TRUE(back.columns[1].variant.has_value());
+  EXPECT_EQ(back.variant_of(back.columns[1]).nominal_term, NominalTerm::kNone);
+  EXPECT_EQ(back.variant_of(back.columns[1]).delay_compensation, DelayCompensation::kAligned);
+  EXPECT_EQ(back.variant_of(back.columns[1]).compensated_delay, 1);
+  EXPECT_EQ(ScenarioForColumn(PlantParameters{}, back, back.columns[1]).variant.compensated_delay, 1);
+  EXPECT_EQ(ScenarioForColumn(PlantParameters{}, back, back.columns[0]).variant.nominal_term, NominalTerm::kReference);
 }
 
 }  // namespace

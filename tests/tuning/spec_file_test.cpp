@@ -42,8 +42,29 @@ TEST(SpecFileTest, ReadsThePaperExperimentalSetting) {
   EXPECT_DOUBLE_EQ(spec.robustness.percent, 10.0);
   EXPECT_GE(spec.robustness.samples, 16);
   EXPECT_EQ(spec.robustness.parameters, (std::vector<std::string>{"a", "b", "dp", "A", "B", "C"}));
+  EXPECT_TRUE(spec.robustness.corners);
+  EXPECT_EQ(spec.delays, (std::vector<int>{0, 1}));
+  EXPECT_EQ(spec.infeasible, InfeasiblePolicy::kExclude);
+  EXPECT_EQ(spec.variant.delay_compensation, DelayCompensation::kAligned);
+  EXPECT_DOUBLE_EQ(*step.requirements.max_overshoot_percent, 5.0);
+  ASSERT_TRUE(step.variant.has_value());  // the step column's own variant, patched over the spec's
+  EXPECT_EQ(step.variant->nominal_term, NominalTerm::kNone);
+  EXPECT_EQ(step.variant->control_law, spec.variant.control_law);
+  EXPECT_EQ(step.variant->delay_compensation, spec.variant.delay_compensation);
+  for (int i = 0; i < 3; ++i) EXPECT_FALSE(spec.columns[i].variant.has_value());
   ASSERT_TRUE(spec.baseline.has_value());
   EXPECT_TRUE(std::filesystem::exists(spec.baseline->file)) << spec.baseline->file;
+}
+
+TEST(SpecFileTest, ASingleDelayAndTheDefaultsRead) {
+  nlohmann::json doc = SmallSpecJson();
+  doc["measurement"]["delay"] = 2;
+  const TuningSpec spec = SpecFromJson(doc, "one.json");
+  EXPECT_EQ(spec.delays, (std::vector<int>{2}));
+  EXPECT_EQ(spec.measurement.delay, 2);
+  EXPECT_EQ(spec.infeasible, InfeasiblePolicy::kError);  // never exclude silently
+  doc["measurement"].erase("delay");
+  EXPECT_EQ(SpecFromJson(doc, "none.json").delays, (std::vector<int>{0}));
 }
 
 TEST(SpecFileTest, ReadsThePaperSimulationSetting) {
@@ -153,7 +174,18 @@ INSTANTIATE_TEST_SUITE_P(
                     "/references/1/requirements/max_overshoot_percent", ">= 0"},
         BadSpecCase{"/start", R"("baseline")", "/start", "needs a \"baseline\""},
         BadSpecCase{"/start", R"("random")", "/start", "not one of"},
-        BadSpecCase{"/saturation", "<remove>", "/saturation", "missing"}));
+        BadSpecCase{"/saturation", "<remove>", "/saturation", "missing"},
+        BadSpecCase{"/measurement/delay", "[0, 0]", "/measurement/delay/1", "listed twice"},
+        BadSpecCase{"/measurement/delay", "[]", "/measurement/delay", "at least one delay"},
+        BadSpecCase{"/measurement/delay", "[0, 99]", "/measurement/delay/1", "0..64"},
+        BadSpecCase{"/infeasible", R"("ignore")", "/infeasible", "not one of"},
+        BadSpecCase{"/analysis/rounds", "-1", "/analysis/rounds", "0..100"},
+        BadSpecCase{"/analysis/extra", "1", "/analysis/extra", "unknown field"},
+        BadSpecCase{"/references/0/variant", R"({"control_law": "pid"})", "/references/0/variant/control_law", "not one of"},
+        BadSpecCase{"/variant/compensated_delay", "-1", "/variant/compensated_delay", "compensated_delay"},
+        BadSpecCase{"/variant/delay_compensation", R"("predict")", "/variant/delay_compensation", "not one of"},
+        BadSpecCase{"/references/0/requirements/max_velocity_estimate_error_percent", "0",
+                    "/references/0/requirements/max_velocity_estimate_error_percent", "> 0"}));
 
 }  // namespace
 }  // namespace piezotune

@@ -1,5 +1,8 @@
 #include "piezotune/tuning/tuner.hpp"
 
+#include <cstdio>
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "small_spec.hpp"
@@ -162,6 +165,72 @@ TEST(TunerTest, VariantSearchKeepsTheBestCandidate) {
       EXPECT_LE(winner.score, v.score);
     }
   }
+}
+
+}  // namespace
+}  // namespace piezotune
+
+namespace piezotune {
+namespace {
+
+// A planted bad corner: a box on dp alone, +-20 %. The controller feeds the reference
+// forward through the nominal dp, so the plant with dp -20 % falls short by 1/0.8 - 1 = 25 %
+// of the feed-forward and the one at +20 % overshoots by 17 %: the low corner is the worst.
+// The first active set is the nominal plant alone; the analysis must find that corner and
+// add it, and the box search must find no plant meaningfully worse than it.
+TEST(WorstCaseAnalysisTest, FindsAPlantedBadCornerAndAddsItToTheActiveSet) {
+  TuningSpec spec = testing_support::SmallSpec();
+  spec.columns.resize(1);  // 30 Hz, 30 um: every plant of the box stays below U
+  spec.columns[0].reference = ParseSignal("sine:amplitude=3e-05,frequency=30,duration=0.1", "test");
+  spec.step_test = ParseSignal("step:height=3e-05,duration=0.05", "test");
+  spec.variant.nominal_term = NominalTerm::kReference;
+  spec.variant.hysteresis_feedforward = true;
+  spec.robustness.parameters = {"dp"};
+  spec.robustness.percent = 20.0;
+  spec.robustness.samples = 0;
+  spec.robustness.corners = true;
+  spec.analysis.initial_plants = 0;
+  spec.analysis.rounds = 1;
+  spec.analysis.search_evaluations = 8;
+  const TuneResult result = Tune(spec, testing_support::PaperModel(), "m.json");
+  ASSERT_FALSE(result.refused);
+  const ColumnOutcome& c = result.variants[0].columns[0];
+  ASSERT_FALSE(c.analysis.added.empty());
+  EXPECT_EQ(c.analysis.added.front(), "corner dp -20 %");
+  EXPECT_GE(c.analysis.rounds, 1);
+  EXPECT_GT(c.analysis.search_evaluations, 0);
+  // The gains kept were judged on the whole set: nominal and both corners.
+  EXPECT_EQ(c.best.metrics.runs, 3);
+}
+
+// With one sample of measurement delay, aligning the feedback reference with the delayed
+// measurement (xd at t_{k-1}) beats comparing y_k = x_{k-1} with xd(t_k): the
+// misalignment is worth 2*pi*30 Hz*Ts = 3.8 % of the amplitude at 30 Hz, which the
+// feedback otherwise enforces as a one-sample lead of x.
+TEST(DelayCompensationTest, AlignedBeatsNoneAt30HzWithOneSampleOfDelay) {
+  TuningSpec spec = testing_support::SmallSpec();
+  spec.columns.resize(1);
+  spec.columns[0].reference = ParseSignal("sine:amplitude=5e-05,frequency=30,duration=0.2", "test");
+  spec.variant.nominal_term = NominalTerm::kReference;
+  spec.variant.hysteresis_feedforward = true;
+  spec.delays = {1};
+  spec.algorithm.global_evaluations = 150;
+  spec.algorithm.local_evaluations = 60;
+  spec.analysis.rounds = 0;
+  auto worst_error = [&](DelayCompensation compensation) {
+    TuningSpec s = spec;
+    s.variant.delay_compensation = compensation;
+    s.variant.compensated_delay = 1;
+    const TuneResult r = Tune(s, testing_support::PaperModel(), "m.json");
+    EXPECT_FALSE(r.refused);
+    EXPECT_TRUE(r.feasible);
+    if (r.refused) return std::numeric_limits<double>::quiet_NaN();
+    return r.variants[0].assessments.at(0).reference.worst_error_percent;
+  };
+  const double aligned = worst_error(DelayCompensation::kAligned);
+  const double none = worst_error(DelayCompensation::kNone);
+  std::printf("30 Hz, delay 1: aligned %.3f %%, none %.3f %%\n", aligned, none);
+  EXPECT_LT(aligned, 0.8 * none);
 }
 
 }  // namespace

@@ -35,12 +35,14 @@ struct Variant {
   ObserverDiscretization discretization = ObserverDiscretization::kEuler;
   int substeps = 20;  // observer sub-steps per controller sample
   DelayCompensation delay_compensation = DelayCompensation::kNone;
-  int compensated_delay = 0;  // d_c, the controller's assumed delay [controller samples]
+  // d_c, the controller's assumed delay [controller samples]; may be fractional (the
+  // reference is then evaluated between samples, e.g. half way for a delay of 0 or 1).
+  double compensated_delay = 0.0;
 
   void Validate() const;
   // d_c if the feedback terms are aligned, else 0: the shift of the feedback reference.
-  int feedback_shift() const {
-    return delay_compensation == DelayCompensation::kAligned ? compensated_delay : 0;
+  double feedback_shift() const {
+    return delay_compensation == DelayCompensation::kAligned ? compensated_delay : 0.0;
   }
 };
 
