@@ -103,17 +103,18 @@ void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment&
 
 std::string RobustText(const TuningSpec& spec, const ScenarioFactory& factory) {
   std::ostringstream s;
+  const RobustnessSpec& r = spec.robustness;
   s << factory.plants().size() << " plant" << (factory.plants().size() == 1 ? "" : "s");
-  if (spec.robustness.kind == RobustnessKind::kBox)
-    s << " (nominal + " << spec.robustness.samples << " draws in +-" << spec.robustness.percent << "%)";
-  if (spec.robustness.kind == RobustnessKind::kCovariance)
-    s << " (covariance draws at " << spec.robustness.scale << " sigma)";
-  if (spec.robustness.kind == RobustnessKind::kBox && spec.robustness.corners)
-    s << " with its " << (std::size_t{1} << spec.robustness.parameters.size()) << " corners";
-  s << " x delay";
-  for (const int d : factory.delays()) s << " " << d;
-  s << " sample" << (factory.delays().size() == 1 && factory.delays().front() == 1 ? "" : "s");
-  s << " x " << factory.noise_seeds() << " noise seed" << (factory.noise_seeds() == 1 ? "" : "s");
+  if (r.kind == RobustnessKind::kBox) {
+    s << " (" << (r.include_nominal ? "nominal, " : "");
+    if (r.corners) s << "the " << (std::size_t{1} << r.parameters.size()) << " corners and ";
+    s << r.samples << " draws of the +-" << r.percent << "% box)";
+  }
+  if (r.kind == RobustnessKind::kCovariance) s << " (covariance draws at " << r.scale << " sigma)";
+  s << " x delay" << (factory.delays().size() == 1 ? " " : "s {");
+  for (std::size_t i = 0; i < factory.delays().size(); ++i) s << (i ? ", " : "") << factory.delays()[i];
+  s << (factory.delays().size() == 1 ? "" : "}") << " samples x " << factory.noise_seeds() << " noise seed"
+    << (factory.noise_seeds() == 1 ? "" : "s");
   return s.str();
 }
 

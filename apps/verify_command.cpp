@@ -55,7 +55,8 @@ int RunVerify(const VerifyCommandOptions& o) {
   std::cerr << "piezotune verify: " << (result.all_pass ? "PASS" : "FAIL") << ": " << o.gains << " against "
             << o.spec << " on " << o.model << ", " << result.rows.size() - failures.size() << " of "
             << result.rows.size() << " rows pass (worst case over " << result.plants << " plant"
-            << (result.plants == 1 ? "" : "s") << " x " << result.noise_seeds << " noise seed"
+            << (result.plants == 1 ? "" : "s") << " x " << result.delays << " delay" << (result.delays == 1 ? "" : "s")
+            << " x " << result.noise_seeds << " noise seed"
             << (result.noise_seeds == 1 ? "" : "s") << ", " << result.scenarios << " runs, "
             << FormatDuration(result.seconds) << ")";
   if (!failures.empty()) {

@@ -21,14 +21,18 @@ echo "== 1/5 identify: joint fit of a, b, dp, A, B, C on the bundled records"
 "$bin" identify "${records[@]}" "${heldout[@]}" --structure joint --out "$out/model.json"
 
 echo "== 2/5 tune: data/paper_spec.json (worst case over the robust set, |u| <= U)"
-"$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json"
+"$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json" --time
 
 echo "== 3/5 export: C header for the real-time target"
 "$bin" export --gains "$out/gains.json" --format c-header --out "$out/gains.h"
 "$bin" export --gains "$out/gains.json" --format matlab --out "$out/gains.m"
 
 echo "== 4/5 verify: the tuned table against the spec"
-"$bin" verify --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json
+# A requirement the table misses is a result, not an error of the job: the job goes on to
+# the report and says so at the end (PIEZOTUNE_STRICT=1 makes it exit with verify's code).
+verify_status=0
+"$bin" verify --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json || verify_status=$?
+if [ "$verify_status" -gt 1 ]; then exit "$verify_status"; fi
 
 echo "== 5/5 report"
 "$bin" report --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json \
@@ -40,3 +44,9 @@ echo "gain table:  $out/gains.json"
 echo "C header:    $out/gains.h    MATLAB: $out/gains.m"
 echo "model:       $out/model.json"
 echo "report:      $out/report.html"
+if [ "$verify_status" -eq 1 ]; then
+  echo "verify:      FAIL: the table misses a requirement of data/paper_spec.json (the rows above; README: Results)"
+  [ "${PIEZOTUNE_STRICT:-0}" = 1 ] && exit 1
+else
+  echo "verify:      PASS"
+fi

@@ -350,7 +350,19 @@ void GainTableSection(Page& page, const GainTable& table, const std::string& pat
     << "</b>, nominal term <b>" << ToString(v.nominal_term) << "</b>, hysteresis feed-forward <b>"
     << (v.hysteresis_feedforward ? "on" : "off") << "</b>, observer <b>" << ToString(v.observer_model)
     << "</b>, " << ToString(v.discretization) << " with " << v.substeps << " sub-step"
-    << (v.substeps == 1 ? "" : "s") << " per Ts.</p>\n";
+    << (v.substeps == 1 ? "" : "s") << " per Ts; delay compensation <b>" << ToString(v.delay_compensation)
+    << "</b>" << (v.delay_compensation == DelayCompensation::kAligned ? " (d<sub>c</sub> = " + FormatValue(v.compensated_delay) + " samples)" : "")
+    << ".</p>\n";
+  for (const GainColumn& c : table.columns) {
+    if (!c.variant) continue;
+    const Variant& own = *c.variant;
+    h << "<p>Column <b>" << HtmlEscape(c.name) << "</b> runs its own variant: control law " << ToString(own.control_law)
+      << ", nominal term " << ToString(own.nominal_term) << ", hysteresis feed-forward "
+      << (own.hysteresis_feedforward ? "on" : "off") << ", observer " << ToString(own.observer_model) << ", "
+      << ToString(own.discretization) << " with " << own.substeps << " sub-step" << (own.substeps == 1 ? "" : "s")
+      << ", delay compensation " << ToString(own.delay_compensation) << " (d<sub>c</sub> = "
+      << FormatValue(own.compensated_delay) << ").</p>\n";
+  }
   std::vector<std::vector<std::string>> rows;
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const GainColumn& c = table.columns[i];
@@ -593,7 +605,29 @@ void VerifySection(Page& page, const std::string& spec_path, const VerifyResult&
     << (v.plants == 1 ? "" : "s") << " × " << v.noise_seeds << " noise seed" << (v.noise_seeds == 1 ? "" : "s")
     << ", " << v.scenarios << " closed-loop runs (the same assessment as <code>piezotune verify</code>).";
   for (const std::string& note : v.notes) h << " Note: " << HtmlEscape(note) << ".";
-  h << "</p></section>\n";
+  h << "</p>\n";
+  // Where the worst case is, and what no controller can do (the feasibility bound).
+  std::vector<std::vector<std::string>> robustness;
+  for (const auto& c : v.robustness) {
+    const nlohmann::json& f = c.feasibility;
+    std::string infeasible;
+    for (const auto& p : f.at("infeasible_plants"))
+      infeasible += (infeasible.empty() ? "" : "<br>") + HtmlEscape(p.at("plant").get<std::string>()) + ": " +
+                    FormatValue(p.at("bound_V").get<double>(), 4) + " V";
+    if (!infeasible.empty())
+      infeasible = (f.value("policy", "") == "exclude" ? "excluded from the runs:<br>" : "<b>not excluded</b>:<br>") + infeasible;
+    robustness.push_back({HtmlEscape(c.column), HtmlEscape(c.worst_plant),
+                          f.at("nominal_bound_V").is_number() ? FormatValue(f.at("nominal_bound_V").get<double>(), 4) : "",
+                          FormatValue(f.value("worst_bound_V", 0.0), 4) + " (" + HtmlEscape(f.value("worst_bound_plant", "")) + ")",
+                          infeasible.empty() ? "none" : infeasible});
+  }
+  if (!robustness.empty())
+    h << HtmlTable({"column", "worst error at", "bound nominal [V]", "bound worst [V]", "plants above U"}, robustness,
+                   "left2")
+      << "<p class=\"note\">The feasibility bound is the peak voltage the exact inverse of the plant needs to "
+         "track the column's reference from rest, hysteresis included: no controller tracks it with less. "
+         "A plant whose bound exceeds U cannot be tracked by any controller under the amplifier's limit.</p>\n";
+  h << "</section>\n";
 }
 
 const char* kStyle = R"(

@@ -95,6 +95,7 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
   const ScenarioFactory factory(setting, model, model_file);
   result.plants = factory.plants().size();
   result.noise_seeds = factory.noise_seeds();
+  result.delays = factory.delays().size();
   Progress progress("verify", static_cast<std::int64_t>(table.columns.size()), options.progress);
   const auto start = std::chrono::steady_clock::now();
   std::set<std::string> covered;
@@ -186,6 +187,7 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
           {"scope", "worst case over the spec's robust set"},
           {"plants", r.plants},
           {"noise_seeds", r.noise_seeds},
+          {"delays", r.delays},
           {"scenarios", r.scenarios},
           {"seconds", r.seconds},
           {"notes", r.notes}};

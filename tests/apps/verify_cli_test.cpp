@@ -52,7 +52,7 @@ TEST(VerifyCliTest, TheTunedTablePassesThePaperSpecWithTheTunersOwnNumbers) {
                               "paper_spec_v1.json");
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr("piezotune verify: PASS"));
-  EXPECT_THAT(r.err, HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 noise seed"));
+  EXPECT_THAT(r.err, HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 delay x 1 noise seed"));
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["pass"]);
   // Row by row, verify's worst case is the number the tuner stored: both come from the

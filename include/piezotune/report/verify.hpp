@@ -44,6 +44,7 @@ struct VerifyResult {
   std::size_t scenarios = 0;  // closed-loop runs simulated
   std::size_t plants = 0;     // plants in the robust set
   int noise_seeds = 0;        // sensor-noise realisations per plant
+  std::size_t delays = 1;     // measurement delays per plant
   double seconds = 0.0;       // wall time of the simulations
   std::vector<std::string> notes;  // e.g. a Ts that differs between table and spec
   // Per column: the worst plant (and delay) of the error, and the feasibility bound with
