@@ -1,5 +1,6 @@
 // piezotune verify: does a gain table meet its spec on a model? For users' CI: exit 0
 // when every requirement holds, 1 when any fails, 2 on bad input.
+#include <cmath>
 #include <iostream>
 
 #include "command.hpp"
@@ -41,6 +42,9 @@ int RunVerify(const VerifyCommandOptions& o) {
       std::cout << c.column << ": worst error at " << c.worst_plant << "; feasibility bound "
                 << c.feasibility.value("worst_bound_V", 0.0) << " V worst (" << c.feasibility.value("worst_bound_plant", "")
                 << ")";
+      if (std::isfinite(c.velocity_estimate_rms_percent))
+        std::cout << "; observer RMS error " << c.position_estimate_rms_percent << " % of the amplitude (x1), "
+                  << c.velocity_estimate_rms_percent << " % of the peak rate (x2 against the mean velocity)";
       const auto& infeasible = c.feasibility.at("infeasible_plants");
       if (!infeasible.empty())
         std::cout << "; " << infeasible.size() << " plants above U "

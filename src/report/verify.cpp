@@ -110,7 +110,9 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
                         factory.Feasibility(spec_column.reference).included.size() * factory.delays().size() *
                             ExpandSweep(setting.sweep).size();
     for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
-    result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation)});
+    result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation),
+                                 a.reference.worst_position_estimate_rms_percent,
+                                 a.reference.worst_velocity_estimate_rms_percent});
     const int diverged = a.reference.diverged + (spec_column.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
     if (diverged > 0) {
       VerifyRow row;
@@ -179,7 +181,11 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
   for (const VerifyRow* row : r.failures()) failing.push_back(row->column + "/" + row->requirement);
   nlohmann::json robustness = nlohmann::json::array();
   for (const auto& c : r.robustness)
-    robustness.push_back({{"column", c.column}, {"worst_plant", c.worst_plant}, {"feasibility", c.feasibility}});
+    robustness.push_back({{"column", c.column},
+                          {"worst_plant", c.worst_plant},
+                          {"feasibility", c.feasibility},
+                          {"observer_position_rms_percent", NumberOrNull(c.position_estimate_rms_percent)},
+                          {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)}});
   return {{"pass", r.all_pass},
           {"robustness", robustness},
           {"rows", rows},

@@ -49,9 +49,12 @@ struct VerifyResult {
   std::vector<std::string> notes;  // e.g. a Ts that differs between table and spec
   // Per column: the worst plant (and delay) of the error, and the feasibility bound with
   // the plants above U (left out of the runs when the spec says "infeasible": "exclude").
+  // Also the observer's health: worst steady-state RMS of x1_hat - x [% of the scale]
+  // and of x2_hat - (x_{k+1}-x_k)/Ts [% of the peak reference rate].
   struct ColumnRobustness {
     std::string column, worst_plant;
     nlohmann::json feasibility;
+    double position_estimate_rms_percent = 0.0, velocity_estimate_rms_percent = 0.0;
   };
   std::vector<ColumnRobustness> robustness;
 
