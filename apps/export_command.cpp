@@ -15,6 +15,7 @@ struct ExportOptions {
 };
 
 int RunExport(const ExportOptions& o) {
+  CheckOutputs({{"--gains", o.gains}}, {{"--out", o.out}});
   GainTable table = ReadGainTable(o.gains);
   if (!o.column.empty()) {
     const GainColumn chosen = table.column(o.column);

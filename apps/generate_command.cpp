@@ -3,6 +3,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
@@ -23,6 +24,7 @@ struct GenerateOptions {
 };
 
 int RunGenerate(const GenerateOptions& o) {
+  CheckOutputs({{"--model", o.model}}, {{"--out", o.out}});
   const ModelFile model = ReadModelFile(o.model);
   const Signal input = ParseSignal(o.experiment, "--experiment");
   if (input.kind == SignalKind::kSweep || input.kind == SignalKind::kCsv)

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/csv.hpp"
@@ -24,6 +25,10 @@ struct IdentifyOptions {
 };
 
 int RunIdentify(const IdentifyOptions& o) {
+  std::vector<NamedPath> inputs{{"--model-in", o.model_in}};
+  for (const std::string& d : o.data) inputs.push_back({"--data", d});
+  for (const std::string& v : o.validate) inputs.push_back({"--validate", v});
+  CheckOutputs(inputs, {{"--out", o.out}});
   IdentificationOptions options;
   options.structure = identification::ParseStructure(o.structure, "--structure");
   options.armax = identification::ParseArmaxOrders(o.armax, "--armax");

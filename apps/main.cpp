@@ -1,10 +1,77 @@
 // piezotune: identify, simulate, tune, verify and export for piezocantilever control.
+#include <algorithm>
 #include <cstdio>
+#include <string>
+#include <vector>
 #include <exception>
 #include <iostream>
 
 #include "command.hpp"
 #include "piezotune/io/input_error.hpp"
+
+namespace {
+
+// Levenshtein distance, for "did you mean" suggestions.
+std::size_t Distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string Nearest(const std::string& word, const std::vector<std::string>& choices) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(3, word.size() / 3) + 1;
+  for (const std::string& c : choices) {
+    const std::size_t d = Distance(word, c);
+    if (d < best_distance) {
+      best_distance = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+// Names a mistyped command or option before CLI11 sees it, so that "identify --dat x"
+// says that --dat is unknown (and suggests --data) instead of "--data is required".
+// Returns the message, or "" if every word is known.
+std::string UnknownWord(CLI::App& root, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return "";
+  const std::string name = argv[1];
+  std::vector<std::string> commands;
+  CLI::App* command = nullptr;
+  for (CLI::App* sub : root.get_subcommands({})) {
+    commands.push_back(sub->get_name());
+    if (sub->get_name() == name) command = sub;
+  }
+  if (!command) {
+    const std::string near = Nearest(name, commands);
+    return "unknown command '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?");
+  }
+  std::vector<std::string> options{"--help"};
+  for (const CLI::Option* option : command->get_options({}))
+    for (const std::string& long_name : option->get_lnames()) options.push_back("--" + long_name);
+  for (int i = 2; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--") break;
+    if (word.size() < 3 || word.compare(0, 2, "--") != 0) continue;
+    const std::string option = word.substr(0, word.find('='));
+    if (std::find(options.begin(), options.end(), option) != options.end()) continue;
+    const std::string near = Nearest(option, options);
+    return "unknown option " + option + " for '" + name + "'" + (near.empty() ? "" : "; did you mean " + near + "?");
+  }
+  return "";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App root{"piezotune: identification, simulation and gain tuning for piezoelectric "
@@ -20,6 +87,10 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterReport(root, table);
   piezotune::app::RegisterVerify(root, table);
   piezotune::app::RegisterTune(root, table);
+  if (const std::string unknown = UnknownWord(root, argc, argv); !unknown.empty()) {
+    std::cerr << "piezotune: error: " << unknown << " (see --help)\n";
+    return 2;
+  }
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

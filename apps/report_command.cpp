@@ -19,6 +19,9 @@ struct ReportCommandOptions {
 };
 
 int RunReport(const ReportCommandOptions& o) {
+  std::vector<NamedPath> inputs{{"--model", o.model}, {"--gains", o.gains}, {"--spec", o.spec}};
+  for (const std::string& d : o.data) inputs.push_back({"--data", d});
+  CheckOutputs(inputs, {{"--out", o.out}});
   report::ReportInputs in;
   in.model_path = o.model;
   in.model = ReadModelFile(o.model);

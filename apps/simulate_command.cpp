@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/input_error.hpp"
@@ -25,6 +26,9 @@ struct SimulateOptions {
 };
 
 int RunSimulate(const SimulateOptions& o) {
+  std::vector<NamedPath> inputs{{"--model", o.model}, {"--gains", o.gains}};
+  if (o.reference.rfind("csv:", 0) == 0) inputs.push_back({"--reference", o.reference.substr(4)});
+  CheckOutputs(inputs, {{"--trace", o.trace}});
   const ModelFile model = ReadModelFile(o.model);
   const GainTable table = ReadGainTable(o.gains);
   const GainColumn& column = table.column(o.column);

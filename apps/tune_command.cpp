@@ -1,17 +1,20 @@
 // piezotune tune: robust, voltage-limited gain tuning of every spec reference (one
 // gain-table column each), written as a gain table. Exit 0: tuned (the table says
 // whether the requirements are met), 1: infeasible (no gains keep |u| within the
-// limit), 2: bad input, 130: interrupted (the best feasible gains so far are written,
-// for the columns that have some, with "complete": false).
+// limit), 2: bad input, 130: interrupted (the best feasible gains so far are written
+// beside the target as NAME.partial.json, for the columns that have some, with
+// "complete": false; the target itself is never replaced by an interrupted run).
 #include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <sstream>
 
 #include "command.hpp"
+#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/input_error.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -26,6 +29,12 @@ namespace piezotune::app {
 namespace {
 
 constexpr int kExitInterrupted = 130;  // 128 + SIGINT, the shell's convention
+
+// Where an interrupted tune writes what it has: gains.json -> gains.partial.json.
+std::string PartialPath(const std::string& out) {
+  const std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + ".partial" + p.extension().string())).string();
+}
 
 // Set by SIGINT; polled by the tuner before each objective evaluation.
 std::atomic<bool> g_stop_requested{false};
@@ -141,8 +150,11 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
 }
 
 int RunTune(const TuneCommandOptions& o) {
+  CheckOutputs({{"--model", o.model}, {"--spec", o.spec}}, {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)}});
   const ModelFile model = ReadModelFile(o.model);
   TuningSpec spec = ReadSpecFile(o.spec);
+  if (spec.baseline)
+    CheckOutputs({{"--spec baseline", spec.baseline->file}}, {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)}});
   if (o.seed) spec.seed = *o.seed;
   if (o.search_variants) {
     if (spec.variant_candidates.empty())
@@ -275,8 +287,10 @@ int RunTune(const TuneCommandOptions& o) {
     }
   }
   const GainTable table = MakeGainTable(spec, o.model, Sha256OfFile(o.model), result);
-  WriteGainTable(o.out, table);
-  std::cout << "\ngain table: " << o.out << (table.complete ? "" : " (\"complete\": false: interrupted)");
+  const std::string written = interrupted ? PartialPath(o.out) : o.out;
+  WriteGainTable(written, table);
+  std::cout << "\ngain table: " << written
+            << (table.complete ? "" : " (\"complete\": false: interrupted; " + o.out + " is left as it was)");
   if (table.columns.size() < spec.columns.size())
     std::cout << ", " << table.columns.size() << " of " << spec.columns.size() << " columns";
   std::cout << "\n";
@@ -301,7 +315,8 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
               "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
   c->footer("Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains keep "
             "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best feasible "
-            "gains so far are written, for the columns that have some, with \"complete\": false).");
+            "gains so far are written beside --out as NAME.partial.json, for the columns that have some, with "
+            "\"complete\": false; --out is left as it was).");
   table[c] = [options] { return RunTune(*options); };
 }
 

@@ -46,7 +46,7 @@ echo "model:       $out/model.json"
 echo "report:      $out/report.html"
 if [ "$verify_status" -eq 1 ]; then
   echo "verify:      FAIL: the table misses a requirement of data/paper_spec.json (the rows above; README: Results)"
-  [ "${PIEZOTUNE_STRICT:-0}" = 1 ] && exit 1
+  if [ "${PIEZOTUNE_STRICT:-0}" = 1 ]; then exit 1; fi
 else
   echo "verify:      PASS"
 fi

@@ -495,15 +495,15 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
   const std::string convergence = "Observer convergence (|x̂₁ − x| ≤ 1% of the amplitude and |x̂₂ − x̄'| ≤ 2% "
                                   "of the peak rate for the rest of the run, x̄' the mean velocity over the sample): " +
                                   FormatScaled(m.observer_convergence_time, kMillisecond, "ms") + ". Steady-state RMS of x̂₁ − x: " +
-                                  FormatNumber(m.observer_position_rms_percent) + " % of the amplitude; of x̂₂ − x̄': " +
-                                  FormatNumber(m.observer_velocity_rms_percent) + " % of the peak rate.";
+                                  FormatValue(m.observer_position_rms_percent, 3) + " % of the amplitude; of x̂₂ − x̄': " +
+                                  FormatValue(m.observer_velocity_rms_percent, 3) + " % of the peak rate.";
   page.Figure(position, "The first " + FormatScaled(window, kMillisecond, "ms") + ". " + convergence);
   page.Figure(velocity, "The first " + FormatScaled(window, kMillisecond, "ms") +
                             ". x̂₂ is compared with the mean velocity over each sample: the plant rings at its resonance "
                             "(near the Nyquist rate) on every zero-order-hold step, which the sampled x'(t_k) shows and no "
                             "observer at this sample time can follow. The sensor's quantisation q also puts a grain of "
                             "q/Ts on any velocity estimate (" +
-                            FormatNumber(runs.nominal.measurement.quantization / runs.nominal.sample_time * kMillimetre) +
+                            FormatValue(runs.nominal.measurement.quantization / runs.nominal.sample_time * kMillimetre, 3) +
                             " mm/s here).");
 
   // Step response.

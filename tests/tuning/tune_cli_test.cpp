@@ -195,17 +195,91 @@ ChildOutcome SignalALongTuneMidRun(CliFixture& f, const std::filesystem::path& o
   return outcome;
 }
 
-TEST(TuneCliTest, SigintWritesTheBestFeasibleResultMarkedIncomplete) {
+// An interrupted tune never replaces the table the user had (complete or not): it writes
+// what it has beside it, as gains.partial.json, and says where.
+TEST(TuneCliTest, SigintWritesTheBestFeasibleResultBesideTheTargetMarkedIncomplete) {
   CliFixture f;
   const auto out = f.dir / "gains.json";
+  std::filesystem::copy_file(DataFile("paper_table2.json"), out);  // a complete table the user had
+  const std::string previous = ReadText(out);
   const ChildOutcome outcome = SignalALongTuneMidRun(f, out, SIGINT);
   const std::string log = ReadText(f.dir / "log.txt");
   EXPECT_EQ(outcome.exit_code, 130) << log;
-  ASSERT_TRUE(std::filesystem::exists(out)) << log;
-  const GainTable table = ReadGainTable(out);
+  EXPECT_EQ(ReadText(out), previous);
+  const auto partial = f.dir / "gains.partial.json";
+  ASSERT_TRUE(std::filesystem::exists(partial)) << log;
+  const GainTable table = ReadGainTable(partial);
   EXPECT_FALSE(table.complete);
   EXPECT_EQ(table.columns.size(), 2u);
   EXPECT_THAT(log, HasSubstr("INTERRUPTED"));
+  EXPECT_THAT(log, HasSubstr("gain table: " + partial.string()));
+}
+
+// Outputs are checked before any work: an output that is an input, a missing or
+// unwritable folder, a folder given as the file, a read-only target. Each is exit 2 with
+// one line naming the option and the path, and every file is byte-identical afterwards.
+TEST(OutputCheckTest, OutputsThatWouldLoseTheUsersFilesAreRefusedBeforeAnyWork) {
+  CliFixture f;
+  const std::string spec = f.Spec(SmallSpecJson());
+  const auto model_copy = f.dir / "model.json";
+  std::filesystem::copy_file(f.model, model_copy);
+  const std::string model_text = ReadText(model_copy);
+  const auto link = f.dir / "model_link.json";
+  std::filesystem::create_symlink(model_copy, link);
+  const auto hard = f.dir / "model_hard.json";
+  std::filesystem::create_hard_link(model_copy, hard);
+  const auto record = f.dir / "record.csv";
+  std::filesystem::copy_file(DataFile("step_5V_100kHz.csv"), record);
+  const std::string record_text = ReadText(record);
+  const auto gains = f.dir / "gains.json";
+  std::filesystem::copy_file(DataFile("paper_table2.json"), gains);
+  const std::string gains_text = ReadText(gains);
+  const auto read_only = f.dir / "read_only.json";
+  std::filesystem::copy_file(DataFile("paper_table2.json"), read_only);
+  std::filesystem::permissions(read_only, std::filesystem::perms::owner_read | std::filesystem::perms::group_read);
+  struct Case {
+    std::string arguments, expect;
+  };
+  const std::vector<Case> cases = {
+      {"identify --data " + Quote(record) + " --out " + Quote(record), "--out " + record.string() + ": is also the input --data"},
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(model_copy),
+       "is also the input --model"},
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(link),
+       "is also the input --model"},
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(hard),
+       "is also the input --model"},
+      {"export --gains " + Quote(gains) + " --format json --out " + Quote(gains), "is also the input --gains"},
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(f.dir / "nodir/g.json"),
+       "does not exist"},
+      {"identify --data " + Quote(record) + " --out " + Quote(f.dir / ""), "is a folder"},
+      {"export --gains " + Quote(gains) + " --format csv --out " + Quote(read_only), "read-only"},
+  };
+  for (const Case& c : cases) {
+    const auto r = RunPiezotune(c.arguments);
+    EXPECT_EQ(r.exit_code, 2) << c.arguments << "\n" << r.out << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.expect)) << c.arguments;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_EQ(ReadText(model_copy), model_text);
+  EXPECT_EQ(ReadText(record), record_text);
+  EXPECT_EQ(ReadText(gains), gains_text);
+  EXPECT_EQ(std::filesystem::status(read_only).permissions() & std::filesystem::perms::owner_write,
+            std::filesystem::perms::none);
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "nodir"));
+}
+
+// A replaced file keeps its permission bits.
+TEST(OutputCheckTest, AReplacedFileKeepsItsMode) {
+  CliFixture f;
+  const auto out = f.dir / "gains.csv";
+  WriteText(out, "old\n");
+  std::filesystem::permissions(out, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+                                        std::filesystem::perms::group_read);  // 0640
+  const auto r = RunPiezotune("export --gains " + Quote(DataFile("paper_table2.json")) + " --format csv --out " + Quote(out));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadText(out), "old\n");
+  EXPECT_EQ(std::filesystem::status(out).permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write | std::filesystem::perms::group_read);
 }
 
 TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
@@ -221,6 +295,28 @@ TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
     left.push_back(entry.path().filename().string());
   std::sort(left.begin(), left.end());
   EXPECT_THAT(left, ::testing::ElementsAre("gains.json", "log.txt", "spec.json"));
+}
+
+}  // namespace
+}  // namespace piezotune
+
+namespace piezotune {
+namespace {
+
+TEST(UnknownWordTest, MistypedCommandsAndOptionsAreNamedWithTheNearestValidName) {
+  const struct {
+    std::string arguments, expect;
+  } cases[] = {
+      {"identify --dat x.csv --out m.json", "unknown option --dat for 'identify'; did you mean --data?"},
+      {"validte", "unknown command 'validte'; did you mean 'validate'?"},
+      {"tune --model m.json --spec s.json --out g.json --thread 1", "did you mean --threads?"},
+      {"export --gains g.json --format=json --outt g.h", "unknown option --outt for 'export'; did you mean --out?"},
+  };
+  for (const auto& c : cases) {
+    const auto r = testing_support::RunPiezotune(c.arguments);
+    EXPECT_EQ(r.exit_code, 2) << c.arguments;
+    EXPECT_THAT(r.err, ::testing::HasSubstr(c.expect)) << r.err;
+  }
 }
 
 }  // namespace

@@ -8,11 +8,29 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace piezotune {
 
-// Throws InputError naming the path if the folder is not writable.
+// Throws InputError naming the path if the folder is not writable. A file that is
+// replaced keeps its permission bits; a new one gets 0644.
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view content);
+
+// A file a command reads or writes, with the option that named it (for messages).
+struct NamedPath {
+  std::string option;  // e.g. "--out"
+  std::filesystem::path path;
+};
+
+// Checks a command's outputs before any work, so that a run never fails at its end for
+// a reason it could have seen at its start, and never destroys what the user had.
+// Throws InputError "<option> <path>: <why>" for an output that
+//  - is one of the inputs (the same file, also through a symlink or a hard link),
+//  - is a folder, or lies in a folder that does not exist or is not writable,
+//  - exists and is read-only (no write permission bit, or not writable by this user):
+//    it is refused, never replaced.
+// Empty output paths (an optional output not asked for) are skipped.
+void CheckOutputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs);
 
 // Reads a whole file; throws InputError "<path>: cannot open (...)".
 std::string ReadWholeFile(const std::filesystem::path& path);
