@@ -347,10 +347,6 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
   return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation, start);
 }
 
-double Badness(const Evaluation& e) {
-  return e.feasible ? e.cost : kInfeasibleCost * (1.0 + std::max(e.violation, 0.0));
-}
-
 namespace {
 
 // One column of one variant: the robust set, the active set, and the worst-case rounds.
@@ -361,8 +357,6 @@ struct Task {
   std::vector<std::size_t> whole;   // plants of the robust set this column runs
   std::vector<std::size_t> active;  // the first active set (indices into plants())
   std::vector<Scenario> sweep;      // nominal sweep when the objective weighs bandwidth
-  std::int64_t whole_samples = 0;   // samples of one run of the whole set
-  std::int64_t plant_samples = 0;   // of one plant (every delay and noise seed)
   std::int64_t planned = 0;         // samples if the whole budget is used
 };
 
@@ -381,16 +375,6 @@ std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const Ana
   out.insert(out.end(), rest.begin(), rest.end());
   std::sort(out.begin(), out.end());
   return out;
-}
-
-void Accumulate(ColumnOutcome& into, const ColumnOutcome& round) {
-  into.evaluations += round.evaluations;
-  into.batch_seconds += round.batch_seconds;
-  into.samples += round.samples;
-  into.local.evaluations += round.local.evaluations;
-  into.local.termination = round.local.termination;
-  into.interrupted = into.interrupted || round.interrupted;
-  into.seconds += round.seconds;
 }
 
 }  // namespace
@@ -432,6 +416,8 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   const int budget = (algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations) +
                      (algorithm.local == LocalAlgorithm::kNone ? 0 : algorithm.local_evaluations);
   const bool has_nominal = spec.robustness.include_nominal;
+  AlgorithmSpec polish = algorithm;  // the retune after the active set grows
+  polish.global = GlobalAlgorithm::kNone;
   for (std::size_t v = 0; v < variants.size(); ++v) {
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {
       const SpecColumn& column = spec.columns[c];
@@ -454,11 +440,10 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
             throw InputError(spec.file + ": /references/" + std::to_string(c) + ": " + e.what());
           }
         }
-      t.whole_samples = CountSamples(whole);
-      const std::int64_t per_plant = whole.empty() ? 0 : t.whole_samples / static_cast<std::int64_t>(t.whole.size());
-      t.plant_samples = per_plant;
+      const std::int64_t whole_samples = CountSamples(whole);
+      const std::int64_t per_plant = whole.empty() ? 0 : whole_samples / static_cast<std::int64_t>(t.whole.size());
       const std::int64_t active = per_plant * static_cast<std::int64_t>(t.active.size()) + CountSamples(t.sweep);
-      t.planned = budget * active + spec.analysis.rounds * (CountSamples(whole) + spec.analysis.search_evaluations * per_plant +
+      t.planned = budget * active + spec.analysis.rounds * (whole_samples + spec.analysis.search_evaluations * per_plant +
                                                             algorithm.local_evaluations * (active + per_plant));
       tasks.push_back(std::move(t));
     }
@@ -531,89 +516,15 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
                               x0);
       };
       ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr);
-      // Worst-case rounds: analyse the whole set and the box at the gains, grow the
-      // active set by the worst plant if it is significantly worse, polish again.
-      WorstCaseAnalysis& analysis = outcome.analysis;
-      analysis.active_plants = task.active.size();
-      std::vector<std::size_t> active_plants = task.active;
-      struct Candidate {
-        GainSet gains;
-        std::vector<double> x;
-        Evaluation whole;
-        std::string worst;
-        double worst_badness;
-      };
-      std::optional<Candidate> kept;
-      AlgorithmSpec polish = algorithm;
-      polish.global = GlobalAlgorithm::kNone;
-      const int rounds = spec.analysis.rounds;
-      for (int round = 0; round <= rounds && !stop.requested(); ++round) {
-        const bool last = round == rounds;
-        const WorstCaseSearch search{last ? 0 : spec.analysis.search_evaluations,
-                                     static_cast<std::uint64_t>(round) * 1000003ULL};
-        const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, task.run_variant,
-                                                   outcome.gains, task.whole, column.objective, task.constraints,
-                                                   search, options.threads);
-        report(task, task.whole_samples + w.search_evaluations * task.plant_samples, nullptr, false);
-        ++analysis.rounds;
-        analysis.search_evaluations += w.search_evaluations;
-        // The worst plant of the set not yet active, and the search's plant.
-        const PlantScore* worst_outside = nullptr;
-        const PlantScore* worst_any = nullptr;
-        for (std::size_t i = 0; i < w.plants.size(); ++i) {
-          const PlantScore& p = w.plants[i];
-          if (!worst_any || p.badness > worst_any->badness) worst_any = &p;
-          const bool is_active = std::find(active_plants.begin(), active_plants.end(), task.whole[i]) != active_plants.end();
-          if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
-        }
-        Candidate candidate{outcome.gains, outcome.x, w.whole_set, worst_any ? worst_any->plant.label : "",
-                            worst_any ? worst_any->badness : 0.0};
-        if (w.searched && w.searched->badness > candidate.worst_badness) {
-          candidate.worst = w.searched->plant.label;
-          candidate.worst_badness = w.searched->badness;
-        }
-        const auto better = [](const Candidate& a, const Candidate& b) {
-          if (a.whole.feasible != b.whole.feasible) return a.whole.feasible;
-          return Badness(a.whole) < Badness(b.whole);
-        };
-        if (!kept || better(candidate, *kept)) kept = candidate;
-        if (last) break;
-        // Significantly worse than what the active set saw at these gains?
-        const double threshold = Badness(outcome.best) * (1.0 + spec.analysis.significance);
-        bool grew = false;
-        if (worst_outside && worst_outside->badness > threshold) {
-          const std::size_t index = task.whole[static_cast<std::size_t>(worst_outside - w.plants.data())];
-          active_plants.push_back(index);
-          const std::vector<Scenario> more = factory.Robust(column.reference, task.run_variant, probe_gains, {index});
-          active.insert(active.end(), more.begin(), more.end());
-          analysis.added.push_back(worst_outside->plant.label);
-          grew = true;
-        }
-        if (w.searched && w.searched->badness > std::max(threshold, worst_outside ? worst_outside->badness : 0.0)) {
-          const std::vector<Scenario> more = factory.ForPlant(w.searched->plant.parameters, w.searched->run_index,
-                                                              column.reference, task.run_variant, probe_gains);
-          active.insert(active.end(), more.begin(), more.end());
-          analysis.added.push_back(w.searched->plant.label);
-          grew = true;
-        }
-        if (!grew) break;
-        analysis.active_plants = active.size() / factory.runs_per_plant();
-        const ColumnOutcome polished = tune_on(active, polish, &outcome.x);
-        Accumulate(outcome, polished);
-        outcome.gains = polished.gains;
-        outcome.x = polished.x;
-        outcome.best = polished.best;
-        outcome.feasible = polished.feasible;
-      }
-      if (kept) {
-        outcome.gains = kept->gains;
-        outcome.x = kept->x;
-        outcome.best = kept->whole;
-        outcome.feasible = kept->whole.feasible;
-        analysis.whole_set = kept->whole;
-        analysis.worst_plant = kept->worst;
-        analysis.worst_badness = kept->worst_badness;
-      }
+      // Then the worst-case rounds: analyse the whole set and the box at the gains, grow
+      // the active set by the worst plant if it is significantly worse, polish again.
+      WorstCaseRounds(spec, factory, column, task.run_variant, task.constraints, task.whole, task.active,
+                      std::move(active),
+                      [&](const std::vector<Scenario>& set, const std::vector<double>& x) {
+                        return tune_on(set, polish, &x);
+                      },
+                      [&] { return stop.requested(); },
+                      [&](std::int64_t samples) { report(task, samples, nullptr, false); }, options.threads, outcome);
       outcome.interrupted = outcome.interrupted || stop.requested();
       outcome.name = column.name;
       result.variants[task.variant].columns[task.column] = std::move(outcome);
@@ -627,8 +538,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
 
   result.complete = !(options.stop && options.stop->load());
   const auto assess_start = Clock::now();
-  for (std::size_t vi = 0; vi < result.variants.size(); ++vi) {
-    VariantOutcome& v = result.variants[vi];
+  for (VariantOutcome& v : result.variants) {
     v.feasible = true;
     v.score = 0.0;
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {

@@ -7,13 +7,15 @@
 #include <nlopt.hpp>
 
 #include "piezotune/sim/feasibility.hpp"
-#include "piezotune/tuning/tuner.hpp"
 
 namespace piezotune {
 
 namespace {
 
 constexpr double kInitialStepFraction = 0.5;  // BOBYQA's first step, of the box half width
+// The box search of round r numbers its plants from r * kSearchPlantsPerRound (their
+// noise streams), so no two searched plants share one.
+constexpr std::uint64_t kSearchPlantsPerRound = 1000003;
 
 struct SearchState {
   const TuningSpec* spec;
@@ -54,7 +56,25 @@ double SearchBadness(unsigned n, const double* x, double* gradient, void* data) 
   return score.badness;
 }
 
+// The gains of one round and how they do on the whole set.
+struct Candidate {
+  GainSet gains;
+  std::vector<double> x;
+  Evaluation whole;
+  std::string worst;
+  double worst_badness = 0.0;
+};
+
+bool Better(const Candidate& a, const Candidate& b) {
+  if (a.whole.feasible != b.whole.feasible) return a.whole.feasible;
+  return Badness(a.whole) < Badness(b.whole);
+}
+
 }  // namespace
+
+double Badness(const Evaluation& e) {
+  return e.feasible ? e.cost : kInfeasibleCost * (1.0 + std::max(e.violation, 0.0));
+}
 
 WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& factory,
                                  const Signal& reference, const Variant& variant,
@@ -100,6 +120,88 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
   out.search_evaluations = state.evaluations;
   out.searched = state.worst;
   return out;
+}
+
+void WorstCaseRounds(
+    const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
+    const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
+    std::vector<std::size_t> active_plants, std::vector<Scenario> active,
+    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const std::vector<double>& start)>& polish,
+    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress, int threads,
+    ColumnOutcome& outcome) {
+  WorstCaseAnalysis& analysis = outcome.analysis;
+  analysis.active_plants = active_plants.size();
+  const std::int64_t whole_samples = CountSamples(factory.Robust(column.reference, variant, outcome.gains, whole));
+  const std::int64_t plant_samples = whole.empty() ? 0 : whole_samples / static_cast<std::int64_t>(whole.size());
+  std::optional<Candidate> kept;
+  const int rounds = spec.analysis.rounds;
+  for (int round = 0; round <= rounds && !stopped(); ++round) {
+    const bool last = round == rounds;  // the final gains on the whole set, no search
+    const WorstCaseSearch search{last ? 0 : spec.analysis.search_evaluations,
+                                 static_cast<std::uint64_t>(round) * kSearchPlantsPerRound};
+    const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, variant, outcome.gains, whole,
+                                               column.objective, constraints, search, threads);
+    progress(whole_samples + w.search_evaluations * plant_samples);
+    ++analysis.rounds;
+    analysis.search_evaluations += w.search_evaluations;
+    // The worst plant of the set, the worst not yet active, and the search's plant.
+    const PlantScore* worst_outside = nullptr;
+    const PlantScore* worst_any = nullptr;
+    for (std::size_t i = 0; i < w.plants.size(); ++i) {
+      const PlantScore& p = w.plants[i];
+      if (!worst_any || p.badness > worst_any->badness) worst_any = &p;
+      const bool is_active = std::find(active_plants.begin(), active_plants.end(), whole[i]) != active_plants.end();
+      if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
+    }
+    Candidate candidate{outcome.gains, outcome.x, w.whole_set, worst_any ? worst_any->plant.label : "",
+                        worst_any ? worst_any->badness : 0.0};
+    if (w.searched && w.searched->badness > candidate.worst_badness) {
+      candidate.worst = w.searched->plant.label;
+      candidate.worst_badness = w.searched->badness;
+    }
+    if (!kept || Better(candidate, *kept)) kept = candidate;
+    if (last) break;
+    // Significantly worse than what the active set saw at these gains?
+    const double threshold = Badness(outcome.best) * (1.0 + spec.analysis.significance);
+    bool grew = false;
+    if (worst_outside && worst_outside->badness > threshold) {
+      const std::size_t index = whole[static_cast<std::size_t>(worst_outside - w.plants.data())];
+      active_plants.push_back(index);
+      const std::vector<Scenario> more = factory.Robust(column.reference, variant, outcome.gains, {index});
+      active.insert(active.end(), more.begin(), more.end());
+      analysis.added.push_back(worst_outside->plant.label);
+      grew = true;
+    }
+    if (w.searched && w.searched->badness > std::max(threshold, worst_outside ? worst_outside->badness : 0.0)) {
+      const std::vector<Scenario> more =
+          factory.ForPlant(w.searched->plant.parameters, w.searched->run_index, column.reference, variant, outcome.gains);
+      active.insert(active.end(), more.begin(), more.end());
+      analysis.added.push_back(w.searched->plant.label);
+      grew = true;
+    }
+    if (!grew) break;
+    analysis.active_plants = active.size() / factory.runs_per_plant();
+    const ColumnOutcome polished = polish(active, outcome.x);
+    outcome.evaluations += polished.evaluations;
+    outcome.batch_seconds += polished.batch_seconds;
+    outcome.samples += polished.samples;
+    outcome.seconds += polished.seconds;
+    outcome.local.evaluations += polished.local.evaluations;
+    outcome.local.termination = polished.local.termination;
+    outcome.interrupted = outcome.interrupted || polished.interrupted;
+    outcome.gains = polished.gains;
+    outcome.x = polished.x;
+    outcome.best = polished.best;
+    outcome.feasible = polished.feasible;
+  }
+  if (!kept) return;
+  outcome.gains = kept->gains;
+  outcome.x = kept->x;
+  outcome.best = kept->whole;
+  outcome.feasible = kept->whole.feasible;
+  analysis.whole_set = kept->whole;
+  analysis.worst_plant = kept->worst;
+  analysis.worst_badness = kept->worst_badness;
 }
 
 }  // namespace piezotune

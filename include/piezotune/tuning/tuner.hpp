@@ -127,10 +127,6 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
                                                   bool feasible)>& on_evaluation = {},
                          const std::vector<double>* start = nullptr);
 
-// The cost by which the analysis ranks plants: the cost if feasible, else
-// kInfeasibleCost * (1 + violation), so any violation ranks above any cost.
-double Badness(const Evaluation& evaluation);
-
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options = {});
 

@@ -8,12 +8,14 @@
 // "infeasible": "exclude") or invalid ones score 0 and so are never chosen.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "piezotune/tuning/objective.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
+#include "piezotune/tuning/tuner.hpp"
 
 namespace piezotune {
 
@@ -41,5 +43,24 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
                                  const GainSet& gains, const std::vector<std::size_t>& plants,
                                  const ObjectiveSpec& objective, const ColumnConstraints& constraints,
                                  const WorstCaseSearch& search, int threads);
+
+// The cost by which the analysis ranks plants: the cost if feasible, else
+// kInfeasibleCost * (1 + violation), so any violation ranks above any cost.
+double Badness(const Evaluation& evaluation);
+
+// The analysis rounds of one column (tuner.hpp), after `outcome` was tuned on `active`
+// (the runs of the plants `active_plants`): up to spec.analysis.rounds times, analyse the
+// whole set `whole` at the gains, grow the active set by the worst plant not yet in it
+// and by the box search's plant when they are significantly worse, and `polish` (retune
+// on the grown set from the current decision vector). Then keep the round's gains that
+// do best on the whole set, and fill outcome.analysis. `stopped` ends the rounds early
+// (the outcome keeps what it has); `progress` is told the samples each analysis ran.
+void WorstCaseRounds(
+    const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
+    const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
+    std::vector<std::size_t> active_plants, std::vector<Scenario> active,
+    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const std::vector<double>& start)>& polish,
+    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress, int threads,
+    ColumnOutcome& outcome);
 
 }  // namespace piezotune
