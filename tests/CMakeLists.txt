@@ -80,6 +80,7 @@ piezotune_add_test(tuning_test
     tuning/scenario_set_test.cpp
     tuning/objective_test.cpp
     tuning/tuner_test.cpp
+    tuning/assessment_test.cpp
     tuning/gain_table_export_test.cpp
   LIBS piezotune::tuning)
 piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::io)
