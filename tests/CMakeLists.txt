@@ -7,7 +7,6 @@ function(piezotune_add_test name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    PIEZOTUNE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     PIEZOTUNE_BINARY="$<TARGET_FILE:piezotune>")
   piezotune_configure_target(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,5 +1,5 @@
-// Identification on measured data: the PICMA P-885 stack of ../shared/data/yan9a (see its
-// README): 40 cycles of a 1 Hz sine, 0..3.6 V, y in um, 200 Hz. Skips without ../shared.
+// Identification on measured data: the PICMA P-885 stack of data/yan9a (bundled, MIT
+// licence; see its README): 40 cycles of a 1 Hz sine, 0..3.6 V, y in um, 200 Hz.
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -14,7 +14,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const char* const kYan9aFile = PIEZOTUNE_SHARED_DIR "/data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
+const char* const kYan9aFile = PIEZOTUNE_SOURCE_DIR "/data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
 constexpr double kSplitTime = 20.0;      // [s]: fit on [0, 20), free-run on [20, 40.13]
 constexpr double kTargetRmse = 0.6e-6;   // [m], issue 3 (README: about 0.6 um for Bouc-Wen)
 constexpr double kLinearRmseFloor = 3e-6;  // [m], README: about 3.4 um for the best linear static fit
@@ -39,7 +39,7 @@ Record Slice(const Record& r, double t0, double t1) {
 class Yan9aTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!std::filesystem::exists(kYan9aFile)) GTEST_SKIP() << kYan9aFile << " not present (../shared absent)";
+    ASSERT_TRUE(std::filesystem::exists(kYan9aFile)) << kYan9aFile << " is bundled with the project";
     CsvOptions csv;
     csv.output_unit = "um";  // the file's y column is in um without a suffix
     full_ = ReadRecord(kYan9aFile, csv);

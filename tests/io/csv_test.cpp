@@ -459,8 +459,8 @@ TEST(CsvReferenceTest, ReportsBadFilesWithFileAndLine) {
 // ---- real data ---------------------------------------------------------------------------
 
 TEST(CsvRealDataTest, ReadsTheYan9aPiezoRecord) {
-  const fs::path file = fs::path(PIEZOTUNE_SHARED_DIR) / "data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
-  if (!fs::exists(file)) GTEST_SKIP() << "no shared data at " << file;
+  const fs::path file = fs::path(PIEZOTUNE_SOURCE_DIR) / "data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
+  ASSERT_TRUE(fs::exists(file)) << file << " is bundled with the project";
   CsvOptions options;
   options.output_unit = "um";  // the README: y in um, no suffix in the header
   const Record r = ReadRecord(file, options);
