@@ -151,7 +151,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
   for (std::string text; std::getline(provenance, text);) out << " * " << CommentText(text) << "\n";
   out << " * Generated file: edit the gain table and export again instead.\n"
       << " * " << kUnitsNote << "\n"
-      << " * Controller: DESIGN section 5 (bounded adaptive backstepping); observer: section 4\n"
+      << " * Controller: docs/design.md section 5 (bounded adaptive backstepping); observer: section 4\n"
       << " * (modified super-twisting). Numbers are the shortest text of the exact double.\n"
       << " */\n"
       << "#ifndef PIEZOTUNE_GAINS_H_\n#define PIEZOTUNE_GAINS_H_\n\n"

@@ -164,7 +164,7 @@ nlohmann::json GainTableToJson(const GainTable& table) {
           {"version", kGainTableSchemaVersion},
           {"complete", table.complete},
           {"model", {{"file", table.model_file}, {"sha256", table.model_sha256}}},
-          {"units", "SI: sample_time [s], saturation [V], gains as in DESIGN sections 4-5"},
+          {"units", "SI: sample_time [s], saturation [V], gains as in docs/design.md sections 4-5"},
           {"sample_time", table.sample_time},
           {"saturation", table.saturation},
           {"variant", VariantToJson(table.variant)},

@@ -18,9 +18,9 @@ void Trace::Reserve(std::size_t n) {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kObserverPositionTolerance = 0.01;  // of the reference scale (DESIGN 6)
-constexpr double kObserverVelocityTolerance = 0.02;  // of the peak reference rate (DESIGN 6)
-constexpr double kSettlingBand = 0.02;                // 2% settling (DESIGN 6)
+constexpr double kObserverPositionTolerance = 0.01;  // of the reference scale (docs/design.md section 6)
+constexpr double kObserverVelocityTolerance = 0.02;  // of the peak reference rate (docs/design.md section 6)
+constexpr double kSettlingBand = 0.02;                // 2% settling (docs/design.md section 6)
 constexpr double kNonPeriodicWindow = 0.2;            // last 20% of a non-periodic run
 constexpr double kRunawayVoltage = 1e12;              // |u_cmd| beyond this: diverged [V]
 
@@ -43,7 +43,7 @@ class MetricsAccumulator {
 
   // x_dot_mean = (x_{k+1} - x_k)/Ts, the mean velocity over sample k: what the
   // observer's x2_hat is compared with (the sampled x'(t_k) carries the resonance's
-  // ringing, which no observer at this Ts can or should follow; DESIGN 6).
+  // ringing, which no observer at this Ts can or should follow; docs/design.md section 6).
   void Add(std::int64_t k, double x, double x_dot_mean, double xd, const ObserverState& obs,
            double u_cmd, double v) {
     const double t = static_cast<double>(k) * ts_;

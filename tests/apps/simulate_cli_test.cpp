@@ -27,7 +27,7 @@ TEST(SimulateCliTest, PrintsMetricsOfAColumnAndWritesTheTrace) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["column"], "1Hz");
   const double error = j["result"]["metrics"]["max_error_percent"];
-  EXPECT_GT(error, 20.0);  // the published 1 Hz gains: about 23 % (DESIGN 7)
+  EXPECT_GT(error, 20.0);  // the published 1 Hz gains: about 23 % (docs/design.md section 7)
   EXPECT_LT(error, 26.0);
   EXPECT_THAT(r.err, HasSubstr("steady-state max error"));
   const std::string text = ReadText(trace);

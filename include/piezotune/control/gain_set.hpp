@@ -1,6 +1,6 @@
 #pragma once
 // The tunable gains of one gain-table column and the variant switches that choose
-// the observer and controller forms (DESIGN sections 4 and 5). Variants are data,
+// the observer and controller forms (docs/design.md sections 4 and 5). Variants are data,
 // never compile-time forks.
 
 #include <limits>
@@ -19,11 +19,11 @@ struct GainSet {
   void Validate() const;  // positive, finite gains; theta_max > 0
 };
 
-enum class ControlLawForm { kPaper, kLyapunov };             // DESIGN 5: K as printed / derived
+enum class ControlLawForm { kPaper, kLyapunov };             // docs/design.md section 5: K as printed / derived
 enum class NominalTerm { kNone, kState, kReference };         // n = 0, y + b*x2_hat, xd + b*xd'
 enum class ObserverModel { kPaper, kModelBased };             // m = 0, m = -h_hat + c_hat
 enum class ObserverDiscretization { kEuler, kImplicit };      // explicit sub-steps, implicit
-// How the controller accounts for a measurement delay (DESIGN 6b): none, or the feedback
+// How the controller accounts for a measurement delay (docs/design.md section 6b): none, or the feedback
 // terms (xi1, xi2, z) compare y_k and x2_hat with the reference at t_{k - d_c}.
 enum class DelayCompensation { kNone, kAligned };
 

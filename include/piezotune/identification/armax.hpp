@@ -1,5 +1,5 @@
 #pragma once
-// ARMAX dynamics by prediction-error minimisation (DESIGN section 8) and the map between
+// ARMAX dynamics by prediction-error minimisation (docs/design.md section 8) and the map between
 // the discrete polynomials and the continuous second-order dynamics a, b, dp.
 //
 // Model, in deviations from the rest before the record (q^-1: the unit delay):

@@ -1,5 +1,5 @@
 #pragma once
-// Identification of the plant from recorded data (DESIGN section 8): ARMAX dynamics and
+// Identification of the plant from recorded data (docs/design.md section 8): ARMAX dynamics and
 // grey-box output-error fits of the continuous model through the core's exact
 // sampled-data plant, in Ceres, with standard errors, correlations and the unknowns the
 // data cannot determine.

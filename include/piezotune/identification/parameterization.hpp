@@ -1,5 +1,5 @@
 #pragma once
-// The plant parameters in the solver's coordinates (DESIGN section 8).
+// The plant parameters in the solver's coordinates (docs/design.md section 8).
 //
 // Ceres needs O(1) unknowns: a ~ 4e-9 s^2 next to B ~ 0.26 1/V would wreck the trust
 // region and the covariance. Each quantity is one parameter block of size 1, so that any

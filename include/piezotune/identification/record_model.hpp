@@ -1,5 +1,5 @@
 #pragma once
-// One recorded experiment as the model sees it (DESIGN sections 3 and 8). The same
+// One recorded experiment as the model sees it (docs/design.md sections 3 and 8). The same
 // conventions serve every fit, the held-out scores and `piezotune validate`:
 //
 // - Rest before the record: the plant was at rest with the record's first input held,

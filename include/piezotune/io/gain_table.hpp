@@ -1,5 +1,5 @@
 #pragma once
-// gains.json, the gain table (DESIGN section 10): schema id and version; the model's
+// gains.json, the gain table (docs/design.md section 10): schema id and version; the model's
 // file and checksum; Ts, U, the variant and discretisation; one column per reference
 // with its gains and the metrics achieved; the settings and seed that reproduce it;
 // the toolkit's version; and "complete" (false for an interrupted tune).

@@ -1,5 +1,5 @@
 #pragma once
-// spec.json, the tuning specification (DESIGN sections 9 and 10): what `tune` searches
+// spec.json, the tuning specification (docs/design.md sections 9 and 10): what `tune` searches
 // and what `verify` checks. SI units throughout.
 //
 //   {"schema": "piezotune.spec", "version": 1,

@@ -1,5 +1,5 @@
 #pragma once
-// Parameters of the piezocantilever plant (DESIGN section 3), SI units throughout:
+// Parameters of the piezocantilever plant (docs/design.md section 3), SI units throughout:
 //
 //   a*x'' + b*x' + x = dp*sat(u) - h + c            x: tip deflection [m]
 //   sat(u) = min(max(u, -U), U)                      u: command voltage [V]

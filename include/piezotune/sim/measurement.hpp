@@ -1,5 +1,5 @@
 #pragma once
-// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k (DESIGN section 3's order), with Q
+// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k (docs/design.md section 3's order), with Q
 // rounding to the quantisation step q (q = 0: no quantisation), n_k seeded white
 // Gaussian noise and d a delay in samples between the deflection and the measurement
 // the controller sees. With noise_before_quantization, y_k = Q(x_{k-d} + sigma_y * n_k),

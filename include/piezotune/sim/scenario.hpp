@@ -1,5 +1,5 @@
 #pragma once
-// A scenario: everything one run needs (DESIGN section 6): the simulated plant, the
+// A scenario: everything one run needs (docs/design.md section 6): the simulated plant, the
 // model the observer and controller believe, the reference, the sensor, Ts, gains,
 // variant, duration and seed. A plain value; a batch of scenarios shares nothing mutable.
 

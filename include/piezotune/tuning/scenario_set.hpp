@@ -1,5 +1,5 @@
 #pragma once
-// The scenario sets a tuning run simulates (DESIGN sections 6 and 9). The robust set
+// The scenario sets a tuning run simulates (docs/design.md sections 6 and 9). The robust set
 // is a list of plants: the nominal model (optionally), every corner of a +-% box on the
 // chosen parameters (2^p, in binary order: bit i of the corner index set means parameter
 // i at +%), then draws from the box or from the model's covariance; each plant runs at

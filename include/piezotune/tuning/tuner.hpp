@@ -1,5 +1,5 @@
 #pragma once
-// Robust gain tuning (DESIGN section 9, issue 4). For every variant to search and
+// Robust gain tuning (docs/design.md section 9, issue 4). For every variant to search and
 // every column of the spec: a global NLopt stage (isres, orig_direct_l, or direct_l /
 // crs2 / mlsl_lds inside AUGLAG) and then a local polish (cobyla, or bobyqa / sbplx /
 // neldermead inside AUGLAG) from the best point found, both under the hard constraint
