@@ -379,8 +379,15 @@ std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const Ana
 
 }  // namespace
 
+void TuneOptions::Validate() const {
+  Require(threads >= 0 && threads <= 4096, "TuneOptions::threads", threads,
+          "0 <= threads <= 4096 (0: all hardware threads)");
+}
+
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options) {
+  spec.Validate();
+  options.Validate();
   const auto start = Clock::now();
   const ScenarioFactory factory(spec, model, model_file, options.threads);
   const GainSpace space(spec.bounds);

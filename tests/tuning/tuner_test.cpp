@@ -1,8 +1,10 @@
 #include "piezotune/tuning/tuner.hpp"
 
 #include <cstdio>
+#include <functional>
 #include <limits>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "small_spec.hpp"
@@ -231,6 +233,47 @@ TEST(DelayCompensationTest, AlignedBeatsNoneAt30HzWithOneSampleOfDelay) {
   const double none = worst_error(DelayCompensation::kNone);
   std::printf("30 Hz, delay 1: aligned %.3f %%, none %.3f %%\n", aligned, none);
   EXPECT_LT(aligned, 0.8 * none);
+}
+
+}  // namespace
+}  // namespace piezotune
+
+namespace piezotune {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
+
+// Settings built in code are validated like those read from files: each entry point
+// refuses a bad one with a message naming the field, before any work.
+TEST(ValidatedOptionsTest, BadSettingsAreRefusedNamingTheField) {
+  const TuningSpec good = testing_support::SmallSpec();
+  EXPECT_NO_THROW(good.Validate());
+  struct Case {
+    std::function<void(TuningSpec&)> spoil;
+    std::string field;
+  };
+  const std::vector<Case> cases = {
+      {[](TuningSpec& s) { s.algorithm.global_evaluations = -5; }, "TuningSpec::algorithm.global_evaluations"},
+      {[](TuningSpec& s) { s.columns.clear(); }, "TuningSpec::columns"},
+      {[](TuningSpec& s) { s.delays.clear(); }, "TuningSpec::delays"},
+      {[](TuningSpec& s) { s.sample_time = 0.0; }, "TuningSpec::sample_time"},
+      {[](TuningSpec& s) { s.analysis.rounds = -1; }, "TuningSpec::analysis.rounds"},
+      {[](TuningSpec& s) { s.robustness.noise_seeds = 0; }, "TuningSpec::robustness.noise_seeds"},
+      {[](TuningSpec& s) { s.variant.compensated_delay = -1.0; }, "Variant::compensated_delay"},
+  };
+  for (const Case& c : cases) {
+    TuningSpec spec = good;
+    c.spoil(spec);
+    EXPECT_THAT([&] { Tune(spec, testing_support::PaperModel(), "m.json"); },
+                ThrowsMessage<std::invalid_argument>(HasSubstr(c.field)));
+  }
+  TuneOptions options;
+  options.threads = -2;
+  EXPECT_THAT([&] { Tune(good, testing_support::PaperModel(), "m.json", options); },
+              ThrowsMessage<std::invalid_argument>(HasSubstr("TuneOptions::threads")));
+  EXPECT_THAT([&] { RunBatch({}, BatchOptions{-1}); },
+              ThrowsMessage<std::invalid_argument>(HasSubstr("BatchOptions::threads")));
 }
 
 }  // namespace

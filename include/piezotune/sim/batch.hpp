@@ -12,6 +12,9 @@ namespace piezotune {
 
 struct BatchOptions {
   int threads = 0;  // 0: all hardware threads
+
+  // Throws std::invalid_argument naming the field ("BatchOptions::threads = -1. ...").
+  void Validate() const;
 };
 
 std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,

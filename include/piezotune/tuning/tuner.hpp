@@ -92,6 +92,9 @@ struct TuneOptions {
   int threads = 0;  // 0: all hardware threads
   const std::atomic<bool>* stop = nullptr;
   std::function<void(const TuneProgress&)> progress;  // called from worker threads, serialised
+
+  // Throws std::invalid_argument naming the field ("TuneOptions::threads = -2. ...").
+  void Validate() const;
 };
 
 // A plant whose feasibility bound for a column's reference exceeds U.
