@@ -82,7 +82,7 @@ int RunSimulate(const SimulateOptions& o) {
     base.duration = o.duration ? *o.duration : DefaultDuration(reference);
     Trace trace;
     const ScenarioResult result = SimulateScenario(base, o.trace.empty() ? nullptr : &trace);
-    out["duration_s"] = base.duration;
+    out["duration_s"] = base.run_length();
     out["result"] = ResultToJson(result);
     const ScenarioMetrics& m = result.metrics;
     std::fprintf(stderr,

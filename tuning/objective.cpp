@@ -46,7 +46,7 @@ AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
       ++a.diverged;
       continue;
     }
-    const double length = scenarios[i].duration;
+    const double length = scenarios[i].run_length();
     if (!(m.max_error_percent <= error.worst)) a.worst_run = i;
     error.Add(m.max_error_percent, length);
     position_estimate.Add(m.observer_position_rms_percent, length);
@@ -84,7 +84,7 @@ Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<Scena
   const AggregateMetrics& m = e.metrics;
   auto finite_or = [](double v, double fallback) { return std::isfinite(v) ? v : fallback; };
   double longest = 0.0;
-  for (std::size_t i = begin; i < end; ++i) longest = std::max(longest, batch[i].duration);
+  for (std::size_t i = begin; i < end; ++i) longest = std::max(longest, batch[i].run_length());
   const ObjectiveWeights& w = objective.weights;
   double cost = 0.0;
   if (w.error > 0.0) {

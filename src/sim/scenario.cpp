@@ -15,13 +15,13 @@ void Scenario::Validate() const {
   if (mode == LoopMode::kClosedLoop) gains.Validate();
   Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
           "sample_time > 0 [s]");
-  Require(std::isfinite(duration) && duration >= sample_time, "Scenario::duration", duration,
-          "duration >= sample_time [s]");
-  Require(duration / sample_time <= 1e10, "Scenario::duration", duration,
-          "at most 1e10 samples");
   if (reference.kind == SignalKind::kSweep)
     throw std::invalid_argument(
         "Scenario::reference is a sweep: expand it into one sine scenario per frequency");
+  const double length = run_length();
+  Require(std::isfinite(length) && length >= sample_time, "Scenario::duration", length,
+          "duration >= sample_time [s]");
+  Require(length / sample_time <= 1e10, "Scenario::duration", length, "at most 1e10 samples");
   reference.Validate("Scenario::reference");
   if (input) {
     if (input->kind == SignalKind::kSweep)
@@ -44,8 +44,10 @@ Scenario OpenLoopScenario(const PlantParameters& plant, const Signal& input, dou
   return s;
 }
 
+double Scenario::run_length() const { return duration ? *duration : DefaultDuration(reference); }
+
 std::int64_t Scenario::num_samples() const {
-  return static_cast<std::int64_t>(std::llround(duration / sample_time));
+  return static_cast<std::int64_t>(std::llround(run_length() / sample_time));
 }
 
 }  // namespace piezotune

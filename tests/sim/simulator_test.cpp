@@ -193,3 +193,23 @@ TEST(BandwidthTest, InterpolatesTheMinus3dBCrossing) {
 
 }  // namespace
 }  // namespace piezotune
+
+namespace piezotune {
+namespace {
+
+// The run length follows the reference unless it is set: replacing a scenario's 1 Hz
+// reference by a 0.2 Hz one runs 10 periods (50 s), not the old reference's 10 s.
+TEST(ScenarioTest, TheRunLengthFollowsTheReferenceUnlessSet) {
+  Scenario s;
+  s.reference = ParseSignal("sine:amplitude=5e-05,frequency=1", "test");
+  EXPECT_DOUBLE_EQ(s.run_length(), 10.0);
+  s.reference = ParseSignal("sine:amplitude=5e-05,frequency=0.2", "test");
+  EXPECT_DOUBLE_EQ(s.run_length(), 50.0);
+  EXPECT_EQ(s.num_samples(), 250000);
+  s.duration = 0.5;
+  EXPECT_DOUBLE_EQ(s.run_length(), 0.5);
+  EXPECT_EQ(s.num_samples(), 2500);
+}
+
+}  // namespace
+}  // namespace piezotune

@@ -92,7 +92,7 @@ TEST(ColumnObjectiveTest, SettlingWeightCountsMillisecondsOnSteps) {
   const Evaluation e = ColumnObjective(scenarios, {}, step.objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
   ASSERT_TRUE(e.metrics.finite());
   const double settling = std::isfinite(e.metrics.worst_settling_time) ? e.metrics.worst_settling_time
-                                                                        : scenarios[0].duration;
+                                                                        : scenarios[0].run_length();
   EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 1e3 * settling, 1e-9 * e.cost);
 }
 

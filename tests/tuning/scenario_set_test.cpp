@@ -148,7 +148,7 @@ TEST(ScenarioFactoryTest, RobustSetIsPlantsTimesNoiseSeedsWithTheNominalModel) {
     EXPECT_EQ(s.model.U, spec.saturation);
     EXPECT_EQ(s.sample_time, spec.sample_time);
     EXPECT_EQ(s.measurement.noise_std, spec.measurement.noise_std);
-    EXPECT_DOUBLE_EQ(s.duration, DefaultDuration(reference));
+    EXPECT_DOUBLE_EQ(s.run_length(), DefaultDuration(reference));
     seeds.insert(s.seed);
   }
   EXPECT_EQ(seeds.size(), scenarios.size());

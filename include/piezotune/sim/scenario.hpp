@@ -28,7 +28,9 @@ struct Scenario {
   std::optional<Signal> input;  // open loop: voltage u(t) [V]
   MeasurementModel measurement;
   double sample_time = kDefaultSampleTime;  // Ts [s]
-  double duration = 1.0;                    // run length [s]
+  // Run length [s]; unset: DefaultDuration(reference), so that a scenario whose
+  // reference is replaced runs as long as the new reference asks.
+  std::optional<double> duration;
   GainSet gains;
   Variant variant;
   LoopMode mode = LoopMode::kClosedLoop;
@@ -36,6 +38,7 @@ struct Scenario {
 
   // Throws std::invalid_argument naming the field ("Scenario::sample_time = 0. ...").
   void Validate() const;
+  double run_length() const;  // duration, or DefaultDuration(reference) [s]
   std::int64_t num_samples() const;
 };
 
