@@ -62,7 +62,9 @@ int RunVerify(const VerifyCommandOptions& o) {
             << (result.plants == 1 ? "" : "s") << " x " << result.delays << " delay" << (result.delays == 1 ? "" : "s")
             << " x " << result.noise_seeds << " noise seed"
             << (result.noise_seeds == 1 ? "" : "s") << ", " << result.scenarios << " runs, "
-            << FormatDuration(result.seconds) << ")";
+            << FormatDuration(result.seconds) << ", "
+            << (result.seconds > 0 ? 1e-6 * static_cast<double>(result.samples) / result.seconds : 0.0)
+            << " M samples/s)";
   if (!failures.empty()) {
     std::cerr << "; failing:";
     for (std::size_t i = 0; i < failures.size(); ++i)

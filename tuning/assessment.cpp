@@ -76,6 +76,8 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
   a.name = column.name;
   a.gains = gains;
   a.variant = variant;
+  a.runs = batch.size();
+  for (const ScenarioResult& r : results) a.samples += r.samples;
   a.reference = AggregateRuns(batch, results, 0, own_end);
   a.step = is_step ? a.reference : AggregateRuns(batch, results, own_end, step_end);
   if (own_end > 0) a.worst_plant = RunLabel(factory, own.included, a.reference.worst_run);

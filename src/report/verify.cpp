@@ -105,10 +105,8 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
     covered.insert(spec_column.name);
     const ColumnAssessment a =
         AssessColumn(setting, factory, spec_column, column.gains, table.variant_of(column), options.threads);
-    result.scenarios += static_cast<std::size_t>(a.reference.runs) +
-                        (spec_column.reference.kind == SignalKind::kStep ? 0 : static_cast<std::size_t>(a.step.runs)) +
-                        factory.Feasibility(spec_column.reference).included.size() * factory.delays().size() *
-                            ExpandSweep(setting.sweep).size();
+    result.scenarios += a.runs;
+    result.samples += a.samples;
     for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
     result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation),
                                  a.reference.worst_position_estimate_rms_percent,
@@ -195,6 +193,7 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
           {"noise_seeds", r.noise_seeds},
           {"delays", r.delays},
           {"scenarios", r.scenarios},
+          {"samples", r.samples},
           {"seconds", r.seconds},
           {"notes", r.notes}};
 }

@@ -80,6 +80,8 @@ TEST(VerifyTest, SameVerdictAndNumbersOnOneAndTwoThreads) {
   const VerifyResult a = VerifyGainTable(model, "paper_model.json", table, spec, one);
   const VerifyResult b = VerifyGainTable(model, "paper_model.json", table, spec, two);
   EXPECT_EQ(a.plants, 12u);  // nominal, the 2^3 corners of the box, 3 draws
+  EXPECT_GT(a.samples, static_cast<std::int64_t>(a.scenarios));  // every run simulates more than one sample
+  EXPECT_EQ(a.samples, b.samples);
   ASSERT_EQ(a.rows.size(), b.rows.size());
   for (std::size_t i = 0; i < a.rows.size(); ++i) {
     EXPECT_EQ(a.rows[i].achieved, b.rows[i].achieved) << a.rows[i].requirement;

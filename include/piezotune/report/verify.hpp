@@ -17,6 +17,7 @@
 // feasibility_bound [V] (a plant above U that the spec does not exclude), diverged_runs
 // and column_present [-].
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,7 @@ struct VerifyResult {
   std::vector<VerifyRow> rows;
   bool all_pass = false;
   std::size_t scenarios = 0;  // closed-loop runs simulated
+  std::int64_t samples = 0;   // controller samples simulated
   std::size_t plants = 0;     // plants in the robust set
   int noise_seeds = 0;        // sensor-noise realisations per plant
   std::size_t delays = 1;     // measurement delays per plant

@@ -60,6 +60,8 @@ struct ColumnAssessment {
   PlantBound worst_bound;
   std::vector<PlantBound> infeasible;
   bool excluded = false;  // the infeasible plants were left out
+  std::size_t runs = 0;       // closed-loop runs simulated for this assessment
+  std::int64_t samples = 0;   // controller samples simulated (diverged runs stop early)
   std::vector<RequirementCheck> checks;
   bool meets = false;  // every check met (and nothing diverged)
   // Max ratio over the checks other than max_abs_u (the hard constraint, counted in
