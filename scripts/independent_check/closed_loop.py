@@ -1,0 +1,262 @@
+"""Independent sampled-data closed loop (docs/design.md sections 3-6b), vectorised over plants.
+
+usage: /usr/bin/python3 closed_loop.py --model MODEL.json --gains GAINS.json --spec SPEC.json
+           [--delays 0,1] [--noise 0|1] [--json OUT.json]
+           [--nominal-only] [--quantization Q] [--columns NAME,...]
+
+Checked set per reference: the nominal plant plus every corner of the spec's
++-percent box whose feasibility bound for that reference is <= U, each at every
+listed measurement delay.  For every gain-table column: its own reference and
+the spec's step_test, with that column's gains and variant.
+"""
+import argparse
+import json
+import math
+import os
+
+import numpy as np
+
+from common import (PARAMS, Reference, bw_jump, corners, fail, feasibility_bound, load_json,
+                    load_model, plant_zoh, stack)
+
+VARIANT_DEFAULTS = {"control_law": "paper", "nominal_term": "none", "hysteresis_feedforward": False,
+                    "observer_model": "paper", "discretization": "euler", "substeps": 1,
+                    "delay_compensation": "none", "compensated_delay": 0}
+VARIANT_VALUES = {"control_law": ("paper", "lyapunov"), "nominal_term": ("none", "state", "reference"),
+                  "observer_model": ("paper", "model_based"), "discretization": ("euler", "implicit"),
+                  "delay_compensation": ("none", "aligned")}
+
+
+def variant_of(table, col, where):
+    v = dict(VARIANT_DEFAULTS)
+    src = col.get("variant", table.get("variant"))
+    if not isinstance(src, dict):
+        fail("%s: no variant object" % where)
+    unknown = set(src) - set(VARIANT_DEFAULTS)
+    if unknown:
+        fail("%s: unknown variant fields %s" % (where, sorted(unknown)))
+    v.update(src)
+    for k, vals in VARIANT_VALUES.items():
+        if v[k] not in vals:
+            fail("%s: variant.%s = %r, expected one of %s" % (where, k, v[k], vals))
+    return v
+
+
+def observer_step(x1, x2, y, r, g, nom, v):
+    """Integrate the super-twisting observer over Ts with y, r = -y + dp*v + m held."""
+    a, b = nom["a"], nom["b"]
+    beta, alpha = g["beta"], g["alpha"]
+    N = int(v["substeps"])
+    dt = g["Ts"] / N
+    for _ in range(N):
+        if v["discretization"] == "euler":
+            e = y - x1
+            se = np.sign(e)
+            x1, x2 = (x1 + dt * (x2 + beta * np.sqrt(np.abs(e)) * se),
+                      x2 + dt * ((r - b * x2) / a + alpha * se))
+        else:  # implicit Euler of the set-valued sign, closed form
+            gg = 1.0 / (1.0 + dt * b / a)
+            P = gg * (x2 + dt * r / a)
+            Q = gg * dt * alpha
+            E0 = y - x1 - dt * P
+            on = np.abs(E0) <= dt * Q
+            c = np.maximum(np.abs(E0) - dt * Q, 0.0)
+            s = 2 * c / (dt * beta + np.sqrt((dt * beta) ** 2 + 4 * c))  # root of s^2 + dt*beta*s = c
+            with np.errstate(all="ignore"):
+                sigma = np.where(on, E0 / (dt * Q), np.sign(E0))
+            sigma = np.where(on & (dt * Q == 0), 0.0, sigma)
+            e_plus = np.where(on, 0.0, np.sign(E0) * s * s)
+            x1, x2 = y - e_plus, P + Q * sigma
+    return x1, x2
+
+
+def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
+    """One batch closed loop.  plants: dict of arrays (P,), delays: int array (P,).
+    Returns x samples (n, P) and max |u_cmd| (P,)."""
+    n = ref.n_samples(Ts)
+    t = np.arange(n) * Ts
+    xd, xd1, xd2 = ref(t)
+    if v["delay_compensation"] == "aligned":
+        xdf, xd1f, _ = ref(t - float(v["compensated_delay"]) * Ts)
+    else:
+        xdf, xd1f = xd, xd1
+    a, b, dp = nom["a"], nom["b"], nom["dp"]
+    l1, l2, gam = g["lambda1"], g["lambda2"], g["gamma"]
+    tmax = math.inf if g.get("theta_max") is None else float(g["theta_max"])
+    E = plant_zoh(plants["a"], plants["b"], Ts)
+    e00, e01, e02, e10, e11, e12 = (E[:, i, j] for i in (0, 1) for j in (0, 1, 2))
+    P = delays.size
+    cols = np.arange(P)
+    rng = np.random.default_rng(seed)
+    x = np.zeros(P); z2 = np.zeros(P); h = np.zeros(P); hh = np.zeros(P)
+    vprev = np.zeros(P); x1 = np.zeros(P); x2 = np.zeros(P); th = np.zeros(P)
+    xs = np.zeros((n, P)); umax = np.zeros(P)
+    lyap = v["control_law"] == "lyapunov"
+    nterm, hff, mb = v["nominal_term"], bool(v["hysteresis_feedforward"]), v["observer_model"] == "model_based"
+    with np.errstate(all="ignore"):
+        for k in range(n):
+            xs[k] = x
+            y = xs[np.maximum(k - delays, 0), cols]  # x_0 = 0, so x_j = 0 for j < 0 too
+            if q > 0:
+                y = q * np.round(y / q)
+            if noise_std > 0:
+                y = y + noise_std * rng.standard_normal(P)
+            xi1 = y - xdf[k]
+            xi2 = x2 - xd1f[k]
+            s1 = np.tanh(xi1)
+            z = xi2 + l1 * s1
+            if lyap:
+                K = l1 * (1 - s1 * s1) * xi2 + s1 + l2 * z
+            else:
+                K = l1 * (z + l1 * s1) + s1 + l2 * z
+            nn = 0.0 if nterm == "none" else (y + b * x2 if nterm == "state" else xd[k] + b * xd1[k])
+            f = hh if hff else 0.0
+            u = (-th + nn + f + a * (xd2[k] - K)) / dp
+            umax = np.fmax(umax, np.abs(u))
+            th = np.clip(th + Ts * gam * z, -tmax, tmax)
+            vk = np.clip(u, -U, U)
+            dv = vk - vprev
+            hh = bw_jump(hh, dv, nom["A"], nom["B"], nom["C"])
+            r = -y + dp * vk - (hh if mb else 0.0)
+            x1, x2 = observer_step(x1, x2, y, r, g, nom, v)
+            h = bw_jump(h, dv, plants["A"], plants["B"], plants["C"])
+            F = plants["dp"] * vk - h
+            x, z2 = e00 * x + e01 * z2 + e02 * F, e10 * x + e11 * z2 + e12 * F
+            vprev = vk
+    bad = ~np.all(np.isfinite(xs) & (np.abs(xs) <= 1.0), axis=0)
+    umax[~np.isfinite(umax)] = np.inf
+    return xs, umax, bad
+
+
+def metrics(xs, umax, bad, ref, Ts):
+    n = xs.shape[0]
+    t = np.arange(n) * Ts
+    xd = ref(t)[0]
+    w = ref.window(n, Ts)
+    err = xs[-w:] - xd[-w:, None]
+    with np.errstate(all="ignore"):
+        m = {"max_err_pct": 100 * np.max(np.abs(err), axis=0) / ref.scale,
+             "rms_err_pct": 100 * np.sqrt(np.mean(err ** 2, axis=0)) / ref.scale,
+             "max_abs_u": umax.copy()}
+        if ref.kind == "step":
+            rel = xs / ref.amp
+            m["overshoot_pct"] = 100 * np.maximum(0.0, np.max(rel, axis=0) - 1)
+            out = np.abs(rel - 1) > 0.02
+            last = np.where(out.any(axis=0), n - 1 - np.argmax(out[::-1], axis=0), -1)
+            m["settling_s"] = (last + 1) * Ts
+    for key in m:
+        if key != "max_abs_u":
+            m[key] = np.where(bad, np.inf, m[key])
+    return m
+
+
+def summarise(m, labels):
+    s = {}
+    for key, vals in m.items():
+        i = int(np.argmax(vals))
+        s[key] = {"worst": float(vals[i]), "at": labels[i]}
+    return s
+
+
+def fmt(x):
+    return "inf" if not np.isfinite(x) else "%.4g" % x
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", required=True)
+    ap.add_argument("--gains", required=True)
+    ap.add_argument("--spec", required=True)
+    ap.add_argument("--delays", default="0,1")
+    ap.add_argument("--noise", type=int, default=0, choices=(0, 1))
+    ap.add_argument("--json")
+    ap.add_argument("--nominal-only", action="store_true", help="check the nominal plant only")
+    ap.add_argument("--quantization", type=float, help="override measurement.quantization")
+    ap.add_argument("--columns", help="only these column names (comma list)")
+    ap.add_argument("--seed", type=int, default=1, help="noise seed")
+    args = ap.parse_args()
+
+    nom = load_model(args.model)
+    spec = load_json(args.spec)
+    table = load_json(args.gains)
+    Ts, U = float(spec["sample_time"]), spec["saturation"]
+    if not isinstance(U, (int, float)):
+        fail("%s: saturation must be a number (symmetric [-U, U])" % args.spec)
+    U = float(U)
+    for key, val in (("sample_time", Ts), ("saturation", U)):
+        if key in table and abs(float(table[key]) - val) > 1e-12 * abs(val):
+            fail("%s: %s = %g differs from the spec's %g" % (args.gains, key, table[key], val))
+    meas = spec.get("measurement", {})
+    q = float(meas.get("quantization", 0.0)) if args.quantization is None else args.quantization
+    noise_std = float(meas.get("noise_std", 0.0)) if args.noise else 0.0
+    delays = [int(d) for d in args.delays.split(",")]
+    rob = spec.get("robustness", {})
+    box = [] if args.nominal_only or "percent" not in rob else \
+        corners(nom, float(rob["percent"]), list(rob.get("parameters", PARAMS)))
+    step_ref = Reference(spec["step_test"])
+
+    print("model %s | gains %s | spec %s" % (args.model, args.gains, args.spec))
+    print("Ts = %g s, U = %g V, q = %g m, noise_std = %g m, delays %s (spec measurement.delay = %s), "
+          "%d box corners" % (Ts, U, q, noise_std, delays, meas.get("delay"), len(box)))
+
+    bound_cache = {}
+
+    def checked_set(ref):
+        if ref.text not in bound_cache:
+            allp = [("nominal", nom)] + box
+            b = feasibility_bound(stack([p for _, p in allp]), ref, Ts)
+            bound_cache[ref.text] = (allp, b)
+        allp, b = bound_cache[ref.text]
+        keep = [0] + [i for i in range(1, len(allp)) if b[i] <= U]
+        excluded = [(allp[i][0], float(b[i])) for i in range(1, len(allp)) if b[i] > U]
+        labels, plist, dl = [], [], []
+        for d in delays:
+            for i in keep:
+                labels.append("%s, d=%d" % (allp[i][0], d))
+                plist.append(allp[i][1])
+                dl.append(d)
+        return labels, stack(plist), np.array(dl), excluded, float(b[0])
+
+    report = {"model": args.model, "gains": args.gains, "spec": args.spec, "delays": delays,
+              "quantization": q, "noise_std": noise_std, "columns": []}
+    wanted = None if not args.columns else set(args.columns.split(","))
+    for ci, col in enumerate(table.get("columns", [])):
+        name = col.get("name", "column%d" % ci)
+        if wanted and name not in wanted:
+            continue
+        where = "%s: columns[%d]" % (args.gains, ci)
+        v = variant_of(table, col, where)
+        g = dict(col["gains"])
+        g["Ts"] = Ts
+        crep = {"name": name, "reference": col["reference"], "variant": v, "gains": col["gains"]}
+        print("\n=== column %s: %s" % (name, col["reference"]))
+        print("    variant: " + ", ".join("%s=%s" % kv for kv in v.items()))
+        for tag, ref in (("own", Reference(col["reference"])), ("step_test", step_ref)):
+            labels, plants, dl, excluded, b0 = checked_set(ref)
+            xs, umax, bad = simulate(plants, dl, nom, g, v, ref, Ts, U, q, noise_std, args.seed)
+            m = metrics(xs, umax, bad, ref, Ts)
+            nomi = [i for i, lab in enumerate(labels) if lab.startswith("nominal,")]
+            res = {"reference": ref.text, "n_checked": len(labels), "nominal_bound_V": b0,
+                   "excluded_infeasible": excluded, "diverged": [labels[i] for i in np.flatnonzero(bad)],
+                   "worst": summarise(m, labels),
+                   "nominal": {labels[i]: {k: float(m[k][i]) for k in m} for i in nomi}}
+            crep[tag] = res
+            print("  [%s] %s: %d runs (%d delays), nominal bound %.3f V, %d corners excluded, %d diverged"
+                  % (tag, ref.text, len(labels), len(delays), b0, len(excluded), int(bad.sum())))
+            for k, s in res["worst"].items():
+                print("      worst %-13s %10s   at %s" % (k, fmt(s["worst"]), s["at"]))
+            for lab, mm in res["nominal"].items():
+                print("      %-18s " % lab + "  ".join("%s=%s" % (k, fmt(x)) for k, x in mm.items()))
+        report["columns"].append(crep)
+    print("\ncorners excluded as infeasible (bound > U):")
+    for r, (allp, b) in bound_cache.items():
+        lst = ["%s (%.3f V)" % (allp[i][0], b[i]) for i in range(1, len(allp)) if b[i] > U]
+        print("  %s: %d: %s" % (r, len(lst), "; ".join(lst) if lst else "none"))
+    if args.json:
+        with open(args.json + ".tmp", "w") as f:
+            json.dump(report, f, indent=1, default=lambda o: None if o is None else str(o))
+        os.replace(args.json + ".tmp", args.json)
+
+
+if __name__ == "__main__":
+    main()
