@@ -29,6 +29,7 @@ struct SearchState {
   int threads;
   int evaluations = 0;
   std::optional<PlantScore> worst;
+  std::int64_t samples = 0;
 };
 
 double SearchBadness(unsigned n, const double* x, double* gradient, void* data) {
@@ -49,6 +50,7 @@ double SearchBadness(unsigned n, const double* x, double* gradient, void* data) 
   const std::vector<Scenario> runs = s.factory->ForPlant(plant.parameters, index, *s.reference, *s.variant, *s.gains);
   ++s.evaluations;
   const std::vector<ScenarioResult> results = RunBatch(runs, {s.threads});
+  for (const ScenarioResult& r : results) s.samples += r.samples;
   PlantScore score{std::move(plant), ScoreRuns(runs, results, 0, runs.size(), *s.objective, *s.constraints), 0.0,
                    index};
   score.badness = Badness(score.evaluation);
@@ -85,6 +87,7 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
   const std::vector<Scenario> runs = factory.Robust(reference, variant, gains, plants);
   const std::vector<ScenarioResult> results = RunBatch(runs, {threads});
   out.whole_set = ScoreRuns(runs, results, 0, runs.size(), objective, constraints);
+  for (const ScenarioResult& r : results) out.samples += r.samples;
   const std::size_t per_plant = factory.runs_per_plant();
   for (std::size_t i = 0; i < plants.size(); ++i) {
     PlantScore score{factory.plants()[plants[i]],
@@ -103,7 +106,7 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
   const unsigned n = static_cast<unsigned>(box.parameters.size());
   const double half = box.percent / 100.0;
   SearchState state{&spec, &factory, &reference, &variant, &gains, &objective, &constraints,
-                    search.plant_index, threads, 0, std::nullopt};
+                    search.plant_index, threads, 0, std::nullopt, 0};
   nlopt::opt opt(nlopt::LN_BOBYQA, n);
   opt.set_lower_bounds(std::vector<double>(n, -half));
   opt.set_upper_bounds(std::vector<double>(n, half));
@@ -118,6 +121,7 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
     // The best point so far stands.
   }
   out.search_evaluations = state.evaluations;
+  out.samples += state.samples;
   out.searched = state.worst;
   return out;
 }
@@ -131,8 +135,6 @@ void WorstCaseRounds(
     ColumnOutcome& outcome) {
   WorstCaseAnalysis& analysis = outcome.analysis;
   analysis.active_plants = active_plants.size();
-  const std::int64_t whole_samples = CountSamples(factory.Robust(column.reference, variant, outcome.gains, whole));
-  const std::int64_t plant_samples = whole.empty() ? 0 : whole_samples / static_cast<std::int64_t>(whole.size());
   std::optional<Candidate> kept;
   const int rounds = spec.analysis.rounds;
   for (int round = 0; round <= rounds && !stopped(); ++round) {
@@ -141,7 +143,7 @@ void WorstCaseRounds(
                                  static_cast<std::uint64_t>(round) * kSearchPlantsPerRound};
     const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, variant, outcome.gains, whole,
                                                column.objective, constraints, search, threads);
-    progress(whole_samples + w.search_evaluations * plant_samples);
+    progress(w.samples);
     ++analysis.rounds;
     analysis.search_evaluations += w.search_evaluations;
     // The worst plant of the set, the worst not yet active, and the search's plant.

@@ -31,6 +31,7 @@ struct WorstCaseResult {
   std::vector<PlantScore> plants;      // per plant, in the order of `plants`
   std::optional<PlantScore> searched;  // the box search's worst plant, if it searched
   int search_evaluations = 0;
+  std::int64_t samples = 0;            // controller samples simulated (set and search)
 };
 
 struct WorstCaseSearch {
