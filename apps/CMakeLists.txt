@@ -1,5 +1,6 @@
 add_executable(piezotune
   main.cpp
+  shared.cpp
   generate_command.cpp
   simulate_command.cpp
   export_command.cpp

@@ -9,40 +9,47 @@
 
 #include <CLI/CLI.hpp>
 
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/io/model_file.hpp"
+
+namespace piezotune {
+struct CsvOptions;
+}  // namespace piezotune
+
 namespace piezotune::app {
 
 using Runner = std::function<int()>;
 using CommandTable = std::map<CLI::App*, Runner>;
 
-void RegisterSimulate(CLI::App& root, CommandTable& table);
+void RegisterIdentify(CLI::App& root, CommandTable& table);
+void RegisterValidate(CLI::App& root, CommandTable& table);
 void RegisterGenerate(CLI::App& root, CommandTable& table);
+void RegisterTune(CLI::App& root, CommandTable& table);
+void RegisterVerify(CLI::App& root, CommandTable& table);
+void RegisterSimulate(CLI::App& root, CommandTable& table);
 void RegisterExport(CLI::App& root, CommandTable& table);
 void RegisterReport(CLI::App& root, CommandTable& table);
-void RegisterVerify(CLI::App& root, CommandTable& table);
 
-// Shared option helpers.
+// Shared option groups (shared.cpp), registered the same way by every command.
 // Adds --threads with its check (0: all cores).
 void AddThreadsOption(CLI::App& command, int& threads);
+
+// Adds --time-col, --input-col, --output-col, --time-unit, --input-unit, --output-unit
+// and --resample, forwarded to the CSV reader: identify, validate, report --data and
+// simulate --reference csv: (whose time and output options name the reference's columns).
+void AddCsvOptions(CLI::App& command, CsvOptions& csv);
+
+// Reads model.json and repeats its warnings on stderr ("piezotune tune: warning: m.json:
+// a and b were not identified ..."): what identify could not vouch for is said wherever
+// the model is used.
+ModelFile ReadModelForCommand(const std::string& path, const std::string& command);
+
+// "g.json was made for another model (m0.json, another checksum); used with m.json as
+// given", or "" when the table names no model or this one.
+std::string OtherModelNote(const GainTable& table, const std::string& gains_path, const std::string& model_path);
 
 // Validators with one-line messages ("expected a number > 0, got -1").
 const CLI::Validator& Positive();
 const CLI::Validator& NonNegative();
 
-}  // namespace piezotune::app
-
-// Issue 3: identification (identify_command.cpp, validate_command.cpp).
-namespace piezotune {
-struct CsvOptions;
-}  // namespace piezotune
-namespace piezotune::app {
-void RegisterIdentify(CLI::App& root, CommandTable& table);
-void RegisterValidate(CLI::App& root, CommandTable& table);
-// Adds --time-col, --input-col, --output-col, --time-unit, --input-unit, --output-unit
-// and --resample, forwarded to the CSV reader.
-void AddCsvOptions(CLI::App& command, CsvOptions& csv);
-}  // namespace piezotune::app
-
-// Issue 4: tune (tune_command.cpp).
-namespace piezotune::app {
-void RegisterTune(CLI::App& root, CommandTable& table);
 }  // namespace piezotune::app

@@ -25,7 +25,7 @@ struct GenerateOptions {
 
 int RunGenerate(const GenerateOptions& o) {
   CheckOutputs({{"--model", o.model}}, {{"--out", o.out}});
-  const ModelFile model = ReadModelFile(o.model);
+  const ModelFile model = ReadModelForCommand(o.model, "generate");
   const Signal input = ParseSignal(o.experiment, "--experiment");
   if (input.kind == SignalKind::kSweep || input.kind == SignalKind::kCsv)
     throw InputError("--experiment '" + o.experiment + "': expected step, sine, multisine or chirp");

@@ -39,17 +39,16 @@ int RunIdentify(const IdentifyOptions& o) {
   std::vector<SourceFile> sources;
   if (!o.model_in.empty()) {
     options.initial = ReadModelFile(o.model_in).parameters;
-    sources.push_back({o.model_in, Sha256OfFile(o.model_in)});
+    sources.push_back({o.model_in, Sha256OfFile(o.model_in), {}});
   }
   std::vector<Record> fit, held_out;
-  for (const std::string& file : o.data) {
-    fit.push_back(ReadRecord(file, o.csv));
-    sources.push_back({file, Sha256OfFile(file)});
-  }
-  for (const std::string& file : o.validate) {
-    held_out.push_back(ReadRecord(file, o.csv));
-    sources.push_back({file, Sha256OfFile(file)});
-  }
+  for (const std::string& file : o.data) fit.push_back(ReadRecord(file, o.csv));
+  for (const std::string& file : o.validate) held_out.push_back(ReadRecord(file, o.csv));
+  for (const auto* records : {&fit, &held_out})
+    for (const Record& r : *records)
+      sources.push_back({r.file, Sha256OfFile(r.file), {{"time", r.time_column, r.time_unit},
+                                                        {"input", r.input_column, r.input_unit},
+                                                        {"output", r.output_column, r.output_unit}}});
   for (const Record& r : fit)
     if (r.resampled) std::cerr << "piezotune identify: " << r.file << ": resampled to a uniform grid (--resample)\n";
   const identification::IdentificationResult result = identification::Identify(fit, held_out, options);
@@ -60,22 +59,14 @@ int RunIdentify(const IdentifyOptions& o) {
   }
   std::string description = "identified by piezotune identify --structure " + o.structure + " from";
   for (const std::string& file : o.data) description += " " + file;
-  WriteModelFile(o.out, identification::ToModelFile(result, sources, description));
+  const ModelFile model = identification::ToModelFile(result, sources, description);
+  for (const std::string& w : model.warnings) std::cerr << "piezotune identify: warning: " << w << "\n";
+  WriteModelFile(o.out, model);
   std::cerr << "piezotune identify: wrote " << o.out << "\n";
   return 0;
 }
 
 }  // namespace
-
-void AddCsvOptions(CLI::App& c, CsvOptions& csv) {
-  c.add_option("--time-col", csv.time_column, "Time column name (default: found by name: t, time, ...)");
-  c.add_option("--input-col", csv.input_column, "Input column name (default: u, voltage, ...)");
-  c.add_option("--output-col", csv.output_column, "Output column name (default: y, displacement, ...)");
-  c.add_option("--time-unit", csv.time_unit, "Time unit: s, ms, us, ns (default: from the name's suffix, else s)");
-  c.add_option("--input-unit", csv.input_unit, "Input unit: V, mV, kV (default: suffix, else V)");
-  c.add_option("--output-unit", csv.output_unit, "Output unit: m, mm, um, nm (default: suffix, else m)");
-  c.add_flag("--resample", csv.resample, "Resample a non-uniformly sampled record to a uniform grid");
-}
 
 void RegisterIdentify(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<IdentifyOptions>();

@@ -14,7 +14,8 @@ namespace {
 struct ReportCommandOptions {
   std::string model, gains, spec, out;
   std::vector<std::string> data;
-  bool resample = false, quiet = false;
+  CsvOptions csv;
+  bool quiet = false;
   int threads = 0;
 };
 
@@ -24,21 +25,25 @@ int RunReport(const ReportCommandOptions& o) {
   CheckOutputs(inputs, {{"--out", o.out}});
   report::ReportInputs in;
   in.model_path = o.model;
-  in.model = ReadModelFile(o.model);
+  in.model = ReadModelForCommand(o.model, "report");
   if (!o.gains.empty()) {
     in.gains_path = o.gains;
     in.gains = ReadGainTable(o.gains);
+    if (const std::string note = OtherModelNote(*in.gains, o.gains, o.model); !note.empty()) {
+      std::cerr << "piezotune report: note: " << note << "\n";
+      in.notes.push_back(note);
+    }
   }
-  CsvOptions csv;
-  csv.resample = o.resample;
-  for (const std::string& file : o.data) in.records.push_back(ReadRecord(file, csv));
+  for (const std::string& file : o.data) in.records.push_back(ReadRecord(file, o.csv));
   report::ReportOptions options;
   options.threads = o.threads;
   options.progress = ProgressForCommand(o.quiet);
   if (!o.spec.empty()) {
     // The spec's setting: its sensor in the closed-loop runs, its step test and sweep,
     // and (with a gain table) the verify rows.
-    const TuningSpec spec = ReadSpecFile(o.spec);
+    TuningSpec spec = ReadSpecFile(o.spec);
+    if (const std::string delay = ApplyModelDelay(spec, in.model, o.model); !delay.empty())
+      in.notes.push_back("measurement delay " + delay);
     in.spec_path = o.spec;
     in.measurement = spec.measurement;
     options.step = spec.step_test.ToString();
@@ -67,7 +72,7 @@ void RegisterReport(CLI::App& root, CommandTable& table) {
   c->add_option("--spec", options->spec,
                 "spec.json: its sensor, step test and sweep, and with --gains the verify rows");
   c->add_option("--data", options->data, "Recorded CSV (t, u, y); repeat for several records");
-  c->add_flag("--resample", options->resample, "Resample --data records with jittered time stamps");
+  AddCsvOptions(*c, options->csv);
   c->add_option("--out", options->out, "Output HTML file, written atomically")->required();
   AddThreadsOption(*c, options->threads);
   c->add_flag("--quiet", options->quiet, "No progress on stderr");

@@ -23,18 +23,21 @@ struct SimulateOptions {
   std::optional<double> duration, sample_time, quantization, noise_std;
   std::uint64_t seed = 1;
   int threads = 0;
+  CsvOptions csv;  // columns and units of a csv: reference
 };
 
 int RunSimulate(const SimulateOptions& o) {
   std::vector<NamedPath> inputs{{"--model", o.model}, {"--gains", o.gains}};
   if (o.reference.rfind("csv:", 0) == 0) inputs.push_back({"--reference", o.reference.substr(4)});
   CheckOutputs(inputs, {{"--trace", o.trace}});
-  const ModelFile model = ReadModelFile(o.model);
+  const ModelFile model = ReadModelForCommand(o.model, "simulate");
   const GainTable table = ReadGainTable(o.gains);
+  if (const std::string note = OtherModelNote(table, o.gains, o.model); !note.empty())
+    std::cerr << "piezotune simulate: note: " << note << "\n";
   const GainColumn& column = table.column(o.column);
   Signal reference = column.reference;
   if (!o.reference.empty()) reference = ParseSignal(o.reference, "--reference");
-  if (reference.kind == SignalKind::kCsv) LoadCsvReference(reference);
+  if (reference.kind == SignalKind::kCsv) LoadCsvReference(reference, o.csv);
   Scenario base = ScenarioForColumn(model.parameters, table, column);
   if (o.sample_time) base.sample_time = *o.sample_time;
   if (o.quantization) base.measurement.quantization = *o.quantization;
@@ -99,33 +102,6 @@ int RunSimulate(const SimulateOptions& o) {
 
 }  // namespace
 
-namespace {
-CLI::Validator NumberValidator(const char* condition, bool (*ok)(double)) {
-  return CLI::Validator(
-      [condition, ok](std::string& text) -> std::string {
-        double value = 0.0;
-        if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || !ok(value))
-          return std::string("expected a number ") + condition + ", got " + text;
-        return {};
-      },
-      std::string("NUMBER ") + condition);
-}
-}  // namespace
-
-const CLI::Validator& Positive() {
-  static const CLI::Validator v = NumberValidator("> 0", [](double x) { return x > 0.0; });
-  return v;
-}
-const CLI::Validator& NonNegative() {
-  static const CLI::Validator v = NumberValidator(">= 0", [](double x) { return x >= 0.0; });
-  return v;
-}
-
-void AddThreadsOption(CLI::App& command, int& threads) {
-  command.add_option("--threads", threads, "Worker threads (0: all cores); results do not depend on it")
-      ->check(CLI::Range(0, 1024));
-}
-
 void RegisterSimulate(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<SimulateOptions>();
   CLI::App* c = root.add_subcommand("simulate", "Simulate one gain-table column in closed loop and print its metrics as JSON");
@@ -149,6 +125,7 @@ void RegisterSimulate(CLI::App& root, CommandTable& table) {
   c->add_option("--seed", options->seed, "Noise seed");
   AddThreadsOption(*c, options->threads);
   c->add_option("--trace", options->trace, "Write the per-sample trace to this CSV");
+  AddCsvOptions(*c, options->csv);
   table[c] = [options] { return RunSimulate(*options); };
 }
 

@@ -151,8 +151,9 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
 
 int RunTune(const TuneCommandOptions& o) {
   CheckOutputs({{"--model", o.model}, {"--spec", o.spec}}, {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)}});
-  const ModelFile model = ReadModelFile(o.model);
+  const ModelFile model = ReadModelForCommand(o.model, "tune");
   TuningSpec spec = ReadSpecFile(o.spec);
+  const std::string delay_source = ApplyModelDelay(spec, model, o.model);
   if (spec.baseline)
     CheckOutputs({{"--spec baseline", spec.baseline->file}}, {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)}});
   if (o.seed) spec.seed = *o.seed;
@@ -204,6 +205,7 @@ int RunTune(const TuneCommandOptions& o) {
   std::cout << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation
             << " V, quantisation " << spec.measurement.quantization << " m, noise " << spec.measurement.noise_std
             << " m; robust set: " << RobustText(spec, factory) << "; seed " << spec.seed << "\n";
+  if (!delay_source.empty()) std::cout << "measurement delay: " << delay_source << " (the spec gives none)\n";
   std::cout << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
                "reference scale; settling (2%) and overshoot: of " << spec.step_test.ToString()
             << "; bandwidth = -3 dB of " << spec.sweep.ToString() << "; a/b = achieved/required\n";

@@ -23,7 +23,7 @@ struct ValidateOptions {
 };
 
 int RunValidate(const ValidateOptions& o) {
-  const ModelFile model = ReadModelFile(o.model);
+  const ModelFile model = ReadModelForCommand(o.model, "validate");
   identification::ValidationOptions options;
   for (const std::string& name : o.refit) {
     if (name == "offset") options.refit_offset = true;

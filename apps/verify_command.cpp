@@ -4,7 +4,6 @@
 #include <iostream>
 
 #include "command.hpp"
-#include "piezotune/io/sha256.hpp"
 #include "piezotune/report/verify.hpp"
 
 namespace piezotune::app {
@@ -18,16 +17,16 @@ struct VerifyCommandOptions {
 };
 
 int RunVerify(const VerifyCommandOptions& o) {
-  const ModelFile model = ReadModelFile(o.model);
+  const ModelFile model = ReadModelForCommand(o.model, "verify");
   const GainTable table = ReadGainTable(o.gains);
-  const TuningSpec spec = ReadSpecFile(o.spec);
+  TuningSpec spec = ReadSpecFile(o.spec);
+  const std::string delay_source = ApplyModelDelay(spec, model, o.model);
   report::VerifyOptions options;
   options.threads = o.threads;
   options.progress = ProgressForCommand(o.quiet);
   report::VerifyResult result = report::VerifyGainTable(model, o.model, table, spec, options);
-  if (!table.model_sha256.empty() && table.model_sha256 != Sha256OfFile(o.model))
-    result.notes.push_back(o.gains + " was made for a model with another checksum (" +
-                           table.model_file + "); verified on " + o.model + " as given");
+  if (const std::string note = OtherModelNote(table, o.gains, o.model); !note.empty()) result.notes.push_back(note);
+  if (!delay_source.empty()) result.notes.push_back("measurement delay " + delay_source);
   if (!table.complete) result.notes.push_back(o.gains + " is marked incomplete (an interrupted tune)");
 
   if (o.json) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <numbers>
 
 #include "piezotune/io/json_util.hpp"
 
@@ -239,12 +241,61 @@ std::string FormatFitReport(const IdentificationResult& r) {
   return out;
 }
 
+std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
+  // Ranges of piezo actuators (stacks, benders, cantilevers): wide enough for any real
+  // one, narrow enough to catch data read in the wrong unit (a factor 1e3 or 1e6).
+  constexpr double kMinGain = 1e-10, kMaxGain = 1e-3;              // dp [m/V]
+  constexpr double kMinResonance = 10.0, kMaxResonance = 1e6;      // [Hz]
+  constexpr double kMaxDamping = 2.0;                              // zeta [-]
+  constexpr double kMinFitPercent = 50.0;                          // free-run fit [%]
+  std::vector<std::string> out;
+  const PlantParameters& q = r.parameters;
+  const double resonance = q.natural_frequency() / (2.0 * std::numbers::pi);  // [Hz]
+  const double damping = q.damping_ratio();
+  if (!(q.dp >= kMinGain && q.dp <= kMaxGain))
+    out.push_back("dp = " + Format("%.3g", q.dp) + " m/V is outside the range of piezo actuators (" +
+                  Format("%.0e", kMinGain) + ".." + Format("%.0e", kMaxGain) +
+                  " m/V): check the output unit of the records (--output-unit)");
+  auto held = [&](const std::string& name) {
+    for (const ParameterEstimate& e : r.estimates)
+      if (e.record < 0 && e.name == name) return !e.free || !e.identifiable;
+    return true;
+  };
+  const bool resonance_held = held("a") || held("b");
+  if (resonance_held) {
+    out.push_back("a and b were not identified (held at their start values): the resonance " +
+                  Format("%.4g", resonance) + " Hz and damping " + Format("%.3g", damping) +
+                  " are assumed, not measured; record a step or chirp that excites them");
+  } else {
+    if (!(resonance >= kMinResonance && resonance <= kMaxResonance))
+      out.push_back("resonance " + Format("%.4g", resonance) + " Hz is outside the range of piezo actuators (" +
+                    Format("%.0f", kMinResonance) + " Hz..1 MHz): check the time unit of the records (--time-unit)");
+    if (damping > kMaxDamping)
+      out.push_back("damping ratio " + Format("%.3g", damping) + " is above " + Format("%.0f", kMaxDamping) +
+                    ": implausible for a piezo actuator; the records may not excite the resonance");
+    double nyquist = std::numeric_limits<double>::infinity();
+    for (const RecordFit& f : r.records)
+      if (!f.held_out && f.sample_time > 0.0) nyquist = std::min(nyquist, 0.5 / f.sample_time);
+    if (resonance > nyquist)
+      out.push_back("resonance " + Format("%.4g", resonance) + " Hz is above the records' Nyquist frequency " +
+                    Format("%.4g", nyquist) + " Hz: a and b extrapolate beyond what was sampled");
+  }
+  for (const RecordFit& f : r.records)
+    if (!f.held_out && std::isfinite(f.simulation.fit_percent) && f.simulation.fit_percent < kMinFitPercent)
+      out.push_back(f.file + ": free-run fit " + Format("%.3g", f.simulation.fit_percent) +
+                    " % is below 50 %: the model explains little of this record");
+  return out;
+}
+
 ModelFile ToModelFile(const IdentificationResult& r, std::vector<SourceFile> sources, std::string description) {
   ModelFile m;
   m.parameters = r.parameters;
   m.covariance = r.covariance;
   m.fit_report = FitReportToJson(r);
   m.sources = std::move(sources);
+  if (r.structure != Structure::kArmax && !r.records.empty())
+    m.input_delay = InputDelay{r.delay, r.records.front().sample_time};
+  m.warnings = PlausibilityWarnings(r);
   m.description = std::move(description);
   return m;
 }

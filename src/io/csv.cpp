@@ -67,14 +67,14 @@ std::string Quote(std::string_view text) {
 enum class Quantity { kTime, kVoltage, kLength };
 
 struct Unit {
-  std::string_view name;  // lower case
+  std::string_view name;  // as written: prefixes are case-sensitive (M is mega, m is milli)
   double to_si;
 };
 
 constexpr Unit kTimeUnits[] = {{"s", 1.0},     {"sec", 1.0},      {"ms", 1e-3},
                                {"us", 1e-6},   {"\xC2\xB5s", 1e-6}, {"\xCE\xBCs", 1e-6},
                                {"ns", 1e-9}};
-constexpr Unit kVoltageUnits[] = {{"v", 1.0}, {"mv", 1e-3}, {"kv", 1e3}};
+constexpr Unit kVoltageUnits[] = {{"V", 1.0}, {"mV", 1e-3}, {"kV", 1e3}};
 constexpr Unit kLengthUnits[] = {{"m", 1.0},
                                  {"mm", 1e-3},
                                  {"um", 1e-6},
@@ -125,11 +125,18 @@ std::string Lower(std::string_view text) {  // ASCII only: leaves UTF-8 bytes al
   return out;
 }
 
-std::optional<double> FindUnit(Quantity q, std::string_view unit) {
-  const std::string lower = Lower(unit);
+const Unit* FindUnit(Quantity q, std::string_view unit) {
   for (const Unit& u : UnitsOf(q))
-    if (u.name == lower) return u.to_si;
-  return std::nullopt;
+    if (u.name == unit) return &u;
+  return nullptr;
+}
+
+// ", and prefixes are case-sensitive: 'MV' is not mV" when only the case is wrong.
+std::string CaseHint(Quantity q, std::string_view unit) {
+  for (const Unit& u : UnitsOf(q))
+    if (Lower(u.name) == Lower(unit))
+      return "; prefixes are case-sensitive: did you mean " + std::string(u.name) + "?";
+  return "";
 }
 
 std::string_view Trim(std::string_view s) {
@@ -203,23 +210,22 @@ std::string NameList(std::span<const std::string_view> names) {
 // What the caller wants from the header: one column of a quantity.
 struct ColumnSpec {
   std::string_view role;     // "time", "input", "output", "reference"
-  std::string_view option;   // CsvOptions field prefix ("time": time_column), empty: none
+  std::string_view option;   // the CLI option stem ("time": --time-col, --time-unit)
   Quantity quantity;
   std::span<const std::string_view> names;  // accepted names, best first
   std::string column;        // chosen by option, empty: by name
-  std::string unit;          // given by option, empty: from the name, else SI
+  std::string unit;          // given by option, empty: from the name's suffix
 };
 
-// "; or set time_unit" for messages, or nothing when the caller has no such option.
-std::string Hint(const ColumnSpec& spec, std::string_view field) {
-  if (spec.option.empty()) return "";
-  return "; or set " + std::string(spec.option) + "_" + std::string(field);
+// "--time-unit" for messages.
+std::string Option(const ColumnSpec& spec, std::string_view field) {
+  return "--" + std::string(spec.option) + "-" + std::string(field);
 }
 
 struct ColumnPick {
   std::size_t index = 0;  // field index in a row
   std::string name;       // as in the header
-  double to_si = 1.0;
+  const Unit* unit = nullptr;
 };
 
 struct Header {
@@ -264,33 +270,37 @@ Header ParseHeader(const std::string& file, std::string_view line) {
   return header;
 }
 
-// The SI factor of column `index` from its name's unit (`parts`, views into the
-// lower-case name) and the option's unit.
-double ResolveUnit(const std::string& file, const ColumnSpec& spec, const Header& header,
-                   std::size_t index, const NameParts& parts) {
+// The unit of column `index` from its name's unit (`parts`, views into the lower-case
+// name) and the option's unit. A column with neither is an error: units are never guessed.
+const Unit* ResolveUnit(const std::string& file, const ColumnSpec& spec, const Header& header,
+                        std::size_t index, const NameParts& parts) {
   const std::string& column = header.names[index];
   // The unit as written (lower-casing keeps positions).
   const std::string unit_text(parts.has_unit ? std::string_view(column).substr(
                                                    static_cast<std::size_t>(parts.unit.data() - header.lower[index].data()),
                                                    parts.unit.size())
                                              : std::string_view());
-  const std::optional<double> from_name =
-      parts.has_unit ? FindUnit(spec.quantity, parts.unit) : std::optional<double>(1.0);
+  const Unit* from_name = parts.has_unit ? FindUnit(spec.quantity, unit_text) : nullptr;
   if (!spec.unit.empty()) {
-    const std::optional<double> given = FindUnit(spec.quantity, spec.unit);
+    const Unit* given = FindUnit(spec.quantity, spec.unit);
     if (!given)
-      Fail(file, std::string(spec.option) + "_unit '" + spec.unit + "' is not a " +
-                     std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) + ")");
-    if (parts.has_unit && from_name && *from_name != *given)
-      Fail(file, 1, "column '" + column + "' is in " + unit_text + " but " +
-                        std::string(spec.option) + "_unit is '" + spec.unit + "' (rename the column)");
-    return *given;
+      Fail(file, Option(spec, "unit") + " '" + spec.unit + "' is not a " + std::string(QuantityName(spec.quantity)) +
+                     " unit (" + UnitList(spec.quantity) + CaseHint(spec.quantity, spec.unit) + ")");
+    if (parts.has_unit && from_name && from_name->to_si != given->to_si)
+      Fail(file, 1, "column '" + column + "' is in " + unit_text + " but " + Option(spec, "unit") + " is '" +
+                        spec.unit + "' (rename the column or drop the option)");
+    return given;
   }
+  if (!parts.has_unit)
+    Fail(file, 1, "column '" + column + "' (" + std::string(spec.role) + ") has no unit: write it in the header, as " +
+                      column + "_" +
+                      std::string(ExampleUnit(spec.quantity)) + " or '" + column + " [" +
+                      std::string(ExampleUnit(spec.quantity)) + "]', or give " + Option(spec, "unit"));
   if (!from_name)
     Fail(file, 1, "column '" + column + "': unit '" + unit_text + "' is not a " +
                       std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) +
-                      Hint(spec, "unit") + ")");
-  return *from_name;
+                      CaseHint(spec.quantity, unit_text) + "; or give " + Option(spec, "unit") + ")");
+  return from_name;
 }
 
 ColumnPick PickColumn(const std::string& file, const Header& header, const ColumnSpec& spec) {
@@ -300,8 +310,7 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
       if (header.lower[i] != wanted) continue;
       return {i, header.names[i], ResolveUnit(file, spec, header, i, SplitExplicit(header.lower[i]))};
     }
-    Fail(file, 1, "no column '" + spec.column + "' (" + std::string(spec.option) +
-                      "_column); header: " + HeaderList(header));
+    Fail(file, 1, "no column '" + spec.column + "' (" + Option(spec, "col") + "); header: " + HeaderList(header));
   }
   // Best-ranked column whose name is an accepted name with a unit of its quantity (or
   // none); a column that matches a name but carries a foreign suffix is only reported
@@ -313,7 +322,10 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
     for (std::size_t rank = 0; rank < spec.names.size() && rank <= best_rank; ++rank) {
       NameParts parts;
       if (!MatchesBase(header.lower[i], spec.names[rank], parts)) continue;
-      if (parts.has_unit && spec.unit.empty() && !FindUnit(spec.quantity, parts.unit)) {
+      if (parts.has_unit && spec.unit.empty() &&
+          !FindUnit(spec.quantity, std::string_view(header.names[i]).substr(
+                                       static_cast<std::size_t>(parts.unit.data() - header.lower[i].data()),
+                                       parts.unit.size()))) {
         if (!rejected) rejected.emplace(i, parts);
         continue;
       }
@@ -330,16 +342,16 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
   if (best_rank != kNoRank) {
     if (tied != kNoRank)
       Fail(file, 1, "columns '" + header.names[best] + "' and '" + header.names[tied] +
-                        "' both name the " + std::string(spec.role) + " (rename one" +
-                        Hint(spec, "column") + ")");
+                        "' both name the " + std::string(spec.role) + " (rename one; or give " +
+                        Option(spec, "col") + ")");
     NameParts parts;
     MatchesBase(header.lower[best], spec.names[best_rank], parts);
     return {best, header.names[best], ResolveUnit(file, spec, header, best, parts)};
   }
   if (rejected) ResolveUnit(file, spec, header, rejected->first, rejected->second);  // throws
   Fail(file, 1, "no " + std::string(spec.role) + " column (accepted names: " + NameList(spec.names) +
-                    ", with an optional unit suffix such as _" + std::string(ExampleUnit(spec.quantity)) +
-                    Hint(spec, "column") + "); header: " + HeaderList(header));
+                    ", with a unit suffix such as _" + std::string(ExampleUnit(spec.quantity)) + "; or give " +
+                    Option(spec, "col") + "); header: " + HeaderList(header));
 }
 
 // ---- streaming ------------------------------------------------------------------------
@@ -466,7 +478,7 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
                 std::span<const ColumnSpec> specs, std::size_t min_samples) {
   LineReader reader(path, file);
   std::string_view line;
-  constexpr std::string_view kExpected = "expected a header row such as t,u,y, then data rows";
+  constexpr std::string_view kExpected = "expected a header row such as t_s,u_V,y_um, then data rows";
   if (!reader.Next(line)) Fail(file, "empty file (" + std::string(kExpected) + ")");
   if (Trim(line).empty()) {
     std::string_view next;
@@ -535,7 +547,7 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
                                   " as in the header");
 
     const std::size_t row = table.columns[0].size();
-    const double t = values[0] * table.picks[0].to_si;
+    const double t = values[0] * table.picks[0].unit->to_si;
     if (row > 0) {
       const double dt = t - t_previous;
       if (!(dt > 0.0))
@@ -564,7 +576,7 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
       for (auto& column : table.columns) column.reserve(capacity);
     }
     for (std::size_t s = 0; s < num_slots; ++s)
-      table.columns[s].push_back(s == 0 ? t : values[s] * table.picks[s].to_si);
+      table.columns[s].push_back(s == 0 ? t : values[s] * table.picks[s].unit->to_si);
   }
   const std::size_t rows = table.columns[0].size();
   if (rows == 0) Fail(file, "no data rows after the header");
@@ -616,6 +628,9 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) 
   r.time_column = table.picks[0].name;
   r.input_column = table.picks[1].name;
   r.output_column = table.picks[2].name;
+  r.time_unit = table.picks[0].unit->name;
+  r.input_unit = table.picks[1].unit->name;
+  r.output_unit = table.picks[2].unit->name;
   r.t = std::move(table.columns[0]);
   r.u = std::move(table.columns[1]);
   r.y = std::move(table.columns[2]);
@@ -640,12 +655,13 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) 
   return r;
 }
 
-void LoadCsvReference(Signal& signal) {
+void LoadCsvReference(Signal& signal, const CsvOptions& options) {
   if (signal.csv_path.empty()) throw InputError("csv reference: no file given (expected csv:PATH)");
   const std::filesystem::path path(signal.csv_path);
   const std::array<ColumnSpec, 2> specs = {
-      ColumnSpec{"time", "", Quantity::kTime, kTimeNames, "", ""},
-      ColumnSpec{"reference", "", Quantity::kLength, kReferenceNames, "", ""}};
+      ColumnSpec{"time", "time", Quantity::kTime, kTimeNames, options.time_column, options.time_unit},
+      ColumnSpec{"reference", "output", Quantity::kLength, kReferenceNames, options.output_column,
+                 options.output_unit}};
   Table table = ReadTable(path, path.string(), specs, kMinReferenceSamples);
   signal.samples =
       std::make_shared<const CubicSpline>(std::move(table.columns[0]), std::move(table.columns[1]));
@@ -661,6 +677,9 @@ Record RecordFromTrace(const Trace& trace, std::string file, double sample_time)
   r.time_column = "t_s";
   r.input_column = "u_V";
   r.output_column = "y_m";
+  r.time_unit = "s";
+  r.input_unit = "V";
+  r.output_unit = "m";
   return r;
 }
 

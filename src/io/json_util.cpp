@@ -146,6 +146,15 @@ void RequireSchema(const JsonView& root, const std::string& schema, int max_vers
   if (version < 1 || version > max_version)
     root.at("version").Fail("unknown schema version " + std::to_string(version) +
                             " (this toolkit reads 1.." + std::to_string(max_version) + ")");
+  // Every number of a piezotune document is in SI units; "units" only says so. A document
+  // whose "units" claims anything else was written for another unit system: refuse it
+  // rather than read its numbers as SI.
+  if (const auto units = root.find("units")) {
+    const std::string text = units->string();
+    if (text.rfind("SI", 0) != 0)
+      units->Fail("expected SI units (\"SI: ...\"): every number here is read as s, V, m; got \"" +
+                  text.substr(0, 60) + "\"; convert the values to SI and write \"SI\"");
+  }
 }
 
 std::string ToolkitVersion() { return PIEZOTUNE_VERSION; }

@@ -50,9 +50,24 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   }
   if (root.has("fit_report")) model.fit_report = doc.at("fit_report");
   if (const auto sources = root.find("sources")) {
-    for (const JsonView& s : sources->elements())
-      model.sources.push_back({s.string("file"), s.string_or("sha256", "")});
+    for (const JsonView& s : sources->elements()) {
+      SourceFile source{s.string("file"), s.string_or("sha256", ""), {}};
+      if (const auto columns = s.find("columns"))
+        for (const char* role : {"time", "input", "output"})
+          if (const auto c = columns->find(role)) source.columns.push_back({role, c->string("name"), c->string("unit")});
+      model.sources.push_back(source);
+    }
   }
+  if (const auto delay = root.find("input_delay")) {
+    InputDelay d;
+    const auto samples = delay->at("samples").integer();
+    if (samples < 0 || samples > 1000) delay->at("samples").Fail("expected 0..1000 samples");
+    d.samples = static_cast<int>(samples);
+    d.sample_time = delay->positive("sample_time");
+    model.input_delay = d;
+  }
+  if (const auto warnings = root.find("warnings"))
+    for (const JsonView& w : warnings->elements()) model.warnings.push_back(w.string());
   model.description = root.string_or("description", "");
   try {
     q.Validate();
@@ -78,8 +93,17 @@ nlohmann::json ModelToJson(const ModelFile& model) {
     doc["covariance"] = {{"parameters", model.covariance.names}, {"matrix", model.covariance.matrix}};
   if (!model.fit_report.is_null()) doc["fit_report"] = model.fit_report;
   nlohmann::json sources = nlohmann::json::array();
-  for (const auto& s : model.sources) sources.push_back({{"file", s.file}, {"sha256", s.sha256}});
+  for (const auto& s : model.sources) {
+    nlohmann::json source = {{"file", s.file}, {"sha256", s.sha256}};
+    for (const SourceColumn& c : s.columns) source["columns"][c.role] = {{"name", c.name}, {"unit", c.unit}};
+    sources.push_back(source);
+  }
   doc["sources"] = sources;
+  if (model.input_delay)
+    doc["input_delay"] = {{"samples", model.input_delay->samples},
+                          {"sample_time", model.input_delay->sample_time},
+                          {"seconds", model.input_delay->seconds()}};
+  if (!model.warnings.empty()) doc["warnings"] = model.warnings;
   doc["toolkit_version"] = ToolkitVersion();
   return doc;
 }

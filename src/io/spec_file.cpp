@@ -231,6 +231,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
         spec.delays.push_back(one(*v));
       }
       spec.measurement.delay = spec.delays.front();
+      spec.delays_given = true;
     }
   }
   if (auto p = root.find("infeasible")) spec.infeasible = Choose(*p, kInfeasible);
@@ -412,6 +413,22 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
       s->Fail("start \"baseline\" needs a \"baseline\" gain table");
   }
   return spec;
+}
+
+std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model, const std::string& model_file) {
+  if (spec.delays_given || !model.input_delay || model.input_delay->samples == 0) return "";
+  const double seconds = model.input_delay->seconds();
+  const double samples = std::round(seconds / spec.sample_time);
+  if (samples > kMaxMeasurementDelay)
+    throw InputError(model_file + ": /input_delay: the identified input delay " + FormatNumber(seconds) + " s is " +
+                     FormatNumber(samples) + " controller samples at Ts = " + FormatNumber(spec.sample_time) +
+                     " s, more than the " + std::to_string(kMaxMeasurementDelay) +
+                     " the sensor model holds; give measurement.delay in " + spec.file);
+  const int delay = static_cast<int>(samples);
+  spec.delays = {delay};
+  spec.measurement.delay = delay;
+  return std::to_string(delay) + (delay == 1 ? " sample" : " samples") + ", from " + model_file +
+         "'s identified input delay " + FormatNumber(seconds * 1e3) + " ms";
 }
 
 TuningSpec ReadSpecFile(const std::filesystem::path& path) {

@@ -126,6 +126,13 @@ void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& optio
   h << "<section id=\"model\"><h2>Model</h2>\n<p class=\"source\">" << HtmlEscape(in.model_path);
   if (!in.model.description.empty()) h << " — " << HtmlEscape(in.model.description);
   h << "</p>\n";
+  // What identify could not vouch for, and what does not match, before any number.
+  if (!in.model.warnings.empty() || !in.notes.empty()) {
+    h << "<ul class=\"warnings\">\n";
+    for (const std::string& w : in.model.warnings) h << "<li>Warning: " << HtmlEscape(w) << "</li>\n";
+    for (const std::string& n : in.notes) h << "<li>Note: " << HtmlEscape(n) << "</li>\n";
+    h << "</ul>\n";
+  }
 
   auto covariance_index = [&](const std::string& name) -> int {
     for (std::size_t i = 0; i < cov.names.size(); ++i)
@@ -645,6 +652,7 @@ figure.plot svg{width:100%;height:auto;display:block}
 figcaption{font-size:.85em;color:#444;margin-top:4px}
 .cols{display:flex;flex-wrap:wrap;gap:24px}.note{font-size:.85em;color:#555}.source{color:#555;font-family:monospace}
 .pass{color:#1a7f37;font-weight:bold}.fail{color:#c62828;font-weight:bold}
+ul.warnings{background:#fff4e5;border:1px solid #f0b429;padding:6px 6px 6px 28px}
 pre{font-size:.8em;background:#fff;border:1px solid #ddd;padding:8px;overflow:auto;max-height:400px}
 nav a{margin-right:12px}
 )";

@@ -41,7 +41,9 @@ class Yan9aTest : public ::testing::Test {
   void SetUp() override {
     ASSERT_TRUE(std::filesystem::exists(kYan9aFile)) << kYan9aFile << " is bundled with the project";
     CsvOptions csv;
-    csv.output_unit = "um";  // the file's y column is in um without a suffix
+    csv.time_unit = "s";  // the file's header carries no units: t in s, u in V, y in um
+    csv.input_unit = "V";
+    csv.output_unit = "um";
     full_ = ReadRecord(kYan9aFile, csv);
     first_ = Slice(full_, 0.0, kSplitTime);
     while (full_.t[split_] < kSplitTime) ++split_;

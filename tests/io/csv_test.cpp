@@ -81,13 +81,16 @@ void ExpectError(const std::string& content, const CsvOptions& options, const Fr
 // ---- good formats ----------------------------------------------------------------------
 
 TEST(CsvReadRecordTest, ReadsPlainSiColumns) {
-  const TempCsv csv("t,u,y\n" + Rows(20));
+  const TempCsv csv("t_s,u_V,y_m\n" + Rows(20));
   const Record r = ReadRecord(csv.path());
   ASSERT_EQ(r.size(), 20u);
   EXPECT_EQ(r.file, csv.file());
-  EXPECT_EQ(r.time_column, "t");
-  EXPECT_EQ(r.input_column, "u");
-  EXPECT_EQ(r.output_column, "y");
+  EXPECT_EQ(r.time_column, "t_s");
+  EXPECT_EQ(r.input_column, "u_V");
+  EXPECT_EQ(r.output_column, "y_m");
+  EXPECT_EQ(r.time_unit, "s");
+  EXPECT_EQ(r.input_unit, "V");
+  EXPECT_EQ(r.output_unit, "m");
   ExpectNear(r.sample_time, 0.001);
   EXPECT_LT(r.jitter, 1e-9);
   EXPECT_FALSE(r.resampled);
@@ -114,10 +117,10 @@ TEST(CsvReadRecordTest, AcceptsEveryUnitOfEachQuantity) {
   };
   for (const Case& c : {Case{"time_s,voltage_V,displacement_m", 1, 1, 1},
                         Case{"t_us,u_kV,y_nm", 1e-6, 1e3, 1e-9},
-                        Case{"t_ns,input_v,output_mm", 1e-9, 1, 1e-3},
-                        Case{"T_MS,U_MV,Y_UM", 1e-3, 1e-3, 1e-6},
-                        Case{"t_sec,v,x", 1, 1, 1},
-                        Case{"t_\xC2\xB5s,u,deflection_\xC2\xB5m", 1e-6, 1, 1e-6},
+                        Case{"t_ns,input_V,output_mm", 1e-9, 1, 1e-3},
+                        Case{"TIME_ms,VOLTAGE_mV,Y_um", 1e-3, 1e-3, 1e-6},
+                        Case{"t_sec,v_V,x_m", 1, 1, 1},
+                        Case{"t_\xC2\xB5s,u_V,deflection_\xC2\xB5m", 1e-6, 1, 1e-6},
                         Case{"time_s,u_applied_V,position_um", 1, 1, 1e-6}}) {
     SCOPED_TRACE(c.header);
     const TempCsv csv(std::string(c.header) + "\n" + Rows(12, 1.0));
@@ -145,7 +148,7 @@ TEST(CsvReadRecordTest, ReadsSemicolonsCrlfBomBracketUnitsAndDecimalCommas) {
 }
 
 TEST(CsvReadRecordTest, ReadsTabsQuotesSpacesPlusSignsAndTextColumns) {
-  std::string content = "\"note\"\t \"t_ms\" \t\"u\"\t\"y_nm\"\n";
+  std::string content = "\"note\"\t \"t_ms\" \t\"u_V\"\t\"y_nm\"\n";
   for (int k = 0; k < 12; ++k)
     content += "run a, take " + std::to_string(k) + "\t " + std::to_string(k) + " \t\"+" +
                std::to_string(k) + "\"\t" + std::to_string(k) + "e1\n";
@@ -162,7 +165,7 @@ TEST(CsvReadRecordTest, AcceptsTrailingBlankLinesAndAMissingFinalNewline) {
   for (const std::string& tail : {std::string("\n\n"), std::string("\r\n  \r\n"), std::string("")}) {
     std::string rows = Rows(12);
     if (tail.empty()) rows.pop_back();  // no newline after the last row
-    const TempCsv csv("t,u,y\n" + rows + tail);
+    const TempCsv csv("t_s,u_V,y_m\n" + rows + tail);
     EXPECT_EQ(ReadRecord(csv.path()).size(), 12u);
   }
 }
@@ -191,7 +194,7 @@ TEST(CsvReadRecordTest, ColumnsAndUnitsChosenByOption) {
 }
 
 TEST(CsvReadRecordTest, OptionUnitOverridesAnUnrecognisedSuffixAndAgreesWithAMatchingOne) {
-  const TempCsv csv("t_ms,u,y_raw\n" + Rows(12, 1.0));
+  const TempCsv csv("t_ms,u_V,y_raw\n" + Rows(12, 1.0));
   CsvOptions options;
   options.output_unit = "nm";
   options.time_unit = "ms";  // same as the suffix: fine
@@ -203,7 +206,7 @@ TEST(CsvReadRecordTest, OptionUnitOverridesAnUnrecognisedSuffixAndAgreesWithAMat
 
 TEST(CsvReadRecordTest, PrefersTheBestNameAndIgnoresNamesWithForeignSuffixes) {
   // y beats x; y_hat is not a unit suffix and is passed over since y_um exists.
-  const TempCsv csv("t,u,x_m,y_hat,y_um\n" + [] {
+  const TempCsv csv("t_s,u_V,x_m,y_hat,y_um\n" + [] {
     std::string out;
     for (int k = 0; k < 12; ++k) out += std::to_string(k) + ",1,2,3," + std::to_string(k) + "\n";
     return out;
@@ -250,7 +253,7 @@ TEST(CsvReadRecordTest, StreamsAcrossChunkBoundariesAndLongLines) {
   // one chunk makes the buffer grow.
   constexpr int kRows = 100000;
   const std::string long_name(1500000, 'n');
-  const TempCsv csv("t_us,u,y_nm," + long_name + "\n" + [] {
+  const TempCsv csv("t_us,u_V,y_nm," + long_name + "\n" + [] {
     std::string out;
     for (int k = 0; k < kRows; ++k)
       out += std::to_string(10 * k) + "," + std::to_string(k % 977) + "," + std::to_string(k) + ",\n";
@@ -268,7 +271,7 @@ TEST(CsvReadRecordTest, StreamsAcrossChunkBoundariesAndLongLines) {
 
 TEST(CsvReadRecordTest, AcceptsJitterWithinTheToleranceAndReportsIt) {
   // dt alternates 0.995 ms and 1.005 ms: jitter 0.5%.
-  std::string content = "t_ms,u,y\n";
+  std::string content = "t_ms,u_V,y_m\n";
   double t = 0.0;
   for (int k = 0; k < 21; ++k) {
     content += std::to_string(t) + ",0,0\n";
@@ -284,7 +287,7 @@ TEST(CsvReadRecordTest, AcceptsJitterWithinTheToleranceAndReportsIt) {
 TEST(CsvReadRecordTest, ResamplesNonUniformDataOnlyOnRequest) {
   // Non-uniform times; u and y linear in t, so linear resampling reproduces them exactly.
   const std::vector<double> times = {0.0, 1.0, 2.5, 3.0, 4.0, 5.5, 6.0, 7.0, 8.2, 9.0, 10.0};
-  std::string content = "t,u,y_um\n";
+  std::string content = "t_s,u_V,y_um\n";
   for (double t : times) content += std::to_string(t) + "," + std::to_string(2 * t + 1) + "," +
                                     std::to_string(-3 * t) + "\n";
   const TempCsv csv(content);
@@ -311,64 +314,98 @@ TEST(CsvReadRecordErrorTest, EmptyAndHeaderOnlyFiles) {
   ExpectError("\xEF\xBB\xBF", {}, "empty file");
   ExpectError("\n  \n\r\n", {}, "empty file");
   ExpectError("\n1,2,3\n", {}, "line 1: empty header");
-  ExpectError("t,u,y\n", {}, "no data rows after the header");
-  ExpectError("t,u,y\r\n\r\n", {}, "no data rows after the header");
+  ExpectError("t_s,u_V,y_m\n", {}, "no data rows after the header");
+  ExpectError("t_s,u_V,y_m\r\n\r\n", {}, "no data rows after the header");
 }
 
 TEST(CsvReadRecordErrorTest, TooFewSamples) {
-  ExpectError("t,u,y\n" + Rows(9), {}, "9 samples, at least 10 needed");
+  ExpectError("t_s,u_V,y_m\n" + Rows(9), {}, "9 samples, at least 10 needed");
   CsvOptions options;
   options.min_samples = 50;
-  ExpectError("t,u,y\n" + Rows(12), options, "12 samples, at least 50 needed");
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "12 samples, at least 50 needed");
 }
 
 TEST(CsvReadRecordErrorTest, MissingColumns) {
-  ExpectError("t,u\n" + Rows(12), {}, "line 1: no output column (accepted names: y, displacement",
-              "or set output_column", "header: t, u");
-  ExpectError("time,y,x\n" + Rows(12), {}, "line 1: no input column");
-  ExpectError("stamp,u,y\n" + Rows(12), {}, "line 1: no time column");
+  ExpectError("t_s,u_V\n" + Rows(12), {}, "line 1: no output column (accepted names: y, displacement",
+              "or give --output-col", "header: t_s, u_V");
+  ExpectError("time_s,y_m,x_m\n" + Rows(12), {}, "line 1: no input column");
+  ExpectError("stamp,u_V,y_m\n" + Rows(12), {}, "line 1: no time column");
   CsvOptions options;
   options.output_column = "pos";
-  ExpectError("t,u,y\n" + Rows(12), options, "line 1: no column 'pos' (output_column); header: t, u, y");
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "line 1: no column 'pos' (--output-col); header: t_s, u_V, y_m");
 }
 
 TEST(CsvReadRecordErrorTest, DuplicateAndAmbiguousColumns) {
-  ExpectError("t,u,y,Y\n" + Rows(12), {}, "line 1: duplicate column name 'Y' (columns 3 and 4)");
-  ExpectError("t,u,y_m,y_um\n" + Rows(12), {}, "line 1: columns 'y_m' and 'y_um' both name the output",
-              "output_column");
+  ExpectError("t_s,u_V,y,Y\n" + Rows(12), {}, "line 1: duplicate column name 'Y' (columns 3 and 4)");
+  ExpectError("t_s,u_V,y_m,y_um\n" + Rows(12), {}, "line 1: columns 'y_m' and 'y_um' both name the output",
+              "--output-col");
   CsvOptions options;
-  options.time_column = "y";
-  ExpectError("t,u,y\n" + Rows(12), options, "line 1: column 'y' cannot be both the time and the output");
+  options.time_column = "y_m";
+  options.time_unit = "s";
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "line 1: column 'y_m' cannot be both the time and the output");
+}
+
+TEST(CsvReadRecordErrorTest, AColumnWithoutAUnitIsRefusedNamingBothWaysToGiveIt) {
+  // A bare header used to be read as SI: a um record gave dp 22.3 m/V and exit 0.
+  ExpectError("t,u,y\n" + Rows(12), {}, "line 1: column 't' (time) has no unit: write it in the header, as t_ms or "
+              "'t [ms]', or give --time-unit");
+  ExpectError("t_s,u,y_m\n" + Rows(12), {}, "column 'u' (input) has no unit", "u_mV", "--input-unit");
+  ExpectError("t_s,u_V,Displacement\n" + Rows(12), {}, "column 'Displacement' (output) has no unit",
+              "Displacement_um", "'Displacement [um]'", "--output-unit");
+  // Either way gives it.
+  CsvOptions options;
+  options.time_unit = "ms";
+  options.input_unit = "V";
+  options.output_unit = "um";
+  const TempCsv csv("t,u,y\n" + Rows(12, 1.0));
+  const Record r = ReadRecord(csv.path(), options);
+  ExpectNear(r.t[3], 3e-3);
+  ExpectNear(r.y[3], 6e-6);
+  EXPECT_EQ(r.output_unit, "um");
+}
+
+TEST(CsvReadRecordErrorTest, UnitPrefixesAreCaseSensitive) {
+  // M is mega, m is milli: 'MV' is not mV, and a header in capitals is not guessed.
+  ExpectError("t_s,u_MV,y_m\n" + Rows(12), {}, "column 'u_MV': unit 'MV' is not a voltage unit (V, mV, kV",
+              "prefixes are case-sensitive: did you mean mV?");
+  ExpectError("T_MS,u_V,y_m\n" + Rows(12), {}, "column 'T_MS': unit 'MS' is not a time unit", "did you mean ms?");
+  ExpectError("t_s,u_V,y_UM\n" + Rows(12), {}, "unit 'UM' is not a length unit", "did you mean um?");
+  CsvOptions options;
+  options.input_unit = "MV";
+  ExpectError("t_s,u,y_m\n" + Rows(12), options, "--input-unit 'MV' is not a voltage unit", "did you mean mV?");
+  options.input_unit = "mV";
+  const TempCsv csv("t_s,u,y_m\n" + Rows(12));
+  ExpectNear(ReadRecord(csv.path(), options).u[3], 4e-3);
 }
 
 TEST(CsvReadRecordErrorTest, UnknownUnits) {
-  ExpectError("t,u,y_furlong\n" + Rows(12), {},
-              "line 1: column 'y_furlong': unit 'furlong' is not a length unit (m, mm, um, nm; or set "
-              "output_unit)");
-  ExpectError("t,u_mA,y\n" + Rows(12), {}, "line 1: column 'u_mA': unit 'mA' is not a voltage unit");
-  ExpectError("t,u,y_ms\n" + Rows(12), {}, "column 'y_ms': unit 'ms' is not a length unit");
-  ExpectError("time [h],u,y\n" + Rows(12), {}, "column 'time [h]': unit 'h' is not a time unit");
+  ExpectError("t_s,u_V,y_furlong\n" + Rows(12), {},
+              "line 1: column 'y_furlong': unit 'furlong' is not a length unit (m, mm, um, nm; or give "
+              "--output-unit)");
+  ExpectError("t_s,u_mA,y_m\n" + Rows(12), {}, "line 1: column 'u_mA': unit 'mA' is not a voltage unit");
+  ExpectError("t_s,u_V,y_ms\n" + Rows(12), {}, "column 'y_ms': unit 'ms' is not a length unit");
+  ExpectError("time [h],u_V,y_m\n" + Rows(12), {}, "column 'time [h]': unit 'h' is not a time unit");
   CsvOptions options;
   options.output_unit = "parsec";
-  ExpectError("t,u,y\n" + Rows(12), options, "output_unit 'parsec' is not a length unit");
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "--output-unit 'parsec' is not a length unit");
   options.output_unit = "um";
-  ExpectError("t,u,y_nm\n" + Rows(12), options, "line 1: column 'y_nm' is in nm but output_unit is 'um'");
+  ExpectError("t_s,u_V,y_nm\n" + Rows(12), options, "line 1: column 'y_nm' is in nm but --output-unit is 'um'");
   CsvOptions by_name;
   by_name.input_column = "cmd_x";
-  ExpectError("t,cmd_x,y\n" + Rows(12), by_name, "column 'cmd_x': unit 'x' is not a voltage unit");
+  ExpectError("t_s,cmd_x,y_m\n" + Rows(12), by_name, "column 'cmd_x': unit 'x' is not a voltage unit");
 }
 
 TEST(CsvReadRecordErrorTest, BadCellsNameLineAndColumn) {
-  const std::string head = "t,u_V,y\n" + Rows(3);  // rows on lines 2-4, the bad row on line 5
+  const std::string head = "t_s,u_V,y_m\n" + Rows(3);  // rows on lines 2-4, the bad row on line 5
   const std::string tail = Rows(12).substr(Rows(4).size());
   ExpectError(head + "0.003,abc,6\n" + tail, {}, "line 5: column 'u_V': 'abc' is not a number");
   ExpectError(head + "0.003,1.5x,6\n" + tail, {}, "line 5: column 'u_V': '1.5x' is not a number");
-  ExpectError(head + "0.003,4,\n" + tail, {}, "line 5: column 'y': empty cell");
-  ExpectError(head + "0.003,4,nan\n" + tail, {}, "line 5: column 'y': 'nan' is not finite");
+  ExpectError(head + "0.003,4,\n" + tail, {}, "line 5: column 'y_m': empty cell");
+  ExpectError(head + "0.003,4,nan\n" + tail, {}, "line 5: column 'y_m': 'nan' is not finite");
   ExpectError(head + "0.003,inf,6\n" + tail, {}, "line 5: column 'u_V': 'inf' is not finite");
-  ExpectError(head + "0.003,4,-Infinity\n" + tail, {}, "line 5: column 'y': '-Infinity' is not finite");
-  ExpectError(head + "0.003,4,1e999\n" + tail, {}, "line 5: column 'y': '1e999' is out of the range");
-  ExpectError(head + "x,4,6\n" + tail, {}, "line 5: column 't': 'x' is not a number");
+  ExpectError(head + "0.003,4,-Infinity\n" + tail, {}, "line 5: column 'y_m': '-Infinity' is not finite");
+  ExpectError(head + "0.003,4,1e999\n" + tail, {}, "line 5: column 'y_m': '1e999' is out of the range");
+  ExpectError(head + "x,4,6\n" + tail, {}, "line 5: column 't_s': 'x' is not a number");
   ExpectError(head + "0.003,+-4,6\n" + tail, {}, "line 5: column 'u_V': '+-4' is not a number");
   ExpectError(head + "0.003,4\r,6\n" + tail, {}, "line 5: column 'u_V': '4\\x0D' is not a number");
   // Decimal commas only with ';' or tab delimiters; here "1,5" is two fields.
@@ -376,7 +413,7 @@ TEST(CsvReadRecordErrorTest, BadCellsNameLineAndColumn) {
 }
 
 TEST(CsvReadRecordErrorTest, WrongFieldCountsAndBlankLines) {
-  const std::string head = "t,u,y\n" + Rows(3);
+  const std::string head = "t_s,u_V,y_m\n" + Rows(3);
   const std::string tail = Rows(12).substr(Rows(4).size());
   ExpectError(head + "0.003,4\n" + tail, {}, "line 5: 2 fields, expected 3 as in the header");
   ExpectError(head + "0.003,4,6,\n" + tail, {}, "line 5: 4 fields, expected 3 as in the header");
@@ -385,15 +422,15 @@ TEST(CsvReadRecordErrorTest, WrongFieldCountsAndBlankLines) {
 }
 
 TEST(CsvReadRecordErrorTest, TimeMustIncreaseStrictly) {
-  ExpectError("t,u,y\n0,0,0\n0.002,0,0\n0.001,0,0\n" + Rows(12).substr(Rows(3).size()), {},
+  ExpectError("t_s,u_V,y_m\n0,0,0\n0.002,0,0\n0.001,0,0\n" + Rows(12).substr(Rows(3).size()), {},
               "line 4: time 0.001 s is not after 0.002 s on the previous row (time must increase strictly)");
-  ExpectError("t_ms,u,y\n0,0,0\n1,0,0\n1,0,0\n" + Rows(12).substr(Rows(3).size()), {},
+  ExpectError("t_ms,u_V,y_m\n0,0,0\n1,0,0\n1,0,0\n" + Rows(12).substr(Rows(3).size()), {},
               "line 4: time 0.001 s is not after 0.001 s");
 }
 
 TEST(CsvReadRecordErrorTest, NonUniformSamplingNamesTheWorstIntervalAndItsLine) {
   // 1 ms steps except one 3 ms gap ending on line 8: mean 20/18 ms, jitter 170%.
-  std::string content = "t_ms,u,y\n";
+  std::string content = "t_ms,u_V,y_m\n";
   for (int k = 0; k < 19; ++k) content += std::to_string(k < 6 ? k : k + 2) + ",0,0\n";
   CsvOptions options;
   ExpectError(content, options, "line 8: non-uniform sampling: interval 0.003 s vs mean 0.00111111 s",
@@ -426,7 +463,7 @@ TEST(CsvReferenceTest, LoadsTimeAndReferenceIntoASpline) {
 }
 
 TEST(CsvReferenceTest, AcceptsOtherReferenceNames) {
-  for (const char* header : {"time,reference", "t_s,r_mm", "t,y", "t;ref [nm]"}) {
+  for (const char* header : {"time_s,reference_m", "t_s,r_mm", "t_ms,y_um", "t [s];ref [nm]"}) {
     SCOPED_TRACE(header);
     const std::string h = header;
     const std::string d = h.find(';') != std::string::npos ? ";" : ",";
@@ -437,17 +474,36 @@ TEST(CsvReferenceTest, AcceptsOtherReferenceNames) {
   }
 }
 
+TEST(CsvReferenceTest, TakesTheTimeAndOutputOptionsForItsColumnsAndUnits) {
+  const TempCsv csv("stamp,xd\n0,1\n1,2\n2,3\n", "reference");
+  Signal s = ParseSignal("csv:" + csv.file(), "--reference");
+  EXPECT_THAT([&] { LoadCsvReference(s); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr("no time column"), HasSubstr("--time-col"))));
+  CsvOptions options;
+  options.time_column = "stamp";
+  EXPECT_THAT([&] { LoadCsvReference(s, options); },
+              ThrowsMessage<InputError>(HasSubstr("column 'stamp' (time) has no unit")));
+  options.time_unit = "ms";
+  EXPECT_THAT([&] { LoadCsvReference(s, options); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr("column 'xd' (reference) has no unit"),
+                                              HasSubstr("--output-unit"))));
+  options.output_unit = "um";
+  LoadCsvReference(s, options);
+  ExpectNear(s.samples->end(), 2e-3);
+  ExpectNear(s.samples->max_abs(), 3e-6);
+}
+
 TEST(CsvReferenceTest, ReportsBadFilesWithFileAndLine) {
-  const TempCsv missing_column("t,u\n0,1\n1,2\n", "reference");
+  const TempCsv missing_column("t_s,u_V\n0,1\n1,2\n", "reference");
   Signal s = ParseSignal("csv:" + missing_column.file(), "--reference");
   EXPECT_THAT([&] { LoadCsvReference(s); },
               ThrowsMessage<InputError>(AllOf(HasSubstr(missing_column.file() + ": line 1: no reference column"),
-                                              HasSubstr("xd, x_d, reference"), Not(HasSubstr("or set")))));
-  const TempCsv backwards("t,xd\n0,1\n2,2\n1,3\n", "reference");
+                                              HasSubstr("xd, x_d, reference"))));
+  const TempCsv backwards("t_s,xd_m\n0,1\n2,2\n1,3\n", "reference");
   s = ParseSignal("csv:" + backwards.file(), "--reference");
   EXPECT_THAT([&] { LoadCsvReference(s); },
               ThrowsMessage<InputError>(HasSubstr(backwards.file() + ": line 4: time 1 s is not after 2 s")));
-  const TempCsv one_row("t,xd\n0,1\n", "reference");
+  const TempCsv one_row("t_s,xd_m\n0,1\n", "reference");
   s = ParseSignal("csv:" + one_row.file(), "--reference");
   EXPECT_THAT([&] { LoadCsvReference(s); },
               ThrowsMessage<InputError>(HasSubstr(one_row.file() + ": 1 samples, at least 2 needed")));
@@ -462,7 +518,9 @@ TEST(CsvRealDataTest, ReadsTheYan9aPiezoRecord) {
   const fs::path file = fs::path(PIEZOTUNE_SOURCE_DIR) / "data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
   ASSERT_TRUE(fs::exists(file)) << file << " is bundled with the project";
   CsvOptions options;
-  options.output_unit = "um";  // the README: y in um, no suffix in the header
+  options.time_unit = "s";  // the README: t in s, u in V, y in um, no units in the header
+  options.input_unit = "V";
+  options.output_unit = "um";
   const Record r = ReadRecord(file, options);
   ASSERT_EQ(r.size(), 8027u);
   EXPECT_NEAR(r.sample_time, 5e-3, 1e-12);

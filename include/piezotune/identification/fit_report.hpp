@@ -36,7 +36,16 @@ nlohmann::json FitReportToJson(const IdentificationResult& result);
 // scores with free-run simulation and one-step prediction in separate columns.
 std::string FormatFitReport(const IdentificationResult& result);
 
-// model.json content of a result: parameters, covariance, fit report, sources.
+// What a control engineer must be told about a result before trusting it, one sentence
+// each: a fitted value outside the range of piezo actuators (dp outside 0.1 nm/V..1 mm/V,
+// a resonance outside 10 Hz..1 MHz, a damping ratio above 2), a resonance above the
+// fitting records' Nyquist frequency (a and b then extrapolate), a and b held at their
+// start values (the resonance is assumed, not measured), and a free-run fit below 50 % on
+// a fitting record. Empty for a plausible, fully identified model.
+std::vector<std::string> PlausibilityWarnings(const IdentificationResult& result);
+
+// model.json content of a result: parameters, covariance, fit report, sources, the input
+// delay (grey-box structures) and the plausibility warnings.
 ModelFile ToModelFile(const IdentificationResult& result, std::vector<SourceFile> sources,
                       std::string description);
 

@@ -12,14 +12,16 @@
 //   input:     u, voltage, input, v, u_applied, u_in, v_in
 //   output:    y, displacement, output, x, deflection, position
 //   reference: xd, x_d, reference, ref, r, y_ref, y            (LoadCsvReference)
-// each optionally followed by a unit as a suffix `_<unit>` or in brackets `[<unit>]` or
+// each followed by a unit as a suffix `_<unit>` or in brackets `[<unit>]` or
 // `(<unit>)`: "t_ms", "u_mV", "y_um", "Displacement [µm]", "time (s)". Or chosen by
 // CsvOptions::*_column (the whole header name, case-insensitive).
 //
-// Units (case-insensitive): time s, sec, ms, us, µs, ns; voltage V, mV, kV; length m, mm,
-// um, µm, nm. No unit: SI. A unit given in CsvOptions::*_unit applies to the column
-// whatever its name says, except that a name carrying a different known unit is an
-// error. A column whose suffix is not a unit of its quantity is an error naming it.
+// Units, case-sensitive (M is mega, m is milli): time s, sec, ms, us, µs, ns; voltage V,
+// mV, kV; length m, mm, um, µm, nm. Units are never guessed: a used column needs a unit,
+// from its name or from CsvOptions::*_unit (--time-unit, ...), else an error names the
+// column and both ways to give it. A unit given in CsvOptions::*_unit applies to the column
+// whatever its name says, except that a name carrying a different known unit is an error.
+// A column whose suffix is not a unit of its quantity is an error naming it.
 //
 // Errors: InputError "<file>: line <n>: <what>" (line 1 is the header) or
 // "<file>: <what>" for whole-file problems: cannot open, empty file, no data rows, too
@@ -44,7 +46,7 @@ namespace piezotune {
 
 struct CsvOptions {
   std::string time_column, input_column, output_column;  // empty: found by name
-  std::string time_unit, input_unit, output_unit;        // empty: from suffix, else SI
+  std::string time_unit, input_unit, output_unit;        // empty: from the name's suffix
   // Max |dt - Ts| / Ts accepted without resampling [-]; 1% is well above the rounding of
   // time stamps printed with 6 significant digits and well below a dropped sample.
   double jitter_tolerance = 0.01;
@@ -62,6 +64,7 @@ struct Record {
   double jitter = 0.0;       // max |dt - Ts| / Ts seen in the file, before resampling [-]
   bool resampled = false;    // true when jitter > tolerance and options.resample
   std::string time_column, input_column, output_column;  // as found in the header
+  std::string time_unit, input_unit, output_unit;        // as used: "s", "V", "um", ...
   std::size_t size() const { return t.size(); }
 };
 
@@ -73,9 +76,10 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options =
 Record RecordFromTrace(const Trace& trace, std::string file, double sample_time);
 
 // Loads the file `signal.csv_path` of a csv reference (a time column and a reference
-// column, names and units as above, SI default, non-uniform sampling allowed, at least
-// 2 samples) into `signal.samples`, the interpolating natural cubic spline of xd(t) [m].
+// column, names and units as above, non-uniform sampling allowed, at least 2 samples)
+// into `signal.samples`, the interpolating natural cubic spline of xd(t) [m]. The time
+// and output fields of `options` choose the time and reference columns and their units.
 // Throws InputError.
-void LoadCsvReference(Signal& signal);
+void LoadCsvReference(Signal& signal, const CsvOptions& options = {});
 
 }  // namespace piezotune

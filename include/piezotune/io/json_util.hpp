@@ -61,7 +61,8 @@ class JsonView {
 // not be ignored silently).
 void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known);
 
-// Checks the schema id and version of a document; fails naming /schema or /version.
+// Checks the schema id and version of a document, and that its "units" (if any) says SI;
+// fails naming /schema, /version or /units.
 void RequireSchema(const JsonView& root, const std::string& schema, int max_version);
 
 // The toolkit's version string ("0.1.0").

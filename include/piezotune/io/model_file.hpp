@@ -7,9 +7,19 @@
 //                   "creep": [{"tau": s, "k": m/V}, ...]},
 //    "covariance": {"parameters": ["a", ...], "matrix": [[...], ...]},   (optional)
 //    "fit_report": {...},                                                 (optional)
-//    "sources": [{"file": "...", "sha256": "..."}], "description": "..."}
+//    "sources": [{"file": "...", "sha256": "...",
+//                 "columns": {"time": {"name": "t_s", "unit": "s"}, "input": ..., "output": ...}}],
+//    "input_delay": {"samples": 1, "sample_time": s, "seconds": s},      (optional)
+//    "warnings": ["..."],                                                 (optional)
+//    "description": "..."}
+//
+// "input_delay" is the delay identify found between the input and the output record, a
+// property of the rig (amplifier, sensor, acquisition) that tune takes as its default
+// measurement delay. "warnings" are what identify found implausible or did not identify;
+// every command that reads the model repeats them.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,9 +38,22 @@ struct ParameterCovariance {
   bool empty() const { return names.empty(); }
 };
 
+struct SourceColumn {
+  std::string role;  // "time", "input", "output"
+  std::string name;  // as in the header
+  std::string unit;  // as used: "s", "V", "um", ...
+};
+
 struct SourceFile {
   std::string file;
   std::string sha256;
+  std::vector<SourceColumn> columns;  // for a record; empty for a model
+};
+
+struct InputDelay {
+  int samples = 0;
+  double sample_time = 0.0;  // of the records it was found on [s]
+  double seconds() const { return samples * sample_time; }
 };
 
 struct ModelFile {
@@ -38,8 +61,11 @@ struct ModelFile {
   ParameterCovariance covariance;
   nlohmann::json fit_report;  // null when absent
   std::vector<SourceFile> sources;
+  std::optional<InputDelay> input_delay;  // absent: not identified
+  std::vector<std::string> warnings;
   std::string description;
 };
+
 
 // Reads and validates; throws InputError "<file>: /parameters/B: ..." on bad input.
 ModelFile ReadModelFile(const std::filesystem::path& path);

@@ -65,6 +65,7 @@
 #include <nlohmann/json.hpp>
 
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/io/model_file.hpp"
 #include "piezotune/sim/measurement.hpp"
 #include "piezotune/sim/signal.hpp"
 
@@ -186,6 +187,7 @@ struct TuningSpec {
   double saturation = 10.0;   // U [V], the amplifier's limit in every scenario
   MeasurementModel measurement;       // its delay is the first of `delays`
   std::vector<int> delays{0};         // measurement delays in the robust set [samples]
+  bool delays_given = false;          // the spec's file gave measurement.delay
   InfeasiblePolicy infeasible = InfeasiblePolicy::kError;
   AnalysisSpec analysis;
   Variant variant;
@@ -211,6 +213,13 @@ struct TuningSpec {
   void Validate() const;
   const SpecColumn& column(const std::string& name) const;  // throws InputError
 };
+
+// When the spec gives no measurement delay (delays_given false) and the model carries
+// the input delay identify found, that delay becomes the spec's, in controller samples
+// (rounded to the nearest sample). Returns how the delay was set, for the setting line
+// ("1 sample, from m.json's identified input delay 0.2 ms"), or "" when unchanged.
+// Throws InputError when the converted delay exceeds the 64 samples the sensor model holds.
+std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model, const std::string& model_file);
 
 // Reads and validates; throws InputError "<file>: <JSON path>: <what>".
 TuningSpec ReadSpecFile(const std::filesystem::path& path);

@@ -46,6 +46,7 @@ struct ReportInputs {
   std::optional<VerifyResult> verification;
   MeasurementModel measurement;      // sensor of the closed-loop runs (the spec's, else ideal)
   std::vector<Record> records;       // --data
+  std::vector<std::string> notes;    // said at the top with the model's warnings
 };
 
 struct ReportOptions {
