@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
+#include "covariance.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/identification/record_model.hpp"
 #include "piezotune/io/input_error.hpp"
@@ -28,19 +29,20 @@ constexpr int kInstrumentalPasses = 3;  // Steiglitz-McBride passes of the linea
 constexpr double kCovarianceReciprocalCondition = 1e-14;
 using ContinuousJet = ceres::Jet<double, 2 + kMaxArmaxOrder>;
 
-// Records in the solver's units: y and offsets in um (kLengthScale), u as deviation from
-// the rest input u_0 [V].
+// Records in the solver's units: y, offsets and b in `unit` (LengthUnit of the records:
+// in a fixed unit the a and c columns of J scale with the record's numbers and the b
+// columns do not, issue 11), u as deviation from the rest input u_0 [V].
 struct ScaledRecord {
-  std::vector<double> y;   // y / kLengthScale
+  std::vector<double> y;   // y / unit
   std::vector<double> du;  // u - u_0
 };
 
-ScaledRecord Scale(const Record& r) {
+ScaledRecord Scale(const Record& r, double unit) {
   ScaledRecord s;
   s.y.resize(r.size());
   s.du.resize(r.size());
   for (std::size_t k = 0; k < r.size(); ++k) {
-    s.y[k] = r.y[k] / kLengthScale;
+    s.y[k] = r.y[k] / unit;
     s.du[k] = r.u[k] - r.u[0];
   }
   return s;
@@ -253,8 +255,9 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
       throw InputError(r.file + ": ARMAX " + orders.ToString() + " needs at least " + std::to_string(min_samples) +
                        " samples, got " + std::to_string(r.size()));
   }
+  const double unit = LengthUnit(records);  // [m]
   std::vector<ScaledRecord> scaled;
-  for (const Record& r : records) scaled.push_back(Scale(r));
+  for (const Record& r : records) scaled.push_back(Scale(r, unit));
   const int na = orders.na, nb = orders.nb, nc = orders.nc;
   const int p_count = orders.num_coefficients();
 
@@ -381,24 +384,28 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
     problem.AddResidualBlock(cost, nullptr, theta.data(), &off[r]);
   }
   const double dof = static_cast<double>(total) - static_cast<double>(p_count + scaled.size());
-  const double sigma2 = 2.0 * best_cost / std::max(dof, 1.0);  // um^2
-  result.noise_std = std::sqrt(sigma2) * kLengthScale;
+  const double sigma2 = 2.0 * best_cost / std::max(dof, 1.0);  // unit^2
+  result.noise_std = std::sqrt(sigma2) * unit;
   result.covariance = Eigen::MatrixXd::Constant(p_count, p_count, kNaN);
   result.std_errors.assign(p_count, kNaN);
   {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;
-    co.min_reciprocal_condition_number = kCovarianceReciprocalCondition;
-    co.num_threads = 1;
-    ceres::Covariance covariance(co);
-    std::vector<std::pair<const double*, const double*>> blocks = {{theta.data(), theta.data()}};
-    if (covariance.Compute(blocks, &problem)) {
-      Eigen::MatrixXd c(p_count, p_count);
-      covariance.GetCovarianceBlock(theta.data(), theta.data(), c.data());
-      c = c.transpose().eval();  // row-major from Ceres
+    // Marginal over the offsets: the Jacobian of all unknowns, the (a, b, c) block after.
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks.push_back(theta.data());
+    for (double& o : off) eo.parameter_blocks.push_back(&o);
+    eo.apply_loss_function = false;
+    eo.num_threads = 1;
+    ceres::CRSMatrix crs;
+    double cost = 0.0;
+    problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int r = 0; r < crs.num_rows; ++r)
+      for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) jacobian(r, crs.cols[i]) = crs.values[i];
+    Eigen::MatrixXd inverse;
+    if (EquilibratedInverse(jacobian, kCovarianceReciprocalCondition, inverse)) {
+      const Eigen::MatrixXd c = inverse.topLeftCorner(p_count, p_count);
       Eigen::VectorXd to_si = Eigen::VectorXd::Ones(p_count);
-      for (int j = 0; j < nb; ++j) to_si(na + j) = kLengthScale;
+      for (int j = 0; j < nb; ++j) to_si(na + j) = unit;
       result.covariance = sigma2 * to_si.asDiagonal() * c * to_si.asDiagonal();
       for (int i = 0; i < p_count; ++i) result.std_errors[i] = std::sqrt(std::max(0.0, result.covariance(i, i)));
     }
@@ -409,11 +416,11 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
 
   ArmaxPolynomials& poly = result.polynomials;
   poly.a.assign(theta.begin(), theta.begin() + na);
-  for (int j = 0; j < nb; ++j) poly.b.push_back(theta[na + j] * kLengthScale);
+  for (int j = 0; j < nb; ++j) poly.b.push_back(theta[na + j] * unit);
   poly.c.assign(theta.begin() + na + nb, theta.end());
   poly.nk = orders.nk;
   poly.sample_time = ts;
-  for (double o : off) result.y_offsets.push_back(o * kLengthScale);
+  for (double o : off) result.y_offsets.push_back(o * unit);
 
   const Eigen::MatrixXd ab_covariance = result.covariance.topLeftCorner(na + nb, na + nb);
   const bool have_covariance = std::isfinite(ab_covariance.sum());
@@ -426,12 +433,13 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
   result.termination = best_summary.message;
   result.converged = best_summary.termination_type == ceres::CONVERGENCE;
   result.iterations = static_cast<int>(best_summary.iterations.size());
-  result.final_cost = best_cost;
+  result.final_cost = best_cost * (unit / kLengthScale) * (unit / kLengthScale);  // um^2
   return result;
 }
 
 std::vector<double> SimulateArmax(const ArmaxPolynomials& p, const Record& record, double y_offset) {
-  const ScaledRecord s = Scale(record);
+  const double unit = LengthUnit(std::span<const Record>(&record, 1));
+  const ScaledRecord s = Scale(record, unit);
   const auto n = static_cast<std::ptrdiff_t>(s.y.size());
   const int na = static_cast<int>(p.a.size()), nb = static_cast<int>(p.b.size());
   std::vector<double> dy(n, 0.0), y_hat(n);
@@ -441,23 +449,24 @@ std::vector<double> SimulateArmax(const ArmaxPolynomials& p, const Record& recor
       if (k - i >= 0) value -= p.a[i - 1] * dy[k - i];
     for (int j = 1; j <= nb; ++j) {
       const std::ptrdiff_t lag = k - p.nk - j + 1;
-      if (lag >= 0) value += p.b[j - 1] / kLengthScale * s.du[lag];
+      if (lag >= 0) value += p.b[j - 1] / unit * s.du[lag];
     }
     dy[k] = value;
-    y_hat[k] = value * kLengthScale + y_offset;
+    y_hat[k] = value * unit + y_offset;
   }
   return y_hat;
 }
 
 std::vector<double> PredictArmaxOneStep(const ArmaxPolynomials& p, const Record& record, double y_offset) {
-  const ScaledRecord s = Scale(record);
+  const double unit = LengthUnit(std::span<const Record>(&record, 1));
+  const ScaledRecord s = Scale(record, unit);
   ArmaxOrders o{static_cast<int>(p.a.size()), static_cast<int>(p.b.size()), static_cast<int>(p.c.size()), p.nk};
   std::vector<double> b_scaled(p.b.size());
-  for (std::size_t j = 0; j < p.b.size(); ++j) b_scaled[j] = p.b[j] / kLengthScale;
+  for (std::size_t j = 0; j < p.b.size(); ++j) b_scaled[j] = p.b[j] / unit;
   std::vector<double> e(s.y.size());
-  ArmaxErrors(o, p.a.data(), b_scaled.data(), p.c.data(), s, y_offset / kLengthScale, e.data());
+  ArmaxErrors(o, p.a.data(), b_scaled.data(), p.c.data(), s, y_offset / unit, e.data());
   std::vector<double> y_hat(s.y.size());
-  for (std::size_t k = 0; k < s.y.size(); ++k) y_hat[k] = record.y[k] - e[k] * kLengthScale;
+  for (std::size_t k = 0; k < s.y.size(); ++k) y_hat[k] = record.y[k] - e[k] * unit;
   return y_hat;
 }
 

@@ -141,7 +141,8 @@ nlohmann::json FitReportToJson(const IdentificationResult& r) {
       {"residual_correlation_factor", NumberOrNull(r.residual_correlation_factor)},
       {"std_error_method",
        "sandwich (J'J)^-1 S (J'J)^-1, S the Bartlett long-run covariance of the scores (bandwidth sqrt(N)); "
-       "std_error_white = sigma^2 (J'J)^-1 with sigma^2 = SSR/(N-p); (J'J)^-1 from ceres::Covariance (DENSE_SVD)"},
+       "std_error_white = sigma^2 (J'J)^-1 with sigma^2 = SSR/(N-p); "
+       "(J'J)^-1 by SVD of the column-equilibrated J"},
       {"num_residuals", r.num_residuals},
       {"num_estimated", r.num_estimated},
       {"parameters", parameters},

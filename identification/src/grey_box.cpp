@@ -411,6 +411,12 @@ struct Fitted {
   ceres::Solver::Summary summary;
 };
 
+// Ceres' cost is in the fit's length unit squared; reported in um^2 (kLengthScale).
+double CostToSquareMicrometres(const OutputErrorFit& fit) {
+  const double ratio = fit.length_unit() / kLengthScale;
+  return ratio * ratio;
+}
+
 Fitted FitOnce(const Start& start, std::span<const Record> records, int delay, const std::vector<bool>& free,
                const IdentificationOptions& o) {
   const bool c_within_fixed_b = !free[4] && free[5];
@@ -589,7 +595,7 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
     for (std::size_t i = 0; i < fits.size(); ++i) {
       const ceres::Solver::Summary& summary = fits[i].summary;
       const double cost = summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
-      result.delay_costs.push_back(cost);
+      result.delay_costs.push_back(cost * CostToSquareMicrometres(*fits[i].fit));
       if (cost < best_cost) {
         best_cost = cost;
         best = std::move(fits[i]);
@@ -599,7 +605,7 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
   }
   if (!best.fit) throw InputError(records.front().file + ": the output-error fit failed (" +
                                   std::string("no usable solution for any delay") + ")");
-  result.solver.initial_cost = best.summary.initial_cost;
+  result.solver.initial_cost = best.summary.initial_cost * CostToSquareMicrometres(*best.fit);
 
   // Identifiability rounds. An unresolved resonance: a, b back to their initial values
   // and refit (the fitted ones are aliasing artefacts). A singular or undetermined
@@ -635,7 +641,7 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
   result.solver.termination = best.summary.message;
   result.solver.converged = best.summary.termination_type == ceres::CONVERGENCE;
   result.solver.iterations = static_cast<int>(best.summary.iterations.size());
-  result.solver.final_cost = best.summary.final_cost;
+  result.solver.final_cost = best.summary.final_cost * CostToSquareMicrometres(fit);
   result.solver.seconds = best.summary.total_time_in_seconds;
   result.num_residuals = fit.num_residuals();
 
@@ -645,9 +651,9 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
   result.num_estimated = static_cast<int>(set.size());
   const double dof = static_cast<double>(fit.num_residuals()) - static_cast<double>(set.size());
   const double sigma2_scaled = 2.0 * best.summary.final_cost / std::max(dof, 1.0);
-  result.residual_std = std::sqrt(sigma2_scaled) * kLengthScale;
+  result.residual_std = std::sqrt(sigma2_scaled) * fit.length_unit();
 
-  // Covariance of the estimated unknowns: the bread (J'J)^-1 from ceres::Covariance, the
+  // Covariance of the estimated unknowns: the bread (J'J)^-1 (OutputErrorFit::Covariance), the
   // white-noise form sigma^2 (J'J)^-1 and the sandwich (J'J)^-1 S (J'J)^-1 (reported), SI
   // by the delta method.
   Eigen::MatrixXd covariance_si, white_si;
@@ -725,7 +731,7 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
     if (!dynamics.empty())
       parts.push_back("dynamics not identifiable from these records (" + Join(dynamics) + " held)");
     if (!others.empty()) parts.push_back(Join(others) + " not identifiable from these records (held)");
-    if (!covariance_ok && !set.empty()) parts.push_back("covariance not available (ceres::Covariance failed)");
+    if (!covariance_ok && !set.empty()) parts.push_back("covariance not available (J'J not invertible)");
     result.identifiability = parts.empty() ? "all estimated parameters are identifiable from these records"
                                            : Join(parts, "; ");
   }

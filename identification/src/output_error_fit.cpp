@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "covariance.hpp"
+
 namespace piezotune::identification {
 
 namespace {
@@ -12,18 +14,22 @@ namespace {
 constexpr double kFunctionTolerance = 1e-10;
 constexpr double kParameterTolerance = 1e-10;
 constexpr double kGradientTolerance = 1e-12;
+// Pseudo-inverse cut of the covariance (Ceres' default for ceres::Covariance); the rank was
+// tested on the same column-scaled matrix before (FindUnidentifiable), so nothing is cut
+// in practice.
+constexpr double kCovarianceReciprocalCondition = 1e-14;
 
 }  // namespace
 
 OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<RecordState>& states,
                                bool c_within_fixed_b, std::span<const Record> records, int delay)
-    : map_(start, c_within_fixed_b), delay_(delay) {
+    : map_(start, c_within_fixed_b), delay_(delay), length_unit_(LengthUnit(records)) {
   const int p = map_.size();
   theta_ = map_.ToInternal(start);
   names_ = PlantUnknownNames(start.num_creep());
   for (std::size_t r = 0; r < records.size(); ++r) {
-    theta_.push_back(states[r].offset / kLengthScale);
-    theta_.push_back(states[r].h0 / kLengthScale);
+    theta_.push_back(states[r].offset / length_unit_);
+    theta_.push_back(states[r].h0 / length_unit_);
     names_.push_back("offset[" + std::to_string(r) + "]");
     names_.push_back("h0[" + std::to_string(r) + "]");
   }
@@ -33,7 +39,7 @@ OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<R
   problem_ = std::make_unique<ceres::Problem>();
   for (std::size_t r = 0; r < records.size(); ++r) {
     auto* cost = new ceres::DynamicAutoDiffCostFunction<OutputErrorResidual, kOutputErrorStride>(
-        new OutputErrorResidual{&map_, &inputs_[r], &records[r].y, records[r].sample_time});
+        new OutputErrorResidual{&map_, &inputs_[r], &records[r].y, records[r].sample_time, length_unit_});
     std::vector<double*> blocks;
     for (int i = 0; i < p; ++i) blocks.push_back(&theta_[i]);
     blocks.push_back(&theta_[p + 2 * r]);
@@ -78,7 +84,7 @@ PlantParameters OutputErrorFit::parameters() const {
 std::vector<RecordState> OutputErrorFit::states() const {
   std::vector<RecordState> out;
   for (std::size_t i = map_.size(); i + 1 < theta_.size(); i += 2)
-    out.push_back({theta_[i] * kLengthScale, theta_[i + 1] * kLengthScale, delay_});
+    out.push_back({theta_[i] * length_unit_, theta_[i + 1] * length_unit_, delay_});
   return out;
 }
 
@@ -146,31 +152,17 @@ Eigen::MatrixXd OutputErrorFit::SiJacobian() const {
   const int n = num_unknowns(), p = map_.size();
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(n, n);
   g.topLeftCorner(p, p) = map_.Jacobian(std::vector<double>(theta_.begin(), theta_.begin() + p));
-  for (int u = p; u < n; ++u) g(u, u) = kLengthScale;
+  for (int u = p; u < n; ++u) g(u, u) = length_unit_;
   return g;
 }
 
 bool OutputErrorFit::Covariance(const std::vector<int>& unknowns, Eigen::MatrixXd& out) {
+  if (unknowns.empty()) return false;
   const std::vector<bool> saved = free_;
   std::vector<bool> only(theta_.size(), false);
   for (int u : unknowns) only[u] = true;
   SetFree(only);
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  // Pseudo-inverse with Ceres' default cut (eigenvalue ratio 1e-14); the rank was
-  // checked on the column-scaled matrix before (FindUnidentifiable), so nothing is cut
-  // in practice.
-  co.null_space_rank = -1;
-  co.num_threads = 1;
-  ceres::Covariance covariance(co);
-  std::vector<const double*> blocks;
-  for (int u : unknowns) blocks.push_back(&theta_[u]);
-  bool ok = covariance.Compute(blocks, problem_.get());
-  if (ok) {
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(unknowns.size(), unknowns.size());
-    ok = covariance.GetCovarianceMatrix(blocks, m.data());
-    out = m;
-  }
+  const bool ok = EquilibratedInverse(Jacobian(unknowns), kCovarianceReciprocalCondition, out);
   SetFree(saved);
   return ok;
 }

@@ -2,7 +2,8 @@
 // Internal: one output-error least-squares problem in Ceres (grey_box.hpp). Unknowns,
 // in this order: the plant's (parameterization.hpp), then offset and h0 of each record,
 // each a parameter block of size 1 (held ones are constant blocks). Residuals per record:
-// (y_k - x_k - offset) / kLengthScale, x_k from DiscretePlant<Jet> via ModelDeflection.
+// (y_k - x_k - offset) / L, x_k from DiscretePlant<Jet> via ModelDeflection, L the length
+// unit of the records (LengthUnit, parameterization.hpp), also that of offset and h0.
 
 #include <memory>
 #include <span>
@@ -17,11 +18,12 @@
 
 namespace piezotune::identification {
 
-// Output iterator for PlantResponse: writes (x_k + offset - y_k) / kLengthScale.
+// Output iterator for PlantResponse: writes (x_k + offset - y_k) * inverse_unit.
 template <typename T>
 class ResidualWriter {
  public:
-  ResidualWriter(T* residual, const double* y, const T* offset) : residual_(residual), y_(y), offset_(offset) {}
+  ResidualWriter(T* residual, const double* y, const T* offset, double inverse_unit)
+      : residual_(residual), y_(y), offset_(offset), inverse_unit_(inverse_unit) {}
   ResidualWriter& operator*() { return *this; }
   ResidualWriter& operator++() {
     ++residual_;
@@ -34,7 +36,7 @@ class ResidualWriter {
     return old;
   }
   ResidualWriter& operator=(const T& x) {
-    *residual_ = (x + *offset_ - T(*y_)) * (1.0 / kLengthScale);
+    *residual_ = (x + *offset_ - T(*y_)) * inverse_unit_;
     return *this;
   }
 
@@ -42,6 +44,7 @@ class ResidualWriter {
   T* residual_;
   const double* y_;
   const T* offset_;
+  double inverse_unit_;
 };
 
 // Cost functor of one record: blocks [plant 0 .. P-1, offset, h0], each of size 1.
@@ -50,14 +53,16 @@ struct OutputErrorResidual {
   const std::vector<double>* input;  // v_k with the delay, saturated
   const std::vector<double>* output;
   double sample_time;
+  double length_unit;  // [m]
 
   template <typename T>
   bool operator()(T const* const* blocks, T* residuals) const {
     const int p = map->size();
     const PlantCoefficients<T> c = map->Coefficients(blocks);
-    const T offset = blocks[p][0] * kLengthScale;
-    const T h0 = blocks[p + 1][0] * kLengthScale;
-    ModelDeflection(c, sample_time, *input, h0, ResidualWriter<T>(residuals, output->data(), &offset));
+    const T offset = blocks[p][0] * length_unit;
+    const T h0 = blocks[p + 1][0] * length_unit;
+    ModelDeflection(c, sample_time, *input, h0,
+                    ResidualWriter<T>(residuals, output->data(), &offset, 1.0 / length_unit));
     return std::isfinite(ScalarValue(residuals[input->size() - 1]));
   }
 };
@@ -75,6 +80,7 @@ class OutputErrorFit {
   int plant_size() const { return map_.size(); }
   std::size_t num_residuals() const { return num_residuals_; }
   const std::string& name(int unknown) const { return names_[unknown]; }
+  double length_unit() const { return length_unit_; }  // [m] of residuals, offsets and h0
 
   void SetFree(const std::vector<bool>& free);
   ceres::Solver::Summary Solve(int max_iterations);
@@ -96,8 +102,8 @@ class OutputErrorFit {
   Eigen::MatrixXd ScoreCovariance(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& residuals) const;
   // d SI / d theta over all unknowns (square).
   Eigen::MatrixXd SiJacobian() const;
-  // (J^T J)^-1 over `unknowns` from ceres::Covariance (DENSE_SVD), the other unknowns
-  // held meanwhile (a conditional covariance). False when Ceres cannot compute it.
+  // (J^T J)^-1 over `unknowns` by EquilibratedInverse (covariance.hpp), the other unknowns
+  // held (a conditional covariance). False when it cannot be computed.
   bool Covariance(const std::vector<int>& unknowns, Eigen::MatrixXd& out);
 
  private:
@@ -107,6 +113,7 @@ class OutputErrorFit {
   std::vector<std::string> names_;
   std::vector<bool> free_;
   int delay_ = 0;
+  double length_unit_ = kLengthScale;
   std::size_t num_residuals_ = 0;
   std::vector<std::size_t> record_sizes_;
   std::unique_ptr<ceres::Problem> problem_;

@@ -1,11 +1,42 @@
 #include "piezotune/identification/parameterization.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include <ceres/jet.h>
 
 namespace piezotune::identification {
+
+double LengthUnit(std::span<const Record> records) {
+  // Centre of the band of spreads that keep L = kLengthScale, in units of L [-].
+  constexpr double kSpreadPerUnit = 10.0;
+  constexpr int kMaxExponent = 100;  // |n|: L stays a normal double
+  // Spread below this fraction of max |y|: rounding of the mean of a constant record [-].
+  constexpr double kConstantSpread = 1e-12;
+  double sum = 0.0, peak = 0.0;
+  std::size_t count = 0;
+  for (const Record& r : records) {
+    if (r.y.empty()) continue;
+    double mean = 0.0;
+    for (double y : r.y) mean += y;
+    mean /= static_cast<double>(r.y.size());
+    for (double y : r.y) {
+      sum += (y - mean) * (y - mean);
+      peak = std::max(peak, std::abs(y));
+    }
+    count += r.y.size();
+  }
+  double spread = count > 0 ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
+  if (!(spread > kConstantSpread * peak)) spread = peak;  // a constant record: its level
+  if (!(spread > 0.0) || !std::isfinite(spread)) return kLengthScale;
+  const double decades = std::log10(spread / (kSpreadPerUnit * kLengthScale));
+  const int n = std::clamp(static_cast<int>(std::lround(decades / 3.0)), -kMaxExponent, kMaxExponent);
+  // n = 0 returns the constant itself: records of um strokes keep their coordinates bit for
+  // bit. Otherwise 10^k in one rounding (1e-6 * 1e6 in two need not be 1).
+  if (n == 0) return kLengthScale;
+  return std::pow(10.0, static_cast<double>(3 * n + std::lround(std::log10(kLengthScale))));
+}
 
 std::vector<std::string> PlantUnknownNames(int num_creep) {
   std::vector<std::string> names = {"a", "b", "dp", "A", "B", "C"};

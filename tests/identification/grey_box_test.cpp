@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "generated_records.hpp"
+#include "unit_equivariance.hpp"
 #include "piezotune/io/input_error.hpp"
 
 namespace piezotune::identification {
@@ -241,6 +242,54 @@ TEST(GreyBoxTest, ArmaxStructureWritesContinuousDynamics) {
   EXPECT_NEAR(r.parameters.b, PlantParameters{}.b, 0.01 * PlantParameters{}.b);
   EXPECT_EQ(r.covariance.names, (std::vector<std::string>{"a", "b", "dp"}));
   EXPECT_GT(r.records.front().simulation.fit_percent, 99.0);
+}
+
+// Records with y times this factor: the bundled records' numbers in m read as um.
+constexpr double kMicroFactor = 1e-6;
+
+std::vector<Record> Scaled(std::vector<Record> records, double factor) {
+  for (Record& r : records)
+    for (double& y : r.y) y *= factor;
+  return records;
+}
+
+// Issue 11 item 3: the same fit on y and on 1e-6 y (the bundled numbers read as um).
+TEST(GreyBoxTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
+  const std::string dir = PIEZOTUNE_SOURCE_DIR "/data/";
+  const std::vector<Record> fit = {ReadRecord(dir + "step_5V_100kHz.csv"),
+                                   ReadRecord(dir + "sine_10V_0.1Hz.csv"), ReadRecord(dir + "sine_10V_1Hz.csv")};
+  const IdentificationResult r = Identify(fit, {}, IdentificationOptions{});
+  const IdentificationResult small = Identify(Scaled(fit, kMicroFactor), {}, IdentificationOptions{});
+  testing::ExpectEstimatesEquivariant(r, small, kMicroFactor);
+}
+
+TEST(GreyBoxTest, ArmaxRelativeStandardErrorsDoNotDependOnTheLengthUnit) {
+  const std::string dir = PIEZOTUNE_SOURCE_DIR "/data/";
+  const std::vector<Record> fit = {ReadRecord(dir + "step_5V_100kHz.csv"),
+                                   ReadRecord(dir + "sine_10V_1Hz.csv")};
+  IdentificationOptions o;
+  o.structure = Structure::kArmax;
+  for (const std::vector<Record>& records : {std::vector<Record>{fit[0]}, std::vector<Record>{fit[1]}}) {
+    const IdentificationResult r = Identify(records, {}, o);
+    const IdentificationResult small = Identify(Scaled(records, kMicroFactor), {}, o);
+    ASSERT_TRUE(r.armax && small.armax);
+    testing::ExpectEstimatesEquivariant(r, small, kMicroFactor);
+    // The polynomial coefficients: b in m/V, a and c dimensionless.
+    const ArmaxResult &a = *r.armax, &b = *small.armax;
+    ASSERT_EQ(a.std_errors.size(), b.std_errors.size());
+    for (std::size_t i = 0; i < a.names.size(); ++i) {
+      const bool length = a.names[i].starts_with("b");
+      const double value = i < a.polynomials.a.size()       ? a.polynomials.a[i]
+                           : length                         ? a.polynomials.b[i - a.polynomials.a.size()]
+                                                            : a.polynomials.c[i - a.polynomials.a.size() -
+                                                                              a.polynomials.b.size()];
+      const double relative = a.std_errors[i] / std::abs(value);
+      const double relative_small = b.std_errors[i] / (std::abs(value) * (length ? kMicroFactor : 1.0));
+      EXPECT_NEAR(relative_small / relative, 1.0, testing::kEquivariantErrorTolerance)
+          << records.front().file << " " << a.names[i] << ": " << 100.0 * relative << "% against "
+          << 100.0 * relative_small << "%";
+    }
+  }
 }
 
 }  // namespace

@@ -32,11 +32,11 @@ TEST(OutputErrorFitTest, AutodiffJacobianMatchesCentralDifferences) {
     std::vector<double> theta = theta0;
     RecordState s = states[0];
     if (unknown < map.size()) theta[unknown] += step;
-    else if (unknown == map.size()) s.offset += step * kLengthScale;
-    else s.h0 += step * kLengthScale;
+    else if (unknown == map.size()) s.offset += step * fit.length_unit();
+    else s.h0 += step * fit.length_unit();
     const std::vector<double> y_hat = SimulateRecord(map.ToParameters(theta), s, r);
     Eigen::VectorXd out(r.size());
-    for (std::size_t k = 0; k < r.size(); ++k) out(k) = (y_hat[k] - r.y[k]) / kLengthScale;
+    for (std::size_t k = 0; k < r.size(); ++k) out(k) = (y_hat[k] - r.y[k]) / fit.length_unit();
     return out;
   };
   constexpr double kStep = 1e-6;  // in theta: O(1) coordinates

@@ -88,5 +88,21 @@ TEST(ParameterizationTest, NamesAndUnits) {
   EXPECT_EQ(UnitOf("offset"), "m");
 }
 
+TEST(ParameterizationTest, LengthUnitFollowsTheRecordsSpreadInStepsOf1000) {
+  auto record = [](double amplitude, double level) {
+    Record r;
+    for (int k = 0; k < 100; ++k) r.y.push_back(level + amplitude * std::sin(0.1 * k));
+    return r;
+  };
+  auto unit = [](const Record& r) { return LengthUnit(std::span<const Record>(&r, 1)); };
+  EXPECT_EQ(unit(record(10e-6, 50e-6)), kLengthScale);  // um strokes: the former unit exactly
+  EXPECT_EQ(unit(record(200e-6, 0.0)), kLengthScale);
+  EXPECT_EQ(unit(record(10.0, 50.0)), 1.0);  // the same numbers read as m
+  EXPECT_EQ(unit(record(10e-12, 0.0)), 1e-12);
+  EXPECT_EQ(unit(record(0.0, 3e-3)), 1e-3);  // constant: its level
+  EXPECT_EQ(unit(record(0.0, 0.0)), kLengthScale);
+  EXPECT_EQ(LengthUnit({}), kLengthScale);
+}
+
 }  // namespace
 }  // namespace piezotune::identification

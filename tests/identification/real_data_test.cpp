@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "piezotune/identification/grey_box.hpp"
+#include "unit_equivariance.hpp"
 
 namespace piezotune::identification {
 namespace {
@@ -98,6 +99,23 @@ TEST_F(Yan9aTest, DynamicsAreNotIdentifiableFromThisFile) {
       EXPECT_TRUE(e.identifiable) << e.name;
       EXPECT_TRUE(std::isfinite(e.std_error)) << e.name;
     }
+}
+
+// Issue 11 item 3: the file's numbers read as um and as m (a plant 1e6 times larger) gave
+// relative standard errors of 33% against 0.045% for dp and 69% against 0.55% for B.
+TEST_F(Yan9aTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
+  CsvOptions csv;
+  csv.output_unit = "m";
+  const Record metres = ReadRecord(kYan9aFile, csv);
+  const IdentificationOptions o;  // joint, as `piezotune identify` by default
+  const IdentificationResult um = Identify(std::span<const Record>(&full_, 1), {}, o);
+  const IdentificationResult m = Identify(std::span<const Record>(&metres, 1), {}, o);
+  for (std::size_t i = 0; i < um.estimates.size() && i < m.estimates.size(); ++i) {
+    const ParameterEstimate &a = um.estimates[i], &b = m.estimates[i];
+    std::cout << "yan9a " << a.name << ": relative standard error " << 100.0 * a.std_error / std::abs(a.value)
+              << "% read as um, " << 100.0 * b.std_error / std::abs(b.value) << "% read as m\n";
+  }
+  testing::ExpectEstimatesEquivariant(um, m, 1e6);
 }
 
 }  // namespace

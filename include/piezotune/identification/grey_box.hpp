@@ -4,12 +4,12 @@
 // sampled-data plant, in Ceres, with standard errors, correlations and the unknowns the
 // data cannot determine.
 //
-// Output error. Residuals r_k = (y_k - y_hat_k) / kLengthScale over every sample of every
-// fitting record, y_hat the free-run simulation of record_model.hpp evaluated with
-// DiscretePlant<ceres::Jet> inside a DynamicAutoDiffCostFunction, one parameter block per
-// unknown (coordinates in parameterization.hpp). Unknowns: the plant's a b dp A B C
-// [tau_i k_i], shared by all records, and per record its output offset and its Bouc-Wen
-// state h0 before the record.
+// Output error. Residuals r_k = (y_k - y_hat_k) / L over every sample of every fitting
+// record (L = LengthUnit of the records, parameterization.hpp), y_hat the free-run
+// simulation of record_model.hpp evaluated with DiscretePlant<ceres::Jet> inside a
+// DynamicAutoDiffCostFunction, one parameter block per unknown (coordinates in
+// parameterization.hpp). Unknowns: the plant's a b dp A B C [tau_i k_i], shared by all
+// records, and per record its output offset and its Bouc-Wen state h0 before the record.
 //
 // Structures (the unknowns before `fixed`):
 //   armax       ARMAX(na,nb,nc,nk) by prediction error (armax.hpp) on the fitting records,
@@ -30,7 +30,9 @@
 //
 // Input delay: every delay 0..max_delay samples is fitted; the smallest cost wins.
 //
-// Uncertainty. (J^T J)^-1 from ceres::Covariance (DENSE_SVD). The white-noise covariance
+// Uncertainty. (J^T J)^-1 from the SVD of the column-equilibrated J (EquilibratedInverse,
+// identification/src/covariance.hpp), so no unit of the record's numbers changes the
+// relative standard errors (issue 11). The white-noise covariance
 // sigma^2 (J^T J)^-1, sigma^2 = SSR / (N - p), is reported as std_error_white; the
 // reported std_error is the sandwich (J^T J)^-1 S (J^T J)^-1 with S the Bartlett
 // (Newey-West) long-run covariance of the scores g_k = J_k' r_k, bandwidth ceil(sqrt(N))

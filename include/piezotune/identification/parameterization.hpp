@@ -17,23 +17,39 @@
 // region add gradient line searches, three Jacobians per step): the Bouc-Wen jump's back
 // branch has the rate B - |C|, and its closed form cancels terms of size A/(B - |C|). The
 // loop of B - |C| = 1e-4 B differs from the limit B = |C| by far less than any sensor
-// resolves. The per-record offset and h0 are theta * kLengthScale.
+// resolves. The per-record offset and h0 are theta * L, L = LengthUnit(records), the
+// length unit of the residuals too.
+//
+// Length unit. The plant's theta are free of units, but the offsets, h0 and residuals scale
+// with the record's numbers: in a fixed unit, a record 1e6 times larger (the same numbers
+// read as m instead of um) gave offset columns of J 1e8 times smaller than the plant's, and
+// the covariance's eigenvalue cut dropped their direction (issue 11). L = kLengthScale
+// (1 um) times the power of 1000 that brings the records' output spread nearest to 10 L,
+// so the solver sees spreads of 0.3 .. 300 in any unit: nm, um, mm, m read alike, and
+// records of um strokes keep L = 1 um exactly.
 
 #include <array>
 #include <cmath>
+#include <span>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "piezotune/io/csv.hpp"
 #include "piezotune/model/discrete_plant.hpp"
 #include "piezotune/model/plant_parameters.hpp"
 
 namespace piezotune::identification {
 
-inline constexpr double kLengthScale = 1e-6;  // [m] per unit of offset, h0 and residuals
+inline constexpr double kLengthScale = 1e-6;  // [m], the length unit of records of um strokes
 inline constexpr int kMaxPlantUnknowns = 6 + 2 * kMaxCreepElements;
 inline constexpr double kMinMarginFraction = 1e-4;  // B - |C| >= this * B_ref [-]
+
+// The solver's length unit L for `records` [m] (header): kLengthScale * 1000^n, n the
+// integer nearest to log1000(spread / (10 kLengthScale)), spread the RMS of y about each
+// record's mean over all samples (max |y| for constant records; kLengthScale for zeros).
+double LengthUnit(std::span<const Record> records);
 
 // Names and units of the plant unknowns, in solver order: a b dp A B C tau1 k1 tau2 k2 ...
 std::vector<std::string> PlantUnknownNames(int num_creep);
