@@ -107,6 +107,8 @@ TEST_F(Yan9aTest, DynamicsAreNotIdentifiableFromThisFile) {
 // relative standard errors of 33% against 0.045% for dp and 69% against 0.55% for B.
 TEST_F(Yan9aTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
   CsvOptions csv;
+  csv.time_unit = "s";
+  csv.input_unit = "V";
   csv.output_unit = "m";
   const Record metres = ReadRecord(kYan9aFile, csv);
   const IdentificationOptions o;  // joint, as `piezotune identify` by default
