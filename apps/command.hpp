@@ -11,6 +11,7 @@
 
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
+#include "piezotune/io/progress.hpp"
 
 namespace piezotune {
 struct CsvOptions;
@@ -47,6 +48,11 @@ ModelFile ReadModelForCommand(const std::string& path, const std::string& comman
 // "g.json was made for another model (m0.json, another checksum); used with m.json as
 // given", or "" when the table names no model or this one.
 std::string OtherModelNote(const GainTable& table, const std::string& gains_path, const std::string& model_path);
+
+// Progress for a single run of `samples`: shown (ProgressMode::kAuto) from
+// kLongRunSamples on, silent below, where the run takes under a second or so.
+inline constexpr std::int64_t kLongRunSamples = 5'000'000;
+ProgressOptions LongRunProgress(std::int64_t samples);
 
 // Validators with one-line messages ("expected a number > 0, got -1").
 const CLI::Validator& Positive();

@@ -5,6 +5,7 @@
 #include "command.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/input_error.hpp"
+#include "piezotune/model/constraint.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
 #include "piezotune/sim/simulator.hpp"
@@ -34,12 +35,15 @@ int RunGenerate(const GenerateOptions& o) {
     throw InputError("--experiment '" + o.experiment + "': give duration=S in the experiment or --duration");
   const Scenario s = OpenLoopScenario(model.parameters, input, o.sample_time, duration,
                                       {o.quantization, o.noise_std, o.delay, o.noise_first}, o.seed);
-  Trace trace;
-  const ScenarioResult result = SimulateScenario(s, &trace);
+  CheckRunSize("--duration " + FormatNumber(duration) + " s at --sample-time " +
+                   FormatNumber(o.sample_time) + " s",
+               s.num_samples(), o.out, "--out", TraceColumns::kRecord);
+  // Streamed to the file as simulated; put in place only if the run completes.
+  CsvTraceWriter writer(o.out, TraceColumns::kRecord, "generate", LongRunProgress(s.num_samples()));
+  const ScenarioResult result = SimulateScenario(s, &writer);
   if (result.diverged) throw InputError(o.model + ": the model diverged under --experiment " + o.experiment);
-  WriteRecordCsv(o.out, trace);
-  std::cerr << "piezotune generate: wrote " << trace.t.size() << " samples (t_s, u_V, y_m) to "
-            << o.out << "\n";
+  writer.Commit();
+  std::cerr << "piezotune generate: wrote " << writer.rows() << " samples (t_s, u_V, y_m) to " << o.out << "\n";
   return 0;
 }
 

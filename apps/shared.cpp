@@ -50,6 +50,10 @@ void AddCsvOptions(CLI::App& c, CsvOptions& csv) {
   c.add_flag("--resample", csv.resample, "Resample a non-uniformly sampled record to a uniform grid");
 }
 
+ProgressOptions LongRunProgress(std::int64_t samples) {
+  return ProgressForCommand(/*quiet=*/samples < kLongRunSamples);
+}
+
 ModelFile ReadModelForCommand(const std::string& path, const std::string& command) {
   ModelFile model = ReadModelFile(path);
   for (const std::string& w : model.warnings) std::cerr << "piezotune " << command << ": warning: " << path << ": " << w << "\n";

@@ -12,6 +12,7 @@
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
+#include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/batch.hpp"
 
 namespace piezotune::app {
@@ -83,8 +84,17 @@ int RunSimulate(const SimulateOptions& o) {
   } else {
     base.reference = reference;
     base.duration = o.duration ? *o.duration : DefaultDuration(reference);
-    Trace trace;
-    const ScenarioResult result = SimulateScenario(base, o.trace.empty() ? nullptr : &trace);
+    CheckRunSize("--duration " + FormatNumber(base.run_length()) + " s at Ts = " +
+                     FormatNumber(base.sample_time) + " s",
+                 base.num_samples(), o.trace, "--trace", TraceColumns::kTrace);
+    // The trace is streamed to its file as simulated (put in place at the end); without
+    // one, a long run still shows its progress.
+    std::optional<CsvTraceWriter> writer;
+    std::optional<ProgressTraceSink> counter;
+    TraceSink* sink = nullptr;
+    if (!o.trace.empty()) sink = &writer.emplace(o.trace, TraceColumns::kTrace, "simulate", LongRunProgress(base.num_samples()));
+    else if (base.num_samples() >= kLongRunSamples) sink = &counter.emplace("simulate", LongRunProgress(base.num_samples()));
+    const ScenarioResult result = SimulateScenario(base, sink);
     out["duration_s"] = base.run_length();
     out["result"] = ResultToJson(result);
     const ScenarioMetrics& m = result.metrics;
@@ -94,7 +104,7 @@ int RunSimulate(const SimulateOptions& o) {
                  column.name.c_str(), reference.ToString().c_str(), m.max_error_percent,
                  m.rms_error_percent, m.max_abs_u_cmd, 100.0 * m.saturated_fraction,
                  result.diverged ? ", DIVERGED" : "");
-    if (!o.trace.empty()) WriteTraceCsv(o.trace, trace);
+    if (writer) writer->Commit();
   }
   std::cout << out.dump(2) << "\n";
   return 0;

@@ -8,62 +8,91 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "piezotune/io/input_error.hpp"
 
 namespace piezotune {
 
-void WriteFileAtomically(const std::filesystem::path& path, std::string_view content) {
-  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
-  std::string leaf = path.filename().string();
+AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
+  const std::filesystem::path folder = path_.has_parent_path() ? path_.parent_path() : ".";
+  std::string leaf = path_.filename().string();
   leaf.insert(leaf.begin(), '.');
   leaf.append(".tmp.XXXXXX");
   const std::string pattern = (folder / leaf).string();
   std::vector<char> name(pattern.begin(), pattern.end());
   name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0)
-    throw InputError(path.string() + ": cannot create a temporary file in '" + folder.string() +
-                     "' (" + std::strerror(errno) + ")");
-  const std::string temporary(name.data());
-  auto fail = [&](const char* what) {
-    const std::string reason = std::strerror(errno);
-    ::close(fd);
-    ::unlink(temporary.c_str());
-    throw InputError(path.string() + ": " + what + " (" + reason + ")");
-  };
+  fd_ = ::mkstemp(name.data());
+  if (fd_ < 0)
+    throw InputError(path_.string() + ": cannot create a temporary file in '" + folder.string() + "' (" +
+                     std::strerror(errno) + ")");
+  temporary_ = name.data();
+}
+
+AtomicFile::~AtomicFile() {
+  if (fd_ >= 0) ::close(fd_);
+  if (!committed_) ::unlink(temporary_.c_str());
+}
+
+void AtomicFile::Fail(const char* what) {
+  const std::string reason = std::strerror(errno);
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  ::unlink(temporary_.c_str());
+  committed_ = true;  // nothing left to remove
+  throw InputError(path_.string() + ": " + what + " (" + reason + ")");
+}
+
+void AtomicFile::Write(std::string_view content) {
+  if (fd_ < 0) throw std::logic_error("AtomicFile::Write after Commit");
   std::size_t written = 0;
   while (written < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    const ssize_t n = ::write(fd_, content.data() + written, content.size() - written);
     if (n < 0) {
       if (errno == EINTR) continue;
-      fail("write failed");
+      Fail("write failed");
     }
     written += static_cast<std::size_t>(n);
   }
+}
+
+void AtomicFile::Commit() {
+  if (fd_ < 0) throw std::logic_error("AtomicFile::Commit twice");
   // A replaced file keeps its mode; a new one is rw-r--r--.
   mode_t mode = 0644;
   struct stat existing {};
-  if (::stat(path.c_str(), &existing) == 0 && S_ISREG(existing.st_mode)) mode = existing.st_mode & 07777;
-  if (::fchmod(fd, mode) != 0) fail("cannot set permissions");
-  if (::fsync(fd) != 0) fail("fsync failed");
+  if (::stat(path_.c_str(), &existing) == 0 && S_ISREG(existing.st_mode)) mode = existing.st_mode & 07777;
+  if (::fchmod(fd_, mode) != 0) Fail("cannot set permissions");
+  if (::fsync(fd_) != 0) Fail("fsync failed");
+  const int fd = fd_;
+  fd_ = -1;
   if (::close(fd) != 0) {
-    ::unlink(temporary.c_str());
-    throw InputError(path.string() + ": close failed");
+    ::unlink(temporary_.c_str());
+    committed_ = true;
+    throw InputError(path_.string() + ": close failed");
   }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+  if (std::rename(temporary_.c_str(), path_.c_str()) != 0) {
     const std::string reason = std::strerror(errno);
-    ::unlink(temporary.c_str());
-    throw InputError(path.string() + ": cannot rename into place (" + reason + ")");
+    ::unlink(temporary_.c_str());
+    committed_ = true;
+    throw InputError(path_.string() + ": cannot rename into place (" + reason + ")");
   }
+  committed_ = true;
   // The rename is durable once the folder's entry is on disk too (best effort: some
   // file systems cannot fsync a folder, and the file is in place either way).
+  const std::filesystem::path folder = path_.has_parent_path() ? path_.parent_path() : ".";
   const int folder_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY);
   if (folder_fd >= 0) {
     ::fsync(folder_fd);
     ::close(folder_fd);
   }
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view content) {
+  AtomicFile file(path);
+  file.Write(content);
+  file.Commit();
 }
 
 void CheckOutputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs) {

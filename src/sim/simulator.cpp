@@ -15,6 +15,18 @@ void Trace::Reserve(std::size_t n) {
     v->reserve(n);
 }
 
+void Trace::Append(const TraceRow& r) {
+  t.push_back(r.t); xd.push_back(r.xd); x.push_back(r.x); y.push_back(r.y);
+  x1_hat.push_back(r.x1_hat); x2_hat.push_back(r.x2_hat); x_dot.push_back(r.x_dot);
+  x_dot_mean.push_back(r.x_dot_mean); u_cmd.push_back(r.u_cmd); u_applied.push_back(r.u_applied);
+  h.push_back(r.h); theta_hat.push_back(r.theta_hat);
+}
+
+TraceRow Trace::row(std::size_t k) const {
+  return {t[k], xd[k], x[k], y[k], x1_hat[k], x2_hat[k], x_dot[k], x_dot_mean[k], u_cmd[k], u_applied[k], h[k],
+          theta_hat[k]};
+}
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -156,7 +168,7 @@ class MetricsAccumulator {
 
 }  // namespace
 
-ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
+ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
   scenario.Validate();
   const double ts = scenario.sample_time;
   const std::int64_t n = scenario.num_samples();
@@ -180,7 +192,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
   double theta_hat = 0.0;
   Sensor sensor(scenario.measurement, scenario.seed);
   MetricsAccumulator metrics(scenario, n);
-  if (trace) trace->Reserve(static_cast<std::size_t>(n));
+  if (trace) trace->Begin(n);
 
   ScenarioResult result;
   result.seed = scenario.seed;
@@ -220,13 +232,8 @@ ScenarioResult SimulateScenario(const Scenario& scenario, Trace* trace) {
     plant.Step(state, v);
     const double x_dot_mean = (state.q[0] - x) / ts;
     metrics.Add(k, x, x_dot_mean, r.value, obs_k, u_cmd, v);
-    if (trace) {
-      trace->t.push_back(t); trace->xd.push_back(r.value); trace->x.push_back(x);
-      trace->y.push_back(y); trace->x1_hat.push_back(obs_k.x1_hat); trace->x2_hat.push_back(obs_k.x2_hat);
-      trace->x_dot.push_back(x_dot); trace->x_dot_mean.push_back(x_dot_mean);
-      trace->u_cmd.push_back(u_cmd); trace->u_applied.push_back(v);
-      trace->h.push_back(h_k); trace->theta_hat.push_back(theta_k);
-    }
+    if (trace)
+      trace->Append({t, r.value, x, y, obs_k.x1_hat, obs_k.x2_hat, x_dot, x_dot_mean, u_cmd, v, h_k, theta_k});
     if (!(std::abs(state.q[0]) < kDivergenceLimit) || !std::isfinite(obs.x2_hat)) {
       result.diverged = true;
       ++k;

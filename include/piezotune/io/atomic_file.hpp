@@ -12,6 +12,29 @@
 
 namespace piezotune {
 
+// A file written in parts and put in place at the end: the parts go to the temporary,
+// Commit() renames it over the target. Destroyed without Commit (an error, an
+// interruption unwinding the stack) it removes the temporary and leaves the target as it
+// was. Throws InputError naming the path.
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::filesystem::path path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  void Write(std::string_view content);
+  void Commit();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  [[noreturn]] void Fail(const char* what);
+  std::filesystem::path path_;
+  std::string temporary_;
+  int fd_ = -1;
+  bool committed_ = false;
+};
+
+// The whole content at once, through AtomicFile.
 // Throws InputError naming the path if the folder is not writable. A file that is
 // replaced keeps its permission bits; a new one gets 0644.
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view content);

@@ -2,10 +2,15 @@
 // Simulation results to files: metrics as JSON, traces as CSV (SI units, columns
 // named with their unit suffix so the CSV reader reads them back without flags).
 
+#include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "piezotune/io/atomic_file.hpp"
+#include "piezotune/io/progress.hpp"
 #include "piezotune/sim/simulator.hpp"
 
 namespace piezotune {
@@ -15,12 +20,67 @@ namespace piezotune {
 nlohmann::json MetricsToJson(const ScenarioMetrics& metrics);
 nlohmann::json ResultToJson(const ScenarioResult& result);
 
-// t_s, xd_m, x_m, y_m, x1_hat_m, x2_hat_m_per_s, x_dot_m_per_s (sampled x'(t_k)),
-// x_dot_mean_m_per_s ((x_{k+1} - x_k)/Ts), u_cmd_V, u_applied_V,
-// h_m, theta_hat_m; written atomically.
-void WriteTraceCsv(const std::filesystem::path& path, const Trace& trace);
+// The CSV columns of a run:
+//  kTrace:  t_s, xd_m, x_m, y_m, x1_hat_m, x2_hat_m_per_s, x_dot_m_per_s (sampled x'(t_k)),
+//           x_dot_mean_m_per_s ((x_{k+1} - x_k)/Ts), u_cmd_V, u_applied_V, h_m, theta_hat_m
+//  kRecord: t_s, u_V, y_m (an open-loop record: the applied voltage and the measured output)
+enum class TraceColumns { kTrace, kRecord };
 
-// Open-loop record t_s, u_V, y_m (the applied voltage and the measured output).
+// Streams a run's rows to a CSV file as they are simulated: memory is a 1 MiB buffer,
+// whatever the length. The file is an AtomicFile: Commit() puts it in place; a run that
+// throws or is interrupted leaves the target as it was. Shows progress of the rows
+// written under `label` (ProgressMode::kSilent for none).
+class CsvTraceWriter final : public TraceSink {
+ public:
+  CsvTraceWriter(const std::filesystem::path& path, TraceColumns columns, std::string label = "trace",
+                 ProgressOptions progress = ProgressForCommand(/*quiet=*/true));
+  ~CsvTraceWriter() override;
+  void Begin(std::int64_t planned_samples) override;
+  void Append(const TraceRow& row) override;
+  void Commit();
+  std::int64_t rows() const { return rows_; }
+
+ private:
+  void Flush();
+  AtomicFile file_;
+  TraceColumns columns_;
+  std::string label_;
+  ProgressOptions progress_options_;
+  std::unique_ptr<Progress> progress_;
+  std::string buffer_;
+  std::int64_t rows_ = 0;
+};
+
+// Progress of a run's samples without a file (simulate without --trace).
+class ProgressTraceSink final : public TraceSink {
+ public:
+  ProgressTraceSink(std::string label, ProgressOptions progress);
+  ~ProgressTraceSink() override;
+  void Begin(std::int64_t planned_samples) override;
+  void Append(const TraceRow& row) override;
+
+ private:
+  std::string label_;
+  ProgressOptions options_;
+  std::unique_ptr<Progress> progress_;
+  std::int64_t rows_ = 0;
+};
+
+// Limits of one run, checked before it starts: at most kMaxRunSamples samples (about
+// two minutes of one core), and a trace file of at most kMaxTraceBytes that fits in the
+// free space of its folder. Sizes are estimated at kTraceBytesPerValue per CSV value.
+inline constexpr std::int64_t kMaxRunSamples = 1'000'000'000;
+inline constexpr std::int64_t kMaxTraceBytes = std::int64_t{8} << 30;  // 8 GiB
+inline constexpr std::int64_t kTraceBytesPerValue = 20;                // "-1.2345678901234e-05,"
+
+// Throws InputError "<what>: <n> samples ..." or "<option> <path>: the trace would need
+// about X GB ..." when a run of `samples` (with a trace of `columns` at `trace`, or none
+// if empty) exceeds the limits above.
+void CheckRunSize(const std::string& what, std::int64_t samples, const std::filesystem::path& trace,
+                  const std::string& trace_option, TraceColumns columns);
+
+// A whole trace in memory to a file, through CsvTraceWriter (written atomically).
+void WriteTraceCsv(const std::filesystem::path& path, const Trace& trace);
 void WriteRecordCsv(const std::filesystem::path& path, const Trace& trace);
 
 }  // namespace piezotune
