@@ -90,3 +90,6 @@ piezotune_add_test(identify_cli_test
 add_dependencies(identify_cli_test piezotune)
 piezotune_add_test(verify_cli_test SOURCES apps/verify_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(verify_cli_test piezotune)
+# Issue 11: the user's own files (units, warnings, identified delay, size limits).
+piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::io)
+add_dependencies(user_data_cli_test piezotune)
