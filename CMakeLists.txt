@@ -29,6 +29,7 @@ find_package(NLopt REQUIRED CONFIG)
 add_subdirectory(src)
 add_subdirectory(identification)
 add_subdirectory(tuning)
+add_subdirectory(report)
 add_subdirectory(apps)
 
 if(PIEZOTUNE_BUILD_TESTS)

@@ -4,7 +4,7 @@
 #include "command.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/report/report.hpp"
 
 namespace piezotune::app {

@@ -20,7 +20,7 @@
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/io/sha256.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/gain_table_export.hpp"
 #include "piezotune/tuning/tuner.hpp"
 

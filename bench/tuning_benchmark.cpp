@@ -9,7 +9,7 @@
 #include <string>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
 #include "piezotune/tuning/tuner.hpp"
 

@@ -42,17 +42,3 @@ install(TARGETS piezotune_core piezotune_io EXPORT piezotuneTargets
 target_sources(piezotune_io PRIVATE io/progress.cpp)
 target_sources(piezotune_io PRIVATE io/export.cpp)
 
-# piezotune::report: the HTML report (gnuplot SVG plots) and verify (issue 5).
-add_library(piezotune_report
-  report/plot.cpp
-  report/html.cpp
-  report/report.cpp
-  report/verify.cpp
-)
-add_library(piezotune::report ALIAS piezotune_report)
-set_target_properties(piezotune_report PROPERTIES EXPORT_NAME report OUTPUT_NAME piezotune_report)
-target_link_libraries(piezotune_report PUBLIC piezotune_io piezotune::tuning)
-piezotune_configure_target(piezotune_report)
-install(TARGETS piezotune_report EXPORT piezotuneTargets
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-target_sources(piezotune_io PRIVATE io/spec_file.cpp)

@@ -82,7 +82,7 @@ piezotune_add_test(tuning_test
     tuning/assessment_test.cpp
     tuning/gain_table_export_test.cpp
   LIBS piezotune::tuning)
-piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::io)
+piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(tune_cli_test piezotune)
 piezotune_add_test(identify_cli_test
   SOURCES identification/identify_cli_test.cpp
@@ -91,5 +91,5 @@ add_dependencies(identify_cli_test piezotune)
 piezotune_add_test(verify_cli_test SOURCES apps/verify_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(verify_cli_test piezotune)
 # Issue 11: the user's own files (units, warnings, identified delay, size limits).
-piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::io)
+piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)

@@ -1,5 +1,6 @@
-# piezotune::tuning: robust, voltage-limited gain tuning with NLopt over the batch
-# simulator (issue 4). Depends on the core and io; NLopt stays an implementation detail.
+# piezotune::tuning: the tuning spec (spec.json) and robust, voltage-limited gain tuning
+# with NLopt over the batch simulator. Depends on the core and io; NLopt stays an
+# implementation detail.
 add_library(piezotune_tuning
   gain_space.cpp
   scenario_set.cpp
@@ -8,6 +9,7 @@ add_library(piezotune_tuning
   worst_case.cpp
   tuner.cpp
   gain_table_export.cpp
+  spec_file.cpp
 )
 add_library(piezotune::tuning ALIAS piezotune_tuning)
 set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning)

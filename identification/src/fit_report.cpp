@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <numbers>
 
 #include "piezotune/io/json_util.hpp"
@@ -274,12 +273,13 @@ std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
     if (damping > kMaxDamping)
       out.push_back("damping ratio " + Format("%.3g", damping) + " is above " + Format("%.0f", kMaxDamping) +
                     ": implausible for a piezo actuator; the records may not excite the resonance");
-    double nyquist = std::numeric_limits<double>::infinity();
+    // The best-sampled fitting record decides whether the resonance was seen at all.
+    double nyquist = 0.0;
     for (const RecordFit& f : r.records)
-      if (!f.held_out && f.sample_time > 0.0) nyquist = std::min(nyquist, 0.5 / f.sample_time);
-    if (resonance > nyquist)
-      out.push_back("resonance " + Format("%.4g", resonance) + " Hz is above the records' Nyquist frequency " +
-                    Format("%.4g", nyquist) + " Hz: a and b extrapolate beyond what was sampled");
+      if (!f.held_out && f.sample_time > 0.0) nyquist = std::max(nyquist, 0.5 / f.sample_time);
+    if (nyquist > 0.0 && resonance > nyquist)
+      out.push_back("resonance " + Format("%.4g", resonance) + " Hz is above the Nyquist frequency " +
+                    Format("%.4g", nyquist) + " Hz of every fitting record: a and b extrapolate beyond what was sampled");
   }
   for (const RecordFit& f : r.records)
     if (!f.held_out && std::isfinite(f.simulation.fit_percent) && f.simulation.fit_percent < kMinFitPercent)

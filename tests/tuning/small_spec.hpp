@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune::testing_support {
 

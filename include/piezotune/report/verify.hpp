@@ -24,7 +24,7 @@
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune::report {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "piezotune/control/gain_set.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune {
 

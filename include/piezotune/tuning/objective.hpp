@@ -22,7 +22,7 @@
 #include <optional>
 #include <vector>
 
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/sim/batch.hpp"
 
 namespace piezotune {

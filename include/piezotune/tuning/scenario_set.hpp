@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/sim/scenario.hpp"
 
 namespace piezotune {

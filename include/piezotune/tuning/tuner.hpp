@@ -35,7 +35,7 @@
 #include <vector>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/assessment.hpp"
 #include "piezotune/tuning/gain_space.hpp"
 #include "piezotune/tuning/objective.hpp"

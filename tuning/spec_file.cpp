@@ -1,4 +1,4 @@
-#include "piezotune/io/spec_file.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 #include <algorithm>
 #include <cmath>
