@@ -1,0 +1,66 @@
+#pragma once
+// Internal to the CSV reader (csv.cpp, csv_columns.cpp): the header's columns, their
+// names and units, and the messages both files write. Not installed.
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace piezotune::csv_detail {
+
+enum class Quantity { kTime, kVoltage, kLength };
+
+struct Unit {
+  std::string_view name;  // as written: prefixes are case-sensitive (M is mega, m is milli)
+  double to_si;
+};
+
+constexpr std::string_view kTimeNames[] = {"t", "time"};
+constexpr std::string_view kInputNames[] = {"u", "voltage", "input", "v", "u_applied", "u_in", "v_in"};
+constexpr std::string_view kOutputNames[] = {"y", "displacement", "output", "x", "deflection",
+                                             "position"};
+constexpr std::string_view kReferenceNames[] = {"xd", "x_d", "reference", "ref", "r", "y_ref", "y"};
+
+// What the caller wants from the header: one column of a quantity.
+struct ColumnSpec {
+  std::string_view role;     // "time", "input", "output", "reference"
+  std::string_view option;   // the CLI option stem ("time": --time-col, --time-unit)
+  Quantity quantity;
+  std::span<const std::string_view> names;  // accepted names, best first
+  std::string column;        // chosen by option, empty: by name
+  std::string unit;          // given by option, empty: from the name's suffix
+};
+
+struct ColumnPick {
+  std::size_t index = 0;  // field index in a row
+  std::string name;       // as in the header
+  const Unit* unit = nullptr;
+};
+
+struct Header {
+  char delimiter = ',';
+  std::vector<std::string> names;  // trimmed and unquoted, as written
+  std::vector<std::string> lower;
+};
+
+// ---- messages (csv_columns.cpp) ----------------------------------------------------------
+[[noreturn]] void Fail(const std::string& file, const std::string& what);
+[[noreturn]] void Fail(const std::string& file, std::uint64_t line, const std::string& what);
+std::string Short(double value);      // compact number: "0.005", "1.2e-05"
+std::string Quote(std::string_view text);  // 'text', shortened, control characters visible
+std::string_view Trim(std::string_view s);
+std::string_view Unquote(std::string_view s);
+std::string Lower(std::string_view text);  // ASCII only
+
+// ---- columns (csv_columns.cpp) -----------------------------------------------------------
+// The header row: delimiter detected, names trimmed and unquoted, duplicates refused.
+Header ParseHeader(const std::string& file, std::string_view line);
+// The column `spec` asks for and its unit; throws InputError naming the column and both
+// ways to give a missing unit.
+ColumnPick PickColumn(const std::string& file, const Header& header, const ColumnSpec& spec);
+std::string HeaderList(const Header& header);
+
+}  // namespace piezotune::csv_detail
