@@ -6,6 +6,8 @@ add_library(piezotune_identification
   src/parameterization.cpp
   src/armax.cpp
   src/output_error_fit.cpp
+  src/start.cpp
+  src/identifiability.cpp
   src/grey_box.cpp
   src/fit_report.cpp
 )

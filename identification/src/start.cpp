@@ -1,0 +1,246 @@
+// The start of identify's output-error fit: automatic (ARMAX or the paper's dynamics,
+// hysteresis by variable projection on a grid, creep) or from --model-in.
+#include "start.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <numeric>
+#include <set>
+
+#include <Eigen/Dense>
+#include <ceres/ceres.h>
+
+#include "output_error_fit.hpp"
+#include "piezotune/identification/parameterization.hpp"
+#include "piezotune/io/input_error.hpp"
+#include "piezotune/model/bouc_wen.hpp"
+#include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/parallel.hpp"
+
+
+namespace piezotune::identification {
+
+namespace {
+
+constexpr double kCreepStartGain = 0.05;  // k_i start as a fraction of dp [-]
+// Creep time constants start at a third of the longest record, then a decade apart each.
+constexpr double kCreepStartFraction = 1.0 / 3.0;
+constexpr double kMinCreepStart = 1e-6;   // [s], floor for the record length above
+constexpr double kMinHalfRange = 1e-12;   // [V], a constant input still gives a finite grid
+// Hysteresis start grid: B times the input half-range (B*U: the paper's 2.6 at 10 V)
+// and C/B; together they span narrow to wide and fat to thin loops.
+constexpr std::array<double, 5> kGridBTimesHalfRange = {0.3, 1.0, 2.5, 5.0, 10.0};
+constexpr std::array<double, 3> kGridCOverB = {-0.5, 0.0, 0.5};
+// Relative pivot below which the start's least-squares columns count as dependent.
+constexpr double kStartRankThreshold = 1e-8;
+
+double HalfRange(std::span<const Record> records, double saturation) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Record& r : records)
+    for (double u : r.u) {
+      const double v = std::clamp(u, -saturation, saturation);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  return std::max(0.5 * (hi - lo), kMinHalfRange);
+}
+
+// The hysteresis and offset start by variable projection on a (B, C) grid (header).
+void HysteresisStart(std::span<const Record> records, const std::vector<bool>& free, int threads, Start& start) {
+  PlantParameters& p = start.plant;
+  const bool dp_free = free[2], a_free = free[3], b_free = free[4], c_free = free[5];
+  const std::size_t plant_size = 6 + 2 * p.creep.size();
+  std::vector<int> offset_free;
+  for (std::size_t r = 0; r < records.size(); ++r)
+    if (free[plant_size + 2 * r]) offset_free.push_back(static_cast<int>(r));
+
+  PlantCoefficients<double> linear = PlantCoefficients<double>::FromParameters(p);
+  linear.num_creep = 0;
+  linear.dp = 1.0;
+  linear.A = 0.0;
+  std::vector<std::vector<double>> v(records.size()), lv(records.size());
+  std::size_t total = 0;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    v[r] = PlantInput(records[r], p.U, 0);
+    lv[r].reserve(v[r].size());
+    ModelDeflection(linear, records[r].sample_time, v[r], 0.0, std::back_inserter(lv[r]));
+    total += v[r].size();
+  }
+  std::vector<std::pair<double, double>> grid;
+  const double half = HalfRange(records, p.U);
+  if (b_free && c_free) {
+    for (double bu : kGridBTimesHalfRange)
+      for (double cb : kGridCOverB) grid.emplace_back(bu / half, cb * bu / half);
+  } else if (b_free) {
+    for (double bu : kGridBTimesHalfRange)
+      if (bu / half > std::abs(p.C)) grid.emplace_back(bu / half, p.C);
+  } else if (c_free) {
+    for (double cb : kGridCOverB) grid.emplace_back(p.B, cb * p.B);
+  }
+  if (grid.empty()) grid.emplace_back(p.B, p.C);
+
+  const int columns = (dp_free ? 1 : 0) + (a_free ? 1 : 0) + static_cast<int>(offset_free.size());
+  struct GridFit {
+    bool usable = false;  // full rank, dp > 0 and A > 0 where free, finite SSR
+    double ssr = std::numeric_limits<double>::infinity();
+    Eigen::VectorXd solution;
+  };
+  std::vector<GridFit> fits(grid.size());
+  ParallelFor(grid.size(), threads, [&](std::size_t g) {
+    const auto [B, C] = grid[g];
+    PlantCoefficients<double> hysteretic = linear;
+    hysteretic.A = 1.0;
+    hysteretic.B = B;
+    hysteretic.C = C;
+    Eigen::MatrixXd m(total, std::max(columns, 1));
+    Eigen::VectorXd rhs(total);
+    m.setZero();
+    std::size_t row = 0;
+    for (std::size_t r = 0; r < records.size(); ++r) {
+      std::vector<double> lvg;
+      lvg.reserve(v[r].size());
+      ModelDeflection(hysteretic, records[r].sample_time, v[r], 0.0, std::back_inserter(lvg));
+      const auto offset_column = std::find(offset_free.begin(), offset_free.end(), static_cast<int>(r));
+      for (std::size_t k = 0; k < v[r].size(); ++k, ++row) {
+        const double lg = lv[r][k] - lvg[k];  // L[g]
+        int col = 0;
+        rhs(row) = records[r].y[k];
+        if (dp_free) m(row, col++) = lv[r][k];
+        else rhs(row) -= p.dp * lv[r][k];
+        if (a_free) m(row, col++) = -lg;
+        else rhs(row) += p.A * lg;
+        if (offset_column != offset_free.end())
+          m(row, col + static_cast<int>(offset_column - offset_free.begin())) = 1.0;
+      }
+    }
+    Eigen::VectorXd solution = Eigen::VectorXd::Zero(std::max(columns, 1));
+    if (columns > 0) {
+      // A rank-deficient grid point (a lone step makes L[v] and L[g] proportional) says
+      // nothing about dp and A: skip it rather than start from a basic solution.
+      Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(m);
+      qr.setThreshold(kStartRankThreshold);
+      if (qr.rank() < columns) return;
+      solution = qr.solve(rhs);
+    }
+    const double ssr = (rhs - m * solution).squaredNorm();
+    int col = 0;
+    const bool dp_ok = !dp_free || solution(col++) > 0.0;
+    const bool a_ok = !a_free || solution(col++) > 0.0;
+    fits[g] = {dp_ok && a_ok && std::isfinite(ssr), ssr, std::move(solution)};
+  });
+  // The best in grid order (the first of equals): the same start on any thread count.
+  double best_ssr = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_solution;
+  std::pair<double, double> best_point = grid.front();
+  for (std::size_t g = 0; g < grid.size(); ++g) {
+    if (!fits[g].usable || !(fits[g].ssr < best_ssr)) continue;
+    best_ssr = fits[g].ssr;
+    best_solution = fits[g].solution;
+    best_point = grid[g];
+  }
+  if (!std::isfinite(best_ssr)) {
+    start.description += "; hysteresis start: no grid point gave independent dp, A > 0, kept the seed paper's";
+    if (dp_free || a_free) {  // at least the level: dp from a linear static fit, A in the paper's ratio
+      double num = 0.0, den = 0.0;
+      for (std::size_t r = 0; r < records.size(); ++r)
+        for (std::size_t k = 0; k < v[r].size(); ++k) {
+          num += (records[r].y[k] - records[r].y[0]) * (lv[r][k] - lv[r][0]);
+          den += (lv[r][k] - lv[r][0]) * (lv[r][k] - lv[r][0]);
+        }
+      const double gain = den > 0.0 ? num / den : 0.0;  // dp - A (paper: A/dp = 0.45)
+      const PlantParameters paper;
+      if (gain > 0.0 && dp_free && a_free) {
+        p.dp = gain / (1.0 - paper.A / paper.dp);
+        p.A = p.dp * paper.A / paper.dp;
+      }
+    }
+    return;
+  }
+  int col = 0;
+  if (dp_free) p.dp = best_solution(col++);
+  if (a_free) p.A = best_solution(col++);
+  p.B = best_point.first;
+  p.C = best_point.second;
+  for (std::size_t i = 0; i < offset_free.size(); ++i) start.states[offset_free[i]].offset = best_solution(col + i);
+  start.description += "; hysteresis start: linear least squares on a (B, C) grid, B = " +
+                       FormatNumber(p.B) + " 1/V, C = " + FormatNumber(p.C) + " 1/V";
+}
+
+}  // namespace
+
+double Spread(const std::vector<double>& y) {
+  double mean = 0.0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(y.size());
+  double s = 0.0;
+  for (double v : y) s += (v - mean) * (v - mean);
+  return std::sqrt(s / static_cast<double>(y.size()));
+}
+
+Start AutomaticStart(std::span<const Record> records, const IdentificationOptions& o,
+                     const std::vector<bool>& free) {
+  Start start;
+  PlantParameters& p = start.plant;  // the seed paper's values
+  start.states.assign(records.size(), RecordState{});
+  start.description = "automatic";
+  if (free[0] || free[1]) {
+    std::size_t fastest = 0;
+    for (std::size_t r = 1; r < records.size(); ++r)
+      if (records[r].sample_time < records[fastest].sample_time) fastest = r;
+    std::string why;
+    try {
+      ArmaxResult armax = FitArmax(records.subspan(fastest, 1), ArmaxOrders{});
+      const ContinuousDynamics& c = armax.continuous;
+      if (!c.valid) why = c.reason;
+      else if (!(c.b < 2.0 * std::sqrt(c.a))) why = "over-damped poles";
+      else if (!(armax.simulation.front().fit_percent >= kArmaxStartMinFit))
+        why = "free-run fit " + FormatNumber(armax.simulation.front().fit_percent) + "% < " +
+              FormatNumber(kArmaxStartMinFit) + "%";
+      if (why.empty()) {
+        p.a = c.a;
+        p.b = c.b;
+        start.description += "; a, b from ARMAX(2,2,2,1) on " + records[fastest].file;
+      }
+      start.armax = std::move(armax);
+    } catch (const InputError& e) {
+      why = e.what();
+    }
+    if (!why.empty()) start.description += "; a, b: seed paper values (ARMAX start rejected: " + why + ")";
+  } else {
+    start.description += "; a, b: seed paper values";
+  }
+  double length = 0.0;
+  for (const Record& r : records) length = std::max(length, r.t.back() - r.t.front());
+  for (int i = 0; i < o.num_creep; ++i)
+    p.creep.push_back({std::max(length, kMinCreepStart) * kCreepStartFraction * std::pow(10.0, -i), 0.0});
+  HysteresisStart(records, free, o.threads, start);
+  for (auto& element : p.creep) element.k = kCreepStartGain * p.dp;
+  p.Validate();
+  return start;
+}
+
+Start GivenStart(std::span<const Record> records, const PlantParameters& initial,
+                 const std::vector<bool>& free) {
+  Start start;
+  start.plant = initial;
+  start.description = "from --model-in";
+  const std::size_t plant_size = 6 + 2 * initial.creep.size();
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    RecordState s;
+    if (free[plant_size + 2 * r]) {
+      const std::vector<double> y_hat = SimulateRecord(initial, s, records[r]);
+      double sum = 0.0;
+      for (std::size_t k = 0; k < y_hat.size(); ++k) sum += records[r].y[k] - y_hat[k];
+      s.offset = sum / static_cast<double>(y_hat.size());
+    }
+    start.states.push_back(s);
+  }
+  return start;
+}
+
+
+}  // namespace piezotune::identification
