@@ -1,0 +1,41 @@
+#pragma once
+// The text `piezotune tune` prints: the setting, the tuned (and baseline) columns with
+// their requirements, the robustness of each column, the timing, and the plants no
+// controller can track. Formatting only; the numbers come from Tune().
+
+#include <iosfwd>
+#include <string>
+
+#include "piezotune/io/model_file.hpp"
+#include "piezotune/tuning/scenario_set.hpp"
+#include "piezotune/tuning/spec_file.hpp"
+#include "piezotune/tuning/tuner.hpp"
+
+namespace piezotune {
+
+struct TuneSummaryOptions {
+  bool interrupted = false;
+  std::string delay_source;  // ApplyModelDelay's text, "" when the spec gave the delay
+  int threads = 0;           // for the baseline's assessment
+};
+
+// "81 plants (nominal, the 64 corners and 16 draws of the +-10% box) x delays {0, 1}
+// samples x 1 noise seed".
+std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory);
+// v with `digits` decimals; "-" for NaN, "inf" for infinity.
+std::string FixedText(double v, int digits);
+
+// "lyapunov, n=none, observer paper, implicit N=1".
+std::string VariantText(const Variant& variant);
+
+// Setting, variants searched, the tuned table, robustness, and the baseline (assessed
+// here in the spec's setting) when the spec names one.
+void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile& model,
+                      const std::string& spec_path, const std::string& model_path, const TuneResult& result,
+                      const TuneSummaryOptions& options);
+// Wall time, evaluations and samples per second, per column (tune --time).
+void PrintTuneTiming(std::ostream& out, const TuneResult& result);
+// The plants whose feasibility bound exceeds U (a refused tune, "infeasible": "error").
+void PrintInfeasiblePlants(std::ostream& out, const TuningSpec& spec, const TuneResult& result);
+
+}  // namespace piezotune

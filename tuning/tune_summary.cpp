@@ -1,0 +1,198 @@
+#include "piezotune/tuning/tune_summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+#include <sstream>
+
+#include "piezotune/io/gain_table.hpp"
+#include "piezotune/tuning/assessment.hpp"
+
+namespace piezotune {
+
+namespace {
+
+std::string Fixed(double v, int digits) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", digits, v);
+  return text;
+}
+
+std::string Sci(double v) {
+  if (!std::isfinite(v)) return Fixed(v, 0);
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", v);
+  return text;
+}
+
+std::string VariantTextImpl(const Variant& v) {
+  return ToString(v.control_law) + ", n=" + ToString(v.nominal_term) +
+         (v.hysteresis_feedforward ? ", hysteresis ff" : "") + ", observer " +
+         ToString(v.observer_model) + ", " + ToString(v.discretization) + " N=" +
+         std::to_string(v.substeps);
+}
+
+std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
+  if (std::isinf(a.bandwidth)) return ">" + Fixed(sweep.to, 0);
+  return Fixed(a.bandwidth, 1);
+}
+
+void PrintHeader(std::ostream& out) {
+  char line[256];
+  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
+                "column", "beta", "alpha", "lambda1", "lambda2", "gamma", "error %", "max|u| V", "settling ms",
+                "overshoot %", "step|u| V", "bandwidth Hz", "meets");
+  out << line;
+}
+
+void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment& a) {
+  const SpecColumn& c = spec.column(a.name);
+  std::string error = Fixed(a.reference.worst_error_percent, 3);
+  if (c.requirements.max_error_percent) error += "/" + Fixed(*c.requirements.max_error_percent, 1);
+  std::string settling = Fixed(1e3 * a.step.worst_settling_time, 2);
+  if (c.requirements.settling_time) settling += "/" + Fixed(1e3 * *c.requirements.settling_time, 1);
+  std::string overshoot = Fixed(a.step.worst_overshoot_percent, 1);
+  if (c.requirements.max_overshoot_percent) overshoot += "/" + Fixed(*c.requirements.max_overshoot_percent, 1);
+  std::string bandwidth = BandwidthText(a, spec.sweep);
+  if (c.requirements.min_bandwidth) bandwidth += "/" + Fixed(*c.requirements.min_bandwidth, 0);
+  std::string failed = a.reference.finite() && a.step.diverged == 0 ? "" : "diverged";
+  for (const RequirementCheck& check : a.checks)
+    if (!check.met) failed += (failed.empty() ? "" : ",") + check.name;
+  char line[320];
+  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
+                a.name.c_str(), Sci(a.gains.beta).c_str(), Sci(a.gains.alpha).c_str(),
+                Sci(a.gains.lambda1).c_str(), Sci(a.gains.lambda2).c_str(),
+                Sci(a.gains.gamma).c_str(), error.c_str(), Fixed(a.reference.max_abs_u_cmd, 2).c_str(),
+                settling.c_str(), overshoot.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
+                a.meets ? "yes" : ("no: " + failed).c_str());
+  out << line;
+}
+
+std::string RobustSetTextImpl(const TuningSpec& spec, const ScenarioFactory& factory) {
+  std::ostringstream s;
+  const RobustnessSpec& r = spec.robustness;
+  s << factory.plants().size() << " plant" << (factory.plants().size() == 1 ? "" : "s");
+  if (r.kind == RobustnessKind::kBox) {
+    s << " (" << (r.include_nominal ? "nominal, " : "");
+    if (r.corners) s << "the " << (std::size_t{1} << r.parameters.size()) << " corners and ";
+    s << r.samples << " draws of the +-" << r.percent << "% box)";
+  }
+  if (r.kind == RobustnessKind::kCovariance) s << " (covariance draws at " << r.scale << " sigma)";
+  s << " x delay" << (factory.delays().size() == 1 ? " " : "s {");
+  for (std::size_t i = 0; i < factory.delays().size(); ++i) s << (i ? ", " : "") << factory.delays()[i];
+  s << (factory.delays().size() == 1 ? "" : "}") << " samples x " << factory.noise_seeds() << " noise seed"
+    << (factory.noise_seeds() == 1 ? "" : "s");
+  return s.str();
+}
+
+// Per column: the feasibility bound (no controller needs less) and the worst plant found.
+void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOutcome& winner) {
+  out << "\nfeasibility bound (peak |u| of the plant's exact inverse) and worst case found:\n";
+  for (std::size_t c = 0; c < winner.assessments.size(); ++c) {
+    const ColumnAssessment& a = winner.assessments[c];
+    out << "  " << a.name << ": bound " << Fixed(a.nominal_bound, 2) << " V nominal, " << Fixed(a.worst_bound.bound, 2)
+        << " V worst (" << a.worst_bound.plant << ")";
+    if (!a.infeasible.empty())
+      out << "; " << a.infeasible.size() << " plant" << (a.infeasible.size() == 1 ? "" : "s") << " above U = "
+          << Fixed(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
+    out << "\n    worst error at " << a.worst_plant;
+    for (const ColumnOutcome& o : winner.columns) {
+      if (o.name != a.name) continue;
+      out << "; analysis: " << o.analysis.rounds << " round" << (o.analysis.rounds == 1 ? "" : "s") << ", "
+          << o.analysis.search_evaluations << " box-search plants, active set " << o.analysis.active_plants
+          << " plants";
+      if (!o.analysis.worst_plant.empty()) out << ", worst plant found: " << o.analysis.worst_plant;
+    }
+    out << "\n";
+  }
+}
+
+}  // namespace
+
+std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory) {
+  return RobustSetTextImpl(spec, factory);
+}
+
+std::string VariantText(const Variant& variant) { return VariantTextImpl(variant); }
+
+std::string FixedText(double v, int digits) { return Fixed(v, digits); }
+
+void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile& model,
+                      const std::string& spec_path, const std::string& model_path, const TuneResult& result,
+                      const TuneSummaryOptions& o) {
+  const ScenarioFactory factory(spec, model, model_path);
+  const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
+  out << "piezotune tune: " << spec_path << " on " << model_path << (o.interrupted ? " (INTERRUPTED)" : "") << "\n";
+  out << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation
+            << " V, quantisation " << spec.measurement.quantization << " m, noise " << spec.measurement.noise_std
+            << " m; robust set: " << RobustSetText(spec, factory) << "; seed " << spec.seed << "\n";
+  if (!o.delay_source.empty()) out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
+  out << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
+               "reference scale; settling (2%) and overshoot: of " << spec.step_test.ToString()
+            << "; bandwidth = -3 dB of " << spec.sweep.ToString() << "; a/b = achieved/required\n";
+  if (result.variants.size() > 1) {
+    out << "\nvariants searched (score = worst achieved/required ratio over the error, settling and bandwidth "
+                 "requirements, <= 1 meets them):\n";
+    for (std::size_t v = 0; v < result.variants.size(); ++v) {
+      const VariantOutcome& vo = result.variants[v];
+      const auto meeting = std::count_if(vo.assessments.begin(), vo.assessments.end(),
+                                         [](const ColumnAssessment& a) { return a.meets; });
+      out << (static_cast<int>(v) == result.winner ? "  * " : "    ") << VariantText(vo.variant)
+                << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << ", " << meeting << "/"
+                << spec.columns.size() << " columns meet; error %";
+      for (const ColumnAssessment& a : vo.assessments)
+        out << " " << a.name << " " << Fixed(a.reference.worst_error_percent, 3);
+      out << "\n";
+    }
+  }
+  out << "\ntuned (" << VariantText(winner.variant) << "):\n";
+  PrintHeader(out);
+  for (const ColumnAssessment& a : winner.assessments) PrintRow(out, spec, a);
+  PrintRobustness(out, spec, winner);
+
+  if (spec.baseline) {
+    const GainTable baseline = ReadGainTable(spec.baseline->file);
+    const Variant variant = spec.baseline->use_spec_variant ? spec.variant : baseline.variant;
+    out << "\nbaseline " << spec.baseline->file.string() << " (" << VariantText(variant)
+              << ", in this spec's setting):\n";
+    PrintHeader(out);
+    for (const SpecColumn& c : spec.columns) {
+      for (const GainColumn& b : baseline.columns) {
+        if (b.name != c.name) continue;
+        PrintRow(out, spec, AssessColumn(spec, factory, c, b.gains, variant, o.threads));
+      }
+    }
+  }
+
+}
+
+void PrintTuneTiming(std::ostream& out, const TuneResult& result) {
+  const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
+    const double evals_per_second = result.wall_seconds > 0 ? result.evaluations / result.wall_seconds : 0.0;
+  const double share = result.column_seconds > 0 ? result.batch_seconds / result.column_seconds : 0.0;
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "\ntiming: wall %.2f s (assessment %.2f s), %d evaluations, %.1f evaluations/s, "
+                "%.1f Msamples simulated (%.1f Msamples/s), %.1f%% of the optimisers' thread time inside RunBatch\n",
+                result.wall_seconds, result.assessment_seconds, result.evaluations, evals_per_second,
+                1e-6 * static_cast<double>(result.samples),
+                result.wall_seconds > 0 ? 1e-6 * static_cast<double>(result.samples) / result.wall_seconds : 0.0,
+                100.0 * share);
+  out << line;
+  for (const ColumnOutcome& c : winner.columns)
+    out << "  " << c.name << ": " << c.evaluations << " evaluations (" << c.global.algorithm << " "
+              << c.global.evaluations << ", " << c.global.termination << "; " << c.local.algorithm << " "
+              << c.local.evaluations << ", " << c.local.termination << "), " << Fixed(c.seconds, 2) << " s, "
+              << Fixed(c.seconds > 0 ? 100.0 * c.batch_seconds / c.seconds : 0.0, 1) << "% in RunBatch\n";
+  }
+
+void PrintInfeasiblePlants(std::ostream& out, const TuningSpec& spec, const TuneResult& result) {
+    for (const InfeasiblePlant& p : result.infeasible)
+    out << "  " << p.column << ": " << p.plant << ": needs " << Fixed(p.bound, 2) << " V > U = "
+              << Fixed(spec.saturation, 2) << " V\n";
+}
+
+}  // namespace piezotune
