@@ -4,7 +4,7 @@
 
 #include "command.hpp"
 #include "piezotune/io/atomic_file.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"

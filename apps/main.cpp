@@ -7,7 +7,7 @@
 #include <iostream>
 
 #include "command.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace {
 
@@ -108,9 +108,6 @@ int main(int argc, char** argv) {
     try {
       return run();
     } catch (const piezotune::InputError& e) {
-      std::cerr << "piezotune " << command->get_name() << ": error: " << e.what() << "\n";
-      return 2;
-    } catch (const std::invalid_argument& e) {
       std::cerr << "piezotune " << command->get_name() << ": error: " << e.what() << "\n";
       return 2;
     } catch (const std::exception& e) {

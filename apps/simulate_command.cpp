@@ -8,7 +8,7 @@
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/gain_table.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"

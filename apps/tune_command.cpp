@@ -16,7 +16,7 @@
 #include "command.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/gain_table.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/io/sha256.hpp"

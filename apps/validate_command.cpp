@@ -7,7 +7,7 @@
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/csv.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 

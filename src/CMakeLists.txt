@@ -2,6 +2,7 @@
 # and the batch runner. Depends on Eigen and TBB only.
 add_library(piezotune_core
   model/constraint.cpp
+  model/error.cpp
   model/plant_parameters.cpp
   control/gain_set.cpp
   sim/signal.cpp

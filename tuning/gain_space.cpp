@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 
 namespace piezotune {
@@ -41,7 +42,7 @@ std::vector<double> GainSpace::center() const {
 
 GainSet GainSpace::ToGains(const std::vector<double>& x) const {
   if (x.size() != lower_.size())
-    throw std::invalid_argument("GainSpace::ToGains: expected " + std::to_string(lower_.size()) +
+    throw InputError("GainSpace::ToGains: expected " + std::to_string(lower_.size()) +
                                 " coordinates, got " + std::to_string(x.size()));
   std::size_t i = 0;
   auto next = [&] { return std::pow(10.0, x[i++]); };

@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/feasibility.hpp"
 #include "piezotune/sim/parallel.hpp"

@@ -13,7 +13,7 @@
 #include <nlopt.hpp>
 
 #include "piezotune/io/gain_table.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"

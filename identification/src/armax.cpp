@@ -14,7 +14,7 @@
 #include "covariance.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/identification/record_model.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 
 namespace piezotune::identification {

@@ -6,14 +6,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "piezotune/error.hpp"
+
 namespace piezotune::identification {
 
 FitMetrics ComputeFit(std::span<const double> y, std::span<const double> y_hat,
                       std::size_t first) {
   if (y.size() != y_hat.size())
-    throw std::invalid_argument("ComputeFit: y has " + std::to_string(y.size()) +
+    throw InputError("ComputeFit: y has " + std::to_string(y.size()) +
                                 " samples, y_hat " + std::to_string(y_hat.size()));
-  if (first >= y.size()) throw std::invalid_argument("ComputeFit: empty range");
+  if (first >= y.size()) throw InputError("ComputeFit: empty range");
   const std::size_t n = y.size() - first;
   double mean = 0.0;
   for (std::size_t k = first; k < y.size(); ++k) mean += y[k];

@@ -17,7 +17,7 @@
 
 #include "output_error_fit.hpp"
 #include "piezotune/identification/parameterization.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"

@@ -6,6 +6,8 @@
 
 #include <ceres/jet.h>
 
+#include "piezotune/error.hpp"
+
 namespace piezotune::identification {
 
 double LengthUnit(std::span<const Record> records) {
@@ -70,7 +72,7 @@ PlantParameterization::PlantParameterization(const PlantParameters& reference, b
 
 std::vector<double> PlantParameterization::ToInternal(const PlantParameters& p) const {
   if (p.num_creep() != reference_.num_creep())
-    throw std::invalid_argument("PlantParameterization: creep element count differs from the reference");
+    throw InputError("PlantParameterization: creep element count differs from the reference");
   std::vector<double> theta(size(), 0.0);
   theta[0] = std::log(p.a / reference_.a);
   theta[1] = std::log(p.b / reference_.b);

@@ -6,13 +6,14 @@
 
 #include <Eigen/Dense>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 
 namespace piezotune::identification {
 
 std::vector<double> PlantInput(const Record& record, double saturation, int delay) {
   if (delay < 0 || delay > kMaxInputDelay)
-    throw std::invalid_argument("RecordState::delay = " + std::to_string(delay) +
+    throw InputError("RecordState::delay = " + std::to_string(delay) +
                                 ". Violated constraint: 0 <= delay <= " + std::to_string(kMaxInputDelay));
   const std::size_t n = record.u.size();
   std::vector<double> v(n);

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "page.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/sim/batch.hpp"
 
 namespace piezotune::report::detail {

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
+
 namespace piezotune::report {
 
 namespace {
@@ -121,7 +123,7 @@ std::vector<std::size_t> DownsampleIndices(const std::vector<double>& y, std::si
 
 Series MakeSeries(std::string title, const std::vector<double>& x, const std::vector<double>& y,
                   std::size_t max_points, std::string color) {
-  if (x.size() != y.size()) throw std::invalid_argument("MakeSeries: x and y differ in length");
+  if (x.size() != y.size()) throw InputError("MakeSeries: x and y differ in length");
   Series s;
   s.title = std::move(title);
   s.color = std::move(color);

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "page.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/report/html.hpp"

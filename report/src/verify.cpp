@@ -6,7 +6,7 @@
 #include <set>
 #include <sstream>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/tuning/assessment.hpp"

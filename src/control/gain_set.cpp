@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/model/name_table.hpp"
 #include "piezotune/sim/measurement.hpp"
@@ -45,7 +46,7 @@ namespace {
 template <typename E, std::size_t N>
 E ParseChoice(const std::string& text, const char* what, const NameTable<E, N>& choices) {
   if (const std::optional<E> value = FindByName(text, choices)) return *value;
-  throw std::invalid_argument(std::string(what) + " '" + text + "' is not one of: " + NameList(choices));
+  throw InputError(std::string(what) + " '" + text + "' is not one of: " + NameList(choices));
 }
 
 constexpr std::pair<const char*, ControlLawForm> kLaws[] = {

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune {
 

@@ -16,7 +16,7 @@
 #include <system_error>
 
 #include "csv_columns.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune {
 

@@ -6,7 +6,7 @@
 #include <optional>
 
 #include "csv_columns.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune::csv_detail {
 

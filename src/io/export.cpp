@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/model/name_table.hpp"
@@ -304,7 +304,7 @@ std::string Csv(const GainTable& table) {
 
 ExportFormat ParseExportFormat(const std::string& text) {
   if (const std::optional<ExportFormat> format = FindByName(text, kFormats)) return *format;
-  throw std::invalid_argument("export format '" + text + "' is not one of: " + NameList(kFormats));
+  throw InputError("export format '" + text + "' is not one of: " + NameList(kFormats));
 }
 
 std::string ToString(ExportFormat format) { return NameOf(format, kFormats); }
@@ -340,7 +340,7 @@ std::string ExportGainTable(const GainTable& table, ExportFormat format, const s
     case ExportFormat::kMatlab: return Matlab(table, source);
     case ExportFormat::kCsv: return Csv(table);
   }
-  throw std::invalid_argument("unknown export format");
+  throw InputError("unknown export format");
 }
 
 }  // namespace piezotune

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "piezotune/io/atomic_file.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 
 namespace piezotune {

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune {
 

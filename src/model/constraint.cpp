@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
+
 namespace piezotune {
 
 std::string FormatNumber(double value) {
@@ -16,7 +18,7 @@ std::string FormatNumber(double value) {
 
 void Require(bool ok, std::string_view field, double value, std::string_view condition) {
   if (ok) return;
-  throw std::invalid_argument(std::string(field) + " = " + FormatNumber(value) +
+  throw InputError(std::string(field) + " = " + FormatNumber(value) +
                               ". Violated constraint: " + std::string(condition));
 }
 

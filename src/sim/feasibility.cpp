@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/discrete_plant.hpp"
 
@@ -74,9 +75,9 @@ FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal&
                                      double sample_time, double duration) {
   plant.Validate();
   if (reference.kind == SignalKind::kSweep)
-    throw std::invalid_argument("InverseVoltageBound: a sweep is a set of sines; expand it first");
+    throw InputError("InverseVoltageBound: a sweep is a set of sines; expand it first");
   if (!(sample_time > 0.0) || !(duration > 0.0))
-    throw std::invalid_argument("InverseVoltageBound: sample_time and duration must be > 0");
+    throw InputError("InverseVoltageBound: sample_time and duration must be > 0");
   PlantParameters unlimited = plant;
   unlimited.U = std::numeric_limits<double>::max();
   const DiscretePlant<double> discrete(PlantCoefficients<double>::FromParameters(unlimited), sample_time);

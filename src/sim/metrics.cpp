@@ -4,12 +4,14 @@
 #include <limits>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
+
 namespace piezotune {
 
 double BandwidthFromSweep(const std::vector<double>& frequencies,
                           const std::vector<double>& gains) {
   if (frequencies.size() != gains.size() || frequencies.empty())
-    throw std::invalid_argument("BandwidthFromSweep: frequencies and gains must match, non-empty");
+    throw InputError("BandwidthFromSweep: frequencies and gains must match, non-empty");
   const double threshold_db = -3.0;  // half power, 20*log10(1/sqrt(2)) = -3.01 dB
   auto db = [](double g) { return 20.0 * std::log10(g); };
   for (double g : gains)

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 
 namespace piezotune {
@@ -16,7 +17,7 @@ void Scenario::Validate() const {
   Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
           "sample_time > 0 [s]");
   if (reference.kind == SignalKind::kSweep)
-    throw std::invalid_argument(
+    throw InputError(
         "Scenario::reference is a sweep: expand it into one sine scenario per frequency");
   const double length = run_length();
   Require(std::isfinite(length) && length >= sample_time, "Scenario::duration", length,
@@ -25,7 +26,7 @@ void Scenario::Validate() const {
   reference.Validate("Scenario::reference");
   if (input) {
     if (input->kind == SignalKind::kSweep)
-      throw std::invalid_argument("Scenario::input cannot be a sweep");
+      throw InputError("Scenario::input cannot be a sweep");
     input->Validate("Scenario::input");
   }
 }

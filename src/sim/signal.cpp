@@ -7,20 +7,27 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 
 namespace piezotune {
 
 namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Out of line: GCC 12 inlines the throw into the constructor and then warns, wrongly,
+// that the vectors' deallocation frees a non-heap pointer (-Wfree-nonheap-object).
+[[noreturn]] __attribute__((noinline)) void RefuseKnots(const char* what) {
+  throw InputError(std::string("CubicSpline: ") + what);
 }
+}  // namespace
 
 CubicSpline::CubicSpline(std::vector<double> t, std::vector<double> s)
     : t_(std::move(t)), s_(std::move(s)) {
   const std::size_t n = t_.size();
-  if (n < 2 || s_.size() != n) throw std::invalid_argument("CubicSpline: need >= 2 matching knots");
+  if (n < 2 || s_.size() != n) RefuseKnots("need >= 2 matching knots");
   for (std::size_t i = 1; i < n; ++i)
-    if (!(t_[i] > t_[i - 1])) throw std::invalid_argument("CubicSpline: t must increase strictly");
+    if (!(t_[i] > t_[i - 1])) RefuseKnots("t must increase strictly");
   // Natural spline: tridiagonal system for the knot second derivatives (Thomas algorithm).
   second_.assign(n, 0.0);
   std::vector<double> c(n, 0.0), d(n, 0.0);
@@ -179,7 +186,7 @@ void Signal::Validate(std::string_view what) const {
       }
       break;
     case SignalKind::kCsv:
-      if (!samples) throw std::invalid_argument(w + ": csv reference '" + csv_path + "' not loaded");
+      if (!samples) throw InputError(w + ": csv reference '" + csv_path + "' not loaded");
       break;
   }
 }
@@ -191,7 +198,7 @@ Signal ParseSignal(std::string_view text, std::string_view what) {
   Signal s;
   if (kind == "csv") {
     if (colon == std::string_view::npos || colon + 1 >= text.size())
-      throw std::invalid_argument(context + ": expected csv:PATH");
+      throw InputError(context + ": expected csv:PATH");
     s.kind = SignalKind::kCsv;
     s.csv_path = std::string(text.substr(colon + 1));
     return s;
@@ -208,7 +215,7 @@ Signal ParseSignal(std::string_view text, std::string_view what) {
   };
   const auto found = kKinds.find(kind);
   if (found == kKinds.end())
-    throw std::invalid_argument(context + ": unknown kind '" + kind +
+    throw InputError(context + ": unknown kind '" + kind +
                                 "' (expected sine, step, sweep, multisine, chirp or csv:PATH)");
   const KindInfo& info = found->second;
   s.kind = info.kind;
@@ -221,24 +228,24 @@ Signal ParseSignal(std::string_view text, std::string_view what) {
     rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
     const auto eq = item.find('=');
     if (eq == std::string_view::npos)
-      throw std::invalid_argument(context + ": expected key=value, got '" + std::string(item) + "'");
+      throw InputError(context + ": expected key=value, got '" + std::string(item) + "'");
     const std::string key(item.substr(0, eq));
     const std::string_view value_text = item.substr(eq + 1);
     if (std::find(info.keys.begin(), info.keys.end(), key) == info.keys.end()) {
       std::string list;
       for (const auto& k : info.keys) list += (list.empty() ? "" : ", ") + k;
-      throw std::invalid_argument(context + ": unknown key '" + key + "' (expected " + list + ")");
+      throw InputError(context + ": unknown key '" + key + "' (expected " + list + ")");
     }
     double value = 0.0;
     const auto [ptr, ec] = std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
     if (ec != std::errc() || ptr != value_text.data() + value_text.size() || !std::isfinite(value))
-      throw std::invalid_argument(context + ": " + key + " = '" + std::string(value_text) +
+      throw InputError(context + ": " + key + " = '" + std::string(value_text) +
                                   "' is not a finite number");
-    if (values.count(key)) throw std::invalid_argument(context + ": key '" + key + "' given twice");
+    if (values.count(key)) throw InputError(context + ": key '" + key + "' given twice");
     values[key] = value;
   }
   for (const auto& key : info.required)
-    if (!values.count(key)) throw std::invalid_argument(context + ": missing key '" + key + "'");
+    if (!values.count(key)) throw InputError(context + ": missing key '" + key + "'");
   for (const auto& [key, value] : values) {
     if (key == "amplitude") s.amplitude = value;
     else if (key == "frequency") s.frequency = value;
@@ -250,7 +257,7 @@ Signal ParseSignal(std::string_view text, std::string_view what) {
     else if (key == "duration") s.duration = value;
     else if (key == "points") {
       if (value != std::floor(value) || value < 1 || value > 10000)
-        throw std::invalid_argument(context + ": points = " + FormatNumber(value) +
+        throw InputError(context + ": points = " + FormatNumber(value) +
                                     " must be a whole number from 1 to 10000");
       s.points = static_cast<int>(value);
     }

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -7,7 +7,7 @@
 
 #include "generated_records.hpp"
 #include "piezotune/identification/record_model.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune::identification {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "generated_records.hpp"
 #include "unit_equivariance.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune::identification {
 namespace {

@@ -17,7 +17,7 @@
 
 #include "../test_support.hpp"
 #include "piezotune/io/gain_table.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune {
 namespace {

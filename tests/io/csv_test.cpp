@@ -12,7 +12,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/results_io.hpp"
 
 namespace piezotune {

@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "../test_support.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune {
 namespace {

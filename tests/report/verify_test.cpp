@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "../test_support.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/sim/simulator.hpp"
 
 namespace piezotune::report {

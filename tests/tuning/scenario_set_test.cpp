@@ -6,7 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "small_spec.hpp"
 
 namespace piezotune {

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "../test_support.hpp"
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 #include "small_spec.hpp"
 
 namespace piezotune {

@@ -51,7 +51,7 @@ std::string ToString(NominalTerm v);
 std::string ToString(ObserverModel v);
 std::string ToString(ObserverDiscretization v);
 std::string ToString(DelayCompensation v);
-// Parse the names ToString produces; throw std::invalid_argument listing the choices.
+// Parse the names ToString produces; throw InputError listing the choices.
 ControlLawForm ParseControlLawForm(const std::string& text);
 NominalTerm ParseNominalTerm(const std::string& text);
 ObserverModel ParseObserverModel(const std::string& text);

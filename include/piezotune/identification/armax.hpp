@@ -46,7 +46,7 @@ inline constexpr int kMaxArmaxOrder = 8;
 
 struct ArmaxOrders {
   int na = 2, nb = 2, nc = 2, nk = 1;
-  void Validate() const;  // throws std::invalid_argument "ArmaxOrders::na = 0. Violated ..."
+  void Validate() const;  // throws InputError "ArmaxOrders::na = 0. Violated ..."
   std::string ToString() const;  // "2,2,2,1"
   int num_coefficients() const { return na + nb + nc; }
 };

@@ -20,7 +20,7 @@ struct FitMetrics {
 };
 
 // Scores y_hat against y over [first, y.size()); both of the same length.
-// Throws std::invalid_argument on a length mismatch or an empty range.
+// Throws InputError on a length mismatch or an empty range.
 FitMetrics ComputeFit(std::span<const double> y, std::span<const double> y_hat,
                       std::size_t first = 0);
 

@@ -28,7 +28,7 @@ namespace piezotune {
 
 enum class ExportFormat { kJson, kCHeader, kMatlab, kCsv };
 
-// "json", "c-header", "matlab", "csv"; throws std::invalid_argument listing them.
+// "json", "c-header", "matlab", "csv"; throws InputError listing them.
 ExportFormat ParseExportFormat(const std::string& text);
 std::string ToString(ExportFormat format);
 

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "piezotune/io/input_error.hpp"
+#include "piezotune/error.hpp"
 
 namespace piezotune {
 

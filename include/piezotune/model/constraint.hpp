@@ -9,7 +9,7 @@ namespace piezotune {
 
 std::string FormatNumber(double value);  // shortest round-trip text of a double
 
-// Throws std::invalid_argument with the message above unless `ok`.
+// Throws InputError (piezotune/error.hpp) with the message above unless `ok`.
 void Require(bool ok, std::string_view field, double value, std::string_view condition);
 
 }  // namespace piezotune

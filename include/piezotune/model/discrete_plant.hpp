@@ -18,6 +18,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/plant_parameters.hpp"
 #include "piezotune/model/scalar.hpp"
@@ -39,7 +40,7 @@ struct PlantCoefficients {
     c.A = T(p.A); c.B = T(p.B); c.C = T(p.C);
     c.num_creep = p.num_creep();
     if (c.num_creep > kMaxCreepElements) {
-      throw std::invalid_argument("PlantParameters::creep has more than " +
+      throw InputError("PlantParameters::creep has more than " +
                                   std::to_string(kMaxCreepElements) + " elements");
     }
     for (int i = 0; i < c.num_creep; ++i) {

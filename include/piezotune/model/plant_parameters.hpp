@@ -30,7 +30,7 @@ struct PlantParameters {
   double U = 10.0;        // amplifier voltage limit [V]          (seed paper, sec. 5)
   std::vector<CreepElement> creep;  // off by default: the paper gives no creep figures
 
-  // Throws std::invalid_argument naming the field and the violated condition, e.g.
+  // Throws InputError naming the field and the violated condition, e.g.
   // "PlantParameters::B = 0.01. Violated constraint: B > |C| (Bouc-Wen boundedness)".
   void Validate() const;
 

@@ -13,7 +13,7 @@ namespace piezotune {
 struct BatchOptions {
   int threads = 0;  // 0: all hardware threads
 
-  // Throws std::invalid_argument naming the field ("BatchOptions::threads = -1. ...").
+  // Throws InputError naming the field ("BatchOptions::threads = -1. ...").
   void Validate() const;
 };
 

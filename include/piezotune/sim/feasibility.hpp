@@ -30,7 +30,7 @@ struct FeasibilityBound {
   bool solved = true;         // false if the inverse found no root at some sample
 };
 
-// Throws std::invalid_argument for invalid plant parameters or a sweep reference.
+// Throws InputError for invalid plant parameters or a sweep reference.
 FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal& reference,
                                      double sample_time, double duration);
 

@@ -22,7 +22,7 @@ struct MeasurementModel {
   int delay = 0;              // d [samples], 0..kMaxMeasurementDelay
   bool noise_before_quantization = false;  // ADC order, see above
 
-  void Validate() const;  // throws std::invalid_argument naming the field
+  void Validate() const;  // throws InputError naming the field
 };
 
 // Run-time state of the sensor for one run.

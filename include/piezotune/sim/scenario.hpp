@@ -36,7 +36,7 @@ struct Scenario {
   LoopMode mode = LoopMode::kClosedLoop;
   std::uint64_t seed = 1;  // sensor noise stream
 
-  // Throws std::invalid_argument naming the field ("Scenario::sample_time = 0. ...").
+  // Throws InputError naming the field ("Scenario::sample_time = 0. ...").
   void Validate() const;
   double run_length() const;  // duration, or DefaultDuration(reference) [s]
   std::int64_t num_samples() const;

@@ -61,11 +61,11 @@ struct Signal {
   // Frequencies of a sweep or multisine, log spaced from `from` to `to`.
   std::vector<double> frequencies() const;
   std::string ToString() const;
-  void Validate(std::string_view what) const;  // throws std::invalid_argument
+  void Validate(std::string_view what) const;  // throws InputError
 };
 
 // Parses the text form above. `what` names the source in messages ("--reference").
-// Throws std::invalid_argument: "--reference 'sine:freq=1': unknown key 'freq' (...)".
+// Throws InputError: "--reference 'sine:freq=1': unknown key 'freq' (...)".
 Signal ParseSignal(std::string_view text, std::string_view what);
 
 // One sine per frequency of a sweep, each with the sweep's amplitude.

@@ -45,7 +45,7 @@ struct Trace final : TraceSink {
 inline constexpr double kDivergenceLimit = 1.0;
 
 // Runs one scenario. A diverging run returns diverged = true (not an exception); only
-// an invalid scenario throws (std::invalid_argument, from Scenario::Validate).
+// an invalid scenario throws (InputError, from Scenario::Validate).
 ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace = nullptr);
 
 }  // namespace piezotune

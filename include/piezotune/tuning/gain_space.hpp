@@ -14,7 +14,7 @@ namespace piezotune {
 
 class GainSpace {
  public:
-  // Throws std::invalid_argument if a bound is not finite and positive.
+  // Throws InputError if a bound is not finite and positive.
   explicit GainSpace(const GainBounds& bounds);
 
   int dimension() const { return static_cast<int>(names_.size()); }

@@ -208,7 +208,7 @@ struct TuningSpec {
   // The variants `tune` searches: the candidates if searching, else `variant`.
   std::vector<Variant> variants_to_search() const;
   // Checks what SpecFromJson checks, for a spec built in code: throws
-  // std::invalid_argument naming the field ("TuningSpec::algorithm.global_evaluations =
+  // InputError naming the field ("TuningSpec::algorithm.global_evaluations =
   // -5. Violated constraint: ..."). Tune() calls it.
   void Validate() const;
   const SpecColumn& column(const std::string& name) const;  // throws InputError

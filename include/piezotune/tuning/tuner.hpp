@@ -93,7 +93,7 @@ struct TuneOptions {
   const std::atomic<bool>* stop = nullptr;
   std::function<void(const TuneProgress&)> progress;  // called from worker threads, serialised
 
-  // Throws std::invalid_argument naming the field ("TuneOptions::threads = -2. ...").
+  // Throws InputError naming the field ("TuneOptions::threads = -2. ...").
   void Validate() const;
 };
 
