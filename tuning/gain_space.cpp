@@ -14,8 +14,8 @@ namespace {
 void AddDimension(const std::string& name, const Range& range, std::vector<std::string>& names,
                   std::vector<double>& lower, std::vector<double>& upper) {
   auto ok = [](double v) { return std::isfinite(v) && v > 0.0; };
-  Require(ok(range.lower), "GainBounds::" + name + ".lower", range.lower, "finite and > 0");
-  Require(ok(range.upper) && range.upper >= range.lower, "GainBounds::" + name + ".upper",
+  detail::Require(ok(range.lower), "GainBounds::" + name + ".lower", range.lower, "finite and > 0");
+  detail::Require(ok(range.upper) && range.upper >= range.lower, "GainBounds::" + name + ".upper",
           range.upper, "finite and >= lower");
   names.push_back("log10_" + name);
   lower.push_back(std::log10(range.lower));

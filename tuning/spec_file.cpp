@@ -14,6 +14,11 @@
 
 namespace piezotune {
 
+using detail::FindByName;
+using detail::NameList;
+using detail::NameOf;
+using detail::NameTable;
+
 namespace {
 
 constexpr const char* kDefaultSweep = "sweep:from=1,to=1000,points=25,amplitude=5e-05";
@@ -137,52 +142,52 @@ std::vector<Variant> TuningSpec::variants_to_search() const {
 
 void TuningSpec::Validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  Require(positive(sample_time), "TuningSpec::sample_time", sample_time, "sample_time > 0 [s]");
-  Require(positive(saturation), "TuningSpec::saturation", saturation, "saturation > 0 [V]");
-  Require(positive(max_abs_u), "TuningSpec::max_abs_u", max_abs_u, "max_abs_u > 0 [V]");
+  detail::Require(positive(sample_time), "TuningSpec::sample_time", sample_time, "sample_time > 0 [s]");
+  detail::Require(positive(saturation), "TuningSpec::saturation", saturation, "saturation > 0 [V]");
+  detail::Require(positive(max_abs_u), "TuningSpec::max_abs_u", max_abs_u, "max_abs_u > 0 [V]");
   measurement.Validate();
-  Require(!delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
+  detail::Require(!delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
   for (const int d : delays)
-    Require(d >= 0 && d <= kMaxMeasurementDelay, "TuningSpec::delays", d, "0 <= delay <= 64 [samples]");
+    detail::Require(d >= 0 && d <= kMaxMeasurementDelay, "TuningSpec::delays", d, "0 <= delay <= 64 [samples]");
   variant.Validate();
   for (const Variant& v : variant_candidates) v.Validate();
-  Require(!search_variants || !variant_candidates.empty(), "TuningSpec::search_variants", 1.0,
+  detail::Require(!search_variants || !variant_candidates.empty(), "TuningSpec::search_variants", 1.0,
           "search_variants needs variant_candidates");
-  Require(!columns.empty(), "TuningSpec::columns", 0.0, "at least one column (reference)");
+  detail::Require(!columns.empty(), "TuningSpec::columns", 0.0, "at least one column (reference)");
   for (const SpecColumn& c : columns) {
     if (c.variant) c.variant->Validate();
-    Require(c.reference.kind != SignalKind::kSweep && c.reference.kind != SignalKind::kCsv,
+    detail::Require(c.reference.kind != SignalKind::kSweep && c.reference.kind != SignalKind::kCsv,
             "TuningSpec::columns." + c.name + ".reference", 0.0, "a sine, step, multisine or chirp reference");
   }
   const RobustnessSpec& r = robustness;
-  Require(r.percent >= 0.0 && r.percent <= 99.0, "TuningSpec::robustness.percent", r.percent, "0 <= percent <= 99");
-  Require(r.samples >= 0 && r.samples <= kMaxSamples, "TuningSpec::robustness.samples", r.samples,
+  detail::Require(r.percent >= 0.0 && r.percent <= 99.0, "TuningSpec::robustness.percent", r.percent, "0 <= percent <= 99");
+  detail::Require(r.samples >= 0 && r.samples <= kMaxSamples, "TuningSpec::robustness.samples", r.samples,
           "0 <= samples <= " + std::to_string(kMaxSamples));
-  Require(r.noise_seeds >= 1 && r.noise_seeds <= 1000, "TuningSpec::robustness.noise_seeds", r.noise_seeds,
+  detail::Require(r.noise_seeds >= 1 && r.noise_seeds <= 1000, "TuningSpec::robustness.noise_seeds", r.noise_seeds,
           "1 <= noise_seeds <= 1000");
-  Require(r.kind != RobustnessKind::kNominal || r.include_nominal, "TuningSpec::robustness.include_nominal", 0.0,
+  detail::Require(r.kind != RobustnessKind::kNominal || r.include_nominal, "TuningSpec::robustness.include_nominal", 0.0,
           "kind nominal needs include_nominal");
   const AlgorithmSpec& a = algorithm;
-  Require(a.global_evaluations >= 0 && a.global_evaluations <= kMaxEvaluations,
+  detail::Require(a.global_evaluations >= 0 && a.global_evaluations <= kMaxEvaluations,
           "TuningSpec::algorithm.global_evaluations", a.global_evaluations, "0 <= global_evaluations <= 1000000");
-  Require(a.local_evaluations >= 0 && a.local_evaluations <= kMaxEvaluations,
+  detail::Require(a.local_evaluations >= 0 && a.local_evaluations <= kMaxEvaluations,
           "TuningSpec::algorithm.local_evaluations", a.local_evaluations, "0 <= local_evaluations <= 1000000");
-  Require(a.population >= 0, "TuningSpec::algorithm.population", a.population, "population >= 0");
-  Require(a.local_step > 0.0 && a.local_step <= 10.0, "TuningSpec::algorithm.local_step", a.local_step,
+  detail::Require(a.population >= 0, "TuningSpec::algorithm.population", a.population, "population >= 0");
+  detail::Require(a.local_step > 0.0 && a.local_step <= 10.0, "TuningSpec::algorithm.local_step", a.local_step,
           "0 < local_step <= 10 (log10 units)");
-  Require(a.xtol >= 0.0 && a.xtol <= 1.0, "TuningSpec::algorithm.xtol", a.xtol, "0 <= xtol <= 1");
-  Require((a.global != GlobalAlgorithm::kNone && a.global_evaluations > 0) ||
+  detail::Require(a.xtol >= 0.0 && a.xtol <= 1.0, "TuningSpec::algorithm.xtol", a.xtol, "0 <= xtol <= 1");
+  detail::Require((a.global != GlobalAlgorithm::kNone && a.global_evaluations > 0) ||
               (a.local != LocalAlgorithm::kNone && a.local_evaluations > 0),
           "TuningSpec::algorithm", 0.0, "a global or a local stage with evaluations > 0");
   const AnalysisSpec& n = analysis;
-  Require(n.rounds >= 0 && n.rounds <= 100, "TuningSpec::analysis.rounds", n.rounds, "0 <= rounds <= 100");
-  Require(n.initial_plants >= 0, "TuningSpec::analysis.initial_plants", n.initial_plants, "initial_plants >= 0");
-  Require(n.significance >= 0.0 && n.significance <= 10.0, "TuningSpec::analysis.significance", n.significance,
+  detail::Require(n.rounds >= 0 && n.rounds <= 100, "TuningSpec::analysis.rounds", n.rounds, "0 <= rounds <= 100");
+  detail::Require(n.initial_plants >= 0, "TuningSpec::analysis.initial_plants", n.initial_plants, "initial_plants >= 0");
+  detail::Require(n.significance >= 0.0 && n.significance <= 10.0, "TuningSpec::analysis.significance", n.significance,
           "0 <= significance <= 10");
-  Require(n.search_evaluations >= 0, "TuningSpec::analysis.search_evaluations", n.search_evaluations,
+  detail::Require(n.search_evaluations >= 0, "TuningSpec::analysis.search_evaluations", n.search_evaluations,
           "search_evaluations >= 0");
   for (const auto* range : {&bounds.beta, &bounds.alpha, &bounds.lambda1, &bounds.lambda2, &bounds.gamma})
-    Require(range->lower > 0.0 && range->lower <= range->upper, "TuningSpec::bounds", range->lower,
+    detail::Require(range->lower > 0.0 && range->lower <= range->upper, "TuningSpec::bounds", range->lower,
             "0 < lower <= upper for every gain");
 }
 

@@ -380,7 +380,7 @@ std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const Ana
 }  // namespace
 
 void TuneOptions::Validate() const {
-  Require(threads >= 0 && threads <= 4096, "TuneOptions::threads", threads,
+  detail::Require(threads >= 0 && threads <= 4096, "TuneOptions::threads", threads,
           "0 <= threads <= 4096 (0: all hardware threads)");
 }
 

@@ -158,10 +158,10 @@ bool ContinuousFromDiscrete(const T& a1, const T& a2, const T& b_sum, double ts,
 }  // namespace
 
 void ArmaxOrders::Validate() const {
-  Require(na >= 1 && na <= kMaxArmaxOrder, "ArmaxOrders::na", na, "1 <= na <= " + std::to_string(kMaxArmaxOrder));
-  Require(nb >= 1 && nb <= kMaxArmaxOrder, "ArmaxOrders::nb", nb, "1 <= nb <= " + std::to_string(kMaxArmaxOrder));
-  Require(nc >= 0 && nc <= kMaxArmaxOrder, "ArmaxOrders::nc", nc, "0 <= nc <= " + std::to_string(kMaxArmaxOrder));
-  Require(nk >= 0 && nk <= kMaxInputDelay, "ArmaxOrders::nk", nk, "0 <= nk <= " + std::to_string(kMaxInputDelay));
+  detail::Require(na >= 1 && na <= kMaxArmaxOrder, "ArmaxOrders::na", na, "1 <= na <= " + std::to_string(kMaxArmaxOrder));
+  detail::Require(nb >= 1 && nb <= kMaxArmaxOrder, "ArmaxOrders::nb", nb, "1 <= nb <= " + std::to_string(kMaxArmaxOrder));
+  detail::Require(nc >= 0 && nc <= kMaxArmaxOrder, "ArmaxOrders::nc", nc, "0 <= nc <= " + std::to_string(kMaxArmaxOrder));
+  detail::Require(nk >= 0 && nk <= kMaxInputDelay, "ArmaxOrders::nk", nk, "0 <= nk <= " + std::to_string(kMaxInputDelay));
 }
 
 std::string ArmaxOrders::ToString() const {

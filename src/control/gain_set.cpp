@@ -10,34 +10,39 @@
 
 namespace piezotune {
 
+using detail::FindByName;
+using detail::NameList;
+using detail::NameOf;
+using detail::NameTable;
+
 void GainSet::Validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  Require(positive(beta), "GainSet::beta", beta, "beta > 0 (finite)");
-  Require(positive(alpha), "GainSet::alpha", alpha, "alpha > 0 (finite)");
-  Require(positive(lambda1), "GainSet::lambda1", lambda1, "lambda1 > 0 (finite)");
-  Require(positive(lambda2), "GainSet::lambda2", lambda2, "lambda2 > 0 (finite)");
-  Require(std::isfinite(gamma) && gamma >= 0.0, "GainSet::gamma", gamma, "gamma >= 0 (finite)");
-  Require(theta_max > 0.0, "GainSet::theta_max", theta_max, "theta_max > 0 (inf: no bound)");
+  detail::Require(positive(beta), "GainSet::beta", beta, "beta > 0 (finite)");
+  detail::Require(positive(alpha), "GainSet::alpha", alpha, "alpha > 0 (finite)");
+  detail::Require(positive(lambda1), "GainSet::lambda1", lambda1, "lambda1 > 0 (finite)");
+  detail::Require(positive(lambda2), "GainSet::lambda2", lambda2, "lambda2 > 0 (finite)");
+  detail::Require(std::isfinite(gamma) && gamma >= 0.0, "GainSet::gamma", gamma, "gamma >= 0 (finite)");
+  detail::Require(theta_max > 0.0, "GainSet::theta_max", theta_max, "theta_max > 0 (inf: no bound)");
 }
 
 void Variant::Validate() const {
-  Require(substeps >= 1 && substeps <= 10000, "Variant::substeps", substeps,
+  detail::Require(substeps >= 1 && substeps <= 10000, "Variant::substeps", substeps,
           "1 <= substeps <= 10000");
   // y is held over the sample: implicit sub-steps after the first pin x1_hat to y and
   // drive x2_hat to 0, so the implicit form is defined for one sub-step only.
-  Require(discretization != ObserverDiscretization::kImplicit || substeps == 1, "Variant::substeps", substeps,
+  detail::Require(discretization != ObserverDiscretization::kImplicit || substeps == 1, "Variant::substeps", substeps,
           "substeps = 1 with the implicit discretization");
-  Require(std::isfinite(compensated_delay) && compensated_delay >= 0.0 && compensated_delay <= kMaxMeasurementDelay,
+  detail::Require(std::isfinite(compensated_delay) && compensated_delay >= 0.0 && compensated_delay <= kMaxMeasurementDelay,
           "Variant::compensated_delay", compensated_delay,
           "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
 }
 
 void MeasurementModel::Validate() const {
-  Require(std::isfinite(quantization) && quantization >= 0.0, "MeasurementModel::quantization",
+  detail::Require(std::isfinite(quantization) && quantization >= 0.0, "MeasurementModel::quantization",
           quantization, "quantization >= 0 [m]");
-  Require(std::isfinite(noise_std) && noise_std >= 0.0, "MeasurementModel::noise_std",
+  detail::Require(std::isfinite(noise_std) && noise_std >= 0.0, "MeasurementModel::noise_std",
           noise_std, "noise_std >= 0 [m]");
-  Require(delay >= 0 && delay <= kMaxMeasurementDelay, "MeasurementModel::delay", delay,
+  detail::Require(delay >= 0 && delay <= kMaxMeasurementDelay, "MeasurementModel::delay", delay,
           "0 <= delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
 }
 

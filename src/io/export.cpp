@@ -14,6 +14,11 @@
 
 namespace piezotune {
 
+using detail::FindByName;
+using detail::NameList;
+using detail::NameOf;
+using detail::NameTable;
+
 namespace {
 
 // MATLAB's namelengthmax.

@@ -16,7 +16,7 @@ std::string FormatNumber(double value) {
   return std::string(buffer, result.ptr);
 }
 
-void Require(bool ok, std::string_view field, double value, std::string_view condition) {
+void detail::Require(bool ok, std::string_view field, double value, std::string_view condition) {
   if (ok) return;
   throw InputError(std::string(field) + " = " + FormatNumber(value) +
                               ". Violated constraint: " + std::string(condition));

@@ -9,20 +9,20 @@ namespace piezotune {
 
 void PlantParameters::Validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  Require(positive(a), "PlantParameters::a", a, "a > 0 (finite) [s^2]");
-  Require(positive(b), "PlantParameters::b", b, "b > 0 (finite) [s]");
-  Require(positive(dp), "PlantParameters::dp", dp, "dp > 0 (finite) [m/V]");
-  Require(positive(A), "PlantParameters::A", A, "A > 0 (finite) [m/V]");
-  Require(std::isfinite(C), "PlantParameters::C", C, "C finite [1/V]");
-  Require(std::isfinite(B) && B > std::abs(C), "PlantParameters::B", B,
+  detail::Require(positive(a), "PlantParameters::a", a, "a > 0 (finite) [s^2]");
+  detail::Require(positive(b), "PlantParameters::b", b, "b > 0 (finite) [s]");
+  detail::Require(positive(dp), "PlantParameters::dp", dp, "dp > 0 (finite) [m/V]");
+  detail::Require(positive(A), "PlantParameters::A", A, "A > 0 (finite) [m/V]");
+  detail::Require(std::isfinite(C), "PlantParameters::C", C, "C finite [1/V]");
+  detail::Require(std::isfinite(B) && B > std::abs(C), "PlantParameters::B", B,
           "B > |C| = " + FormatNumber(std::abs(C)) + " (Bouc-Wen boundedness) [1/V]");
-  Require(positive(U), "PlantParameters::U", U, "U > 0 (finite) [V]");
-  Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep.size()", num_creep(),
+  detail::Require(positive(U), "PlantParameters::U", U, "U > 0 (finite) [V]");
+  detail::Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep.size()", num_creep(),
           "at most " + std::to_string(kMaxCreepElements) + " creep elements");
   for (int i = 0; i < num_creep(); ++i) {
     const std::string name = "PlantParameters::creep[" + std::to_string(i) + "]";
-    Require(positive(creep[i].tau), name + ".tau", creep[i].tau, "tau > 0 (finite) [s]");
-    Require(std::isfinite(creep[i].k), name + ".k", creep[i].k, "k finite [m/V]");
+    detail::Require(positive(creep[i].tau), name + ".tau", creep[i].tau, "tau > 0 (finite) [s]");
+    detail::Require(std::isfinite(creep[i].k), name + ".k", creep[i].k, "k finite [m/V]");
   }
 }
 

@@ -8,7 +8,7 @@ namespace piezotune {
 inline constexpr int kMaxThreads = 4096;  // a sanity bound
 
 void BatchOptions::Validate() const {
-  Require(threads >= 0 && threads <= kMaxThreads, "BatchOptions::threads", threads,
+  detail::Require(threads >= 0 && threads <= kMaxThreads, "BatchOptions::threads", threads,
           "0 <= threads <= 4096 (0: all hardware threads)");
 }
 

@@ -14,15 +14,15 @@ void Scenario::Validate() const {
   measurement.Validate();
   variant.Validate();
   if (mode == LoopMode::kClosedLoop) gains.Validate();
-  Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
+  detail::Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
           "sample_time > 0 [s]");
   if (reference.kind == SignalKind::kSweep)
     throw InputError(
         "Scenario::reference is a sweep: expand it into one sine scenario per frequency");
   const double length = run_length();
-  Require(std::isfinite(length) && length >= sample_time, "Scenario::duration", length,
+  detail::Require(std::isfinite(length) && length >= sample_time, "Scenario::duration", length,
           "duration >= sample_time [s]");
-  Require(length / sample_time <= 1e10, "Scenario::duration", length, "at most 1e10 samples");
+  detail::Require(length / sample_time <= 1e10, "Scenario::duration", length, "at most 1e10 samples");
   reference.Validate("Scenario::reference");
   if (input) {
     if (input->kind == SignalKind::kSweep)

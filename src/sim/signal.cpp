@@ -161,28 +161,28 @@ std::string Signal::ToString() const {
 void Signal::Validate(std::string_view what) const {
   const std::string w(what);
   auto finite = [](double v) { return std::isfinite(v); };
-  Require(finite(offset), w + ".offset", offset, "finite");
-  Require(finite(duration) && duration >= 0.0, w + ".duration", duration, "duration >= 0 [s]");
+  detail::Require(finite(offset), w + ".offset", offset, "finite");
+  detail::Require(finite(duration) && duration >= 0.0, w + ".duration", duration, "duration >= 0 [s]");
   switch (kind) {
     case SignalKind::kSine:
-      Require(finite(amplitude), w + ".amplitude", amplitude, "finite");
-      Require(finite(frequency) && frequency > 0.0, w + ".frequency", frequency,
+      detail::Require(finite(amplitude), w + ".amplitude", amplitude, "finite");
+      detail::Require(finite(frequency) && frequency > 0.0, w + ".frequency", frequency,
               "frequency > 0 [Hz]");
       break;
     case SignalKind::kStep:
-      Require(finite(height), w + ".height", height, "finite");
-      Require(finite(step_time) && step_time >= 0.0, w + ".time", step_time, "time >= 0 [s]");
+      detail::Require(finite(height), w + ".height", height, "finite");
+      detail::Require(finite(step_time) && step_time >= 0.0, w + ".time", step_time, "time >= 0 [s]");
       break;
     case SignalKind::kSweep:
     case SignalKind::kMultisine:
     case SignalKind::kChirp:
-      Require(finite(amplitude), w + ".amplitude", amplitude, "finite");
-      Require(finite(from) && from > 0.0, w + ".from", from, "from > 0 [Hz]");
-      Require(finite(to) && to > from, w + ".to", to, "to > from [Hz]");
+      detail::Require(finite(amplitude), w + ".amplitude", amplitude, "finite");
+      detail::Require(finite(from) && from > 0.0, w + ".from", from, "from > 0 [Hz]");
+      detail::Require(finite(to) && to > from, w + ".to", to, "to > from [Hz]");
       if (kind == SignalKind::kChirp) {
-        Require(duration > 0.0, w + ".duration", duration, "duration > 0 for a chirp [s]");
+        detail::Require(duration > 0.0, w + ".duration", duration, "duration > 0 for a chirp [s]");
       } else {
-        Require(points >= 1 && points <= 10000, w + ".points", points, "1 <= points <= 10000");
+        detail::Require(points >= 1 && points <= 10000, w + ".points", points, "1 <= points <= 10000");
       }
       break;
     case SignalKind::kCsv:

@@ -9,7 +9,10 @@ namespace piezotune {
 
 std::string FormatNumber(double value);  // shortest round-trip text of a double
 
-// Throws InputError (piezotune/error.hpp) with the message above unless `ok`.
+namespace detail {
+// Internal to the library's Validate() functions: throws InputError
+// (piezotune/error.hpp) with the message above unless `ok`.
 void Require(bool ok, std::string_view field, double value, std::string_view condition);
+}  // namespace detail
 
 }  // namespace piezotune

@@ -1,7 +1,7 @@
 #pragma once
 // Name tables of the choices spelled in JSON files and on the command line: one
 // constexpr array of {name, value} pairs per enum, listed in the order that error
-// messages name them.
+// messages name them. Internal to the library (namespace detail).
 
 #include <cstddef>
 #include <optional>
@@ -9,7 +9,7 @@
 #include <string_view>
 #include <utility>
 
-namespace piezotune {
+namespace piezotune::detail {
 
 template <typename E, std::size_t N>
 using NameTable = std::pair<const char*, E>[N];
@@ -36,4 +36,4 @@ std::string NameList(const NameTable<E, N>& table) {
   return list;
 }
 
-}  // namespace piezotune
+}  // namespace piezotune::detail
