@@ -16,6 +16,7 @@ include(cmake/PiezotuneTarget.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
+find_package(xsimd 8 REQUIRED)  # the batch runner's SIMD lanes (src/sim/lanes*.cpp)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Ceres REQUIRED)

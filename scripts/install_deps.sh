@@ -5,7 +5,7 @@
 # sanitizer and libFuzzer runtimes, for scripts/asan_build.sh)
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
-          libeigen3-dev libceres-dev libnlopt-cxx-dev libtbb-dev
+          libeigen3-dev libxsimd-dev libceres-dev libnlopt-cxx-dev libtbb-dev
           nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
           gnuplot-nox chromium)
 if [ "${1:-}" = sanitizers ]; then packages+=(clang libclang-rt-14-dev); fi

@@ -11,12 +11,25 @@ add_library(piezotune_core
   sim/feasibility.cpp
   sim/batch.cpp
   sim/parallel.cpp
+  sim/lanes.cpp
+  sim/lanes_sse2.cpp
+  sim/lanes_avx2.cpp
+  sim/lanes_avx512.cpp
 )
 add_library(piezotune::core ALIAS piezotune_core)
 set_target_properties(piezotune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME piezotune_core)
 target_include_directories(piezotune_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(piezotune_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# The lane path (src/sim/lanes*.cpp) on xsimd, header-only, instruction set chosen at run
+# time; its results are bit-identical to the scalar loop only without FMA contraction.
+# Headers only (the xsimd target would also link xtl, which the lanes do not use).
 target_link_libraries(piezotune_core PUBLIC Eigen3::Eigen TBB::tbb)
+target_include_directories(piezotune_core SYSTEM PRIVATE $<TARGET_PROPERTY:xsimd,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_options(piezotune_core PRIVATE -ffp-contract=off)
+set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+set_source_files_properties(sim/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512cd;-mavx512dq;-Wno-maybe-uninitialized")
+# (GCC 12 warns about _mm512_undefined_pd inside its own avx512fintrin.h.)
 piezotune_configure_target(piezotune_core)
 
 # piezotune::io: files (CSV, model.json, gains.json, spec.json), atomic writes, checksums.

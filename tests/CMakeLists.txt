@@ -22,6 +22,7 @@ piezotune_add_test(core_test
     sim/feasibility_test.cpp
     sim/batch_test.cpp
     sim/paper_table2_test.cpp
+    sim/lanes_test.cpp
   LIBS piezotune::core piezotune::io)
 
 piezotune_add_test(apps_test

@@ -1,5 +1,7 @@
 #include "piezotune/sim/batch.hpp"
 
+#include <algorithm>
+
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
 
@@ -15,10 +17,54 @@ void BatchOptions::Validate() const {
 std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
                                      const BatchOptions& options) {
   options.Validate();
+  for (const Scenario& s : scenarios) s.Validate();
   std::vector<ScenarioResult> results(scenarios.size());
-  // The scenario owns its state and seed, and writes only results[i].
-  ParallelFor(scenarios.size(), options.threads,
-              [&](std::size_t i) { results[i] = SimulateScenario(scenarios[i]); });
+  // Work items: lockstep groups of up to W compatible scenarios, in order of first
+  // appearance, and single scenarios (not laneable, or alone in their group), which run
+  // through SimulateScenario. Every scenario writes only its own results[i], and a lane's
+  // result does not depend on its group (lanes.hpp), so results are bit-identical for
+  // any thread count, width and grouping.
+  const int width = LaneWidth(options.lanes);
+  std::vector<std::vector<const Scenario*>> items;
+  std::vector<std::vector<std::size_t>> slots;
+  if (width > 1) {
+    std::vector<std::size_t> open;  // items still filling, one per group kind
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      const Scenario& s = scenarios[i];
+      std::size_t item = items.size();
+      if (Laneable(s)) {
+        for (std::size_t j = 0; j < open.size(); ++j) {
+          if (SameLaneGroup(*items[open[j]].front(), s)) {
+            item = open[j];
+            if (static_cast<int>(items[item].size()) + 1 == width) open.erase(open.begin() + static_cast<std::ptrdiff_t>(j));
+            break;
+          }
+        }
+        if (item == items.size() && width > 1) open.push_back(item);
+      }
+      if (item == items.size()) {
+        items.emplace_back();
+        slots.emplace_back();
+      }
+      items[item].push_back(&s);
+      slots[item].push_back(i);
+    }
+  } else {
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      items.push_back({&scenarios[i]});
+      slots.push_back({i});
+    }
+  }
+  ParallelFor(items.size(), options.threads, [&](std::size_t i) {
+    const auto& group = items[i];
+    if (group.size() == 1) {
+      results[slots[i][0]] = SimulateScenario(*group[0]);
+      return;
+    }
+    ScenarioResult out[8];
+    SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes);
+    for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
+  });
   return results;
 }
 

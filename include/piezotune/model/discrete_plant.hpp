@@ -152,6 +152,10 @@ class DiscretePlant {
 
   int num_linear_states() const { return n_; }
   const PlantCoefficients<T>& coefficients() const { return coefficients_; }
+  // The propagation q_k+1 = Phi*q_k + gamma_v*v + gamma_h*h (for the lane path).
+  const T& phi(int i, int j) const { return phi_[i * kMaxLinearStates + j]; }
+  const T& gamma_v(int i) const { return gamma_v_[i]; }
+  const T& gamma_h(int i) const { return gamma_h_[i]; }
 
   // Advances the state by one sample with the applied (already saturated) voltage v.
   void Step(PlantState<T>& s, const T& v) const {

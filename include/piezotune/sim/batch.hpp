@@ -1,10 +1,14 @@
 #pragma once
-// Parallel batch of independent scenarios on TBB. Each scenario runs alone on one
-// thread with its own state and seed, and writes only its own result slot, so the
-// results are bit-identical for any thread count.
+// Parallel batch of independent scenarios on TBB. Compatible closed-loop scenarios (same
+// reference, Ts, length and variant: a robust set) run W at a time in SIMD lanes
+// (sim/lanes.hpp), the rest one at a time through SimulateScenario. Each scenario has its
+// own state and seed and writes only its own result slot; a lane's result is
+// bit-identical to SimulateScenario's, so the results are bit-identical for any thread
+// count, lane width and grouping.
 
 #include <vector>
 
+#include "piezotune/sim/lanes.hpp"
 #include "piezotune/sim/scenario.hpp"
 #include "piezotune/sim/simulator.hpp"
 
@@ -12,6 +16,7 @@ namespace piezotune {
 
 struct BatchOptions {
   int threads = 0;  // 0: all hardware threads
+  LaneIsa lanes = LaneIsa::kAuto;  // kScalar: every scenario through SimulateScenario
 
   // Throws std::invalid_argument naming the field ("BatchOptions::threads = -1. ...").
   void Validate() const;

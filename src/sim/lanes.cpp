@@ -1,0 +1,220 @@
+#include "piezotune/sim/lanes.hpp"
+
+#include <cstdlib>
+#include <memory>
+#include <vector>
+#include <stdexcept>
+#include <string>
+
+#include <xsimd/xsimd.hpp>
+
+#include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/sim/random.hpp"
+#include "sim/lanes_group.hpp"
+#include "sim/metrics_accumulator.hpp"
+
+namespace piezotune {
+
+namespace {
+
+bool SameSignal(const Signal& a, const Signal& b) {
+  return a.kind == b.kind && a.amplitude == b.amplitude && a.frequency == b.frequency && a.offset == b.offset &&
+         a.height == b.height && a.step_time == b.step_time && a.from == b.from && a.to == b.to &&
+         a.points == b.points && a.duration == b.duration && a.samples == b.samples;
+}
+
+bool SameVariant(const Variant& a, const Variant& b) {
+  return a.control_law == b.control_law && a.nominal_term == b.nominal_term &&
+         a.hysteresis_feedforward == b.hysteresis_feedforward && a.observer_model == b.observer_model &&
+         a.discretization == b.discretization && a.substeps == b.substeps &&
+         a.feedback_shift() == b.feedback_shift();
+}
+
+LaneIsa Best() {
+  const auto arch = xsimd::available_architectures();
+  if (arch.avx512f && arch.avx512cd && arch.avx512dq) return LaneIsa::kAvx512;
+  if (arch.avx2) return LaneIsa::kAvx2;
+  return LaneIsa::kSse2;
+}
+
+static_assert(internal::kLaneMaxStates == kMaxLinearStates);
+static_assert(internal::kLaneMaxDelay == kMaxMeasurementDelay);
+
+void LoadPlant(internal::LanePlant& out, const DiscretePlant<double>& p, int lane) {
+  out.n = p.num_linear_states();
+  for (int i = 0; i < kMaxLinearStates; ++i) {
+    for (int j = 0; j < kMaxLinearStates; ++j) out.phi[i][j][lane] = i < out.n && j < out.n ? p.phi(i, j) : 0.0;
+    out.gv[i][lane] = i < out.n ? p.gamma_v(i) : 0.0;
+    out.gh[i][lane] = i < out.n ? p.gamma_h(i) : 0.0;
+  }
+  out.A[lane] = p.coefficients().A;
+  out.B[lane] = p.coefficients().B;
+  out.C[lane] = p.coefficients().C;
+}
+
+void FillNoise(void* context, int lane, double* out, int count) {
+  Random& random = static_cast<Random*>(context)[lane];
+  for (int i = 0; i < count; ++i) out[i] = random.Normal();
+}
+
+// One group through the kernel of `isa`; results[i] as SimulateScenario(*scenarios[i]).
+void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa, int width) {
+  using internal::MetricsAccumulator;
+  auto group = std::make_unique<internal::LaneGroup>();
+  internal::LaneGroup& g = *group;
+  const Scenario& s0 = *scenarios[0];
+  g.width = width;
+  g.count = count;
+  g.ts = s0.sample_time;
+  g.n = s0.num_samples();
+  g.reference = &s0.reference;
+  const Variant& variant = s0.variant;
+  g.model_based = variant.observer_model == ObserverModel::kModelBased;
+  g.track_model = g.model_based || variant.hysteresis_feedforward;
+  g.implicit = variant.discretization == ObserverDiscretization::kImplicit;
+  g.paper_law = variant.control_law == ControlLawForm::kPaper;
+  g.feedforward = variant.hysteresis_feedforward;
+  g.nominal = variant.nominal_term;
+  g.substeps = variant.substeps;
+  g.dt = g.ts / g.substeps;  // as SuperTwistingObserver
+  g.feedback_shift = variant.feedback_shift() * g.ts;
+  std::vector<Random> random;
+  std::vector<MetricsAccumulator> metrics;
+  for (int l = 0; l < width; ++l) {
+    const Scenario& s = *scenarios[l < count ? l : 0];
+    LoadPlant(g.plant, DiscretePlant<double>(PlantCoefficients<double>::FromParameters(s.plant), g.ts), l);
+    LoadPlant(g.model, DiscretePlant<double>(PlantCoefficients<double>::FromParameters(s.model), g.ts), l);
+    // As SuperTwistingObserver's and BoundedBackstepping's constructors.
+    g.inv_a[l] = 1.0 / s.model.a;
+    g.obs_b[l] = s.model.b;
+    g.obs_dp[l] = s.model.dp;
+    g.beta[l] = s.gains.beta;
+    g.alpha[l] = s.gains.alpha;
+    g.g[l] = 1.0 / (1.0 + g.dt * s.model.b * g.inv_a[l]);
+    g.ctl_a[l] = s.model.a;
+    g.inv_dp[l] = 1.0 / s.model.dp;
+    g.lambda1[l] = s.gains.lambda1;
+    g.lambda2[l] = s.gains.lambda2;
+    g.gamma_ts[l] = s.gains.gamma * g.ts;
+    g.theta_max[l] = s.gains.theta_max;
+    g.u_limit[l] = s.plant.U;
+    g.quantization[l] = s.measurement.quantization;
+    g.noise_std[l] = s.measurement.noise_std;
+    g.noise_first[l] = s.measurement.noise_before_quantization ? 1.0 : 0.0;
+    g.delay[l] = s.measurement.delay;
+    random.emplace_back(s.seed);
+    if (l < count) metrics.emplace_back(s, g.n);
+  }
+  const MetricsAccumulator& m0 = metrics[0];
+  g.window_start = m0.window_start();
+  g.position_tolerance = m0.position_tolerance();
+  g.velocity_tolerance = m0.velocity_tolerance();
+  g.omega = m0.omega();
+  g.sine = s0.reference.kind == SignalKind::kSine;
+  g.step = s0.reference.kind == SignalKind::kStep && s0.reference.height != 0.0;
+  g.divergence_limit = kDivergenceLimit;
+  g.runaway_voltage = internal::kRunawayVoltage;
+  g.settling_band = internal::kSettlingBand;
+  g.fill_noise = &FillNoise;
+  g.noise_context = random.data();
+
+  internal::LaneStop stops[internal::kMaxLanes];
+  switch (isa) {
+    case LaneIsa::kAvx512: internal::RunLanesAvx512(g, stops); break;
+    case LaneIsa::kAvx2: internal::RunLanesAvx2(g, stops); break;
+    default: internal::RunLanesSse2(g, stops); break;
+  }
+  for (int l = 0; l < count; ++l) {
+    const internal::LaneStop& st = stops[l];
+    MetricsAccumulator::Sums& u = metrics[l].sums();
+    u.max_u_cmd = st.max_u_cmd;
+    u.max_u_applied = st.max_u_applied;
+    u.saturated = static_cast<std::int64_t>(st.saturated);
+    u.last_observer_violation = static_cast<std::int64_t>(st.last_violation);
+    u.max_error = st.max_error;
+    u.sum_squared_error = st.sse;
+    u.sum_squared_position_error = st.spe;
+    u.sum_squared_velocity_error = st.sve;
+    u.window_count = static_cast<std::int64_t>(st.window_count);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) u.normal[i][j] = st.normal[i][j];
+      u.rhs[i] = st.rhs[i];
+    }
+    u.t10 = st.t10;
+    u.t90 = st.t90;
+    u.peak_fraction = st.peak;
+    u.last_x = st.last_x;
+    u.last_unsettled = static_cast<std::int64_t>(st.last_unsettled);
+    ScenarioResult& out = results[l];
+    out = ScenarioResult{};
+    out.seed = scenarios[l]->seed;
+    out.diverged = st.diverged;
+    out.samples = st.samples;
+    out.metrics = metrics[l].Finish(st.samples);
+    if (out.diverged) {
+      out.metrics.max_error = out.metrics.max_error_percent = internal::kInf;
+      out.metrics.rms_error = out.metrics.rms_error_percent = internal::kInf;
+    }
+  }
+}
+
+}  // namespace
+
+LaneIsa ResolveLaneIsa(LaneIsa isa) {
+  static const LaneIsa best = Best();
+  if (isa == LaneIsa::kAuto) return best;
+  // A wider set than the CPU has is not run; it falls back to the best available.
+  if (static_cast<int>(isa) > static_cast<int>(best)) return best;
+  return isa;
+}
+
+std::string ToString(LaneIsa isa) {
+  switch (isa) {
+    case LaneIsa::kAuto: return "auto";
+    case LaneIsa::kScalar: return "scalar";
+    case LaneIsa::kSse2: return "sse2";
+    case LaneIsa::kAvx2: return "avx2";
+    case LaneIsa::kAvx512: return "avx512";
+  }
+  return "?";
+}
+
+int LaneWidth(LaneIsa isa) {
+  switch (ResolveLaneIsa(isa)) {
+    case LaneIsa::kAvx512: return 8;
+    case LaneIsa::kAvx2: return 4;
+    case LaneIsa::kSse2: return 2;
+    default: return 1;
+  }
+}
+
+bool Laneable(const Scenario& s) {
+  return s.mode == LoopMode::kClosedLoop && s.reference.kind != SignalKind::kSweep;
+}
+
+bool SameLaneGroup(const Scenario& a, const Scenario& b) {
+  return Laneable(a) && Laneable(b) && a.sample_time == b.sample_time && a.num_samples() == b.num_samples() &&
+         SameSignal(a.reference, b.reference) && SameVariant(a.variant, b.variant) &&
+         a.plant.num_creep() == b.plant.num_creep() && a.model.num_creep() == b.model.num_creep();
+}
+
+void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa) {
+  const LaneIsa resolved = ResolveLaneIsa(isa);
+  const int width = LaneWidth(resolved);
+  if (count < 1 || count > width)
+    throw std::invalid_argument("SimulateLanes: count = " + std::to_string(count) + ", expected 1.." +
+                                std::to_string(width));
+  for (int i = 0; i < count; ++i) {
+    scenarios[i]->Validate();
+    if (!SameLaneGroup(*scenarios[0], *scenarios[i]))
+      throw std::invalid_argument("SimulateLanes: scenario " + std::to_string(i) +
+                                  " cannot share a lane group with scenario 0");
+  }
+  if (resolved == LaneIsa::kScalar) {
+    for (int i = 0; i < count; ++i) results[i] = SimulateScenario(*scenarios[i]);
+    return;
+  }
+  RunGroup(scenarios, count, results, resolved, width);
+}
+
+}  // namespace piezotune

@@ -1,0 +1,7 @@
+// The lane kernel for avx512f: 8 lanes (compiled with the matching -m flags, called only
+// where the CPU has them; src/sim/lanes_group.hpp says why it includes so little).
+#include "sim/lanes_kernel.hpp"
+
+namespace piezotune::internal {
+void RunLanesAvx512(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::avx512f>::Run(group, stops); }
+}  // namespace piezotune::internal

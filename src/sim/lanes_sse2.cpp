@@ -1,0 +1,7 @@
+// The lane kernel for sse2: 2 lanes (compiled with the matching -m flags, called only
+// where the CPU has them; src/sim/lanes_group.hpp says why it includes so little).
+#include "sim/lanes_kernel.hpp"
+
+namespace piezotune::internal {
+void RunLanesSse2(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::sse2>::Run(group, stops); }
+}  // namespace piezotune::internal

@@ -1,0 +1,232 @@
+// The lane path against SimulateScenario, the definition: every metric of every lane
+// must be bit-identical to the scalar run of its scenario, on every variant, every
+// instruction set this machine has, and whatever lane or group a scenario lands in.
+#include "piezotune/sim/lanes.hpp"
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "piezotune/sim/batch.hpp"
+#include "piezotune/sim/random.hpp"
+
+namespace piezotune {
+namespace {
+
+bool BitIdentical(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+// Compares every field; returns "" or the first difference.
+std::string Difference(const ScenarioResult& lane, const ScenarioResult& scalar) {
+  if (lane.diverged != scalar.diverged) return "diverged";
+  if (lane.samples != scalar.samples) return "samples " + std::to_string(lane.samples) + " vs " + std::to_string(scalar.samples);
+  if (lane.seed != scalar.seed) return "seed";
+  const ScenarioMetrics& a = lane.metrics;
+  const ScenarioMetrics& b = scalar.metrics;
+  const std::pair<const char*, std::pair<double, double>> fields[] = {
+      {"max_error", {a.max_error, b.max_error}},
+      {"max_error_percent", {a.max_error_percent, b.max_error_percent}},
+      {"rms_error", {a.rms_error, b.rms_error}},
+      {"rms_error_percent", {a.rms_error_percent, b.rms_error_percent}},
+      {"max_abs_u_cmd", {a.max_abs_u_cmd, b.max_abs_u_cmd}},
+      {"max_abs_u_applied", {a.max_abs_u_applied, b.max_abs_u_applied}},
+      {"saturated_fraction", {a.saturated_fraction, b.saturated_fraction}},
+      {"observer_convergence_time", {a.observer_convergence_time, b.observer_convergence_time}},
+      {"observer_position_rms_percent", {a.observer_position_rms_percent, b.observer_position_rms_percent}},
+      {"observer_velocity_rms_percent", {a.observer_velocity_rms_percent, b.observer_velocity_rms_percent}},
+      {"rise_time", {a.rise_time, b.rise_time}},
+      {"settling_time", {a.settling_time, b.settling_time}},
+      {"overshoot_percent", {a.overshoot_percent, b.overshoot_percent}},
+      {"final_error", {a.final_error, b.final_error}},
+      {"fundamental_gain", {a.fundamental_gain, b.fundamental_gain}},
+      {"fundamental_phase", {a.fundamental_phase, b.fundamental_phase}},
+  };
+  for (const auto& [name, values] : fields)
+    if (!BitIdentical(values.first, values.second))
+      return std::string(name) + " " + std::to_string(values.first) + " vs " + std::to_string(values.second);
+  return "";
+}
+
+struct VariantCase {
+  std::string name;
+  Variant variant;
+};
+
+std::vector<VariantCase> Variants() {
+  std::vector<VariantCase> out;
+  for (auto discretization : {ObserverDiscretization::kEuler, ObserverDiscretization::kImplicit})
+    for (int substeps : {1, 20})
+      if (discretization == ObserverDiscretization::kEuler || substeps == 1)
+      for (auto law : {ControlLawForm::kPaper, ControlLawForm::kLyapunov})
+        for (auto nominal : {NominalTerm::kNone, NominalTerm::kState, NominalTerm::kReference})
+          for (int extras = 0; extras < 4; ++extras) {
+            Variant v;
+            v.discretization = discretization;
+            v.substeps = substeps;
+            v.control_law = law;
+            v.nominal_term = nominal;
+            v.hysteresis_feedforward = extras & 1;
+            v.observer_model = extras & 2 ? ObserverModel::kModelBased : ObserverModel::kPaper;
+            if (extras == 3) {
+              v.delay_compensation = DelayCompensation::kAligned;
+              v.compensated_delay = 1.5;
+            }
+            out.push_back({ToString(discretization) + std::to_string(substeps) + "_" + ToString(law) + "_" +
+                               ToString(nominal) + "_" + std::to_string(extras),
+                           v});
+          }
+  return out;
+}
+
+// A robust-set-like group: one reference and variant, plants, sensors and seeds per lane.
+std::vector<Scenario> Group(const Variant& variant, const std::string& reference, int count,
+                            std::uint64_t seed, int creep = 0) {
+  Random random(seed);
+  std::vector<Scenario> out;
+  for (int i = 0; i < count; ++i) {
+    Scenario s;
+    s.reference = ParseSignal(reference, "test");
+    s.duration = 0.05;
+    s.variant = variant;
+    s.plant.a *= 0.8 + 0.4 * random.Uniform();
+    s.plant.b *= 0.8 + 0.4 * random.Uniform();
+    s.plant.dp *= 0.8 + 0.4 * random.Uniform();
+    s.plant.A *= 0.8 + 0.4 * random.Uniform();
+    s.plant.B *= 0.8 + 0.4 * random.Uniform();
+    for (int c = 0; c < creep; ++c) {
+      s.plant.creep.push_back({0.01 * (c + 1), 1e-7 * (1 + random.Uniform())});
+      s.model.creep.push_back({0.01 * (c + 1), 1e-7});
+    }
+    s.gains = {2.0e3 * (0.5 + random.Uniform()), 9e5 * (0.5 + random.Uniform()), 3.0e3, 3.0e3, 0.3};
+    if (i % 3 == 1) s.gains.theta_max = 1e-6;
+    // Small alpha: the implicit observer leaves its sliding surface (|E0| > dt^2*g*alpha).
+    if (i % 4 == 3) s.gains.alpha = 1.0;
+    const int sensor = i % 4;
+    s.measurement.quantization = sensor == 1 ? 0.0 : 50e-9;
+    s.measurement.noise_std = sensor == 2 ? 0.0 : 20e-9;
+    s.measurement.noise_before_quantization = sensor == 3;
+    s.measurement.delay = i % 3;
+    s.seed = Random::Derive(seed, static_cast<std::uint64_t>(i));
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<LaneIsa> Isas() {
+  std::vector<LaneIsa> out;
+  for (LaneIsa isa : {LaneIsa::kSse2, LaneIsa::kAvx2, LaneIsa::kAvx512})
+    if (ResolveLaneIsa(isa) == isa) out.push_back(isa);
+  return out;
+}
+
+void ExpectLanesMatchScalar(const std::vector<Scenario>& group, LaneIsa isa, const std::string& what) {
+  const int width = LaneWidth(isa);
+  for (std::size_t start = 0; start < group.size(); start += static_cast<std::size_t>(width)) {
+    const int count = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(width), group.size() - start));
+    std::vector<const Scenario*> pointers;
+    for (int l = 0; l < count; ++l) pointers.push_back(&group[start + static_cast<std::size_t>(l)]);
+    std::vector<ScenarioResult> results(static_cast<std::size_t>(count));
+    SimulateLanes(pointers.data(), count, results.data(), isa);
+    for (int l = 0; l < count; ++l) {
+      const ScenarioResult scalar = SimulateScenario(*pointers[static_cast<std::size_t>(l)]);
+      EXPECT_EQ(Difference(results[static_cast<std::size_t>(l)], scalar), "")
+          << what << " " << ToString(isa) << " scenario " << start + static_cast<std::size_t>(l);
+    }
+  }
+}
+
+TEST(LanesTest, EveryVariantBitIdenticalToScalarOnSine) {
+  for (const VariantCase& c : Variants())
+    ExpectLanesMatchScalar(Group(c.variant, "sine:amplitude=50e-6,frequency=20", 8, 11), LaneIsa::kAuto, c.name);
+}
+
+TEST(LanesTest, EveryVariantBitIdenticalToScalarOnStepWithCreep) {
+  for (const VariantCase& c : Variants())
+    ExpectLanesMatchScalar(Group(c.variant, "step:height=30e-6,time=0.01", 8, 12, 2), LaneIsa::kAuto, c.name);
+}
+
+TEST(LanesTest, ChirpAndMultisineOnEveryInstructionSet) {
+  Variant tuned;
+  tuned.discretization = ObserverDiscretization::kImplicit;
+  tuned.substeps = 1;
+  for (LaneIsa isa : Isas()) {
+    ExpectLanesMatchScalar(Group(tuned, "chirp:amplitude=40e-6,from=1,to=200,duration=0.05", 11, 13), isa, "chirp");
+    ExpectLanesMatchScalar(Group(Variant{}, "multisine:amplitude=40e-6,from=1,to=100,points=5", 9, 14), isa,
+                           "multisine");
+  }
+}
+
+TEST(LanesTest, DivergingLanesStopAloneAndMatchScalar) {
+  Variant euler;
+  euler.substeps = 1;
+  for (LaneIsa isa : Isas()) {
+    auto group = Group(euler, "sine:amplitude=50e-6,frequency=30", 8, 15);
+    for (Scenario& s : group) s.duration = 0.2;
+    group[1].gains = {1e300, 1e300, 1e300, 1e300, 1e300};  // runaway command at once
+    group[4].plant.U = 1e9;  // unsaturated, over-gained: diverges later
+    group[4].gains = {1e6, 1e12, 1e6, 1e6, 10};
+    group[6].gains = {1e6, 1e12, 1e6, 1e6, 10};
+    ExpectLanesMatchScalar(group, isa, "diverging");
+    int diverged = 0;
+    for (const Scenario& s : group) diverged += SimulateScenario(s).diverged;
+    EXPECT_GE(diverged, 2) << "the test should contain diverging lanes";
+    EXPECT_LE(diverged, 6) << "and lanes that run to the end";
+  }
+}
+
+TEST(LanesTest, ResultDoesNotDependOnLanePlacementOrWidth) {
+  Variant tuned;
+  tuned.discretization = ObserverDiscretization::kImplicit;
+  tuned.substeps = 1;
+  auto group = Group(tuned, "sine:amplitude=50e-6,frequency=10", 8, 16);
+  std::vector<Scenario> reversed(group.rbegin(), group.rend());
+  for (LaneIsa isa : Isas()) {
+    ExpectLanesMatchScalar(group, isa, "forward");
+    ExpectLanesMatchScalar(reversed, isa, "reversed");
+  }
+}
+
+TEST(LanesTest, GroupsOnlyCompatibleScenarios) {
+  Scenario a, b;
+  a.reference = b.reference = ParseSignal("sine:amplitude=50e-6,frequency=10", "t");
+  a.gains = b.gains = {2e3, 9e5, 3e3, 3e3, 0.3};
+  b.plant.a *= 1.1;
+  b.seed = 9;
+  EXPECT_TRUE(SameLaneGroup(a, b));
+  b.duration = 0.5;
+  EXPECT_FALSE(SameLaneGroup(a, b));
+  b.duration.reset();
+  b.variant.substeps = 3;
+  EXPECT_FALSE(SameLaneGroup(a, b));
+  b.variant.substeps = a.variant.substeps;
+  b.reference.frequency = 11;
+  EXPECT_FALSE(SameLaneGroup(a, b));
+  EXPECT_FALSE(Laneable(OpenLoopScenario(PlantParameters{}, ParseSignal("sine:amplitude=1,frequency=5", "t"), 2e-4, 0.1)));
+}
+
+TEST(LanesTest, RunBatchMixesGroupsAndScalarFallbackBitIdenticallyOnOneAndTwoThreads) {
+  Variant tuned;
+  tuned.discretization = ObserverDiscretization::kImplicit;
+  tuned.substeps = 1;
+  std::vector<Scenario> batch;
+  for (const auto& part : {Group(tuned, "sine:amplitude=50e-6,frequency=10", 13, 21),
+                           Group(Variant{}, "sine:amplitude=50e-6,frequency=10", 5, 22),
+                           Group(tuned, "step:height=20e-6", 3, 23), Group(tuned, "sine:amplitude=20e-6,frequency=7", 1, 24)})
+    batch.insert(batch.end(), part.begin(), part.end());
+  batch.push_back(OpenLoopScenario(PlantParameters{}, ParseSignal("sine:amplitude=1,frequency=5", "t"), 2e-4, 0.05));
+  // Interleave, so groups fill out of order.
+  std::vector<Scenario> mixed;
+  for (std::size_t i = 0; i < batch.size(); ++i) mixed.push_back(batch[(i * 7) % batch.size()]);
+  ASSERT_EQ(mixed.size(), batch.size());  // 23 scenarios, 7 coprime
+  const auto scalar = RunBatch(mixed, {1, LaneIsa::kScalar});
+  for (int threads : {1, 2})
+    for (LaneIsa isa : Isas()) {
+      const auto lanes = RunBatch(mixed, {threads, isa});
+      for (std::size_t i = 0; i < mixed.size(); ++i)
+        EXPECT_EQ(Difference(lanes[i], scalar[i]), "") << ToString(isa) << " threads " << threads << " scenario " << i;
+    }
+}
+
+}  // namespace
+}  // namespace piezotune
