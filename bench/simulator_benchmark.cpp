@@ -4,7 +4,11 @@
 // core at N = 1, >= 3 M at N = 20, >= 1.8x from 1 to 2 threads.
 #include <benchmark/benchmark.h>
 
+#include <string>
+#include <vector>
+
 #include "piezotune/sim/batch.hpp"
+#include "piezotune/sim/random.hpp"
 
 namespace piezotune {
 namespace {
@@ -50,6 +54,54 @@ void BM_Batch64(benchmark::State& state) {
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Issue 12: the robust set in SIMD lanes. A batch of `size` scenarios that share the
+// 10 Hz reference and the variant, with plants drawn in a +-10 % box, delays 0 and 1 and
+// their own noise seeds, run on one thread through SimulateScenario one by one (lanes
+// off) and through the lane path. Variant 0: the tuned variant of data/paper_spec.json
+// (lyapunov, n = reference, hysteresis feedforward, implicit N = 1, aligned d_c = 0.5);
+// variant 1: the paper's euler N = 20. Targets at size >= 64: >= 30 M samples/s tuned,
+// >= 8 M/s euler N = 20. The lane counter says how wide the lanes ran.
+std::vector<Scenario> RobustBatch(int size, bool tuned) {
+  Random random(12);
+  std::vector<Scenario> batch;
+  for (int i = 0; i < size; ++i) {
+    Scenario s = PaperScenario(tuned ? 1 : 20);
+    s.duration = 0.5;  // 2500 samples
+    if (tuned) {
+      s.variant = {ControlLawForm::kLyapunov, NominalTerm::kReference, true, ObserverModel::kPaper,
+                   ObserverDiscretization::kImplicit, 1, DelayCompensation::kAligned, 0.5};
+    }
+    for (double* p : {&s.plant.a, &s.plant.b, &s.plant.dp, &s.plant.A, &s.plant.B, &s.plant.C})
+      *p *= 0.9 + 0.2 * random.Uniform();
+    s.measurement.delay = i % 2;
+    s.seed = Random::Derive(12, static_cast<std::uint64_t>(i));
+    batch.push_back(s);
+  }
+  return batch;
+}
+
+void BM_RobustBatch(benchmark::State& state) {
+  const int size = static_cast<int>(state.range(0));
+  const bool tuned = state.range(1) == 0;
+  const bool lanes = state.range(2) == 1;
+  const auto batch = RobustBatch(size, tuned);
+  const BatchOptions options{1, lanes ? LaneIsa::kAuto : LaneIsa::kScalar};
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    const auto results = RunBatch(batch, options);
+    for (const auto& r : results) samples += r.samples;
+    benchmark::DoNotOptimize(results.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["lanes"] = lanes ? LaneWidth() : 1;
+  state.SetLabel(std::string(tuned ? "tuned implicit N=1" : "euler N=20") + (lanes ? ", lanes " + ToString(ResolveLaneIsa(LaneIsa::kAuto)) : ", scalar"));
+}
+BENCHMARK(BM_RobustBatch)
+    ->ArgNames({"size", "variant", "lanes"})
+    ->ArgsProduct({{1, 8, 64, 1024}, {0, 1}, {0, 1}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace piezotune

@@ -4,6 +4,7 @@
 
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
+#include "sim/lanes_internal.hpp"
 
 namespace piezotune {
 
@@ -55,6 +56,27 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
       slots.push_back({i});
     }
   }
+  // Groups of one kind (a robust set larger than W) share one tabulated reference.
+  std::vector<std::vector<double>> tables;
+  std::vector<std::size_t> table_of(items.size(), 0);
+  {
+    std::vector<std::size_t> first_item;  // per table: the item it was made for
+    std::vector<int> uses;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (items[i].size() < 2) continue;
+      std::size_t t = 0;
+      while (t < first_item.size() && !SameLaneGroup(*items[first_item[t]].front(), *items[i].front())) ++t;
+      if (t == first_item.size()) {
+        first_item.push_back(i);
+        uses.push_back(0);
+      }
+      ++uses[t];
+      table_of[i] = t + 1;  // 0: no table
+    }
+    tables.resize(first_item.size() + 1);
+    for (std::size_t t = 0; t < first_item.size(); ++t)
+      if (uses[t] >= 2) tables[t + 1] = internal::ReferenceTable(*items[first_item[t]].front());
+  }
   ParallelFor(items.size(), options.threads, [&](std::size_t i) {
     const auto& group = items[i];
     if (group.size() == 1) {
@@ -62,7 +84,7 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
       return;
     }
     ScenarioResult out[8];
-    SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes);
+    internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, tables[table_of[i]]);
     for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
   });
   return results;

@@ -11,6 +11,7 @@
 #include "piezotune/model/discrete_plant.hpp"
 #include "piezotune/sim/random.hpp"
 #include "sim/lanes_group.hpp"
+#include "sim/lanes_internal.hpp"
 #include "sim/metrics_accumulator.hpp"
 
 namespace piezotune {
@@ -58,7 +59,8 @@ void FillNoise(void* context, int lane, double* out, int count) {
 }
 
 // One group through the kernel of `isa`; results[i] as SimulateScenario(*scenarios[i]).
-void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa, int width) {
+void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa, int width,
+              const std::vector<double>& table) {
   using internal::MetricsAccumulator;
   auto group = std::make_unique<internal::LaneGroup>();
   internal::LaneGroup& g = *group;
@@ -68,6 +70,7 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   g.ts = s0.sample_time;
   g.n = s0.num_samples();
   g.reference = &s0.reference;
+  g.reference_table = table.empty() ? nullptr : table.data();
   const Variant& variant = s0.variant;
   g.model_based = variant.observer_model == ObserverModel::kModelBased;
   g.track_model = g.model_based || variant.hysteresis_feedforward;
@@ -158,11 +161,23 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   }
 }
 
+// kAuto: the best set, or PIEZOTUNE_LANES (scalar, sse2, avx2, avx512) if set, capped
+// at the best (for A/B runs of whole commands, e.g. tune with and without lanes).
+LaneIsa AutoIsa(LaneIsa best) {
+  const char* env = std::getenv("PIEZOTUNE_LANES");
+  if (!env) return best;
+  const std::string name(env);
+  for (LaneIsa isa : {LaneIsa::kScalar, LaneIsa::kSse2, LaneIsa::kAvx2, LaneIsa::kAvx512})
+    if (name == ToString(isa)) return static_cast<int>(isa) > static_cast<int>(best) ? best : isa;
+  return best;
+}
+
 }  // namespace
 
 LaneIsa ResolveLaneIsa(LaneIsa isa) {
   static const LaneIsa best = Best();
-  if (isa == LaneIsa::kAuto) return best;
+  static const LaneIsa automatic = AutoIsa(best);
+  if (isa == LaneIsa::kAuto) return automatic;
   // A wider set than the CPU has is not run; it falls back to the best available.
   if (static_cast<int>(isa) > static_cast<int>(best)) return best;
   return isa;
@@ -199,6 +214,39 @@ bool SameLaneGroup(const Scenario& a, const Scenario& b) {
 }
 
 void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa) {
+  internal::SimulateLanes(scenarios, count, results, isa, {});
+}
+
+namespace internal {
+
+std::vector<double> ReferenceTable(const Scenario& s) {
+  constexpr std::int64_t kMaxTabulated = 1 << 18;  // 14 MB at most
+  const std::int64_t n = s.num_samples();
+  std::vector<double> table;
+  if (n > kMaxTabulated) return table;
+  const double ts = s.sample_time;
+  const double feedback_shift = s.variant.feedback_shift() * ts;
+  const MetricsAccumulator metrics(s, n);
+  const double omega = metrics.omega();
+  const bool sine = s.reference.kind == SignalKind::kSine;
+  table.resize(static_cast<std::size_t>(n) * kReferenceRow);
+  for (std::int64_t k = 0; k < n; ++k) {
+    // As the kernel (and SimulateScenario) compute them at sample k.
+    const double t = static_cast<double>(k) * ts;
+    const SignalSample r = s.reference.Evaluate(t);
+    const SignalSample feedback = feedback_shift > 0.0 ? s.reference.Evaluate(t - feedback_shift) : r;
+    double* row = table.data() + static_cast<std::size_t>(k) * kReferenceRow;
+    row[0] = r.value; row[1] = r.rate; row[2] = r.acceleration;
+    row[3] = feedback.value; row[4] = feedback.rate;
+    const bool basis = sine && k >= metrics.window_start();
+    row[5] = basis ? std::sin(omega * t) : 0.0;
+    row[6] = basis ? std::cos(omega * t) : 0.0;
+  }
+  return table;
+}
+
+void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa,
+                   const std::vector<double>& table) {
   const LaneIsa resolved = ResolveLaneIsa(isa);
   const int width = LaneWidth(resolved);
   if (count < 1 || count > width)
@@ -214,7 +262,9 @@ void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* 
     for (int i = 0; i < count; ++i) results[i] = SimulateScenario(*scenarios[i]);
     return;
   }
-  RunGroup(scenarios, count, results, resolved, width);
+  RunGroup(scenarios, count, results, resolved, width, table);
 }
+
+}  // namespace internal
 
 }  // namespace piezotune

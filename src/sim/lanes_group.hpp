@@ -25,12 +25,18 @@ struct LanePlant {
   double A[kMaxLanes], B[kMaxLanes], C[kMaxLanes];
 };
 
+// A reference tabulated once for every group that shares it (ReferenceTable): per sample
+// k, r(t_k) value, rate, acceleration, the feedback reference's value and rate, and the
+// fundamental-fit basis sin(omega t_k), cos(omega t_k) (0 before the window).
+inline constexpr int kReferenceRow = 7;
+
 struct LaneGroup {
   int width = 1;  // lanes of the kernel; lanes >= count repeat lane 0 and are ignored
   int count = 1;
   double ts = 0.0;
   std::int64_t n = 0;
   const Signal* reference = nullptr;
+  const double* reference_table = nullptr;  // n rows of kReferenceRow, or null: evaluate
   bool model_based = false, track_model = false, implicit = false, paper_law = true, feedforward = false;
   NominalTerm nominal = NominalTerm::kNone;
   int substeps = 1;

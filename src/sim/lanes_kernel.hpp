@@ -209,7 +209,8 @@ struct LaneKernel {
     for (; k < n && active; ++k) {
       const double t = static_cast<double>(k) * ts;
       const B x = state.q[0];
-      const SignalSample r = reference.Evaluate(t);
+      const double* row = grp.reference_table ? grp.reference_table + kReferenceRow * k : nullptr;
+      const SignalSample r = row ? SignalSample{row[0], row[1], row[2]} : reference.Evaluate(t);
       // Sensor::Measure.
       B y = x;
       if (any_delay) {
@@ -244,7 +245,9 @@ struct LaneKernel {
         y = Sel(noise_after, y + noise_std * draw, y);
       }
       // BoundedBackstepping::Compute and UpdateTheta.
-      const SignalSample feedback = feedback_shift > 0.0 ? reference.Evaluate(t - feedback_shift) : r;
+      const SignalSample feedback = row            ? SignalSample{row[3], row[4], 0.0}
+                                    : feedback_shift > 0.0 ? reference.Evaluate(t - feedback_shift)
+                                                           : r;
       const B xi1 = y - B(feedback.value);
       const B xi2 = obs.x2 - B(feedback.rate);
       const B s1 = PerLane(xi1, [](double e) { return std::tanh(e); });
@@ -317,7 +320,7 @@ struct LaneKernel {
           sve += velocity_error * velocity_error;
           ++window_count;
           if (sine) {
-            const double sn = std::sin(omega * t), cs = std::cos(omega * t);
+            const double sn = row ? row[5] : std::sin(omega * t), cs = row ? row[6] : std::cos(omega * t);
             const double basis[3] = {sn, cs, 1.0};
             for (int i = 0; i < 3; ++i) {
               for (int j = 0; j < 3; ++j) normal[i][j] += basis[i] * basis[j];

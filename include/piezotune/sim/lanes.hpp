@@ -23,6 +23,8 @@ enum class LaneIsa { kAuto, kScalar, kSse2, kAvx2, kAvx512 };
 // The instruction set kAuto resolves to on this machine (best available), and its name.
 LaneIsa ResolveLaneIsa(LaneIsa isa);
 std::string ToString(LaneIsa isa);
+// kAuto is the best set, or the environment variable PIEZOTUNE_LANES (scalar, sse2,
+// avx2, avx512; never above the best): a switch to compare whole runs with and without.
 // Lanes per group: 8, 4, 2 (kScalar: 1, no lanes).
 int LaneWidth(LaneIsa isa = LaneIsa::kAuto);
 
