@@ -61,7 +61,11 @@ BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(b
 // off) and through the lane path. Variant 0: the tuned variant of data/paper_spec.json
 // (lyapunov, n = reference, hysteresis feedforward, implicit N = 1, aligned d_c = 0.5);
 // variant 1: the paper's euler N = 20. Targets at size >= 64: >= 30 M samples/s tuned,
-// >= 8 M/s euler N = 20. The lane counter says how wide the lanes ran.
+// >= 8 M/s euler N = 20. The lane counter says how wide the lanes ran. Measured (2-core
+// AVX-512 machine, shared, CPU-time rates): tuned 6.7 M/s scalar -> 19.5-20 M/s lanes
+// (2.9-3.0x); euler N = 20 3.1 -> 13.3 M/s (4.2x); the glibc calls per lane that keep
+// the lanes bit-identical to the scalar loop (exp, log1p, tanh, Box-Muller noise) bound
+// the tuned variant (26 M/s without sensor noise).
 std::vector<Scenario> RobustBatch(int size, bool tuned) {
   Random random(12);
   std::vector<Scenario> batch;
