@@ -12,9 +12,6 @@ add_library(piezotune_core
   sim/batch.cpp
   sim/parallel.cpp
   sim/lanes.cpp
-  sim/lanes_sse2.cpp
-  sim/lanes_avx2.cpp
-  sim/lanes_avx512.cpp
 )
 add_library(piezotune::core ALIAS piezotune_core)
 set_target_properties(piezotune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME piezotune_core)
@@ -27,6 +24,11 @@ target_include_directories(piezotune_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(piezotune_core PUBLIC Eigen3::Eigen TBB::tbb)
 target_include_directories(piezotune_core SYSTEM PRIVATE $<TARGET_PROPERTY:xsimd,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_options(piezotune_core PRIVATE -ffp-contract=off)
+# The lane kernels are x86-64 only (SSE2, AVX2, AVX-512); elsewhere RunBatch runs scalar.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(piezotune_core PRIVATE sim/lanes_sse2.cpp sim/lanes_avx2.cpp sim/lanes_avx512.cpp)
+  target_compile_definitions(piezotune_core PRIVATE PIEZOTUNE_X86_LANES=1)
+endif()
 set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
 set_source_files_properties(sim/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512cd;-mavx512dq;-Wno-maybe-uninitialized")
 # (GCC 12 warns about _mm512_undefined_pd inside its own avx512fintrin.h.)

@@ -32,6 +32,9 @@ bool SameVariant(const Variant& a, const Variant& b) {
 }
 
 LaneIsa Best() {
+#if !defined(PIEZOTUNE_X86_LANES)
+  return LaneIsa::kScalar;
+#endif
   const auto arch = xsimd::available_architectures();
   if (arch.avx512f && arch.avx512cd && arch.avx512dq) return LaneIsa::kAvx512;
   if (arch.avx2) return LaneIsa::kAvx2;
@@ -122,11 +125,16 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   g.noise_context = random.data();
 
   internal::LaneStop stops[internal::kMaxLanes];
+#if defined(PIEZOTUNE_X86_LANES)
   switch (isa) {
     case LaneIsa::kAvx512: internal::RunLanesAvx512(g, stops); break;
     case LaneIsa::kAvx2: internal::RunLanesAvx2(g, stops); break;
     default: internal::RunLanesSse2(g, stops); break;
   }
+#else
+  (void)isa;
+  throw std::logic_error("lane kernels are built for x86-64 only");
+#endif
   for (int l = 0; l < count; ++l) {
     const internal::LaneStop& st = stops[l];
     MetricsAccumulator::Sums& u = metrics[l].sums();
