@@ -258,12 +258,12 @@ void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* 
   const LaneIsa resolved = ResolveLaneIsa(isa);
   const int width = LaneWidth(resolved);
   if (count < 1 || count > width)
-    throw std::invalid_argument("SimulateLanes: count = " + std::to_string(count) + ", expected 1.." +
+    throw std::logic_error("SimulateLanes: count = " + std::to_string(count) + ", expected 1.." +
                                 std::to_string(width));
   for (int i = 0; i < count; ++i) {
     scenarios[i]->Validate();
     if (!SameLaneGroup(*scenarios[0], *scenarios[i]))
-      throw std::invalid_argument("SimulateLanes: scenario " + std::to_string(i) +
+      throw std::logic_error("SimulateLanes: scenario " + std::to_string(i) +
                                   " cannot share a lane group with scenario 0");
   }
   if (resolved == LaneIsa::kScalar) {
