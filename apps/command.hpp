@@ -50,9 +50,19 @@ ModelFile ReadModelForCommand(const std::string& path, const std::string& comman
 std::string OtherModelNote(const GainTable& table, const std::string& gains_path, const std::string& model_path);
 
 // Progress for a single run of `samples`: shown (ProgressMode::kAuto) from
-// kLongRunSamples on, silent below, where the run takes under a second or so.
+// kLongRunSamples on, silent below, where the run takes under a second or so, and
+// silent with --quiet.
 inline constexpr std::int64_t kLongRunSamples = 5'000'000;
-ProgressOptions LongRunProgress(std::int64_t samples);
+ProgressOptions LongRunProgress(std::int64_t samples, bool quiet);
+
+// Adds --quiet: no progress on stderr (tune, verify, report, simulate, generate).
+void AddQuietOption(CLI::App& command, bool& quiet);
+
+// An option's former name, kept for one version and hidden from --help.
+template <typename T>
+CLI::Option* AddHiddenAlias(CLI::App& command, const std::string& old_name, T& variable) {
+  return command.add_option(old_name, variable, "Former name")->group("");
+}
 
 // Validators with one-line messages ("expected a number > 0, got -1").
 const CLI::Validator& Positive();

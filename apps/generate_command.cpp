@@ -20,7 +20,7 @@ struct GenerateOptions {
   std::optional<double> duration;
   double quantization = 0.0, noise_std = 0.0;
   int delay = 0;
-  bool noise_first = false;
+  bool noise_first = false, quiet = false;
   std::uint64_t seed = 1;
 };
 
@@ -39,7 +39,7 @@ int RunGenerate(const GenerateOptions& o) {
                    FormatNumber(o.sample_time) + " s",
                s.num_samples(), o.out, "--out", TraceColumns::kRecord);
   // Streamed to the file as simulated; put in place only if the run completes.
-  CsvTraceWriter writer(o.out, TraceColumns::kRecord, "generate", LongRunProgress(s.num_samples()));
+  CsvTraceWriter writer(o.out, TraceColumns::kRecord, "generate", LongRunProgress(s.num_samples(), o.quiet));
   const ScenarioResult result = SimulateScenario(s, &writer);
   if (result.diverged) throw InputError(o.model + ": the model diverged under --experiment " + o.experiment);
   writer.Commit();
@@ -64,7 +64,9 @@ void RegisterGenerate(CLI::App& root, CommandTable& table) {
   c->add_option("--noise-std", o->noise_std, "Sensor noise standard deviation [m]")->check(NonNegative());
   c->add_flag("--noise-before-quantization", o->noise_first,
               "Add the noise ahead of the quantiser, as in an ADC (default: quantise, then add noise)");
-  c->add_option("--delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, 64));
+  c->add_option("--measurement-delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, 64));
+  AddHiddenAlias(*c, "--delay", o->delay)->check(CLI::Range(0, 64));  // the name before 0.2
+  AddQuietOption(*c, o->quiet);
   c->add_option("--seed", o->seed, "Noise seed");
   c->add_option("--out", o->out, "Output CSV (written atomically)")->required();
   table[c] = [o] { return RunGenerate(*o); };

@@ -25,7 +25,7 @@ struct IdentifyOptions {
 };
 
 int RunIdentify(const IdentifyOptions& o) {
-  std::vector<NamedPath> inputs{{"--model-in", o.model_in}};
+  std::vector<NamedPath> inputs{{"--model", o.model_in}};
   for (const std::string& d : o.data) inputs.push_back({"--data", d});
   for (const std::string& v : o.validate) inputs.push_back({"--validate", v});
   CheckOutputs(inputs, {{"--out", o.out}});
@@ -80,8 +80,9 @@ void RegisterIdentify(CLI::App& root, CommandTable& table) {
   c->add_option("--fix", o->fixed, "Parameters held at their initial values: a,b,dp,A,B,C,tau1,k1,...,offset,h0")
       ->delimiter(',');
   c->add_option("--armax", o->armax, "ARMAX orders na,nb,nc,nk (structure armax)")->capture_default_str();
-  c->add_option("--model-in", o->model_in, "Initial model.json: start values and held parameters");
-  c->add_option("--creep", o->creep, "Creep elements to fit without --model-in")->check(CLI::Range(0, kMaxCreepElements));
+  c->add_option("--model", o->model_in, "Initial model.json: start values and held parameters");
+  AddHiddenAlias(*c, "--model-in", o->model_in);  // the name before 0.2
+  c->add_option("--creep", o->creep, "Creep elements to fit without --model")->check(CLI::Range(0, kMaxCreepElements));
   c->add_option("--max-delay", o->max_delay, "Try input delays 0..N samples")
       ->check(CLI::Range(0, identification::kMaxInputDelay));
   c->add_option("--out", o->out, "Output model.json (written atomically)")->required();

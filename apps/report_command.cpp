@@ -75,7 +75,7 @@ void RegisterReport(CLI::App& root, CommandTable& table) {
   AddCsvOptions(*c, options->csv);
   c->add_option("--out", options->out, "Output HTML file, written atomically")->required();
   AddThreadsOption(*c, options->threads);
-  c->add_flag("--quiet", options->quiet, "No progress on stderr");
+  AddQuietOption(*c, options->quiet);
   table[c] = [options] { return RunReport(*options); };
 }
 

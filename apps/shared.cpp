@@ -50,8 +50,12 @@ void AddCsvOptions(CLI::App& c, CsvOptions& csv) {
   c.add_flag("--resample", csv.resample, "Resample a non-uniformly sampled record to a uniform grid");
 }
 
-ProgressOptions LongRunProgress(std::int64_t samples) {
-  return ProgressForCommand(/*quiet=*/samples < kLongRunSamples);
+ProgressOptions LongRunProgress(std::int64_t samples, bool quiet) {
+  return ProgressForCommand(/*quiet=*/quiet || samples < kLongRunSamples);
+}
+
+void AddQuietOption(CLI::App& command, bool& quiet) {
+  command.add_flag("--quiet", quiet, "No progress on stderr");
 }
 
 ModelFile ReadModelForCommand(const std::string& path, const std::string& command) {

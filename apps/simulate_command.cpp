@@ -24,6 +24,7 @@ struct SimulateOptions {
   std::optional<double> duration, sample_time, quantization, noise_std;
   std::uint64_t seed = 1;
   int threads = 0;
+  bool quiet = false;
   CsvOptions csv;  // columns and units of a csv: reference
 };
 
@@ -92,8 +93,8 @@ int RunSimulate(const SimulateOptions& o) {
     std::optional<CsvTraceWriter> writer;
     std::optional<ProgressTraceSink> counter;
     TraceSink* sink = nullptr;
-    if (!o.trace.empty()) sink = &writer.emplace(o.trace, TraceColumns::kTrace, "simulate", LongRunProgress(base.num_samples()));
-    else if (base.num_samples() >= kLongRunSamples) sink = &counter.emplace("simulate", LongRunProgress(base.num_samples()));
+    if (!o.trace.empty()) sink = &writer.emplace(o.trace, TraceColumns::kTrace, "simulate", LongRunProgress(base.num_samples(), o.quiet));
+    else if (base.num_samples() >= kLongRunSamples) sink = &counter.emplace("simulate", LongRunProgress(base.num_samples(), o.quiet));
     const ScenarioResult result = SimulateScenario(base, sink);
     out["duration_s"] = base.run_length();
     out["result"] = ResultToJson(result);
@@ -136,6 +137,7 @@ void RegisterSimulate(CLI::App& root, CommandTable& table) {
   AddThreadsOption(*c, options->threads);
   c->add_option("--trace", options->trace, "Write the per-sample trace to this CSV");
   AddCsvOptions(*c, options->csv);
+  AddQuietOption(*c, options->quiet);
   table[c] = [options] { return RunSimulate(*options); };
 }
 

@@ -155,7 +155,7 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   AddThreadsOption(*c, options->threads);
   c->add_option("--seed", options->seed, "Override the spec's seed");
   c->add_flag("--time", options->time, "Print timing: evaluations/s and the share of time in RunBatch");
-  c->add_flag("--quiet", options->quiet, "No progress line on stderr");
+  AddQuietOption(*c, options->quiet);
   c->add_flag("--search-variants", options->search_variants,
               "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
   c->footer("Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains keep "

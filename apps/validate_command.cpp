@@ -59,8 +59,9 @@ void RegisterValidate(CLI::App& root, CommandTable& table) {
   c->add_option("--data", o->data, "Recorded CSV (t, u, y)")->required();
   c->add_option("--refit", o->refit, "Fit these record quantities first: offset, h0 (default: both 0)")
       ->delimiter(',');
-  c->add_option("--delay", o->delay, "Input delay [samples] (default: the model's fit_report, else 0)")
+  c->add_option("--input-delay", o->delay, "Input delay [samples] (default: the model's fit_report, else 0)")
       ->check(CLI::Range(0, identification::kMaxInputDelay));
+  AddHiddenAlias(*c, "--delay", o->delay)->check(CLI::Range(0, identification::kMaxInputDelay));  // before 0.2
   AddCsvOptions(*c, o->csv);
   table[c] = [o] { return RunValidate(*o); };
 }

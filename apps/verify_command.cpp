@@ -85,7 +85,7 @@ void RegisterVerify(CLI::App& root, CommandTable& table) {
   c->add_option("--spec", options->spec, "spec.json with the requirements and the robust set")->required();
   c->add_flag("--json", options->json, "Print the rows as JSON instead of a table");
   AddThreadsOption(*c, options->threads);
-  c->add_flag("--quiet", options->quiet, "No progress on stderr");
+  AddQuietOption(*c, options->quiet);
   table[c] = [options] { return RunVerify(*options); };
 }
 

@@ -41,7 +41,7 @@ void ReportErrors(benchmark::State& state, const IdentificationResult& r) {
                 relative(r.parameters.B, truth.B), relative(r.parameters.C, truth.C)});
 }
 
-// From a start 5-30% off every parameter (as from a --model-in of a similar actuator).
+// From a start 5-30% off every parameter (as from a --model of a similar actuator).
 void BM_JointFit200kFromPerturbedModel(benchmark::State& state) {
   const Record& record = JointRecord();
   PlantParameters start;

@@ -28,12 +28,6 @@ std::string Sci(double v) {
   return text;
 }
 
-std::string VariantTextImpl(const Variant& v) {
-  return ToString(v.control_law) + ", n=" + ToString(v.nominal_term) +
-         (v.hysteresis_feedforward ? ", hysteresis ff" : "") + ", observer " +
-         ToString(v.observer_model) + ", " + ToString(v.discretization) + " N=" +
-         std::to_string(v.substeps);
-}
 
 std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
   if (std::isinf(a.bandwidth)) return ">" + Fixed(sweep.to, 0);
@@ -71,22 +65,6 @@ void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment&
   out << line;
 }
 
-std::string RobustSetTextImpl(const TuningSpec& spec, const ScenarioFactory& factory) {
-  std::ostringstream s;
-  const RobustnessSpec& r = spec.robustness;
-  s << factory.plants().size() << " plant" << (factory.plants().size() == 1 ? "" : "s");
-  if (r.kind == RobustnessKind::kBox) {
-    s << " (" << (r.include_nominal ? "nominal, " : "");
-    if (r.corners) s << "the " << (std::size_t{1} << r.parameters.size()) << " corners and ";
-    s << r.samples << " draws of the +-" << r.percent << "% box)";
-  }
-  if (r.kind == RobustnessKind::kCovariance) s << " (covariance draws at " << r.scale << " sigma)";
-  s << " x delay" << (factory.delays().size() == 1 ? " " : "s {");
-  for (std::size_t i = 0; i < factory.delays().size(); ++i) s << (i ? ", " : "") << factory.delays()[i];
-  s << (factory.delays().size() == 1 ? "" : "}") << " samples x " << factory.noise_seeds() << " noise seed"
-    << (factory.noise_seeds() == 1 ? "" : "s");
-  return s.str();
-}
 
 // Per column: the feasibility bound (no controller needs less) and the worst plant found.
 void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOutcome& winner) {
@@ -113,10 +91,28 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
 }  // namespace
 
 std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory) {
-  return RobustSetTextImpl(spec, factory);
+  std::ostringstream s;
+  const RobustnessSpec& r = spec.robustness;
+  s << factory.plants().size() << " plant" << (factory.plants().size() == 1 ? "" : "s");
+  if (r.kind == RobustnessKind::kBox) {
+    s << " (" << (r.include_nominal ? "nominal, " : "");
+    if (r.corners) s << "the " << (std::size_t{1} << r.parameters.size()) << " corners and ";
+    s << r.samples << " draws of the +-" << r.percent << "% box)";
+  }
+  if (r.kind == RobustnessKind::kCovariance) s << " (covariance draws at " << r.scale << " sigma)";
+  s << " x delay" << (factory.delays().size() == 1 ? " " : "s {");
+  for (std::size_t i = 0; i < factory.delays().size(); ++i) s << (i ? ", " : "") << factory.delays()[i];
+  s << (factory.delays().size() == 1 ? "" : "}") << " samples x " << factory.noise_seeds() << " noise seed"
+    << (factory.noise_seeds() == 1 ? "" : "s");
+  return s.str();
 }
 
-std::string VariantText(const Variant& variant) { return VariantTextImpl(variant); }
+std::string VariantText(const Variant& v) {
+  return ToString(v.control_law) + ", n=" + ToString(v.nominal_term) +
+         (v.hysteresis_feedforward ? ", hysteresis ff" : "") + ", observer " +
+         ToString(v.observer_model) + ", " + ToString(v.discretization) + " N=" +
+         std::to_string(v.substeps);
+}
 
 std::string FixedText(double v, int digits) { return Fixed(v, digits); }
 

@@ -107,7 +107,7 @@ void IdentificationOptions::Validate() const {
     throw InputError("--creep " + std::to_string(num_creep) + ": expected 0.." + std::to_string(kMaxCreepElements));
   if (initial && num_creep != 0 && num_creep != initial->num_creep())
     throw InputError("--creep " + std::to_string(num_creep) + ": conflicts with the " +
-                     std::to_string(initial->num_creep()) + " creep elements of --model-in");
+                     std::to_string(initial->num_creep()) + " creep elements of --model");
   if (max_iterations < 1) throw InputError("max_iterations must be >= 1");
   const int creep = initial ? initial->num_creep() : num_creep;
   std::vector<std::string> allowed = PlantUnknownNames(creep);
@@ -168,7 +168,7 @@ IdentificationResult Identify(std::span<const Record> records, std::span<const R
     PlantParameters p = o.initial ? *o.initial : PlantParameters{};
     ArmaxResult armax = FitArmax(records, o.armax);
     const ContinuousDynamics& c = armax.continuous;
-    result.start = o.initial ? "from --model-in" : "seed paper values";
+    result.start = o.initial ? "from --model" : "seed paper values";
     if (!c.valid) {
       result.identifiability = "ARMAX " + o.armax.ToString() + ": no continuous dynamics: " + c.reason;
       result.not_identifiable = {"a", "b", "dp"};

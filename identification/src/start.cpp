@@ -1,5 +1,5 @@
 // The start of identify's output-error fit: automatic (ARMAX or the paper's dynamics,
-// hysteresis by variable projection on a grid, creep) or from --model-in.
+// hysteresis by variable projection on a grid, creep) or from --model.
 #include "start.hpp"
 
 #include <algorithm>
@@ -227,7 +227,7 @@ Start GivenStart(std::span<const Record> records, const PlantParameters& initial
                  const std::vector<bool>& free) {
   Start start;
   start.plant = initial;
-  start.description = "from --model-in";
+  start.description = "from --model";
   const std::size_t plant_size = 6 + 2 * initial.creep.size();
   for (std::size_t r = 0; r < records.size(); ++r) {
     RecordState s;

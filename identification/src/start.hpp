@@ -26,7 +26,7 @@ double Spread(const std::vector<double>& y);
 // hysteresis and offsets by variable projection on a (B, C) grid, creep a decade apart.
 Start AutomaticStart(std::span<const Record> records, const IdentificationOptions& o,
                      const std::vector<bool>& free);
-// The start from --model-in, offsets from the free run.
+// The start from --model, offsets from the free run.
 Start GivenStart(std::span<const Record> records, const PlantParameters& initial,
                  const std::vector<bool>& free);
 

@@ -207,5 +207,23 @@ TEST(UserDataCliTest, RunsTooLargeAreRefusedBeforeTheyStartAndTheTargetIsKept) {
   EXPECT_THAT(left, ::testing::ElementsAre("trace.csv"));
 }
 
+// Renamed options keep their old spelling for one version, hidden from --help.
+TEST(UserDataCliTest, RenamedOptionsStillWorkUnderTheirOldNamesAndAreHiddenFromHelp) {
+  TempDir dir;
+  const std::string generate = "generate --quiet --model " + Quote(DataFile("paper_model.json")) +
+                               " --experiment step:height=5,duration=0.002 --sample-time 1e-5 --noise-std 1e-8 ";
+  ASSERT_EQ(RunPiezotune(generate + "--measurement-delay 2 --out " + Quote(dir / "new.csv")).exit_code, 0);
+  ASSERT_EQ(RunPiezotune(generate + "--delay 2 --out " + Quote(dir / "old.csv")).exit_code, 0);
+  ASSERT_EQ(RunPiezotune(generate + "--out " + Quote(dir / "none.csv")).exit_code, 0);
+  EXPECT_EQ(ReadText(dir / "new.csv"), ReadText(dir / "old.csv"));
+  EXPECT_NE(ReadText(dir / "new.csv"), ReadText(dir / "none.csv"));
+  const auto help = RunPiezotune("generate --help");
+  EXPECT_THAT(help.out, HasSubstr("--measurement-delay"));
+  EXPECT_THAT(help.out, Not(HasSubstr("--delay ")));
+  const auto identify_help = RunPiezotune("identify --help");
+  EXPECT_THAT(identify_help.out, HasSubstr("--model"));
+  EXPECT_THAT(identify_help.out, Not(HasSubstr("--model-in")));
+}
+
 }  // namespace
 }  // namespace piezotune

@@ -17,7 +17,7 @@
 //   dynamics    a, b, dp, offset, h0                (A, B, C, creep held)
 //   hysteresis  dp, A, B, C, creep, offset, h0       (a, b held)
 //   joint       all of them
-// Held unknowns keep their initial values: the plant's from `initial` (--model-in) or,
+// Held unknowns keep their initial values: the plant's from `initial` (--model) or,
 // without it, from the automatic start; offset and h0 at 0.
 //
 // Automatic start (no `initial`): a, b from ARMAX(2,2,2,1) on the fitting record with the
