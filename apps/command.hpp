@@ -55,6 +55,11 @@ std::string OtherModelNote(const GainTable& table, const std::string& gains_path
 inline constexpr std::int64_t kLongRunSamples = 5'000'000;
 ProgressOptions LongRunProgress(std::int64_t samples, bool quiet);
 
+// Adds the required --model (model.json, SI units), --gains and --spec inputs.
+void AddModelOption(CLI::App& command, std::string& path);
+void AddGainsOption(CLI::App& command, std::string& path, const std::string& help = "gains.json gain table");
+void AddSpecOption(CLI::App& command, std::string& path, const std::string& help = "spec.json tuning specification");
+
 // Adds --quiet: no progress on stderr (tune, verify, report, simulate, generate).
 void AddQuietOption(CLI::App& command, bool& quiet);
 

@@ -41,7 +41,7 @@ void RegisterExport(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<ExportOptions>();
   CLI::App* c = root.add_subcommand(
       "export", "Export a gain table as JSON, a C99/C++ header, a MATLAB/Octave script or CSV");
-  c->add_option("--gains", options->gains, "gains.json gain table")->required();
+  AddGainsOption(*c, options->gains);
   c->add_option("--format", options->format, "json | c-header | matlab | csv")
       ->required()
       ->check(CLI::IsMember({"json", "c-header", "matlab", "csv"}));

@@ -52,7 +52,7 @@ int RunGenerate(const GenerateOptions& o) {
 void RegisterGenerate(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<GenerateOptions>();
   CLI::App* c = root.add_subcommand("generate", "Write synthetic open-loop data (t_s, u_V, y_m) from a model");
-  c->add_option("--model", o->model, "model.json (SI units)")->required();
+  AddModelOption(*c, o->model);
   c->add_option("--experiment", o->experiment,
                 "Input voltage [V]: step:height=5,duration=0.05 | sine:amplitude=..,frequency=..,"
                 "offset=..,duration=.. | multisine:amplitude=..,from=..,to=..,points=..,duration=.. | "

@@ -67,7 +67,7 @@ void RegisterReport(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<ReportCommandOptions>();
   CLI::App* c = root.add_subcommand(
       "report", "Write one self-contained HTML report (model, records, gain table, closed-loop plots)");
-  c->add_option("--model", options->model, "model.json (SI units)")->required();
+  AddModelOption(*c, options->model);
   c->add_option("--gains", options->gains, "gains.json gain table: adds the closed-loop sections");
   c->add_option("--spec", options->spec,
                 "spec.json: its sensor, step test and sweep, and with --gains the verify rows");

@@ -54,6 +54,18 @@ ProgressOptions LongRunProgress(std::int64_t samples, bool quiet) {
   return ProgressForCommand(/*quiet=*/quiet || samples < kLongRunSamples);
 }
 
+void AddModelOption(CLI::App& command, std::string& path) {
+  command.add_option("--model", path, "model.json (SI units)")->required();
+}
+
+void AddGainsOption(CLI::App& command, std::string& path, const std::string& help) {
+  command.add_option("--gains", path, help)->required();
+}
+
+void AddSpecOption(CLI::App& command, std::string& path, const std::string& help) {
+  command.add_option("--spec", path, help)->required();
+}
+
 void AddQuietOption(CLI::App& command, bool& quiet) {
   command.add_flag("--quiet", quiet, "No progress on stderr");
 }

@@ -116,8 +116,8 @@ int RunSimulate(const SimulateOptions& o) {
 void RegisterSimulate(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<SimulateOptions>();
   CLI::App* c = root.add_subcommand("simulate", "Simulate one gain-table column in closed loop and print its metrics as JSON");
-  c->add_option("--model", options->model, "model.json (SI units)")->required();
-  c->add_option("--gains", options->gains, "gains.json gain table")->required();
+  AddModelOption(*c, options->model);
+  AddGainsOption(*c, options->gains);
   c->add_option("--column", options->column, "Column name or 0-based index (default 0)");
   c->add_option("--reference", options->reference,
                 "sine:frequency=10,amplitude=50e-6 | step:height=50e-6 | "

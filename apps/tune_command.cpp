@@ -149,8 +149,8 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   CLI::App* c = root.add_subcommand(
       "tune", "Tune the observer and controller gains of every spec reference (robust, |u| <= U) "
               "and write a gain table");
-  c->add_option("--model", options->model, "model.json (SI units)")->required();
-  c->add_option("--spec", options->spec, "spec.json tuning specification")->required();
+  AddModelOption(*c, options->model);
+  AddSpecOption(*c, options->spec, "spec.json tuning specification");
   c->add_option("--out", options->out, "gains.json to write (atomically)")->required();
   AddThreadsOption(*c, options->threads);
   c->add_option("--seed", options->seed, "Override the spec's seed");

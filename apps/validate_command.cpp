@@ -55,7 +55,7 @@ void RegisterValidate(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<ValidateOptions>();
   CLI::App* c = root.add_subcommand(
       "validate", "Score a model on recorded CSV: fit %, RMSE, max error (free-run and one-step), as JSON");
-  c->add_option("--model", o->model, "model.json (SI units)")->required();
+  AddModelOption(*c, o->model);
   c->add_option("--data", o->data, "Recorded CSV (t, u, y)")->required();
   c->add_option("--refit", o->refit, "Fit these record quantities first: offset, h0 (default: both 0)")
       ->delimiter(',');

@@ -80,9 +80,9 @@ void RegisterVerify(CLI::App& root, CommandTable& table) {
   CLI::App* c = root.add_subcommand(
       "verify", "Check every gain-table column against the spec's requirements over its robust set "
                 "(exit 0 pass, 1 fail, 2 bad input)");
-  c->add_option("--model", options->model, "model.json (SI units)")->required();
-  c->add_option("--gains", options->gains, "gains.json gain table")->required();
-  c->add_option("--spec", options->spec, "spec.json with the requirements and the robust set")->required();
+  AddModelOption(*c, options->model);
+  AddGainsOption(*c, options->gains);
+  AddSpecOption(*c, options->spec, "spec.json with the requirements and the robust set");
   c->add_flag("--json", options->json, "Print the rows as JSON instead of a table");
   AddThreadsOption(*c, options->threads);
   AddQuietOption(*c, options->quiet);
