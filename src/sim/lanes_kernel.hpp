@@ -241,7 +241,16 @@ struct LaneKernel {
           draw = B::load_aligned(noise[slot].v);
         }
         y = Sel(noise_before, y + noise_std * draw, y);
-        if (any_quantization) y = Sel(has_quantization, quantization * xsimd::round(y / quantization), y);
+        if (any_quantization) {
+          // xsimd's generic round (SSE2) converts every lane to an integer first, which is
+          // undefined for NaN, inf and |v| >= 2^63 (UBSan): round only the lanes where it is
+          // defined and keep the others as they are, which is what std::round returns for
+          // them (|v| >= 2^52 is already an integer). A lane without a quantiser divides by 1.
+          const B v = y / Sel(has_quantization, quantization, B(1.0));
+          const M exact = xsimd::abs(v) < B(4503599627370496.0);  // 2^52; false for NaN
+          const B rounded = Sel(exact, xsimd::round(Sel(exact, v, B(0.0))), v);
+          y = Sel(has_quantization, quantization * rounded, y);
+        }
         y = Sel(noise_after, y + noise_std * draw, y);
       }
       // BoundedBackstepping::Compute and UpdateTheta.
