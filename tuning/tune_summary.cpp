@@ -11,9 +11,7 @@
 
 namespace piezotune {
 
-namespace {
-
-std::string Fixed(double v, int digits) {
+std::string FixedText(double v, int digits) {
   if (std::isnan(v)) return "-";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   char text[32];
@@ -21,8 +19,10 @@ std::string Fixed(double v, int digits) {
   return text;
 }
 
+namespace {
+
 std::string Sci(double v) {
-  if (!std::isfinite(v)) return Fixed(v, 0);
+  if (!std::isfinite(v)) return FixedText(v, 0);
   char text[32];
   std::snprintf(text, sizeof text, "%.3g", v);
   return text;
@@ -30,8 +30,8 @@ std::string Sci(double v) {
 
 
 std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
-  if (std::isinf(a.bandwidth)) return ">" + Fixed(sweep.to, 0);
-  return Fixed(a.bandwidth, 1);
+  if (std::isinf(a.bandwidth)) return ">" + FixedText(sweep.to, 0);
+  return FixedText(a.bandwidth, 1);
 }
 
 void PrintHeader(std::ostream& out) {
@@ -44,14 +44,14 @@ void PrintHeader(std::ostream& out) {
 
 void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment& a) {
   const SpecColumn& c = spec.column(a.name);
-  std::string error = Fixed(a.reference.worst_error_percent, 3);
-  if (c.requirements.max_error_percent) error += "/" + Fixed(*c.requirements.max_error_percent, 1);
-  std::string settling = Fixed(1e3 * a.step.worst_settling_time, 2);
-  if (c.requirements.settling_time) settling += "/" + Fixed(1e3 * *c.requirements.settling_time, 1);
-  std::string overshoot = Fixed(a.step.worst_overshoot_percent, 1);
-  if (c.requirements.max_overshoot_percent) overshoot += "/" + Fixed(*c.requirements.max_overshoot_percent, 1);
+  std::string error = FixedText(a.reference.worst_error_percent, 3);
+  if (c.requirements.max_error_percent) error += "/" + FixedText(*c.requirements.max_error_percent, 1);
+  std::string settling = FixedText(1e3 * a.step.worst_settling_time, 2);
+  if (c.requirements.settling_time) settling += "/" + FixedText(1e3 * *c.requirements.settling_time, 1);
+  std::string overshoot = FixedText(a.step.worst_overshoot_percent, 1);
+  if (c.requirements.max_overshoot_percent) overshoot += "/" + FixedText(*c.requirements.max_overshoot_percent, 1);
   std::string bandwidth = BandwidthText(a, spec.sweep);
-  if (c.requirements.min_bandwidth) bandwidth += "/" + Fixed(*c.requirements.min_bandwidth, 0);
+  if (c.requirements.min_bandwidth) bandwidth += "/" + FixedText(*c.requirements.min_bandwidth, 0);
   std::string failed = a.reference.finite() && a.step.diverged == 0 ? "" : "diverged";
   for (const RequirementCheck& check : a.checks)
     if (!check.met) failed += (failed.empty() ? "" : ",") + check.name;
@@ -59,7 +59,7 @@ void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment&
   std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
                 a.name.c_str(), Sci(a.gains.beta).c_str(), Sci(a.gains.alpha).c_str(),
                 Sci(a.gains.lambda1).c_str(), Sci(a.gains.lambda2).c_str(),
-                Sci(a.gains.gamma).c_str(), error.c_str(), Fixed(a.reference.max_abs_u_cmd, 2).c_str(),
+                Sci(a.gains.gamma).c_str(), error.c_str(), FixedText(a.reference.max_abs_u_cmd, 2).c_str(),
                 settling.c_str(), overshoot.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
                 a.meets ? "yes" : ("no: " + failed).c_str());
   out << line;
@@ -71,11 +71,11 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
   out << "\nfeasibility bound (peak |u| of the plant's exact inverse) and worst case found:\n";
   for (std::size_t c = 0; c < winner.assessments.size(); ++c) {
     const ColumnAssessment& a = winner.assessments[c];
-    out << "  " << a.name << ": bound " << Fixed(a.nominal_bound, 2) << " V nominal, " << Fixed(a.worst_bound.bound, 2)
+    out << "  " << a.name << ": bound " << FixedText(a.nominal_bound, 2) << " V nominal, " << FixedText(a.worst_bound.bound, 2)
         << " V worst (" << a.worst_bound.plant << ")";
     if (!a.infeasible.empty())
       out << "; " << a.infeasible.size() << " plant" << (a.infeasible.size() == 1 ? "" : "s") << " above U = "
-          << Fixed(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
+          << FixedText(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
     out << "\n    worst error at " << a.worst_plant;
     for (const ColumnOutcome& o : winner.columns) {
       if (o.name != a.name) continue;
@@ -114,7 +114,6 @@ std::string VariantText(const Variant& v) {
          std::to_string(v.substeps);
 }
 
-std::string FixedText(double v, int digits) { return Fixed(v, digits); }
 
 void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile& model,
                       const std::string& spec_path, const std::string& model_path, const TuneResult& result,
@@ -140,7 +139,7 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
                 << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << ", " << meeting << "/"
                 << spec.columns.size() << " columns meet; error %";
       for (const ColumnAssessment& a : vo.assessments)
-        out << " " << a.name << " " << Fixed(a.reference.worst_error_percent, 3);
+        out << " " << a.name << " " << FixedText(a.reference.worst_error_percent, 3);
       out << "\n";
     }
   }
@@ -181,14 +180,14 @@ void PrintTuneTiming(std::ostream& out, const TuneResult& result) {
   for (const ColumnOutcome& c : winner.columns)
     out << "  " << c.name << ": " << c.evaluations << " evaluations (" << c.global.algorithm << " "
               << c.global.evaluations << ", " << c.global.termination << "; " << c.local.algorithm << " "
-              << c.local.evaluations << ", " << c.local.termination << "), " << Fixed(c.seconds, 2) << " s, "
-              << Fixed(c.seconds > 0 ? 100.0 * c.batch_seconds / c.seconds : 0.0, 1) << "% in RunBatch\n";
+              << c.local.evaluations << ", " << c.local.termination << "), " << FixedText(c.seconds, 2) << " s, "
+              << FixedText(c.seconds > 0 ? 100.0 * c.batch_seconds / c.seconds : 0.0, 1) << "% in RunBatch\n";
   }
 
 void PrintInfeasiblePlants(std::ostream& out, const TuningSpec& spec, const TuneResult& result) {
     for (const InfeasiblePlant& p : result.infeasible)
-    out << "  " << p.column << ": " << p.plant << ": needs " << Fixed(p.bound, 2) << " V > U = "
-              << Fixed(spec.saturation, 2) << " V\n";
+    out << "  " << p.column << ": " << p.plant << ": needs " << FixedText(p.bound, 2) << " V > U = "
+              << FixedText(spec.saturation, 2) << " V\n";
 }
 
 }  // namespace piezotune

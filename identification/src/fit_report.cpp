@@ -256,16 +256,20 @@ std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
     out.push_back("dp = " + Format("%.3g", q.dp) + " m/V is outside the range of piezo actuators (" +
                   Format("%.0e", kMinGain) + ".." + Format("%.0e", kMaxGain) +
                   " m/V): check the output unit of the records (--output-unit)");
-  auto held = [&](const std::string& name) {
-    for (const ParameterEstimate& e : r.estimates)
-      if (e.record < 0 && e.name == name) return !e.free || !e.identifiable;
-    return true;
-  };
-  const bool resonance_held = held("a") || held("b");
+  // a and b held: by the structure or --fix, or because identify found them not
+  // identifiable (its note says why, e.g. a resonance above every record's Nyquist
+  // frequency, which the identifiability test already checks).
+  std::string why;
+  bool resonance_held = false;
+  for (const ParameterEstimate& e : r.estimates) {
+    if (e.record >= 0 || (e.name != "a" && e.name != "b") || (e.free && e.identifiable)) continue;
+    resonance_held = true;
+    if (why.empty() && !e.note.empty()) why = " (" + e.note + ")";
+  }
   if (resonance_held) {
     out.push_back("a and b were not identified (held at their start values): the resonance " +
                   Format("%.4g", resonance) + " Hz and damping " + Format("%.3g", damping) +
-                  " are assumed, not measured; record a step or chirp that excites them");
+                  " are assumed, not measured" + why + "; record a step or chirp that excites them");
   } else {
     if (!(resonance >= kMinResonance && resonance <= kMaxResonance))
       out.push_back("resonance " + Format("%.4g", resonance) + " Hz is outside the range of piezo actuators (" +
@@ -273,13 +277,6 @@ std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
     if (damping > kMaxDamping)
       out.push_back("damping ratio " + Format("%.3g", damping) + " is above " + Format("%.0f", kMaxDamping) +
                     ": implausible for a piezo actuator; the records may not excite the resonance");
-    // The best-sampled fitting record decides whether the resonance was seen at all.
-    double nyquist = 0.0;
-    for (const RecordFit& f : r.records)
-      if (!f.held_out && f.sample_time > 0.0) nyquist = std::max(nyquist, 0.5 / f.sample_time);
-    if (nyquist > 0.0 && resonance > nyquist)
-      out.push_back("resonance " + Format("%.4g", resonance) + " Hz is above the Nyquist frequency " +
-                    Format("%.4g", nyquist) + " Hz of every fitting record: a and b extrapolate beyond what was sampled");
   }
   for (const RecordFit& f : r.records)
     if (!f.held_out && std::isfinite(f.simulation.fit_percent) && f.simulation.fit_percent < kMinFitPercent)
