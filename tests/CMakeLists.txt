@@ -25,6 +25,13 @@ piezotune_add_test(core_test
     sim/lanes_test.cpp
   LIBS piezotune::core piezotune::io)
 
+# The lane kernels share no inline code with the baseline (src/sim/lanes_group.hpp).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  add_test(NAME lane_symbols_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/lane_symbols_test.sh $<TARGET_OBJECTS:piezotune_core>
+           COMMAND_EXPAND_LISTS)
+endif()
+
 piezotune_add_test(apps_test
   SOURCES apps/simulate_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)

@@ -8,7 +8,6 @@
 
 #include <xsimd/xsimd.hpp>
 
-#include "piezotune/model/discrete_plant.hpp"
 #include "piezotune/sim/random.hpp"
 #include "sim/lanes_group.hpp"
 #include "sim/lanes_internal.hpp"
@@ -41,21 +40,6 @@ LaneIsa Best() {
   return LaneIsa::kSse2;
 }
 
-static_assert(internal::kLaneMaxStates == kMaxLinearStates);
-static_assert(internal::kLaneMaxDelay == kMaxMeasurementDelay);
-
-void LoadPlant(internal::LanePlant& out, const DiscretePlant<double>& p, int lane) {
-  out.n = p.num_linear_states();
-  for (int i = 0; i < kMaxLinearStates; ++i) {
-    for (int j = 0; j < kMaxLinearStates; ++j) out.phi[i][j][lane] = i < out.n && j < out.n ? p.phi(i, j) : 0.0;
-    out.gv[i][lane] = i < out.n ? p.gamma_v(i) : 0.0;
-    out.gh[i][lane] = i < out.n ? p.gamma_h(i) : 0.0;
-  }
-  out.A[lane] = p.coefficients().A;
-  out.B[lane] = p.coefficients().B;
-  out.C[lane] = p.coefficients().C;
-}
-
 void FillNoise(void* context, int lane, double* out, int count) {
   Random& random = static_cast<Random*>(context)[lane];
   for (int i = 0; i < count; ++i) out[i] = random.Normal();
@@ -68,59 +52,24 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   auto group = std::make_unique<internal::LaneGroup>();
   internal::LaneGroup& g = *group;
   const Scenario& s0 = *scenarios[0];
-  g.width = width;
   g.count = count;
   g.ts = s0.sample_time;
   g.n = s0.num_samples();
   g.reference = &s0.reference;
   g.reference_table = table.empty() ? nullptr : table.data();
-  const Variant& variant = s0.variant;
-  g.model_based = variant.observer_model == ObserverModel::kModelBased;
-  g.track_model = g.model_based || variant.hysteresis_feedforward;
-  g.implicit = variant.discretization == ObserverDiscretization::kImplicit;
-  g.paper_law = variant.control_law == ControlLawForm::kPaper;
-  g.feedforward = variant.hysteresis_feedforward;
-  g.nominal = variant.nominal_term;
-  g.substeps = variant.substeps;
-  g.dt = g.ts / g.substeps;  // as SuperTwistingObserver
-  g.feedback_shift = variant.feedback_shift() * g.ts;
+  g.feedback_shift = s0.variant.feedback_shift() * g.ts;
   std::vector<Random> random;
   std::vector<MetricsAccumulator> metrics;
   for (int l = 0; l < width; ++l) {
     const Scenario& s = *scenarios[l < count ? l : 0];
-    LoadPlant(g.plant, DiscretePlant<double>(PlantCoefficients<double>::FromParameters(s.plant), g.ts), l);
-    LoadPlant(g.model, DiscretePlant<double>(PlantCoefficients<double>::FromParameters(s.model), g.ts), l);
-    // As SuperTwistingObserver's and BoundedBackstepping's constructors.
-    g.inv_a[l] = 1.0 / s.model.a;
-    g.obs_b[l] = s.model.b;
-    g.obs_dp[l] = s.model.dp;
-    g.beta[l] = s.gains.beta;
-    g.alpha[l] = s.gains.alpha;
-    g.g[l] = 1.0 / (1.0 + g.dt * s.model.b * g.inv_a[l]);
-    g.ctl_a[l] = s.model.a;
-    g.inv_dp[l] = 1.0 / s.model.dp;
-    g.lambda1[l] = s.gains.lambda1;
-    g.lambda2[l] = s.gains.lambda2;
-    g.gamma_ts[l] = s.gains.gamma * g.ts;
-    g.theta_max[l] = s.gains.theta_max;
-    g.u_limit[l] = s.plant.U;
-    g.quantization[l] = s.measurement.quantization;
-    g.noise_std[l] = s.measurement.noise_std;
-    g.noise_first[l] = s.measurement.noise_before_quantization ? 1.0 : 0.0;
-    g.delay[l] = s.measurement.delay;
+    g.loop[l] = internal::ScenarioLoop(s);
+    g.sensor[l] = s.measurement;
     random.emplace_back(s.seed);
     if (l < count) metrics.emplace_back(s, g.n);
   }
-  const MetricsAccumulator& m0 = metrics[0];
-  g.window_start = m0.window_start();
-  g.position_tolerance = m0.position_tolerance();
-  g.velocity_tolerance = m0.velocity_tolerance();
-  g.omega = m0.omega();
-  g.sine = s0.reference.kind == SignalKind::kSine;
-  g.step = s0.reference.kind == SignalKind::kStep && s0.reference.height != 0.0;
+  g.window = metrics[0].window();
   g.divergence_limit = kDivergenceLimit;
   g.runaway_voltage = internal::kRunawayVoltage;
-  g.settling_band = internal::kSettlingBand;
   g.fill_noise = &FillNoise;
   g.noise_context = random.data();
 
@@ -137,25 +86,7 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
 #endif
   for (int l = 0; l < count; ++l) {
     const internal::LaneStop& st = stops[l];
-    MetricsAccumulator::Sums& u = metrics[l].sums();
-    u.max_u_cmd = st.max_u_cmd;
-    u.max_u_applied = st.max_u_applied;
-    u.saturated = static_cast<std::int64_t>(st.saturated);
-    u.last_observer_violation = static_cast<std::int64_t>(st.last_violation);
-    u.max_error = st.max_error;
-    u.sum_squared_error = st.sse;
-    u.sum_squared_position_error = st.spe;
-    u.sum_squared_velocity_error = st.sve;
-    u.window_count = static_cast<std::int64_t>(st.window_count);
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) u.normal[i][j] = st.normal[i][j];
-      u.rhs[i] = st.rhs[i];
-    }
-    u.t10 = st.t10;
-    u.t90 = st.t90;
-    u.peak_fraction = st.peak;
-    u.last_x = st.last_x;
-    u.last_unsettled = static_cast<std::int64_t>(st.last_unsettled);
+    metrics[l].sums() = st.sums;
     ScenarioResult& out = results[l];
     out = ScenarioResult{};
     out.seed = scenarios[l]->seed;
@@ -235,7 +166,7 @@ std::vector<double> ReferenceTable(const Scenario& s) {
   const double ts = s.sample_time;
   const double feedback_shift = s.variant.feedback_shift() * ts;
   const MetricsAccumulator metrics(s, n);
-  const double omega = metrics.omega();
+  const double omega = metrics.window().omega;
   const bool sine = s.reference.kind == SignalKind::kSine;
   table.resize(static_cast<std::size_t>(n) * kReferenceRow);
   for (std::int64_t k = 0; k < n; ++k) {
@@ -246,7 +177,7 @@ std::vector<double> ReferenceTable(const Scenario& s) {
     double* row = table.data() + static_cast<std::size_t>(k) * kReferenceRow;
     row[0] = r.value; row[1] = r.rate; row[2] = r.acceleration;
     row[3] = feedback.value; row[4] = feedback.rate;
-    const bool basis = sine && k >= metrics.window_start();
+    const bool basis = sine && k >= metrics.window().window_start;
     row[5] = basis ? std::sin(omega * t) : 0.0;
     row[6] = basis ? std::cos(omega * t) : 0.0;
   }

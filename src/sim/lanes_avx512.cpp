@@ -1,5 +1,5 @@
 // The lane kernel for avx512f: 8 lanes (compiled with the matching -m flags, called only
-// where the CPU has them; src/sim/lanes_group.hpp says why it includes so little).
+// where the CPU has them; src/sim/lanes_group.hpp says what they may share with the rest).
 #include "sim/lanes_kernel.hpp"
 
 namespace piezotune::internal {

@@ -4,9 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "piezotune/control/bounded_backstepping.hpp"
-#include "piezotune/model/discrete_plant.hpp"
-#include "piezotune/observer/super_twisting.hpp"
+#include "piezotune/sim/measurement.hpp"
+#include "sim/closed_loop.hpp"
 #include "sim/metrics_accumulator.hpp"
 
 namespace piezotune {
@@ -33,28 +32,36 @@ using internal::kInf;
 using internal::kRunawayVoltage;
 using internal::MetricsAccumulator;
 
+namespace internal {
+
+LoopCoefficients<double> ScenarioLoop(const Scenario& scenario) {
+  const double ts = scenario.sample_time;
+  const PlantParameters& model = scenario.model;
+  LoopCoefficients<double> c;
+  c.plant = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(scenario.plant), ts).update();
+  // The controller's own model of hysteresis and creep, driven by the applied voltage.
+  c.model = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(model), ts).update();
+  c.observer = SuperTwistingObserver(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
+                                     scenario.variant.substeps, ts)
+                   .coefficients();
+  c.controller = BoundedBackstepping(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts).coefficients();
+  c.u_limit = scenario.plant.U;
+  c.model_based = scenario.variant.observer_model == ObserverModel::kModelBased;
+  c.track_model = c.model_based || scenario.variant.hysteresis_feedforward;
+  return c;
+}
+
+}  // namespace internal
+
 ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
   scenario.Validate();
   const double ts = scenario.sample_time;
   const std::int64_t n = scenario.num_samples();
-  const PlantParameters& model = scenario.model;
-  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(scenario.plant), ts);
-  // The controller's own model of hysteresis and creep, driven by the applied voltage.
-  const DiscretePlant<double> model_plant(PlantCoefficients<double>::FromParameters(model), ts);
-  const bool model_based = scenario.variant.observer_model == ObserverModel::kModelBased;
-  const bool track_model = model_based || scenario.variant.hysteresis_feedforward;
-  const SuperTwistingObserver observer(model.a, model.b, model.dp, scenario.gains,
-                                       scenario.variant.discretization,
-                                       scenario.variant.substeps, ts);
-  const BoundedBackstepping controller(model.a, model.b, model.dp, scenario.gains,
-                                       scenario.variant, ts);
+  const internal::LoopCoefficients<double> loop = internal::ScenarioLoop(scenario);
   const bool closed_loop = scenario.mode == LoopMode::kClosedLoop;
-  const double u_limit = scenario.plant.U;
-  const double inv_model_dp = 1.0 / model.dp;
+  const double inv_model_dp = 1.0 / scenario.model.dp;
 
-  PlantState<double> state, model_state;
-  ObserverState obs;
-  double theta_hat = 0.0;
+  internal::LoopState<double> s;
   Sensor sensor(scenario.measurement, scenario.seed);
   MetricsAccumulator metrics(scenario, n);
   if (trace) trace->Begin(n);
@@ -65,17 +72,15 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
   std::int64_t k = 0;
   for (; k < n; ++k) {
     const double t = static_cast<double>(k) * ts;
-    const double x = state.q[0], x_dot = state.q[1];
+    const double x = s.plant.q[0], x_dot = s.plant.q[1];
     const SignalSample r = scenario.reference.Evaluate(t);
     const double y = sensor.Measure(x);
+    const double theta_k = s.theta_hat;
     double u_cmd;
-    const double theta_k = theta_hat;
     if (closed_loop) {
       // Aligned delay compensation: the feedback terms see the reference at t_{k-d_c}.
       const SignalSample feedback = feedback_shift > 0.0 ? scenario.reference.Evaluate(t - feedback_shift) : r;
-      const ControlOutput out = controller.Compute(y, obs.x2_hat, feedback, r, theta_hat, model_state.h);
-      u_cmd = out.u_cmd;
-      theta_hat = controller.UpdateTheta(theta_hat, out.z);
+      u_cmd = internal::Command(loop, s, y, feedback, r);
     } else {
       u_cmd = scenario.input ? scenario.input->Evaluate(t).value : r.value * inv_model_dp;
     }
@@ -83,23 +88,15 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
       result.diverged = true;
       break;
     }
-    const double v = std::clamp(u_cmd, -u_limit, u_limit);
-    const ObserverState obs_k = obs;
-    const double h_k = state.h;
-    double m = 0.0;
-    if (track_model) {
-      double creep_hat = 0.0;  // the model's creep at t_k
-      for (int i = 2; i < model_plant.num_linear_states(); ++i) creep_hat += model_state.q[i];
-      model_plant.Step(model_state, v);  // h_hat now follows v_k
-      m = -model_state.h + creep_hat;
-    }
-    observer.Step(obs, y, v, model_based ? m : 0.0);
-    plant.Step(state, v);
-    const double x_dot_mean = (state.q[0] - x) / ts;
+    const double v = internal::Saturate(loop, u_cmd);
+    const ObserverState obs_k = s.observer;
+    const double h_k = s.plant.h;
+    internal::Advance(loop, s, y, v);
+    const double x_dot_mean = (s.plant.q[0] - x) / ts;
     metrics.Add(k, x, x_dot_mean, r.value, obs_k.x1_hat, obs_k.x2_hat, u_cmd, v);
     if (trace)
       trace->Append({t, r.value, x, y, obs_k.x1_hat, obs_k.x2_hat, x_dot, x_dot_mean, u_cmd, v, h_k, theta_k});
-    if (!(std::abs(state.q[0]) < kDivergenceLimit) || !std::isfinite(obs.x2_hat)) {
+    if (!(std::abs(s.plant.q[0]) < kDivergenceLimit) || !std::isfinite(s.observer.x2_hat)) {
       result.diverged = true;
       ++k;
       break;

@@ -14,56 +14,71 @@
 // The feedback reference xd_fb is the reference at t_k, or at t_{k - d_c} with
 // delay_compensation aligned (docs/design.md section 6b); a*xd'', n and f use the reference at t_k.
 
-#include <algorithm>
-#include <cmath>
-
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/model/scalar.hpp"
 #include "piezotune/sim/signal.hpp"
 
 namespace piezotune {
 
-struct ControlOutput {
-  double u_cmd = 0.0;  // command voltage before the amplifier's saturation [V]
-  double z = 0.0;      // backstepping error variable [m/s]
+// The controller's constants, in the scalar type (double, or a SIMD batch of lanes).
+template <typename T>
+struct ControllerCoefficients {
+  T a, b, inv_dp, lambda1, lambda2, gamma_ts, theta_max;  // model a, b, 1/dp; gains; Ts*gamma
+  ControlLawForm form = ControlLawForm::kPaper;
+  NominalTerm nominal = NominalTerm::kNone;
+  bool feedforward = false;
 };
+
+template <typename T>
+struct ControlOutputOf {
+  T u_cmd;  // command voltage before the amplifier's saturation [V]
+  T z;      // backstepping error variable [m/s]
+};
+using ControlOutput = ControlOutputOf<double>;
+
+// feedback: the reference the feedback terms compare with; r: the reference at t_k.
+template <typename T>
+ControlOutputOf<T> ControlLaw(const ControllerCoefficients<T>& c, const T& y, const T& x2_hat,
+                              const SignalSample& feedback, const SignalSample& r, const T& theta_hat,
+                              const T& h_hat) {
+  using O = Ops<T>;
+  const T xi1 = y - T(feedback.value);
+  const T xi2 = x2_hat - T(feedback.rate);
+  const T s1 = O::Tanh(xi1);
+  const T z = xi2 + c.lambda1 * s1;
+  const T k = c.form == ControlLawForm::kPaper ? c.lambda1 * (z + c.lambda1 * s1) + s1 + c.lambda2 * z
+                                               : c.lambda1 * (T(1.0) - s1 * s1) * xi2 + s1 + c.lambda2 * z;
+  T n(0.0);
+  if (c.nominal == NominalTerm::kState) n = y + c.b * x2_hat;
+  if (c.nominal == NominalTerm::kReference) n = T(r.value) + c.b * T(r.rate);
+  const T f = c.feedforward ? h_hat : T(0.0);
+  return {c.inv_dp * (-theta_hat + n + f + c.a * (T(r.acceleration) - k)), z};
+}
+
+// theta_hat_{k+1} = theta_hat_k + Ts*gamma*z_k, projected onto |theta| <= theta_max.
+template <typename T>
+T UpdateTheta(const ControllerCoefficients<T>& c, const T& theta_hat, const T& z) {
+  return Ops<T>::Clamp(theta_hat + c.gamma_ts * z, -c.theta_max, c.theta_max);
+}
 
 class BoundedBackstepping {
  public:
   // a, b, dp: the controller's (nominal) model.
-  BoundedBackstepping(double a, double b, double dp, const GainSet& gains,
-                      const Variant& variant, double sample_time)
-      : a_(a), b_(b), inv_dp_(1.0 / dp), lambda1_(gains.lambda1), lambda2_(gains.lambda2),
-        gamma_ts_(gains.gamma * sample_time), theta_max_(gains.theta_max),
-        form_(variant.control_law), nominal_(variant.nominal_term),
-        feedforward_(variant.hysteresis_feedforward) {}
+  BoundedBackstepping(double a, double b, double dp, const GainSet& gains, const Variant& variant,
+                      double sample_time)
+      : c_{a, b, 1.0 / dp, gains.lambda1, gains.lambda2, gains.gamma * sample_time, gains.theta_max,
+           variant.control_law, variant.nominal_term, variant.hysteresis_feedforward} {}
 
-  // feedback: the reference the feedback terms compare with; r: the reference at t_k.
-  ControlOutput Compute(double y, double x2_hat, const SignalSample& feedback,
-                        const SignalSample& r, double theta_hat, double h_hat) const {
-    const double xi1 = y - feedback.value;
-    const double xi2 = x2_hat - feedback.rate;
-    const double s1 = std::tanh(xi1);
-    const double z = xi2 + lambda1_ * s1;
-    const double k = form_ == ControlLawForm::kPaper
-                         ? lambda1_ * (z + lambda1_ * s1) + s1 + lambda2_ * z
-                         : lambda1_ * (1.0 - s1 * s1) * xi2 + s1 + lambda2_ * z;
-    double n = 0.0;
-    if (nominal_ == NominalTerm::kState) n = y + b_ * x2_hat;
-    if (nominal_ == NominalTerm::kReference) n = r.value + b_ * r.rate;
-    const double f = feedforward_ ? h_hat : 0.0;
-    return {inv_dp_ * (-theta_hat + n + f + a_ * (r.acceleration - k)), z};
-  }
+  const ControllerCoefficients<double>& coefficients() const { return c_; }
 
-  // theta_hat_{k+1} = theta_hat_k + Ts*gamma*z_k, projected onto |theta| <= theta_max.
-  double UpdateTheta(double theta_hat, double z) const {
-    return std::clamp(theta_hat + gamma_ts_ * z, -theta_max_, theta_max_);
+  ControlOutput Compute(double y, double x2_hat, const SignalSample& feedback, const SignalSample& r,
+                        double theta_hat, double h_hat) const {
+    return ControlLaw(c_, y, x2_hat, feedback, r, theta_hat, h_hat);
   }
+  double UpdateTheta(double theta_hat, double z) const { return piezotune::UpdateTheta(c_, theta_hat, z); }
 
  private:
-  double a_, b_, inv_dp_, lambda1_, lambda2_, gamma_ts_, theta_max_;
-  ControlLawForm form_;
-  NominalTerm nominal_;
-  bool feedforward_;
+  ControllerCoefficients<double> c_;
 };
 
 }  // namespace piezotune

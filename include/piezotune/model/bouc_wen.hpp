@@ -9,7 +9,8 @@
 //   h(w) = h_inf + (h0 - h_inf)*exp(-k*w).
 // When s and h0 have opposite signs h first reaches 0 at w0 = log(1 - h0/h_inf)/k and
 // continues on the other branch. The result is exact: no step size is involved.
-// Templated on the scalar so Ceres differentiates the same code the simulator runs.
+// Templated on the scalar so Ceres differentiates the same code the simulator runs, and
+// the lane path (src/sim/lanes_kernel.hpp) runs it on SIMD batches (Ops, scalar.hpp).
 
 #include <cmath>
 
@@ -22,30 +23,40 @@ namespace piezotune {
 // error is about eps*|h_inf|, 2e-15 m even at B - |C| = 1e-6 B (tested).
 template <typename T>
 T BoucWenJump(const T& h0, const T& dv, const T& A, const T& B, const T& C) {
-  using std::exp;
-  using std::log1p;
-  const double dv_value = ScalarValue(dv);
-  if (dv_value == 0.0) return h0;
-  const double s = dv_value > 0.0 ? 1.0 : -1.0;
+  using O = Ops<T>;
+  using V = typename O::Value;  // double for double and Jet, the batch for a batch
+  using OV = Ops<V>;
+  const V dv_value = O::ValueOf(dv);
+  const auto zero = dv_value == V(0.0);
+  if (OV::All(zero)) return h0;
+  const V s = OV::Select(dv_value > V(0.0), V(1.0), V(-1.0));
   const T w = s * dv;  // |dv|
-  const double h0_value = ScalarValue(h0);
   // Branch of h that the jump starts on; h = 0 counts as the branch the input drives into.
-  const bool opposite = h0_value * s < 0.0;
-  if (!opposite) {
-    const T k = B + C;  // s*r = +1
+  const auto opposite = O::ValueOf(h0) * s < V(0.0);
+  // Each branch is computed only where some lane takes it (for a scalar: the branch).
+  T h = h0;
+  const auto same = (!zero) & (!opposite);  // s*r = +1
+  if (OV::Any(same)) {
+    const T k = B + C;
     const T h_inf = s * A / k;
-    return h_inf + (h0 - h_inf) * exp(-k * w);
+    h = O::Select(same, h_inf + (h0 - h_inf) * O::Exp(-k * w), h);
   }
-  // h0 is on the branch opposite to the input direction: s*r = -1.
-  const T k_back = B - C;
-  const T h_inf_back = s * A / k_back;
-  const T w0 = log1p(-h0 / h_inf_back) / k_back;  // progress at which h reaches 0
-  if (ScalarValue(w) <= ScalarValue(w0)) {
-    return h_inf_back + (h0 - h_inf_back) * exp(-k_back * w);
+  const auto back = (!zero) & opposite;  // h0 is on the branch opposite to the input: s*r = -1
+  if (OV::Any(back)) {
+    const T k_back = B - C;
+    const T h_inf_back = s * A / k_back;
+    const T w0 = O::Log1p(-h0 / h_inf_back) / k_back;  // progress at which h reaches 0
+    const auto before = w <= w0;
+    const auto stays = back & before;
+    if (OV::Any(stays)) h = O::Select(stays, h_inf_back + (h0 - h_inf_back) * O::Exp(-k_back * w), h);
+    const auto crosses = back & (!before);
+    if (OV::Any(crosses)) {
+      const T k = B + C;
+      const T h_inf = s * A / k;
+      h = O::Select(crosses, h_inf * (T(1.0) - O::Exp(-k * (w - w0))), h);
+    }
   }
-  const T k = B + C;
-  const T h_inf = s * A / k;
-  return h_inf * (T(1.0) - exp(-k * (w - w0)));
+  return h;
 }
 
 }  // namespace piezotune

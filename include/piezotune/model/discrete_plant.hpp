@@ -58,6 +58,32 @@ struct PlantState {
   T v_prev = T(0.0);  // voltage applied over the previous sample [V]
 };
 
+// One sample's propagation: h jumps (BoucWenJump), then q_k+1 = Phi*q_k + gamma_v*v +
+// gamma_h*h. DiscretePlant computes it; the lane path (src/sim/lanes_kernel.hpp) gathers
+// W plants' into one PlantUpdate of SIMD batches and runs this same Step.
+template <typename T>
+struct PlantUpdate {
+  // Plain arrays: the lane kernels read the double coefficients of W plants without
+  // calling any inline function (src/sim/lanes_group.hpp says why).
+  int n = 2;  // linear states: x, x', creep
+  T phi[kMaxLinearStates * kMaxLinearStates] = {};
+  T gamma_v[kMaxLinearStates] = {}, gamma_h[kMaxLinearStates] = {};
+  T A = T(0.0), B = T(0.0), C = T(0.0);  // Bouc-Wen
+
+  // Advances the state by one sample with the applied (already saturated) voltage v.
+  void Step(PlantState<T>& s, const T& v) const {
+    s.h = BoucWenJump(s.h, v - s.v_prev, A, B, C);
+    std::array<T, kMaxLinearStates> next{};
+    for (int i = 0; i < n; ++i) {
+      T sum = gamma_v[i] * v + gamma_h[i] * s.h;
+      for (int j = 0; j < n; ++j) sum += phi[i * kMaxLinearStates + j] * s.q[j];
+      next[i] = sum;
+    }
+    s.q = next;
+    s.v_prev = v;
+  }
+};
+
 namespace internal {
 
 // Dense square matrix of runtime size n <= N, value semantics, no heap.
@@ -124,7 +150,11 @@ class DiscretePlant {
  public:
   DiscretePlant(const PlantCoefficients<T>& c, double sample_time) : coefficients_(c) {
     using std::sqrt;
-    n_ = 2 + c.num_creep;
+    const int n_ = 2 + c.num_creep;
+    update_.n = n_;
+    update_.A = c.A;
+    update_.B = c.B;
+    update_.C = c.C;
     const int m = n_ + 2;  // augmented with the inputs v and h
     // Balanced coordinates: qb = D^-1 q with D = diag(1, w, 1, ...), w = 1/sqrt(a).
     const T w = T(1.0) / sqrt(c.a);
@@ -145,37 +175,23 @@ class DiscretePlant {
     // Undo the balancing: Phi = D*Phib*D^-1, Gamma = D*Gammab.
     auto scale = [&](int i) { return i == 1 ? w : T(1.0); };
     for (int i = 0; i < n_; ++i) {
-      for (int j = 0; j < n_; ++j) phi_[i * kMaxLinearStates + j] = scale(i) * e(i, j) / scale(j);
-      gamma_v_[i] = scale(i) * e(i, n_);
-      gamma_h_[i] = scale(i) * e(i, n_ + 1);
+      for (int j = 0; j < n_; ++j) update_.phi[i * kMaxLinearStates + j] = scale(i) * e(i, j) / scale(j);
+      update_.gamma_v[i] = scale(i) * e(i, n_);
+      update_.gamma_h[i] = scale(i) * e(i, n_ + 1);
     }
   }
 
-  int num_linear_states() const { return n_; }
+  int num_linear_states() const { return update_.n; }
   const PlantCoefficients<T>& coefficients() const { return coefficients_; }
-  // The propagation q_k+1 = Phi*q_k + gamma_v*v + gamma_h*h (for the lane path).
-  const T& phi(int i, int j) const { return phi_[i * kMaxLinearStates + j]; }
-  const T& gamma_v(int i) const { return gamma_v_[i]; }
-  const T& gamma_h(int i) const { return gamma_h_[i]; }
+  // The propagation q_k+1 = Phi*q_k + gamma_v*v + gamma_h*h with the Bouc-Wen jump.
+  const PlantUpdate<T>& update() const { return update_; }
 
   // Advances the state by one sample with the applied (already saturated) voltage v.
-  void Step(PlantState<T>& s, const T& v) const {
-    s.h = BoucWenJump(s.h, v - s.v_prev, coefficients_.A, coefficients_.B, coefficients_.C);
-    std::array<T, kMaxLinearStates> next{};
-    for (int i = 0; i < n_; ++i) {
-      T sum = gamma_v_[i] * v + gamma_h_[i] * s.h;
-      for (int j = 0; j < n_; ++j) sum += phi_[i * kMaxLinearStates + j] * s.q[j];
-      next[i] = sum;
-    }
-    s.q = next;
-    s.v_prev = v;
-  }
+  void Step(PlantState<T>& s, const T& v) const { update_.Step(s, v); }
 
  private:
   PlantCoefficients<T> coefficients_;
-  int n_ = 2;
-  std::array<T, kMaxLinearStates * kMaxLinearStates> phi_{};
-  std::array<T, kMaxLinearStates> gamma_v_{}, gamma_h_{};
+  PlantUpdate<T> update_;
 };
 
 // Open-loop plant response to a held input sequence: y[k] = x at t_k for the voltages

@@ -1,8 +1,9 @@
 #pragma once
 // Scalar helpers shared by every templated model equation, so the same code runs on
-// double in the simulator and on ceres::Jet in the identification without the core
-// depending on Ceres.
+// double in the simulator, on ceres::Jet in the identification and on SIMD batches in
+// the lane path (src/sim/lanes_kernel.hpp) without the core depending on Ceres or xsimd.
 
+#include <cmath>
 #include <type_traits>
 
 namespace piezotune {
@@ -18,5 +19,35 @@ double ScalarValue(const T& x) {
     return ScalarValue(x.a);
   }
 }
+
+// The branch-free vocabulary of the equations that both the scalar loop and the lane
+// path run (Bouc-Wen, plant, observer, controller, sensor, metrics). A condition is
+// whatever `a < b` returns: a bool for double and ceres::Jet, a per-lane mask for a SIMD
+// batch, for which src/sim/lanes_kernel.hpp specialises Ops. Select picks a value per
+// lane; Any says whether some lane needs a costly side at all (for scalars: the branch).
+// Clamp and Max are std::clamp and std::max, written so that NaN propagates the same way
+// on every width. Ops<T>::Value is the type decisions are taken on: double for double and
+// Jet (so a sign multiplies a Jet as a plain number), the batch itself for a batch.
+template <typename T, typename Enable = void>
+struct Ops {
+  // What branch decisions are taken on: the value part (double) of a double or a Jet.
+  using Value = double;
+  static double ValueOf(const T& x) { return ScalarValue(x); }
+  template <typename M>
+  static T Select(const M& condition, const T& a, const T& b) { return condition ? a : b; }
+  template <typename M>
+  static bool Any(const M& condition) { return static_cast<bool>(condition); }
+  template <typename M>
+  static bool All(const M& condition) { return static_cast<bool>(condition); }
+  static T Abs(const T& x) { using std::abs; return abs(x); }
+  static T Sqrt(const T& x) { using std::sqrt; return sqrt(x); }
+  static T Exp(const T& x) { using std::exp; return exp(x); }
+  static T Log1p(const T& x) { using std::log1p; return log1p(x); }
+  static T Tanh(const T& x) { using std::tanh; return tanh(x); }
+  static T Round(const T& x) { using std::round; return round(x); }
+  // std::max(a, b) = a < b ? b : a; std::clamp(v, lo, hi) = v < lo ? lo : hi < v ? hi : v.
+  static T Max(const T& a, const T& b) { return a < b ? b : a; }
+  static T Clamp(const T& v, const T& lo, const T& hi) { return v < lo ? lo : hi < v ? hi : v; }
+};
 
 }  // namespace piezotune

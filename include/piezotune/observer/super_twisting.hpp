@@ -15,69 +15,90 @@
 //      otherwise:     sqrt|e+| solves s^2 + dt*beta*s = |E0| - dt*Q, sigma = sign(E0)
 //    then x1+ = y - e+, x2+ = P + Q*sigma. No chattering on the surface.
 
-#include <cmath>
-
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/model/scalar.hpp"
 
 namespace piezotune {
 
-struct ObserverState {
-  double x1_hat = 0.0;  // [m]
-  double x2_hat = 0.0;  // [m/s]
+template <typename T>
+struct ObserverEstimate {
+  T x1_hat = T(0.0);  // [m]
+  T x2_hat = T(0.0);  // [m/s]
 };
+using ObserverState = ObserverEstimate<double>;
+
+// The observer's constants, in the scalar type (double, or a SIMD batch of lanes).
+template <typename T>
+struct ObserverCoefficients {
+  T inv_a, b, dp, beta, alpha;  // the observer's model (1/a, b, dp) and gains
+  T g, q;                       // implicit: g = 1/(1 + dt*b/a), q = g*dt*alpha
+  double dt = 0.0;              // sub-step Ts/N
+  int substeps = 1;
+  bool implicit = false;
+};
+
+// Integrates over one controller sample with y, v and m held (the equations above).
+template <typename T>
+void ObserverSample(const ObserverCoefficients<T>& c, ObserverEstimate<T>& s, const T& y, const T& v, const T& m) {
+  using O = Ops<T>;
+  const T dt(c.dt), zero(0.0), one(1.0);
+  const T r = -y + c.dp * v + m;
+  if (c.implicit) {
+    for (int i = 0; i < c.substeps; ++i) {
+      const T p = c.g * (s.x2_hat + dt * r * c.inv_a);
+      const T e0 = y - s.x1_hat - dt * p;
+      const T dtq = dt * c.q;
+      const auto on_surface = O::Abs(e0) <= dtq;
+      T e_next = zero;
+      T sigma = O::Select(c.q > zero, e0 / dtq, zero);
+      if (!O::All(on_surface)) {  // off the surface (for a scalar: the else branch)
+        const T sign = O::Select(e0 > zero, one, -one);
+        const T rhs = O::Abs(e0) - dtq;
+        const T hb = dt * c.beta;
+        const T root = T(0.5) * (-hb + O::Sqrt(hb * hb + T(4.0) * rhs));
+        e_next = O::Select(on_surface, zero, sign * root * root);
+        sigma = O::Select(on_surface, sigma, sign);
+      }
+      s.x1_hat = y - e_next;
+      s.x2_hat = p + c.q * sigma;
+    }
+  } else {
+    for (int i = 0; i < c.substeps; ++i) {
+      const T e = y - s.x1_hat;
+      const T sign_e = O::Select(e > zero, one, zero) - O::Select(e < zero, one, zero);
+      const T x1_rate = s.x2_hat + c.beta * O::Sqrt(O::Abs(e)) * sign_e;
+      const T x2_rate = c.inv_a * (r - c.b * s.x2_hat) + c.alpha * sign_e;
+      s.x1_hat += dt * x1_rate;
+      s.x2_hat += dt * x2_rate;
+    }
+  }
+}
 
 class SuperTwistingObserver {
  public:
   // a, b, dp: the observer's (nominal) model; beta, alpha from the gain set.
   SuperTwistingObserver(double a, double b, double dp, const GainSet& gains,
                         ObserverDiscretization discretization, int substeps,
-                        double sample_time)
-      : inv_a_(1.0 / a), b_(b), dp_(dp), beta_(gains.beta), alpha_(gains.alpha),
-        implicit_(discretization == ObserverDiscretization::kImplicit),
-        substeps_(substeps), dt_(sample_time / substeps) {
-    g_ = 1.0 / (1.0 + dt_ * b_ * inv_a_);
+                        double sample_time) {
+    c_.inv_a = 1.0 / a;
+    c_.b = b;
+    c_.dp = dp;
+    c_.beta = gains.beta;
+    c_.alpha = gains.alpha;
+    c_.substeps = substeps;
+    c_.dt = sample_time / substeps;
+    c_.implicit = discretization == ObserverDiscretization::kImplicit;
+    c_.g = 1.0 / (1.0 + c_.dt * c_.b * c_.inv_a);
+    c_.q = c_.g * c_.dt * c_.alpha;
   }
+
+  const ObserverCoefficients<double>& coefficients() const { return c_; }
 
   // Integrates over one controller sample with y, v and m held.
-  void Step(ObserverState& s, double y, double v, double m) const {
-    const double r = -y + dp_ * v + m;
-    if (implicit_) {
-      for (int i = 0; i < substeps_; ++i) ImplicitSubstep(s, y, r);
-    } else {
-      for (int i = 0; i < substeps_; ++i) {
-        const double e = y - s.x1_hat;
-        const double sign_e = (e > 0.0) - (e < 0.0);
-        const double x1_rate = s.x2_hat + beta_ * std::sqrt(std::abs(e)) * sign_e;
-        const double x2_rate = inv_a_ * (r - b_ * s.x2_hat) + alpha_ * sign_e;
-        s.x1_hat += dt_ * x1_rate;
-        s.x2_hat += dt_ * x2_rate;
-      }
-    }
-  }
+  void Step(ObserverState& s, double y, double v, double m) const { ObserverSample(c_, s, y, v, m); }
 
  private:
-  void ImplicitSubstep(ObserverState& s, double y, double r) const {
-    const double p = g_ * (s.x2_hat + dt_ * r * inv_a_);
-    const double q = g_ * dt_ * alpha_;
-    const double e0 = y - s.x1_hat - dt_ * p;
-    double e_next = 0.0, sigma = 0.0;
-    if (std::abs(e0) <= dt_ * q) {
-      sigma = q > 0.0 ? e0 / (dt_ * q) : 0.0;
-    } else {
-      sigma = e0 > 0.0 ? 1.0 : -1.0;
-      const double rhs = std::abs(e0) - dt_ * q;
-      const double hb = dt_ * beta_;
-      const double root = 0.5 * (-hb + std::sqrt(hb * hb + 4.0 * rhs));
-      e_next = sigma * root * root;
-    }
-    s.x1_hat = y - e_next;
-    s.x2_hat = p + q * sigma;
-  }
-
-  double inv_a_, b_, dp_, beta_, alpha_;
-  bool implicit_;
-  int substeps_;
-  double dt_, g_ = 1.0;
+  ObserverCoefficients<double> c_;
 };
 
 }  // namespace piezotune

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "piezotune/model/scalar.hpp"
 #include "piezotune/sim/random.hpp"
 
 namespace piezotune {
@@ -24,6 +25,21 @@ struct MeasurementModel {
 
   void Validate() const;  // throws InputError naming the field
 };
+
+// The reading from the delayed deflection and the draw n_k (used where noise_std > 0), in
+// the order above, for a scalar or a SIMD batch of lanes (each with its own sensor).
+template <typename T, typename Mask>
+T SensorReading(const T& delayed, const T& draw, const T& noise_std, const T& quantization,
+                const Mask& noise_first) {
+  using O = Ops<T>;
+  const T zero(0.0);
+  const auto has_noise = noise_std > zero;
+  const auto has_quantization = quantization > zero;
+  T y = O::Select(noise_first & has_noise, delayed + noise_std * draw, delayed);
+  if (O::Any(has_quantization))  // a lane without a quantiser divides by 1 and keeps y
+    y = O::Select(has_quantization, quantization * O::Round(y / O::Select(has_quantization, quantization, T(1.0))), y);
+  return O::Select((!noise_first) & has_noise, y + noise_std * draw, y);
+}
 
 // Run-time state of the sensor for one run.
 class Sensor {
@@ -40,12 +56,8 @@ class Sensor {
       delayed = count_ >= model_.delay ? history_[oldest] : 0.0;
     }
     ++count_;
-    double y = delayed;
-    const bool noise_first = model_.noise_before_quantization;
-    if (noise_first && model_.noise_std > 0.0) y += model_.noise_std * random_.Normal();
-    if (model_.quantization > 0.0) y = model_.quantization * std::round(y / model_.quantization);
-    if (!noise_first && model_.noise_std > 0.0) y += model_.noise_std * random_.Normal();
-    return y;
+    const double draw = model_.noise_std > 0.0 ? random_.Normal() : 0.0;
+    return SensorReading(delayed, draw, model_.noise_std, model_.quantization, model_.noise_before_quantization);
   }
 
  private:

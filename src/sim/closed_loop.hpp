@@ -1,0 +1,74 @@
+#pragma once
+// Internal: the closed loop's sample, written once over the scalar type. SimulateScenario
+// (src/sim/simulator.cpp) runs it on double, the lane path (src/sim/lanes_kernel.hpp) on a
+// SIMD batch with one scenario per lane; Ops (piezotune/model/scalar.hpp) turns the
+// branches into masks there. Order within sample k (docs/design.md section 6):
+//   y_k measured (the caller: delay, quantisation, noise; SensorReading)
+//   Command:  u_k from y_k, the observer at t_k and theta_hat_k; theta_hat_k+1
+//   (the caller: the runaway test, v_k = sat(u_k))
+//   Advance:  the controller's own plant model follows v_k (its h_hat and creep), the
+//             observer integrates from t_k to t_k+1 with y_k and v_k held, the plant
+//             propagates exactly with v_k.
+// Only templates (and one declaration) live here: the lane kernels are compiled with wider instruction sets,
+// and they instantiate these on batch types alone (src/sim/lanes_group.hpp says why).
+
+#include "piezotune/control/bounded_backstepping.hpp"
+#include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/model/scalar.hpp"
+#include "piezotune/observer/super_twisting.hpp"
+#include "piezotune/sim/scenario.hpp"
+#include "piezotune/sim/signal.hpp"
+
+namespace piezotune::internal {
+
+template <typename T>
+struct LoopCoefficients {
+  PlantUpdate<T> plant;  // the actuator
+  PlantUpdate<T> model;  // the controller's model of it (hysteresis, creep)
+  ObserverCoefficients<T> observer;
+  ControllerCoefficients<T> controller;
+  T u_limit;             // amplifier limit: v = clamp(u, -u_limit, u_limit) [V]
+  bool model_based = false;  // observer with m = -h_hat + c_hat
+  bool track_model = false;  // the model is run (model-based observer or feed-forward)
+};
+
+template <typename T>
+struct LoopState {
+  PlantState<T> plant, model;
+  ObserverEstimate<T> observer;
+  T theta_hat = T(0.0);
+};
+
+// The loop's constants for one scenario (its plant, its controller's model, observer,
+// controller, limit), as SimulateScenario runs them; the lane path gathers W of them.
+LoopCoefficients<double> ScenarioLoop(const Scenario& scenario);
+
+// u_k, and theta_hat_k+1 into the state.
+template <typename T>
+T Command(const LoopCoefficients<T>& c, LoopState<T>& s, const T& y, const SignalSample& feedback,
+          const SignalSample& r) {
+  const ControlOutputOf<T> out = ControlLaw(c.controller, y, s.observer.x2_hat, feedback, r, s.theta_hat, s.model.h);
+  s.theta_hat = UpdateTheta(c.controller, s.theta_hat, out.z);
+  return out.u_cmd;
+}
+
+template <typename T>
+T Saturate(const LoopCoefficients<T>& c, const T& u_cmd) {
+  return Ops<T>::Clamp(u_cmd, -c.u_limit, c.u_limit);
+}
+
+// From t_k to t_k+1 with y_k and the applied voltage v_k held.
+template <typename T>
+void Advance(const LoopCoefficients<T>& c, LoopState<T>& s, const T& y, const T& v) {
+  T m(0.0);
+  if (c.track_model) {
+    T creep_hat(0.0);  // the model's creep at t_k
+    for (int i = 2; i < c.model.n; ++i) creep_hat += s.model.q[i];
+    c.model.Step(s.model, v);  // h_hat now follows v_k
+    m = -s.model.h + creep_hat;
+  }
+  ObserverSample(c.observer, s.observer, y, v, c.model_based ? m : T(0.0));
+  c.plant.Step(s.plant, v);
+}
+
+}  // namespace piezotune::internal
