@@ -19,6 +19,10 @@
 #include "sim/lanes_group.hpp"
 
 namespace piezotune {
+namespace internal {
+template <class Arch>
+struct LaneKernel;
+}  // namespace internal
 
 // The equations' vocabulary (piezotune/model/scalar.hpp) on a batch of lanes.
 template <class Arch>
@@ -49,6 +53,13 @@ struct Ops<xsimd::batch<double, Arch>> {
   static B Exp(const B& x) { return PerLane<&ExpD>(x); }
   static B Log1p(const B& x) { return PerLane<&Log1pD>(x); }
   static B Tanh(const B& x) { return PerLane<&TanhD>(x); }
+  static B Log1p(const B& x, const M& where) {
+    const unsigned bits = internal::LaneKernel<Arch>::Bits(where);
+    alignas(64) double a[W];
+    x.store_aligned(a);
+    for (int l = 0; l < W; ++l) a[l] = (bits >> l) & 1U ? std::log1p(a[l]) : 0.0;
+    return B::load_aligned(a);
+  }
   // xsimd's generic round (SSE2) converts every lane to an integer first, which is
   // undefined for NaN, inf and |v| >= 2^63 (UBSan): round only the lanes where it is
   // defined and keep the others as they are, which is what std::round returns for them

@@ -33,30 +33,20 @@ T BoucWenJump(const T& h0, const T& dv, const T& A, const T& B, const T& C) {
   const T w = s * dv;  // |dv|
   // Branch of h that the jump starts on; h = 0 counts as the branch the input drives into.
   const auto opposite = O::ValueOf(h0) * s < V(0.0);
-  // Each branch is computed only where some lane takes it (for a scalar: the branch).
-  T h = h0;
-  const auto same = (!zero) & (!opposite);  // s*r = +1
-  if (OV::Any(same)) {
-    const T k = B + C;
-    const T h_inf = s * A / k;
-    h = O::Select(same, h_inf + (h0 - h_inf) * O::Exp(-k * w), h);
-  }
-  const auto back = (!zero) & opposite;  // h0 is on the branch opposite to the input: s*r = -1
-  if (OV::Any(back)) {
-    const T k_back = B - C;
-    const T h_inf_back = s * A / k_back;
-    const T w0 = O::Log1p(-h0 / h_inf_back) / k_back;  // progress at which h reaches 0
-    const auto before = w <= w0;
-    const auto stays = back & before;
-    if (OV::Any(stays)) h = O::Select(stays, h_inf_back + (h0 - h_inf_back) * O::Exp(-k_back * w), h);
-    const auto crosses = back & (!before);
-    if (OV::Any(crosses)) {
-      const T k = B + C;
-      const T h_inf = s * A / k;
-      h = O::Select(crosses, h_inf * (T(1.0) - O::Exp(-k * (w - w0))), h);
-    }
-  }
-  return h;
+  const T k = B + C;  // s*r = +1
+  const T h_inf = s * A / k;
+  if (!OV::Any((!zero) & opposite)) return O::Select(zero, h0, h_inf + (h0 - h_inf) * O::Exp(-k * w));
+  // h0 is on the branch opposite to the input direction: s*r = -1 until h reaches 0 at
+  // progress w0, then s*r = +1. One exp per lane, of the exponent of the lane's branch.
+  const T k_back = B - C;
+  const T h_inf_back = s * A / k_back;
+  const T w0 = O::Log1p(-h0 / h_inf_back, opposite) / k_back;  // evaluated where opposite
+  const auto before = w <= w0;
+  const T e = O::Exp(O::Select(opposite, O::Select(before, -k_back * w, -k * (w - w0)), -k * w));
+  const T h = O::Select(opposite,
+                        O::Select(before, h_inf_back + (h0 - h_inf_back) * e, h_inf * (T(1.0) - e)),
+                        h_inf + (h0 - h_inf) * e);
+  return O::Select(zero, h0, h);
 }
 
 }  // namespace piezotune

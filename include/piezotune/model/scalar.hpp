@@ -43,6 +43,10 @@ struct Ops {
   static T Sqrt(const T& x) { using std::sqrt; return sqrt(x); }
   static T Exp(const T& x) { using std::exp; return exp(x); }
   static T Log1p(const T& x) { using std::log1p; return log1p(x); }
+  // log1p where `where` holds (a batch leaves the other lanes 0; a scalar is only asked
+  // where it holds).
+  template <typename M>
+  static T Log1p(const T& x, const M&) { return Log1p(x); }
   static T Tanh(const T& x) { using std::tanh; return tanh(x); }
   static T Round(const T& x) { using std::round; return round(x); }
   // std::max(a, b) = a < b ? b : a; std::clamp(v, lo, hi) = v < lo ? lo : hi < v ? hi : v.
