@@ -4,8 +4,8 @@
 # test and the 25-point sweep per plant), run with the lanes (PIEZOTUNE_LANES unset: the
 # best instruction set) and with the scalar loop (PIEZOTUNE_LANES=scalar), one after the
 # other in this run. Prints controller samples, seconds and M samples/s of each, and the
-# ratio. verify exits 1 here (the set holds plants outside the tuned set); that is not an
-# error of the benchmark.
+# ratio. The gains are the 10 Hz column `scripts/run.sh` tunes (bench/data/gains_10hz.json),
+# verified on data/paper_model.json; verify's own pass/fail is not the benchmark's.
 # Usage: bash bench/verify_lanes.sh [build folder, default build]
 set -euo pipefail
 cd "$(dirname "$0")/.."
