@@ -50,8 +50,8 @@ using EvaluationCallback = std::function<void(int, const Evaluation&, bool)>;
 class Search {
  public:
   Search(const ColumnObjective& objective, const GainSpace& space, StopFlags stop,
-         const EvaluationCallback& callback)
-      : objective_(objective), space_(space), stop_(stop), callback_(callback) {}
+         const EvaluationCallback& callback, const EvaluationObserver& observer)
+      : objective_(objective), space_(space), stop_(stop), callback_(callback), observer_(observer) {}
 
   void BeginStage(int budget) {
     stage_budget_ = budget;
@@ -114,6 +114,7 @@ class Search {
     ++stage_evaluations_;
     ++evaluations_;
     batch_seconds_ += last_.batch_seconds;
+    if (observer_) observer_(last_x_, last_);
     if (last_.feasible && (!has_feasible_ || last_.cost < best_feasible_.cost)) {
       has_feasible_ = true;
       best_feasible_ = last_;
@@ -132,6 +133,7 @@ class Search {
   const GainSpace& space_;
   StopFlags stop_;
   const EvaluationCallback& callback_;
+  const EvaluationObserver& observer_;
   bool has_last_ = false;
   std::vector<double> last_x_;
   Evaluation last_;
@@ -257,12 +259,12 @@ void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
 ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
                              const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
                              const EvaluationCallback& on_evaluation,
-                             const std::vector<double>* start) {
+                             const std::vector<double>* start, const EvaluationObserver& on_point) {
   const auto started = Clock::now();
   // NLopt's RNG is thread-local: seeding here makes this column's stochastic stages
   // reproducible whatever else runs on other threads.
   nlopt::srand(static_cast<unsigned long>(seed));
-  Search search(objective, space, stop, on_evaluation);
+  Search search(objective, space, stop, on_evaluation, on_point);
   ColumnOutcome out;
   const std::vector<double> x0 = start ? *start : space.center();
   int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
@@ -343,8 +345,9 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
                          const AlgorithmSpec& algorithm, std::uint64_t seed,
                          const std::atomic<bool>* stop,
                          const std::function<void(int, const Evaluation&, bool)>& on_evaluation,
-                         const std::vector<double>* start) {
-  return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation, start);
+                         const std::vector<double>* start, const EvaluationObserver& on_point) {
+  return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation, start,
+                        on_point);
 }
 
 namespace {
@@ -520,7 +523,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
         const std::int64_t samples = objective.samples_per_evaluation();
         return TuneColumnImpl(objective, space, a, seed, stop,
                               [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
-                              x0);
+                              x0, {});
       };
       ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr);
       // Then the worst-case rounds: analyse the whole set and the box at the gains, grow

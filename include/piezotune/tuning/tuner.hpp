@@ -120,15 +120,23 @@ struct TuneResult {
   double column_seconds = 0.0;  // summed over columns
 };
 
+// Sees every point a column's search evaluates, in order (the start point, then each
+// new point of the global and local stages; a point NLopt asks for again is not
+// re-evaluated and not reported again): its decision vector and its evaluation.
+using EvaluationObserver = std::function<void(const std::vector<double>& x, const Evaluation& evaluation)>;
+
 // One column: global stage then polish. `seed` seeds the NLopt RNG of this thread.
 // `start` (a decision vector inside the bounds) is evaluated first and given to the
 // global stage as its initial point; without it the search starts at the centre.
+// `on_evaluation` gets the best point so far after each evaluation, `on_point` the
+// point just evaluated (an evaluation log).
 ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& space,
                          const AlgorithmSpec& algorithm, std::uint64_t seed,
                          const std::atomic<bool>* stop,
                          const std::function<void(int evaluations, const Evaluation& best,
                                                   bool feasible)>& on_evaluation = {},
-                         const std::vector<double>* start = nullptr);
+                         const std::vector<double>* start = nullptr,
+                         const EvaluationObserver& on_point = {});
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options = {});
