@@ -43,6 +43,34 @@ TEST_P(BadInputTest, OneLineNamingTheProblemAndNoOutput) {
   EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
+// A bad CSV must not get as far as an output either: the same files go to `identify
+// --out`, which writes a model. No file appears where there was none (not even a
+// temporary), and a model already at the target is left byte for byte.
+class BadRecordTest : public ::testing::TestWithParam<nlohmann::json> {};
+
+TEST_P(BadRecordTest, GivenToACommandThatWritesLeavesNoFileAndTheTargetUnchanged) {
+  const nlohmann::json& c = GetParam();
+  const std::string file = c["file"];
+  const std::string data = kCorpus + "/" + file;
+  for (const bool target_exists : {false, true}) {
+    SCOPED_TRACE(target_exists ? "target exists" : "no target");
+    const TempDir dir;
+    const auto out = dir / "model.json";
+    const std::string previous = ReadText(std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_model.json");
+    if (target_exists) WriteText(out, previous);
+    const auto r = RunPiezotune("identify --data " + data + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    for (const auto& expect : c["expect"]) EXPECT_THAT(r.err, ::testing::HasSubstr(expect.get<std::string>()));
+    std::vector<std::string> left;
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path())) left.push_back(entry.path().filename());
+    EXPECT_EQ(left, target_exists ? std::vector<std::string>{"model.json"} : std::vector<std::string>{});
+    if (target_exists) {
+      EXPECT_EQ(ReadText(out), previous);
+    }
+  }
+}
+
 std::vector<nlohmann::json> Cases() {
   const auto manifest = nlohmann::json::parse(ReadText(kCorpus + "/cases.json"));
   return std::vector<nlohmann::json>(manifest["cases"].begin(), manifest["cases"].end());
@@ -56,6 +84,15 @@ std::string CaseName(const ::testing::TestParamInfo<nlohmann::json>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Corpus, BadInputTest, ::testing::ValuesIn(Cases()), CaseName);
+
+std::vector<nlohmann::json> CsvCases() {
+  std::vector<nlohmann::json> csv;
+  for (const auto& c : Cases())
+    if (c["file"].get<std::string>().rfind("csv/", 0) == 0) csv.push_back(c);
+  return csv;
+}
+
+INSTANTIATE_TEST_SUITE_P(Corpus, BadRecordTest, ::testing::ValuesIn(CsvCases()), CaseName);
 
 TEST(BadInputCorpusTest, CountsEveryFileOnce) {
   // Every corpus file is used by exactly one case, so nothing is left untested.
