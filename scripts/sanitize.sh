@@ -8,8 +8,10 @@ which="${1:-all}"
 jobs="$(nproc)"
 if [ "$which" = address ] || [ "$which" = all ]; then
   bash scripts/asan_build.sh
+  # Every test but the headline (label `headline`: a full `tune` of the paper spec, a
+  # numeric pin that the release build of scripts/test.sh runs; minutes under ASan).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs"
+    ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE headline
 fi
 if [ "$which" = thread ] || [ "$which" = all ]; then
   # -O1 with line tables only, as the ASan build (scripts/asan_build.sh).

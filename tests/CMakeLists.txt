@@ -23,6 +23,8 @@ piezotune_add_test(core_test
     sim/batch_test.cpp
     sim/paper_table2_test.cpp
     sim/lanes_test.cpp
+    sim/metrics_first_principles_test.cpp
+    sim/batch_equals_alone_test.cpp
   LIBS piezotune::core piezotune::io)
 
 piezotune_add_test(apps_test
@@ -80,6 +82,7 @@ piezotune_add_test(tuning_test
     tuning/scenario_set_test.cpp
     tuning/objective_test.cpp
     tuning/tuner_test.cpp
+    tuning/tuner_optimality_test.cpp
     tuning/assessment_test.cpp
     tuning/gain_table_export_test.cpp
   LIBS piezotune::tuning)
@@ -94,3 +97,14 @@ add_dependencies(verify_cli_test piezotune)
 # Issue 11: the user's own files (units, warnings, identified delay, size limits).
 piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)
+
+# Issue 18: the headline end to end. `tune` of data/paper_spec.json, then the spec's
+# requirements checked on the fresh table (~30 s of tuning on 2 cores). Label `headline`:
+# `ctest --test-dir build -L headline` runs it alone.
+add_executable(headline_test apps/headline_test.cpp)
+target_link_libraries(headline_test PRIVATE piezotune::io piezotune::core GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(headline_test PRIVATE
+  PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PIEZOTUNE_BINARY="$<TARGET_FILE:piezotune>")
+piezotune_configure_target(headline_test)
+add_dependencies(headline_test piezotune)
+gtest_discover_tests(headline_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
