@@ -232,6 +232,24 @@ TEST(MetricsFirstPrinciplesTest, FundamentalMatchesTheAnalyticZohFrequencyRespon
     EXPECT_NEAR(r.metrics.fundamental_gain, std::abs(g), 1e-7 * std::abs(g));
     EXPECT_NEAR(r.metrics.fundamental_phase, std::arg(g), 1e-7);
   }
+  // A plant resonating at 100 Hz (damping 0.2) sampled at the same Ts: above its
+  // resonance the lag passes 90 degrees (the fitted sine's coefficient turns negative)
+  // and heads for 180 degrees plus the ZOH's lag.
+  const double wn = 2.0 * kPi * 100.0, a = 1.0 / (wn * wn), b = 0.4 / wn, dp = 1e-6;
+  const Zoh slow = Discretise(a, b, dp, ts);
+  for (double frequency : {10.0, 100.0, 300.0, 1000.0}) {
+    SCOPED_TRACE(frequency);
+    Scenario s = OpenLoopScenario(LinearPlant(a, b, dp), Sine(volts, frequency), ts, 1.0);
+    s.reference = Sine(dp * volts, frequency);
+    const ScenarioResult r = SimulateScenario(s);
+    const std::complex<double> g = FrequencyResponse(slow, 2.0 * kPi * frequency, ts) / dp;
+    if (frequency > 100.0) {
+      ASSERT_LT(std::cos(std::arg(g)), 0.0);  // more than 90 degrees of lag
+    }
+    EXPECT_NEAR(r.metrics.fundamental_gain, std::abs(g), 1e-7 * std::abs(g));
+    // Phases compared modulo 2 pi (both are principal values; past 180 degrees they wrap).
+    EXPECT_NEAR(std::remainder(r.metrics.fundamental_phase - std::arg(g), 2.0 * kPi), 0.0, 1e-7);
+  }
   // The closed form itself: unit DC gain, and, sampled fast (Ts = 1 us, far above the
   // resonance), the ZOH's half-sample lag -omega Ts / 2 plus the continuous plant's
   // -atan(b omega / (1 - a omega^2)) and gain 1 / |1 - a omega^2 + j b omega|.
