@@ -30,10 +30,20 @@ ctest_args="${PIEZOTUNE_MUTATION_CTEST--LE headline -E report_browser_test|Large
 jobs="$(nproc)"
 
 mkdir -p "$work/src"
-# The tree as it is (tracked and new files), with mtimes kept so a rerun is incremental.
-(cd "$repo" && git ls-files -z --cached --others --exclude-standard) |
-  (cd "$repo" && tar --null -T - -cf -) | tar -xpf - -C "$work/src"
 src="$work/src"
+# The tree as it is (tracked and new files). A file is copied only if its content differs
+# from the scratch copy, and then gets a fresh mtime: so a rerun is incremental, and a
+# file changed in the repository is always rebuilt (its own mtime may be older than the
+# scratch build's objects).
+(cd "$repo" && git ls-files -z --cached --others --exclude-standard) |
+  while IFS= read -r -d '' f; do
+    [ -f "$repo/$f" ] || continue
+    if ! cmp -s "$repo/$f" "$src/$f"; then
+      mkdir -p "$(dirname "$src/$f")"
+      cp "$repo/$f" "$src/$f"
+      chmod --reference="$repo/$f" "$src/$f"
+    fi
+  done
 build="$work/build"
 log="$work/logs"
 mkdir -p "$log"
