@@ -46,6 +46,37 @@ TEST(ColumnObjectiveTest, WorstCaseCostAndViolationAreThoseOfOneBatch) {
   EXPECT_EQ(objective.samples_per_evaluation(), CountSamples(f.Robust(gains)));
 }
 
+TEST(ColumnObjectiveTest, AggregateRunsTakesTheWorstAndMeanWhereverTheWorstRunSits) {
+  // Hand-made results, the worst run in the middle of the range and not the last: every
+  // worst is a max over the runs, every mean the plain average of the hand values.
+  const std::vector<Scenario> scenarios(5);
+  std::vector<ScenarioResult> results(5);
+  const double error[] = {9.0, 1.0, 5.0, 2.0, 8.0};  // run 0 is outside the range
+  const double settling[] = {1.0, 3e-3, 7e-3, 2e-3, 1e-3};
+  const double overshoot[] = {50.0, 1.0, 0.5, 4.0, 2.0};
+  const double position[] = {9.0, 0.3, 0.1, 0.2, 0.05};
+  const double u[] = {99.0, 4.0, 9.0, 3.0, 6.0};
+  for (int i = 0; i < 5; ++i) {
+    ScenarioMetrics& m = results[static_cast<std::size_t>(i)].metrics;
+    m.max_error_percent = error[i];
+    m.settling_time = settling[i];
+    m.overshoot_percent = overshoot[i];
+    m.observer_position_rms_percent = position[i];
+    m.observer_convergence_time = 1e-3 * i;
+    m.max_abs_u_cmd = u[i];
+  }
+  const AggregateMetrics a = AggregateRuns(scenarios, results, 1, 4);
+  EXPECT_EQ(a.runs, 3);
+  EXPECT_EQ(a.worst_error_percent, 5.0);
+  EXPECT_EQ(a.worst_run, 2u);
+  EXPECT_DOUBLE_EQ(a.mean_error_percent, (1.0 + 5.0 + 2.0) / 3.0);
+  EXPECT_EQ(a.worst_settling_time, 7e-3);
+  EXPECT_EQ(a.worst_overshoot_percent, 4.0);
+  EXPECT_EQ(a.worst_position_estimate_rms_percent, 0.3);
+  EXPECT_DOUBLE_EQ(a.worst_observer_convergence, 3e-3);
+  EXPECT_EQ(a.max_abs_u_cmd, 9.0);
+}
+
 TEST(ColumnObjectiveTest, MeanAggregateAveragesTheRuns) {
   const Fixture f;
   ObjectiveSpec mean = f.spec.objective;
