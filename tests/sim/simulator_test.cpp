@@ -179,6 +179,31 @@ TEST(SimulatorTest, MeasurementQuantisesDelaysAndIsSeeded) {
   EXPECT_NE(a.y, c.y);
 }
 
+TEST(SimulatorTest, MeasurementNoiseHasItsStandardDeviationAfterTheQuantiser) {
+  // y_k = Q(x_k) + sigma*n_k (docs/design.md section 3): y - Q(x) is the noise itself, with
+  // mean 0 and standard deviation sigma. Over N = 25,000 samples the sample standard
+  // deviation has a relative standard error of 1/sqrt(2N) = 0.45 %: 2 % is 4.5 of them,
+  // and a noise off by a factor (0.5, 2) or drawn twice (sqrt 2) is far outside.
+  Scenario s = SineScenario(10.0);
+  s.duration = 5.0;
+  const double q = 50e-9, sigma = 20e-9;
+  s.measurement = {q, sigma, 0};
+  Trace trace;
+  SimulateScenario(s, &trace);
+  ASSERT_EQ(trace.y.size(), 25000u);
+  double sum = 0.0, sum_squares = 0.0;
+  for (std::size_t k = 0; k < trace.y.size(); ++k) {
+    const double n = trace.y[k] - q * std::round(trace.x[k] / q);
+    sum += n;
+    sum_squares += n * n;
+  }
+  const double count = static_cast<double>(trace.y.size());
+  const double mean = sum / count;
+  const double std_dev = std::sqrt(sum_squares / count - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 5.0 * sigma / std::sqrt(count));
+  EXPECT_NEAR(std_dev / sigma, 1.0, 0.02);
+}
+
 TEST(BandwidthTest, InterpolatesTheMinus3dBCrossing) {
   // First-order low pass with corner 100 Hz: |G| = 1/sqrt(1 + (f/100)^2).
   std::vector<double> f, g;
