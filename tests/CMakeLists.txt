@@ -25,6 +25,7 @@ piezotune_add_test(core_test
     sim/lanes_test.cpp
     sim/metrics_first_principles_test.cpp
     sim/batch_equals_alone_test.cpp
+    sim/control_law_test.cpp
   LIBS piezotune::core piezotune::io)
 
 # The lane kernels share no inline code with the baseline (src/sim/lanes_group.hpp).
