@@ -41,10 +41,9 @@ LoopCoefficients<double> ScenarioLoop(const Scenario& scenario) {
   c.plant = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(scenario.plant), ts).update();
   // The controller's own model of hysteresis and creep, driven by the applied voltage.
   c.model = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(model), ts).update();
-  c.observer = SuperTwistingObserver(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
-                                     scenario.variant.substeps, ts)
-                   .coefficients();
-  c.controller = BoundedBackstepping(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts).coefficients();
+  c.observer = MakeObserverCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
+                                        scenario.variant.substeps, ts);
+  c.controller = MakeControllerCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts);
   c.u_limit = scenario.plant.U;
   c.model_based = scenario.variant.observer_model == ObserverModel::kModelBased;
   c.track_model = c.model_based || scenario.variant.hysteresis_feedforward;
@@ -89,7 +88,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
       break;
     }
     const double v = internal::Saturate(loop, u_cmd);
-    const ObserverState obs_k = s.observer;
+    const ObserverEstimate<double> obs_k = s.observer;
     const double h_k = s.plant.h;
     internal::Advance(loop, s, y, v);
     const double x_dot_mean = (s.plant.q[0] - x) / ts;

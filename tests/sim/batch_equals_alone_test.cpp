@@ -13,37 +13,13 @@
 
 #include "piezotune/sim/batch.hpp"
 #include "piezotune/sim/random.hpp"
+#include "result_difference.hpp"
 
 namespace piezotune {
 namespace {
 
-bool BitIdentical(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
-std::string Difference(const ScenarioResult& a, const ScenarioResult& b) {
-  if (a.diverged != b.diverged) return "diverged";
-  if (a.samples != b.samples) return "samples";
-  if (a.seed != b.seed) return "seed";
-  const ScenarioMetrics &x = a.metrics, &y = b.metrics;
-  const std::pair<const char*, std::pair<double, double>> fields[] = {
-      {"max_error", {x.max_error, y.max_error}},
-      {"rms_error", {x.rms_error, y.rms_error}},
-      {"max_abs_u_cmd", {x.max_abs_u_cmd, y.max_abs_u_cmd}},
-      {"max_abs_u_applied", {x.max_abs_u_applied, y.max_abs_u_applied}},
-      {"saturated_fraction", {x.saturated_fraction, y.saturated_fraction}},
-      {"observer_convergence_time", {x.observer_convergence_time, y.observer_convergence_time}},
-      {"observer_position_rms_percent", {x.observer_position_rms_percent, y.observer_position_rms_percent}},
-      {"observer_velocity_rms_percent", {x.observer_velocity_rms_percent, y.observer_velocity_rms_percent}},
-      {"rise_time", {x.rise_time, y.rise_time}},
-      {"settling_time", {x.settling_time, y.settling_time}},
-      {"overshoot_percent", {x.overshoot_percent, y.overshoot_percent}},
-      {"final_error", {x.final_error, y.final_error}},
-      {"fundamental_gain", {x.fundamental_gain, y.fundamental_gain}},
-      {"fundamental_phase", {x.fundamental_phase, y.fundamental_phase}},
-  };
-  for (const auto& [name, v] : fields)
-    if (!BitIdentical(v.first, v.second)) return std::string(name);
-  return "";
-}
+using testing_support::BitIdentical;
+using testing_support::Difference;
 
 // A robust-set-like batch (one reference, Ts, length and variant, so it runs in lanes):
 // plants, delays and seeds vary, with 20 nm noise on every scenario. Scenario 2i + 1 is

@@ -25,8 +25,8 @@ TEST(ControlLawTest, EveryFormAndTermMatchesTheDesignEquations) {
         v.control_law = form;
         v.nominal_term = nominal;
         v.hysteresis_feedforward = feedforward;
-        const BoundedBackstepping controller(a, b, dp, gains, v, ts);
-        const ControlOutput out = controller.Compute(y, x2_hat, feedback, r, theta, h_hat);
+        const ControllerCoefficients<double> c = MakeControllerCoefficients(a, b, dp, gains, v, ts);
+        const ControlOutputOf<double> out = ControlLaw(c, y, x2_hat, feedback, r, theta, h_hat);
 
         const double xi1 = y - feedback.value, xi2 = x2_hat - feedback.rate;
         const double s1 = std::tanh(xi1);
@@ -44,9 +44,9 @@ TEST(ControlLawTest, EveryFormAndTermMatchesTheDesignEquations) {
         EXPECT_NEAR(out.z, z, 1e-15) << what;
         // theta_hat_{k+1} = theta_hat_k + Ts*gamma*z, projected onto |theta| <= theta_max.
         const double theta_next = theta + ts * gains.gamma * z;
-        EXPECT_NEAR(controller.UpdateTheta(theta, z), std::clamp(theta_next, -0.25, 0.25), 1e-15) << what;
-        EXPECT_EQ(controller.UpdateTheta(0.0, 1e9), 0.25) << what;
-        EXPECT_EQ(controller.UpdateTheta(0.0, -1e9), -0.25) << what;
+        EXPECT_NEAR(UpdateTheta(c, theta, z), std::clamp(theta_next, -0.25, 0.25), 1e-15) << what;
+        EXPECT_EQ(UpdateTheta(c, 0.0, 1e9), 0.25) << what;
+        EXPECT_EQ(UpdateTheta(c, 0.0, -1e9), -0.25) << what;
       }
 }
 

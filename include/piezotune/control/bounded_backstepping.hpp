@@ -34,7 +34,6 @@ struct ControlOutputOf {
   T u_cmd;  // command voltage before the amplifier's saturation [V]
   T z;      // backstepping error variable [m/s]
 };
-using ControlOutput = ControlOutputOf<double>;
 
 // feedback: the reference the feedback terms compare with; r: the reference at t_k.
 template <typename T>
@@ -61,24 +60,11 @@ T UpdateTheta(const ControllerCoefficients<T>& c, const T& theta_hat, const T& z
   return Ops<T>::Clamp(theta_hat + c.gamma_ts * z, -c.theta_max, c.theta_max);
 }
 
-class BoundedBackstepping {
- public:
-  // a, b, dp: the controller's (nominal) model.
-  BoundedBackstepping(double a, double b, double dp, const GainSet& gains, const Variant& variant,
-                      double sample_time)
-      : c_{a, b, 1.0 / dp, gains.lambda1, gains.lambda2, gains.gamma * sample_time, gains.theta_max,
-           variant.control_law, variant.nominal_term, variant.hysteresis_feedforward} {}
-
-  const ControllerCoefficients<double>& coefficients() const { return c_; }
-
-  ControlOutput Compute(double y, double x2_hat, const SignalSample& feedback, const SignalSample& r,
-                        double theta_hat, double h_hat) const {
-    return ControlLaw(c_, y, x2_hat, feedback, r, theta_hat, h_hat);
-  }
-  double UpdateTheta(double theta_hat, double z) const { return piezotune::UpdateTheta(c_, theta_hat, z); }
-
- private:
-  ControllerCoefficients<double> c_;
-};
+// The controller's constants: a, b, dp its (nominal) model, the gains, the variant's law.
+inline ControllerCoefficients<double> MakeControllerCoefficients(double a, double b, double dp, const GainSet& gains,
+                                                                 const Variant& variant, double sample_time) {
+  return {a, b, 1.0 / dp, gains.lambda1, gains.lambda2, gains.gamma * sample_time, gains.theta_max,
+          variant.control_law, variant.nominal_term, variant.hysteresis_feedforward};
+}
 
 }  // namespace piezotune

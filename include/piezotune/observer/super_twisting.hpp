@@ -25,7 +25,6 @@ struct ObserverEstimate {
   T x1_hat = T(0.0);  // [m]
   T x2_hat = T(0.0);  // [m/s]
 };
-using ObserverState = ObserverEstimate<double>;
 
 // The observer's constants, in the scalar type (double, or a SIMD batch of lanes).
 template <typename T>
@@ -74,31 +73,23 @@ void ObserverSample(const ObserverCoefficients<T>& c, ObserverEstimate<T>& s, co
   }
 }
 
-class SuperTwistingObserver {
- public:
-  // a, b, dp: the observer's (nominal) model; beta, alpha from the gain set.
-  SuperTwistingObserver(double a, double b, double dp, const GainSet& gains,
-                        ObserverDiscretization discretization, int substeps,
-                        double sample_time) {
-    c_.inv_a = 1.0 / a;
-    c_.b = b;
-    c_.dp = dp;
-    c_.beta = gains.beta;
-    c_.alpha = gains.alpha;
-    c_.substeps = substeps;
-    c_.dt = sample_time / substeps;
-    c_.implicit = discretization == ObserverDiscretization::kImplicit;
-    c_.g = 1.0 / (1.0 + c_.dt * c_.b * c_.inv_a);
-    c_.q = c_.g * c_.dt * c_.alpha;
-  }
-
-  const ObserverCoefficients<double>& coefficients() const { return c_; }
-
-  // Integrates over one controller sample with y, v and m held.
-  void Step(ObserverState& s, double y, double v, double m) const { ObserverSample(c_, s, y, v, m); }
-
- private:
-  ObserverCoefficients<double> c_;
-};
+// The observer's constants: a, b, dp its (nominal) model, beta and alpha from the gains,
+// N sub-steps of Ts/N.
+inline ObserverCoefficients<double> MakeObserverCoefficients(double a, double b, double dp, const GainSet& gains,
+                                                             ObserverDiscretization discretization, int substeps,
+                                                             double sample_time) {
+  ObserverCoefficients<double> c;
+  c.inv_a = 1.0 / a;
+  c.b = b;
+  c.dp = dp;
+  c.beta = gains.beta;
+  c.alpha = gains.alpha;
+  c.substeps = substeps;
+  c.dt = sample_time / substeps;
+  c.implicit = discretization == ObserverDiscretization::kImplicit;
+  c.g = 1.0 / (1.0 + c.dt * c.b * c.inv_a);
+  c.q = c.g * c.dt * c.alpha;
+  return c;
+}
 
 }  // namespace piezotune
