@@ -1,13 +1,19 @@
 // piezotune: identify, simulate, tune, verify and export for piezocantilever control.
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
-#include <string>
-#include <vector>
 #include <exception>
 #include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "command.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/sim/cluster.hpp"
 
 namespace {
 
@@ -71,9 +77,50 @@ std::string UnknownWord(CLI::App& root, int argc, char** argv) {
   return "";
 }
 
+// In an MPI job only rank 0 prints: the other ranks' stdout and stderr go to /dev/null,
+// and an error on one of them is written to the stderr it had (KeepErrorStream).
+int g_error_fd = 2;
+
+void KeepErrorStream() {
+  if (piezotune::cluster::IsOutputRank()) return;
+  g_error_fd = ::dup(2);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) g_error_fd = 2;
+}
+
+// An error ends the command with `code`. In an MPI job it ends every rank (the others may
+// be waiting in a batch, which would hang): rank 0 says why and aborts the job; another
+// rank waits a second first, so that an error every rank sees (a bad input file) is said
+// once, by rank 0, whose abort ends the waiting ranks.
+int Fail(int code, const std::string& message) {
+  const std::string line = message + "\n";
+  if (piezotune::cluster::Size() == 1) {
+    std::cerr << line;
+    return code;
+  }
+  if (!piezotune::cluster::IsOutputRank()) {
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    const std::string ranked = "(rank " + std::to_string(piezotune::cluster::Rank()) + ") " + line;
+    if (::write(g_error_fd, ranked.data(), ranked.size()) < 0) {}
+  } else {
+    std::cerr << line << std::flush;
+  }
+  piezotune::cluster::Abort(code);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // MPI, when started by mpirun or srun (sim/cluster.hpp); else a one-rank world.
+  std::optional<piezotune::cluster::Session> session;
+  try {
+    session.emplace(&argc, &argv);
+  } catch (const std::exception& e) {
+    std::cerr << "piezotune: error: " << e.what() << "\n";
+    return 2;
+  }
+  KeepErrorStream();
   CLI::App root{"piezotune: identification, simulation and gain tuning for piezoelectric "
                 "cantilever actuators (super-twisting observer + bounded adaptive backstepping)"};
   root.require_subcommand(1);
@@ -108,11 +155,9 @@ int main(int argc, char** argv) {
     try {
       return run();
     } catch (const piezotune::InputError& e) {
-      std::cerr << "piezotune " << command->get_name() << ": error: " << e.what() << "\n";
-      return 2;
+      return Fail(2, "piezotune " + command->get_name() + ": error: " + e.what());
     } catch (const std::exception& e) {
-      std::cerr << "piezotune " << command->get_name() << ": internal error: " << e.what() << "\n";
-      return 3;
+      return Fail(3, "piezotune " + command->get_name() + ": internal error: " + e.what());
     }
   }
   return 2;

@@ -20,6 +20,7 @@
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/io/sha256.hpp"
+#include "piezotune/sim/cluster.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/gain_table_export.hpp"
 #include "piezotune/tuning/tune_summary.hpp"
@@ -37,13 +38,15 @@ std::string PartialPath(const std::string& out) {
   return (p.parent_path() / (p.stem().string() + ".partial" + p.extension().string())).string();
 }
 
-// Set by SIGINT; polled by the tuner before each objective evaluation.
-std::atomic<bool> g_stop_requested{false};
+// Set by SIGINT (and by SIGUSR1, which mpirun passes on to every rank); the tuner polls
+// g_stop_agreed before each objective evaluation. One process: the same flag. Several MPI
+// ranks: g_stop_agreed takes rank 0's request at each batch (cluster::ShareStop).
+std::atomic<bool> g_stop_requested{false}, g_stop_agreed{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be signal safe");
 
-extern "C" void OnInterrupt(int) {
+extern "C" void OnInterrupt(int signal_number) {
   g_stop_requested.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the program at once
+  std::signal(signal_number, SIG_DFL);  // a second signal ends the program at once
 }
 
 struct TuneCommandOptions {
@@ -68,9 +71,18 @@ int RunTune(const TuneCommandOptions& o) {
   }
 
   g_stop_requested = false;
+  g_stop_agreed = false;
   std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGUSR1, OnInterrupt);
+  const bool ranks = cluster::Size() > 1;
+  if (ranks) cluster::ShareStop(&g_stop_requested, &g_stop_agreed);
+  std::atomic<bool>& stop = ranks ? g_stop_agreed : g_stop_requested;
   struct RestoreSignal {
-    ~RestoreSignal() { std::signal(SIGINT, SIG_DFL); }
+    ~RestoreSignal() {
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGUSR1, SIG_DFL);
+      cluster::ShareStop(nullptr, nullptr);
+    }
   } restore;
 
   const int evaluations_per_column =
@@ -81,7 +93,7 @@ int RunTune(const TuneCommandOptions& o) {
   Progress progress("tune", planned, ProgressForCommand(o.quiet));
   TuneOptions options;
   options.threads = o.threads;
-  options.stop = &g_stop_requested;
+  options.stop = &stop;
   options.progress = [&](const TuneProgress& p) {
     // Work is counted in simulated samples (a 1 Hz run costs ten 10 Hz runs) and shown
     // as the equivalent share of the planned evaluations, so the ETA is honest.
@@ -92,7 +104,7 @@ int RunTune(const TuneCommandOptions& o) {
   };
   const TuneResult result = Tune(spec, model, o.model, options);
   progress.Finish();
-  const bool interrupted = g_stop_requested.load();
+  const bool interrupted = stop.load();
   if (result.refused) {
     std::cout << "infeasible: " << o.spec << " asks for references that no controller can track under U = "
               << spec.saturation << " V on these plants (\"infeasible\": \"error\"):\n";

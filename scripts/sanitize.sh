@@ -16,7 +16,7 @@ fi
 if [ "$which" = thread ] || [ "$which" = all ]; then
   # -O1 with line tables only, as the ASan build (scripts/asan_build.sh).
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" \
-    -DPIEZOTUNE_SANITIZE=thread > /dev/null
+    -DPIEZOTUNE_SANITIZE=thread -DPIEZOTUNE_WITH_MPI=OFF > /dev/null
   # Only what runs threads: the batch runner (core_test) and the tuner (tuning_test),
   # the tests of theirs that run batches on several threads.
   cmake --build build-tsan -j "$jobs" --target core_test tuning_test

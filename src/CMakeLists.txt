@@ -11,6 +11,7 @@ add_library(piezotune_core
   sim/metrics.cpp
   sim/feasibility.cpp
   sim/batch.cpp
+  sim/cluster.cpp
   sim/parallel.cpp
   sim/lanes.cpp
 )
@@ -23,6 +24,11 @@ target_include_directories(piezotune_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # time; its results are bit-identical to the scalar loop only without FMA contraction.
 # Headers only (the xsimd target would also link xtl, which the lanes do not use).
 target_link_libraries(piezotune_core PUBLIC Eigen3::Eigen TBB::tbb)
+# MPI (docs/scale-out.md): RunBatch across the ranks of an mpirun/srun job; the C API only.
+if(PIEZOTUNE_WITH_MPI)
+  target_link_libraries(piezotune_core PRIVATE MPI::MPI_CXX)
+  set_source_files_properties(sim/cluster.cpp PROPERTIES COMPILE_DEFINITIONS PIEZOTUNE_WITH_MPI=1)
+endif()
 target_include_directories(piezotune_core SYSTEM PRIVATE $<TARGET_PROPERTY:xsimd,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_options(piezotune_core PRIVATE -ffp-contract=off)
 # The lane kernels are x86-64 only (SSE2, AVX2, AVX-512); elsewhere RunBatch runs scalar.

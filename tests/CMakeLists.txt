@@ -116,3 +116,11 @@ target_compile_definitions(headline_test PRIVATE
 piezotune_configure_target(headline_test)
 add_dependencies(headline_test piezotune)
 gtest_discover_tests(headline_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
+
+# Issue 13: tune and verify across MPI ranks (tests/cluster/mpi_test.sh), when built with MPI.
+if(PIEZOTUNE_WITH_MPI)
+  add_test(NAME mpi_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/mpi_test.sh $<TARGET_FILE:piezotune>
+                   ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_test PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS mpi)
+endif()

@@ -15,6 +15,7 @@
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
 #include "piezotune/tuning/worst_case.hpp"
@@ -507,8 +508,12 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   std::exception_ptr failure;
   std::mutex failure_mutex;
   // One column optimisation per index (longest first), each on one thread of the pool;
-  // its evaluations run their batches on TBB as well (RunBatch nests in ParallelFor).
-  ParallelFor(order.size(), options.threads, [&](std::size_t k) {
+  // its evaluations run their batches on TBB as well (RunBatch nests in ParallelFor). On
+  // several MPI ranks the columns run one after the other, since every rank must reach
+  // RunBatch's collectives in the same order; each batch is split across the ranks
+  // instead (sim/cluster.hpp), on the threads of each.
+  const int column_threads = cluster::Size() > 1 ? 1 : options.threads;
+  ParallelFor(order.size(), column_threads, [&](std::size_t k) {
     if (abort) return;
     const Task& task = tasks[order[k]];
     const SpecColumn& column = spec.columns[task.column];

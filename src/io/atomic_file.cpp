@@ -12,10 +12,16 @@
 #include <vector>
 
 #include "piezotune/error.hpp"
+#include "piezotune/sim/cluster.hpp"
 
 namespace piezotune {
 
 AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
+  // On an MPI job's other ranks nothing is written: rank 0 writes every output once.
+  if (!cluster::IsOutputRank()) {
+    discard_ = true;
+    return;
+  }
   const std::filesystem::path folder = path_.has_parent_path() ? path_.parent_path() : ".";
   std::string leaf = path_.filename().string();
   leaf.insert(leaf.begin(), '.');
@@ -31,6 +37,7 @@ AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
 }
 
 AtomicFile::~AtomicFile() {
+  if (discard_) return;
   if (fd_ >= 0) ::close(fd_);
   if (!committed_) ::unlink(temporary_.c_str());
 }
@@ -45,6 +52,7 @@ void AtomicFile::Fail(const char* what) {
 }
 
 void AtomicFile::Write(std::string_view content) {
+  if (discard_) return;
   if (fd_ < 0) throw std::logic_error("AtomicFile::Write after Commit");
   std::size_t written = 0;
   while (written < content.size()) {
@@ -58,6 +66,7 @@ void AtomicFile::Write(std::string_view content) {
 }
 
 void AtomicFile::Commit() {
+  if (discard_) return;
   if (fd_ < 0) throw std::logic_error("AtomicFile::Commit twice");
   // A replaced file keeps its mode; a new one is rw-r--r--.
   mode_t mode = 0644;

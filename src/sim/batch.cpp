@@ -1,8 +1,15 @@
 #include "piezotune/sim/batch.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <numeric>
+#include <stdexcept>
+#include <type_traits>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
 #include "sim/lanes_internal.hpp"
 
@@ -14,6 +21,85 @@ void BatchOptions::Validate() const {
   detail::Require(threads >= 0 && threads <= kMaxThreads, "BatchOptions::threads", threads,
           "0 <= threads <= 4096 (0: all hardware threads)");
 }
+
+namespace {
+
+// FNV-1a over every field of a batch's scenarios: equal on two ranks only if they hold
+// the same batch (same inputs, same candidate gains), which RunBatch checks before it
+// splits the work.
+struct Fingerprint {
+  std::uint64_t h = 14695981039346656037ULL;
+  void Bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  }
+  template <class T>
+  void Add(const T& v) {
+    static_assert(std::is_arithmetic_v<T> || std::is_enum_v<T>);
+    Bytes(&v, sizeof v);
+  }
+  void Add(const std::string& text) {
+    Add(text.size());
+    Bytes(text.data(), text.size());
+  }
+  void Add(const PlantParameters& p) {
+    for (const double v : {p.a, p.b, p.dp, p.A, p.B, p.C, p.U}) Add(v);
+    Add(p.creep.size());
+    for (const CreepElement& e : p.creep) {
+      Add(e.tau);
+      Add(e.k);
+    }
+  }
+  void Add(const Signal& s) {
+    Add(s.ToString());
+    if (s.samples) {  // a csv signal: its samples, through the spline's extent and peak
+      Add(s.samples->start());
+      Add(s.samples->end());
+      Add(s.samples->max_abs());
+    }
+  }
+  void Add(const Scenario& s) {
+    Add(s.plant);
+    Add(s.model);
+    Add(s.reference);
+    Add(s.input.has_value());
+    if (s.input) Add(*s.input);
+    Add(s.measurement.quantization);
+    Add(s.measurement.noise_std);
+    Add(s.measurement.delay);
+    Add(s.measurement.noise_before_quantization);
+    Add(s.sample_time);
+    Add(s.duration.value_or(-1.0));
+    const GainSet& g = s.gains;
+    for (const double v : {g.beta, g.alpha, g.lambda1, g.lambda2, g.gamma, g.theta_max}) Add(v);
+    const Variant& v = s.variant;
+    Add(v.control_law);
+    Add(v.nominal_term);
+    Add(v.hysteresis_feedforward);
+    Add(v.observer_model);
+    Add(v.discretization);
+    Add(v.substeps);
+    Add(v.delay_compensation);
+    Add(v.compensated_delay);
+    Add(s.mode);
+    Add(s.seed);
+  }
+};
+
+// One rank's share of the work, in scalar-run equivalents: a lockstep group of n costs
+// about as much as 1 + 0.3 n single runs of its length (bench/, simulator_benchmark).
+double ItemCost(const std::vector<const Scenario*>& item) {
+  std::int64_t samples = 0;
+  for (const Scenario* s : item) samples = std::max(samples, s->num_samples());
+  const double per_sample = item.size() == 1 ? 1.0 : 1.0 + 0.3 * static_cast<double>(item.size());
+  return per_sample * static_cast<double>(samples);
+}
+
+// A multi-rank RunBatch's collectives must come in the same order on every rank, which
+// two threads calling at once would not give: such a call is refused.
+std::atomic<bool> collective_in_flight{false};
+
+}  // namespace
 
 std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
                                      const BatchOptions& options) {
@@ -56,13 +142,64 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
       slots.push_back({i});
     }
   }
+  // On R > 1 ranks (cluster.hpp) every rank holds the same batch, checked against rank
+  // 0's fingerprint. Fewer items than ranks are split (a group of 8 into two of 4) so that
+  // every rank has work; then each item goes to one rank, fixed by cost and index
+  // (longest first, to the least loaded rank, the lower rank on a tie), never by timing.
+  // Each rank runs its items and every rank gathers every result. A scenario's result
+  // does not depend on its group or rank, so the results are bit-identical to one rank's.
+  const int ranks = cluster::Size();
+  std::vector<int> owner(items.size(), 0);
+  if (ranks > 1) {
+    if (collective_in_flight.exchange(true))
+      throw std::logic_error("RunBatch on several ranks was called from two threads at once");
+    struct Release {
+      ~Release() { collective_in_flight = false; }
+    } release;
+    Fingerprint mine;
+    mine.Add(scenarios.size());
+    for (const Scenario& s : scenarios) mine.Add(s);
+    if (cluster::AgreeOnBatch(mine.h) != mine.h)
+      throw InputError("rank " + std::to_string(cluster::Rank()) +
+                       " holds another batch than rank 0: the ranks read different inputs (every rank "
+                       "must see the same files)");
+    while (items.size() < static_cast<std::size_t>(ranks)) {
+      std::size_t largest = 0;
+      for (std::size_t i = 1; i < items.size(); ++i)
+        if (items[i].size() > items[largest].size()) largest = i;
+      if (items[largest].size() < 2) break;
+      const std::size_t half = (items[largest].size() + 1) / 2;
+      items.insert(items.begin() + static_cast<std::ptrdiff_t>(largest) + 1,
+                   std::vector<const Scenario*>(items[largest].begin() + static_cast<std::ptrdiff_t>(half), items[largest].end()));
+      slots.insert(slots.begin() + static_cast<std::ptrdiff_t>(largest) + 1,
+                   std::vector<std::size_t>(slots[largest].begin() + static_cast<std::ptrdiff_t>(half), slots[largest].end()));
+      items[largest].resize(half);
+      slots[largest].resize(half);
+    }
+    owner.assign(items.size(), 0);
+    std::vector<double> cost(items.size()), load(static_cast<std::size_t>(ranks), 0.0);
+    for (std::size_t i = 0; i < items.size(); ++i) cost[i] = ItemCost(items[i]);
+    std::vector<std::size_t> order(items.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+    for (const std::size_t i : order) {
+      const auto least = std::min_element(load.begin(), load.end());
+      owner[i] = static_cast<int>(least - load.begin());
+      *least += cost[i];
+    }
+  }
+  const int rank = cluster::Rank();
+  std::vector<std::size_t> mine;
+  for (std::size_t i = 0; i < items.size(); ++i)
+    if (owner[i] == rank) mine.push_back(i);
+
   // Groups of one kind (a robust set larger than W) share one tabulated reference.
   std::vector<std::vector<double>> tables;
   std::vector<std::size_t> table_of(items.size(), 0);
   {
     std::vector<std::size_t> first_item;  // per table: the item it was made for
     std::vector<int> uses;
-    for (std::size_t i = 0; i < items.size(); ++i) {
+    for (const std::size_t i : mine) {
       if (items[i].size() < 2) continue;
       std::size_t t = 0;
       while (t < first_item.size() && !SameLaneGroup(*items[first_item[t]].front(), *items[i].front())) ++t;
@@ -77,7 +214,8 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
     for (std::size_t t = 0; t < first_item.size(); ++t)
       if (uses[t] >= 2) tables[t + 1] = internal::ReferenceTable(*items[first_item[t]].front());
   }
-  ParallelFor(items.size(), options.threads, [&](std::size_t i) {
+  ParallelFor(mine.size(), options.threads, [&](std::size_t m) {
+    const std::size_t i = mine[m];
     const auto& group = items[i];
     if (group.size() == 1) {
       results[slots[i][0]] = SimulateScenario(*group[0]);
@@ -87,6 +225,30 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
     internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, tables[table_of[i]]);
     for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
   });
+  if (ranks == 1) return results;
+
+  // Every rank's results, in its items' order, to every rank.
+  static_assert(std::is_trivially_copyable_v<ScenarioResult>);
+  std::vector<unsigned char> packed;
+  for (const std::size_t i : mine)
+    for (const std::size_t slot : slots[i]) {
+      const auto* bytes = reinterpret_cast<const unsigned char*>(&results[slot]);
+      packed.insert(packed.end(), bytes, bytes + sizeof(ScenarioResult));
+    }
+  std::vector<std::size_t> offsets;
+  const std::vector<unsigned char> all = cluster::AllGather(packed, offsets);
+  for (int r = 0; r < ranks; ++r) {
+    std::size_t at = offsets[static_cast<std::size_t>(r)];
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (owner[i] != r) continue;
+      for (const std::size_t slot : slots[i]) {
+        if (at + sizeof(ScenarioResult) > offsets[static_cast<std::size_t>(r) + 1])
+          throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
+        std::memcpy(&results[slot], all.data() + at, sizeof(ScenarioResult));
+        at += sizeof(ScenarioResult);
+      }
+    }
+  }
   return results;
 }
 

@@ -39,12 +39,16 @@ struct Ops<xsimd::batch<double, Arch>> {
   static B Sqrt(const B& x) { return xsimd::sqrt(x); }  // correctly rounded, as std::sqrt
   static B Max(const B& a, const B& b) { return Select(a < b, b, a); }
   static B Clamp(const B& v, const B& lo, const B& hi) { return Select(v < lo, lo, Select(hi < v, hi, v)); }
-  // The scalar loop's libm calls, lane by lane: the same results, bit for bit.
+  // The scalar loop's libm calls, lane by lane: the same results, bit for bit. Only for
+  // the lanes still running (LaneKernel::live): a lane past the group's count or stopped
+  // keeps its argument, since nothing of it is read any more.
   template <double (*F)(double)>
   static B PerLane(const B& x) {
+    const unsigned live = internal::LaneKernel<Arch>::live;
     alignas(64) double a[W];
     x.store_aligned(a);
-    for (int l = 0; l < W; ++l) a[l] = F(a[l]);
+    for (int l = 0; l < W; ++l)
+      if ((live >> l) & 1U) a[l] = F(a[l]);
     return B::load_aligned(a);
   }
   static double ExpD(double x) { return std::exp(x); }
@@ -57,7 +61,8 @@ struct Ops<xsimd::batch<double, Arch>> {
     const unsigned bits = internal::LaneKernel<Arch>::Bits(where);
     alignas(64) double a[W];
     x.store_aligned(a);
-    for (int l = 0; l < W; ++l) a[l] = (bits >> l) & 1U ? std::log1p(a[l]) : 0.0;
+    const unsigned live = bits & internal::LaneKernel<Arch>::live;
+    for (int l = 0; l < W; ++l) a[l] = (live >> l) & 1U ? std::log1p(a[l]) : 0.0;
     return B::load_aligned(a);
   }
   // xsimd's generic round (SSE2) converts every lane to an integer first, which is
@@ -78,6 +83,8 @@ struct LaneKernel {
   using M = xsimd::batch_bool<double, Arch>;
   static constexpr int W = static_cast<int>(B::size);
   static constexpr int kNoiseBlock = 256;  // samples of noise drawn ahead per lane
+  // The lanes of the group this thread runs that are still running (Ops::PerLane).
+  static inline thread_local unsigned live = ~0U;
 
   template <class F>
   static B Make(F f) {
@@ -165,6 +172,10 @@ struct LaneKernel {
     alignas(64) double noise[kNoiseBlock][W] = {};
 
     unsigned active = (1U << grp.count) - 1U;
+    live = active;
+    struct AllLive {
+      ~AllLive() { live = ~0U; }
+    } restore;
     auto stop = [&](unsigned bits, std::int64_t samples, bool diverged) {
       for (int l = 0; l < W; ++l) {
         if (!((bits >> l) & 1U)) continue;
@@ -177,6 +188,7 @@ struct LaneKernel {
         });
       }
       active &= ~bits;
+      live = active;
     };
 
     std::int64_t k = 0;

@@ -3,7 +3,8 @@
 // flushed to disk, and is renamed over the target. An interrupted or failed run never
 // leaves a half-written file, and never touches what was there before; a process killed
 // between creating and renaming the temporary can leave a hidden ".NAME.tmp.XXXXXX"
-// beside the target, which is never read.
+// beside the target, which is never read. In an MPI job (sim/cluster.hpp) only rank 0
+// writes; on the other ranks an AtomicFile writes nothing.
 
 #include <filesystem>
 #include <string>
@@ -32,6 +33,7 @@ class AtomicFile {
   std::string temporary_;
   int fd_ = -1;
   bool committed_ = false;
+  bool discard_ = false;  // not the output rank
 };
 
 // The whole content at once, through AtomicFile.

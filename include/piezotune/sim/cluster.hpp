@@ -1,0 +1,53 @@
+#pragma once
+// The MPI world piezotune runs in (docs/scale-out.md). Every rank runs the same program
+// on the same inputs (SPMD); the work that scales, RunBatch, splits each batch's scenarios
+// across the ranks by index and gathers every result on every rank, so each rank goes on
+// with the same numbers and the outputs do not depend on the number of ranks. Only rank 0
+// writes files and prints (AtomicFile, the apps).
+//
+// A build without MPI (PIEZOTUNE_WITH_MPI=OFF), or a process not started by mpirun or
+// srun, is a one-rank world: nothing here calls MPI, and RunBatch runs as it always has.
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace piezotune::cluster {
+
+// For main(), once: MPI_Init_thread (MPI_THREAD_SERIALIZED) when the process was started
+// by an MPI launcher, MPI_Finalize at the end. The launcher is recognised by its
+// environment (OMPI_COMM_WORLD_SIZE, PMI_SIZE, PMIX_RANK), so a plain run never starts MPI.
+class Session {
+ public:
+  Session(int* argc, char*** argv);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+};
+
+bool BuiltWithMpi();
+int Rank();  // 0 in a one-rank world
+int Size();  // 1 in a one-rank world
+inline bool IsOutputRank() { return Rank() == 0; }
+
+// Ends the whole job (every rank) with exit code `code`: MPI_Abort, or std::_Exit in a
+// one-rank world. For an error on one rank, which the others may never see.
+[[noreturn]] void Abort(int code);
+
+// A stop request (tune's SIGINT) must reach every rank at the same point of the work, or
+// the ranks would part ways: the app's handler sets `raw`, the tuner polls `agreed`, and
+// each multi-rank batch (AgreeOnBatch) sets `agreed` to rank 0's `raw` on every rank.
+// Null pointers: no stop flag.
+void ShareStop(const std::atomic<bool>* raw, std::atomic<bool>* agreed);
+
+// Collectives. Every rank must call them in the same order (RunBatch calls them one batch
+// at a time, never from two threads at once).
+// Rank 0's fingerprint of the batch, on every rank; also passes on rank 0's stop request.
+std::uint64_t AgreeOnBatch(std::uint64_t fingerprint);
+// Every rank's bytes, concatenated in rank order, on every rank; offsets[r] is where rank
+// r's part starts (offsets has Size() + 1 entries).
+std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std::vector<std::size_t>& offsets);
+
+}  // namespace piezotune::cluster

@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# MPI (docs/scale-out.md), on this machine's ranks (--oversubscribe: 3 ranks on 2 cores):
+#  - tune and verify on 1 process, 1, 2 and 3 ranks give byte-identical gains.json and
+#    verify JSON (verify's "seconds" aside: a wall time);
+#  - bad input on one rank, or ranks that read different inputs, end the job with exit 2,
+#    one message naming the file or the cause, and nothing written;
+#  - a rank killed mid-run ends the job with a non-zero exit; the previous table stays;
+#  - SIGUSR1 on mpirun (passed on to every rank) stops the tune as SIGINT does a process:
+#    exit 130 and the best table so far, written once.
+# Usage: mpi_test.sh PIEZOTUNE_BINARY SOURCE_DIR MPIEXEC
+set -uo pipefail
+bin="$1"
+src="$2"
+mpiexec="$3"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_rmaps_base_oversubscribe=1
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+cp "$src/data/paper_model.json" model.json
+cp "$src/tests/cluster/small_spec.json" spec.json
+failures=0
+fail() {
+  echo "FAIL: $*" >&2
+  failures=$((failures + 1))
+}
+run() {  # ranks (0: no mpirun), then the piezotune arguments
+  local ranks="$1"
+  shift
+  if [ "$ranks" = 0 ]; then "$bin" "$@"; else "$mpiexec" -n "$ranks" "$bin" "$@"; fi
+}
+
+# 1. The same table and verify rows on 1 process and 1, 2, 3 ranks.
+for ranks in 0 1 2 3; do
+  run "$ranks" tune --model model.json --spec spec.json --out "gains_$ranks.json" --threads 1 --quiet > /dev/null 2>&1 ||
+    fail "tune on $ranks ranks exited $?"
+  run "$ranks" verify --model model.json --gains gains_0.json --spec spec.json --json --threads 1 --quiet \
+    > "verify_$ranks.json" 2> /dev/null
+  status=$?
+  [ "$status" -le 1 ] || fail "verify on $ranks ranks exited $status"
+  grep -v '"seconds"' "verify_$ranks.json" > "verify_$ranks.rows"
+done
+[ -s gains_0.json ] || fail "no gains_0.json"
+grep -q '"rows"\|"columns"' verify_0.json || fail "verify_0.json has no rows"
+for ranks in 1 2 3; do
+  cmp -s gains_0.json "gains_$ranks.json" || fail "gains.json on $ranks ranks differs from one process"
+  cmp -s verify_0.rows "verify_$ranks.rows" || fail "verify JSON on $ranks ranks differs from one process"
+done
+ls -A | grep -q '\.tmp\.' && fail "a temporary file was left behind"
+
+# 2. Bad input seen by one rank only (MPMD: rank 1 reads another spec): exit 2, one
+# message naming the file, no output, the previous table untouched.
+echo '{"schema": "piezotune.spec"' > broken.json
+echo previous > kept.json
+"$mpiexec" -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet : \
+  -n 1 "$bin" tune --model model.json --spec broken.json --out kept.json --threads 1 --quiet > out.txt 2> err.txt
+status=$?
+[ "$status" = 2 ] || fail "bad input on rank 1: exit $status, expected 2"
+[ "$(grep -c 'piezotune tune: error: broken.json' err.txt)" = 1 ] || fail "bad input on rank 1: no single message naming broken.json: $(cat err.txt)"
+[ "$(cat kept.json)" = previous ] || fail "bad input on rank 1: the previous table was touched"
+
+# The same bad input on every rank: said once, by rank 0.
+run 2 tune --model model.json --spec broken.json --out kept.json --threads 1 --quiet > out.txt 2> err.txt
+status=$?
+[ "$status" = 2 ] || fail "bad input on every rank: exit $status, expected 2"
+[ "$(grep -c 'broken.json' err.txt)" = 1 ] || fail "bad input on every rank: not said exactly once: $(cat err.txt)"
+
+# 3. Ranks that read different (valid) inputs: refused at the first batch, exit 2.
+sed 's/"seed": 7/"seed": 8/' spec.json > other.json
+cmp -s spec.json other.json && fail "other.json is not another spec"
+"$mpiexec" -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet : \
+  -n 1 "$bin" tune --model model.json --spec other.json --out kept.json --threads 1 --quiet > out.txt 2> err.txt
+status=$?
+[ "$status" = 2 ] || fail "different inputs: exit $status, expected 2"
+grep -q 'read different inputs' err.txt || fail "different inputs: not named: $(cat err.txt)"
+[ "$(cat kept.json)" = previous ] || fail "different inputs: the previous table was touched"
+
+# 4. A rank killed mid-run (the paper spec, minutes of work): a non-zero exit, the previous
+# table untouched, no partial or temporary file.
+marker="$work/killed.json"
+echo previous > "$marker"
+"$mpiexec" -n 2 "$bin" tune --model model.json --spec "$src/data/paper_spec.json" --out "$marker" --threads 1 \
+  --quiet > out.txt 2> err.txt &
+launcher=$!
+victim=""
+for _ in $(seq 1 100); do
+  for pid in $(pgrep -f -- "--out $marker"); do
+    if tr '\0' '\n' < "/proc/$pid/environ" 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$pid; fi
+  done
+  [ -n "$victim" ] && break
+  sleep 0.1
+done
+if [ -z "$victim" ]; then
+  fail "rank 1 of the long tune was not found"
+  kill "$launcher" 2> /dev/null
+else
+  sleep 3
+  kill -9 "$victim"
+fi
+wait "$launcher"
+status=$?
+[ "$status" != 0 ] || fail "a killed rank: exit 0"
+[ "$(cat "$marker")" = previous ] || fail "a killed rank: the previous table was touched"
+ls -A | grep -q 'killed.partial\|\.killed.json.tmp' && fail "a killed rank: a partial or temporary file was written"
+
+# 5. SIGUSR1 to mpirun: every rank stops at the same evaluation; exit 130, the best table
+# so far written once beside the target (.partial), the target untouched.
+echo previous > stopped.json
+"$mpiexec" -n 2 "$bin" tune --model model.json --spec "$src/data/paper_spec.json" --out stopped.json --threads 1 \
+  --quiet > out.txt 2> err.txt &
+launcher=$!
+sleep 5
+kill -USR1 "$launcher"
+wait "$launcher"
+status=$?
+[ "$status" = 130 ] || fail "SIGUSR1: exit $status, expected 130: $(tail -5 err.txt)"
+[ "$(cat stopped.json)" = previous ] || fail "SIGUSR1: the target was touched"
+grep -q '"complete": false' stopped.partial.json 2> /dev/null || fail "SIGUSR1: no stopped.partial.json marked incomplete"
+
+if [ "$failures" -gt 0 ]; then
+  echo "mpi_test: $failures failure(s)" >&2
+  exit 1
+fi
+echo "mpi_test: all cases pass"
