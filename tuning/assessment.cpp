@@ -55,78 +55,166 @@ std::string RunLabel(const ScenarioFactory& factory, const std::vector<std::size
   return factory.plants().at(p).label + ", delay " + std::to_string(factory.delays().at(delay));
 }
 
+namespace {
+
+// What one plant, or the whole set, achieves: the inputs of the requirement checks.
+struct Achieved {
+  AggregateMetrics reference, step;
+  double bandwidth = kNotMeasured, peaking_db = kNotMeasured;
+  double bound = kNotMeasured;  // feasibility bound of the column's reference [V]
+};
+
+// The column's checks, in one order for the whole set and for each plant. The bound is
+// checked when the spec keeps infeasible plants in (they then fail the column).
+std::vector<RequirementCheck> MakeChecks(const TuningSpec& spec, const ColumnRequirements& q, const Achieved& m,
+                                         bool check_bound) {
+  std::vector<RequirementCheck> checks;
+  if (q.max_error_percent) checks.push_back({"max_error_percent", *q.max_error_percent, m.reference.worst_error_percent, true});
+  checks.push_back({"max_abs_u", spec.max_abs_u, m.reference.max_abs_u_cmd, true});
+  if (q.settling_time) checks.push_back({"settling_time", *q.settling_time, m.step.worst_settling_time, true});
+  if (q.max_overshoot_percent)
+    checks.push_back({"max_overshoot_percent", *q.max_overshoot_percent, m.step.worst_overshoot_percent, true});
+  if (q.min_bandwidth) checks.push_back({"min_bandwidth", *q.min_bandwidth, m.bandwidth, false});
+  if (q.max_peaking_db) checks.push_back({"max_peaking_db", *q.max_peaking_db, m.peaking_db, true});
+  if (q.max_velocity_estimate_error_percent)
+    checks.push_back({"max_velocity_estimate_error_percent", *q.max_velocity_estimate_error_percent,
+                      m.reference.worst_velocity_estimate_rms_percent, true});
+  if (check_bound) checks.push_back({"feasibility_bound", spec.saturation, m.bound, true});
+  for (RequirementCheck& c : checks)
+    c.met = !std::isnan(c.achieved) && (c.upper_bound ? c.achieved <= c.required : c.achieved >= c.required);
+  return checks;
+}
+
+// Bandwidth (the lowest over the curves) and peaking (the highest gain) of sweep curves.
+struct SweepExtremes {
+  double bandwidth = kInf, peaking_db = -kInf;
+  bool any = false;
+  void Add(const std::vector<double>& f, const std::vector<double>& g) {
+    any = true;
+    for (const double gain : g)
+      peaking_db = std::isnan(gain) || std::isnan(peaking_db) ? kNotMeasured : std::max(peaking_db, 20.0 * std::log10(gain));
+    const double bw = BandwidthFromSweep(f, g);
+    bandwidth = std::isnan(bw) || std::isnan(bandwidth) ? kNotMeasured : std::min(bandwidth, bw);
+  }
+  double Bandwidth() const { return any ? bandwidth : kNotMeasured; }
+  double Peaking() const { return any ? peaking_db : kNotMeasured; }
+};
+
+}  // namespace
+
 ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
                               const SpecColumn& column, const GainSet& gains,
                               const Variant& variant, int threads) {
   const bool is_step = column.reference.kind == SignalKind::kStep;
   const ReferenceFeasibility own = factory.Feasibility(column.reference);
   const ReferenceFeasibility step_feasibility = factory.Feasibility(spec.step_test);
-  std::vector<Scenario> batch = factory.Robust(column.reference, variant, gains, own.included);
-  const std::size_t own_end = batch.size();
-  if (!is_step) {
-    const auto step = factory.Robust(spec.step_test, variant, gains, step_feasibility.included);
-    batch.insert(batch.end(), step.begin(), step.end());
-  }
-  const std::size_t step_end = batch.size();
-  const auto sweep = factory.Sweep(spec.sweep, true, variant, gains, own.included);
-  batch.insert(batch.end(), sweep.begin(), sweep.end());
-  const std::vector<ScenarioResult> results = RunBatch(batch, {threads});
+  const std::vector<std::size_t>& step_plants = is_step ? own.included : step_feasibility.included;
+  const std::size_t per_plant = factory.runs_per_plant();
+  const std::size_t points = ExpandSweep(spec.sweep).size();
+  const std::size_t delays = factory.delays().size();
 
   ColumnAssessment a;
   a.name = column.name;
   a.gains = gains;
   a.variant = variant;
-  a.runs = batch.size();
-  for (const ScenarioResult& r : results) a.samples += r.samples;
-  a.reference = AggregateRuns(batch, results, 0, own_end);
-  a.step = is_step ? a.reference : AggregateRuns(batch, results, own_end, step_end);
-  if (own_end > 0) a.worst_plant = RunLabel(factory, own.included, a.reference.worst_run);
+  a.excluded = spec.infeasible == InfeasiblePolicy::kExclude;
+  const bool check_bound = !a.excluded && !own.infeasible.empty();
+  const ColumnRequirements& q = column.requirements;
 
-  const std::size_t points = ExpandSweep(spec.sweep).size();
-  const std::size_t curves = own.included.size() * factory.delays().size();
-  a.bandwidth = kInf;
-  a.peaking_db = -kInf;
-  for (std::size_t p = 0; p < curves; ++p) {
-    std::vector<double> f, g;
-    for (std::size_t k = 0; k < points; ++k) {
-      const std::size_t i = step_end + p * points + k;
-      f.push_back(batch[i].reference.frequency);
-      g.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
-      a.peaking_db = std::isnan(g.back()) || std::isnan(a.peaking_db) ? kNotMeasured
-                                                                       : std::max(a.peaking_db, 20.0 * std::log10(g.back()));
+  // The plants in parts of kPlantsPerBatch (one RunBatch each), so that memory stays
+  // bounded for any robust set; the runs are aggregated in the order of one whole batch.
+  RunAggregator reference, step;
+  SweepExtremes sweep_all;
+  std::vector<int> plants_measured, plants_met;
+  std::size_t own_at = 0, step_at = 0;  // positions in own.included and step_plants
+  for (std::size_t lo = 0; lo < factory.plants().size(); lo += kPlantsPerBatch) {
+    const std::size_t hi = std::min(factory.plants().size(), lo + kPlantsPerBatch);
+    auto part = [&](const std::vector<std::size_t>& plants, std::size_t at) {
+      std::vector<std::size_t> out;
+      for (; at < plants.size() && plants[at] < hi; ++at) out.push_back(plants[at]);
+      return out;
+    };
+    const std::vector<std::size_t> own_part = part(own.included, own_at);
+    const std::vector<std::size_t> step_part = is_step ? std::vector<std::size_t>{} : part(step_plants, step_at);
+    std::vector<Scenario> batch = factory.Robust(column.reference, variant, gains, own_part);
+    const std::size_t own_end = batch.size();
+    const auto step_runs = factory.Robust(spec.step_test, variant, gains, step_part);
+    batch.insert(batch.end(), step_runs.begin(), step_runs.end());
+    const std::size_t step_end = batch.size();
+    const auto sweep = factory.Sweep(spec.sweep, true, variant, gains, own_part);
+    batch.insert(batch.end(), sweep.begin(), sweep.end());
+    if (batch.empty()) continue;
+    const std::vector<ScenarioResult> results = RunBatch(batch, {threads});
+    a.runs += batch.size();
+    for (const ScenarioResult& r : results) a.samples += r.samples;
+
+    // Per plant, then into the whole set.
+    std::vector<Achieved> plant(own_part.size());
+    for (std::size_t i = 0; i < own_end; ++i) reference.Add(batch[i], results[i], own_at * per_plant + i);
+    for (std::size_t i = own_end; i < step_end; ++i)
+      step.Add(batch[i], results[i], step_at * per_plant + (i - own_end));
+    for (std::size_t k = 0; k < own_part.size(); ++k) {
+      RunAggregator own_runs;
+      for (std::size_t i = k * per_plant; i < (k + 1) * per_plant; ++i) own_runs.Add(batch[i], results[i], i);
+      plant[k].reference = own_runs.Result();
+      plant[k].bound = own.bounds[own_part[k]];
+      if (is_step) {
+        plant[k].step = plant[k].reference;
+      } else {
+        const auto at = std::find(step_part.begin(), step_part.end(), own_part[k]);
+        if (at != step_part.end()) {
+          RunAggregator step_runs_of_plant;
+          const std::size_t first = own_end + static_cast<std::size_t>(at - step_part.begin()) * per_plant;
+          for (std::size_t i = first; i < first + per_plant; ++i) step_runs_of_plant.Add(batch[i], results[i], i);
+          plant[k].step = step_runs_of_plant.Result();
+        }
+      }
+      SweepExtremes sweep_of_plant;
+      for (std::size_t d = 0; d < delays; ++d) {
+        std::vector<double> f, g;
+        for (std::size_t j = 0; j < points; ++j) {
+          const std::size_t i = step_end + (k * delays + d) * points + j;
+          f.push_back(batch[i].reference.frequency);
+          g.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
+        }
+        sweep_of_plant.Add(f, g);
+        sweep_all.Add(f, g);
+        if (d == 0 && own_part[k] == 0 && spec.robustness.include_nominal) a.nominal_bandwidth = BandwidthFromSweep(f, g);
+      }
+      plant[k].bandwidth = points > 0 ? sweep_of_plant.Bandwidth() : kNotMeasured;
+      plant[k].peaking_db = points > 0 ? sweep_of_plant.Peaking() : kNotMeasured;
+      const std::vector<RequirementCheck> checks = MakeChecks(spec, q, plant[k], check_bound);
+      plants_measured.resize(checks.size(), 0);
+      plants_met.resize(checks.size(), 0);
+      for (std::size_t c = 0; c < checks.size(); ++c) {
+        plants_measured[c] += !std::isnan(checks[c].achieved);
+        plants_met[c] += checks[c].met;
+      }
     }
-    const double bw = BandwidthFromSweep(f, g);
-    a.bandwidth = std::isnan(bw) || std::isnan(a.bandwidth) ? kNotMeasured : std::min(a.bandwidth, bw);
-    if (p == 0 && spec.robustness.include_nominal && !own.included.empty() && own.included.front() == 0)
-      a.nominal_bandwidth = bw;
+    own_at += own_part.size();
+    step_at += step_part.size();
   }
-  if (curves == 0) a.bandwidth = a.peaking_db = kNotMeasured;
 
+  Achieved whole;
+  whole.reference = reference.Result();
+  whole.step = is_step ? whole.reference : step.Result();
+  whole.bandwidth = points > 0 ? sweep_all.Bandwidth() : kNotMeasured;
+  whole.peaking_db = points > 0 ? sweep_all.Peaking() : kNotMeasured;
+  whole.bound = own.bounds.empty() ? kNotMeasured : own.bounds[own.worst];
+  a.reference = whole.reference;
+  a.step = whole.step;
+  if (!own.included.empty()) a.worst_plant = RunLabel(factory, own.included, a.reference.worst_run);
+  a.bandwidth = whole.bandwidth;
+  a.peaking_db = whole.peaking_db;
   if (spec.robustness.include_nominal) a.nominal_bound = own.bounds.front();
   a.worst_bound = {factory.plants()[own.worst].label, own.bounds[own.worst]};
   for (const std::size_t i : own.infeasible) a.infeasible.push_back({factory.plants()[i].label, own.bounds[i]});
-  a.excluded = spec.infeasible == InfeasiblePolicy::kExclude;
-
-  const ColumnRequirements& q = column.requirements;
-  if (q.max_error_percent)
-    a.checks.push_back({"max_error_percent", *q.max_error_percent, a.reference.worst_error_percent, true});
-  a.checks.push_back({"max_abs_u", spec.max_abs_u, a.reference.max_abs_u_cmd, true});
-  if (q.settling_time)
-    a.checks.push_back({"settling_time", *q.settling_time, a.step.worst_settling_time, true});
-  if (q.max_overshoot_percent)
-    a.checks.push_back({"max_overshoot_percent", *q.max_overshoot_percent, a.step.worst_overshoot_percent, true});
-  if (q.min_bandwidth) a.checks.push_back({"min_bandwidth", *q.min_bandwidth, a.bandwidth, false});
-  if (q.max_peaking_db) a.checks.push_back({"max_peaking_db", *q.max_peaking_db, a.peaking_db, true});
-  if (q.max_velocity_estimate_error_percent)
-    a.checks.push_back({"max_velocity_estimate_error_percent", *q.max_velocity_estimate_error_percent,
-                        a.reference.worst_velocity_estimate_rms_percent, true});
-  // A plant no controller can track under U fails the column unless the spec excludes it.
-  if (!a.excluded && !a.infeasible.empty())
-    a.checks.push_back({"feasibility_bound", spec.saturation, a.worst_bound.bound, true});
+  a.checks = MakeChecks(spec, q, whole, check_bound);
   a.meets = a.reference.finite() && a.step.diverged == 0;
-  for (RequirementCheck& c : a.checks) {
-    c.met = !std::isnan(c.achieved) && (c.upper_bound ? c.achieved <= c.required : c.achieved >= c.required);
-    a.meets = a.meets && c.met;
+  for (std::size_t c = 0; c < a.checks.size(); ++c) {
+    a.meets = a.meets && a.checks[c].met;
+    a.checks[c].plants = c < plants_measured.size() ? plants_measured[c] : 0;
+    a.checks[c].plants_met = c < plants_met.size() ? plants_met[c] : 0;
   }
   return a;
 }
@@ -149,7 +237,9 @@ nlohmann::json AssessmentToJson(const ColumnAssessment& a) {
                       {"required", c.required},
                       {"achieved", NumberOrNull(c.achieved)},
                       {"bound", c.upper_bound ? "upper" : "lower"},
-                      {"met", c.met}});
+                      {"met", c.met},
+                      {"plants", c.plants},
+                      {"plants_meeting", c.plants_met}});
   return {{"scope", "worst case over the robust set"},
           {"reference", AggregateToJson(a.reference)},
           {"worst_plant", a.worst_plant},

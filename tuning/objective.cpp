@@ -13,64 +13,63 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMillisecondsPerSecond = 1e3;
 constexpr double kPercent = 100.0;
 
-// Worst and mean of a metric where +inf means "never within the run": the mean
-// counts such a run with its whole length, so it stays finite and comparable.
-struct WorstMean {
-  double worst = -kInf, sum = 0.0;
-  int count = 0;
-  void Add(double value, double run_length) {
-    if (std::isnan(value)) return;
-    worst = std::max(worst, value);
-    sum += std::isinf(value) ? run_length : value;
-    ++count;
-  }
-  double Worst() const { return count > 0 ? worst : kNotMeasured; }
-  double Mean() const { return count > 0 ? sum / count : kNotMeasured; }
-};
-
 }  // namespace
 
-AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
-                               const std::vector<ScenarioResult>& results, std::size_t begin,
-                               std::size_t end) {
-  AggregateMetrics a;
-  a.worst_run = begin;
-  WorstMean error, settling, convergence, overshoot, position_estimate, velocity_estimate;
-  for (std::size_t i = begin; i < end; ++i) {
-    const ScenarioResult& r = results[i];
-    const ScenarioMetrics& m = r.metrics;
-    ++a.runs;
-    a.max_abs_u_cmd = std::max(a.max_abs_u_cmd, m.max_abs_u_cmd);
-    if (r.diverged || !std::isfinite(m.max_error_percent) || !std::isfinite(m.max_abs_u_cmd)) {
-      if (a.diverged == 0) a.worst_run = i;
-      ++a.diverged;
-      continue;
-    }
-    const double length = scenarios[i].run_length();
-    if (!(m.max_error_percent <= error.worst)) a.worst_run = i;
-    error.Add(m.max_error_percent, length);
-    position_estimate.Add(m.observer_position_rms_percent, length);
-    velocity_estimate.Add(m.observer_velocity_rms_percent, length);
-    settling.Add(m.settling_time, length);
-    convergence.Add(m.observer_convergence_time, length);
-    overshoot.Add(m.overshoot_percent, length);
+void RunAggregator::WorstMean::Add(double value, double run_length) {
+  if (std::isnan(value)) return;
+  worst = std::max(worst, value);
+  sum += std::isinf(value) ? run_length : value;
+  ++count;
+}
+
+void RunAggregator::Add(const Scenario& scenario, const ScenarioResult& r, std::size_t index) {
+  const ScenarioMetrics& m = r.metrics;
+  if (a_.runs == 0) a_.worst_run = index;
+  ++a_.runs;
+  a_.max_abs_u_cmd = std::max(a_.max_abs_u_cmd, m.max_abs_u_cmd);
+  if (r.diverged || !std::isfinite(m.max_error_percent) || !std::isfinite(m.max_abs_u_cmd)) {
+    if (a_.diverged == 0) a_.worst_run = index;
+    ++a_.diverged;
+    return;
   }
+  const double length = scenario.run_length();
+  if (a_.diverged == 0 && !(m.max_error_percent <= error_.worst)) a_.worst_run = index;
+  error_.Add(m.max_error_percent, length);
+  position_estimate_.Add(m.observer_position_rms_percent, length);
+  velocity_estimate_.Add(m.observer_velocity_rms_percent, length);
+  settling_.Add(m.settling_time, length);
+  convergence_.Add(m.observer_convergence_time, length);
+  overshoot_.Add(m.overshoot_percent, length);
+}
+
+AggregateMetrics RunAggregator::Result() const {
+  AggregateMetrics a = a_;
   if (a.diverged > 0) {
     a.worst_error_percent = a.mean_error_percent = kInf;
     a.worst_settling_time = a.mean_settling_time = kInf;
     a.worst_observer_convergence = a.mean_observer_convergence = kInf;
     return a;
   }
-  a.worst_error_percent = error.Worst();
-  a.mean_error_percent = error.Mean();
-  a.worst_settling_time = settling.Worst();
-  a.mean_settling_time = settling.Mean();
-  a.worst_observer_convergence = convergence.Worst();
-  a.mean_observer_convergence = convergence.Mean();
-  a.worst_overshoot_percent = overshoot.Worst();
-  a.mean_overshoot_percent = overshoot.Mean();
-  a.worst_position_estimate_rms_percent = position_estimate.Worst();
-  a.worst_velocity_estimate_rms_percent = velocity_estimate.Worst();
+  a.worst_error_percent = error_.Worst();
+  a.mean_error_percent = error_.Mean();
+  a.worst_settling_time = settling_.Worst();
+  a.mean_settling_time = settling_.Mean();
+  a.worst_observer_convergence = convergence_.Worst();
+  a.mean_observer_convergence = convergence_.Mean();
+  a.worst_overshoot_percent = overshoot_.Worst();
+  a.mean_overshoot_percent = overshoot_.Mean();
+  a.worst_position_estimate_rms_percent = position_estimate_.Worst();
+  a.worst_velocity_estimate_rms_percent = velocity_estimate_.Worst();
+  return a;
+}
+
+AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
+                               const std::vector<ScenarioResult>& results, std::size_t begin,
+                               std::size_t end) {
+  RunAggregator aggregator;
+  for (std::size_t i = begin; i < end; ++i) aggregator.Add(scenarios[i], results[i], i);
+  AggregateMetrics a = aggregator.Result();
+  if (a.runs == 0) a.worst_run = begin;
   return a;
 }
 

@@ -10,7 +10,7 @@
 #include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/feasibility.hpp"
-#include "piezotune/sim/parallel.hpp"
+#include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/random.hpp"
 
 namespace piezotune {
@@ -197,10 +197,10 @@ ScenarioFactory::ScenarioFactory(const TuningSpec& spec, const ModelFile& model,
 
 ReferenceFeasibility ScenarioFactory::ComputeFeasibility(const Signal& reference) const {
   ReferenceFeasibility f;
-  f.bounds.resize(plants_.size());
   const double duration = DefaultDuration(reference);
-  ParallelFor(plants_.size(), threads_, [&](std::size_t i) {
-    f.bounds[i] = InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration).peak_voltage;
+  // Across the ranks of an MPI job too (a 10,000-draw set), as batches are.
+  f.bounds = cluster::Map(plants_.size(), threads_, [&](std::size_t i) {
+    return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration).peak_voltage;
   });
   for (std::size_t i = 0; i < plants_.size(); ++i) {
     const bool feasible = f.bounds[i] <= nominal_.U;

@@ -39,6 +39,8 @@ VerifyRow RowFrom(const std::string& column, const RequirementCheck& check) {
   // margin, which the plain difference gives; a NaN achievement gives a NaN margin.
   row.margin = check.upper_bound ? check.required - check.achieved : check.achieved - check.required;
   row.pass = check.met;
+  row.plants = check.plants;
+  row.plants_met = check.plants_met;
   return row;
 }
 
@@ -146,8 +148,8 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
 std::string VerifyTable(const VerifyResult& r) {
   std::ostringstream out;
   char line[256];
-  std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %s\n", "column", "requirement",
-                "required", "achieved", "margin", "result");
+  std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %-6s %s\n", "column", "requirement",
+                "required", "achieved", "margin", "result", "plants meeting it");
   out << line;
   for (const VerifyRow& row : r.rows) {
     const std::string required = row.comparison + " " + Show(row.required, row.unit);
@@ -155,9 +157,13 @@ std::string VerifyTable(const VerifyResult& r) {
     const std::string achieved = row.requirement == "min_bandwidth" && std::isinf(row.achieved) && row.achieved > 0
                                      ? "above sweep"
                                      : Show(row.achieved, row.unit);
-    std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %s\n", row.column.c_str(),
+    char plants[64] = "";
+    if (row.plants > 0)
+      std::snprintf(plants, sizeof plants, "%d of %d (%.2f %%)", row.plants_met, row.plants,
+                    100.0 * row.plants_met / row.plants);
+    std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %-6s %s\n", row.column.c_str(),
                   row.requirement.c_str(), required.c_str(), achieved.c_str(),
-                  Show(row.margin, row.unit).c_str(), row.pass ? "pass" : "FAIL");
+                  Show(row.margin, row.unit).c_str(), row.pass ? "pass" : "FAIL", plants);
     out << line;
   }
   return out.str();
@@ -174,7 +180,11 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
                     {"achieved", NumberOrNull(row.achieved)},
                     {"achieved_is_infinite", std::isinf(row.achieved)},
                     {"margin", NumberOrNull(row.margin)},
-                    {"pass", row.pass}});
+                    {"pass", row.pass},
+                    {"plants", row.plants},
+                    {"plants_meeting", row.plants_met},
+                    {"plants_meeting_fraction", row.plants > 0 ? nlohmann::json(static_cast<double>(row.plants_met) / row.plants)
+                                                               : nlohmann::json(nullptr)}});
   nlohmann::json failing = nlohmann::json::array();
   for (const VerifyRow* row : r.failures()) failing.push_back(row->column + "/" + row->requirement);
   nlohmann::json robustness = nlohmann::json::array();

@@ -1,9 +1,13 @@
 #include "piezotune/sim/cluster.hpp"
 
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "piezotune/error.hpp"
+#include "piezotune/sim/parallel.hpp"
 
 #if defined(PIEZOTUNE_WITH_MPI)
 #include <mpi.h>
@@ -116,6 +120,27 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
 #else
   return mine;
 #endif
+}
+
+std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f) {
+  const auto ranks = static_cast<std::size_t>(size), me = static_cast<std::size_t>(rank);
+  std::vector<double> values(count, 0.0);
+  const std::size_t mine = count > me ? (count - me + ranks - 1) / ranks : 0;
+  ParallelFor(mine, threads, [&](std::size_t k) { values[me + k * ranks] = f(me + k * ranks); });
+  if (ranks == 1) return values;
+  std::vector<unsigned char> packed(mine * sizeof(double));
+  for (std::size_t k = 0; k < mine; ++k) std::memcpy(packed.data() + k * sizeof(double), &values[me + k * ranks], sizeof(double));
+  std::vector<std::size_t> offsets;
+  const std::vector<unsigned char> all = AllGather(packed, offsets);
+  for (std::size_t r = 0; r < ranks; ++r) {
+    const std::size_t theirs = count > r ? (count - r + ranks - 1) / ranks : 0;
+    if (offsets[r + 1] - offsets[r] != theirs * sizeof(double))
+      throw InputError("rank " + std::to_string(r) + " computed another number of values than rank " +
+                       std::to_string(rank) + ": the ranks read different inputs (every rank must see the same files)");
+    for (std::size_t k = 0; k < theirs; ++k)
+      std::memcpy(&values[r + k * ranks], all.data() + offsets[r] + k * sizeof(double), sizeof(double));
+  }
+  return values;
 }
 
 }  // namespace piezotune::cluster

@@ -82,3 +82,86 @@ TEST(AssessmentTest, PlantsAboveUFailTheColumnUnlessExcluded) {
 
 }  // namespace
 }  // namespace piezotune
+
+namespace piezotune {
+namespace {
+
+// A robust set larger than one batch (kPlantsPerBatch) is assessed in parts; the numbers
+// are those of the whole set in one batch, recomputed here: the aggregate of every run
+// (bit for bit, worst plant included), the bandwidth over every curve, and per check the
+// plants that meet it on their own.
+TEST(AssessmentTest, ASetLargerThanOneBatchGivesTheWholeSetsNumbersAndCountsEachPlant) {
+  TuningSpec spec = testing_support::SmallSpec();
+  spec.robustness.samples = static_cast<int>(kPlantsPerBatch) + 44;  // 301 plants with the nominal
+  spec.delays = {0, 1};
+  SpecColumn& column = spec.columns[0];
+  column.reference = ParseSignal("sine:amplitude=5e-05,frequency=30,duration=0.04", "test");
+  spec.step_test = ParseSignal("step:height=5e-05,duration=0.01", "test");
+  const ScenarioFactory factory(spec, testing_support::PaperModel(), "m.json");
+  ASSERT_GT(factory.plants().size(), kPlantsPerBatch);
+  const GainSet gains{3e3, 1e8, 3e3, 3e3, 0.3};
+
+  const std::vector<std::size_t> included = factory.Feasibility(column.reference).included;
+  const std::vector<Scenario> runs = factory.Robust(column.reference, spec.variant, gains, included);
+  const std::vector<ScenarioResult> results = RunBatch(runs, {2});
+  const std::vector<Scenario> sweep = factory.Sweep(spec.sweep, true, spec.variant, gains, included);
+  const std::vector<ScenarioResult> sweep_results = RunBatch(sweep, {2});
+  // Per plant: the worst error of its runs (every delay) and the lowest bandwidth of its
+  // sweep curves.
+  const std::size_t per_plant = factory.runs_per_plant();
+  const std::size_t points = ExpandSweep(spec.sweep).size();
+  std::vector<double> plant_error, plant_bandwidth;
+  for (std::size_t p = 0; p < included.size(); ++p) {
+    double worst = 0.0;
+    for (std::size_t i = p * per_plant; i < (p + 1) * per_plant; ++i)
+      worst = results[i].diverged ? INFINITY : std::max(worst, results[i].metrics.max_error_percent);
+    plant_error.push_back(worst);
+    double lowest = INFINITY;
+    for (std::size_t d = 0; d < spec.delays.size(); ++d) {
+      std::vector<double> f, g;
+      for (std::size_t k = 0; k < points; ++k) {
+        const std::size_t i = (p * spec.delays.size() + d) * points + k;
+        f.push_back(sweep[i].reference.frequency);
+        g.push_back(sweep_results[i].metrics.fundamental_gain);
+      }
+      lowest = std::min(lowest, BandwidthFromSweep(f, g));
+    }
+    plant_bandwidth.push_back(lowest);
+  }
+  // Requirements at the plants' medians, so that neither count is trivial.
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  column.requirements.max_error_percent = median(plant_error);
+  column.requirements.min_bandwidth = median(plant_bandwidth);
+  int error_met = 0, bandwidth_met = 0;
+  for (std::size_t p = 0; p < included.size(); ++p) {
+    error_met += plant_error[p] <= *column.requirements.max_error_percent;
+    bandwidth_met += plant_bandwidth[p] >= *column.requirements.min_bandwidth;
+  }
+  ASSERT_GT(error_met, 0);
+  ASSERT_LT(error_met, static_cast<int>(included.size()));
+  ASSERT_LT(bandwidth_met, static_cast<int>(included.size())) << "bandwidth " << median(plant_bandwidth);
+
+  const ColumnAssessment a = AssessColumn(spec, factory, column, gains, spec.variant, 2);
+  const AggregateMetrics whole = AggregateRuns(runs, results, 0, runs.size());
+  EXPECT_EQ(a.reference.runs, whole.runs);
+  EXPECT_EQ(a.reference.worst_error_percent, whole.worst_error_percent);
+  EXPECT_EQ(a.reference.mean_error_percent, whole.mean_error_percent);
+  EXPECT_EQ(a.reference.max_abs_u_cmd, whole.max_abs_u_cmd);
+  EXPECT_EQ(a.reference.worst_run, whole.worst_run);
+  EXPECT_EQ(a.worst_plant, RunLabel(factory, included, whole.worst_run));
+  EXPECT_EQ(a.bandwidth, *std::min_element(plant_bandwidth.begin(), plant_bandwidth.end()));
+  const RequirementCheck* error = Find(a, "max_error_percent");
+  const RequirementCheck* bandwidth = Find(a, "min_bandwidth");
+  ASSERT_NE(error, nullptr);
+  ASSERT_NE(bandwidth, nullptr);
+  EXPECT_EQ(error->plants, static_cast<int>(included.size()));
+  EXPECT_EQ(error->plants_met, error_met);
+  EXPECT_EQ(bandwidth->plants, static_cast<int>(included.size()));
+  EXPECT_EQ(bandwidth->plants_met, bandwidth_met);
+}
+
+}  // namespace
+}  // namespace piezotune

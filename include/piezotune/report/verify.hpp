@@ -37,6 +37,9 @@ struct VerifyRow {
   double achieved = 0.0;    // worst case over the robust set; +inf (or -inf) when diverged
   double margin = 0.0;      // positive when met: required - achieved (<=), achieved - required (>=)
   bool pass = false;
+  // Plants where the requirement is measured, and how many of them meet it on their own
+  // (every delay and noise seed): the share of the set behind the worst case.
+  int plants = 0, plants_met = 0;
 };
 
 struct VerifyResult {

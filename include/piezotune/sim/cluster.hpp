@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -49,5 +50,9 @@ std::uint64_t AgreeOnBatch(std::uint64_t fingerprint);
 // Every rank's bytes, concatenated in rank order, on every rank; offsets[r] is where rank
 // r's part starts (offsets has Size() + 1 entries).
 std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std::vector<std::size_t>& offsets);
+
+// values[i] = f(i) for i in [0, count), on every rank: rank r computes the i with
+// i % Size() == r, on `threads` threads (ParallelFor), and the ranks exchange them.
+std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f);
 
 }  // namespace piezotune::cluster

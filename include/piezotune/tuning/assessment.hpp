@@ -1,7 +1,7 @@
 #pragma once
 // What a gain-table column achieves in a spec's setting, and whether it meets the
 // column's requirements (the numbers `tune` prints and stores, and `verify` checks).
-// One RunBatch call per column over: the column's reference on the robust set, the
+// RunBatch calls per column (kPlantsPerBatch plants each) over: the column's reference on the robust set, the
 // spec's step test on the robust set, and the spec's harmonic sweep on the robust set
 // (every plant at every delay; with "infeasible": "exclude", the plants whose
 // feasibility bound for that reference exceeds U are left out and listed).
@@ -34,6 +34,10 @@ struct RequirementCheck {
   double achieved = kNotMeasured;
   bool upper_bound = true;  // achieved <= required (else achieved >= required)
   bool met = false;
+  // Plants of the robust set where the check is measured, and of those, how many meet it
+  // on their own (every delay and noise seed of the plant): the share of the set that a
+  // worst case hides.
+  int plants = 0, plants_met = 0;
   // achieved/required for upper bounds, required/achieved for lower bounds: <= 1 meets.
   double ratio() const;
 };
@@ -68,6 +72,10 @@ struct ColumnAssessment {
   // `meets`); 0 without such checks; +inf if any run diverged.
   double score() const;
 };
+
+// Plants per RunBatch of an assessment: memory stays bounded for any robust set (a
+// covariance set of 10,000 draws runs 40 batches per column).
+inline constexpr std::size_t kPlantsPerBatch = 256;
 
 ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
                               const SpecColumn& column, const GainSet& gains,

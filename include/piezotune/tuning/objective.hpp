@@ -20,6 +20,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <limits>
 #include <vector>
 
 #include "piezotune/tuning/spec_file.hpp"
@@ -49,6 +50,27 @@ struct AggregateMetrics {
   double worst_velocity_estimate_rms_percent = kNotMeasured;
   std::size_t worst_run = 0;  // index of the run with the largest error (or the first diverged)
   bool finite() const { return runs > 0 && diverged == 0; }
+};
+
+// The aggregate of runs added one at a time, in order (a batch in parts: AggregateRuns of
+// the whole, bit for bit). `index` is the run's number in the whole (worst_run).
+class RunAggregator {
+ public:
+  void Add(const Scenario& scenario, const ScenarioResult& result, std::size_t index);
+  AggregateMetrics Result() const;
+
+ private:
+  // Worst and mean of a metric where +inf means "never within the run": the mean
+  // counts such a run with its whole length, so it stays finite and comparable.
+  struct WorstMean {
+    double worst = -std::numeric_limits<double>::infinity(), sum = 0.0;
+    int count = 0;
+    void Add(double value, double run_length);
+    double Worst() const { return count > 0 ? worst : kNotMeasured; }
+    double Mean() const { return count > 0 ? sum / count : kNotMeasured; }
+  };
+  AggregateMetrics a_;
+  WorstMean error_, settling_, convergence_, overshoot_, position_estimate_, velocity_estimate_;
 };
 
 AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
