@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <stdexcept>
 
@@ -99,6 +100,7 @@ std::vector<RobustPlant> CovarianceDraws(const ModelFile& model, const std::stri
   const Eigen::MatrixXd s =
       eigen.eigenvectors() * values.cwiseMax(0.0).cwiseSqrt().asDiagonal();
   std::vector<RobustPlant> out;
+  PlantParameters nominal_copy = nominal;  // Field() takes a mutable plant
   for (int k = 0; k < r.samples; ++k) {
     for (int attempt = 0;; ++attempt) {
       if (attempt == kMaxDrawAttempts)
@@ -111,7 +113,14 @@ std::vector<RobustPlant> CovarianceDraws(const ModelFile& model, const std::stri
       PlantParameters q = nominal;
       for (int i = 0; i < n; ++i) *Field(q, names[i]) += d(i);
       if (Valid(q)) {
-        out.push_back({q, "draw " + std::to_string(k + 1), {}});
+        // Named with its parameters' deviations, so that a worst case names the plant.
+        std::string label = "draw " + std::to_string(k + 1);
+        for (int i = 0; i < n; ++i) {
+          char deviation[32];
+          std::snprintf(deviation, sizeof deviation, "%+.2g %%", 100.0 * d(i) / *Field(nominal_copy, names[i]));
+          label += (i == 0 ? " " : ", ") + names[i] + " " + deviation;
+        }
+        out.push_back({q, label, {}});
         break;
       }
     }

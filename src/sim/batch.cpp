@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <deque>
+#include <memory>
+#include <mutex>
 #include <numeric>
 #include <stdexcept>
 #include <type_traits>
@@ -93,6 +96,34 @@ double ItemCost(const std::vector<const Scenario*>& item) {
   for (const Scenario* s : item) samples = std::max(samples, s->num_samples());
   const double per_sample = item.size() == 1 ? 1.0 : 1.0 + 0.3 * static_cast<double>(item.size());
   return per_sample * static_cast<double>(samples);
+}
+
+// Reference tables by lane-group kind (SameLaneGroup decides; the exemplar keeps a csv
+// reference's samples alive), the newest kept up to kTableCacheBytes. A table holds what
+// the kernel would compute, so a cached one gives the same results as a fresh one.
+constexpr std::size_t kTableCacheBytes = std::size_t{64} << 20;
+std::shared_ptr<const std::vector<double>> CachedReferenceTable(const Scenario& s) {
+  struct Entry {
+    Scenario exemplar;
+    std::shared_ptr<const std::vector<double>> table;
+  };
+  static std::mutex mutex;
+  static std::deque<Entry> cache;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const Entry& e : cache)
+      if (SameLaneGroup(e.exemplar, s)) return e.table;
+  }
+  auto table = std::make_shared<const std::vector<double>>(internal::ReferenceTable(s));
+  const std::lock_guard<std::mutex> lock(mutex);
+  cache.push_back({s, table});
+  std::size_t bytes = 0;
+  for (const Entry& e : cache) bytes += e.table->size() * sizeof(double);
+  while (bytes > kTableCacheBytes && cache.size() > 1) {
+    bytes -= cache.front().table->size() * sizeof(double);
+    cache.pop_front();
+  }
+  return table;
 }
 
 // A multi-rank RunBatch's collectives must come in the same order on every rank, which
@@ -193,27 +224,11 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
   for (std::size_t i = 0; i < items.size(); ++i)
     if (owner[i] == rank) mine.push_back(i);
 
-  // Groups of one kind (a robust set larger than W) share one tabulated reference.
-  std::vector<std::vector<double>> tables;
-  std::vector<std::size_t> table_of(items.size(), 0);
-  {
-    std::vector<std::size_t> first_item;  // per table: the item it was made for
-    std::vector<int> uses;
-    for (const std::size_t i : mine) {
-      if (items[i].size() < 2) continue;
-      std::size_t t = 0;
-      while (t < first_item.size() && !SameLaneGroup(*items[first_item[t]].front(), *items[i].front())) ++t;
-      if (t == first_item.size()) {
-        first_item.push_back(i);
-        uses.push_back(0);
-      }
-      ++uses[t];
-      table_of[i] = t + 1;  // 0: no table
-    }
-    tables.resize(first_item.size() + 1);
-    for (std::size_t t = 0; t < first_item.size(); ++t)
-      if (uses[t] >= 2) tables[t + 1] = internal::ReferenceTable(*items[first_item[t]].front());
-  }
+  // Each lane group reads its reference from a table (ReferenceTable), shared by every
+  // group of its kind and kept across calls (the tuner's evaluations repeat the kind).
+  std::vector<std::shared_ptr<const std::vector<double>>> tables(items.size());
+  for (const std::size_t i : mine)
+    if (items[i].size() > 1) tables[i] = CachedReferenceTable(*items[i].front());
   ParallelFor(mine.size(), options.threads, [&](std::size_t m) {
     const std::size_t i = mine[m];
     const auto& group = items[i];
@@ -222,7 +237,7 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
       return;
     }
     ScenarioResult out[8];
-    internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, tables[table_of[i]]);
+    internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, *tables[i]);
     for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
   });
   if (ranks == 1) return results;
