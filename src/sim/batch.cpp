@@ -180,13 +180,17 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
   // Each rank runs its items and every rank gathers every result. A scenario's result
   // does not depend on its group or rank, so the results are bit-identical to one rank's.
   const int ranks = cluster::Size();
+  struct CollectiveGuard {  // held from the first collective to the last
+    bool held = false;
+    ~CollectiveGuard() {
+      if (held) collective_in_flight = false;
+    }
+  } guard;
   std::vector<int> owner(items.size(), 0);
   if (ranks > 1) {
     if (collective_in_flight.exchange(true))
       throw std::logic_error("RunBatch on several ranks was called from two threads at once");
-    struct Release {
-      ~Release() { collective_in_flight = false; }
-    } release;
+    guard.held = true;
     Fingerprint mine;
     mine.Add(scenarios.size());
     for (const Scenario& s : scenarios) mine.Add(s);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # MPI (docs/scale-out.md), on this machine's ranks (--oversubscribe: 3 ranks on 2 cores):
 #  - tune and verify on 1 process, 1, 2 and 3 ranks give byte-identical gains.json and
-#    verify JSON (verify's "seconds" aside: a wall time);
+#    verify JSON (verify's "seconds" aside: a wall time), simulate of a sweep on 3 ranks
+#    the same metrics;
 #  - bad input on one rank, or ranks that read different inputs, end the job with exit 2,
 #    one message naming the file or the cause, and nothing written;
 #  - a rank killed mid-run ends the job with a non-zero exit; the previous table stays;
@@ -47,6 +48,22 @@ for ranks in 1 2 3; do
   cmp -s verify_0.rows "verify_$ranks.rows" || fail "verify JSON on $ranks ranks differs from one process"
 done
 ls -A | grep -q '\.tmp\.' && fail "a temporary file was left behind"
+# A sweep of 7 sines at 2 delays is 7 lane kinds of 1 scenario each: singletons spread
+# over the ranks (simulate prints the metrics of every run).
+for ranks in 0 3; do
+  run "$ranks" simulate --model model.json --gains gains_0.json --column 30Hz --quiet \
+    --reference sweep:from=5,to=500,points=7,amplitude=5e-05 --duration 0.05 > "sweep_$ranks.json" 2> /dev/null ||
+    fail "simulate on $ranks ranks exited $?"
+done
+[ -s sweep_0.json ] || fail "simulate printed nothing"
+cmp -s sweep_0.json sweep_3.json || fail "simulate of a sweep on 3 ranks differs from one process"
+
+# Only rank 0 writes: rank 1, told to write elsewhere (MPMD), writes nothing.
+"$mpiexec" -n 1 "$bin" tune --model model.json --spec spec.json --out rank0.json --threads 1 --quiet : \
+  -n 1 "$bin" tune --model model.json --spec spec.json --out rank1.json --threads 1 --quiet > /dev/null 2>&1 ||
+  fail "tune with two output names exited $?"
+cmp -s gains_0.json rank0.json || fail "rank 0 did not write its table"
+[ -e rank1.json ] && fail "rank 1 wrote a table"
 
 # 2. Bad input seen by one rank only (MPMD: rank 1 reads another spec): exit 2, one
 # message naming the file, no output, the previous table untouched.
