@@ -74,9 +74,9 @@ int RunTune(const TuneCommandOptions& o) {
   g_stop_agreed = false;
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGUSR1, OnInterrupt);
-  const bool ranks = cluster::Size() > 1;
-  if (ranks) cluster::ShareStop(&g_stop_requested, &g_stop_agreed);
-  std::atomic<bool>& stop = ranks ? g_stop_agreed : g_stop_requested;
+  const bool several_ranks = cluster::Size() > 1;
+  if (several_ranks) cluster::ShareStop(&g_stop_requested, &g_stop_agreed);
+  std::atomic<bool>& stop = several_ranks ? g_stop_agreed : g_stop_requested;
   struct RestoreSignal {
     ~RestoreSignal() {
       std::signal(SIGINT, SIG_DFL);

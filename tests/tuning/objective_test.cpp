@@ -77,6 +77,27 @@ TEST(ColumnObjectiveTest, AggregateRunsTakesTheWorstAndMeanWhereverTheWorstRunSi
   EXPECT_EQ(a.max_abs_u_cmd, 9.0);
 }
 
+TEST(ColumnObjectiveTest, TheWorstRunIsTheFirstDivergedOneEvenWithLargerErrorsAfterIt) {
+  // Run 1 diverges; run 2 has the largest finite error. The worst run (the plant a
+  // verify names) is the diverged one, and the aggregate is infinite.
+  const std::vector<Scenario> scenarios(4);
+  std::vector<ScenarioResult> results(4);
+  const double error[] = {1.0, 2.0, 7.0, 3.0};
+  for (int i = 0; i < 4; ++i) {
+    results[static_cast<std::size_t>(i)].metrics.max_error_percent = error[i];
+    results[static_cast<std::size_t>(i)].metrics.max_abs_u_cmd = 1.0;
+  }
+  results[1].diverged = true;
+  const AggregateMetrics a = AggregateRuns(scenarios, results, 0, 4);
+  EXPECT_EQ(a.diverged, 1);
+  EXPECT_EQ(a.worst_run, 1u);
+  EXPECT_TRUE(std::isinf(a.worst_error_percent));
+  // In parts, as an assessment folds them: the same.
+  RunAggregator parts;
+  for (std::size_t i = 0; i < 4; ++i) parts.Add(scenarios[i], results[i], i);
+  EXPECT_EQ(parts.Result().worst_run, 1u);
+}
+
 TEST(ColumnObjectiveTest, MeanAggregateAveragesTheRuns) {
   const Fixture f;
   ObjectiveSpec mean = f.spec.objective;

@@ -1,8 +1,9 @@
 #pragma once
 // What a gain-table column achieves in a spec's setting, and whether it meets the
 // column's requirements (the numbers `tune` prints and stores, and `verify` checks).
-// RunBatch calls per column (kPlantsPerBatch plants each) over: the column's reference on the robust set, the
-// spec's step test on the robust set, and the spec's harmonic sweep on the robust set
+// RunBatch calls per column, kPlantsPerBatch plants each, over: the column's reference on
+// the robust set, the spec's step test on the robust set, and the spec's harmonic sweep on
+// the robust set
 // (every plant at every delay; with "infeasible": "exclude", the plants whose
 // feasibility bound for that reference exceeds U are left out and listed).
 // Every number is the worst case over the robust set:
