@@ -5,13 +5,18 @@
 #  2. `verify` of the 10 Hz column over DRAWS draws of the identified covariance
 #     (bench/data/signoff_10hz_covariance.json with its draw count replaced), every plant
 #     at delays 0 and 1 with the step test and the 25-point sweep.
-# Usage: bash bench/scale_out.sh [build folder, default build] [ranks, default 2] [draws, default 500]
+# The tune runs as PAIRS alternating pairs (one process, then R ranks), since the speed of
+# a shared machine drifts over minutes; it prints each pair's ratio and the median.
+# Usage: bash bench/scale_out.sh [build folder, default build] [ranks, default 2] [draws, default 500] [pairs, default 3]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 exe="$(pwd)/${1:-build}/apps/piezotune"
 ranks="${2:-2}"
 draws="${3:-500}"
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+pairs="${4:-3}"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# More ranks than cores only when asked (oversubscribed, OpenMPI polls with sched_yield).
+if [ "$ranks" -gt "$(nproc)" ]; then export OMPI_MCA_rmaps_base_oversubscribe=1; fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 src="$(pwd)"
@@ -30,12 +35,14 @@ cp "$src/data/paper_spec.json" "$src/data/paper_table2.json" "$src/data/paper_mo
 sed "s/\"samples\": 10000/\"samples\": $draws/" "$src/bench/data/signoff_10hz_covariance.json" > signoff.json
 grep -q "\"samples\": $draws" signoff.json
 
-echo "== tune data/paper_spec.json, --threads 1"
-timed "tune, 1 process" "$exe" tune --model paper_model.json --spec paper_spec.json --out one.json --threads 1 --quiet > /dev/null
-timed "tune, $ranks ranks" mpirun -n "$ranks" "$exe" tune --model paper_model.json --spec paper_spec.json --out many.json \
-  --threads 1 --quiet > /dev/null
-cmp one.json many.json && echo "gains.json: byte-identical"
-
+echo "== tune data/paper_spec.json, --threads 1, $pairs pairs"
+for p in $(seq 1 "$pairs"); do
+  timed "tune, 1 process" "$exe" tune --model paper_model.json --spec paper_spec.json --out one.json --threads 1 --quiet > /dev/null
+  timed "tune, $ranks ranks" mpirun -n "$ranks" "$exe" tune --model paper_model.json --spec paper_spec.json --out many.json \
+    --threads 1 --quiet > /dev/null
+  cmp one.json many.json || { echo "pair $p: gains.json differ" >&2; exit 1; }
+done
+echo "gains.json: byte-identical in every pair"
 echo "== verify, 10 Hz column, $draws covariance draws x 2 delays, --threads 1"
 verify=(verify --model "$src/bench/data/identified_model.json" --gains "$src/bench/data/gains_10hz.json" --spec signoff.json
         --threads 1 --json --quiet)
@@ -51,5 +58,8 @@ grep -v '"seconds"' one_verify.json > a
 grep -v '"seconds"' many_verify.json > b
 cmp a b && echo "verify JSON (but its wall time): byte-identical"
 sed -n 's/^ *"samples": \([0-9]*\),*$/controller samples simulated: \1/p' one_verify.json | tail -1
-awk '{ t[NR] = $(NF-1) } END {
-  printf "speed-up: tune %.2fx, verify %.2fx\n", t[1] / t[2], t[3] / t[4] }' "$work/times"
+awk -v pairs="$pairs" '{ t[NR] = $(NF-1) } END {
+  for (p = 1; p <= pairs; ++p) { r[p] = t[2 * p - 1] / t[2 * p]; printf "tune pair %d: %.2fx\n", p, r[p] }
+  for (i = 1; i <= pairs; ++i) for (j = i + 1; j <= pairs; ++j) if (r[j] < r[i]) { x = r[i]; r[i] = r[j]; r[j] = x }
+  median = pairs % 2 ? r[(pairs + 1) / 2] : (r[pairs / 2] + r[pairs / 2 + 1]) / 2
+  printf "speed-up: tune %.2fx (median of %d pairs), verify %.2fx\n", median, pairs, t[2 * pairs + 1] / t[2 * pairs + 2] }' "$work/times"
