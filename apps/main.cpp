@@ -1,4 +1,5 @@
 // piezotune: identify, simulate, tune, verify and export for piezocantilever control.
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -83,7 +84,8 @@ int g_error_fd = 2;
 
 void KeepErrorStream() {
   if (piezotune::cluster::IsOutputRank()) return;
-  g_error_fd = ::dup(2);
+  g_error_fd = ::fcntl(2, F_DUPFD_CLOEXEC, 3);  // not inherited by gnuplot or chromium
+  if (g_error_fd < 0) g_error_fd = 2;
   std::fflush(stdout);
   std::fflush(stderr);
   if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) g_error_fd = 2;
@@ -91,7 +93,7 @@ void KeepErrorStream() {
 
 // An error ends the command with `code`. In an MPI job it ends every rank (the others may
 // be waiting in a batch, which would hang): rank 0 says why and aborts the job; another
-// rank waits a second first, so that an error every rank sees (a bad input file) is said
+// rank waits 2 s first, so that an error every rank sees (a bad input file) is said
 // once, by rank 0, whose abort ends the waiting ranks.
 int Fail(int code, const std::string& message) {
   const std::string line = message + "\n";
@@ -99,8 +101,9 @@ int Fail(int code, const std::string& message) {
     std::cerr << line;
     return code;
   }
+  std::cout.flush();
   if (!piezotune::cluster::IsOutputRank()) {
-    std::this_thread::sleep_for(std::chrono::seconds(1));
+    std::this_thread::sleep_for(std::chrono::seconds(2));
     const std::string ranked = "(rank " + std::to_string(piezotune::cluster::Rank()) + ") " + line;
     if (::write(g_error_fd, ranked.data(), ranked.size()) < 0) {}
   } else {

@@ -208,9 +208,20 @@ ReferenceFeasibility ScenarioFactory::ComputeFeasibility(const Signal& reference
   ReferenceFeasibility f;
   const double duration = DefaultDuration(reference);
   // Across the ranks of an MPI job too (a 10,000-draw set), as batches are.
-  f.bounds = cluster::Map(plants_.size(), threads_, [&](std::size_t i) {
-    return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration).peak_voltage;
-  });
+  cluster::Hash64 inputs;
+  inputs.Add(reference.ToString());
+  inputs.Add(sample_time_);
+  inputs.Add(duration);
+  for (const RobustPlant& p : plants_)
+    for (const double v : {p.parameters.a, p.parameters.b, p.parameters.dp, p.parameters.A, p.parameters.B,
+                           p.parameters.C, p.parameters.U})
+      inputs.Add(v);
+  f.bounds = cluster::Map(
+      plants_.size(), threads_,
+      [&](std::size_t i) {
+        return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration).peak_voltage;
+      },
+      inputs.value);
   for (std::size_t i = 0; i < plants_.size(); ++i) {
     const bool feasible = f.bounds[i] <= nominal_.U;
     if (!feasible) f.infeasible.push_back(i);

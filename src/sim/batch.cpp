@@ -27,67 +27,52 @@ void BatchOptions::Validate() const {
 
 namespace {
 
-// FNV-1a over every field of a batch's scenarios: equal on two ranks only if they hold
-// the same batch (same inputs, same candidate gains), which RunBatch checks before it
-// splits the work.
-struct Fingerprint {
-  std::uint64_t h = 14695981039346656037ULL;
-  void Bytes(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
-  }
-  template <class T>
-  void Add(const T& v) {
-    static_assert(std::is_arithmetic_v<T> || std::is_enum_v<T>);
-    Bytes(&v, sizeof v);
-  }
-  void Add(const std::string& text) {
-    Add(text.size());
-    Bytes(text.data(), text.size());
-  }
-  void Add(const PlantParameters& p) {
-    for (const double v : {p.a, p.b, p.dp, p.A, p.B, p.C, p.U}) Add(v);
-    Add(p.creep.size());
+// Every field of a scenario, into the fingerprint of a batch: equal on two ranks only if
+// they hold the same batch (same inputs, same candidate gains), which RunBatch checks
+// before it splits the work.
+void AddScenario(cluster::Hash64& h, const Scenario& s) {
+  auto plant = [&](const PlantParameters& p) {
+    for (const double v : {p.a, p.b, p.dp, p.A, p.B, p.C, p.U}) h.Add(v);
+    h.Add(static_cast<std::uint64_t>(p.creep.size()));
     for (const CreepElement& e : p.creep) {
-      Add(e.tau);
-      Add(e.k);
+      h.Add(e.tau);
+      h.Add(e.k);
     }
-  }
-  void Add(const Signal& s) {
-    Add(s.ToString());
-    if (s.samples) {  // a csv signal: its samples, through the spline's extent and peak
-      Add(s.samples->start());
-      Add(s.samples->end());
-      Add(s.samples->max_abs());
+  };
+  auto signal = [&](const Signal& x) {
+    h.Add(x.ToString());
+    if (x.samples) {  // a csv signal: its extent and peak (the path is in the text)
+      h.Add(x.samples->start());
+      h.Add(x.samples->end());
+      h.Add(x.samples->max_abs());
     }
-  }
-  void Add(const Scenario& s) {
-    Add(s.plant);
-    Add(s.model);
-    Add(s.reference);
-    Add(s.input.has_value());
-    if (s.input) Add(*s.input);
-    Add(s.measurement.quantization);
-    Add(s.measurement.noise_std);
-    Add(s.measurement.delay);
-    Add(s.measurement.noise_before_quantization);
-    Add(s.sample_time);
-    Add(s.duration.value_or(-1.0));
-    const GainSet& g = s.gains;
-    for (const double v : {g.beta, g.alpha, g.lambda1, g.lambda2, g.gamma, g.theta_max}) Add(v);
-    const Variant& v = s.variant;
-    Add(v.control_law);
-    Add(v.nominal_term);
-    Add(v.hysteresis_feedforward);
-    Add(v.observer_model);
-    Add(v.discretization);
-    Add(v.substeps);
-    Add(v.delay_compensation);
-    Add(v.compensated_delay);
-    Add(s.mode);
-    Add(s.seed);
-  }
-};
+  };
+  auto flag = [&](auto v) { h.Add(static_cast<std::uint64_t>(v)); };
+  plant(s.plant);
+  plant(s.model);
+  signal(s.reference);
+  flag(s.input.has_value());
+  if (s.input) signal(*s.input);
+  h.Add(s.measurement.quantization);
+  h.Add(s.measurement.noise_std);
+  flag(s.measurement.delay);
+  flag(s.measurement.noise_before_quantization);
+  h.Add(s.sample_time);
+  h.Add(s.duration.value_or(-1.0));
+  const GainSet& g = s.gains;
+  for (const double v : {g.beta, g.alpha, g.lambda1, g.lambda2, g.gamma, g.theta_max}) h.Add(v);
+  const Variant& v = s.variant;
+  flag(v.control_law);
+  flag(v.nominal_term);
+  flag(v.hysteresis_feedforward);
+  flag(v.observer_model);
+  flag(v.discretization);
+  flag(v.substeps);
+  flag(v.delay_compensation);
+  h.Add(v.compensated_delay);
+  flag(s.mode);
+  h.Add(s.seed);
+}
 
 // One rank's share of the work, in scalar-run equivalents: a lockstep group of n costs
 // about as much as 1 + 0.3 n single runs of its length (bench/, simulator_benchmark).
@@ -115,6 +100,7 @@ std::shared_ptr<const std::vector<double>> CachedReferenceTable(const Scenario& 
       if (SameLaneGroup(e.exemplar, s)) return e.table;
   }
   auto table = std::make_shared<const std::vector<double>>(internal::ReferenceTable(s));
+  if (table->empty()) return table;  // too long to tabulate: nothing to keep
   const std::lock_guard<std::mutex> lock(mutex);
   cache.push_back({s, table});
   std::size_t bytes = 0;
@@ -191,14 +177,13 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
     if (collective_in_flight.exchange(true))
       throw std::logic_error("RunBatch on several ranks was called from two threads at once");
     guard.held = true;
-    Fingerprint mine;
-    mine.Add(scenarios.size());
-    for (const Scenario& s : scenarios) mine.Add(s);
-    if (cluster::AgreeOnBatch(mine.h) != mine.h)
-      throw InputError("rank " + std::to_string(cluster::Rank()) +
-                       " holds another batch than rank 0: the ranks read different inputs (every rank "
-                       "must see the same files)");
-    while (items.size() < static_cast<std::size_t>(ranks)) {
+    // The grouping below depends on the lane width, so the ranks must share it too.
+    cluster::Hash64 mine;
+    mine.Add(static_cast<std::uint64_t>(scenarios.size()));
+    mine.Add(static_cast<std::uint64_t>(width));
+    for (const Scenario& s : scenarios) AddScenario(mine, s);
+    if (cluster::AgreeOnBatch(mine.value) != mine.value) cluster::ThrowDifferentInputs("batch");
+    while (!items.empty() && items.size() < static_cast<std::size_t>(ranks)) {
       std::size_t largest = 0;
       for (std::size_t i = 1; i < items.size(); ++i)
         if (items[i].size() > items[largest].size()) largest = i;
@@ -267,6 +252,8 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
         at += sizeof(ScenarioResult);
       }
     }
+    if (at != offsets[static_cast<std::size_t>(r) + 1])
+      throw std::logic_error("RunBatch: a rank sent more results than it owns");
   }
   return results;
 }

@@ -122,8 +122,22 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
 #endif
 }
 
-std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f) {
+void ThrowDifferentInputs(const std::string& what) {
+  throw InputError("rank " + std::to_string(rank) + " holds another " + what +
+                   " than rank 0: the ranks read different inputs (every rank must see the same files) or "
+                   "run another SIMD lane width (PIEZOTUNE_LANES, or CPUs of another kind: set "
+                   "PIEZOTUNE_LANES=avx2 on every rank)");
+}
+
+std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f,
+                        std::uint64_t fingerprint) {
   const auto ranks = static_cast<std::size_t>(size), me = static_cast<std::size_t>(rank);
+  if (ranks > 1) {
+    Hash64 check;
+    check.Add(fingerprint);
+    check.Add(static_cast<std::uint64_t>(count));
+    if (AgreeOnBatch(check.value) != check.value) ThrowDifferentInputs("set of values to compute");
+  }
   std::vector<double> values(count, 0.0);
   const std::size_t mine = count > me ? (count - me + ranks - 1) / ranks : 0;
   ParallelFor(mine, threads, [&](std::size_t k) { values[me + k * ranks] = f(me + k * ranks); });
@@ -135,8 +149,7 @@ std::vector<double> Map(std::size_t count, int threads, const std::function<doub
   for (std::size_t r = 0; r < ranks; ++r) {
     const std::size_t theirs = count > r ? (count - r + ranks - 1) / ranks : 0;
     if (offsets[r + 1] - offsets[r] != theirs * sizeof(double))
-      throw InputError("rank " + std::to_string(r) + " computed another number of values than rank " +
-                       std::to_string(rank) + ": the ranks read different inputs (every rank must see the same files)");
+      throw std::logic_error("cluster::Map: rank " + std::to_string(r) + " sent another number of values");
     for (std::size_t k = 0; k < theirs; ++k)
       std::memcpy(&values[r + k * ranks], all.data() + offsets[r] + k * sizeof(double), sizeof(double));
   }

@@ -3,8 +3,9 @@
 #  - tune and verify on 1 process, 1, 2 and 3 ranks give byte-identical gains.json and
 #    verify JSON (verify's "seconds" aside: a wall time), simulate of a sweep on 3 ranks
 #    the same metrics;
-#  - bad input on one rank, or ranks that read different inputs, end the job with exit 2,
-#    one message naming the file or the cause, and nothing written;
+#  - bad input on one rank, ranks that read different inputs or run another SIMD lane
+#    width, end the job with exit 2, one message naming the file or the cause, and
+#    nothing written;
 #  - a rank killed mid-run ends the job with a non-zero exit; the previous table stays;
 #  - SIGUSR1 on mpirun (passed on to every rank) stops the tune as SIGINT does a process:
 #    exit 130 and the best table so far, written once.
@@ -92,6 +93,16 @@ status=$?
 grep -q 'read different inputs' err.txt || fail "different inputs: not named: $(cat err.txt)"
 [ "$(cat kept.json)" = previous ] || fail "different inputs: the previous table was touched"
 
+# Ranks with another SIMD lane width group a batch otherwise: refused the same way.
+if grep -q avx512 /proc/cpuinfo; then
+  "$mpiexec" -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet : \
+    -x PIEZOTUNE_LANES=avx2 -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet \
+    > out.txt 2> err.txt
+  status=$?
+  [ "$status" = 2 ] || fail "another lane width: exit $status, expected 2"
+  grep -q 'lane width' err.txt || fail "another lane width: not named: $(cat err.txt)"
+fi
+
 # 4. A rank killed mid-run (the paper spec, minutes of work): a non-zero exit, the previous
 # table untouched, no partial or temporary file.
 marker="$work/killed.json"
@@ -126,7 +137,7 @@ echo previous > stopped.json
 "$mpiexec" -n 2 "$bin" tune --model model.json --spec "$src/data/paper_spec.json" --out stopped.json --threads 1 \
   --quiet > out.txt 2> err.txt &
 launcher=$!
-sleep 5
+sleep 10  # well into the 1 Hz column (about 25 s of tuning on 2 ranks)
 kill -USR1 "$launcher"
 wait "$launcher"
 status=$?

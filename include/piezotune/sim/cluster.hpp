@@ -53,6 +53,27 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
 
 // values[i] = f(i) for i in [0, count), on every rank: rank r computes the i with
 // i % Size() == r, on `threads` threads (ParallelFor), and the ranks exchange them.
-std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f);
+// `fingerprint` hashes what f computes from (Hash64); it is checked against rank 0's
+// first, as a batch is, and a rank that differs throws InputError.
+std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f,
+                        std::uint64_t fingerprint);
+
+// FNV-1a, 64 bits: the fingerprints the ranks compare.
+struct Hash64 {
+  std::uint64_t value = 14695981039346656037ULL;
+  void Bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) value = (value ^ p[i]) * 1099511628211ULL;
+  }
+  void Add(double v) { Bytes(&v, sizeof v); }
+  void Add(std::uint64_t v) { Bytes(&v, sizeof v); }
+  void Add(const std::string& text) {
+    Add(static_cast<std::uint64_t>(text.size()));
+    Bytes(text.data(), text.size());
+  }
+};
+
+// The InputError of a rank whose fingerprint differs from rank 0's.
+[[noreturn]] void ThrowDifferentInputs(const std::string& what);
 
 }  // namespace piezotune::cluster
