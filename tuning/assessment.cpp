@@ -89,12 +89,21 @@ std::vector<RequirementCheck> MakeChecks(const TuningSpec& spec, const ColumnReq
 struct SweepExtremes {
   double bandwidth = kInf, peaking_db = -kInf;
   bool any = false;
-  void Add(const std::vector<double>& f, const std::vector<double>& g) {
+  // Adds one curve; returns its bandwidth.
+  double Add(const std::vector<double>& f, const std::vector<double>& g) {
     any = true;
     for (const double gain : g)
       peaking_db = std::isnan(gain) || std::isnan(peaking_db) ? kNotMeasured : std::max(peaking_db, 20.0 * std::log10(gain));
     const double bw = BandwidthFromSweep(f, g);
     bandwidth = std::isnan(bw) || std::isnan(bandwidth) ? kNotMeasured : std::min(bandwidth, bw);
+    return bw;
+  }
+  // The extremes of another set of curves, as if added here (min and max: any order).
+  void Merge(const SweepExtremes& o) {
+    if (!o.any) return;
+    any = true;
+    peaking_db = std::isnan(o.peaking_db) || std::isnan(peaking_db) ? kNotMeasured : std::max(peaking_db, o.peaking_db);
+    bandwidth = std::isnan(o.bandwidth) || std::isnan(bandwidth) ? kNotMeasured : std::min(bandwidth, o.bandwidth);
   }
   double Bandwidth() const { return any ? bandwidth : kNotMeasured; }
   double Peaking() const { return any ? peaking_db : kNotMeasured; }
@@ -177,10 +186,10 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
           f.push_back(batch[i].reference.frequency);
           g.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
         }
-        sweep_of_plant.Add(f, g);
-        sweep_all.Add(f, g);
-        if (d == 0 && own_part[k] == 0 && spec.robustness.include_nominal) a.nominal_bandwidth = BandwidthFromSweep(f, g);
+        const double bw = sweep_of_plant.Add(f, g);
+        if (d == 0 && own_part[k] == 0 && spec.robustness.include_nominal) a.nominal_bandwidth = bw;
       }
+      sweep_all.Merge(sweep_of_plant);
       plant[k].bandwidth = points > 0 ? sweep_of_plant.Bandwidth() : kNotMeasured;
       plant[k].peaking_db = points > 0 ? sweep_of_plant.Peaking() : kNotMeasured;
       const std::vector<RequirementCheck> checks = MakeChecks(spec, q, plant[k], check_bound);

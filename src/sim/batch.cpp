@@ -75,7 +75,8 @@ void AddScenario(cluster::Hash64& h, const Scenario& s) {
 }
 
 // One rank's share of the work, in scalar-run equivalents: a lockstep group of n costs
-// about as much as 1 + 0.3 n single runs of its length (bench/, simulator_benchmark).
+// about as much as 1 + 0.3 n single runs of its length (measured on AVX-512: 0.7 + 0.28 n
+// ms against 0.95 ms for one 10 Hz run; docs/scale-out.md).
 double ItemCost(const std::vector<const Scenario*>& item) {
   std::int64_t samples = 0;
   for (const Scenario* s : item) samples = std::max(samples, s->num_samples());
@@ -110,6 +111,66 @@ std::shared_ptr<const std::vector<double>> CachedReferenceTable(const Scenario& 
     cache.pop_front();
   }
   return table;
+}
+
+// Fewer items than ranks are split (a group of 8 into two of 4) so that every rank has
+// work; then each item goes to one rank, fixed by cost and index (longest first, to the
+// least loaded rank, the lower rank on a tie), never by timing. Returns each item's rank.
+std::vector<int> SplitAcrossRanks(std::vector<std::vector<const Scenario*>>& items,
+                                  std::vector<std::vector<std::size_t>>& slots, int ranks) {
+  while (!items.empty() && items.size() < static_cast<std::size_t>(ranks)) {
+    std::size_t largest = 0;
+    for (std::size_t i = 1; i < items.size(); ++i)
+      if (items[i].size() > items[largest].size()) largest = i;
+    if (items[largest].size() < 2) break;
+    const auto half = static_cast<std::ptrdiff_t>((items[largest].size() + 1) / 2);
+    const auto after = static_cast<std::ptrdiff_t>(largest) + 1;
+    items.insert(items.begin() + after, std::vector<const Scenario*>(items[largest].begin() + half, items[largest].end()));
+    slots.insert(slots.begin() + after, std::vector<std::size_t>(slots[largest].begin() + half, slots[largest].end()));
+    items[largest].resize(static_cast<std::size_t>(half));
+    slots[largest].resize(static_cast<std::size_t>(half));
+  }
+  std::vector<int> owner(items.size(), 0);
+  std::vector<double> cost(items.size()), load(static_cast<std::size_t>(ranks), 0.0);
+  for (std::size_t i = 0; i < items.size(); ++i) cost[i] = ItemCost(items[i]);
+  std::vector<std::size_t> order(items.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  for (const std::size_t i : order) {
+    const auto least = std::min_element(load.begin(), load.end());
+    owner[i] = static_cast<int>(least - load.begin());
+    *least += cost[i];
+  }
+  return owner;
+}
+
+// Every rank's results, in its items' order, to every rank (results holds this rank's).
+void GatherFromRanks(const std::vector<std::vector<const Scenario*>>& items,
+                     const std::vector<std::vector<std::size_t>>& slots, const std::vector<int>& owner,
+                     const std::vector<std::size_t>& mine, int ranks, std::vector<ScenarioResult>& results) {
+  static_assert(std::is_trivially_copyable_v<ScenarioResult>);
+  std::vector<unsigned char> packed;
+  for (const std::size_t i : mine)
+    for (const std::size_t slot : slots[i]) {
+      const auto* bytes = reinterpret_cast<const unsigned char*>(&results[slot]);
+      packed.insert(packed.end(), bytes, bytes + sizeof(ScenarioResult));
+    }
+  std::vector<std::size_t> offsets;
+  const std::vector<unsigned char> all = cluster::AllGather(packed, offsets);
+  for (int r = 0; r < ranks; ++r) {
+    std::size_t at = offsets[static_cast<std::size_t>(r)];
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (owner[i] != r) continue;
+      for (const std::size_t slot : slots[i]) {
+        if (at + sizeof(ScenarioResult) > offsets[static_cast<std::size_t>(r) + 1])
+          throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
+        std::memcpy(&results[slot], all.data() + at, sizeof(ScenarioResult));
+        at += sizeof(ScenarioResult);
+      }
+    }
+    if (at != offsets[static_cast<std::size_t>(r) + 1])
+      throw std::logic_error("RunBatch: a rank sent more results than it owns");
+  }
 }
 
 // A multi-rank RunBatch's collectives must come in the same order on every rank, which
@@ -159,12 +220,10 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
       slots.push_back({i});
     }
   }
-  // On R > 1 ranks (cluster.hpp) every rank holds the same batch, checked against rank
-  // 0's fingerprint. Fewer items than ranks are split (a group of 8 into two of 4) so that
-  // every rank has work; then each item goes to one rank, fixed by cost and index
-  // (longest first, to the least loaded rank, the lower rank on a tie), never by timing.
-  // Each rank runs its items and every rank gathers every result. A scenario's result
-  // does not depend on its group or rank, so the results are bit-identical to one rank's.
+  // On R > 1 ranks (cluster.hpp) every rank holds the same batch (checked against rank
+  // 0's fingerprint), runs its share of the items and gathers every result. A scenario's
+  // result does not depend on its group or rank, so the results are bit-identical to one
+  // rank's.
   const int ranks = cluster::Size();
   struct CollectiveGuard {  // held from the first collective to the last
     bool held = false;
@@ -177,36 +236,13 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
     if (collective_in_flight.exchange(true))
       throw std::logic_error("RunBatch on several ranks was called from two threads at once");
     guard.held = true;
-    // The grouping below depends on the lane width, so the ranks must share it too.
-    cluster::Hash64 mine;
-    mine.Add(static_cast<std::uint64_t>(scenarios.size()));
-    mine.Add(static_cast<std::uint64_t>(width));
-    for (const Scenario& s : scenarios) AddScenario(mine, s);
-    if (cluster::AgreeOnBatch(mine.value) != mine.value) cluster::ThrowDifferentInputs("batch");
-    while (!items.empty() && items.size() < static_cast<std::size_t>(ranks)) {
-      std::size_t largest = 0;
-      for (std::size_t i = 1; i < items.size(); ++i)
-        if (items[i].size() > items[largest].size()) largest = i;
-      if (items[largest].size() < 2) break;
-      const std::size_t half = (items[largest].size() + 1) / 2;
-      items.insert(items.begin() + static_cast<std::ptrdiff_t>(largest) + 1,
-                   std::vector<const Scenario*>(items[largest].begin() + static_cast<std::ptrdiff_t>(half), items[largest].end()));
-      slots.insert(slots.begin() + static_cast<std::ptrdiff_t>(largest) + 1,
-                   std::vector<std::size_t>(slots[largest].begin() + static_cast<std::ptrdiff_t>(half), slots[largest].end()));
-      items[largest].resize(half);
-      slots[largest].resize(half);
-    }
-    owner.assign(items.size(), 0);
-    std::vector<double> cost(items.size()), load(static_cast<std::size_t>(ranks), 0.0);
-    for (std::size_t i = 0; i < items.size(); ++i) cost[i] = ItemCost(items[i]);
-    std::vector<std::size_t> order(items.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
-    for (const std::size_t i : order) {
-      const auto least = std::min_element(load.begin(), load.end());
-      owner[i] = static_cast<int>(least - load.begin());
-      *least += cost[i];
-    }
+    // The grouping depends on the lane width, so the ranks must share it too.
+    cluster::Hash64 fingerprint;
+    fingerprint.Add(static_cast<std::uint64_t>(scenarios.size()));
+    fingerprint.Add(static_cast<std::uint64_t>(width));
+    for (const Scenario& s : scenarios) AddScenario(fingerprint, s);
+    if (cluster::AgreeOnBatch(fingerprint.value) != fingerprint.value) cluster::ThrowDifferentInputs("batch");
+    owner = SplitAcrossRanks(items, slots, ranks);
   }
   const int rank = cluster::Rank();
   std::vector<std::size_t> mine;
@@ -229,32 +265,7 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
     internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, *tables[i]);
     for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
   });
-  if (ranks == 1) return results;
-
-  // Every rank's results, in its items' order, to every rank.
-  static_assert(std::is_trivially_copyable_v<ScenarioResult>);
-  std::vector<unsigned char> packed;
-  for (const std::size_t i : mine)
-    for (const std::size_t slot : slots[i]) {
-      const auto* bytes = reinterpret_cast<const unsigned char*>(&results[slot]);
-      packed.insert(packed.end(), bytes, bytes + sizeof(ScenarioResult));
-    }
-  std::vector<std::size_t> offsets;
-  const std::vector<unsigned char> all = cluster::AllGather(packed, offsets);
-  for (int r = 0; r < ranks; ++r) {
-    std::size_t at = offsets[static_cast<std::size_t>(r)];
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      if (owner[i] != r) continue;
-      for (const std::size_t slot : slots[i]) {
-        if (at + sizeof(ScenarioResult) > offsets[static_cast<std::size_t>(r) + 1])
-          throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
-        std::memcpy(&results[slot], all.data() + at, sizeof(ScenarioResult));
-        at += sizeof(ScenarioResult);
-      }
-    }
-    if (at != offsets[static_cast<std::size_t>(r) + 1])
-      throw std::logic_error("RunBatch: a rank sent more results than it owns");
-  }
+  if (ranks > 1) GatherFromRanks(items, slots, owner, mine, ranks, results);
   return results;
 }
 

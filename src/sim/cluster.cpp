@@ -59,14 +59,6 @@ Session::~Session() {
 #endif
 }
 
-bool BuiltWithMpi() {
-#if defined(PIEZOTUNE_WITH_MPI)
-  return true;
-#else
-  return false;
-#endif
-}
-
 int Rank() { return rank; }
 int Size() { return size; }
 

@@ -28,7 +28,6 @@ class Session {
   Session& operator=(const Session&) = delete;
 };
 
-bool BuiltWithMpi();
 int Rank();  // 0 in a one-rank world
 int Size();  // 1 in a one-rank world
 inline bool IsOutputRank() { return Rank() == 0; }
