@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cstring>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -148,28 +147,21 @@ std::vector<int> SplitAcrossRanks(std::vector<std::vector<const Scenario*>>& ite
 void GatherFromRanks(const std::vector<std::vector<const Scenario*>>& items,
                      const std::vector<std::vector<std::size_t>>& slots, const std::vector<int>& owner,
                      const std::vector<std::size_t>& mine, int ranks, std::vector<ScenarioResult>& results) {
-  static_assert(std::is_trivially_copyable_v<ScenarioResult>);
-  std::vector<unsigned char> packed;
+  std::vector<ScenarioResult> part;
   for (const std::size_t i : mine)
-    for (const std::size_t slot : slots[i]) {
-      const auto* bytes = reinterpret_cast<const unsigned char*>(&results[slot]);
-      packed.insert(packed.end(), bytes, bytes + sizeof(ScenarioResult));
-    }
-  std::vector<std::size_t> offsets;
-  const std::vector<unsigned char> all = cluster::AllGather(packed, offsets);
+    for (const std::size_t slot : slots[i]) part.push_back(results[slot]);
+  const std::vector<std::vector<ScenarioResult>> parts = cluster::AllGatherValues(part);
   for (int r = 0; r < ranks; ++r) {
-    std::size_t at = offsets[static_cast<std::size_t>(r)];
+    const std::vector<ScenarioResult>& theirs = parts[static_cast<std::size_t>(r)];
+    std::size_t at = 0;
     for (std::size_t i = 0; i < items.size(); ++i) {
       if (owner[i] != r) continue;
       for (const std::size_t slot : slots[i]) {
-        if (at + sizeof(ScenarioResult) > offsets[static_cast<std::size_t>(r) + 1])
-          throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
-        std::memcpy(&results[slot], all.data() + at, sizeof(ScenarioResult));
-        at += sizeof(ScenarioResult);
+        if (at == theirs.size()) throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
+        results[slot] = theirs[at++];
       }
     }
-    if (at != offsets[static_cast<std::size_t>(r) + 1])
-      throw std::logic_error("RunBatch: a rank sent more results than it owns");
+    if (at != theirs.size()) throw std::logic_error("RunBatch: a rank sent more results than it owns");
   }
 }
 

@@ -1,7 +1,6 @@
 #include "piezotune/sim/cluster.hpp"
 
 #include <cstdlib>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -130,20 +129,17 @@ std::vector<double> Map(std::size_t count, int threads, const std::function<doub
     check.Add(static_cast<std::uint64_t>(count));
     if (AgreeOnBatch(check.value) != check.value) ThrowDifferentInputs("set of values to compute");
   }
-  std::vector<double> values(count, 0.0);
   const std::size_t mine = count > me ? (count - me + ranks - 1) / ranks : 0;
-  ParallelFor(mine, threads, [&](std::size_t k) { values[me + k * ranks] = f(me + k * ranks); });
-  if (ranks == 1) return values;
-  std::vector<unsigned char> packed(mine * sizeof(double));
-  for (std::size_t k = 0; k < mine; ++k) std::memcpy(packed.data() + k * sizeof(double), &values[me + k * ranks], sizeof(double));
-  std::vector<std::size_t> offsets;
-  const std::vector<unsigned char> all = AllGather(packed, offsets);
+  std::vector<double> part(mine);
+  ParallelFor(mine, threads, [&](std::size_t k) { part[k] = f(me + k * ranks); });
+  if (ranks == 1) return part;
+  const std::vector<std::vector<double>> parts = AllGatherValues(part);
+  std::vector<double> values(count);
   for (std::size_t r = 0; r < ranks; ++r) {
     const std::size_t theirs = count > r ? (count - r + ranks - 1) / ranks : 0;
-    if (offsets[r + 1] - offsets[r] != theirs * sizeof(double))
+    if (parts[r].size() != theirs)
       throw std::logic_error("cluster::Map: rank " + std::to_string(r) + " sent another number of values");
-    for (std::size_t k = 0; k < theirs; ++k)
-      std::memcpy(&values[r + k * ranks], all.data() + offsets[r] + k * sizeof(double), sizeof(double));
+    for (std::size_t k = 0; k < theirs; ++k) values[r + k * ranks] = parts[r][k];
   }
   return values;
 }

@@ -11,8 +11,11 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <functional>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace piezotune::cluster {
@@ -49,6 +52,24 @@ std::uint64_t AgreeOnBatch(std::uint64_t fingerprint);
 // Every rank's bytes, concatenated in rank order, on every rank; offsets[r] is where rank
 // r's part starts (offsets has Size() + 1 entries).
 std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std::vector<std::size_t>& offsets);
+
+// Every rank's values (trivially copyable), by rank, on every rank.
+template <class T>
+std::vector<std::vector<T>> AllGatherValues(const std::vector<T>& mine) {
+  static_assert(std::is_trivially_copyable_v<T>);
+  std::vector<unsigned char> bytes(mine.size() * sizeof(T));
+  if (!mine.empty()) std::memcpy(bytes.data(), mine.data(), bytes.size());
+  std::vector<std::size_t> offsets;
+  const std::vector<unsigned char> all = AllGather(bytes, offsets);
+  std::vector<std::vector<T>> out(offsets.size() - 1);
+  for (std::size_t r = 0; r + 1 < offsets.size(); ++r) {
+    const std::size_t n = offsets[r + 1] - offsets[r];
+    if (n % sizeof(T) != 0) throw std::logic_error("cluster::AllGatherValues: a part of another type");
+    out[r].resize(n / sizeof(T));
+    if (n > 0) std::memcpy(out[r].data(), all.data() + offsets[r], n);
+  }
+  return out;
+}
 
 // values[i] = f(i) for i in [0, count), on every rank: rank r computes the i with
 // i % Size() == r, on `threads` threads (ParallelFor), and the ranks exchange them.
