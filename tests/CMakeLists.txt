@@ -124,3 +124,6 @@ if(PIEZOTUNE_WITH_MPI)
                    ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(mpi_test PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS mpi)
 endif()
+
+# Issue 14: docs/formats.md is checked against the keys of the project's files (label docs).
+add_subdirectory(docs)
