@@ -10,8 +10,9 @@ cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 build_dir="${PIEZOTUNE_BUILD_DIR:-build}"
 out="${1:-out}"
-cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build "$build_dir" -j "$(nproc)" --target piezotune
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPIEZOTUNE_BUILD_PYTHON=ON > /dev/null
+# The command line, and the Python module (PYTHONPATH=build/python python3 -c "import piezotune").
+cmake --build "$build_dir" -j "$(nproc)" --target piezotune piezotune_python
 mkdir -p "$out"
 bin="$build_dir/apps/piezotune"
 records=(--data data/step_5V_100kHz.csv --data data/sine_10V_0.1Hz.csv --data data/sine_10V_1Hz.csv)

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 build_dir="${PIEZOTUNE_BUILD_DIR:-build}"
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPIEZOTUNE_WARNINGS_AS_ERRORS=ON \
-      -DPIEZOTUNE_BUILD_TESTS=ON -DPIEZOTUNE_WITH_MPI=ON
+      -DPIEZOTUNE_BUILD_TESTS=ON -DPIEZOTUNE_WITH_MPI=ON -DPIEZOTUNE_BUILD_PYTHON=ON
 cmake --build "$build_dir" -j "$(nproc)"
 # PIEZOTUNE_NO_SKIPS=1 (set by .ci/run): a skipped test is an error, so a test that
 # skips for a missing tool or file (gnuplot, chromium, bundled data) cannot pass CI silently.

@@ -288,12 +288,44 @@ void ResampleUniform(Record& r) {
   for (std::size_t k = 0; k < n; ++k) r.t[k] = grid(k);
 }
 
+// The shortest and the longest sampling interval of a record, and where each is.
+struct Interval {
+  double dt;
+  std::string where;  // "line 12" (a file) or "t[11]" (arrays)
+};
+
+// Sets the record's mean sample time and jitter from its extreme intervals, then fails on
+// non-uniform sampling above the tolerance, or resamples if asked.
+void CheckSampling(Record& r, const Interval& shortest, const Interval& longest, const CsvOptions& options) {
+  const std::size_t n = r.t.size();
+  r.sample_time = (r.t.back() - r.t.front()) / static_cast<double>(n - 1);
+  const double above = (longest.dt - r.sample_time) / r.sample_time;
+  const double below = (r.sample_time - shortest.dt) / r.sample_time;
+  r.jitter = std::max({above, below, 0.0});
+  if (r.jitter > options.jitter_tolerance) {
+    if (!options.resample) {
+      const Interval& worst = above >= below ? longest : shortest;
+      throw InputError(r.file, worst.where,
+                       "non-uniform sampling: interval " + Short(worst.dt) + " s vs mean " + Short(r.sample_time) +
+                           " s (jitter " + Short(100.0 * r.jitter) + "% > jitter_tolerance " +
+                           Short(100.0 * options.jitter_tolerance) +
+                           "%; set resample to interpolate onto a uniform grid)");
+    }
+    ResampleUniform(r);
+    r.resampled = true;
+  }
+}
+
+void CheckJitterTolerance(const std::string& file, const CsvOptions& options) {
+  if (!(options.jitter_tolerance >= 0.0))
+    Fail(file, "jitter_tolerance " + Short(options.jitter_tolerance) + " must be >= 0");
+}
+
 }  // namespace
 
 Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) {
   const std::string file = path.string();
-  if (!(options.jitter_tolerance >= 0.0))
-    Fail(file, "jitter_tolerance " + Short(options.jitter_tolerance) + " must be >= 0");
+  CheckJitterTolerance(file, options);
   const std::array<ColumnSpec, 3> specs = {
       Spec("time", Quantity::kTime, kTimeNames, options.time_column, options.time_unit),
       Spec("input", Quantity::kVoltage, kInputNames, options.input_column, options.input_unit),
@@ -311,24 +343,46 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) 
   r.t = std::move(table.columns[0]);
   r.u = std::move(table.columns[1]);
   r.y = std::move(table.columns[2]);
-  const std::size_t n = r.t.size();
-  r.sample_time = (r.t.back() - r.t.front()) / static_cast<double>(n - 1);
-  const double above = (table.dt_max - r.sample_time) / r.sample_time;
-  const double below = (r.sample_time - table.dt_min) / r.sample_time;
-  r.jitter = std::max({above, below, 0.0});
-  if (r.jitter > options.jitter_tolerance) {
-    if (!options.resample) {
-      const bool long_interval = above >= below;
-      const double dt = long_interval ? table.dt_max : table.dt_min;
-      Fail(file, long_interval ? table.dt_max_line : table.dt_min_line,
-           "non-uniform sampling: interval " + Short(dt) + " s vs mean " + Short(r.sample_time) +
-               " s (jitter " + Short(100.0 * r.jitter) + "% > jitter_tolerance " +
-               Short(100.0 * options.jitter_tolerance) +
-               "%; set resample to interpolate onto a uniform grid)");
-    }
-    ResampleUniform(r);
-    r.resampled = true;
+  CheckSampling(r, {table.dt_min, "line " + std::to_string(table.dt_min_line)},
+                {table.dt_max, "line " + std::to_string(table.dt_max_line)}, options);
+  return r;
+}
+
+Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u, std::vector<double> y,
+                         const CsvOptions& options) {
+  CheckJitterTolerance(name, options);
+  if (u.size() != t.size() || y.size() != t.size())
+    Fail(name, "t, u and y have " + std::to_string(t.size()) + ", " + std::to_string(u.size()) + " and " +
+                   std::to_string(y.size()) + " samples; they must be equal");
+  const std::size_t min_samples = std::max(options.min_samples, kMinRecordSamples);
+  if (t.size() < min_samples)
+    Fail(name, std::to_string(t.size()) + " samples, at least " + std::to_string(min_samples) + " needed");
+  Interval shortest{std::numeric_limits<double>::infinity(), ""}, longest{0.0, ""};
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    for (const auto& [column, values] : {std::pair{"t", &t}, std::pair{"u", &u}, std::pair{"y", &y}})
+      if (!std::isfinite((*values)[k]))
+        throw InputError(name, std::string(column) + "[" + std::to_string(k) + "]", "is not finite");
+    if (k == 0) continue;
+    const double dt = t[k] - t[k - 1];
+    const std::string where = "t[" + std::to_string(k) + "]";
+    if (!(dt > 0.0))
+      throw InputError(name, where, Short(t[k]) + " s is not after t[" + std::to_string(k - 1) + "] = " +
+                                        Short(t[k - 1]) + " s (time must increase strictly)");
+    if (dt < shortest.dt) shortest = {dt, where};
+    if (dt > longest.dt) longest = {dt, where};
   }
+  Record r;
+  r.file = std::move(name);
+  r.t = std::move(t);
+  r.u = std::move(u);
+  r.y = std::move(y);
+  r.time_column = "t";
+  r.input_column = "u";
+  r.output_column = "y";
+  r.time_unit = "s";
+  r.input_unit = "V";
+  r.output_unit = "m";
+  CheckSampling(r, shortest, longest, options);
   return r;
 }
 

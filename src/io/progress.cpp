@@ -64,6 +64,7 @@ std::int64_t Progress::done() const {
 
 void Progress::Update(std::int64_t done, std::string_view detail) {
   std::lock_guard lock(mutex_);
+  if (options_.listener && !finished_) options_.listener(done, total_, detail);
   if (finished_ || mode_ == ProgressMode::kSilent) {
     done_ = done;
     return;
@@ -91,6 +92,7 @@ void Progress::Finish(std::string_view detail) {
   std::lock_guard lock(mutex_);
   if (finished_) return;
   finished_ = true;
+  if (options_.listener) options_.listener(done_, total_, detail);
   if (mode_ == ProgressMode::kSilent) return;
   if (!detail.empty()) detail_ = std::string(detail);
   PrintLocked(true);

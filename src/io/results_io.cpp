@@ -12,22 +12,9 @@
 namespace piezotune {
 
 nlohmann::json MetricsToJson(const ScenarioMetrics& m) {
-  return {{"max_error_m", NumberOrNull(m.max_error)},
-          {"max_error_percent", NumberOrNull(m.max_error_percent)},
-          {"rms_error_m", NumberOrNull(m.rms_error)},
-          {"rms_error_percent", NumberOrNull(m.rms_error_percent)},
-          {"max_abs_u_cmd_V", NumberOrNull(m.max_abs_u_cmd)},
-          {"max_abs_u_applied_V", NumberOrNull(m.max_abs_u_applied)},
-          {"saturated_fraction", NumberOrNull(m.saturated_fraction)},
-          {"observer_convergence_time_s", NumberOrNull(m.observer_convergence_time)},
-          {"observer_position_rms_percent", NumberOrNull(m.observer_position_rms_percent)},
-          {"observer_velocity_rms_percent", NumberOrNull(m.observer_velocity_rms_percent)},
-          {"rise_time_s", NumberOrNull(m.rise_time)},
-          {"settling_time_s", NumberOrNull(m.settling_time)},
-          {"overshoot_percent", NumberOrNull(m.overshoot_percent)},
-          {"final_error_m", NumberOrNull(m.final_error)},
-          {"fundamental_gain", NumberOrNull(m.fundamental_gain)},
-          {"fundamental_phase_rad", NumberOrNull(m.fundamental_phase)}};
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [name, member] : kMetricFields) out[name] = NumberOrNull(m.*member);
+  return out;
 }
 
 nlohmann::json ResultToJson(const ScenarioResult& r) {

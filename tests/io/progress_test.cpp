@@ -1,6 +1,8 @@
 #include "piezotune/io/progress.hpp"
 
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -94,6 +96,25 @@ TEST(ProgressTest, AutoResolvesToAConcreteMode) {
   FakeClock clock;
   Progress progress("x", 1, Options(ProgressMode::kAuto, out, clock));
   EXPECT_NE(progress.mode(), ProgressMode::kAuto);
+}
+
+TEST(ProgressTest, TheListenerHearsEveryUpdateAndTheFinishOnceEvenWhenSilent) {
+  std::ostringstream out;
+  FakeClock clock;
+  ProgressOptions options = Options(ProgressMode::kSilent, out, clock);
+  std::vector<std::string> heard;
+  options.listener = [&](std::int64_t done, std::int64_t total, std::string_view detail) {
+    heard.push_back(std::to_string(done) + "/" + std::to_string(total) + " " + std::string(detail));
+  };
+  {
+    Progress progress("x", 4, options);
+    progress.Update(1, "a");
+    progress.Increment("b");
+    progress.Finish("end");
+    progress.Update(3, "late");  // after Finish: not told
+  }
+  EXPECT_EQ(heard, (std::vector<std::string>{"1/4 a", "2/4 b", "2/4 end"}));
+  EXPECT_EQ(out.str(), "");
 }
 
 TEST(ProgressTest, FormatsDurationsForPeople) {

@@ -71,6 +71,13 @@ struct Record {
 // Throws InputError for every bad case listed above.
 Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options = {});
 
+// A record from samples in SI units (t [s], u [V], y [m]) held in memory, as from Python:
+// the checks and the resampling of ReadRecord (equal lengths, options.min_samples, finite
+// values, strictly increasing time, jitter_tolerance), errors naming `name` and the
+// element ("name: t[12]: ..."). Columns are named t, u, y.
+Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u, std::vector<double> y,
+                         const CsvOptions& options = {});
+
 // The record an open-loop run would have produced: t, the applied voltage and the
 // measured output y of `trace`, named `file`, sampled at `sample_time`.
 Record RecordFromTrace(const Trace& trace, std::string file, double sample_time);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -15,8 +16,27 @@
 
 namespace piezotune {
 
-// Every metric by name with its unit in the key where it has one (max_error_m, ...);
-// metrics that were not measured or are infinite are null.
+// Every metric's name, with its unit in the name where it has one, in ScenarioMetrics'
+// order: the keys of MetricsToJson and of the Python batch's arrays.
+inline constexpr std::pair<const char*, double ScenarioMetrics::*> kMetricFields[] = {
+    {"max_error_m", &ScenarioMetrics::max_error},
+    {"max_error_percent", &ScenarioMetrics::max_error_percent},
+    {"rms_error_m", &ScenarioMetrics::rms_error},
+    {"rms_error_percent", &ScenarioMetrics::rms_error_percent},
+    {"max_abs_u_cmd_V", &ScenarioMetrics::max_abs_u_cmd},
+    {"max_abs_u_applied_V", &ScenarioMetrics::max_abs_u_applied},
+    {"saturated_fraction", &ScenarioMetrics::saturated_fraction},
+    {"observer_convergence_time_s", &ScenarioMetrics::observer_convergence_time},
+    {"observer_position_rms_percent", &ScenarioMetrics::observer_position_rms_percent},
+    {"observer_velocity_rms_percent", &ScenarioMetrics::observer_velocity_rms_percent},
+    {"rise_time_s", &ScenarioMetrics::rise_time},
+    {"settling_time_s", &ScenarioMetrics::settling_time},
+    {"overshoot_percent", &ScenarioMetrics::overshoot_percent},
+    {"final_error_m", &ScenarioMetrics::final_error},
+    {"fundamental_gain", &ScenarioMetrics::fundamental_gain},
+    {"fundamental_phase_rad", &ScenarioMetrics::fundamental_phase}};
+
+// Every metric by its name above; metrics that were not measured or are infinite are null.
 nlohmann::json MetricsToJson(const ScenarioMetrics& metrics);
 nlohmann::json ResultToJson(const ScenarioResult& result);
 

@@ -1,0 +1,95 @@
+"""simulate() and batch(): the library's one closed loop, against the command line."""
+import math
+
+import numpy as np
+import pytest
+
+import piezotune as pt
+from conftest import DATA, cli_json
+
+MODEL = DATA / "paper_model.json"
+GAINS = DATA / "paper_table2.json"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return pt.Model.read(MODEL)
+
+
+@pytest.fixture(scope="module")
+def gains():
+    return pt.GainTable.read(GAINS)
+
+
+def same(a, b):
+    """Metric values equal, NaN/None (not measured) included."""
+    if a is None or b is None:
+        return a is None and b is None
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+def test_simulate_equals_the_command_line(model, gains, binary):
+    trace, result = pt.simulate(model, gains, "10Hz", seed=3)
+    cli = cli_json(binary, "simulate", "--model", MODEL, "--gains", GAINS, "--column", "10Hz", "--seed", 3,
+                   "--quiet")
+    assert result == cli["result"]  # bit-identical: JSON numbers are printed round-trip exact
+    n = result["samples"]
+    assert set(trace) == {"t", "xd", "x", "y", "x1_hat", "x2_hat", "x_dot", "x_dot_mean", "u_cmd",
+                          "u_applied", "h", "theta_hat"}
+    assert all(isinstance(v, np.ndarray) and v.shape == (n,) for v in trace.values())
+    assert np.allclose(np.diff(trace["t"]), gains.sample_time)
+    assert np.max(np.abs(trace["u_applied"])) <= gains.saturation
+    # The trace is the run the metrics describe: max |u_cmd| from the arrays.
+    assert np.max(np.abs(trace["u_cmd"])) == result["metrics"]["max_abs_u_cmd_V"]
+
+
+def test_simulate_options(model, gains, binary):
+    _, r = pt.simulate(model, gains, "1Hz", reference="step:height=2e-05", duration=0.05, noise_std=0.0,
+                       quantization=0.0, variant={"control_law": "lyapunov"})
+    cli = cli_json(binary, "simulate", "--model", MODEL, "--gains", GAINS, "--column", "1Hz", "--reference",
+                   "step:height=2e-05", "--duration", 0.05, "--noise-std", 0, "--quantization", 0,
+                   "--variant", '{"control_law": "lyapunov"}', "--quiet")
+    assert r == cli["result"] and r["samples"] == 250
+    with pytest.raises(pt.InputError, match="unknown plant parameter 'q'"):
+        pt.simulate(model, gains, "1Hz", plant={"q": 1.0})
+    with pytest.raises(pt.InputError, match="no column"):
+        pt.simulate(model, gains, "7Hz")
+
+
+def test_batch_is_simulate_for_every_plant(model, gains):
+    rng = np.random.default_rng(7)
+    n = 37  # not a multiple of any lane width
+    nominal = model.parameters
+    plants = {k: nominal[k] * (1 + rng.uniform(-0.1, 0.1, n)) for k in ("a", "b", "dp", "A")}
+    seeds = np.arange(1, n + 1)
+    delays = rng.integers(0, 2, n)
+    runs = pt.batch(model, gains, "10Hz", plants=plants, seeds=seeds, delays=delays, duration=0.2)
+    assert runs["max_error_percent"].shape == (n,) and runs["diverged"].dtype == bool
+    for i in (0, 5, 17, 36):
+        _, r = pt.simulate(model, gains, "10Hz", duration=0.2, seed=int(seeds[i]), delay=int(delays[i]),
+                           plant={k: float(v[i]) for k, v in plants.items()})
+        assert r["samples"] == runs["samples"][i] and r["diverged"] == runs["diverged"][i]
+        for name, value in r["metrics"].items():
+            got = float(runs[name][i])
+            assert same(value, None if (math.isnan(got) or math.isinf(got)) else got), name
+
+
+def test_batch_is_bit_identical_for_any_threads_and_lanes(model, gains):
+    n = 64
+    plants = {"dp": np.linspace(0.9, 1.1, n) * model.parameters["dp"]}
+    reference = pt.batch(model, gains, "30Hz", plants=plants, threads=1, lanes="scalar", duration=0.1)
+    for threads, lanes in ((0, "auto"), (2, "auto"), (1, "sse2")):
+        other = pt.batch(model, gains, "30Hz", plants=plants, threads=threads, lanes=lanes, duration=0.1)
+        for name in reference:
+            np.testing.assert_array_equal(other[name], reference[name], err_msg=name)
+
+
+def test_batch_bad_input(model, gains):
+    with pytest.raises(pt.InputError, match=r"plants\['b'\]: 3 values, the batch has 2"):
+        pt.batch(model, gains, plants={"a": [4e-9, 5e-9], "b": [1e-6, 2e-6, 3e-6]})
+    with pytest.raises(pt.InputError, match=r"^run 1: .*PlantParameters::a"):
+        pt.batch(model, gains, plants={"a": [4e-9, -1.0]})
+    with pytest.raises(pt.InputError, match="lanes: 'avx1024'"):
+        pt.batch(model, gains, lanes="avx1024")
+    with pytest.raises(pt.InputError, match="delay"):
+        pt.batch(model, gains, delays=[0, 65])
