@@ -93,3 +93,15 @@ def test_batch_bad_input(model, gains):
         pt.batch(model, gains, lanes="avx1024")
     with pytest.raises(pt.InputError, match="delay"):
         pt.batch(model, gains, delays=[0, 65])
+
+
+def test_the_example_script_runs(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from conftest import SOURCE
+    p = subprocess.run([sys.executable, str(SOURCE / "examples" / "plot_column.py"), "--out",
+                        str(tmp_path / "c.png")], capture_output=True, text=True, env=dict(os.environ))
+    assert p.returncode == 0, p.stderr
+    assert "steady-state max error" in p.stdout and "over 256 plants" in p.stdout
+    assert ("plot skipped" in p.stdout) != (tmp_path / "c.png").exists()
