@@ -22,12 +22,11 @@ find_package(xsimd 8 REQUIRED)  # the batch runner's SIMD lanes (src/sim/lanes*.
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Ceres REQUIRED)
-# Debian ships two NLopt configs under one package name; pin the C++ one so the
-# choice never depends on search order.
-if(NOT NLopt_DIR AND EXISTS "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx")
-  set(NLopt_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx")
-endif()
-find_package(NLopt REQUIRED CONFIG)
+# Debian ships two NLopt configs under one package name; the C++ one unless NLopt_DIR is
+# set (the same rule the installed piezotuneConfig.cmake follows).
+include(cmake/piezotuneNLopt.cmake)
+piezotune_nlopt_search_args(piezotune_nlopt_args "${CMAKE_LIBRARY_ARCHITECTURE}")
+find_package(NLopt REQUIRED CONFIG ${piezotune_nlopt_args})
 # The MPI C API through the C++ compiler, without the deprecated C++ bindings.
 set(MPI_CXX_SKIP_MPICXX TRUE)
 if(PIEZOTUNE_WITH_MPI STREQUAL "AUTO")
