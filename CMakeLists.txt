@@ -67,14 +67,52 @@ if(PIEZOTUNE_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
+# The installed package (cmake/piezotuneConfig.cmake.in): one export set and targets file
+# per library component, so find_package(piezotune COMPONENTS core) reads no file that
+# names Ceres or NLopt.
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT piezotuneTargets NAMESPACE piezotune:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/piezotune)
+set(piezotune_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/piezotune)
+foreach(component IN ITEMS Core Io Identification Tuning Report)
+  install(EXPORT piezotune${component}Targets NAMESPACE piezotune:: DESTINATION ${piezotune_cmake_dir})
+endforeach()
+
+# The Python package (python/CMakeLists.txt), installed to
+# <prefix>/${PIEZOTUNE_PYTHON_INSTALL_DIR}/piezotune; the config's `python` component.
+option(PIEZOTUNE_BUILD_PYTHON "Build the pybind11 module _piezotune (python/)" OFF)
+set(PIEZOTUNE_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE PATH
+    "Where the Python package folder piezotune/ is installed, relative to the install prefix")
+
+# What the config needs to know of this build: a static library's PRIVATE dependencies are
+# in its link interface ($<LINK_ONLY:...>), a shared library's are not.
+get_target_property(piezotune_core_type piezotune_core TYPE)
+if(PIEZOTUNE_WITH_MPI AND piezotune_core_type STREQUAL "STATIC_LIBRARY")
+  set(PIEZOTUNE_CORE_NEEDS_MPI ON)
+else()
+  set(PIEZOTUNE_CORE_NEEDS_MPI OFF)
+endif()
+
+# SOVERSION (set with VERSION on each library) and the version file's compatibility make
+# one promise: before 1.0 every minor release may break the API and ABI, so a consumer
+# accepts only the same major.minor and the runtime linker only the same lib*.so.0.<minor>.
+# From 1.0 both become major (SameMajorVersion, SOVERSION major); this check keeps them
+# together.
+foreach(library IN ITEMS piezotune_core piezotune_io piezotune_identification piezotune_tuning
+                         piezotune_report)
+  get_target_property(soversion ${library} SOVERSION)
+  if(NOT PROJECT_VERSION_MAJOR EQUAL 0
+     OR NOT soversion STREQUAL "${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}")
+    message(FATAL_ERROR "${library}: SOVERSION ${soversion} with version ${PROJECT_VERSION}: "
+                        "SOVERSION and the version file's COMPATIBILITY must change together")
+  endif()
+endforeach()
+
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/piezotuneConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/piezotune)
+  INSTALL_DESTINATION ${piezotune_cmake_dir})
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/piezotune)
+              cmake/piezotuneNLopt.cmake
+        DESTINATION ${piezotune_cmake_dir})

@@ -13,8 +13,9 @@ add_library(piezotune_identification
 )
 add_library(piezotune::identification ALIAS piezotune_identification)
 set_target_properties(piezotune_identification PROPERTIES
-  EXPORT_NAME identification OUTPUT_NAME piezotune_identification)
+  EXPORT_NAME identification OUTPUT_NAME piezotune_identification
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_link_libraries(piezotune_identification PUBLIC piezotune::core piezotune::io Ceres::ceres)
 piezotune_configure_target(piezotune_identification)
-install(TARGETS piezotune_identification EXPORT piezotuneTargets
+install(TARGETS piezotune_identification EXPORT piezotuneIdentificationTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -16,7 +16,10 @@ add_library(piezotune_core
   sim/lanes.cpp
 )
 add_library(piezotune::core ALIAS piezotune_core)
-set_target_properties(piezotune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME piezotune_core)
+# SOVERSION 0.<minor> while the major is 0: the package version file's SameMinorVersion
+# (CMakeLists.txt, install section, which checks the two agree).
+set_target_properties(piezotune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME piezotune_core
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_include_directories(piezotune_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(piezotune_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -54,12 +57,15 @@ add_library(piezotune_io
   io/csv_columns.cpp
 )
 add_library(piezotune::io ALIAS piezotune_io)
-set_target_properties(piezotune_io PROPERTIES EXPORT_NAME io OUTPUT_NAME piezotune_io)
+set_target_properties(piezotune_io PROPERTIES EXPORT_NAME io OUTPUT_NAME piezotune_io
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_link_libraries(piezotune_io PUBLIC piezotune_core nlohmann_json::nlohmann_json)
 piezotune_configure_target(piezotune_io)
 target_compile_definitions(piezotune_io PRIVATE PIEZOTUNE_VERSION="${PROJECT_VERSION}")
 
-install(TARGETS piezotune_core piezotune_io EXPORT piezotuneTargets
+install(TARGETS piezotune_core EXPORT piezotuneCoreTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS piezotune_io EXPORT piezotuneIoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # Progress display on stderr (issue 5).

@@ -13,8 +13,9 @@ add_library(piezotune_tuning
   tune_summary.cpp
 )
 add_library(piezotune::tuning ALIAS piezotune_tuning)
-set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning)
+set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_link_libraries(piezotune_tuning PUBLIC piezotune::core piezotune::io PRIVATE NLopt::nlopt_cxx)
 piezotune_configure_target(piezotune_tuning)
-install(TARGETS piezotune_tuning EXPORT piezotuneTargets
+install(TARGETS piezotune_tuning EXPORT piezotuneTuningTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
