@@ -8,7 +8,8 @@
 #   (d) an unknown component fails with its name and the valid ones;
 #   (e) a consumer's NLopt_DIR is respected: an empty folder makes tuning fail on NLopt,
 #       a folder with a stand-in NLoptConfig.cmake is the one loaded;
-#   (f) optional components: tuning missing (NLopt) or python (not built) do not fail,
+#   (f) optional components: identification (Ceres), tuning (NLopt) or python (not built)
+#       missing do not fail,
 #       python asked for as required fails saying piezotune was built without it (or,
 #       built with PIEZOTUNE_BUILD_PYTHON, is found with piezotune_PYTHON_DIR/piezotune).
 # Usage: package_test.sh <cmake> <build dir> <source dir> <generator> <c++ compiler> <config>
@@ -56,12 +57,17 @@ fi
 ((failures == 0)) && pass "(a) installed, one targets file per component"
 
 # (b) core only: no Ceres, no NLopt, no piezotune file but the config and the core targets
+# (every other installed file is traced, and the trace must stay empty)
+trace_others=()
+for file in "$package"/*.cmake; do
+  [[ $(basename "$file") =~ ^piezotune(Config|ConfigVersion|CoreTargets(-[a-z]+)?)\.cmake$ ]] ||
+    trace_others+=("--trace-source=$file")
+done
 if configure core "$source/examples/consumer" -DCONSUMER_COMPONENTS=core \
      -DCMAKE_DISABLE_FIND_PACKAGE_Ceres=ON -DCMAKE_DISABLE_FIND_PACKAGE_NLopt=ON \
-     --trace-source="$package/" --trace-redirect="$work/core.trace"; then
+     "${trace_others[@]}" --trace-redirect="$work/core.trace"; then
   read_files=$(sed -n 's|^\(/[^(]*\)(.*|\1|p' "$work/core.trace" | sort -u | xargs -r -n1 basename)
-  unexpected=$(grep -vE '^piezotune(Config|ConfigVersion|CoreTargets(-[a-z]+)?)\.cmake$' <<<"$read_files")
-  [[ -z $unexpected ]] || fail "(b) COMPONENTS core read:" $unexpected
+  [[ -z $read_files ]] || fail "(b) COMPONENTS core read:" $read_files
   if "$cmake" --build "$work/core" -j2 >"$work/core-build.log" 2>&1; then
     output=$("$work/core/simulate_default" 2>&1)
     if [[ $output =~ ^samples\ [0-9]+,\ diverged\ no,\ max\ error\ [0-9.]+\ % ]]; then
@@ -131,14 +137,15 @@ fi
 
 # (f) optional components
 if configure optional "$source/tests/package/probe" -DPROBE_COMPONENTS=core \
-     "-DPROBE_OPTIONAL_COMPONENTS=tuning;python" -DNLopt_DIR="$work/no-nlopt" &&
-   logged optional "probe: core found 'TRUE'" && logged optional "probe: tuning found 'FALSE'" &&
-   logged optional "probe: python found 'FALSE'" &&
+     "-DPROBE_OPTIONAL_COMPONENTS=identification;tuning;python" -DCMAKE_DISABLE_FIND_PACKAGE_Ceres=ON \
+     -DNLopt_DIR="$work/no-nlopt" &&
+   logged optional "probe: core found 'TRUE'" && logged optional "probe: identification found 'FALSE'" &&
+   logged optional "probe: tuning found 'FALSE'" && logged optional "probe: python found 'FALSE'" &&
    logged optional 'optional component python: piezotune was built without PIEZOTUNE_BUILD_PYTHON'; then
-  pass "(f) missing optional components tuning and python do not fail"
+  pass "(f) missing optional components identification, tuning and python do not fail"
 else
   show optional
-  fail "(f) OPTIONAL_COMPONENTS tuning python (both missing)"
+  fail "(f) OPTIONAL_COMPONENTS identification tuning python (all missing)"
 fi
 if [[ $build_python =~ ^(ON|TRUE|YES|1)$ ]]; then
   if configure python "$source/tests/package/probe" -DPROBE_COMPONENTS=python &&
