@@ -127,3 +127,4 @@ endif()
 
 # Issue 14: docs/formats.md is checked against the keys of the project's files (label docs).
 add_subdirectory(docs)
+add_subdirectory(package)  # Issue 14: the installed package, per component (package_test.sh)
