@@ -135,18 +135,41 @@ else
   fail "(e) NLopt_DIR=<own config> is not the config loaded"
 fi
 
-# (f) optional components
-if configure optional "$source/tests/package/probe" -DPROBE_COMPONENTS=core \
-     "-DPROBE_OPTIONAL_COMPONENTS=identification;tuning;python" -DCMAKE_DISABLE_FIND_PACKAGE_Ceres=ON \
-     -DNLopt_DIR="$work/no-nlopt" &&
+# (f) optional components; python is missing when the build has no Python module, or when
+# its installed folder is gone (removed here, after the checks that need it).
+if [[ $build_python =~ ^(ON|TRUE|YES|1)$ ]]; then
+  python_missing='optional component python: no Python package at '
+else
+  python_missing='optional component python: piezotune was built without PIEZOTUNE_BUILD_PYTHON'
+fi
+optional_probe() {
+  configure optional "$source/tests/package/probe" -DPROBE_COMPONENTS=core \
+    "-DPROBE_OPTIONAL_COMPONENTS=identification;tuning;python" -DCMAKE_DISABLE_FIND_PACKAGE_Ceres=ON \
+    -DNLopt_DIR="$work/no-nlopt"
+}
+if [[ $build_python =~ ^(ON|TRUE|YES|1)$ ]]; then
+  # With the package installed, the optional python component is found beside the missing ones.
+  if optional_probe && logged optional "probe: python found 'TRUE'" && logged optional "probe: tuning found 'FALSE'"; then
+    pass "(f) optional python found while identification and tuning are missing"
+  else
+    show optional
+    fail "(f) optional python not found beside missing components"
+  fi
+fi
+if [[ $build_python =~ ^(ON|TRUE|YES|1)$ ]]; then
+  python_package=$(find "$prefix" -type d -name piezotune -path '*-packages/*' | head -n 1)
+  [[ -n $python_package ]] && mv "$python_package" "$python_package.moved"
+fi
+if optional_probe &&
    logged optional "probe: core found 'TRUE'" && logged optional "probe: identification found 'FALSE'" &&
    logged optional "probe: tuning found 'FALSE'" && logged optional "probe: python found 'FALSE'" &&
-   logged optional 'optional component python: piezotune was built without PIEZOTUNE_BUILD_PYTHON'; then
+   logged optional "$python_missing"; then
   pass "(f) missing optional components identification, tuning and python do not fail"
 else
   show optional
   fail "(f) OPTIONAL_COMPONENTS identification tuning python (all missing)"
 fi
+[[ -n ${python_package:-} ]] && mv "$python_package.moved" "$python_package"
 if [[ $build_python =~ ^(ON|TRUE|YES|1)$ ]]; then
   if configure python "$source/tests/package/probe" -DPROBE_COMPONENTS=python &&
      python_dir=$(sed -n 's/^-- probe: python dir .\(.*\).$/\1/p' "$work/python.log") &&
