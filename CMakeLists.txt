@@ -19,7 +19,7 @@ include(cmake/PiezotuneTarget.cmake)
 if(PIEZOTUNE_BUILD_PYTHON)
   # The system python3 (Debian's, with python3-numpy), not one earlier on PATH (pyenv).
   if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-    set(Python3_EXECUTABLE /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for")
   endif()
   find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 2.6 REQUIRED CONFIG)

@@ -11,7 +11,8 @@
 #   (f) optional components: identification (Ceres), tuning (NLopt) or python (not built)
 #       missing do not fail,
 #       python asked for as required fails saying piezotune was built without it (or,
-#       built with PIEZOTUNE_BUILD_PYTHON, is found with piezotune_PYTHON_DIR/piezotune).
+#       built with PIEZOTUNE_BUILD_PYTHON, is found with piezotune_PYTHON_DIR/piezotune);
+#   (g) built with Python: the installed module imports from piezotune_PYTHON_DIR.
 # Usage: package_test.sh <cmake> <build dir> <source dir> <generator> <c++ compiler> <config>
 set -u
 cmake=$1 build=$2 source=$3 generator=$4 cxx=$5 config=$6
@@ -175,6 +176,16 @@ if [[ $build_python =~ ^(ON|TRUE|YES|1)$ ]]; then
      python_dir=$(sed -n 's/^-- probe: python dir .\(.*\).$/\1/p' "$work/python.log") &&
      [[ -d $python_dir/piezotune ]]; then
     pass "(f) COMPONENTS python: piezotune_PYTHON_DIR $python_dir"
+    # The installed package imports and runs from there (the extension holds the static
+    # libraries; nothing of the build tree is needed).
+    python=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt")
+    if out=$(cd "$work" && PYTHONPATH=$python_dir "$python" -c \
+         'import piezotune as pt; m = pt.Model.from_dict({"schema": "piezotune.model", "version": 1, "parameters": {"a": 4.4209e-9, "b": 3.7378e-6, "dp": 6.8e-6, "A": 3.08e-6, "B": 0.2556, "C": 0.0411, "U": 10}}); print(pt.__file__, m.parameters["dp"])' 2>&1) &&
+       [[ $out == "$python_dir/piezotune/__init__.py 6.8e-06" ]]; then
+      pass "(g) the installed module imports: $out"
+    else
+      fail "(g) the installed module does not import from $python_dir: $out"
+    fi
   else
     show python
     fail "(f) COMPONENTS python: not found, or no piezotune/ in piezotune_PYTHON_DIR"
