@@ -77,9 +77,8 @@ ModelFile ReadModelForCommand(const std::string& path, const std::string& comman
 }
 
 std::string OtherModelNote(const GainTable& table, const std::string& gains_path, const std::string& model_path) {
-  if (table.model_sha256.empty() || table.model_sha256 == Sha256OfFile(model_path)) return "";
-  return gains_path + " was made for another model (" + table.model_file + ", another checksum); used with " +
-         model_path + " as given";
+  if (table.model_sha256.empty()) return "";
+  return piezotune::OtherModelNote(table, gains_path, model_path, Sha256OfFile(model_path));
 }
 
 }  // namespace piezotune::app

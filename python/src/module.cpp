@@ -9,6 +9,8 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <exception>
 #include <filesystem>
@@ -16,6 +18,8 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -30,6 +34,7 @@
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
 #include "piezotune/io/sha256.hpp"
+#include "piezotune/model/constraint.hpp"
 #include "piezotune/report/verify.hpp"
 #include "piezotune/sim/batch.hpp"
 #include "piezotune/sim/simulator.hpp"
@@ -106,7 +111,7 @@ nlohmann::json FromPython(py::handle h, const std::string& file, const std::stri
 
 // ---- the three files as objects ---------------------------------------------------------
 
-std::string PathText(const py::object& path) { return py::str(py::module_::import("os").attr("fspath")(path)); }
+std::string PathText(const py::object& path) { return py::str(py::module_::import("os").attr("fsdecode")(path)); }
 
 struct Model {
   ModelFile file;
@@ -119,9 +124,10 @@ Model ReadModel(const py::object& path) {
   return {ReadModelFile(p), p, Sha256OfFile(p)};
 }
 
+// A model in memory has no file, so no checksum: a gain table tuned on it names it and
+// carries none (as a table whose model was not a file), and no "another model" note is given.
 Model ModelFromDict(const py::dict& d, const std::string& name) {
-  const nlohmann::json doc = FromPython(d, name, "");
-  return {ModelFromJson(doc, name), name, Sha256Hex(doc.dump())};
+  return {ModelFromJson(FromPython(d, name, ""), name), name, ""};
 }
 
 struct Gains {
@@ -135,6 +141,9 @@ struct Spec {
 };
 
 // ---- scenarios ------------------------------------------------------------------------
+
+// simulate() holds its trace: 12 doubles a sample, 4.8 GB at this many samples.
+constexpr std::int64_t kMaxTraceSamples = 50'000'000;
 
 constexpr std::pair<const char*, double PlantParameters::*> kPlantFields[] = {
     {"a", &PlantParameters::a}, {"b", &PlantParameters::b}, {"dp", &PlantParameters::dp},
@@ -165,12 +174,10 @@ Scenario ColumnScenario(const Model& model, const Gains& gains, const std::strin
                         const RunSettings& s) {
   const GainColumn& c = gains.table.column(column);
   Scenario base = ScenarioForColumn(model.file.parameters, gains.table, c);
-  if (s.reference) {
-    base.reference = ParseSignal(*s.reference, "reference");
-    if (base.reference.kind == SignalKind::kSweep)
-      throw InputError("reference: a sweep is a set of runs; give its sines to batch() instead");
-    if (base.reference.kind == SignalKind::kCsv) LoadCsvReference(base.reference);
-  }
+  if (s.reference) base.reference = ParseSignal(*s.reference, "reference");
+  if (base.reference.kind == SignalKind::kSweep)
+    throw InputError("reference: a sweep is a set of runs; give its sines to batch() instead");
+  if (base.reference.kind == SignalKind::kCsv) LoadCsvReference(base.reference);
   base.duration = s.duration ? *s.duration : DefaultDuration(base.reference);
   if (s.sample_time) base.sample_time = *s.sample_time;
   if (s.quantization) base.measurement.quantization = *s.quantization;
@@ -201,13 +208,13 @@ class Callback {
     py::gil_scoped_acquire gil;
     try {
       const py::object r = f_(fraction, detail);
-      if (py::isinstance<py::bool_>(r) && !r.cast<bool>()) stop_ = true;
+      if (!r.is_none() && !PyObject_IsTrue(r.ptr())) stop_ = true;  // False, numpy.False_, 0
     } catch (py::error_already_set& e) {
       error_ = std::make_unique<py::error_already_set>(std::move(e));
       stop_ = true;
     }
   }
-  const std::atomic<bool>* stop() const { return &stop_; }
+  std::atomic<bool>* stop() { return &stop_; }
   bool stopped() const { return stop_.load(); }
   void Rethrow() {  // with the GIL held
     if (error_) {
@@ -223,10 +230,68 @@ class Callback {
   std::unique_ptr<py::error_already_set> error_;
 };
 
+// Runs `work` with the GIL released on a thread of its own while this thread waits,
+// checking for Python signals every 50 ms. Ctrl-C sets *stop (if given: the tuner's stop
+// flag) and its KeyboardInterrupt is raised once the work has returned; without a stop
+// flag the work runs to its end first. Returns the work's result, or rethrows its error.
+template <typename F>
+auto RunInterruptibly(F work, std::atomic<bool>* stop = nullptr) {
+  using Result = decltype(work());
+  std::optional<Result> result;
+  std::exception_ptr failure;
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false, interrupted = false;
+  {
+    py::gil_scoped_release release;
+    std::thread worker([&] {
+      try {
+        result.emplace(work());
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      const std::lock_guard lock(mutex);
+      done = true;
+      finished.notify_one();
+    });
+    std::unique_lock lock(mutex);
+    while (!finished.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) {
+      if (interrupted) continue;
+      lock.unlock();
+      {
+        py::gil_scoped_acquire gil;
+        if (PyErr_CheckSignals() != 0) {  // the error (KeyboardInterrupt) stays set
+          interrupted = true;
+          if (stop) stop->store(true);
+        }
+      }
+      lock.lock();
+    }
+    lock.unlock();
+    worker.join();
+  }
+  if (interrupted) throw py::error_already_set();
+  if (failure) std::rethrow_exception(failure);
+  return std::move(*result);
+}
+
 // ---- identify, tune, verify ---------------------------------------------------------------
 
+bool IsPath(const py::handle& item) {
+  return py::isinstance<py::str>(item) || py::isinstance<py::bytes>(item) || py::hasattr(item, "__fspath__");
+}
+
+// The checksum model.json records for a record: of the file, or of the samples in memory.
+std::string RecordChecksum(const py::handle& item, const Record& r) {
+  if (IsPath(item)) return Sha256OfFile(r.file);
+  std::string bytes;
+  for (const std::vector<double>* v : {&r.t, &r.u, &r.y})
+    bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
+  return Sha256Hex(bytes);
+}
+
 Record ToRecord(const py::handle& item, std::size_t index, const CsvOptions& csv) {
-  if (py::isinstance<py::str>(item) || py::hasattr(item, "__fspath__")) return ReadRecord(PathText(py::reinterpret_borrow<py::object>(item)), csv);
+  if (IsPath(item)) return ReadRecord(PathText(py::reinterpret_borrow<py::object>(item)), csv);
   const std::string name = "record " + std::to_string(index);
   auto column = [&](const char* key, int position) {
     py::object v = py::isinstance<py::dict>(item) ? py::reinterpret_borrow<py::dict>(item)[key]
@@ -239,6 +304,85 @@ Record ToRecord(const py::handle& item, std::size_t index, const CsvOptions& csv
     throw InputError(name + ": expected a CSV path, a dict with arrays t, u, y or a tuple (t, u, y)");
   }
 }
+
+// The arguments of batch(): each a 1-D array of the batch's length or a scalar for every
+// run. The first array sets the length; an empty one is refused (a batch has a run).
+class BatchArguments {
+ public:
+  std::vector<double> Numbers(const py::handle& value, const std::string& what) {
+    py::array a = Array(value, what);
+    const char kind = a.dtype().kind();
+    if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b')
+      throw InputError(what + ": expected numbers, got an array of dtype " + std::string(py::str(a.dtype())));
+    return Values<double>(a, what);
+  }
+  // Sensor-noise seeds: integers 0 .. 2^64 - 1.
+  std::vector<std::uint64_t> Seeds(const py::handle& value) {
+    py::array a = Integers(value, "seeds");
+    if (a.dtype().kind() == 'u') return Values<std::uint64_t>(a, "seeds");
+    std::vector<std::uint64_t> out;
+    std::size_t i = 0;
+    for (const std::int64_t v : Values<std::int64_t>(a, "seeds")) {
+      if (v < 0) throw InputError("seeds[" + std::to_string(i) + "] = " + std::to_string(v) + ": expected >= 0");
+      out.push_back(static_cast<std::uint64_t>(v));
+      ++i;
+    }
+    return out;
+  }
+  // Measurement delays [samples], checked before they are narrowed to int.
+  std::vector<std::int64_t> Delays(const py::handle& value) {
+    py::array a = Integers(value, "delays");
+    std::vector<std::int64_t> out;
+    if (a.dtype().kind() == 'u') {
+      for (const std::uint64_t v : Values<std::uint64_t>(a, "delays"))
+        out.push_back(v > static_cast<std::uint64_t>(kMaxMeasurementDelay) ? kMaxMeasurementDelay + 1
+                                                                           : static_cast<std::int64_t>(v));
+    } else {
+      out = Values<std::int64_t>(a, "delays");
+    }
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (out[i] < 0 || out[i] > kMaxMeasurementDelay)
+        throw InputError("delays[" + std::to_string(i) + "]: expected 0.." + std::to_string(kMaxMeasurementDelay) +
+                         " samples");
+    return out;
+  }
+  std::size_t length() const { return n_.value_or(1); }
+
+ private:
+  py::array Array(const py::handle& value, const std::string& what) {
+    py::array a = py::array::ensure(value);
+    if (!a) {
+      PyErr_Clear();
+      throw InputError(what + ": expected an array or a scalar");
+    }
+    if (a.ndim() > 1) throw InputError(what + ": expected a 1-D array or a scalar, got " + std::to_string(a.ndim()) + " dimensions");
+    if (a.ndim() == 1) {
+      const auto size = static_cast<std::size_t>(a.shape(0));
+      if (size == 0) throw InputError(what + ": an empty array (a batch has at least one run)");
+      if (n_ && size != *n_)
+        throw InputError(what + ": " + std::to_string(size) + " values, the batch has " + std::to_string(*n_));
+      n_ = size;
+    }
+    return a;
+  }
+  py::array Integers(const py::handle& value, const std::string& what) {
+    py::array a = Array(value, what);
+    const char kind = a.dtype().kind();
+    if (kind != 'i' && kind != 'u' && kind != 'b')
+      throw InputError(what + ": expected integers, got an array of dtype " + std::string(py::str(a.dtype())));
+    return a;
+  }
+  template <typename T>
+  std::vector<T> Values(const py::array& a, const std::string& what) {
+    const auto typed = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(a);
+    if (!typed) {
+      PyErr_Clear();
+      throw InputError(what + ": cannot be read as " + (std::is_floating_point_v<T> ? "numbers" : "integers"));
+    }
+    return std::vector<T>(typed.data(), typed.data() + typed.size());
+  }
+  std::optional<std::size_t> n_;
+};
 
 struct Identification {
   Model model;
@@ -349,11 +493,11 @@ PYBIND11_MODULE(_piezotune, m) {
           for (const auto& [key, value] : plant.cast<py::dict>())
             s.plant.*PlantField(key.cast<std::string>(), "plant") = value.cast<double>();
         Trace trace;
-        ScenarioResult result;
-        {
-          py::gil_scoped_release release;
-          result = SimulateScenario(s, &trace);
-        }
+        if (s.num_samples() > kMaxTraceSamples)
+          throw InputError("duration: " + FormatNumber(s.run_length()) + " s is " + std::to_string(s.num_samples()) +
+                           " samples; simulate() keeps the trace in memory (12 arrays), at most " +
+                           std::to_string(kMaxTraceSamples) + " samples: use batch() for the metrics alone");
+        const ScenarioResult result = RunInterruptibly([&] { return SimulateScenario(s, &trace); });
         py::dict t;
         const std::pair<const char*, const std::vector<double>*> columns[] = {
             {"t", &trace.t}, {"xd", &trace.xd}, {"x", &trace.x}, {"y", &trace.y},
@@ -381,39 +525,25 @@ PYBIND11_MODULE(_piezotune, m) {
         const Scenario base =
             ColumnScenario(model, gains, column, {reference, duration, {}, quantization, noise_std, {}, py::none()});
         // Every argument is an array of the batch's length n or a scalar for all runs.
-        std::size_t n = 0;
-        std::vector<std::pair<double PlantParameters::*, py::array_t<double>>> fields;
-        auto length = [&](const py::array& a, const std::string& what) {
-          if (a.ndim() > 1) throw InputError(what + ": expected a 1-D array or a scalar");
-          if (a.ndim() == 1) {
-            const auto size = static_cast<std::size_t>(a.shape(0));
-            if (n != 0 && size != n)
-              throw InputError(what + ": " + std::to_string(size) + " values, the batch has " + std::to_string(n));
-            n = size;
-          }
-        };
+        BatchArguments arguments;
+        std::vector<std::pair<double PlantParameters::*, std::vector<double>>> fields;
         if (!plants.is_none())
           for (const auto& [key, value] : plants.cast<py::dict>()) {
             const std::string name = key.cast<std::string>();
-            py::array_t<double, py::array::c_style | py::array::forcecast> a(py::reinterpret_borrow<py::object>(value));
-            length(a, "plants['" + name + "']");
-            fields.emplace_back(PlantField(name, "plants"), a);
+            fields.emplace_back(PlantField(name, "plants"), arguments.Numbers(value, "plants['" + name + "']"));
           }
-        std::optional<py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>> seed_array, delay_array;
-        if (!seeds.is_none()) length(seed_array.emplace(seeds), "seeds");
-        if (!delays.is_none()) length(delay_array.emplace(delays), "delays");
-        if (n == 0) n = 1;
-        auto at = [](const auto& a, std::size_t i) { return a.ndim() == 0 ? a.data()[0] : a.data()[i]; };
+        std::optional<std::vector<std::uint64_t>> seed_values;
+        std::optional<std::vector<std::int64_t>> delay_values;
+        if (!seeds.is_none()) seed_values = arguments.Seeds(seeds);
+        if (!delays.is_none()) delay_values = arguments.Delays(delays);
+        const std::size_t n = arguments.length();
+        auto at = [n](const auto& values, std::size_t i) { return values.size() == n ? values[i] : values[0]; };
         std::vector<Scenario> scenarios(n, base);
         for (std::size_t i = 0; i < n; ++i) {
           Scenario& s = scenarios[i];
-          for (const auto& [member, a] : fields) s.plant.*member = at(a, i);
-          if (seed_array) {
-            const std::int64_t seed = at(*seed_array, i);
-            if (seed < 0) throw InputError("seeds[" + std::to_string(i) + "] = " + std::to_string(seed) + ": must be >= 0");
-            s.seed = static_cast<std::uint64_t>(seed);
-          }
-          if (delay_array) s.measurement.delay = static_cast<int>(at(*delay_array, i));
+          for (const auto& [member, values] : fields) s.plant.*member = at(values, i);
+          if (seed_values) s.seed = at(*seed_values, i);
+          if (delay_values) s.measurement.delay = static_cast<int>(at(*delay_values, i));
           try {
             s.Validate();
           } catch (const InputError& e) {
@@ -423,11 +553,7 @@ PYBIND11_MODULE(_piezotune, m) {
         BatchOptions options;
         options.threads = threads;
         options.lanes = ParseLanes(lanes);
-        std::vector<ScenarioResult> results;
-        {
-          py::gil_scoped_release release;
-          results = RunBatch(scenarios, options);
-        }
+        const std::vector<ScenarioResult> results = RunInterruptibly([&] { return RunBatch(scenarios, options); });
         // One array per metric, named as in the JSON files; NaN where not measured, inf kept.
         py::dict out;
         for (const auto& [name, member] : kMetricFields) {
@@ -483,27 +609,23 @@ PYBIND11_MODULE(_piezotune, m) {
         csv.resample = resample;
         std::vector<Record> fit, held_out;
         std::size_t index = 0;
-        for (const auto& item : data) fit.push_back(ToRecord(item, index++, csv));
-        for (const auto& item : validate) held_out.push_back(ToRecord(item, index++, csv));
-        for (const auto* records : {&fit, &held_out})
-          for (const Record& r : *records)
-            sources.push_back({r.file, Sha256Hex(r.file), {{"time", r.time_column, r.time_unit},
-                                                           {"input", r.input_column, r.input_unit},
-                                                           {"output", r.output_column, r.output_unit}}});
-        for (SourceFile& s : sources)
-          if (std::filesystem::is_regular_file(s.file)) s.sha256 = Sha256OfFile(s.file);
-        identification::IdentificationResult result;
-        {
-          py::gil_scoped_release release;
-          result = identification::Identify(fit, held_out, options);
-        }
+        for (const auto& [items, records] : {std::pair{&data, &fit}, std::pair{&validate, &held_out}})
+          for (const auto& item : *items) {
+            records->push_back(ToRecord(item, index++, csv));
+            const Record& r = records->back();
+            sources.push_back({r.file, RecordChecksum(item, r), {{"time", r.time_column, r.time_unit},
+                                                                 {"input", r.input_column, r.input_unit},
+                                                                 {"output", r.output_column, r.output_unit}}});
+          }
+        const identification::IdentificationResult result =
+            RunInterruptibly([&] { return identification::Identify(fit, held_out, options); });
         std::string description = "identified by piezotune.identify(structure=" + structure + ") from";
         for (const Record& r : fit) description += " " + r.file;
+        // In memory, like a model from a dict: named, without a file's checksum.
         Identification out{{identification::ToModelFile(result, sources, description), "<identified>", ""},
                            identification::FormatFitReport(result),
                            !(options.structure == identification::Structure::kArmax && result.armax &&
                              !result.armax->continuous.valid)};
-        out.model.sha256 = Sha256Hex(ModelToJson(out.model.file).dump());
         return out;
       },
       py::arg("data"), py::arg("validate") = py::list(), py::kw_only(), py::arg("structure") = "joint",
@@ -541,11 +663,8 @@ PYBIND11_MODULE(_piezotune, m) {
           callback(p.work_total > 0 ? static_cast<double>(p.work_done) / static_cast<double>(p.work_total) : 0.0,
                    "evaluations " + std::to_string(p.evaluations) + ", best cost (* infeasible so far) " + p.detail);
         };
-        TuneResult result;
-        {
-          py::gil_scoped_release release;
-          result = Tune(spec, model.file, model.name, options);
-        }
+        const TuneResult result = RunInterruptibly([&] { return Tune(spec, model.file, model.name, options); },
+                                                   callback.stop());
         callback.Rethrow();
         TuneOutcome out;
         out.refused = result.refused;
@@ -600,12 +719,11 @@ PYBIND11_MODULE(_piezotune, m) {
           callback(total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 0.0, std::string(detail));
         };
         VerifyOutcome out;
-        {
-          py::gil_scoped_release release;
-          out.result = report::VerifyGainTable(model.file, model.name, gains.table, spec, options);
-        }
+        out.result = RunInterruptibly([&] { return report::VerifyGainTable(model.file, model.name, gains.table, spec, options); });
         callback.Rethrow();
         if (!delay_source.empty()) out.result.notes.push_back("measurement delay " + delay_source);
+        if (const std::string note = OtherModelNote(gains.table, gains.name, model.name, model.sha256); !note.empty())
+          out.result.notes.push_back(note);
         if (!gains.table.complete) out.result.notes.push_back(gains.name + " is marked incomplete (an interrupted tune)");
         return out;
       },

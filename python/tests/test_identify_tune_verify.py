@@ -1,7 +1,10 @@
 """identify(), tune() and verify() against the command line on the same inputs."""
 import csv
 import json
+import os
+import signal
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -65,7 +68,16 @@ def spec():
 
 def test_tune_is_the_command_line_and_reports_progress(binary, model, spec, tmp_path):
     calls = []
-    outcome = pt.tune(spec, model, threads=2, progress=lambda f, d: calls.append((f, d, threading.get_ident())))
+    inside = threading.Lock()
+
+    def progress(fraction, detail):
+        # One call at a time: a second one while this one runs would find the lock taken.
+        assert inside.acquire(blocking=False), "progress callbacks overlap"
+        calls.append((fraction, detail, threading.get_ident()))
+        time.sleep(0.001)
+        inside.release()
+
+    outcome = pt.tune(spec, model, threads=2, progress=progress)
     assert outcome.complete and outcome.table is not None and not outcome.refused
     out = tmp_path / "g.json"
     code, stdout, _ = run_cli(binary, "tune", "--model", DATA / "paper_model.json", "--spec", SMALL_SPEC,
@@ -90,6 +102,8 @@ def test_a_progress_callback_stops_and_raises(model, spec):
 
     stopped = pt.tune(spec, model, progress=stop_after_three)
     assert not stopped.complete and len(seen) == 3
+    falsy = pt.tune(spec, model, progress=lambda f, d: np.False_)  # numpy's False stops too
+    assert not falsy.complete
     full = pt.tune(spec, model)
     assert stopped.evaluations < full.evaluations
 
@@ -115,3 +129,45 @@ def test_verify_is_the_command_line(binary, model, spec, tmp_path):
     mine = result.to_dict()
     assert mine["rows"] == cli["rows"] and mine["pass"] == cli["pass"]
     assert told and told[-1] == 1.0
+
+
+def test_ctrl_c_stops_a_tune(model):
+    spec = pt.Spec.read(DATA / "paper_spec.json")  # about a minute of work
+    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        pt.tune(spec, model, threads=1)
+    assert time.monotonic() - start < 15.0
+
+
+def test_a_model_in_memory_has_no_checksum_and_no_other_model_note(binary, spec, tmp_path):
+    d = pt.Model.read(DATA / "paper_model.json").to_dict()
+    mine = pt.Model.from_dict(d, "mine")
+    assert mine.sha256 == ""
+    table = pt.tune(spec, mine).table
+    assert table.to_dict()["model"]["sha256"] in ("", None) or "sha256" not in table.to_dict()["model"]
+    mine.write(tmp_path / "m.json")
+    table.write(tmp_path / "g.json")
+    code, _, stderr = run_cli(binary, "verify", "--model", tmp_path / "m.json", "--gains", tmp_path / "g.json",
+                              "--spec", SMALL_SPEC, "--quiet")
+    assert "another model" not in stderr
+    # A table made for another file's model says so, here as on the command line.
+    other = pt.Model.read(DATA / "paper_model.json")
+    made_for_file = pt.tune(spec, other).table
+    changed = dict(d, description="another")
+    elsewhere = tmp_path / "other.json"
+    pt.Model.from_dict(changed).write(elsewhere)
+    notes = pt.verify(pt.Model.read(elsewhere), made_for_file, spec).to_dict()["notes"]
+    assert any("was made for another model" in n for n in notes)
+
+
+def test_identify_records_checksums_of_files_and_of_arrays(tmp_path, monkeypatch):
+    import hashlib
+    t, u, y = columns(RECORDS[1])
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "record 1").write_text("a file named like the in-memory record")
+    fit = pt.identify([RECORDS[0], (t, u, y)], structure="dynamics")
+    sources = fit.model.to_dict()["sources"]
+    assert sources[0]["sha256"] == hashlib.sha256(RECORDS[0].read_bytes()).hexdigest()
+    assert sources[1]["sha256"] == hashlib.sha256(t.tobytes() + u.tobytes() + y.tobytes()).hexdigest()

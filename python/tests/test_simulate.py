@@ -105,3 +105,32 @@ def test_the_example_script_runs(tmp_path):
     assert p.returncode == 0, p.stderr
     assert "steady-state max error" in p.stdout and "over 256 plants" in p.stdout
     assert ("plot skipped" in p.stdout) != (tmp_path / "c.png").exists()
+
+
+def test_batch_refuses_what_it_cannot_run_exactly(model, gains):
+    with pytest.raises(pt.InputError, match=r"plants\['a'\]: an empty array"):
+        pt.batch(model, gains, plants={"a": np.array([])})
+    with pytest.raises(pt.InputError, match=r"delays: expected integers"):
+        pt.batch(model, gains, delays=[1.7])
+    with pytest.raises(pt.InputError, match=r"seeds: expected integers"):
+        pt.batch(model, gains, seeds=[1.9, 1.0])
+    with pytest.raises(pt.InputError, match=r"delays\[0\]: expected 0..64"):
+        pt.batch(model, gains, delays=np.array([2 ** 32, 0], dtype=np.int64))
+    with pytest.raises(pt.InputError, match=r"delays\[0\]: expected 0..64"):
+        pt.batch(model, gains, delays=np.array([2 ** 63], dtype=np.uint64))
+    with pytest.raises(pt.InputError, match=r"seeds\[1\] = -1"):
+        pt.batch(model, gains, seeds=[1, -1])
+    with pytest.raises(pt.InputError, match=r"plants\['a'\]: expected numbers"):
+        pt.batch(model, gains, plants={"a": np.array(["x", "y"])})
+    with pytest.raises(pt.InputError, match="1-D"):
+        pt.batch(model, gains, plants={"a": np.ones((2, 2))})
+    # The largest seed is a seed: unsigned arrays reach 2^64 - 1 as simulate() does.
+    big = np.array([2 ** 64 - 1, 3], dtype=np.uint64)
+    runs = pt.batch(model, gains, "1Hz", seeds=big, duration=0.02, noise_std=2e-8)
+    _, r = pt.simulate(model, gains, "1Hz", seed=2 ** 64 - 1, duration=0.02, noise_std=2e-8)
+    assert runs["max_abs_u_cmd_V"][0] == r["metrics"]["max_abs_u_cmd_V"]
+
+
+def test_simulate_refuses_a_trace_too_long_to_hold(model, gains):
+    with pytest.raises(pt.InputError, match="use batch"):
+        pt.simulate(model, gains, "1Hz", duration=1e5)

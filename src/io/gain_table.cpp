@@ -202,4 +202,11 @@ Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
   return s;
 }
 
+std::string OtherModelNote(const GainTable& table, const std::string& gains_name, const std::string& model_name,
+                           const std::string& model_sha256) {
+  if (table.model_sha256.empty() || model_sha256.empty() || table.model_sha256 == model_sha256) return "";
+  return gains_name + " was made for another model (" + table.model_file + ", another checksum); used with " +
+         model_name + " as given";
+}
+
 }  // namespace piezotune

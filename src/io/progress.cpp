@@ -92,7 +92,6 @@ void Progress::Finish(std::string_view detail) {
   std::lock_guard lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  if (options_.listener) options_.listener(done_, total_, detail);
   if (mode_ == ProgressMode::kSilent) return;
   if (!detail.empty()) detail_ = std::string(detail);
   PrintLocked(true);

@@ -98,7 +98,7 @@ TEST(ProgressTest, AutoResolvesToAConcreteMode) {
   EXPECT_NE(progress.mode(), ProgressMode::kAuto);
 }
 
-TEST(ProgressTest, TheListenerHearsEveryUpdateAndTheFinishOnceEvenWhenSilent) {
+TEST(ProgressTest, TheListenerHearsEveryUpdateBeforeFinishEvenWhenSilent) {
   std::ostringstream out;
   FakeClock clock;
   ProgressOptions options = Options(ProgressMode::kSilent, out, clock);
@@ -113,7 +113,7 @@ TEST(ProgressTest, TheListenerHearsEveryUpdateAndTheFinishOnceEvenWhenSilent) {
     progress.Finish("end");
     progress.Update(3, "late");  // after Finish: not told
   }
-  EXPECT_EQ(heard, (std::vector<std::string>{"1/4 a", "2/4 b", "2/4 end"}));
+  EXPECT_EQ(heard, (std::vector<std::string>{"1/4 a", "2/4 b"}));
   EXPECT_EQ(out.str(), "");
 }
 

@@ -95,4 +95,9 @@ namespace piezotune {
 Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
                            const GainColumn& column);
 
+// The note that `table` (named gains_name) was made for another model than model_name,
+// whose checksum is model_sha256; "" when the checksums agree or either is unknown.
+std::string OtherModelNote(const GainTable& table, const std::string& gains_name, const std::string& model_name,
+                           const std::string& model_sha256);
+
 }  // namespace piezotune

@@ -41,9 +41,9 @@ struct ProgressOptions {
   // Seconds since an arbitrary origin; empty: std::chrono::steady_clock. Tests inject
   // a fake clock here.
   std::function<double()> clock;
-  // Told of every Update and of Finish (done, total, detail) in any mode, under the
-  // progress lock, so one call at a time: for callers that show progress themselves
-  // (the Python module's callbacks).
+  // Told of every Update and Increment before Finish (done, total, detail), in any mode,
+  // under the progress lock, so one call at a time: for callers that show progress
+  // themselves (the Python module's callbacks).
   std::function<void(std::int64_t done, std::int64_t total, std::string_view detail)> listener;
 };
 
