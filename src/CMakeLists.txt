@@ -70,5 +70,5 @@ install(TARGETS piezotune_io EXPORT piezotuneIoTargets
 
 # Progress display on stderr (issue 5).
 target_sources(piezotune_io PRIVATE io/progress.cpp)
-target_sources(piezotune_io PRIVATE io/export.cpp)
+target_sources(piezotune_io PRIVATE io/export.cpp io/export_c.cpp)
 

@@ -128,3 +128,33 @@ endif()
 # Issue 14: docs/formats.md is checked against the keys of the project's files (label docs).
 add_subdirectory(docs)
 add_subdirectory(package)  # Issue 14: the installed package, per component (package_test.sh)
+
+# Issue 15: the controller exported as C (export --format c). Generated at build time by
+# the binary, compiled as C99 with warnings as errors and without FMA contraction (as the
+# library), then driven against the simulator (export_c_test) and linked twice, with two
+# prefixes, into one C program (export_c_two_prefixes).
+enable_language(C)
+set(export_c_dir ${CMAKE_CURRENT_BINARY_DIR}/export_c)
+function(piezotune_export_c prefix gains model)
+  add_custom_command(
+    OUTPUT ${export_c_dir}/${prefix}.c ${export_c_dir}/${prefix}.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${export_c_dir}
+    COMMAND piezotune export --format c --prefix ${prefix} --gains ${gains} --model ${model}
+            --out ${export_c_dir}/${prefix}.c
+    DEPENDS piezotune ${gains} ${model}
+    COMMENT "export --format c --prefix ${prefix}")
+endfunction()
+piezotune_export_c(variants ${CMAKE_CURRENT_SOURCE_DIR}/io/data/controller_variants.json
+                   ${CMAKE_CURRENT_SOURCE_DIR}/io/data/controller_model.json)
+piezotune_export_c(second ${PROJECT_SOURCE_DIR}/data/paper_table2.json ${PROJECT_SOURCE_DIR}/data/paper_model.json)
+add_library(export_c_code STATIC ${export_c_dir}/variants.c ${export_c_dir}/second.c)
+set_target_properties(export_c_code PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(export_c_code PRIVATE -Wall -Wextra -Werror -pedantic -ffp-contract=off)
+target_include_directories(export_c_code PUBLIC ${export_c_dir})
+target_link_libraries(export_c_code PUBLIC m)
+piezotune_add_test(export_c_test SOURCES io/export_c_test.cpp LIBS piezotune::core piezotune::io export_c_code)
+add_executable(export_c_two_prefixes io/export_c_two_prefixes.c)
+set_target_properties(export_c_two_prefixes PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(export_c_two_prefixes PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(export_c_two_prefixes PRIVATE export_c_code)
+add_test(NAME export_c_two_prefixes COMMAND export_c_two_prefixes)

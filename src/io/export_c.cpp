@@ -1,0 +1,388 @@
+#include "piezotune/io/export_c.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "piezotune/control/bounded_backstepping.hpp"
+#include "piezotune/error.hpp"
+#include "piezotune/io/export.hpp"
+#include "piezotune/io/json_util.hpp"
+#include "piezotune/model/constraint.hpp"
+#include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/observer/super_twisting.hpp"
+
+namespace piezotune {
+
+namespace {
+
+// The header: the API and the state. @P@ is the prefix, @G@ its upper case, @N@ the
+// number of columns, @H@ the reference history an aligned compensation needs.
+constexpr const char* kHeader = R"(#ifndef @G@_H_
+#define @G@_H_
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define @G@_NUM_COLUMNS @N@
+#define @G@_MAX_LINEAR_STATES 6 /* x, x', up to 4 creep elements */
+#define @G@_HISTORY @H@         /* references kept for an aligned delay compensation */
+
+/* Everything one controller carries from sample to sample. Set it up with @P@_init. */
+typedef struct @P@_state {
+  int column;                   /* index into the exported columns */
+  long samples;                 /* samples run since @P@_init */
+  double x1_hat, x2_hat;        /* observer: position [m], velocity [m/s] */
+  double theta_hat;             /* adaptation [m] */
+  double q[@G@_MAX_LINEAR_STATES]; /* the controller's model: x, x', creep [m, m/s, m] */
+  double h;                     /* its Bouc-Wen state h_hat [m] */
+  double v_prev;                /* the voltage applied over the previous sample [V] */
+  double u_cmd;                 /* the last command before the amplifier limit [V] */
+  double z;                     /* the last backstepping error z [m/s] */
+  int fault;                    /* 1 once a command was not finite (0 V is applied) */
+  double xd_history[@G@_HISTORY], xd_dot_history[@G@_HISTORY]; /* newest first */
+} @P@_state;
+
+/* The column's index, or -1 if no column has that name. */
+int @P@_column_index(const char *name);
+/* The column's name, or 0 for an index out of range. */
+const char *@P@_column_name(int column);
+/* The controller sample time Ts [s] and the amplifier range [V] of a column. */
+double @P@_sample_time(int column);
+double @P@_u_min(int column);
+double @P@_u_max(int column);
+/* The delay d_c [samples] an aligned compensation assumes (0: none). */
+double @P@_compensated_delay(int column);
+
+/* Rest: observer, adaptation and model at zero, no reference history. */
+void @P@_init(@P@_state *s, int column);
+
+/* One controller sample at t_k: y_k [m], the reference xd(t_k) [m] and its first two
+   derivatives [m/s, m/s^2]. Returns the voltage to apply over [t_k, t_k+1), limited to
+   the amplifier's range; the command before the limit is s->u_cmd. */
+double @P@_step(@P@_state *s, double y, double xd, double xd_dot, double xd_ddot);
+
+/* The same with the feedback reference given: xd_fb = xd(t_k - d_c Ts) and its rate, for
+   a column with aligned delay compensation (for the others pass xd and xd_dot). */
+double @P@_step_at(@P@_state *s, double y, double xd, double xd_dot, double xd_ddot, double xd_fb,
+                   double xd_fb_dot);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* @G@_H_ */
+)";
+
+// The source: the columns' constants, then the sample. Each line of the sample is the
+// C form of a line of the C++ templates it names, in the same order of operations.
+constexpr const char* kSourceCode = R"(
+static int @P@_valid(int column) { return column >= 0 && column < @G@_NUM_COLUMNS; }
+
+int @P@_column_index(const char *name) {
+  int i;
+  for (i = 0; i < @G@_NUM_COLUMNS; ++i) {
+    const char *a = @P@_columns[i].name, *b = name;
+    while (*a != '\0' && *a == *b) {
+      ++a;
+      ++b;
+    }
+    if (*a == *b) return i;
+  }
+  return -1;
+}
+
+const char *@P@_column_name(int column) { return @P@_valid(column) ? @P@_columns[column].name : 0; }
+double @P@_sample_time(int column) { return @P@_valid(column) ? @P@_columns[column].ts : 0.0; }
+double @P@_u_min(int column) { return @P@_valid(column) ? @P@_columns[column].u_min : 0.0; }
+double @P@_u_max(int column) { return @P@_valid(column) ? @P@_columns[column].u_max : 0.0; }
+double @P@_compensated_delay(int column) { return @P@_valid(column) ? @P@_columns[column].shift : 0.0; }
+
+void @P@_init(@P@_state *s, int column) {
+  int i;
+  s->column = @P@_valid(column) ? column : 0;
+  s->samples = 0;
+  s->x1_hat = s->x2_hat = s->theta_hat = 0.0;
+  for (i = 0; i < @G@_MAX_LINEAR_STATES; ++i) s->q[i] = 0.0;
+  s->h = s->v_prev = s->u_cmd = s->z = 0.0;
+  s->fault = 0;
+  for (i = 0; i < @G@_HISTORY; ++i) s->xd_history[i] = s->xd_dot_history[i] = 0.0;
+}
+
+/* Ops<double>::Clamp: NaN passes through. */
+static double @P@_clamp(double v, double lo, double hi) { return v < lo ? lo : hi < v ? hi : v; }
+
+/* BoucWenJump (model/bouc_wen.hpp), the scalar path. */
+static double @P@_bouc_wen_jump(double h0, double dv, double A, double B, double C) {
+  double s, w, k, h_inf, k_back, h_inf_back, w0, e;
+  int before;
+  if (dv == 0.0) return h0;
+  s = dv > 0.0 ? 1.0 : -1.0;
+  w = s * dv;
+  k = B + C;
+  h_inf = s * A / k;
+  if (!(h0 * s < 0.0)) return h_inf + (h0 - h_inf) * exp(-k * w);
+  k_back = B - C;
+  h_inf_back = s * A / k_back;
+  w0 = log1p(-h0 / h_inf_back) / k_back;
+  before = w <= w0;
+  e = exp(before ? -k_back * w : -k * (w - w0));
+  return before ? h_inf_back + (h0 - h_inf_back) * e : h_inf * (1.0 - e);
+}
+
+/* PlantUpdate::Step (model/discrete_plant.hpp) of the controller's model. */
+static void @P@_model_step(const @P@_column *c, @P@_state *s, double v) {
+  double next[@G@_MAX_LINEAR_STATES];
+  int i, j;
+  s->h = @P@_bouc_wen_jump(s->h, v - s->v_prev, c->bw_A, c->bw_B, c->bw_C);
+  for (i = 0; i < c->n; ++i) {
+    double sum = c->gamma_v[i] * v + c->gamma_h[i] * s->h;
+    for (j = 0; j < c->n; ++j) sum += c->phi[i][j] * s->q[j];
+    next[i] = sum;
+  }
+  for (i = 0; i < c->n; ++i) s->q[i] = next[i];
+  s->v_prev = v;
+}
+
+/* ObserverSample (observer/super_twisting.hpp) over one sample with y, v and m held. */
+static void @P@_observer(const @P@_column *c, @P@_state *s, double y, double v, double m) {
+  const double dt = c->dt;
+  const double r = -y + c->obs_dp * v + m;
+  int i;
+  if (c->implicit) {
+    for (i = 0; i < c->substeps; ++i) {
+      const double p = c->g * (s->x2_hat + dt * r * c->inv_a);
+      const double e0 = y - s->x1_hat - dt * p;
+      const double dtq = dt * c->q;
+      const int on_surface = fabs(e0) <= dtq;
+      double e_next = 0.0;
+      double sigma = c->q > 0.0 ? e0 / dtq : 0.0;
+      if (!on_surface) {
+        const double sign = e0 > 0.0 ? 1.0 : -1.0;
+        const double rhs = fabs(e0) - dtq;
+        const double hb = dt * c->beta;
+        const double root = 0.5 * (-hb + sqrt(hb * hb + 4.0 * rhs));
+        e_next = sign * root * root;
+        sigma = sign;
+      }
+      s->x1_hat = y - e_next;
+      s->x2_hat = p + c->q * sigma;
+    }
+  } else {
+    for (i = 0; i < c->substeps; ++i) {
+      const double e = y - s->x1_hat;
+      const double sign_e = (e > 0.0 ? 1.0 : 0.0) - (e < 0.0 ? 1.0 : 0.0);
+      const double x1_rate = s->x2_hat + c->beta * sqrt(fabs(e)) * sign_e;
+      const double x2_rate = c->inv_a * (r - c->obs_b * s->x2_hat) + c->alpha * sign_e;
+      s->x1_hat += dt * x1_rate;
+      s->x2_hat += dt * x2_rate;
+    }
+  }
+}
+
+double @P@_step_at(@P@_state *s, double y, double xd, double xd_dot, double xd_ddot, double xd_fb,
+                   double xd_fb_dot) {
+  const @P@_column *c = &@P@_columns[s->column];
+  double xi1, xi2, s1, z, k, n = 0.0, f, u, v, m = 0.0;
+  int i;
+  /* ControlLaw (control/bounded_backstepping.hpp) */
+  xi1 = y - xd_fb;
+  xi2 = s->x2_hat - xd_fb_dot;
+  s1 = tanh(xi1);
+  z = xi2 + c->lambda1 * s1;
+  k = c->lyapunov ? c->lambda1 * (1.0 - s1 * s1) * xi2 + s1 + c->lambda2 * z
+                  : c->lambda1 * (z + c->lambda1 * s1) + s1 + c->lambda2 * z;
+  if (c->nominal == 1) n = y + c->ctl_b * s->x2_hat;
+  if (c->nominal == 2) n = xd + c->ctl_b * xd_dot;
+  f = c->feedforward ? s->h : 0.0;
+  u = c->inv_dp * (-s->theta_hat + n + f + c->ctl_a * (xd_ddot - k));
+  /* UpdateTheta */
+  s->theta_hat = @P@_clamp(s->theta_hat + c->gamma_ts * z, -c->theta_max, c->theta_max);
+  s->u_cmd = u;
+  s->z = z;
+  /* Saturate: the amplifier's range; a command that is not finite applies 0 V. */
+  if (!isfinite(u)) {
+    s->fault = 1;
+    v = 0.0;
+  } else {
+    v = @P@_clamp(u, c->u_min, c->u_max);
+  }
+  /* Advance: the model follows v_k, then the observer integrates to t_k+1. */
+  if (c->track_model) {
+    double creep = 0.0;
+    for (i = 2; i < c->n; ++i) creep += s->q[i];
+    @P@_model_step(c, s, v);
+    m = -s->h + creep;
+  }
+  @P@_observer(c, s, y, v, c->model_based ? m : 0.0);
+  /* The reference history for @P@_step, newest first. */
+  for (i = @G@_HISTORY - 1; i > 0; --i) {
+    s->xd_history[i] = s->xd_history[i - 1];
+    s->xd_dot_history[i] = s->xd_dot_history[i - 1];
+  }
+  s->xd_history[0] = xd;
+  s->xd_dot_history[0] = xd_dot;
+  ++s->samples;
+  return v;
+}
+
+double @P@_step(@P@_state *s, double y, double xd, double xd_dot, double xd_ddot) {
+  const @P@_column *c = &@P@_columns[s->column];
+  const double d = c->shift;
+  double xd_fb = xd, xd_fb_dot = xd_dot;
+  if (d > 0.0) {
+    /* xd(t_k - d Ts) between the samples k - m and k - m + 1, m = ceil(d); history[j - 1]
+       holds sample k - j. Before m samples: the first sample, extrapolated linearly. */
+    const int m = (int)ceil(d);
+    const double theta = (double)m - d; /* from the older sample, in (0, 1] or 0 */
+    if (s->samples >= m) {
+      const double p0 = s->xd_history[m - 1], d0 = s->xd_dot_history[m - 1] * c->ts;
+      const double p1 = m == 1 ? xd : s->xd_history[m - 2];
+      const double d1 = (m == 1 ? xd_dot : s->xd_dot_history[m - 2]) * c->ts;
+      const double t2 = theta * theta, t3 = t2 * theta;
+      if (theta == 0.0) {
+        xd_fb = p0;
+        xd_fb_dot = d0 / c->ts;
+      } else {
+        xd_fb = (2.0 * t3 - 3.0 * t2 + 1.0) * p0 + (t3 - 2.0 * t2 + theta) * d0 + (-2.0 * t3 + 3.0 * t2) * p1 +
+                (t3 - t2) * d1;
+        xd_fb_dot = ((6.0 * t2 - 6.0 * theta) * p0 + (3.0 * t2 - 4.0 * theta + 1.0) * d0 +
+                     (-6.0 * t2 + 6.0 * theta) * p1 + (3.0 * t2 - 2.0 * theta) * d1) / c->ts;
+      }
+    } else {
+      const double p0 = s->samples > 0 ? s->xd_history[s->samples - 1] : xd;
+      const double r0 = s->samples > 0 ? s->xd_dot_history[s->samples - 1] : xd_dot;
+      xd_fb = p0 - r0 * (d - (double)s->samples) * c->ts;
+      xd_fb_dot = r0;
+    }
+  }
+  return @P@_step_at(s, y, xd, xd_dot, xd_ddot, xd_fb, xd_fb_dot);
+}
+)";
+
+bool IsIdentifier(const std::string& text) {
+  if (text.empty() || !(std::isalpha(static_cast<unsigned char>(text[0])) || text[0] == '_')) return false;
+  return std::all_of(text.begin(), text.end(),
+                     [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; });
+}
+
+std::string Replace(std::string text, const std::string& key, const std::string& value) {
+  for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size()))
+    text.replace(at, key.size(), value);
+  return text;
+}
+
+// A double as C source: the shortest text that reads back to it; infinities as INFINITY.
+std::string C(double value) {
+  if (std::isinf(value)) return value > 0 ? "INFINITY" : "-INFINITY";
+  if (!std::isfinite(value)) throw InputError("export c: refusing to export a non-finite constant");
+  std::string text = FormatNumber(value);
+  if (text.find_first_of(".eE") == std::string::npos) text += ".0";
+  return text;
+}
+
+std::string CStringLiteral(const std::string& text) {
+  std::string out = "\"";
+  for (const char ch : text) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    if (static_cast<unsigned char>(ch) < 0x20) continue;
+    out += ch;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+ControllerCode ExportController(const GainTable& table, const PlantParameters& model_in, const std::string& prefix,
+                                const std::string& header_name, const std::string& source,
+                                const std::string& model_source) {
+  if (!IsIdentifier(prefix))
+    throw InputError("--prefix: '" + prefix + "' is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
+  if (table.columns.empty()) throw InputError(source + ": no columns to export");
+  PlantParameters model = model_in;
+  model.U = table.saturation;  // as ScenarioForColumn: the table's limit
+  model.Validate();
+  const double ts = table.sample_time;
+  std::string guard = prefix;
+  for (char& ch : guard) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+
+  // The model's exact discretisation, as ScenarioLoop computes the controller's model.
+  const PlantUpdate<double> update = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(model), ts).update();
+  int history = 1;
+  std::ostringstream columns;
+  columns << "static const " << prefix << "_column " << prefix << "_columns[" << guard << "_NUM_COLUMNS] = {\n";
+  for (std::size_t i = 0; i < table.columns.size(); ++i) {
+    const GainColumn& column = table.columns[i];
+    const Variant& variant = table.variant_of(column);
+    column.gains.Validate();
+    variant.Validate();
+    const ObserverCoefficients<double> o = MakeObserverCoefficients(model.a, model.b, model.dp, column.gains,
+                                                                    variant.discretization, variant.substeps, ts);
+    const ControllerCoefficients<double> k = MakeControllerCoefficients(model.a, model.b, model.dp, column.gains,
+                                                                        variant, ts);
+    const bool model_based = variant.observer_model == ObserverModel::kModelBased;
+    const double shift = variant.feedback_shift();
+    history = std::max(history, static_cast<int>(std::ceil(shift)) + 1);
+    columns << "  {/* " << column.name << ": " << column.reference.ToString() << " */\n"
+            << "   " << CStringLiteral(column.name) << ", " << C(ts) << ", " << C(-model.U) << ", " << C(model.U)
+            << ",\n"
+            << "   /* controller: a, b, 1/dp, lambda1, lambda2, Ts*gamma, theta_max */\n"
+            << "   " << C(k.a) << ", " << C(k.b) << ", " << C(k.inv_dp) << ", " << C(k.lambda1) << ", "
+            << C(k.lambda2) << ", " << C(k.gamma_ts) << ", " << C(k.theta_max) << ",\n"
+            << "   /* lyapunov, nominal (0 none, 1 state, 2 reference), feedforward, d_c */\n"
+            << "   " << (k.form == ControlLawForm::kLyapunov) << ", " << static_cast<int>(k.nominal) << ", "
+            << k.feedforward << ", " << C(shift) << ",\n"
+            << "   /* observer: 1/a, b, dp, beta, alpha, g, q, dt, substeps, implicit, model_based */\n"
+            << "   " << C(o.inv_a) << ", " << C(o.b) << ", " << C(o.dp) << ", " << C(o.beta) << ", " << C(o.alpha)
+            << ", " << C(o.g) << ", " << C(o.q) << ", " << C(o.dt) << ", " << o.substeps << ", " << o.implicit
+            << ", " << model_based << ",\n"
+            << "   /* model: tracked, Bouc-Wen A, B, C, linear states, Phi, Gamma_v, Gamma_h */\n"
+            << "   " << (model_based || variant.hysteresis_feedforward) << ", " << C(update.A) << ", "
+            << C(update.B) << ", " << C(update.C) << ", " << update.n << ",\n   {";
+    for (int r = 0; r < kMaxLinearStates; ++r) {
+      columns << (r ? ",\n    {" : "{");
+      for (int c = 0; c < kMaxLinearStates; ++c) columns << (c ? ", " : "") << C(update.phi[r * kMaxLinearStates + c]);
+      columns << "}";
+    }
+    columns << "},\n   {";
+    for (int r = 0; r < kMaxLinearStates; ++r) columns << (r ? ", " : "") << C(update.gamma_v[r]);
+    columns << "},\n   {";
+    for (int r = 0; r < kMaxLinearStates; ++r) columns << (r ? ", " : "") << C(update.gamma_h[r]);
+    columns << "}}" << (i + 1 < table.columns.size() ? "," : "") << "\n";
+  }
+  columns << "};\n";
+
+  auto fill = [&](std::string text) {
+    text = Replace(std::move(text), "@P@", prefix);
+    text = Replace(std::move(text), "@G@", guard);
+    text = Replace(std::move(text), "@N@", std::to_string(table.columns.size()));
+    return Replace(std::move(text), "@H@", std::to_string(history));
+  };
+  std::ostringstream provenance;
+  provenance << "/* Generated by piezotune " << ToolkitVersion() << " `export --format c` from the gain table "
+             << source << " and the model " << model_source
+             << ".\n * Edit those and export again instead of this file. SI units: m, s, V.\n"
+             << " * The controller of docs/target.md: one call of " << prefix
+             << "_step is one sample of the simulator's loop. */\n";
+  ControllerCode code;
+  code.header = provenance.str() + fill(kHeader);
+  std::ostringstream body;
+  body << provenance.str() << "#include \"" << header_name << "\"\n\n#include <math.h>\n\n"
+       << "/* One column's constants, as the simulator computes them (src/io/export_c.cpp). */\n"
+       << "typedef struct " << prefix << "_column {\n"
+       << "  const char *name;\n  double ts, u_min, u_max;\n"
+       << "  double ctl_a, ctl_b, inv_dp, lambda1, lambda2, gamma_ts, theta_max;\n"
+       << "  int lyapunov, nominal, feedforward;\n  double shift;\n"
+       << "  double inv_a, obs_b, obs_dp, beta, alpha, g, q, dt;\n  int substeps, implicit, model_based;\n"
+       << "  int track_model;\n  double bw_A, bw_B, bw_C;\n  int n;\n"
+       << "  double phi[" << kMaxLinearStates << "][" << kMaxLinearStates << "], gamma_v[" << kMaxLinearStates
+       << "], gamma_h[" << kMaxLinearStates << "];\n"
+       << "} " << prefix << "_column;\n\n"
+       << fill(columns.str()) << fill(kSourceCode);
+  code.source = body.str();
+  return code;
+}
+
+}  // namespace piezotune
