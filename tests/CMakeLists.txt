@@ -158,3 +158,11 @@ set_target_properties(export_c_two_prefixes PROPERTIES C_STANDARD 99 C_STANDARD_
 target_compile_options(export_c_two_prefixes PRIVATE -Wall -Wextra -Werror -pedantic)
 target_link_libraries(export_c_two_prefixes PRIVATE export_c_code)
 add_test(NAME export_c_two_prefixes COMMAND export_c_two_prefixes)
+# The exported 10 Hz column of the paper spec's table, through the C API, against the
+# independent checker's exact plant (scripts/independent_check/, numpy): the simulator's error.
+set(PIEZOTUNE_NUMPY_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python 3 with numpy, for the independent checker")
+add_test(NAME independent_exported_controller
+         COMMAND ${PIEZOTUNE_NUMPY_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/independent_check/exported_controller.py
+                 --binary $<TARGET_FILE:piezotune> --cc ${CMAKE_C_COMPILER}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/independent_exported_controller)
+set_tests_properties(independent_exported_controller PROPERTIES TIMEOUT 120)

@@ -56,6 +56,9 @@ double @P@_u_max(int column);
 /* The delay d_c [samples] an aligned compensation assumes (0: none). */
 double @P@_compensated_delay(int column);
 
+/* sizeof(@P@_state), for callers that allocate it themselves (a foreign-function interface). */
+int @P@_state_size(void);
+
 /* Rest: observer, adaptation and model at zero, no reference history. */
 void @P@_init(@P@_state *s, int column);
 
@@ -99,6 +102,8 @@ double @P@_sample_time(int column) { return @P@_valid(column) ? @P@_columns[colu
 double @P@_u_min(int column) { return @P@_valid(column) ? @P@_columns[column].u_min : 0.0; }
 double @P@_u_max(int column) { return @P@_valid(column) ? @P@_columns[column].u_max : 0.0; }
 double @P@_compensated_delay(int column) { return @P@_valid(column) ? @P@_columns[column].shift : 0.0; }
+
+int @P@_state_size(void) { return (int)sizeof(@P@_state); }
 
 void @P@_init(@P@_state *s, int column) {
   int i;

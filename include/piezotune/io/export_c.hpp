@@ -8,6 +8,7 @@
 //                                             (h_hat, creep), the last unlimited command
 //   int    PREFIX_column_index(const char* name);              -1 if unknown
 //   void   PREFIX_init(PREFIX_state* s, int column);
+//   int    PREFIX_state_size(void);                            sizeof(PREFIX_state), for FFI callers
 //   double PREFIX_step(PREFIX_state* s, double y, double xd, double xd_dot, double xd_ddot);
 //   double PREFIX_step_at(PREFIX_state* s, double y, double xd, double xd_dot, double xd_ddot,
 //                         double xd_fb, double xd_fb_dot);
