@@ -24,8 +24,8 @@ echo "== 1/5 identify: joint fit of a, b, dp, A, B, C on the bundled records"
 echo "== 2/5 tune: data/paper_spec.json (worst case over the robust set, |u| <= U)"
 "$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json" --time
 
-echo "== 3/5 export: C header for the real-time target"
-"$bin" export --gains "$out/gains.json" --format c-header --out "$out/gains.h"
+echo "== 3/5 export: the controller as C for the real-time target, and a MATLAB script"
+"$bin" export --gains "$out/gains.json" --model "$out/model.json" --format c --out "$out/controller.c"
 "$bin" export --gains "$out/gains.json" --format matlab --out "$out/gains.m"
 
 echo "== 4/5 verify: the tuned table against the spec"
@@ -42,7 +42,7 @@ echo "== 5/5 report"
 
 echo
 echo "gain table:  $out/gains.json"
-echo "C header:    $out/gains.h    MATLAB: $out/gains.m"
+echo "C controller: $out/controller.c, $out/controller.h    MATLAB: $out/gains.m"
 echo "model:       $out/model.json"
 echo "report:      $out/report.html"
 if [ "$verify_status" -eq 1 ]; then

@@ -63,5 +63,35 @@ TEST(ExportCliTest, BadInputIsExitCode2AndLeavesNoFile) {
     EXPECT_EQ(entry.path().filename(), "bad.json");
 }
 
+TEST(ExportCliTest, TheControllerAsCIsTwoFilesOrNothing) {
+  const TempDir dir;
+  const std::string model = DataFile("paper_model.json");
+  const auto source = dir / "stage.c";
+  auto r = RunPiezotune("export --gains " + kTable + " --model " + model + " --format c --prefix stage --out " +
+                        source.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("wrote " + source.string() + " and " + (dir / "stage.h").string()));
+  EXPECT_THAT(ReadText(source), HasSubstr("#include \"stage.h\""));
+  EXPECT_THAT(ReadText(dir / "stage.h"), HasSubstr("double stage_step(stage_state *s, double y"));
+  EXPECT_THAT(ReadText(dir / "stage.h"), HasSubstr("#ifndef STAGE_H_"));
+
+  const TempDir empty;
+  const auto out = empty / "x.c";
+  for (const std::string& args : {
+           " --format c --out " + out.string(),                                   // no --model
+           " --model " + model + " --format c --prefix 9x --out " + out.string(),  // not an identifier
+           " --model " + model + " --format c --out " + (empty / "x.txt").string(),  // not FILE.c
+           " --model " + model + " --format c",                                   // no --out
+           " --model " + model + " --format json",                                // --model without c
+       }) {
+    SCOPED_TRACE(args);
+    r = RunPiezotune("export --gains " + kTable + args);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.out, "");
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(empty.path()));
+}
+
 }  // namespace
 }  // namespace piezotune
