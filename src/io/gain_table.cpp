@@ -79,6 +79,7 @@ nlohmann::json GainSetToJson(const GainSet& g) {
 }
 
 GainSet GainSetFromJson(const JsonView& view) {
+  CheckUnknownKeys(view, {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max"});
   GainSet g;
   g.beta = view.positive("beta");
   g.alpha = view.positive("alpha");
@@ -108,8 +109,12 @@ GainTable ReadGainTable(const std::filesystem::path& path) {
 GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) {
   const JsonView root(doc, file);
   RequireSchema(root, kGainTableSchema, kGainTableSchemaVersion);
+  // A typo in an optional field must not pass as its default (docs/formats.md lists them).
+  CheckUnknownKeys(root, {"schema", "version", "complete", "description", "units", "model", "sample_time",
+                          "saturation", "variant", "columns", "settings", "seed", "toolkit_version"});
   GainTable table;
   if (auto model = root.find("model")) {
+    CheckUnknownKeys(*model, {"file", "sha256"});
     table.model_file = model->string_or("file", "");
     table.model_sha256 = model->string_or("sha256", "");
   }
@@ -119,6 +124,7 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
   const auto columns = root.at("columns").elements();
   if (columns.empty()) root.at("columns").Fail("expected at least one column");
   for (const JsonView& c : columns) {
+    CheckUnknownKeys(c, {"name", "reference", "gains", "variant", "metrics", "feasibility"});
     GainColumn column;
     column.name = c.string("name");
     const JsonView ref = c.at("reference");
@@ -130,9 +136,12 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
     table.columns.push_back(std::move(column));
   }
   if (root.has("settings")) table.settings = doc.at("settings");
-  table.seed = static_cast<std::uint64_t>(root.integer_or("seed", 0));
+  const std::int64_t seed = root.integer_or("seed", 0);
+  if (seed < 0) root.at("seed").Fail("expected a seed >= 0, got " + std::to_string(seed));
+  table.seed = static_cast<std::uint64_t>(seed);
   table.complete = root.boolean_or("complete", true);
   table.toolkit_version = root.string_or("toolkit_version", "");
+  table.description = root.string_or("description", "");
   return table;
 }
 
@@ -160,7 +169,7 @@ nlohmann::json GainTableToJson(const GainTable& table) {
     if (!c.feasibility.is_null()) column["feasibility"] = c.feasibility;
     columns.push_back(column);
   }
-  return {{"schema", kGainTableSchema},
+  nlohmann::json doc = {{"schema", kGainTableSchema},
           {"version", kGainTableSchemaVersion},
           {"complete", table.complete},
           {"model", {{"file", table.model_file}, {"sha256", table.model_sha256}}},
@@ -172,6 +181,8 @@ nlohmann::json GainTableToJson(const GainTable& table) {
           {"settings", table.settings},
           {"seed", table.seed},
           {"toolkit_version", table.toolkit_version.empty() ? ToolkitVersion() : table.toolkit_version}};
+  if (!table.description.empty()) doc["description"] = table.description;
+  return doc;
 }
 
 void WriteGainTable(const std::filesystem::path& path, const GainTable& table) {

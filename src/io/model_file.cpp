@@ -15,8 +15,12 @@ ModelFile ReadModelFile(const std::filesystem::path& path) {
 ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   const JsonView root(doc, file);
   RequireSchema(root, kModelSchema, kModelSchemaVersion);
+  // A typo in an optional field must not pass as its default (docs/formats.md lists them).
+  CheckUnknownKeys(root, {"schema", "version", "units", "description", "parameters", "covariance", "fit_report",
+                          "sources", "input_delay", "warnings", "toolkit_version"});
   ModelFile model;
   const JsonView p = root.at("parameters");
+  CheckUnknownKeys(p, {"a", "b", "dp", "A", "B", "C", "U", "creep"});
   PlantParameters& q = model.parameters;
   q.a = p.positive("a");
   q.b = p.positive("b");
@@ -29,6 +33,7 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   if (const auto creep = p.find("creep")) {
     for (const JsonView& element : creep->elements()) {
       CreepElement c;
+      CheckUnknownKeys(element, {"tau", "k"});
       c.tau = element.positive("tau");
       c.k = element.number("k");
       q.creep.push_back(c);
@@ -37,6 +42,7 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
       creep->Fail("at most " + std::to_string(kMaxCreepElements) + " creep elements");
   }
   if (const auto cov = root.find("covariance")) {
+    CheckUnknownKeys(*cov, {"parameters", "matrix"});
     for (const JsonView& name : cov->at("parameters").elements()) model.covariance.names.push_back(name.string());
     const auto rows = cov->at("matrix").elements();
     if (rows.size() != model.covariance.names.size())
@@ -51,6 +57,7 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   if (root.has("fit_report")) model.fit_report = doc.at("fit_report");
   if (const auto sources = root.find("sources")) {
     for (const JsonView& s : sources->elements()) {
+      CheckUnknownKeys(s, {"file", "sha256", "columns"});
       SourceFile source{s.string("file"), s.string_or("sha256", ""), {}};
       if (const auto columns = s.find("columns"))
         for (const char* role : {"time", "input", "output"})
@@ -59,6 +66,7 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
     }
   }
   if (const auto delay = root.find("input_delay")) {
+    CheckUnknownKeys(*delay, {"samples", "sample_time", "seconds"});
     InputDelay d;
     const auto samples = delay->at("samples").integer();
     if (samples < 0 || samples > 1000) delay->at("samples").Fail("expected 0..1000 samples");

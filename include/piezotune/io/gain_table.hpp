@@ -57,6 +57,7 @@ struct GainTable {
   std::uint64_t seed = 0;
   bool complete = true;
   std::string toolkit_version;
+  std::string description;    // free text kept from the file ("" when absent)
 
   // Selects a column by name, or by 0-based index given as digits; throws InputError.
   const GainColumn& column(const std::string& name_or_index) const;
