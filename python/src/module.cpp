@@ -140,6 +140,14 @@ struct Spec {
   std::string name;
 };
 
+// The names of a gain table's or a spec's columns, in order.
+template <typename Columns>
+std::vector<std::string> ColumnNames(const Columns& columns) {
+  std::vector<std::string> names;
+  for (const auto& c : columns) names.push_back(c.name);
+  return names;
+}
+
 // ---- scenarios ------------------------------------------------------------------------
 
 // simulate() holds its trace: 12 doubles a sample, 4.8 GB at this many samples.
@@ -446,12 +454,7 @@ PYBIND11_MODULE(_piezotune, m) {
       .def("to_dict", [](const Gains& s) { return ToPython(GainTableToJson(s.table)); })
       .def("write", [](const Gains& s, const py::object& path) { WriteGainTable(PathText(path), s.table); },
            py::arg("path"))
-      .def_property_readonly("columns",
-                             [](const Gains& s) {
-                               std::vector<std::string> names;
-                               for (const GainColumn& c : s.table.columns) names.push_back(c.name);
-                               return names;
-                             })
+      .def_property_readonly("columns", [](const Gains& s) { return ColumnNames(s.table.columns); })
       .def_property_readonly("sample_time", [](const Gains& s) { return s.table.sample_time; })
       .def_property_readonly("saturation", [](const Gains& s) { return s.table.saturation; })
       .def_property_readonly("complete", [](const Gains& s) { return s.table.complete; })
@@ -471,12 +474,7 @@ PYBIND11_MODULE(_piezotune, m) {
       .def("to_dict", [](const Spec& s) { return ToPython(SpecToJson(s.spec)); })
       .def("write", [](const Spec& s, const py::object& path) { WriteSpecFile(PathText(path), s.spec); },
            py::arg("path"))
-      .def_property_readonly("columns",
-                             [](const Spec& s) {
-                               std::vector<std::string> names;
-                               for (const auto& c : s.spec.columns) names.push_back(c.name);
-                               return names;
-                             })
+      .def_property_readonly("columns", [](const Spec& s) { return ColumnNames(s.spec.columns); })
       .def_property_readonly("name", [](const Spec& s) { return s.name; })
       .def("__repr__", [](const Spec& s) { return "<piezotune.Spec " + s.name + ">"; });
 

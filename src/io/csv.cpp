@@ -316,6 +316,16 @@ void CheckSampling(Record& r, const Interval& shortest, const Interval& longest,
   }
 }
 
+// A record made in memory: its columns' names, in SI units (s, V, m).
+void NameSiColumns(Record& r, const char* time, const char* input, const char* output) {
+  r.time_column = time;
+  r.input_column = input;
+  r.output_column = output;
+  r.time_unit = "s";
+  r.input_unit = "V";
+  r.output_unit = "m";
+}
+
 void CheckJitterTolerance(const std::string& file, const CsvOptions& options) {
   if (!(options.jitter_tolerance >= 0.0))
     Fail(file, "jitter_tolerance " + Short(options.jitter_tolerance) + " must be >= 0");
@@ -376,12 +386,7 @@ Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<do
   r.t = std::move(t);
   r.u = std::move(u);
   r.y = std::move(y);
-  r.time_column = "t";
-  r.input_column = "u";
-  r.output_column = "y";
-  r.time_unit = "s";
-  r.input_unit = "V";
-  r.output_unit = "m";
+  NameSiColumns(r, "t", "u", "y");
   CheckSampling(r, shortest, longest, options);
   return r;
 }
@@ -405,12 +410,7 @@ Record RecordFromTrace(const Trace& trace, std::string file, double sample_time)
   r.u = trace.u_applied;
   r.y = trace.y;
   r.sample_time = sample_time;
-  r.time_column = "t_s";
-  r.input_column = "u_V";
-  r.output_column = "y_m";
-  r.time_unit = "s";
-  r.input_unit = "V";
-  r.output_unit = "m";
+  NameSiColumns(r, "t_s", "u_V", "y_m");
   return r;
 }
 
