@@ -50,7 +50,7 @@ mkdir -p "$log"
 
 echo "mutation_check: building $src in $build" >&2
 cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPIEZOTUNE_WARNINGS_AS_ERRORS=ON \
-  -DPIEZOTUNE_BUILD_TESTS=ON > "$log/configure.txt"
+  -DPIEZOTUNE_BUILD_TESTS=ON -DPIEZOTUNE_BUILD_PYTHON=ON > "$log/configure.txt"
 if ! nice cmake --build "$build" -j "$jobs" > "$log/build.txt" 2>&1; then
   echo "mutation_check: the unmutated tree does not build, see $log/build.txt" >&2
   exit 2

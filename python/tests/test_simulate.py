@@ -63,11 +63,12 @@ def test_batch_is_simulate_for_every_plant(model, gains):
     plants = {k: nominal[k] * (1 + rng.uniform(-0.1, 0.1, n)) for k in ("a", "b", "dp", "A")}
     seeds = np.arange(1, n + 1)
     delays = rng.integers(0, 2, n)
-    runs = pt.batch(model, gains, "10Hz", plants=plants, seeds=seeds, delays=delays, duration=0.2)
+    # With sensor noise, so that each run's seed matters.
+    runs = pt.batch(model, gains, "10Hz", plants=plants, seeds=seeds, delays=delays, duration=0.2, noise_std=2e-8)
     assert runs["max_error_percent"].shape == (n,) and runs["diverged"].dtype == bool
     for i in (0, 5, 17, 36):
         _, r = pt.simulate(model, gains, "10Hz", duration=0.2, seed=int(seeds[i]), delay=int(delays[i]),
-                           plant={k: float(v[i]) for k, v in plants.items()})
+                           noise_std=2e-8, plant={k: float(v[i]) for k, v in plants.items()})
         assert r["samples"] == runs["samples"][i] and r["diverged"] == runs["diverged"][i]
         for name, value in r["metrics"].items():
             got = float(runs[name][i])
