@@ -92,9 +92,6 @@ foreach(component IN ITEMS Core Io Identification Tuning Report)
   install(EXPORT piezotune${component}Targets NAMESPACE piezotune:: DESTINATION ${piezotune_cmake_dir})
 endforeach()
 
-# The Python package (python/CMakeLists.txt) is installed to
-# <prefix>/${PIEZOTUNE_PYTHON_INSTALL_DIR}/piezotune: the config's `python` component.
-
 # What the config needs to know of this build: a static library's PRIVATE dependencies are
 # in its link interface ($<LINK_ONLY:...>), a shared library's are not.
 get_target_property(piezotune_core_type piezotune_core TYPE)
