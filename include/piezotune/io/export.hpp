@@ -7,7 +7,9 @@
 //
 // Formats:
 //   json      the gain table itself (gains.json schema), restricted to the chosen columns.
-//   c-header  C99/C++ header: enums for the variant switches, one typedef'd struct type
+//   c-header  (deprecated: `export --format c`, piezotune/io/export_c.hpp, writes the
+//             controller itself, with prefixed names.)
+//             C99/C++ header: enums for the variant switches, one typedef'd struct type
 //             and one `static const` instance per column, `piezotune_gains_<name>`, plus
 //             an array of pointers to them. No theta bound is has_theta_bound = 0 with
 //             theta_max = DBL_MAX (so a plain clamp is harmless). Compiles warning-free
