@@ -18,7 +18,8 @@ namespace piezotune {
 namespace {
 
 // The header: the API and the state. @P@ is the prefix, @G@ its upper case, @N@ the
-// number of columns, @H@ the reference history an aligned compensation needs.
+// number of columns, @L@ the model's linear states (kMaxLinearStates, the size of the
+// constants' Phi), @H@ the reference history an aligned compensation needs.
 constexpr const char* kHeader = R"(#ifndef @G@_H_
 #define @G@_H_
 
@@ -27,7 +28,7 @@ extern "C" {
 #endif
 
 #define @G@_NUM_COLUMNS @N@
-#define @G@_MAX_LINEAR_STATES 6 /* x, x', up to 4 creep elements */
+#define @G@_MAX_LINEAR_STATES @L@ /* x, x', the creep elements */
 #define @G@_HISTORY @H@         /* references kept for an aligned delay compensation */
 
 /* Everything one controller carries from sample to sample. Set it up with @P@_init. */
@@ -363,6 +364,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
     text = Replace(std::move(text), "@P@", prefix);
     text = Replace(std::move(text), "@G@", guard);
     text = Replace(std::move(text), "@N@", std::to_string(table.columns.size()));
+    text = Replace(std::move(text), "@L@", std::to_string(kMaxLinearStates));
     return Replace(std::move(text), "@H@", std::to_string(history));
   };
   std::ostringstream provenance;
