@@ -107,7 +107,7 @@ int RunTune(const TuneCommandOptions& o) {
   const bool interrupted = stop.load();
   if (result.refused) {
     std::cout << "infeasible: " << o.spec << " asks for references that no controller can track under U = "
-              << spec.saturation << " V on these plants (\"infeasible\": \"error\"):\n";
+              << spec.saturation.text() << " V on these plants (\"infeasible\": \"error\"):\n";
     PrintInfeasiblePlants(std::cout, spec, result);
     std::cout << "no gain table written (set \"infeasible\": \"exclude\" to tune over the feasible part)\n";
     return 1;
@@ -128,12 +128,22 @@ int RunTune(const TuneCommandOptions& o) {
         std::cout << "\ninterrupted: column " << c.name << ": no feasible gains yet (" << c.evaluations
                   << " evaluations)";
       } else {
-        std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep max |u_cmd| <= "
-                  << spec.max_abs_u << " V over the robust set";
+        if (spec.u_range.symmetric())
+          std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep max |u_cmd| <= "
+                    << spec.u_range.max << " V over the robust set";
+        else
+          std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep u_cmd in "
+                    << spec.u_range.text() << " V over the robust set";
       }
-      if (c.evaluations > 0)
-        std::cout << " (least violating: max |u_cmd| = " << FixedText(c.best.metrics.max_abs_u_cmd, 2) << " V"
-                  << (c.best.metrics.diverged > 0 ? ", diverged runs" : "") << ")";
+      if (c.evaluations > 0) {
+        const AggregateMetrics& m = c.best.metrics;
+        if (spec.u_range.symmetric())
+          std::cout << " (least violating: max |u_cmd| = " << FixedText(m.max_abs_u_cmd, 2) << " V";
+        else
+          std::cout << " (least violating: u_cmd in [" << FixedText(m.min_u_cmd, 2) << ", " << FixedText(m.max_u_cmd, 2)
+                    << "] V";
+        std::cout << (m.diverged > 0 ? ", diverged runs" : "") << ")";
+      }
       std::cout << "\n";
     }
     // A complete run with an infeasible column is a negative verdict: nothing written.

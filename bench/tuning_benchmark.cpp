@@ -57,7 +57,7 @@ void BM_ObjectiveEvaluation(benchmark::State& state) {
   const ScenarioFactory factory(spec, model, "paper_model.json");
   const GainSet gains{5e3, 1e8, 5e3, 5e3, 0.3};
   const ColumnObjective objective(factory.Robust(column.reference, spec.variant, gains), {},
-                                  column.objective, ColumnConstraints{spec.max_abs_u, {}}, 0.0, 0);
+                                  column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0);
   for (auto _ : state) benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
   state.SetLabel(column.name);
   state.counters["samples_per_s"] = benchmark::Counter(

@@ -9,7 +9,8 @@ jobs="$(nproc)"
 if [ "$which" = address ] || [ "$which" = all ]; then
   bash scripts/asan_build.sh
   # Every test but the headline (label `headline`: a full `tune` of the paper spec, a
-  # numeric pin that the release build of scripts/test.sh runs; minutes under ASan) and the
+  # numeric pin that the release build of scripts/test.sh runs, and independent_unipolar, a
+  # tune checked by the numpy closed loop; minutes under ASan) and the
   # package test (label `package`: installing and configuring, no code of ours to check).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE "headline|package"

@@ -166,3 +166,8 @@ add_test(NAME independent_exported_controller
                  --binary $<TARGET_FILE:piezotune> --cc ${CMAKE_C_COMPILER}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/independent_exported_controller)
 set_tests_properties(independent_exported_controller PROPERTIES TIMEOUT 120)
+# The unipolar 0-10 V spec, tuned and then checked by the independent closed loop.
+add_test(NAME independent_unipolar
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/independent/unipolar_test.sh $<TARGET_FILE:piezotune>
+                 ${PIEZOTUNE_NUMPY_PYTHON} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/independent_unipolar)
+set_tests_properties(independent_unipolar PROPERTIES TIMEOUT 600 LABELS "headline;independent")

@@ -19,6 +19,7 @@ nlohmann::json AggregateToJson(const AggregateMetrics& m) {
           {"worst_error_percent", NumberOrNull(m.worst_error_percent)},
           {"mean_error_percent", NumberOrNull(m.mean_error_percent)},
           {"max_abs_u_cmd_V", m.max_abs_u_cmd},
+          {"u_cmd_range_V", nlohmann::json::array({NumberOrNull(m.min_u_cmd), NumberOrNull(m.max_u_cmd)})},
           {"worst_settling_time_s", NumberOrNull(m.worst_settling_time)},
           {"worst_overshoot_percent", NumberOrNull(m.worst_overshoot_percent)},
           {"worst_observer_convergence_s", NumberOrNull(m.worst_observer_convergence)},
@@ -43,7 +44,7 @@ double ColumnAssessment::score() const {
   // merit, since tuned gains sit at the limit by design.
   double s = 0.0;
   for (const RequirementCheck& c : checks)
-    if (c.name != "max_abs_u") s = std::max(s, c.ratio());
+    if (c.name != "max_abs_u" && c.name != "u_range_excess") s = std::max(s, c.ratio());
   return s;
 }
 
@@ -61,7 +62,8 @@ namespace {
 struct Achieved {
   AggregateMetrics reference, step;
   double bandwidth = kNotMeasured, peaking_db = kNotMeasured;
-  double bound = kNotMeasured;  // feasibility bound of the column's reference [V]
+  double bound = kNotMeasured;   // feasibility bound of the column's reference [V]
+  double excess = kNotMeasured;  // volts by which that bound leaves U [V]
 };
 
 // The column's checks, in one order for the whole set and for each plant. The bound is
@@ -70,7 +72,8 @@ std::vector<RequirementCheck> MakeChecks(const TuningSpec& spec, const ColumnReq
                                          bool check_bound) {
   std::vector<RequirementCheck> checks;
   if (q.max_error_percent) checks.push_back({"max_error_percent", *q.max_error_percent, m.reference.worst_error_percent, true});
-  checks.push_back({"max_abs_u", spec.max_abs_u, m.reference.max_abs_u_cmd, true});
+  if (spec.u_range.symmetric()) checks.push_back({"max_abs_u", spec.u_range.max, m.reference.max_abs_u_cmd, true});
+  else checks.push_back({"u_range_excess", 0.0, m.reference.range_excess(spec.u_range), true});
   if (q.settling_time) checks.push_back({"settling_time", *q.settling_time, m.step.worst_settling_time, true});
   if (q.max_overshoot_percent)
     checks.push_back({"max_overshoot_percent", *q.max_overshoot_percent, m.step.worst_overshoot_percent, true});
@@ -79,7 +82,8 @@ std::vector<RequirementCheck> MakeChecks(const TuningSpec& spec, const ColumnReq
   if (q.max_velocity_estimate_error_percent)
     checks.push_back({"max_velocity_estimate_error_percent", *q.max_velocity_estimate_error_percent,
                       m.reference.worst_velocity_estimate_rms_percent, true});
-  if (check_bound) checks.push_back({"feasibility_bound", spec.saturation, m.bound, true});
+  if (check_bound && spec.saturation.symmetric()) checks.push_back({"feasibility_bound", spec.saturation.max, m.bound, true});
+  else if (check_bound) checks.push_back({"feasibility_excess", 0.0, m.excess, true});
   for (RequirementCheck& c : checks)
     c.met = !std::isnan(c.achieved) && (c.upper_bound ? c.achieved <= c.required : c.achieved >= c.required);
   return checks;
@@ -166,7 +170,8 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
       RunAggregator own_runs;
       for (std::size_t i = k * per_plant; i < (k + 1) * per_plant; ++i) own_runs.Add(batch[i], results[i], i);
       plant[k].reference = own_runs.Result();
-      plant[k].bound = own.bounds[own_part[k]];
+      plant[k].bound = own.bounds[own_part[k]].peak_voltage;
+      plant[k].excess = own.excess[own_part[k]];
       if (is_step) {
         plant[k].step = plant[k].reference;
       } else {
@@ -209,15 +214,20 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
   whole.step = is_step ? whole.reference : step.Result();
   whole.bandwidth = points > 0 ? sweep_all.Bandwidth() : kNotMeasured;
   whole.peaking_db = points > 0 ? sweep_all.Peaking() : kNotMeasured;
-  whole.bound = own.bounds.empty() ? kNotMeasured : own.bounds[own.worst];
+  whole.bound = own.bounds.empty() ? kNotMeasured : own.bounds[own.worst].peak_voltage;
+  whole.excess = own.bounds.empty() ? kNotMeasured : own.excess[own.worst];
   a.reference = whole.reference;
   a.step = whole.step;
   if (!own.included.empty()) a.worst_plant = RunLabel(factory, own.included, a.reference.worst_run);
   a.bandwidth = whole.bandwidth;
   a.peaking_db = whole.peaking_db;
-  if (spec.robustness.include_nominal) a.nominal_bound = own.bounds.front();
-  a.worst_bound = {factory.plants()[own.worst].label, own.bounds[own.worst]};
-  for (const std::size_t i : own.infeasible) a.infeasible.push_back({factory.plants()[i].label, own.bounds[i]});
+  auto plant_bound = [&](std::size_t i) {
+    const FeasibilityBound& b = own.bounds[i];
+    return PlantBound{factory.plants()[i].label, b.peak_voltage, b.min_voltage, b.max_voltage};
+  };
+  if (spec.robustness.include_nominal) a.nominal_bound = own.bounds.front().peak_voltage;
+  a.worst_bound = plant_bound(own.worst);
+  for (const std::size_t i : own.infeasible) a.infeasible.push_back(plant_bound(i));
   a.checks = MakeChecks(spec, q, whole, check_bound);
   a.meets = a.reference.finite() && a.step.diverged == 0;
   for (std::size_t c = 0; c < a.checks.size(); ++c) {
@@ -228,15 +238,26 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
   return a;
 }
 
-nlohmann::json FeasibilityToJson(const ColumnAssessment& a, double saturation) {
+nlohmann::json FeasibilityToJson(const ColumnAssessment& a, const VoltageRange& saturation) {
+  // A range other than +-U needs the signed extremes too: the peak alone does not decide.
+  const bool range = !saturation.symmetric();
+  auto needs = [](const PlantBound& p) {
+    return nlohmann::json::array({NumberOrNull(p.min_voltage), NumberOrNull(p.max_voltage)});
+  };
   nlohmann::json infeasible = nlohmann::json::array();
-  for (const PlantBound& p : a.infeasible) infeasible.push_back({{"plant", p.plant}, {"bound_V", p.bound}});
-  return {{"saturation_V", saturation},
-          {"nominal_bound_V", NumberOrNull(a.nominal_bound)},
-          {"worst_bound_V", NumberOrNull(a.worst_bound.bound)},
-          {"worst_bound_plant", a.worst_bound.plant},
-          {"infeasible_plants", infeasible},
-          {"policy", a.excluded ? "exclude" : "error"}};
+  for (const PlantBound& p : a.infeasible) {
+    nlohmann::json entry = {{"plant", p.plant}, {"bound_V", p.bound}};
+    if (range) entry["needs_V"] = needs(p);
+    infeasible.push_back(entry);
+  }
+  nlohmann::json out = {{"saturation_V", VoltageRangeJson(saturation)},
+                        {"nominal_bound_V", NumberOrNull(a.nominal_bound)},
+                        {"worst_bound_V", NumberOrNull(a.worst_bound.bound)},
+                        {"worst_bound_plant", a.worst_bound.plant},
+                        {"infeasible_plants", infeasible},
+                        {"policy", a.excluded ? "exclude" : "error"}};
+  if (range) out["worst_needs_V"] = needs(a.worst_bound);
+  return out;
 }
 
 nlohmann::json AssessmentToJson(const ColumnAssessment& a) {

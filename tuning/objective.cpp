@@ -27,6 +27,8 @@ void RunAggregator::Add(const Scenario& scenario, const ScenarioResult& r, std::
   if (a_.runs == 0) a_.worst_run = index;
   ++a_.runs;
   a_.max_abs_u_cmd = std::max(a_.max_abs_u_cmd, m.max_abs_u_cmd);
+  a_.min_u_cmd = std::min(a_.min_u_cmd, m.min_u_cmd);
+  a_.max_u_cmd = std::max(a_.max_u_cmd, m.max_u_cmd);
   if (r.diverged || !std::isfinite(m.max_error_percent) || !std::isfinite(m.max_abs_u_cmd)) {
     if (a_.diverged == 0) a_.worst_run = index;
     ++a_.diverged;
@@ -105,9 +107,11 @@ Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<Scena
     const double p = worst ? m.worst_overshoot_percent : m.mean_overshoot_percent;
     if (!std::isnan(p)) cost += w.overshoot * p;
   }
-  if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / constraints.u_max;
+  const VoltageRange& u = constraints.u_range;
+  if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / u.scale();
   e.cost = std::min(cost, kInfeasibleCost);
-  double violation = m.max_abs_u_cmd / constraints.u_max - 1.0;
+  // +-U: max |u_cmd|/U - 1 (as it always was); a range: the excess over its half-width.
+  double violation = u.symmetric() ? m.max_abs_u_cmd / u.max - 1.0 : m.range_excess(u) / (0.5 * (u.max - u.min));
   if (constraints.max_overshoot_percent && !std::isnan(m.worst_overshoot_percent)) {
     const double limit = *constraints.max_overshoot_percent;
     violation = std::max(violation, limit > 0.0 ? m.worst_overshoot_percent / limit - 1.0

@@ -167,7 +167,7 @@ RobustPlant BoxPlant(const PlantParameters& nominal, const RobustnessSpec& robus
 }
 
 std::vector<RobustPlant> SamplePlants(const ModelFile& model, const std::string& model_file,
-                                      const RobustnessSpec& robustness, double saturation,
+                                      const RobustnessSpec& robustness, const VoltageRange& saturation,
                                       std::uint64_t seed) {
   PlantParameters nominal = model.parameters;
   nominal.U = saturation;
@@ -214,19 +214,18 @@ ReferenceFeasibility ScenarioFactory::ComputeFeasibility(const Signal& reference
   inputs.Add(duration);
   for (const RobustPlant& p : plants_)
     for (const double v : {p.parameters.a, p.parameters.b, p.parameters.dp, p.parameters.A, p.parameters.B,
-                           p.parameters.C, p.parameters.U})
+                           p.parameters.C, p.parameters.U.min, p.parameters.U.max})
       inputs.Add(v);
-  f.bounds = cluster::Map(
+  f.bounds = cluster::Map<FeasibilityBound>(
       plants_.size(), threads_,
-      [&](std::size_t i) {
-        return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration).peak_voltage;
-      },
+      [&](std::size_t i) { return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration); },
       inputs.value);
   for (std::size_t i = 0; i < plants_.size(); ++i) {
-    const bool feasible = f.bounds[i] <= nominal_.U;
+    f.excess.push_back(nominal_.U.excess(f.bounds[i].min_voltage, f.bounds[i].max_voltage));
+    const bool feasible = f.excess[i] <= 0.0;
     if (!feasible) f.infeasible.push_back(i);
     if (feasible || !exclude_infeasible_) f.included.push_back(i);
-    if (f.bounds[i] > f.bounds[f.worst]) f.worst = i;
+    if (f.excess[i] > f.excess[f.worst]) f.worst = i;
   }
   return f;
 }

@@ -143,8 +143,11 @@ std::vector<Variant> TuningSpec::variants_to_search() const {
 void TuningSpec::Validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   detail::Require(positive(sample_time), "TuningSpec::sample_time", sample_time, "sample_time > 0 [s]");
-  detail::Require(positive(saturation), "TuningSpec::saturation", saturation, "saturation > 0 [V]");
-  detail::Require(positive(max_abs_u), "TuningSpec::max_abs_u", max_abs_u, "max_abs_u > 0 [V]");
+  detail::Require(saturation.min < saturation.max && std::isfinite(saturation.min) && std::isfinite(saturation.max) &&
+                      (!saturation.symmetric() || saturation.max > 0.0),
+                  "TuningSpec::saturation", saturation.max, "saturation > 0, or [min, max] with min < max [V]");
+  detail::Require(u_range.min < u_range.max && std::isfinite(u_range.min) && std::isfinite(u_range.max),
+                  "TuningSpec::u_range", u_range.max, "max_abs_u > 0, or u_range [min, max] with min < max [V]");
   measurement.Validate();
   detail::Require(!delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
   for (const int d : delays)
@@ -210,7 +213,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   spec.file = file;
   spec.description = root.string_or("description", "");
   spec.sample_time = root.positive("sample_time");
-  spec.saturation = root.positive("saturation");
+  spec.saturation = root.at("saturation").voltage_range();
 
   if (auto m = root.find("measurement")) {
     CheckUnknownKeys(*m, {"quantization", "noise_std", "delay"});
@@ -382,10 +385,15 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
     spec.seed = static_cast<std::uint64_t>(seed);
   }
 
-  spec.max_abs_u = spec.saturation;
+  spec.u_range = spec.saturation;
   if (auto q = root.find("requirements")) {
-    CheckUnknownKeys(*q, {"max_abs_u"});
-    if (auto v = q->find("max_abs_u")) spec.max_abs_u = v->positive();
+    CheckUnknownKeys(*q, {"max_abs_u", "u_range"});
+    if (q->has("max_abs_u") && q->has("u_range")) q->at("u_range").Fail("give max_abs_u or u_range, not both");
+    if (auto v = q->find("max_abs_u")) spec.u_range = VoltageRange(v->positive());
+    if (auto v = q->find("u_range")) {
+      if (!v->value().is_array()) v->Fail("expected [min, max] [V]");
+      spec.u_range = v->voltage_range();
+    }
   }
 
   {
@@ -461,7 +469,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
   nlohmann::json doc = {{"schema", kSpecSchema},
                         {"version", kSpecSchemaVersion},
                         {"sample_time", spec.sample_time},
-                        {"saturation", spec.saturation},
+                        {"saturation", VoltageRangeJson(spec.saturation)},
                         {"measurement",
                          {{"quantization", spec.measurement.quantization},
                           {"noise_std", spec.measurement.noise_std},
@@ -478,7 +486,8 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
                         {"objective", WeightsToJson(spec.objective)},
                         {"seed", spec.seed},
                         {"start", ToString(spec.start)},
-                        {"requirements", {{"max_abs_u", spec.max_abs_u}}},
+                        {"requirements", spec.u_range.symmetric() ? nlohmann::json{{"max_abs_u", spec.u_range.max}}
+                                                                  : nlohmann::json{{"u_range", VoltageRangeJson(spec.u_range)}}},
                         {"sweep", spec.sweep.ToString()},
                         {"step_test", spec.step_test.ToString()}};
   if (!spec.description.empty()) doc["description"] = spec.description;

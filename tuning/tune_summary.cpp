@@ -66,6 +66,12 @@ void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment&
 }
 
 
+// "10.00" for +-10 V, "[0.00, 10.00]" for a range (FixedText digits).
+std::string RangeText(const VoltageRange& u, int digits) {
+  if (u.symmetric()) return FixedText(u.max, digits);
+  return "[" + FixedText(u.min, digits) + ", " + FixedText(u.max, digits) + "]";
+}
+
 // Per column: the feasibility bound (no controller needs less) and the worst plant found.
 void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOutcome& winner) {
   out << "\nfeasibility bound (peak |u| of the plant's exact inverse) and worst case found:\n";
@@ -73,9 +79,11 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
     const ColumnAssessment& a = winner.assessments[c];
     out << "  " << a.name << ": bound " << FixedText(a.nominal_bound, 2) << " V nominal, " << FixedText(a.worst_bound.bound, 2)
         << " V worst (" << a.worst_bound.plant << ")";
+    if (!spec.saturation.symmetric())
+      out << ", which needs " << RangeText({a.worst_bound.min_voltage, a.worst_bound.max_voltage}, 2) << " V";
     if (!a.infeasible.empty())
       out << "; " << a.infeasible.size() << " plant" << (a.infeasible.size() == 1 ? "" : "s") << " above U = "
-          << FixedText(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
+          << RangeText(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
     out << "\n    worst error at " << a.worst_plant;
     for (const ColumnOutcome& o : winner.columns) {
       if (o.name != a.name) continue;
@@ -121,7 +129,7 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
   const ScenarioFactory factory(spec, model, model_path);
   const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
   out << "piezotune tune: " << spec_path << " on " << model_path << (o.interrupted ? " (INTERRUPTED)" : "") << "\n";
-  out << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation
+  out << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation.text()
             << " V, quantisation " << spec.measurement.quantization << " m, noise " << spec.measurement.noise_std
             << " m; robust set: " << RobustSetText(spec, factory) << "; seed " << spec.seed << "\n";
   if (!o.delay_source.empty()) out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
@@ -186,8 +194,12 @@ void PrintTuneTiming(std::ostream& out, const TuneResult& result) {
 
 void PrintInfeasiblePlants(std::ostream& out, const TuningSpec& spec, const TuneResult& result) {
     for (const InfeasiblePlant& p : result.infeasible)
-    out << "  " << p.column << ": " << p.plant << ": needs " << FixedText(p.bound, 2) << " V > U = "
-              << FixedText(spec.saturation, 2) << " V\n";
+    if (spec.saturation.symmetric())
+      out << "  " << p.column << ": " << p.plant << ": needs " << FixedText(p.bound, 2) << " V > U = "
+          << RangeText(spec.saturation, 2) << " V\n";
+    else
+      out << "  " << p.column << ": " << p.plant << ": needs " << RangeText({p.min_voltage, p.max_voltage}, 2)
+          << " V, outside U = " << RangeText(spec.saturation, 2) << " V\n";
 }
 
 }  // namespace piezotune

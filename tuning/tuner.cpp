@@ -374,7 +374,7 @@ std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const Ana
     if (has_nominal && p == 0) out.push_back(p);
     else rest.push_back(p);
   }
-  std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) { return f.bounds[a] > f.bounds[b]; });
+  std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) { return f.excess[a] > f.excess[b]; });
   rest.resize(std::min<std::size_t>(rest.size(), static_cast<std::size_t>(analysis.initial_plants)));
   out.insert(out.end(), rest.begin(), rest.end());
   std::sort(out.begin(), out.end());
@@ -403,8 +403,10 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   std::vector<ReferenceFeasibility> feasibility;
   for (const SpecColumn& column : spec.columns) {
     feasibility.push_back(factory.Feasibility(column.reference));
-    for (const std::size_t p : feasibility.back().infeasible)
-      result.infeasible.push_back({column.name, factory.plants()[p].label, feasibility.back().bounds[p]});
+    for (const std::size_t p : feasibility.back().infeasible) {
+      const FeasibilityBound& b = feasibility.back().bounds[p];
+      result.infeasible.push_back({{factory.plants()[p].label, b.peak_voltage, b.min_voltage, b.max_voltage}, column.name});
+    }
   }
   if (spec.infeasible == InfeasiblePolicy::kError && !result.infeasible.empty()) {
     result.refused = true;
@@ -436,7 +438,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       t.variant = v;
       t.column = c;
       t.run_variant = column.variant ? *column.variant : variants[v];
-      t.constraints.u_max = spec.max_abs_u;
+      t.constraints.u_range = spec.u_range;
       if (column.reference.kind == SignalKind::kStep) t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
       t.whole = feasibility[c].included;
       t.active = FirstActiveSet(feasibility[c], spec.analysis, has_nominal);

@@ -42,10 +42,11 @@ double SearchBadness(unsigned n, const double* x, double* gradient, void* data) 
   } catch (const std::invalid_argument&) {
     return 0.0;
   }
-  if (s.spec->infeasible == InfeasiblePolicy::kExclude &&
-      InverseVoltageBound(plant.parameters, *s.reference, s.spec->sample_time, DefaultDuration(*s.reference))
-              .peak_voltage > s.factory->saturation())
-    return 0.0;
+  if (s.spec->infeasible == InfeasiblePolicy::kExclude) {
+    const FeasibilityBound b =
+        InverseVoltageBound(plant.parameters, *s.reference, s.spec->sample_time, DefaultDuration(*s.reference));
+    if (!s.factory->saturation().contains(b.min_voltage, b.max_voltage)) return 0.0;
+  }
   const std::uint64_t index = s.plant_index + static_cast<std::uint64_t>(s.evaluations);
   const std::vector<Scenario> runs = s.factory->ForPlant(plant.parameters, index, *s.reference, *s.variant, *s.gains);
   ++s.evaluations;

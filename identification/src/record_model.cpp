@@ -11,7 +11,7 @@
 
 namespace piezotune::identification {
 
-std::vector<double> PlantInput(const Record& record, double saturation, int delay) {
+std::vector<double> PlantInput(const Record& record, const VoltageRange& saturation, int delay) {
   if (delay < 0 || delay > kMaxInputDelay)
     throw InputError("RecordState::delay = " + std::to_string(delay) +
                                 ". Violated constraint: 0 <= delay <= " + std::to_string(kMaxInputDelay));
@@ -20,7 +20,7 @@ std::vector<double> PlantInput(const Record& record, double saturation, int dela
   const auto d = static_cast<std::size_t>(delay);
   for (std::size_t k = 0; k < n; ++k) {
     const double u = k >= d ? record.u[k - d] : (n > 0 ? record.u[0] : 0.0);
-    v[k] = std::clamp(u, -saturation, saturation);
+    v[k] = saturation.clamp(u);
   }
   return v;
 }

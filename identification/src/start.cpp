@@ -38,11 +38,11 @@ constexpr std::array<double, 3> kGridCOverB = {-0.5, 0.0, 0.5};
 // Relative pivot below which the start's least-squares columns count as dependent.
 constexpr double kStartRankThreshold = 1e-8;
 
-double HalfRange(std::span<const Record> records, double saturation) {
+double HalfRange(std::span<const Record> records, const VoltageRange& saturation) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const Record& r : records)
     for (double u : r.u) {
-      const double v = std::clamp(u, -saturation, saturation);
+      const double v = saturation.clamp(u);
       lo = std::min(lo, v);
       hi = std::max(hi, v);
     }

@@ -153,15 +153,23 @@ std::vector<std::string> ColumnNames(const Columns& columns) {
 // simulate() holds its trace: 12 doubles a sample, 4.8 GB at this many samples.
 constexpr std::int64_t kMaxTraceSamples = 50'000'000;
 
-constexpr std::pair<const char*, double PlantParameters::*> kPlantFields[] = {
-    {"a", &PlantParameters::a}, {"b", &PlantParameters::b}, {"dp", &PlantParameters::dp},
-    {"A", &PlantParameters::A}, {"B", &PlantParameters::B}, {"C", &PlantParameters::C},
-    {"U", &PlantParameters::U}};
+// A plant parameter by name: "U" sets the range to +-U, "U_min" and "U_max" one end.
+using PlantSetter = void (*)(PlantParameters&, double);
+constexpr std::pair<const char*, PlantSetter> kPlantFields[] = {
+    {"a", [](PlantParameters& p, double v) { p.a = v; }},
+    {"b", [](PlantParameters& p, double v) { p.b = v; }},
+    {"dp", [](PlantParameters& p, double v) { p.dp = v; }},
+    {"A", [](PlantParameters& p, double v) { p.A = v; }},
+    {"B", [](PlantParameters& p, double v) { p.B = v; }},
+    {"C", [](PlantParameters& p, double v) { p.C = v; }},
+    {"U", [](PlantParameters& p, double v) { p.U = VoltageRange(v); }},
+    {"U_min", [](PlantParameters& p, double v) { p.U.min = v; }},
+    {"U_max", [](PlantParameters& p, double v) { p.U.max = v; }}};
 
-double PlantParameters::*PlantField(const std::string& name, const std::string& where) {
-  for (const auto& [n, member] : kPlantFields)
-    if (name == n) return member;
-  throw InputError(where + ": unknown plant parameter '" + name + "' (expected a, b, dp, A, B, C or U)");
+PlantSetter PlantField(const std::string& name, const std::string& where) {
+  for (const auto& [n, setter] : kPlantFields)
+    if (name == n) return setter;
+  throw InputError(where + ": unknown plant parameter '" + name + "' (expected a, b, dp, A, B, C, U, U_min or U_max)");
 }
 
 LaneIsa ParseLanes(const std::string& text) {
@@ -456,7 +464,16 @@ PYBIND11_MODULE(_piezotune, m) {
            py::arg("path"))
       .def_property_readonly("columns", [](const Gains& s) { return ColumnNames(s.table.columns); })
       .def_property_readonly("sample_time", [](const Gains& s) { return s.table.sample_time; })
-      .def_property_readonly("saturation", [](const Gains& s) { return s.table.saturation; })
+      .def_property_readonly(
+          "saturation",
+          [](const Gains& s) -> py::object {
+            const VoltageRange& u = s.table.saturation;
+            if (u.symmetric()) return py::float_(u.max);
+            return py::make_tuple(u.min, u.max);
+          },
+          "U [V] for an amplifier range of +-U, else (u_min, u_max), as gains.json writes it")
+      .def_property_readonly("u_min", [](const Gains& s) { return s.table.saturation.min; }, "[V]")
+      .def_property_readonly("u_max", [](const Gains& s) { return s.table.saturation.max; }, "[V]")
       .def_property_readonly("complete", [](const Gains& s) { return s.table.complete; })
       .def_property_readonly("name", [](const Gains& s) { return s.name; })
       .def("__repr__", [](const Gains& s) { return "<piezotune.GainTable " + s.name + ">"; });
@@ -489,7 +506,7 @@ PYBIND11_MODULE(_piezotune, m) {
         s.seed = seed;
         if (!plant.is_none())
           for (const auto& [key, value] : plant.cast<py::dict>())
-            s.plant.*PlantField(key.cast<std::string>(), "plant") = value.cast<double>();
+            PlantField(key.cast<std::string>(), "plant")(s.plant, value.cast<double>());
         Trace trace;
         if (s.num_samples() > kMaxTraceSamples)
           throw InputError("duration: " + FormatNumber(s.run_length()) + " s is " + std::to_string(s.num_samples()) +
@@ -524,7 +541,7 @@ PYBIND11_MODULE(_piezotune, m) {
             ColumnScenario(model, gains, column, {reference, duration, {}, quantization, noise_std, {}, py::none()});
         // Every argument is an array of the batch's length n or a scalar for all runs.
         BatchArguments arguments;
-        std::vector<std::pair<double PlantParameters::*, std::vector<double>>> fields;
+        std::vector<std::pair<PlantSetter, std::vector<double>>> fields;
         if (!plants.is_none())
           for (const auto& [key, value] : plants.cast<py::dict>()) {
             const std::string name = key.cast<std::string>();
@@ -539,7 +556,7 @@ PYBIND11_MODULE(_piezotune, m) {
         std::vector<Scenario> scenarios(n, base);
         for (std::size_t i = 0; i < n; ++i) {
           Scenario& s = scenarios[i];
-          for (const auto& [member, values] : fields) s.plant.*member = at(values, i);
+          for (const auto& [set, values] : fields) set(s.plant, at(values, i));
           if (seed_values) s.seed = at(*seed_values, i);
           if (delay_values) s.measurement.delay = static_cast<int>(at(*delay_values, i));
           try {

@@ -38,9 +38,12 @@ def test_simulate_equals_the_command_line(model, gains, binary):
                           "u_applied", "h", "theta_hat"}
     assert all(isinstance(v, np.ndarray) and v.shape == (n,) for v in trace.values())
     assert np.allclose(np.diff(trace["t"]), gains.sample_time)
-    assert np.max(np.abs(trace["u_applied"])) <= gains.saturation
-    # The trace is the run the metrics describe: max |u_cmd| from the arrays.
+    assert gains.saturation == gains.u_max == -gains.u_min
+    assert gains.u_min <= np.min(trace["u_applied"]) and np.max(trace["u_applied"]) <= gains.u_max
+    # The trace is the run the metrics describe: max |u_cmd| and its signed extremes from the arrays.
     assert np.max(np.abs(trace["u_cmd"])) == result["metrics"]["max_abs_u_cmd_V"]
+    assert np.min(trace["u_cmd"]) == result["metrics"]["min_u_cmd_V"]
+    assert np.max(trace["u_cmd"]) == result["metrics"]["max_u_cmd_V"]
 
 
 def test_simulate_options(model, gains, binary):

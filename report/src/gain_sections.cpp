@@ -22,7 +22,10 @@ void GainTableSection(Page& page, const GainTable& table, const std::string& pat
   h << "<section id=\"gains\"><h2>Gain table</h2>\n<p class=\"source\">" << HtmlEscape(path)
     << (table.complete ? "" : " — <b>incomplete (interrupted tune)</b>") << "</p>\n"
     << "<p>Ts = " << FormatScaled(table.sample_time, kMillisecond, "ms") << ", U = "
-    << FormatScaled(table.saturation, 1.0, "V") << "; control law <b>" << ToString(v.control_law)
+    << (table.saturation.symmetric() ? FormatScaled(table.saturation.max, 1.0, "V")
+                                     : "[" + FormatValue(table.saturation.min, 4) + ", " +
+                                           FormatValue(table.saturation.max, 4) + "] V")
+    << "; control law <b>" << ToString(v.control_law)
     << "</b>, nominal term <b>" << ToString(v.nominal_term) << "</b>, hysteresis feed-forward <b>"
     << (v.hysteresis_feedforward ? "on" : "off") << "</b>, observer <b>" << ToString(v.observer_model)
     << "</b>, " << ToString(v.discretization) << " with " << v.substeps << " sub-step"
@@ -68,7 +71,7 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
   auto& h = page.html;
   const ScenarioMetrics& m = runs.result.metrics;
   const Trace& tr = runs.trace;
-  const double u_limit = table.saturation;
+  const VoltageRange& u_limit = table.saturation;
   h << "<section class=\"column\" id=\"column-" << HtmlEscape(column.name) << "\"><h2>Column "
     << HtmlEscape(column.name) << " — " << HtmlEscape(column.reference.ToString()) << "</h2>\n";
   if (runs.result.diverged)
@@ -127,15 +130,21 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
   voltage.y_label = "u [V]";
   voltage.series.push_back(MakeSeries("commanded u_cmd", t, tr.u_cmd, n, kOrange));
   voltage.series.push_back(MakeSeries("applied sat(u)", t, tr.u_applied, n, kBlue));
-  voltage.horizontal.push_back({u_limit, "+U", kRed, true});
-  voltage.horizontal.push_back({-u_limit, "−U", kRed, true});
+  const bool symmetric = u_limit.symmetric();
+  voltage.horizontal.push_back({u_limit.max, symmetric ? "+U" : "U max", kRed, true});
+  voltage.horizontal.push_back({u_limit.min, symmetric ? "−U" : "U min", kRed, true});
   std::string clipped;
-  if (m.max_abs_u_cmd > kVoltageView * u_limit) {
-    voltage.y_range = std::pair(-kVoltageView * u_limit, kVoltageView * u_limit);
-    clipped = " The view is clipped to ±" + FormatValue(kVoltageView * u_limit, 3) + " V; max |u_cmd| = " +
-              FormatScaled(m.max_abs_u_cmd, 1.0, "V") + ".";
+  // The view: the range widened by kVoltageView about its middle (+-kVoltageView*U when symmetric).
+  const double middle = 0.5 * (u_limit.max + u_limit.min), half = 0.5 * (u_limit.max - u_limit.min);
+  const double view_lo = symmetric ? -kVoltageView * u_limit.max : middle - kVoltageView * half;
+  const double view_hi = symmetric ? kVoltageView * u_limit.max : middle + kVoltageView * half;
+  if (m.max_u_cmd > view_hi || m.min_u_cmd < view_lo) {
+    voltage.y_range = std::pair(view_lo, view_hi);
+    clipped = " The view is clipped to [" + FormatValue(view_lo, 3) + ", " + FormatValue(view_hi, 3) +
+              "] V; u_cmd spans [" + FormatValue(m.min_u_cmd, 3) + ", " + FormatValue(m.max_u_cmd, 3) + "] V.";
   }
-  page.Figure(voltage, "Commanded and applied voltage with the amplifier limits ±U; saturated " +
+  page.Figure(voltage, std::string("Commanded and applied voltage with the amplifier limits ") +
+                           (symmetric ? "±U" : u_limit.text() + " V") + "; saturated " +
                            FormatValue(100.0 * m.saturated_fraction, 3) + " % of the samples." + clipped);
 
   // Observer: the first part of the run.

@@ -97,8 +97,7 @@ struct ParameterInfo {
 inline constexpr ParameterInfo kParameters[] = {
     {"a", "s²", "inertia coefficient"},   {"b", "s", "damping coefficient"},
     {"dp", "m/V", "piezoelectric gain"},  {"A", "m/V", "Bouc-Wen A"},
-    {"B", "1/V", "Bouc-Wen B"},           {"C", "1/V", "Bouc-Wen C"},
-    {"U", "V", "amplifier voltage limit"}};
+    {"B", "1/V", "Bouc-Wen B"},           {"C", "1/V", "Bouc-Wen C"}};
 
 inline double ParameterValue(const PlantParameters& p, const std::string& name) {
   if (name == "a") return p.a;
@@ -107,7 +106,6 @@ inline double ParameterValue(const PlantParameters& p, const std::string& name) 
   if (name == "A") return p.A;
   if (name == "B") return p.B;
   if (name == "C") return p.C;
-  if (name == "U") return p.U;
   return kNotMeasured;
 }
 

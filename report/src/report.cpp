@@ -52,6 +52,8 @@ void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& optio
                     FormatValue(se, 3), FormatValue(relative, 3), HtmlEscape(unit)});
   };
   for (const auto& info : kParameters) add_row(info.name, info.unit, info.meaning, ParameterValue(p, info.name));
+  rows.push_back({"<b>U</b> amplifier range", HtmlEscape(p.U.text()), FormatValue(kNotMeasured, 3),
+                  FormatValue(kNotMeasured, 3), "V"});
   for (std::size_t i = 0; i < p.creep.size(); ++i) {
     add_row("tau" + std::to_string(i + 1), "s", "creep time constant", p.creep[i].tau);
     add_row("k" + std::to_string(i + 1), "m/V", "creep gain", p.creep[i].k);
@@ -67,7 +69,9 @@ void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& optio
                  {{"resonance 1/(2π√a)", FormatScaled(fn, 1.0, "Hz")},
                   {"damping ratio b/(2√a)", FormatValue(p.damping_ratio(), 3)},
                   {"hysteresis saturation A/(B+C)", FormatScaled(p.hysteresis_saturation(), kMicrometre, "µm")},
-                  {"static range dp·U", FormatScaled(p.dp * p.U, kMicrometre, "µm")},
+                  p.U.symmetric() ? std::vector<std::string>{"static range dp·U", FormatScaled(p.dp * p.U.max, kMicrometre, "µm")}
+                                  : std::vector<std::string>{"static span dp·(U<sub>max</sub> − U<sub>min</sub>)",
+                                                             FormatScaled(p.dp * (p.U.max - p.U.min), kMicrometre, "µm")},
                   {"Bouc-Wen bounded (B &gt; |C|)", p.B > std::abs(p.C) ? "yes" : "<b>no</b>"}},
                  "numbers")
     << "</div>\n";
@@ -108,7 +112,10 @@ void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& optio
 
   // The model's quasi-static loop, and the measured ones.
   const Scenario loop = OpenLoopScenario(
-      p, ParseSignal("sine:amplitude=" + FormatNumber(p.U) + ",frequency=" + FormatNumber(kLoopFrequency), "loop input"),
+      p,
+      ParseSignal("sine:amplitude=" + FormatNumber(0.5 * (p.U.max - p.U.min)) + ",frequency=" + FormatNumber(kLoopFrequency) +
+                      (p.U.symmetric() ? "" : ",offset=" + FormatNumber(0.5 * (p.U.max + p.U.min))),
+                  "loop input"),
       kLoopSampleTime, 2.0 / kLoopFrequency);
   Trace trace;
   SimulateScenario(loop, &trace);
@@ -120,7 +127,7 @@ void ModelSection(Page& page, const ReportInputs& in, const ReportOptions& optio
   plot.x_label = "u [V]";
   plot.y_label = "y [µm]";
   plot.key = "top left";
-  plot.series.push_back(MakeSeries("model, ±U sine at 1 Hz", u, Scaled(x, kMicrometre), options.max_points, kGrey));
+  plot.series.push_back(MakeSeries(p.U.symmetric() ? "model, ±U sine at 1 Hz" : "model, full-range sine at 1 Hz", u, Scaled(x, kMicrometre), options.max_points, kGrey));
   h << "<div class=\"plots\">\n";
   page.Figure(plot, "The model's loop under a quasi-static sine of amplitude U (second period); "
                     "each record's measured loop is under Records.");

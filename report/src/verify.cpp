@@ -23,7 +23,8 @@ std::string UnitOf(const std::string& requirement) {
   if (requirement == "min_bandwidth") return "Hz";
   if (requirement == "max_peaking_db") return "dB";
   if (requirement == "max_velocity_estimate_error_percent" || requirement == "max_overshoot_percent") return "%";
-  if (requirement == "feasibility_bound") return "V";
+  if (requirement == "feasibility_bound" || requirement == "feasibility_excess" || requirement == "u_range_excess")
+    return "V";
   return "";
 }
 
@@ -76,8 +77,8 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
     setting.sample_time = table.sample_time;
   }
   if (table.saturation != spec.saturation)
-    result.notes.push_back("the gain table's U = " + FormatNumber(table.saturation) +
-                           " V differs from the spec's " + FormatNumber(spec.saturation) +
+    result.notes.push_back("the gain table's U = " + table.saturation.text() +
+                           " V differs from the spec's " + spec.saturation.text() +
                            " V; simulated with the spec's amplifier limit");
   // Every table column must be one the spec has requirements for.
   std::vector<const SpecColumn*> spec_columns;

@@ -2,10 +2,16 @@
 
 usage: /usr/bin/python3 closed_loop.py --model MODEL.json --gains GAINS.json --spec SPEC.json
            [--delays 0,1] [--noise 0|1] [--json OUT.json]
-           [--nominal-only] [--quantization Q] [--columns NAME,...]
+           [--nominal-only] [--quantization Q] [--columns NAME,...] [--check]
+
+--check: exit 1 unless, for every column, the worst error of its own reference
+meets the spec column's max_error_percent and u_cmd stays in the spec's
+required range (requirements.u_range or +-max_abs_u, default the saturation)
+on every checked run, start-up included.
 
 Checked set per reference: the nominal plant plus every corner of the spec's
-+-percent box whose feasibility bound for that reference is <= U, each at every
++-percent box whose feasibility bound for that reference lies in the amplifier
+range (the spec's saturation: U for [-U, U], or [min, max]), each at every
 listed measurement delay.  For every gain-table column: its own reference and
 the spec's step_test, with that column's gains and variant.
 """
@@ -16,8 +22,8 @@ import os
 
 import numpy as np
 
-from common import (PARAMS, Reference, bw_jump, corners, fail, feasibility_bound, load_json,
-                    load_model, plant_zoh, stack)
+from common import (PARAMS, Reference, bw_jump, corners, fail, feasibility_range, load_json,
+                    load_model, plant_zoh, stack, voltage_range)
 
 VARIANT_DEFAULTS = {"control_law": "paper", "nominal_term": "none", "hysteresis_feedforward": False,
                     "observer_model": "paper", "discretization": "euler", "substeps": 1,
@@ -71,8 +77,8 @@ def observer_step(x1, x2, y, r, g, nom, v):
 
 
 def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
-    """One batch closed loop.  plants: dict of arrays (P,), delays: int array (P,).
-    Returns x samples (n, P) and max |u_cmd| (P,)."""
+    """One batch closed loop.  plants: dict of arrays (P,), delays: int array (P,), U: (u_min, u_max).
+    Returns x samples (n, P), max |u_cmd|, min u_cmd and max u_cmd (P,) and the diverged mask."""
     n = ref.n_samples(Ts)
     t = np.arange(n) * Ts
     xd, xd1, xd2 = ref(t)
@@ -90,7 +96,7 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
     rng = np.random.default_rng(seed)
     x = np.zeros(P); z2 = np.zeros(P); h = np.zeros(P); hh = np.zeros(P)
     vprev = np.zeros(P); x1 = np.zeros(P); x2 = np.zeros(P); th = np.zeros(P)
-    xs = np.zeros((n, P)); umax = np.zeros(P)
+    xs = np.zeros((n, P)); umax = np.zeros(P); ulo = np.full(P, np.inf); uhi = np.full(P, -np.inf)
     lyap = v["control_law"] == "lyapunov"
     nterm, hff, mb = v["nominal_term"], bool(v["hysteresis_feedforward"]), v["observer_model"] == "model_based"
     with np.errstate(all="ignore"):
@@ -113,8 +119,10 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
             f = hh if hff else 0.0
             u = (-th + nn + f + a * (xd2[k] - K)) / dp
             umax = np.fmax(umax, np.abs(u))
+            ulo = np.fmin(ulo, u)
+            uhi = np.fmax(uhi, u)
             th = np.clip(th + Ts * gam * z, -tmax, tmax)
-            vk = np.clip(u, -U, U)
+            vk = np.clip(u, U[0], U[1])
             dv = vk - vprev
             hh = bw_jump(hh, dv, nom["A"], nom["B"], nom["C"])
             r = -y + dp * vk - (hh if mb else 0.0)
@@ -125,10 +133,10 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
             vprev = vk
     bad = ~np.all(np.isfinite(xs) & (np.abs(xs) <= 1.0), axis=0)
     umax[~np.isfinite(umax)] = np.inf
-    return xs, umax, bad
+    return xs, umax, ulo, uhi, bad
 
 
-def metrics(xs, umax, bad, ref, Ts):
+def metrics(xs, umax, ulo, uhi, U, bad, ref, Ts):
     n = xs.shape[0]
     t = np.arange(n) * Ts
     xd = ref(t)[0]
@@ -137,7 +145,10 @@ def metrics(xs, umax, bad, ref, Ts):
     with np.errstate(all="ignore"):
         m = {"max_err_pct": 100 * np.max(np.abs(err), axis=0) / ref.scale,
              "rms_err_pct": 100 * np.sqrt(np.mean(err ** 2, axis=0)) / ref.scale,
-             "max_abs_u": umax.copy()}
+             "max_abs_u": umax.copy(),
+             # volts by which u_cmd left the range at its low and high end (<= 0: inside)
+             "u_below_min": np.where(np.isfinite(ulo), U[0] - ulo, np.inf),
+             "u_above_max": np.where(np.isfinite(uhi), uhi - U[1], np.inf)}
         if ref.kind == "step":
             rel = xs / ref.amp
             m["overshoot_pct"] = 100 * np.maximum(0.0, np.max(rel, axis=0) - 1)
@@ -145,7 +156,7 @@ def metrics(xs, umax, bad, ref, Ts):
             last = np.where(out.any(axis=0), n - 1 - np.argmax(out[::-1], axis=0), -1)
             m["settling_s"] = (last + 1) * Ts
     for key in m:
-        if key != "max_abs_u":
+        if key not in ("max_abs_u", "u_below_min", "u_above_max"):
             m[key] = np.where(bad, np.inf, m[key])
     return m
 
@@ -174,18 +185,19 @@ def main():
     ap.add_argument("--quantization", type=float, help="override measurement.quantization")
     ap.add_argument("--columns", help="only these column names (comma list)")
     ap.add_argument("--seed", type=int, default=1, help="noise seed")
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 unless every column meets its error target and the command range")
     args = ap.parse_args()
 
     nom = load_model(args.model)
     spec = load_json(args.spec)
     table = load_json(args.gains)
-    Ts, U = float(spec["sample_time"]), spec["saturation"]
-    if not isinstance(U, (int, float)):
-        fail("%s: saturation must be a number (symmetric [-U, U])" % args.spec)
-    U = float(U)
-    for key, val in (("sample_time", Ts), ("saturation", U)):
-        if key in table and abs(float(table[key]) - val) > 1e-12 * abs(val):
-            fail("%s: %s = %g differs from the spec's %g" % (args.gains, key, table[key], val))
+    Ts = float(spec["sample_time"])
+    U = voltage_range(spec.get("saturation"), args.spec + ": saturation")
+    if "sample_time" in table and abs(float(table["sample_time"]) - Ts) > 1e-12 * Ts:
+        fail("%s: sample_time = %g differs from the spec's %g" % (args.gains, table["sample_time"], Ts))
+    if "saturation" in table and voltage_range(table["saturation"], args.gains + ": saturation") != U:
+        fail("%s: saturation = %r differs from the spec's %r" % (args.gains, table["saturation"], spec["saturation"]))
     meas = spec.get("measurement", {})
     q = float(meas.get("quantization", 0.0)) if args.quantization is None else args.quantization
     noise_std = float(meas.get("noise_std", 0.0)) if args.noise else 0.0
@@ -196,19 +208,21 @@ def main():
     step_ref = Reference(spec["step_test"])
 
     print("model %s | gains %s | spec %s" % (args.model, args.gains, args.spec))
-    print("Ts = %g s, U = %g V, q = %g m, noise_std = %g m, delays %s (spec measurement.delay = %s), "
-          "%d box corners" % (Ts, U, q, noise_std, delays, meas.get("delay"), len(box)))
+    print("Ts = %g s, U = [%g, %g] V, q = %g m, noise_std = %g m, delays %s (spec measurement.delay = %s), "
+          "%d box corners" % (Ts, U[0], U[1], q, noise_std, delays, meas.get("delay"), len(box)))
 
     bound_cache = {}
 
     def checked_set(ref):
         if ref.text not in bound_cache:
             allp = [("nominal", nom)] + box
-            b = feasibility_bound(stack([p for _, p in allp]), ref, Ts)
-            bound_cache[ref.text] = (allp, b)
-        allp, b = bound_cache[ref.text]
-        keep = [0] + [i for i in range(1, len(allp)) if b[i] <= U]
-        excluded = [(allp[i][0], float(b[i])) for i in range(1, len(allp)) if b[i] > U]
+            lo, hi = feasibility_range(stack([p for _, p in allp]), ref, Ts)
+            bound_cache[ref.text] = (allp, lo, hi)
+        allp, lo, hi = bound_cache[ref.text]
+        b = np.maximum(-lo, hi)
+        inside = (lo >= U[0]) & (hi <= U[1])
+        keep = [0] + [i for i in range(1, len(allp)) if inside[i]]
+        excluded = [(allp[i][0], [float(lo[i]), float(hi[i])]) for i in range(1, len(allp)) if not inside[i]]
         labels, plist, dl = [], [], []
         for d in delays:
             for i in keep:
@@ -217,6 +231,15 @@ def main():
                 dl.append(d)
         return labels, stack(plist), np.array(dl), excluded, float(b[0])
 
+    req = spec.get("requirements", {})
+    if "u_range" in req:
+        need = voltage_range(req["u_range"], args.spec + ": requirements.u_range")
+    elif "max_abs_u" in req:
+        need = voltage_range(req["max_abs_u"], args.spec + ": requirements.max_abs_u")
+    else:
+        need = U
+    targets = {c["name"]: c.get("requirements", {}).get("max_error_percent") for c in spec.get("references", [])}
+    failures = []
     report = {"model": args.model, "gains": args.gains, "spec": args.spec, "delays": delays,
               "quantization": q, "noise_std": noise_std, "columns": []}
     wanted = None if not args.columns else set(args.columns.split(","))
@@ -233,14 +256,24 @@ def main():
         print("    variant: " + ", ".join("%s=%s" % kv for kv in v.items()))
         for tag, ref in (("own", Reference(col["reference"])), ("step_test", step_ref)):
             labels, plants, dl, excluded, b0 = checked_set(ref)
-            xs, umax, bad = simulate(plants, dl, nom, g, v, ref, Ts, U, q, noise_std, args.seed)
-            m = metrics(xs, umax, bad, ref, Ts)
+            xs, umax, ulo, uhi, bad = simulate(plants, dl, nom, g, v, ref, Ts, U, q, noise_std, args.seed)
+            m = metrics(xs, umax, ulo, uhi, U, bad, ref, Ts)
             nomi = [i for i, lab in enumerate(labels) if lab.startswith("nominal,")]
             res = {"reference": ref.text, "n_checked": len(labels), "nominal_bound_V": b0,
                    "excluded_infeasible": excluded, "diverged": [labels[i] for i in np.flatnonzero(bad)],
                    "worst": summarise(m, labels),
                    "nominal": {labels[i]: {k: float(m[k][i]) for k in m} for i in nomi}}
             crep[tag] = res
+            if tag == "own" and args.check:
+                worst_err = res["worst"]["max_err_pct"]
+                if targets.get(name) is not None and not worst_err["worst"] <= targets[name]:
+                    failures.append("%s: worst error %s %% > %g %% at %s"
+                                    % (name, fmt(worst_err["worst"]), targets[name], worst_err["at"]))
+                lo_i, hi_i = int(np.argmax(m["u_below_min"])), int(np.argmax(m["u_above_max"]))
+                lowest, highest = float(U[0] - m["u_below_min"][lo_i]), float(m["u_above_max"][hi_i] + U[1])
+                if not (lowest >= need[0] and highest <= need[1]):
+                    failures.append("%s: u_cmd spans [%s, %s] V, outside the required [%g, %g] V (at %s / %s)"
+                                    % (name, fmt(lowest), fmt(highest), need[0], need[1], labels[lo_i], labels[hi_i]))
             print("  [%s] %s: %d runs (%d delays), nominal bound %.3f V, %d corners excluded, %d diverged"
                   % (tag, ref.text, len(labels), len(delays), b0, len(excluded), int(bad.sum())))
             for k, s in res["worst"].items():
@@ -248,14 +281,22 @@ def main():
             for lab, mm in res["nominal"].items():
                 print("      %-18s " % lab + "  ".join("%s=%s" % (k, fmt(x)) for k, x in mm.items()))
         report["columns"].append(crep)
-    print("\ncorners excluded as infeasible (bound > U):")
-    for r, (allp, b) in bound_cache.items():
-        lst = ["%s (%.3f V)" % (allp[i][0], b[i]) for i in range(1, len(allp)) if b[i] > U]
+    print("\ncorners excluded as infeasible (the inverse needs voltages outside U):")
+    for r, (allp, lo, hi) in bound_cache.items():
+        lst = ["%s ([%.3f, %.3f] V)" % (allp[i][0], lo[i], hi[i]) for i in range(1, len(allp))
+               if lo[i] < U[0] or hi[i] > U[1]]
         print("  %s: %d: %s" % (r, len(lst), "; ".join(lst) if lst else "none"))
     if args.json:
         with open(args.json + ".tmp", "w") as f:
             json.dump(report, f, indent=1, default=lambda o: None if o is None else str(o))
         os.replace(args.json + ".tmp", args.json)
+    if args.check:
+        print("\ncheck: " + ("every column meets its error target with u_cmd in [%g, %g] V" % need
+                             if not failures else "FAILED"))
+        for f in failures:
+            print("  " + f)
+        if failures:
+            raise SystemExit(1)
 
 
 if __name__ == "__main__":

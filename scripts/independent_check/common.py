@@ -235,8 +235,24 @@ def inverse_inputs(P, ref, Ts, method="closed", nsub=400, n=None):
     return out
 
 
-def feasibility_bound(P, ref, Ts, method="closed", nsub=400, n=None):
-    """Peak |u| of the inverse: after the first period (sine) or over the run (step)."""
+def feasibility_range(P, ref, Ts, method="closed", nsub=400, n=None):
+    """Lowest and highest u of the inverse, after the first period (sine) or over the run (step)."""
     u = inverse_inputs(P, ref, Ts, method, nsub, n)
     k0 = int(round(1.0 / (ref.freq * Ts))) if ref.kind == "sine" else 0
-    return np.max(np.abs(u[k0:]), axis=0)
+    return np.min(u[k0:], axis=0), np.max(u[k0:], axis=0)
+
+
+def feasibility_bound(P, ref, Ts, method="closed", nsub=400, n=None):
+    """Peak |u| of the inverse: after the first period (sine) or over the run (step)."""
+    lo, hi = feasibility_range(P, ref, Ts, method, nsub, n)
+    return np.maximum(-lo, hi)
+
+
+def voltage_range(value, where):
+    """A file's amplifier range: U (meaning [-U, U]) or [min, max]."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0:
+        return -float(value), float(value)
+    if (isinstance(value, list) and len(value) == 2 and all(isinstance(x, (int, float)) for x in value)
+            and value[0] < value[1]):
+        return float(value[0]), float(value[1])
+    fail("%s: expected U > 0 or [min, max] with min < max, got %r" % (where, value))

@@ -31,7 +31,7 @@ constexpr std::pair<const char*, ExportFormat> kFormats[] = {{"json", ExportForm
 
 const char* kUnitsNote =
     "Units (SI): beta [m^(1/2)/s], alpha [m/s^2], lambda1, lambda2 [1/s], gamma [1/s], "
-    "theta_max [m], sample_time Ts [s], saturation U [V].";
+    "theta_max [m], sample_time Ts [s], saturation U [V] (the largest |v|), amplifier range [u_min, u_max] [V].";
 
 std::string Number(double value, const std::string& where) {
   if (!std::isfinite(value))
@@ -51,13 +51,15 @@ struct ColumnValues {
 // Everything every format writes, validated once: the columns, Ts and U.
 struct TableValues {
   std::vector<ColumnValues> columns;
-  std::string sample_time, saturation;
+  std::string sample_time, saturation, u_min, u_max;
 };
 
 TableValues Values(const GainTable& table) {
   TableValues values;
   values.sample_time = Number(table.sample_time, "/sample_time");
-  values.saturation = Number(table.saturation, "/saturation");
+  values.saturation = Number(table.saturation.scale(), "/saturation");
+  values.u_min = Number(table.saturation.min, "/saturation");
+  values.u_max = Number(table.saturation.max, "/saturation");
   std::vector<ColumnValues>& out = values.columns;
   std::map<std::string, std::string> seen;  // identifier -> column name
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
@@ -147,7 +149,7 @@ std::string Provenance(const GainTable& table, const std::string& source) {
 }
 
 std::string CHeader(const GainTable& table, const std::string& source) {
-  const auto [columns, sample_time, saturation] = Values(table);
+  const auto [columns, sample_time, saturation, u_min, u_max] = Values(table);
   std::ostringstream out;
   std::istringstream provenance(Provenance(table, source));
   std::string first;
@@ -187,7 +189,9 @@ std::string CHeader(const GainTable& table, const std::string& source) {
       << "  int has_theta_bound;                      /* 1: |theta_hat| <= theta_max, 0: none */\n"
       << "  double theta_max;                         /* [m]; DBL_MAX when has_theta_bound = 0 */\n"
       << "  double sample_time;                       /* controller sample time Ts [s] */\n"
-      << "  double saturation;                        /* amplifier limit U [V] */\n"
+      << "  double saturation;                        /* amplifier limit U [V]: max |v| */\n"
+      << "  double u_min;                             /* amplifier range: -U, or e.g. 0 [V] */\n"
+      << "  double u_max;                             /* [V] */\n"
       << "  enum piezotune_control_law control_law;\n"
       << "  enum piezotune_nominal_term nominal_term;\n"
       << "  int hysteresis_feedforward;               /* 0 or 1 */\n"
@@ -217,6 +221,8 @@ std::string CHeader(const GainTable& table, const std::string& source) {
     line(c.bounded ? c.theta_max : "DBL_MAX", "theta_max");
     line(sample_time, "sample_time");
     line(saturation, "saturation");
+    line(u_min, "u_min");
+    line(u_max, "u_max");
     line("PIEZOTUNE_CONTROL_LAW_" + Upper(ToString(v.control_law)), "control_law");
     line("PIEZOTUNE_NOMINAL_TERM_" + Upper(ToString(v.nominal_term)), "nominal_term");
     line(v.hysteresis_feedforward ? "1" : "0", "hysteresis_feedforward");
@@ -236,7 +242,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
 }
 
 std::string Matlab(const GainTable& table, const std::string& source) {
-  const auto [columns, sample_time, saturation] = Values(table);
+  const auto [columns, sample_time, saturation, u_min, u_max] = Values(table);
   std::ostringstream out;
   std::istringstream provenance(Provenance(table, source));
   for (std::string text; std::getline(provenance, text);) out << "% " << text << "\n";
@@ -265,6 +271,8 @@ std::string Matlab(const GainTable& table, const std::string& source) {
     field("theta_max", c.bounded ? c.theta_max : "Inf");
     field("sample_time", sample_time);
     field("saturation", saturation);
+    field("u_min", u_min);
+    field("u_max", u_max);
     field("control_law", MatlabString(ToString(v.control_law), "control_law"));
     field("control_law_code", std::to_string(ExportCode(v.control_law)));
     field("nominal_term", MatlabString(ToString(v.nominal_term), "nominal_term"));
@@ -287,16 +295,17 @@ std::string Matlab(const GainTable& table, const std::string& source) {
 }
 
 std::string Csv(const GainTable& table) {
-  const auto [columns, sample_time, saturation] = Values(table);
+  const auto [columns, sample_time, saturation, u_min, u_max] = Values(table);
   std::ostringstream out;
-  out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,"
+  out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_min_V,u_max_V,"
          "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
          "delay_compensation,compensated_delay\n";
   for (const ColumnValues& c : columns) {
     const Variant& v = table.variant_of(*c.column);
     out << CsvField(c.column->name) << ',' << CsvField(c.column->reference.ToString()) << ','
         << c.beta << ',' << c.alpha << ',' << c.lambda1 << ',' << c.lambda2 << ',' << c.gamma << ','
-        << (c.bounded ? c.theta_max : "inf") << ',' << sample_time << ',' << saturation << ','
+        << (c.bounded ? c.theta_max : "inf") << ',' << sample_time << ',' << saturation << ',' << u_min << ','
+        << u_max << ','
         << ToString(v.control_law) << ',' << ToString(v.nominal_term) << ','
         << (v.hysteresis_feedforward ? 1 : 0) << ',' << ToString(v.observer_model) << ','
         << ToString(v.discretization) << ',' << v.substeps << ',' << ToString(v.delay_compensation) << ','

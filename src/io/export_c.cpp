@@ -308,7 +308,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
     throw InputError("--prefix: '" + prefix + "' is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
   if (table.columns.empty()) throw InputError(source + ": no columns to export");
   PlantParameters model = model_in;
-  model.U = table.saturation;  // as ScenarioForColumn: the table's limit
+  model.U = table.saturation;  // as ScenarioForColumn: the table's range
   model.Validate();
   const double ts = table.sample_time;
   std::string guard = prefix;
@@ -332,7 +332,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
     const double shift = variant.feedback_shift();
     history = std::max(history, static_cast<int>(std::ceil(shift)) + 1);
     columns << "  {/* " << column.name << ": " << column.reference.ToString() << " */\n"
-            << "   " << CStringLiteral(column.name) << ", " << C(ts) << ", " << C(-model.U) << ", " << C(model.U)
+            << "   " << CStringLiteral(column.name) << ", " << C(ts) << ", " << C(model.U.min) << ", " << C(model.U.max)
             << ",\n"
             << "   /* controller: a, b, 1/dp, lambda1, lambda2, Ts*gamma, theta_max */\n"
             << "   " << C(k.a) << ", " << C(k.b) << ", " << C(k.inv_dp) << ", " << C(k.lambda1) << ", "

@@ -119,7 +119,7 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
     table.model_sha256 = model->string_or("sha256", "");
   }
   table.sample_time = root.positive("sample_time");
-  table.saturation = root.positive("saturation");
+  table.saturation = root.at("saturation").voltage_range();
   table.variant = VariantFromJson(root.at("variant"));
   const auto columns = root.at("columns").elements();
   if (columns.empty()) root.at("columns").Fail("expected at least one column");
@@ -150,7 +150,8 @@ nlohmann::json GainTableToJson(const GainTable& table) {
     if (!std::isfinite(v)) throw InputError("gain table: " + where + ": refusing to write a non-finite value");
   };
   refuse(table.sample_time, "/sample_time");
-  refuse(table.saturation, "/saturation");
+  refuse(table.saturation.min, "/saturation");
+  refuse(table.saturation.max, "/saturation");
   nlohmann::json columns = nlohmann::json::array();
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const GainColumn& c = table.columns[i];
@@ -175,7 +176,7 @@ nlohmann::json GainTableToJson(const GainTable& table) {
           {"model", {{"file", table.model_file}, {"sha256", table.model_sha256}}},
           {"units", "SI: sample_time [s], saturation [V], gains as in docs/design.md sections 4-5"},
           {"sample_time", table.sample_time},
-          {"saturation", table.saturation},
+          {"saturation", VoltageRangeJson(table.saturation)},
           {"variant", VariantToJson(table.variant)},
           {"columns", columns},
           {"settings", table.settings},

@@ -94,6 +94,21 @@ double JsonView::positive() const {
   return v;
 }
 
+VoltageRange JsonView::voltage_range() const {
+  if (!value_->is_array()) return VoltageRange(positive());
+  const std::vector<JsonView> ends = elements();
+  if (ends.size() != 2) Fail("expected a number U > 0 or [min, max], got an array of " + std::to_string(ends.size()));
+  const VoltageRange range(ends[0].number(), ends[1].number());
+  if (!(range.min < range.max))
+    Fail("expected [min, max] with min < max, got [" + FormatNumber(range.min) + ", " + FormatNumber(range.max) + "]");
+  return range;
+}
+
+nlohmann::json VoltageRangeJson(const VoltageRange& range) {
+  if (range.symmetric()) return range.max;
+  return nlohmann::json::array({range.min, range.max});
+}
+
 std::int64_t JsonView::integer() const {
   if (!value_->is_number_integer()) Fail("expected an integer, got " + Describe(*value_));
   return value_->get<std::int64_t>();

@@ -29,7 +29,7 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   q.B = p.number("B");
   q.C = p.number("C");
   if (!(q.B > std::abs(q.C))) p.at("B").Fail("expected B > |C| = " + FormatNumber(std::abs(q.C)) + " (Bouc-Wen boundedness)");
-  q.U = p.positive("U");
+  q.U = p.at("U").voltage_range();
   if (const auto creep = p.find("creep")) {
     for (const JsonView& element : creep->elements()) {
       CreepElement c;
@@ -94,7 +94,7 @@ nlohmann::json ModelToJson(const ModelFile& model) {
       {"version", kModelSchemaVersion},
       {"units", "SI: a [s^2], b [s], dp [m/V], A [m/V], B [1/V], C [1/V], U [V], tau [s], k [m/V]"},
       {"parameters", {{"a", q.a}, {"b", q.b}, {"dp", q.dp}, {"A", q.A}, {"B", q.B}, {"C", q.C},
-                      {"U", q.U}, {"creep", creep}}},
+                      {"U", VoltageRangeJson(q.U)}, {"creep", creep}}},
   };
   if (!model.description.empty()) doc["description"] = model.description;
   if (!model.covariance.empty())

@@ -16,7 +16,9 @@ void PlantParameters::Validate() const {
   detail::Require(std::isfinite(C), "PlantParameters::C", C, "C finite [1/V]");
   detail::Require(std::isfinite(B) && B > std::abs(C), "PlantParameters::B", B,
           "B > |C| = " + FormatNumber(std::abs(C)) + " (Bouc-Wen boundedness) [1/V]");
-  detail::Require(positive(U), "PlantParameters::U", U, "U > 0 (finite) [V]");
+  if (U.symmetric()) detail::Require(positive(U.max), "PlantParameters::U", U.max, "U > 0 (finite) [V]");
+  detail::Require(std::isfinite(U.min) && std::isfinite(U.max) && U.min < U.max, "PlantParameters::U.min", U.min,
+                  "U.min < U.max = " + FormatNumber(U.max) + " (finite) [V]");
   detail::Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep.size()", num_creep(),
           "at most " + std::to_string(kMaxCreepElements) + " creep elements");
   for (int i = 0; i < num_creep(); ++i) {
@@ -24,6 +26,10 @@ void PlantParameters::Validate() const {
     detail::Require(positive(creep[i].tau), name + ".tau", creep[i].tau, "tau > 0 (finite) [s]");
     detail::Require(std::isfinite(creep[i].k), name + ".k", creep[i].k, "k finite [m/V]");
   }
+}
+
+std::string VoltageRange::text() const {
+  return symmetric() ? FormatNumber(max) : "[" + FormatNumber(min) + ", " + FormatNumber(max) + "]";
 }
 
 double PlantParameters::natural_frequency() const { return 1.0 / std::sqrt(a); }

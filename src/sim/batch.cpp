@@ -31,7 +31,7 @@ namespace {
 // before it splits the work.
 void AddScenario(cluster::Hash64& h, const Scenario& s) {
   auto plant = [&](const PlantParameters& p) {
-    for (const double v : {p.a, p.b, p.dp, p.A, p.B, p.C, p.U}) h.Add(v);
+    for (const double v : {p.a, p.b, p.dp, p.A, p.B, p.C, p.U.min, p.U.max}) h.Add(v);
     h.Add(static_cast<std::uint64_t>(p.creep.size()));
     for (const CreepElement& e : p.creep) {
       h.Add(e.tau);

@@ -27,7 +27,7 @@ struct LoopCoefficients {
   PlantUpdate<T> model;  // the controller's model of it (hysteresis, creep)
   ObserverCoefficients<T> observer;
   ControllerCoefficients<T> controller;
-  T u_limit;             // amplifier limit: v = clamp(u, -u_limit, u_limit) [V]
+  T u_min, u_max;        // amplifier range: v = clamp(u, u_min, u_max) [V]
   bool model_based = false;  // observer with m = -h_hat + c_hat
   bool track_model = false;  // the model is run (model-based observer or feed-forward)
 };
@@ -54,7 +54,7 @@ T Command(const LoopCoefficients<T>& c, LoopState<T>& s, const T& y, const Signa
 
 template <typename T>
 T Saturate(const LoopCoefficients<T>& c, const T& u_cmd) {
-  return Ops<T>::Clamp(u_cmd, -c.u_limit, c.u_limit);
+  return Ops<T>::Clamp(u_cmd, c.u_min, c.u_max);
 }
 
 // From t_k to t_k+1 with y_k and the applied voltage v_k held.

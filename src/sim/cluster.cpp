@@ -120,28 +120,11 @@ void ThrowDifferentInputs(const std::string& what) {
                    "PIEZOTUNE_LANES=avx2 on every rank)");
 }
 
-std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f,
-                        std::uint64_t fingerprint) {
-  const auto ranks = static_cast<std::size_t>(size), me = static_cast<std::size_t>(rank);
-  if (ranks > 1) {
-    Hash64 check;
-    check.Add(fingerprint);
-    check.Add(static_cast<std::uint64_t>(count));
-    if (AgreeOnBatch(check.value) != check.value) ThrowDifferentInputs("set of values to compute");
-  }
-  const std::size_t mine = count > me ? (count - me + ranks - 1) / ranks : 0;
-  std::vector<double> part(mine);
-  ParallelFor(mine, threads, [&](std::size_t k) { part[k] = f(me + k * ranks); });
-  if (ranks == 1) return part;
-  const std::vector<std::vector<double>> parts = AllGatherValues(part);
-  std::vector<double> values(count);
-  for (std::size_t r = 0; r < ranks; ++r) {
-    const std::size_t theirs = count > r ? (count - r + ranks - 1) / ranks : 0;
-    if (parts[r].size() != theirs)
-      throw std::logic_error("cluster::Map: rank " + std::to_string(r) + " sent another number of values");
-    for (std::size_t k = 0; k < theirs; ++k) values[r + k * ranks] = parts[r][k];
-  }
-  return values;
+void AgreeOnMap(std::size_t count, std::uint64_t fingerprint) {
+  Hash64 check;
+  check.Add(fingerprint);
+  check.Add(static_cast<std::uint64_t>(count));
+  if (AgreeOnBatch(check.value) != check.value) ThrowDifferentInputs("set of values to compute");
 }
 
 }  // namespace piezotune::cluster

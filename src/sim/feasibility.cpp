@@ -1,5 +1,6 @@
 #include "piezotune/sim/feasibility.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -79,7 +80,7 @@ FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal&
   if (!(sample_time > 0.0) || !(duration > 0.0))
     throw InputError("InverseVoltageBound: sample_time and duration must be > 0");
   PlantParameters unlimited = plant;
-  unlimited.U = std::numeric_limits<double>::max();
+  unlimited.U = std::numeric_limits<double>::max();  // +-max
   const DiscretePlant<double> discrete(PlantCoefficients<double>::FromParameters(unlimited), sample_time);
   PlantState<double> state;
   const auto n = static_cast<std::int64_t>(std::llround(duration / sample_time));
@@ -95,13 +96,18 @@ FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal&
     double u = state.v_prev;
     if (!Solve(f, target, u)) {
       bound.solved = false;
-      bound.peak_voltage = std::numeric_limits<double>::infinity();
+      bound.peak_voltage = bound.max_voltage = std::numeric_limits<double>::infinity();
+      bound.min_voltage = -bound.peak_voltage;
       bound.time_of_peak = t;
       return bound;
     }
-    if (t >= measured_from - 0.5 * sample_time && std::abs(u) > bound.peak_voltage) {
-      bound.peak_voltage = std::abs(u);
-      bound.time_of_peak = t;
+    if (t >= measured_from - 0.5 * sample_time) {
+      if (std::abs(u) > bound.peak_voltage) {
+        bound.peak_voltage = std::abs(u);
+        bound.time_of_peak = t;
+      }
+      bound.min_voltage = std::min(bound.min_voltage, u);
+      bound.max_voltage = std::max(bound.max_voltage, u);
     }
     discrete.Step(state, u);
   }

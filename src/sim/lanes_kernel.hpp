@@ -37,6 +37,7 @@ struct Ops<xsimd::batch<double, Arch>> {
   static bool All(const M& m) { return xsimd::all(m); }
   static B Abs(const B& x) { return xsimd::abs(x); }
   static B Sqrt(const B& x) { return xsimd::sqrt(x); }  // correctly rounded, as std::sqrt
+  static B Min(const B& a, const B& b) { return Select(b < a, b, a); }
   static B Max(const B& a, const B& b) { return Select(a < b, b, a); }
   static B Clamp(const B& v, const B& lo, const B& hi) { return Select(v < lo, lo, Select(hi < v, hi, v)); }
   // The scalar loop's libm calls, lane by lane: the same results, bit for bit. Only for
@@ -143,7 +144,8 @@ struct LaneKernel {
     k.form = in[0].controller.form;
     k.nominal = in[0].controller.nominal;
     k.feedforward = in[0].controller.feedforward;
-    c.u_limit = lanes([](const L& x) { return x.u_limit; });
+    c.u_min = lanes([](const L& x) { return x.u_min; });
+    c.u_max = lanes([](const L& x) { return x.u_max; });
     c.model_based = in[0].model_based;
     c.track_model = in[0].track_model;
   }
@@ -238,7 +240,7 @@ struct LaneKernel {
       Advance(c, s, y, v);
       const B x_dot_mean = (s.plant.q[0] - x) / B(ts);
       AddMetrics(sums, grp.window, k, x, x_dot_mean, r.value, observer_k.x1_hat, observer_k.x2_hat, u_cmd, v,
-                 c.u_limit, row ? row + 5 : nullptr);
+                 c.u_min, c.u_max, row ? row + 5 : nullptr);
       const B x2 = s.observer.x2_hat;
       const unsigned diverged =
           Bits((!(xsimd::abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) & active;

@@ -27,7 +27,8 @@ inline constexpr double kPi = 3.14159265358979323846;
 // Counts and sample indices are held as T too (exact to 2^53).
 template <typename T>
 struct MetricSums {
-  T max_u_cmd = T(0.0), max_u_applied = T(0.0), saturated = T(0.0);
+  T max_u_cmd = T(0.0), max_u_applied = T(0.0), saturated = T(0.0);  // max |u_cmd|, max |v|
+  T lowest_u_cmd = T(kInf), highest_u_cmd = T(-kInf);                 // signed extremes of u_cmd
   T last_observer_violation = T(-1.0);
   T max_error = T(0.0), sum_squared_error = T(0.0);
   T sum_squared_position_error = T(0.0), sum_squared_velocity_error = T(0.0);
@@ -40,6 +41,7 @@ struct MetricSums {
   template <typename U, typename F>
   void Zip(MetricSums<U>& to, F f) const {
     f(max_u_cmd, to.max_u_cmd); f(max_u_applied, to.max_u_applied); f(saturated, to.saturated);
+    f(lowest_u_cmd, to.lowest_u_cmd); f(highest_u_cmd, to.highest_u_cmd);
     f(last_observer_violation, to.last_observer_violation); f(max_error, to.max_error);
     f(sum_squared_error, to.sum_squared_error); f(sum_squared_position_error, to.sum_squared_position_error);
     f(sum_squared_velocity_error, to.sum_squared_velocity_error); f(window_count, to.window_count);
@@ -68,15 +70,17 @@ struct MetricWindow {
 // null (computed here when the fit needs them).
 template <typename T>
 void AddMetrics(MetricSums<T>& a, const MetricWindow& w, std::int64_t k, const T& x, const T& x_dot_mean,
-                double xd, const T& x1_hat, const T& x2_hat, const T& u_cmd, const T& v, const T& u_limit,
-                const double* basis) {
+                double xd, const T& x1_hat, const T& x2_hat, const T& u_cmd, const T& v, const T& u_min,
+                const T& u_max, const double* basis) {
   using O = Ops<T>;
   const T one(1.0), sample(static_cast<double>(k));
   const double t = static_cast<double>(k) * w.ts;
   const T abs_u = O::Abs(u_cmd);
   a.max_u_cmd = O::Max(a.max_u_cmd, abs_u);
   a.max_u_applied = O::Max(a.max_u_applied, O::Abs(v));
-  a.saturated = O::Select(abs_u > u_limit, a.saturated + one, a.saturated);
+  a.lowest_u_cmd = O::Min(a.lowest_u_cmd, u_cmd);
+  a.highest_u_cmd = O::Max(a.highest_u_cmd, u_cmd);
+  a.saturated = O::Select((u_cmd > u_max) | (u_cmd < u_min), a.saturated + one, a.saturated);
   const T position_error = x1_hat - x, velocity_error = x2_hat - x_dot_mean;
   a.last_observer_violation = O::Select((O::Abs(position_error) > T(w.position_tolerance)) |
                                             (O::Abs(velocity_error) > T(w.velocity_tolerance)),
@@ -113,7 +117,7 @@ class MetricsAccumulator {
  public:
   using Sums = MetricSums<double>;
 
-  MetricsAccumulator(const Scenario& s, std::int64_t n) : reference_(s.reference), n_(n), u_limit_(s.plant.U) {
+  MetricsAccumulator(const Scenario& s, std::int64_t n) : reference_(s.reference), n_(n), u_min_(s.plant.U.min), u_max_(s.plant.U.max) {
     const double period = reference_.period();
     const double ts = s.sample_time;
     std::int64_t window = period > 0.0 ? std::llround(2.0 * period / ts)
@@ -137,7 +141,7 @@ class MetricsAccumulator {
 
   void Add(std::int64_t k, double x, double x_dot_mean, double xd, double x1_hat, double x2_hat,
            double u_cmd, double v) {
-    AddMetrics(sums_, window_, k, x, x_dot_mean, xd, x1_hat, x2_hat, u_cmd, v, u_limit_, nullptr);
+    AddMetrics(sums_, window_, k, x, x_dot_mean, xd, x1_hat, x2_hat, u_cmd, v, u_min_, u_max_, nullptr);
   }
 
   ScenarioMetrics Finish(std::int64_t samples_done) const {
@@ -145,6 +149,10 @@ class MetricsAccumulator {
     ScenarioMetrics m;
     m.max_abs_u_cmd = a.max_u_cmd;
     m.max_abs_u_applied = a.max_u_applied;
+    if (samples_done > 0) {
+      m.min_u_cmd = a.lowest_u_cmd;
+      m.max_u_cmd = a.highest_u_cmd;
+    }
     m.saturated_fraction = samples_done > 0 ? a.saturated / static_cast<double>(samples_done) : 0.0;
     if (a.window_count > 0) {
       m.max_error = a.max_error;
@@ -203,7 +211,7 @@ class MetricsAccumulator {
 
   const Signal& reference_;
   std::int64_t n_;
-  double u_limit_;
+  double u_min_, u_max_;
   MetricWindow window_;
   double scale_ = 0.0, peak_rate_ = 0.0;
   Sums sums_;

@@ -44,7 +44,8 @@ LoopCoefficients<double> ScenarioLoop(const Scenario& scenario) {
   c.observer = MakeObserverCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
                                         scenario.variant.substeps, ts);
   c.controller = MakeControllerCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts);
-  c.u_limit = scenario.plant.U;
+  c.u_min = scenario.plant.U.min;
+  c.u_max = scenario.plant.U.max;
   c.model_based = scenario.variant.observer_model == ObserverModel::kModelBased;
   c.track_model = c.model_based || scenario.variant.hysteresis_feedforward;
   return c;

@@ -81,6 +81,10 @@ class ExportCTest : public ::testing::Test {
 TEST_F(ExportCTest, EveryVariantCommandsWhatTheSimulatorCommands) {
   ASSERT_EQ(VARIANTS_NUM_COLUMNS, static_cast<int>(table.columns.size()));
   ASSERT_GE(table.columns.size(), 7u);
+  // The table's amplifier range is [-4, 10] V: asymmetric, and the 50 um sines need about
+  // -8.9 V at their troughs, so the low end clamps.
+  ASSERT_FALSE(table.saturation.symmetric());
+  int clamped_low = 0;
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const GainColumn& column = table.columns[i];
     SCOPED_TRACE(column.name);
@@ -93,8 +97,10 @@ TEST_F(ExportCTest, EveryVariantCommandsWhatTheSimulatorCommands) {
     const Comparison c = RunC(s, static_cast<int>(i), trace, /*given=*/s.num_samples());
     EXPECT_EQ(c.samples, 100000);
     EXPECT_LE(c.max_relative_u_cmd, 1e-12);
-    EXPECT_LE(c.max_abs_u_applied, 1e-12 * s.plant.U);
+    EXPECT_LE(c.max_abs_u_applied, 1e-12 * s.plant.U.scale());
+    clamped_low += result.metrics.min_u_cmd < table.saturation.min;
   }
+  EXPECT_GE(clamped_low, 3) << "the range's low end should be reached";
 }
 
 // step() takes the feedback reference xd(t_k - d_c Ts) from the references of earlier
@@ -136,8 +142,8 @@ TEST_F(ExportCTest, TheApiNamesColumnsAndLimits) {
   EXPECT_STREQ(variants_column_name(0), table.columns[0].name.c_str());
   EXPECT_EQ(variants_column_name(VARIANTS_NUM_COLUMNS), nullptr);
   EXPECT_EQ(variants_sample_time(0), table.sample_time);
-  EXPECT_EQ(variants_u_min(0), -table.saturation);
-  EXPECT_EQ(variants_u_max(0), table.saturation);
+  EXPECT_EQ(variants_u_min(0), table.saturation.min);
+  EXPECT_EQ(variants_u_max(0), table.saturation.max);
   EXPECT_EQ(variants_compensated_delay(2), 0.5);
   // A command that is not finite applies 0 V and is flagged.
   variants_state s;

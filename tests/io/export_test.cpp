@@ -29,7 +29,7 @@ GainTable AwkwardTable() {
   t.model_file = "model */ with a comment end.json";
   t.model_sha256 = "abc123";
   t.sample_time = 1.0 / 30000.0;
-  t.saturation = 0.1 + 0.2;
+  t.saturation = VoltageRange(0.1 + 0.2, 150.0 / 7.0);  // an off-zero range, awkward ends
   t.variant.control_law = ControlLawForm::kLyapunov;
   t.variant.nominal_term = NominalTerm::kReference;
   t.variant.hysteresis_feedforward = true;
@@ -59,7 +59,8 @@ GainTable ThroughFile(const GainTable& table, const TempDir& dir) {
 std::map<std::string, double> Numbers(const GainTable& t, const GainColumn& c) {
   return {{"beta", c.gains.beta},       {"alpha", c.gains.alpha}, {"lambda1", c.gains.lambda1},
           {"lambda2", c.gains.lambda2}, {"gamma", c.gains.gamma}, {"theta_max", c.gains.theta_max},
-          {"sample_time", t.sample_time}, {"saturation", t.saturation}};
+          {"sample_time", t.sample_time}, {"saturation", t.saturation.scale()}, {"u_min", t.saturation.min},
+          {"u_max", t.saturation.max}};
 }
 
 // Bit-exact comparison of doubles (EXPECT_EQ on doubles is exact; this names the field).
@@ -167,6 +168,8 @@ int main(void) {
     printf("%d theta_max %a\n", i, g->has_theta_bound ? g->theta_max : (double)INFINITY);
     printf("%d sample_time %a\n", i, g->sample_time);
     printf("%d saturation %a\n", i, g->saturation);
+    printf("%d u_min %a\n", i, g->u_min);
+    printf("%d u_max %a\n", i, g->u_max);
     printf("%d codes %d %d %d %d %d %d\n", i, (int)g->control_law, (int)g->nominal_term,
            g->hysteresis_feedforward, (int)g->observer_model, (int)g->discretization, g->substeps);
   }
@@ -186,7 +189,7 @@ void CheckCompiledOutput(const std::string& output, const GainTable& table) {
     std::getline(words, rest);
     values[{index, key}] = rest.substr(1);
   }
-  ASSERT_EQ(values.size(), 10u * table.columns.size()) << output;
+  ASSERT_EQ(values.size(), 12u * table.columns.size()) << output;
   const Variant& v = table.variant;
   const std::string codes = std::to_string(ExportCode(v.control_law)) + " " +
                             std::to_string(ExportCode(v.nominal_term)) + " " +
@@ -273,7 +276,7 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
   std::getline(in, row2);
   EXPECT_FALSE(std::getline(in, extra));
   EXPECT_EQ(header,
-            "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,"
+            "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_min_V,u_max_V,"
             "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
             "delay_compensation,compensated_delay");
   auto split = [](const std::string& line) {
@@ -291,17 +294,18 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
     return cells;
   };
   const auto first = split(row1), second = split(row2);
-  ASSERT_EQ(first.size(), 18u);
-  ASSERT_EQ(second.size(), 18u);
+  ASSERT_EQ(first.size(), 20u);
+  ASSERT_EQ(second.size(), 20u);
   EXPECT_EQ(second[0], "30 Hz \"fast\"?");
   EXPECT_EQ(first[1], "sine:amplitude=5e-05,frequency=1");
-  const char* keys[] = {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max", "sample_time", "saturation"};
+  const char* keys[] = {"beta",      "alpha",       "lambda1",    "lambda2", "gamma",
+                        "theta_max", "sample_time", "saturation", "u_min",   "u_max"};
   for (std::size_t i = 0; i < 2; ++i) {
     const auto& cells = i == 0 ? first : second;
     const auto want = Numbers(table, table.columns[i]);
-    for (std::size_t k = 0; k < 8; ++k) ExpectSameBits(ParseNumber(cells[2 + k]), want.at(keys[k]), keys[k]);
-    EXPECT_EQ(cells[10], "lyapunov");
-    EXPECT_EQ(cells[15], "1");
+    for (std::size_t k = 0; k < 10; ++k) ExpectSameBits(ParseNumber(cells[2 + k]), want.at(keys[k]), keys[k]);
+    EXPECT_EQ(cells[12], "lyapunov");
+    EXPECT_EQ(cells[17], "1");
   }
   EXPECT_EQ(second[7], "inf");
 }

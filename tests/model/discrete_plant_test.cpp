@@ -130,7 +130,7 @@ TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringClosedLoopInput) {
     const double step = trace.u_applied[k] - trace.u_applied[k - 1];
     const double previous = trace.u_applied[k - 1] - trace.u_applied[k - 2];
     reversals += step * previous < 0.0;
-    saturated += std::abs(trace.u_applied[k]) >= s.plant.U;
+    saturated += std::abs(trace.u_applied[k]) >= s.plant.U.max;
   }
   ASSERT_GT(saturated, 100) << "the recorded input should saturate";
   ASSERT_GT(reversals, 200) << "the recorded input should chatter";

@@ -33,8 +33,9 @@ TEST(PlantParametersTest, RejectsNonPositiveFieldsByName) {
   for (const char* field : {"a", "b", "dp", "U"}) {
     PlantParameters p;
     double* target = std::string(field) == "a" ? &p.a : std::string(field) == "b" ? &p.b
-                   : std::string(field) == "dp" ? &p.dp : &p.U;
-    *target = 0.0;
+                   : std::string(field) == "dp" ? &p.dp : nullptr;
+    if (!target) p.U = 0.0;
+    if (target) *target = 0.0;
     EXPECT_THAT([&] { p.Validate(); },
                 ThrowsMessage<std::invalid_argument>(HasSubstr(std::string("PlantParameters::") + field + " = 0")));
   }

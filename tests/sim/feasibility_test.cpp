@@ -80,5 +80,23 @@ TEST(FeasibilityBoundTest, WithoutHysteresisASineNeedsTheInverseFrequencyRespons
   EXPECT_NEAR(bound, exact, 1e-4 * exact);
 }
 
+// The signed extremes: without hysteresis an offset sine needs
+// (offset -+ amplitude*|1 - a w^2 + i b w|)/dp, and the peak is the larger magnitude.
+TEST(FeasibilityBoundTest, AnOffsetSineNeedsItsRangeOfVoltagesNotJustAPeak) {
+  PlantParameters p;
+  p.A = 1e-15;
+  const double f = 200.0, w = 2.0 * 3.14159265358979323846 * f;
+  const Signal s = ParseSignal("sine:amplitude=2e-05,frequency=200,offset=3.4e-05", "test");
+  const FeasibilityBound b = InverseVoltageBound(p, s, 1e-6, 4.0 / f);
+  const double swing = 2e-5 * std::hypot(1.0 - p.a * w * w, p.b * w) / p.dp, middle = 3.4e-5 / p.dp;
+  EXPECT_NEAR(b.min_voltage, middle - swing, 1e-4 * swing);
+  EXPECT_NEAR(b.max_voltage, middle + swing, 1e-4 * swing);
+  EXPECT_EQ(b.peak_voltage, std::max(std::abs(b.min_voltage), std::abs(b.max_voltage)));
+  EXPECT_GT(b.min_voltage, 0.0);  // all of it inside a unipolar amplifier's range
+  EXPECT_TRUE(VoltageRange(0.0, 10.0).contains(b.min_voltage, b.max_voltage));
+  EXPECT_FALSE(VoltageRange(b.min_voltage + 0.1, 10.0).contains(b.min_voltage, b.max_voltage));
+  EXPECT_FALSE(VoltageRange(0.0, b.max_voltage - 0.1).contains(b.min_voltage, b.max_voltage));
+}
+
 }  // namespace
 }  // namespace piezotune

@@ -145,6 +145,26 @@ TEST(LanesTest, DivergingLanesStopAloneAndMatchScalar) {
   }
 }
 
+TEST(LanesTest, AsymmetricRangesPerLaneMatchScalar) {
+  // Unipolar and off-centre amplifier ranges, another per lane: the clamp, the signed
+  // extremes and the saturated share, lane against scalar.
+  Variant tuned;
+  tuned.discretization = ObserverDiscretization::kImplicit;
+  tuned.substeps = 1;
+  tuned.hysteresis_feedforward = true;
+  for (LaneIsa isa : Isas()) {
+    auto group = Group(tuned, "sine:amplitude=20e-6,frequency=10,offset=34e-6", 8, 17);
+    for (std::size_t l = 0; l < group.size(); ++l) {
+      group[l].plant.U = VoltageRange(l % 3 == 0 ? 0.0 : -1.0 + 0.25 * static_cast<double>(l), 6.0 + static_cast<double>(l));
+      group[l].model.U = group[l].plant.U;
+    }
+    ExpectLanesMatchScalar(group, isa, "asymmetric");
+    int saturating = 0;
+    for (const Scenario& s : group) saturating += SimulateScenario(s).metrics.saturated_fraction > 0.0;
+    EXPECT_GE(saturating, 1) << "some lanes should reach their range's ends";
+  }
+}
+
 TEST(LanesTest, ResultDoesNotDependOnLanePlacementOrWidth) {
   Variant tuned;
   tuned.discretization = ObserverDiscretization::kImplicit;

@@ -26,7 +26,9 @@ TEST(SimulatorTest, AppliedVoltageNeverLeavesTheLimitOverARandomBatch) {
   for (int i = 0; i < 40; ++i) {
     Scenario s = SineScenario(1.0 + 60.0 * random.Uniform());
     s.duration = 0.2;
-    s.plant.U = 1.0 + 20.0 * random.Uniform();
+    // Half the runs on +-U, half on a range that need not hold 0 (a unipolar amplifier and beyond).
+    const double u = 1.0 + 20.0 * random.Uniform();
+    s.plant.U = i % 2 == 0 ? VoltageRange(u) : VoltageRange(-0.5 * u + u * random.Uniform(), 1.0 + u);
     s.model.U = s.plant.U;
     s.gains = {std::pow(10.0, 1 + 4 * random.Uniform()), std::pow(10.0, 2 + 6 * random.Uniform()),
                std::pow(10.0, 2 + 3 * random.Uniform()), std::pow(10.0, 2 + 3 * random.Uniform()),
@@ -38,9 +40,25 @@ TEST(SimulatorTest, AppliedVoltageNeverLeavesTheLimitOverARandomBatch) {
     s.seed = random.NextBits();
     Trace trace;
     const ScenarioResult r = SimulateScenario(s, &trace);
-    for (double v : trace.u_applied) ASSERT_LE(std::abs(v), s.plant.U) << "scenario " << i;
-    EXPECT_LE(r.metrics.max_abs_u_applied, s.plant.U);
+    const VoltageRange& range = s.plant.U;
+    for (double v : trace.u_applied) {
+      ASSERT_GE(v, range.min) << "scenario " << i;
+      ASSERT_LE(v, range.max) << "scenario " << i;
+    }
+    EXPECT_LE(r.metrics.max_abs_u_applied, range.scale());
     EXPECT_GE(r.metrics.max_abs_u_cmd, r.metrics.max_abs_u_applied);
+    // The signed extremes and the saturated share, against the trace of the same run.
+    const auto samples = static_cast<std::size_t>(r.samples);
+    ASSERT_EQ(trace.u_cmd.size(), samples);
+    double lowest = trace.u_cmd[0], highest = trace.u_cmd[0], outside = 0.0;
+    for (const double c : trace.u_cmd) {
+      lowest = std::min(lowest, c);
+      highest = std::max(highest, c);
+      outside += c < range.min || c > range.max;
+    }
+    EXPECT_EQ(r.metrics.min_u_cmd, lowest) << "scenario " << i;
+    EXPECT_EQ(r.metrics.max_u_cmd, highest) << "scenario " << i;
+    EXPECT_EQ(r.metrics.saturated_fraction, outside / static_cast<double>(samples)) << "scenario " << i;
   }
 }
 

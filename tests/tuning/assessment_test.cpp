@@ -80,6 +80,39 @@ TEST(AssessmentTest, PlantsAboveUFailTheColumnUnlessExcluded) {
   }
 }
 
+// A unipolar 0-10 V amplifier and the shipped spec's 20 um sine about 34 um: the plants
+// whose exact inverse needs more than 10 V at the crest are exactly the dp -10 % corners
+// (scripts/independent_check/closed_loop.py finds the same 32), they are listed with the range
+// they need, and the hard constraint is checked as u_cmd inside [0, 10] V.
+TEST(AssessmentTest, AUnipolarRangeExcludesThePlantsWhoseInverseLeavesIt) {
+  TuningSpec spec = SmallSpec();
+  spec.robustness.corners = true;
+  spec.robustness.samples = 0;
+  spec.saturation = spec.u_range = VoltageRange(0.0, 10.0);
+  spec.columns.resize(1);
+  spec.columns[0].reference = ParseSignal("sine:amplitude=2e-05,frequency=10,offset=3.4e-05", "test");
+  spec.infeasible = InfeasiblePolicy::kExclude;
+  const ScenarioFactory factory(spec, PaperModel(), "m.json");
+  const ColumnAssessment a = AssessColumn(spec, factory, spec.columns[0], kGains, spec.variant, 0);
+  ASSERT_EQ(a.infeasible.size(), 32u);
+  for (const PlantBound& p : a.infeasible) {
+    EXPECT_THAT(p.plant, ::testing::HasSubstr("dp -10 %"));
+    EXPECT_GT(p.max_voltage, 10.0) << p.plant;
+    EXPECT_GT(p.min_voltage, 0.0) << p.plant;  // the trough is reachable, the crest is not
+    EXPECT_EQ(p.bound, p.max_voltage);
+  }
+  EXPECT_EQ(a.reference.runs, 1 + 64 - 32);
+  EXPECT_EQ(Find(a, "max_abs_u"), nullptr);
+  const RequirementCheck* range = Find(a, "u_range_excess");
+  ASSERT_NE(range, nullptr);
+  EXPECT_EQ(range->achieved, std::max(a.reference.max_u_cmd - 10.0, 0.0 - a.reference.min_u_cmd));
+  EXPECT_EQ(range->met, a.reference.min_u_cmd >= 0.0 && a.reference.max_u_cmd <= 10.0);
+  const nlohmann::json f = FeasibilityToJson(a, spec.saturation);
+  EXPECT_EQ(f.at("saturation_V"), nlohmann::json::array({0.0, 10.0}));
+  EXPECT_EQ(f.at("infeasible_plants").size(), 32u);
+  EXPECT_TRUE(f.at("infeasible_plants")[0].contains("needs_V"));
+}
+
 }  // namespace
 }  // namespace piezotune
 

@@ -121,6 +121,31 @@ TEST(ColumnObjectiveTest, VoltageAboveTheLimitIsAViolationNotAClamp) {
   EXPECT_DOUBLE_EQ(e.violation, std::min(e.metrics.max_abs_u_cmd / 10.0 - 1.0, kDivergedViolation));
 }
 
+// An amplifier range [u_min, u_max]: the constraint is on the signed extremes of u_cmd, the
+// excess over the range's half-width. A range that holds every command passes whatever
+// max |u_cmd| is; a unipolar one fails a command that goes negative.
+TEST(ColumnObjectiveTest, ARangeConstrainsTheSignedExtremesOfTheCommand) {
+  const Fixture f;
+  const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
+  const auto results = RunBatch(f.Robust(gains), {1});
+  double lowest = 1e300, highest = -1e300;
+  for (const ScenarioResult& r : results) {
+    lowest = std::min(lowest, r.metrics.min_u_cmd);
+    highest = std::max(highest, r.metrics.max_u_cmd);
+  }
+  ASSERT_LT(lowest, 0.0) << "a sine about zero commands both signs";
+  for (const VoltageRange range : {VoltageRange(lowest - 1.0, highest + 2.0), VoltageRange(0.0, highest + 2.0),
+                                   VoltageRange(lowest - 1.0, 0.5 * highest)}) {
+    const Evaluation e = ColumnObjective(f.Robust(gains), {}, f.spec.objective, ColumnConstraints{range, {}}, 0.0, 1)
+                             .Evaluate(gains);
+    EXPECT_EQ(e.metrics.min_u_cmd, lowest);
+    EXPECT_EQ(e.metrics.max_u_cmd, highest);
+    const double excess = std::max(highest - range.max, range.min - lowest);
+    EXPECT_EQ(e.violation, excess / (0.5 * (range.max - range.min))) << range.text();
+    EXPECT_EQ(e.feasible, range.min <= lowest && highest <= range.max) << range.text();
+  }
+}
+
 TEST(ColumnObjectiveTest, DivergingRunsAreInfeasibleNotErrors) {
   const Fixture f;
   // Explicit Euler of the super-twisting terms with these gains is unstable.

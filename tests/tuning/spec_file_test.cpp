@@ -20,8 +20,8 @@ using testing_support::TempDir;
 TEST(SpecFileTest, ReadsThePaperExperimentalSetting) {
   const TuningSpec spec = ReadSpecFile(DataFile("paper_spec.json"));
   EXPECT_DOUBLE_EQ(spec.sample_time, 2e-4);
-  EXPECT_DOUBLE_EQ(spec.saturation, 10.0);
-  EXPECT_DOUBLE_EQ(spec.max_abs_u, 10.0);
+  EXPECT_EQ(spec.saturation, VoltageRange(-10.0, 10.0));
+  EXPECT_EQ(spec.u_range, VoltageRange(-10.0, 10.0));
   EXPECT_DOUBLE_EQ(spec.measurement.quantization, 50e-9);
   EXPECT_DOUBLE_EQ(spec.measurement.noise_std, 20e-9);
   ASSERT_EQ(spec.columns.size(), 4u);

@@ -43,7 +43,7 @@ struct Column {
   GainSpace space{spec.bounds};
   ScenarioFactory factory{spec, PaperModel(), "m.json"};
   ColumnObjective objective{factory.Robust(spec.columns[0].reference, spec.variant, space.ToGains(space.center())),
-                            {}, spec.columns[0].objective, ColumnConstraints{spec.max_abs_u, {}}, 0.0, 0};
+                            {}, spec.columns[0].objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0};
 };
 
 ColumnOutcome TuneLogged(const Column& s, std::uint64_t seed, std::vector<Logged>& log,
@@ -122,7 +122,7 @@ TEST(TunerOptimalityTest, TunedCostIsBelowThresholdsThatDoNotComeFromTheTuner) {
   EXPECT_LT(out.best.cost, table2.cost);
   // The paper's 10 Hz target, the spec's requirement (data/paper_spec.json: <= 2 %).
   EXPECT_LE(out.best.cost, 2.0);
-  EXPECT_LE(out.best.metrics.max_abs_u_cmd, s.spec.max_abs_u);
+  EXPECT_LE(out.best.metrics.max_abs_u_cmd, s.spec.u_range.max);
 }
 
 }  // namespace

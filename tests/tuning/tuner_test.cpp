@@ -60,7 +60,7 @@ TEST(TunerTest, TunedGainsAreFeasibleAndBeatTable2InTheSameSetting) {
   ASSERT_EQ(v.assessments.size(), 2u);
   const ColumnAssessment& tuned = v.assessments[0];
   // The hard constraint holds on every run of the robust set.
-  EXPECT_LE(tuned.reference.max_abs_u_cmd, spec.max_abs_u);
+  EXPECT_LE(tuned.reference.max_abs_u_cmd, spec.u_range.max);
   EXPECT_EQ(tuned.reference.diverged, 0);
   // Table 2's 30 Hz column in the same setting (variant of the paper, Euler N = 20).
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
@@ -78,7 +78,7 @@ TEST(TunerTest, EveryAlgorithmRunsWithinItsBudgetAndBounds) {
   const ScenarioFactory factory(base, PaperModel(), "m.json");
   const SpecColumn& column = base.columns[0];
   const ColumnObjective objective(factory.Robust(column.reference, base.variant, space.ToGains(space.center())),
-                                  {}, column.objective, ColumnConstraints{base.max_abs_u, {}}, 0.0, 0);
+                                  {}, column.objective, ColumnConstraints{base.u_range, {}}, 0.0, 0);
   for (GlobalAlgorithm g : {GlobalAlgorithm::kIsres, GlobalAlgorithm::kOrigDirectL, GlobalAlgorithm::kDirectL,
                             GlobalAlgorithm::kCrs2, GlobalAlgorithm::kMlslLds}) {
     for (LocalAlgorithm l : {LocalAlgorithm::kCobyla, LocalAlgorithm::kBobyqa, LocalAlgorithm::kSbplx,
@@ -105,7 +105,7 @@ TEST(TunerTest, StartPointIsEvaluatedFirstAndKeptIfNothingBeatsIt) {
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
   const SpecColumn& column = spec.columns[0];
   const ColumnObjective objective(factory.Robust(column.reference, spec.variant, space.ToGains(space.center())),
-                                  {}, column.objective, ColumnConstraints{spec.max_abs_u, {}}, 0.0, 0);
+                                  {}, column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0);
   // A good feasible point from a normal run, then a run that starts there with a
   // budget too small to find anything better by chance.
   const ColumnOutcome tuned = TuneColumn(objective, space, spec.algorithm, 1, nullptr);
@@ -142,7 +142,7 @@ TEST(TunerTest, SpecWithoutFeasibleGainsIsReportedNotThrown) {
   // 8.9 V, so this is the tuner's constraint failing, not the physics.)
   spec.variant.nominal_term = NominalTerm::kReference;
   spec.bounds.gamma = {1e-4, 1e-3};
-  spec.max_abs_u = 5.0;
+  spec.u_range = 5.0;
   spec.columns.resize(1);
   const TuneResult result = Tune(spec, PaperModel(), "m.json");
   EXPECT_TRUE(result.complete);

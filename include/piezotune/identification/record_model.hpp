@@ -31,8 +31,8 @@ struct RecordState {
   int delay = 0;        // input delay [samples], 0..kMaxInputDelay
 };
 
-// The voltage the plant receives at each sample: v_k = clamp(u_{k-delay}, -U, U).
-std::vector<double> PlantInput(const Record& record, double saturation, int delay);
+// The voltage the plant receives at each sample: v_k = clamp(u_{k-delay}, U.min, U.max).
+std::vector<double> PlantInput(const Record& record, const VoltageRange& saturation, int delay);
 
 // The rest state described above, for the held input v_rest [V] and Bouc-Wen state h0.
 template <typename T>

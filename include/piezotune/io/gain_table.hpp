@@ -10,7 +10,7 @@
 //
 //   {"schema": "piezotune.gains", "version": 2, "complete": true,
 //    "model": {"file": "...", "sha256": "..."},
-//    "sample_time": 2e-4, "saturation": 10,
+//    "sample_time": 2e-4, "saturation": 10 (or [u_min, u_max], e.g. [0, 150]),
 //    "variant": {"control_law": "paper", "nominal_term": "none",
 //                "hysteresis_feedforward": false, "observer_model": "paper",
 //                "discretization": "euler", "substeps": 20,
@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/model/plant_parameters.hpp"
 #include "piezotune/sim/signal.hpp"
 
 namespace piezotune {
@@ -50,7 +51,7 @@ struct GainColumn {
 struct GainTable {
   std::string model_file, model_sha256;
   double sample_time = 2e-4;  // Ts [s]
-  double saturation = 10.0;   // U [V]
+  VoltageRange saturation = 10.0;  // the amplifier range [V]: U (+-U) or [u_min, u_max]
   Variant variant;
   std::vector<GainColumn> columns;
   nlohmann::json settings;    // what reproduces the table (spec, budget, ...)

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "piezotune/error.hpp"
+#include "piezotune/model/plant_parameters.hpp"
 
 namespace piezotune {
 
@@ -36,6 +37,8 @@ class JsonView {
   double number() const;  // finite number
   double number_in(double lo, double hi, const std::string& condition) const;
   double positive() const;
+  // An amplifier range: a number U > 0 (meaning [-U, U]) or [min, max] with min < max.
+  VoltageRange voltage_range() const;
   std::int64_t integer() const;
   std::string string() const;
   bool boolean() const;
@@ -71,5 +74,8 @@ std::string ToolkitVersion();
 // A number for output: finite values as they are, non-finite as null (metrics only;
 // gains and parameters are refused by their writers instead).
 nlohmann::json NumberOrNull(double value);
+
+// A range as the files write it: U when symmetric, else [min, max].
+nlohmann::json VoltageRangeJson(const VoltageRange& range);
 
 }  // namespace piezotune

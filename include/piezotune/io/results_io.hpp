@@ -25,6 +25,8 @@ inline constexpr std::pair<const char*, double ScenarioMetrics::*> kMetricFields
     {"rms_error_percent", &ScenarioMetrics::rms_error_percent},
     {"max_abs_u_cmd_V", &ScenarioMetrics::max_abs_u_cmd},
     {"max_abs_u_applied_V", &ScenarioMetrics::max_abs_u_applied},
+    {"min_u_cmd_V", &ScenarioMetrics::min_u_cmd},
+    {"max_u_cmd_V", &ScenarioMetrics::max_u_cmd},
     {"saturated_fraction", &ScenarioMetrics::saturated_fraction},
     {"observer_convergence_time_s", &ScenarioMetrics::observer_convergence_time},
     {"observer_position_rms_percent", &ScenarioMetrics::observer_position_rms_percent},

@@ -2,16 +2,40 @@
 // Parameters of the piezocantilever plant (docs/design.md section 3), SI units throughout:
 //
 //   a*x'' + b*x' + x = dp*sat(u) - h + c            x: tip deflection [m]
-//   sat(u) = min(max(u, -U), U)                      u: command voltage [V]
+//   sat(u) = min(max(u, U.min), U.max)               u: command voltage [V]
 //   h' = A*v' - B*|v'|*h - C*v'*|h|,  v = sat(u)     Bouc-Wen, n = 1
 //   c = sum_i c_i,  tau_i*c_i' + c_i = k_i*v         creep, 0..kMaxCreepElements
 //
 // Defaults are the seed paper's identified values (Table 1 and section 4).
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 namespace piezotune {
+
+// The amplifier's output range [V]: a number U means [-U, U], as "U": 10 does in the files;
+// a unipolar stack amplifier is e.g. {0, 150}.
+struct VoltageRange {
+  double min = -10.0;
+  double max = 10.0;
+
+  constexpr VoltageRange() = default;
+  constexpr VoltageRange(double limit) : min(-limit), max(limit) {}  // NOLINT: +-U, as in the files
+  constexpr VoltageRange(double lo, double hi) : min(lo), max(hi) {}
+
+  bool symmetric() const { return min == -max; }
+  // The largest |v| in the range (U when symmetric): the scale of "% of the limit used".
+  double scale() const { return std::max(std::abs(min), std::abs(max)); }
+  double clamp(double v) const { return v < min ? min : max < v ? max : v; }  // std::clamp
+  // Volts by which [lo, hi] leaves the range (<= 0 inside); peak - U when symmetric.
+  double excess(double lo, double hi) const { return std::max(hi - max, min - lo); }
+  bool contains(double lo, double hi) const { return excess(lo, hi) <= 0.0; }
+  // "10" when symmetric, else "[0, 150]" (FormatNumber digits).
+  std::string text() const;
+  friend bool operator==(const VoltageRange&, const VoltageRange&) = default;
+};
 
 inline constexpr int kMaxCreepElements = 4;
 
@@ -27,7 +51,7 @@ struct PlantParameters {
   double A = 3.08e-6;     // Bouc-Wen A [m/V]                     (seed paper, Table 1)
   double B = 0.2556;      // Bouc-Wen B [1/V]                     (seed paper, Table 1)
   double C = 0.0411;      // Bouc-Wen C [1/V]                     (seed paper, Table 1)
-  double U = 10.0;        // amplifier voltage limit [V]          (seed paper, sec. 5)
+  VoltageRange U = 10.0;  // amplifier output range [V]; +-10 V   (seed paper, sec. 5)
   std::vector<CreepElement> creep;  // off by default: the paper gives no creep figures
 
   // Throws InputError naming the field and the violated condition, e.g.

@@ -49,7 +49,8 @@ struct Ops {
   static T Log1p(const T& x, const M&) { return Log1p(x); }
   static T Tanh(const T& x) { using std::tanh; return tanh(x); }
   static T Round(const T& x) { using std::round; return round(x); }
-  // std::max(a, b) = a < b ? b : a; std::clamp(v, lo, hi) = v < lo ? lo : hi < v ? hi : v.
+  // std::min(a, b) = b < a ? b : a; std::max(a, b) = a < b ? b : a; std::clamp(v, lo, hi) = v < lo ? lo : hi < v ? hi : v.
+  static T Min(const T& a, const T& b) { return b < a ? b : a; }
   static T Max(const T& a, const T& b) { return a < b ? b : a; }
   static T Clamp(const T& v, const T& lo, const T& hi) { return v < lo ? lo : hi < v ? hi : v; }
 };

@@ -18,6 +18,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "piezotune/sim/parallel.hpp"
+
 namespace piezotune::cluster {
 
 // For main(), once: MPI_Init_thread (MPI_THREAD_SERIALIZED) when the process was started
@@ -75,8 +77,11 @@ std::vector<std::vector<T>> AllGatherValues(const std::vector<T>& mine) {
 // i % Size() == r, on `threads` threads (ParallelFor), and the ranks exchange them.
 // `fingerprint` hashes what f computes from (Hash64); it is checked against rank 0's
 // first, as a batch is, and a rank that differs throws InputError.
-std::vector<double> Map(std::size_t count, int threads, const std::function<double(std::size_t)>& f,
-                        std::uint64_t fingerprint);
+template <class T>
+std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::size_t)>& f, std::uint64_t fingerprint);
+
+// Map's check that every rank computes the same set.
+void AgreeOnMap(std::size_t count, std::uint64_t fingerprint);
 
 // FNV-1a, 64 bits: the fingerprints the ranks compare.
 struct Hash64 {
@@ -95,5 +100,25 @@ struct Hash64 {
 
 // The InputError of a rank whose fingerprint differs from rank 0's.
 [[noreturn]] void ThrowDifferentInputs(const std::string& what);
+
+template <class T>
+std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::size_t)>& f, std::uint64_t fingerprint) {
+  static_assert(std::is_trivially_copyable_v<T>);
+  const auto ranks = static_cast<std::size_t>(Size()), me = static_cast<std::size_t>(Rank());
+  if (ranks > 1) AgreeOnMap(count, fingerprint);
+  const std::size_t mine = count > me ? (count - me + ranks - 1) / ranks : 0;
+  std::vector<T> part(mine);
+  ParallelFor(mine, threads, [&](std::size_t k) { part[k] = f(me + k * ranks); });
+  if (ranks == 1) return part;
+  const std::vector<std::vector<T>> parts = AllGatherValues(part);
+  std::vector<T> values(count);
+  for (std::size_t r = 0; r < ranks; ++r) {
+    const std::size_t theirs = count > r ? (count - r + ranks - 1) / ranks : 0;
+    if (parts[r].size() != theirs)
+      throw std::logic_error("cluster::Map: rank " + std::to_string(r) + " sent another number of values");
+    for (std::size_t k = 0; k < theirs; ++k) values[r + k * ranks] = parts[r][k];
+  }
+  return values;
+}
 
 }  // namespace piezotune::cluster

@@ -11,13 +11,16 @@
 // bracketing). The plant is then advanced over the sample with u_k by the same
 // DiscretePlant the simulator runs, so the hysteresis and creep states follow the model's
 // own equations. Any controller that tracks xd exactly must apply this u, so none tracks it
-// with less: if the bound exceeds the amplifier's limit U, no controller meets the reference
-// on that plant under U.
+// with less: if the bound exceeds the amplifier's limit U (or, for an asymmetric range, the
+// needed [min u_k, max u_k] leaves the range), no controller meets the reference on that
+// plant within U.
 //
 // The peak is taken after the first period for a sine (the start-up transient from rest is
 // not part of the periodic loop) and over the whole run otherwise (a step: the static
 // inverse of its height). Signals are evaluated exactly at the samples t_k = k*Ts of a run of
 // `duration` seconds.
+
+#include <limits>
 
 #include "piezotune/model/plant_parameters.hpp"
 #include "piezotune/sim/signal.hpp"
@@ -26,6 +29,9 @@ namespace piezotune {
 
 struct FeasibilityBound {
   double peak_voltage = 0.0;  // max |u_k| over the measured part of the run [V]
+  // min and max of u_k there [V]: the range the amplifier must give (VoltageRange::contains).
+  double min_voltage = std::numeric_limits<double>::infinity();
+  double max_voltage = -std::numeric_limits<double>::infinity();
   double time_of_peak = 0.0;  // t_k of that peak [s]
   bool solved = true;         // false if the inverse found no root at some sample
 };

@@ -17,7 +17,9 @@ struct ScenarioMetrics {
   double rms_error_percent = kNotMeasured;  // [%]
   double max_abs_u_cmd = 0.0;               // before saturation [V]
   double max_abs_u_applied = 0.0;           // after saturation [V]
-  double saturated_fraction = 0.0;          // samples with |u_cmd| > U [-]
+  double min_u_cmd = 0.0;                   // signed extremes of u_cmd, before saturation [V]
+  double max_u_cmd = 0.0;
+  double saturated_fraction = 0.0;          // samples with u_cmd outside the range U [-]
   // Observer health. The velocity estimate is compared with the mean velocity over the
   // sample, (x_{k+1} - x_k)/Ts, not with the sampled x'(t_k): the plant rings at its
   // resonance (2.39 kHz for the paper's plant, just below the 2.5 kHz Nyquist rate at

@@ -28,8 +28,8 @@
 namespace piezotune {
 
 struct RequirementCheck {
-  // "max_error_percent", "max_abs_u", "settling_time", "max_overshoot_percent",
-  // "min_bandwidth"
+  // "max_error_percent", "max_abs_u" (or "u_range_excess" [V], required 0, for a range
+  // that is not +-U), "settling_time", "max_overshoot_percent", "min_bandwidth"
   std::string name;
   double required = 0.0;
   double achieved = kNotMeasured;
@@ -46,7 +46,8 @@ struct RequirementCheck {
 // A plant of the robust set and its feasibility bound for a reference.
 struct PlantBound {
   std::string plant;
-  double bound = 0.0;  // [V]
+  double bound = 0.0;  // peak |u| [V]
+  double min_voltage = 0.0, max_voltage = 0.0;  // the range it needs [V]
 };
 
 struct ColumnAssessment {
@@ -69,7 +70,7 @@ struct ColumnAssessment {
   std::int64_t samples = 0;   // controller samples simulated (diverged runs stop early)
   std::vector<RequirementCheck> checks;
   bool meets = false;  // every check met (and nothing diverged)
-  // Max ratio over the checks other than max_abs_u (the hard constraint, counted in
+  // Max ratio over the checks other than max_abs_u/u_range_excess (the hard constraint, counted in
   // `meets`); 0 without such checks; +inf if any run diverged.
   double score() const;
 };
@@ -84,7 +85,7 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
 
 nlohmann::json AssessmentToJson(const ColumnAssessment& assessment);
 // The feasibility part of an assessment, as stored in a gain table's column.
-nlohmann::json FeasibilityToJson(const ColumnAssessment& assessment, double saturation);
+nlohmann::json FeasibilityToJson(const ColumnAssessment& assessment, const VoltageRange& saturation);
 
 // "plant label, delay d" of run `run` of factory.Robust(reference, ..., plants).
 std::string RunLabel(const ScenarioFactory& factory, const std::vector<std::size_t>& plants,

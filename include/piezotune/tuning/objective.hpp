@@ -38,6 +38,10 @@ struct AggregateMetrics {
   double worst_error_percent = kNotMeasured;  // max over runs [%]
   double mean_error_percent = kNotMeasured;   // [%]
   double max_abs_u_cmd = 0.0;                 // max over runs [V]
+  double min_u_cmd = std::numeric_limits<double>::infinity();  // signed extremes of u_cmd over runs [V]
+  double max_u_cmd = -std::numeric_limits<double>::infinity();
+  // Volts by which u_cmd left `range` (<= 0: it stayed inside).
+  double range_excess(const VoltageRange& range) const { return range.excess(min_u_cmd, max_u_cmd); }
   double worst_settling_time = kNotMeasured;  // [s], +inf if a run never settles
   double mean_settling_time = kNotMeasured;   // [s]
   double worst_overshoot_percent = kNotMeasured;  // [%]
@@ -88,7 +92,7 @@ struct Evaluation {
 
 // The hard constraints of a column's runs.
 struct ColumnConstraints {
-  double u_max = 10.0;                       // max |u_cmd| [V]
+  VoltageRange u_range = 10.0;               // u_min <= u_cmd <= u_max (+-U: max |u_cmd| <= U) [V]
   std::optional<double> max_overshoot_percent;  // step references only [%]
 };
 

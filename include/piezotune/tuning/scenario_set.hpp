@@ -16,6 +16,7 @@
 
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/tuning/spec_file.hpp"
+#include "piezotune/sim/feasibility.hpp"
 #include "piezotune/sim/scenario.hpp"
 
 namespace piezotune {
@@ -34,15 +35,16 @@ RobustPlant BoxPlant(const PlantParameters& nominal, const RobustnessSpec& robus
 // Draws the robust set. Throws InputError (naming `model_file`) if the spec asks for
 // covariance draws and the model has no usable covariance.
 std::vector<RobustPlant> SamplePlants(const ModelFile& model, const std::string& model_file,
-                                      const RobustnessSpec& robustness, double saturation,
+                                      const RobustnessSpec& robustness, const VoltageRange& saturation,
                                       std::uint64_t seed);
 
 // The feasibility bounds of the robust set's plants for one reference.
 struct ReferenceFeasibility {
-  std::vector<double> bounds;           // per plant [V]
-  std::vector<std::size_t> included;    // plants whose runs this reference uses
-  std::vector<std::size_t> infeasible;  // plants whose bound exceeds U
-  std::size_t worst = 0;                // plant with the highest bound
+  std::vector<FeasibilityBound> bounds;  // per plant
+  std::vector<double> excess;            // per plant: volts by which the bound leaves U [V]
+  std::vector<std::size_t> included;     // plants whose runs this reference uses
+  std::vector<std::size_t> infeasible;   // plants whose bound exceeds U (excess > 0)
+  std::size_t worst = 0;                 // plant with the highest excess
 };
 
 class ScenarioFactory {
@@ -55,7 +57,7 @@ class ScenarioFactory {
   const std::vector<RobustPlant>& plants() const { return plants_; }
   const std::vector<int>& delays() const { return delays_; }
   int noise_seeds() const { return noise_seeds_; }
-  double saturation() const { return nominal_.U; }
+  const VoltageRange& saturation() const { return nominal_.U; }
   // Runs per plant: delays x noise seeds.
   std::size_t runs_per_plant() const { return delays_.size() * static_cast<std::size_t>(noise_seeds_); }
 

@@ -3,7 +3,7 @@
 // and what `verify` checks. SI units throughout.
 //
 //   {"schema": "piezotune.spec", "version": 1,
-//    "sample_time": 2e-4, "saturation": 10,                      Ts [s], U [V]
+//    "sample_time": 2e-4, "saturation": 10,                      Ts [s], U [V] or [u_min, u_max]
 //    "measurement": {"quantization": 50e-9, "noise_std": 20e-9, "delay": [0, 1]},  [m], [samples]
 //                  (delay: one value or a list; every listed delay is in the robust set)
 //    "infeasible": "error" | "exclude",     plants whose feasibility bound exceeds U:
@@ -38,7 +38,8 @@
 //                 "search_evaluations": 40},  worst-case analysis (tuner.hpp)
 //    "seed": 1,
 //    "start": "center" | "baseline",         where the search starts (see StartPoint)
-//    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V]
+//    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V], or
+//                    {"u_range": [0, 10]},     u_min <= u_cmd <= u_max (default: saturation)
 //    "sweep": "sweep:from=1,to=1000,points=25,amplitude=5e-05",   bandwidth sweep
 //    "step_test": "step:height=5e-05,duration=0.1",               settling of every column
 //    "baseline": {"file": "paper_table2.json", "variant": "table" | "spec"}}
@@ -184,7 +185,7 @@ struct TuningSpec {
   std::string file;  // where it was read from ("" if built in code)
   std::string description;
   double sample_time = 2e-4;  // Ts [s]
-  double saturation = 10.0;   // U [V], the amplifier's limit in every scenario
+  VoltageRange saturation = 10.0;  // U [V] (+-U) or [u_min, u_max], the amplifier's range in every scenario
   MeasurementModel measurement;       // its delay is the first of `delays`
   std::vector<int> delays{0};         // measurement delays in the robust set [samples]
   bool delays_given = false;          // the spec's file gave measurement.delay
@@ -200,7 +201,7 @@ struct TuningSpec {
   AlgorithmSpec algorithm;
   std::uint64_t seed = 1;
   StartPoint start = StartPoint::kCenter;
-  double max_abs_u = 10.0;  // requirement on max |u_cmd| [V] (default: saturation)
+  VoltageRange u_range = 10.0;  // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
   Signal sweep;             // bandwidth sweep
   Signal step_test;         // step for the settling of every column
   std::optional<BaselineSpec> baseline;

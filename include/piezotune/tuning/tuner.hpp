@@ -98,9 +98,8 @@ struct TuneOptions {
 };
 
 // A plant whose feasibility bound for a column's reference exceeds U.
-struct InfeasiblePlant {
-  std::string column, plant;
-  double bound = 0.0;  // [V]
+struct InfeasiblePlant : PlantBound {
+  std::string column;
 };
 
 struct TuneResult {
