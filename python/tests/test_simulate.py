@@ -78,6 +78,22 @@ def test_batch_is_simulate_for_every_plant(model, gains):
             assert same(value, None if (math.isnan(got) or math.isinf(got)) else got), name
 
 
+def test_an_amplifier_range_per_run(model, gains):
+    """U_min and U_max set one end of the simulated amplifier's range; the command is clamped
+    into it and the signed extremes and saturated share say where it went."""
+    lows = np.array([-10.0, 0.0, -2.0, 1.0])
+    runs = pt.batch(model, gains, "1Hz", plants={"U_min": lows, "U_max": 9.0}, duration=1.0)
+    for i, low in enumerate(lows):
+        trace, r = pt.simulate(model, gains, "1Hz", duration=1.0, plant={"U_min": float(low), "U_max": 9.0})
+        assert low <= trace["u_applied"].min() and trace["u_applied"].max() <= 9.0
+        assert r["metrics"]["min_u_cmd_V"] == runs["min_u_cmd_V"][i] == trace["u_cmd"].min()
+        outside = np.mean((trace["u_cmd"] < low) | (trace["u_cmd"] > 9.0))
+        assert r["metrics"]["saturated_fraction"] == runs["saturated_fraction"][i] == outside
+    assert runs["saturated_fraction"][1] > runs["saturated_fraction"][0]  # a unipolar drive clips the troughs
+    with pytest.raises(ValueError, match="U.min"):
+        pt.simulate(model, gains, "1Hz", duration=0.1, plant={"U_min": 9.0, "U_max": 9.0})
+
+
 def test_batch_is_bit_identical_for_any_threads_and_lanes(model, gains):
     n = 64
     plants = {"dp": np.linspace(0.9, 1.1, n) * model.parameters["dp"]}
