@@ -49,8 +49,13 @@ int RunVerify(const VerifyCommandOptions& o) {
         std::cout << "; " << infeasible.size() << " plants above U "
                   << (c.feasibility.value("policy", "") == "exclude" ? "excluded" : "included (and failing)");
       std::cout << "\n";
-      for (const auto& p : infeasible)
-        std::cout << "  " << p.at("plant").get<std::string>() << ": needs " << p.at("bound_V").get<double>() << " V\n";
+      for (const auto& p : infeasible) {
+        std::cout << "  " << p.at("plant").get<std::string>() << ": needs ";
+        if (p.contains("needs_V"))  // a range other than +-U: the voltages it needs, low and high
+          std::cout << "[" << p.at("needs_V")[0] << ", " << p.at("needs_V")[1] << "] V\n";
+        else
+          std::cout << p.at("bound_V").get<double>() << " V\n";
+      }
     }
   }
   for (const std::string& note : result.notes) std::cerr << "piezotune verify: note: " << note << "\n";
