@@ -123,10 +123,20 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
   table.variant = VariantFromJson(root.at("variant"));
   const auto columns = root.at("columns").elements();
   if (columns.empty()) root.at("columns").Fail("expected at least one column");
+  const std::int64_t version = root.at("version").integer();
   for (const JsonView& c : columns) {
     CheckUnknownKeys(c, {"name", "reference", "gains", "variant", "metrics", "feasibility"});
+    // Version 2 added a column's own variant and feasibility: a version-1 table with them
+    // is a file edited by hand or written by something else, not one piezotune wrote.
+    for (const char* v2 : {"variant", "feasibility"})
+      if (version < 2 && c.has(v2)) c.at(v2).Fail("a version-1 gain table has no per-column " + std::string(v2) +
+                                                 " (version 2 added it: set \"version\": 2)");
     GainColumn column;
     column.name = c.string("name");
+    // verify, export and --column find a column by its name: it must name one column.
+    if (column.name.empty()) c.at("name").Fail("expected a non-empty column name");
+    for (const GainColumn& before : table.columns)
+      if (before.name == column.name) c.at("name").Fail("column name '" + column.name + "' is used twice");
     const JsonView ref = c.at("reference");
     column.reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
     column.gains = GainSetFromJson(c.at("gains"));
