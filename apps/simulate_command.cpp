@@ -22,6 +22,7 @@ namespace {
 struct SimulateOptions {
   std::string model, gains, column = "0", reference, trace, variant;
   std::optional<double> duration, sample_time, quantization, noise_std;
+  std::optional<int> delay;
   std::uint64_t seed = 1;
   int threads = 0;
   bool quiet = false;
@@ -44,6 +45,7 @@ int RunSimulate(const SimulateOptions& o) {
   if (o.sample_time) base.sample_time = *o.sample_time;
   if (o.quantization) base.measurement.quantization = *o.quantization;
   if (o.noise_std) base.measurement.noise_std = *o.noise_std;
+  if (o.delay) base.measurement.delay = *o.delay;
   if (!o.variant.empty()) {
     // Merged over the table's variant, as a spec's variant_candidates over its variant.
     const nlohmann::json patch = nlohmann::json::parse(o.variant, nullptr, /*allow_exceptions=*/false);
@@ -130,6 +132,8 @@ void RegisterSimulate(CLI::App& root, CommandTable& table) {
       ->check(NonNegative());
   c->add_option("--noise-std", options->noise_std, "Sensor noise standard deviation [m]")
       ->check(NonNegative());
+  c->add_option("--delay", options->delay, "Measurement delay d [controller samples]: y_k reads x_{k-d} (default 0)")
+      ->check(CLI::Range(0, kMaxMeasurementDelay));
   c->add_option("--variant", options->variant,
                 "JSON fields over the table's variant, e.g. '{\"control_law\": \"lyapunov\"}' (control_law, "
                 "nominal_term, hysteresis_feedforward, observer_model, discretization, substeps)");

@@ -48,11 +48,14 @@ def test_simulate_equals_the_command_line(model, gains, binary):
 
 def test_simulate_options(model, gains, binary):
     _, r = pt.simulate(model, gains, "1Hz", reference="step:height=2e-05", duration=0.05, noise_std=0.0,
-                       quantization=0.0, variant={"control_law": "lyapunov"})
+                       quantization=0.0, delay=2, variant={"control_law": "lyapunov"})
     cli = cli_json(binary, "simulate", "--model", MODEL, "--gains", GAINS, "--column", "1Hz", "--reference",
-                   "step:height=2e-05", "--duration", 0.05, "--noise-std", 0, "--quantization", 0,
+                   "step:height=2e-05", "--duration", 0.05, "--noise-std", 0, "--quantization", 0, "--delay", 2,
                    "--variant", '{"control_law": "lyapunov"}', "--quiet")
     assert r == cli["result"] and r["samples"] == 250
+    _, undelayed = pt.simulate(model, gains, "1Hz", reference="step:height=2e-05", duration=0.05, noise_std=0.0,
+                               quantization=0.0, variant={"control_law": "lyapunov"})
+    assert undelayed != r  # the delay reaches the loop
     with pytest.raises(pt.InputError, match="unknown plant parameter 'q'"):
         pt.simulate(model, gains, "1Hz", plant={"q": 1.0})
     with pytest.raises(pt.InputError, match="no column"):
