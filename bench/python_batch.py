@@ -40,7 +40,7 @@ def main():
     sys.path.insert(0, str(ROOT / "scripts" / "independent_check"))
     import piezotune as pt
     import closed_loop as reference_loop
-    from common import PARAMS, Reference, load_json, load_model
+    from common import PARAMS, Reference, load_json, load_model, voltage_range
 
     model = pt.Model.read(args.model)
     gains = pt.GainTable.read(args.gains)
@@ -48,7 +48,7 @@ def main():
     column = next(c for c in table["columns"] if c["name"] == args.column)
     variant = reference_loop.variant_of(table, column, args.gains)
     g = dict(column["gains"], Ts=float(table["sample_time"]))
-    Ts, U = float(table["sample_time"]), float(table["saturation"])
+    Ts, U = float(table["sample_time"]), voltage_range(table["saturation"], args.gains + ": saturation")
     ref = Reference(column["reference"])
     nominal = load_model(args.model)
 
@@ -63,8 +63,8 @@ def main():
                         quantization=0.0, noise_std=0.0, threads=threads)
 
     def run_numpy():
-        xs, umax, bad = reference_loop.simulate(plants, delays, nominal, g, variant, ref, Ts, U, 0.0, 0.0, 1)
-        return reference_loop.metrics(xs, umax, bad, ref, Ts)
+        xs, umax, ulo, uhi, bad = reference_loop.simulate(plants, delays, nominal, g, variant, ref, Ts, U, 0.0, 0.0, 1)
+        return reference_loop.metrics(xs, umax, ulo, uhi, U, bad, ref, Ts)
 
     def best(f):
         times, out = [], None
