@@ -113,6 +113,29 @@ TEST(AssessmentTest, AUnipolarRangeExcludesThePlantsWhoseInverseLeavesIt) {
   EXPECT_TRUE(f.at("infeasible_plants")[0].contains("needs_V"));
 }
 
+// The low end decides too: about a 30 um offset the crest fits under 10 V on every corner,
+// but the trough of 8 corners needs a negative voltage, which a 0-10 V amplifier cannot give
+// (the peak |u| of those plants is below 10 V: a peak test would keep them).
+TEST(AssessmentTest, AUnipolarRangeExcludesPlantsWhoseTroughNeedsANegativeVoltage) {
+  TuningSpec spec = SmallSpec();
+  spec.robustness.corners = true;
+  spec.robustness.samples = 0;
+  spec.saturation = spec.u_range = VoltageRange(0.0, 10.0);
+  spec.columns.resize(1);
+  spec.infeasible = InfeasiblePolicy::kExclude;
+  const ScenarioFactory factory(spec, PaperModel(), "m.json");
+  const ReferenceFeasibility f =
+      factory.Feasibility(ParseSignal("sine:amplitude=2e-05,frequency=10,offset=3e-05", "test"));
+  ASSERT_EQ(f.infeasible.size(), 8u);  // scripts/independent_check finds the same 8
+  for (const std::size_t i : f.infeasible) {
+    const FeasibilityBound& b = f.bounds[i];
+    EXPECT_LT(b.min_voltage, 0.0) << factory.plants()[i].label;
+    EXPECT_LE(b.max_voltage, 10.0) << factory.plants()[i].label;
+    EXPECT_LT(b.peak_voltage, 10.0) << factory.plants()[i].label;
+    EXPECT_EQ(f.excess[i], -b.min_voltage);
+  }
+}
+
 }  // namespace
 }  // namespace piezotune
 
