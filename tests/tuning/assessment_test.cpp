@@ -84,14 +84,21 @@ TEST(AssessmentTest, PlantsAboveUFailTheColumnUnlessExcluded) {
 // whose exact inverse needs more than 10 V at the crest are exactly the dp -10 % corners
 // (scripts/independent_check/closed_loop.py finds the same 32), they are listed with the range
 // they need, and the hard constraint is checked as u_cmd inside [0, 10] V.
-TEST(AssessmentTest, AUnipolarRangeExcludesThePlantsWhoseInverseLeavesIt) {
+// The small spec on a 0-10 V amplifier over the nominal plant and the 64 corners of its box,
+// infeasible plants excluded, with one column of `reference`.
+TuningSpec UnipolarSpec(const std::string& reference) {
   TuningSpec spec = SmallSpec();
   spec.robustness.corners = true;
   spec.robustness.samples = 0;
   spec.saturation = spec.u_range = VoltageRange(0.0, 10.0);
   spec.columns.resize(1);
-  spec.columns[0].reference = ParseSignal("sine:amplitude=2e-05,frequency=10,offset=3.4e-05", "test");
+  spec.columns[0].reference = ParseSignal(reference, "test");
   spec.infeasible = InfeasiblePolicy::kExclude;
+  return spec;
+}
+
+TEST(AssessmentTest, AUnipolarRangeExcludesThePlantsWhoseInverseLeavesIt) {
+  const TuningSpec spec = UnipolarSpec("sine:amplitude=2e-05,frequency=10,offset=3.4e-05");
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
   const ColumnAssessment a = AssessColumn(spec, factory, spec.columns[0], kGains, spec.variant, 0);
   ASSERT_EQ(a.infeasible.size(), 32u);
@@ -117,15 +124,9 @@ TEST(AssessmentTest, AUnipolarRangeExcludesThePlantsWhoseInverseLeavesIt) {
 // but the trough of 8 corners needs a negative voltage, which a 0-10 V amplifier cannot give
 // (the peak |u| of those plants is below 10 V: a peak test would keep them).
 TEST(AssessmentTest, AUnipolarRangeExcludesPlantsWhoseTroughNeedsANegativeVoltage) {
-  TuningSpec spec = SmallSpec();
-  spec.robustness.corners = true;
-  spec.robustness.samples = 0;
-  spec.saturation = spec.u_range = VoltageRange(0.0, 10.0);
-  spec.columns.resize(1);
-  spec.infeasible = InfeasiblePolicy::kExclude;
+  const TuningSpec spec = UnipolarSpec("sine:amplitude=2e-05,frequency=10,offset=3e-05");
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
-  const ReferenceFeasibility f =
-      factory.Feasibility(ParseSignal("sine:amplitude=2e-05,frequency=10,offset=3e-05", "test"));
+  const ReferenceFeasibility f = factory.Feasibility(spec.columns[0].reference);
   ASSERT_EQ(f.infeasible.size(), 8u);  // scripts/independent_check finds the same 8
   for (const std::size_t i : f.infeasible) {
     const FeasibilityBound& b = f.bounds[i];
