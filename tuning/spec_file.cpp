@@ -143,11 +143,10 @@ std::vector<Variant> TuningSpec::variants_to_search() const {
 void TuningSpec::Validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   detail::Require(positive(sample_time), "TuningSpec::sample_time", sample_time, "sample_time > 0 [s]");
-  detail::Require(saturation.min < saturation.max && std::isfinite(saturation.min) && std::isfinite(saturation.max) &&
-                      (!saturation.symmetric() || saturation.max > 0.0),
-                  "TuningSpec::saturation", saturation.max, "saturation > 0, or [min, max] with min < max [V]");
-  detail::Require(u_range.min < u_range.max && std::isfinite(u_range.min) && std::isfinite(u_range.max),
-                  "TuningSpec::u_range", u_range.max, "max_abs_u > 0, or u_range [min, max] with min < max [V]");
+  detail::Require(saturation.valid(), "TuningSpec::saturation", saturation.max,
+                  "saturation > 0, or [min, max] with min < max [V]");
+  detail::Require(u_range.valid(), "TuningSpec::u_range", u_range.max,
+                  "max_abs_u > 0, or u_range [min, max] with min < max [V]");
   measurement.Validate();
   detail::Require(!delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
   for (const int d : delays)

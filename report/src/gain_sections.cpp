@@ -136,8 +136,7 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
   std::string clipped;
   // The view: the range widened by kVoltageView about its middle (+-kVoltageView*U when symmetric).
   const double middle = 0.5 * (u_limit.max + u_limit.min), half = 0.5 * (u_limit.max - u_limit.min);
-  const double view_lo = symmetric ? -kVoltageView * u_limit.max : middle - kVoltageView * half;
-  const double view_hi = symmetric ? kVoltageView * u_limit.max : middle + kVoltageView * half;
+  const double view_lo = middle - kVoltageView * half, view_hi = middle + kVoltageView * half;
   if (m.max_u_cmd > view_hi || m.min_u_cmd < view_lo) {
     voltage.y_range = std::pair(view_lo, view_hi);
     clipped = " The view is clipped to [" + FormatValue(view_lo, 3) + ", " + FormatValue(view_hi, 3) +

@@ -99,7 +99,7 @@ VoltageRange JsonView::voltage_range() const {
   const std::vector<JsonView> ends = elements();
   if (ends.size() != 2) Fail("expected a number U > 0 or [min, max], got an array of " + std::to_string(ends.size()));
   const VoltageRange range(ends[0].number(), ends[1].number());
-  if (!(range.min < range.max))
+  if (!range.valid())
     Fail("expected [min, max] with min < max, got [" + FormatNumber(range.min) + ", " + FormatNumber(range.max) + "]");
   return range;
 }

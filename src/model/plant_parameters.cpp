@@ -17,7 +17,7 @@ void PlantParameters::Validate() const {
   detail::Require(std::isfinite(B) && B > std::abs(C), "PlantParameters::B", B,
           "B > |C| = " + FormatNumber(std::abs(C)) + " (Bouc-Wen boundedness) [1/V]");
   if (U.symmetric()) detail::Require(positive(U.max), "PlantParameters::U", U.max, "U > 0 (finite) [V]");
-  detail::Require(std::isfinite(U.min) && std::isfinite(U.max) && U.min < U.max, "PlantParameters::U.min", U.min,
+  detail::Require(U.valid(), "PlantParameters::U.min", U.min,
                   "U.min < U.max = " + FormatNumber(U.max) + " (finite) [V]");
   detail::Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep.size()", num_creep(),
           "at most " + std::to_string(kMaxCreepElements) + " creep elements");

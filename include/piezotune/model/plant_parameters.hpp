@@ -26,6 +26,8 @@ struct VoltageRange {
   constexpr VoltageRange(double lo, double hi) : min(lo), max(hi) {}
 
   bool symmetric() const { return min == -max; }
+  // Finite ends with min < max (for +-U: U > 0): the one condition every reader checks.
+  bool valid() const { return std::isfinite(min) && std::isfinite(max) && min < max; }
   // The largest |v| in the range (U when symmetric): the scale of "% of the limit used".
   double scale() const { return std::max(std::abs(min), std::abs(max)); }
   double clamp(double v) const { return v < min ? min : max < v ? max : v; }  // std::clamp
