@@ -40,6 +40,10 @@ void AddThreadsOption(CLI::App& command, int& threads);
 // simulate --reference csv: (whose time and output options name the reference's columns).
 void AddCsvOptions(CLI::App& command, CsvOptions& csv);
 
+// --intersample zoh|foh: one value for every record, or one per record in the order given
+// (--data, then --validate); see ApplyIntersample (csv.hpp).
+void AddIntersampleOption(CLI::App& command, std::vector<std::string>& values);
+
 // Reads model.json and repeats its warnings on stderr ("piezotune tune: warning: m.json:
 // a and b were not identified ..."): what identify could not vouch for is said wherever
 // the model is used.

@@ -7,6 +7,7 @@
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
+#include "piezotune/identification/split_check.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/sha256.hpp"
@@ -18,9 +19,10 @@ namespace {
 using identification::IdentificationOptions;
 
 struct IdentifyOptions {
-  std::vector<std::string> data, validate, fixed;
+  std::vector<std::string> data, validate, fixed, intersample;
   std::string structure = "joint", armax = "2,2,2,1", model_in, out;
   int creep = 0, max_delay = 0, threads = 0;
+  bool split_check = false;
   CsvOptions csv;
 };
 
@@ -39,27 +41,41 @@ int RunIdentify(const IdentifyOptions& o) {
   std::vector<SourceFile> sources;
   if (!o.model_in.empty()) {
     options.initial = ReadModelFile(o.model_in).parameters;
-    sources.push_back({o.model_in, Sha256OfFile(o.model_in), {}});
+    sources.push_back({o.model_in, Sha256OfFile(o.model_in), {}, ""});
   }
   std::vector<Record> fit, held_out;
   for (const std::string& file : o.data) fit.push_back(ReadRecord(file, o.csv));
   for (const std::string& file : o.validate) held_out.push_back(ReadRecord(file, o.csv));
-  for (const auto* records : {&fit, &held_out})
-    for (const Record& r : *records)
-      sources.push_back({r.file, Sha256OfFile(r.file), {{"time", r.time_column, r.time_unit},
-                                                        {"input", r.input_column, r.input_unit},
-                                                        {"output", r.output_column, r.output_unit}}});
+  std::vector<Record*> all;
+  for (auto* records : {&fit, &held_out})
+    for (Record& r : *records) all.push_back(&r);
+  ApplyIntersample(o.intersample, all, "--intersample");
+  for (const Record* r : all)
+    sources.push_back({r->file, Sha256OfFile(r->file),
+                       {{"time", r->time_column, r->time_unit},
+                        {"input", r->input_column, r->input_unit},
+                        {"output", r->output_column, r->output_unit}},
+                       IntersampleName(r->intersample)});
   for (const Record& r : fit)
     if (r.resampled) std::cerr << "piezotune identify: " << r.file << ": resampled to a uniform grid (--resample)\n";
   const identification::IdentificationResult result = identification::Identify(fit, held_out, options);
   std::cout << identification::FormatFitReport(result);
+  std::optional<identification::SplitCheck> split;
+  if (o.split_check) {
+    split = identification::CheckSplit(fit, options, result);
+    std::cout << identification::FormatSplitCheck(*split);
+  }
   if (options.structure == identification::Structure::kArmax && result.armax && !result.armax->continuous.valid) {
     std::cerr << "piezotune identify: no model written: " << result.identifiability << "\n";
     return 1;
   }
   std::string description = "identified by piezotune identify --structure " + o.structure + " from";
   for (const std::string& file : o.data) description += " " + file;
-  const ModelFile model = identification::ToModelFile(result, sources, description);
+  ModelFile model = identification::ToModelFile(result, sources, description);
+  if (split) {
+    model.fit_report["split_check"] = identification::SplitCheckToJson(*split);
+    model.warnings.insert(model.warnings.end(), split->warnings.begin(), split->warnings.end());
+  }
   for (const std::string& w : model.warnings) std::cerr << "piezotune identify: warning: " << w << "\n";
   WriteModelFile(o.out, model);
   std::cerr << "piezotune identify: wrote " << o.out << "\n";
@@ -87,6 +103,10 @@ void RegisterIdentify(CLI::App& root, CommandTable& table) {
       ->check(CLI::Range(0, identification::kMaxInputDelay));
   c->add_option("--out", o->out, "Output model.json (written atomically)")->required();
   AddThreadsOption(*c, o->threads);
+  c->add_flag("--split-check", o->split_check,
+              "Refit on the first and the second half of every record and warn about each parameter that moves "
+              "more than its interval allows (fit_report.split_check)");
+  AddIntersampleOption(*c, o->intersample);
   AddCsvOptions(*c, o->csv);
   table[c] = [o] { return RunIdentify(*o); };
 }

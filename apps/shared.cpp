@@ -50,6 +50,13 @@ void AddCsvOptions(CLI::App& c, CsvOptions& csv) {
   c.add_flag("--resample", csv.resample, "Resample a non-uniformly sampled record to a uniform grid");
 }
 
+void AddIntersampleOption(CLI::App& c, std::vector<std::string>& values) {
+  c.add_option("--intersample", values,
+               "The input between samples, per record in order (--data, then --validate) or one for all: "
+               "zoh (held, as from a DAC) | foh (linear, as from a function generator or analog chain)")
+      ->delimiter(',');
+}
+
 ProgressOptions LongRunProgress(std::int64_t samples, bool quiet) {
   return ProgressForCommand(/*quiet=*/quiet || samples < kLongRunSamples);
 }

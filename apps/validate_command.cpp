@@ -17,7 +17,7 @@ namespace {
 
 struct ValidateOptions {
   std::string model, data;
-  std::vector<std::string> refit;
+  std::vector<std::string> refit, intersample;
   std::optional<int> delay;
   CsvOptions csv;
 };
@@ -39,7 +39,8 @@ int RunValidate(const ValidateOptions& o) {
       delay.Fail("expected 0.." + std::to_string(identification::kMaxInputDelay));
   }
   if (o.delay) options.delay = *o.delay;
-  const Record record = ReadRecord(o.data, o.csv);
+  Record record = ReadRecord(o.data, o.csv);
+  ApplyIntersample(o.intersample, {&record}, "--intersample");
   const identification::RecordFit fit = identification::ValidateRecord(model.parameters, record, options);
   nlohmann::json out = identification::RecordFitToJson(fit);
   out.erase("role");
@@ -62,6 +63,7 @@ void RegisterValidate(CLI::App& root, CommandTable& table) {
   c->add_option("--input-delay", o->delay, "Input delay [samples] (default: the model's fit_report, else 0)")
       ->check(CLI::Range(0, identification::kMaxInputDelay));
   AddHiddenAlias(*c, "--delay", o->delay)->check(CLI::Range(0, identification::kMaxInputDelay));  // before 0.2
+  AddIntersampleOption(*c, o->intersample);
   AddCsvOptions(*c, o->csv);
   table[c] = [o] { return RunValidate(*o); };
 }

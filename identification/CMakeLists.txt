@@ -10,6 +10,7 @@ add_library(piezotune_identification
   src/identifiability.cpp
   src/grey_box.cpp
   src/fit_report.cpp
+  src/split_check.cpp
 )
 add_library(piezotune::identification ALIAS piezotune_identification)
 set_target_properties(piezotune_identification PROPERTIES

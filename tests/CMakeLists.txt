@@ -63,6 +63,8 @@ piezotune_add_test(identification_test
     identification/grey_box_test.cpp
     identification/real_data_test.cpp
     identification/output_error_fit_test.cpp
+    identification/intersample_test.cpp
+    identification/split_check_test.cpp
   LIBS piezotune::identification)
 
 piezotune_add_test(bad_input_test

@@ -39,16 +39,17 @@ OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<R
   problem_ = std::make_unique<ceres::Problem>();
   for (std::size_t r = 0; r < records.size(); ++r) {
     auto* cost = new ceres::DynamicAutoDiffCostFunction<OutputErrorResidual, kOutputErrorStride>(
-        new OutputErrorResidual{&map_, &inputs_[r], &records[r].y, records[r].sample_time, length_unit_});
+        new OutputErrorResidual{&map_, &inputs_[r], &records[r].y, records[r].scored_from, records[r].sample_time,
+                                records[r].intersample, length_unit_});
     std::vector<double*> blocks;
     for (int i = 0; i < p; ++i) blocks.push_back(&theta_[i]);
     blocks.push_back(&theta_[p + 2 * r]);
     blocks.push_back(&theta_[p + 2 * r + 1]);
     for (std::size_t i = 0; i < blocks.size(); ++i) cost->AddParameterBlock(1);
-    cost->SetNumResiduals(static_cast<int>(records[r].size()));
+    cost->SetNumResiduals(static_cast<int>(records[r].scored_size()));
     problem_->AddResidualBlock(cost, nullptr, blocks);
-    num_residuals_ += records[r].size();
-    record_sizes_.push_back(records[r].size());
+    num_residuals_ += records[r].scored_size();
+    record_sizes_.push_back(records[r].scored_size());
   }
 }
 

@@ -18,16 +18,18 @@
 
 namespace piezotune::identification {
 
-// Output iterator for PlantResponse: writes (x_k + offset - y_k) * inverse_unit.
+// Output iterator for PlantResponse: writes (x_k + offset - y_k) * inverse_unit for the
+// samples from `skip` on (Record::scored_from), drops the ones before.
 template <typename T>
 class ResidualWriter {
  public:
-  ResidualWriter(T* residual, const double* y, const T* offset, double inverse_unit)
-      : residual_(residual), y_(y), offset_(offset), inverse_unit_(inverse_unit) {}
+  ResidualWriter(T* residual, const double* y, const T* offset, double inverse_unit, std::size_t skip)
+      : residual_(residual), y_(y), offset_(offset), inverse_unit_(inverse_unit), skip_(skip) {}
   ResidualWriter& operator*() { return *this; }
   ResidualWriter& operator++() {
-    ++residual_;
     ++y_;
+    if (skip_ > 0) --skip_;
+    else ++residual_;
     return *this;
   }
   ResidualWriter operator++(int) {
@@ -36,7 +38,7 @@ class ResidualWriter {
     return old;
   }
   ResidualWriter& operator=(const T& x) {
-    *residual_ = (x + *offset_ - T(*y_)) * inverse_unit_;
+    if (skip_ == 0) *residual_ = (x + *offset_ - T(*y_)) * inverse_unit_;
     return *this;
   }
 
@@ -45,6 +47,7 @@ class ResidualWriter {
   const double* y_;
   const T* offset_;
   double inverse_unit_;
+  std::size_t skip_;
 };
 
 // Cost functor of one record: blocks [plant 0 .. P-1, offset, h0], each of size 1.
@@ -52,7 +55,9 @@ struct OutputErrorResidual {
   const PlantParameterization* map;
   const std::vector<double>* input;  // v_k with the delay, saturated
   const std::vector<double>* output;
+  std::size_t scored_from;  // Record::scored_from
   double sample_time;
+  Intersample intersample;
   double length_unit;  // [m]
 
   template <typename T>
@@ -61,9 +66,9 @@ struct OutputErrorResidual {
     const PlantCoefficients<T> c = map->Coefficients(blocks);
     const T offset = blocks[p][0] * length_unit;
     const T h0 = blocks[p + 1][0] * length_unit;
-    ModelDeflection(c, sample_time, *input, h0,
-                    ResidualWriter<T>(residuals, output->data(), &offset, 1.0 / length_unit));
-    return std::isfinite(ScalarValue(residuals[input->size() - 1]));
+    ModelDeflection(c, sample_time, intersample, *input, h0,
+                    ResidualWriter<T>(residuals, output->data(), &offset, 1.0 / length_unit, scored_from));
+    return std::isfinite(ScalarValue(residuals[input->size() - scored_from - 1]));
   }
 };
 

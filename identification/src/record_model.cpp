@@ -31,36 +31,24 @@ std::vector<double> SimulateRecord(const PlantParameters& parameters, const Reco
   const std::vector<double> v = PlantInput(record, parameters.U, state.delay);
   std::vector<double> y_hat;
   y_hat.reserve(v.size());
-  ModelDeflection(c, record.sample_time, v, state.h0, std::back_inserter(y_hat));
+  ModelDeflection(c, record.sample_time, record.intersample, v, state.h0, std::back_inserter(y_hat));
   for (double& y : y_hat) y += state.offset;
   return y_hat;
 }
 
-DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sample_time) {
-  // Phi, Gamma_v, Gamma_h of the core's exact discretisation, read off by stepping
-  // unit states and inputs through DiscretePlant (A = 0 keeps h at its initial value).
-  PlantCoefficients<double> probe_coefficients = PlantCoefficients<double>::FromParameters(parameters);
-  probe_coefficients.A = 0.0;
-  const DiscretePlant<double> probe(probe_coefficients, sample_time);
-  const int n = probe.num_linear_states();
+DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sample_time,
+                                    Intersample intersample) {
+  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(parameters), sample_time, intersample);
+  const PlantUpdate<double>& u = plant.update();
+  const int n = u.n;
   Eigen::MatrixXd phi(n, n);
-  Eigen::VectorXd gamma_v(n), gamma_h(n);
-  for (int j = 0; j < n; ++j) {
-    PlantState<double> s;
-    s.q[j] = 1.0;
-    probe.Step(s, 0.0);
-    for (int i = 0; i < n; ++i) phi(i, j) = s.q[i];
-  }
-  {
-    PlantState<double> s;
-    probe.Step(s, 1.0);
-    for (int i = 0; i < n; ++i) gamma_v(i) = s.q[i];
-  }
-  {
-    PlantState<double> s;
-    s.h = 1.0;
-    probe.Step(s, 0.0);
-    for (int i = 0; i < n; ++i) gamma_h(i) = s.q[i];
+  Eigen::VectorXd gamma_v(n), gamma_h(n), ramp_v(n), ramp_h(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) phi(i, j) = u.phi[i * kMaxLinearStates + j];
+    gamma_v(i) = u.gamma_v[i];
+    gamma_h(i) = u.gamma_h[i];
+    ramp_v(i) = plant.ramp_v()[i];
+    ramp_h(i) = plant.ramp_h()[i];
   }
   // Faddeev-LeVerrier: det(zI - Phi) = z^n + alpha_1 z^n-1 + ..., adj(zI - Phi) =
   // sum_j M_j z^n-1-j with M_0 = I, M_j = Phi M_j-1 + alpha_j I, alpha_j+1 = -tr(Phi M_j)/(j+1).
@@ -68,12 +56,16 @@ DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sa
   t.alpha.assign(n, 0.0);
   t.beta_v.assign(n, 0.0);
   t.beta_h.assign(n, 0.0);
+  t.ramp_v.assign(n, 0.0);
+  t.ramp_h.assign(n, 0.0);
   const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd m = identity;
   for (int j = 0; j < n; ++j) {
     if (j > 0) m = phi * m + t.alpha[j - 1] * identity;
     t.beta_v[j] = (m * gamma_v)(0);
     t.beta_h[j] = (m * gamma_h)(0);
+    t.ramp_v[j] = (m * ramp_v)(0);
+    t.ramp_h[j] = (m * ramp_h)(0);
     t.alpha[j] = -(phi * m).trace() / static_cast<double>(j + 1);
   }
   return t;
@@ -87,12 +79,12 @@ std::vector<double> PredictRecordOneStep(const PlantParameters& parameters, cons
   if (count == 0) return y_hat;
 
   const PlantCoefficients<double> c = PlantCoefficients<double>::FromParameters(parameters);
-  const DiscreteTransfer transfer = DiscreteTransferOf(parameters, record.sample_time);
+  const DiscreteTransfer transfer = DiscreteTransferOf(parameters, record.sample_time, record.intersample);
   const int n = static_cast<int>(transfer.alpha.size());
   const std::vector<double>& beta_v = transfer.beta_v;
   const std::vector<double>& beta_h = transfer.beta_h;
 
-  // Bouc-Wen state after each sample's jump, from the input alone.
+  // Bouc-Wen state once the input has reached each sample's v, from the input alone.
   std::vector<double> h(count);
   double h_prev = state.h0, v_prev = v.front();
   for (std::size_t k = 0; k < count; ++k) {
@@ -108,7 +100,12 @@ std::vector<double> PredictRecordOneStep(const PlantParameters& parameters, cons
     const auto kk = static_cast<std::ptrdiff_t>(k);
     double x = 0.0;
     for (int i = 1; i <= n; ++i) x -= transfer.alpha[i - 1] * past_x(kk - i);
-    for (int j = 0; j < n; ++j) x += beta_v[j] * past_v(kk - 1 - j) + beta_h[j] * past_h(kk - 1 - j);
+    for (int j = 0; j < n; ++j) {
+      x += beta_v[j] * past_v(kk - 1 - j) + beta_h[j] * past_h(kk - 1 - j);
+      if (record.intersample == Intersample::kFoh)
+        x += transfer.ramp_v[j] * (past_v(kk - j) - past_v(kk - 1 - j)) +
+             transfer.ramp_h[j] * (past_h(kk - j) - past_h(kk - 1 - j));
+    }
     y_hat[k] = x + state.offset;
   }
   return y_hat;

@@ -67,7 +67,7 @@ void HysteresisStart(std::span<const Record> records, const std::vector<bool>& f
   for (std::size_t r = 0; r < records.size(); ++r) {
     v[r] = PlantInput(records[r], p.U, 0);
     lv[r].reserve(v[r].size());
-    ModelDeflection(linear, records[r].sample_time, v[r], 0.0, std::back_inserter(lv[r]));
+    ModelDeflection(linear, records[r].sample_time, records[r].intersample, v[r], 0.0, std::back_inserter(lv[r]));
     total += v[r].size();
   }
   std::vector<std::pair<double, double>> grid;
@@ -103,7 +103,7 @@ void HysteresisStart(std::span<const Record> records, const std::vector<bool>& f
     for (std::size_t r = 0; r < records.size(); ++r) {
       std::vector<double> lvg;
       lvg.reserve(v[r].size());
-      ModelDeflection(hysteretic, records[r].sample_time, v[r], 0.0, std::back_inserter(lvg));
+      ModelDeflection(hysteretic, records[r].sample_time, records[r].intersample, v[r], 0.0, std::back_inserter(lvg));
       const auto offset_column = std::find(offset_free.begin(), offset_free.end(), static_cast<int>(r));
       for (std::size_t k = 0; k < v[r].size(); ++k, ++row) {
         const double lg = lv[r][k] - lvg[k];  // L[g]
@@ -234,8 +234,8 @@ Start GivenStart(std::span<const Record> records, const PlantParameters& initial
     if (free[plant_size + 2 * r]) {
       const std::vector<double> y_hat = SimulateRecord(initial, s, records[r]);
       double sum = 0.0;
-      for (std::size_t k = 0; k < y_hat.size(); ++k) sum += records[r].y[k] - y_hat[k];
-      s.offset = sum / static_cast<double>(y_hat.size());
+      for (std::size_t k = records[r].scored_from; k < y_hat.size(); ++k) sum += records[r].y[k] - y_hat[k];
+      s.offset = sum / static_cast<double>(records[r].scored_size());
     }
     start.states.push_back(s);
   }

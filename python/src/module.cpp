@@ -606,7 +606,7 @@ PYBIND11_MODULE(_piezotune, m) {
       "identify",
       [](const py::list& data, const py::list& validate, const std::string& structure, const std::string& armax,
          const py::object& initial, const std::vector<std::string>& fixed, int creep, int max_delay, int threads,
-         bool resample) {
+         bool resample, const py::object& intersample) {
         identification::IdentificationOptions options;
         options.structure = identification::ParseStructure(structure, "structure");
         options.armax = identification::ParseArmaxOrders(armax, "armax");
@@ -618,20 +618,32 @@ PYBIND11_MODULE(_piezotune, m) {
         if (!initial.is_none()) {
           const Model& start = initial.cast<const Model&>();
           options.initial = start.file.parameters;
-          sources.push_back({start.name, start.sha256, {}});
+          sources.push_back({start.name, start.sha256, {}, ""});
         }
         CsvOptions csv;
         csv.resample = resample;
         std::vector<Record> fit, held_out;
+        std::vector<std::string> checksums;
         std::size_t index = 0;
         for (const auto& [items, records] : {std::pair{&data, &fit}, std::pair{&validate, &held_out}})
           for (const auto& item : *items) {
             records->push_back(ToRecord(item, index++, csv));
-            const Record& r = records->back();
-            sources.push_back({r.file, RecordChecksum(item, r), {{"time", r.time_column, r.time_unit},
-                                                                 {"input", r.input_column, r.input_unit},
-                                                                 {"output", r.output_column, r.output_unit}}});
+            checksums.push_back(RecordChecksum(item, records->back()));
           }
+        std::vector<Record*> all;
+        for (auto* records : {&fit, &held_out})
+          for (Record& r : *records) all.push_back(&r);
+        ApplyIntersample(py::isinstance<py::str>(intersample)
+                             ? std::vector<std::string>{intersample.cast<std::string>()}
+                             : intersample.cast<std::vector<std::string>>(),
+                         all, "intersample");
+        for (std::size_t i = 0; i < all.size(); ++i) {
+          const Record& r = *all[i];
+          sources.push_back({r.file, checksums[i], {{"time", r.time_column, r.time_unit},
+                                                    {"input", r.input_column, r.input_unit},
+                                                    {"output", r.output_column, r.output_unit}},
+                             IntersampleName(r.intersample)});
+        }
         const identification::IdentificationResult result =
             RunInterruptibly([&] { return identification::Identify(fit, held_out, options); });
         std::string description = "identified by piezotune.identify(structure=" + structure + ") from";
@@ -646,9 +658,11 @@ PYBIND11_MODULE(_piezotune, m) {
       py::arg("data"), py::arg("validate") = py::list(), py::kw_only(), py::arg("structure") = "joint",
       py::arg("armax") = "2,2,2,1", py::arg("initial") = py::none(), py::arg("fixed") = std::vector<std::string>{},
       py::arg("creep") = 0, py::arg("max_delay") = 0, py::arg("threads") = 0, py::arg("resample") = false,
+      py::arg("intersample") = "zoh",
       "Fits the plant (as `piezotune identify`) to records, each a CSV path, a dict {t, u, y} or a tuple "
-      "(t, u, y) of arrays in SI units (s, V, m); `validate`: held-out records. Returns an Identification "
-      "(model, report).");
+      "(t, u, y) of arrays in SI units (s, V, m); `validate`: held-out records. `intersample`: 'zoh' or "
+      "'foh' for all records, or a list with one per record (data, then validate). Returns an "
+      "Identification (model, report).");
 
   py::class_<TuneOutcome>(m, "TuneOutcome", "What tune() did")
       .def_property_readonly("table", [](const TuneOutcome& o) -> py::object {

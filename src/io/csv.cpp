@@ -414,4 +414,14 @@ Record RecordFromTrace(const Trace& trace, std::string file, double sample_time)
   return r;
 }
 
+void ApplyIntersample(const std::vector<std::string>& values, const std::vector<Record*>& records,
+                      const std::string& what) {
+  if (values.empty()) return;
+  if (values.size() != 1 && values.size() != records.size())
+    throw InputError(what + ": " + std::to_string(values.size()) + " values for " + std::to_string(records.size()) +
+                     " records; give one for all or one per record");
+  for (std::size_t r = 0; r < records.size(); ++r)
+    records[r]->intersample = ParseIntersample(values[values.size() == 1 ? 0 : r], what);
+}
+
 }  // namespace piezotune

@@ -57,8 +57,10 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   if (root.has("fit_report")) model.fit_report = doc.at("fit_report");
   if (const auto sources = root.find("sources")) {
     for (const JsonView& s : sources->elements()) {
-      CheckUnknownKeys(s, {"file", "sha256", "columns"});
-      SourceFile source{s.string("file"), s.string_or("sha256", ""), {}};
+      CheckUnknownKeys(s, {"file", "sha256", "columns", "intersample"});
+      SourceFile source{s.string("file"), s.string_or("sha256", ""), {}, s.string_or("intersample", "")};
+      if (!source.intersample.empty() && source.intersample != "zoh" && source.intersample != "foh")
+        s.at("intersample").Fail("expected zoh or foh");
       if (const auto columns = s.find("columns"))
         for (const char* role : {"time", "input", "output"})
           if (const auto c = columns->find(role)) source.columns.push_back({role, c->string("name"), c->string("unit")});
@@ -104,6 +106,7 @@ nlohmann::json ModelToJson(const ModelFile& model) {
   for (const auto& s : model.sources) {
     nlohmann::json source = {{"file", s.file}, {"sha256", s.sha256}};
     for (const SourceColumn& c : s.columns) source["columns"][c.role] = {{"name", c.name}, {"unit", c.unit}};
+    if (!s.intersample.empty()) source["intersample"] = s.intersample;
     sources.push_back(source);
   }
   doc["sources"] = sources;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
 
 namespace piezotune {
@@ -35,5 +36,16 @@ std::string VoltageRange::text() const {
 double PlantParameters::natural_frequency() const { return 1.0 / std::sqrt(a); }
 double PlantParameters::damping_ratio() const { return b / (2.0 * std::sqrt(a)); }
 double PlantParameters::hysteresis_saturation() const { return A / (B + C); }
+
+std::string IntersampleName(Intersample intersample) {
+  return intersample == Intersample::kFoh ? "foh" : "zoh";
+}
+
+Intersample ParseIntersample(std::string_view text, std::string_view what) {
+  if (text == "zoh") return Intersample::kZoh;
+  if (text == "foh") return Intersample::kFoh;
+  throw InputError(std::string(what) + " '" + std::string(text) +
+                   "': expected zoh (input held over each sample) or foh (linear between samples)");
+}
 
 }  // namespace piezotune

@@ -126,6 +126,9 @@ TEST(IdentifyCliTest, BadInputExitsWith2AndWritesNothing) {
       {"--data " + kSlow + " --structure full", "--structure 'full'"},
       {"--data " + kSlow + " --armax 2,2", "--armax '2,2'"},
       {"--data " + kSlow + " --model-in " + (dir / "missing.json").string(), "missing.json"},
+      {"--data " + kSlow + " --intersample bl", "--intersample 'bl': expected zoh"},
+      {"--data " + kStep + " --data " + kSlow + " --data " + kFast + " --intersample zoh,foh",
+       "--intersample: 2 values for 3 records"},
   };
   for (const Case& c : cases) {
     const auto r = RunPiezotune("identify " + c.arguments + " --out " + out.string());
@@ -137,6 +140,75 @@ TEST(IdentifyCliTest, BadInputExitsWith2AndWritesNothing) {
   const auto v = RunPiezotune("validate --model " + DataFile("paper_model.json") + " --data " + kSlow + " --refit gain");
   EXPECT_EQ(v.exit_code, 2);
   EXPECT_THAT(v.err, HasSubstr("--refit: unknown quantity 'gain'"));
+}
+
+// Issue 17: --intersample per record, recorded in model.json's sources; generate makes
+// the foh records; validate honours the option.
+TEST(IdentifyCliTest, IntersamplePerRecordIsHonouredAndRecorded) {
+  const TempDir dir;
+  const std::string model = DataFile("paper_model.json");
+  const auto sine = (dir / "sine_foh.csv").string();
+  const auto g = RunPiezotune("generate --model " + model +
+                              " --experiment sine:amplitude=9,frequency=0.5,duration=2 --sample-time 1e-3 "
+                              "--intersample foh --quantization 50e-9 --noise-std 20e-9 --seed 3 --out " + sine);
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  const auto foh = dir / "foh.json", zoh = dir / "zoh.json";
+  const auto a = RunPiezotune("identify --data " + kStep + " --data " + sine + " --intersample zoh,foh --out " +
+                              foh.string());
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const auto b = RunPiezotune("identify --data " + kStep + " --data " + sine + " --out " + zoh.string());
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const ModelFile with = ReadModelFile(foh), without = ReadModelFile(zoh);
+  ASSERT_EQ(with.sources.size(), 2u);
+  EXPECT_EQ(with.sources[0].intersample, "zoh");
+  EXPECT_EQ(with.sources[1].intersample, "foh");
+  EXPECT_EQ(without.sources[1].intersample, "zoh");
+  // The foh fit finds the generating dp; the zoh fit of the same records does not.
+  const double dp = ReadModelFile(model).parameters.dp;
+  EXPECT_LT(std::abs(with.parameters.dp - dp), 3e-4 * dp) << with.parameters.dp;
+  EXPECT_GT(std::abs(without.parameters.dp - dp), 1e-3 * dp) << without.parameters.dp;
+  // validate scores the sine better when told how it was recorded.
+  auto fit = [&](const std::string& extra) {
+    const auto v = RunPiezotune("validate --model " + foh.string() + " --data " + sine + " --refit offset,h0" + extra);
+    EXPECT_EQ(v.exit_code, 0) << v.err;
+    return nlohmann::json::parse(v.out)["simulation"]["rmse_m"].get<double>();
+  };
+  EXPECT_LT(fit(" --intersample foh"), 0.8 * fit(""));
+}
+
+// Issue 17: --split-check. Records of one plant through an ADC (noise ahead of the
+// quantiser) are consistent between halves. The bundled records quantise first and add
+// the noise after, so their quantisation error is a fixed function of the deflection; in
+// the step's second half the ringing is a few quantiser steps, and that error biases b
+// there by far more than its interval: the check says so.
+TEST(IdentifyCliTest, SplitCheckIsQuietOnConsistentRecordsAndFlagsAQuantiserBias) {
+  const TempDir dir;
+  const std::string model = DataFile("paper_model.json");
+  const auto step = (dir / "step.csv").string(), sine = (dir / "sine.csv").string();
+  const std::string sensor = " --quantization 50e-9 --noise-std 20e-9 --noise-before-quantization";
+  ASSERT_EQ(RunPiezotune("generate --model " + model + " --experiment step:height=5,time=0.002 --sample-time 1e-5 "
+                         "--duration 0.03 --seed 1 --out " + step + sensor).exit_code, 0);
+  ASSERT_EQ(RunPiezotune("generate --model " + model + " --experiment sine:amplitude=10,frequency=0.1 "
+                         "--sample-time 1e-3 --duration 10 --seed 2 --out " + sine + sensor).exit_code, 0);
+  const auto out = dir / "model.json";
+  const auto r = RunPiezotune("identify --data " + step + " --data " + sine + " --split-check --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("split check: the fit on each half of the records"));
+  EXPECT_THAT(r.out, HasSubstr("stable: every parameter within what its interval allows"));
+  const nlohmann::json check = ReadModelFile(out).fit_report["split_check"];
+  ASSERT_EQ(check["parameters"].size(), 6u) << check.dump(1);
+  EXPECT_TRUE(check["warnings"].empty()) << check.dump(1);
+  for (const auto& p : check["parameters"]) EXPECT_FALSE(p["exceeds"].get<bool>()) << p.dump();
+
+  const auto bundled = dir / "bundled.json";
+  const auto q = RunPiezotune("identify --data " + kStep + " --data " + kSlow + " --split-check --out " +
+                              bundled.string());
+  ASSERT_EQ(q.exit_code, 0) << q.err;
+  EXPECT_THAT(q.err, HasSubstr("warning: b moves "));
+  const ModelFile flagged = ReadModelFile(bundled);
+  bool in_warnings = false;
+  for (const std::string& w : flagged.warnings) in_warnings = in_warnings || w.rfind("b moves ", 0) == 0;
+  EXPECT_TRUE(in_warnings) << "model.json's warnings carry the split check's";
 }
 
 }  // namespace

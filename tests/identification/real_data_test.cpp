@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "piezotune/identification/grey_box.hpp"
+#include "piezotune/identification/split_check.hpp"
 #include "unit_equivariance.hpp"
 
 namespace piezotune::identification {
@@ -100,6 +101,28 @@ TEST_F(Yan9aTest, DynamicsAreNotIdentifiableFromThisFile) {
     if (e.name == "dp" || e.name == "A") {
       EXPECT_TRUE(e.identifiable) << e.name;
       EXPECT_TRUE(std::isfinite(e.std_error)) << e.name;
+    }
+}
+
+// Issue 17: a user who fitted the first and the last 20 s apart found dp 16.8 and 13.8
+// um/V with standard errors of 11 % and 1.6 %, and nothing warned. --split-check does.
+TEST_F(Yan9aTest, SplitCheckWarnsThatTheHalvesDisagree) {
+  IdentificationOptions o;  // joint, as `piezotune identify` by default
+  o.max_delay = kMaxDelay;
+  const IdentificationResult full = Identify(std::span<const Record>(&full_, 1), {}, o);
+  const SplitCheck check = CheckSplit(std::span<const Record>(&full_, 1), o, full);
+  std::cout << FormatSplitCheck(check);
+  for (const std::string& w : check.warnings) std::cout << "warning: " << w << "\n";
+  ASSERT_FALSE(check.warnings.empty());
+  int moving = 0;
+  for (const SplitParameter& p : check.parameters) moving += p.exceeds ? 1 : 0;
+  EXPECT_GE(moving, 1);
+  // What the user saw: the delay differs between the halves, and dp by far more than the
+  // first half's own interval (its sandwich standard error) would allow.
+  EXPECT_NE(check.first_delay, check.second_delay);
+  for (const SplitParameter& p : check.parameters)
+    if (p.name == "dp") {
+      EXPECT_GT(std::abs(p.first - p.second), 3.0 * p.first_std_error);
     }
 }
 

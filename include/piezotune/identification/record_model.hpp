@@ -7,8 +7,9 @@
 //   A record of `piezotune generate` starts from rest at 0 V with h = 0, which is
 //   u_0 = 0 and h0 = 0 here, exactly.
 // - Input delay of d samples: the plant receives v_k = sat(u_{k-d}), u_{k<0} = u_0.
-// - Output: y_hat_k = x_k + offset, x_k the deflection at t_k before v_k acts
-//   (PlantResponse), so y_hat_k depends on v_0 .. v_k-1.
+// - Output: y_hat_k = x_k + offset, x_k the deflection at t_k (PlantResponse): with the
+//   input held over each sample (Record::intersample zoh) y_hat_k depends on v_0 .. v_k-1,
+//   with the input linear between samples (foh) on v_0 .. v_k.
 //
 // The deflection is computed by the core's DiscretePlant<T> and PlantResponse<T>, in
 // double here and in ceres::Jet inside the identification's cost functions.
@@ -51,12 +52,13 @@ PlantState<T> RestState(const PlantCoefficients<T>& c, double v_rest, const T& h
   return s;
 }
 
-// Model deflections x_0 .. x_{N-1} for the plant input v (PlantInput), written to out.
+// Model deflections x_0 .. x_{N-1} for the plant input v (PlantInput) with the given
+// inter-sample behaviour, written to out.
 template <typename T, typename OutputIterator>
-void ModelDeflection(const PlantCoefficients<T>& c, double sample_time, const std::vector<double>& v,
-                     const T& h0, OutputIterator out) {
+void ModelDeflection(const PlantCoefficients<T>& c, double sample_time, Intersample intersample,
+                     const std::vector<double>& v, const T& h0, OutputIterator out) {
   if (v.empty()) return;
-  const DiscretePlant<T> plant(c, sample_time);
+  const DiscretePlant<T> plant(c, sample_time, intersample);
   PlantResponse(plant, RestState(c, v.front(), h0), v, out);
 }
 
@@ -64,23 +66,28 @@ void ModelDeflection(const PlantCoefficients<T>& c, double sample_time, const st
 std::vector<double> SimulateRecord(const PlantParameters& parameters, const RecordState& state,
                                    const Record& record);
 
-// The linear part of the exact ZOH discretisation as a difference equation in the
-// deflection (see PredictRecordOneStep): alpha_1..alpha_n and beta_v,0..n-1, beta_h,0..n-1.
-// Phi and Gamma are read off the core's DiscretePlant<double> by stepping unit states and
-// inputs through it.
+// The linear part of the exact discretisation as a difference equation in the deflection
+// (see PredictRecordOneStep): alpha_1..alpha_n, beta_v,0..n-1, beta_h,0..n-1 and, for
+// the first-order hold, ramp_v,0..n-1, ramp_h,0..n-1 (zero for zoh). Phi, Gamma and
+// Gamma_ramp are the core's DiscretePlant<double>'s.
 struct DiscreteTransfer {
   std::vector<double> alpha;           // alpha_1 .. alpha_n
   std::vector<double> beta_v, beta_h;  // beta_.,0 .. beta_.,n-1
+  std::vector<double> ramp_v, ramp_h;  // ramp_.,0 .. ramp_.,n-1
 };
-DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sample_time);
+DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sample_time,
+                                    Intersample intersample = Intersample::kZoh);
 
 // One-step-ahead prediction y_hat_k|k-1 from the measured outputs y_k-1 .. y_k-n and the
-// model's inputs, n = 2 + number of creep elements. With the exact ZOH discretisation
-// q_k+1 = Phi*q_k + Gamma_v*v_k + Gamma_h*h_k (h_k: Bouc-Wen state after the jump of
-// sample k, a function of the input alone), the deflection obeys
-//   x_k + alpha_1 x_k-1 + ... + alpha_n x_k-n = sum_j beta_v,j v_k-1-j + beta_h,j h_k-1-j,
-// det(zI - Phi) = z^n + alpha_1 z^n-1 + ..., beta_.,j = e1' M_j Gamma_. with the
-// Faddeev-LeVerrier matrices M_0 = I, M_j = Phi*M_j-1 + alpha_j*I. The predictor puts the
+// model's inputs, n = 2 + number of creep elements. With the exact discretisation
+// q_k+1 = Phi*q_k + Gamma_v*v_k + Gamma_h*h_k + Gamma_ramp,v*(v_k+1 - v_k) + Gamma_ramp,h*
+// (h_k+1 - h_k) (h_k: Bouc-Wen state once the input has reached v_k, a function of the
+// input alone; Gamma_ramp = 0 for zoh), the deflection obeys
+//   x_k + alpha_1 x_k-1 + ... + alpha_n x_k-n = sum_j beta_v,j v_k-1-j + beta_h,j h_k-1-j
+//                        + ramp_v,j (v_k-j - v_k-1-j) + ramp_h,j (h_k-j - h_k-1-j),
+// det(zI - Phi) = z^n + alpha_1 z^n-1 + ..., beta_.,j = e1' M_j Gamma_., ramp_.,j =
+// e1' M_j Gamma_ramp,. with the Faddeev-LeVerrier matrices M_0 = I, M_j = Phi*M_j-1 +
+// alpha_j*I. The predictor puts the
 // measured y - offset in place of the past x (before the record: the rest state). This
 // is the model's equation-error predictor; at sample rates far above the resonance it
 // scores near 100% for any reasonable model, which is why the free-run simulation is the

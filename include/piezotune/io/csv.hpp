@@ -34,6 +34,7 @@
 // Streams the file in fixed-size chunks: memory is the numeric columns kept (8 bytes per
 // value, reserved from an estimate of the row count), not the text.
 
+#include <algorithm>
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -63,10 +64,23 @@ struct Record {
   double sample_time = 0.0;  // mean interval (t.back() - t.front()) / (size() - 1) [s]
   double jitter = 0.0;       // max |dt - Ts| / Ts seen in the file, before resampling [-]
   bool resampled = false;    // true when jitter > tolerance and options.resample
+  // How the input behaves between samples: not in the file, but a property of the rig
+  // (identify/validate --intersample); the fits honour it.
+  Intersample intersample = Intersample::kZoh;
+  // The fits count residuals from this sample on; the samples before it only carry the
+  // plant's state from rest into the part scored (identify --split-check's second halves).
+  std::size_t scored_from = 0;
+  std::size_t scored_size() const { return t.size() - std::min(scored_from, t.size()); }
   std::string time_column, input_column, output_column;  // as found in the header
   std::string time_unit, input_unit, output_unit;        // as used: "s", "V", "um", ...
   std::size_t size() const { return t.size(); }
 };
+
+// Sets Record::intersample from `values` ("zoh" | "foh"): one value for every record, or
+// one per record in order. Throws InputError naming `what` on a bad value or a count that
+// fits neither. No values: the records keep theirs.
+void ApplyIntersample(const std::vector<std::string>& values, const std::vector<Record*>& records,
+                      const std::string& what);
 
 // Throws InputError for every bad case listed above.
 Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options = {});

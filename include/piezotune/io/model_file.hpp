@@ -8,7 +8,8 @@
 //    "covariance": {"parameters": ["a", ...], "matrix": [[...], ...]},   (optional)
 //    "fit_report": {...},                                                 (optional)
 //    "sources": [{"file": "...", "sha256": "...",
-//                 "columns": {"time": {"name": "t_s", "unit": "s"}, "input": ..., "output": ...}}],
+//                 "columns": {"time": {"name": "t_s", "unit": "s"}, "input": ..., "output": ...},
+//                 "intersample": "zoh" | "foh"}],                          (records)
 //    "input_delay": {"samples": 1, "sample_time": s, "seconds": s},      (optional)
 //    "warnings": ["..."],                                                 (optional)
 //    "description": "..."}
@@ -48,6 +49,7 @@ struct SourceFile {
   std::string file;
   std::string sha256;
   std::vector<SourceColumn> columns;  // for a record; empty for a model
+  std::string intersample;            // for a record: "zoh" | "foh"; empty for a model
 };
 
 struct InputDelay {

@@ -11,6 +11,19 @@
 // The exponential is taken of the balanced system (x' scaled by 1/sqrt(a), so the
 // matrix norm is about Ts/sqrt(a) instead of Ts/a) by scaling and squaring with a
 // degree-18 Taylor series, in the scalar type T so Ceres can differentiate it.
+//
+// Inter-sample behaviour of the input (Intersample). The simulator's DAC holds its output
+// (kZoh, above). A recorded input that varies continuously between samples (a function
+// generator, an analog amplifier chain, a scope recording) is described by a first-order
+// hold (kFoh): v ramps linearly from v_k to v_k+1 over [t_k, t_k+1). Bouc-Wen is rate
+// independent and a ramp is monotone, so h_k+1 = BoucWenJump(h_k, v_k+1 - v_k) is exact;
+// the linear part sees h along the ramp, which the hold takes as linear from h_k to
+// h_k+1 (its curvature is second order in k*|dv| per sample: 5e-5 relative for the
+// paper's 9 V, 0.5 Hz sine at 1 kHz). With w = [v, h]
+//   q_k+1 = Phi*q_k + Gamma*w_k + Gamma_ramp*(w_k+1 - w_k),
+//   [Phi Gamma Gamma_ramp; 0 I I; 0 0 I] = expm([Ac Bc 0; 0 0 I/Ts; 0 0 0]*Ts),
+// Gamma the hold's (the same matrix as above) and Gamma_ramp the response to a unit ramp.
+// So x_k+1 depends on v_k+1: PlantResponse steps with the next sample's input.
 
 #include <algorithm>
 #include <array>
@@ -148,17 +161,20 @@ SmallMatrix<T, N> Expm(SmallMatrix<T, N> x) {
 template <typename T>
 class DiscretePlant {
  public:
-  DiscretePlant(const PlantCoefficients<T>& c, double sample_time) : coefficients_(c) {
+  DiscretePlant(const PlantCoefficients<T>& c, double sample_time, Intersample intersample = Intersample::kZoh)
+      : coefficients_(c), intersample_(intersample) {
     using std::sqrt;
     const int n_ = 2 + c.num_creep;
     update_.n = n_;
     update_.A = c.A;
     update_.B = c.B;
     update_.C = c.C;
-    const int m = n_ + 2;  // augmented with the inputs v and h
+    const bool ramp = intersample == Intersample::kFoh;
+    // Augmented with the inputs v and h, and for the first-order hold their rates.
+    const int m = n_ + (ramp ? 4 : 2);
     // Balanced coordinates: qb = D^-1 q with D = diag(1, w, 1, ...), w = 1/sqrt(a).
     const T w = T(1.0) / sqrt(c.a);
-    internal::SmallMatrix<T, kMaxLinearStates + 2> aug;
+    internal::SmallMatrix<T, kMaxLinearStates + 4> aug;
     aug.n = m;
     aug(0, 1) = w;                 // x' = w*x'_b
     aug(1, 0) = -w;                // x'_b' = (1/(a w)) (-x - b w x'_b + dp v - h + sum c)
@@ -171,6 +187,7 @@ class DiscretePlant {
       aug(2 + i, n_) = c.k[i] / c.tau[i];
     }
     for (auto& e : aug.m) e *= T(sample_time);
+    if (ramp) aug(n_, n_ + 2) = aug(n_ + 1, n_ + 3) = T(1.0);  // (I/Ts)*Ts
     const auto e = internal::Expm(aug);
     // Undo the balancing: Phi = D*Phib*D^-1, Gamma = D*Gammab.
     auto scale = [&](int i) { return i == 1 ? w : T(1.0); };
@@ -178,32 +195,63 @@ class DiscretePlant {
       for (int j = 0; j < n_; ++j) update_.phi[i * kMaxLinearStates + j] = scale(i) * e(i, j) / scale(j);
       update_.gamma_v[i] = scale(i) * e(i, n_);
       update_.gamma_h[i] = scale(i) * e(i, n_ + 1);
+      if (ramp) {
+        ramp_v_[i] = scale(i) * e(i, n_ + 2);
+        ramp_h_[i] = scale(i) * e(i, n_ + 3);
+      }
     }
   }
 
   int num_linear_states() const { return update_.n; }
   const PlantCoefficients<T>& coefficients() const { return coefficients_; }
   // The propagation q_k+1 = Phi*q_k + gamma_v*v + gamma_h*h with the Bouc-Wen jump.
+  // The hold's propagation (kZoh); with kFoh also gamma_v, gamma_h of w_k.
   const PlantUpdate<T>& update() const { return update_; }
+  Intersample intersample() const { return intersample_; }
+  // Gamma_ramp (kFoh; zero for kZoh): the response at t_k+1 to a unit ramp of v or h.
+  const std::array<T, kMaxLinearStates>& ramp_v() const { return ramp_v_; }
+  const std::array<T, kMaxLinearStates>& ramp_h() const { return ramp_h_; }
 
-  // Advances the state by one sample with the applied (already saturated) voltage v.
-  void Step(PlantState<T>& s, const T& v) const { update_.Step(s, v); }
+  // Advances the state by one sample. kZoh: v is the (already saturated) voltage held
+  // over the sample. kFoh: v is the voltage at the end of the sample, reached by a ramp
+  // from s.v_prev.
+  void Step(PlantState<T>& s, const T& v) const {
+    if (intersample_ == Intersample::kZoh) {
+      update_.Step(s, v);
+      return;
+    }
+    const T h_start = s.h;
+    s.h = BoucWenJump(s.h, v - s.v_prev, update_.A, update_.B, update_.C);
+    const T dv = v - s.v_prev, dh = s.h - h_start;
+    std::array<T, kMaxLinearStates> next{};
+    for (int i = 0; i < update_.n; ++i) {
+      T sum = update_.gamma_v[i] * s.v_prev + update_.gamma_h[i] * h_start + ramp_v_[i] * dv + ramp_h_[i] * dh;
+      for (int j = 0; j < update_.n; ++j) sum += update_.phi[i * kMaxLinearStates + j] * s.q[j];
+      next[i] = sum;
+    }
+    s.q = next;
+    s.v_prev = v;
+  }
 
  private:
   PlantCoefficients<T> coefficients_;
+  Intersample intersample_ = Intersample::kZoh;
   PlantUpdate<T> update_;
+  std::array<T, kMaxLinearStates> ramp_v_{}, ramp_h_{};
 };
 
-// Open-loop plant response to a held input sequence: y[k] = x at t_k for the voltages
-// v[0..k-1] applied before it (v is saturated to +-U by the caller). The plant-only
-// driver used where no controller is in the loop (identification residuals on Jets);
-// the closed loop and everything with sensors runs in SimulateScenario.
+// Open-loop plant response to an input sequence: y[k] = x at t_k for the voltages v[0..k-1]
+// held before it (kZoh), or for the ramps through v[0..k] (kFoh); v is saturated by the
+// caller. The plant-only driver used where no controller is in the loop (identification
+// residuals on Jets); the closed loop and everything with sensors runs in SimulateScenario.
 template <typename T, typename InputRange, typename OutputIterator>
 void PlantResponse(const DiscretePlant<T>& plant, PlantState<T> state, const InputRange& v,
                    OutputIterator deflection) {
-  for (const auto& vk : v) {
+  const std::size_t count = std::size(v);
+  const std::size_t lead = plant.intersample() == Intersample::kFoh ? 1 : 0;
+  for (std::size_t k = 0; k < count; ++k) {
     *deflection++ = state.q[0];
-    plant.Step(state, T(vk));
+    plant.Step(state, T(v[std::min(k + lead, count - 1)]));
   }
 }
 

@@ -11,9 +11,18 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace piezotune {
+
+// How a recorded input behaves between its samples (discrete_plant.hpp): held over each
+// sample, as a DAC does (zoh), or linear to the next sample, the description of an input
+// that varies continuously, as from a function generator or an analog chain (foh).
+enum class Intersample { kZoh, kFoh };
+std::string IntersampleName(Intersample intersample);  // "zoh" | "foh"
+// "zoh" | "foh"; throws InputError naming `what`.
+Intersample ParseIntersample(std::string_view text, std::string_view what);
 
 // The amplifier's output range [V]: a number U means [-U, U], as "U": 10 does in the files;
 // a unipolar stack amplifier is e.g. {0, 150}.
