@@ -1,13 +1,18 @@
 // Identification speed (issue 3). Targets on the 2-core reference machine:
 //  - joint 6-parameter output-error fit (a, b, dp, A, B, C) on 200k samples <= 10 s,
+//  - the same with the chirp's input linear between samples (--intersample foh, issue 17),
 //  - ARMAX(2,2,2,1) on 50k samples <= 1 s.
 // The whole pipeline is timed: start, fit, identifiability, covariance and the scores.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <iterator>
+#include <vector>
 
 #include "piezotune/identification/armax.hpp"
 #include "piezotune/identification/grey_box.hpp"
+#include "piezotune/identification/record_model.hpp"
+#include "piezotune/sim/measurement.hpp"
 #include "piezotune/sim/simulator.hpp"
 
 namespace piezotune::identification {
@@ -20,6 +25,21 @@ Record Generate(const std::string& experiment, double sample_time, double durati
                                     {50e-9, 20e-9, 0}, seed),
                    &trace);
   return RecordFromTrace(trace, experiment, sample_time);
+}
+
+// The record of `experiment` with its input linear between samples, as `piezotune
+// generate --intersample foh` makes it: the plant at rest at the first input, the same sensor.
+Record GenerateFoh(const std::string& experiment, double sample_time, double duration, std::uint64_t seed) {
+  Record r = Generate(experiment, sample_time, duration, seed);
+  const PlantParameters truth;
+  std::vector<double> x;
+  x.reserve(r.size());
+  ModelDeflection(PlantCoefficients<double>::FromParameters(truth), sample_time, Intersample::kFoh, r.u, 0.0,
+                  std::back_inserter(x));
+  Sensor sensor({50e-9, 20e-9, 0}, seed);
+  for (std::size_t k = 0; k < r.size(); ++k) r.y[k] = sensor.Measure(x[k]);
+  r.intersample = Intersample::kFoh;
+  return r;
 }
 
 // 200k samples at 100 kHz: a +-10 V chirp from 0.5 Hz to 3 kHz drives the hysteresis
@@ -81,6 +101,24 @@ void BM_JointFit200kAutomaticStart(benchmark::State& state) {
   ReportErrors(state, r);
 }
 BENCHMARK(BM_JointFit200kAutomaticStart)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// As BM_JointFit200kAutomaticStart with the chirp foh (from a function generator) and the
+// step zoh (from a DAC), in one joint fit: the ramp terms of the FOH step and predictor.
+void BM_JointFit200kAutomaticStartFoh(benchmark::State& state) {
+  static const std::vector<Record> records = {
+      Generate("step:height=5,time=0.002", 1e-5, 0.02, 3),
+      GenerateFoh("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
+  IdentificationOptions o;
+  o.fixed = {"offset", "h0"};
+  IdentificationResult r;
+  for (auto _ : state) {
+    r = Identify(records, {}, o);
+    double a = r.parameters.a;  // a copy: DoNotOptimize on a member double clobbers it with GCC 12
+    benchmark::DoNotOptimize(a);
+  }
+  ReportErrors(state, r);
+}
+BENCHMARK(BM_JointFit200kAutomaticStartFoh)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // 50k samples at 100 kHz: a 5 V step at 2 ms, 0.5 s long.
 void BM_Armax50k(benchmark::State& state) {
