@@ -86,10 +86,17 @@ BENCHMARK(BM_JointFit200kFromPerturbedModel)->Unit(benchmark::kMillisecond)->Use
 
 // The automatic start: ARMAX(2,2,2,1) on a 20 ms step record for a, b, then the
 // hysteresis grid; 2000 + 198000 samples, the chirp 2% shorter so the total is 200k.
+// Argument 1: the chirp's input linear between samples (foh, as from a function
+// generator) beside the held (zoh) step, in one joint fit: the FOH step's ramp terms.
 void BM_JointFit200kAutomaticStart(benchmark::State& state) {
-  static const std::vector<Record> records = {
+  const bool foh = state.range(0) == 1;
+  static const std::vector<Record> zoh_records = {
       Generate("step:height=5,time=0.002", 1e-5, 0.02, 3),
       Generate("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
+  static const std::vector<Record> foh_records = {
+      zoh_records[0], GenerateFoh("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
+  const std::vector<Record>& records = foh ? foh_records : zoh_records;
+  state.SetLabel(foh ? "step zoh, chirp foh" : "zoh");
   IdentificationOptions o;
   o.fixed = {"offset", "h0"};
   IdentificationResult r;
@@ -100,25 +107,7 @@ void BM_JointFit200kAutomaticStart(benchmark::State& state) {
   }
   ReportErrors(state, r);
 }
-BENCHMARK(BM_JointFit200kAutomaticStart)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-// As BM_JointFit200kAutomaticStart with the chirp foh (from a function generator) and the
-// step zoh (from a DAC), in one joint fit: the ramp terms of the FOH step and predictor.
-void BM_JointFit200kAutomaticStartFoh(benchmark::State& state) {
-  static const std::vector<Record> records = {
-      Generate("step:height=5,time=0.002", 1e-5, 0.02, 3),
-      GenerateFoh("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
-  IdentificationOptions o;
-  o.fixed = {"offset", "h0"};
-  IdentificationResult r;
-  for (auto _ : state) {
-    r = Identify(records, {}, o);
-    double a = r.parameters.a;  // a copy: DoNotOptimize on a member double clobbers it with GCC 12
-    benchmark::DoNotOptimize(a);
-  }
-  ReportErrors(state, r);
-}
-BENCHMARK(BM_JointFit200kAutomaticStartFoh)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_JointFit200kAutomaticStart)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // 50k samples at 100 kHz: a 5 V step at 2 ms, 0.5 s long.
 void BM_Armax50k(benchmark::State& state) {
