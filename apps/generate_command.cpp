@@ -89,7 +89,7 @@ void RegisterGenerate(CLI::App& root, CommandTable& table) {
   CLI::App* c = root.add_subcommand("generate", "Write synthetic open-loop data (t_s, u_V, y_m) from a model");
   AddModelOption(*c, o->model);
   c->add_option("--experiment", o->experiment,
-                "Input voltage [V]: step:height=5,duration=0.05 | sine:amplitude=..,frequency=..,"
+                "Input voltage [V]: step:height=5,time=0.002,duration=0.05 | sine:amplitude=..,frequency=..,"
                 "offset=..,duration=.. | multisine:amplitude=..,from=..,to=..,points=..,duration=.. | "
                 "chirp:amplitude=..,from=..,to=..,duration=..")->required();
   c->add_option("--sample-time", o->sample_time, "Sample time [s]")->required()->check(Positive());

@@ -41,8 +41,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
 endif()
 set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
 set_source_files_properties(sim/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS
-  "-mavx512f;-mavx512cd;-mavx512dq;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
-# (GCC 12 warns about _mm512_undefined_pd inside its own avx512fintrin.h.)
+  "-mavx512f;-mavx512cd;-mavx512dq;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>")
+# (GCC 12 warns about _mm512_undefined_pd/_epi32 inside its own avx512fintrin.h.)
 piezotune_configure_target(piezotune_core)
 
 # piezotune::io: files (CSV, model.json, gains.json, spec.json), atomic writes, checksums.

@@ -17,6 +17,7 @@ piezotune_add_test(core_test
     model/bouc_wen_test.cpp
     model/discrete_plant_test.cpp
     model/plant_parameters_test.cpp
+    model/portable_math_test.cpp
     sim/signal_test.cpp
     sim/simulator_test.cpp
     sim/feasibility_test.cpp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/model/portable_math.hpp"
 #include "piezotune/observer/super_twisting.hpp"
 
 namespace piezotune {
@@ -120,6 +122,95 @@ void @P@_init(@P@_state *s, int column) {
 /* Ops<double>::Clamp: NaN passes through. */
 static double @P@_clamp(double v, double lo, double hi) { return v < lo ? lo : hi < v ? hi : v; }
 
+/* The simulator's exp, log1p and tanh (include/piezotune/model/portable_math.hpp), the
+   same operations in the same order, so the target computes what the simulator computed
+   instead of what its libm does (build without FMA contraction, -ffp-contract=off, to
+   keep it so on a target with FMA). @P@_pt holds their coefficients, exactly. */
+/* detail::Nearest: to the nearest integer for |x| < 2^51 */
+static double @P@_nearest(double x) { return (x + 0x1.8p52) - 0x1.8p52; }
+
+static double @P@_pow2(double k) { /* Ops<double>::Pow2: 2^k, k integral in [-1022, 1023] */
+  const double t = k + (0x1p52 + 1023.0);
+  uint64_t bits;
+  double r;
+  memcpy(&bits, &t, sizeof bits);
+  bits <<= 52;
+  memcpy(&r, &bits, sizeof r);
+  return r;
+}
+
+static double @P@_split_exponent(double x, double *e) { /* Ops<double>::SplitExponent */
+  uint64_t bits, t;
+  double r;
+  memcpy(&bits, &x, sizeof bits);
+  t = (bits >> 52) | 0x4330000000000000ULL;
+  memcpy(&r, &t, sizeof r);
+  *e = r - (0x1p52 + 1022.0);
+  t = (bits & 0x000FFFFFFFFFFFFFULL) | 0x3FE0000000000000ULL;
+  memcpy(&r, &t, sizeof r);
+  return r;
+}
+
+static double @P@_expm1_series(double r) {
+  double p = @P@_pt.inverse_factorial[13];
+  int n;
+  for (n = 12; n >= 1; --n) p = p * r + @P@_pt.inverse_factorial[n];
+  return p * r;
+}
+
+static double @P@_reduce_ln2(double x, double *k) {
+  *k = @P@_nearest(x * @P@_pt.log2e);
+  return (x - *k * @P@_pt.ln2_hi) - *k * @P@_pt.ln2_lo;
+}
+
+static double @P@_exp(double x) {
+  double k, r, p, k1;
+  r = @P@_reduce_ln2(@P@_clamp(x, -746.0, 710.0), &k);
+  p = @P@_expm1_series(r);
+  k1 = @P@_nearest(k * 0.5);
+  return ((1.0 + p) * @P@_pow2(k1)) * @P@_pow2(k - k1);
+}
+
+static double @P@_log(double x) {
+  const int subnormal = x < 0x1p-1022;
+  double e, m, f, s, t, q, y;
+  int j;
+  m = @P@_split_exponent(subnormal ? x * 0x1p54 : x, &e);
+  e = subnormal ? e - 54.0 : e;
+  if (m < @P@_pt.sqrt_half) {
+    m = m + m;
+    e = e - 1.0;
+  }
+  f = m - 1.0;
+  s = f / (m + 1.0);
+  t = s * s;
+  q = @P@_pt.atanh[10];
+  for (j = 9; j >= 1; --j) q = q * t + @P@_pt.atanh[j];
+  q = q * t;
+  y = e * @P@_pt.ln2_hi + (f - (s * (f - (q + q)) - e * @P@_pt.ln2_lo));
+  if (x == 0.0) y = -HUGE_VAL;
+  if (x == HUGE_VAL) y = x;
+  return x < 0.0 || x != x ? NAN : y;
+}
+
+static double @P@_log1p(double x) {
+  const double u = 1.0 + x;
+  const double d = u - 1.0;
+  const double y = d == 0.0 ? x : @P@_log(u) * (x / d);
+  return u == HUGE_VAL ? u : y;
+}
+
+static double @P@_tanh(double x) {
+  double a = -2.0 * fabs(x), k, r, p, s, e, t;
+  a = a < -40.0 ? -40.0 : a; /* Ops::Max */
+  r = @P@_reduce_ln2(a, &k);
+  p = @P@_expm1_series(r);
+  s = @P@_pow2(k);
+  e = s * p + (s - 1.0);
+  t = -e / (2.0 + e);
+  return x < 0.0 ? -t : (0.0 < x ? t : x);
+}
+
 /* BoucWenJump (model/bouc_wen.hpp), the scalar path. */
 static double @P@_bouc_wen_jump(double h0, double dv, double A, double B, double C) {
   double s, w, k, h_inf, k_back, h_inf_back, w0, e;
@@ -129,12 +220,12 @@ static double @P@_bouc_wen_jump(double h0, double dv, double A, double B, double
   w = s * dv;
   k = B + C;
   h_inf = s * A / k;
-  if (!(h0 * s < 0.0)) return h_inf + (h0 - h_inf) * exp(-k * w);
+  if (!(h0 * s < 0.0)) return h_inf + (h0 - h_inf) * @P@_exp(-k * w);
   k_back = B - C;
   h_inf_back = s * A / k_back;
-  w0 = log1p(-h0 / h_inf_back) / k_back;
+  w0 = @P@_log1p(-h0 / h_inf_back) / k_back;
   before = w <= w0;
-  e = exp(before ? -k_back * w : -k * (w - w0));
+  e = @P@_exp(before ? -k_back * w : -k * (w - w0));
   return before ? h_inf_back + (h0 - h_inf_back) * e : h_inf * (1.0 - e);
 }
 
@@ -196,7 +287,7 @@ double @P@_step_at(@P@_state *s, double y, double xd, double xd_dot, double xd_d
   /* ControlLaw (control/bounded_backstepping.hpp) */
   xi1 = y - xd_fb;
   xi2 = s->x2_hat - xd_fb_dot;
-  s1 = tanh(xi1);
+  s1 = @P@_tanh(xi1);
   z = xi2 + c->lambda1 * s1;
   k = c->lyapunov ? c->lambda1 * (1.0 - s1 * s1) * xi2 + s1 + c->lambda2 * z
                   : c->lambda1 * (z + c->lambda1 * s1) + s1 + c->lambda2 * z;
@@ -299,6 +390,26 @@ std::string CStringLiteral(const std::string& text) {
   return out + "\"";
 }
 
+// The coefficients of piezotune/model/portable_math.hpp as C, each exactly (hexadecimal).
+std::string PortableMathConstants() {
+  auto hex = [](double v) {
+    char text[40];
+    std::snprintf(text, sizeof text, "%a", v);
+    return std::string(text);
+  };
+  std::ostringstream out;
+  out << "\n/* The coefficients of the simulator's exp, log and tanh (portable_math.hpp). */\n"
+      << "static const struct {\n  double log2e, ln2_hi, ln2_lo, sqrt_half;\n"
+      << "  double inverse_factorial[14], atanh[11];\n} @P@_pt = {\n  "
+      << hex(math::detail::kLog2e) << ", " << hex(math::detail::kLn2Hi) << ", " << hex(math::detail::kLn2Lo) << ", "
+      << hex(math::detail::kSqrtHalf) << ",\n  {";
+  for (int n = 0; n < 14; ++n) out << (n ? ", " : "") << hex(math::detail::kInverseFactorial[n]);
+  out << "},\n  {";
+  for (int j = 0; j < 11; ++j) out << (j ? ", " : "") << hex(math::detail::kAtanh[j]);
+  out << "}};\n";
+  return out.str();
+}
+
 }  // namespace
 
 ControllerCode ExportController(const GainTable& table, const PlantParameters& model_in, const std::string& prefix,
@@ -376,7 +487,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
   ControllerCode code;
   code.header = provenance.str() + fill(kHeader);
   std::ostringstream body;
-  body << provenance.str() << "#include \"" << header_name << "\"\n\n#include <math.h>\n\n"
+  body << provenance.str() << "#include \"" << header_name << "\"\n\n#include <math.h>\n#include <stdint.h>\n#include <string.h>\n\n"
        << "/* One column's constants, as the simulator computes them (src/io/export_c.cpp). */\n"
        << "typedef struct " << prefix << "_column {\n"
        << "  const char *name;\n  double ts, u_min, u_max;\n"
@@ -387,7 +498,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
        << "  double phi[" << kMaxLinearStates << "][" << kMaxLinearStates << "], gamma_v[" << kMaxLinearStates
        << "], gamma_h[" << kMaxLinearStates << "];\n"
        << "} " << prefix << "_column;\n\n"
-       << fill(columns.str()) << fill(kSourceCode);
+       << fill(columns.str()) << fill(PortableMathConstants()) << fill(kSourceCode);
   code.source = body.str();
   return code;
 }

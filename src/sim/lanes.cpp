@@ -40,9 +40,9 @@ LaneIsa Best() {
   return LaneIsa::kSse2;
 }
 
-void FillNoise(void* context, int lane, double* out, int count) {
+void FillUniforms(void* context, int lane, double* u1, double* u2, int pairs) {
   Random& random = static_cast<Random*>(context)[lane];
-  for (int i = 0; i < count; ++i) out[i] = random.Normal();
+  for (int i = 0; i < pairs; ++i) random.UniformPair(u1[i], u2[i]);
 }
 
 // One group through the kernel of `isa`; results[i] as SimulateScenario(*scenarios[i]).
@@ -70,7 +70,7 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   g.window = metrics[0].window();
   g.divergence_limit = kDivergenceLimit;
   g.runaway_voltage = internal::kRunawayVoltage;
-  g.fill_noise = &FillNoise;
+  g.fill_uniforms = &FillUniforms;
   g.noise_context = random.data();
 
   internal::LaneStop stops[internal::kMaxLanes];

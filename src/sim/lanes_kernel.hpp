@@ -6,16 +6,18 @@
 // AddMetrics) on xsimd batches, one scenario per lane; what is its own is the lockstep
 // bookkeeping: the per-lane sensor delay and noise streams, and stopping lanes that
 // diverge. Ops below makes the equations' branches masks (both sides computed where the
-// lanes disagree, the scalar's side selected), and calls the same glibc exp, log1p and
-// tanh per lane, so each lane's result is bit-identical to SimulateScenario of its
-// scenario. Built with -ffp-contract=off: no FMA contraction. tests/sim/lanes_test.cpp
-// checks every variant.
+// lanes disagree, the scalar's side selected) and runs the scalar loop's own portable exp,
+// log1p and tanh (piezotune/model/portable_math.hpp) and its Box-Muller (Random) on the
+// batches, so each lane's result is bit-identical to SimulateScenario of its scenario.
+// Built with -ffp-contract=off: no FMA contraction. tests/sim/lanes_test.cpp checks
+// every variant.
 
 #include <xsimd/xsimd.hpp>
 
 #include <cmath>
 #include <cstdint>
 
+#include "piezotune/sim/random.hpp"
 #include "sim/lanes_group.hpp"
 
 namespace piezotune {
@@ -40,31 +42,21 @@ struct Ops<xsimd::batch<double, Arch>> {
   static B Min(const B& a, const B& b) { return Select(b < a, b, a); }
   static B Max(const B& a, const B& b) { return Select(a < b, b, a); }
   static B Clamp(const B& v, const B& lo, const B& hi) { return Select(v < lo, lo, Select(hi < v, hi, v)); }
-  // The scalar loop's libm calls, lane by lane: the same results, bit for bit. Only for
-  // the lanes still running (LaneKernel::live): a lane past the group's count or stopped
-  // keeps its argument, since nothing of it is read any more.
-  template <double (*F)(double)>
-  static B PerLane(const B& x) {
-    const unsigned live = internal::LaneKernel<Arch>::live;
-    alignas(64) double a[W];
-    x.store_aligned(a);
-    for (int l = 0; l < W; ++l)
-      if ((live >> l) & 1U) a[l] = F(a[l]);
-    return B::load_aligned(a);
+  // exp, log1p and tanh: the portable ones the scalar loop runs on double
+  // (piezotune/model/portable_math.hpp), so each lane's result is the scalar's bit for bit.
+  static B Exp(const B& x) { return math::Exp<B, Ops>(x); }
+  static B Log1p(const B& x) { return math::Log1p<B, Ops>(x); }
+  static B Log1p(const B& x, const M& where) { return Select(where, Log1p(x), B(0.0)); }
+  static B Tanh(const B& x) { return math::Tanh<B, Ops>(x); }
+  // Their bit operations, as Ops<double>'s (piezotune/model/scalar.hpp).
+  using U = xsimd::batch<std::uint64_t, Arch>;
+  static B Pow2(const B& k) {
+    return xsimd::bitwise_cast<B>(xsimd::bitwise_cast<U>(k + B(0x1p52 + 1023.0)) << 52);
   }
-  static double ExpD(double x) { return std::exp(x); }
-  static double Log1pD(double x) { return std::log1p(x); }
-  static double TanhD(double x) { return std::tanh(x); }
-  static B Exp(const B& x) { return PerLane<&ExpD>(x); }
-  static B Log1p(const B& x) { return PerLane<&Log1pD>(x); }
-  static B Tanh(const B& x) { return PerLane<&TanhD>(x); }
-  static B Log1p(const B& x, const M& where) {
-    const unsigned bits = internal::LaneKernel<Arch>::Bits(where);
-    alignas(64) double a[W];
-    x.store_aligned(a);
-    const unsigned live = bits & internal::LaneKernel<Arch>::live;
-    for (int l = 0; l < W; ++l) a[l] = (live >> l) & 1U ? std::log1p(a[l]) : 0.0;
-    return B::load_aligned(a);
+  static B SplitExponent(const B& x, B& e) {
+    const U bits = xsimd::bitwise_cast<U>(x);
+    e = xsimd::bitwise_cast<B>((bits >> 52) | U(0x4330000000000000ULL)) - B(0x1p52 + 1022.0);
+    return xsimd::bitwise_cast<B>((bits & U(0x000FFFFFFFFFFFFFULL)) | U(0x3FE0000000000000ULL));
   }
   // xsimd's generic round (SSE2) converts every lane to an integer first, which is
   // undefined for NaN, inf and |v| >= 2^63 (UBSan): round only the lanes where it is
@@ -84,8 +76,6 @@ struct LaneKernel {
   using M = xsimd::batch_bool<double, Arch>;
   static constexpr int W = static_cast<int>(B::size);
   static constexpr int kNoiseBlock = 256;  // samples of noise drawn ahead per lane
-  // The lanes of the group this thread runs that are still running (Ops::PerLane).
-  static inline thread_local unsigned live = ~0U;
 
   template <class F>
   static B Make(F f) {
@@ -150,6 +140,29 @@ struct LaneKernel {
     c.track_model = in[0].track_model;
   }
 
+  // The next kNoiseBlock normals of every lane, noise[i][lane]: each noisy lane's uniforms
+  // from its own stream (Sensor::Measure's Random), then Box-Muller on all lanes at once;
+  // the other lanes draw 0, as Sensor::Measure does without noise.
+  static void FillNoise(const LaneGroup& grp, unsigned noisy, double (*noise)[W]) {
+    constexpr int kPairs = kNoiseBlock / 2;
+    alignas(64) double u1[kPairs][W], u2[kPairs][W];
+    for (int i = 0; i < kPairs; ++i)
+      for (int l = 0; l < W; ++l) u1[i][l] = 1.0, u2[i][l] = 0.0;
+    for (int l = 0; l < W; ++l) {
+      if (!((noisy >> l) & 1U)) continue;
+      double a[kPairs], b[kPairs];
+      grp.fill_uniforms(grp.noise_context, l, a, b, kPairs);
+      for (int i = 0; i < kPairs; ++i) u1[i][l] = a[i], u2[i][l] = b[i];
+    }
+    const M draws = (Make([noisy](int l) { return static_cast<double>((noisy >> l) & 1U); }) != B(0.0));
+    for (int i = 0; i < kPairs; ++i) {
+      B first, second;
+      BoxMuller(B::load_aligned(u1[i]), B::load_aligned(u2[i]), first, second);
+      Ops<B>::Select(draws, first, B(0.0)).store_aligned(noise[2 * i]);
+      Ops<B>::Select(draws, second, B(0.0)).store_aligned(noise[2 * i + 1]);
+    }
+  }
+
   static void Run(const LaneGroup& grp, LaneStop* stops) {
     const double ts = grp.ts;
     const std::int64_t n = grp.n;
@@ -165,19 +178,17 @@ struct LaneKernel {
     const M noise_first = Make([&](int l) { return grp.sensor[l].noise_before_quantization ? 1.0 : 0.0; }) != B(0.0);
     bool any_delay = false, any_noise = false;
     int delay[W];
+    unsigned noisy = 0;
     for (int l = 0; l < W; ++l) {
       delay[l] = grp.sensor[l].delay;
       any_delay |= delay[l] > 0;
-      any_noise |= l < grp.count && grp.sensor[l].noise_std > 0.0;
+      if (l < grp.count && grp.sensor[l].noise_std > 0.0) noisy |= 1U << l;
     }
+    any_noise = noisy != 0;
     double history[W][kMaxMeasurementDelay + 1] = {};
     alignas(64) double noise[kNoiseBlock][W] = {};
 
     unsigned active = (1U << grp.count) - 1U;
-    live = active;
-    struct AllLive {
-      ~AllLive() { live = ~0U; }
-    } restore;
     auto stop = [&](unsigned bits, std::int64_t samples, bool diverged) {
       for (int l = 0; l < W; ++l) {
         if (!((bits >> l) & 1U)) continue;
@@ -190,7 +201,6 @@ struct LaneKernel {
         });
       }
       active &= ~bits;
-      live = active;
     };
 
     std::int64_t k = 0;
@@ -217,14 +227,7 @@ struct LaneKernel {
       B draw(0.0);
       if (any_noise) {
         const int slot = static_cast<int>(k % kNoiseBlock);
-        if (slot == 0) {
-          for (int l = 0; l < grp.count; ++l) {
-            if (!(grp.sensor[l].noise_std > 0.0)) continue;
-            double block[kNoiseBlock];
-            grp.fill_noise(grp.noise_context, l, block, kNoiseBlock);
-            for (int i = 0; i < kNoiseBlock; ++i) noise[i][l] = block[i];
-          }
-        }
+        if (slot == 0) FillNoise(grp, noisy, noise);
         draw = B::load_aligned(noise[slot]);
       }
       const B y = SensorReading(delayed, draw, noise_std, quantization, noise_first);

@@ -52,7 +52,7 @@ ls -A | grep -q '\.tmp\.' && fail "a temporary file was left behind"
 # A sweep of 7 sines at 2 delays is 7 lane kinds of 1 scenario each: singletons spread
 # over the ranks (simulate prints the metrics of every run).
 for ranks in 0 3; do
-  run "$ranks" simulate --model model.json --gains gains_0.json --column 30Hz --quiet \
+  run "$ranks" simulate --model model.json --gains gains_0.json --column 10Hz --quiet \
     --reference sweep:from=5,to=500,points=7,amplitude=5e-05 --duration 0.05 > "sweep_$ranks.json" 2> /dev/null ||
     fail "simulate on $ranks ranks exited $?"
 done

@@ -114,27 +114,28 @@ TEST(DiscretePlantTest, MatchesOracleWithCreepElements) {
   EXPECT_LT(c.h_relative, kRelativeTolerance);
 }
 
-TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringClosedLoopInput) {
-  // The paper's 10 Hz Table 2 gains saturate and chatter: record their applied voltage.
-  Scenario s;
-  s.reference = ParseSignal("sine:amplitude=50e-6,frequency=10", "test");
-  s.duration = 1.0;
-  s.gains = {2.0e3, 9e5, 3.0e3, 3.0e3, 0.3};
-  Trace trace;
-  SimulateScenario(s, &trace);
-  ASSERT_EQ(trace.u_applied.size(), static_cast<std::size_t>(kOneSecond));
+TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringInput) {
+  // The input the paper's 10 Hz Table 2 gains give in closed loop: it chatters between and
+  // against the +-10 V limits. Which samples chatter depends on the last bit of every
+  // operation of that loop (its sign-switching observer turns a 1e-16 difference into a
+  // different trajectory within 10 samples), so the input is written out instead: a 12 V,
+  // 10 Hz sine past the limits with a 3 V sample-to-sample toggle, saturated.
+  const PlantParameters plant;
+  std::vector<double> u_applied(kOneSecond);
+  for (int k = 0; k < kOneSecond; ++k)
+    u_applied[k] = plant.U.clamp(12.0 * std::sin(2 * std::numbers::pi * 10.0 * k * kTs) + (k % 2 ? 3.0 : -3.0));
   // Chatter: the voltage reverses direction from one sample to the next many times per
   // reference period (a smooth 10 Hz input reverses 20 times a second).
   int reversals = 0, saturated = 0;
-  for (std::size_t k = 2; k < trace.u_applied.size(); ++k) {
-    const double step = trace.u_applied[k] - trace.u_applied[k - 1];
-    const double previous = trace.u_applied[k - 1] - trace.u_applied[k - 2];
+  for (std::size_t k = 2; k < u_applied.size(); ++k) {
+    const double step = u_applied[k] - u_applied[k - 1];
+    const double previous = u_applied[k - 1] - u_applied[k - 2];
     reversals += step * previous < 0.0;
-    saturated += std::abs(trace.u_applied[k]) >= s.plant.U.max;
+    saturated += std::abs(u_applied[k]) >= plant.U.max;
   }
-  ASSERT_GT(saturated, 100) << "the recorded input should saturate";
-  ASSERT_GT(reversals, 200) << "the recorded input should chatter";
-  const Comparison c = Compare(s.plant, trace.u_applied, kTs);
+  ASSERT_GT(saturated, 100) << "the input should saturate";
+  ASSERT_GT(reversals, 200) << "the input should chatter";
+  const Comparison c = Compare(plant, u_applied, kTs);
   EXPECT_LT(c.x_relative, kRelativeTolerance);
   EXPECT_LT(c.h_relative, kRelativeTolerance);
 }

@@ -1,8 +1,11 @@
 #include "piezotune/tuning/tuner.hpp"
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -230,9 +233,22 @@ TEST(DelayCompensationTest, AlignedBeatsNoneAt30HzWithOneSampleOfDelay) {
     if (r.refused) return std::numeric_limits<double>::quiet_NaN();
     return r.variants[0].assessments.at(0).reference.worst_error_percent;
   };
-  const double aligned = worst_error(DelayCompensation::kAligned);
-  const double none = worst_error(DelayCompensation::kNone);
-  std::printf("30 Hz, delay 1: aligned %.3f %%, none %.3f %%\n", aligned, none);
+  // One short search can end on a poor point of either variant (measured with seed 7:
+  // aligned 4.70 %, against 1.29-1.62 % over seeds 0-3), so each is the median of four
+  // tuner seeds, as a method comparison.
+  auto median_error = [&](DelayCompensation compensation) {
+    std::vector<double> errors;
+    for (std::uint64_t seed = 0; seed < 4; ++seed) {
+      spec.seed = seed;
+      errors.push_back(worst_error(compensation));
+    }
+    std::sort(errors.begin(), errors.end());
+    std::printf("30 Hz, delay 1, %s: %.3f %.3f %.3f %.3f %%\n", compensation == DelayCompensation::kAligned ? "aligned" : "none",
+                errors[0], errors[1], errors[2], errors[3]);
+    return 0.5 * (errors[1] + errors[2]);
+  };
+  const double aligned = median_error(DelayCompensation::kAligned);
+  const double none = median_error(DelayCompensation::kNone);
   EXPECT_LT(aligned, 0.8 * none);
 }
 

@@ -3,8 +3,12 @@
 // double in the simulator, on ceres::Jet in the identification and on SIMD batches in
 // the lane path (src/sim/lanes_kernel.hpp) without the core depending on Ceres or xsimd.
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <type_traits>
+
+#include "piezotune/model/portable_math.hpp"
 
 namespace piezotune {
 
@@ -41,13 +45,35 @@ struct Ops {
   static bool All(const M& condition) { return static_cast<bool>(condition); }
   static T Abs(const T& x) { using std::abs; return abs(x); }
   static T Sqrt(const T& x) { using std::sqrt; return sqrt(x); }
-  static T Exp(const T& x) { using std::exp; return exp(x); }
-  static T Log1p(const T& x) { using std::log1p; return log1p(x); }
+  // exp, log1p and tanh: on double the portable ones (piezotune/model/portable_math.hpp)
+  // that the lane path runs too, so both agree bit for bit; on a Jet the standard ones.
+  static T Exp(const T& x) {
+    if constexpr (std::is_same_v<T, double>) return math::Exp<T, Ops>(x);
+    else { using std::exp; return exp(x); }
+  }
+  static T Log1p(const T& x) {
+    if constexpr (std::is_same_v<T, double>) return math::Log1p<T, Ops>(x);
+    else { using std::log1p; return log1p(x); }
+  }
   // log1p where `where` holds (a batch leaves the other lanes 0; a scalar is only asked
   // where it holds).
   template <typename M>
   static T Log1p(const T& x, const M&) { return Log1p(x); }
-  static T Tanh(const T& x) { using std::tanh; return tanh(x); }
+  static T Tanh(const T& x) {
+    if constexpr (std::is_same_v<T, double>) return math::Tanh<T, Ops>(x);
+    else { using std::tanh; return tanh(x); }
+  }
+  // The portable functions' bit operations, on double only (portable_math.hpp): 2^k for an
+  // integer-valued k in [-1022, 1023] (k + 2^52 + 1023 holds k + 1023 in its low bits), and
+  // x = m * 2^e with m in [0.5, 1) for a positive normal x.
+  static double Pow2(double k) {
+    return std::bit_cast<double>(std::bit_cast<std::uint64_t>(k + (0x1p52 + 1023.0)) << 52);
+  }
+  static double SplitExponent(double x, double& e) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
+    e = std::bit_cast<double>((bits >> 52) | 0x4330000000000000ULL) - (0x1p52 + 1022.0);
+    return std::bit_cast<double>((bits & 0x000FFFFFFFFFFFFFULL) | 0x3FE0000000000000ULL);
+  }
   static T Round(const T& x) { using std::round; return round(x); }
   // std::min(a, b) = b < a ? b : a; std::max(a, b) = a < b ? b : a; std::clamp(v, lo, hi) = v < lo ? lo : hi < v ? hi : v.
   static T Min(const T& a, const T& b) { return b < a ? b : a; }

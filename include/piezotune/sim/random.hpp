@@ -1,13 +1,26 @@
 #pragma once
 // A small, portable, seeded random source (xoshiro256** seeded through splitmix64,
-// normals by Box-Muller), so runs are bit-identical across standard libraries and
-// thread counts: every scenario owns one, seeded from the scenario's seed.
+// normals by Box-Muller on the portable log, sin and cos), so runs are bit-identical
+// across standard libraries, thread counts and lane widths: every scenario owns one,
+// seeded from the scenario's seed.
 
-#include <cmath>
 #include <cstdint>
-#include <numbers>
+
+#include "piezotune/model/scalar.hpp"
 
 namespace piezotune {
+
+// The Box-Muller pair of the uniforms u1 in (0, 1] and u2 in [0, 1):
+// sqrt(-2 ln u1) * (cos 2 pi u2, sin 2 pi u2). One definition for the scalar Random and the
+// lane path's noise (src/sim/lanes_kernel.hpp), on double or a SIMD batch.
+template <typename T, typename O = Ops<T>>
+void BoxMuller(const T& u1, const T& u2, T& first, T& second) {
+  const T radius = O::Sqrt(T(-2.0) * math::Log<T, O>(u1));
+  T sine, cosine;
+  math::SinCosTurns<T, O>(u2, sine, cosine);
+  first = radius * cosine;
+  second = radius * sine;
+}
 
 class Random {
  public:
@@ -30,19 +43,23 @@ class Random {
   // Uniform on [0, 1).
   double Uniform() { return static_cast<double>(NextBits() >> 11) * 0x1.0p-53; }
 
-  // Standard normal.
+  // The uniforms of one Box-Muller pair: u1 in (0, 1], u2 in [0, 1).
+  void UniformPair(double& u1, double& u2) {
+    u1 = 1.0 - Uniform();
+    u2 = Uniform();
+  }
+
+  // Standard normal: the two of a Box-Muller pair in turn.
   double Normal() {
     if (has_spare_) {
       has_spare_ = false;
       return spare_;
     }
-    const double u1 = 1.0 - Uniform();  // (0, 1]
-    const double u2 = Uniform();
-    const double radius = std::sqrt(-2.0 * std::log(u1));
-    const double angle = 2.0 * std::numbers::pi * u2;
-    spare_ = radius * std::sin(angle);
+    double u1, u2, first;
+    UniformPair(u1, u2);
+    BoxMuller(u1, u2, first, spare_);
     has_spare_ = true;
-    return radius * std::cos(angle);
+    return first;
   }
 
   // Derives an independent seed for stream `index` of a base seed.

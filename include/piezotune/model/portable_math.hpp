@@ -1,0 +1,174 @@
+#pragma once
+// The elementary functions of the closed loop (exp and log1p in the Bouc-Wen jump, tanh
+// in the controller, log, sin and cos in the sensor's Box-Muller noise), written once over
+// the equations' vocabulary Ops<T> (piezotune/model/scalar.hpp): +, -, *, /, Select and
+// two exact bit operations (Pow2, SplitExponent). So the scalar loop on double
+// and the lane path on SIMD batches (src/sim/lanes_kernel.hpp) run the same operations in
+// the same order and agree bit for bit, and the lanes need no call out per lane.
+//
+// Why not a library: SLEEF and xsimd's own exp/log/tanh are accurate to about 1 ulp but
+// use FMA where the instruction set has it, so their results differ between an AVX2, an
+// AVX-512 and a scalar build; the simulator's outputs must not depend on the lane width
+// or the machine (README, determinism). These are plain series with correctly rounded
+// Taylor coefficients after an exact range reduction, every operation an IEEE one; with
+// -ffp-contract=off (src/CMakeLists.txt) nothing is fused. Accuracy against glibc's long
+// double functions over 10^6 arguments each (tests/model/portable_math_test.cpp): exp
+// 1.10, log 0.95, log1p 2.32, tanh 2.87 ulp, sin and cos 0.77 ulp of 1; specified there as
+// 1.5, 1, 3, 3 and 1.
+//
+// Ops<T> must give, beside the arithmetic:
+//   Select(mask, a, b), Abs, Sqrt, Max, Clamp;
+//   Pow2(k): 2^k for an integer-valued k in [-1022, 1023];
+//   SplitExponent(x, e): m in [0.5, 1) with x = m * 2^e, for a positive normal x.
+
+#include <array>
+#include <limits>
+
+namespace piezotune::math {
+
+namespace detail {
+
+inline constexpr double kLog2e = 1.4426950408889634074;  // 1/ln 2
+// ln 2 split as in fdlibm: kLn2Hi has 32 significant bits, so k*kLn2Hi is exact for
+// |k| < 2^21, and kLn2Hi + kLn2Lo is ln 2 to 2^-85.
+inline constexpr double kLn2Hi = 6.93147180369123816490e-01;
+inline constexpr double kLn2Lo = 1.90821492927058770002e-10;
+inline constexpr double kSqrtHalf = 0.70710678118654752440;
+inline constexpr double kTwoPi = 6.28318530717958647692;
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// 1/n!, correctly rounded (n! is exact in double for n <= 22).
+constexpr double InverseFactorial(int n) {
+  double f = 1.0;
+  for (int i = 2; i <= n; ++i) f *= i;
+  return 1.0 / f;
+}
+
+// Coefficient tables, built at compile time: 1/n!; the Taylor coefficient of x^n in sin
+// (n odd) and cos (n even), (-1)^floor(n/2) / n!; 1/(2j+1) of the atanh series.
+inline constexpr std::array<double, 19> kInverseFactorial = [] {
+  std::array<double, 19> c{};
+  for (int n = 0; n < 19; ++n) c[n] = InverseFactorial(n);
+  return c;
+}();
+inline constexpr std::array<double, 19> kSinCos = [] {
+  std::array<double, 19> c{};
+  for (int n = 0; n < 19; ++n) c[n] = ((n / 2) % 2 ? -1.0 : 1.0) * InverseFactorial(n);
+  return c;
+}();
+inline constexpr std::array<double, 11> kAtanh = [] {
+  std::array<double, 11> c{};
+  for (int j = 0; j < 11; ++j) c[j] = 1.0 / (2 * j + 1);
+  return c;
+}();
+
+// expm1(r) = r + r^2/2! + ... + r^13/13! for |r| <= ln2/2 (truncation below 2^-56 of r).
+template <typename T>
+T Expm1Series(const T& r) {
+  T p(kInverseFactorial[13]);
+  for (int n = 12; n >= 1; --n) p = p * r + T(kInverseFactorial[n]);
+  return p * r;
+}
+
+// x rounded to the nearest integer (ties to even) for |x| < 2^51, NaN kept: adding
+// 1.5*2^52 leaves no fraction bits (no libm call, and the same on every width).
+template <typename T>
+T Nearest(const T& x) {
+  return (x + T(0x1.8p52)) - T(0x1.8p52);
+}
+
+// The exact reduction x = k ln 2 + r, |r| <= ln2/2 (plus rounding of x*log2e).
+template <typename T, typename O>
+T ReduceLn2(const T& x, T& k) {
+  k = Nearest(x * T(kLog2e));
+  return (x - k * T(kLn2Hi)) - k * T(kLn2Lo);
+}
+
+// expm1(y) for y in [-40, 40].
+template <typename T, typename O>
+T Expm1Bounded(const T& y) {
+  T k;
+  const T r = ReduceLn2<T, O>(y, k);
+  const T p = Expm1Series(r);
+  const T s = O::Pow2(k);
+  return s * p + (s - T(1.0));
+}
+
+}  // namespace detail
+
+// e^x for every x: 0 below -745.2, inf above 709.8, NaN for NaN.
+template <typename T, typename O>
+T Exp(const T& x) {
+  const T clamped = O::Clamp(x, T(-746.0), T(710.0));  // NaN stays NaN
+  T k;
+  const T r = detail::ReduceLn2<T, O>(clamped, k);
+  const T p = detail::Expm1Series(r);
+  // 2^k as two factors, each in the normal range, so that k of -1076..1024 (results
+  // that underflow to subnormals or overflow to inf) round as a product does.
+  const T k1 = detail::Nearest(k * T(0.5));
+  return ((T(1.0) + p) * O::Pow2(k1)) * O::Pow2(k - k1);
+}
+
+// ln x: -inf at 0, NaN below 0 and for NaN, inf at inf; subnormals included.
+template <typename T, typename O>
+T Log(const T& x) {
+  const auto subnormal = x < T(0x1p-1022);
+  T e;
+  T m = O::SplitExponent(O::Select(subnormal, x * T(0x1p54), x), e);
+  e = O::Select(subnormal, e - T(54.0), e);
+  const auto low = m < T(detail::kSqrtHalf);  // m in [sqrt(1/2), sqrt(2))
+  m = O::Select(low, m + m, m);
+  e = O::Select(low, e - T(1.0), e);
+  // ln m = 2 atanh(s) = 2s + 2s q, q = s^2/3 + s^4/5 + ... + s^20/21, s = f/(2+f) with
+  // f = m - 1 (exact), |s| <= 0.1716: the next term is below 2^-58 of the sum. As 2s = f - s f,
+  // ln m = f - s (f - 2q) (fdlibm's form): f exact and the correction of order f^2/2.
+  const T f = m - T(1.0);
+  const T s = f / (m + T(1.0));
+  const T t = s * s;
+  T q(detail::kAtanh[10]);
+  for (int j = 9; j >= 1; --j) q = q * t + T(detail::kAtanh[j]);
+  q = q * t;
+  T y = e * T(detail::kLn2Hi) + (f - (s * (f - (q + q)) - e * T(detail::kLn2Lo)));
+  y = O::Select(x == T(0.0), T(-detail::kInf), y);
+  y = O::Select(x == T(detail::kInf), x, y);
+  return O::Select(x < T(0.0) || x != x, T(detail::kNaN), y);
+}
+
+// ln(1 + x), accurate for small x (Goldberg: ln(u) * x / (u - 1) with u = 1 + x).
+template <typename T, typename O>
+T Log1p(const T& x) {
+  const T u = T(1.0) + x;
+  const T d = u - T(1.0);
+  const T y = O::Select(d == T(0.0), x, Log<T, O>(u) * (x / d));
+  return O::Select(u == T(detail::kInf), u, y);
+}
+
+// tanh x = -expm1(-2|x|) / (2 + expm1(-2|x|)), with the sign of x; +-0 and NaN as given.
+template <typename T, typename O>
+T Tanh(const T& x) {
+  const T e = detail::Expm1Bounded<T, O>(O::Max(T(-2.0) * O::Abs(x), T(-40.0)));  // tanh 20 = 1
+  const T t = -e / (T(2.0) + e);
+  return O::Select(x < T(0.0), -t, O::Select(T(0.0) < x, t, x));
+}
+
+// sin(2 pi u) and cos(2 pi u) for u in [0, 1] (Box-Muller's angle in turns): the quadrant
+// comes off u exactly (u - j/4 is exact for u on a 2^-53 grid), then the series on |x| <= pi/4.
+template <typename T, typename O>
+void SinCosTurns(const T& u, T& sine, T& cosine) {
+  const T j = detail::Nearest(u * T(4.0));
+  const T x = (u - j * T(0.25)) * T(detail::kTwoPi);
+  const T x2 = x * x;
+  // sin x = x + x^3 (c3 + x^2 (c5 + ... + x^2 c17)), cos x = 1 + x^2 (c2 + ... + x^2 c18).
+  T ps(detail::kSinCos[17]);
+  for (int n = 15; n >= 3; n -= 2) ps = ps * x2 + T(detail::kSinCos[n]);
+  const T s = x + x * x2 * ps;
+  T pc(detail::kSinCos[18]);
+  for (int n = 16; n >= 2; n -= 2) pc = pc * x2 + T(detail::kSinCos[n]);
+  const T c = T(1.0) + x2 * pc;
+  const auto q1 = j == T(1.0), q2 = j == T(2.0), q3 = j == T(3.0);
+  sine = O::Select(q1, c, O::Select(q2, -s, O::Select(q3, -c, s)));
+  cosine = O::Select(q1, -s, O::Select(q2, -c, O::Select(q3, s, c)));
+}
+
+}  // namespace piezotune::math
