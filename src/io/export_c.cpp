@@ -151,11 +151,14 @@ static double @P@_split_exponent(double x, double *e) { /* Ops<double>::SplitExp
   return r;
 }
 
-static double @P@_expm1_series(double r) {
-  double p = @P@_pt.inverse_factorial[13];
-  int n;
-  for (n = 12; n >= 1; --n) p = p * r + @P@_pt.inverse_factorial[n];
-  return p * r;
+static double @P@_expm1_series(double r) { /* detail::Expm1Series: Estrin's scheme */
+  const double *c = @P@_pt.inverse_factorial;
+  const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+  const double p0 = c[1] + c[2] * r, p1 = c[3] + c[4] * r, p2 = c[5] + c[6] * r;
+  const double p3 = c[7] + c[8] * r, p4 = c[9] + c[10] * r, p5 = c[11] + c[12] * r;
+  const double q0 = p0 + p1 * r2, q1 = p2 + p3 * r2, q2 = p4 + p5 * r2;
+  const double s0 = q0 + q1 * r4, s1 = q2 + c[13] * r4;
+  return r * (s0 + s1 * r8);
 }
 
 static double @P@_reduce_ln2(double x, double *k) {

@@ -54,14 +54,15 @@ auto LogUniform(double lo, double hi, bool signed_) {
 }
 
 // The bounds are the functions' specification (portable_math.hpp), measured with margin:
-// exp 1.10, log 0.95, log1p 2.32, tanh 2.87 ulp; sin/cos 0.77 ulp of 1.
-TEST(PortableMathTest, ExpIsWithinOneAndAHalfUlps) {
+// exp 1.47, log 0.95, log1p 2.32, tanh 3.09 ulp; sin/cos 0.77 ulp of 1. (Horner's scheme
+// for exp's series gave exp 1.10 and tanh 2.87; Estrin's trades that for latency.)
+TEST(PortableMathTest, ExpIsWithinTwoUlps) {
   auto ours = [](double x) { return math::Exp<double, O>(x); };
   auto theirs = [](long double x) { return std::exp(x); };
-  EXPECT_LE(MaxUlps("exp, |x| in [1e-12, 700]", LogUniform(-12, std::log10(700.0), true), ours, theirs), 1.5);
+  EXPECT_LE(MaxUlps("exp, |x| in [1e-12, 700]", LogUniform(-12, std::log10(700.0), true), ours, theirs), 2.0);
   EXPECT_LE(MaxUlps("exp, x in [-1, 1]", [](auto& r) { return std::uniform_real_distribution<double>(-1, 1)(r); },
                     ours, theirs),
-            1.5);
+            2.0);
   EXPECT_EQ(ours(0.0), 1.0);
   EXPECT_EQ(ours(-kInf), 0.0);
   EXPECT_EQ(ours(kInf), kInf);
@@ -70,7 +71,7 @@ TEST(PortableMathTest, ExpIsWithinOneAndAHalfUlps) {
   EXPECT_TRUE(std::isnan(ours(std::nan(""))));
   // Where the result is subnormal, within a few of its (coarse) steps.
   EXPECT_NEAR(ours(-740.0), std::exp(-740.0), 4 * std::numeric_limits<double>::denorm_min());
-  EXPECT_LE(Ulps(ours(709.7), std::exp(static_cast<long double>(709.7))), 1.5);
+  EXPECT_LE(Ulps(ours(709.7), std::exp(static_cast<long double>(709.7))), 2.0);
 }
 
 TEST(PortableMathTest, LogIsWithinOneUlp) {
@@ -109,13 +110,13 @@ TEST(PortableMathTest, Log1pIsWithinThreeUlps) {
   EXPECT_EQ(ours(1e-300), 1e-300);
 }
 
-TEST(PortableMathTest, TanhIsWithinThreeUlps) {
+TEST(PortableMathTest, TanhIsWithinThreeAndAHalfUlps) {
   auto ours = [](double x) { return math::Tanh<double, O>(x); };
   auto theirs = [](long double x) { return std::tanh(x); };
   EXPECT_LE(MaxUlps("tanh, x in [-3, 3]", [](auto& r) { return std::uniform_real_distribution<double>(-3, 3)(r); },
                     ours, theirs),
-            3.0);
-  EXPECT_LE(MaxUlps("tanh, |x| in [1e-300, 30]", LogUniform(-300, std::log10(30.0), true), ours, theirs), 3.0);
+            3.5);
+  EXPECT_LE(MaxUlps("tanh, |x| in [1e-300, 30]", LogUniform(-300, std::log10(30.0), true), ours, theirs), 3.5);
   EXPECT_EQ(ours(0.0), 0.0);
   EXPECT_FALSE(std::signbit(ours(0.0)));
   EXPECT_TRUE(std::signbit(ours(-0.0)));
