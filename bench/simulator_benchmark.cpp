@@ -63,9 +63,11 @@ BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(b
 // variant 1: the paper's euler N = 20. Targets at size >= 64: >= 30 M samples/s tuned,
 // >= 8 M/s euler N = 20. The lane counter says how wide the lanes ran. Measured (2-core
 // AVX-512 machine, shared, CPU-time rates): tuned 6.7 M/s scalar -> 19.5-20 M/s lanes
-// (2.9-3.0x); euler N = 20 3.1 -> 13.3 M/s (4.2x); the glibc calls per lane that keep
-// the lanes bit-identical to the scalar loop (exp, log1p, tanh, Box-Muller noise) bound
-// the tuned variant (26 M/s without sensor noise).
+// (2.9-3.0x); euler N = 20 3.1 -> 13.3 M/s (4.2x), while the lanes called glibc per lane
+// (exp, log1p, tanh, Box-Muller noise) to stay bit-identical to the scalar loop. With the
+// loop's own functions on the batches (piezotune/model/portable_math.hpp), on an
+// AVX2-only machine in one run against the glibc build: tuned 8.9-9.1 -> 12.6-13.5 M/s,
+// euler N = 20 5.8-6.1 -> 8.5-8.8 M/s, scalar 4.7 -> 4.3-4.4 M/s.
 std::vector<Scenario> RobustBatch(int size, bool tuned) {
   Random random(12);
   std::vector<Scenario> batch;
