@@ -406,9 +406,9 @@ std::string PortableMathConstants() {
       << "  double inverse_factorial[14], atanh[11];\n} @P@_pt = {\n  "
       << hex(math::detail::kLog2e) << ", " << hex(math::detail::kLn2Hi) << ", " << hex(math::detail::kLn2Lo) << ", "
       << hex(math::detail::kSqrtHalf) << ",\n  {";
-  for (int n = 0; n < 14; ++n) out << (n ? ", " : "") << hex(math::detail::kInverseFactorial[n]);
+  for (int n = 0; n < 14; ++n) out << (n ? ", " : "") << hex(math::detail::kInverseFactorial.c[n]);
   out << "},\n  {";
-  for (int j = 0; j < 11; ++j) out << (j ? ", " : "") << hex(math::detail::kAtanh[j]);
+  for (int j = 0; j < 11; ++j) out << (j ? ", " : "") << hex(math::detail::kAtanh.c[j]);
   out << "}};\n";
   return out.str();
 }

@@ -21,7 +21,6 @@
 //   Pow2(k): 2^k for an integer-valued k in [-1022, 1023];
 //   SplitExponent(x, e): m in [0.5, 1) with x = m * 2^e, for a positive normal x.
 
-#include <array>
 #include <limits>
 
 namespace piezotune::math {
@@ -45,22 +44,28 @@ constexpr double InverseFactorial(int n) {
   return 1.0 / f;
 }
 
-// Coefficient tables, built at compile time: 1/n!; the Taylor coefficient of x^n in sin
-// (n odd) and cos (n even), (-1)^floor(n/2) / n!; 1/(2j+1) of the atanh series.
-inline constexpr std::array<double, 19> kInverseFactorial = [] {
-  std::array<double, 19> c{};
-  for (int n = 0; n < 19; ++n) c[n] = InverseFactorial(n);
-  return c;
+// Coefficient tables, built at compile time: 1/n! and 1/(2j+1) of the atanh series. Plain
+// arrays, indexed by the built-in subscript: a std::array's operator[] is an inline
+// function that an unoptimised lane kernel would emit as weak code of its own
+// (tests/sim/lane_symbols_test.sh).
+template <int N>
+struct Coefficients {
+  double c[N];
+};
+inline constexpr Coefficients<19> kInverseFactorial = [] {
+  Coefficients<19> t{};
+  for (int n = 0; n < 19; ++n) t.c[n] = InverseFactorial(n);
+  return t;
 }();
-inline constexpr std::array<double, 19> kSinCos = [] {
-  std::array<double, 19> c{};
-  for (int n = 0; n < 19; ++n) c[n] = ((n / 2) % 2 ? -1.0 : 1.0) * InverseFactorial(n);
-  return c;
+inline constexpr Coefficients<19> kSinCos = [] {  // (-1)^floor(n/2) / n!: sin (n odd), cos (n even)
+  Coefficients<19> t{};
+  for (int n = 0; n < 19; ++n) t.c[n] = ((n / 2) % 2 ? -1.0 : 1.0) * InverseFactorial(n);
+  return t;
 }();
-inline constexpr std::array<double, 11> kAtanh = [] {
-  std::array<double, 11> c{};
-  for (int j = 0; j < 11; ++j) c[j] = 1.0 / (2 * j + 1);
-  return c;
+inline constexpr Coefficients<11> kAtanh = [] {
+  Coefficients<11> t{};
+  for (int j = 0; j < 11; ++j) t.c[j] = 1.0 / (2 * j + 1);
+  return t;
 }();
 
 // expm1(r) = r (1/1! + r/2! + ... + r^12/13!) for |r| <= ln2/2 (truncation below 2^-56 of
@@ -70,7 +75,7 @@ inline constexpr std::array<double, 11> kAtanh = [] {
 // expression (src/io/export_c.cpp).
 template <typename T>
 T Expm1Series(const T& r) {
-  const auto& c = kInverseFactorial;
+  const double* c = kInverseFactorial.c;
   const T r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
   const T p0 = T(c[1]) + T(c[2]) * r, p1 = T(c[3]) + T(c[4]) * r, p2 = T(c[5]) + T(c[6]) * r;
   const T p3 = T(c[7]) + T(c[8]) * r, p4 = T(c[9]) + T(c[10]) * r, p5 = T(c[11]) + T(c[12]) * r;
@@ -134,8 +139,8 @@ T Log(const T& x) {
   const T f = m - T(1.0);
   const T s = f / (m + T(1.0));
   const T t = s * s;
-  T q(detail::kAtanh[10]);
-  for (int j = 9; j >= 1; --j) q = q * t + T(detail::kAtanh[j]);
+  T q(detail::kAtanh.c[10]);
+  for (int j = 9; j >= 1; --j) q = q * t + T(detail::kAtanh.c[j]);
   q = q * t;
   T y = e * T(detail::kLn2Hi) + (f - (s * (f - (q + q)) - e * T(detail::kLn2Lo)));
   y = O::Select(x == T(0.0), T(-detail::kInf), y);
@@ -168,11 +173,11 @@ void SinCosTurns(const T& u, T& sine, T& cosine) {
   const T x = (u - j * T(0.25)) * T(detail::kTwoPi);
   const T x2 = x * x;
   // sin x = x + x^3 (c3 + x^2 (c5 + ... + x^2 c17)), cos x = 1 + x^2 (c2 + ... + x^2 c18).
-  T ps(detail::kSinCos[17]);
-  for (int n = 15; n >= 3; n -= 2) ps = ps * x2 + T(detail::kSinCos[n]);
+  T ps(detail::kSinCos.c[17]);
+  for (int n = 15; n >= 3; n -= 2) ps = ps * x2 + T(detail::kSinCos.c[n]);
   const T s = x + x * x2 * ps;
-  T pc(detail::kSinCos[18]);
-  for (int n = 16; n >= 2; n -= 2) pc = pc * x2 + T(detail::kSinCos[n]);
+  T pc(detail::kSinCos.c[18]);
+  for (int n = 16; n >= 2; n -= 2) pc = pc * x2 + T(detail::kSinCos.c[n]);
   const T c = T(1.0) + x2 * pc;
   const auto q1 = j == T(1.0), q2 = j == T(2.0), q3 = j == T(3.0);
   sine = O::Select(q1, c, O::Select(q2, -s, O::Select(q3, -c, s)));
