@@ -174,10 +174,18 @@ static double @P@_exp(double x) {
   return ((1.0 + p) * @P@_pow2(k1)) * @P@_pow2(k - k1);
 }
 
+static double @P@_atanh_series(double t) { /* detail::AtanhSeries: Estrin's scheme */
+  const double *c = @P@_pt.atanh;
+  const double t2 = t * t, t4 = t2 * t2, t8 = t4 * t4;
+  const double p0 = c[1] + c[2] * t, p1 = c[3] + c[4] * t, p2 = c[5] + c[6] * t;
+  const double p3 = c[7] + c[8] * t, p4 = c[9] + c[10] * t;
+  const double q0 = p0 + p1 * t2, q1 = p2 + p3 * t2;
+  return t * ((q0 + q1 * t4) + p4 * t8);
+}
+
 static double @P@_log(double x) {
   const int subnormal = x < 0x1p-1022;
   double e, m, f, s, t, q, y;
-  int j;
   m = @P@_split_exponent(subnormal ? x * 0x1p54 : x, &e);
   e = subnormal ? e - 54.0 : e;
   if (m < @P@_pt.sqrt_half) {
@@ -187,9 +195,7 @@ static double @P@_log(double x) {
   f = m - 1.0;
   s = f / (m + 1.0);
   t = s * s;
-  q = @P@_pt.atanh[10];
-  for (j = 9; j >= 1; --j) q = q * t + @P@_pt.atanh[j];
-  q = q * t;
+  q = @P@_atanh_series(t);
   y = e * @P@_pt.ln2_hi + (f - (s * (f - (q + q)) - e * @P@_pt.ln2_lo));
   if (x == 0.0) y = -HUGE_VAL;
   if (x == HUGE_VAL) y = x;
@@ -205,6 +211,9 @@ static double @P@_log1p(double x) {
 
 static double @P@_tanh(double x) {
   double a = -2.0 * fabs(x), k, r, p, s, e, t;
+  const double x2 = x * x;
+  if (fabs(x) < 0x1p-10) /* the series below 2^-10 */
+    return x == 0.0 ? x : x + x * x2 * (@P@_pt.tanh_series[0] + x2 * @P@_pt.tanh_series[1]);
   a = a < -40.0 ? -40.0 : a; /* Ops::Max */
   r = @P@_reduce_ln2(a, &k);
   p = @P@_expm1_series(r);
@@ -403,13 +412,13 @@ std::string PortableMathConstants() {
   std::ostringstream out;
   out << "\n/* The coefficients of the simulator's exp, log and tanh (portable_math.hpp). */\n"
       << "static const struct {\n  double log2e, ln2_hi, ln2_lo, sqrt_half;\n"
-      << "  double inverse_factorial[14], atanh[11];\n} @P@_pt = {\n  "
+      << "  double inverse_factorial[14], atanh[11], tanh_series[2];\n} @P@_pt = {\n  "
       << hex(math::detail::kLog2e) << ", " << hex(math::detail::kLn2Hi) << ", " << hex(math::detail::kLn2Lo) << ", "
       << hex(math::detail::kSqrtHalf) << ",\n  {";
   for (int n = 0; n < 14; ++n) out << (n ? ", " : "") << hex(math::detail::kInverseFactorial.c[n]);
   out << "},\n  {";
   for (int j = 0; j < 11; ++j) out << (j ? ", " : "") << hex(math::detail::kAtanh.c[j]);
-  out << "}};\n";
+  out << "},\n  {" << hex(math::detail::kTanhSeries.c[0]) << ", " << hex(math::detail::kTanhSeries.c[1]) << "}};\n";
   return out.str();
 }
 

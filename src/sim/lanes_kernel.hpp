@@ -58,13 +58,19 @@ struct Ops<xsimd::batch<double, Arch>> {
     e = xsimd::bitwise_cast<B>((bits >> 52) | U(0x4330000000000000ULL)) - B(0x1p52 + 1022.0);
     return xsimd::bitwise_cast<B>((bits & U(0x000FFFFFFFFFFFFFULL)) | U(0x3FE0000000000000ULL));
   }
-  // xsimd's generic round (SSE2) converts every lane to an integer first, which is
-  // undefined for NaN, inf and |v| >= 2^63 (UBSan): round only the lanes where it is
-  // defined and keep the others as they are, which is what std::round returns for them
-  // (|v| >= 2^52 is already an integer).
+  static B Trunc(const B& x) { return xsimd::trunc(x); }
+  static B CopySign(const B& magnitude, const B& sign) { return xsimd::copysign(magnitude, sign); }
+  // std::round, bit for bit (math::Round). SSE2 has no truncation instruction: xsimd's
+  // converts every lane to an integer, which is undefined for NaN, inf and |v| >= 2^63
+  // (UBSan), so there only the lanes where it is defined are rounded and the others kept
+  // as they are, which is what std::round returns for them (|v| >= 2^52 is an integer).
   static B Round(const B& v) {
-    const M exact = xsimd::abs(v) < B(4503599627370496.0);  // 2^52; false for NaN
-    return Select(exact, xsimd::round(Select(exact, v, B(0.0))), v);
+    if constexpr (W > 2) {
+      return math::Round<B, Ops>(v);
+    } else {
+      const M exact = xsimd::abs(v) < B(4503599627370496.0);  // 2^52; false for NaN
+      return Select(exact, math::Round<B, Ops>(Select(exact, v, B(0.0))), v);
+    }
   }
 };
 

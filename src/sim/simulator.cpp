@@ -34,13 +34,51 @@ using internal::MetricsAccumulator;
 
 namespace internal {
 
+namespace {
+
+bool SameDynamics(const PlantParameters& x, const PlantParameters& y) {
+  if (!(x.a == y.a && x.b == y.b && x.dp == y.dp && x.A == y.A && x.B == y.B && x.C == y.C &&
+        x.creep.size() == y.creep.size()))
+    return false;
+  for (std::size_t i = 0; i < x.creep.size(); ++i)
+    if (!(x.creep[i].tau == y.creep[i].tau && x.creep[i].k == y.creep[i].k)) return false;
+  return true;
+}
+
+// The sampled plant of p at ts (a matrix exponential). The two last used are kept per thread:
+// the scenarios of a robust set share the controller's model, whose exponential was 3 %
+// of a lane group's time at 2500 samples. The update is a pure function of (p, ts), so a
+// kept one is the same bits as a fresh one.
+PlantUpdate<double> SampledPlant(const PlantParameters& p, double ts) {
+  struct Kept {
+    PlantParameters p;
+    double ts = 0.0;
+    PlantUpdate<double> update;
+  };
+  thread_local Kept kept[2];
+  thread_local int count = 0, oldest = 0;
+  for (int i = 0; i < count; ++i) {
+    if (kept[i].ts == ts && SameDynamics(kept[i].p, p)) {
+      oldest = 1 - i;  // the least recently used is replaced next
+      return kept[i].update;
+    }
+  }
+  const PlantUpdate<double> update = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(p), ts).update();
+  const int slot = count < 2 ? count++ : oldest;
+  oldest = count < 2 ? 0 : 1 - slot;
+  kept[slot] = {p, ts, update};
+  return update;
+}
+
+}  // namespace
+
 LoopCoefficients<double> ScenarioLoop(const Scenario& scenario) {
   const double ts = scenario.sample_time;
   const PlantParameters& model = scenario.model;
   LoopCoefficients<double> c;
-  c.plant = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(scenario.plant), ts).update();
+  c.plant = SampledPlant(scenario.plant, ts);
   // The controller's own model of hysteresis and creep, driven by the applied voltage.
-  c.model = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(model), ts).update();
+  c.model = SampledPlant(model, ts);
   c.observer = MakeObserverCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
                                         scenario.variant.substeps, ts);
   c.controller = MakeControllerCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts);

@@ -74,6 +74,46 @@ TEST(PortableMathTest, ExpIsWithinTwoUlps) {
   EXPECT_LE(Ulps(ours(709.7), std::exp(static_cast<long double>(709.7))), 2.0);
 }
 
+// Exp's shortcut below |x| = 0.34 is its general path's result, bit for bit.
+TEST(PortableMathTest, ExpShortcutGivesTheGeneralPathsBits) {
+  std::mt19937_64 random(23);
+  std::uniform_real_distribution<double> wide(-0.34, 0.34);
+  for (int i = 0; i < kArguments; ++i) {
+    const double x = i % 2 ? wide(random) : LogUniform(-300, std::log10(0.34), true)(random);
+    if (!(std::abs(x) < 0.34)) continue;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(math::Exp<double, O>(x)),
+              std::bit_cast<std::uint64_t>(math::detail::ExpReduced<double, O>(x)))
+        << "x = " << x;
+  }
+  for (const double x : {0.0, -0.0, std::nextafter(0.34, 0.0), -std::nextafter(0.34, 0.0), 4.9e-324})
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(math::Exp<double, O>(x)),
+              std::bit_cast<std::uint64_t>(math::detail::ExpReduced<double, O>(x)));
+}
+
+// math::Round (the lanes' rounding) is std::round, bit for bit, on a scalar whose
+// truncation is std::trunc.
+TEST(PortableMathTest, RoundFromATruncationIsStdRound) {
+  struct TruncOps : Ops<double> {
+    static double Trunc(double x) { return std::trunc(x); }
+    static double CopySign(double m, double s) { return std::copysign(m, s); }
+  };
+  auto same = [](double x) {
+    return std::bit_cast<std::uint64_t>(math::Round<double, TruncOps>(x)) == std::bit_cast<std::uint64_t>(std::round(x));
+  };
+  std::mt19937_64 random(29);
+  for (int i = 0; i < kArguments; ++i) {
+    const double x = LogUniform(-3, 17, true)(random);  // past 2^53
+    const double half = std::floor(x) + 0.5;            // a halfway case and its neighbours
+    for (const double v : {x, half, std::nextafter(half, 0.0), std::nextafter(half, kInf), -half})
+      ASSERT_TRUE(same(v)) << "x = " << v;
+  }
+  for (const double v : {0.0, -0.0, 0.5, -0.5, 0x1.fffffffffffffp-2, -0x1.fffffffffffffp-2, 1.5, 2.5, -2.5,
+                         0x1p51 + 0.5, 0x1p52 - 0.5, 0x1p52 + 1.0, 0x1p53 + 2.0, kInf, -kInf,
+                         std::numeric_limits<double>::max(), 4.9e-324, -0.3})
+    EXPECT_TRUE(same(v)) << "x = " << v;
+  EXPECT_TRUE(std::isnan(math::Round<double, TruncOps>(std::nan(""))));
+}
+
 TEST(PortableMathTest, LogIsWithinOneUlp) {
   auto ours = [](double x) { return math::Log<double, O>(x); };
   auto theirs = [](long double x) { return std::log(x); };
@@ -117,6 +157,12 @@ TEST(PortableMathTest, TanhIsWithinThreeAndAHalfUlps) {
                     ours, theirs),
             3.5);
   EXPECT_LE(MaxUlps("tanh, |x| in [1e-300, 30]", LogUniform(-300, std::log10(30.0), true), ours, theirs), 3.5);
+  // The series below 2^-10 (the controller's argument, a tracking error in metres), and
+  // both sides of where it takes over.
+  EXPECT_LE(MaxUlps("tanh, |x| in [1e-12, 2^-10]", LogUniform(-12, std::log10(0x1p-10), true), ours, theirs), 1.0);
+  EXPECT_LE(MaxUlps("tanh, |x| in [2^-12, 2^-8]", LogUniform(std::log10(0x1p-12), std::log10(0x1p-8), true), ours,
+                    theirs),
+            3.5);
   EXPECT_EQ(ours(0.0), 0.0);
   EXPECT_FALSE(std::signbit(ours(0.0)));
   EXPECT_TRUE(std::signbit(ours(-0.0)));

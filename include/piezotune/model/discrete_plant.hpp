@@ -86,13 +86,15 @@ struct PlantUpdate {
   // Advances the state by one sample with the applied (already saturated) voltage v.
   void Step(PlantState<T>& s, const T& v) const {
     s.h = BoucWenJump(s.h, v - s.v_prev, A, B, C);
-    std::array<T, kMaxLinearStates> next{};
+    // The n states only (those past n stay 0): no zeroing or copying of the other slots,
+    // which on a batch of lanes cost 8 % of the loop.
+    T next[kMaxLinearStates];
     for (int i = 0; i < n; ++i) {
       T sum = gamma_v[i] * v + gamma_h[i] * s.h;
       for (int j = 0; j < n; ++j) sum += phi[i * kMaxLinearStates + j] * s.q[j];
       next[i] = sum;
     }
-    s.q = next;
+    for (int i = 0; i < n; ++i) s.q[i] = next[i];
     s.v_prev = v;
   }
 };

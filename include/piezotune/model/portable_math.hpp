@@ -17,7 +17,8 @@
 // 2, 1, 3, 3.5 and 1.
 //
 // Ops<T> must give, beside the arithmetic:
-//   Select(mask, a, b), Abs, Sqrt, Max, Clamp;
+//   Select(mask, a, b), All(mask) (every lane; for a scalar the condition), Abs, Sqrt,
+//   Max, Clamp;
 //   Pow2(k): 2^k for an integer-valued k in [-1022, 1023];
 //   SplitExponent(x, e): m in [0.5, 1) with x = m * 2^e, for a positive normal x.
 
@@ -62,6 +63,7 @@ inline constexpr Coefficients<19> kSinCos = [] {  // (-1)^floor(n/2) / n!: sin (
   for (int n = 0; n < 19; ++n) t.c[n] = ((n / 2) % 2 ? -1.0 : 1.0) * InverseFactorial(n);
   return t;
 }();
+inline constexpr Coefficients<2> kTanhSeries = {{-1.0 / 3.0, 2.0 / 15.0}};  // of x^3, x^5
 inline constexpr Coefficients<11> kAtanh = [] {
   Coefficients<11> t{};
   for (int j = 0; j < 11; ++j) t.c[j] = 1.0 / (2 * j + 1);
@@ -82,6 +84,19 @@ T Expm1Series(const T& r) {
   const T q0 = p0 + p1 * r2, q1 = p2 + p3 * r2, q2 = p4 + p5 * r2;
   const T s0 = q0 + q1 * r4, s1 = q2 + T(c[13]) * r4;
   return r * (s0 + s1 * r8);
+}
+
+// q = t/3 + t^2/5 + ... + t^10/21 (t = s^2 of ln's atanh series, t <= 0.0295), by
+// Estrin's scheme as Expm1Series: a chain of 5 steps instead of Horner's 11. q enters ln
+// as a correction of relative size t/3, so its rounding hardly shows in ln's.
+template <typename T>
+T AtanhSeries(const T& t) {
+  const double* c = kAtanh.c;
+  const T t2 = t * t, t4 = t2 * t2, t8 = t4 * t4;
+  const T p0 = T(c[1]) + T(c[2]) * t, p1 = T(c[3]) + T(c[4]) * t, p2 = T(c[5]) + T(c[6]) * t;
+  const T p3 = T(c[7]) + T(c[8]) * t, p4 = T(c[9]) + T(c[10]) * t;
+  const T q0 = p0 + p1 * t2, q1 = p2 + p3 * t2;
+  return t * ((q0 + q1 * t4) + p4 * t8);
 }
 
 // x rounded to the nearest integer (ties to even) for |x| < 2^51, NaN kept: adding
@@ -110,17 +125,32 @@ T Expm1Bounded(const T& y) {
 
 }  // namespace detail
 
+namespace detail {
+
+// e^x for every x, the general path of Exp.
+template <typename T, typename O>
+T ExpReduced(const T& x) {
+  const T clamped = O::Clamp(x, T(-746.0), T(710.0));  // NaN stays NaN
+  T k;
+  const T r = ReduceLn2<T, O>(clamped, k);
+  const T p = Expm1Series(r);
+  // 2^k as two factors, each in the normal range, so that k of -1076..1024 (results
+  // that underflow to subnormals or overflow to inf) round as a product does.
+  const T k1 = Nearest(k * T(0.5));
+  return ((T(1.0) + p) * O::Pow2(k1)) * O::Pow2(k - k1);
+}
+
+}  // namespace detail
+
 // e^x for every x: 0 below -745.2, inf above 709.8, NaN for NaN.
 template <typename T, typename O>
 T Exp(const T& x) {
-  const T clamped = O::Clamp(x, T(-746.0), T(710.0));  // NaN stays NaN
-  T k;
-  const T r = detail::ReduceLn2<T, O>(clamped, k);
-  const T p = detail::Expm1Series(r);
-  // 2^k as two factors, each in the normal range, so that k of -1076..1024 (results
-  // that underflow to subnormals or overflow to inf) round as a product does.
-  const T k1 = detail::Nearest(k * T(0.5));
-  return ((T(1.0) + p) * O::Pow2(k1)) * O::Pow2(k - k1);
+  // |x| < 0.34 < ln2/2 reduces to k = 0 and r = x exactly, and 2^0 = 1: ExpReduced returns
+  // 1 + Expm1Series(x) there, so this shortcut (the Bouc-Wen jump's usual case) gives the
+  // same bits with a shorter dependency chain (tested). For a batch it is taken only when
+  // every lane is in range; the other lanes' results are the same either way.
+  if (O::All(O::Abs(x) < T(0.34))) return T(1.0) + detail::Expm1Series(x);
+  return detail::ExpReduced<T, O>(x);
 }
 
 // ln x: -inf at 0, NaN below 0 and for NaN, inf at inf; subnormals included.
@@ -139,9 +169,7 @@ T Log(const T& x) {
   const T f = m - T(1.0);
   const T s = f / (m + T(1.0));
   const T t = s * s;
-  T q(detail::kAtanh.c[10]);
-  for (int j = 9; j >= 1; --j) q = q * t + T(detail::kAtanh.c[j]);
-  q = q * t;
+  const T q = detail::AtanhSeries(t);
   T y = e * T(detail::kLn2Hi) + (f - (s * (f - (q + q)) - e * T(detail::kLn2Lo)));
   y = O::Select(x == T(0.0), T(-detail::kInf), y);
   y = O::Select(x == T(detail::kInf), x, y);
@@ -158,11 +186,29 @@ T Log1p(const T& x) {
 }
 
 // tanh x = -expm1(-2|x|) / (2 + expm1(-2|x|)), with the sign of x; +-0 and NaN as given.
+// Below |x| = 2^-10 (the controller's tanh of a tracking error in metres, always) the
+// series x - x^3/3 + 2x^5/15, whose next term is under 2^-64 of x: no exp, no division.
+// For a batch the series alone is taken when every lane is small, else each lane's side.
 template <typename T, typename O>
 T Tanh(const T& x) {
+  const T x2 = x * x;
+  const T series = x + x * x2 * (T(detail::kTanhSeries.c[0]) + x2 * T(detail::kTanhSeries.c[1]));
+  const auto small = O::Abs(x) < T(0x1p-10);
+  if (O::All(small)) return O::Select(x == T(0.0), x, series);  // -0 + 0 would give +0
   const T e = detail::Expm1Bounded<T, O>(O::Max(T(-2.0) * O::Abs(x), T(-40.0)));  // tanh 20 = 1
   const T t = -e / (T(2.0) + e);
-  return O::Select(x < T(0.0), -t, O::Select(T(0.0) < x, t, x));
+  return O::Select(small, O::Select(x == T(0.0), x, series),
+                   O::Select(x < T(0.0), -t, O::Select(T(0.0) < x, t, x)));
+}
+
+// std::round(x) (halfway cases away from zero) from a truncation, O::Trunc, and
+// O::CopySign: x + (1/2 - 2^-54) with x's sign rounds up to the next integer exactly when
+// |x|'s fraction is 1/2 or more, for every x (tested against std::round); NaN, inf and
+// |x| >= 2^52 pass through as they are. For the lanes, whose truncation is one instruction
+// where std::round is a sequence.
+template <typename T, typename O>
+T Round(const T& x) {
+  return O::Trunc(x + O::CopySign(T(0x1.fffffffffffffp-2), x));
 }
 
 // sin(2 pi u) and cos(2 pi u) for u in [0, 1] (Box-Muller's angle in turns): the quadrant
