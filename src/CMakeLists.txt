@@ -39,9 +39,14 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_sources(piezotune_core PRIVATE sim/lanes_sse2.cpp sim/lanes_avx2.cpp sim/lanes_avx512.cpp)
   target_compile_definitions(piezotune_core PRIVATE PIEZOTUNE_X86_LANES=1)
 endif()
-set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+# The kernels inline the loop's functions whole (GCC's default limit left the Bouc-Wen
+# jump, exp and tanh as calls, and a call spills every live vector register): 5-10 %
+# faster in A/B runs of simulator_benchmark on AVX2.
+set(PIEZOTUNE_LANE_INLINING "$<$<CXX_COMPILER_ID:GNU>:-finline-limit=3000>")
+set_source_files_properties(sim/lanes_sse2.cpp PROPERTIES COMPILE_OPTIONS "${PIEZOTUNE_LANE_INLINING}")
+set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;${PIEZOTUNE_LANE_INLINING}")
 set_source_files_properties(sim/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS
-  "-mavx512f;-mavx512cd;-mavx512dq;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>")
+  "-mavx512f;-mavx512cd;-mavx512dq;${PIEZOTUNE_LANE_INLINING};$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>")
 # (GCC 12 warns about _mm512_undefined_pd/_epi32 inside its own avx512fintrin.h.)
 piezotune_configure_target(piezotune_core)
 

@@ -40,11 +40,6 @@ LaneIsa Best() {
   return LaneIsa::kSse2;
 }
 
-void FillUniforms(void* context, int lane, double* u1, double* u2, int pairs) {
-  Random& random = static_cast<Random*>(context)[lane];
-  for (int i = 0; i < pairs; ++i) random.UniformPair(u1[i], u2[i]);
-}
-
 // One group through the kernel of `isa`; results[i] as SimulateScenario(*scenarios[i]).
 void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa, int width,
               const std::vector<double>& table) {
@@ -58,20 +53,17 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   g.reference = &s0.reference;
   g.reference_table = table.empty() ? nullptr : table.data();
   g.feedback_shift = s0.variant.feedback_shift() * g.ts;
-  std::vector<Random> random;
   std::vector<MetricsAccumulator> metrics;
   for (int l = 0; l < width; ++l) {
     const Scenario& s = *scenarios[l < count ? l : 0];
     g.loop[l] = internal::ScenarioLoop(s);
     g.sensor[l] = s.measurement;
-    random.emplace_back(s.seed);
+    Random(s.seed).CopyState(g.noise_state[l]);
     if (l < count) metrics.emplace_back(s, g.n);
   }
   g.window = metrics[0].window();
   g.divergence_limit = kDivergenceLimit;
   g.runaway_voltage = internal::kRunawayVoltage;
-  g.fill_uniforms = &FillUniforms;
-  g.noise_context = random.data();
 
   internal::LaneStop stops[internal::kMaxLanes];
 #if defined(PIEZOTUNE_X86_LANES)

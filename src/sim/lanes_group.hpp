@@ -38,10 +38,9 @@ struct LaneGroup {
   MeasurementModel sensor[kMaxLanes];
   MetricWindow window;  // shared: it depends on the reference, Ts and n only
   double divergence_limit = 1.0, runaway_voltage = 1e12;
-  // Draws the uniforms of the next `pairs` Box-Muller pairs of lane `lane`'s sensor
-  // (Random::UniformPair); the kernel turns them into normals (BoxMuller), all lanes at once.
-  void (*fill_uniforms)(void* context, int lane, double* u1, double* u2, int pairs) = nullptr;
-  void* noise_context = nullptr;
+  // Each lane's sensor noise stream at the start (Random::CopyState of Random(seed)); the
+  // kernel advances all lanes' at once (XoshiroNext on a batch of words).
+  std::uint64_t noise_state[kMaxLanes][4] = {};
 };
 
 // Where and how one lane stopped, and its metric sums then.

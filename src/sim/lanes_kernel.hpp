@@ -146,24 +146,26 @@ struct LaneKernel {
     c.track_model = in[0].track_model;
   }
 
-  // The next kNoiseBlock normals of every lane, noise[i][lane]: each noisy lane's uniforms
-  // from its own stream (Sensor::Measure's Random), then Box-Muller on all lanes at once;
-  // the other lanes draw 0, as Sensor::Measure does without noise.
-  static void FillNoise(const LaneGroup& grp, unsigned noisy, double (*noise)[W]) {
-    constexpr int kPairs = kNoiseBlock / 2;
-    alignas(64) double u1[kPairs][W], u2[kPairs][W];
-    for (int i = 0; i < kPairs; ++i)
-      for (int l = 0; l < W; ++l) u1[i][l] = 1.0, u2[i][l] = 0.0;
-    for (int l = 0; l < W; ++l) {
-      if (!((noisy >> l) & 1U)) continue;
-      double a[kPairs], b[kPairs];
-      grp.fill_uniforms(grp.noise_context, l, a, b, kPairs);
-      for (int i = 0; i < kPairs; ++i) u1[i][l] = a[i], u2[i][l] = b[i];
-    }
-    const M draws = (Make([noisy](int l) { return static_cast<double>((noisy >> l) & 1U); }) != B(0.0));
-    for (int i = 0; i < kPairs; ++i) {
+  using U = xsimd::batch<std::uint64_t, Arch>;
+
+  // Random::Uniform of each lane's word: static_cast<double>(bits >> 11) * 2^-53, with
+  // the 53-bit integer converted exactly in two halves (2^52 + x as a double's bits is
+  // exact below 2^52; AVX2 has no 64-bit integer conversion).
+  static B Uniform(const U& bits) {
+    const U m = bits >> 11;
+    auto exact = [](const U& x) { return xsimd::bitwise_cast<B>(x | U(0x4330000000000000ULL)) - B(0x1p52); };
+    return (exact(m >> 1) * B(2.0) + exact(m & U(1))) * B(0x1.0p-53);
+  }
+
+  // The next kNoiseBlock normals of every lane, noise[i][lane]: each lane's stream
+  // (Sensor::Measure's Random) advanced on all lanes at once, Random::UniformPair's
+  // uniforms, then Box-Muller; lanes without noise draw 0, as Sensor::Measure does.
+  static void FillNoise(U* stream, const M& draws, double (*noise)[W]) {
+    for (int i = 0; i < kNoiseBlock / 2; ++i) {
+      const B u1 = B(1.0) - Uniform(XoshiroNext(stream));
+      const B u2 = Uniform(XoshiroNext(stream));
       B first, second;
-      BoxMuller(B::load_aligned(u1[i]), B::load_aligned(u2[i]), first, second);
+      BoxMuller(u1, u2, first, second);
       Ops<B>::Select(draws, first, B(0.0)).store_aligned(noise[2 * i]);
       Ops<B>::Select(draws, second, B(0.0)).store_aligned(noise[2 * i + 1]);
     }
@@ -191,6 +193,13 @@ struct LaneKernel {
       if (l < grp.count && grp.sensor[l].noise_std > 0.0) noisy |= 1U << l;
     }
     any_noise = noisy != 0;
+    const M draws = Make([noisy](int l) { return static_cast<double>((noisy >> l) & 1U); }) != B(0.0);
+    U stream[4];
+    for (int i = 0; i < 4; ++i) {
+      alignas(64) std::uint64_t words[W];
+      for (int l = 0; l < W; ++l) words[l] = grp.noise_state[l][i];
+      stream[i] = U::load_aligned(words);
+    }
     double history[W][kMaxMeasurementDelay + 1] = {};
     alignas(64) double noise[kNoiseBlock][W] = {};
 
@@ -233,7 +242,7 @@ struct LaneKernel {
       B draw(0.0);
       if (any_noise) {
         const int slot = static_cast<int>(k % kNoiseBlock);
-        if (slot == 0) FillNoise(grp, noisy, noise);
+        if (slot == 0) FillNoise(stream, draws, noise);
         draw = B::load_aligned(noise[slot]);
       }
       const B y = SensorReading(delayed, draw, noise_std, quantization, noise_first);

@@ -10,6 +10,26 @@
 
 namespace piezotune {
 
+// One step of xoshiro256** (Blackman and Vigna) on the state s[0..3]: the next 64 bits.
+// Written with shifts and adds only (x*5 = (x << 2) + x, x*9 = (x << 3) + x, the same bits
+// mod 2^64), so that the lane path runs it on a SIMD batch of words, one stream per lane
+// (src/sim/lanes_kernel.hpp), and draws what each lane's own Random would.
+template <typename U>
+U XoshiroNext(U* s) {
+  auto rotl = [](const U& x, int k) { return (x << k) | (x >> (64 - k)); };
+  const U five = (s[1] << 2) + s[1];
+  const U r = rotl(five, 7);
+  const U result = (r << 3) + r;
+  const U t = s[1] << 17;
+  s[2] ^= s[0];
+  s[3] ^= s[1];
+  s[1] ^= s[2];
+  s[0] ^= s[3];
+  s[2] ^= t;
+  s[3] = rotl(s[3], 45);
+  return result;
+}
+
 // The Box-Muller pair of the uniforms u1 in (0, 1] and u2 in [0, 1):
 // sqrt(-2 ln u1) * (cos 2 pi u2, sin 2 pi u2). One definition for the scalar Random and the
 // lane path's noise (src/sim/lanes_kernel.hpp), on double or a SIMD batch.
@@ -28,19 +48,9 @@ class Random {
     for (auto& word : state_) word = SplitMix64(seed);
   }
 
-  std::uint64_t NextBits() {
-    const std::uint64_t result = Rotl(state_[1] * 5, 7) * 9;
-    const std::uint64_t t = state_[1] << 17;
-    state_[2] ^= state_[0];
-    state_[3] ^= state_[1];
-    state_[1] ^= state_[2];
-    state_[0] ^= state_[3];
-    state_[2] ^= t;
-    state_[3] = Rotl(state_[3], 45);
-    return result;
-  }
+  std::uint64_t NextBits() { return XoshiroNext(state_); }
 
-  // Uniform on [0, 1).
+  // Uniform on [0, 1): the top 53 bits as a multiple of 2^-53.
   double Uniform() { return static_cast<double>(NextBits() >> 11) * 0x1.0p-53; }
 
   // The uniforms of one Box-Muller pair: u1 in (0, 1], u2 in [0, 1).
@@ -62,6 +72,11 @@ class Random {
     return first;
   }
 
+  // The generator's state, for the lane path to advance one stream per lane.
+  void CopyState(std::uint64_t* out) const {
+    for (int i = 0; i < 4; ++i) out[i] = state_[i];
+  }
+
   // Derives an independent seed for stream `index` of a base seed.
   static std::uint64_t Derive(std::uint64_t seed, std::uint64_t index) {
     std::uint64_t s = seed ^ (0x9e3779b97f4a7c15ULL * (index + 1));
@@ -75,7 +90,6 @@ class Random {
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
     return z ^ (z >> 31);
   }
-  static std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
   std::uint64_t state_[4];
   double spare_ = 0.0;
