@@ -225,8 +225,7 @@ static double @P@_tanh(double x) {
 
 /* BoucWenJump (model/bouc_wen.hpp), the scalar path. */
 static double @P@_bouc_wen_jump(double h0, double dv, double A, double B, double C) {
-  double s, w, k, h_inf, k_back, h_inf_back, w0, e;
-  int before;
+  double s, w, k, h_inf, k_back, h_inf_back, w0, e, h;
   if (dv == 0.0) return h0;
   s = dv > 0.0 ? 1.0 : -1.0;
   w = s * dv;
@@ -235,10 +234,12 @@ static double @P@_bouc_wen_jump(double h0, double dv, double A, double B, double
   if (!(h0 * s < 0.0)) return h_inf + (h0 - h_inf) * @P@_exp(-k * w);
   k_back = B - C;
   h_inf_back = s * A / k_back;
+  e = @P@_exp(-k_back * w);
+  h = h_inf_back + (h0 - h_inf_back) * e;
+  if (!(h * s > 0.0)) return h; /* still on the branch it started on */
   w0 = @P@_log1p(-h0 / h_inf_back) / k_back;
-  before = w <= w0;
-  e = @P@_exp(before ? -k_back * w : -k * (w - w0));
-  return before ? h_inf_back + (h0 - h_inf_back) * e : h_inf * (1.0 - e);
+  e = @P@_exp(-k * (w - w0 < 0.0 ? 0.0 : w - w0)); /* Ops::Max */
+  return h_inf * (1.0 - e);
 }
 
 /* PlantUpdate::Step (model/discrete_plant.hpp) of the controller's model. */

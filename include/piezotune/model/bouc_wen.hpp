@@ -9,6 +9,9 @@
 //   h(w) = h_inf + (h0 - h_inf)*exp(-k*w).
 // When s and h0 have opposite signs h first reaches 0 at w0 = log(1 - h0/h_inf)/k and
 // continues on the other branch. The result is exact: no step size is involved.
+// Whether h reaches 0 within the jump is read off the end point of the whole jump on the
+// starting branch (its sign), so the logarithm is taken only in the one sample of a
+// reversal where h crosses 0, not in every sample until then.
 // Templated on the scalar so Ceres differentiates the same code the simulator runs, and
 // the lane path (src/sim/lanes_kernel.hpp) runs it on SIMD batches (Ops, scalar.hpp).
 
@@ -37,16 +40,18 @@ T BoucWenJump(const T& h0, const T& dv, const T& A, const T& B, const T& C) {
   const T h_inf = s * A / k;
   if (!OV::Any((!zero) & opposite)) return O::Select(zero, h0, h_inf + (h0 - h_inf) * O::Exp(-k * w));
   // h0 is on the branch opposite to the input direction: s*r = -1 until h reaches 0 at
-  // progress w0, then s*r = +1. One exp per lane, of the exponent of the lane's branch.
+  // progress w0, then s*r = +1. First the whole jump on each lane's starting branch.
   const T k_back = B - C;
   const T h_inf_back = s * A / k_back;
-  const T w0 = O::Log1p(-h0 / h_inf_back, opposite) / k_back;  // evaluated where opposite
-  const auto before = w <= w0;
-  const T e = O::Exp(O::Select(opposite, O::Select(before, -k_back * w, -k * (w - w0)), -k * w));
-  const T h = O::Select(opposite,
-                        O::Select(before, h_inf_back + (h0 - h_inf_back) * e, h_inf * (T(1.0) - e)),
-                        h_inf + (h0 - h_inf) * e);
-  return O::Select(zero, h0, h);
+  const T e = O::Exp(O::Select(opposite, -k_back * w, -k * w));
+  const T h = O::Select(opposite, h_inf_back + (h0 - h_inf_back) * e, h_inf + (h0 - h_inf) * e);
+  // Where that end point has passed 0 (to the input's sign), h reached 0 at w0 and went on
+  // from there on the other branch.
+  const auto crossed = opposite & (O::ValueOf(h) * s > V(0.0)) & (!zero);
+  if (!OV::Any(crossed)) return O::Select(zero, h0, h);
+  const T w0 = O::Log1p(-h0 / h_inf_back, crossed) / k_back;  // evaluated where crossed
+  const T e_after = O::Exp(-k * O::Max(w - w0, T(0.0)));       // w0 rounded past w: from 0
+  return O::Select(zero, h0, O::Select(crossed, h_inf * (T(1.0) - e_after), h));
 }
 
 }  // namespace piezotune
