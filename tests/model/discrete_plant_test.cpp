@@ -8,7 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include "piezotune/sim/simulator.hpp"
 
 namespace piezotune {
 namespace {
