@@ -69,8 +69,8 @@ BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(b
 // AVX2-only machine in one run against the glibc build: tuned 8.9-9.1 -> 12.6-13.5 M/s,
 // euler N = 20 5.8-6.1 -> 8.5-8.8 M/s, scalar 4.7 -> 4.3-4.4 M/s. With the shorter
 // chains (README, Speed), same machine kind, two rounds against 34e7a23 in one run:
-// tuned 11.9-16.0 -> 20.7-28.9 M/s, euler N = 20 7.3-8.8 -> 8.1-9.9 M/s, scalar tuned
-// 3.2-3.7 -> 3.7-5.3 M/s (the machine's speed drifts by a third between runs).
+// tuned 11.9-16.0 -> 20.7-28.9 M/s, euler N = 20 7.6-8.8 -> 8.1-9.9 M/s, scalar tuned
+// 3.1-3.7 -> 3.7-5.3 M/s (the machine's speed drifts by a third between runs).
 std::vector<Scenario> RobustBatch(int size, bool tuned) {
   Random random(12);
   std::vector<Scenario> batch;
