@@ -40,8 +40,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_compile_definitions(piezotune_core PRIVATE PIEZOTUNE_X86_LANES=1)
 endif()
 # The kernels inline the loop's functions whole (GCC's default limit left the Bouc-Wen
-# jump, exp and tanh as calls, and a call spills every live vector register): 5-10 %
-# faster in A/B runs of simulator_benchmark on AVX2.
+# jump, exp and tanh as calls, and a call spills every live vector register): faster in
+# each of three interleaved A/B runs of simulator_benchmark on AVX2 (by 3 to 12 %).
 set(PIEZOTUNE_LANE_INLINING "$<$<CXX_COMPILER_ID:GNU>:-finline-limit=3000>")
 set_source_files_properties(sim/lanes_sse2.cpp PROPERTIES COMPILE_OPTIONS "${PIEZOTUNE_LANE_INLINING}")
 set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;${PIEZOTUNE_LANE_INLINING}")
