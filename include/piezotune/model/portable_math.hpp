@@ -192,13 +192,13 @@ T Log1p(const T& x) {
 template <typename T, typename O>
 T Tanh(const T& x) {
   const T x2 = x * x;
-  const T series = x + x * x2 * (T(detail::kTanhSeries.c[0]) + x2 * T(detail::kTanhSeries.c[1]));
+  const T series = O::Select(x == T(0.0), x,  // -0 + 0 would give +0
+                             x + x * x2 * (T(detail::kTanhSeries.c[0]) + x2 * T(detail::kTanhSeries.c[1])));
   const auto small = O::Abs(x) < T(0x1p-10);
-  if (O::All(small)) return O::Select(x == T(0.0), x, series);  // -0 + 0 would give +0
+  if (O::All(small)) return series;
   const T e = detail::Expm1Bounded<T, O>(O::Max(T(-2.0) * O::Abs(x), T(-40.0)));  // tanh 20 = 1
   const T t = -e / (T(2.0) + e);
-  return O::Select(small, O::Select(x == T(0.0), x, series),
-                   O::Select(x < T(0.0), -t, O::Select(T(0.0) < x, t, x)));
+  return O::Select(small, series, O::Select(x < T(0.0), -t, O::Select(T(0.0) < x, t, x)));
 }
 
 // std::round(x) (halfway cases away from zero) from a truncation, O::Trunc, and
