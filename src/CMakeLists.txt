@@ -41,8 +41,11 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
 endif()
 # The kernels inline the loop's functions whole (GCC's default limit left the Bouc-Wen
 # jump, exp and tanh as calls, and a call spills every live vector register): faster in
-# each of three interleaved A/B runs of simulator_benchmark on AVX2 (by 3 to 12 %).
-set(PIEZOTUNE_LANE_INLINING "$<$<CXX_COMPILER_ID:GNU>:-finline-limit=3000>")
+# each of three interleaved A/B runs of simulator_benchmark on AVX2 (by 3 to 12 %). The
+# AVX2 kernel's twin batches (src/sim/lanes_twin.hpp) double the kernel's size, past
+# GCC's growth limits for a large function, which left the jump a call again: the twin
+# was 1.03x one batch so, 1.15-1.24x inlined (simulator_benchmark, tuned variant).
+set(PIEZOTUNE_LANE_INLINING "$<$<CXX_COMPILER_ID:GNU>:-finline-limit=3000;--param=large-function-growth=1000;--param=inline-unit-growth=1000>")
 set_source_files_properties(sim/lanes_sse2.cpp PROPERTIES COMPILE_OPTIONS "${PIEZOTUNE_LANE_INLINING}")
 set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;${PIEZOTUNE_LANE_INLINING}")
 set_source_files_properties(sim/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS

@@ -128,7 +128,7 @@ std::string ToString(LaneIsa isa) {
 int LaneWidth(LaneIsa isa) {
   switch (ResolveLaneIsa(isa)) {
     case LaneIsa::kAvx512: return 8;
-    case LaneIsa::kAvx2: return 4;
+    case LaneIsa::kAvx2: return 8;
     case LaneIsa::kSse2: return 2;
     default: return 1;
   }

@@ -3,5 +3,5 @@
 #include "sim/lanes_kernel.hpp"
 
 namespace piezotune::internal {
-void RunLanesAvx2(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::avx2>::Run(group, stops); }
+void RunLanesAvx2(const LaneGroup& group, LaneStop* stops) { LaneKernel<Twin<xsimd::batch<double, xsimd::avx2>>>::Run(group, stops); }
 }  // namespace piezotune::internal

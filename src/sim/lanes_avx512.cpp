@@ -3,5 +3,5 @@
 #include "sim/lanes_kernel.hpp"
 
 namespace piezotune::internal {
-void RunLanesAvx512(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::avx512f>::Run(group, stops); }
+void RunLanesAvx512(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::batch<double, xsimd::avx512f>>::Run(group, stops); }
 }  // namespace piezotune::internal

@@ -19,10 +19,11 @@
 
 #include "piezotune/sim/random.hpp"
 #include "sim/lanes_group.hpp"
+#include "sim/lanes_twin.hpp"
 
 namespace piezotune {
 namespace internal {
-template <class Arch>
+template <class B>
 struct LaneKernel;
 }  // namespace internal
 
@@ -58,6 +59,12 @@ struct Ops<xsimd::batch<double, Arch>> {
     e = xsimd::bitwise_cast<B>((bits >> 52) | U(0x4330000000000000ULL)) - B(0x1p52 + 1022.0);
     return xsimd::bitwise_cast<B>((bits & U(0x000FFFFFFFFFFFFFULL)) | U(0x3FE0000000000000ULL));
   }
+  static B FromBits(const U& bits) { return xsimd::bitwise_cast<B>(bits); }
+  static unsigned Bits(const M& m) {  // lane l's mask in bit l
+    if constexpr (W == 8) return static_cast<unsigned>(m.data);  // AVX-512: a k-mask
+    else if constexpr (W == 4) return static_cast<unsigned>(_mm256_movemask_pd(m.data));
+    else return static_cast<unsigned>(_mm_movemask_pd(m.data));
+  }
   static B Trunc(const B& x) { return xsimd::trunc(x); }
   static B CopySign(const B& magnitude, const B& sign) { return xsimd::copysign(magnitude, sign); }
   // std::round, bit for bit (math::Round). SSE2 has no truncation instruction: xsimd's
@@ -76,12 +83,16 @@ struct Ops<xsimd::batch<double, Arch>> {
 
 namespace internal {
 
-template <class Arch>
+// B: an xsimd batch of double, or a Twin of two (lanes_twin.hpp).
+template <class B>
 struct LaneKernel {
-  using B = xsimd::batch<double, Arch>;
-  using M = xsimd::batch_bool<double, Arch>;
+  using O = Ops<B>;
+  using M = typename O::M;
+  using U = typename O::U;  // 64-bit words, a lane each
   static constexpr int W = static_cast<int>(B::size);
   static constexpr int kNoiseBlock = 256;  // samples of noise drawn ahead per lane
+  static constexpr int kRing = 128;        // rows of the delay lines' ring
+  static_assert(kRing > kMaxMeasurementDelay);
 
   template <class F>
   static B Make(F f) {
@@ -89,11 +100,7 @@ struct LaneKernel {
     for (int l = 0; l < W; ++l) a[l] = f(l);
     return B::load_aligned(a);
   }
-  static unsigned Bits(const M& m) {
-    if constexpr (W == 8) return static_cast<unsigned>(m.data);  // AVX-512: a k-mask
-    else if constexpr (W == 4) return static_cast<unsigned>(_mm256_movemask_pd(m.data));
-    else return static_cast<unsigned>(_mm_movemask_pd(m.data));
-  }
+  static unsigned Bits(const M& m) { return O::Bits(m); }
 
   static void Gather(PlantUpdate<B>& out, const LoopCoefficients<double>* in, PlantUpdate<double> LoopCoefficients<double>::*member) {
     const PlantUpdate<double>& p0 = in[0].*member;
@@ -146,14 +153,12 @@ struct LaneKernel {
     c.track_model = in[0].track_model;
   }
 
-  using U = xsimd::batch<std::uint64_t, Arch>;
-
   // Random::Uniform of each lane's word: static_cast<double>(bits >> 11) * 2^-53, with
   // the 53-bit integer converted exactly in two halves (2^52 + x as a double's bits is
   // exact below 2^52; AVX2 has no 64-bit integer conversion).
   static B Uniform(const U& bits) {
     const U m = bits >> 11;
-    auto exact = [](const U& x) { return xsimd::bitwise_cast<B>(x | U(0x4330000000000000ULL)) - B(0x1p52); };
+    auto exact = [](const U& x) { return O::FromBits(x | U(0x4330000000000000ULL)) - B(0x1p52); };
     return (exact(m >> 1) * B(2.0) + exact(m & U(1))) * B(0x1.0p-53);
   }
 
@@ -166,8 +171,8 @@ struct LaneKernel {
       const B u2 = Uniform(XoshiroNext(stream));
       B first, second;
       BoxMuller(u1, u2, first, second);
-      Ops<B>::Select(draws, first, B(0.0)).store_aligned(noise[2 * i]);
-      Ops<B>::Select(draws, second, B(0.0)).store_aligned(noise[2 * i + 1]);
+      O::Select(draws, first, B(0.0)).store_aligned(noise[2 * i]);
+      O::Select(draws, second, B(0.0)).store_aligned(noise[2 * i + 1]);
     }
   }
 
@@ -184,15 +189,21 @@ struct LaneKernel {
     const B quantization = Make([&](int l) { return grp.sensor[l].quantization; });
     const B noise_std = Make([&](int l) { return grp.sensor[l].noise_std; });
     const M noise_first = Make([&](int l) { return grp.sensor[l].noise_before_quantization ? 1.0 : 0.0; }) != B(0.0);
-    bool any_delay = false, any_noise = false;
-    int delay[W];
+    // The delay lines: each distinct delay d > 0 of the group, and its lanes.
+    int delays = 0, delay_of[W];
+    M delayed_by[W];
     unsigned noisy = 0;
     for (int l = 0; l < W; ++l) {
-      delay[l] = grp.sensor[l].delay;
-      any_delay |= delay[l] > 0;
+      const int d = grp.sensor[l].delay;
+      bool seen = d == 0;
+      for (int i = 0; i < delays; ++i) seen |= delay_of[i] == d;
+      if (!seen) {
+        delayed_by[delays] = Make([&](int j) { return grp.sensor[j].delay == d ? 1.0 : 0.0; }) != B(0.0);
+        delay_of[delays++] = d;
+      }
       if (l < grp.count && grp.sensor[l].noise_std > 0.0) noisy |= 1U << l;
     }
-    any_noise = noisy != 0;
+    const bool any_noise = noisy != 0;
     const M draws = Make([noisy](int l) { return static_cast<double>((noisy >> l) & 1U); }) != B(0.0);
     U stream[4];
     for (int i = 0; i < 4; ++i) {
@@ -200,7 +211,10 @@ struct LaneKernel {
       for (int l = 0; l < W; ++l) words[l] = grp.noise_state[l][i];
       stream[i] = U::load_aligned(words);
     }
-    double history[W][kMaxMeasurementDelay + 1] = {};
+    // Sensor::Measure's history, all lanes in one ring: x_k goes to row k mod kRing and to
+    // its mirror kRing rows on, so x_k-d is row (k mod kRing) + kRing - d for every k. Rows
+    // not yet written are 0, as Measure's reading before k = d.
+    alignas(64) double ring[2 * kRing][W] = {};
     alignas(64) double noise[kNoiseBlock][W] = {};
 
     unsigned active = (1U << grp.count) - 1U;
@@ -226,18 +240,12 @@ struct LaneKernel {
       const SignalSample r = row ? SignalSample{row[0], row[1], row[2]} : reference.Evaluate(t);
       // Sensor::Measure.
       B delayed = x;
-      if (any_delay) {
-        alignas(64) double xs[W];
-        x.store_aligned(xs);
-        for (int l = 0; l < W; ++l) {
-          const int d = delay[l];
-          if (d == 0) continue;
-          const int slot = static_cast<int>(k % (static_cast<std::int64_t>(d) + 1));
-          history[l][slot] = xs[l];
-          const int oldest = static_cast<int>((k + 1) % (static_cast<std::int64_t>(d) + 1));
-          xs[l] = k >= d ? history[l][oldest] : 0.0;
-        }
-        delayed = B::load_aligned(xs);
+      if (delays > 0) {
+        const int slot = static_cast<int>(k % kRing);
+        x.store_aligned(ring[slot]);
+        x.store_aligned(ring[slot + kRing]);
+        for (int i = 0; i < delays; ++i)
+          delayed = O::Select(delayed_by[i], B::load_aligned(ring[slot + kRing - delay_of[i]]), delayed);
       }
       B draw(0.0);
       if (any_noise) {
@@ -250,7 +258,7 @@ struct LaneKernel {
                                     : grp.feedback_shift > 0.0 ? reference.Evaluate(t - grp.feedback_shift)
                                                                : r;
       const B u_cmd = Command(c, s, y, feedback, r);
-      const unsigned runaway = Bits(!(xsimd::abs(u_cmd) < B(grp.runaway_voltage))) & active;
+      const unsigned runaway = Bits(!(O::Abs(u_cmd) < B(grp.runaway_voltage))) & active;
       if (runaway) stop(runaway, k, true);
       if (!active) break;
       const B v = Saturate(c, u_cmd);
@@ -261,7 +269,7 @@ struct LaneKernel {
                  c.u_min, c.u_max, row ? row + 5 : nullptr);
       const B x2 = s.observer.x2_hat;
       const unsigned diverged =
-          Bits((!(xsimd::abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) & active;
+          Bits((!(O::Abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) & active;
       if (diverged) stop(diverged, k + 1, true);
     }
     if (active) stop(active, k, false);

@@ -3,5 +3,5 @@
 #include "sim/lanes_kernel.hpp"
 
 namespace piezotune::internal {
-void RunLanesSse2(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::sse2>::Run(group, stops); }
+void RunLanesSse2(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::batch<double, xsimd::sse2>>::Run(group, stops); }
 }  // namespace piezotune::internal
