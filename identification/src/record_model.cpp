@@ -87,8 +87,9 @@ std::vector<double> PredictRecordOneStep(const PlantParameters& parameters, cons
   // Bouc-Wen state once the input has reached each sample's v, from the input alone.
   std::vector<double> h(count);
   double h_prev = state.h0, v_prev = v.front();
+  const BoucWenBranches<double> branches = MakeBoucWenBranches(c.A, c.B, c.C);
   for (std::size_t k = 0; k < count; ++k) {
-    h_prev = BoucWenJump(h_prev, v[k] - v_prev, c.A, c.B, c.C);
+    h_prev = BoucWenJump(h_prev, v[k] - v_prev, branches);
     v_prev = v[k];
     h[k] = h_prev;
   }

@@ -469,8 +469,8 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
             << ", " << C(o.g) << ", " << C(o.q) << ", " << C(o.dt) << ", " << o.substeps << ", " << o.implicit
             << ", " << model_based << ",\n"
             << "   /* model: tracked, Bouc-Wen A, B, C, linear states, Phi, Gamma_v, Gamma_h */\n"
-            << "   " << (model_based || variant.hysteresis_feedforward) << ", " << C(update.A) << ", "
-            << C(update.B) << ", " << C(update.C) << ", " << update.n << ",\n   {";
+            << "   " << (model_based || variant.hysteresis_feedforward) << ", " << C(model.A) << ", "
+            << C(model.B) << ", " << C(model.C) << ", " << update.n << ",\n   {";
     for (int r = 0; r < kMaxLinearStates; ++r) {
       columns << (r ? ",\n    {" : "{");
       for (int c = 0; c < kMaxLinearStates; ++c) columns << (c ? ", " : "") << C(update.phi[r * kMaxLinearStates + c]);

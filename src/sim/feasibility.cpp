@@ -18,9 +18,11 @@ constexpr double kVoltageTolerance = 1e-12;  // relative to max(1 V, |u|)
 
 // g(u) = dp*u - h(u), h the Bouc-Wen state after the jump from u_prev to u.
 struct Inverse {
-  double dp, A, B, C, h_prev, u_prev;
+  double dp;
+  BoucWenBranches<double> hysteresis;
+  double h_prev, u_prev;
   double Residual(double u, double target) const {
-    return dp * u - BoucWenJump(h_prev, u - u_prev, A, B, C) - target;
+    return dp * u - BoucWenJump(h_prev, u - u_prev, hysteresis) - target;
   }
 };
 
@@ -82,6 +84,7 @@ FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal&
   PlantParameters unlimited = plant;
   unlimited.U = std::numeric_limits<double>::max();  // +-max
   const DiscretePlant<double> discrete(PlantCoefficients<double>::FromParameters(unlimited), sample_time);
+  const BoucWenBranches<double>& hysteresis = discrete.update().hysteresis;
   PlantState<double> state;
   const auto n = static_cast<std::int64_t>(std::llround(duration / sample_time));
   const double measured_from = reference.period();  // after the first period of a sine
@@ -92,7 +95,7 @@ FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal&
     double creep = 0.0;
     for (int i = 2; i < discrete.num_linear_states(); ++i) creep += state.q[i];
     const double target = plant.a * r.acceleration + plant.b * r.rate + r.value - creep;
-    const Inverse f{plant.dp, plant.A, plant.B, plant.C, state.h, state.v_prev};
+    const Inverse f{plant.dp, hysteresis, state.h, state.v_prev};
     double u = state.v_prev;
     if (!Solve(f, target, u)) {
       bound.solved = false;

@@ -114,9 +114,10 @@ struct LaneKernel {
       out.gamma_v[i] = lanes([i](const PlantUpdate<double>& p) { return p.gamma_v[i]; });
       out.gamma_h[i] = lanes([i](const PlantUpdate<double>& p) { return p.gamma_h[i]; });
     }
-    out.A = lanes([](const PlantUpdate<double>& p) { return p.A; });
-    out.B = lanes([](const PlantUpdate<double>& p) { return p.B; });
-    out.C = lanes([](const PlantUpdate<double>& p) { return p.C; });
+    out.hysteresis.k = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.k; });
+    out.hysteresis.k_back = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.k_back; });
+    out.hysteresis.h_inf = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.h_inf; });
+    out.hysteresis.h_inf_back = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.h_inf_back; });
   }
 
   // W scenarios' loop constants as batches (lanes share the group's variant).

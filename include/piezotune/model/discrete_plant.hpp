@@ -81,11 +81,11 @@ struct PlantUpdate {
   int n = 2;  // linear states: x, x', creep
   T phi[kMaxLinearStates * kMaxLinearStates] = {};
   T gamma_v[kMaxLinearStates] = {}, gamma_h[kMaxLinearStates] = {};
-  T A = T(0.0), B = T(0.0), C = T(0.0);  // Bouc-Wen
+  BoucWenBranches<T> hysteresis{};  // of A, B, C
 
   // Advances the state by one sample with the applied (already saturated) voltage v.
   void Step(PlantState<T>& s, const T& v) const {
-    s.h = BoucWenJump(s.h, v - s.v_prev, A, B, C);
+    s.h = BoucWenJump(s.h, v - s.v_prev, hysteresis);
     // The n states only (those past n stay 0): no zeroing or copying of the other slots,
     // which on a batch of lanes cost 8 % of the loop.
     T next[kMaxLinearStates];
@@ -168,9 +168,7 @@ class DiscretePlant {
     using std::sqrt;
     const int n_ = 2 + c.num_creep;
     update_.n = n_;
-    update_.A = c.A;
-    update_.B = c.B;
-    update_.C = c.C;
+    update_.hysteresis = MakeBoucWenBranches(c.A, c.B, c.C);
     const bool ramp = intersample == Intersample::kFoh;
     // Augmented with the inputs v and h, and for the first-order hold their rates.
     const int m = n_ + (ramp ? 4 : 2);
@@ -223,7 +221,7 @@ class DiscretePlant {
       return;
     }
     const T h_start = s.h;
-    s.h = BoucWenJump(s.h, v - s.v_prev, update_.A, update_.B, update_.C);
+    s.h = BoucWenJump(s.h, v - s.v_prev, update_.hysteresis);
     const T dv = v - s.v_prev, dh = s.h - h_start;
     std::array<T, kMaxLinearStates> next{};
     for (int i = 0; i < update_.n; ++i) {
