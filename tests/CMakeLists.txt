@@ -24,10 +24,13 @@ piezotune_add_test(core_test
     sim/batch_test.cpp
     sim/paper_table2_test.cpp
     sim/lanes_test.cpp
+    sim/lane_ops_test.cpp
     sim/metrics_first_principles_test.cpp
     sim/batch_equals_alone_test.cpp
     sim/control_law_test.cpp
   LIBS piezotune::core piezotune::io)
+# lane_ops_test.cpp tests the lane kernel's internal header (src/sim/lanes_kernel.hpp).
+target_include_directories(core_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # The lane kernels share no inline code with the baseline (src/sim/lanes_group.hpp).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")

@@ -40,9 +40,11 @@ struct Ops<xsimd::batch<double, Arch>> {
   static bool All(const M& m) { return xsimd::all(m); }
   static B Abs(const B& x) { return xsimd::abs(x); }
   static B Sqrt(const B& x) { return xsimd::sqrt(x); }  // correctly rounded, as std::sqrt
-  static B Min(const B& a, const B& b) { return Select(b < a, b, a); }
-  static B Max(const B& a, const B& b) { return Select(a < b, b, a); }
-  static B Clamp(const B& v, const B& lo, const B& hi) { return Select(v < lo, lo, Select(hi < v, hi, v)); }
+  // Ops<double>'s b < a ? b : a and a < b ? b : a, NaN and signed zeros included: the
+  // instructions return their first operand where it compares less (more), else the second.
+  static B Min(const B& a, const B& b) { return xsimd::min(b, a); }
+  static B Max(const B& a, const B& b) { return xsimd::max(b, a); }
+  static B Clamp(const B& v, const B& lo, const B& hi) { return Select(v < lo, lo, Min(v, hi)); }
   // exp, log1p and tanh: the portable ones the scalar loop runs on double
   // (piezotune/model/portable_math.hpp), so each lane's result is the scalar's bit for bit.
   static B Exp(const B& x) { return math::Exp<B, Ops>(x); }
