@@ -44,8 +44,10 @@ endif()
 # each of three interleaved A/B runs of simulator_benchmark on AVX2 (by 3 to 12 %). The
 # AVX2 kernel's twin batches (src/sim/lanes_twin.hpp) double the kernel's size, past
 # GCC's growth limits for a large function, which left the jump a call again: the twin
-# was 1.03x one batch so, 1.15-1.24x inlined (simulator_benchmark, tuned variant).
-set(PIEZOTUNE_LANE_INLINING "$<$<CXX_COMPILER_ID:GNU>:-finline-limit=3000;--param=large-function-growth=1000;--param=inline-unit-growth=1000>")
+# was 1.03x one batch so, 1.15-1.24x inlined (simulator_benchmark, tuned variant). And no
+# loop becomes a libc call: GCC made PlantUpdate::Step's copy of the state a memcpy, twice
+# a sample, and a call spills every live vector register (1.16x without, same benchmark).
+set(PIEZOTUNE_LANE_INLINING "$<$<CXX_COMPILER_ID:GNU>:-finline-limit=3000;--param=large-function-growth=1000;--param=inline-unit-growth=1000;-fno-tree-loop-distribute-patterns>")
 set_source_files_properties(sim/lanes_sse2.cpp PROPERTIES COMPILE_OPTIONS "${PIEZOTUNE_LANE_INLINING}")
 set_source_files_properties(sim/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;${PIEZOTUNE_LANE_INLINING}")
 set_source_files_properties(sim/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS
