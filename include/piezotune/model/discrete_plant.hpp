@@ -141,16 +141,21 @@ SmallMatrix<T, N> Expm(SmallMatrix<T, N> x) {
   }
   int squarings = 0;
   if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
+  // The n x n block only: the entries past it are 0 and stay 0.
   const double scale = std::ldexp(1.0, -squarings);
-  for (auto& e : x.m) e *= T(scale);
+  for (int i = 0; i < x.n; ++i)
+    for (int j = 0; j < x.n; ++j) x(i, j) *= T(scale);
   constexpr int kTaylorDegree = 18;
   SmallMatrix<T, N> result, term;
   result.n = term.n = x.n;
   for (int i = 0; i < x.n; ++i) result(i, i) = term(i, i) = T(1.0);
   for (int degree = 1; degree <= kTaylorDegree; ++degree) {
     term = Multiply(term, x);
-    for (auto& e : term.m) e *= T(1.0 / degree);
-    for (int i = 0; i < x.n * N; ++i) result.m[i] += term.m[i];
+    for (int i = 0; i < x.n; ++i)
+      for (int j = 0; j < x.n; ++j) {
+        term(i, j) *= T(1.0 / degree);
+        result(i, j) += term(i, j);
+      }
   }
   for (int s = 0; s < squarings; ++s) result = Multiply(result, result);
   return result;
