@@ -57,18 +57,19 @@ T Saturate(const LoopCoefficients<T>& c, const T& u_cmd) {
   return Ops<T>::Clamp(u_cmd, c.u_min, c.u_max);
 }
 
-// From t_k to t_k+1 with y_k and the applied voltage v_k held.
-template <typename T>
+// From t_k to t_k+1 with y_k and the applied voltage v_k held. kStates > 0: the plant's
+// and the model's n are both kStates (PlantUpdate::Step).
+template <typename T, int kStates = 0>
 void Advance(const LoopCoefficients<T>& c, LoopState<T>& s, const T& y, const T& v) {
   T m(0.0);
   if (c.track_model) {
     T creep_hat(0.0);  // the model's creep at t_k
-    for (int i = 2; i < c.model.n; ++i) creep_hat += s.model.q[i];
-    c.model.Step(s.model, v);  // h_hat now follows v_k
+    for (int i = 2; i < (kStates > 0 ? kStates : c.model.n); ++i) creep_hat += s.model.q[i];
+    c.model.template Step<kStates>(s.model, v);  // h_hat now follows v_k
     m = -s.model.h + creep_hat;
   }
   ObserverSample(c.observer, s.observer, y, v, c.model_based ? m : T(0.0));
-  c.plant.Step(s.plant, v);
+  c.plant.template Step<kStates>(s.plant, v);
 }
 
 }  // namespace piezotune::internal

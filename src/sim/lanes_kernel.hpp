@@ -179,7 +179,16 @@ struct LaneKernel {
     }
   }
 
+  // The plant's and the model's state count is fixed at compile time where neither has
+  // creep (PlantUpdate::Step: their states then stay in registers; 1.08x on the tuned
+  // variant, simulator_benchmark), else taken as the plants give it.
   static void Run(const LaneGroup& grp, LaneStop* stops) {
+    if (grp.loop[0].plant.n == 2 && grp.loop[0].model.n == 2) RunWith<2>(grp, stops);
+    else RunWith<0>(grp, stops);
+  }
+
+  template <int kStates>
+  static void RunWith(const LaneGroup& grp, LaneStop* stops) {
     const double ts = grp.ts;
     const std::int64_t n = grp.n;
     const Signal& reference = *grp.reference;
@@ -266,7 +275,7 @@ struct LaneKernel {
       if (!active) break;
       const B v = Saturate(c, u_cmd);
       const ObserverEstimate<B> observer_k = s.observer;
-      Advance(c, s, y, v);
+      Advance<B, kStates>(c, s, y, v);
       const B x_dot_mean = (s.plant.q[0] - x) / B(ts);
       AddMetrics(sums, grp.window, k, x, x_dot_mean, r.value, observer_k.x1_hat, observer_k.x2_hat, u_cmd, v,
                  c.u_min, c.u_max, row ? row + 5 : nullptr);

@@ -84,17 +84,21 @@ struct PlantUpdate {
   BoucWenBranches<T> hysteresis{};  // of A, B, C
 
   // Advances the state by one sample with the applied (already saturated) voltage v.
+  // kStates > 0 says n == kStates at compile time (the lane kernels' instance for plants
+  // without creep, whose state then stays in registers); 0: n as it is.
+  template <int kStates = 0>
   void Step(PlantState<T>& s, const T& v) const {
+    const int states = kStates > 0 ? kStates : n;
     s.h = BoucWenJump(s.h, v - s.v_prev, hysteresis);
     // The n states only (those past n stay 0): no zeroing or copying of the other slots,
     // which on a batch of lanes cost 8 % of the loop.
     T next[kMaxLinearStates];
-    for (int i = 0; i < n; ++i) {
+    for (int i = 0; i < states; ++i) {
       T sum = gamma_v[i] * v + gamma_h[i] * s.h;
-      for (int j = 0; j < n; ++j) sum += phi[i * kMaxLinearStates + j] * s.q[j];
+      for (int j = 0; j < states; ++j) sum += phi[i * kMaxLinearStates + j] * s.q[j];
       next[i] = sum;
     }
-    for (int i = 0; i < n; ++i) s.q[i] = next[i];
+    for (int i = 0; i < states; ++i) s.q[i] = next[i];
     s.v_prev = v;
   }
 };
