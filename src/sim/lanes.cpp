@@ -44,6 +44,10 @@ LaneIsa Best() {
 void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa, int width,
               const std::vector<double>& table) {
   using internal::MetricsAccumulator;
+  // A group of up to 4 on AVX2 (a batch's remainder) runs in one batch of 4 rather than a
+  // twin of 8 half empty: 0.6 of the twin's time per sample (simulator_benchmark).
+  const bool half = isa == LaneIsa::kAvx2 && count <= width / 2;
+  if (half) width /= 2;
   auto group = std::make_unique<internal::LaneGroup>();
   internal::LaneGroup& g = *group;
   const Scenario& s0 = *scenarios[0];
@@ -69,7 +73,7 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
 #if defined(PIEZOTUNE_X86_LANES)
   switch (isa) {
     case LaneIsa::kAvx512: internal::RunLanesAvx512(g, stops); break;
-    case LaneIsa::kAvx2: internal::RunLanesAvx2(g, stops); break;
+    case LaneIsa::kAvx2: half ? internal::RunLanesAvx2Half(g, stops) : internal::RunLanesAvx2(g, stops); break;
     default: internal::RunLanesSse2(g, stops); break;
   }
 #else

@@ -51,7 +51,8 @@ struct LaneStop {
 };
 
 void RunLanesSse2(const LaneGroup& group, LaneStop* stops);
-void RunLanesAvx2(const LaneGroup& group, LaneStop* stops);
+void RunLanesAvx2(const LaneGroup& group, LaneStop* stops);      // 8 lanes: two batches of 4
+void RunLanesAvx2Half(const LaneGroup& group, LaneStop* stops);  // 4 lanes: one batch
 void RunLanesAvx512(const LaneGroup& group, LaneStop* stops);
 
 }  // namespace piezotune::internal

@@ -1,11 +1,11 @@
 #pragma once
 // Internal: the lockstep kernel of the lane path (include/piezotune/sim/lanes.hpp),
-// templated on the xsimd architecture and compiled once per instruction set
-// (lanes_sse2.cpp, lanes_avx2.cpp -mavx2, lanes_avx512.cpp -mavx512f). It runs the loop's
-// own templates (src/sim/closed_loop.hpp: Command, Saturate, Advance; SensorReading;
-// AddMetrics) on xsimd batches, one scenario per lane; what is its own is the lockstep
-// bookkeeping: the per-lane sensor delay and noise streams, and stopping lanes that
-// diverge. Ops below makes the equations' branches masks (both sides computed where the
+// templated on the batch type (an xsimd batch, or a Twin of two, lanes_twin.hpp) and
+// compiled once per instruction set (lanes_sse2.cpp, lanes_avx2.cpp -mavx2,
+// lanes_avx512.cpp -mavx512f). It runs the loop's own templates (src/sim/closed_loop.hpp:
+// Command, Saturate, Advance; SensorReading; AddMetrics) on the batches, one scenario per
+// lane; what is its own is the lockstep bookkeeping: the sensors' delay lines and noise
+// streams, and stopping lanes that diverge. Ops below makes the equations' branches masks (both sides computed where the
 // lanes disagree, the scalar's side selected) and runs the scalar loop's own portable exp,
 // log1p and tanh (piezotune/model/portable_math.hpp) and its Box-Muller (Random) on the
 // batches, so each lane's result is bit-identical to SimulateScenario of its scenario.

@@ -106,14 +106,16 @@ void ExpectLanesMatchScalar(const std::vector<Scenario>& group, LaneIsa isa, con
   }
 }
 
+// 11 scenarios: a full group of 8 and a remainder of 3 (on AVX2 the twin kernel and the
+// one-batch kernel that takes groups of up to 4).
 TEST(LanesTest, EveryVariantBitIdenticalToScalarOnSine) {
   for (const VariantCase& c : Variants())
-    ExpectLanesMatchScalar(Group(c.variant, "sine:amplitude=50e-6,frequency=20", 8, 11), LaneIsa::kAuto, c.name);
+    ExpectLanesMatchScalar(Group(c.variant, "sine:amplitude=50e-6,frequency=20", 11, 11), LaneIsa::kAuto, c.name);
 }
 
 TEST(LanesTest, EveryVariantBitIdenticalToScalarOnStepWithCreep) {
   for (const VariantCase& c : Variants())
-    ExpectLanesMatchScalar(Group(c.variant, "step:height=30e-6,time=0.01", 8, 12, 2), LaneIsa::kAuto, c.name);
+    ExpectLanesMatchScalar(Group(c.variant, "step:height=30e-6,time=0.01", 11, 12, 2), LaneIsa::kAuto, c.name);
 }
 
 TEST(LanesTest, ChirpAndMultisineOnEveryInstructionSet) {

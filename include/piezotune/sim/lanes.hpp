@@ -1,8 +1,9 @@
 #pragma once
 // The lane path of the batch runner: W scenarios advanced in lockstep, one per SIMD lane
 // (structure of arrays, xsimd, instruction set chosen at run time: AVX-512 W = 8, AVX2
-// W = 4, SSE2 W = 2). It computes the same equations as SimulateScenario in the same
-// order with the same libm calls per lane (exp, log1p, tanh, the sensor's Box-Muller), so
+// W = 8 as two batches of 4, SSE2 W = 2). It computes the same equations as
+// SimulateScenario in the same order with the same functions per lane (exp, log1p, tanh,
+// the sensor's Box-Muller; piezotune/model/portable_math.hpp), so
 // every lane's result is bit-identical to SimulateScenario of its scenario, whatever the
 // width, the lane it lands in and the other lanes of its group.
 //
@@ -25,7 +26,7 @@ LaneIsa ResolveLaneIsa(LaneIsa isa);
 std::string ToString(LaneIsa isa);
 // kAuto is the best set, or the environment variable PIEZOTUNE_LANES (scalar, sse2,
 // avx2, avx512; never above the best): a switch to compare whole runs with and without.
-// Lanes per group: 8, 4, 2 (kScalar: 1, no lanes).
+// Lanes per group: 8 (AVX-512, AVX2), 2 (SSE2); kScalar: 1, no lanes.
 int LaneWidth(LaneIsa isa = LaneIsa::kAuto);
 
 // Whether a (valid) scenario can run in a lane, and whether two can share a group.
