@@ -5,10 +5,11 @@
 // lanes_avx512.cpp -mavx512f). It runs the loop's own templates (src/sim/closed_loop.hpp:
 // Command, Saturate, Advance; SensorReading; AddMetrics) on the batches, one scenario per
 // lane; what is its own is the lockstep bookkeeping: the sensors' delay lines and noise
-// streams, and stopping lanes that diverge. Ops below makes the equations' branches masks (both sides computed where the
-// lanes disagree, the scalar's side selected) and runs the scalar loop's own portable exp,
-// log1p and tanh (piezotune/model/portable_math.hpp) and its Box-Muller (Random) on the
-// batches, so each lane's result is bit-identical to SimulateScenario of its scenario.
+// streams, and stopping lanes that diverge. Ops below makes the equations' branches masks
+// (both sides computed where the lanes disagree, the scalar's side selected) and runs the
+// scalar loop's own portable exp, log1p and tanh (piezotune/model/portable_math.hpp) and
+// its Box-Muller (Random) on the batches, so each lane's result is bit-identical to
+// SimulateScenario of its scenario.
 // Built with -ffp-contract=off: no FMA contraction. tests/sim/lanes_test.cpp checks
 // every variant.
 

@@ -147,6 +147,25 @@ TEST(LanesTest, DivergingLanesStopAloneAndMatchScalar) {
   }
 }
 
+TEST(LanesTest, LongAndMixedDelaysMatchScalar) {
+  // The kernel's delay lines are one ring of 128 rows for all lanes, read per distinct
+  // delay: up to kMaxMeasurementDelay, several lanes per delay, over 250 samples (the ring
+  // wraps), with noise and quantisation.
+  Variant tuned;
+  tuned.discretization = ObserverDiscretization::kImplicit;
+  tuned.substeps = 1;
+  const int delays[] = {64, 0, 37, 1, 64, 5, 0, 37, 63, 2, 1};
+  for (LaneIsa isa : Isas()) {
+    auto group = Group(tuned, "sine:amplitude=20e-6,frequency=10", 11, 19);
+    for (std::size_t l = 0; l < group.size(); ++l) {
+      group[l].measurement.delay = delays[l];
+      group[l].measurement.quantization = 50e-9;
+      group[l].measurement.noise_std = 20e-9;
+    }
+    ExpectLanesMatchScalar(group, isa, "delays");
+  }
+}
+
 TEST(LanesTest, AsymmetricRangesPerLaneMatchScalar) {
   // Unipolar and off-centre amplifier ranges, another per lane: the clamp, the signed
   // extremes and the saturated share, lane against scalar.
