@@ -116,8 +116,8 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
 void ThrowDifferentInputs(const std::string& what) {
   throw InputError("rank " + std::to_string(rank) + " holds another " + what +
                    " than rank 0: the ranks read different inputs (every rank must see the same files) or "
-                   "run another SIMD lane width (PIEZOTUNE_LANES, or CPUs of another kind: set "
-                   "PIEZOTUNE_LANES=avx2 on every rank)");
+                   "run another SIMD lane width (PIEZOTUNE_LANES, or a CPU without AVX2 among them: set "
+                   "PIEZOTUNE_LANES=sse2 on every rank)");
 }
 
 void AgreeOnMap(std::size_t count, std::uint64_t fingerprint) {

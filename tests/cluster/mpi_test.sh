@@ -93,21 +93,27 @@ status=$?
 grep -q 'read different inputs' err.txt || fail "different inputs: not named: $(cat err.txt)"
 [ "$(cat kept.json)" = previous ] || fail "different inputs: the previous table was touched"
 
-# Ranks with another SIMD lane width group a batch otherwise: refused the same way.
-if grep -q avx512 /proc/cpuinfo; then
+# Ranks with another SIMD lane width group a batch otherwise: refused the same way (AVX2
+# and AVX-512 both group 8 lanes; SSE2 groups 2).
+if grep -qw avx2 /proc/cpuinfo; then
   "$mpiexec" -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet : \
-    -x PIEZOTUNE_LANES=avx2 -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet \
+    -x PIEZOTUNE_LANES=sse2 -n 1 "$bin" tune --model model.json --spec spec.json --out kept.json --threads 1 --quiet \
     > out.txt 2> err.txt
   status=$?
   [ "$status" = 2 ] || fail "another lane width: exit $status, expected 2"
   grep -q 'lane width' err.txt || fail "another lane width: not named: $(cat err.txt)"
 fi
 
-# 4. A rank killed mid-run (the paper spec, minutes of work): a non-zero exit, the previous
-# table untouched, no partial or temporary file.
+# 4. A rank killed mid-run: a non-zero exit, the previous table untouched, no partial or
+# temporary file. The paper spec with ten times its global budget (the paper spec itself
+# tunes in about 15 s on 2 ranks here, so a signal at 10 s could land after its columns),
+# minutes of work that cases 4 and 5 stop within 10 s.
+cp "$src/data/paper_table2.json" .
+sed 's/"global_evaluations": 300,/"global_evaluations": 3000,/' "$src/data/paper_spec.json" > long_spec.json
+cmp -s "$src/data/paper_spec.json" long_spec.json && fail "long_spec.json is the paper spec"
 marker="$work/killed.json"
 echo previous > "$marker"
-"$mpiexec" -n 2 "$bin" tune --model model.json --spec "$src/data/paper_spec.json" --out "$marker" --threads 1 \
+"$mpiexec" -n 2 "$bin" tune --model model.json --spec long_spec.json --out "$marker" --threads 1 \
   --quiet > out.txt 2> err.txt &
 launcher=$!
 victim=""
@@ -134,10 +140,10 @@ ls -A | grep -q 'killed.partial\|\.killed.json.tmp' && fail "a killed rank: a pa
 # 5. SIGUSR1 to mpirun: every rank stops at the same evaluation; exit 130, the best table
 # so far written once beside the target (.partial), the target untouched.
 echo previous > stopped.json
-"$mpiexec" -n 2 "$bin" tune --model model.json --spec "$src/data/paper_spec.json" --out stopped.json --threads 1 \
+"$mpiexec" -n 2 "$bin" tune --model model.json --spec long_spec.json --out stopped.json --threads 1 \
   --quiet > out.txt 2> err.txt &
 launcher=$!
-sleep 10  # well into the 1 Hz column (about 25 s of tuning on 2 ranks)
+sleep 10  # well into the 1 Hz column
 kill -USR1 "$launcher"
 wait "$launcher"
 status=$?
