@@ -13,6 +13,7 @@
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
+#include "sim/lanes_group.hpp"
 #include "sim/lanes_internal.hpp"
 
 namespace piezotune {
@@ -253,7 +254,7 @@ std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
       results[slots[i][0]] = SimulateScenario(*group[0]);
       return;
     }
-    ScenarioResult out[8];
+    ScenarioResult out[internal::kMaxLanes];
     internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, *tables[i]);
     for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
   });

@@ -30,7 +30,8 @@ struct LaneKernel;
 
 // The equations' vocabulary (piezotune/model/scalar.hpp) on a batch of lanes.
 template <class Arch>
-struct Ops<xsimd::batch<double, Arch>> {
+struct Ops<xsimd::batch<double, Arch>>
+    : internal::PortableFunctions<xsimd::batch<double, Arch>, Ops<xsimd::batch<double, Arch>>> {
   using B = xsimd::batch<double, Arch>;
   using M = xsimd::batch_bool<double, Arch>;
   static constexpr int W = static_cast<int>(B::size);
@@ -46,13 +47,8 @@ struct Ops<xsimd::batch<double, Arch>> {
   static B Min(const B& a, const B& b) { return xsimd::min(b, a); }
   static B Max(const B& a, const B& b) { return xsimd::max(b, a); }
   static B Clamp(const B& v, const B& lo, const B& hi) { return Select(v < lo, lo, Min(v, hi)); }
-  // exp, log1p and tanh: the portable ones the scalar loop runs on double
-  // (piezotune/model/portable_math.hpp), so each lane's result is the scalar's bit for bit.
-  static B Exp(const B& x) { return math::Exp<B, Ops>(x); }
-  static B Log1p(const B& x) { return math::Log1p<B, Ops>(x); }
-  static B Log1p(const B& x, const M& where) { return Select(where, Log1p(x), B(0.0)); }
-  static B Tanh(const B& x) { return math::Tanh<B, Ops>(x); }
-  // Their bit operations, as Ops<double>'s (piezotune/model/scalar.hpp).
+  // exp, log1p and tanh from internal::PortableFunctions (lanes_twin.hpp); their bit
+  // operations, as Ops<double>'s (piezotune/model/scalar.hpp).
   using U = xsimd::batch<std::uint64_t, Arch>;
   static B Pow2(const B& k) {
     return xsimd::bitwise_cast<B>(xsimd::bitwise_cast<U>(k + B(0x1p52 + 1023.0)) << 52);
@@ -103,8 +99,6 @@ struct LaneKernel {
     for (int l = 0; l < W; ++l) a[l] = f(l);
     return B::load_aligned(a);
   }
-  static unsigned Bits(const M& m) { return O::Bits(m); }
-
   static void Gather(PlantUpdate<B>& out, const LoopCoefficients<double>* in, PlantUpdate<double> LoopCoefficients<double>::*member) {
     const PlantUpdate<double>& p0 = in[0].*member;
     out.n = p0.n;
@@ -271,7 +265,7 @@ struct LaneKernel {
                                     : grp.feedback_shift > 0.0 ? reference.Evaluate(t - grp.feedback_shift)
                                                                : r;
       const B u_cmd = Command(c, s, y, feedback, r);
-      const unsigned runaway = Bits(!(O::Abs(u_cmd) < B(grp.runaway_voltage))) & active;
+      const unsigned runaway = O::Bits(!(O::Abs(u_cmd) < B(grp.runaway_voltage))) & active;
       if (runaway) stop(runaway, k, true);
       if (!active) break;
       const B v = Saturate(c, u_cmd);
@@ -282,7 +276,7 @@ struct LaneKernel {
                  c.u_min, c.u_max, row ? row + 5 : nullptr);
       const B x2 = s.observer.x2_hat;
       const unsigned diverged =
-          Bits((!(O::Abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) & active;
+          O::Bits((!(O::Abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) & active;
       if (diverged) stop(diverged, k + 1, true);
     }
     if (active) stop(active, k, false);

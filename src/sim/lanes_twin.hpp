@@ -47,7 +47,6 @@ struct Twin {
   friend auto operator&(const Twin& a, const Twin& b) { return Both(a, b, [](const V& x, const V& y) { return x & y; }); }
   friend auto operator|(const Twin& a, const Twin& b) { return Both(a, b, [](const V& x, const V& y) { return x | y; }); }
   friend auto operator^(const Twin& a, const Twin& b) { return Both(a, b, [](const V& x, const V& y) { return x ^ y; }); }
-  friend auto operator&&(const Twin& a, const Twin& b) { return a & b; }
   friend auto operator||(const Twin& a, const Twin& b) { return a | b; }
   friend auto operator==(const Twin& a, const Twin& b) { return Both(a, b, [](const V& x, const V& y) { return x == y; }); }
   friend auto operator!=(const Twin& a, const Twin& b) { return Both(a, b, [](const V& x, const V& y) { return x != y; }); }
@@ -60,18 +59,27 @@ struct Twin {
   friend Twin operator-(const Twin& a) { return {-a.lo, -a.hi}; }
   friend auto operator!(const Twin& a) { return Twin<decltype(!a.lo)>{!a.lo, !a.hi}; }
   Twin& operator+=(const Twin& b) { return *this = *this + b; }
-  Twin& operator-=(const Twin& b) { return *this = *this - b; }
-  Twin& operator*=(const Twin& b) { return *this = *this * b; }
   Twin& operator^=(const Twin& b) { return *this = *this ^ b; }
+};
+
+// exp, log1p and tanh on a batch or a twin, O its Ops: the portable ones the scalar loop
+// runs on double (piezotune/model/portable_math.hpp), so each lane's result is the
+// scalar's bit for bit. Ops<xsimd batch> (lanes_kernel.hpp) and Ops<Twin> below take them.
+template <class B, class O>
+struct PortableFunctions {
+  static B Exp(const B& x) { return math::Exp<B, O>(x); }
+  static B Log1p(const B& x) { return math::Log1p<B, O>(x); }
+  template <class M>
+  static B Log1p(const B& x, const M& where) { return O::Select(where, Log1p(x), B(0.0)); }
+  static B Tanh(const B& x) { return math::Tanh<B, O>(x); }
 };
 
 }  // namespace internal
 
 // The equations' vocabulary on a twin: each half by Ops of its batch (lanes_kernel.hpp),
-// and exp, log1p and tanh as the batch runs them (piezotune/model/portable_math.hpp), on
-// both halves interleaved.
+// and exp, log1p and tanh as the batch runs them, on both halves interleaved.
 template <class V>
-struct Ops<internal::Twin<V>> {
+struct Ops<internal::Twin<V>> : internal::PortableFunctions<internal::Twin<V>, Ops<internal::Twin<V>>> {
   using B = internal::Twin<V>;
   using OV = Ops<V>;
   using M = internal::Twin<typename OV::M>;
@@ -86,10 +94,6 @@ struct Ops<internal::Twin<V>> {
   static B Min(const B& a, const B& b) { return {OV::Min(a.lo, b.lo), OV::Min(a.hi, b.hi)}; }
   static B Max(const B& a, const B& b) { return {OV::Max(a.lo, b.lo), OV::Max(a.hi, b.hi)}; }
   static B Clamp(const B& v, const B& lo, const B& hi) { return {OV::Clamp(v.lo, lo.lo, hi.lo), OV::Clamp(v.hi, lo.hi, hi.hi)}; }
-  static B Exp(const B& x) { return math::Exp<B, Ops>(x); }
-  static B Log1p(const B& x) { return math::Log1p<B, Ops>(x); }
-  static B Log1p(const B& x, const M& where) { return Select(where, Log1p(x), B(0.0)); }
-  static B Tanh(const B& x) { return math::Tanh<B, Ops>(x); }
   static B Pow2(const B& k) { return {OV::Pow2(k.lo), OV::Pow2(k.hi)}; }
   static B SplitExponent(const B& x, B& e) { return {OV::SplitExponent(x.lo, e.lo), OV::SplitExponent(x.hi, e.hi)}; }
   static B Trunc(const B& x) { return {OV::Trunc(x.lo), OV::Trunc(x.hi)}; }
