@@ -7,6 +7,8 @@ add_library(piezotune_tuning
   objective.cpp
   assessment.cpp
   worst_case.cpp
+  cmaes.cpp
+  lockstep.cpp
   tuner.cpp
   gain_table_export.cpp
   spec_file.cpp

@@ -10,8 +10,23 @@ nlohmann::json StageToJson(const StageReport& s) {
   return {{"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"termination", s.termination}};
 }
 
+nlohmann::json AgreementToJson(const SearchAgreement& a) {
+  nlohmann::json costs = nlohmann::json::array();
+  for (const double c : a.costs) costs.push_back(NumberOrNull(c));
+  return {{"starts", a.starts},
+          {"feasible_starts", a.feasible},
+          {"agreeing_starts", a.agreeing},
+          {"tolerance", kAgreementTolerance},
+          {"best_cost", NumberOrNull(a.best_cost)},
+          {"worst_cost", NumberOrNull(a.worst_cost)},
+          {"costs", costs},
+          {"warning", a.warn() ? "fewer than " + std::to_string(kMinAgreeingStarts) +
+                                     " starts agree: the optimum may not be the global one"
+                               : ""}};
+}
+
 nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
-  return {{"cost", NumberOrNull(o.best.cost)},
+  nlohmann::json out = {{"cost", NumberOrNull(o.best.cost)},
           {"violation", NumberOrNull(o.best.violation)},
           {"feasible", o.feasible},
           {"evaluations", o.evaluations},
@@ -25,6 +40,8 @@ nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
             {"active_plants", o.analysis.active_plants},
             {"worst_plant", o.analysis.worst_plant},
             {"worst_cost", NumberOrNull(o.analysis.worst_badness)}}}};
+  if (o.agreement.starts > 0) out["search"] = AgreementToJson(o.agreement);
+  return out;
 }
 
 }  // namespace

@@ -131,23 +131,39 @@ ColumnObjective::ColumnObjective(std::vector<Scenario> robust, std::vector<Scena
     for (const Scenario& s : *set) samples_ += s.num_samples();
 }
 
-Evaluation ColumnObjective::Evaluate(const GainSet& gains) const {
+Evaluation ColumnObjective::Evaluate(const GainSet& gains) const { return EvaluateMany({gains}).front(); }
+
+std::vector<Evaluation> ColumnObjective::EvaluateMany(const std::vector<GainSet>& candidates) const {
+  const std::size_t per_candidate = robust_.size() + sweep_.size();
   std::vector<Scenario> batch;
-  batch.reserve(robust_.size() + sweep_.size());
-  for (const auto* set : {&robust_, &sweep_})
-    for (Scenario s : *set) {
-      s.gains = gains;
-      batch.push_back(std::move(s));
-    }
+  batch.reserve(candidates.size() * per_candidate);
+  for (const GainSet& gains : candidates)
+    for (const auto* set : {&robust_, &sweep_})
+      for (Scenario s : *set) {
+        s.gains = gains;
+        batch.push_back(std::move(s));
+      }
   const auto start = std::chrono::steady_clock::now();
   const std::vector<ScenarioResult> results = RunBatch(batch, {threads_});
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  Evaluation e = ScoreRuns(batch, results, 0, robust_.size(), objective_, constraints_);
-  e.batch_seconds = seconds;
+  std::vector<Evaluation> out;
+  out.reserve(candidates.size());
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    out.push_back(Score(batch, results, c * per_candidate));
+    out.back().batch_seconds = seconds / static_cast<double>(candidates.size());
+  }
+  return out;
+}
+
+Evaluation ColumnObjective::Score(const std::vector<Scenario>& batch, const std::vector<ScenarioResult>& results,
+                                  std::size_t first) const {
+  const std::size_t sweep_begin = first + robust_.size(), sweep_end = sweep_begin + sweep_.size();
+  Evaluation e = ScoreRuns(batch, results, first, sweep_begin, objective_, constraints_);
+  e.metrics.worst_run -= first;  // an index into this candidate's runs
   if (sweep_.empty()) return e;
   std::vector<double> frequencies, sweep_gains;
   bool sweep_finite = true;
-  for (std::size_t i = robust_.size(); i < batch.size(); ++i) {
+  for (std::size_t i = sweep_begin; i < sweep_end; ++i) {
     frequencies.push_back(batch[i].reference.frequency);
     const ScenarioResult& r = results[i];
     const double g = r.diverged ? kNotMeasured : r.metrics.fundamental_gain;

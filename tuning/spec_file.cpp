@@ -24,6 +24,7 @@ namespace {
 constexpr const char* kDefaultSweep = "sweep:from=1,to=1000,points=25,amplitude=5e-05";
 constexpr const char* kDefaultStepTest = "step:height=5e-05,duration=0.1";
 constexpr int kMaxEvaluations = 1000000;   // per stage and column: a sanity bound
+constexpr int kMaxStarts = 256;           // multistart searches per column (a thread each)
 constexpr int kMaxSamples = 100000;        // robust draws: a sanity bound
 constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
 
@@ -46,7 +47,8 @@ constexpr std::pair<const char*, StartPoint> kStarts[] = {
 constexpr std::pair<const char*, GlobalAlgorithm> kGlobals[] = {
     {"none", GlobalAlgorithm::kNone},         {"isres", GlobalAlgorithm::kIsres},
     {"orig_direct_l", GlobalAlgorithm::kOrigDirectL}, {"direct_l", GlobalAlgorithm::kDirectL},
-    {"crs2", GlobalAlgorithm::kCrs2},         {"mlsl_lds", GlobalAlgorithm::kMlslLds}};
+    {"crs2", GlobalAlgorithm::kCrs2},         {"mlsl_lds", GlobalAlgorithm::kMlslLds},
+    {"multistart", GlobalAlgorithm::kMultistart}, {"cmaes", GlobalAlgorithm::kCmaes}};
 constexpr std::pair<const char*, LocalAlgorithm> kLocals[] = {
     {"none", LocalAlgorithm::kNone},     {"cobyla", LocalAlgorithm::kCobyla},
     {"bobyqa", LocalAlgorithm::kBobyqa}, {"sbplx", LocalAlgorithm::kSbplx},
@@ -175,6 +177,8 @@ void TuningSpec::Validate() const {
   detail::Require(a.local_evaluations >= 0 && a.local_evaluations <= kMaxEvaluations,
           "TuningSpec::algorithm.local_evaluations", a.local_evaluations, "0 <= local_evaluations <= 1000000");
   detail::Require(a.population >= 0, "TuningSpec::algorithm.population", a.population, "population >= 0");
+  detail::Require(a.starts >= 1 && a.starts <= kMaxStarts, "TuningSpec::algorithm.starts", a.starts,
+          "1 <= starts <= " + std::to_string(kMaxStarts));
   detail::Require(a.local_step > 0.0 && a.local_step <= 10.0, "TuningSpec::algorithm.local_step", a.local_step,
           "0 < local_step <= 10 (log10 units)");
   detail::Require(a.xtol >= 0.0 && a.xtol <= 1.0, "TuningSpec::algorithm.xtol", a.xtol, "0 <= xtol <= 1");
@@ -356,7 +360,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   }
 
   if (auto a = root.find("algorithm")) {
-    CheckUnknownKeys(*a, {"global", "global_evaluations", "population", "local", "local_evaluations", "local_step", "xtol"});
+    CheckUnknownKeys(*a, {"global", "global_evaluations", "population", "starts", "local", "local_evaluations", "local_step", "xtol"});
     AlgorithmSpec& g = spec.algorithm;
     if (auto v = a->find("global")) g.global = Choose(*v, kGlobals);
     if (auto v = a->find("local")) g.local = Choose(*v, kLocals);
@@ -371,6 +375,12 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
     count("global_evaluations", g.global_evaluations, 0);
     count("local_evaluations", g.local_evaluations, 0);
     count("population", g.population, 0);
+    if (auto v = a->find("starts")) {
+      const auto n = v->integer();
+      if (n < 1 || n > kMaxStarts)
+        v->Fail("expected 1.." + std::to_string(kMaxStarts) + ", got " + std::to_string(n));
+      g.starts = static_cast<int>(n);
+    }
     if (auto v = a->find("local_step")) g.local_step = v->number_in(1e-6, 10.0, "1e-6 <= local_step <= 10 (log10 units)");
     if (auto v = a->find("xtol")) g.xtol = v->number_in(0.0, 1.0, "0 <= xtol <= 1 (log10 units)");
     if ((g.global == GlobalAlgorithm::kNone || g.global_evaluations == 0) &&
@@ -517,6 +527,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
   doc["algorithm"] = {{"global", ToString(a.global)},
                       {"global_evaluations", a.global_evaluations},
                       {"population", a.population},
+                      {"starts", a.starts},
                       {"local", ToString(a.local)},
                       {"local_evaluations", a.local_evaluations},
                       {"local_step", a.local_step},

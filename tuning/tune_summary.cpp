@@ -91,12 +91,23 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
           << o.analysis.search_evaluations << " box-search plants, active set " << o.analysis.active_plants
           << " plants";
       if (!o.analysis.worst_plant.empty()) out << ", worst plant found: " << o.analysis.worst_plant;
+      if (o.agreement.starts > 0) out << "\n    search: " << AgreementText(o.agreement);
     }
     out << "\n";
   }
 }
 
 }  // namespace
+
+std::string AgreementText(const SearchAgreement& a) {
+  std::ostringstream s;
+  s << a.agreeing << " of " << a.starts << " starts agree within " << 100.0 * kAgreementTolerance << "% (cost ";
+  if (a.feasible == 0) s << "none feasible";
+  else s << Sci(a.best_cost) << " best, " << Sci(a.worst_cost) << " worst of " << a.feasible << " feasible";
+  s << ")";
+  if (a.warn()) s << "; WARNING: fewer than " << kMinAgreeingStarts << " starts agree, the optimum may not be the global one";
+  return s.str();
+}
 
 std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory) {
   std::ostringstream s;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <optional>
@@ -19,6 +21,8 @@
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
 #include "piezotune/tuning/worst_case.hpp"
+#include "cmaes.hpp"
+#include "lockstep.hpp"
 
 namespace piezotune {
 
@@ -29,6 +33,12 @@ constexpr std::uint64_t kOptimizerStream = 0x4e4c4f5054ULL;  // "NLOPT": per-col
 // MLSL's own local searches (inside AUGLAG): a few evaluations each, so the global
 // budget goes to exploring, not to polishing; the polish stage comes after.
 constexpr int kMlslLocalEvaluations = 20;
+constexpr std::uint64_t kStartStream = 0x5354415254ULL;  // "START": the multistart's hypercube
+constexpr std::uint64_t kCmaesStream = 0x434d414553ULL;  // "CMAES": each instance's draws
+constexpr std::uint64_t kRestartStream = 0x49504f50ULL;  // "IPOP": each instance's restart points
+constexpr std::uint64_t kPolishStream = 0x504f4c495348ULL;  // "POLISH": the polishes' NLopt RNGs
+constexpr double kCmaesInitialStep = 0.2;  // CMA-ES sigma0, of the log-gain box's width per axis
+constexpr int kCmaesMaxPopulation = 256;   // IPOP doubles lambda up to this
 
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point start) {
@@ -46,13 +56,83 @@ struct StopFlags {
 
 using EvaluationCallback = std::function<void(int, const Evaluation&, bool)>;
 
-// The state of one column's search: a one-point cache (NLopt asks for the objective
-// and then the constraint at the same x), the best points seen, the stage budget.
+// The best of a stream of evaluated points: the lowest-cost feasible one, else the least
+// violating (ties: the lower cost); the first of equals stays.
+class BestPoint {
+ public:
+  void Add(const std::vector<double>& x, const Evaluation& e) {
+    ++count_;
+    if (e.feasible && (!has_feasible_ || e.cost < best_feasible_.cost)) {
+      has_feasible_ = true;
+      best_feasible_ = e;
+      best_feasible_x_ = x;
+    }
+    if (least_violating_x_.empty() || e.violation < least_violating_.violation ||
+        (e.violation == least_violating_.violation && e.cost < least_violating_.cost)) {
+      least_violating_ = e;
+      least_violating_x_ = x;
+    }
+  }
+  bool has_feasible() const { return has_feasible_; }
+  bool has_any() const { return count_ > 0; }
+  int count() const { return count_; }
+  const Evaluation& best() const { return has_feasible_ ? best_feasible_ : least_violating_; }
+  const std::vector<double>& best_x() const { return has_feasible_ ? best_feasible_x_ : least_violating_x_; }
+
+ private:
+  int count_ = 0;
+  bool has_feasible_ = false;
+  Evaluation best_feasible_, least_violating_;
+  std::vector<double> best_feasible_x_, least_violating_x_;
+};
+
+// A column's evaluations: every point of every search goes through Evaluate (a batch of
+// points, one RunBatch), which keeps the column's best, its counts and calls the
+// callbacks, in batch order.
+class ColumnEvaluations {
+ public:
+  ColumnEvaluations(const DecisionBatchEvaluator& evaluate, const EvaluationCallback& callback,
+                    const EvaluationObserver& observer)
+      : evaluate_(evaluate), callback_(callback), observer_(observer) {}
+
+  std::vector<Evaluation> Evaluate(const std::vector<std::vector<double>>& points) {
+    std::vector<Evaluation> out = evaluate_(points);
+    if (out.size() != points.size()) throw std::logic_error("ColumnEvaluations: the evaluator's answer count");
+    ++batches_;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      batch_seconds_ += out[i].batch_seconds;
+      best_.Add(points[i], out[i]);
+      if (observer_) observer_(points[i], out[i]);
+      if (callback_) callback_(best_.count(), best_.best(), best_.has_feasible());
+    }
+    return out;
+  }
+  // One point at a time (the serial stages).
+  internal::PointEvaluator Single() {
+    return [this](const std::vector<double>& x) { return Evaluate({x}).front(); };
+  }
+  internal::BatchEvaluator Batch() {
+    return [this](const std::vector<std::vector<double>>& points) { return Evaluate(points); };
+  }
+  const BestPoint& best() const { return best_; }
+  double batch_seconds() const { return batch_seconds_; }
+  int batches() const { return batches_; }
+
+ private:
+  const DecisionBatchEvaluator& evaluate_;
+  const EvaluationCallback& callback_;
+  const EvaluationObserver& observer_;
+  BestPoint best_;
+  double batch_seconds_ = 0.0;
+  int batches_ = 0;
+};
+
+// One search's view of the evaluations, for NLopt: a one-point cache (NLopt asks for the
+// objective and then the constraint at the same x), the stage budget, the stop flags,
+// and the best point of this search.
 class Search {
  public:
-  Search(const ColumnObjective& objective, const GainSpace& space, StopFlags stop,
-         const EvaluationCallback& callback, const EvaluationObserver& observer)
-      : objective_(objective), space_(space), stop_(stop), callback_(callback), observer_(observer) {}
+  Search(internal::PointEvaluator evaluate, StopFlags stop) : evaluate_(std::move(evaluate)), stop_(stop) {}
 
   void BeginStage(int budget) {
     stage_budget_ = budget;
@@ -84,12 +164,7 @@ class Search {
     }
   }
 
-  bool has_feasible() const { return has_feasible_; }
-  const Evaluation& best() const { return has_feasible_ ? best_feasible_ : least_violating_; }
-  const std::vector<double>& best_x() const { return has_feasible_ ? best_feasible_x_ : least_violating_x_; }
-  bool has_any() const { return evaluations_ > 0; }
-  int evaluations() const { return evaluations_; }
-  double batch_seconds() const { return batch_seconds_; }
+  const BestPoint& points() const { return points_; }
 
  private:
   const Evaluation& At(unsigned n, const double* x) {
@@ -104,7 +179,7 @@ class Search {
     }
     try {
       last_x_.assign(x, x + n);
-      last_ = objective_.Evaluate(space_.ToGains(last_x_));
+      last_ = evaluate_(last_x_);
       has_last_ = true;
     } catch (...) {
       has_last_ = false;
@@ -113,38 +188,19 @@ class Search {
       throw nlopt::forced_stop();
     }
     ++stage_evaluations_;
-    ++evaluations_;
-    batch_seconds_ += last_.batch_seconds;
-    if (observer_) observer_(last_x_, last_);
-    if (last_.feasible && (!has_feasible_ || last_.cost < best_feasible_.cost)) {
-      has_feasible_ = true;
-      best_feasible_ = last_;
-      best_feasible_x_ = last_x_;
-    }
-    if (least_violating_x_.empty() || last_.violation < least_violating_.violation ||
-        (last_.violation == least_violating_.violation && last_.cost < least_violating_.cost)) {
-      least_violating_ = last_;
-      least_violating_x_ = last_x_;
-    }
-    if (callback_) callback_(evaluations_, best(), has_feasible_);
+    points_.Add(last_x_, last_);
     return last_;
   }
 
-  const ColumnObjective& objective_;
-  const GainSpace& space_;
+  internal::PointEvaluator evaluate_;
   StopFlags stop_;
-  const EvaluationCallback& callback_;
-  const EvaluationObserver& observer_;
   bool has_last_ = false;
   std::vector<double> last_x_;
   Evaluation last_;
-  int stage_budget_ = 0, stage_evaluations_ = 0, evaluations_ = 0;
+  int stage_budget_ = 0, stage_evaluations_ = 0;
   std::string stop_reason_;
   std::exception_ptr error_;
-  bool has_feasible_ = false;
-  Evaluation best_feasible_, least_violating_;
-  std::vector<double> best_feasible_x_, least_violating_x_;
-  double batch_seconds_ = 0.0;
+  BestPoint points_;
 };
 
 std::string ResultName(nlopt::result r) {
@@ -257,60 +313,337 @@ void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
   RunStage(outer, search, start, a.local_evaluations, report);
 }
 
-ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
-                             const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
-                             const EvaluationCallback& on_evaluation,
-                             const std::vector<double>* start, const EvaluationObserver& on_point) {
+// Deb's rules: a feasible point before an infeasible one; feasible points by cost,
+// infeasible ones by violation.
+bool RanksBefore(const Evaluation& x, const Evaluation& y) {
+  if (x.feasible != y.feasible) return x.feasible;
+  return x.feasible ? x.cost < y.cost : x.violation < y.violation;
+}
+
+// The points e[begin, begin + count) in Deb's order (equals keep their order).
+std::vector<int> RankPoints(const std::vector<Evaluation>& e, std::size_t begin, std::size_t count) {
+  std::vector<int> order(count);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return RanksBefore(e[begin + static_cast<std::size_t>(a)], e[begin + static_cast<std::size_t>(b)]);
+  });
+  return order;
+}
+
+// Agreement of the starts' best costs (+inf: no feasible point).
+SearchAgreement Agreement(std::vector<double> costs) {
+  SearchAgreement a;
+  a.starts = static_cast<int>(costs.size());
+  a.costs = std::move(costs);
+  if (a.costs.empty()) return a;
+  const double best = *std::min_element(a.costs.begin(), a.costs.end());
+  for (const double c : a.costs) {
+    if (!std::isfinite(c)) continue;
+    ++a.feasible;
+    if (c <= best * (1.0 + kAgreementTolerance)) ++a.agreeing;
+    a.best_cost = std::min(a.best_cost, c);
+    a.worst_cost = a.feasible == 1 ? c : std::max(a.worst_cost, c);
+  }
+  return a;
+}
+
+// The global stages whose rounds are batches of many points (and whose polish runs from
+// several candidates in lockstep).
+bool Batched(GlobalAlgorithm g) { return g == GlobalAlgorithm::kMultistart || g == GlobalAlgorithm::kCmaes; }
+
+// The multistart's starting points: the given start (the baseline) first, then a Latin
+// hypercube of the log-gain box (each dimension cut into as many strata as points, one
+// point in each, at a uniform place), drawn from the column's seed.
+std::vector<std::vector<double>> MultistartStarts(const GainSpace& space, int count, std::uint64_t seed,
+                                                  const std::vector<double>* start) {
+  std::vector<std::vector<double>> out;
+  if (start) out.push_back(*start);
+  const std::size_t cube = static_cast<std::size_t>(count) - out.size();
+  if (cube == 0) return out;
+  Random random(Random::Derive(seed, kStartStream));
+  const std::size_t n = static_cast<std::size_t>(space.dimension());
+  std::vector<std::vector<double>> points(cube, std::vector<double>(n));
+  std::vector<std::size_t> strata(cube);
+  for (std::size_t d = 0; d < n; ++d) {
+    std::iota(strata.begin(), strata.end(), 0);
+    for (std::size_t i = cube - 1; i > 0; --i) {  // Fisher-Yates
+      const auto j = static_cast<std::size_t>(random.Uniform() * static_cast<double>(i + 1));
+      std::swap(strata[i], strata[std::min(j, i)]);
+    }
+    const double lo = space.lower()[d], width = space.upper()[d] - lo;
+    for (std::size_t k = 0; k < cube; ++k)
+      points[k][d] = lo + width * (static_cast<double>(strata[k]) + random.Uniform()) / static_cast<double>(cube);
+  }
+  out.insert(out.end(), points.begin(), points.end());
+  return out;
+}
+
+// One local search (the local algorithm, `budget` evaluations each) from each start, all
+// in lockstep: each round of theirs is one batch of every waiting search's point. Returns
+// each search's best, in start order; `report` gets the summed evaluations and the count
+// of each termination.
+std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space, const AlgorithmSpec& algorithm,
+                                               const std::vector<std::vector<double>>& starts, int budget,
+                                               std::uint64_t seed, StopFlags stop, ColumnEvaluations& column,
+                                               StageReport& report) {
+  AlgorithmSpec each = algorithm;
+  each.local = algorithm.local == LocalAlgorithm::kNone ? LocalAlgorithm::kCobyla : algorithm.local;
+  each.local_evaluations = std::max(budget, 1);
+  std::vector<std::unique_ptr<Search>> searches(starts.size());
+  std::vector<StageReport> reports(starts.size());
+  const int batches_before = column.batches();
+  internal::RunInLockstep(
+      starts.size(),
+      [&](std::size_t k, const internal::PointEvaluator& evaluate) {
+        nlopt::srand(static_cast<unsigned long>(Random::Derive(seed, k)));  // this thread's NLopt RNG
+        searches[k] = std::make_unique<Search>(evaluate, stop);
+        LocalStage(space, each, *searches[k], starts[k], reports[k]);
+      },
+      column.Batch());
+  report.algorithm = ToString(each.local) + " from " + std::to_string(starts.size()) + " start" +
+                     (starts.size() == 1 ? "" : "s") + " in lockstep";
+  report.batches += column.batches() - batches_before;
+  std::map<std::string, int> terminations;
+  for (const StageReport& r : reports) {
+    report.evaluations += r.evaluations;
+    ++terminations[r.termination.empty() ? "interrupted" : r.termination];
+  }
+  report.termination.clear();
+  for (const auto& [reason, n] : terminations)
+    report.termination += (report.termination.empty() ? "" : ", ") + std::to_string(n) + " " + reason;
+  std::vector<BestPoint> out;
+  for (const std::unique_ptr<Search>& search : searches) out.push_back(search ? search->points() : BestPoint{});
+  return out;
+}
+
+// The multistart stage: a local search from each of the multistart's points, with
+// global_evaluations / starts evaluations each.
+std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
+                                       const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
+                                       StageReport& report) {
+  const std::vector<std::vector<double>> starts = MultistartStarts(space, algorithm.starts, seed, start);
+  std::vector<BestPoint> out = LocalSearchesInLockstep(space, algorithm, starts, algorithm.global_evaluations / algorithm.starts,
+                                                       seed, stop, column, report);
+  report.algorithm = "multistart(" + report.algorithm + ")";
+  return out;
+}
+
+// The CMA-ES stage: `starts` instances from the multistart's points (the baseline first),
+// each restarted with twice its population when it converges (IPOP), all in lockstep: a
+// generation of every instance is one batch. A generation runs only if all of it fits in
+// the budget. Each instance's best over its runs is its start's result.
+std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
+                                   const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
+                                   StageReport& report) {
+  const std::size_t n = static_cast<std::size_t>(space.dimension());
+  std::vector<double> width(n);
+  double widest = 0.0;
+  for (std::size_t d = 0; d < n; ++d) widest = std::max(widest, width[d] = space.upper()[d] - space.lower()[d]);
+  auto to_cube = [&](const std::vector<double>& x) {
+    Eigen::VectorXd u(static_cast<Eigen::Index>(n));
+    for (std::size_t d = 0; d < n; ++d) u[static_cast<Eigen::Index>(d)] = std::clamp((x[d] - space.lower()[d]) / width[d], 0.0, 1.0);
+    return u;
+  };
+  auto from_cube = [&](const Eigen::VectorXd& u) {
+    std::vector<double> x(n);
+    for (std::size_t d = 0; d < n; ++d) x[d] = space.lower()[d] + width[d] * u[static_cast<Eigen::Index>(d)];
+    return x;
+  };
+  const double tolerance = std::max(algorithm.xtol, 1e-12) / widest;
+  struct Instance {
+    std::unique_ptr<internal::CmaEs> es;
+    BestPoint best;
+    int restarts = 0;
+    Random restart_points;
+  };
+  const std::vector<std::vector<double>> starts = MultistartStarts(space, algorithm.starts, seed, start);
+  std::vector<Instance> instances;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    Instance i{nullptr, {}, 0, Random(Random::Derive(Random::Derive(seed, kRestartStream), k))};
+    i.es = std::make_unique<internal::CmaEs>(to_cube(starts[k]), kCmaesInitialStep, algorithm.population,
+                                              Random::Derive(Random::Derive(seed, kCmaesStream), k));
+    instances.push_back(std::move(i));
+  }
+  const int budget = algorithm.global_evaluations;
+  int used = 0, restarts = 0;
+  const int batches_before = column.batches();
+  report.termination = "budget";
+  // The starts themselves (CMA-ES samples around a mean, never at it), in the first batch.
+  bool first = true;
+  for (;;) {
+    if (stop.requested()) {
+      report.termination = "interrupted";
+      break;
+    }
+    std::vector<std::vector<double>> points;
+    if (first) points.assign(starts.begin(), starts.begin() + std::min<std::ptrdiff_t>(budget, static_cast<std::ptrdiff_t>(starts.size())));
+    const std::size_t own = points.size();
+    std::vector<std::size_t> owner_begin;  // per instance: where its generation starts (or npos)
+    for (Instance& i : instances) {
+      const int lambda = i.es->lambda();
+      if (used + static_cast<int>(points.size()) + lambda > budget) {
+        owner_begin.push_back(std::string::npos);
+        continue;
+      }
+      owner_begin.push_back(points.size());
+      for (const Eigen::VectorXd& u : i.es->Ask()) points.push_back(from_cube(u));
+    }
+    if (points.empty()) break;
+    const std::vector<Evaluation> e = column.Evaluate(points);
+    used += static_cast<int>(points.size());
+    for (std::size_t k = 0; k < own; ++k) instances[k].best.Add(points[k], e[k]);
+    first = false;
+    for (std::size_t k = 0; k < instances.size(); ++k) {
+      if (owner_begin[k] == std::string::npos) continue;
+      Instance& i = instances[k];
+      const auto lambda = static_cast<std::size_t>(i.es->lambda());
+      for (std::size_t j = 0; j < lambda; ++j) i.best.Add(points[owner_begin[k] + j], e[owner_begin[k] + j]);
+      i.es->Tell(RankPoints(e, owner_begin[k], lambda));
+      if (!i.es->Converged(tolerance)) continue;
+      // IPOP: again from a uniform point of the box, with twice the population.
+      Eigen::VectorXd mean(static_cast<Eigen::Index>(n));
+      for (std::size_t d = 0; d < n; ++d) mean[static_cast<Eigen::Index>(d)] = i.restart_points.Uniform();
+      const int next_lambda = std::min(2 * i.es->lambda(), kCmaesMaxPopulation);
+      ++i.restarts;
+      ++restarts;
+      i.es = std::make_unique<internal::CmaEs>(
+          mean, kCmaesInitialStep, next_lambda,
+          Random::Derive(Random::Derive(Random::Derive(seed, kCmaesStream), k), static_cast<std::uint64_t>(i.restarts)));
+    }
+  }
+  report.algorithm = "cmaes(" + std::to_string(instances.size()) + " starts, ipop)";
+  report.evaluations = used;
+  report.batches = column.batches() - batches_before;
+  report.termination += ", " + std::to_string(restarts) + " restart" + (restarts == 1 ? "" : "s");
+  std::vector<BestPoint> out;
+  for (const Instance& i : instances) out.push_back(i.best);
+  return out;
+}
+
+// The searches' best points, best first (Deb's order; equals keep their order), each once.
+std::vector<std::vector<double>> StartsOf(const std::vector<BestPoint>& found) {
+  std::vector<const BestPoint*> ranked;
+  for (const BestPoint& b : found)
+    if (b.has_any()) ranked.push_back(&b);
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const BestPoint* a, const BestPoint* b) { return RanksBefore(a->best(), b->best()); });
+  std::vector<std::vector<double>> out;
+  for (const BestPoint* b : ranked)
+    if (std::find(out.begin(), out.end(), b->best_x()) == out.end()) out.push_back(b->best_x());
+  return out;
+}
+
+// The polish: a local search from each start, in lockstep, local_evaluations each. The
+// column's candidates are the polished points, best first; its agreement is theirs.
+void PolishCandidates(const GainSpace& space, const AlgorithmSpec& algorithm,
+                      const std::vector<std::vector<double>>& starts, std::uint64_t seed, StopFlags stop,
+                      ColumnEvaluations& column, ColumnOutcome& out) {
+  out.local.algorithm = ToString(algorithm.local);
+  if (stop.requested() || starts.empty()) {
+    out.local.termination = "interrupted";
+    return;
+  }
+  if (algorithm.local == LocalAlgorithm::kNone || algorithm.local_evaluations == 0) {
+    out.local.termination = "skipped";
+    out.candidates = starts;
+    return;
+  }
+  const std::vector<BestPoint> polished = LocalSearchesInLockstep(
+      space, algorithm, starts, algorithm.local_evaluations, Random::Derive(seed, kPolishStream), stop, column, out.local);
+  std::vector<double> costs;
+  for (const BestPoint& p : polished) costs.push_back(p.has_feasible() ? p.best().cost : kInf);
+  out.agreement = Agreement(std::move(costs));
+  out.candidates = StartsOf(polished);
+}
+
+// `start`: the global stage's first point (the legacy stages: also the polish's rival);
+// `starts` (with no multistart or CMA-ES stage): polish from each of these, in lockstep.
+ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace& space,
+                         const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
+                         const EvaluationCallback& on_evaluation, const std::vector<double>* start,
+                         const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts = {}) {
   const auto started = Clock::now();
   // NLopt's RNG is thread-local: seeding here makes this column's stochastic stages
   // reproducible whatever else runs on other threads.
   nlopt::srand(static_cast<unsigned long>(seed));
-  Search search(objective, space, stop, on_evaluation, on_point);
+  ColumnEvaluations column(evaluate, on_evaluation, on_point);
+  Search search(column.Single(), stop);
   ColumnOutcome out;
   const std::vector<double> x0 = start ? *start : space.center();
-  int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
-  int start_evaluations = 0;
-  double start_cost = kInf;
-  if (start && !stop.requested()) {
-    search.EvaluateOutside(x0);  // counted in the global stage's budget
-    start_evaluations = search.evaluations();
-    if (start_evaluations > 0) start_cost = search.best().cost;
-    global_budget = std::max(global_budget - start_evaluations, 0);
-  }
-  GlobalStage(space, algorithm, x0, global_budget, search, out.global);
-  out.global.evaluations += start_evaluations;
-  const std::vector<double> polish_start = search.has_any() ? search.best_x() : space.center();
-  if (stop.requested()) {
-    out.local.algorithm = ToString(algorithm.local);
-    out.local.termination = "interrupted";
-  } else if (!start || polish_start == x0 || !(start_cost < search.best().cost)) {
-    LocalStage(space, algorithm, search, polish_start, out.local);
+  if (Batched(algorithm.global)) {
+    // The global stage's per-start bests, each polished (in lockstep); their agreement.
+    std::vector<BestPoint> found;
+    if (!stop.requested())
+      found = algorithm.global == GlobalAlgorithm::kCmaes
+                  ? CmaesStage(space, algorithm, seed, start, stop, column, out.global)
+                  : MultistartStage(space, algorithm, seed, start, stop, column, out.global);
+    PolishCandidates(space, algorithm, StartsOf(found), seed, stop, column, out);
+  } else if (!starts.empty()) {
+    PolishCandidates(space, algorithm, starts, seed, stop, column, out);
   } else {
-    // The start has a lower cost than the best point kept (which is feasible), so it is
-    // infeasible yet promising: the global stage ranks any feasible point above it. Two
-    // polishes, half the budget each: from the global stage's best and from the start.
-    AlgorithmSpec half = algorithm;
-    half.local_evaluations = algorithm.local_evaluations / 2;
-    StageReport first, second;
-    LocalStage(space, half, search, polish_start, first);
-    half.local_evaluations = algorithm.local_evaluations - first.evaluations;
-    if (!stop.requested()) LocalStage(space, half, search, x0, second);
-    out.local.algorithm = first.algorithm + " from the global best, then from the start";
-    out.local.evaluations = first.evaluations + second.evaluations;
-    out.local.termination = first.termination + "; " + (second.termination.empty() ? "interrupted" : second.termination);
+    int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
+    int start_evaluations = 0;
+    double start_cost = kInf;
+    if (start && !stop.requested()) {
+      search.EvaluateOutside(x0);  // counted in the global stage's budget
+      start_evaluations = column.best().count();
+      if (start_evaluations > 0) start_cost = column.best().best().cost;
+      global_budget = std::max(global_budget - start_evaluations, 0);
+    }
+    GlobalStage(space, algorithm, x0, global_budget, search, out.global);
+    out.global.evaluations += start_evaluations;
+    const std::vector<double> polish_start = column.best().has_any() ? column.best().best_x() : space.center();
+    if (stop.requested()) {
+      out.local.algorithm = ToString(algorithm.local);
+      out.local.termination = "interrupted";
+    } else if (!start || polish_start == x0 || !(start_cost < column.best().best().cost)) {
+      LocalStage(space, algorithm, search, polish_start, out.local);
+    } else {
+      // The start has a lower cost than the best point kept (which is feasible), so it is
+      // infeasible yet promising: the global stage ranks any feasible point above it. Two
+      // polishes, half the budget each: from the global stage's best and from the start.
+      AlgorithmSpec half = algorithm;
+      half.local_evaluations = algorithm.local_evaluations / 2;
+      StageReport first, second;
+      LocalStage(space, half, search, polish_start, first);
+      half.local_evaluations = algorithm.local_evaluations - first.evaluations;
+      if (!stop.requested()) LocalStage(space, half, search, x0, second);
+      out.local.algorithm = first.algorithm + " from the global best, then from the start";
+      out.local.evaluations = first.evaluations + second.evaluations;
+      out.local.termination = first.termination + "; " + (second.termination.empty() ? "interrupted" : second.termination);
+    }
   }
   out.interrupted = stop.requested();
-  out.evaluations = search.evaluations();
-  out.feasible = search.has_feasible();
-  if (search.has_any()) {
-    out.x = search.best_x();
-    out.best = search.best();
+  out.evaluations = column.best().count();
+  out.batches = column.batches();
+  out.feasible = column.best().has_feasible();
+  if (column.best().has_any()) {
+    out.x = column.best().best_x();
+    out.best = column.best().best();
   } else {
     out.x = space.center();
   }
   out.gains = space.ToGains(out.x);
   out.seconds = Since(started);
-  out.batch_seconds = search.batch_seconds();
+  out.batch_seconds = column.batch_seconds();
+  return out;
+}
+
+DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const GainSpace& space) {
+  return [&objective, &space](const std::vector<std::vector<double>>& points) {
+    std::vector<GainSet> gains;
+    gains.reserve(points.size());
+    for (const std::vector<double>& x : points) gains.push_back(space.ToGains(x));
+    return objective.EvaluateMany(gains);
+  };
+}
+
+ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
+                             const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
+                             const EvaluationCallback& on_evaluation, const std::vector<double>* start,
+                             const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts = {}) {
+  ColumnOutcome out = SearchImpl(ObjectiveOnPoints(objective, space), space, algorithm, seed, stop, on_evaluation,
+                                 start, on_point, starts);
   out.samples = static_cast<std::int64_t>(out.evaluations) * objective.samples_per_evaluation();
   return out;
 }
@@ -349,6 +682,12 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
                          const std::vector<double>* start, const EvaluationObserver& on_point) {
   return TuneColumnImpl(objective, space, algorithm, seed, StopFlags{stop, nullptr}, on_evaluation, start,
                         on_point);
+}
+
+ColumnOutcome SearchGains(const DecisionBatchEvaluator& evaluate, const GainSpace& space,
+                          const AlgorithmSpec& algorithm, std::uint64_t seed, const std::atomic<bool>* stop,
+                          const std::vector<double>* start) {
+  return SearchImpl(evaluate, space, algorithm, seed, StopFlags{stop, nullptr}, {}, start, {});
 }
 
 namespace {
@@ -524,24 +863,28 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       // gains as when it is the spec's only variant.
       const std::uint64_t seed = Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
       std::vector<Scenario> active = factory.Robust(column.reference, task.run_variant, probe_gains, task.active);
-      auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a, const std::vector<double>* x0) {
+      auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a, const std::vector<double>* x0,
+                         const std::vector<std::vector<double>>& candidates) {
         const ColumnObjective objective(set, task.sweep, column.objective, task.constraints,
                                         column.requirements.min_bandwidth.value_or(0.0), options.threads);
         const std::int64_t samples = objective.samples_per_evaluation();
         return TuneColumnImpl(objective, space, a, seed, stop,
                               [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
-                              x0, {});
+                              x0, {}, candidates);
       };
-      ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr);
+      ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr, {});
       // Then the worst-case rounds: analyse the whole set and the box at the gains, grow
       // the active set by the worst plant if it is significantly worse, polish again.
       WorstCaseRounds(spec, factory, column, task.run_variant, task.constraints, task.whole, task.active,
                       std::move(active),
-                      [&](const std::vector<Scenario>& set, const std::vector<double>& x) {
-                        return tune_on(set, polish, &x);
+                      [&](const std::vector<Scenario>& set, const ColumnOutcome& current) {
+                        // A batched search polishes all its candidates again, in lockstep.
+                        if (Batched(algorithm.global)) return tune_on(set, polish, nullptr, current.candidates);
+                        return tune_on(set, polish, &current.x, {});
                       },
                       [&] { return stop.requested(); },
-                      [&](std::int64_t samples) { report(task, samples, nullptr, false); }, options.threads, outcome);
+                      [&](std::int64_t samples) { report(task, samples, nullptr, false); },
+                      [&](const std::vector<double>& x) { return space.ToGains(x); }, options.threads, outcome);
       outcome.interrupted = outcome.interrupted || stop.requested();
       outcome.name = column.name;
       result.variants[task.variant].columns[task.column] = std::move(outcome);

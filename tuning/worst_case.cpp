@@ -131,9 +131,9 @@ void WorstCaseRounds(
     const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
     const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
     std::vector<std::size_t> active_plants, std::vector<Scenario> active,
-    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const std::vector<double>& start)>& polish,
-    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress, int threads,
-    ColumnOutcome& outcome) {
+    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const ColumnOutcome& current)>& polish,
+    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress,
+    const std::function<GainSet(const std::vector<double>& x)>& to_gains, int threads, ColumnOutcome& outcome) {
   WorstCaseAnalysis& analysis = outcome.analysis;
   analysis.active_plants = active_plants.size();
   std::optional<Candidate> kept;
@@ -184,7 +184,7 @@ void WorstCaseRounds(
     }
     if (!grew) break;
     analysis.active_plants = active.size() / factory.runs_per_plant();
-    const ColumnOutcome polished = polish(active, outcome.x);
+    const ColumnOutcome polished = polish(active, outcome);
     outcome.evaluations += polished.evaluations;
     outcome.batch_seconds += polished.batch_seconds;
     outcome.samples += polished.samples;
@@ -196,8 +196,22 @@ void WorstCaseRounds(
     outcome.x = polished.x;
     outcome.best = polished.best;
     outcome.feasible = polished.feasible;
+    outcome.candidates = polished.candidates;
   }
   if (!kept) return;
+  // A batched search's other candidates, on the whole set: the best there is kept.
+  for (const std::vector<double>& x : outcome.candidates) {
+    if (stopped() || x == kept->x) continue;
+    const GainSet gains = to_gains(x);
+    const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, variant, gains, whole, column.objective,
+                                               constraints, WorstCaseSearch{0, 0}, threads);
+    progress(w.samples);
+    const PlantScore* worst = nullptr;
+    for (const PlantScore& p : w.plants)
+      if (!worst || p.badness > worst->badness) worst = &p;
+    Candidate candidate{gains, x, w.whole_set, worst ? worst->plant.label : "", worst ? worst->badness : 0.0};
+    if (Better(candidate, *kept)) kept = candidate;
+  }
   outcome.gains = kept->gains;
   outcome.x = kept->x;
   outcome.best = kept->whole;

@@ -112,6 +112,9 @@ class ColumnObjective {
                   int threads);
 
   Evaluation Evaluate(const GainSet& gains) const;
+  // Several candidates in ONE RunBatch (candidate-major): element i is what Evaluate of
+  // candidates[i] gives, bit for bit, except batch_seconds (the batch's wall time, shared).
+  std::vector<Evaluation> EvaluateMany(const std::vector<GainSet>& candidates) const;
   const ObjectiveSpec& objective() const { return objective_; }
   const ColumnConstraints& constraints() const { return constraints_; }
   int threads() const { return threads_; }
@@ -119,6 +122,10 @@ class ColumnObjective {
   const std::vector<Scenario>& robust() const { return robust_; }
 
  private:
+  // The evaluation of the candidate whose runs start at batch[first].
+  Evaluation Score(const std::vector<Scenario>& batch, const std::vector<ScenarioResult>& results,
+                   std::size_t first) const;
+
   std::vector<Scenario> robust_, sweep_;
   ObjectiveSpec objective_;
   ColumnConstraints constraints_;

@@ -31,7 +31,7 @@
 //    "bounds": {"beta": [lo, hi], "alpha": [lo, hi], "lambda1": [lo, hi],
 //               "lambda2": [lo, hi], "gamma": [lo, hi],      gains (searched in log10)
 //               "lambda1_equals_lambda2": false, "theta_max": [lo, hi] | null},
-//    "algorithm": {"global": "isres", "global_evaluations": 300, "population": 0,
+//    "algorithm": {"global": "multistart", "global_evaluations": 300, "population": 0, "starts": 16,
 //                  "local": "cobyla", "local_evaluations": 150,
 //                  "local_step": 0.3, "xtol": 1e-3},          log10 units
 //    "analysis": {"rounds": 3, "initial_plants": 3, "significance": 0.05,
@@ -79,7 +79,12 @@ enum class Aggregate { kWorstCase, kMean };
 enum class RobustnessKind { kNominal, kBox, kCovariance };
 // Global stages: isres and orig_direct_l take the |u| constraint natively; direct_l,
 // crs2 and mlsl_lds run inside an augmented Lagrangian (NLopt AUGLAG).
-enum class GlobalAlgorithm { kNone, kIsres, kOrigDirectL, kDirectL, kCrs2, kMlslLds };
+// multistart: `starts` local searches (the local algorithm) from a Latin hypercube of the
+// log-gain box (and the baseline), run in lockstep so that each round of theirs is one
+// simulator batch of all their points (tuner.hpp).
+// cmaes: `starts` CMA-ES instances (population `population`, 0: 4 + 3 ln n) with IPOP
+// restarts, in lockstep: one batch per generation of all of them.
+enum class GlobalAlgorithm { kNone, kIsres, kOrigDirectL, kDirectL, kCrs2, kMlslLds, kMultistart, kCmaes };
 // Local polish: cobyla natively; bobyqa, sbplx, neldermead inside AUGLAG.
 enum class LocalAlgorithm { kNone, kCobyla, kBobyqa, kSbplx, kNelderMead };
 
@@ -162,6 +167,7 @@ struct AlgorithmSpec {
   GlobalAlgorithm global = GlobalAlgorithm::kIsres;
   int global_evaluations = 300;
   int population = 0;  // isres/crs2 population, 0: NLopt's default
+  int starts = 16;     // multistart: independent local searches (global_evaluations / starts each)
   LocalAlgorithm local = LocalAlgorithm::kCobyla;
   int local_evaluations = 150;
   double local_step = 0.3;  // initial step of the polish [log10 units]

@@ -19,6 +19,9 @@ struct TuneSummaryOptions {
   int threads = 0;           // for the baseline's assessment
 };
 
+// "12 of 16 starts agree within 1% (cost 3.1 best, 9.7 worst of 16 feasible)", and a
+// warning when fewer than kMinAgreeingStarts agree.
+std::string AgreementText(const SearchAgreement& a);
 // "81 plants (nominal, the 64 corners and 16 draws of the +-10% box) x delays {0, 1}
 // samples x 1 noise seed".
 std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory);

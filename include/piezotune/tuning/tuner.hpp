@@ -31,6 +31,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -43,8 +44,9 @@
 namespace piezotune {
 
 struct StageReport {
-  std::string algorithm;  // e.g. "isres", "auglag(bobyqa)"
+  std::string algorithm;  // e.g. "isres", "auglag(bobyqa)", "multistart(16 x cobyla)"
   int evaluations = 0;
+  int batches = 0;  // simulator batches of the multistart stage (0 for the serial stages)
   std::string termination;  // NLopt's reason, "budget", "interrupted" or "skipped"
 };
 
@@ -59,14 +61,33 @@ struct WorstCaseAnalysis {
   Evaluation whole_set;             // the final gains on the whole robust set
 };
 
+// How far the multistart's independent searches agree: a start agrees when its best
+// feasible cost is within kAgreementTolerance of the best start's ("k of K starts agree").
+inline constexpr double kAgreementTolerance = 0.01;
+// Fewer agreeing starts than this: the column's optimum may not be the global one (warned).
+inline constexpr int kMinAgreeingStarts = 2;
+struct SearchAgreement {
+  int starts = 0;     // K (0: no multistart stage ran)
+  int feasible = 0;   // starts that found a feasible point
+  int agreeing = 0;   // k
+  double best_cost = std::numeric_limits<double>::infinity();   // over the feasible starts
+  double worst_cost = std::numeric_limits<double>::infinity();  // the spread's other end
+  std::vector<double> costs;  // each start's best feasible cost (+inf: none), start order
+  bool warn() const { return starts > 0 && agreeing < kMinAgreeingStarts; }
+};
+
 struct ColumnOutcome {
   std::string name;
   GainSet gains;               // best feasible (or least violating if none)
   std::vector<double> x;       // its decision vector (log10)
+  // A batched search's polished points, best first (the rounds polish each again).
+  std::vector<std::vector<double>> candidates;
   Evaluation best;
   bool feasible = false;
   int evaluations = 0;
+  int batches = 0;  // simulator batches of the first tune (its evaluations' RunBatch calls)
   StageReport global, local;
+  SearchAgreement agreement;
   double seconds = 0.0;        // wall time of this column's optimisation
   double batch_seconds = 0.0;  // of which inside RunBatch
   std::int64_t samples = 0;    // simulated samples
@@ -136,6 +157,18 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
                                                   bool feasible)>& on_evaluation = {},
                          const std::vector<double>* start = nullptr,
                          const EvaluationObserver& on_point = {});
+
+// A batch of decision vectors (GainSpace order, log10) -> their evaluations, in order.
+using DecisionBatchEvaluator =
+    std::function<std::vector<Evaluation>(const std::vector<std::vector<double>>& points)>;
+
+// The column search on any batch evaluator: what TuneColumn runs on a ColumnObjective
+// (which evaluates each batch in one RunBatch), here on a function of the decision vector
+// (a test's function with a known optimum). `samples` stays 0.
+ColumnOutcome SearchGains(const DecisionBatchEvaluator& evaluate, const GainSpace& space,
+                          const AlgorithmSpec& algorithm, std::uint64_t seed,
+                          const std::atomic<bool>* stop = nullptr,
+                          const std::vector<double>* start = nullptr);
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options = {});

@@ -53,15 +53,17 @@ double Badness(const Evaluation& evaluation);
 // (the runs of the plants `active_plants`): up to spec.analysis.rounds times, analyse the
 // whole set `whole` at the gains, grow the active set by the worst plant not yet in it
 // and by the box search's plant when they are significantly worse, and `polish` (retune
-// on the grown set from the current decision vector). Then keep the round's gains that
-// do best on the whole set, and fill outcome.analysis. `stopped` ends the rounds early
-// (the outcome keeps what it has); `progress` is told the samples each analysis ran.
+// on the grown set from the current decision vector, or from each of a batched search's
+// candidates). Then keep the round's gains that do best on the whole set, or the final
+// candidate (outcome.candidates, decision vectors mapped by `to_gains`) that does better
+// there, and fill outcome.analysis. `stopped` ends the rounds early (the outcome keeps what
+// it has); `progress` is told the samples each analysis ran.
 void WorstCaseRounds(
     const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
     const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
     std::vector<std::size_t> active_plants, std::vector<Scenario> active,
-    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const std::vector<double>& start)>& polish,
-    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress, int threads,
-    ColumnOutcome& outcome);
+    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const ColumnOutcome& current)>& polish,
+    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress,
+    const std::function<GainSet(const std::vector<double>& x)>& to_gains, int threads, ColumnOutcome& outcome);
 
 }  // namespace piezotune
