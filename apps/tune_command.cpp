@@ -21,6 +21,7 @@
 #include "piezotune/io/progress.hpp"
 #include "piezotune/io/sha256.hpp"
 #include "piezotune/sim/cluster.hpp"
+#include "piezotune/tuning/checkpoint.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/gain_table_export.hpp"
 #include "piezotune/tuning/tune_summary.hpp"
@@ -38,7 +39,13 @@ std::string PartialPath(const std::string& out) {
   return (p.parent_path() / (p.stem().string() + ".partial" + p.extension().string())).string();
 }
 
-// Set by SIGINT (and by SIGUSR1, which mpirun passes on to every rank); the tuner polls
+// Where a tune keeps its checkpoint by default: gains.json -> gains.checkpoint.jsonl.
+std::string CheckpointPath(const std::string& out) {
+  const std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + ".checkpoint.jsonl")).string();
+}
+
+// Set by SIGINT and SIGTERM (and by SIGUSR1, which mpirun passes on to every rank); the tuner polls
 // g_stop_agreed before each objective evaluation. One process: the same flag. Several MPI
 // ranks: g_stop_agreed takes rank 0's request at each batch (cluster::ShareStop).
 std::atomic<bool> g_stop_requested{false}, g_stop_agreed{false};
@@ -53,11 +60,14 @@ struct TuneCommandOptions {
   std::string model, spec, out;
   int threads = 0;
   std::optional<std::uint64_t> seed;
-  bool time = false, quiet = false, search_variants = false;
+  std::string checkpoint;  // "" -> CheckpointPath(out)
+  bool time = false, quiet = false, search_variants = false, resume = false;
 };
 
 int RunTune(const TuneCommandOptions& o) {
-  CheckOutputs({{"--model", o.model}, {"--spec", o.spec}}, {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)}});
+  const std::string checkpoint_path = o.checkpoint.empty() ? CheckpointPath(o.out) : o.checkpoint;
+  CheckOutputs({{"--model", o.model}, {"--spec", o.spec}}, {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)},
+                                                           {"--checkpoint", checkpoint_path}});
   const ModelFile model = ReadModelForCommand(o.model, "tune");
   TuningSpec spec = ReadSpecFile(o.spec);
   const std::string delay_source = ApplyModelDelay(spec, model, o.model);
@@ -70,10 +80,20 @@ int RunTune(const TuneCommandOptions& o) {
     spec.search_variants = true;
   }
 
+  // Every evaluated batch goes to the checkpoint; --resume replays what it holds.
+  const std::string fingerprint = CheckpointFingerprint(spec, Sha256OfFile(o.model));
+  std::unique_ptr<TuneCheckpoint> checkpoint =
+      o.resume ? TuneCheckpoint::Resume(checkpoint_path, fingerprint, cluster::Size())
+               : TuneCheckpoint::Create(checkpoint_path, fingerprint, cluster::Size());
+  if (o.resume && !o.quiet && cluster::IsOutputRank())
+    std::cerr << "tune: resuming from " << checkpoint_path << ": " << checkpoint->recorded_batches()
+              << " recorded batches replayed, then the search goes on\n";
+
   g_stop_requested = false;
   g_stop_agreed = false;
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGUSR1, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);  // Slurm's end of an allocation
   const bool several_ranks = cluster::Size() > 1;
   if (several_ranks) cluster::ShareStop(&g_stop_requested, &g_stop_agreed);
   std::atomic<bool>& stop = several_ranks ? g_stop_agreed : g_stop_requested;
@@ -81,6 +101,7 @@ int RunTune(const TuneCommandOptions& o) {
     ~RestoreSignal() {
       std::signal(SIGINT, SIG_DFL);
       std::signal(SIGUSR1, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
       cluster::ShareStop(nullptr, nullptr);
     }
   } restore;
@@ -94,6 +115,7 @@ int RunTune(const TuneCommandOptions& o) {
   TuneOptions options;
   options.threads = o.threads;
   options.stop = &stop;
+  options.checkpoint = checkpoint.get();
   options.progress = [&](const TuneProgress& p) {
     // Work is counted in simulated samples (a 1 Hz run costs ten 10 Hz runs) and shown
     // as the equivalent share of the planned evaluations, so the ETA is honest.
@@ -110,6 +132,7 @@ int RunTune(const TuneCommandOptions& o) {
               << spec.saturation.text() << " V on these plants (\"infeasible\": \"error\"):\n";
     PrintInfeasiblePlants(std::cout, spec, result);
     std::cout << "no gain table written (set \"infeasible\": \"exclude\" to tune over the feasible part)\n";
+    checkpoint->Remove();
     return 1;
   }
 
@@ -150,6 +173,7 @@ int RunTune(const TuneCommandOptions& o) {
     // An interrupted one keeps what it has: the feasible columns, marked incomplete.
     if (!interrupted || feasible_columns == 0) {
       std::cout << "no gain table written\n";
+      if (!interrupted) checkpoint->Remove();
       return interrupted ? kExitInterrupted : 1;
     }
   }
@@ -161,7 +185,12 @@ int RunTune(const TuneCommandOptions& o) {
   if (table.columns.size() < spec.columns.size())
     std::cout << ", " << table.columns.size() << " of " << spec.columns.size() << " columns";
   std::cout << "\n";
-  return interrupted ? kExitInterrupted : 0;
+  if (interrupted) {
+    std::cout << "checkpoint: " << checkpoint_path << " (continue with the same command and --resume)\n";
+    return kExitInterrupted;
+  }
+  checkpoint->Remove();
+  return 0;
 }
 
 }  // namespace
@@ -178,12 +207,18 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   c->add_option("--seed", options->seed, "Override the spec's seed");
   c->add_flag("--time", options->time, "Print timing: evaluations/s and the share of time in RunBatch");
   AddQuietOption(*c, options->quiet);
+  c->add_option("--checkpoint", options->checkpoint,
+                "Where the tune records its evaluations as it runs (default: beside --out, NAME.checkpoint.jsonl; "
+                "removed when the table is written)");
+  c->add_flag("--resume", options->resume,
+              "Continue an interrupted tune (SIGINT, SIGTERM, kill -9, the end of an allocation) from its checkpoint: "
+              "the same inputs end with the table an uninterrupted run writes");
   c->add_flag("--search-variants", options->search_variants,
               "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
   c->footer("Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains keep "
             "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best feasible "
             "gains so far are written beside --out as NAME.partial.json, for the columns that have some, with "
-            "\"complete\": false; --out is left as it was).");
+            "\"complete\": false; --out is left as it was; the checkpoint is kept for --resume).");
   table[c] = [options] { return RunTune(*options); };
 }
 

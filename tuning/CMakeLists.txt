@@ -13,6 +13,7 @@ add_library(piezotune_tuning
   gain_table_export.cpp
   spec_file.cpp
   tune_summary.cpp
+  checkpoint.cpp
 )
 add_library(piezotune::tuning ALIAS piezotune_tuning)
 set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning

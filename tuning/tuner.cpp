@@ -20,6 +20,7 @@
 #include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
+#include "piezotune/tuning/checkpoint.hpp"
 #include "piezotune/tuning/worst_case.hpp"
 #include "cmaes.hpp"
 #include "lockstep.hpp"
@@ -629,21 +630,45 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
   return out;
 }
 
-DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const GainSpace& space) {
-  return [&objective, &space](const std::vector<std::vector<double>>& points) {
+// A column task's part of the checkpoint: the batches to replay, and where to record.
+struct TaskJournal {
+  TuneCheckpoint* checkpoint = nullptr;
+  std::size_t task = 0;
+  const std::vector<RecordedBatch>* replay = nullptr;
+  std::size_t next = 0;  // the next batch to replay
+};
+
+// The objective on decision vectors; with a journal, a recorded batch is replayed (it must
+// be asked for the same points) and a new one is recorded.
+DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const GainSpace& space,
+                                         TaskJournal* journal) {
+  return [&objective, &space, journal](const std::vector<std::vector<double>>& points) {
+    const std::uint64_t hash = journal ? PointsHash(points) : 0;
+    if (journal && journal->replay && journal->next < journal->replay->size()) {
+      const RecordedBatch& recorded = (*journal->replay)[journal->next++];
+      if (recorded.points_hash != hash || recorded.evaluations.size() != points.size())
+        throw InputError(journal->checkpoint->path().string() + ": batch " + std::to_string(journal->next) +
+                         " of task " + std::to_string(journal->task) +
+                         " was recorded for other points than this run asks for (the checkpoint does not fit this "
+                         "run); remove it to start over");
+      return recorded.evaluations;
+    }
     std::vector<GainSet> gains;
     gains.reserve(points.size());
     for (const std::vector<double>& x : points) gains.push_back(space.ToGains(x));
-    return objective.EvaluateMany(gains);
+    std::vector<Evaluation> out = objective.EvaluateMany(gains);
+    if (journal && journal->checkpoint) journal->checkpoint->Record(journal->task, {hash, out});
+    return out;
   };
 }
 
 ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
                              const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
                              const EvaluationCallback& on_evaluation, const std::vector<double>* start,
-                             const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts = {}) {
-  ColumnOutcome out = SearchImpl(ObjectiveOnPoints(objective, space), space, algorithm, seed, stop, on_evaluation,
-                                 start, on_point, starts);
+                             const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts = {},
+                             TaskJournal* journal = nullptr) {
+  ColumnOutcome out = SearchImpl(ObjectiveOnPoints(objective, space, journal), space, algorithm, seed, stop,
+                                 on_evaluation, start, on_point, starts);
   out.samples = static_cast<std::int64_t>(out.evaluations) * objective.samples_per_evaluation();
   return out;
 }
@@ -863,6 +888,10 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       // gains as when it is the spec's only variant.
       const std::uint64_t seed = Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
       std::vector<Scenario> active = factory.Robust(column.reference, task.run_variant, probe_gains, task.active);
+      const std::size_t task_index = task.variant * spec.columns.size() + task.column;
+      TaskJournal journal{options.checkpoint, task_index, nullptr, 0};
+      if (options.checkpoint && task_index < options.checkpoint->recorded().size())
+        journal.replay = &options.checkpoint->recorded()[task_index];
       auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a, const std::vector<double>* x0,
                          const std::vector<std::vector<double>>& candidates) {
         const ColumnObjective objective(set, task.sweep, column.objective, task.constraints,
@@ -870,7 +899,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
         const std::int64_t samples = objective.samples_per_evaluation();
         return TuneColumnImpl(objective, space, a, seed, stop,
                               [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
-                              x0, {}, candidates);
+                              x0, {}, candidates, &journal);
       };
       ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr, {});
       // Then the worst-case rounds: analyse the whole set and the box at the gains, grow

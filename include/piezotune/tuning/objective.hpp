@@ -56,6 +56,28 @@ struct AggregateMetrics {
   bool finite() const { return runs > 0 && diverged == 0; }
 };
 
+// Each field of AggregateMetrics once, as f(name, field) (const or not): the checkpoint's
+// encoding (tuning/checkpoint.hpp) is derived from it.
+template <class Metrics, class F>
+void VisitFields(Metrics& m, F&& f) {
+  f("runs", m.runs);
+  f("diverged", m.diverged);
+  f("worst_error_percent", m.worst_error_percent);
+  f("mean_error_percent", m.mean_error_percent);
+  f("max_abs_u_cmd", m.max_abs_u_cmd);
+  f("min_u_cmd", m.min_u_cmd);
+  f("max_u_cmd", m.max_u_cmd);
+  f("worst_settling_time", m.worst_settling_time);
+  f("mean_settling_time", m.mean_settling_time);
+  f("worst_overshoot_percent", m.worst_overshoot_percent);
+  f("mean_overshoot_percent", m.mean_overshoot_percent);
+  f("worst_observer_convergence", m.worst_observer_convergence);
+  f("mean_observer_convergence", m.mean_observer_convergence);
+  f("worst_position_estimate_rms_percent", m.worst_position_estimate_rms_percent);
+  f("worst_velocity_estimate_rms_percent", m.worst_velocity_estimate_rms_percent);
+  f("worst_run", m.worst_run);
+}
+
 // The aggregate of runs added one at a time, in order (a batch in parts: AggregateRuns of
 // the whole, bit for bit). `index` is the run's number in the whole (worst_run).
 class RunAggregator {
@@ -89,6 +111,17 @@ struct Evaluation {
   double nominal_bandwidth = kNotMeasured;  // [Hz], when the objective weighs bandwidth
   double batch_seconds = 0.0;               // wall time inside RunBatch
 };
+
+// Each field of Evaluation once (its metrics' through theirs), as f(name, field).
+template <class E, class F>
+void VisitEvaluationFields(E& e, F&& f) {
+  f("cost", e.cost);
+  f("violation", e.violation);
+  f("feasible", e.feasible);
+  VisitFields(e.metrics, f);
+  f("nominal_bandwidth", e.nominal_bandwidth);
+  f("batch_seconds", e.batch_seconds);
+}
 
 // The hard constraints of a column's runs.
 struct ColumnConstraints {

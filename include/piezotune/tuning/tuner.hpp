@@ -109,9 +109,14 @@ struct TuneProgress {
   std::string detail;  // "1Hz 0.31 | 10Hz 0.42 | 30Hz 1.2* ..." (* infeasible so far)
 };
 
+class TuneCheckpoint;
+
 struct TuneOptions {
   int threads = 0;  // 0: all hardware threads
   const std::atomic<bool>* stop = nullptr;
+  // Records every evaluated batch and replays what it holds (tuning/checkpoint.hpp):
+  // a resumed tune ends with an uninterrupted one's result, bit for bit.
+  TuneCheckpoint* checkpoint = nullptr;
   std::function<void(const TuneProgress&)> progress;  // called from worker threads, serialised
 
   // Throws InputError naming the field ("TuneOptions::threads = -2. ...").
