@@ -85,6 +85,14 @@ int RunTune(const TuneCommandOptions& o) {
   std::unique_ptr<TuneCheckpoint> checkpoint =
       o.resume ? TuneCheckpoint::Resume(checkpoint_path, fingerprint, cluster::Size())
                : TuneCheckpoint::Create(checkpoint_path, fingerprint, cluster::Size());
+  // Kept only by an interruption (for --resume); a run that ends, or fails, removes it.
+  struct RemoveUnlessKept {
+    TuneCheckpoint& checkpoint;
+    bool keep = false;
+    ~RemoveUnlessKept() {
+      if (!keep) checkpoint.Remove();
+    }
+  } checkpoint_guard{*checkpoint};
   if (o.resume && !o.quiet && cluster::IsOutputRank())
     std::cerr << "tune: resuming from " << checkpoint_path << ": " << checkpoint->recorded_batches()
               << " recorded batches replayed, then the search goes on\n";
@@ -132,7 +140,6 @@ int RunTune(const TuneCommandOptions& o) {
               << spec.saturation.text() << " V on these plants (\"infeasible\": \"error\"):\n";
     PrintInfeasiblePlants(std::cout, spec, result);
     std::cout << "no gain table written (set \"infeasible\": \"exclude\" to tune over the feasible part)\n";
-    checkpoint->Remove();
     return 1;
   }
 
@@ -173,7 +180,7 @@ int RunTune(const TuneCommandOptions& o) {
     // An interrupted one keeps what it has: the feasible columns, marked incomplete.
     if (!interrupted || feasible_columns == 0) {
       std::cout << "no gain table written\n";
-      if (!interrupted) checkpoint->Remove();
+      checkpoint_guard.keep = interrupted;
       return interrupted ? kExitInterrupted : 1;
     }
   }
@@ -187,9 +194,9 @@ int RunTune(const TuneCommandOptions& o) {
   std::cout << "\n";
   if (interrupted) {
     std::cout << "checkpoint: " << checkpoint_path << " (continue with the same command and --resume)\n";
+    checkpoint_guard.keep = true;
     return kExitInterrupted;
   }
-  checkpoint->Remove();
   return 0;
 }
 

@@ -21,3 +21,6 @@ piezotune_add_benchmark(tuning_benchmark SOURCES tuning_benchmark.cpp LIBS piezo
 
 # Issue 3: identification speed (joint fit on 200k samples, ARMAX on 50k).
 piezotune_add_benchmark(identification_benchmark SOURCES identification_benchmark.cpp LIBS piezotune::identification)
+
+# The column search before and after batching: evaluations per second and batch fill.
+piezotune_add_benchmark(search_benchmark SOURCES search_benchmark.cpp LIBS piezotune::tuning)

@@ -97,6 +97,7 @@ piezotune_add_test(tuning_test
     tuning/objective_test.cpp
     tuning/tuner_test.cpp
     tuning/tuner_optimality_test.cpp
+    tuning/search_test.cpp
     tuning/assessment_test.cpp
     tuning/gain_table_export_test.cpp
   LIBS piezotune::tuning)

@@ -105,9 +105,9 @@ std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Create(const std::filesystem::pa
                                                        const std::string& fingerprint, int ranks) {
   if (RankZeros(std::filesystem::exists(path) ? 1 : 0))
     Refuse(path, "a checkpoint of an unfinished tune is there: continue it with --resume, or remove it to start over");
-  std::unique_ptr<TuneCheckpoint> c(new TuneCheckpoint(path, fingerprint, ranks));
-  c->Open(false);
-  return c;
+  // The file is made with the first record: a run refused at its first batch (ranks that
+  // disagree, which MPI_Abort ends without unwinding) leaves none behind.
+  return std::unique_ptr<TuneCheckpoint>(new TuneCheckpoint(path, fingerprint, ranks));
 }
 
 std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Resume(const std::filesystem::path& path,
@@ -166,6 +166,7 @@ void TuneCheckpoint::Record(std::size_t task, const RecordedBatch& batch) {
   if (!writer_) return;
   const std::string line = RecordLine(task, batch);
   std::lock_guard<std::mutex> lock(mutex_);
+  if (!out_.is_open()) Open(false);
   out_ << line << '\n';
   out_.flush();
   if (!out_) Refuse(path_, "cannot write the checkpoint");
@@ -173,7 +174,7 @@ void TuneCheckpoint::Record(std::size_t task, const RecordedBatch& batch) {
 
 void TuneCheckpoint::Remove() {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!writer_) return;
+  if (!writer_ || !out_.is_open()) return;
   out_.close();
   std::error_code ignored;
   std::filesystem::remove(path_, ignored);

@@ -10,6 +10,8 @@ nlohmann::json StageToJson(const StageReport& s) {
   return {{"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"termination", s.termination}};
 }
 
+}  // namespace
+
 nlohmann::json AgreementToJson(const SearchAgreement& a) {
   nlohmann::json costs = nlohmann::json::array();
   for (const double c : a.costs) costs.push_back(NumberOrNull(c));
@@ -24,6 +26,27 @@ nlohmann::json AgreementToJson(const SearchAgreement& a) {
                                      " starts agree: the optimum may not be the global one"
                                : ""}};
 }
+
+std::optional<SearchAgreement> AgreementOf(const GainColumn& column) {
+  if (!column.metrics.is_object() || !column.metrics.contains("tuning")) return std::nullopt;
+  const nlohmann::json& tuning = column.metrics["tuning"];
+  if (!tuning.is_object() || !tuning.contains("search") || !tuning["search"].is_object()) return std::nullopt;
+  const nlohmann::json& s = tuning["search"];
+  auto number = [](const nlohmann::json& v) {
+    return v.is_number() ? v.get<double>() : std::numeric_limits<double>::infinity();
+  };
+  SearchAgreement a;
+  a.starts = s.value("starts", 0);
+  a.feasible = s.value("feasible_starts", 0);
+  a.agreeing = s.value("agreeing_starts", 0);
+  a.best_cost = number(s.value("best_cost", nlohmann::json()));
+  a.worst_cost = number(s.value("worst_cost", nlohmann::json()));
+  if (s.contains("costs") && s["costs"].is_array())
+    for (const nlohmann::json& c : s["costs"]) a.costs.push_back(number(c));
+  return a;
+}
+
+namespace {
 
 nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
   nlohmann::json out = {{"cost", NumberOrNull(o.best.cost)},

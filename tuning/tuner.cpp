@@ -38,7 +38,9 @@ constexpr std::uint64_t kStartStream = 0x5354415254ULL;  // "START": the multist
 constexpr std::uint64_t kCmaesStream = 0x434d414553ULL;  // "CMAES": each instance's draws
 constexpr std::uint64_t kRestartStream = 0x49504f50ULL;  // "IPOP": each instance's restart points
 constexpr std::uint64_t kPolishStream = 0x504f4c495348ULL;  // "POLISH": the polishes' NLopt RNGs
-constexpr double kCmaesInitialStep = 0.2;  // CMA-ES sigma0, of the log-gain box's width per axis
+constexpr double kCmaesInitialStep = 0.1;  // CMA-ES sigma0, of the log-gain box's width per axis
+constexpr double kDesignShare = 0.25;      // of the CMA-ES stage's budget: the first, space-filling batch
+constexpr double kDesignSeparation = 0.15;  // between two starts' means (cube units, Euclidean)
 constexpr int kCmaesMaxPopulation = 256;   // IPOP doubles lambda up to this
 
 using Clock = std::chrono::steady_clock;
@@ -457,28 +459,54 @@ std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& a
     int restarts = 0;
     Random restart_points;
   };
-  const std::vector<std::vector<double>> starts = MultistartStarts(space, algorithm.starts, seed, start);
+  const int budget = algorithm.global_evaluations;
+  const int batches_before = column.batches();
+  // A space-filling design first, in one batch: a Latin hypercube (the baseline first) of
+  // kDesignShare of the budget. The instances start at its best points that lie at least
+  // kDesignSeparation apart, and restart at the next such points (then at uniform ones).
+  const auto starts = static_cast<std::size_t>(algorithm.starts);
+  const int design_size = std::min(budget, std::max(algorithm.starts, static_cast<int>(kDesignShare * budget)));
+  const std::vector<std::vector<double>> design = MultistartStarts(space, design_size, seed, start);
+  const std::vector<Evaluation> design_evaluations = column.Evaluate(design);
+  int used = design_size, restarts = 0;
+  std::vector<Eigen::VectorXd> means;  // every start's mean so far (cube)
+  std::vector<std::size_t> design_order;
+  for (const int i : RankPoints(design_evaluations, 0, design.size())) design_order.push_back(static_cast<std::size_t>(i));
+  std::size_t next_design = 0;
+  auto next_start = [&](Random& uniform, Eigen::VectorXd& mean, std::optional<std::size_t>& from_design) {
+    for (; next_design < design_order.size(); ++next_design) {
+      const Eigen::VectorXd u = to_cube(design[design_order[next_design]]);
+      if (std::all_of(means.begin(), means.end(),
+                      [&](const Eigen::VectorXd& m) { return (m - u).norm() >= kDesignSeparation; })) {
+        from_design = design_order[next_design++];
+        mean = u;
+        means.push_back(mean);
+        return;
+      }
+    }
+    from_design.reset();
+    mean.resize(static_cast<Eigen::Index>(n));
+    for (std::size_t d = 0; d < n; ++d) mean[static_cast<Eigen::Index>(d)] = uniform.Uniform();
+    means.push_back(mean);
+  };
   std::vector<Instance> instances;
-  for (std::size_t k = 0; k < starts.size(); ++k) {
+  for (std::size_t k = 0; k < starts; ++k) {
     Instance i{nullptr, {}, 0, Random(Random::Derive(Random::Derive(seed, kRestartStream), k))};
-    i.es = std::make_unique<internal::CmaEs>(to_cube(starts[k]), kCmaesInitialStep, algorithm.population,
+    Eigen::VectorXd mean;
+    std::optional<std::size_t> from_design;
+    next_start(i.restart_points, mean, from_design);
+    if (from_design) i.best.Add(design[*from_design], design_evaluations[*from_design]);
+    i.es = std::make_unique<internal::CmaEs>(mean, kCmaesInitialStep, algorithm.population,
                                               Random::Derive(Random::Derive(seed, kCmaesStream), k));
     instances.push_back(std::move(i));
   }
-  const int budget = algorithm.global_evaluations;
-  int used = 0, restarts = 0;
-  const int batches_before = column.batches();
   report.termination = "budget";
-  // The starts themselves (CMA-ES samples around a mean, never at it), in the first batch.
-  bool first = true;
   for (;;) {
     if (stop.requested()) {
       report.termination = "interrupted";
       break;
     }
     std::vector<std::vector<double>> points;
-    if (first) points.assign(starts.begin(), starts.begin() + std::min<std::ptrdiff_t>(budget, static_cast<std::ptrdiff_t>(starts.size())));
-    const std::size_t own = points.size();
     std::vector<std::size_t> owner_begin;  // per instance: where its generation starts (or npos)
     for (Instance& i : instances) {
       const int lambda = i.es->lambda();
@@ -492,8 +520,6 @@ std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& a
     if (points.empty()) break;
     const std::vector<Evaluation> e = column.Evaluate(points);
     used += static_cast<int>(points.size());
-    for (std::size_t k = 0; k < own; ++k) instances[k].best.Add(points[k], e[k]);
-    first = false;
     for (std::size_t k = 0; k < instances.size(); ++k) {
       if (owner_begin[k] == std::string::npos) continue;
       Instance& i = instances[k];
@@ -501,9 +527,10 @@ std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& a
       for (std::size_t j = 0; j < lambda; ++j) i.best.Add(points[owner_begin[k] + j], e[owner_begin[k] + j]);
       i.es->Tell(RankPoints(e, owner_begin[k], lambda));
       if (!i.es->Converged(tolerance)) continue;
-      // IPOP: again from a uniform point of the box, with twice the population.
-      Eigen::VectorXd mean(static_cast<Eigen::Index>(n));
-      for (std::size_t d = 0; d < n; ++d) mean[static_cast<Eigen::Index>(d)] = i.restart_points.Uniform();
+      // IPOP: again from the next start, with twice the population.
+      Eigen::VectorXd mean;
+      std::optional<std::size_t> from_design;
+      next_start(i.restart_points, mean, from_design);
       const int next_lambda = std::min(2 * i.es->lambda(), kCmaesMaxPopulation);
       ++i.restarts;
       ++restarts;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "page.hpp"
+#include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/sim/batch.hpp"
 
@@ -290,6 +291,16 @@ void VerifySection(Page& page, const std::string& spec_path, const VerifyResult&
     << ", " << v.scenarios << " closed-loop runs (the same assessment as <code>piezotune verify</code>).";
   for (const std::string& note : v.notes) h << " Note: " << HtmlEscape(note) << ".";
   h << "</p>\n";
+  // How far the search's independent starts agree (a column with too few is flagged).
+  if (!v.searches.empty()) {
+    h << "<p class=\"note\">Search (independent starts reaching the best cost within "
+      << FormatValue(100.0 * kAgreementTolerance, 2) << " %):";
+    for (const VerifyResult::ColumnSearch& c : v.searches)
+      h << "<br>" << HtmlEscape(c.column) << ": "
+        << (c.agreement.warn() ? "<span class=\"fail\">" + HtmlEscape(AgreementText(c.agreement)) + "</span>"
+                               : HtmlEscape(AgreementText(c.agreement)));
+    h << "</p>\n";
+  }
   // Where the worst case is, and what no controller can do (the feasibility bound).
   std::vector<std::vector<std::string>> robustness;
   for (const auto& c : v.robustness) {

@@ -10,6 +10,8 @@
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/tuning/assessment.hpp"
+#include "piezotune/tuning/gain_table_export.hpp"
+#include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
 
 namespace piezotune::report {
@@ -111,6 +113,8 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
     result.scenarios += a.runs;
     result.samples += a.samples;
     for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
+    if (const std::optional<SearchAgreement> agreement = AgreementOf(column))
+      result.searches.push_back({column.name, *agreement});
     result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation),
                                  a.reference.worst_position_estimate_rms_percent,
                                  a.reference.worst_velocity_estimate_rms_percent});
@@ -167,6 +171,8 @@ std::string VerifyTable(const VerifyResult& r) {
                   Show(row.margin, row.unit).c_str(), row.pass ? "pass" : "FAIL", plants);
     out << line;
   }
+  for (const VerifyResult::ColumnSearch& c : r.searches)
+    out << "search " << c.column << ": " << AgreementText(c.agreement) << "\n";
   return out.str();
 }
 
@@ -195,8 +201,15 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
                           {"feasibility", c.feasibility},
                           {"observer_position_rms_percent", NumberOrNull(c.position_estimate_rms_percent)},
                           {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)}});
+  nlohmann::json searches = nlohmann::json::array();
+  for (const VerifyResult::ColumnSearch& c : r.searches) {
+    nlohmann::json s = AgreementToJson(c.agreement);
+    s["column"] = c.column;
+    searches.push_back(s);
+  }
   return {{"pass", r.all_pass},
           {"robustness", robustness},
+          {"search", searches},
           {"rows", rows},
           {"failing", failing},
           {"scope", "worst case over the spec's robust set"},

@@ -109,7 +109,7 @@ fi
 # tunes in about 15 s on 2 ranks here, so a signal at 10 s could land after its columns),
 # minutes of work that cases 4 and 5 stop within 10 s.
 cp "$src/data/paper_table2.json" .
-sed 's/"global_evaluations": 300,/"global_evaluations": 3000,/' "$src/data/paper_spec.json" > long_spec.json
+sed 's/"global_evaluations": 1600,/"global_evaluations": 16000,/' "$src/data/paper_spec.json" > long_spec.json
 cmp -s "$src/data/paper_spec.json" long_spec.json && fail "long_spec.json is the paper spec"
 marker="$work/killed.json"
 echo previous > "$marker"
@@ -150,6 +150,18 @@ status=$?
 [ "$status" = 130 ] || fail "SIGUSR1: exit $status, expected 130: $(tail -5 err.txt)"
 [ "$(cat stopped.json)" = previous ] || fail "SIGUSR1: the target was touched"
 grep -q '"complete": false' stopped.partial.json 2> /dev/null || fail "SIGUSR1: no stopped.partial.json marked incomplete"
+[ -s stopped.checkpoint.jsonl ] || fail "SIGUSR1: no checkpoint kept for --resume"
+
+# 6. The checkpoint of a 2-rank run is refused on 1 rank (exit 2, one line naming it), and
+# nothing is touched.
+cp stopped.checkpoint.jsonl checkpoint_before.jsonl
+"$bin" tune --model model.json --spec long_spec.json --out stopped.json --threads 1 --quiet --resume \
+  > out.txt 2> err.txt
+status=$?
+[ "$status" = 2 ] || fail "resume on another rank count: exit $status, expected 2"
+grep -q 'stopped.checkpoint.jsonl: /ranks' err.txt || fail "resume on another rank count: not named: $(cat err.txt)"
+cmp -s stopped.checkpoint.jsonl checkpoint_before.jsonl || fail "resume on another rank count: the checkpoint changed"
+[ "$(cat stopped.json)" = previous ] || fail "resume on another rank count: the target was touched"
 
 if [ "$failures" -gt 0 ]; then
   echo "mpi_test: $failures failure(s)" >&2

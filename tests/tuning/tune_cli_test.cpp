@@ -294,7 +294,126 @@ TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
   for (const auto& entry : std::filesystem::directory_iterator(f.dir.path()))
     left.push_back(entry.path().filename().string());
   std::sort(left.begin(), left.end());
-  EXPECT_THAT(left, ::testing::ElementsAre("gains.json", "log.txt", "spec.json"));
+  // What the tune had evaluated stays, for --resume.
+  EXPECT_THAT(left, ::testing::ElementsAre("gains.checkpoint.jsonl", "gains.json", "log.txt", "spec.json"));
+}
+
+// A batched search on the small spec (CMA-ES and lockstep polishes through two rounds):
+// a few seconds of work in some hundred batches.
+nlohmann::json ResumableSpecJson() {
+  nlohmann::json doc = SmallSpecJson();
+  doc["algorithm"] = {{"global", "cmaes"}, {"global_evaluations", 480}, {"starts", 4},
+                      {"local", "cobyla"}, {"local_evaluations", 60}};
+  doc["analysis"]["rounds"] = 2;
+  return doc;
+}
+
+std::size_t LineCount(const std::filesystem::path& path) {
+  const std::string text = ReadText(path);
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
+
+// kill -9 at three points of the run (after 10, 60 and 200 recorded batches), then
+// --resume: each ends with the uninterrupted run's table, byte for byte, and removes its
+// checkpoint. The user's previous table is untouched until then.
+TEST(TuneResumeTest, KilledAtThreeRoundsEachResumeWritesTheUninterruptedTable) {
+  CliFixture f;
+  const auto spec = f.Spec(ResumableSpecJson());
+  const auto whole = f.dir / "whole.json";
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) + " --out " + Quote(whole));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "whole.checkpoint.jsonl")) << "a finished tune removes its checkpoint";
+  const std::string expected = ReadText(whole);
+  for (const std::size_t records : {10u, 60u, 200u}) {
+    SCOPED_TRACE("killed after " + std::to_string(records) + " batches");
+    const auto out = f.dir / ("resumed_" + std::to_string(records) + ".json");
+    const auto checkpoint = f.dir / ("resumed_" + std::to_string(records) + ".checkpoint.jsonl");
+    WriteText(out, "previous\n");
+    const auto log = f.dir / "log.txt";
+    const pid_t pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", spec, "--out", out}, log);
+    ASSERT_GT(pid, 0);
+    const bool reached = WaitForLog(
+        log, [&](const std::string&) { return std::filesystem::exists(checkpoint) && LineCount(checkpoint) > records; },
+        120.0);
+    kill(pid, SIGKILL);
+    EXPECT_EQ(WaitForChild(pid).signal, SIGKILL);
+    ASSERT_TRUE(reached) << ReadText(log);
+    EXPECT_EQ(ReadText(out), "previous\n");
+    const auto resumed = RunPiezotune("tune --quiet --resume --model " + Quote(f.model) + " --spec " + Quote(spec) +
+                                      " --out " + Quote(out));
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.out << resumed.err;
+    EXPECT_EQ(ReadText(out), expected);
+    EXPECT_FALSE(std::filesystem::exists(checkpoint));
+  }
+}
+
+// Refused with exit 2 and one line naming the checkpoint, nothing touched: --resume with
+// no checkpoint, a checkpoint of another spec (here: another seed), and a new tune where
+// an unfinished one's checkpoint is.
+TEST(TuneResumeTest, MissingMismatchedAndUnfinishedCheckpointsAreRefused) {
+  CliFixture f;
+  nlohmann::json doc = ResumableSpecJson();
+  const auto spec = f.Spec(doc);
+  doc["seed"] = 8;
+  const auto other = f.Spec(doc, "other.json");
+  const auto out = f.dir / "gains.json";
+  const auto checkpoint = f.dir / "gains.checkpoint.jsonl";
+  WriteText(out, "previous\n");
+  const std::string tune = "tune --quiet --model " + Quote(f.model) + " --out " + Quote(out) + " --spec ";
+
+  const auto missing = RunPiezotune(tune + Quote(spec) + " --resume");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr(checkpoint.string() + ": no checkpoint to resume"));
+  EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
+
+  // An unfinished tune's checkpoint: the header and some batches (a kill after 20).
+  const pid_t pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", spec, "--out", out},
+                                   f.dir / "log.txt");
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitForLog(
+      f.dir / "log.txt", [&](const std::string&) { return std::filesystem::exists(checkpoint) && LineCount(checkpoint) > 20; },
+      120.0));
+  kill(pid, SIGKILL);
+  WaitForChild(pid);
+  const std::string recorded = ReadText(checkpoint);
+
+  const auto mismatched = RunPiezotune(tune + Quote(other) + " --resume");
+  EXPECT_EQ(mismatched.exit_code, 2);
+  EXPECT_THAT(mismatched.err, HasSubstr(checkpoint.string() + ": /fingerprint: the checkpoint is of another spec"));
+  EXPECT_EQ(std::count(mismatched.err.begin(), mismatched.err.end(), '\n'), 1) << mismatched.err;
+
+  const auto fresh = RunPiezotune(tune + Quote(spec));
+  EXPECT_EQ(fresh.exit_code, 2);
+  EXPECT_THAT(fresh.err, HasSubstr(checkpoint.string() + ": a checkpoint of an unfinished tune is there"));
+
+  WriteText(f.dir / "not_a_checkpoint.jsonl", "{\"schema\": \"piezotune.gains\"}\n");
+  const auto foreign = RunPiezotune(tune + Quote(spec) + " --resume --checkpoint " + Quote(f.dir / "not_a_checkpoint.jsonl"));
+  EXPECT_EQ(foreign.exit_code, 2);
+  EXPECT_THAT(foreign.err, HasSubstr("not_a_checkpoint.jsonl: not a piezotune checkpoint"));
+
+  // Records that are not this run's under this run's header (a checkpoint pieced
+  // together): the first replayed batch asks for other points, and is refused.
+  const auto other_out = f.dir / "other.json";
+  const auto other_checkpoint = f.dir / "other.checkpoint.jsonl";
+  const pid_t other_pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", other, "--out", other_out},
+                                         f.dir / "log.txt");
+  ASSERT_GT(other_pid, 0);
+  ASSERT_TRUE(WaitForLog(
+      f.dir / "log.txt",
+      [&](const std::string&) { return std::filesystem::exists(other_checkpoint) && LineCount(other_checkpoint) > 2; },
+      120.0));
+  kill(other_pid, SIGKILL);
+  WaitForChild(other_pid);
+  const std::string other_text = ReadText(other_checkpoint);
+  WriteText(other_checkpoint, other_text.substr(0, other_text.find('\n') + 1) + recorded.substr(recorded.find('\n') + 1));
+  const auto pieced = RunPiezotune("tune --quiet --resume --model " + Quote(f.model) + " --spec " + Quote(other) +
+                                   " --out " + Quote(other_out));
+  EXPECT_EQ(pieced.exit_code, 2);
+  EXPECT_THAT(pieced.err, HasSubstr("was recorded for other points than this run asks for")) << pieced.err;
+  EXPECT_FALSE(std::filesystem::exists(other_out));
+
+  EXPECT_EQ(ReadText(out), "previous\n");
+  EXPECT_EQ(ReadText(checkpoint), recorded);
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/tuning/spec_file.hpp"
+#include "piezotune/tuning/tuner.hpp"
 
 namespace piezotune::report {
 
@@ -62,6 +63,13 @@ struct VerifyResult {
     double position_estimate_rms_percent = 0.0, velocity_estimate_rms_percent = 0.0;
   };
   std::vector<ColumnRobustness> robustness;
+  // What the table says of each column's search: how many of its starts agree (a batched
+  // search's tables only; a column with too few is warned of).
+  struct ColumnSearch {
+    std::string column;
+    SearchAgreement agreement;
+  };
+  std::vector<ColumnSearch> searches;
 
   std::vector<const VerifyRow*> failures() const;
 };

@@ -49,7 +49,8 @@ std::string CheckpointFingerprint(const TuningSpec& spec, const std::string& mod
 
 class TuneCheckpoint {
  public:
-  // A new checkpoint at `path`, replacing none: throws InputError if the file exists.
+  // A new checkpoint at `path`, replacing none: throws InputError if the file exists. The
+  // file is made with the first batch recorded.
   static std::unique_ptr<TuneCheckpoint> Create(const std::filesystem::path& path, const std::string& fingerprint,
                                                 int ranks);
   // The checkpoint at `path`, for --resume: throws InputError (one line naming the file)

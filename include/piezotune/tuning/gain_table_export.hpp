@@ -6,6 +6,7 @@
 // with one is infeasible and writes nothing) are left out and listed in
 // settings.columns_without_feasible_gains; "complete" is the run's.
 
+#include <optional>
 #include <string>
 
 #include "piezotune/io/gain_table.hpp"
@@ -13,6 +14,11 @@
 #include "piezotune/tuning/tuner.hpp"
 
 namespace piezotune {
+
+// A column's metrics.tuning.search (the agreement of a batched search's starts) and back;
+// nullopt when the column has none (a table of another search, or an older one).
+nlohmann::json AgreementToJson(const SearchAgreement& agreement);
+std::optional<SearchAgreement> AgreementOf(const GainColumn& column);
 
 GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
                         const std::string& model_sha256, const TuneResult& result);
