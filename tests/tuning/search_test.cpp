@@ -70,7 +70,7 @@ DecisionBatchEvaluator Unconstrained(double (*f)(const std::vector<double>&), st
 constexpr double kInGlobalBasin = 0.5 * kDecoyFloor;
 constexpr int kSeeds = 10;
 
-AlgorithmSpec Batched() { return AlgorithmSpec{}; }  // the default: CMA-ES, 4 starts, in lockstep
+AlgorithmSpec Batched() { return AlgorithmSpec{}; }  // the default: CMA-ES, 8 starts, in lockstep
 
 AlgorithmSpec SerialIsres() {  // the search of data/paper_spec.json before the batched ones
   AlgorithmSpec a;
@@ -108,8 +108,8 @@ TEST(SearchTest, CmaesEvaluatesAGenerationOfEveryStartPerBatch) {
   const ColumnOutcome counted = SearchGains(Unconstrained(TwoBasins, &batches), Space(), Batched(), 3);
   EXPECT_EQ(out.x, counted.x);
   EXPECT_LE(out.global.evaluations, Batched().global_evaluations) << "a generation runs only if all of it fits";
-  // 4 starts of at least 8 points a generation (and the starts themselves in the first).
-  EXPECT_LE(out.global.batches, Batched().global_evaluations / (4 * 8) + 1);
+  // The design in one batch, then a generation of at least 8 points of every start in each.
+  EXPECT_LE(out.global.batches, Batched().global_evaluations / (Batched().starts * 8) + 1);
   EXPECT_EQ(out.evaluations, out.global.evaluations + out.local.evaluations);
   EXPECT_EQ(batches.load(), out.batches);
   EXPECT_LT(out.batches, out.evaluations / 3);

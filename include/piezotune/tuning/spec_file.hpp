@@ -31,7 +31,7 @@
 //    "bounds": {"beta": [lo, hi], "alpha": [lo, hi], "lambda1": [lo, hi],
 //               "lambda2": [lo, hi], "gamma": [lo, hi],      gains (searched in log10)
 //               "lambda1_equals_lambda2": false, "theta_max": [lo, hi] | null},
-//    "algorithm": {"global": "cmaes", "global_evaluations": 1600, "population": 0, "starts": 4,
+//    "algorithm": {"global": "cmaes", "global_evaluations": 1600, "population": 0, "starts": 8,
 //                  "local": "cobyla", "local_evaluations": 150,
 //                  "local_step": 0.3, "xtol": 1e-3},          log10 units
 //    "analysis": {"rounds": 3, "initial_plants": 3, "significance": 0.05,
@@ -167,7 +167,7 @@ struct AlgorithmSpec {
   GlobalAlgorithm global = GlobalAlgorithm::kCmaes;
   int global_evaluations = 1600;
   int population = 0;  // isres/crs2 population, 0: NLopt's default
-  int starts = 4;      // cmaes: instances; multistart: local searches (global_evaluations / starts each)
+  int starts = 8;      // cmaes: instances; multistart: local searches (global_evaluations / starts each)
   LocalAlgorithm local = LocalAlgorithm::kCobyla;
   int local_evaluations = 150;
   double local_step = 0.3;  // initial step of the polish [log10 units]
