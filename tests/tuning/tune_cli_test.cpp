@@ -393,8 +393,8 @@ TEST(TuneResumeTest, MissingMismatchedAndUnfinishedCheckpointsAreRefused) {
 
   // Records that are not this run's under this run's header (a checkpoint pieced
   // together): the first replayed batch asks for other points, and is refused.
-  const auto other_out = f.dir / "other.json";
-  const auto other_checkpoint = f.dir / "other.checkpoint.jsonl";
+  const auto other_out = f.dir / "pieced.json";
+  const auto other_checkpoint = f.dir / "pieced.checkpoint.jsonl";
   const pid_t other_pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", other, "--out", other_out},
                                          f.dir / "log.txt");
   ASSERT_GT(other_pid, 0);
