@@ -3,14 +3,17 @@
 // the highest feasibility bound, at delays 0 and 1), searched by the serial ISRES + COBYLA
 // of the spec before (one point per RunBatch) and by the spec's batched CMA-ES with its
 // lockstep polish (a generation of every start per RunBatch). Prints evaluations per
-// second and the batch fill: the runs of each RunBatch over the lane slots its groups
-// offer (groups of LaneWidth() runs), and over the slots of all workers (threads).
+// second, points per batch and the batch fill: the runs of each RunBatch over the lane
+// slots its groups offer (groups of LaneWidth() runs), and over the slots of all workers
+// (threads: a batch of fewer groups than workers leaves some idle).
 //
 //   build/bench/search_benchmark                # both, on all hardware threads
 //   build/bench/search_benchmark --benchmark_filter=Search/.*/threads:1
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <string>
 #include <thread>
 
@@ -70,15 +73,16 @@ void BM_Search(benchmark::State& state) {
   for (auto _ : state) {
     runs = lane_slots = worker_slots = batches = 0.0;
     out = SearchGains(evaluate, space, algorithm, 1);
-    benchmark::DoNotOptimize(out.best.cost);
   }
-  state.SetLabel(std::string(batched ? "after: " : "before: ") + out.global.algorithm + " + " + out.local.algorithm);
+  char cost[32];
+  std::snprintf(cost, sizeof cost, "%.4g", out.best.cost);
+  state.SetLabel(std::string(batched ? "after: " : "before: ") + out.global.algorithm + " + " + out.local.algorithm +
+                 ", best cost " + cost + (out.feasible ? "" : " (infeasible)"));
   state.counters["evaluations"] = out.evaluations;
   state.counters["evaluations_per_s"] = benchmark::Counter(out.evaluations, benchmark::Counter::kIsRate);
   state.counters["points_per_batch"] = out.evaluations / batches;
   state.counters["lane_fill"] = runs / lane_slots;
   state.counters["worker_fill"] = runs / worker_slots;
-  state.counters["best_cost"] = out.best.cost;
 }
 BENCHMARK(BM_Search)
     ->ArgNames({"batched", "threads"})
