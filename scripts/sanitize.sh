@@ -20,9 +20,9 @@ if [ "$which" = thread ] || [ "$which" = all ]; then
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" \
     -DPIEZOTUNE_SANITIZE=thread -DPIEZOTUNE_WITH_MPI=OFF > /dev/null
   # Only what runs threads: the batch runner (core_test) and the tuner (tuning_test),
-  # the tests of theirs that run batches on several threads.
+  # the tests of theirs that run batches on several threads, and the lockstep searches.
   cmake --build build-tsan -j "$jobs" --target core_test tuning_test
-  regex="Batch|OneAndTwoThreads|ColumnObjective|StopRequest|FeasibleGains"
+  regex="Batch|OneAndTwoThreads|ColumnObjective|StopRequest|FeasibleGains|Lockstep|SearchTest"
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
     ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R "$regex"
 fi

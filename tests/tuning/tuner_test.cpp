@@ -45,6 +45,31 @@ TEST(TunerTest, SameSpecAndSeedGiveIdenticalGainsOnOneAndTwoThreads) {
   EXPECT_EQ(a.evaluations, b.evaluations);
 }
 
+// The batched search (CMA-ES and its lockstep polishes, through a round of the analysis):
+// the same gains, counts and agreement on one and two threads.
+TEST(TunerTest, BatchedSearchGivesIdenticalGainsOnOneAndTwoThreads) {
+  TuningSpec spec = SmallSpec();
+  spec.algorithm = AlgorithmSpec{};
+  spec.algorithm.global_evaluations = 240;
+  spec.algorithm.starts = 3;
+  spec.algorithm.local_evaluations = 30;
+  TuneOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const TuneResult a = Tune(spec, PaperModel(), "m.json", one);
+  const TuneResult b = Tune(spec, PaperModel(), "m.json", two);
+  for (std::size_t c = 0; c < spec.columns.size(); ++c) {
+    const ColumnOutcome& x = a.variants[0].columns[c];
+    const ColumnOutcome& y = b.variants[0].columns[c];
+    EXPECT_EQ(x.x, y.x) << spec.columns[c].name;
+    EXPECT_EQ(x.evaluations, y.evaluations);
+    EXPECT_EQ(x.batches, y.batches);
+    EXPECT_EQ(x.agreement.costs, y.agreement.costs);
+    EXPECT_EQ(x.agreement.starts, 3);
+    EXPECT_LT(x.batches, x.evaluations / 2) << "candidates share batches";
+  }
+}
+
 TEST(TunerTest, OtherSeedExploresOtherPoints) {
   TuningSpec spec = SmallSpec();
   TuneOptions options;
