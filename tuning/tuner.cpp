@@ -333,22 +333,6 @@ std::vector<int> RankPoints(const std::vector<Evaluation>& e, std::size_t begin,
   return order;
 }
 
-// Agreement of the starts' best costs (+inf: no feasible point).
-SearchAgreement Agreement(std::vector<double> costs) {
-  SearchAgreement a;
-  a.starts = static_cast<int>(costs.size());
-  a.costs = std::move(costs);
-  if (a.costs.empty()) return a;
-  const double best = *std::min_element(a.costs.begin(), a.costs.end());
-  for (const double c : a.costs) {
-    if (!std::isfinite(c)) continue;
-    ++a.feasible;
-    if (c <= best * (1.0 + kAgreementTolerance)) ++a.agreeing;
-    a.best_cost = std::min(a.best_cost, c);
-    a.worst_cost = a.feasible == 1 ? c : std::max(a.worst_cost, c);
-  }
-  return a;
-}
 
 // The global stages whose rounds are batches of many points (and whose polish runs from
 // several candidates in lockstep).
@@ -561,11 +545,18 @@ std::vector<std::vector<double>> StartsOf(const std::vector<BestPoint>& found) {
   return out;
 }
 
+// Each search's best feasible cost (+inf: none), in search order.
+std::vector<double> CostsOf(const std::vector<BestPoint>& found) {
+  std::vector<double> costs;
+  for (const BestPoint& p : found) costs.push_back(p.has_feasible() ? p.best().cost : kInf);
+  return costs;
+}
+
 // The polish: a local search from each start, in lockstep, local_evaluations each. The
 // column's candidates are the polished points, best first; its agreement is theirs.
 void PolishCandidates(const GainSpace& space, const AlgorithmSpec& algorithm,
-                      const std::vector<std::vector<double>>& starts, std::uint64_t seed, StopFlags stop,
-                      ColumnEvaluations& column, ColumnOutcome& out) {
+                      const std::vector<std::vector<double>>& starts, const std::vector<double>& found_costs,
+                      std::uint64_t seed, StopFlags stop, ColumnEvaluations& column, ColumnOutcome& out) {
   out.local.algorithm = ToString(algorithm.local);
   if (stop.requested() || starts.empty()) {
     out.local.termination = "interrupted";
@@ -574,13 +565,12 @@ void PolishCandidates(const GainSpace& space, const AlgorithmSpec& algorithm,
   if (algorithm.local == LocalAlgorithm::kNone || algorithm.local_evaluations == 0) {
     out.local.termination = "skipped";
     out.candidates = starts;
+    out.agreement = AgreementOfStarts(found_costs);
     return;
   }
   const std::vector<BestPoint> polished = LocalSearchesInLockstep(
       space, algorithm, starts, algorithm.local_evaluations, Random::Derive(seed, kPolishStream), stop, column, out.local);
-  std::vector<double> costs;
-  for (const BestPoint& p : polished) costs.push_back(p.has_feasible() ? p.best().cost : kInf);
-  out.agreement = Agreement(std::move(costs));
+  out.agreement = AgreementOfStarts(CostsOf(polished));
   out.candidates = StartsOf(polished);
 }
 
@@ -605,9 +595,9 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
       found = algorithm.global == GlobalAlgorithm::kCmaes
                   ? CmaesStage(space, algorithm, seed, start, stop, column, out.global)
                   : MultistartStage(space, algorithm, seed, start, stop, column, out.global);
-    PolishCandidates(space, algorithm, StartsOf(found), seed, stop, column, out);
+    PolishCandidates(space, algorithm, StartsOf(found), CostsOf(found), seed, stop, column, out);
   } else if (!starts.empty()) {
-    PolishCandidates(space, algorithm, starts, seed, stop, column, out);
+    PolishCandidates(space, algorithm, starts, {}, seed, stop, column, out);
   } else {
     int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
     int start_evaluations = 0;
@@ -726,6 +716,22 @@ bool Better(const VariantOutcome& a, const VariantOutcome& b) {
 }
 
 }  // namespace
+
+SearchAgreement AgreementOfStarts(std::vector<double> costs) {
+  SearchAgreement a;
+  a.starts = static_cast<int>(costs.size());
+  a.costs = std::move(costs);
+  if (a.costs.empty()) return a;
+  const double best = *std::min_element(a.costs.begin(), a.costs.end());
+  for (const double c : a.costs) {
+    if (!std::isfinite(c)) continue;
+    ++a.feasible;
+    if (c <= best * (1.0 + kAgreementTolerance)) ++a.agreeing;
+    a.best_cost = std::min(a.best_cost, c);
+    a.worst_cost = a.feasible == 1 ? c : std::max(a.worst_cost, c);
+  }
+  return a;
+}
 
 ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& space,
                          const AlgorithmSpec& algorithm, std::uint64_t seed,

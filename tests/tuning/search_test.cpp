@@ -4,7 +4,10 @@
 // not; a batched search's result does not depend on the thread count; the agreement
 // count is that of its starts; the lockstep runner returns the searches' own answers.
 #include <atomic>
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 #include <mutex>
 #include <numeric>
 #include <stdexcept>
@@ -167,6 +170,72 @@ TEST(SearchTest, TheBestPointIsFeasibleWhenSomeAre) {
   const ColumnOutcome out = SearchGains(evaluate, Space(), Batched(), 4);
   ASSERT_TRUE(out.feasible);
   EXPECT_NEAR(out.x[0], 4.0, 1e-2);
+}
+
+// The count itself: a start agrees when its cost is within 1 % of the best start's (the
+// bound included), a start with no feasible point never does.
+TEST(SearchTest, AgreementOfStartsCountsWithinOnePercentOfTheBest) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double best = 2.0, edge = best * (1.0 + kAgreementTolerance);
+  const SearchAgreement a = AgreementOfStarts({2.5, edge, best, kInf, std::nextafter(edge, kInf), 2.01});
+  EXPECT_EQ(a.starts, 6);
+  EXPECT_EQ(a.feasible, 5);
+  EXPECT_EQ(a.agreeing, 3);  // best, 2.01 and the edge
+  EXPECT_EQ(a.best_cost, best);
+  EXPECT_EQ(a.worst_cost, 2.5);
+  EXPECT_FALSE(a.warn());
+  EXPECT_TRUE(AgreementOfStarts({1.0, 3.0}).warn());
+  EXPECT_EQ(AgreementOfStarts({kInf, kInf}).feasible, 0);
+}
+
+// The baseline is a start: a global basin too small for any sampling to see, at the
+// baseline's point, is found from it.
+double NeedleAt(const std::vector<double>& x) {
+  return std::min(OneBasin(x), 1000.0 * CubeDistanceSquared(x, kGlobalCentre));
+}
+
+TEST(SearchTest, TheBaselineIsAStart) {
+  std::vector<double> baseline(kGlobalCentre.size());
+  for (std::size_t d = 0; d < baseline.size(); ++d)
+    baseline[d] = Space().lower()[d] + kGlobalCentre[d] * (Space().upper()[d] - Space().lower()[d]);
+  const ColumnOutcome from_baseline = SearchGains(Unconstrained(NeedleAt), Space(), Batched(), 1, nullptr, &baseline);
+  EXPECT_LT(from_baseline.best.cost, 1e-6);
+  const ColumnOutcome without = SearchGains(Unconstrained(NeedleAt), Space(), Batched(), 1);
+  EXPECT_GT(without.best.cost, kInGlobalBasin) << "the needle is found without the baseline: the test proves nothing";
+}
+
+// IPOP: an instance that converges starts again (here on a single basin, with a loose
+// tolerance, several times), and the restarts are counted.
+TEST(SearchTest, ConvergedInstancesRestart) {
+  AlgorithmSpec a = Batched();
+  a.starts = 2;
+  a.global_evaluations = 3000;
+  a.xtol = 0.05;
+  const ColumnOutcome out = SearchGains(Unconstrained(OneBasin), Space(), a, 6);
+  const std::string& t = out.global.termination;
+  ASSERT_NE(t.find(" restart"), std::string::npos) << t;
+  EXPECT_GE(std::stoi(t.substr(t.find(", ") + 2)), 2) << t;
+  // Within xtol = 0.05 (log10) of the floor on each of 5 axes at least 6 decades wide:
+  // kDecoyCurvature * 5 * (0.05 / 6)^2 = 1.7e-4.
+  EXPECT_NEAR(out.best.cost, kDecoyFloor, 1.7e-4);
+}
+
+// Each start's recorded best is a point and its own cost: with no polish, the candidates
+// are the starts' bests, and each one's cost is one of the agreement's.
+TEST(SearchTest, EachStartsBestIsItsOwnPointsCost) {
+  AlgorithmSpec a = Batched();
+  a.local = LocalAlgorithm::kNone;
+  const ColumnOutcome out = SearchGains(Unconstrained(TwoBasins), Space(), a, 4);
+  ASSERT_EQ(out.local.termination, "skipped");
+  ASSERT_EQ(out.agreement.starts, a.starts);
+  ASSERT_FALSE(out.candidates.empty());
+  std::vector<double> recomputed, recorded = out.agreement.costs;
+  for (const std::vector<double>& x : out.candidates) recomputed.push_back(TwoBasins(x));
+  std::sort(recorded.begin(), recorded.end());
+  recorded.erase(std::unique(recorded.begin(), recorded.end()), recorded.end());
+  std::sort(recomputed.begin(), recomputed.end());
+  EXPECT_EQ(recomputed, recorded);
+  EXPECT_EQ(recomputed.front(), out.best.cost);
 }
 
 // The lockstep runner: every search gets its own answers, every batch holds one point of

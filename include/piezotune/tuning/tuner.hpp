@@ -76,6 +76,9 @@ struct SearchAgreement {
   bool warn() const { return starts > 0 && agreeing < kMinAgreeingStarts; }
 };
 
+// The agreement of the starts' best costs (+inf: a start with no feasible point).
+SearchAgreement AgreementOfStarts(std::vector<double> costs);
+
 struct ColumnOutcome {
   std::string name;
   GainSet gains;               // best feasible (or least violating if none)
