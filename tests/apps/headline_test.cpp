@@ -27,10 +27,11 @@ namespace {
 
 using namespace testing_support;
 
-// README "Results": the 30 Hz column misses 3 % over delays {0, 1} (piezotune 3.85 %,
-// the independent numpy re-implementation 3.82 %). It must stay that column's only miss,
-// and not get worse than the independent implementation's figure plus 10 %.
-constexpr double kThirtyHertzKnownBound = 1.1 * 3.82;  // [%]
+// README "Results": the 30 Hz column misses 3 % over delays {0, 1} (run.sh's table:
+// piezotune 3.761 %, the independent numpy re-implementation 3.683 %; 3.63-3.79 % over 8
+// tables of either model). It must stay that column's only miss, and not get worse than
+// the independent implementation's figure plus 10 %.
+constexpr double kThirtyHertzKnownBound = 1.1 * 3.683;  // [%]
 
 TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
   const TempDir dir;
