@@ -48,7 +48,21 @@ for ranks in 1 2 3; do
   cmp -s gains_0.json "gains_$ranks.json" || fail "gains.json on $ranks ranks differs from one process"
   cmp -s verify_0.rows "verify_$ranks.rows" || fail "verify JSON on $ranks ranks differs from one process"
 done
+# The batched search (CMA-ES from 3 starts and its lockstep polishes): the same table on 1
+# process and 1, 2, 3 ranks.
+sed -e 's/"global": "isres",/"global": "cmaes", "starts": 3,/' -e 's/"global_evaluations": 40,/"global_evaluations": 240,/' \
+  spec.json > batched.json
+grep -q '"cmaes"' batched.json || fail "batched.json is not a CMA-ES spec"
+for ranks in 0 1 2 3; do
+  run "$ranks" tune --model model.json --spec batched.json --out "batched_$ranks.json" --threads 1 --quiet \
+    > /dev/null 2>&1 || fail "batched tune on $ranks ranks exited $?"
+done
+grep -q '"agreeing_starts"' batched_0.json || fail "batched_0.json has no agreement count"
+for ranks in 1 2 3; do
+  cmp -s batched_0.json "batched_$ranks.json" || fail "the batched search on $ranks ranks differs from one process"
+done
 ls -A | grep -q '\.tmp\.' && fail "a temporary file was left behind"
+ls -A | grep -q 'checkpoint' && fail "a finished tune left its checkpoint"
 # A sweep of 7 sines at 2 delays is 7 lane kinds of 1 scenario each: singletons spread
 # over the ranks (simulate prints the metrics of every run).
 for ranks in 0 3; do
