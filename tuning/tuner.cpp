@@ -333,15 +333,14 @@ std::vector<int> RankPoints(const std::vector<Evaluation>& e, std::size_t begin,
   return order;
 }
 
-
 // The global stages whose rounds are batches of many points (and whose polish runs from
 // several candidates in lockstep).
 bool Batched(GlobalAlgorithm g) { return g == GlobalAlgorithm::kMultistart || g == GlobalAlgorithm::kCmaes; }
 
-// The multistart's starting points: the given start (the baseline) first, then a Latin
-// hypercube of the log-gain box (each dimension cut into as many strata as points, one
-// point in each, at a uniform place), drawn from the column's seed.
-std::vector<std::vector<double>> MultistartStarts(const GainSpace& space, int count, std::uint64_t seed,
+// `count` points of the log-gain box: the given start (the baseline) first, then a Latin
+// hypercube (each dimension cut into as many strata as points, one point in each, at a
+// uniform place), drawn from the column's seed.
+std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int count, std::uint64_t seed,
                                                   const std::vector<double>* start) {
   std::vector<std::vector<double>> out;
   if (start) out.push_back(*start);
@@ -408,17 +407,17 @@ std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space, const Alg
 std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
                                        const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
                                        StageReport& report) {
-  const std::vector<std::vector<double>> starts = MultistartStarts(space, algorithm.starts, seed, start);
+  const std::vector<std::vector<double>> starts = LatinHypercube(space, algorithm.starts, seed, start);
   std::vector<BestPoint> out = LocalSearchesInLockstep(space, algorithm, starts, algorithm.global_evaluations / algorithm.starts,
                                                        seed, stop, column, report);
   report.algorithm = "multistart(" + report.algorithm + ")";
   return out;
 }
 
-// The CMA-ES stage: `starts` instances from the multistart's points (the baseline first),
-// each restarted with twice its population when it converges (IPOP), all in lockstep: a
-// generation of every instance is one batch. A generation runs only if all of it fits in
-// the budget. Each instance's best over its runs is its start's result.
+// The CMA-ES stage: a space-filling design, then `starts` instances from its best distinct
+// points, each restarted with twice its population when it converges (IPOP), all in
+// lockstep: a generation of every instance is one batch. A generation runs only if all of
+// it fits in the budget. Each instance's best over its runs is its start's result.
 std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
                                    const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
                                    StageReport& report) {
@@ -450,7 +449,7 @@ std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& a
   // kDesignSeparation apart, and restart at the next such points (then at uniform ones).
   const auto starts = static_cast<std::size_t>(algorithm.starts);
   const int design_size = std::min(budget, std::max(algorithm.starts, static_cast<int>(kDesignShare * budget)));
-  const std::vector<std::vector<double>> design = MultistartStarts(space, design_size, seed, start);
+  const std::vector<std::vector<double>> design = LatinHypercube(space, design_size, seed, start);
   const std::vector<Evaluation> design_evaluations = column.Evaluate(design);
   int used = design_size, restarts = 0;
   std::vector<Eigen::VectorXd> means;  // every start's mean so far (cube)

@@ -1,16 +1,18 @@
 #pragma once
-// Robust gain tuning (docs/design.md section 9, issue 4). For every variant to search and
-// every column of the spec: a global NLopt stage (isres, orig_direct_l, or direct_l /
-// crs2 / mlsl_lds inside AUGLAG) and then a local polish (cobyla, or bobyqa / sbplx /
-// neldermead inside AUGLAG) from the best point found, both under the hard constraint
-// max |u_cmd| <= U over every scenario. Each objective evaluation is one RunBatch call
-// (ColumnObjective). Gains tuned for one column are independent of the others, so the
+// Robust gain tuning (docs/design.md, "Tuning"; docs/robust-tuning.md, "The search"). For
+// every variant to search and every column of the spec: a global stage and then a local
+// polish, under the hard constraint max |u_cmd| <= U over every scenario. The default
+// global stage is batched: a space-filling design, then `starts` CMA-ES instances in
+// lockstep, then the local algorithm (COBYLA) from each instance's best, in lockstep, so
+// that every round of the search is ONE RunBatch of many candidates (ColumnObjective::
+// EvaluateMany); "multistart" runs `starts` local searches in lockstep. The NLopt global
+// stages (isres, orig_direct_l, or direct_l / crs2 / mlsl_lds inside AUGLAG) evaluate one
+// point at a time. Gains tuned for one column are independent of the others, so the
 // columns (and variants) are separate problems: up to `threads` of them run at once,
-// each on its own thread with its own NLopt RNG stream (nlopt::srand with a seed
-// derived from the spec's seed and the column; so a variant found by a search gets the
-// same gains when tuned alone), and each calls RunBatch with
-// `threads` workers. The results depend on the spec and seed only, never on the
-// thread count or the scheduling.
+// each with its own random streams (derived from the spec's seed and the column; so a
+// variant found by a search gets the same gains when tuned alone), and each calls
+// RunBatch with `threads` workers. The results depend on the spec and seed only, never
+// on the thread, lane or rank count or the scheduling.
 //
 // Worst case over the box, not over draws (the spec's "analysis"): a column is first
 // tuned on a small active set (the nominal plant and the `initial_plants` plants with the
