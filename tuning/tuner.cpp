@@ -41,6 +41,7 @@ constexpr std::uint64_t kPolishStream = 0x504f4c495348ULL;  // "POLISH": the pol
 constexpr double kCmaesInitialStep = 0.1;  // CMA-ES sigma0, of the log-gain box's width per axis
 constexpr double kDesignShare = 0.25;      // of the CMA-ES stage's budget: the first, space-filling batch
 constexpr double kDesignSeparation = 0.15;  // between two starts' means (cube units, Euclidean)
+constexpr std::size_t kDesignBatch = 128;   // design points per batch (a stop is seen between two)
 constexpr int kCmaesMaxPopulation = 256;   // IPOP doubles lambda up to this
 
 using Clock = std::chrono::steady_clock;
@@ -450,7 +451,23 @@ std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& a
   const auto starts = static_cast<std::size_t>(algorithm.starts);
   const int design_size = std::min(budget, std::max(algorithm.starts, static_cast<int>(kDesignShare * budget)));
   const std::vector<std::vector<double>> design = LatinHypercube(space, design_size, seed, start);
-  const std::vector<Evaluation> design_evaluations = column.Evaluate(design);
+  // In batches of at most kDesignBatch points, so that a stop request is seen within one.
+  std::vector<Evaluation> design_evaluations;
+  for (std::size_t begin = 0; begin < design.size() && !stop.requested(); begin += kDesignBatch) {
+    const std::vector<std::vector<double>> part(design.begin() + static_cast<std::ptrdiff_t>(begin),
+                                                design.begin() + static_cast<std::ptrdiff_t>(std::min(begin + kDesignBatch, design.size())));
+    const std::vector<Evaluation> e = column.Evaluate(part);
+    design_evaluations.insert(design_evaluations.end(), e.begin(), e.end());
+  }
+  if (design_evaluations.size() < design.size()) {  // stopped: the design's points so far are the result
+    report.algorithm = "cmaes(" + std::to_string(starts) + " starts, ipop)";
+    report.evaluations = static_cast<int>(design_evaluations.size());
+    report.batches = column.batches() - batches_before;
+    report.termination = "interrupted";
+    BestPoint found;
+    for (std::size_t i = 0; i < design_evaluations.size(); ++i) found.Add(design[i], design_evaluations[i]);
+    return {found};
+  }
   int used = design_size, restarts = 0;
   std::vector<Eigen::VectorXd> means;  // every start's mean so far (cube)
   std::vector<std::size_t> design_order;

@@ -111,7 +111,7 @@ TEST(SearchTest, CmaesEvaluatesAGenerationOfEveryStartPerBatch) {
   const ColumnOutcome counted = SearchGains(Unconstrained(TwoBasins, &batches), Space(), Batched(), 3);
   EXPECT_EQ(out.x, counted.x);
   EXPECT_LE(out.global.evaluations, Batched().global_evaluations) << "a generation runs only if all of it fits";
-  // The design in one batch, then a generation of at least 8 points of every start in each.
+  // The design in batches of 128, then a generation of at least 8 points of every start in each.
   EXPECT_LE(out.global.batches, Batched().global_evaluations / (Batched().starts * 8) + 1);
   EXPECT_EQ(out.evaluations, out.global.evaluations + out.local.evaluations);
   EXPECT_EQ(batches.load(), out.batches);
