@@ -58,7 +58,7 @@ std::string RecordLine(std::size_t task, const RecordedBatch& batch) {
 
 // Rank 0's answer on every rank (each rank reads the same shared file; this keeps them
 // from acting on different readings).
-std::uint64_t RankZeros(std::uint64_t mine) { return cluster::AllGatherValues<std::uint64_t>({mine}).front().front(); }
+std::uint64_t RankZeroValue(std::uint64_t mine) { return cluster::AllGatherValues<std::uint64_t>({mine}).front().front(); }
 
 }  // namespace
 
@@ -103,7 +103,7 @@ void TuneCheckpoint::Open(bool append) {
 
 std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Create(const std::filesystem::path& path,
                                                        const std::string& fingerprint, int ranks) {
-  if (RankZeros(std::filesystem::exists(path) ? 1 : 0))
+  if (RankZeroValue(std::filesystem::exists(path) ? 1 : 0))
     Refuse(path, "a checkpoint of an unfinished tune is there: continue it with --resume, or remove it to start over");
   // The file is made with the first record: a run refused at its first batch (ranks that
   // disagree, which MPI_Abort ends without unwinding) leaves none behind.
@@ -115,7 +115,7 @@ std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Resume(const std::filesystem::pa
   std::unique_ptr<TuneCheckpoint> c(new TuneCheckpoint(path, fingerprint, ranks));
   std::string text;
   if (std::filesystem::exists(path)) text = ReadWholeFile(path);
-  if (RankZeros(text.empty() ? 0 : 1) == 0)
+  if (RankZeroValue(text.empty() ? 0 : 1) == 0)
     Refuse(path, "no checkpoint to resume (tune writes it beside --out as it runs and removes it when the table is written)");
   std::istringstream lines(text);
   std::string line;
@@ -150,7 +150,7 @@ std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Resume(const std::filesystem::pa
     kept += line + "\n";
     ++count;
   }
-  if (RankZeros(count) != count) Refuse(path, "the ranks read different checkpoints (is the folder shared by every node?)");
+  if (RankZeroValue(count) != count) Refuse(path, "the ranks read different checkpoints (is the folder shared by every node?)");
   WriteFileAtomically(path, kept);
   c->Open(true);
   return c;

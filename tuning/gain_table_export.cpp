@@ -22,28 +22,20 @@ nlohmann::json AgreementToJson(const SearchAgreement& a) {
           {"best_cost", NumberOrNull(a.best_cost)},
           {"worst_cost", NumberOrNull(a.worst_cost)},
           {"costs", costs},
-          {"warning", a.warn() ? "fewer than " + std::to_string(kMinAgreeingStarts) +
-                                     " starts agree: the optimum may not be the global one"
-                               : ""}};
+          {"warning", a.warning()}};
 }
 
 std::optional<SearchAgreement> AgreementOf(const GainColumn& column) {
   if (!column.metrics.is_object() || !column.metrics.contains("tuning")) return std::nullopt;
   const nlohmann::json& tuning = column.metrics["tuning"];
   if (!tuning.is_object() || !tuning.contains("search") || !tuning["search"].is_object()) return std::nullopt;
+  // The counts follow from the starts' costs (null: no feasible point), by the tuner's rule.
   const nlohmann::json& s = tuning["search"];
-  auto number = [](const nlohmann::json& v) {
-    return v.is_number() ? v.get<double>() : std::numeric_limits<double>::infinity();
-  };
-  SearchAgreement a;
-  a.starts = s.value("starts", 0);
-  a.feasible = s.value("feasible_starts", 0);
-  a.agreeing = s.value("agreeing_starts", 0);
-  a.best_cost = number(s.value("best_cost", nlohmann::json()));
-  a.worst_cost = number(s.value("worst_cost", nlohmann::json()));
+  std::vector<double> costs;
   if (s.contains("costs") && s["costs"].is_array())
-    for (const nlohmann::json& c : s["costs"]) a.costs.push_back(number(c));
-  return a;
+    for (const nlohmann::json& c : s["costs"])
+      costs.push_back(c.is_number() ? c.get<double>() : std::numeric_limits<double>::infinity());
+  return AgreementOfStarts(std::move(costs));
 }
 
 namespace {

@@ -105,7 +105,7 @@ std::string AgreementText(const SearchAgreement& a) {
   if (a.feasible == 0) s << "none feasible";
   else s << Sci(a.best_cost) << " best, " << Sci(a.worst_cost) << " worst of " << a.feasible << " feasible";
   s << ")";
-  if (a.warn()) s << "; WARNING: fewer than " << kMinAgreeingStarts << " starts agree, the optimum may not be the global one";
+  if (a.warn()) s << "; WARNING: " << a.warning();
   return s.str();
 }
 

@@ -415,6 +415,20 @@ std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSp
   return out;
 }
 
+// The design's evaluations, in batches of at most kDesignBatch points so that a stop
+// request is seen within one; fewer than the design's points when stopped.
+std::vector<Evaluation> EvaluateDesign(const std::vector<std::vector<double>>& design, StopFlags stop,
+                                       ColumnEvaluations& column) {
+  std::vector<Evaluation> out;
+  for (std::size_t begin = 0; begin < design.size() && !stop.requested(); begin += kDesignBatch) {
+    const auto first = design.begin() + static_cast<std::ptrdiff_t>(begin);
+    const std::vector<Evaluation> e =
+        column.Evaluate({first, first + static_cast<std::ptrdiff_t>(std::min(kDesignBatch, design.size() - begin))});
+    out.insert(out.end(), e.begin(), e.end());
+  }
+  return out;
+}
+
 // The CMA-ES stage: a space-filling design, then `starts` instances from its best distinct
 // points, each restarted with twice its population when it converges (IPOP), all in
 // lockstep: a generation of every instance is one batch. A generation runs only if all of
@@ -445,20 +459,13 @@ std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& a
   };
   const int budget = algorithm.global_evaluations;
   const int batches_before = column.batches();
-  // A space-filling design first, in one batch: a Latin hypercube (the baseline first) of
-  // kDesignShare of the budget. The instances start at its best points that lie at least
+  // A space-filling design first: a Latin hypercube (the baseline first) of kDesignShare of
+  // the budget. The instances start at its best points that lie at least
   // kDesignSeparation apart, and restart at the next such points (then at uniform ones).
   const auto starts = static_cast<std::size_t>(algorithm.starts);
   const int design_size = std::min(budget, std::max(algorithm.starts, static_cast<int>(kDesignShare * budget)));
   const std::vector<std::vector<double>> design = LatinHypercube(space, design_size, seed, start);
-  // In batches of at most kDesignBatch points, so that a stop request is seen within one.
-  std::vector<Evaluation> design_evaluations;
-  for (std::size_t begin = 0; begin < design.size() && !stop.requested(); begin += kDesignBatch) {
-    const std::vector<std::vector<double>> part(design.begin() + static_cast<std::ptrdiff_t>(begin),
-                                                design.begin() + static_cast<std::ptrdiff_t>(std::min(begin + kDesignBatch, design.size())));
-    const std::vector<Evaluation> e = column.Evaluate(part);
-    design_evaluations.insert(design_evaluations.end(), e.begin(), e.end());
-  }
+  const std::vector<Evaluation> design_evaluations = EvaluateDesign(design, stop, column);
   if (design_evaluations.size() < design.size()) {  // stopped: the design's points so far are the result
     report.algorithm = "cmaes(" + std::to_string(starts) + " starts, ipop)";
     report.evaluations = static_cast<int>(design_evaluations.size());
@@ -601,7 +608,6 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
   // reproducible whatever else runs on other threads.
   nlopt::srand(static_cast<unsigned long>(seed));
   ColumnEvaluations column(evaluate, on_evaluation, on_point);
-  Search search(column.Single(), stop);
   ColumnOutcome out;
   const std::vector<double> x0 = start ? *start : space.center();
   if (Batched(algorithm.global)) {
@@ -615,6 +621,7 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
   } else if (!starts.empty()) {
     PolishCandidates(space, algorithm, starts, {}, seed, stop, column, out);
   } else {
+    Search search(column.Single(), stop);
     int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
     int start_evaluations = 0;
     double start_cost = kInf;
@@ -671,8 +678,8 @@ struct TaskJournal {
   std::size_t next = 0;  // the next batch to replay
 };
 
-// The objective on decision vectors; with a journal, a recorded batch is replayed (it must
-// be asked for the same points) and a new one is recorded.
+// The objective on decision vectors; with a journal (a tune with a checkpoint), a recorded
+// batch is replayed (it must be asked for the same points) and a new one is recorded.
 DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const GainSpace& space,
                                          TaskJournal* journal) {
   return [&objective, &space, journal](const std::vector<std::vector<double>>& points) {
@@ -690,7 +697,7 @@ DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const
     gains.reserve(points.size());
     for (const std::vector<double>& x : points) gains.push_back(space.ToGains(x));
     std::vector<Evaluation> out = objective.EvaluateMany(gains);
-    if (journal && journal->checkpoint) journal->checkpoint->Record(journal->task, {hash, out});
+    if (journal) journal->checkpoint->Record(journal->task, {hash, out});
     return out;
   };
 }
@@ -732,6 +739,11 @@ bool Better(const VariantOutcome& a, const VariantOutcome& b) {
 }
 
 }  // namespace
+
+std::string SearchAgreement::warning() const {
+  if (!warn()) return "";
+  return "fewer than " + std::to_string(kMinAgreeingStarts) + " starts agree: the optimum may not be the global one";
+}
 
 SearchAgreement AgreementOfStarts(std::vector<double> costs) {
   SearchAgreement a;
@@ -941,6 +953,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       TaskJournal journal{options.checkpoint, task_index, nullptr, 0};
       if (options.checkpoint && task_index < options.checkpoint->recorded().size())
         journal.replay = &options.checkpoint->recorded()[task_index];
+      TaskJournal* const journal_if_any = options.checkpoint ? &journal : nullptr;
       auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a, const std::vector<double>* x0,
                          const std::vector<std::vector<double>>& candidates) {
         const ColumnObjective objective(set, task.sweep, column.objective, task.constraints,
@@ -948,7 +961,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
         const std::int64_t samples = objective.samples_per_evaluation();
         return TuneColumnImpl(objective, space, a, seed, stop,
                               [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
-                              x0, {}, candidates, &journal);
+                              x0, {}, candidates, journal_if_any);
       };
       ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr, {});
       // Then the worst-case rounds: analyse the whole set and the box at the gains, grow

@@ -68,6 +68,20 @@ struct Candidate {
   double worst_badness = 0.0;
 };
 
+// Gains as the analysis found them: the whole set's evaluation, and the worst plant of the
+// set or of the box search.
+Candidate Scored(const GainSet& gains, const std::vector<double>& x, const WorstCaseResult& w) {
+  const PlantScore* worst = nullptr;
+  for (const PlantScore& p : w.plants)
+    if (!worst || p.badness > worst->badness) worst = &p;
+  Candidate c{gains, x, w.whole_set, worst ? worst->plant.label : "", worst ? worst->badness : 0.0};
+  if (w.searched && w.searched->badness > c.worst_badness) {
+    c.worst = w.searched->plant.label;
+    c.worst_badness = w.searched->badness;
+  }
+  return c;
+}
+
 bool Better(const Candidate& a, const Candidate& b) {
   if (a.whole.feasible != b.whole.feasible) return a.whole.feasible;
   return Badness(a.whole) < Badness(b.whole);
@@ -149,19 +163,12 @@ void WorstCaseRounds(
     analysis.search_evaluations += w.search_evaluations;
     // The worst plant of the set, the worst not yet active, and the search's plant.
     const PlantScore* worst_outside = nullptr;
-    const PlantScore* worst_any = nullptr;
     for (std::size_t i = 0; i < w.plants.size(); ++i) {
       const PlantScore& p = w.plants[i];
-      if (!worst_any || p.badness > worst_any->badness) worst_any = &p;
       const bool is_active = std::find(active_plants.begin(), active_plants.end(), whole[i]) != active_plants.end();
       if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
     }
-    Candidate candidate{outcome.gains, outcome.x, w.whole_set, worst_any ? worst_any->plant.label : "",
-                        worst_any ? worst_any->badness : 0.0};
-    if (w.searched && w.searched->badness > candidate.worst_badness) {
-      candidate.worst = w.searched->plant.label;
-      candidate.worst_badness = w.searched->badness;
-    }
+    const Candidate candidate = Scored(outcome.gains, outcome.x, w);
     if (!kept || Better(candidate, *kept)) kept = candidate;
     if (last) break;
     // Significantly worse than what the active set saw at these gains?
@@ -206,10 +213,7 @@ void WorstCaseRounds(
     const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, variant, gains, whole, column.objective,
                                                constraints, WorstCaseSearch{0, 0}, threads);
     progress(w.samples);
-    const PlantScore* worst = nullptr;
-    for (const PlantScore& p : w.plants)
-      if (!worst || p.badness > worst->badness) worst = &p;
-    Candidate candidate{gains, x, w.whole_set, worst ? worst->plant.label : "", worst ? worst->badness : 0.0};
+    const Candidate candidate = Scored(gains, x, w);
     if (Better(candidate, *kept)) kept = candidate;
   }
   outcome.gains = kept->gains;

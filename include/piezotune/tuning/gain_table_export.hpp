@@ -15,8 +15,9 @@
 
 namespace piezotune {
 
-// A column's metrics.tuning.search (the agreement of a batched search's starts) and back;
-// nullopt when the column has none (a table of another search, or an older one).
+// A column's metrics.tuning.search (the agreement of a batched search's starts) and back,
+// the counts recomputed from its costs (AgreementOfStarts); nullopt when the column has
+// none (a table of another search, or an older one).
 nlohmann::json AgreementToJson(const SearchAgreement& agreement);
 std::optional<SearchAgreement> AgreementOf(const GainColumn& column);
 

@@ -76,6 +76,8 @@ struct SearchAgreement {
   double worst_cost = std::numeric_limits<double>::infinity();  // the spread's other end
   std::vector<double> costs;  // each start's best feasible cost (+inf: none), start order
   bool warn() const { return starts > 0 && agreeing < kMinAgreeingStarts; }
+  // "fewer than 2 starts agree: ..." when warn(), else "".
+  std::string warning() const;
 };
 
 // The agreement of the starts' best costs (+inf: a start with no feasible point).
