@@ -6,6 +6,8 @@
 
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/json_util.hpp"
+#include "piezotune/sim/parallel.hpp"
+#include "piezotune/sim/simulator.hpp"
 
 namespace piezotune {
 
@@ -113,6 +115,46 @@ struct SweepExtremes {
   double Peaking() const { return any ? peaking_db : kNotMeasured; }
 };
 
+// The time after which a run's |x - xd| stays within `bound` [m]: t_k+1 of the last sample
+// k outside it (0 if none is), +inf when the last sample is outside or the run diverged.
+class ErrorConvergence final : public TraceSink {
+ public:
+  explicit ErrorConvergence(double bound) : bound_(bound) {}
+  void Append(const TraceRow& row) override {
+    last_ = row.t;
+    if (!(std::abs(row.x - row.xd) <= bound_)) outside_ = row.t, any_ = true;
+  }
+  double Time(const ScenarioResult& result, double ts) const {
+    if (result.diverged || (any_ && outside_ == last_)) return kInf;
+    return any_ ? outside_ + ts : 0.0;
+  }
+
+ private:
+  double bound_, last_ = 0.0, outside_ = 0.0;
+  bool any_ = false;
+};
+
+// The worst ErrorConvergence over the runs, each run again with the sink (the batch runner
+// keeps no per-sample rows).
+double WorstErrorConvergence(const std::vector<Scenario>& runs, double percent, int threads) {
+  std::vector<double> times(runs.size(), 0.0);
+  ParallelFor(runs.size(), threads, [&](std::size_t i) {
+    ErrorConvergence sink(percent / 100.0 * runs[i].reference.scale());
+    const ScenarioResult r = SimulateScenario(runs[i], &sink);
+    times[i] = sink.Time(r, runs[i].sample_time);
+  });
+  double worst = 0.0;
+  for (const double t : times) worst = std::max(worst, t);
+  return worst;
+}
+
+double MisalignmentFloor(const Signal& reference, const Variant& variant, const std::vector<int>& delays, double ts) {
+  if (!reference.periodic() || delays.empty()) return kNotMeasured;
+  double worst = 0.0;
+  for (const int d : delays) worst = std::max(worst, std::abs(static_cast<double>(d) - variant.feedback_shift()));
+  return 200.0 * std::abs(std::sin(3.14159265358979323846 * reference.frequency * worst * ts));
+}
+
 }  // namespace
 
 ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
@@ -138,6 +180,8 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
   // bounded for any robust set; the runs are aggregated in the order of one whole batch.
   RunAggregator reference, step;
   SweepExtremes sweep_all;
+  if (q.max_error_percent) a.error_convergence = 0.0;
+  a.misalignment_floor = MisalignmentFloor(column.reference, variant, factory.delays(), spec.sample_time);
   std::vector<int> plants_measured, plants_met;
   std::size_t own_at = 0, step_at = 0;  // positions in own.included and step_plants
   for (std::size_t lo = 0; lo < factory.plants().size(); lo += kPlantsPerBatch) {
@@ -158,6 +202,10 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
     batch.insert(batch.end(), sweep.begin(), sweep.end());
     if (batch.empty()) continue;
     const std::vector<ScenarioResult> results = RunBatch(batch, {threads});
+    if (q.max_error_percent)
+      a.error_convergence = std::max(a.error_convergence,
+                                     WorstErrorConvergence({batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(own_end)},
+                                                           *q.max_error_percent, threads));
     a.runs += batch.size();
     for (const ScenarioResult& r : results) a.samples += r.samples;
 
@@ -278,6 +326,8 @@ nlohmann::json AssessmentToJson(const ColumnAssessment& a) {
           {"bandwidth_hz", NumberOrNull(a.bandwidth)},
           {"bandwidth_above_sweep", std::isinf(a.bandwidth) && a.bandwidth > 0.0},
           {"nominal_bandwidth_hz", NumberOrNull(a.nominal_bandwidth)},
+          {"error_convergence_s", NumberOrNull(a.error_convergence)},
+          {"misalignment_floor_percent", NumberOrNull(a.misalignment_floor)},
           {"requirements", checks},
           {"meets_requirements", a.meets}};
 }

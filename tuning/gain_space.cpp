@@ -24,14 +24,24 @@ void AddDimension(const std::string& name, const Range& range, std::vector<std::
 
 }  // namespace
 
-GainSpace::GainSpace(const GainBounds& b)
-    : tied_lambdas_(b.lambda1_equals_lambda2), has_theta_(b.theta_max.has_value()) {
+GainSpace::GainSpace(const GainBounds& b, int harmonics)
+    : tied_lambdas_(b.lambda1_equals_lambda2), has_theta_(b.theta_max.has_value()), harmonics_(harmonics) {
+  detail::Require(harmonics >= 0 && harmonics <= kMaxHarmonics, "GainSpace::harmonics", harmonics,
+                  "0 <= harmonics <= kMaxHarmonics");
   AddDimension("beta", b.beta, names_, lower_, upper_);
   AddDimension("alpha", b.alpha, names_, lower_, upper_);
   AddDimension("lambda1", b.lambda1, names_, lower_, upper_);
   if (!tied_lambdas_) AddDimension("lambda2", b.lambda2, names_, lower_, upper_);
   AddDimension("gamma", b.gamma, names_, lower_, upper_);
   if (has_theta_) AddDimension("theta_max", *b.theta_max, names_, lower_, upper_);
+  if (harmonics_ == 0) return;
+  AddDimension("harmonic_gain", b.harmonic_gain_or_default(), names_, lower_, upper_);
+  const Range phase = b.harmonic_phase_or_default();
+  for (int i = 1; i <= harmonics_; ++i) {
+    names_.push_back("harmonic_phase" + std::to_string(i));
+    lower_.push_back(phase.lower);
+    upper_.push_back(phase.upper);
+  }
 }
 
 std::vector<double> GainSpace::center() const {
@@ -53,6 +63,10 @@ GainSet GainSpace::ToGains(const std::vector<double>& x) const {
   g.lambda2 = tied_lambdas_ ? g.lambda1 : next();
   g.gamma = next();
   if (has_theta_) g.theta_max = next();
+  if (harmonics_ > 0) {
+    g.harmonic_gain = next();
+    for (int h = 0; h < harmonics_; ++h) g.harmonic_phase.push_back(x[i++]);
+  }
   return g;
 }
 
@@ -69,6 +83,16 @@ std::vector<double> GainSpace::FromGains(const GainSet& g) const {
   if (!tied_lambdas_) push(g.lambda2);
   push(g.gamma > 0.0 ? g.gamma : std::pow(10.0, lower_[x.size()]));
   if (has_theta_) push(g.theta_max);
+  if (harmonics_ == 0) return x;
+  // A gain set without the term starts it at the bottom of its gain range (nearly off)
+  // and each phase at the middle of its range.
+  push(g.harmonic_gain > 0.0 ? g.harmonic_gain : std::pow(10.0, lower_[x.size()]));
+  for (int h = 0; h < harmonics_; ++h) {
+    const std::size_t i = x.size();
+    const double phase = static_cast<std::size_t>(h) < g.harmonic_phase.size() ? g.harmonic_phase[static_cast<std::size_t>(h)]
+                                                                               : 0.5 * (lower_[i] + upper_[i]);
+    x.push_back(std::clamp(phase, lower_[i], upper_[i]));
+  }
   return x;
 }
 

@@ -195,6 +195,22 @@ void TuningSpec::Validate() const {
   for (const auto* range : {&bounds.beta, &bounds.alpha, &bounds.lambda1, &bounds.lambda2, &bounds.gamma})
     detail::Require(range->lower > 0.0 && range->lower <= range->upper, "TuningSpec::bounds", range->lower,
             "0 < lower <= upper for every gain");
+  // The internal model of the period is a column's own choice, and needs a period.
+  detail::Require(variant.harmonics == 0, "TuningSpec::variant.harmonics", variant.harmonics,
+                  "harmonics = 0 here: give them in a sine column's own variant");
+  for (const Variant& candidate : variant_candidates)
+    detail::Require(candidate.harmonics == 0, "TuningSpec::variant_candidates.harmonics", candidate.harmonics,
+                    "harmonics = 0 here: give them in a sine column's own variant");
+  for (const SpecColumn& c : columns)
+    if (c.variant && c.variant->harmonics > 0)
+      detail::Require(c.reference.periodic(), "TuningSpec::references.variant.harmonics", c.variant->harmonics,
+                      "harmonics = 0 for a reference without a period (column '" + c.name + "': " +
+                          c.reference.ToString() + ")");
+  const Range hg = bounds.harmonic_gain_or_default(), hp = bounds.harmonic_phase_or_default();
+  detail::Require(hg.lower > 0.0 && hg.lower <= hg.upper, "TuningSpec::bounds.harmonic_gain", hg.lower,
+                  "0 < lower <= upper");
+  detail::Require(-kMaxHarmonicPhase <= hp.lower && hp.lower <= hp.upper && hp.upper <= kMaxHarmonicPhase,
+                  "TuningSpec::bounds.harmonic_phase", hp.lower, "-4 pi <= lower <= upper <= 4 pi [rad]");
 }
 
 const SpecColumn& TuningSpec::column(const std::string& name) const {
@@ -348,7 +364,8 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   }
 
   if (auto b = root.find("bounds")) {
-    CheckUnknownKeys(*b, {"beta", "alpha", "lambda1", "lambda2", "gamma", "lambda1_equals_lambda2", "theta_max"});
+    CheckUnknownKeys(*b, {"beta", "alpha", "lambda1", "lambda2", "gamma", "lambda1_equals_lambda2", "theta_max",
+                          "harmonic_gain", "harmonic_phase"});
     GainBounds& g = spec.bounds;
     if (auto v = b->find("beta")) g.beta = RangeFrom(*v);
     if (auto v = b->find("alpha")) g.alpha = RangeFrom(*v);
@@ -357,6 +374,16 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
     if (auto v = b->find("gamma")) g.gamma = RangeFrom(*v);
     g.lambda1_equals_lambda2 = b->boolean_or("lambda1_equals_lambda2", false);
     if (auto v = b->find("theta_max")) g.theta_max = RangeFrom(*v);
+    if (auto v = b->find("harmonic_gain")) g.harmonic_gain = RangeFrom(*v);
+    if (auto v = b->find("harmonic_phase")) {
+      const auto e = v->elements();
+      if (e.size() != 2) v->Fail("expected [lower, upper]");
+      const std::string bound = "|phase| <= " + FormatNumber(kMaxHarmonicPhase) + " rad";
+      const Range r{e[0].number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, bound),
+                    e[1].number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, bound)};
+      if (!(r.lower <= r.upper)) v->Fail("expected lower <= upper");
+      g.harmonic_phase = r;
+    }
   }
 
   if (auto a = root.find("algorithm")) {
@@ -523,6 +550,8 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
                    {"gamma", RangeToJson(b.gamma)},
                    {"lambda1_equals_lambda2", b.lambda1_equals_lambda2},
                    {"theta_max", b.theta_max ? RangeToJson(*b.theta_max) : nlohmann::json(nullptr)}};
+  if (b.harmonic_gain) doc["bounds"]["harmonic_gain"] = RangeToJson(*b.harmonic_gain);
+  if (b.harmonic_phase) doc["bounds"]["harmonic_phase"] = RangeToJson(*b.harmonic_phase);
   const AlgorithmSpec& a = spec.algorithm;
   doc["algorithm"] = {{"global", ToString(a.global)},
                       {"global_evaluations", a.global_evaluations},

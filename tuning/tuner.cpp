@@ -787,6 +787,9 @@ struct Task {
   std::vector<std::size_t> active;  // the first active set (indices into plants())
   std::vector<Scenario> sweep;      // nominal sweep when the objective weighs bandwidth
   std::int64_t planned = 0;         // samples if the whole budget is used
+  GainSpace space;                  // the column's decision vector (its variant's harmonics)
+  GainSet probe;                    // the space's centre: the gains the scenarios are built with
+  std::optional<std::vector<double>> start;  // the baseline's column, in the space
 };
 
 // The first active set: the nominal plant (if in the set) and the `count` others with
@@ -819,9 +822,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   options.Validate();
   const auto start = Clock::now();
   const ScenarioFactory factory(spec, model, model_file, options.threads);
-  const GainSpace space(spec.bounds);
   const std::vector<Variant> variants = spec.variants_to_search();
-  const GainSet probe_gains = space.ToGains(space.center());
   TuneResult result;
 
   // Plants no controller can track under U: refused, or excluded from the column's runs.
@@ -841,12 +842,12 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   }
 
   // Start points: the baseline's column of the same name, or the centre.
-  std::vector<std::optional<std::vector<double>>> starts(spec.columns.size());
+  std::vector<std::optional<GainSet>> starts(spec.columns.size());
   if (spec.start == StartPoint::kBaseline) {
     const GainTable baseline = ReadGainTable(spec.baseline->file);
     for (std::size_t c = 0; c < spec.columns.size(); ++c)
       for (const GainColumn& b : baseline.columns)
-        if (b.name == spec.columns[c].name) starts[c] = space.FromGains(b.gains);
+        if (b.name == spec.columns[c].name) starts[c] = b.gains;
   }
 
   std::vector<Task> tasks;
@@ -859,10 +860,13 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   for (std::size_t v = 0; v < variants.size(); ++v) {
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {
       const SpecColumn& column = spec.columns[c];
-      Task t;
+      Task t{.space = GainSpace(spec.bounds, (column.variant ? *column.variant : variants[v]).harmonics)};
       t.variant = v;
       t.column = c;
       t.run_variant = column.variant ? *column.variant : variants[v];
+      t.probe = t.space.ToGains(t.space.center());
+      if (starts[c]) t.start = t.space.FromGains(*starts[c]);
+      const GainSet& probe_gains = t.probe;
       t.constraints.u_range = spec.u_range;
       if (column.reference.kind == SignalKind::kStep) t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
       t.whole = feasibility[c].included;
@@ -948,7 +952,8 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
       // Per column, not per variant: a variant tuned inside a search gets the same
       // gains as when it is the spec's only variant.
       const std::uint64_t seed = Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
-      std::vector<Scenario> active = factory.Robust(column.reference, task.run_variant, probe_gains, task.active);
+      const GainSpace& space = task.space;
+      std::vector<Scenario> active = factory.Robust(column.reference, task.run_variant, task.probe, task.active);
       const std::size_t task_index = task.variant * spec.columns.size() + task.column;
       TaskJournal journal{options.checkpoint, task_index, nullptr, 0};
       if (options.checkpoint && task_index < options.checkpoint->recorded().size())
@@ -963,7 +968,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
                               [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
                               x0, {}, candidates, journal_if_any);
       };
-      ColumnOutcome outcome = tune_on(active, algorithm, starts[task.column] ? &*starts[task.column] : nullptr, {});
+      ColumnOutcome outcome = tune_on(active, algorithm, task.start ? &*task.start : nullptr, {});
       // Then the worst-case rounds: analyse the whole set and the box at the gains, grow
       // the active set by the worst plant if it is significantly worse, polish again.
       WorstCaseRounds(spec, factory, column, task.run_variant, task.constraints, task.whole, task.active,

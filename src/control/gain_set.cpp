@@ -23,6 +23,14 @@ void GainSet::Validate() const {
   detail::Require(positive(lambda2), "GainSet::lambda2", lambda2, "lambda2 > 0 (finite)");
   detail::Require(std::isfinite(gamma) && gamma >= 0.0, "GainSet::gamma", gamma, "gamma >= 0 (finite)");
   detail::Require(theta_max > 0.0, "GainSet::theta_max", theta_max, "theta_max > 0 (inf: no bound)");
+  detail::Require(std::isfinite(harmonic_gain) && harmonic_gain >= 0.0, "GainSet::harmonic_gain", harmonic_gain,
+                  "harmonic_gain >= 0 (finite)");
+  const auto count = static_cast<int>(harmonic_phase.size());
+  detail::Require(count <= kMaxHarmonics, "GainSet::harmonic_phase", count,
+                  "at most kMaxHarmonics = " + std::to_string(kMaxHarmonics) + " phases");
+  for (const double phase : harmonic_phase)
+    detail::Require(std::isfinite(phase) && std::abs(phase) <= kMaxHarmonicPhase, "GainSet::harmonic_phase", phase,
+                    "|phase| <= " + std::to_string(kMaxHarmonicPhase) + " [rad] (finite)");
 }
 
 void Variant::Validate() const {
@@ -35,6 +43,8 @@ void Variant::Validate() const {
   detail::Require(std::isfinite(compensated_delay) && compensated_delay >= 0.0 && compensated_delay <= kMaxMeasurementDelay,
           "Variant::compensated_delay", compensated_delay,
           "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
+  detail::Require(harmonics >= 0 && harmonics <= kMaxHarmonics, "Variant::harmonics", harmonics,
+                  "0 <= harmonics <= kMaxHarmonics = " + std::to_string(kMaxHarmonics));
 }
 
 void MeasurementModel::Validate() const {

@@ -32,6 +32,7 @@ extern "C" {
 #define @G@_NUM_COLUMNS @N@
 #define @G@_MAX_LINEAR_STATES @L@ /* x, x', the creep elements */
 #define @G@_HISTORY @H@         /* references kept for an aligned delay compensation */
+#define @G@_MAX_HARMONICS @K@   /* the internal model of the period: harmonics at most */
 
 /* Everything one controller carries from sample to sample. Set it up with @P@_init. */
 typedef struct @P@_state {
@@ -39,6 +40,8 @@ typedef struct @P@_state {
   long samples;                 /* samples run since @P@_init */
   double x1_hat, x2_hat;        /* observer: position [m], velocity [m/s] */
   double theta_hat;             /* adaptation [m] */
+  /* The internal model of the period: coefficients p_i, q_i [m] and (cos, sin)(i w t_k). */
+  double hp[@G@_MAX_HARMONICS], hq[@G@_MAX_HARMONICS], hc[@G@_MAX_HARMONICS], hs[@G@_MAX_HARMONICS];
   double q[@G@_MAX_LINEAR_STATES]; /* the controller's model: x, x', creep [m, m/s, m] */
   double h;                     /* its Bouc-Wen state h_hat [m] */
   double v_prev;                /* the voltage applied over the previous sample [V] */
@@ -62,7 +65,8 @@ double @P@_compensated_delay(int column);
 /* sizeof(@P@_state), for callers that allocate it themselves (a foreign-function interface). */
 int @P@_state_size(void);
 
-/* Rest: observer, adaptation and model at zero, no reference history. */
+/* Rest: observer, adaptation and model at zero, no reference history; the internal model
+   of the period at zero with its phase at 0 (t = 0 is this call). */
 void @P@_init(@P@_state *s, int column);
 
 /* One controller sample at t_k: y_k [m], the reference xd(t_k) [m] and its first two
@@ -114,6 +118,10 @@ void @P@_init(@P@_state *s, int column) {
   s->samples = 0;
   s->x1_hat = s->x2_hat = s->theta_hat = 0.0;
   for (i = 0; i < @G@_MAX_LINEAR_STATES; ++i) s->q[i] = 0.0;
+  for (i = 0; i < @G@_MAX_HARMONICS; ++i) {
+    s->hp[i] = s->hq[i] = s->hs[i] = 0.0;
+    s->hc[i] = 1.0;
+  }
   s->h = s->v_prev = s->u_cmd = s->z = 0.0;
   s->fault = 0;
   for (i = 0; i < @G@_HISTORY; ++i) s->xd_history[i] = s->xd_dot_history[i] = 0.0;
@@ -295,9 +303,15 @@ static void @P@_observer(const @P@_column *c, @P@_state *s, double y, double v, 
 double @P@_step_at(@P@_state *s, double y, double xd, double xd_dot, double xd_ddot, double xd_fb,
                    double xd_fb_dot) {
   const @P@_column *c = &@P@_columns[s->column];
-  double xi1, xi2, s1, z, k, n = 0.0, f, u, v, m = 0.0;
+  double xi1, xi2, s1, z, k, n = 0.0, f, u, v, m = 0.0, theta = s->theta_hat;
   int i;
-  /* ControlLaw (control/bounded_backstepping.hpp) */
+  /* AdaptiveTerm (control/bounded_backstepping.hpp): theta_hat, plus the internal model's theta_h */
+  if (c->harmonics > 0) {
+    double sum = s->hp[0] * s->hc[0] + s->hq[0] * s->hs[0];
+    for (i = 1; i < c->harmonics; ++i) sum = sum + (s->hp[i] * s->hc[i] + s->hq[i] * s->hs[i]);
+    theta = s->theta_hat + sum;
+  }
+  /* ControlLaw */
   xi1 = y - xd_fb;
   xi2 = s->x2_hat - xd_fb_dot;
   s1 = @P@_tanh(xi1);
@@ -307,9 +321,22 @@ double @P@_step_at(@P@_state *s, double y, double xd, double xd_dot, double xd_d
   if (c->nominal == 1) n = y + c->ctl_b * s->x2_hat;
   if (c->nominal == 2) n = xd + c->ctl_b * xd_dot;
   f = c->feedforward ? s->h : 0.0;
-  u = c->inv_dp * (-s->theta_hat + n + f + c->ctl_a * (xd_ddot - k));
+  u = c->inv_dp * (-theta + n + f + c->ctl_a * (xd_ddot - k));
   /* UpdateTheta */
   s->theta_hat = @P@_clamp(s->theta_hat + c->gamma_ts * z, -c->theta_max, c->theta_max);
+  /* UpdateHarmonics: the coefficients along the advanced regressor, then the phase to t_k+1 */
+  {
+    const double gz = c->harmonic_gain_ts * z;
+    for (i = 0; i < c->harmonics; ++i) {
+      const double along_cos = s->hc[i] * c->cos_phase[i] - s->hs[i] * c->sin_phase[i];
+      const double along_sin = s->hs[i] * c->cos_phase[i] + s->hc[i] * c->sin_phase[i];
+      const double cos_next = s->hc[i] * c->cos_step[i] - s->hs[i] * c->sin_step[i];
+      s->hp[i] = @P@_clamp(s->hp[i] + gz * along_cos, -c->harmonic_max, c->harmonic_max);
+      s->hq[i] = @P@_clamp(s->hq[i] + gz * along_sin, -c->harmonic_max, c->harmonic_max);
+      s->hs[i] = s->hs[i] * c->cos_step[i] + s->hc[i] * c->sin_step[i];
+      s->hc[i] = cos_next;
+    }
+  }
   s->u_cmd = u;
   s->z = z;
   /* Saturate: the amplifier's range; a command that is not finite applies 0 V. */
@@ -450,8 +477,9 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
     variant.Validate();
     const ObserverCoefficients<double> o = MakeObserverCoefficients(model.a, model.b, model.dp, column.gains,
                                                                     variant.discretization, variant.substeps, ts);
-    const ControllerCoefficients<double> k = MakeControllerCoefficients(model.a, model.b, model.dp, column.gains,
-                                                                        variant, ts);
+    const ControllerCoefficients<double> k =
+        MakeControllerCoefficients(model.a, model.b, model.dp, column.gains, variant, ts,
+                                   PeriodFrequency(column.reference), std::max(std::abs(model.U.min), std::abs(model.U.max)));
     const bool model_based = variant.observer_model == ObserverModel::kModelBased;
     const double shift = variant.feedback_shift();
     history = std::max(history, static_cast<int>(std::ceil(shift)) + 1);
@@ -480,7 +508,15 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
     for (int r = 0; r < kMaxLinearStates; ++r) columns << (r ? ", " : "") << C(update.gamma_v[r]);
     columns << "},\n   {";
     for (int r = 0; r < kMaxLinearStates; ++r) columns << (r ? ", " : "") << C(update.gamma_h[r]);
-    columns << "}}" << (i + 1 < table.columns.size() ? "," : "") << "\n";
+    columns << "},\n   /* the internal model of the period: harmonics, Ts*gamma_h, h_max, (cos, sin)(phi_i), "
+               "(cos, sin)(i w Ts) */\n   "
+            << k.harmonics << ", " << C(k.harmonic_gain_ts) << ", " << C(k.harmonic_max);
+    for (const auto* row : {&k.cos_phase, &k.sin_phase, &k.cos_step, &k.sin_step}) {
+      columns << ",\n   {";
+      for (int h = 0; h < kMaxHarmonics; ++h) columns << (h ? ", " : "") << C((*row)[h]);
+      columns << "}";
+    }
+    columns << "}" << (i + 1 < table.columns.size() ? "," : "") << "\n";
   }
   columns << "};\n";
 
@@ -489,6 +525,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
     text = Replace(std::move(text), "@G@", guard);
     text = Replace(std::move(text), "@N@", std::to_string(table.columns.size()));
     text = Replace(std::move(text), "@L@", std::to_string(kMaxLinearStates));
+    text = Replace(std::move(text), "@K@", std::to_string(kMaxHarmonics));
     return Replace(std::move(text), "@H@", std::to_string(history));
   };
   std::ostringstream provenance;
@@ -510,6 +547,9 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
        << "  int track_model;\n  double bw_A, bw_B, bw_C;\n  int n;\n"
        << "  double phi[" << kMaxLinearStates << "][" << kMaxLinearStates << "], gamma_v[" << kMaxLinearStates
        << "], gamma_h[" << kMaxLinearStates << "];\n"
+       << "  int harmonics;\n  double harmonic_gain_ts, harmonic_max;\n"
+       << "  double cos_phase[" << kMaxHarmonics << "], sin_phase[" << kMaxHarmonics << "], cos_step["
+       << kMaxHarmonics << "], sin_step[" << kMaxHarmonics << "];\n"
        << "} " << prefix << "_column;\n\n"
        << fill(columns.str()) << fill(PortableMathConstants()) << fill(kSourceCode);
   code.source = body.str();

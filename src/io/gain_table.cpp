@@ -23,7 +23,7 @@ auto Translate(const JsonView& view, F&& parse) {
 }  // namespace
 
 nlohmann::json VariantToJson(const Variant& v) {
-  return {{"control_law", ToString(v.control_law)},
+  nlohmann::json out = {{"control_law", ToString(v.control_law)},
           {"nominal_term", ToString(v.nominal_term)},
           {"hysteresis_feedforward", v.hysteresis_feedforward},
           {"observer_model", ToString(v.observer_model)},
@@ -31,12 +31,15 @@ nlohmann::json VariantToJson(const Variant& v) {
           {"substeps", v.substeps},
           {"delay_compensation", ToString(v.delay_compensation)},
           {"compensated_delay", v.compensated_delay}};
+  if (v.harmonics > 0) out["harmonics"] = v.harmonics;  // written only when on
+  return out;
 }
 
 Variant VariantFromJson(const JsonView& view) {
   view.require_object();
   CheckUnknownKeys(view, {"control_law", "nominal_term", "hysteresis_feedforward", "observer_model",
-                          "discretization", "substeps", "delay_compensation", "compensated_delay"});
+                          "discretization", "substeps", "delay_compensation", "compensated_delay",
+                          "harmonics"});
   Variant v;
   if (auto f = view.find("control_law"))
     v.control_law = Translate(*f, [&] { return ParseControlLawForm(f->string()); });
@@ -63,6 +66,12 @@ Variant VariantFromJson(const JsonView& view) {
   if (auto f = view.find("compensated_delay"))
     v.compensated_delay = f->number_in(0.0, kMaxMeasurementDelay,
                                        "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " samples");
+  if (auto f = view.find("harmonics")) {
+    const auto h = f->integer();
+    if (h < 0 || h > kMaxHarmonics)
+      f->Fail("expected 0.." + std::to_string(kMaxHarmonics) + " harmonics, got " + std::to_string(h));
+    v.harmonics = static_cast<int>(h);
+  }
   return v;
 }
 
@@ -74,12 +83,18 @@ Variant PatchedVariant(const nlohmann::json& base, const JsonView& patch) {
 }
 
 nlohmann::json GainSetToJson(const GainSet& g) {
-  return {{"beta", g.beta}, {"alpha", g.alpha}, {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
-          {"gamma", g.gamma}, {"theta_max", NumberOrNull(g.theta_max)}};
+  nlohmann::json out = {{"beta", g.beta}, {"alpha", g.alpha}, {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
+                        {"gamma", g.gamma}, {"theta_max", NumberOrNull(g.theta_max)}};
+  if (!g.harmonic_phase.empty()) {  // the internal model of the period, only when on
+    out["harmonic_gain"] = g.harmonic_gain;
+    out["harmonic_phase"] = g.harmonic_phase;
+  }
+  return out;
 }
 
 GainSet GainSetFromJson(const JsonView& view) {
-  CheckUnknownKeys(view, {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max"});
+  CheckUnknownKeys(view, {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max", "harmonic_gain",
+                          "harmonic_phase"});
   GainSet g;
   g.beta = view.positive("beta");
   g.alpha = view.positive("alpha");
@@ -87,6 +102,16 @@ GainSet GainSetFromJson(const JsonView& view) {
   g.lambda2 = view.positive("lambda2");
   g.gamma = view.at("gamma").number_in(0.0, std::numeric_limits<double>::max(), "gamma >= 0");
   if (auto t = view.find("theta_max")) g.theta_max = t->positive();
+  if (auto f = view.find("harmonic_gain"))
+    g.harmonic_gain = f->number_in(0.0, std::numeric_limits<double>::max(), "harmonic_gain >= 0");
+  if (auto f = view.find("harmonic_phase")) {
+    const std::vector<JsonView> phases = f->elements();
+    if (phases.size() > static_cast<std::size_t>(kMaxHarmonics))
+      f->Fail("expected at most " + std::to_string(kMaxHarmonics) + " phases, got " + std::to_string(phases.size()));
+    for (const JsonView& phase : phases)
+      g.harmonic_phase.push_back(
+          phase.number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, "|phase| <= " + std::to_string(kMaxHarmonicPhase) + " rad"));
+  }
   return g;
 }
 
@@ -141,6 +166,10 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
     column.reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
     column.gains = GainSetFromJson(c.at("gains"));
     if (auto v = c.find("variant")) column.variant = VariantFromJson(*v);
+    const int harmonics = (column.variant ? *column.variant : table.variant).harmonics;
+    if (static_cast<int>(column.gains.harmonic_phase.size()) != harmonics)
+      c.at("gains").Fail("expected one harmonic_phase per harmonic of the column's variant (" +
+                         std::to_string(harmonics) + "), got " + std::to_string(column.gains.harmonic_phase.size()));
     if (c.has("metrics")) column.metrics = c.value().at("metrics");
     if (c.has("feasibility")) column.feasibility = c.value().at("feasibility");
     table.columns.push_back(std::move(column));

@@ -60,7 +60,9 @@ void AddScenario(cluster::Hash64& h, const Scenario& s) {
   h.Add(s.sample_time);
   h.Add(s.duration.value_or(-1.0));
   const GainSet& g = s.gains;
-  for (const double v : {g.beta, g.alpha, g.lambda1, g.lambda2, g.gamma, g.theta_max}) h.Add(v);
+  for (const double v : {g.beta, g.alpha, g.lambda1, g.lambda2, g.gamma, g.theta_max, g.harmonic_gain}) h.Add(v);
+  h.Add(static_cast<std::uint64_t>(g.harmonic_phase.size()));
+  for (const double v : g.harmonic_phase) h.Add(v);
   const Variant& v = s.variant;
   flag(v.control_law);
   flag(v.nominal_term);
@@ -70,6 +72,7 @@ void AddScenario(cluster::Hash64& h, const Scenario& s) {
   flag(v.substeps);
   flag(v.delay_compensation);
   h.Add(v.compensated_delay);
+  flag(v.harmonics);
   flag(s.mode);
   h.Add(s.seed);
 }

@@ -4,7 +4,8 @@
 // SIMD batch with one scenario per lane; Ops (piezotune/model/scalar.hpp) turns the
 // branches into masks there. Order within sample k (docs/design.md section 6):
 //   y_k measured (the caller: delay, quantisation, noise; SensorReading)
-//   Command:  u_k from y_k, the observer at t_k and theta_hat_k; theta_hat_k+1
+//   Command:  u_k from y_k, the observer at t_k, theta_hat_k and the internal model's
+//             theta_h_k; theta_hat_k+1, then the internal model's coefficients and phase
 //   (the caller: the runaway test, v_k = sat(u_k))
 //   Advance:  the controller's own plant model follows v_k (its h_hat and creep), the
 //             observer integrates from t_k to t_k+1 with y_k and v_k held, the plant
@@ -37,18 +38,21 @@ struct LoopState {
   PlantState<T> plant, model;
   ObserverEstimate<T> observer;
   T theta_hat = T(0.0);
+  HarmonicState<T> harmonic;  // the internal model of the period (Variant::harmonics)
 };
 
 // The loop's constants for one scenario (its plant, its controller's model, observer,
 // controller, limit), as SimulateScenario runs them; the lane path gathers W of them.
 LoopCoefficients<double> ScenarioLoop(const Scenario& scenario);
 
-// u_k, and theta_hat_k+1 into the state.
+// u_k, and theta_hat_k+1 and the internal model at t_k+1 into the state.
 template <typename T>
 T Command(const LoopCoefficients<T>& c, LoopState<T>& s, const T& y, const SignalSample& feedback,
           const SignalSample& r) {
-  const ControlOutputOf<T> out = ControlLaw(c.controller, y, s.observer.x2_hat, feedback, r, s.theta_hat, s.model.h);
+  const T theta = AdaptiveTerm(c.controller, s.harmonic, s.theta_hat);
+  const ControlOutputOf<T> out = ControlLaw(c.controller, y, s.observer.x2_hat, feedback, r, theta, s.model.h);
   s.theta_hat = UpdateTheta(c.controller, s.theta_hat, out.z);
+  UpdateHarmonics(c.controller, s.harmonic, out.z);
   return out.u_cmd;
 }
 

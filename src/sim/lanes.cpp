@@ -27,7 +27,7 @@ bool SameVariant(const Variant& a, const Variant& b) {
   return a.control_law == b.control_law && a.nominal_term == b.nominal_term &&
          a.hysteresis_feedforward == b.hysteresis_feedforward && a.observer_model == b.observer_model &&
          a.discretization == b.discretization && a.substeps == b.substeps &&
-         a.feedback_shift() == b.feedback_shift();
+         a.feedback_shift() == b.feedback_shift() && a.harmonics == b.harmonics;
 }
 
 LaneIsa Best() {

@@ -145,6 +145,15 @@ struct LaneKernel {
     k.form = in[0].controller.form;
     k.nominal = in[0].controller.nominal;
     k.feedforward = in[0].controller.feedforward;
+    k.harmonics = in[0].controller.harmonics;
+    k.harmonic_gain_ts = lanes([](const L& x) { return x.controller.harmonic_gain_ts; });
+    k.harmonic_max = lanes([](const L& x) { return x.controller.harmonic_max; });
+    for (int i = 0; i < k.harmonics; ++i) {
+      k.cos_phase[i] = lanes([i](const L& x) { return x.controller.cos_phase[i]; });
+      k.sin_phase[i] = lanes([i](const L& x) { return x.controller.sin_phase[i]; });
+      k.cos_step[i] = in[0].controller.cos_step[i];  // the group's reference and Ts
+      k.sin_step[i] = in[0].controller.sin_step[i];
+    }
     c.u_min = lanes([](const L& x) { return x.u_min; });
     c.u_max = lanes([](const L& x) { return x.u_max; });
     c.model_based = in[0].model_based;

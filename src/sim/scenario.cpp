@@ -13,7 +13,13 @@ void Scenario::Validate() const {
   model.Validate();
   measurement.Validate();
   variant.Validate();
-  if (mode == LoopMode::kClosedLoop) gains.Validate();
+  if (mode == LoopMode::kClosedLoop) {
+    gains.Validate();
+    const auto phases = static_cast<int>(gains.harmonic_phase.size());
+    detail::Require(phases == variant.harmonics, "Scenario::gains.harmonic_phase", phases,
+                    "one phase per harmonic of the variant (Variant::harmonics = " +
+                        std::to_string(variant.harmonics) + ")");
+  }
   detail::Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
           "sample_time > 0 [s]");
   if (reference.kind == SignalKind::kSweep)

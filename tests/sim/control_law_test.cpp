@@ -25,7 +25,7 @@ TEST(ControlLawTest, EveryFormAndTermMatchesTheDesignEquations) {
         v.control_law = form;
         v.nominal_term = nominal;
         v.hysteresis_feedforward = feedforward;
-        const ControllerCoefficients<double> c = MakeControllerCoefficients(a, b, dp, gains, v, ts);
+        const ControllerCoefficients<double> c = MakeControllerCoefficients(a, b, dp, gains, v, ts, 0.0, 10.0);
         const ControlOutputOf<double> out = ControlLaw(c, y, x2_hat, feedback, r, theta, h_hat);
 
         const double xi1 = y - feedback.value, xi2 = x2_hat - feedback.rate;

@@ -13,6 +13,17 @@
 // xi1 is in metres, so tanh(xi1) is the paper's bounded function of a tiny argument.
 // The feedback reference xd_fb is the reference at t_k, or at t_{k - d_c} with
 // delay_compensation aligned (docs/design.md section 6b); a*xd'', n and f use the reference at t_k.
+//
+// The internal model of the reference's period (Variant::harmonics = H > 0 on a sine of
+// angular frequency w; docs/design.md "The internal model of the period"): theta_hat is
+// joined by theta_h_k = sum_i p_i c_i + q_i s_i, with (c_i, s_i) = (cos, sin)(i w t_k) kept
+// by rotation, and the coefficients adapt from z_k along the regressor advanced by phi_i:
+//   p_i += Ts*gamma_h*z*cos(i w t_k + phi_i),  q_i += Ts*gamma_h*z*sin(i w t_k + phi_i),
+// each projected onto [-h_max, h_max], h_max = dp*max|U| (what the amplifier can cancel).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
 
 #include "piezotune/control/gain_set.hpp"
 #include "piezotune/model/scalar.hpp"
@@ -27,6 +38,25 @@ struct ControllerCoefficients {
   ControlLawForm form = ControlLawForm::kPaper;
   NominalTerm nominal = NominalTerm::kNone;
   bool feedforward = false;
+  // The internal model of the period: H harmonics (0: off), Ts*gamma_h, h_max, each
+  // regressor's advance (cos, sin)(phi_i), and each harmonic's rotation over one sample
+  // (cos, sin)(i w Ts), which the reference (hence every lane of a batch) shares.
+  int harmonics = 0;
+  T harmonic_gain_ts = T(0.0), harmonic_max = T(0.0);
+  std::array<T, kMaxHarmonics> cos_phase{}, sin_phase{};
+  std::array<double, kMaxHarmonics> cos_step{}, sin_step{};
+};
+
+// The internal model's state at t_k: its coefficients and (cos, sin)(i w t_k).
+template <typename T>
+struct HarmonicState {
+  std::array<T, kMaxHarmonics> p, q, c, s;
+  HarmonicState() {
+    for (int i = 0; i < kMaxHarmonics; ++i) {
+      p[i] = q[i] = s[i] = T(0.0);
+      c[i] = T(1.0);
+    }
+  }
 };
 
 template <typename T>
@@ -60,11 +90,59 @@ T UpdateTheta(const ControllerCoefficients<T>& c, const T& theta_hat, const T& z
   return Ops<T>::Clamp(theta_hat + c.gamma_ts * z, -c.theta_max, c.theta_max);
 }
 
-// The controller's constants: a, b, dp its (nominal) model, the gains, the variant's law.
+// What the control law subtracts: theta_hat_k, plus theta_h_k with the internal model on.
+template <typename T>
+T AdaptiveTerm(const ControllerCoefficients<T>& c, const HarmonicState<T>& h, const T& theta_hat) {
+  if (c.harmonics == 0) return theta_hat;
+  T sum = h.p[0] * h.c[0] + h.q[0] * h.s[0];
+  for (int i = 1; i < c.harmonics; ++i) sum = sum + (h.p[i] * h.c[i] + h.q[i] * h.s[i]);
+  return theta_hat + sum;
+}
+
+// The coefficients' step from z_k, then (c_i, s_i) rotated on to t_k+1.
+template <typename T>
+void UpdateHarmonics(const ControllerCoefficients<T>& c, HarmonicState<T>& h, const T& z) {
+  using O = Ops<T>;
+  const T gz = c.harmonic_gain_ts * z;
+  for (int i = 0; i < c.harmonics; ++i) {
+    const T along_cos = h.c[i] * c.cos_phase[i] - h.s[i] * c.sin_phase[i];  // cos(i w t_k + phi_i)
+    const T along_sin = h.s[i] * c.cos_phase[i] + h.c[i] * c.sin_phase[i];  // sin(i w t_k + phi_i)
+    h.p[i] = O::Clamp(h.p[i] + gz * along_cos, -c.harmonic_max, c.harmonic_max);
+    h.q[i] = O::Clamp(h.q[i] + gz * along_sin, -c.harmonic_max, c.harmonic_max);
+    const T cos_next = h.c[i] * T(c.cos_step[i]) - h.s[i] * T(c.sin_step[i]);
+    h.s[i] = h.s[i] * T(c.cos_step[i]) + h.c[i] * T(c.sin_step[i]);
+    h.c[i] = cos_next;
+  }
+}
+
+// The reference's angular frequency the internal model follows [rad/s]: 2 pi f of a sine,
+// 0 (no period: the term is off) for every other reference.
+inline double PeriodFrequency(const Signal& reference) {
+  return reference.periodic() ? 2.0 * 3.14159265358979323846 * reference.frequency : 0.0;
+}
+
+// The controller's constants: a, b, dp its (nominal) model, the gains, the variant's law;
+// w the reference's angular frequency (PeriodFrequency) and u_limit = max|U| [V], for the
+// internal model of the period.
 inline ControllerCoefficients<double> MakeControllerCoefficients(double a, double b, double dp, const GainSet& gains,
-                                                                 const Variant& variant, double sample_time) {
-  return {a, b, 1.0 / dp, gains.lambda1, gains.lambda2, gains.gamma * sample_time, gains.theta_max,
-          variant.control_law, variant.nominal_term, variant.hysteresis_feedforward};
+                                                                 const Variant& variant, double sample_time,
+                                                                 double w, double u_limit) {
+  ControllerCoefficients<double> k{a, b, 1.0 / dp, gains.lambda1, gains.lambda2, gains.gamma * sample_time,
+                                   gains.theta_max, variant.control_law, variant.nominal_term,
+                                   variant.hysteresis_feedforward};
+  if (variant.harmonics == 0 || !(w > 0.0)) return k;
+  k.harmonics = variant.harmonics;
+  k.harmonic_gain_ts = gains.harmonic_gain * sample_time;
+  k.harmonic_max = dp * u_limit;
+  for (int i = 0; i < k.harmonics; ++i) {
+    const double phase = gains.harmonic_phase[static_cast<std::size_t>(i)];
+    k.cos_phase[i] = std::cos(phase);
+    k.sin_phase[i] = std::sin(phase);
+    const double step = static_cast<double>(i + 1) * w * sample_time;
+    k.cos_step[i] = std::cos(step);
+    k.sin_step[i] = std::sin(step);
+  }
+  return k;
 }
 
 }  // namespace piezotune

@@ -5,8 +5,15 @@
 
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace piezotune {
+
+// The most harmonics of the reference's period the controller's internal model carries.
+inline constexpr int kMaxHarmonics = 8;
+// The largest |phi_i| a gain set may carry [rad]: two turns, so that any phase in (-pi, pi]
+// and a search box around it fit.
+inline constexpr double kMaxHarmonicPhase = 4.0 * 3.14159265358979323846;
 
 struct GainSet {
   double beta = 0.0;     // observer correction on x1_hat [m^(1/2)/s]
@@ -15,8 +22,14 @@ struct GainSet {
   double lambda2 = 0.0;  // backstepping gain [1/s]
   double gamma = 0.0;    // adaptation gain of theta_hat [1/s]
   double theta_max = std::numeric_limits<double>::infinity();  // |theta_hat| bound [m], inf: none
+  // The internal model of the reference's period (Variant::harmonics > 0): the adaptation
+  // gain of its coefficients [1/s] and each harmonic's regressor phase phi_i [rad].
+  double harmonic_gain = 0.0;
+  std::vector<double> harmonic_phase;  // one per harmonic; empty without the term
 
-  void Validate() const;  // positive, finite gains; theta_max > 0
+  // Positive, finite gains; theta_max > 0; harmonic_gain >= 0; at most kMaxHarmonics
+  // finite phases in [-2 pi, 2 pi].
+  void Validate() const;
 };
 
 enum class ControlLawForm { kPaper, kLyapunov };             // docs/design.md section 5: K as printed / derived
@@ -38,6 +51,10 @@ struct Variant {
   // d_c, the controller's assumed delay [controller samples]; may be fractional (the
   // reference is then evaluated between samples, e.g. half way for a delay of 0 or 1).
   double compensated_delay = 0.0;
+  // H, the harmonics of the reference's period in the controller's internal model
+  // (docs/design.md "The internal model of the period"); 0: none. The term runs only on a
+  // periodic (sine) reference; the gains then carry H phases.
+  int harmonics = 0;
 
   void Validate() const;
   // d_c if the feedback terms are aligned, else 0: the shift of the feedback reference.

@@ -60,6 +60,13 @@ struct ColumnAssessment {
   double bandwidth = kNotMeasured;          // worst over the robust set [Hz]
   double nominal_bandwidth = kNotMeasured;  // nominal plant [Hz]
   double peaking_db = kNotMeasured;         // max sweep gain over the robust set [dB]
+  // The time after which |x - xd| stays within the column's max_error_percent, worst over
+  // the robust set [s] (+inf: a run never stays within it); measured only with that requirement.
+  double error_convergence = kNotMeasured;
+  // A sine column's floor for any controller aligned to one compensated delay d_c: the error
+  // a pure misalignment of max |d - d_c| samples over the set's delays leaves,
+  // 2 sin(pi f |d - d_c| Ts) in % of the amplitude (docs/design.md "The internal model of the period").
+  double misalignment_floor = kNotMeasured;
   // Feasibility bound of the column's reference: nominal, the worst plant, and the
   // plants above U (excluded from the runs with "infeasible": "exclude").
   double nominal_bound = kNotMeasured;  // [V]

@@ -3,6 +3,8 @@
 //   x = log10(beta, alpha, lambda1, lambda2, gamma [, theta_max])
 // with lambda2 left out when the spec ties lambda1 = lambda2, and theta_max only when
 // the spec bounds it. Bounds come from the spec (GainBounds), in the same log10 units.
+// With the internal model of the period (harmonics H > 0) the vector goes on with
+// log10(harmonic_gain) and the H phases phi_1..phi_H [rad], these linear.
 
 #include <string>
 #include <vector>
@@ -15,7 +17,8 @@ namespace piezotune {
 class GainSpace {
  public:
   // Throws InputError if a bound is not finite and positive.
-  explicit GainSpace(const GainBounds& bounds);
+  // harmonics: the column's Variant::harmonics (0: no internal model of the period).
+  explicit GainSpace(const GainBounds& bounds, int harmonics = 0);
 
   int dimension() const { return static_cast<int>(names_.size()); }
   const std::vector<std::string>& names() const { return names_; }  // "log10_beta", ...
@@ -29,6 +32,7 @@ class GainSpace {
 
  private:
   bool tied_lambdas_, has_theta_;
+  int harmonics_;
   std::vector<std::string> names_;
   std::vector<double> lower_, upper_;
 };

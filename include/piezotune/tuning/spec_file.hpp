@@ -30,7 +30,8 @@
 //                              "bandwidth": 0}},
 //    "bounds": {"beta": [lo, hi], "alpha": [lo, hi], "lambda1": [lo, hi],
 //               "lambda2": [lo, hi], "gamma": [lo, hi],      gains (searched in log10)
-//               "lambda1_equals_lambda2": false, "theta_max": [lo, hi] | null},
+//               "lambda1_equals_lambda2": false, "theta_max": [lo, hi] | null,
+//               "harmonic_gain": [1e-4, 1e2], "harmonic_phase": [-3.14, 3.14]},  [1/s], [rad]
 //    "algorithm": {"global": "cmaes", "global_evaluations": 1600, "population": 0, "starts": 8,
 //                  "local": "cobyla", "local_evaluations": 150,
 //                  "local_step": 0.3, "xtol": 1e-3},          log10 units
@@ -161,6 +162,11 @@ struct GainBounds {
       gamma{1e-4, 1e4};
   bool lambda1_equals_lambda2 = false;
   std::optional<Range> theta_max;  // [m]; unset: no bound (theta_max = inf)
+  // The internal model of the period, for a column whose variant has harmonics > 0: its
+  // adaptation gain [1/s] (log10) and each harmonic's phase [rad] (linear). Unset: the defaults.
+  std::optional<Range> harmonic_gain, harmonic_phase;
+  Range harmonic_gain_or_default() const { return harmonic_gain.value_or(Range{1e-4, 1e2}); }
+  Range harmonic_phase_or_default() const { return harmonic_phase.value_or(Range{-3.14159265358979323846, 3.14159265358979323846}); }
 };
 
 struct AlgorithmSpec {
