@@ -28,6 +28,7 @@ piezotune_add_test(core_test
     sim/metrics_first_principles_test.cpp
     sim/batch_equals_alone_test.cpp
     sim/control_law_test.cpp
+    sim/harmonic_term_test.cpp
   LIBS piezotune::core piezotune::io)
 # lane_ops_test.cpp tests the lane kernel's internal header (src/sim/lanes_kernel.hpp).
 target_include_directories(core_test PRIVATE ${PROJECT_SOURCE_DIR}/src)

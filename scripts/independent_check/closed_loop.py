@@ -1,4 +1,4 @@
-"""Independent sampled-data closed loop (docs/design.md sections 3-6b), vectorised over plants.
+"""Independent sampled-data closed loop (docs/design.md sections 3-6b, with 5b), vectorised over plants.
 
 usage: /usr/bin/python3 closed_loop.py --model MODEL.json --gains GAINS.json --spec SPEC.json
            [--delays 0,1] [--noise 0|1] [--json OUT.json]
@@ -14,6 +14,11 @@ Checked set per reference: the nominal plant plus every corner of the spec's
 range (the spec's saturation: U for [-U, U], or [min, max]), each at every
 listed measurement delay.  For every gain-table column: its own reference and
 the spec's step_test, with that column's gains and variant.
+
+Section 5b (internal model of the period): a column whose variant has
+"harmonics": H > 0 (its gains then carry harmonic_gain [1/s] and
+harmonic_phase, H angles [rad]) adds the adaptive harmonic term to theta_hat
+when it runs a sine reference; on the step test (no period) the term is off.
 """
 import argparse
 import json
@@ -27,7 +32,7 @@ from common import (PARAMS, Reference, bw_jump, corners, fail, feasibility_range
 
 VARIANT_DEFAULTS = {"control_law": "paper", "nominal_term": "none", "hysteresis_feedforward": False,
                     "observer_model": "paper", "discretization": "euler", "substeps": 1,
-                    "delay_compensation": "none", "compensated_delay": 0}
+                    "delay_compensation": "none", "compensated_delay": 0, "harmonics": 0}
 VARIANT_VALUES = {"control_law": ("paper", "lyapunov"), "nominal_term": ("none", "state", "reference"),
                   "observer_model": ("paper", "model_based"), "discretization": ("euler", "implicit"),
                   "delay_compensation": ("none", "aligned")}
@@ -45,7 +50,27 @@ def variant_of(table, col, where):
     for k, vals in VARIANT_VALUES.items():
         if v[k] not in vals:
             fail("%s: variant.%s = %r, expected one of %s" % (where, k, v[k], vals))
+    H = v["harmonics"]
+    if isinstance(H, bool) or not isinstance(H, int) or not 0 <= H <= 8:
+        fail("%s: variant.harmonics = %r, expected an integer 0..8 (section 5b)" % (where, H))
+    if H and "variant" not in col:
+        fail("%s: harmonics in the table-wide variant (section 5b: a column's own variant only)" % where)
+    if H and not col.get("reference", "").strip().startswith("sine"):
+        fail("%s: harmonics = %d for a reference without a period (%r)" % (where, H, col.get("reference")))
+    if H:
+        gains = col.get("gains", {})
+        hg, ph = gains.get("harmonic_gain"), gains.get("harmonic_phase")
+        if isinstance(hg, bool) or not isinstance(hg, (int, float)) or not math.isfinite(hg):
+            fail("%s: gains.harmonic_gain missing or not a number (harmonics = %d)" % (where, H))
+        if (not isinstance(ph, list) or len(ph) != H
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in ph)):
+            fail("%s: gains.harmonic_phase must be a list of %d numbers [rad]" % (where, H))
     return v
+
+
+def shown_variant(v):
+    """The variant as printed and reported: harmonics only when on, so H = 0 output is unchanged."""
+    return {k: x for k, x in v.items() if not (k == "harmonics" and not x)}
 
 
 def observer_step(x1, x2, y, r, g, nom, v):
@@ -99,6 +124,19 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
     xs = np.zeros((n, P)); umax = np.zeros(P); ulo = np.full(P, np.inf); uhi = np.full(P, -np.inf)
     lyap = v["control_law"] == "lyapunov"
     nterm, hff, mb = v["nominal_term"], bool(v["hysteresis_feedforward"]), v["observer_model"] == "model_based"
+    # section 5b: internal model of the period, only for a sine reference (a step has no period)
+    H = int(v["harmonics"]) if ref.kind == "sine" else 0
+    if H:
+        w = 2 * math.pi * ref.freq
+        g_h = Ts * float(g["harmonic_gain"])
+        h_max = dp * max(abs(U[0]), abs(U[1]))  # the model's dp, the amplifier's range
+        phi = [float(x) for x in g["harmonic_phase"]]
+        cp = np.array([[math.cos(ph)] for ph in phi])  # (H, 1): the same for every plant
+        sp = np.array([[math.sin(ph)] for ph in phi])
+        cw = np.array([[math.cos(i * w * Ts)] for i in range(1, H + 1)])
+        sw = np.array([[math.sin(i * w * Ts)] for i in range(1, H + 1)])
+        hp = np.zeros((H, P)); hq = np.zeros((H, P))  # p_i, q_i [m], per plant
+        hc = np.ones((H, 1)); hs = np.zeros((H, 1))   # (c_i, s_i) = (cos, sin)(i w t_k), by rotation
     with np.errstate(all="ignore"):
         for k in range(n):
             xs[k] = x
@@ -117,11 +155,25 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
                 K = l1 * (z + l1 * s1) + s1 + l2 * z
             nn = 0.0 if nterm == "none" else (y + b * x2 if nterm == "state" else xd[k] + b * xd1[k])
             f = hh if hff else 0.0
-            u = (-th + nn + f + a * (xd2[k] - K)) / dp
+            if H:
+                hsum = hp[0] * hc[0] + hq[0] * hs[0]
+                for i in range(1, H):
+                    hsum = hsum + (hp[i] * hc[i] + hq[i] * hs[i])
+                theta = th + hsum
+            else:
+                theta = th
+            u = (-theta + nn + f + a * (xd2[k] - K)) / dp
             umax = np.fmax(umax, np.abs(u))
             ulo = np.fmin(ulo, u)
             uhi = np.fmax(uhi, u)
             th = np.clip(th + Ts * gam * z, -tmax, tmax)
+            if H:
+                gz = g_h * z
+                rc = hc * cp - hs * sp  # cos(i w t_k + phi_i)
+                rs = hs * cp + hc * sp  # sin(i w t_k + phi_i)
+                hp = np.clip(hp + gz * rc, -h_max, h_max)
+                hq = np.clip(hq + gz * rs, -h_max, h_max)
+                hc, hs = hc * cw - hs * sw, hs * cw + hc * sw  # on to t_k+1
             vk = np.clip(u, U[0], U[1])
             dv = vk - vprev
             hh = bw_jump(hh, dv, nom["A"], nom["B"], nom["C"])
@@ -251,9 +303,9 @@ def main():
         v = variant_of(table, col, where)
         g = dict(col["gains"])
         g["Ts"] = Ts
-        crep = {"name": name, "reference": col["reference"], "variant": v, "gains": col["gains"]}
+        crep = {"name": name, "reference": col["reference"], "variant": shown_variant(v), "gains": col["gains"]}
         print("\n=== column %s: %s" % (name, col["reference"]))
-        print("    variant: " + ", ".join("%s=%s" % kv for kv in v.items()))
+        print("    variant: " + ", ".join("%s=%s" % kv for kv in shown_variant(v).items()))
         for tag, ref in (("own", Reference(col["reference"])), ("step_test", step_ref)):
             labels, plants, dl, excluded, b0 = checked_set(ref)
             xs, umax, ulo, uhi, bad = simulate(plants, dl, nom, g, v, ref, Ts, U, q, noise_std, args.seed)

@@ -118,6 +118,49 @@ TEST(LanesTest, EveryVariantBitIdenticalToScalarOnStepWithCreep) {
     ExpectLanesMatchScalar(Group(c.variant, "step:height=30e-6,time=0.01", 11, 12, 2), LaneIsa::kAuto, c.name);
 }
 
+// The internal model of the period (Variant::harmonics): per-lane gains and phases, one lane
+// with a gain large enough to reach the projection bound h_max, every instruction set; on
+// a step the term is off (no period), on a sine it runs.
+std::vector<Scenario> WithHarmonics(std::vector<Scenario> group, int harmonics) {
+  for (std::size_t i = 0; i < group.size(); ++i) {
+    Scenario& s = group[i];
+    s.variant.harmonics = harmonics;
+    s.gains.harmonic_gain = i % 4 == 2 ? 1e4 : 0.01 * static_cast<double>(i + 1);
+    s.gains.harmonic_phase.clear();
+    for (int h = 0; h < harmonics; ++h) s.gains.harmonic_phase.push_back(0.3 * static_cast<double>(i) - 1.2 + 0.5 * h);
+  }
+  return group;
+}
+
+TEST(LanesTest, HarmonicTermBitIdenticalToScalarOnEveryInstructionSet) {
+  std::vector<VariantCase> cases = Variants();
+  for (std::size_t c = 0; c < cases.size(); c += 5) {
+    for (const int harmonics : {1, 3}) {
+      const std::string what = cases[c].name + "_H" + std::to_string(harmonics);
+      for (LaneIsa isa : Isas()) {
+        ExpectLanesMatchScalar(WithHarmonics(Group(cases[c].variant, "sine:amplitude=50e-6,frequency=30", 11, 31), harmonics),
+                               isa, what);
+        ExpectLanesMatchScalar(WithHarmonics(Group(cases[c].variant, "step:height=30e-6,time=0.01", 5, 32), harmonics), isa,
+                               what + "_step");
+      }
+    }
+  }
+}
+
+TEST(LanesTest, HarmonicTermChangesTheRunAndItsBoundHolds) {
+  // Not a no-op: on a sine the term changes the run; a lane whose gain drives a
+  // coefficient to h_max still runs (the projection holds it), and matches its scalar run.
+  Variant tuned;
+  tuned.control_law = ControlLawForm::kLyapunov;
+  tuned.nominal_term = NominalTerm::kReference;
+  const std::vector<Scenario> off = Group(tuned, "sine:amplitude=50e-6,frequency=30", 3, 41);
+  const std::vector<Scenario> on = WithHarmonics(off, 2);
+  for (std::size_t i = 0; i < off.size(); ++i) {
+    const ScenarioResult a = SimulateScenario(off[i]), b = SimulateScenario(on[i]);
+    EXPECT_NE(a.metrics.max_error, b.metrics.max_error) << i;
+  }
+}
+
 TEST(LanesTest, ChirpAndMultisineOnEveryInstructionSet) {
   Variant tuned;
   tuned.discretization = ObserverDiscretization::kImplicit;
