@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <ostream>
 #include <sstream>
 
@@ -93,6 +94,10 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
       if (!o.analysis.worst_plant.empty()) out << ", worst plant found: " << o.analysis.worst_plant;
       if (o.agreement.starts > 0) out << "\n    search: " << AgreementText(o.agreement);
     }
+    const SpecColumn& sc = spec.column(a.name);
+    const std::string tracking = TrackingText(a.reference.worst_error_percent, a.misalignment_floor, a.error_convergence,
+                                              sc.requirements.max_error_percent.value_or(kNotMeasured));
+    if (!tracking.empty()) out << "\n    tracking: " << tracking;
     out << "\n";
   }
 }
@@ -106,6 +111,22 @@ std::string AgreementText(const SearchAgreement& a) {
   else s << Sci(a.best_cost) << " best, " << Sci(a.worst_cost) << " worst of " << a.feasible << " feasible";
   s << ")";
   if (a.warn()) s << "; WARNING: " << a.warning();
+  return s.str();
+}
+
+std::string TrackingText(double worst, double floor, double convergence, double required) {
+  std::ostringstream s;
+  s << std::setprecision(3);
+  if (!std::isnan(floor))
+    s << "worst " << worst << " % against a misalignment floor of " << floor << " % (the compensated delay's "
+      << "largest |d - d_c| at the reference's frequency)";
+  if (!std::isnan(convergence)) {
+    if (!s.str().empty()) s << "; ";
+    s << "within " << required << " % ";
+    if (std::isinf(convergence)) s << "NOT reached by every run";
+    else if (convergence == 0.0) s << "from the first sample in every run";
+    else s << "after " << convergence << " s in every run";
+  }
   return s.str();
 }
 

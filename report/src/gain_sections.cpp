@@ -301,6 +301,14 @@ void VerifySection(Page& page, const std::string& spec_path, const VerifyResult&
                                : HtmlEscape(AgreementText(c.agreement)));
     h << "</p>\n";
   }
+  // The worst error against what limits it, and how soon it is reached.
+  std::string tracking;
+  for (const auto& c : v.robustness) {
+    const std::string t = TrackingText(c.worst_error_percent, c.misalignment_floor_percent, c.error_convergence_s,
+                                       c.required_error_percent);
+    if (!t.empty()) tracking += "<br>" + HtmlEscape(c.column) + ": " + HtmlEscape(t);
+  }
+  if (!tracking.empty()) h << "<p class=\"note\">Tracking:" << tracking << "</p>\n";
   // Where the worst case is, and what no controller can do (the feasibility bound).
   std::vector<std::vector<std::string>> robustness;
   for (const auto& c : v.robustness) {

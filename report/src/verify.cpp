@@ -117,7 +117,9 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
       result.searches.push_back({column.name, *agreement});
     result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation),
                                  a.reference.worst_position_estimate_rms_percent,
-                                 a.reference.worst_velocity_estimate_rms_percent});
+                                 a.reference.worst_velocity_estimate_rms_percent, a.reference.worst_error_percent,
+                                 a.misalignment_floor, a.error_convergence,
+                                 spec_column.requirements.max_error_percent.value_or(kNotMeasured)});
     const int diverged = a.reference.diverged + (spec_column.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
     if (diverged > 0) {
       VerifyRow row;
@@ -173,6 +175,11 @@ std::string VerifyTable(const VerifyResult& r) {
   }
   for (const VerifyResult::ColumnSearch& c : r.searches)
     out << "search " << c.column << ": " << AgreementText(c.agreement) << "\n";
+  for (const auto& c : r.robustness) {
+    const std::string tracking = TrackingText(c.worst_error_percent, c.misalignment_floor_percent, c.error_convergence_s,
+                                              c.required_error_percent);
+    if (!tracking.empty()) out << "tracking " << c.column << ": " << tracking << "\n";
+  }
   return out.str();
 }
 
@@ -200,7 +207,9 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
                           {"worst_plant", c.worst_plant},
                           {"feasibility", c.feasibility},
                           {"observer_position_rms_percent", NumberOrNull(c.position_estimate_rms_percent)},
-                          {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)}});
+                          {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)},
+                          {"misalignment_floor_percent", NumberOrNull(c.misalignment_floor_percent)},
+                          {"error_convergence_s", NumberOrNull(c.error_convergence_s)}});
   nlohmann::json searches = nlohmann::json::array();
   for (const VerifyResult::ColumnSearch& c : r.searches) {
     nlohmann::json s = AgreementToJson(c.agreement);

@@ -61,6 +61,10 @@ struct VerifyResult {
     std::string column, worst_plant;
     nlohmann::json feasibility;
     double position_estimate_rms_percent = 0.0, velocity_estimate_rms_percent = 0.0;
+    // The worst error, a sine column's misalignment floor and the time after which every
+    // run stays within max_error_percent (ColumnAssessment; NaN: not measured).
+    double worst_error_percent = 0.0, misalignment_floor_percent = 0.0, error_convergence_s = 0.0,
+           required_error_percent = 0.0;
   };
   std::vector<ColumnRobustness> robustness;
   // What the table says of each column's search: how many of its starts agree (a batched

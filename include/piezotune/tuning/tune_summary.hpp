@@ -22,6 +22,11 @@ struct TuneSummaryOptions {
 // "12 of 16 starts agree within 1% (cost 3.1 best, 9.7 worst of 16 feasible)", and a
 // warning when fewer than kMinAgreeingStarts agree.
 std::string AgreementText(const SearchAgreement& a);
+// A column's tracking against what limits it: the worst error beside a sine column's
+// misalignment floor, and the time after which every run stays within the requirement
+// ("" when neither is measured).
+std::string TrackingText(double worst_error_percent, double floor_percent, double convergence_s,
+                         double required_percent);
 // "81 plants (nominal, the 64 corners and 16 draws of the +-10% box) x delays {0, 1}
 // samples x 1 noise seed".
 std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory);
