@@ -27,11 +27,12 @@ namespace {
 
 using namespace testing_support;
 
-// README "Results": the 30 Hz column misses 3 % over delays {0, 1} (run.sh's table:
-// piezotune 3.761 %, the independent numpy re-implementation 3.683 %; 3.63-3.79 % over 8
-// tables of either model). It must stay that column's only miss, and not get worse than
-// the independent implementation's figure plus 10 %.
-constexpr double kThirtyHertzKnownBound = 1.1 * 3.683;  // [%]
+// README "Results": with the internal model of the period every column meets the paper's
+// targets (run.sh's table: 30 Hz piezotune 2.397 %, the independent numpy re-implementation
+// 2.455 %). The 30 Hz column must also stay within 10 % of the independent figure, and
+// above its misalignment floor (no controller aligned to one d_c goes under it).
+constexpr double kThirtyHertzKnownBound = 1.1 * 2.455;  // [%]
+constexpr double kThirtyHertzFloor = 1.885;            // [%], 2 sin(pi 30 Hz 0.5 Ts)
 
 TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
   const TempDir dir;
@@ -54,7 +55,7 @@ TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
   // verify on the fresh table: every spec requirement is a row with the spec's number.
   const auto verified = RunPiezotune("verify --json --quiet --model " + model + " --gains " + gains.string() +
                                      " --spec " + spec_file);
-  EXPECT_EQ(verified.exit_code, 1) << "the 30 Hz column's documented miss makes verify fail\n" << verified.err;
+  EXPECT_EQ(verified.exit_code, 0) << "every column meets the paper's targets\n" << verified.err;
   const nlohmann::json rows = nlohmann::json::parse(verified.out)["rows"];
   std::set<std::pair<std::string, std::string>> seen, failing;
   for (const auto& row : rows) {
@@ -71,12 +72,12 @@ TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
     EXPECT_EQ(row["pass"].get<bool>(), met) << key.first << "/" << key.second << " achieved " << achieved;
     if (key == std::pair<std::string, std::string>{"30Hz", "max_error_percent"}) {
       EXPECT_LE(achieved, kThirtyHertzKnownBound);
-    } else {
-      EXPECT_TRUE(met) << key.first << "/" << key.second << ": achieved " << achieved << ", required " << it->second;
+      EXPECT_GT(achieved, kThirtyHertzFloor);
     }
+    EXPECT_TRUE(met) << key.first << "/" << key.second << ": achieved " << achieved << ", required " << it->second;
   }
   EXPECT_EQ(seen.size(), required.size());
-  EXPECT_EQ(failing, (std::set<std::pair<std::string, std::string>>{{"30Hz", "max_error_percent"}}));
+  EXPECT_TRUE(failing.empty());
 
   // The nominal plant at delay 0, built here from the spec's text and the tuned gains.
   const GainTable table = ReadGainTable(gains);

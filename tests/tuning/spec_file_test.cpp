@@ -51,7 +51,14 @@ TEST(SpecFileTest, ReadsThePaperExperimentalSetting) {
   EXPECT_EQ(step.variant->nominal_term, NominalTerm::kNone);
   EXPECT_EQ(step.variant->control_law, spec.variant.control_law);
   EXPECT_EQ(step.variant->delay_compensation, spec.variant.delay_compensation);
-  for (int i = 0; i < 3; ++i) EXPECT_FALSE(spec.columns[i].variant.has_value());
+  // The sine columns' own variant: the spec's, with the internal model of the period.
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(spec.columns[i].variant.has_value()) << i;
+    EXPECT_EQ(spec.columns[i].variant->harmonics, 1) << i;
+    EXPECT_EQ(spec.columns[i].variant->nominal_term, spec.variant.nominal_term) << i;
+    EXPECT_EQ(spec.columns[i].variant->compensated_delay, spec.variant.compensated_delay) << i;
+  }
+  EXPECT_EQ(step.variant->harmonics, 0);
   ASSERT_TRUE(spec.baseline.has_value());
   EXPECT_TRUE(std::filesystem::exists(spec.baseline->file)) << spec.baseline->file;
 }
