@@ -31,7 +31,8 @@ constexpr std::pair<const char*, ExportFormat> kFormats[] = {{"json", ExportForm
 
 const char* kUnitsNote =
     "Units (SI): beta [m^(1/2)/s], alpha [m/s^2], lambda1, lambda2 [1/s], gamma [1/s], "
-    "theta_max [m], sample_time Ts [s], saturation U [V] (the largest |v|), amplifier range [u_min, u_max] [V].";
+    "theta_max [m], sample_time Ts [s], saturation U [V] (the largest |v|), amplifier range [u_min, u_max] [V], "
+    "harmonic_gain [1/s], harmonic_phase [rad], frequency [Hz].";
 
 std::string Number(double value, const std::string& where) {
   if (!std::isfinite(value))
@@ -46,6 +47,11 @@ struct ColumnValues {
   std::string beta, alpha, lambda1, lambda2, gamma;
   bool bounded;
   std::string theta_max;  // empty when unbounded
+  // The internal model of the period (docs/design.md section 5b): H, its gain, H phases,
+  // and the reference's frequency it follows (0 when not a sine: the term is off).
+  int harmonics = 0;
+  std::string harmonic_gain, frequency;
+  std::vector<std::string> harmonic_phase;
 };
 
 // Everything every format writes, validated once: the columns, Ts and U.
@@ -79,6 +85,11 @@ TableValues Values(const GainTable& table) {
     v.bounded = std::isfinite(c.gains.theta_max);
     if (v.bounded) v.theta_max = Number(c.gains.theta_max, where + "theta_max");
     else if (std::isnan(c.gains.theta_max)) Number(c.gains.theta_max, where + "theta_max");
+    v.harmonics = table.variant_of(c).harmonics;
+    v.harmonic_gain = Number(c.gains.harmonic_gain, where + "harmonic_gain");
+    for (std::size_t h = 0; h < c.gains.harmonic_phase.size(); ++h)
+      v.harmonic_phase.push_back(Number(c.gains.harmonic_phase[h], where + "harmonic_phase/" + std::to_string(h)));
+    v.frequency = Number(c.reference.periodic() ? c.reference.frequency : 0.0, "/columns/" + std::to_string(i) + "/reference");
     out.push_back(std::move(v));
   }
   return values;
@@ -200,6 +211,10 @@ std::string CHeader(const GainTable& table, const std::string& source) {
       << "  int substeps;                             /* observer sub-steps per Ts */\n"
       << "  enum piezotune_delay_compensation delay_compensation;\n"
       << "  double compensated_delay;                 /* d_c [controller samples] */\n"
+      << "  int harmonics;                            /* internal model of the period: H, 0 = off */\n"
+      << "  double harmonic_gain;                     /* its adaptation gain [1/s] */\n"
+      << "  double harmonic_phase[" << kMaxHarmonics << "];                 /* phi_1..phi_H [rad], then 0 */\n"
+      << "  double frequency;                         /* the sine's frequency the term follows [Hz]; 0: none */\n"
       << "} piezotune_gains;\n\n"
       << "#define PIEZOTUNE_NUM_COLUMNS " << columns.size() << "\n";
   auto line = [&](const std::string& value, const std::string& field) {
@@ -231,6 +246,13 @@ std::string CHeader(const GainTable& table, const std::string& source) {
     line(std::to_string(v.substeps), "substeps");
     line("PIEZOTUNE_DELAY_COMPENSATION_" + Upper(ToString(v.delay_compensation)), "delay_compensation");
     line(Number(v.compensated_delay, "compensated_delay"), "compensated_delay");
+    line(std::to_string(c.harmonics), "harmonics");
+    line(c.harmonic_gain, "harmonic_gain");
+    std::string phases = "{";
+    for (int h = 0; h < kMaxHarmonics; ++h)
+      phases += (h ? ", " : "") + (static_cast<std::size_t>(h) < c.harmonic_phase.size() ? c.harmonic_phase[h] : std::string("0"));
+    line(phases + "}", "harmonic_phase");
+    line(c.frequency, "frequency");
     out << "};\n";
   }
   out << "\nstatic const piezotune_gains *const piezotune_gain_columns[PIEZOTUNE_NUM_COLUMNS] "
@@ -286,6 +308,12 @@ std::string Matlab(const GainTable& table, const std::string& source) {
     field("delay_compensation", MatlabString(ToString(v.delay_compensation), "delay_compensation"));
     field("delay_compensation_code", std::to_string(ExportCode(v.delay_compensation)));
     field("compensated_delay", Number(v.compensated_delay, "compensated_delay"));
+    field("harmonics", std::to_string(c.harmonics));
+    field("harmonic_gain", c.harmonic_gain);
+    std::string phases = "[";
+    for (std::size_t h = 0; h < c.harmonic_phase.size(); ++h) phases += (h ? " " : "") + c.harmonic_phase[h];
+    field("harmonic_phase", phases + "]");
+    field("frequency", c.frequency);
   }
   out << "\npiezotune_gain_columns = {";
   for (std::size_t i = 0; i < columns.size(); ++i)
@@ -299,7 +327,7 @@ std::string Csv(const GainTable& table) {
   std::ostringstream out;
   out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_min_V,u_max_V,"
          "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
-         "delay_compensation,compensated_delay\n";
+         "delay_compensation,compensated_delay,harmonics,harmonic_gain,harmonic_phase,frequency_Hz\n";
   for (const ColumnValues& c : columns) {
     const Variant& v = table.variant_of(*c.column);
     out << CsvField(c.column->name) << ',' << CsvField(c.column->reference.ToString()) << ','
@@ -309,7 +337,9 @@ std::string Csv(const GainTable& table) {
         << ToString(v.control_law) << ',' << ToString(v.nominal_term) << ','
         << (v.hysteresis_feedforward ? 1 : 0) << ',' << ToString(v.observer_model) << ','
         << ToString(v.discretization) << ',' << v.substeps << ',' << ToString(v.delay_compensation) << ','
-        << Number(v.compensated_delay, "compensated_delay") << '\n';
+        << Number(v.compensated_delay, "compensated_delay") << ',' << c.harmonics << ',' << c.harmonic_gain << ',';
+    for (std::size_t h = 0; h < c.harmonic_phase.size(); ++h) out << (h ? " " : "") << c.harmonic_phase[h];
+    out << ',' << c.frequency << '\n';
   }
   return out.str();
 }

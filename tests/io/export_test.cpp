@@ -278,7 +278,7 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
   EXPECT_EQ(header,
             "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_min_V,u_max_V,"
             "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
-            "delay_compensation,compensated_delay");
+            "delay_compensation,compensated_delay,harmonics,harmonic_gain,harmonic_phase,frequency_Hz");
   auto split = [](const std::string& line) {
     std::vector<std::string> cells;
     std::string cell;
@@ -294,8 +294,8 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
     return cells;
   };
   const auto first = split(row1), second = split(row2);
-  ASSERT_EQ(first.size(), 20u);
-  ASSERT_EQ(second.size(), 20u);
+  ASSERT_EQ(first.size(), 24u);
+  ASSERT_EQ(second.size(), 24u);
   EXPECT_EQ(second[0], "30 Hz \"fast\"?");
   EXPECT_EQ(first[1], "sine:amplitude=5e-05,frequency=1");
   const char* keys[] = {"beta",      "alpha",       "lambda1",    "lambda2", "gamma",
