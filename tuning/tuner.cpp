@@ -780,6 +780,7 @@ namespace {
 
 // One column of one variant: the robust set, the active set, and the worst-case rounds.
 struct Task {
+  explicit Task(GainSpace column_space) : space(std::move(column_space)) {}
   std::size_t variant = 0, column = 0;
   Variant run_variant;  // the column's own variant, else the searched one
   ColumnConstraints constraints;
@@ -860,7 +861,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   for (std::size_t v = 0; v < variants.size(); ++v) {
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {
       const SpecColumn& column = spec.columns[c];
-      Task t{.space = GainSpace(spec.bounds, (column.variant ? *column.variant : variants[v]).harmonics)};
+      Task t(GainSpace(spec.bounds, (column.variant ? *column.variant : variants[v]).harmonics));
       t.variant = v;
       t.column = c;
       t.run_variant = column.variant ? *column.variant : variants[v];

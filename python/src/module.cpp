@@ -510,7 +510,7 @@ PYBIND11_MODULE(_piezotune, m) {
         Trace trace;
         if (s.num_samples() > kMaxTraceSamples)
           throw InputError("duration: " + FormatNumber(s.run_length()) + " s is " + std::to_string(s.num_samples()) +
-                           " samples; simulate() keeps the trace in memory (12 arrays), at most " +
+                           " samples; simulate() keeps the trace in memory (14 arrays), at most " +
                            std::to_string(kMaxTraceSamples) + " samples: use batch() for the metrics alone");
         const ScenarioResult result = RunInterruptibly([&] { return SimulateScenario(s, &trace); });
         py::dict t;
@@ -518,7 +518,8 @@ PYBIND11_MODULE(_piezotune, m) {
             {"t", &trace.t}, {"xd", &trace.xd}, {"x", &trace.x}, {"y", &trace.y},
             {"x1_hat", &trace.x1_hat}, {"x2_hat", &trace.x2_hat}, {"x_dot", &trace.x_dot},
             {"x_dot_mean", &trace.x_dot_mean}, {"u_cmd", &trace.u_cmd}, {"u_applied", &trace.u_applied},
-            {"h", &trace.h}, {"theta_hat", &trace.theta_hat}};
+            {"h", &trace.h}, {"theta_hat", &trace.theta_hat}, {"harmonic_p", &trace.harmonic_p},
+            {"harmonic_q", &trace.harmonic_q}};
         for (const auto& [name, values] : columns) t[name] = py::array_t<double>(values->size(), values->data());
         return py::make_tuple(t, ResultDict(result));
       },

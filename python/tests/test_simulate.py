@@ -35,7 +35,7 @@ def test_simulate_equals_the_command_line(model, gains, binary):
     assert result == cli["result"]  # bit-identical: JSON numbers are printed round-trip exact
     n = result["samples"]
     assert set(trace) == {"t", "xd", "x", "y", "x1_hat", "x2_hat", "x_dot", "x_dot_mean", "u_cmd",
-                          "u_applied", "h", "theta_hat"}
+                          "u_applied", "h", "theta_hat", "harmonic_p", "harmonic_q"}
     assert all(isinstance(v, np.ndarray) and v.shape == (n,) for v in trace.values())
     assert np.allclose(np.diff(trace["t"]), gains.sample_time)
     assert gains.saturation == gains.u_max == -gains.u_min

@@ -147,6 +147,24 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
                            (symmetric ? "±U" : u_limit.text() + " V") + "; saturated " +
                            FormatValue(100.0 * m.saturated_fraction, 3) + " % of the samples." + clipped);
 
+  // The internal model of the period: its first harmonic's coefficients converging.
+  if (runs.nominal.variant.harmonics > 0 && column.reference.periodic()) {
+    Plot harmonic;
+    harmonic.title = name + ": internal model of the period, first harmonic";
+    harmonic.x_label = axis.label;
+    harmonic.y_label = "coefficient [nm]";
+    std::vector<double> amplitude(tr.harmonic_p.size());
+    for (std::size_t k = 0; k < amplitude.size(); ++k) amplitude[k] = std::hypot(tr.harmonic_p[k], tr.harmonic_q[k]);
+    harmonic.series.push_back(MakeSeries("p₁ (cos)", t, Scaled(tr.harmonic_p, kNanometre), n, kBlue));
+    harmonic.series.push_back(MakeSeries("q₁ (sin)", t, Scaled(tr.harmonic_q, kNanometre), n, kOrange));
+    harmonic.series.push_back(MakeSeries("amplitude", t, Scaled(amplitude, kNanometre), n, kGrey));
+    harmonic.series.back().dashed = true;
+    page.Figure(harmonic, "The coefficients of the adaptive harmonic term at the reference's frequency "
+                          "(docs/design.md section 5b; harmonics " + std::to_string(runs.nominal.variant.harmonics) +
+                          ", gain " + FormatValue(column.gains.harmonic_gain, 3) + " 1/s): what the feed-forward "
+                          "gets wrong at that frequency, learnt from z. Flat once adapted.");
+  }
+
   // Observer: the first part of the run.
   double window = kObserverWindow;
   if (std::isfinite(m.observer_convergence_time)) window = std::max(window, 2.0 * m.observer_convergence_time);

@@ -30,11 +30,11 @@ constexpr std::int64_t kProgressEvery = 1 << 16;  // rows between progress updat
 const char* Header(TraceColumns columns) {
   return columns == TraceColumns::kTrace
              ? "t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,x_dot_mean_m_per_s,u_cmd_V,u_applied_V,h_m,"
-               "theta_hat_m"
+               "theta_hat_m,harmonic_p_m,harmonic_q_m"
              : "t_s,u_V,y_m";
 }
 
-int ValuesPerRow(TraceColumns columns) { return columns == TraceColumns::kTrace ? 12 : 3; }
+int ValuesPerRow(TraceColumns columns) { return columns == TraceColumns::kTrace ? 14 : 3; }
 
 void AppendNumber(std::string& out, double v) {
   char buffer[32];
@@ -66,7 +66,7 @@ void CsvTraceWriter::Begin(std::int64_t planned_samples) {
 
 void CsvTraceWriter::Append(const TraceRow& r) {
   const double all[] = {r.t, r.xd, r.x, r.y, r.x1_hat, r.x2_hat, r.x_dot, r.x_dot_mean, r.u_cmd, r.u_applied,
-                        r.h, r.theta_hat};
+                        r.h, r.theta_hat, r.harmonic_p, r.harmonic_q};
   const double record[] = {r.t, r.u_applied, r.y};
   const std::span<const double> values = columns_ == TraceColumns::kTrace ? std::span<const double>(all)
                                                                           : std::span<const double>(record);

@@ -11,7 +11,8 @@
 namespace piezotune {
 
 void Trace::Reserve(std::size_t n) {
-  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &x_dot_mean, &u_cmd, &u_applied, &h, &theta_hat})
+  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &x_dot_mean, &u_cmd, &u_applied, &h, &theta_hat, &harmonic_p,
+                  &harmonic_q})
     v->reserve(n);
 }
 
@@ -20,11 +21,12 @@ void Trace::Append(const TraceRow& r) {
   x1_hat.push_back(r.x1_hat); x2_hat.push_back(r.x2_hat); x_dot.push_back(r.x_dot);
   x_dot_mean.push_back(r.x_dot_mean); u_cmd.push_back(r.u_cmd); u_applied.push_back(r.u_applied);
   h.push_back(r.h); theta_hat.push_back(r.theta_hat);
+  harmonic_p.push_back(r.harmonic_p); harmonic_q.push_back(r.harmonic_q);
 }
 
 TraceRow Trace::row(std::size_t k) const {
   return {t[k], xd[k], x[k], y[k], x1_hat[k], x2_hat[k], x_dot[k], x_dot_mean[k], u_cmd[k], u_applied[k], h[k],
-          theta_hat[k]};
+          theta_hat[k], harmonic_p[k], harmonic_q[k]};
 }
 
 
@@ -115,7 +117,7 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
     const double x = s.plant.q[0], x_dot = s.plant.q[1];
     const SignalSample r = scenario.reference.Evaluate(t);
     const double y = sensor.Measure(x);
-    const double theta_k = s.theta_hat;
+    const double theta_k = s.theta_hat, harmonic_p = s.harmonic.p[0], harmonic_q = s.harmonic.q[0];
     double u_cmd;
     if (closed_loop) {
       // Aligned delay compensation: the feedback terms see the reference at t_{k-d_c}.
@@ -135,7 +137,8 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
     const double x_dot_mean = (s.plant.q[0] - x) / ts;
     metrics.Add(k, x, x_dot_mean, r.value, obs_k.x1_hat, obs_k.x2_hat, u_cmd, v);
     if (trace)
-      trace->Append({t, r.value, x, y, obs_k.x1_hat, obs_k.x2_hat, x_dot, x_dot_mean, u_cmd, v, h_k, theta_k});
+      trace->Append(
+          {t, r.value, x, y, obs_k.x1_hat, obs_k.x2_hat, x_dot, x_dot_mean, u_cmd, v, h_k, theta_k, harmonic_p, harmonic_q});
     if (!(std::abs(s.plant.q[0]) < kDivergenceLimit) || !std::isfinite(s.observer.x2_hat)) {
       result.diverged = true;
       ++k;

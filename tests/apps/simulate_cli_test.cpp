@@ -32,7 +32,7 @@ TEST(SimulateCliTest, PrintsMetricsOfAColumnAndWritesTheTrace) {
   EXPECT_THAT(r.err, HasSubstr("steady-state max error"));
   const std::string text = ReadText(trace);
   EXPECT_THAT(text.substr(0, text.find('\n')),
-              HasSubstr("t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,x_dot_mean_m_per_s,u_cmd_V,u_applied_V,h_m,theta_hat_m"));
+              HasSubstr("t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,x_dot_mean_m_per_s,u_cmd_V,u_applied_V,h_m,theta_hat_m,harmonic_p_m,harmonic_q_m"));
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1 + 50000);  // 10 s at 0.2 ms
 }
 

@@ -221,7 +221,7 @@ TEST(CsvReadRecordTest, ReadsBackWhatResultsIoWrites) {
   for (int k = 0; k < 50; ++k) {
     const double t = 2e-4 * k;
     for (auto* v : {&trace.xd, &trace.x, &trace.x1_hat, &trace.x2_hat, &trace.x_dot, &trace.x_dot_mean,
-                    &trace.u_cmd, &trace.h, &trace.theta_hat})
+                    &trace.u_cmd, &trace.h, &trace.theta_hat, &trace.harmonic_p, &trace.harmonic_q})
       v->push_back(-1.0);
     trace.t.push_back(t);
     trace.u_applied.push_back(std::sin(1e3 * t) * 7.0);

@@ -25,7 +25,7 @@ struct GainSet {
   // The internal model of the reference's period (Variant::harmonics > 0): the adaptation
   // gain of its coefficients [1/s] and each harmonic's regressor phase phi_i [rad].
   double harmonic_gain = 0.0;
-  std::vector<double> harmonic_phase;  // one per harmonic; empty without the term
+  std::vector<double> harmonic_phase{};  // one per harmonic; empty without the term
 
   // Positive, finite gains; theta_max > 0; harmonic_gain >= 0; at most kMaxHarmonics
   // finite phases in [-2 pi, 2 pi].

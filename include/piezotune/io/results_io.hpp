@@ -44,7 +44,8 @@ nlohmann::json ResultToJson(const ScenarioResult& result);
 
 // The CSV columns of a run:
 //  kTrace:  t_s, xd_m, x_m, y_m, x1_hat_m, x2_hat_m_per_s, x_dot_m_per_s (sampled x'(t_k)),
-//           x_dot_mean_m_per_s ((x_{k+1} - x_k)/Ts), u_cmd_V, u_applied_V, h_m, theta_hat_m
+//           x_dot_mean_m_per_s ((x_{k+1} - x_k)/Ts), u_cmd_V, u_applied_V, h_m, theta_hat_m,
+//           harmonic_p_m, harmonic_q_m (the internal model's first harmonic)
 //  kRecord: t_s, u_V, y_m (an open-loop record: the applied voltage and the measured output)
 enum class TraceColumns { kTrace, kRecord };
 

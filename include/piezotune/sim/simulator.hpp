@@ -19,6 +19,8 @@ namespace piezotune {
 // (x_{k+1} - x_k)/Ts, the mean velocity over sample k.
 struct TraceRow {
   double t, xd, x, y, x1_hat, x2_hat, x_dot, x_dot_mean, u_cmd, u_applied, h, theta_hat;
+  // The internal model of the period: its first harmonic's p_1, q_1 at t_k [m] (0 without it).
+  double harmonic_p = 0.0, harmonic_q = 0.0;
 };
 
 // Where a run's rows go, one Append per simulated sample, in order: memory (Trace) or a
@@ -33,7 +35,8 @@ class TraceSink {
 
 // Per-sample signals of one run in memory, filled only when asked for.
 struct Trace final : TraceSink {
-  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, x_dot_mean, u_cmd, u_applied, h, theta_hat;
+  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, x_dot_mean, u_cmd, u_applied, h, theta_hat, harmonic_p,
+      harmonic_q;
   void Reserve(std::size_t n);
   void Begin(std::int64_t planned_samples) override { Reserve(static_cast<std::size_t>(planned_samples)); }
   void Append(const TraceRow& row) override;
