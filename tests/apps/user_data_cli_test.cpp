@@ -191,10 +191,10 @@ TEST(UserDataCliTest, RunsTooLargeAreRefusedBeforeTheyStartAndTheTargetIsKept) {
                              " --duration 9e6 --trace " + Quote(trace)),
                 "--duration 9e+06 s at Ts = 2e-04 s: 45000000000 samples; a run is limited to 1000000000",
                 "simulate 9e6 s");
-  // Within the sample limit but not the trace limit: 5e8 samples x 12 values.
+  // Within the sample limit but not the trace limit: 5e8 samples x 14 values.
   ExpectRefused(RunPiezotune("simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
                              " --duration 1e5 --trace " + Quote(trace)),
-                "--trace " + trace.string() + ": the trace of 500000000 samples would need about 120 GB",
+                "--trace " + trace.string() + ": the trace of 500000000 samples would need about 140 GB",
                 "simulate trace");
   EXPECT_EQ(ReadText(trace), "what the user had\n");
   ExpectRefused(RunPiezotune("generate --model " + model +
