@@ -28,10 +28,10 @@ namespace {
 using namespace testing_support;
 
 // README "Results": with the internal model of the period every column meets the paper's
-// targets (run.sh's table: 30 Hz piezotune 2.397 %, the independent numpy re-implementation
-// 2.455 %). The 30 Hz column must also stay within 10 % of the independent figure, and
+// targets (run.sh's table, harmonics 3: 30 Hz piezotune 2.262 %, the independent numpy
+// re-implementation 2.295 %; this test's table, on paper_model.json: 2.246 %). The 30 Hz column must also stay within 10 % of the independent figure, and
 // above its misalignment floor (no controller aligned to one d_c goes under it).
-constexpr double kThirtyHertzKnownBound = 1.1 * 2.455;  // [%]
+constexpr double kThirtyHertzKnownBound = 1.1 * 2.295;  // [%]
 constexpr double kThirtyHertzFloor = 1.885;            // [%], 2 sin(pi 30 Hz 0.5 Ts)
 
 TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {

@@ -54,7 +54,7 @@ TEST(SpecFileTest, ReadsThePaperExperimentalSetting) {
   // The sine columns' own variant: the spec's, with the internal model of the period.
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(spec.columns[i].variant.has_value()) << i;
-    EXPECT_EQ(spec.columns[i].variant->harmonics, 1) << i;
+    EXPECT_EQ(spec.columns[i].variant->harmonics, 3) << i;
     EXPECT_EQ(spec.columns[i].variant->nominal_term, spec.variant.nominal_term) << i;
     EXPECT_EQ(spec.columns[i].variant->compensated_delay, spec.variant.compensated_delay) << i;
   }
