@@ -135,7 +135,7 @@ inline ControllerCoefficients<double> MakeControllerCoefficients(double a, doubl
   k.harmonic_gain_ts = gains.harmonic_gain * sample_time;
   k.harmonic_max = dp * u_limit;
   for (int i = 0; i < k.harmonics; ++i) {
-    const double phase = gains.harmonic_phase[static_cast<std::size_t>(i)];
+    const double phase = gains.harmonic_phase.at(static_cast<std::size_t>(i));  // Scenario::Validate: one per harmonic
     k.cos_phase[i] = std::cos(phase);
     k.sin_phase[i] = std::sin(phase);
     const double step = static_cast<double>(i + 1) * w * sample_time;
