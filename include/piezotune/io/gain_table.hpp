@@ -7,6 +7,10 @@
 // variant fields delay_compensation and compensated_delay, and a per-column
 // "feasibility" object (the feasibility bound and the plants a tune excluded). Version 1
 // tables still read: their columns use the table's variant, with no delay compensation.
+// A sine column with the internal model of the period has "harmonics": H in its own
+// variant and "harmonic_gain" and H "harmonic_phase" in its gains (docs/design.md section
+// 5b); both are written only when the term is on, so a reader that predates them refuses
+// such a table by its unknown key instead of running it without the term.
 //
 //   {"schema": "piezotune.gains", "version": 2, "complete": true,
 //    "model": {"file": "...", "sha256": "..."},
