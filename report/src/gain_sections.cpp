@@ -162,7 +162,8 @@ void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
     page.Figure(harmonic, "The coefficients of the adaptive harmonic term at the reference's frequency "
                           "(docs/design.md section 5b; harmonics " + std::to_string(runs.nominal.variant.harmonics) +
                           ", gain " + FormatValue(column.gains.harmonic_gain, 3) + " 1/s): what the feed-forward "
-                          "gets wrong at that frequency, learnt from z. Flat once adapted.");
+                          "gets wrong at that frequency, learnt from z. Adapted, they hold a level with a ripple "
+                          "within each period: the gain also lets them follow the error inside the period.");
   }
 
   // Observer: the first part of the run.
