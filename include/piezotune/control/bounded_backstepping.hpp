@@ -21,8 +21,6 @@
 //   p_i += Ts*gamma_h*z*cos(i w t_k + phi_i),  q_i += Ts*gamma_h*z*sin(i w t_k + phi_i),
 // each projected onto [-h_max, h_max], h_max = dp*max|U| (what the amplifier can cancel).
 
-#include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "piezotune/control/gain_set.hpp"
@@ -41,16 +39,18 @@ struct ControllerCoefficients {
   // The internal model of the period: H harmonics (0: off), Ts*gamma_h, h_max, each
   // regressor's advance (cos, sin)(phi_i), and each harmonic's rotation over one sample
   // (cos, sin)(i w Ts), which the reference (hence every lane of a batch) shares.
+  // Plain arrays: the lane kernels instantiate this, and an inline std::array<double>
+  // accessor they emitted would be shared with the baseline (tests/sim/lane_symbols_test.sh).
   int harmonics = 0;
   T harmonic_gain_ts = T(0.0), harmonic_max = T(0.0);
-  std::array<T, kMaxHarmonics> cos_phase{}, sin_phase{};
-  std::array<double, kMaxHarmonics> cos_step{}, sin_step{};
+  T cos_phase[kMaxHarmonics] = {}, sin_phase[kMaxHarmonics] = {};
+  double cos_step[kMaxHarmonics] = {}, sin_step[kMaxHarmonics] = {};
 };
 
 // The internal model's state at t_k: its coefficients and (cos, sin)(i w t_k).
 template <typename T>
 struct HarmonicState {
-  std::array<T, kMaxHarmonics> p, q, c, s;
+  T p[kMaxHarmonics], q[kMaxHarmonics], c[kMaxHarmonics], s[kMaxHarmonics];
   HarmonicState() {
     for (int i = 0; i < kMaxHarmonics; ++i) {
       p[i] = q[i] = s[i] = T(0.0);
