@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/json_util.hpp"
@@ -152,7 +153,7 @@ double MisalignmentFloor(const Signal& reference, const Variant& variant, const 
   if (!reference.periodic() || delays.empty()) return kNotMeasured;
   double worst = 0.0;
   for (const int d : delays) worst = std::max(worst, std::abs(static_cast<double>(d) - variant.feedback_shift()));
-  return 200.0 * std::abs(std::sin(3.14159265358979323846 * reference.frequency * worst * ts));
+  return 200.0 * std::abs(std::sin(std::numbers::pi * reference.frequency * worst * ts));
 }
 
 }  // namespace

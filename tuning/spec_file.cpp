@@ -91,13 +91,19 @@ ObjectiveSpec ObjectiveFrom(const JsonView& view, ObjectiveSpec base) {
   return base;
 }
 
-Range RangeFrom(const JsonView& view) {
+// [lower, upper], each end read by `number` (default: a positive number).
+template <typename F>
+Range RangeFrom(const JsonView& view, F number) {
   const auto e = view.elements();
   if (e.size() != 2) view.Fail("expected [lower, upper]");
-  Range r{e[0].positive(), e[1].positive()};
+  Range r{number(e[0]), number(e[1])};
   if (!(r.lower <= r.upper)) view.Fail("expected lower <= upper, got [" + FormatNumber(r.lower) +
                                        ", " + FormatNumber(r.upper) + "]");
   return r;
+}
+
+Range RangeFrom(const JsonView& view) {
+  return RangeFrom(view, [](const JsonView& end) { return end.positive(); });
 }
 
 ColumnRequirements RequirementsFrom(const JsonView& view) {
@@ -210,7 +216,9 @@ void TuningSpec::Validate() const {
   detail::Require(hg.lower > 0.0 && hg.lower <= hg.upper, "TuningSpec::bounds.harmonic_gain", hg.lower,
                   "0 < lower <= upper");
   detail::Require(-kMaxHarmonicPhase <= hp.lower && hp.lower <= hp.upper && hp.upper <= kMaxHarmonicPhase,
-                  "TuningSpec::bounds.harmonic_phase", hp.lower, "-4 pi <= lower <= upper <= 4 pi [rad]");
+                  "TuningSpec::bounds.harmonic_phase", hp.lower,
+                  "-" + FormatNumber(kMaxHarmonicPhase) + " <= lower <= upper <= " + FormatNumber(kMaxHarmonicPhase) +
+                      " [rad]");
 }
 
 const SpecColumn& TuningSpec::column(const std::string& name) const {
@@ -376,13 +384,10 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
     if (auto v = b->find("theta_max")) g.theta_max = RangeFrom(*v);
     if (auto v = b->find("harmonic_gain")) g.harmonic_gain = RangeFrom(*v);
     if (auto v = b->find("harmonic_phase")) {
-      const auto e = v->elements();
-      if (e.size() != 2) v->Fail("expected [lower, upper]");
       const std::string bound = "|phase| <= " + FormatNumber(kMaxHarmonicPhase) + " rad";
-      const Range r{e[0].number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, bound),
-                    e[1].number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, bound)};
-      if (!(r.lower <= r.upper)) v->Fail("expected lower <= upper");
-      g.harmonic_phase = r;
+      g.harmonic_phase = RangeFrom(*v, [&](const JsonView& end) {
+        return end.number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, bound);
+      });
     }
   }
 

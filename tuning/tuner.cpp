@@ -861,20 +861,20 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   for (std::size_t v = 0; v < variants.size(); ++v) {
     for (std::size_t c = 0; c < spec.columns.size(); ++c) {
       const SpecColumn& column = spec.columns[c];
-      Task t(GainSpace(spec.bounds, (column.variant ? *column.variant : variants[v]).harmonics));
+      const Variant& run_variant = column.variant ? *column.variant : variants[v];
+      Task t(GainSpace(spec.bounds, run_variant.harmonics));
       t.variant = v;
       t.column = c;
-      t.run_variant = column.variant ? *column.variant : variants[v];
+      t.run_variant = run_variant;
       t.probe = t.space.ToGains(t.space.center());
       if (starts[c]) t.start = t.space.FromGains(*starts[c]);
-      const GainSet& probe_gains = t.probe;
       t.constraints.u_range = spec.u_range;
       if (column.reference.kind == SignalKind::kStep) t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
       t.whole = feasibility[c].included;
       t.active = FirstActiveSet(feasibility[c], spec.analysis, has_nominal);
       if (column.objective.weights.bandwidth > 0.0)
-        t.sweep = factory.Sweep(spec.sweep, false, t.run_variant, probe_gains);
-      const std::vector<Scenario> whole = factory.Robust(column.reference, t.run_variant, probe_gains, t.whole);
+        t.sweep = factory.Sweep(spec.sweep, false, t.run_variant, t.probe);
+      const std::vector<Scenario> whole = factory.Robust(column.reference, t.run_variant, t.probe, t.whole);
       for (const std::vector<Scenario>* set : {&whole, static_cast<const std::vector<Scenario>*>(&t.sweep)})
         for (const Scenario& s : *set) {
           try {

@@ -1,5 +1,6 @@
 #include "piezotune/io/export.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -52,6 +53,13 @@ struct ColumnValues {
   int harmonics = 0;
   std::string harmonic_gain, frequency;
   std::vector<std::string> harmonic_phase;
+  // The phases separated by `separator`, padded with "0" to `count` entries.
+  std::string Phases(const char* separator, std::size_t count = 0) const {
+    std::string out;
+    for (std::size_t h = 0; h < std::max(count, harmonic_phase.size()); ++h)
+      out += (h ? separator : "") + (h < harmonic_phase.size() ? harmonic_phase[h] : std::string("0"));
+    return out;
+  }
 };
 
 // Everything every format writes, validated once: the columns, Ts and U.
@@ -248,10 +256,7 @@ std::string CHeader(const GainTable& table, const std::string& source) {
     line(Number(v.compensated_delay, "compensated_delay"), "compensated_delay");
     line(std::to_string(c.harmonics), "harmonics");
     line(c.harmonic_gain, "harmonic_gain");
-    std::string phases = "{";
-    for (int h = 0; h < kMaxHarmonics; ++h)
-      phases += (h ? ", " : "") + (static_cast<std::size_t>(h) < c.harmonic_phase.size() ? c.harmonic_phase[h] : std::string("0"));
-    line(phases + "}", "harmonic_phase");
+    line("{" + c.Phases(", ", kMaxHarmonics) + "}", "harmonic_phase");
     line(c.frequency, "frequency");
     out << "};\n";
   }
@@ -310,9 +315,7 @@ std::string Matlab(const GainTable& table, const std::string& source) {
     field("compensated_delay", Number(v.compensated_delay, "compensated_delay"));
     field("harmonics", std::to_string(c.harmonics));
     field("harmonic_gain", c.harmonic_gain);
-    std::string phases = "[";
-    for (std::size_t h = 0; h < c.harmonic_phase.size(); ++h) phases += (h ? " " : "") + c.harmonic_phase[h];
-    field("harmonic_phase", phases + "]");
+    field("harmonic_phase", "[" + c.Phases(" ") + "]");
     field("frequency", c.frequency);
   }
   out << "\npiezotune_gain_columns = {";
@@ -337,9 +340,8 @@ std::string Csv(const GainTable& table) {
         << ToString(v.control_law) << ',' << ToString(v.nominal_term) << ','
         << (v.hysteresis_feedforward ? 1 : 0) << ',' << ToString(v.observer_model) << ','
         << ToString(v.discretization) << ',' << v.substeps << ',' << ToString(v.delay_compensation) << ','
-        << Number(v.compensated_delay, "compensated_delay") << ',' << c.harmonics << ',' << c.harmonic_gain << ',';
-    for (std::size_t h = 0; h < c.harmonic_phase.size(); ++h) out << (h ? " " : "") << c.harmonic_phase[h];
-    out << ',' << c.frequency << '\n';
+        << Number(v.compensated_delay, "compensated_delay") << ',' << c.harmonics << ',' << c.harmonic_gain << ','
+        << c.Phases(" ") << ',' << c.frequency << '\n';
   }
   return out.str();
 }

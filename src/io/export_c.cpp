@@ -479,7 +479,7 @@ ControllerCode ExportController(const GainTable& table, const PlantParameters& m
                                                                     variant.discretization, variant.substeps, ts);
     const ControllerCoefficients<double> k =
         MakeControllerCoefficients(model.a, model.b, model.dp, column.gains, variant, ts,
-                                   PeriodFrequency(column.reference), std::max(std::abs(model.U.min), std::abs(model.U.max)));
+                                   PeriodFrequency(column.reference), model.U.scale());
     const bool model_based = variant.observer_model == ObserverModel::kModelBased;
     const double shift = variant.feedback_shift();
     history = std::max(history, static_cast<int>(std::ceil(shift)) + 1);

@@ -84,8 +84,7 @@ LoopCoefficients<double> ScenarioLoop(const Scenario& scenario) {
   c.observer = MakeObserverCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
                                         scenario.variant.substeps, ts);
   c.controller = MakeControllerCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts,
-                                            PeriodFrequency(scenario.reference),
-                                            std::max(std::abs(model.U.min), std::abs(model.U.max)));
+                                            PeriodFrequency(scenario.reference), model.U.scale());
   c.u_min = scenario.plant.U.min;
   c.u_max = scenario.plant.U.max;
   c.model_based = scenario.variant.observer_model == ObserverModel::kModelBased;

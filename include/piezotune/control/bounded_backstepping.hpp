@@ -22,6 +22,7 @@
 // each projected onto [-h_max, h_max], h_max = dp*max|U| (what the amplifier can cancel).
 
 #include <cmath>
+#include <numbers>
 
 #include "piezotune/control/gain_set.hpp"
 #include "piezotune/model/scalar.hpp"
@@ -118,12 +119,12 @@ void UpdateHarmonics(const ControllerCoefficients<T>& c, HarmonicState<T>& h, co
 // The reference's angular frequency the internal model follows [rad/s]: 2 pi f of a sine,
 // 0 (no period: the term is off) for every other reference.
 inline double PeriodFrequency(const Signal& reference) {
-  return reference.periodic() ? 2.0 * 3.14159265358979323846 * reference.frequency : 0.0;
+  return reference.periodic() ? 2.0 * std::numbers::pi * reference.frequency : 0.0;
 }
 
 // The controller's constants: a, b, dp its (nominal) model, the gains, the variant's law;
-// w the reference's angular frequency (PeriodFrequency) and u_limit = max|U| [V], for the
-// internal model of the period.
+// w the reference's angular frequency (PeriodFrequency) and u_limit = max|U| [V]
+// (VoltageRange::scale), for the internal model of the period.
 inline ControllerCoefficients<double> MakeControllerCoefficients(double a, double b, double dp, const GainSet& gains,
                                                                  const Variant& variant, double sample_time,
                                                                  double w, double u_limit) {

@@ -4,6 +4,7 @@
 // never compile-time forks.
 
 #include <limits>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,7 @@ namespace piezotune {
 inline constexpr int kMaxHarmonics = 8;
 // The largest |phi_i| a gain set may carry [rad]: two turns, so that any phase in (-pi, pi]
 // and a search box around it fit.
-inline constexpr double kMaxHarmonicPhase = 4.0 * 3.14159265358979323846;
+inline constexpr double kMaxHarmonicPhase = 4.0 * std::numbers::pi;
 
 struct GainSet {
   double beta = 0.0;     // observer correction on x1_hat [m^(1/2)/s]
@@ -28,7 +29,7 @@ struct GainSet {
   std::vector<double> harmonic_phase{};  // one per harmonic; empty without the term
 
   // Positive, finite gains; theta_max > 0; harmonic_gain >= 0; at most kMaxHarmonics
-  // finite phases in [-2 pi, 2 pi].
+  // finite phases with |phase| <= kMaxHarmonicPhase.
   void Validate() const;
 };
 

@@ -60,6 +60,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -166,7 +167,7 @@ struct GainBounds {
   // adaptation gain [1/s] (log10) and each harmonic's phase [rad] (linear). Unset: the defaults.
   std::optional<Range> harmonic_gain, harmonic_phase;
   Range harmonic_gain_or_default() const { return harmonic_gain.value_or(Range{1e-4, 1e2}); }
-  Range harmonic_phase_or_default() const { return harmonic_phase.value_or(Range{-3.14159265358979323846, 3.14159265358979323846}); }
+  Range harmonic_phase_or_default() const { return harmonic_phase.value_or(Range{-std::numbers::pi, std::numbers::pi}); }
 };
 
 struct AlgorithmSpec {
