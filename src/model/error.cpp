@@ -9,4 +9,12 @@ InputError::InputError(std::string file, std::string location, const std::string
       file_(std::move(file)),
       location_(std::move(location)) {}
 
+InputError InputError::Field(std::string field, std::string value, std::string condition) {
+  InputError e(field + " = " + value + ". Violated constraint: " + condition);
+  e.field_ = std::move(field);
+  e.value_ = std::move(value);
+  e.condition_ = std::move(condition);
+  return e;
+}
+
 }  // namespace piezotune
