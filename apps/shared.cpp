@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/sha256.hpp"
+#include "piezotune/sim/parallel.hpp"
 
 namespace piezotune::app {
 
@@ -34,7 +35,7 @@ const CLI::Validator& NonNegative() {
 
 void AddThreadsOption(CLI::App& command, int& threads) {
   command.add_option("--threads", threads, "Worker threads (0: all cores); results do not depend on it")
-      ->check(CLI::Range(0, 1024));
+      ->check(CLI::Range(0, kMaxThreads));
 }
 
 void AddCsvOptions(CLI::App& c, CsvOptions& csv) {

@@ -812,10 +812,7 @@ std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const Ana
 
 }  // namespace
 
-void TuneOptions::Validate() const {
-  detail::Require(threads >= 0 && threads <= 4096, "TuneOptions::threads", threads,
-          "0 <= threads <= 4096 (0: all hardware threads)");
-}
+void TuneOptions::Validate() const { RequireThreads(threads, "TuneOptions::threads"); }
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options) {

@@ -18,12 +18,7 @@
 
 namespace piezotune {
 
-inline constexpr int kMaxThreads = 4096;  // a sanity bound
-
-void BatchOptions::Validate() const {
-  detail::Require(threads >= 0 && threads <= kMaxThreads, "BatchOptions::threads", threads,
-          "0 <= threads <= 4096 (0: all hardware threads)");
-}
+void BatchOptions::Validate() const { RequireThreads(threads, "BatchOptions::threads"); }
 
 namespace {
 

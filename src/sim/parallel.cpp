@@ -4,6 +4,8 @@
 #include <atomic>
 #include <vector>
 
+#include "piezotune/model/constraint.hpp"
+
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
@@ -31,6 +33,10 @@ namespace {
 // anything of its task object (the closure below).
 char tsan_tasks_written = 0, tsan_work_done = 0;
 }  // namespace
+
+void RequireThreads(int threads, const char* field) {
+  detail::RequireInRange(threads, 0, kMaxThreads, field, "0: all hardware threads");
+}
 
 int ResolveThreads(int threads) { return threads > 0 ? threads : tbb::info::default_concurrency(); }
 

@@ -11,6 +11,12 @@
 
 namespace piezotune {
 
+// The largest thread count any option takes (0 is "all hardware threads"): a sanity bound.
+inline constexpr int kMaxThreads = 4096;
+
+// Throws InputError unless 0 <= threads <= kMaxThreads, naming `field`.
+void RequireThreads(int threads, const char* field);
+
 void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& body);
 
 // The number of threads ParallelFor uses for `threads` (0: all hardware threads).
