@@ -29,6 +29,7 @@ piezotune_add_test(core_test
     sim/batch_equals_alone_test.cpp
     sim/control_law_test.cpp
     sim/harmonic_term_test.cpp
+    sim/fields_test.cpp
   LIBS piezotune::core piezotune::io)
 # lane_ops_test.cpp tests the lane kernel's internal header (src/sim/lanes_kernel.hpp).
 target_include_directories(core_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -93,6 +94,7 @@ set_tests_properties(report_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 piezotune_add_test(tuning_test
   SOURCES
     tuning/spec_file_test.cpp
+    tuning/validate_messages_test.cpp
     tuning/gain_space_test.cpp
     tuning/scenario_set_test.cpp
     tuning/objective_test.cpp

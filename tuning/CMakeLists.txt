@@ -9,6 +9,9 @@ add_library(piezotune_tuning
   worst_case.cpp
   cmaes.cpp
   lockstep.cpp
+  search_stages.cpp
+  cmaes_stage.cpp
+  search.cpp
   tuner.cpp
   gain_table_export.cpp
   spec_file.cpp

@@ -156,135 +156,179 @@ double MisalignmentFloor(const Signal& reference, const Variant& variant, const 
   return 200.0 * std::abs(std::sin(std::numbers::pi * reference.frequency * worst * ts));
 }
 
-}  // namespace
+// One column's assessment, built part by part: the plants in parts of kPlantsPerBatch (one
+// RunBatch each), so that memory stays bounded for any robust set; the runs are aggregated
+// in the order of one whole batch, and each plant is checked on its own too.
+class ColumnAssessor {
+ public:
+  ColumnAssessor(const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column,
+                 const GainSet& gains, const Variant& variant, int threads)
+      : spec_(spec), factory_(factory), column_(column), variant_(variant), gains_(gains), threads_(threads),
+        is_step_(column.reference.kind == SignalKind::kStep),
+        own_(factory.Feasibility(column.reference)),
+        step_feasibility_(factory.Feasibility(spec.step_test)),
+        step_plants_(is_step_ ? own_.included : step_feasibility_.included),
+        per_plant_(factory.runs_per_plant()),
+        points_(ExpandSweep(spec.sweep).size()),
+        delays_(factory.delays().size()),
+        q_(column.requirements) {
+    a_.name = column.name;
+    a_.gains = gains;
+    a_.variant = variant;
+    a_.excluded = spec.infeasible == InfeasiblePolicy::kExclude;
+    check_bound_ = !a_.excluded && !own_.infeasible.empty();
+    if (q_.max_error_percent) a_.error_convergence = 0.0;
+    a_.misalignment_floor = MisalignmentFloor(column.reference, variant, factory.delays(), spec.sample_time);
+  }
 
-ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
-                              const SpecColumn& column, const GainSet& gains,
-                              const Variant& variant, int threads) {
-  const bool is_step = column.reference.kind == SignalKind::kStep;
-  const ReferenceFeasibility own = factory.Feasibility(column.reference);
-  const ReferenceFeasibility step_feasibility = factory.Feasibility(spec.step_test);
-  const std::vector<std::size_t>& step_plants = is_step ? own.included : step_feasibility.included;
-  const std::size_t per_plant = factory.runs_per_plant();
-  const std::size_t points = ExpandSweep(spec.sweep).size();
-  const std::size_t delays = factory.delays().size();
+  ColumnAssessment Assess() {
+    for (std::size_t lo = 0; lo < factory_.plants().size(); lo += kPlantsPerBatch) RunPart(lo);
+    return Finish();
+  }
 
-  ColumnAssessment a;
-  a.name = column.name;
-  a.gains = gains;
-  a.variant = variant;
-  a.excluded = spec.infeasible == InfeasiblePolicy::kExclude;
-  const bool check_bound = !a.excluded && !own.infeasible.empty();
-  const ColumnRequirements& q = column.requirements;
-
-  // The plants in parts of kPlantsPerBatch (one RunBatch each), so that memory stays
-  // bounded for any robust set; the runs are aggregated in the order of one whole batch.
-  RunAggregator reference, step;
-  SweepExtremes sweep_all;
-  if (q.max_error_percent) a.error_convergence = 0.0;
-  a.misalignment_floor = MisalignmentFloor(column.reference, variant, factory.delays(), spec.sample_time);
-  std::vector<int> plants_measured, plants_met;
-  std::size_t own_at = 0, step_at = 0;  // positions in own.included and step_plants
-  for (std::size_t lo = 0; lo < factory.plants().size(); lo += kPlantsPerBatch) {
-    const std::size_t hi = std::min(factory.plants().size(), lo + kPlantsPerBatch);
+ private:
+  // The plants of [lo, lo + kPlantsPerBatch): the column's runs, the step test's (for a
+  // sine column) and the sweep's, in one batch.
+  void RunPart(std::size_t lo) {
+    const std::size_t hi = std::min(factory_.plants().size(), lo + kPlantsPerBatch);
     auto part = [&](const std::vector<std::size_t>& plants, std::size_t at) {
       std::vector<std::size_t> out;
       for (; at < plants.size() && plants[at] < hi; ++at) out.push_back(plants[at]);
       return out;
     };
-    const std::vector<std::size_t> own_part = part(own.included, own_at);
-    const std::vector<std::size_t> step_part = is_step ? std::vector<std::size_t>{} : part(step_plants, step_at);
-    std::vector<Scenario> batch = factory.Robust(column.reference, variant, gains, own_part);
+    const std::vector<std::size_t> own_part = part(own_.included, own_at_);
+    const std::vector<std::size_t> step_part = is_step_ ? std::vector<std::size_t>{} : part(step_plants_, step_at_);
+    std::vector<Scenario> batch = factory_.Robust(column_.reference, variant_, gains_, own_part);
     const std::size_t own_end = batch.size();
-    const auto step_runs = factory.Robust(spec.step_test, variant, gains, step_part);
+    const auto step_runs = factory_.Robust(spec_.step_test, variant_, gains_, step_part);
     batch.insert(batch.end(), step_runs.begin(), step_runs.end());
     const std::size_t step_end = batch.size();
-    const auto sweep = factory.Sweep(spec.sweep, true, variant, gains, own_part);
+    const auto sweep = factory_.Sweep(spec_.sweep, true, variant_, gains_, own_part);
     batch.insert(batch.end(), sweep.begin(), sweep.end());
-    if (batch.empty()) continue;
-    const std::vector<ScenarioResult> results = RunBatch(batch, {threads});
-    if (q.max_error_percent)
-      a.error_convergence = std::max(a.error_convergence,
-                                     WorstErrorConvergence({batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(own_end)},
-                                                           *q.max_error_percent, threads));
-    a.runs += batch.size();
-    for (const ScenarioResult& r : results) a.samples += r.samples;
-
-    // Per plant, then into the whole set.
-    std::vector<Achieved> plant(own_part.size());
-    for (std::size_t i = 0; i < own_end; ++i) reference.Add(batch[i], results[i], own_at * per_plant + i);
+    if (batch.empty()) return;
+    const std::vector<ScenarioResult> results = RunBatch(batch, {threads_});
+    if (q_.max_error_percent)
+      a_.error_convergence =
+          std::max(a_.error_convergence,
+                   WorstErrorConvergence({batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(own_end)},
+                                         *q_.max_error_percent, threads_));
+    a_.runs += batch.size();
+    for (const ScenarioResult& r : results) a_.samples += r.samples;
+    for (std::size_t i = 0; i < own_end; ++i) reference_.Add(batch[i], results[i], own_at_ * per_plant_ + i);
     for (std::size_t i = own_end; i < step_end; ++i)
-      step.Add(batch[i], results[i], step_at * per_plant + (i - own_end));
-    for (std::size_t k = 0; k < own_part.size(); ++k) {
-      RunAggregator own_runs;
-      for (std::size_t i = k * per_plant; i < (k + 1) * per_plant; ++i) own_runs.Add(batch[i], results[i], i);
-      plant[k].reference = own_runs.Result();
-      plant[k].bound = own.bounds[own_part[k]].peak_voltage;
-      plant[k].excess = own.excess[own_part[k]];
-      if (is_step) {
-        plant[k].step = plant[k].reference;
-      } else {
-        const auto at = std::find(step_part.begin(), step_part.end(), own_part[k]);
-        if (at != step_part.end()) {
-          RunAggregator step_runs_of_plant;
-          const std::size_t first = own_end + static_cast<std::size_t>(at - step_part.begin()) * per_plant;
-          for (std::size_t i = first; i < first + per_plant; ++i) step_runs_of_plant.Add(batch[i], results[i], i);
-          plant[k].step = step_runs_of_plant.Result();
-        }
-      }
-      SweepExtremes sweep_of_plant;
-      for (std::size_t d = 0; d < delays; ++d) {
-        std::vector<double> f, g;
-        for (std::size_t j = 0; j < points; ++j) {
-          const std::size_t i = step_end + (k * delays + d) * points + j;
-          f.push_back(batch[i].reference.frequency);
-          g.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
-        }
-        const double bw = sweep_of_plant.Add(f, g);
-        if (d == 0 && own_part[k] == 0 && spec.robustness.include_nominal) a.nominal_bandwidth = bw;
-      }
-      sweep_all.Merge(sweep_of_plant);
-      plant[k].bandwidth = points > 0 ? sweep_of_plant.Bandwidth() : kNotMeasured;
-      plant[k].peaking_db = points > 0 ? sweep_of_plant.Peaking() : kNotMeasured;
-      const std::vector<RequirementCheck> checks = MakeChecks(spec, q, plant[k], check_bound);
-      plants_measured.resize(checks.size(), 0);
-      plants_met.resize(checks.size(), 0);
-      for (std::size_t c = 0; c < checks.size(); ++c) {
-        plants_measured[c] += !std::isnan(checks[c].achieved);
-        plants_met[c] += checks[c].met;
+      step_.Add(batch[i], results[i], step_at_ * per_plant_ + (i - own_end));
+    const Part p{batch, results, own_part, step_part, own_end, step_end};
+    for (std::size_t k = 0; k < own_part.size(); ++k) CountPlant(p, k);
+    own_at_ += own_part.size();
+    step_at_ += step_part.size();
+  }
+
+  struct Part {
+    const std::vector<Scenario>& batch;
+    const std::vector<ScenarioResult>& results;
+    const std::vector<std::size_t>& own_part;
+    const std::vector<std::size_t>& step_part;
+    std::size_t own_end, step_end;
+  };
+
+  // Plant k of a part, alone: what it achieves, whether it meets each requirement.
+  void CountPlant(const Part& p, std::size_t k) {
+    Achieved plant;
+    RunAggregator own_runs;
+    for (std::size_t i = k * per_plant_; i < (k + 1) * per_plant_; ++i) own_runs.Add(p.batch[i], p.results[i], i);
+    plant.reference = own_runs.Result();
+    plant.bound = own_.bounds[p.own_part[k]].peak_voltage;
+    plant.excess = own_.excess[p.own_part[k]];
+    if (is_step_) {
+      plant.step = plant.reference;
+    } else {
+      const auto at = std::find(p.step_part.begin(), p.step_part.end(), p.own_part[k]);
+      if (at != p.step_part.end()) {
+        RunAggregator step_runs_of_plant;
+        const std::size_t first = p.own_end + static_cast<std::size_t>(at - p.step_part.begin()) * per_plant_;
+        for (std::size_t i = first; i < first + per_plant_; ++i) step_runs_of_plant.Add(p.batch[i], p.results[i], i);
+        plant.step = step_runs_of_plant.Result();
       }
     }
-    own_at += own_part.size();
-    step_at += step_part.size();
+    SweepExtremes sweep_of_plant;
+    for (std::size_t d = 0; d < delays_; ++d) {
+      std::vector<double> f, g;
+      for (std::size_t j = 0; j < points_; ++j) {
+        const std::size_t i = p.step_end + (k * delays_ + d) * points_ + j;
+        f.push_back(p.batch[i].reference.frequency);
+        g.push_back(p.results[i].diverged ? kNotMeasured : p.results[i].metrics.fundamental_gain);
+      }
+      const double bw = sweep_of_plant.Add(f, g);
+      if (d == 0 && p.own_part[k] == 0 && spec_.robustness.include_nominal) a_.nominal_bandwidth = bw;
+    }
+    sweep_all_.Merge(sweep_of_plant);
+    plant.bandwidth = points_ > 0 ? sweep_of_plant.Bandwidth() : kNotMeasured;
+    plant.peaking_db = points_ > 0 ? sweep_of_plant.Peaking() : kNotMeasured;
+    const std::vector<RequirementCheck> checks = MakeChecks(spec_, q_, plant, check_bound_);
+    plants_measured_.resize(checks.size(), 0);
+    plants_met_.resize(checks.size(), 0);
+    for (std::size_t c = 0; c < checks.size(); ++c) {
+      plants_measured_[c] += !std::isnan(checks[c].achieved);
+      plants_met_[c] += checks[c].met;
+    }
   }
 
-  Achieved whole;
-  whole.reference = reference.Result();
-  whole.step = is_step ? whole.reference : step.Result();
-  whole.bandwidth = points > 0 ? sweep_all.Bandwidth() : kNotMeasured;
-  whole.peaking_db = points > 0 ? sweep_all.Peaking() : kNotMeasured;
-  whole.bound = own.bounds.empty() ? kNotMeasured : own.bounds[own.worst].peak_voltage;
-  whole.excess = own.bounds.empty() ? kNotMeasured : own.excess[own.worst];
-  a.reference = whole.reference;
-  a.step = whole.step;
-  if (!own.included.empty()) a.worst_plant = RunLabel(factory, own.included, a.reference.worst_run);
-  a.bandwidth = whole.bandwidth;
-  a.peaking_db = whole.peaking_db;
-  auto plant_bound = [&](std::size_t i) {
-    const FeasibilityBound& b = own.bounds[i];
-    return PlantBound{factory.plants()[i].label, b.peak_voltage, b.min_voltage, b.max_voltage};
-  };
-  if (spec.robustness.include_nominal) a.nominal_bound = own.bounds.front().peak_voltage;
-  a.worst_bound = plant_bound(own.worst);
-  for (const std::size_t i : own.infeasible) a.infeasible.push_back(plant_bound(i));
-  a.checks = MakeChecks(spec, q, whole, check_bound);
-  a.meets = a.reference.finite() && a.step.diverged == 0;
-  for (std::size_t c = 0; c < a.checks.size(); ++c) {
-    a.meets = a.meets && a.checks[c].met;
-    a.checks[c].plants = c < plants_measured.size() ? plants_measured[c] : 0;
-    a.checks[c].plants_met = c < plants_met.size() ? plants_met[c] : 0;
+  // The whole set: its achieved values, bounds and checks.
+  ColumnAssessment Finish() {
+    Achieved whole;
+    whole.reference = reference_.Result();
+    whole.step = is_step_ ? whole.reference : step_.Result();
+    whole.bandwidth = points_ > 0 ? sweep_all_.Bandwidth() : kNotMeasured;
+    whole.peaking_db = points_ > 0 ? sweep_all_.Peaking() : kNotMeasured;
+    whole.bound = own_.bounds.empty() ? kNotMeasured : own_.bounds[own_.worst].peak_voltage;
+    whole.excess = own_.bounds.empty() ? kNotMeasured : own_.excess[own_.worst];
+    a_.reference = whole.reference;
+    a_.step = whole.step;
+    if (!own_.included.empty()) a_.worst_plant = RunLabel(factory_, own_.included, a_.reference.worst_run);
+    a_.bandwidth = whole.bandwidth;
+    a_.peaking_db = whole.peaking_db;
+    auto plant_bound = [&](std::size_t i) {
+      const FeasibilityBound& b = own_.bounds[i];
+      return PlantBound{factory_.plants()[i].label, b.peak_voltage, b.min_voltage, b.max_voltage};
+    };
+    if (spec_.robustness.include_nominal) a_.nominal_bound = own_.bounds.front().peak_voltage;
+    a_.worst_bound = plant_bound(own_.worst);
+    for (const std::size_t i : own_.infeasible) a_.infeasible.push_back(plant_bound(i));
+    a_.checks = MakeChecks(spec_, q_, whole, check_bound_);
+    a_.meets = a_.reference.finite() && a_.step.diverged == 0;
+    for (std::size_t c = 0; c < a_.checks.size(); ++c) {
+      a_.meets = a_.meets && a_.checks[c].met;
+      a_.checks[c].plants = c < plants_measured_.size() ? plants_measured_[c] : 0;
+      a_.checks[c].plants_met = c < plants_met_.size() ? plants_met_[c] : 0;
+    }
+    return a_;
   }
-  return a;
+
+  const TuningSpec& spec_;
+  const ScenarioFactory& factory_;
+  const SpecColumn& column_;
+  const Variant& variant_;
+  const GainSet& gains_;
+  const int threads_;
+  const bool is_step_;
+  const ReferenceFeasibility own_, step_feasibility_;
+  const std::vector<std::size_t>& step_plants_;
+  const std::size_t per_plant_, points_, delays_;
+  const ColumnRequirements& q_;
+  bool check_bound_ = false;
+  ColumnAssessment a_;
+  RunAggregator reference_, step_;
+  SweepExtremes sweep_all_;
+  std::vector<int> plants_measured_, plants_met_;
+  std::size_t own_at_ = 0, step_at_ = 0;  // positions in own_.included and step_plants_
+};
+
+}  // namespace
+
+ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
+                              const SpecColumn& column, const GainSet& gains,
+                              const Variant& variant, int threads) {
+  return ColumnAssessor(spec, factory, column, gains, variant, threads).Assess();
 }
 
 nlohmann::json FeasibilityToJson(const ColumnAssessment& a, const VoltageRange& saturation) {

@@ -23,10 +23,6 @@ namespace {
 
 constexpr const char* kDefaultSweep = "sweep:from=1,to=1000,points=25,amplitude=5e-05";
 constexpr const char* kDefaultStepTest = "step:height=5e-05,duration=0.1";
-constexpr int kMaxEvaluations = 1000000;   // per stage and column: a sanity bound
-constexpr int kMaxStarts = 256;           // multistart searches per column (a thread each)
-constexpr int kMaxSamples = 100000;        // robust draws: a sanity bound
-constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
 
 template <typename E, std::size_t N>
 E Choose(const JsonView& view, const NameTable<E, N>& choices) {
@@ -54,6 +50,49 @@ constexpr std::pair<const char*, LocalAlgorithm> kLocals[] = {
     {"bobyqa", LocalAlgorithm::kBobyqa}, {"sbplx", LocalAlgorithm::kSbplx},
     {"neldermead", LocalAlgorithm::kNelderMead}};
 
+// A section whose JSON keys are its fields' names (VisitFields): read and written from
+// the one field list.
+template <typename T>
+std::vector<const char*> FieldNames() {
+  std::vector<const char*> names;
+  T section{};
+  VisitFields([&](const char* name, const auto&) { names.push_back(name); }, section);
+  return names;
+}
+
+void Read(const JsonView& v, double& out) { out = v.number(); }
+void Read(const JsonView& v, int& out) { out = v.count(); }
+void Read(const JsonView& v, std::optional<double>& out) { out = v.number(); }
+void Read(const JsonView& v, GlobalAlgorithm& out) { out = Choose(v, kGlobals); }
+void Read(const JsonView& v, LocalAlgorithm& out) { out = Choose(v, kLocals); }
+
+// The fields `view` gives, over `section`'s defaults; an unknown key fails.
+template <typename T>
+T SectionFrom(const JsonView& view, T section) {
+  CheckUnknownKeys(view, FieldNames<T>());
+  VisitFields(
+      [&](const char* key, auto& field) {
+        if (auto v = view.find(key)) Read(*v, field);
+      },
+      section);
+  return section;
+}
+
+void Write(nlohmann::json& out, const char* key, double v) { out[key] = v; }
+void Write(nlohmann::json& out, const char* key, int v) { out[key] = v; }
+void Write(nlohmann::json& out, const char* key, const std::optional<double>& v) {
+  if (v) out[key] = *v;  // only what is set
+}
+void Write(nlohmann::json& out, const char* key, GlobalAlgorithm v) { out[key] = ToString(v); }
+void Write(nlohmann::json& out, const char* key, LocalAlgorithm v) { out[key] = ToString(v); }
+
+template <typename T>
+nlohmann::json SectionToJson(const T& section) {
+  nlohmann::json out = nlohmann::json::object();
+  VisitFields([&](const char* key, const auto& field) { Write(out, key, field); }, section);
+  return out;
+}
+
 Signal SignalFrom(const JsonView& view) {
   const std::string text = view.string();
   Signal s;
@@ -66,70 +105,22 @@ Signal SignalFrom(const JsonView& view) {
   return s;
 }
 
-double NonNegative(const JsonView& view) {
-  return view.number_in(0.0, std::numeric_limits<double>::max(), "a number >= 0");
-}
-
 ObjectiveSpec ObjectiveFrom(const JsonView& view, ObjectiveSpec base) {
   CheckUnknownKeys(view, {"aggregate", "weights"});
   if (auto a = view.find("aggregate")) base.aggregate = Choose(*a, kAggregates);
-  if (auto w = view.find("weights")) {
-    CheckUnknownKeys(*w, {"error", "observer_convergence", "settling_time", "overshoot", "voltage", "bandwidth"});
-    auto weight = [&](const char* key, double& out) {
-      if (auto v = w->find(key)) out = NonNegative(*v);
-    };
-    weight("error", base.weights.error);
-    weight("observer_convergence", base.weights.observer_convergence);
-    weight("settling_time", base.weights.settling_time);
-    weight("overshoot", base.weights.overshoot);
-    weight("voltage", base.weights.voltage);
-    weight("bandwidth", base.weights.bandwidth);
-  }
-  const ObjectiveWeights& w = base.weights;
-  if (w.error + w.observer_convergence + w.settling_time + w.overshoot + w.voltage + w.bandwidth <= 0.0)
-    view.Fail("expected at least one objective weight > 0");
+  if (auto w = view.find("weights")) base.weights = SectionFrom(*w, base.weights);
   return base;
 }
 
-// [lower, upper], each end read by `number` (default: a positive number).
-template <typename F>
-Range RangeFrom(const JsonView& view, F number) {
+// [lower, upper] (TuningSpec::Validate checks the ends).
+Range RangeFrom(const JsonView& view) {
   const auto e = view.elements();
   if (e.size() != 2) view.Fail("expected [lower, upper]");
-  Range r{number(e[0]), number(e[1])};
-  if (!(r.lower <= r.upper)) view.Fail("expected lower <= upper, got [" + FormatNumber(r.lower) +
-                                       ", " + FormatNumber(r.upper) + "]");
-  return r;
-}
-
-Range RangeFrom(const JsonView& view) {
-  return RangeFrom(view, [](const JsonView& end) { return end.positive(); });
-}
-
-ColumnRequirements RequirementsFrom(const JsonView& view) {
-  CheckUnknownKeys(view, {"max_error_percent", "settling_time", "max_overshoot_percent", "min_bandwidth",
-                          "max_peaking_db", "max_velocity_estimate_error_percent"});
-  ColumnRequirements r;
-  if (auto v = view.find("max_error_percent")) r.max_error_percent = v->positive();
-  if (auto v = view.find("settling_time")) r.settling_time = v->positive();
-  if (auto v = view.find("max_overshoot_percent")) r.max_overshoot_percent = NonNegative(*v);
-  if (auto v = view.find("min_bandwidth")) r.min_bandwidth = v->positive();
-  if (auto v = view.find("max_peaking_db"))
-    r.max_peaking_db = v->number_in(-1e3, 1e3, "a gain in dB (-1000..1000)");
-  if (auto v = view.find("max_velocity_estimate_error_percent"))
-    r.max_velocity_estimate_error_percent = v->positive();
-  return r;
+  return Range{e[0].number(), e[1].number()};
 }
 
 nlohmann::json WeightsToJson(const ObjectiveSpec& o) {
-  return {{"aggregate", ToString(o.aggregate)},
-          {"weights",
-           {{"error", o.weights.error},
-            {"observer_convergence", o.weights.observer_convergence},
-            {"settling_time", o.weights.settling_time},
-            {"overshoot", o.weights.overshoot},
-            {"voltage", o.weights.voltage},
-            {"bandwidth", o.weights.bandwidth}}}};
+  return {{"aggregate", ToString(o.aggregate)}, {"weights", SectionToJson(o.weights)}};
 }
 
 nlohmann::json RangeToJson(const Range& r) { return nlohmann::json::array({r.lower, r.upper}); }
@@ -143,82 +134,173 @@ std::string ToString(LocalAlgorithm v) { return NameOf(v, kLocals); }
 std::string ToString(StartPoint v) { return NameOf(v, kStarts); }
 std::string ToString(InfeasiblePolicy v) { return NameOf(v, kInfeasible); }
 
+bool ColumnRequirements::empty() const {
+  bool none = true;
+  VisitFields([&](const char*, const std::optional<double>& v) { none = none && !v; }, *this);
+  return none;
+}
+
 std::vector<Variant> TuningSpec::variants_to_search() const {
   if (search_variants && !variant_candidates.empty()) return variant_candidates;
   return {variant};
 }
 
-void TuningSpec::Validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  detail::Require(positive(sample_time), "TuningSpec::sample_time", sample_time, "sample_time > 0 [s]");
-  detail::Require(saturation.valid(), "TuningSpec::saturation", saturation.max,
-                  "saturation > 0, or [min, max] with min < max [V]");
-  detail::Require(u_range.valid(), "TuningSpec::u_range", u_range.max,
-                  "max_abs_u > 0, or u_range [min, max] with min < max [V]");
-  measurement.Validate();
-  detail::Require(!delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
-  for (const int d : delays)
-    detail::Require(d >= 0 && d <= kMaxMeasurementDelay, "TuningSpec::delays", d, "0 <= delay <= 64 [samples]");
-  variant.Validate();
-  for (const Variant& v : variant_candidates) v.Validate();
-  detail::Require(!search_variants || !variant_candidates.empty(), "TuningSpec::search_variants", 1.0,
-          "search_variants needs variant_candidates");
-  detail::Require(!columns.empty(), "TuningSpec::columns", 0.0, "at least one column (reference)");
-  for (const SpecColumn& c : columns) {
-    if (c.variant) c.variant->Validate();
-    detail::Require(c.reference.kind != SignalKind::kSweep && c.reference.kind != SignalKind::kCsv,
-            "TuningSpec::columns." + c.name + ".reference", 0.0, "a sine, step, multisine or chirp reference");
+namespace {
+
+using detail::Require;
+using detail::RequireInRange;
+using detail::RequireText;
+
+std::string Indexed(const std::string& field, std::size_t i) { return field + "[" + std::to_string(i) + "]"; }
+
+void ValidateSetting(const TuningSpec& s) {
+  detail::RequirePositive(s.sample_time, "TuningSpec::sample_time", "s");
+  Require(s.saturation.valid(), "TuningSpec::saturation", s.saturation.max,
+          "saturation > 0, or [min, max] with min < max [V]");
+  Require(s.u_range.valid(), "TuningSpec::u_range", s.u_range.max,
+          "max_abs_u > 0, or u_range [min, max] with min < max [V]");
+  detail::Within("TuningSpec::measurement", [&] { s.measurement.Validate(); });
+  Require(!s.delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
+  for (std::size_t i = 0; i < s.delays.size(); ++i) {
+    const std::string field = Indexed("TuningSpec::delays", i);
+    RequireInRange(s.delays[i], 0, kMaxMeasurementDelay, field, "samples");
+    RequireText(std::find(s.delays.begin(), s.delays.end(), s.delays[i]) == s.delays.begin() + i, field,
+                std::to_string(s.delays[i]) + ", listed before", "each delay listed once");
   }
-  const RobustnessSpec& r = robustness;
-  detail::Require(r.percent >= 0.0 && r.percent <= 99.0, "TuningSpec::robustness.percent", r.percent, "0 <= percent <= 99");
-  detail::Require(r.samples >= 0 && r.samples <= kMaxSamples, "TuningSpec::robustness.samples", r.samples,
-          "0 <= samples <= " + std::to_string(kMaxSamples));
-  detail::Require(r.noise_seeds >= 1 && r.noise_seeds <= 1000, "TuningSpec::robustness.noise_seeds", r.noise_seeds,
-          "1 <= noise_seeds <= 1000");
-  detail::Require(r.kind != RobustnessKind::kNominal || r.include_nominal, "TuningSpec::robustness.include_nominal", 0.0,
-          "kind nominal needs include_nominal");
-  const AlgorithmSpec& a = algorithm;
-  detail::Require(a.global_evaluations >= 0 && a.global_evaluations <= kMaxEvaluations,
-          "TuningSpec::algorithm.global_evaluations", a.global_evaluations, "0 <= global_evaluations <= 1000000");
-  detail::Require(a.local_evaluations >= 0 && a.local_evaluations <= kMaxEvaluations,
-          "TuningSpec::algorithm.local_evaluations", a.local_evaluations, "0 <= local_evaluations <= 1000000");
-  detail::Require(a.population >= 0, "TuningSpec::algorithm.population", a.population, "population >= 0");
-  detail::Require(a.starts >= 1 && a.starts <= kMaxStarts, "TuningSpec::algorithm.starts", a.starts,
-          "1 <= starts <= " + std::to_string(kMaxStarts));
-  detail::Require(a.local_step > 0.0 && a.local_step <= 10.0, "TuningSpec::algorithm.local_step", a.local_step,
-          "0 < local_step <= 10 (log10 units)");
-  detail::Require(a.xtol >= 0.0 && a.xtol <= 1.0, "TuningSpec::algorithm.xtol", a.xtol, "0 <= xtol <= 1");
-  detail::Require((a.global != GlobalAlgorithm::kNone && a.global_evaluations > 0) ||
+  RequireText(s.sweep.kind == SignalKind::kSweep, "TuningSpec::sweep", s.sweep.ToString(),
+              "a sweep:from=..,to=..,points=.. signal");
+  RequireText(s.step_test.kind == SignalKind::kStep, "TuningSpec::step_test", s.step_test.ToString(),
+              "a step:height=.. signal");
+  RequireText(s.start != StartPoint::kBaseline || s.baseline.has_value(), "TuningSpec::start", "no baseline",
+              "a \"baseline\" gain table for start \"baseline\"");
+}
+
+void ValidateVariants(const TuningSpec& s) {
+  detail::Within("TuningSpec::variant", [&] { s.variant.Validate(); });
+  // The internal model of the period is a column's own choice, and needs a period.
+  const char* kColumnsOwn = "harmonics = 0 here: give them in a sine column's own variant";
+  Require(s.variant.harmonics == 0, "TuningSpec::variant.harmonics", s.variant.harmonics, kColumnsOwn);
+  for (std::size_t i = 0; i < s.variant_candidates.size(); ++i) {
+    const std::string field = Indexed("TuningSpec::variant_candidates", i);
+    detail::Within(field, [&] { s.variant_candidates[i].Validate(); });
+    Require(s.variant_candidates[i].harmonics == 0, field + ".harmonics", s.variant_candidates[i].harmonics,
+            kColumnsOwn);
+  }
+  RequireText(!s.search_variants || !s.variant_candidates.empty(), "TuningSpec::search_variants", "true",
+              "variant_candidates to search");
+}
+
+void ValidateObjective(const ObjectiveSpec& o, const std::string& field) {
+  const ObjectiveWeights& w = o.weights;
+  const std::pair<const char*, double> weights[] = {
+      {"error", w.error},          {"observer_convergence", w.observer_convergence},
+      {"settling_time", w.settling_time}, {"overshoot", w.overshoot},
+      {"voltage", w.voltage},      {"bandwidth", w.bandwidth}};
+  double sum = 0.0;
+  for (const auto& [name, weight] : weights) {
+    detail::RequireAtLeast(weight, 0, field + ".weights." + name);
+    sum += weight;
+  }
+  Require(sum > 0.0, field + ".weights", sum, "at least one objective weight > 0");
+}
+
+void ValidateRequirements(const ColumnRequirements& r, const std::string& field) {
+  auto positive = [&](const std::optional<double>& v, const char* name) {
+    if (v) detail::RequirePositive(*v, field + "." + name);
+  };
+  positive(r.max_error_percent, "max_error_percent");
+  positive(r.settling_time, "settling_time");
+  if (r.max_overshoot_percent) detail::RequireAtLeast(*r.max_overshoot_percent, 0, field + ".max_overshoot_percent");
+  positive(r.min_bandwidth, "min_bandwidth");
+  if (r.max_peaking_db) RequireInRange(*r.max_peaking_db, -kMaxPeakingDb, kMaxPeakingDb, field + ".max_peaking_db", "dB");
+  positive(r.max_velocity_estimate_error_percent, "max_velocity_estimate_error_percent");
+}
+
+void ValidateColumn(const TuningSpec& s, std::size_t i) {
+  const SpecColumn& c = s.columns[i];
+  const std::string field = Indexed("TuningSpec::columns", i);
+  RequireText(!c.name.empty(), field + ".name", "\"\"", "a non-empty name");
+  for (std::size_t j = 0; j < i; ++j)
+    RequireText(s.columns[j].name != c.name, field + ".name", "'" + c.name + "'", "a name no other reference has");
+  RequireText(c.reference.kind != SignalKind::kSweep && c.reference.kind != SignalKind::kCsv, field + ".reference",
+              c.reference.ToString(), "a sine, step, multisine or chirp reference (one column each)");
+  ValidateRequirements(c.requirements, field + ".requirements");
+  if (c.objective_overridden) ValidateObjective(c.objective, field + ".objective");
+  RequireText(c.objective.weights.bandwidth == 0.0 || c.requirements.min_bandwidth.has_value(),
+              field + ".requirements.min_bandwidth", "unset",
+              "a target for the objective weight 'bandwidth' (the target it is measured against)");
+  if (!c.variant) return;
+  detail::Within(field + ".variant", [&] { c.variant->Validate(); });
+  if (c.variant->harmonics > 0)
+    Require(c.reference.periodic(), field + ".variant.harmonics", c.variant->harmonics,
+            "harmonics = 0 for a reference without a period (" + c.reference.ToString() + ")");
+}
+
+void ValidateRobustness(const RobustnessSpec& r) {
+  RequireInRange(r.percent, 0, kMaxBoxPercent, "TuningSpec::robustness.percent", "%");
+  for (std::size_t i = 0; i < r.parameters.size(); ++i)
+    RequireText(std::any_of(std::begin(kBoxParameters), std::end(kBoxParameters),
+                            [&](const char* k) { return r.parameters[i] == k; }),
+                Indexed("TuningSpec::robustness.parameters", i), "'" + r.parameters[i] + "'",
+                "one of a, b, dp, A, B, C");
+  // A box with its corners may have no random draws; other kinds but nominal need some.
+  const bool draws = r.kind == RobustnessKind::kCovariance || (r.kind == RobustnessKind::kBox && !r.corners);
+  RequireInRange(r.samples, draws ? 1 : 0, kMaxSamples, "TuningSpec::robustness.samples");
+  RequireInRange(r.scale, kMinCovarianceScale, kMaxCovarianceScale, "TuningSpec::robustness.scale",
+                 "standard deviations");
+  RequireInRange(r.noise_seeds, 1, kMaxNoiseSeeds, "TuningSpec::robustness.noise_seeds");
+  RequireText(r.kind != RobustnessKind::kNominal || r.include_nominal, "TuningSpec::robustness.include_nominal",
+              "false", "include_nominal = true with kind nominal");
+}
+
+void ValidateSearch(const TuningSpec& s) {
+  const AlgorithmSpec& a = s.algorithm;
+  RequireInRange(a.global_evaluations, 0, kMaxEvaluations, "TuningSpec::algorithm.global_evaluations");
+  RequireInRange(a.local_evaluations, 0, kMaxEvaluations, "TuningSpec::algorithm.local_evaluations");
+  RequireInRange(a.population, 0, kMaxEvaluations, "TuningSpec::algorithm.population");
+  RequireInRange(a.starts, 1, kMaxStarts, "TuningSpec::algorithm.starts");
+  RequireInRange(a.local_step, kMinLocalStep, kMaxLocalStep, "TuningSpec::algorithm.local_step", "log10 units");
+  RequireInRange(a.xtol, 0, kMaxXtol, "TuningSpec::algorithm.xtol", "log10 units");
+  Require((a.global != GlobalAlgorithm::kNone && a.global_evaluations > 0) ||
               (a.local != LocalAlgorithm::kNone && a.local_evaluations > 0),
           "TuningSpec::algorithm", 0.0, "a global or a local stage with evaluations > 0");
-  const AnalysisSpec& n = analysis;
-  detail::Require(n.rounds >= 0 && n.rounds <= 100, "TuningSpec::analysis.rounds", n.rounds, "0 <= rounds <= 100");
-  detail::Require(n.initial_plants >= 0, "TuningSpec::analysis.initial_plants", n.initial_plants, "initial_plants >= 0");
-  detail::Require(n.significance >= 0.0 && n.significance <= 10.0, "TuningSpec::analysis.significance", n.significance,
-          "0 <= significance <= 10");
-  detail::Require(n.search_evaluations >= 0, "TuningSpec::analysis.search_evaluations", n.search_evaluations,
-          "search_evaluations >= 0");
-  for (const auto* range : {&bounds.beta, &bounds.alpha, &bounds.lambda1, &bounds.lambda2, &bounds.gamma})
-    detail::Require(range->lower > 0.0 && range->lower <= range->upper, "TuningSpec::bounds", range->lower,
-            "0 < lower <= upper for every gain");
-  // The internal model of the period is a column's own choice, and needs a period.
-  detail::Require(variant.harmonics == 0, "TuningSpec::variant.harmonics", variant.harmonics,
-                  "harmonics = 0 here: give them in a sine column's own variant");
-  for (const Variant& candidate : variant_candidates)
-    detail::Require(candidate.harmonics == 0, "TuningSpec::variant_candidates.harmonics", candidate.harmonics,
-                    "harmonics = 0 here: give them in a sine column's own variant");
-  for (const SpecColumn& c : columns)
-    if (c.variant && c.variant->harmonics > 0)
-      detail::Require(c.reference.periodic(), "TuningSpec::references.variant.harmonics", c.variant->harmonics,
-                      "harmonics = 0 for a reference without a period (column '" + c.name + "': " +
-                          c.reference.ToString() + ")");
-  const Range hg = bounds.harmonic_gain_or_default(), hp = bounds.harmonic_phase_or_default();
-  detail::Require(hg.lower > 0.0 && hg.lower <= hg.upper, "TuningSpec::bounds.harmonic_gain", hg.lower,
-                  "0 < lower <= upper");
-  detail::Require(-kMaxHarmonicPhase <= hp.lower && hp.lower <= hp.upper && hp.upper <= kMaxHarmonicPhase,
-                  "TuningSpec::bounds.harmonic_phase", hp.lower,
-                  "-" + FormatNumber(kMaxHarmonicPhase) + " <= lower <= upper <= " + FormatNumber(kMaxHarmonicPhase) +
-                      " [rad]");
+  const AnalysisSpec& n = s.analysis;
+  RequireInRange(n.rounds, 0, kMaxAnalysisRounds, "TuningSpec::analysis.rounds");
+  RequireInRange(n.initial_plants, 0, kMaxSamples, "TuningSpec::analysis.initial_plants");
+  RequireInRange(n.significance, 0, kMaxSignificance, "TuningSpec::analysis.significance");
+  RequireInRange(n.search_evaluations, 0, kMaxEvaluations, "TuningSpec::analysis.search_evaluations");
+}
+
+void ValidateBounds(const GainBounds& b) {
+  auto range = [](const Range& r, const char* field) {
+    Require(r.lower > 0.0 && r.lower <= r.upper, field, r.lower,
+            "0 < lower <= upper = " + FormatNumber(r.upper));
+  };
+  range(b.beta, "TuningSpec::bounds.beta");
+  range(b.alpha, "TuningSpec::bounds.alpha");
+  range(b.lambda1, "TuningSpec::bounds.lambda1");
+  range(b.lambda2, "TuningSpec::bounds.lambda2");
+  range(b.gamma, "TuningSpec::bounds.gamma");
+  if (b.theta_max) range(*b.theta_max, "TuningSpec::bounds.theta_max");
+  range(b.harmonic_gain_or_default(), "TuningSpec::bounds.harmonic_gain");
+  const Range phase = b.harmonic_phase_or_default();
+  Require(-kMaxHarmonicPhase <= phase.lower && phase.lower <= phase.upper && phase.upper <= kMaxHarmonicPhase,
+          "TuningSpec::bounds.harmonic_phase", phase.lower,
+          FormatNumber(-kMaxHarmonicPhase) + " <= lower <= upper = " + FormatNumber(phase.upper) +
+              " <= " + FormatNumber(kMaxHarmonicPhase) + " [rad]");
+}
+
+}  // namespace
+
+void TuningSpec::Validate() const {
+  ValidateSetting(*this);
+  ValidateVariants(*this);
+  Require(!columns.empty(), "TuningSpec::columns", 0.0, "at least one column (reference)");
+  ValidateObjective(objective, "TuningSpec::objective");
+  for (std::size_t i = 0; i < columns.size(); ++i) ValidateColumn(*this, i);
+  ValidateRobustness(robustness);
+  ValidateSearch(*this);
+  ValidateBounds(bounds);
 }
 
 const SpecColumn& TuningSpec::column(const std::string& name) const {
@@ -227,8 +309,132 @@ const SpecColumn& TuningSpec::column(const std::string& name) const {
   throw InputError(file + ": no reference named '" + name + "'");
 }
 
-TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
-                        const std::filesystem::path& folder) {
+namespace {
+
+void MeasurementFrom(const JsonView& m, TuningSpec& spec) {
+  CheckUnknownKeys(m, {"quantization", "noise_std", "delay"});
+  if (auto v = m.find("quantization")) spec.measurement.quantization = v->number();
+  if (auto v = m.find("noise_std")) spec.measurement.noise_std = v->number();
+  if (auto v = m.find("delay")) {
+    spec.delays.clear();
+    if (v->value().is_array()) {
+      for (const JsonView& d : v->elements()) spec.delays.push_back(d.count());
+    } else {
+      spec.delays.push_back(v->count());
+    }
+    if (!spec.delays.empty()) spec.measurement.delay = spec.delays.front();
+    spec.delays_given = true;
+  }
+}
+
+// The spec-wide variant, the candidates (each a patch of it) and whether to search them;
+// returns the spec-wide variant's JSON, which each column's variant patches.
+nlohmann::json VariantsFrom(const JsonView& root, TuningSpec& spec) {
+  nlohmann::json variant_json = nlohmann::json::object();
+  if (auto v = root.find("variant")) {
+    spec.variant = VariantFromJson(*v);
+    variant_json = v->value();
+  }
+  if (auto list = root.find("variant_candidates"))
+    for (const JsonView& c : list->elements()) spec.variant_candidates.push_back(PatchedVariant(variant_json, c));
+  if (auto s = root.find("search_variants")) spec.search_variants = s->boolean();
+  return variant_json;
+}
+
+SpecColumn ColumnFrom(const JsonView& r, const TuningSpec& spec, const nlohmann::json& variant_json) {
+  CheckUnknownKeys(r, {"name", "reference", "requirements", "objective", "variant"});
+  SpecColumn c;
+  c.name = r.string("name");
+  c.reference = SignalFrom(r.at("reference"));
+  if (auto q = r.find("requirements")) c.requirements = SectionFrom(*q, ColumnRequirements{});
+  c.objective = spec.objective;
+  if (auto o = r.find("objective")) {
+    c.objective = ObjectiveFrom(*o, spec.objective);
+    c.objective_overridden = true;
+  }
+  if (auto v = r.find("variant")) c.variant = PatchedVariant(variant_json, *v);
+  return c;
+}
+
+RobustnessSpec RobustnessFrom(const JsonView& rb) {
+  CheckUnknownKeys(rb, {"kind", "percent", "parameters", "samples", "scale", "include_nominal", "noise_seeds",
+                        "corners"});
+  RobustnessSpec r;
+  r.kind = Choose(rb.at("kind"), kRobustness);
+  if (r.kind == RobustnessKind::kBox) {
+    r.percent = rb.at("percent").number();
+    if (auto p = rb.find("parameters")) {
+      for (const JsonView& name : p->elements()) r.parameters.push_back(name.string());
+    } else {
+      r.parameters.assign(std::begin(kBoxParameters), std::end(kBoxParameters));
+    }
+    r.corners = rb.boolean_or("corners", true);
+  } else if (auto c = rb.find("corners")) {
+    c->Fail("corners are a property of a box (kind \"box\")");
+  }
+  if (r.kind == RobustnessKind::kCovariance)
+    if (auto v = rb.find("scale")) r.scale = v->number();
+  if (r.kind != RobustnessKind::kNominal) r.samples = rb.at("samples").count();
+  r.include_nominal = rb.boolean_or("include_nominal", true);
+  if (auto v = rb.find("noise_seeds")) r.noise_seeds = v->count();
+  return r;
+}
+
+GainBounds BoundsFrom(const JsonView& b) {
+  CheckUnknownKeys(b, {"beta", "alpha", "lambda1", "lambda2", "gamma", "lambda1_equals_lambda2", "theta_max",
+                       "harmonic_gain", "harmonic_phase"});
+  GainBounds g;
+  if (auto v = b.find("beta")) g.beta = RangeFrom(*v);
+  if (auto v = b.find("alpha")) g.alpha = RangeFrom(*v);
+  if (auto v = b.find("lambda1")) g.lambda1 = RangeFrom(*v);
+  if (auto v = b.find("lambda2")) g.lambda2 = RangeFrom(*v);
+  if (auto v = b.find("gamma")) g.gamma = RangeFrom(*v);
+  g.lambda1_equals_lambda2 = b.boolean_or("lambda1_equals_lambda2", false);
+  if (auto v = b.find("theta_max")) g.theta_max = RangeFrom(*v);
+  if (auto v = b.find("harmonic_gain")) g.harmonic_gain = RangeFrom(*v);
+  if (auto v = b.find("harmonic_phase")) g.harmonic_phase = RangeFrom(*v);
+  return g;
+}
+
+VoltageRange URangeFrom(const JsonView& q, const VoltageRange& saturation) {
+  CheckUnknownKeys(q, {"max_abs_u", "u_range"});
+  if (q.has("max_abs_u") && q.has("u_range")) q.at("u_range").Fail("give max_abs_u or u_range, not both");
+  if (auto v = q.find("max_abs_u")) return VoltageRange(v->positive());
+  if (auto v = q.find("u_range")) {
+    if (!v->value().is_array()) v->Fail("expected [min, max] [V]");
+    return v->voltage_range();
+  }
+  return saturation;
+}
+
+// A signal given as text, or the default text when the key is absent.
+Signal SignalOr(const JsonView& root, const char* key, const char* default_text) {
+  const nlohmann::json text = default_text;
+  const nlohmann::json* value = root.has(key) ? &root.value().at(key) : &text;
+  return SignalFrom(JsonView(*value, root.file(), std::string("/") + key));
+}
+
+BaselineSpec BaselineFrom(const JsonView& b, const std::filesystem::path& folder) {
+  CheckUnknownKeys(b, {"file", "variant"});
+  BaselineSpec baseline;
+  baseline.file_text = b.string("file");
+  baseline.file = std::filesystem::path(baseline.file_text);
+  if (baseline.file.is_relative() && !folder.empty()) baseline.file = folder / baseline.file;
+  const std::string which = b.string_or("variant", "table");
+  if (which != "table" && which != "spec") b.at("variant").Fail("expected \"table\" or \"spec\", got \"" + which + "\"");
+  baseline.use_spec_variant = which == "spec";
+  return baseline;
+}
+
+std::uint64_t SeedFrom(const JsonView& s) {
+  const auto seed = s.integer();
+  if (seed < 0) s.Fail("expected a seed >= 0");
+  return static_cast<std::uint64_t>(seed);
+}
+
+}  // namespace
+
+TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file, const std::filesystem::path& folder) {
   const JsonView root(doc, file);
   RequireSchema(root, kSpecSchema, kSpecSchemaVersion);
   CheckUnknownKeys(root, {"schema", "version", "description", "sample_time", "saturation",
@@ -239,233 +445,30 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   TuningSpec spec;
   spec.file = file;
   spec.description = root.string_or("description", "");
-  spec.sample_time = root.positive("sample_time");
+  spec.sample_time = root.number("sample_time");
   spec.saturation = root.at("saturation").voltage_range();
-
-  if (auto m = root.find("measurement")) {
-    CheckUnknownKeys(*m, {"quantization", "noise_std", "delay"});
-    if (auto v = m->find("quantization")) spec.measurement.quantization = NonNegative(*v);
-    if (auto v = m->find("noise_std")) spec.measurement.noise_std = NonNegative(*v);
-    if (auto v = m->find("delay")) {
-      auto one = [](const JsonView& d) {
-        const auto value = d.integer();
-        if (value < 0 || value > kMaxMeasurementDelay)
-          d.Fail("expected 0.." + std::to_string(kMaxMeasurementDelay) + " samples, got " + std::to_string(value));
-        return static_cast<int>(value);
-      };
-      spec.delays.clear();
-      if (v->value().is_array()) {
-        for (const JsonView& d : v->elements()) {
-          const int delay = one(d);
-          if (std::find(spec.delays.begin(), spec.delays.end(), delay) != spec.delays.end())
-            d.Fail("delay " + std::to_string(delay) + " is listed twice");
-          spec.delays.push_back(delay);
-        }
-        if (spec.delays.empty()) v->Fail("expected at least one delay");
-      } else {
-        spec.delays.push_back(one(*v));
-      }
-      spec.measurement.delay = spec.delays.front();
-      spec.delays_given = true;
-    }
-  }
+  if (auto m = root.find("measurement")) MeasurementFrom(*m, spec);
   if (auto p = root.find("infeasible")) spec.infeasible = Choose(*p, kInfeasible);
-  if (auto a = root.find("analysis")) {
-    CheckUnknownKeys(*a, {"rounds", "initial_plants", "significance", "search_evaluations"});
-    AnalysisSpec& g = spec.analysis;
-    auto count = [&](const char* key, int& out, int lo, int hi) {
-      if (auto v = a->find(key)) {
-        const auto n = v->integer();
-        if (n < lo || n > hi)
-          v->Fail("expected " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + std::to_string(n));
-        out = static_cast<int>(n);
-      }
-    };
-    count("rounds", g.rounds, 0, 100);
-    count("initial_plants", g.initial_plants, 0, kMaxSamples);
-    count("search_evaluations", g.search_evaluations, 0, kMaxEvaluations);
-    if (auto v = a->find("significance")) g.significance = v->number_in(0.0, 10.0, "0 <= significance <= 10");
-  }
-
-  nlohmann::json variant_json = nlohmann::json::object();
-  if (auto v = root.find("variant")) {
-    spec.variant = VariantFromJson(*v);
-    variant_json = v->value();
-  }
-  if (auto list = root.find("variant_candidates")) {
-    for (const JsonView& c : list->elements()) {
-      spec.variant_candidates.push_back(PatchedVariant(variant_json, c));
-    }
-  }
-  if (auto s = root.find("search_variants")) spec.search_variants = s->boolean();
-  if (spec.search_variants && spec.variant_candidates.empty())
-    root.at("search_variants").Fail("search_variants is true but variant_candidates is empty");
-
+  if (auto a = root.find("analysis")) spec.analysis = SectionFrom(*a, AnalysisSpec{});
+  const nlohmann::json variant_json = VariantsFrom(root, spec);
   if (auto o = root.find("objective")) spec.objective = ObjectiveFrom(*o, spec.objective);
-
-  const JsonView references = root.at("references");
-  const auto refs = references.elements();
-  if (refs.empty()) references.Fail("expected at least one reference");
-  std::set<std::string> names;
-  for (const JsonView& r : refs) {
-    CheckUnknownKeys(r, {"name", "reference", "requirements", "objective", "variant"});
-    SpecColumn c;
-    c.name = r.string("name");
-    if (c.name.empty()) r.at("name").Fail("expected a non-empty name");
-    if (!names.insert(c.name).second) r.at("name").Fail("duplicate reference name '" + c.name + "'");
-    c.reference = SignalFrom(r.at("reference"));
-    if (c.reference.kind == SignalKind::kSweep || c.reference.kind == SignalKind::kCsv)
-      r.at("reference").Fail("expected a sine, step, multisine or chirp reference (one column each)");
-    if (auto q = r.find("requirements")) c.requirements = RequirementsFrom(*q);
-    c.objective = spec.objective;
-    if (auto o = r.find("objective")) {
-      c.objective = ObjectiveFrom(*o, spec.objective);
-      c.objective_overridden = true;
-    }
-    if (auto v = r.find("variant")) {
-      c.variant = PatchedVariant(variant_json, *v);
-    }
-    if (c.objective.weights.bandwidth > 0.0 && !c.requirements.min_bandwidth)
-      r.Fail("objective weight 'bandwidth' needs requirements/min_bandwidth (the target it is measured against)");
-    spec.columns.push_back(std::move(c));
-  }
-
-  if (auto rb = root.find("robustness")) {
-    CheckUnknownKeys(*rb, {"kind", "percent", "parameters", "samples", "scale", "include_nominal", "noise_seeds",
-                           "corners"});
-    RobustnessSpec& r = spec.robustness;
-    r.kind = Choose(rb->at("kind"), kRobustness);
-    if (r.kind == RobustnessKind::kBox) {
-      r.percent = rb->at("percent").number_in(0.0, 99.0, "0 <= percent <= 99");
-      if (auto p = rb->find("parameters")) {
-        for (const JsonView& name : p->elements()) {
-          const std::string n = name.string();
-          if (std::none_of(std::begin(kBoxParameters), std::end(kBoxParameters),
-                           [&](const char* k) { return n == k; }))
-            name.Fail("'" + n + "' is not one of: a, b, dp, A, B, C");
-          r.parameters.push_back(n);
-        }
-      } else {
-        r.parameters.assign(std::begin(kBoxParameters), std::end(kBoxParameters));
-      }
-      r.corners = rb->boolean_or("corners", true);
-    } else if (auto c = rb->find("corners")) {
-      c->Fail("corners are a property of a box (kind \"box\")");
-    }
-    if (r.kind == RobustnessKind::kCovariance) {
-      if (auto v = rb->find("scale")) r.scale = v->number_in(1e-6, 10.0, "0 < scale <= 10 standard deviations");
-    }
-    if (r.kind != RobustnessKind::kNominal) {
-      // A box with its corners may have no random draws.
-      const int lowest = r.kind == RobustnessKind::kBox && r.corners ? 0 : 1;
-      const auto n = rb->at("samples").integer();
-      if (n < lowest || n > kMaxSamples)
-        rb->at("samples").Fail("expected " + std::to_string(lowest) + ".." + std::to_string(kMaxSamples) + " samples");
-      r.samples = static_cast<int>(n);
-    }
-    r.include_nominal = rb->boolean_or("include_nominal", true);
-    if (r.kind == RobustnessKind::kNominal && !r.include_nominal)
-      rb->at("include_nominal").Fail("kind 'nominal' needs include_nominal = true");
-    const auto seeds = rb->integer_or("noise_seeds", 1);
-    if (seeds < 1 || seeds > 1000) rb->at("noise_seeds").Fail("expected 1..1000 noise seeds");
-    r.noise_seeds = static_cast<int>(seeds);
-  }
-
-  if (auto b = root.find("bounds")) {
-    CheckUnknownKeys(*b, {"beta", "alpha", "lambda1", "lambda2", "gamma", "lambda1_equals_lambda2", "theta_max",
-                          "harmonic_gain", "harmonic_phase"});
-    GainBounds& g = spec.bounds;
-    if (auto v = b->find("beta")) g.beta = RangeFrom(*v);
-    if (auto v = b->find("alpha")) g.alpha = RangeFrom(*v);
-    if (auto v = b->find("lambda1")) g.lambda1 = RangeFrom(*v);
-    if (auto v = b->find("lambda2")) g.lambda2 = RangeFrom(*v);
-    if (auto v = b->find("gamma")) g.gamma = RangeFrom(*v);
-    g.lambda1_equals_lambda2 = b->boolean_or("lambda1_equals_lambda2", false);
-    if (auto v = b->find("theta_max")) g.theta_max = RangeFrom(*v);
-    if (auto v = b->find("harmonic_gain")) g.harmonic_gain = RangeFrom(*v);
-    if (auto v = b->find("harmonic_phase")) {
-      const std::string bound = "|phase| <= " + FormatNumber(kMaxHarmonicPhase) + " rad";
-      g.harmonic_phase = RangeFrom(*v, [&](const JsonView& end) {
-        return end.number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, bound);
-      });
-    }
-  }
-
-  if (auto a = root.find("algorithm")) {
-    CheckUnknownKeys(*a, {"global", "global_evaluations", "population", "starts", "local", "local_evaluations", "local_step", "xtol"});
-    AlgorithmSpec& g = spec.algorithm;
-    if (auto v = a->find("global")) g.global = Choose(*v, kGlobals);
-    if (auto v = a->find("local")) g.local = Choose(*v, kLocals);
-    auto count = [&](const char* key, int& out, int lo) {
-      if (auto v = a->find(key)) {
-        const auto n = v->integer();
-        if (n < lo || n > kMaxEvaluations)
-          v->Fail("expected " + std::to_string(lo) + ".." + std::to_string(kMaxEvaluations) + ", got " + std::to_string(n));
-        out = static_cast<int>(n);
-      }
-    };
-    count("global_evaluations", g.global_evaluations, 0);
-    count("local_evaluations", g.local_evaluations, 0);
-    count("population", g.population, 0);
-    if (auto v = a->find("starts")) {
-      const auto n = v->integer();
-      if (n < 1 || n > kMaxStarts)
-        v->Fail("expected 1.." + std::to_string(kMaxStarts) + ", got " + std::to_string(n));
-      g.starts = static_cast<int>(n);
-    }
-    if (auto v = a->find("local_step")) g.local_step = v->number_in(1e-6, 10.0, "1e-6 <= local_step <= 10 (log10 units)");
-    if (auto v = a->find("xtol")) g.xtol = v->number_in(0.0, 1.0, "0 <= xtol <= 1 (log10 units)");
-    if ((g.global == GlobalAlgorithm::kNone || g.global_evaluations == 0) &&
-        (g.local == LocalAlgorithm::kNone || g.local_evaluations == 0))
-      a->Fail("expected a global or a local stage with evaluations > 0");
-  }
-
-  if (auto s = root.find("seed")) {
-    const auto seed = s->integer();
-    if (seed < 0) s->Fail("expected a seed >= 0");
-    spec.seed = static_cast<std::uint64_t>(seed);
-  }
-
+  for (const JsonView& r : root.at("references").elements()) spec.columns.push_back(ColumnFrom(r, spec, variant_json));
+  if (auto rb = root.find("robustness")) spec.robustness = RobustnessFrom(*rb);
+  if (auto b = root.find("bounds")) spec.bounds = BoundsFrom(*b);
+  if (auto a = root.find("algorithm")) spec.algorithm = SectionFrom(*a, AlgorithmSpec{});
+  if (auto s = root.find("seed")) spec.seed = SeedFrom(*s);
   spec.u_range = spec.saturation;
-  if (auto q = root.find("requirements")) {
-    CheckUnknownKeys(*q, {"max_abs_u", "u_range"});
-    if (q->has("max_abs_u") && q->has("u_range")) q->at("u_range").Fail("give max_abs_u or u_range, not both");
-    if (auto v = q->find("max_abs_u")) spec.u_range = VoltageRange(v->positive());
-    if (auto v = q->find("u_range")) {
-      if (!v->value().is_array()) v->Fail("expected [min, max] [V]");
-      spec.u_range = v->voltage_range();
-    }
-  }
-
-  {
-    static const nlohmann::json kSweepText = kDefaultSweep;
-    const nlohmann::json* sweep = root.has("sweep") ? &doc.at("sweep") : &kSweepText;
-    const JsonView view(*sweep, file, "/sweep");
-    spec.sweep = SignalFrom(view);
-    if (spec.sweep.kind != SignalKind::kSweep) view.Fail("expected a sweep:from=..,to=..,points=.. signal");
-    static const nlohmann::json kStepText = kDefaultStepTest;
-    const nlohmann::json* step = root.has("step_test") ? &doc.at("step_test") : &kStepText;
-    const JsonView step_view(*step, file, "/step_test");
-    spec.step_test = SignalFrom(step_view);
-    if (spec.step_test.kind != SignalKind::kStep) step_view.Fail("expected a step:height=.. signal");
-  }
-
-  if (auto b = root.find("baseline")) {
-    CheckUnknownKeys(*b, {"file", "variant"});
-    BaselineSpec baseline;
-    baseline.file_text = b->string("file");
-    baseline.file = std::filesystem::path(baseline.file_text);
-    if (baseline.file.is_relative() && !folder.empty()) baseline.file = folder / baseline.file;
-    const std::string which = b->string_or("variant", "table");
-    if (which != "table" && which != "spec") b->at("variant").Fail("expected \"table\" or \"spec\", got \"" + which + "\"");
-    baseline.use_spec_variant = which == "spec";
-    spec.baseline = baseline;
-  }
-  if (auto s = root.find("start")) {
-    spec.start = Choose(*s, kStarts);
-    if (spec.start == StartPoint::kBaseline && !spec.baseline)
-      s->Fail("start \"baseline\" needs a \"baseline\" gain table");
-  }
+  if (auto q = root.find("requirements")) spec.u_range = URangeFrom(*q, spec.saturation);
+  spec.sweep = SignalOr(root, "sweep", kDefaultSweep);
+  spec.step_test = SignalOr(root, "step_test", kDefaultStepTest);
+  if (auto b = root.find("baseline")) spec.baseline = BaselineFrom(*b, folder);
+  if (auto s = root.find("start")) spec.start = Choose(*s, kStarts);
+  // A delay given as one number is delays[0].
+  const bool delay_list = root.has("measurement") && root.at("measurement").has("delay") &&
+                          root.at("measurement").at("delay").value().is_array();
+  ValidateAt(root, [&] { spec.Validate(); },
+             {{delay_list ? "delays" : "delays/0", "/measurement/delay"}, {"columns", "/references"},
+              {"u_range", "/requirements"}});
   return spec;
 }
 
@@ -494,15 +497,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
   nlohmann::json refs = nlohmann::json::array();
   for (const SpecColumn& c : spec.columns) {
     nlohmann::json r = {{"name", c.name}, {"reference", c.reference.ToString()}};
-    nlohmann::json q = nlohmann::json::object();
-    if (c.requirements.max_error_percent) q["max_error_percent"] = *c.requirements.max_error_percent;
-    if (c.requirements.settling_time) q["settling_time"] = *c.requirements.settling_time;
-    if (c.requirements.max_overshoot_percent) q["max_overshoot_percent"] = *c.requirements.max_overshoot_percent;
-    if (c.requirements.min_bandwidth) q["min_bandwidth"] = *c.requirements.min_bandwidth;
-    if (c.requirements.max_peaking_db) q["max_peaking_db"] = *c.requirements.max_peaking_db;
-    if (c.requirements.max_velocity_estimate_error_percent)
-      q["max_velocity_estimate_error_percent"] = *c.requirements.max_velocity_estimate_error_percent;
-    if (!q.empty()) r["requirements"] = q;
+    if (!c.requirements.empty()) r["requirements"] = SectionToJson(c.requirements);
     if (c.objective_overridden) r["objective"] = WeightsToJson(c.objective);
     if (c.variant) r["variant"] = VariantToJson(*c.variant);
     refs.push_back(r);
@@ -516,11 +511,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
                           {"noise_std", spec.measurement.noise_std},
                           {"delay", spec.delays}}},
                         {"infeasible", ToString(spec.infeasible)},
-                        {"analysis",
-                         {{"rounds", spec.analysis.rounds},
-                          {"initial_plants", spec.analysis.initial_plants},
-                          {"significance", spec.analysis.significance},
-                          {"search_evaluations", spec.analysis.search_evaluations}}},
+                        {"analysis", SectionToJson(spec.analysis)},
                         {"variant", VariantToJson(spec.variant)},
                         {"search_variants", spec.search_variants},
                         {"references", refs},
@@ -557,15 +548,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
                    {"theta_max", b.theta_max ? RangeToJson(*b.theta_max) : nlohmann::json(nullptr)}};
   if (b.harmonic_gain) doc["bounds"]["harmonic_gain"] = RangeToJson(*b.harmonic_gain);
   if (b.harmonic_phase) doc["bounds"]["harmonic_phase"] = RangeToJson(*b.harmonic_phase);
-  const AlgorithmSpec& a = spec.algorithm;
-  doc["algorithm"] = {{"global", ToString(a.global)},
-                      {"global_evaluations", a.global_evaluations},
-                      {"population", a.population},
-                      {"starts", a.starts},
-                      {"local", ToString(a.local)},
-                      {"local_evaluations", a.local_evaluations},
-                      {"local_step", a.local_step},
-                      {"xtol", a.xtol}};
+  doc["algorithm"] = SectionToJson(spec.algorithm);
   if (spec.baseline)
     doc["baseline"] = {{"file", spec.baseline->file_text.empty() ? spec.baseline->file.string()
                                                                   : spec.baseline->file_text},

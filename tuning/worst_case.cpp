@@ -141,6 +141,49 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
   return out;
 }
 
+namespace {
+
+// The worst plant of the set not yet active, or none.
+const PlantScore* WorstOutside(const WorstCaseResult& w, const std::vector<std::size_t>& whole,
+                               const std::vector<std::size_t>& active_plants) {
+  const PlantScore* worst_outside = nullptr;
+  for (std::size_t i = 0; i < w.plants.size(); ++i) {
+    const PlantScore& p = w.plants[i];
+    const bool is_active = std::find(active_plants.begin(), active_plants.end(), whole[i]) != active_plants.end();
+    if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
+  }
+  return worst_outside;
+}
+
+// The polished search's result becomes the column's, its counts added.
+void Adopt(const ColumnOutcome& polished, ColumnOutcome& outcome) {
+  outcome.evaluations += polished.evaluations;
+  outcome.batch_seconds += polished.batch_seconds;
+  outcome.samples += polished.samples;
+  outcome.seconds += polished.seconds;
+  outcome.local.evaluations += polished.local.evaluations;
+  outcome.local.termination = polished.local.termination;
+  outcome.interrupted = outcome.interrupted || polished.interrupted;
+  outcome.gains = polished.gains;
+  outcome.x = polished.x;
+  outcome.best = polished.best;
+  outcome.feasible = polished.feasible;
+  outcome.candidates = polished.candidates;
+}
+
+// The kept candidate's gains and scores become the column's.
+void Keep(const Candidate& kept, ColumnOutcome& outcome) {
+  outcome.gains = kept.gains;
+  outcome.x = kept.x;
+  outcome.best = kept.whole;
+  outcome.feasible = kept.whole.feasible;
+  outcome.analysis.whole_set = kept.whole;
+  outcome.analysis.worst_plant = kept.worst;
+  outcome.analysis.worst_badness = kept.worst_badness;
+}
+
+}  // namespace
+
 void WorstCaseRounds(
     const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
     const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
@@ -161,13 +204,8 @@ void WorstCaseRounds(
     progress(w.samples);
     ++analysis.rounds;
     analysis.search_evaluations += w.search_evaluations;
-    // The worst plant of the set, the worst not yet active, and the search's plant.
-    const PlantScore* worst_outside = nullptr;
-    for (std::size_t i = 0; i < w.plants.size(); ++i) {
-      const PlantScore& p = w.plants[i];
-      const bool is_active = std::find(active_plants.begin(), active_plants.end(), whole[i]) != active_plants.end();
-      if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
-    }
+    // The worst plant not yet active, and the search's plant.
+    const PlantScore* worst_outside = WorstOutside(w, whole, active_plants);
     const Candidate candidate = Scored(outcome.gains, outcome.x, w);
     if (!kept || Better(candidate, *kept)) kept = candidate;
     if (last) break;
@@ -191,19 +229,7 @@ void WorstCaseRounds(
     }
     if (!grew) break;
     analysis.active_plants = active.size() / factory.runs_per_plant();
-    const ColumnOutcome polished = polish(active, outcome);
-    outcome.evaluations += polished.evaluations;
-    outcome.batch_seconds += polished.batch_seconds;
-    outcome.samples += polished.samples;
-    outcome.seconds += polished.seconds;
-    outcome.local.evaluations += polished.local.evaluations;
-    outcome.local.termination = polished.local.termination;
-    outcome.interrupted = outcome.interrupted || polished.interrupted;
-    outcome.gains = polished.gains;
-    outcome.x = polished.x;
-    outcome.best = polished.best;
-    outcome.feasible = polished.feasible;
-    outcome.candidates = polished.candidates;
+    Adopt(polish(active, outcome), outcome);
   }
   if (!kept) return;
   // A batched search's other candidates, on the whole set: the best there is kept.
@@ -216,13 +242,7 @@ void WorstCaseRounds(
     const Candidate candidate = Scored(gains, x, w);
     if (Better(candidate, *kept)) kept = candidate;
   }
-  outcome.gains = kept->gains;
-  outcome.x = kept->x;
-  outcome.best = kept->whole;
-  outcome.feasible = kept->whole.feasible;
-  analysis.whole_set = kept->whole;
-  analysis.worst_plant = kept->worst;
-  analysis.worst_badness = kept->worst_badness;
+  Keep(*kept, outcome);
 }
 
 }  // namespace piezotune

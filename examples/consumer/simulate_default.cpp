@@ -1,6 +1,6 @@
 // One closed-loop run of the default plant (PlantParameters{}, the paper's) tracking a
 // 50 um, 10 Hz sine with the paper's published Table 2 gains; prints the steady-state
-// error. Those gains chatter at Ts = 0.2 ms (about 225 %, docs/design.md section 7): a
+// error. Those gains chatter at Ts = 0.2 ms (about 225 %, docs/design.md "Reference numbers"): a
 // baseline that `piezotune tune` improves on.
 #include <cstdio>
 

@@ -1,4 +1,4 @@
-"""Feasibility bound (docs/design.md section 6b): peak |u| of the exact continuous inverse.
+"""Feasibility bound (docs/design.md "Delay, amplifier range, feasibility"): peak |u| of the exact continuous inverse.
 
 usage: /usr/bin/python3 bound.py [--model MODEL.json] [--percent 10] [--U 10]
                                  [--Ts 2e-4] [--rk4-check]

@@ -16,44 +16,36 @@ using detail::NameOf;
 using detail::NameTable;
 
 void GainSet::Validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  detail::Require(positive(beta), "GainSet::beta", beta, "beta > 0 (finite)");
-  detail::Require(positive(alpha), "GainSet::alpha", alpha, "alpha > 0 (finite)");
-  detail::Require(positive(lambda1), "GainSet::lambda1", lambda1, "lambda1 > 0 (finite)");
-  detail::Require(positive(lambda2), "GainSet::lambda2", lambda2, "lambda2 > 0 (finite)");
-  detail::Require(std::isfinite(gamma) && gamma >= 0.0, "GainSet::gamma", gamma, "gamma >= 0 (finite)");
+  detail::RequirePositive(beta, "GainSet::beta");
+  detail::RequirePositive(alpha, "GainSet::alpha");
+  detail::RequirePositive(lambda1, "GainSet::lambda1");
+  detail::RequirePositive(lambda2, "GainSet::lambda2");
+  detail::RequireAtLeast(gamma, 0, "GainSet::gamma");
   detail::Require(theta_max > 0.0, "GainSet::theta_max", theta_max, "theta_max > 0 (inf: no bound)");
-  detail::Require(std::isfinite(harmonic_gain) && harmonic_gain >= 0.0, "GainSet::harmonic_gain", harmonic_gain,
-                  "harmonic_gain >= 0 (finite)");
-  const auto count = static_cast<int>(harmonic_phase.size());
-  detail::Require(count <= kMaxHarmonics, "GainSet::harmonic_phase", count,
-                  "at most kMaxHarmonics = " + std::to_string(kMaxHarmonics) + " phases");
-  for (const double phase : harmonic_phase)
-    detail::Require(std::isfinite(phase) && std::abs(phase) <= kMaxHarmonicPhase, "GainSet::harmonic_phase", phase,
-                    "|phase| <= " + std::to_string(kMaxHarmonicPhase) + " [rad] (finite)");
+  detail::RequireAtLeast(harmonic_gain, 0, "GainSet::harmonic_gain");
+  const auto phases = static_cast<int>(harmonic_phase.size());
+  detail::Require(phases <= kMaxHarmonics, "GainSet::harmonic_phase", phases,
+                  "at most " + std::to_string(kMaxHarmonics) + " phases (kMaxHarmonics)");
+  for (std::size_t i = 0; i < harmonic_phase.size(); ++i)
+    detail::RequireInRange(harmonic_phase[i], -kMaxHarmonicPhase, kMaxHarmonicPhase,
+                           "GainSet::harmonic_phase[" + std::to_string(i) + "]", "rad");
 }
 
 void Variant::Validate() const {
-  detail::Require(substeps >= 1 && substeps <= 10000, "Variant::substeps", substeps,
-          "1 <= substeps <= 10000");
+  detail::RequireInRange(substeps, 1, kMaxSubsteps, "Variant::substeps");
   // y is held over the sample: implicit sub-steps after the first pin x1_hat to y and
   // drive x2_hat to 0, so the implicit form is defined for one sub-step only.
   detail::Require(discretization != ObserverDiscretization::kImplicit || substeps == 1, "Variant::substeps", substeps,
-          "substeps = 1 with the implicit discretization");
-  detail::Require(std::isfinite(compensated_delay) && compensated_delay >= 0.0 && compensated_delay <= kMaxMeasurementDelay,
-          "Variant::compensated_delay", compensated_delay,
-          "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
-  detail::Require(harmonics >= 0 && harmonics <= kMaxHarmonics, "Variant::harmonics", harmonics,
-                  "0 <= harmonics <= kMaxHarmonics = " + std::to_string(kMaxHarmonics));
+                  "substeps = 1 with the implicit discretization (y is held over the sample: further implicit "
+                  "sub-steps pin x1_hat to y and x2_hat to 0)");
+  detail::RequireInRange(compensated_delay, 0, kMaxMeasurementDelay, "Variant::compensated_delay", "samples");
+  detail::RequireInRange(harmonics, 0, kMaxHarmonics, "Variant::harmonics");
 }
 
 void MeasurementModel::Validate() const {
-  detail::Require(std::isfinite(quantization) && quantization >= 0.0, "MeasurementModel::quantization",
-          quantization, "quantization >= 0 [m]");
-  detail::Require(std::isfinite(noise_std) && noise_std >= 0.0, "MeasurementModel::noise_std",
-          noise_std, "noise_std >= 0 [m]");
-  detail::Require(delay >= 0 && delay <= kMaxMeasurementDelay, "MeasurementModel::delay", delay,
-          "0 <= delay <= " + std::to_string(kMaxMeasurementDelay) + " [samples]");
+  detail::RequireAtLeast(quantization, 0, "MeasurementModel::quantization", "m");
+  detail::RequireAtLeast(noise_std, 0, "MeasurementModel::noise_std", "m");
+  detail::RequireInRange(delay, 0, kMaxMeasurementDelay, "MeasurementModel::delay", "samples");
 }
 
 namespace {

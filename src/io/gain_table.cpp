@@ -1,7 +1,11 @@
 #include "piezotune/io/gain_table.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string_view>
+#include <type_traits>
+#include <vector>
 
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/json_util.hpp"
@@ -22,56 +26,71 @@ auto Translate(const JsonView& view, F&& parse) {
 
 }  // namespace
 
+namespace {
+
+// A variant's JSON, field by field from its VisitFields list: its keys are its fields'
+// names, its enums their names (ToString, Parse*).
+void WriteVariantField(nlohmann::json& out, const char* key, bool v) { out[key] = v; }
+void WriteVariantField(nlohmann::json& out, const char* key, int v) { out[key] = v; }
+void WriteVariantField(nlohmann::json& out, const char* key, double v) { out[key] = v; }
+template <typename E>
+  requires std::is_enum_v<E>
+void WriteVariantField(nlohmann::json& out, const char* key, E v) {
+  out[key] = ToString(v);
+}
+
+void ReadVariantField(const JsonView& f, bool& v) { v = f.boolean(); }
+void ReadVariantField(const JsonView& f, int& v) { v = f.count(); }
+void ReadVariantField(const JsonView& f, double& v) { v = f.number(); }
+void ReadVariantField(const JsonView& f, ControlLawForm& v) {
+  v = Translate(f, [&] { return ParseControlLawForm(f.string()); });
+}
+void ReadVariantField(const JsonView& f, NominalTerm& v) {
+  v = Translate(f, [&] { return ParseNominalTerm(f.string()); });
+}
+void ReadVariantField(const JsonView& f, ObserverModel& v) {
+  v = Translate(f, [&] { return ParseObserverModel(f.string()); });
+}
+void ReadVariantField(const JsonView& f, ObserverDiscretization& v) {
+  v = Translate(f, [&] { return ParseObserverDiscretization(f.string()); });
+}
+void ReadVariantField(const JsonView& f, DelayCompensation& v) {
+  v = Translate(f, [&] { return ParseDelayCompensation(f.string()); });
+}
+
+}  // namespace
+
+// Fields new to the format, written only when they differ from their default, so that a
+// table that does not use them reads in an older piezotune.
+constexpr const char* kWrittenWhenSet[] = {"harmonics"};
+
 nlohmann::json VariantToJson(const Variant& v) {
-  nlohmann::json out = {{"control_law", ToString(v.control_law)},
-          {"nominal_term", ToString(v.nominal_term)},
-          {"hysteresis_feedforward", v.hysteresis_feedforward},
-          {"observer_model", ToString(v.observer_model)},
-          {"discretization", ToString(v.discretization)},
-          {"substeps", v.substeps},
-          {"delay_compensation", ToString(v.delay_compensation)},
-          {"compensated_delay", v.compensated_delay}};
-  if (v.harmonics > 0) out["harmonics"] = v.harmonics;  // written only when on
+  nlohmann::json out = nlohmann::json::object();
+  const Variant defaults;
+  VisitFields(
+      [&](const char* key, const auto& field, const auto& default_value) {
+        const bool when_set = std::any_of(std::begin(kWrittenWhenSet), std::end(kWrittenWhenSet),
+                                          [&](const char* k) { return std::string_view(k) == key; });
+        if (!when_set || field != default_value) WriteVariantField(out, key, field);
+      },
+      v, defaults);
   return out;
 }
 
 Variant VariantFromJson(const JsonView& view) {
   view.require_object();
-  CheckUnknownKeys(view, {"control_law", "nominal_term", "hysteresis_feedforward", "observer_model",
-                          "discretization", "substeps", "delay_compensation", "compensated_delay",
-                          "harmonics"});
+  std::vector<const char*> keys;
   Variant v;
-  if (auto f = view.find("control_law"))
-    v.control_law = Translate(*f, [&] { return ParseControlLawForm(f->string()); });
-  if (auto f = view.find("nominal_term"))
-    v.nominal_term = Translate(*f, [&] { return ParseNominalTerm(f->string()); });
-  v.hysteresis_feedforward = view.boolean_or("hysteresis_feedforward", false);
-  if (auto f = view.find("observer_model"))
-    v.observer_model = Translate(*f, [&] { return ParseObserverModel(f->string()); });
-  if (auto f = view.find("discretization"))
-    v.discretization = Translate(*f, [&] { return ParseObserverDiscretization(f->string()); });
+  VisitFields([&](const char* key, const auto&) { keys.push_back(key); }, v);
+  CheckUnknownKeys(view, keys);
+  VisitFields(
+      [&](const char* key, auto& field) {
+        if (auto f = view.find(key)) ReadVariantField(*f, field);
+      },
+      v);
   // The implicit form takes one sub-step (Variant::Validate), and that is its default.
-  const bool implicit = v.discretization == ObserverDiscretization::kImplicit;
-  if (implicit) v.substeps = 1;
-  if (auto f = view.find("substeps")) {
-    const auto n = f->integer();
-    if (n < 1 || n > 10000) f->Fail("expected 1..10000 sub-steps, got " + std::to_string(n));
-    if (implicit && n > 1)
-      f->Fail("the implicit discretization takes 1 sub-step, got " + std::to_string(n) +
-              " (y is held over the sample: further implicit sub-steps pin x1_hat to y and x2_hat to 0)");
-    v.substeps = static_cast<int>(n);
-  }
-  if (auto f = view.find("delay_compensation"))
-    v.delay_compensation = Translate(*f, [&] { return ParseDelayCompensation(f->string()); });
-  if (auto f = view.find("compensated_delay"))
-    v.compensated_delay = f->number_in(0.0, kMaxMeasurementDelay,
-                                       "0 <= compensated_delay <= " + std::to_string(kMaxMeasurementDelay) + " samples");
-  if (auto f = view.find("harmonics")) {
-    const auto h = f->integer();
-    if (h < 0 || h > kMaxHarmonics)
-      f->Fail("expected 0.." + std::to_string(kMaxHarmonics) + " harmonics, got " + std::to_string(h));
-    v.harmonics = static_cast<int>(h);
-  }
+  if (v.discretization == ObserverDiscretization::kImplicit && !view.has("substeps")) v.substeps = 1;
+  ValidateAt(view, [&] { v.Validate(); });
   return v;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/model/constraint.hpp"
@@ -114,6 +115,14 @@ std::int64_t JsonView::integer() const {
   return value_->get<std::int64_t>();
 }
 
+int JsonView::count() const {
+  const std::int64_t v = integer();
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    Fail("expected an integer of " + std::to_string(std::numeric_limits<int>::min()) + ".." +
+         std::to_string(std::numeric_limits<int>::max()) + ", got " + std::to_string(v));
+  return static_cast<int>(v);
+}
+
 std::string JsonView::string() const {
   if (!value_->is_string()) Fail("expected a string, got " + Describe(*value_));
   return value_->get<std::string>();
@@ -141,7 +150,47 @@ std::int64_t JsonView::integer_or(const std::string& key, std::int64_t fallback)
   return v ? v->integer() : fallback;
 }
 
-void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known) {
+namespace {
+// "Struct::a.b[2].c" -> {"a", "b", "2", "c"}
+std::vector<std::string> FieldParts(std::string_view field) {
+  const std::size_t colons = field.find("::");
+  if (colons != std::string_view::npos) field.remove_prefix(colons + 2);
+  std::vector<std::string> parts(1);
+  for (const char c : field) {
+    if (c == '.' || c == '[') {
+      if (!parts.back().empty()) parts.emplace_back();
+    } else if (c != ']') {
+      parts.back() += c;
+    }
+  }
+  if (parts.back().empty()) parts.pop_back();
+  return parts;
+}
+}  // namespace
+
+void ValidateAt(const JsonView& view, const std::function<void()>& validate, std::initializer_list<FieldPath> paths) {
+  try {
+    validate();
+  } catch (const InputError& e) {
+    if (e.field().empty()) throw;
+    std::string field;  // "a/b/2/c"
+    for (const std::string& part : FieldParts(e.field())) field += (field.empty() ? "" : "/") + part;
+    std::string path = view.path();
+    bool renamed = false;
+    for (const FieldPath& p : paths) {
+      const std::string from = p.field;
+      if (field == from || field.rfind(from + "/", 0) == 0) {
+        path += p.path + field.substr(from.size());
+        renamed = true;
+        break;
+      }
+    }
+    if (!renamed && !field.empty()) path += "/" + field;
+    throw InputError(view.file(), path.empty() ? "/" : path, "expected " + e.condition() + ", got " + e.value());
+  }
+}
+
+void CheckUnknownKeys(const JsonView& view, std::span<const char* const> known) {
   view.require_object();
   for (const auto& item : view.value().items()) {
     const std::string& key = item.key();  // a named variable: clang 14 cannot capture bindings
@@ -151,6 +200,10 @@ void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> k
       view.at(key).Fail("unknown field (expected one of: " + list + ")");
     }
   }
+}
+
+void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known) {
+  CheckUnknownKeys(view, std::span<const char* const>(known.begin(), known.size()));
 }
 
 void RequireSchema(const JsonView& root, const std::string& schema, int max_version) {

@@ -22,25 +22,23 @@ ModelFile ModelFromJson(const nlohmann::json& doc, const std::string& file) {
   const JsonView p = root.at("parameters");
   CheckUnknownKeys(p, {"a", "b", "dp", "A", "B", "C", "U", "creep"});
   PlantParameters& q = model.parameters;
-  q.a = p.positive("a");
-  q.b = p.positive("b");
-  q.dp = p.positive("dp");
-  q.A = p.positive("A");
+  q.a = p.number("a");
+  q.b = p.number("b");
+  q.dp = p.number("dp");
+  q.A = p.number("A");
   q.B = p.number("B");
   q.C = p.number("C");
-  if (!(q.B > std::abs(q.C))) p.at("B").Fail("expected B > |C| = " + FormatNumber(std::abs(q.C)) + " (Bouc-Wen boundedness)");
   q.U = p.at("U").voltage_range();
   if (const auto creep = p.find("creep")) {
     for (const JsonView& element : creep->elements()) {
       CreepElement c;
       CheckUnknownKeys(element, {"tau", "k"});
-      c.tau = element.positive("tau");
+      c.tau = element.number("tau");
       c.k = element.number("k");
       q.creep.push_back(c);
     }
-    if (q.num_creep() > kMaxCreepElements)
-      creep->Fail("at most " + std::to_string(kMaxCreepElements) + " creep elements");
   }
+  ValidateAt(p, [&] { q.Validate(); });
   if (const auto cov = root.find("covariance")) {
     CheckUnknownKeys(*cov, {"parameters", "matrix"});
     for (const JsonView& name : cov->at("parameters").elements()) model.covariance.names.push_back(name.string());

@@ -9,22 +9,21 @@
 namespace piezotune {
 
 void PlantParameters::Validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  detail::Require(positive(a), "PlantParameters::a", a, "a > 0 (finite) [s^2]");
-  detail::Require(positive(b), "PlantParameters::b", b, "b > 0 (finite) [s]");
-  detail::Require(positive(dp), "PlantParameters::dp", dp, "dp > 0 (finite) [m/V]");
-  detail::Require(positive(A), "PlantParameters::A", A, "A > 0 (finite) [m/V]");
+  detail::RequirePositive(a, "PlantParameters::a", "s^2");
+  detail::RequirePositive(b, "PlantParameters::b", "s");
+  detail::RequirePositive(dp, "PlantParameters::dp", "m/V");
+  detail::RequirePositive(A, "PlantParameters::A", "m/V");
   detail::Require(std::isfinite(C), "PlantParameters::C", C, "C finite [1/V]");
   detail::Require(std::isfinite(B) && B > std::abs(C), "PlantParameters::B", B,
-          "B > |C| = " + FormatNumber(std::abs(C)) + " (Bouc-Wen boundedness) [1/V]");
-  if (U.symmetric()) detail::Require(positive(U.max), "PlantParameters::U", U.max, "U > 0 (finite) [V]");
+                  "B > |C| = " + FormatNumber(std::abs(C)) + " (Bouc-Wen boundedness) [1/V]");
+  if (U.symmetric()) detail::RequirePositive(U.max, "PlantParameters::U", "V");
   detail::Require(U.valid(), "PlantParameters::U.min", U.min,
                   "U.min < U.max = " + FormatNumber(U.max) + " (finite) [V]");
-  detail::Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep.size()", num_creep(),
-          "at most " + std::to_string(kMaxCreepElements) + " creep elements");
+  detail::Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep", num_creep(),
+                  "at most " + std::to_string(kMaxCreepElements) + " creep elements (kMaxCreepElements)");
   for (int i = 0; i < num_creep(); ++i) {
     const std::string name = "PlantParameters::creep[" + std::to_string(i) + "]";
-    detail::Require(positive(creep[i].tau), name + ".tau", creep[i].tau, "tau > 0 (finite) [s]");
+    detail::RequirePositive(creep[i].tau, name + ".tau", "s");
     detail::Require(std::isfinite(creep[i].k), name + ".k", creep[i].k, "k finite [m/V]");
   }
 }

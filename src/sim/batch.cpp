@@ -22,59 +22,56 @@ void BatchOptions::Validate() const { RequireThreads(threads, "BatchOptions::thr
 
 namespace {
 
-// Every field of a scenario, into the fingerprint of a batch: equal on two ranks only if
-// they hold the same batch (same inputs, same candidate gains), which RunBatch checks
-// before it splits the work.
-void AddScenario(cluster::Hash64& h, const Scenario& s) {
-  auto plant = [&](const PlantParameters& p) {
-    for (const double v : {p.a, p.b, p.dp, p.A, p.B, p.C, p.U.min, p.U.max}) h.Add(v);
-    h.Add(static_cast<std::uint64_t>(p.creep.size()));
-    for (const CreepElement& e : p.creep) {
-      h.Add(e.tau);
-      h.Add(e.k);
-    }
-  };
-  auto signal = [&](const Signal& x) {
-    h.Add(x.ToString());
-    if (x.samples) {  // a csv signal: its extent and peak (the path is in the text)
-      h.Add(x.samples->start());
-      h.Add(x.samples->end());
-      h.Add(x.samples->max_abs());
-    }
-  };
-  auto flag = [&](auto v) { h.Add(static_cast<std::uint64_t>(v)); };
-  plant(s.plant);
-  plant(s.model);
-  signal(s.reference);
-  flag(s.input.has_value());
-  if (s.input) signal(*s.input);
-  h.Add(s.measurement.quantization);
-  h.Add(s.measurement.noise_std);
-  flag(s.measurement.delay);
-  flag(s.measurement.noise_before_quantization);
-  h.Add(s.sample_time);
-  h.Add(s.duration.value_or(-1.0));
-  const GainSet& g = s.gains;
-  for (const double v : {g.beta, g.alpha, g.lambda1, g.lambda2, g.gamma, g.theta_max, g.harmonic_gain}) h.Add(v);
-  h.Add(static_cast<std::uint64_t>(g.harmonic_phase.size()));
-  for (const double v : g.harmonic_phase) h.Add(v);
-  const Variant& v = s.variant;
-  flag(v.control_law);
-  flag(v.nominal_term);
-  flag(v.hysteresis_feedforward);
-  flag(v.observer_model);
-  flag(v.discretization);
-  flag(v.substeps);
-  flag(v.delay_compensation);
-  h.Add(v.compensated_delay);
-  flag(v.harmonics);
-  flag(s.mode);
-  h.Add(s.seed);
+// Every field of a scenario (its VisitFields lists), into the fingerprint of a batch.
+struct FingerprintFields {
+  cluster::Hash64& h;
+  template <typename T>
+  void operator()(const char*, const T& field) {
+    Add(field);
+  }
+  void Add(double v) { h.Add(v); }
+  template <typename T>
+    requires(std::is_integral_v<T> || std::is_enum_v<T>)
+  void Add(T v) {
+    h.Add(static_cast<std::uint64_t>(v));
+  }
+  void Add(const std::string& text) { h.Add(text); }
+  void Add(const std::shared_ptr<const CubicSpline>& samples) {  // a csv signal: its extent and peak
+    Add(samples != nullptr);
+    if (!samples) return;
+    h.Add(samples->start());
+    h.Add(samples->end());
+    h.Add(samples->max_abs());
+  }
+  template <typename T>
+  void Add(const std::optional<T>& v) {
+    Add(v.has_value());
+    if (v) Add(*v);
+  }
+  template <typename T>
+  void Add(const std::vector<T>& v) {
+    Add(v.size());
+    for (const T& x : v) Add(x);
+  }
+  template <HasFields T>
+  void Add(const T& v) {
+    VisitFields(*this, v);
+  }
+};
+
+}  // namespace
+
+std::uint64_t ScenarioFingerprint(const Scenario& s) {
+  cluster::Hash64 h;
+  FingerprintFields{h}.Add(s);
+  return h.value;
 }
 
+namespace {
+
 // One rank's share of the work, in scalar-run equivalents: a lockstep group of n costs
-// about as much as 1 + 0.3 n single runs of its length (measured on AVX-512: 0.7 + 0.28 n
-// ms against 0.95 ms for one 10 Hz run; docs/scale-out.md).
+// about as much as 1 + 0.3 n single runs of its length (docs/scale-out.md has the
+// measurement).
 double ItemCost(const std::vector<const Scenario*>& item) {
   std::int64_t samples = 0;
   for (const Scenario* s : item) samples = std::max(samples, s->num_samples());
@@ -168,95 +165,115 @@ void GatherFromRanks(const std::vector<std::vector<const Scenario*>>& items,
 // two threads calling at once would not give: such a call is refused.
 std::atomic<bool> collective_in_flight{false};
 
-}  // namespace
-
-std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
-                                     const BatchOptions& options) {
-  options.Validate();
-  for (const Scenario& s : scenarios) s.Validate();
-  std::vector<ScenarioResult> results(scenarios.size());
-  // Work items: lockstep groups of up to W compatible scenarios, in order of first
-  // appearance, and single scenarios (not laneable, or alone in their group), which run
-  // through SimulateScenario. Every scenario writes only its own results[i], and a lane's
-  // result does not depend on its group (lanes.hpp), so results are bit-identical for
-  // any thread count, width and grouping.
-  const int width = LaneWidth(options.lanes);
+// Work items: lockstep groups of up to `width` compatible scenarios, in order of first
+// appearance, and single scenarios (not laneable, or alone in their group), which run
+// through SimulateScenario; slots[i] holds each item's scenario indices.
+struct WorkItems {
   std::vector<std::vector<const Scenario*>> items;
   std::vector<std::vector<std::size_t>> slots;
-  if (width > 1) {
-    std::vector<std::size_t> open;  // items still filling, one per group kind
-    for (std::size_t i = 0; i < scenarios.size(); ++i) {
-      const Scenario& s = scenarios[i];
-      std::size_t item = items.size();
-      if (Laneable(s)) {
-        for (std::size_t j = 0; j < open.size(); ++j) {
-          if (SameLaneGroup(*items[open[j]].front(), s)) {
-            item = open[j];
-            if (static_cast<int>(items[item].size()) + 1 == width) open.erase(open.begin() + static_cast<std::ptrdiff_t>(j));
-            break;
-          }
-        }
-        if (item == items.size() && width > 1) open.push_back(item);
-      }
-      if (item == items.size()) {
-        items.emplace_back();
-        slots.emplace_back();
-      }
-      items[item].push_back(&s);
-      slots[item].push_back(i);
-    }
-  } else {
-    for (std::size_t i = 0; i < scenarios.size(); ++i) {
-      items.push_back({&scenarios[i]});
-      slots.push_back({i});
-    }
-  }
-  // On R > 1 ranks (cluster.hpp) every rank holds the same batch (checked against rank
-  // 0's fingerprint), runs its share of the items and gathers every result. A scenario's
-  // result does not depend on its group or rank, so the results are bit-identical to one
-  // rank's.
-  const int ranks = cluster::Size();
-  struct CollectiveGuard {  // held from the first collective to the last
-    bool held = false;
-    ~CollectiveGuard() {
-      if (held) collective_in_flight = false;
-    }
-  } guard;
-  std::vector<int> owner(items.size(), 0);
-  if (ranks > 1) {
-    if (collective_in_flight.exchange(true))
-      throw std::logic_error("RunBatch on several ranks was called from two threads at once");
-    guard.held = true;
-    // The grouping depends on the lane width, so the ranks must share it too.
-    cluster::Hash64 fingerprint;
-    fingerprint.Add(static_cast<std::uint64_t>(scenarios.size()));
-    fingerprint.Add(static_cast<std::uint64_t>(width));
-    for (const Scenario& s : scenarios) AddScenario(fingerprint, s);
-    if (cluster::AgreeOnBatch(fingerprint.value) != fingerprint.value) cluster::ThrowDifferentInputs("batch");
-    owner = SplitAcrossRanks(items, slots, ranks);
-  }
-  const int rank = cluster::Rank();
-  std::vector<std::size_t> mine;
-  for (std::size_t i = 0; i < items.size(); ++i)
-    if (owner[i] == rank) mine.push_back(i);
+};
 
-  // Each lane group reads its reference from a table (ReferenceTable), shared by every
-  // group of its kind and kept across calls (the tuner's evaluations repeat the kind).
-  std::vector<std::shared_ptr<const std::vector<double>>> tables(items.size());
+WorkItems GroupIntoItems(const std::vector<Scenario>& scenarios, int width) {
+  WorkItems w;
+  if (width <= 1) {
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      w.items.push_back({&scenarios[i]});
+      w.slots.push_back({i});
+    }
+    return w;
+  }
+  std::vector<std::size_t> open;  // items still filling, one per group kind
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    const Scenario& s = scenarios[i];
+    std::size_t item = w.items.size();
+    if (Laneable(s)) {
+      for (std::size_t j = 0; j < open.size(); ++j) {
+        if (SameLaneGroup(*w.items[open[j]].front(), s)) {
+          item = open[j];
+          if (static_cast<int>(w.items[item].size()) + 1 == width)
+            open.erase(open.begin() + static_cast<std::ptrdiff_t>(j));
+          break;
+        }
+      }
+      if (item == w.items.size() && width > 1) open.push_back(item);
+    }
+    if (item == w.items.size()) {
+      w.items.emplace_back();
+      w.slots.emplace_back();
+    }
+    w.items[item].push_back(&s);
+    w.slots[item].push_back(i);
+  }
+  return w;
+}
+
+// Held from a multi-rank batch's first collective to its last.
+struct CollectiveGuard {
+  bool held = false;
+  ~CollectiveGuard() {
+    if (held) collective_in_flight = false;
+  }
+};
+
+// Each item's rank: on R > 1 ranks (cluster.hpp) every rank holds the same batch (checked
+// against rank 0's fingerprint; the grouping depends on the lane width, so the ranks must
+// share it too) and runs its share of the items.
+std::vector<int> OwnersOfItems(const std::vector<Scenario>& scenarios, int width, WorkItems& w, int ranks,
+                               CollectiveGuard& guard) {
+  std::vector<int> owner(w.items.size(), 0);
+  if (ranks <= 1) return owner;
+  if (collective_in_flight.exchange(true))
+    throw std::logic_error("RunBatch on several ranks was called from two threads at once");
+  guard.held = true;
+  cluster::Hash64 fingerprint;
+  fingerprint.Add(static_cast<std::uint64_t>(scenarios.size()));
+  fingerprint.Add(static_cast<std::uint64_t>(width));
+  for (const Scenario& s : scenarios) fingerprint.Add(ScenarioFingerprint(s));
+  if (cluster::AgreeOnBatch(fingerprint.value) != fingerprint.value) cluster::ThrowDifferentInputs("batch");
+  return SplitAcrossRanks(w.items, w.slots, ranks);
+}
+
+// This rank's items, on the pool: a group in the lanes, a single scenario alone. Each lane
+// group reads its reference from a table (ReferenceTable), shared by every group of its
+// kind and kept across calls (the tuner's evaluations repeat the kind).
+void RunItems(const WorkItems& w, const std::vector<std::size_t>& mine, const BatchOptions& options,
+              std::vector<ScenarioResult>& results) {
+  std::vector<std::shared_ptr<const std::vector<double>>> tables(w.items.size());
   for (const std::size_t i : mine)
-    if (items[i].size() > 1) tables[i] = CachedReferenceTable(*items[i].front());
+    if (w.items[i].size() > 1) tables[i] = CachedReferenceTable(*w.items[i].front());
   ParallelFor(mine.size(), options.threads, [&](std::size_t m) {
     const std::size_t i = mine[m];
-    const auto& group = items[i];
+    const auto& group = w.items[i];
     if (group.size() == 1) {
-      results[slots[i][0]] = SimulateScenario(*group[0]);
+      results[w.slots[i][0]] = SimulateScenario(*group[0]);
       return;
     }
     ScenarioResult out[internal::kMaxLanes];
     internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, *tables[i]);
-    for (std::size_t l = 0; l < group.size(); ++l) results[slots[i][l]] = out[l];
+    for (std::size_t l = 0; l < group.size(); ++l) results[w.slots[i][l]] = out[l];
   });
-  if (ranks > 1) GatherFromRanks(items, slots, owner, mine, ranks, results);
+}
+
+}  // namespace
+
+// Every scenario writes only its own results[i], and a lane's result does not depend on
+// its group (lanes.hpp), nor on its rank, so results are bit-identical for any thread
+// count, width, grouping and rank count; every rank gathers every result.
+std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios, const BatchOptions& options) {
+  options.Validate();
+  for (const Scenario& s : scenarios) s.Validate();
+  std::vector<ScenarioResult> results(scenarios.size());
+  const int width = LaneWidth(options.lanes);
+  WorkItems w = GroupIntoItems(scenarios, width);
+  const int ranks = cluster::Size();
+  CollectiveGuard guard;
+  const std::vector<int> owner = OwnersOfItems(scenarios, width, w, ranks, guard);
+  const int rank = cluster::Rank();
+  std::vector<std::size_t> mine;
+  for (std::size_t i = 0; i < w.items.size(); ++i)
+    if (owner[i] == rank) mine.push_back(i);
+  RunItems(w, mine, options, results);
+  if (ranks > 1) GatherFromRanks(w.items, w.slots, owner, mine, ranks, results);
   return results;
 }
 

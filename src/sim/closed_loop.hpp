@@ -2,7 +2,7 @@
 // Internal: the closed loop's sample, written once over the scalar type. SimulateScenario
 // (src/sim/simulator.cpp) runs it on double, the lane path (src/sim/lanes_kernel.hpp) on a
 // SIMD batch with one scenario per lane; Ops (piezotune/model/scalar.hpp) turns the
-// branches into masks there. Order within sample k (docs/design.md section 6):
+// branches into masks there. Order within sample k (docs/design.md "Scenarios and metrics"):
 //   y_k measured (the caller: delay, quantisation, noise; SensorReading)
 //   Command:  u_k from y_k, the observer at t_k, theta_hat_k and the internal model's
 //             theta_h_k; theta_hat_k+1, then the internal model's coefficients and phase

@@ -1,10 +1,12 @@
 #include "piezotune/sim/lanes.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <memory>
 #include <vector>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <xsimd/xsimd.hpp>
 
@@ -17,17 +19,17 @@ namespace piezotune {
 
 namespace {
 
-bool SameSignal(const Signal& a, const Signal& b) {
-  return a.kind == b.kind && a.amplitude == b.amplitude && a.frequency == b.frequency && a.offset == b.offset &&
-         a.height == b.height && a.step_time == b.step_time && a.from == b.from && a.to == b.to &&
-         a.points == b.points && a.duration == b.duration && a.samples == b.samples;
-}
-
-bool SameVariant(const Variant& a, const Variant& b) {
-  return a.control_law == b.control_law && a.nominal_term == b.nominal_term &&
-         a.hysteresis_feedforward == b.hysteresis_feedforward && a.observer_model == b.observer_model &&
-         a.discretization == b.discretization && a.substeps == b.substeps &&
-         a.feedback_shift() == b.feedback_shift() && a.harmonics == b.harmonics;
+// The fields a lane group shares (every field not in kPerLaneScenarioFields) are equal.
+bool SameSharedFields(const Scenario& a, const Scenario& b) {
+  bool same = true;
+  VisitFields(
+      [&](const char* name, const auto& x, const auto& y) {
+        const bool per_lane = std::any_of(std::begin(kPerLaneScenarioFields), std::end(kPerLaneScenarioFields),
+                                          [&](const char* lane) { return std::string_view(lane) == name; });
+        same = same && (per_lane || FieldsEqual(x, y));
+      },
+      a, b);
+  return same;
 }
 
 LaneIsa Best() {
@@ -143,9 +145,9 @@ bool Laneable(const Scenario& s) {
 }
 
 bool SameLaneGroup(const Scenario& a, const Scenario& b) {
-  return Laneable(a) && Laneable(b) && a.sample_time == b.sample_time && a.num_samples() == b.num_samples() &&
-         SameSignal(a.reference, b.reference) && SameVariant(a.variant, b.variant) &&
-         a.plant.num_creep() == b.plant.num_creep() && a.model.num_creep() == b.model.num_creep();
+  // Each lane's plant and model may differ in value, not in their state count (the kernel's).
+  return Laneable(a) && Laneable(b) && SameSharedFields(a, b) && a.plant.num_creep() == b.plant.num_creep() &&
+         a.model.num_creep() == b.model.num_creep();
 }
 
 void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa) {

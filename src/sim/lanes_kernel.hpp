@@ -183,9 +183,69 @@ struct LaneKernel {
     }
   }
 
+  // The group's sensors: delay lines and noise streams per lane (Sensor::Measure's state).
+  struct Sensors {
+    explicit Sensors(const LaneGroup& grp)
+        : quantization(Make([&](int l) { return grp.sensor[l].quantization; })),
+          noise_std(Make([&](int l) { return grp.sensor[l].noise_std; })),
+          noise_first(Make([&](int l) { return grp.sensor[l].noise_before_quantization ? 1.0 : 0.0; }) != B(0.0)) {
+      // The delay lines: each distinct delay d > 0 of the group, and its lanes.
+      unsigned noisy = 0;
+      for (int l = 0; l < W; ++l) {
+        const int d = grp.sensor[l].delay;
+        bool seen = d == 0;
+        for (int i = 0; i < delays; ++i) seen |= delay_of[i] == d;
+        if (!seen) {
+          delayed_by[delays] = Make([&](int j) { return grp.sensor[j].delay == d ? 1.0 : 0.0; }) != B(0.0);
+          delay_of[delays++] = d;
+        }
+        if (l < grp.count && grp.sensor[l].noise_std > 0.0) noisy |= 1U << l;
+      }
+      any_noise = noisy != 0;
+      draws = Make([noisy](int l) { return static_cast<double>((noisy >> l) & 1U); }) != B(0.0);
+      for (int i = 0; i < 4; ++i) {
+        alignas(64) std::uint64_t words[W];
+        for (int l = 0; l < W; ++l) words[l] = grp.noise_state[l][i];
+        stream[i] = U::load_aligned(words);
+      }
+    }
+
+    // Sensor::Measure of every lane at sample k.
+    B Measure(std::int64_t k, const B& x) {
+      B delayed = x;
+      if (delays > 0) {
+        const int slot = static_cast<int>(k % kRing);
+        x.store_aligned(ring[slot]);
+        x.store_aligned(ring[slot + kRing]);
+        for (int i = 0; i < delays; ++i)
+          delayed = O::Select(delayed_by[i], B::load_aligned(ring[slot + kRing - delay_of[i]]), delayed);
+      }
+      B draw(0.0);
+      if (any_noise) {
+        const int slot = static_cast<int>(k % kNoiseBlock);
+        if (slot == 0) FillNoise(stream, draws, noise);
+        draw = B::load_aligned(noise[slot]);
+      }
+      return SensorReading(delayed, draw, noise_std, quantization, noise_first);
+    }
+
+    const B quantization, noise_std;
+    const M noise_first;
+    int delays = 0, delay_of[W];
+    M delayed_by[W];
+    bool any_noise = false;
+    M draws;
+    U stream[4];
+    // Sensor::Measure's history, all lanes in one ring: x_k goes to row k mod kRing and to
+    // its mirror kRing rows on, so x_k-d is row (k mod kRing) + kRing - d for every k. Rows
+    // not yet written are 0, as Measure's reading before k = d.
+    alignas(64) double ring[2 * kRing][W] = {};
+    alignas(64) double noise[kNoiseBlock][W] = {};
+  };
+
   // The plant's and the model's state count is fixed at compile time where neither has
-  // creep (PlantUpdate::Step: their states then stay in registers; 1.08x on the tuned
-  // variant, simulator_benchmark), else taken as the plants give it.
+  // creep (PlantUpdate::Step: their states then stay in registers; simulator_benchmark
+  // measures it), else taken as the plants give it.
   static void Run(const LaneGroup& grp, LaneStop* stops) {
     if (grp.loop[0].plant.n == 2 && grp.loop[0].model.n == 2) RunWith<2>(grp, stops);
     else RunWith<0>(grp, stops);
@@ -201,37 +261,7 @@ struct LaneKernel {
     LoopState<B> s;
     MetricSums<B> sums;
 
-    // Sensors: delay lines and noise streams per lane (Sensor::Measure's state).
-    const B quantization = Make([&](int l) { return grp.sensor[l].quantization; });
-    const B noise_std = Make([&](int l) { return grp.sensor[l].noise_std; });
-    const M noise_first = Make([&](int l) { return grp.sensor[l].noise_before_quantization ? 1.0 : 0.0; }) != B(0.0);
-    // The delay lines: each distinct delay d > 0 of the group, and its lanes.
-    int delays = 0, delay_of[W];
-    M delayed_by[W];
-    unsigned noisy = 0;
-    for (int l = 0; l < W; ++l) {
-      const int d = grp.sensor[l].delay;
-      bool seen = d == 0;
-      for (int i = 0; i < delays; ++i) seen |= delay_of[i] == d;
-      if (!seen) {
-        delayed_by[delays] = Make([&](int j) { return grp.sensor[j].delay == d ? 1.0 : 0.0; }) != B(0.0);
-        delay_of[delays++] = d;
-      }
-      if (l < grp.count && grp.sensor[l].noise_std > 0.0) noisy |= 1U << l;
-    }
-    const bool any_noise = noisy != 0;
-    const M draws = Make([noisy](int l) { return static_cast<double>((noisy >> l) & 1U); }) != B(0.0);
-    U stream[4];
-    for (int i = 0; i < 4; ++i) {
-      alignas(64) std::uint64_t words[W];
-      for (int l = 0; l < W; ++l) words[l] = grp.noise_state[l][i];
-      stream[i] = U::load_aligned(words);
-    }
-    // Sensor::Measure's history, all lanes in one ring: x_k goes to row k mod kRing and to
-    // its mirror kRing rows on, so x_k-d is row (k mod kRing) + kRing - d for every k. Rows
-    // not yet written are 0, as Measure's reading before k = d.
-    alignas(64) double ring[2 * kRing][W] = {};
-    alignas(64) double noise[kNoiseBlock][W] = {};
+    Sensors sensors(grp);
 
     unsigned active = (1U << grp.count) - 1U;
     auto stop = [&](unsigned bits, std::int64_t samples, bool diverged) {
@@ -254,22 +284,7 @@ struct LaneKernel {
       const B x = s.plant.q[0];
       const double* row = grp.reference_table ? grp.reference_table + kReferenceRow * k : nullptr;
       const SignalSample r = row ? SignalSample{row[0], row[1], row[2]} : reference.Evaluate(t);
-      // Sensor::Measure.
-      B delayed = x;
-      if (delays > 0) {
-        const int slot = static_cast<int>(k % kRing);
-        x.store_aligned(ring[slot]);
-        x.store_aligned(ring[slot + kRing]);
-        for (int i = 0; i < delays; ++i)
-          delayed = O::Select(delayed_by[i], B::load_aligned(ring[slot + kRing - delay_of[i]]), delayed);
-      }
-      B draw(0.0);
-      if (any_noise) {
-        const int slot = static_cast<int>(k % kNoiseBlock);
-        if (slot == 0) FillNoise(stream, draws, noise);
-        draw = B::load_aligned(noise[slot]);
-      }
-      const B y = SensorReading(delayed, draw, noise_std, quantization, noise_first);
+      const B y = sensors.Measure(k, x);
       const SignalSample feedback = row                        ? SignalSample{row[3], row[4], 0.0}
                                     : grp.feedback_shift > 0.0 ? reference.Evaluate(t - grp.feedback_shift)
                                                                : r;

@@ -4,7 +4,7 @@
 // dependency chains through each sample and the core overlaps them. The loop's sample is
 // one long chain (y, u, v, the jump of h, x, and the observer behind the model's jump),
 // and with one batch of 4 lanes on AVX2 its latency, not the core's throughput, set the
-// pace (docs/design.md section 6c). Each half computes exactly what one batch of its lanes
+// pace (docs/design.md "The lane path of the batch runner"). Each half computes exactly what one batch of its lanes
 // computes, so each lane's bits are unchanged.
 
 #include <cstddef>

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: the online metrics of one run (docs/design.md section 6), shared by the
+// Internal: the online metrics of one run (docs/design.md "Scenarios and metrics"), shared by the
 // scalar loop (SimulateScenario) and the lane path (src/sim/lanes_kernel.hpp), which
 // runs the same AddMetrics on a batch of lanes and finishes each lane through Finish().
 
@@ -15,9 +15,9 @@
 namespace piezotune::internal {
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
-inline constexpr double kObserverPositionTolerance = 0.01;  // of the reference scale (docs/design.md section 6)
-inline constexpr double kObserverVelocityTolerance = 0.02;  // of the peak reference rate (docs/design.md section 6)
-inline constexpr double kSettlingBand = 0.02;                // 2% settling (docs/design.md section 6)
+inline constexpr double kObserverPositionTolerance = 0.01;  // of the reference scale (docs/design.md "Scenarios and metrics")
+inline constexpr double kObserverVelocityTolerance = 0.02;  // of the peak reference rate (docs/design.md "Scenarios and metrics")
+inline constexpr double kSettlingBand = 0.02;                // 2% settling (docs/design.md "Scenarios and metrics")
 inline constexpr double kNonPeriodicWindow = 0.2;            // last 20% of a non-periodic run
 inline constexpr double kRunawayVoltage = 1e12;              // |u_cmd| beyond this: diverged [V]
 inline constexpr double kPi = 3.14159265358979323846;
@@ -66,7 +66,7 @@ struct MetricWindow {
 // MetricsAccumulator::Add for a scalar or a batch of lanes. x_dot_mean = (x_{k+1} - x_k)/Ts,
 // the mean velocity over sample k: what the observer's x2_hat is compared with (the
 // sampled x'(t_k) carries the resonance's ringing, which no observer at this Ts can or
-// should follow; docs/design.md section 6). basis: sin and cos(omega t_k) if tabulated, or
+// should follow; docs/design.md "Scenarios and metrics"). basis: sin and cos(omega t_k) if tabulated, or
 // null (computed here when the fit needs them).
 template <typename T>
 void AddMetrics(MetricSums<T>& a, const MetricWindow& w, std::int64_t k, const T& x, const T& x_dot_mean,

@@ -20,15 +20,15 @@ void Scenario::Validate() const {
                     "one phase per harmonic of the variant (Variant::harmonics = " +
                         std::to_string(variant.harmonics) + ")");
   }
-  detail::Require(std::isfinite(sample_time) && sample_time > 0.0, "Scenario::sample_time", sample_time,
-          "sample_time > 0 [s]");
+  detail::RequirePositive(sample_time, "Scenario::sample_time", "s");
   if (reference.kind == SignalKind::kSweep)
     throw InputError(
         "Scenario::reference is a sweep: expand it into one sine scenario per frequency");
   const double length = run_length();
   detail::Require(std::isfinite(length) && length >= sample_time, "Scenario::duration", length,
           "duration >= sample_time [s]");
-  detail::Require(length / sample_time <= 1e10, "Scenario::duration", length, "at most 1e10 samples");
+  detail::Require(length / sample_time <= kMaxScenarioSamples, "Scenario::duration", length,
+                  "at most " + FormatNumber(kMaxScenarioSamples) + " samples (kMaxScenarioSamples)");
   reference.Validate("Scenario::reference");
   if (input) {
     if (input->kind == SignalKind::kSweep)

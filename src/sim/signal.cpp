@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -182,7 +183,7 @@ void Signal::Validate(std::string_view what) const {
       if (kind == SignalKind::kChirp) {
         detail::Require(duration > 0.0, w + ".duration", duration, "duration > 0 for a chirp [s]");
       } else {
-        detail::Require(points >= 1 && points <= 10000, w + ".points", points, "1 <= points <= 10000");
+        detail::RequireInRange(points, 1, kMaxSignalPoints, w + ".points");
       }
       break;
     case SignalKind::kCsv:
@@ -256,9 +257,9 @@ Signal ParseSignal(std::string_view text, std::string_view what) {
     else if (key == "to") s.to = value;
     else if (key == "duration") s.duration = value;
     else if (key == "points") {
-      if (value != std::floor(value) || value < 1 || value > 10000)
-        throw InputError(context + ": points = " + FormatNumber(value) +
-                                    " must be a whole number from 1 to 10000");
+      // A whole number an int holds (Signal::Validate bounds it).
+      if (value != std::floor(value) || std::abs(value) > std::numeric_limits<int>::max())
+        throw InputError(context + ": points = " + FormatNumber(value) + " must be a whole number");
       s.points = static_cast<int>(value);
     }
   }

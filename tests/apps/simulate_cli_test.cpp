@@ -27,7 +27,7 @@ TEST(SimulateCliTest, PrintsMetricsOfAColumnAndWritesTheTrace) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["column"], "1Hz");
   const double error = j["result"]["metrics"]["max_error_percent"];
-  EXPECT_GT(error, 20.0);  // the published 1 Hz gains: about 23 % (docs/design.md section 7)
+  EXPECT_GT(error, 20.0);  // the published 1 Hz gains: about 23 % (docs/design.md "Reference numbers")
   EXPECT_LT(error, 26.0);
   EXPECT_THAT(r.err, HasSubstr("steady-state max error"));
   const std::string text = ReadText(trace);
@@ -63,7 +63,7 @@ TEST(SimulateCliTest, VariantOverrideReachesTheSimulationAndIsValidated) {
   const std::pair<const char*, const char*> bad[] = {
       {R"('{"control_law": "pid"}')", "--variant: /control_law: control law 'pid' is not one of"},
       {R"('nope')", "--variant: expected a JSON object"},
-      {R"('{"discretization": "implicit"}')", "--variant: /substeps: the implicit discretization takes 1 sub-step"},
+      {R"('{"discretization": "implicit"}')", "--variant: /substeps: expected substeps = 1 with the implicit discretization"},
       {R"('{"substep": 2}')", "--variant: /substep: unknown field"},
   };
   for (const auto& [variant, message] : bad) {

@@ -33,7 +33,7 @@ TEST(VerifyCliTest, PaperTable2FailsThePaperSpecNamingTheFailingRows) {
   const std::string spec = DataFile("paper_spec.json");
   const auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + spec);
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  // Table 2 misses the error targets at every frequency (docs/design.md section 7).
+  // Table 2 misses the error targets at every frequency (docs/design.md "Reference numbers").
   for (const std::string column : {"1Hz", "10Hz", "30Hz"}) {
     EXPECT_THAT(r.err, HasSubstr(column + "/max_error_percent")) << r.err;
     EXPECT_THAT(r.out, ::testing::ContainsRegex(column + " +max_error_percent +<= [0-9.]+ % .* FAIL"));

@@ -59,7 +59,7 @@ TEST(BoucWenJumpTest, SplitJumpsComposeExactly) {
 TEST(BoucWenJumpTest, SaturatesAtAOverBPlusC) {
   const PlantParameters p;
   const double limit = p.A / (p.B + p.C);  // 10.4 um for the paper's values
-  EXPECT_NEAR(limit, 10.38e-6, 0.005e-6);  // docs/design.md section 3: 10.4 um
+  EXPECT_NEAR(limit, 10.38e-6, 0.005e-6);  // docs/design.md "Plant": 10.4 um
   EXPECT_NEAR(BoucWenJump(0.0, 500.0, p.A, p.B, p.C), limit, 1e-15);
   EXPECT_NEAR(BoucWenJump(0.0, -500.0, p.A, p.B, p.C), -limit, 1e-15);
   // Never beyond the limit from inside, for any monotone input.

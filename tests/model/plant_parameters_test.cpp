@@ -12,7 +12,7 @@ using ::testing::ThrowsMessage;
 TEST(PlantParametersTest, PaperValuesAreValidAndMatchDesign) {
   const PlantParameters p;
   EXPECT_NO_THROW(p.Validate());
-  EXPECT_NEAR(p.natural_frequency(), 15.04e3, 0.01e3);  // rad/s, docs/design.md section 3
+  EXPECT_NEAR(p.natural_frequency(), 15.04e3, 0.01e3);  // rad/s, docs/design.md "Plant"
   EXPECT_NEAR(p.damping_ratio(), 0.0281, 0.0001);
 }
 

@@ -1,4 +1,4 @@
-// The control law (docs/design.md section 5) against the equations written out again here
+// The control law (docs/design.md "Controller") against the equations written out again here
 // from the design text, on values where every term matters (xi1 of order 1, so tanh is
 // not linear; every nominal term and feed-forward choice; both forms of K).
 #include "piezotune/control/bounded_backstepping.hpp"

@@ -1,4 +1,4 @@
-// The internal model of the period (docs/design.md section 5b) and the constants of the
+// The internal model of the period (docs/design.md "The internal model of the period") and the constants of the
 // observer and controller (sections 4, 5 and 5b), each recomputed here from the design
 // text's formulas, written out again; and a closed-form case: a linear plant whose gain is
 // 20 % above the model's, so that the model-based feed-forward leaves a sinusoidal input

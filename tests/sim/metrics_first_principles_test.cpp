@@ -1,4 +1,4 @@
-// The metrics of a run (docs/design.md section 6, include/piezotune/sim/metrics.hpp)
+// The metrics of a run (docs/design.md "Scenarios and metrics", include/piezotune/sim/metrics.hpp)
 // against values derived here without the code under test: the steady-state error over
 // exactly the documented window, the fundamental of x against the analytic ZOH frequency
 // response of the second-order plant, and rise, settling and overshoot against the

@@ -1,4 +1,4 @@
-// The seed paper's Table 2 gains, simulated per docs/design.md section 7, against the errors an
+// The seed paper's Table 2 gains, simulated per docs/design.md "Reference numbers", against the errors an
 // independent implementation measured. They are a baseline, not a target: the published
 // gains do not meet the published < 1% claim, and this test pins that our simulator
 // agrees with the independent one about it.
@@ -31,7 +31,7 @@ std::vector<double> SimulateTable(double sample_time, int substeps) {
   return errors;
 }
 
-// docs/design.md section 7 reports 22-24%, 215-228% and 216% at Ts = 0.2 ms, N = 20. These chattering
+// docs/design.md "Reference numbers" reports 22-24%, 215-228% and 216% at Ts = 0.2 ms, N = 20. These chattering
 // runs depend on rounding: four algebraically identical forms of the Bouc-Wen jump
 // (exp or expm1 for the branch, log or log1p for the zero crossing) gave 21.4, 22.2,
 // 23.4 and 25.7 % at 1 Hz and 225-229 % at 10 Hz. The bands are that measured spread.
@@ -44,7 +44,7 @@ TEST(PaperTable2Test, ReproducesTheIndependentErrorsAtTs200us) {
   }
 }
 
-// docs/design.md section 7: at Ts = 10 us with N = 1 "still about 32%, 51% and 100%".
+// docs/design.md "Reference numbers": at Ts = 10 us with N = 1 "still about 32%, 51% and 100%".
 TEST(PaperTable2Test, ReproducesTheIndependentErrorsAtTs10us) {
   const Band bands[] = {{"1Hz", 30.0, 34.0}, {"10Hz", 48.0, 54.0}, {"30Hz", 97.0, 103.0}};
   const auto errors = SimulateTable(1e-5, 1);

@@ -198,7 +198,7 @@ TEST(SimulatorTest, MeasurementQuantisesDelaysAndIsSeeded) {
 }
 
 TEST(SimulatorTest, MeasurementNoiseHasItsStandardDeviationAfterTheQuantiser) {
-  // y_k = Q(x_k) + sigma*n_k (docs/design.md section 3): y - Q(x) is the noise itself, with
+  // y_k = Q(x_k) + sigma*n_k (docs/design.md "Plant"): y - Q(x) is the noise itself, with
   // mean 0 and standard deviation sigma. Over N = 25,000 samples the sample standard
   // deviation has a relative standard error of 1/sqrt(2N) = 0.45 %: 2 % is 4.5 of them,
   // and a noise off by a factor (0.5, 2) or drawn twice (sqrt 2) is far outside.

@@ -14,7 +14,7 @@ namespace {
 using testing_support::PaperModel;
 using testing_support::SmallSpec;
 
-// Table 2's 30 Hz column (docs/design.md section 7).
+// Table 2's 30 Hz column (docs/design.md "Reference numbers").
 const GainSet kTable2At30Hz{6.0e3, 5.8e6, 6.5e3, 6.5e3, 0.4};
 
 struct Fixture {
@@ -113,7 +113,7 @@ TEST(ColumnObjectiveTest, MeanAggregateAveragesTheRuns) {
 TEST(ColumnObjectiveTest, VoltageAboveTheLimitIsAViolationNotAClamp) {
   const Fixture f;
   // Table 2's 30 Hz gains in the paper's own form chatter far beyond 10 V at
-  // Ts = 0.2 ms (docs/design.md section 7).
+  // Ts = 0.2 ms (docs/design.md "Reference numbers").
   const Evaluation e = ColumnObjective(f.Robust(kTable2At30Hz, &f.paper), {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1)
                            .Evaluate(kTable2At30Hz);
   EXPECT_FALSE(e.feasible);

@@ -132,7 +132,7 @@ TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
 
 // The paper plant's +-10 % box: the 8 corners with dp -10 %, A +10 %, B -10 % need more
 // than U = 10 V for the exact inverse of a 50 um sine (10.22 V with C -10 %, 10.16 V with
-// C +10 %; docs/design.md section 6b, checked by an independent implementation) or step (10.10 and
+// C +10 %; docs/design.md "Delay, amplifier range, feasibility", checked by an independent implementation) or step (10.10 and
 // 10.05 V). Under "infeasible": "error", tune names them and writes nothing.
 TEST(TuneCliTest, PlantsNoControllerCanTrackUnderUAreNamedAndRefusedUnderError) {
   CliFixture f;

@@ -302,7 +302,7 @@ TEST(ValidatedOptionsTest, BadSettingsAreRefusedNamingTheField) {
       {[](TuningSpec& s) { s.sample_time = 0.0; }, "TuningSpec::sample_time"},
       {[](TuningSpec& s) { s.analysis.rounds = -1; }, "TuningSpec::analysis.rounds"},
       {[](TuningSpec& s) { s.robustness.noise_seeds = 0; }, "TuningSpec::robustness.noise_seeds"},
-      {[](TuningSpec& s) { s.variant.compensated_delay = -1.0; }, "Variant::compensated_delay"},
+      {[](TuningSpec& s) { s.variant.compensated_delay = -1.0; }, "TuningSpec::variant.compensated_delay"},
   };
   for (const Case& c : cases) {
     TuningSpec spec = good;

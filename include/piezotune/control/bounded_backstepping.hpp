@@ -1,5 +1,5 @@
 #pragma once
-// Bounded adaptive backstepping (seed eq. 13-24, docs/design.md section 5):
+// Bounded adaptive backstepping (seed eq. 13-24, docs/design.md "Controller"):
 //
 //   xi1 = y - xd_fb,  xi2 = x2_hat - xd_fb',  s1 = tanh(xi1),  z = xi2 + lambda1*s1
 //   u   = (1/dp)*( -theta_hat + n + f + a*(xd'' - K) )
@@ -12,7 +12,7 @@
 //
 // xi1 is in metres, so tanh(xi1) is the paper's bounded function of a tiny argument.
 // The feedback reference xd_fb is the reference at t_k, or at t_{k - d_c} with
-// delay_compensation aligned (docs/design.md section 6b); a*xd'', n and f use the reference at t_k.
+// delay_compensation aligned (docs/design.md "Delay, amplifier range, feasibility"); a*xd'', n and f use the reference at t_k.
 //
 // The internal model of the reference's period (Variant::harmonics = H > 0 on a sine of
 // angular frequency w; docs/design.md "The internal model of the period"): theta_hat is

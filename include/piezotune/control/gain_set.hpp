@@ -8,10 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "piezotune/model/fields.hpp"
+
 namespace piezotune {
 
 // The most harmonics of the reference's period the controller's internal model carries.
 inline constexpr int kMaxHarmonics = 8;
+inline constexpr int kMaxSubsteps = 10000;  // observer sub-steps per sample
 // The largest |phi_i| a gain set may carry [rad]: two turns, so that any phase in (-pi, pi]
 // and a search box around it fit.
 inline constexpr double kMaxHarmonicPhase = 4.0 * std::numbers::pi;
@@ -33,11 +36,24 @@ struct GainSet {
   void Validate() const;
 };
 
-enum class ControlLawForm { kPaper, kLyapunov };             // docs/design.md section 5: K as printed / derived
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, GainSet> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("beta", p.beta...);
+  f("alpha", p.alpha...);
+  f("lambda1", p.lambda1...);
+  f("lambda2", p.lambda2...);
+  f("gamma", p.gamma...);
+  f("theta_max", p.theta_max...);
+  f("harmonic_gain", p.harmonic_gain...);
+  f("harmonic_phase", p.harmonic_phase...);
+}
+
+enum class ControlLawForm { kPaper, kLyapunov };             // docs/design.md "Controller": K as printed / derived
 enum class NominalTerm { kNone, kState, kReference };         // n = 0, y + b*x2_hat, xd + b*xd'
 enum class ObserverModel { kPaper, kModelBased };             // m = 0, m = -h_hat + c_hat
 enum class ObserverDiscretization { kEuler, kImplicit };      // explicit sub-steps, implicit
-// How the controller accounts for a measurement delay (docs/design.md section 6b): none, or the feedback
+// How the controller accounts for a measurement delay (docs/design.md "Delay, amplifier range, feasibility"): none, or the feedback
 // terms (xi1, xi2, z) compare y_k and x2_hat with the reference at t_{k - d_c}.
 enum class DelayCompensation { kNone, kAligned };
 
@@ -63,6 +79,20 @@ struct Variant {
     return delay_compensation == DelayCompensation::kAligned ? compensated_delay : 0.0;
   }
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, Variant> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("control_law", p.control_law...);
+  f("nominal_term", p.nominal_term...);
+  f("hysteresis_feedforward", p.hysteresis_feedforward...);
+  f("observer_model", p.observer_model...);
+  f("discretization", p.discretization...);
+  f("substeps", p.substeps...);
+  f("delay_compensation", p.delay_compensation...);
+  f("compensated_delay", p.compensated_delay...);
+  f("harmonics", p.harmonics...);
+}
 
 std::string ToString(ControlLawForm v);
 std::string ToString(NominalTerm v);

@@ -4,8 +4,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <initializer_list>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,7 @@ class JsonView {
   // An amplifier range: a number U > 0 (meaning [-U, U]) or [min, max] with min < max.
   VoltageRange voltage_range() const;
   std::int64_t integer() const;
+  int count() const;  // an integer that fits an int (the struct's Validate() bounds it)
   std::string string() const;
   bool boolean() const;
   void require_object() const;
@@ -63,6 +66,23 @@ class JsonView {
 // Fails naming the first key of the object `view` that is not in `known` (a typo must
 // not be ignored silently).
 void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known);
+void CheckUnknownKeys(const JsonView& view, std::span<const char* const> known);
+
+// A struct field that a reader fills from another place of the file than its name says:
+// {"delays", "/measurement/delay"}, {"columns", "/references"}; `field` is the field's
+// path in the struct, parts joined by "/" ("delays/0": the first delay).
+struct FieldPath {
+  const char* field;
+  const char* path;
+};
+
+// Runs `validate` (the Validate() of the struct a reader filled from `view`) and reports a
+// broken rule where its field is in the file: the field "Struct::a.b[2].c" at
+// <view's path>/a/b/2/c, its first part renamed by `paths` when listed there, as
+// "<file>: <path>: expected <condition>, got <value>". The rule and its words stay in
+// Validate(); a reader checks only the shape.
+void ValidateAt(const JsonView& view, const std::function<void()>& validate,
+                std::initializer_list<FieldPath> paths = {});
 
 // Checks the schema id and version of a document, and that its "units" (if any) says SI;
 // fails naming /schema, /version or /units.

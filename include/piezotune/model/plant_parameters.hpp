@@ -1,5 +1,5 @@
 #pragma once
-// Parameters of the piezocantilever plant (docs/design.md section 3), SI units throughout:
+// Parameters of the piezocantilever plant (docs/design.md "Plant"), SI units throughout:
 //
 //   a*x'' + b*x' + x = dp*sat(u) - h + c            x: tip deflection [m]
 //   sat(u) = min(max(u, U.min), U.max)               u: command voltage [V]
@@ -13,6 +13,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "piezotune/model/fields.hpp"
 
 namespace piezotune {
 
@@ -48,12 +50,26 @@ struct VoltageRange {
   friend bool operator==(const VoltageRange&, const VoltageRange&) = default;
 };
 
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, VoltageRange> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("min", p.min...);
+  f("max", p.max...);
+}
+
 inline constexpr int kMaxCreepElements = 4;
 
 struct CreepElement {
   double tau = 1.0;  // time constant [s]
   double k = 0.0;    // static gain [m/V]
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, CreepElement> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("tau", p.tau...);
+  f("k", p.k...);
+}
 
 struct PlantParameters {
   double a = 4.4209e-9;   // inertia coefficient [s^2]            (seed paper, sec. 4)
@@ -74,5 +90,18 @@ struct PlantParameters {
   double hysteresis_saturation() const;  // A/(B+C) [m], |h| limit under monotone input
   int num_creep() const { return static_cast<int>(creep.size()); }
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, PlantParameters> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("a", p.a...);
+  f("b", p.b...);
+  f("dp", p.dp...);
+  f("A", p.A...);
+  f("B", p.B...);
+  f("C", p.C...);
+  f("U", p.U...);
+  f("creep", p.creep...);
+}
 
 }  // namespace piezotune

@@ -72,8 +72,8 @@ inline constexpr Coefficients<11> kAtanh = [] {
 
 // expm1(r) = r (1/1! + r/2! + ... + r^12/13!) for |r| <= ln2/2 (truncation below 2^-56 of
 // r), by Estrin's scheme: pairs in r, then in r^2, r^4, r^8, a dependency chain of 6
-// steps instead of Horner's 13 (measured on one core: exp's latency 38 -> 22 ns, as
-// the loop's state waits on it), at 0.4 ulp more rounding. The C export writes the same
+// steps instead of Horner's 13 (the loop's state waits on exp's latency), at 0.4 ulp
+// more rounding. The C export writes the same
 // expression (src/io/export_c.cpp).
 template <typename T>
 T Expm1Series(const T& r) {

@@ -1,5 +1,5 @@
 #pragma once
-// Modified super-twisting observer (seed eq. 5-7, docs/design.md section 4):
+// Modified super-twisting observer (seed eq. 5-7, docs/design.md "Observer"):
 //
 //   e       = y - x1_hat
 //   x1_hat' = x2_hat + beta*|e|^(1/2)*sign(e)

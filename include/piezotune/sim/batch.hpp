@@ -6,6 +6,7 @@
 // bit-identical to SimulateScenario's, so the results are bit-identical for any thread
 // count, lane width and grouping.
 
+#include <cstdint>
 #include <vector>
 
 #include "piezotune/sim/lanes.hpp"
@@ -21,6 +22,10 @@ struct BatchOptions {
   // Throws InputError naming the field ("BatchOptions::threads = -1. ...").
   void Validate() const;
 };
+
+// The hash of every field of a scenario (VisitFields), which RunBatch's ranks compare
+// before they split a batch: equal on two ranks only if they hold the same scenario.
+std::uint64_t ScenarioFingerprint(const Scenario& scenario);
 
 std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
                                      const BatchOptions& options = {});

@@ -1,5 +1,5 @@
 #pragma once
-// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k (docs/design.md section 3's order), with Q
+// Sensor model: y_k = Q(x_{k-d}) + sigma_y * n_k (docs/design.md "Plant"'s order), with Q
 // rounding to the quantisation step q (q = 0: no quantisation), n_k seeded white
 // Gaussian noise and d a delay in samples between the deflection and the measurement
 // the controller sees. With noise_before_quantization, y_k = Q(x_{k-d} + sigma_y * n_k),
@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "piezotune/model/fields.hpp"
 #include "piezotune/model/scalar.hpp"
 #include "piezotune/sim/random.hpp"
 
@@ -25,6 +26,15 @@ struct MeasurementModel {
 
   void Validate() const;  // throws InputError naming the field
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, MeasurementModel> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("quantization", p.quantization...);
+  f("noise_std", p.noise_std...);
+  f("delay", p.delay...);
+  f("noise_before_quantization", p.noise_before_quantization...);
+}
 
 // The reading from the delayed deflection and the draw n_k (used where noise_std > 0), in
 // the order above, for a scalar or a SIMD batch of lanes (each with its own sensor).

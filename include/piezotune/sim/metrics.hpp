@@ -1,5 +1,5 @@
 #pragma once
-// Metrics of one run (docs/design.md section 6), all on the true deflection x, not on y.
+// Metrics of one run (docs/design.md "Scenarios and metrics"), all on the true deflection x, not on y.
 
 #include <cstdint>
 #include <limits>

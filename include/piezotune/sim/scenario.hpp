@@ -1,5 +1,5 @@
 #pragma once
-// A scenario: everything one run needs (docs/design.md section 6): the simulated plant, the
+// A scenario: everything one run needs (docs/design.md "Scenarios and metrics"): the simulated plant, the
 // model the observer and controller believe, the reference, the sensor, Ts, gains,
 // variant, duration and seed. A plain value; a batch of scenarios shares nothing mutable.
 
@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/model/fields.hpp"
 #include "piezotune/model/plant_parameters.hpp"
 #include "piezotune/sim/measurement.hpp"
 #include "piezotune/sim/signal.hpp"
@@ -14,6 +15,7 @@
 namespace piezotune {
 
 inline constexpr double kDefaultSampleTime = 2e-4;  // [s], the paper's dSPACE Ts
+inline constexpr double kMaxScenarioSamples = 1e10;      // samples of one run: a sanity bound
 
 enum class LoopMode {
   kClosedLoop,  // observer + controller drive the plant
@@ -41,6 +43,26 @@ struct Scenario {
   double run_length() const;  // duration, or DefaultDuration(reference) [s]
   std::int64_t num_samples() const;
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, Scenario> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("plant", p.plant...);
+  f("model", p.model...);
+  f("reference", p.reference...);
+  f("input", p.input...);
+  f("measurement", p.measurement...);
+  f("sample_time", p.sample_time...);
+  f("duration", p.duration...);
+  f("gains", p.gains...);
+  f("variant", p.variant...);
+  f("mode", p.mode...);
+  f("seed", p.seed...);
+}
+
+// The fields each lane of a SIMD group has its own of; the lanes of a group share every
+// other field (the kernel takes those from the group's first scenario: sim/lanes.hpp).
+inline constexpr const char* kPerLaneScenarioFields[] = {"plant", "model", "measurement", "gains", "seed"};
 
 // An open-loop experiment: `plant` (also the observer's model) driven from rest by the
 // voltage `input` [V], sensed by `measurement`; no reference (a zero step). What

@@ -16,6 +16,8 @@
 #include <string_view>
 #include <vector>
 
+#include "piezotune/model/fields.hpp"
+
 namespace piezotune {
 
 struct SignalSample {
@@ -34,6 +36,8 @@ class CubicSpline {
  private:
   std::vector<double> t_, s_, second_;  // second_: spline second derivatives at the knots
 };
+
+inline constexpr int kMaxSignalPoints = 10000;  // frequencies of a sweep or multisine
 
 enum class SignalKind { kSine, kStep, kSweep, kMultisine, kChirp, kCsv };
 
@@ -63,6 +67,23 @@ struct Signal {
   std::string ToString() const;
   void Validate(std::string_view what) const;  // throws InputError
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, Signal> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("kind", p.kind...);
+  f("amplitude", p.amplitude...);
+  f("frequency", p.frequency...);
+  f("offset", p.offset...);
+  f("height", p.height...);
+  f("step_time", p.step_time...);
+  f("from", p.from...);
+  f("to", p.to...);
+  f("points", p.points...);
+  f("duration", p.duration...);
+  f("csv_path", p.csv_path...);
+  f("samples", p.samples...);
+}
 
 // Parses the text form above. `what` names the source in messages ("--reference").
 // Throws InputError: "--reference 'sine:freq=1': unknown key 'freq' (...)".

@@ -2,7 +2,7 @@
 // The one simulation loop of piezotune. Tuning, verify, report, generate and the
 // benchmarks all run scenarios through SimulateScenario.
 //
-// Order within sample k (docs/design.md section 6): measure y_k; compute u_k from y_k, the
+// Order within sample k (docs/design.md "Scenarios and metrics"): measure y_k; compute u_k from y_k, the
 // observer state at t_k and theta_hat_k; theta_hat_k+1 = theta_hat_k + Ts*gamma*z_k;
 // integrate the observer from t_k to t_k+1 with y_k and v_k = sat(u_k) held; propagate
 // the plant exactly with v_k. Metrics use the samples x_k.

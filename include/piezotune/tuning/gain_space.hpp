@@ -1,5 +1,5 @@
 #pragma once
-// The tuner's decision vector (docs/design.md section 9): log10 of the gains,
+// The tuner's decision vector (docs/design.md "Tuning"): log10 of the gains,
 //   x = log10(beta, alpha, lambda1, lambda2, gamma [, theta_max])
 // with lambda2 left out when the spec ties lambda1 = lambda2, and theta_max only when
 // the spec bounds it. Bounds come from the spec (GainBounds), in the same log10 units.

@@ -1,5 +1,5 @@
 #pragma once
-// The gain table of a tuning run (gains.json, docs/design.md section 10): the winning variant,
+// The gain table of a tuning run (gains.json, docs/design.md "Files"): the winning variant,
 // one column per spec reference with its gains and assessed metrics, the settings that
 // reproduce it (the spec itself, the budget used, every variant searched) and the seed.
 // Columns without feasible gains (only possible in an interrupted run; a complete run

@@ -1,6 +1,6 @@
 #pragma once
 // One objective evaluation of the tuner = ONE RunBatch call over a column's scenario
-// set (docs/design.md section 9): the column's reference on every plant and noise seed of the
+// set (docs/design.md "Tuning"): the column's reference on every plant and noise seed of the
 // robust set (plus, when the column's objective weighs bandwidth, a harmonic sweep on
 // the nominal plant in the same batch).
 //

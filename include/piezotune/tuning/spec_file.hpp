@@ -77,6 +77,21 @@ namespace piezotune {
 inline constexpr const char* kSpecSchema = "piezotune.spec";
 inline constexpr int kSpecSchemaVersion = 1;
 
+// The spec's bounds (TuningSpec::Validate states each in its message).
+inline constexpr int kMaxEvaluations = 1000000;  // per stage and column, also the population
+inline constexpr int kMaxStarts = 256;           // lockstep searches per column
+inline constexpr int kMaxSamples = 100000;       // robust draws, and plants of an active set
+inline constexpr int kMaxNoiseSeeds = 1000;      // sensor-noise realisations per plant
+inline constexpr double kMaxBoxPercent = 99.0;   // half width of the box [% of nominal]
+inline constexpr double kMinCovarianceScale = 1e-6, kMaxCovarianceScale = 10.0;  // [standard deviations]
+inline constexpr int kMaxAnalysisRounds = 100;
+inline constexpr double kMaxSignificance = 10.0;
+inline constexpr double kMinLocalStep = 1e-6, kMaxLocalStep = 10.0;  // [log10 units]
+inline constexpr double kMaxXtol = 1.0;                              // [log10 units]
+inline constexpr double kMaxPeakingDb = 1000.0;                      // |max_peaking_db|
+// The parameters a box may perturb.
+inline constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
+
 enum class Aggregate { kWorstCase, kMean };
 enum class RobustnessKind { kNominal, kBox, kCovariance };
 // Global stages: isres and orig_direct_l take the |u| constraint natively; direct_l,
@@ -104,6 +119,17 @@ struct ObjectiveWeights {
   double bandwidth = 0.0;             // per % of bandwidth missing (nominal sweep)
 };
 
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, ObjectiveWeights> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("error", p.error...);
+  f("observer_convergence", p.observer_convergence...);
+  f("settling_time", p.settling_time...);
+  f("overshoot", p.overshoot...);
+  f("voltage", p.voltage...);
+  f("bandwidth", p.bandwidth...);
+}
+
 struct ObjectiveSpec {
   Aggregate aggregate = Aggregate::kWorstCase;
   ObjectiveWeights weights;
@@ -116,11 +142,19 @@ struct ColumnRequirements {
   std::optional<double> min_bandwidth;      // [Hz]
   std::optional<double> max_peaking_db;     // [dB]
   std::optional<double> max_velocity_estimate_error_percent;  // [%]
-  bool empty() const {
-    return !max_error_percent && !settling_time && !max_overshoot_percent && !min_bandwidth &&
-           !max_peaking_db && !max_velocity_estimate_error_percent;
-  }
+  bool empty() const;  // no requirement set
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, ColumnRequirements> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("max_error_percent", p.max_error_percent...);
+  f("settling_time", p.settling_time...);
+  f("max_overshoot_percent", p.max_overshoot_percent...);
+  f("min_bandwidth", p.min_bandwidth...);
+  f("max_peaking_db", p.max_peaking_db...);
+  f("max_velocity_estimate_error_percent", p.max_velocity_estimate_error_percent...);
+}
 
 struct SpecColumn {
   std::string name;
@@ -154,6 +188,15 @@ struct AnalysisSpec {
   int search_evaluations = 40;  // NLopt evaluations of the box search per round
 };
 
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, AnalysisSpec> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("rounds", p.rounds...);
+  f("initial_plants", p.initial_plants...);
+  f("significance", p.significance...);
+  f("search_evaluations", p.search_evaluations...);
+}
+
 struct Range {
   double lower = 0.0, upper = 0.0;
 };
@@ -180,6 +223,19 @@ struct AlgorithmSpec {
   double local_step = 0.3;  // initial step of the polish [log10 units]
   double xtol = 1e-3;       // absolute tolerance on the decision vector [log10 units]
 };
+
+template <typename F, typename... P>
+  requires(std::is_same_v<std::remove_const_t<P>, AlgorithmSpec> && ...)
+void VisitFields(F&& f, P&... p) {
+  f("global", p.global...);
+  f("global_evaluations", p.global_evaluations...);
+  f("population", p.population...);
+  f("starts", p.starts...);
+  f("local", p.local...);
+  f("local_evaluations", p.local_evaluations...);
+  f("local_step", p.local_step...);
+  f("xtol", p.xtol...);
+}
 
 // Where each column's search starts: the centre of the (log10) bounds, or the
 // baseline table's column of the same name (clamped into the bounds), which is then
@@ -232,7 +288,7 @@ struct TuningSpec {
 // the input delay identify found, that delay becomes the spec's, in controller samples
 // (rounded to the nearest sample). Returns how the delay was set, for the setting line
 // ("1 sample, from m.json's identified input delay 0.2 ms"), or "" when unchanged.
-// Throws InputError when the converted delay exceeds the 64 samples the sensor model holds.
+// Throws InputError when the converted delay exceeds the kMaxMeasurementDelay samples the sensor model holds.
 std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model, const std::string& model_file);
 
 // Reads and validates; throws InputError "<file>: <JSON path>: <what>".
