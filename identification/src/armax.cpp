@@ -31,7 +31,7 @@ using ContinuousJet = ceres::Jet<double, 2 + kMaxArmaxOrder>;
 
 // Records in the solver's units: y, offsets and b in `unit` (LengthUnit of the records:
 // in a fixed unit the a and c columns of J scale with the record's numbers and the b
-// columns do not, issue 11), u as deviation from the rest input u_0 [V].
+// columns do not), u as deviation from the rest input u_0 [V].
 struct ScaledRecord {
   std::vector<double> y;   // y / unit
   std::vector<double> du;  // u - u_0
@@ -242,8 +242,9 @@ ContinuousDynamics ToContinuous(const ArmaxPolynomials& p, const Eigen::MatrixXd
   return out;
 }
 
-ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders, const ArmaxOptions& options) {
-  orders.Validate();
+namespace {
+
+void RequireArmaxRecords(std::span<const Record> records, const ArmaxOrders& orders) {
   if (records.empty()) throw InputError("ARMAX: no records");
   const double ts = records.front().sample_time;
   const std::size_t min_samples = static_cast<std::size_t>(4 * (orders.num_coefficients() + orders.nk) + 10);
@@ -255,76 +256,101 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
       throw InputError(r.file + ": ARMAX " + orders.ToString() + " needs at least " + std::to_string(min_samples) +
                        " samples, got " + std::to_string(r.size()));
   }
-  const double unit = LengthUnit(records);  // [m]
-  std::vector<ScaledRecord> scaled;
-  for (const Record& r : records) scaled.push_back(Scale(r, unit));
-  const int na = orders.na, nb = orders.nb, nc = orders.nc;
-  const int p_count = orders.num_coefficients();
+}
 
-  // ARX start by linear least squares (offsets from the rest levels).
-  std::vector<double> offsets;
+// The ARX regression target = phi (a, b) over every sample of every record, the outputs
+// taken about the records' rest levels.
+struct ArxRegression {
+  std::vector<double> offsets;  // rest level of each record [unit]
+  Eigen::MatrixXd phi;
+  Eigen::VectorXd target;
+};
+
+ArxRegression ArxRegressionOf(const std::vector<ScaledRecord>& scaled, const ArmaxOrders& orders) {
+  const int na = orders.na, nb = orders.nb;
+  ArxRegression arx;
   std::size_t total = 0;
   for (const auto& s : scaled) {
-    offsets.push_back(RestLevel(s, orders.nk));
+    arx.offsets.push_back(RestLevel(s, orders.nk));
     total += s.y.size();
   }
-  Eigen::MatrixXd phi(total, na + nb);
-  Eigen::VectorXd target(total);
-  {
-    std::size_t row = 0;
-    for (std::size_t r = 0; r < scaled.size(); ++r) {
-      const auto& s = scaled[r];
-      const auto n = static_cast<std::ptrdiff_t>(s.y.size());
-      for (std::ptrdiff_t k = 0; k < n; ++k, ++row) {
-        for (int i = 1; i <= na; ++i) phi(row, i - 1) = k - i >= 0 ? -(s.y[k - i] - offsets[r]) : 0.0;
-        for (int j = 1; j <= nb; ++j) {
-          const std::ptrdiff_t lag = k - orders.nk - j + 1;
-          phi(row, na + j - 1) = lag >= 0 ? s.du[lag] : 0.0;
-        }
-        target(row) = s.y[k] - offsets[r];
+  arx.phi.resize(total, na + nb);
+  arx.target.resize(total);
+  std::size_t row = 0;
+  for (std::size_t r = 0; r < scaled.size(); ++r) {
+    const auto& s = scaled[r];
+    const auto n = static_cast<std::ptrdiff_t>(s.y.size());
+    for (std::ptrdiff_t k = 0; k < n; ++k, ++row) {
+      for (int i = 1; i <= na; ++i)
+        arx.phi(row, i - 1) = k - i >= 0 ? -(s.y[k - i] - arx.offsets[r]) : 0.0;
+      for (int j = 1; j <= nb; ++j) {
+        const std::ptrdiff_t lag = k - orders.nk - j + 1;
+        arx.phi(row, na + j - 1) = lag >= 0 ? s.du[lag] : 0.0;
       }
+      arx.target(row) = s.y[k] - arx.offsets[r];
     }
   }
-  const Eigen::VectorXd arx = phi.colPivHouseholderQr().solve(target);
-  // Refined instrumental variables (Steiglitz-McBride): instruments from the noise-free
-  // simulation of the current A, B. Consistent under output noise where ARX is not, so
-  // the PEM starts next to its optimum.
-  Eigen::VectorXd iv = arx;
+  return arx;
+}
+
+// The noise-free output x of A x = B du for the coefficients (a, b), zero before the record.
+std::vector<double> NoiseFreeOutput(const ScaledRecord& s, const ArmaxOrders& orders,
+                                    const Eigen::VectorXd& ab) {
+  const int na = orders.na, nb = orders.nb;
+  const auto n = static_cast<std::ptrdiff_t>(s.y.size());
+  std::vector<double> x(n, 0.0);
+  for (std::ptrdiff_t k = 0; k < n; ++k) {
+    double value = 0.0;
+    for (int i = 1; i <= na; ++i)
+      if (k - i >= 0) value -= ab(i - 1) * x[k - i];
+    for (int j = 1; j <= nb; ++j) {
+      const std::ptrdiff_t lag = k - orders.nk - j + 1;
+      if (lag >= 0) value += ab(na + j - 1) * s.du[lag];
+    }
+    x[k] = value;
+  }
+  return x;
+}
+
+// Refined instrumental variables (Steiglitz-McBride) from the ARX solution: instruments
+// from the noise-free simulation of the current A, B. Consistent under output noise
+// where ARX is not, so the PEM starts next to its optimum. The ARX solution when the
+// refined A is unstable.
+Eigen::VectorXd InstrumentalVariables(const std::vector<ScaledRecord>& scaled,
+                                      const ArmaxOrders& orders, const ArxRegression& arx,
+                                      const Eigen::VectorXd& arx_solution) {
+  const int na = orders.na, nb = orders.nb;
+  Eigen::VectorXd iv = arx_solution;
   std::vector<double> a_tail(na);
   for (int pass = 0; pass < kInstrumentalPasses; ++pass) {
     for (int i = 0; i < na; ++i) a_tail[i] = iv(i);
     if (!RootsInsideUnitCircle(a_tail)) break;
-    Eigen::MatrixXd z(total, na + nb);
+    Eigen::MatrixXd z(arx.phi.rows(), na + nb);
     std::size_t row = 0;
-    for (std::size_t r = 0; r < scaled.size(); ++r) {
-      const auto& s = scaled[r];
+    for (const ScaledRecord& s : scaled) {
+      const std::vector<double> x = NoiseFreeOutput(s, orders, iv);
       const auto n = static_cast<std::ptrdiff_t>(s.y.size());
-      std::vector<double> x(n, 0.0);  // A x = B du, zero before the record
-      for (std::ptrdiff_t k = 0; k < n; ++k) {
-        double value = 0.0;
-        for (int i = 1; i <= na; ++i)
-          if (k - i >= 0) value -= iv(i - 1) * x[k - i];
-        for (int j = 1; j <= nb; ++j) {
-          const std::ptrdiff_t lag = k - orders.nk - j + 1;
-          if (lag >= 0) value += iv(na + j - 1) * s.du[lag];
-        }
-        x[k] = value;
-      }
       for (std::ptrdiff_t k = 0; k < n; ++k, ++row) {
         for (int i = 1; i <= na; ++i) z(row, i - 1) = k - i >= 0 ? -x[k - i] : 0.0;
-        for (int j = 0; j < nb; ++j) z(row, na + j) = phi(row, na + j);
+        for (int j = 0; j < nb; ++j) z(row, na + j) = arx.phi(row, na + j);
       }
     }
-    const Eigen::MatrixXd zt_phi = z.transpose() * phi;
-    const Eigen::VectorXd next = zt_phi.colPivHouseholderQr().solve(z.transpose() * target);
+    const Eigen::MatrixXd zt_phi = z.transpose() * arx.phi;
+    const Eigen::VectorXd next = zt_phi.colPivHouseholderQr().solve(z.transpose() * arx.target);
     if (!next.allFinite()) break;
     iv = next;
   }
   for (int i = 0; i < na; ++i) a_tail[i] = iv(i);
-  const Eigen::VectorXd& linear = RootsInsideUnitCircle(a_tail) ? iv : arx;
-  // Starts: C = A (the output-error structure), then C = 0 if that one fails.
+  return RootsInsideUnitCircle(a_tail) ? iv : arx_solution;
+}
+
+// Starts of the prediction-error fit from the linear (a, b): C = A (the output-error
+// structure), then C = 0 if that one fails.
+std::vector<std::vector<double>> PredictionErrorStarts(const Eigen::VectorXd& linear,
+                                                       const ArmaxOrders& orders) {
+  const int na = orders.na, nb = orders.nb, nc = orders.nc;
   std::vector<std::vector<double>> starts;
-  std::vector<double> start(p_count, 0.0);
+  std::vector<double> start(orders.num_coefficients(), 0.0);
   for (int i = 0; i < na + nb; ++i) start[i] = linear(i);
   std::vector<double> c_tail(nc, 0.0);
   for (int i = 0; i < std::min(na, nc); ++i) c_tail[i] = linear(i);
@@ -334,106 +360,170 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
     std::fill(start.begin() + na + nb, start.end(), 0.0);
   }
   starts.push_back(start);  // C = 0
+  return starts;
+}
 
-  ArmaxResult result;
-  result.orders = orders;
-  double best_cost = std::numeric_limits<double>::infinity();
-  std::vector<double> best_theta, best_offsets;
-  ceres::Solver::Summary best_summary;
+// One residual block per record over the coefficients `theta` and the record's offset.
+void AddArmaxResiduals(ceres::Problem& problem, const std::vector<ScaledRecord>& scaled,
+                       const ArmaxOrders& orders, std::vector<double>& theta,
+                       std::vector<double>& offsets) {
+  for (std::size_t r = 0; r < scaled.size(); ++r) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<ArmaxResidual, kArmaxStride>(
+        new ArmaxResidual{orders, &scaled[r]});
+    cost->AddParameterBlock(orders.num_coefficients());
+    cost->AddParameterBlock(1);
+    cost->SetNumResiduals(static_cast<int>(scaled[r].y.size()));
+    problem.AddResidualBlock(cost, nullptr, theta.data(), &offsets[r]);
+  }
+}
+
+ceres::Solver::Options PredictionErrorSolverOptions(int max_iterations) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = max_iterations;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.num_threads = 1;  // deterministic cost sums
+  return so;
+}
+
+struct PredictionErrorFit {
+  double cost = std::numeric_limits<double>::infinity();  // [unit^2]
+  std::vector<double> theta, offsets;                     // b and offsets in unit
+  ceres::Solver::Summary summary;
+};
+
+// The prediction-error fit from each start in turn, until one converges; the usable one
+// of least cost. Throws InputError naming `file` when none is usable.
+PredictionErrorFit FitPredictionError(const std::vector<ScaledRecord>& scaled,
+                                      const ArmaxOrders& orders, const ArmaxOptions& options,
+                                      const std::vector<std::vector<double>>& starts,
+                                      const std::vector<double>& offsets, const std::string& file) {
+  PredictionErrorFit best;
   for (const auto& initial : starts) {
     std::vector<double> theta = initial;
     std::vector<double> off = offsets;
     ceres::Problem problem;
-    for (std::size_t r = 0; r < scaled.size(); ++r) {
-      auto* cost = new ceres::DynamicAutoDiffCostFunction<ArmaxResidual, kArmaxStride>(
-          new ArmaxResidual{orders, &scaled[r]});
-      cost->AddParameterBlock(p_count);
-      cost->AddParameterBlock(1);
-      cost->SetNumResiduals(static_cast<int>(scaled[r].y.size()));
-      problem.AddResidualBlock(cost, nullptr, theta.data(), &off[r]);
-    }
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options.max_iterations;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    so.function_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-12;
-    so.num_threads = 1;  // deterministic cost sums
+    AddArmaxResiduals(problem, scaled, orders, theta, off);
     ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    if (summary.IsSolutionUsable() && summary.final_cost < best_cost) {
-      best_cost = summary.final_cost;
-      best_theta = theta;
-      best_offsets = off;
-      best_summary = summary;
+    ceres::Solve(PredictionErrorSolverOptions(options.max_iterations), &problem, &summary);
+    if (summary.IsSolutionUsable() && summary.final_cost < best.cost) {
+      best.cost = summary.final_cost;
+      best.theta = theta;
+      best.offsets = off;
+      best.summary = summary;
     }
     if (summary.termination_type == ceres::CONVERGENCE) break;  // the first start that converges
   }
-  if (best_theta.empty()) throw InputError(records.front().file + ": ARMAX fit failed (no usable solution)");
+  if (best.theta.empty()) throw InputError(file + ": ARMAX fit failed (no usable solution)");
+  return best;
+}
 
-  // Covariance of (a, b, c) in SI, scaled by the residual variance.
+// The Jacobian of every unknown (coefficients, then the offsets), dense.
+Eigen::MatrixXd DenseJacobian(ceres::Problem& problem, std::vector<double>& theta,
+                              std::vector<double>& offsets) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks.push_back(theta.data());
+  for (double& o : offsets) eo.parameter_blocks.push_back(&o);
+  eo.apply_loss_function = false;
+  eo.num_threads = 1;
+  ceres::CRSMatrix crs;
+  double cost = 0.0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) jacobian(r, crs.cols[i]) = crs.values[i];
+  return jacobian;
+}
+
+// The noise level and the covariance of (a, b, c) in SI, scaled by the residual
+// variance: marginal over the offsets (the (a, b, c) block of the inverse over all).
+void CoefficientCovariance(const std::vector<ScaledRecord>& scaled, const ArmaxOrders& orders,
+                           const PredictionErrorFit& best, double unit, ArmaxResult& result) {
+  const int p_count = orders.num_coefficients();
+  std::size_t total = 0;
+  for (const auto& s : scaled) total += s.y.size();
   ceres::Problem problem;
-  std::vector<double> theta = best_theta, off = best_offsets;
-  for (std::size_t r = 0; r < scaled.size(); ++r) {
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<ArmaxResidual, kArmaxStride>(
-        new ArmaxResidual{orders, &scaled[r]});
-    cost->AddParameterBlock(p_count);
-    cost->AddParameterBlock(1);
-    cost->SetNumResiduals(static_cast<int>(scaled[r].y.size()));
-    problem.AddResidualBlock(cost, nullptr, theta.data(), &off[r]);
-  }
+  std::vector<double> theta = best.theta, off = best.offsets;
+  AddArmaxResiduals(problem, scaled, orders, theta, off);
   const double dof = static_cast<double>(total) - static_cast<double>(p_count + scaled.size());
-  const double sigma2 = 2.0 * best_cost / std::max(dof, 1.0);  // unit^2
+  const double sigma2 = 2.0 * best.cost / std::max(dof, 1.0);  // unit^2
   result.noise_std = std::sqrt(sigma2) * unit;
   result.covariance = Eigen::MatrixXd::Constant(p_count, p_count, kNaN);
   result.std_errors.assign(p_count, kNaN);
-  {
-    // Marginal over the offsets: the Jacobian of all unknowns, the (a, b, c) block after.
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks.push_back(theta.data());
-    for (double& o : off) eo.parameter_blocks.push_back(&o);
-    eo.apply_loss_function = false;
-    eo.num_threads = 1;
-    ceres::CRSMatrix crs;
-    double cost = 0.0;
-    problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
-    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-    for (int r = 0; r < crs.num_rows; ++r)
-      for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) jacobian(r, crs.cols[i]) = crs.values[i];
-    Eigen::MatrixXd inverse;
-    if (EquilibratedInverse(jacobian, kCovarianceReciprocalCondition, inverse)) {
-      const Eigen::MatrixXd c = inverse.topLeftCorner(p_count, p_count);
-      Eigen::VectorXd to_si = Eigen::VectorXd::Ones(p_count);
-      for (int j = 0; j < nb; ++j) to_si(na + j) = unit;
-      result.covariance = sigma2 * to_si.asDiagonal() * c * to_si.asDiagonal();
-      for (int i = 0; i < p_count; ++i) result.std_errors[i] = std::sqrt(std::max(0.0, result.covariance(i, i)));
-    }
-  }
-  for (int i = 1; i <= na; ++i) result.names.push_back("a" + std::to_string(i));
-  for (int j = 1; j <= nb; ++j) result.names.push_back("b" + std::to_string(j));
-  for (int i = 1; i <= nc; ++i) result.names.push_back("c" + std::to_string(i));
+  const Eigen::MatrixXd jacobian = DenseJacobian(problem, theta, off);
+  Eigen::MatrixXd inverse;
+  if (!EquilibratedInverse(jacobian, kCovarianceReciprocalCondition, inverse)) return;
+  const Eigen::MatrixXd c = inverse.topLeftCorner(p_count, p_count);
+  Eigen::VectorXd to_si = Eigen::VectorXd::Ones(p_count);
+  for (int j = 0; j < orders.nb; ++j) to_si(orders.na + j) = unit;
+  result.covariance = sigma2 * to_si.asDiagonal() * c * to_si.asDiagonal();
+  for (int i = 0; i < p_count; ++i)
+    result.std_errors[i] = std::sqrt(std::max(0.0, result.covariance(i, i)));
+}
 
-  ArmaxPolynomials& poly = result.polynomials;
+std::vector<std::string> CoefficientNames(const ArmaxOrders& orders) {
+  std::vector<std::string> names;
+  for (int i = 1; i <= orders.na; ++i) names.push_back("a" + std::to_string(i));
+  for (int j = 1; j <= orders.nb; ++j) names.push_back("b" + std::to_string(j));
+  for (int i = 1; i <= orders.nc; ++i) names.push_back("c" + std::to_string(i));
+  return names;
+}
+
+// The polynomials in SI from the solver's coefficients (b in `unit`).
+ArmaxPolynomials PolynomialsOf(const std::vector<double>& theta, const ArmaxOrders& orders,
+                               double unit, double sample_time) {
+  const int na = orders.na, nb = orders.nb;
+  ArmaxPolynomials poly;
   poly.a.assign(theta.begin(), theta.begin() + na);
   for (int j = 0; j < nb; ++j) poly.b.push_back(theta[na + j] * unit);
   poly.c.assign(theta.begin() + na + nb, theta.end());
   poly.nk = orders.nk;
-  poly.sample_time = ts;
-  for (double o : off) result.y_offsets.push_back(o * unit);
+  poly.sample_time = sample_time;
+  return poly;
+}
 
-  const Eigen::MatrixXd ab_covariance = result.covariance.topLeftCorner(na + nb, na + nb);
+}  // namespace
+
+ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
+                     const ArmaxOptions& options) {
+  orders.Validate();
+  RequireArmaxRecords(records, orders);
+  const double unit = LengthUnit(records);  // [m]
+  std::vector<ScaledRecord> scaled;
+  for (const Record& r : records) scaled.push_back(Scale(r, unit));
+
+  // The linear start: ARX by least squares, refined by instrumental variables.
+  const ArxRegression arx = ArxRegressionOf(scaled, orders);
+  const Eigen::VectorXd arx_solution = arx.phi.colPivHouseholderQr().solve(arx.target);
+  const Eigen::VectorXd linear = InstrumentalVariables(scaled, orders, arx, arx_solution);
+  const PredictionErrorFit best =
+      FitPredictionError(scaled, orders, options, PredictionErrorStarts(linear, orders),
+                         arx.offsets, records.front().file);
+
+  ArmaxResult result;
+  result.orders = orders;
+  CoefficientCovariance(scaled, orders, best, unit, result);
+  result.names = CoefficientNames(orders);
+  result.polynomials = PolynomialsOf(best.theta, orders, unit, records.front().sample_time);
+  for (double o : best.offsets) result.y_offsets.push_back(o * unit);
+
+  const int ab_count = orders.na + orders.nb;
+  const Eigen::MatrixXd ab_covariance = result.covariance.topLeftCorner(ab_count, ab_count);
   const bool have_covariance = std::isfinite(ab_covariance.sum());
-  result.continuous = ToContinuous(poly, have_covariance ? &ab_covariance : nullptr);
+  result.continuous = ToContinuous(result.polynomials, have_covariance ? &ab_covariance : nullptr);
 
+  const ArmaxPolynomials& poly = result.polynomials;
   for (std::size_t r = 0; r < records.size(); ++r) {
     result.simulation.push_back(ComputeFit(records[r].y, SimulateArmax(poly, records[r], result.y_offsets[r])));
     result.one_step.push_back(ComputeFit(records[r].y, PredictArmaxOneStep(poly, records[r], result.y_offsets[r])));
   }
-  result.termination = best_summary.message;
-  result.converged = best_summary.termination_type == ceres::CONVERGENCE;
-  result.iterations = static_cast<int>(best_summary.iterations.size());
-  result.final_cost = best_cost * (unit / kLengthScale) * (unit / kLengthScale);  // um^2
+  result.termination = best.summary.message;
+  result.converged = best.summary.termination_type == ceres::CONVERGENCE;
+  result.iterations = static_cast<int>(best.summary.iterations.size());
+  result.final_cost = best.cost * (unit / kLengthScale) * (unit / kLengthScale);  // um^2
   return result;
 }
 

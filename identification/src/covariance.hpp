@@ -3,7 +3,7 @@
 //
 // ceres::Covariance (DENSE_SVD) forms J'J as it is and cuts eigenvalues below a fraction
 // of the largest: with columns of different scale (an offset's against a plant gain's,
-// 1e8 apart for a record in m of um-size numbers, issue 11) the cut removes the direction
+// 1e8 apart for a record in m of um-size numbers) the cut removes the direction
 // of the small column and the variances depend on the units. Here the columns are scaled
 // to unit norm first, D = diag(1/||J_i||), and
 //   (J'J)^-1 = D ((J D)'(J D))^-1 D = D V S^-2 V' D,   J D = U S V'  (thin SVD),

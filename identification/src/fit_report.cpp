@@ -156,7 +156,10 @@ nlohmann::json FitReportToJson(const IdentificationResult& r) {
   return doc;
 }
 
-std::string FormatFitReport(const IdentificationResult& r) {
+namespace {
+
+// Structure, records, start, solver and the residual level.
+std::string SummaryLines(const IdentificationResult& r) {
   std::string out;
   std::size_t fit_records = 0, samples = 0;
   for (const RecordFit& f : r.records)
@@ -179,9 +182,13 @@ std::string FormatFitReport(const IdentificationResult& r) {
     out += "; standard errors allow for residual correlation: x" + Format("%.2f", r.residual_correlation_factor) +
            " the white-noise ones";
   out += "\n\n";
+  return out;
+}
 
-  out += Pad("parameter", 12) + PadLeft("value", 14) + "  " + Pad("unit", 5) + PadLeft("std error", 12) +
-         PadLeft("rel.", 10) + "  status\n";
+// One row per unknown, then the identifiability verdict.
+std::string ParameterTable(const IdentificationResult& r) {
+  std::string out = Pad("parameter", 12) + PadLeft("value", 14) + "  " + Pad("unit", 5) +
+                    PadLeft("std error", 12) + PadLeft("rel.", 10) + "  status\n";
   for (const ParameterEstimate& e : r.estimates) {
     std::string status = !e.free ? "held" : (e.identifiable ? "estimated" : "NOT IDENTIFIABLE: " + e.note);
     if (e.free && e.identifiable && !e.note.empty()) status += " (" + e.note + ")";
@@ -193,21 +200,28 @@ std::string FormatFitReport(const IdentificationResult& r) {
   out += '\n';
   out += r.identifiability;
   out += '\n';
+  return out;
+}
 
-  if (!r.correlation_names.empty()) {
-    out += "\ncorrelation of the estimated parameters:\n";
-    out += Pad("", 12);
-    for (const auto& n : r.correlation_names) out += PadLeft(n.substr(0, 9), 10);
+// The lower triangle of the correlation matrix; empty without estimated unknowns.
+std::string CorrelationTable(const IdentificationResult& r) {
+  if (r.correlation_names.empty()) return "";
+  std::string out = "\ncorrelation of the estimated parameters:\n";
+  out += Pad("", 12);
+  for (const auto& n : r.correlation_names) out += PadLeft(n.substr(0, 9), 10);
+  out += "\n";
+  for (std::size_t i = 0; i < r.correlation_names.size(); ++i) {
+    out += Pad(r.correlation_names[i], 12);
+    for (std::size_t j = 0; j < r.correlation_names.size(); ++j)
+      out += PadLeft(j <= i ? Format("%.3f", r.correlation[i][j]) : "", 10);
     out += "\n";
-    for (std::size_t i = 0; i < r.correlation_names.size(); ++i) {
-      out += Pad(r.correlation_names[i], 12);
-      for (std::size_t j = 0; j < r.correlation_names.size(); ++j)
-        out += PadLeft(j <= i ? Format("%.3f", r.correlation[i][j]) : "", 10);
-      out += "\n";
-    }
   }
+  return out;
+}
 
-  out += '\n';
+// The fit of each record, fitting and held-out.
+std::string RecordTable(const IdentificationResult& r) {
+  std::string out = "\n";
   out += Pad("record", 40) + Pad("role", 9) + PadLeft("samples", 8) + PadLeft("sim fit", 10) +
          PadLeft("sim RMSE", 11) + PadLeft("sim max", 11) + PadLeft("1-step fit", 12) + PadLeft("1-step RMSE", 13) +
          "\n";
@@ -221,23 +235,34 @@ std::string FormatFitReport(const IdentificationResult& r) {
   }
   out += "(sim: free-run simulation from the input alone; 1-step: one-step-ahead prediction from the "
          "measured outputs)\n";
-  if (r.armax && r.structure == Structure::kArmax) {
-    const ArmaxResult& a = *r.armax;
-    out += "\nARMAX ";
-    out += a.orders.ToString() + ": ";
-    for (std::size_t i = 0; i < a.names.size(); ++i) {
-      const double v = i < a.polynomials.a.size() ? a.polynomials.a[i]
-                       : i < a.polynomials.a.size() + a.polynomials.b.size()
-                           ? a.polynomials.b[i - a.polynomials.a.size()]
-                           : a.polynomials.c[i - a.polynomials.a.size() - a.polynomials.b.size()];
-      out += a.names[i] + " = " + Format("%.8g", v) + " (" + Format("%.2g", a.std_errors[i]) + ")  ";
-    }
-    out += "\n";
-    for (std::size_t i = 0; i < a.simulation.size(); ++i)
-      out += "  record " + std::to_string(i) + ": ARMAX simulation fit " + Format("%.3f%%", a.simulation[i].fit_percent) +
-             ", one-step fit " + Format("%.3f%%", a.one_step[i].fit_percent) + "\n";
-    if (!a.continuous.valid) out += "  no continuous dynamics: " + a.continuous.reason + "\n";
+  return out;
+}
+
+// The ARMAX coefficients with their standard errors, and the fit of each record.
+std::string ArmaxLines(const ArmaxResult& a) {
+  std::string out = "\nARMAX ";
+  out += a.orders.ToString() + ": ";
+  for (std::size_t i = 0; i < a.names.size(); ++i) {
+    const double v = i < a.polynomials.a.size() ? a.polynomials.a[i]
+                     : i < a.polynomials.a.size() + a.polynomials.b.size()
+                         ? a.polynomials.b[i - a.polynomials.a.size()]
+                         : a.polynomials.c[i - a.polynomials.a.size() - a.polynomials.b.size()];
+    out += a.names[i] + " = " + Format("%.8g", v) + " (" + Format("%.2g", a.std_errors[i]) + ")  ";
   }
+  out += "\n";
+  for (std::size_t i = 0; i < a.simulation.size(); ++i)
+    out += "  record " + std::to_string(i) + ": ARMAX simulation fit " +
+           Format("%.3f%%", a.simulation[i].fit_percent) + ", one-step fit " +
+           Format("%.3f%%", a.one_step[i].fit_percent) + "\n";
+  if (!a.continuous.valid) out += "  no continuous dynamics: " + a.continuous.reason + "\n";
+  return out;
+}
+
+}  // namespace
+
+std::string FormatFitReport(const IdentificationResult& r) {
+  std::string out = SummaryLines(r) + ParameterTable(r) + CorrelationTable(r) + RecordTable(r);
+  if (r.armax && r.structure == Structure::kArmax) out += ArmaxLines(*r.armax);
   return out;
 }
 

@@ -19,7 +19,7 @@ using testing::GenerateRecord;
 // The round trip continuous -> ZOH -> continuous loses only rounding: the poles near
 // z = 1 (Ts/sqrt(a) = 0.15 at 100 kHz) cost about 1/(1 - |z|) ~ 1e3 of double precision.
 constexpr double kRoundTripTolerance = 1e-9;  // relative
-// Issue 3: ARMAX from the step record gives the continuous a and b within 1%.
+// ARMAX from the step record gives the continuous a and b within 1%.
 constexpr double kArmaxTolerance = 0.01;
 
 TEST(ArmaxTest, ZohPoleMapRoundTripsUnderDampedAndOverDamped) {

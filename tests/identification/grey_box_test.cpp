@@ -18,7 +18,7 @@ using ::testing::ThrowsMessage;
 using testing::GenerateAdcRecord;
 using testing::GenerateRecord;
 
-// Issue 3: the joint fit recovers a, b, dp, A, B, C within 1% and within 3 standard
+// The joint fit recovers a, b, dp, A, B, C within 1% and within 3 standard
 // errors; held-out generated records score a free-run fit of at least 99%.
 constexpr double kParameterTolerance = 0.01;
 constexpr double kStandardErrors = 3.0;
@@ -253,7 +253,7 @@ std::vector<Record> Scaled(std::vector<Record> records, double factor) {
   return records;
 }
 
-// Issue 11 item 3: the same fit on y and on 1e-6 y (the bundled numbers read as um).
+// The same fit on y and on 1e-6 y (the bundled numbers read as um).
 TEST(GreyBoxTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
   const std::string dir = PIEZOTUNE_SOURCE_DIR "/data/";
   const std::vector<Record> fit = {ReadRecord(dir + "step_5V_100kHz.csv"),

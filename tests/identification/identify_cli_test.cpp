@@ -142,7 +142,7 @@ TEST(IdentifyCliTest, BadInputExitsWith2AndWritesNothing) {
   EXPECT_THAT(v.err, HasSubstr("--refit: unknown quantity 'gain'"));
 }
 
-// Issue 17: --intersample per record, recorded in model.json's sources; generate makes
+// --intersample per record, recorded in model.json's sources; generate makes
 // the foh records; validate honours the option.
 TEST(IdentifyCliTest, IntersamplePerRecordIsHonouredAndRecorded) {
   const TempDir dir;
@@ -176,7 +176,7 @@ TEST(IdentifyCliTest, IntersamplePerRecordIsHonouredAndRecorded) {
   EXPECT_LT(fit(" --intersample foh"), 0.8 * fit(""));
 }
 
-// Issue 17: --split-check. Records of one plant through an ADC (noise ahead of the
+// --split-check. Records of one plant through an ADC (noise ahead of the
 // quantiser) are consistent between halves. The bundled records quantise first and add
 // the noise after, so their quantisation error is a fixed function of the deflection; in
 // the step's second half the ringing is a few quantiser steps, and that error biases b

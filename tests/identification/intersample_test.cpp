@@ -1,4 +1,4 @@
-// Issue 17: the input's inter-sample behaviour. Records are made by an oracle written here,
+// The input's inter-sample behaviour. Records are made by an oracle written here,
 // independently of the core's discretisation: Runge-Kutta 4 at a fine step on the
 // continuous model (a*x'' + b*x' + x = dp*v - h, h' = A*v' - B*|v'|*h - C*v'*|h|), with
 // the input either continuous between samples (a function generator's sine, v(t) and v'(t)

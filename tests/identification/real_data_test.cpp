@@ -18,7 +18,7 @@ using ::testing::HasSubstr;
 
 const char* const kYan9aFile = PIEZOTUNE_SOURCE_DIR "/data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
 constexpr double kSplitTime = 20.0;      // [s]: fit on [0, 20), free-run on [20, 40.13]
-constexpr double kTargetRmse = 0.6e-6;   // [m], issue 3 (README: about 0.6 um for Bouc-Wen)
+constexpr double kTargetRmse = 0.6e-6;   // [m] (README: about 0.6 um for Bouc-Wen)
 constexpr double kLinearRmseFloor = 3e-6;  // [m], README: about 3.4 um for the best linear static fit
 // README: the output lags the input by about one sample; the cost is smallest at 3 samples
 // (15 ms) on top of the model's own sample of ZOH lag, inside this range.
@@ -104,7 +104,7 @@ TEST_F(Yan9aTest, DynamicsAreNotIdentifiableFromThisFile) {
     }
 }
 
-// Issue 17: a user who fitted the first and the last 20 s apart found dp 16.8 and 13.8
+// A user who fitted the first and the last 20 s apart found dp 16.8 and 13.8
 // um/V with standard errors of 11 % and 1.6 %, and nothing warned. --split-check does.
 TEST_F(Yan9aTest, SplitCheckWarnsThatTheHalvesDisagree) {
   IdentificationOptions o;  // joint, as `piezotune identify` by default
@@ -126,7 +126,7 @@ TEST_F(Yan9aTest, SplitCheckWarnsThatTheHalvesDisagree) {
     }
 }
 
-// Issue 11 item 3: the file's numbers read as um and as m (a plant 1e6 times larger) gave
+// The file's numbers read as um and as m (a plant 1e6 times larger) gave
 // relative standard errors of 33% against 0.045% for dp and 69% against 0.55% for B.
 TEST_F(Yan9aTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
   CsvOptions csv;

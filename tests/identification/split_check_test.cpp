@@ -1,4 +1,4 @@
-// Issue 17: identify --split-check on synthetic records: quiet when one plant made the
+// identify --split-check on synthetic records: quiet when one plant made the
 // records, a warning naming the parameter when the plant changes halfway.
 #include "piezotune/identification/split_check.hpp"
 

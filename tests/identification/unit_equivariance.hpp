@@ -1,5 +1,5 @@
 #pragma once
-// Issue 11 item 3: the model is equivariant in the length unit. With y' = factor * y the
+// The model is equivariant in the length unit. With y' = factor * y the
 // fit is the same plant with dp, A, k_i, offset and h0 (units m/V and m) times factor and
 // a, b, B, C, tau_i unchanged, so every relative standard error must be the same. Held
 // unknowns keep their start values and are not compared.
@@ -15,7 +15,7 @@ namespace piezotune::identification::testing {
 
 // Estimated values agree to this fraction: the two fits take the same steps in theta.
 inline constexpr double kEquivariantValueTolerance = 1e-6;
-// Relative standard errors agree to this fraction (issue 11: 1%).
+// Relative standard errors agree to this fraction (1%).
 inline constexpr double kEquivariantErrorTolerance = 0.01;
 
 inline void ExpectEstimatesEquivariant(const IdentificationResult& r, const IdentificationResult& scaled,

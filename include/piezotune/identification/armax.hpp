@@ -1,6 +1,6 @@
 #pragma once
-// ARMAX dynamics by prediction-error minimisation (docs/design.md section 8) and the map between
-// the discrete polynomials and the continuous second-order dynamics a, b, dp.
+// ARMAX dynamics by prediction-error minimisation (docs/design.md, "Identification") and
+// the map between the discrete polynomials and the continuous second-order dynamics a, b, dp.
 //
 // Model, in deviations from the rest before the record (q^-1: the unit delay):
 //   A(q) dy_k = B(q) du_k + C(q) e_k,   dy = y - y_offset,  du = u - u_0,

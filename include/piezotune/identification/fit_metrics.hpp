@@ -1,5 +1,5 @@
 #pragma once
-// How well a model output explains a measured output (docs/design.md section 8):
+// How well a model output explains a measured output (docs/design.md, "Identification"):
 //   fit % = 100 * (1 - ||y - y_hat|| / ||y - mean(y)||)      (100: perfect, 0: no better
 //                                                            than the mean, may be < 0;
 //                                                            NaN for a constant y)

@@ -1,6 +1,6 @@
 #pragma once
-// Identification of the plant from recorded data (docs/design.md section 8): ARMAX dynamics and
-// grey-box output-error fits of the continuous model through the core's exact
+// Identification of the plant from recorded data (docs/design.md, "Identification"):
+// ARMAX dynamics and grey-box output-error fits of the continuous model through the core's exact
 // sampled-data plant, in Ceres, with standard errors, correlations and the unknowns the
 // data cannot determine.
 //
@@ -32,7 +32,7 @@
 //
 // Uncertainty. (J^T J)^-1 from the SVD of the column-equilibrated J (EquilibratedInverse,
 // identification/src/covariance.hpp), so no unit of the record's numbers changes the
-// relative standard errors (issue 11). The white-noise covariance
+// relative standard errors. The white-noise covariance
 // sigma^2 (J^T J)^-1, sigma^2 = SSR / (N - p), is reported as std_error_white; the
 // reported std_error is the sandwich (J^T J)^-1 S (J^T J)^-1 with S the Bartlett
 // (Newey-West) long-run covariance of the scores g_k = J_k' r_k, bandwidth ceil(sqrt(N))

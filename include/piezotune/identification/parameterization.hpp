@@ -1,5 +1,5 @@
 #pragma once
-// The plant parameters in the solver's coordinates (docs/design.md section 8).
+// The plant parameters in the solver's coordinates (docs/design.md, "Identification").
 //
 // Ceres needs O(1) unknowns: a ~ 4e-9 s^2 next to B ~ 0.26 1/V would wreck the trust
 // region and the covariance. Each quantity is one parameter block of size 1, so that any
@@ -23,7 +23,7 @@
 // Length unit. The plant's theta are free of units, but the offsets, h0 and residuals scale
 // with the record's numbers: in a fixed unit, a record 1e6 times larger (the same numbers
 // read as m instead of um) gave offset columns of J 1e8 times smaller than the plant's, and
-// the covariance's eigenvalue cut dropped their direction (issue 11). L = kLengthScale
+// the covariance's eigenvalue cut dropped their direction. L = kLengthScale
 // (1 um) times the power of 1000 that brings the records' output spread nearest to 10 L,
 // so the solver sees spreads of 0.3 .. 300 in any unit: nm, um, mm, m read alike, and
 // records of um strokes keep L = 1 um exactly.

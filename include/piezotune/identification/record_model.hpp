@@ -1,6 +1,7 @@
 #pragma once
-// One recorded experiment as the model sees it (docs/design.md sections 3 and 8). The same
-// conventions serve every fit, the held-out scores and `piezotune validate`:
+// One recorded experiment as the model sees it (docs/design.md, "Plant" and
+// "Identification"). The same conventions serve every fit, the held-out scores and
+// `piezotune validate`:
 //
 // - Rest before the record: the plant was at rest with the record's first input held,
 //     v_-1 = sat(u_0),  h_-1 = h0,  c_i = k_i*v_-1,  x = dp*v_-1 - h0 + sum c_i,  x' = 0.
