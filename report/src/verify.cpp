@@ -58,31 +58,26 @@ std::string Show(double value, const std::string& unit) {
   return text;
 }
 
-}  // namespace
-
-std::vector<const VerifyRow*> VerifyResult::failures() const {
-  std::vector<const VerifyRow*> out;
-  for (const VerifyRow& row : rows)
-    if (!row.pass) out.push_back(&row);
-  return out;
-}
-
-VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_file,
-                             const GainTable& table, const TuningSpec& spec,
-                             const VerifyOptions& options) {
-  VerifyResult result;
+// The spec as the table is run: at the table's Ts; notes where table and spec differ.
+TuningSpec SettingFor(const GainTable& table, const TuningSpec& spec,
+                      std::vector<std::string>& notes) {
   TuningSpec setting = spec;
   if (table.sample_time != spec.sample_time) {
-    result.notes.push_back("the gain table's Ts = " + FormatNumber(table.sample_time) +
-                           " s differs from the spec's " + FormatNumber(spec.sample_time) +
-                           " s; simulated at the table's Ts, which is what the target runs");
+    notes.push_back("the gain table's Ts = " + FormatNumber(table.sample_time) +
+                    " s differs from the spec's " + FormatNumber(spec.sample_time) +
+                    " s; simulated at the table's Ts, which is what the target runs");
     setting.sample_time = table.sample_time;
   }
   if (table.saturation != spec.saturation)
-    result.notes.push_back("the gain table's U = " + table.saturation.text() +
-                           " V differs from the spec's " + spec.saturation.text() +
-                           " V; simulated with the spec's amplifier limit");
-  // Every table column must be one the spec has requirements for.
+    notes.push_back("the gain table's U = " + table.saturation.text() +
+                    " V differs from the spec's " + spec.saturation.text() +
+                    " V; simulated with the spec's amplifier limit");
+  return setting;
+}
+
+// The spec's column of each table column; every table column must be one the spec has
+// requirements for.
+std::vector<const SpecColumn*> MatchSpecColumns(const GainTable& table, const TuningSpec& spec) {
   std::vector<const SpecColumn*> spec_columns;
   for (const GainColumn& column : table.columns) {
     const SpecColumn* match = nullptr;
@@ -96,7 +91,60 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
     }
     spec_columns.push_back(match);
   }
+  return spec_columns;
+}
 
+// A failed row of no requirement of the spec's (diverged runs, a missing column).
+VerifyRow FailedRow(const std::string& column, const std::string& requirement,
+                    const std::string& comparison, double required, double achieved,
+                    double margin) {
+  VerifyRow row;
+  row.column = column;
+  row.requirement = requirement;
+  row.comparison = comparison;
+  row.required = required;
+  row.achieved = achieved;
+  row.margin = margin;
+  row.pass = false;
+  return row;
+}
+
+// One column's assessment into the result: its rows, search agreement and robustness.
+void AddAssessment(const GainColumn& column, const SpecColumn& spec_column,
+                   const ColumnAssessment& a, const VoltageRange& saturation,
+                   VerifyResult& result) {
+  result.scenarios += a.runs;
+  result.samples += a.samples;
+  for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
+  if (const std::optional<SearchAgreement> agreement = AgreementOf(column))
+    result.searches.push_back({column.name, *agreement});
+  result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, saturation),
+                               a.reference.worst_position_estimate_rms_percent,
+                               a.reference.worst_velocity_estimate_rms_percent,
+                               a.reference.worst_error_percent, a.misalignment_floor,
+                               a.error_convergence,
+                               spec_column.requirements.max_error_percent.value_or(kNotMeasured)});
+  const int diverged = a.reference.diverged +
+                       (spec_column.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
+  if (diverged > 0)
+    result.rows.push_back(FailedRow(column.name, "diverged_runs", "<=", 0, diverged, -diverged));
+}
+
+}  // namespace
+
+std::vector<const VerifyRow*> VerifyResult::failures() const {
+  std::vector<const VerifyRow*> out;
+  for (const VerifyRow& row : rows)
+    if (!row.pass) out.push_back(&row);
+  return out;
+}
+
+VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_file,
+                             const GainTable& table, const TuningSpec& spec,
+                             const VerifyOptions& options) {
+  VerifyResult result;
+  const TuningSpec setting = SettingFor(table, spec, result.notes);
+  const std::vector<const SpecColumn*> spec_columns = MatchSpecColumns(table, spec);
   const ScenarioFactory factory(setting, model, model_file);
   result.plants = factory.plants().size();
   result.noise_seeds = factory.noise_seeds();
@@ -108,44 +156,15 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
     const GainColumn& column = table.columns[i];
     const SpecColumn& spec_column = *spec_columns[i];
     covered.insert(spec_column.name);
-    const ColumnAssessment a =
-        AssessColumn(setting, factory, spec_column, column.gains, table.variant_of(column), options.threads);
-    result.scenarios += a.runs;
-    result.samples += a.samples;
-    for (const RequirementCheck& check : a.checks) result.rows.push_back(RowFrom(column.name, check));
-    if (const std::optional<SearchAgreement> agreement = AgreementOf(column))
-      result.searches.push_back({column.name, *agreement});
-    result.robustness.push_back({column.name, a.worst_plant, FeasibilityToJson(a, setting.saturation),
-                                 a.reference.worst_position_estimate_rms_percent,
-                                 a.reference.worst_velocity_estimate_rms_percent, a.reference.worst_error_percent,
-                                 a.misalignment_floor, a.error_convergence,
-                                 spec_column.requirements.max_error_percent.value_or(kNotMeasured)});
-    const int diverged = a.reference.diverged + (spec_column.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
-    if (diverged > 0) {
-      VerifyRow row;
-      row.column = column.name;
-      row.requirement = "diverged_runs";
-      row.comparison = "<=";
-      row.required = 0;
-      row.achieved = diverged;
-      row.margin = -diverged;
-      row.pass = false;
-      result.rows.push_back(row);
-    }
+    AddAssessment(column, spec_column,
+                  AssessColumn(setting, factory, spec_column, column.gains,
+                               table.variant_of(column), options.threads),
+                  setting.saturation, result);
     progress.Update(static_cast<std::int64_t>(i + 1), "column " + column.name);
   }
-  for (const SpecColumn& c : spec.columns) {
-    if (covered.count(c.name)) continue;
-    VerifyRow row;
-    row.column = c.name;
-    row.requirement = "column_present";
-    row.comparison = ">=";
-    row.required = 1;
-    row.achieved = 0;
-    row.margin = -1;
-    row.pass = false;
-    result.rows.push_back(row);
-  }
+  for (const SpecColumn& c : spec.columns)
+    if (!covered.count(c.name))
+      result.rows.push_back(FailedRow(c.name, "column_present", ">=", 1, 0, -1));
   progress.Finish();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.all_pass = result.failures().empty();

@@ -1,5 +1,5 @@
 #pragma once
-// The self-contained HTML report (issue 5 item 2): one file, no external resource, that
+// The self-contained HTML report: one file, no external resource, that
 // opens offline. Plots are gnuplot SVGs inlined into the page (report/plot.hpp).
 //
 // Sections:
@@ -52,8 +52,8 @@ struct ReportInputs {
 struct ReportOptions {
   std::size_t max_points = 1600;  // per drawn series: smooth at 620 px, a few MB per report
   int threads = 0;                // RunBatch threads (0: all); the report does not depend on it
-  // The step of the step responses and the sweep of the magnitude plots (docs/design.md section 6-7);
-  // `report --spec` uses the spec's step test and sweep.
+  // The step of the step responses and the sweep of the magnitude plots (docs/design.md,
+  // "Scenarios and metrics"); `report --spec` uses the spec's step test and sweep.
   std::string step = "step:height=5e-05";
   std::string sweep = "sweep:from=1,to=1000,points=16,amplitude=5e-05";
   ProgressOptions progress;       // stderr progress of the simulations and the drawing

@@ -1,6 +1,6 @@
 #pragma once
 // `verify`: does a gain table still meet its spec on a model? One row per column and
-// requirement (issue 5 item 1).
+// requirement.
 //
 // Every column of the gain table is assessed by the tuner's own AssessColumn (tuning/
 // assessment.hpp) on the spec's robust set (ScenarioFactory, tuning/scenario_set.hpp):
