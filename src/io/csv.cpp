@@ -151,9 +151,8 @@ struct Table {
   std::size_t rows() const { return columns.front().size(); }
 };
 
-Table ReadTable(const std::filesystem::path& path, const std::string& file,
-                std::span<const ColumnSpec> specs, std::size_t min_samples) {
-  LineReader reader(path, file);
+// The header row; fails on an empty file or one of blank lines only.
+Header ReadHeader(LineReader& reader, const std::string& file) {
   std::string_view line;
   constexpr std::string_view kExpected = "expected a header row such as t_s,u_V,y_um, then data rows";
   if (!reader.Next(line)) Fail(file, "empty file (" + std::string(kExpected) + ")");
@@ -163,9 +162,12 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
       if (!Trim(next).empty()) Fail(file, 1, "empty header (" + std::string(kExpected) + ")");
     Fail(file, "empty file (" + std::string(kExpected) + ")");
   }
-  const Header header = ParseHeader(file, line);
+  return ParseHeader(file, line);
+}
 
-  Table table;
+// Picks each spec's column into `table.picks`; the slot of each header field (-1: not read).
+std::vector<int> PickColumns(const std::string& file, const Header& header,
+                             std::span<const ColumnSpec> specs, Table& table) {
   std::vector<int> slot_of_field(header.names.size(), -1);
   for (const ColumnSpec& spec : specs) {
     ColumnPick pick = PickColumn(file, header, spec);
@@ -176,12 +178,100 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
     slot_of_field[pick.index] = static_cast<int>(table.picks.size());
     table.picks.push_back(std::move(pick));
   }
-  const std::size_t num_fields = header.names.size(), num_slots = specs.size();
-  table.columns.resize(num_slots);
-  const char delimiter = header.delimiter;
+  table.columns.resize(specs.size());
+  return slot_of_field;
+}
+
+[[noreturn]] void FailCell(const std::string& file, std::uint64_t line_number, CellStatus status,
+                           const std::string& column_name, std::string_view cell) {
+  const std::string column = "column '" + column_name + "': ";
+  switch (status) {
+    case CellStatus::kEmpty:
+      Fail(file, line_number, column + "empty cell");
+    case CellStatus::kNotFinite:
+      Fail(file, line_number, column + Quote(cell) + " is not finite");
+    case CellStatus::kOutOfRange:
+      Fail(file, line_number, column + Quote(cell) + " is out of the range of a double");
+    default:
+      Fail(file, line_number, column + Quote(cell) + " is not a number");
+  }
+}
+
+// The read cells of one data line into `values` (by slot, in the file's units); fails on
+// a bad cell or on a field count other than the header's.
+void ParseRow(const std::string& file, std::uint64_t line_number, std::string_view line,
+              char delimiter, const std::vector<int>& slot_of_field, const Table& table,
+              std::array<double, 4>& values) {
   const bool decimal_comma = delimiter != ',';
+  const std::size_t num_fields = slot_of_field.size();
+  const char* p = line.data();
+  const char* const end = p + line.size();
+  std::size_t field = 0;
+  while (true) {
+    const auto* d =
+        static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
+    const char* field_end = d ? d : end;
+    if (field < num_fields && slot_of_field[field] >= 0) {
+      const auto slot = static_cast<std::size_t>(slot_of_field[field]);
+      const CellStatus status = ParseCell(p, field_end, decimal_comma, values[slot]);
+      if (status != CellStatus::kOk)
+        FailCell(file, line_number, status, table.picks[slot].name,
+                 Trim(std::string_view(p, static_cast<std::size_t>(field_end - p))));
+    }
+    ++field;
+    if (!d) break;
+    p = d + 1;
+  }
+  if (field != num_fields)
+    Fail(file, line_number,
+         std::to_string(field) + " fields, expected " + std::to_string(num_fields) +
+             " as in the header");
+}
+
+// Time must increase strictly; the smallest and largest step and where they are.
+void CheckTimeStep(const std::string& file, std::uint64_t line_number, double t, double t_previous,
+                   Table& table) {
+  const double dt = t - t_previous;
+  if (!(dt > 0.0))
+    Fail(file, line_number,
+         "time " + Short(t) + " s is not after " + Short(t_previous) +
+             " s on the previous row (time must increase strictly)");
+  if (dt < table.dt_min) {
+    table.dt_min = dt;
+    table.dt_min_line = line_number;
+  }
+  if (dt > table.dt_max) {
+    table.dt_max = dt;
+    table.dt_max_line = line_number;
+  }
+}
+
+// Reserve from the bytes per row seen so far instead of letting the vectors double
+// (a doubling copy would hold three times the data for a moment).
+void ReserveRows(Table& table, const LineReader& reader, std::uint64_t data_start,
+                 std::size_t row) {
+  if (!(row >= kRowsBeforeEstimate &&
+        (row == kRowsBeforeEstimate || row == table.columns[0].capacity()) &&
+        reader.file_size() > reader.offset()))
+    return;
+  const double per_row =
+      static_cast<double>(reader.offset() - data_start) / static_cast<double>(row + 1);
+  const double left = static_cast<double>(reader.file_size() - reader.offset()) / per_row;
+  // At least 1/8 more each time, so a short estimate cannot cause many copies.
+  const std::size_t capacity =
+      std::max(row + static_cast<std::size_t>(left * kCapacitySlack) + 16, row + row / 8);
+  for (auto& column : table.columns) column.reserve(capacity);
+}
+
+Table ReadTable(const std::filesystem::path& path, const std::string& file,
+                std::span<const ColumnSpec> specs, std::size_t min_samples) {
+  LineReader reader(path, file);
+  const Header header = ReadHeader(reader, file);
+  Table table;
+  const std::vector<int> slot_of_field = PickColumns(file, header, specs, table);
   const std::uint64_t data_start = reader.offset();
 
+  std::string_view line;
   std::array<double, 4> values{};
   double t_previous = 0.0;
   std::uint64_t blank_line = 0;
@@ -193,66 +283,13 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
     }
     if (blank_line != 0)
       Fail(file, blank_line, "blank line inside the data (only trailing blank lines are allowed)");
-
-    const char* p = line.data();
-    const char* const end = p + line.size();
-    std::size_t field = 0;
-    while (true) {
-      const auto* d = static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
-      const char* field_end = d ? d : end;
-      if (field < num_fields && slot_of_field[field] >= 0) {
-        const auto slot = static_cast<std::size_t>(slot_of_field[field]);
-        const CellStatus status = ParseCell(p, field_end, decimal_comma, values[slot]);
-        if (status != CellStatus::kOk) {
-          const std::string_view cell = Trim(std::string_view(p, static_cast<std::size_t>(field_end - p)));
-          const std::string column = "column '" + table.picks[slot].name + "': ";
-          switch (status) {
-            case CellStatus::kEmpty: Fail(file, line_number, column + "empty cell");
-            case CellStatus::kNotFinite: Fail(file, line_number, column + Quote(cell) + " is not finite");
-            case CellStatus::kOutOfRange:
-              Fail(file, line_number, column + Quote(cell) + " is out of the range of a double");
-            default: Fail(file, line_number, column + Quote(cell) + " is not a number");
-          }
-        }
-      }
-      ++field;
-      if (!d) break;
-      p = d + 1;
-    }
-    if (field != num_fields)
-      Fail(file, line_number, std::to_string(field) + " fields, expected " + std::to_string(num_fields) +
-                                  " as in the header");
-
+    ParseRow(file, line_number, line, header.delimiter, slot_of_field, table, values);
     const std::size_t row = table.columns[0].size();
     const double t = values[0] * table.picks[0].unit->to_si;
-    if (row > 0) {
-      const double dt = t - t_previous;
-      if (!(dt > 0.0))
-        Fail(file, line_number, "time " + Short(t) + " s is not after " + Short(t_previous) +
-                                    " s on the previous row (time must increase strictly)");
-      if (dt < table.dt_min) {
-        table.dt_min = dt;
-        table.dt_min_line = line_number;
-      }
-      if (dt > table.dt_max) {
-        table.dt_max = dt;
-        table.dt_max_line = line_number;
-      }
-    }
+    if (row > 0) CheckTimeStep(file, line_number, t, t_previous, table);
     t_previous = t;
-
-    // Reserve from the bytes per row seen so far instead of letting the vectors double
-    // (a doubling copy would hold 3x the data for a moment).
-    if (row >= kRowsBeforeEstimate && (row == kRowsBeforeEstimate || row == table.columns[0].capacity()) &&
-        reader.file_size() > reader.offset()) {
-      const double per_row = static_cast<double>(reader.offset() - data_start) / static_cast<double>(row + 1);
-      const double left = static_cast<double>(reader.file_size() - reader.offset()) / per_row;
-      // At least 1/8 more each time, so a short estimate cannot cause many copies.
-      const std::size_t capacity =
-          std::max(row + static_cast<std::size_t>(left * kCapacitySlack) + 16, row + row / 8);
-      for (auto& column : table.columns) column.reserve(capacity);
-    }
-    for (std::size_t s = 0; s < num_slots; ++s)
+    ReserveRows(table, reader, data_start, row);
+    for (std::size_t s = 0; s < specs.size(); ++s)
       table.columns[s].push_back(s == 0 ? t : values[s] * table.picks[s].unit->to_si);
   }
   const std::size_t rows = table.columns[0].size();

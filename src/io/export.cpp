@@ -48,8 +48,8 @@ struct ColumnValues {
   std::string beta, alpha, lambda1, lambda2, gamma;
   bool bounded;
   std::string theta_max;  // empty when unbounded
-  // The internal model of the period (docs/design.md section 5b): H, its gain, H phases,
-  // and the reference's frequency it follows (0 when not a sine: the term is off).
+  // The internal model of the period (docs/design.md, "The internal model of the period"): H, its
+  // gain, H phases, and the reference's frequency it follows (0 when not a sine: the term is off).
   int harmonics = 0;
   std::string harmonic_gain, frequency;
   std::vector<std::string> harmonic_phase;
@@ -167,9 +167,9 @@ std::string Provenance(const GainTable& table, const std::string& source) {
   return out.str();
 }
 
-std::string CHeader(const GainTable& table, const std::string& source) {
-  const auto [columns, sample_time, saturation, u_min, u_max] = Values(table);
-  std::ostringstream out;
+// The header's opening comment (provenance, units, the docs), guard, includes and the
+// PIEZOTUNE_UNUSED attribute.
+void CHeaderPreamble(std::ostringstream& out, const GainTable& table, const std::string& source) {
   std::istringstream provenance(Provenance(table, source));
   std::string first;
   std::getline(provenance, first);
@@ -185,6 +185,10 @@ std::string CHeader(const GainTable& table, const std::string& source) {
       << "#if defined(__GNUC__) || defined(__clang__)\n"
       << "#define PIEZOTUNE_UNUSED __attribute__((unused))\n"
       << "#else\n#define PIEZOTUNE_UNUSED\n#endif\n\n";
+}
+
+// The enums of the variant's choices, then the piezotune_gains struct.
+void CHeaderTypes(std::ostringstream& out) {
   auto enumeration = [&](const std::string& name, const std::vector<std::string>& values) {
     out << "enum piezotune_" << name << " {";
     for (std::size_t i = 0; i < values.size(); ++i)
@@ -219,51 +223,67 @@ std::string CHeader(const GainTable& table, const std::string& source) {
       << "  int substeps;                             /* observer sub-steps per Ts */\n"
       << "  enum piezotune_delay_compensation delay_compensation;\n"
       << "  double compensated_delay;                 /* d_c [controller samples] */\n"
-      << "  int harmonics;                            /* internal model of the period: H, 0 = off */\n"
+      << "  int harmonics;                            /* internal model of the period: H, 0 = off "
+         "*/\n"
       << "  double harmonic_gain;                     /* its adaptation gain [1/s] */\n"
-      << "  double harmonic_phase[" << kMaxHarmonics << "];                 /* phi_1..phi_H [rad], then 0 */\n"
-      << "  double frequency;                         /* the sine's frequency the term follows [Hz]; 0: none */\n"
-      << "} piezotune_gains;\n\n"
-      << "#define PIEZOTUNE_NUM_COLUMNS " << columns.size() << "\n";
+      << "  double harmonic_phase[" << kMaxHarmonics
+      << "];                 /* phi_1..phi_H [rad], then 0 */\n"
+      << "  double frequency;                         /* the sine's frequency the term follows "
+         "[Hz]; 0: none */\n"
+      << "} piezotune_gains;\n\n";
+}
+
+// One column's piezotune_gains constant, a field a line.
+void CHeaderColumn(std::ostringstream& out, const ColumnValues& c, const Variant& v,
+                   const TableValues& table) {
   auto line = [&](const std::string& value, const std::string& field) {
     std::string text = "  " + value + ",";
     if (text.size() < 44) text.append(44 - text.size(), ' ');
     out << text << "/* " << field << " */\n";
   };
-  for (const ColumnValues& c : columns) {
-    const Variant& v = table.variant_of(*c.column);
-    out << "\nstatic const piezotune_gains " << kPrefix << c.identifier << " PIEZOTUNE_UNUSED = {\n";
-    line(CString(c.column->name), "name");
-    line(CString(c.column->reference.ToString()), "reference");
-    line(c.beta, "beta");
-    line(c.alpha, "alpha");
-    line(c.lambda1, "lambda1");
-    line(c.lambda2, "lambda2");
-    line(c.gamma, "gamma");
-    line(c.bounded ? "1" : "0", "has_theta_bound");
-    line(c.bounded ? c.theta_max : "DBL_MAX", "theta_max");
-    line(sample_time, "sample_time");
-    line(saturation, "saturation");
-    line(u_min, "u_min");
-    line(u_max, "u_max");
-    line("PIEZOTUNE_CONTROL_LAW_" + Upper(ToString(v.control_law)), "control_law");
-    line("PIEZOTUNE_NOMINAL_TERM_" + Upper(ToString(v.nominal_term)), "nominal_term");
-    line(v.hysteresis_feedforward ? "1" : "0", "hysteresis_feedforward");
-    line("PIEZOTUNE_OBSERVER_MODEL_" + Upper(ToString(v.observer_model)), "observer_model");
-    line("PIEZOTUNE_DISCRETIZATION_" + Upper(ToString(v.discretization)), "discretization");
-    line(std::to_string(v.substeps), "substeps");
-    line("PIEZOTUNE_DELAY_COMPENSATION_" + Upper(ToString(v.delay_compensation)), "delay_compensation");
-    line(Number(v.compensated_delay, "compensated_delay"), "compensated_delay");
-    line(std::to_string(c.harmonics), "harmonics");
-    line(c.harmonic_gain, "harmonic_gain");
-    line("{" + c.Phases(", ", kMaxHarmonics) + "}", "harmonic_phase");
-    line(c.frequency, "frequency");
-    out << "};\n";
-  }
+  out << "\nstatic const piezotune_gains " << kPrefix << c.identifier << " PIEZOTUNE_UNUSED = {\n";
+  line(CString(c.column->name), "name");
+  line(CString(c.column->reference.ToString()), "reference");
+  line(c.beta, "beta");
+  line(c.alpha, "alpha");
+  line(c.lambda1, "lambda1");
+  line(c.lambda2, "lambda2");
+  line(c.gamma, "gamma");
+  line(c.bounded ? "1" : "0", "has_theta_bound");
+  line(c.bounded ? c.theta_max : "DBL_MAX", "theta_max");
+  line(table.sample_time, "sample_time");
+  line(table.saturation, "saturation");
+  line(table.u_min, "u_min");
+  line(table.u_max, "u_max");
+  line("PIEZOTUNE_CONTROL_LAW_" + Upper(ToString(v.control_law)), "control_law");
+  line("PIEZOTUNE_NOMINAL_TERM_" + Upper(ToString(v.nominal_term)), "nominal_term");
+  line(v.hysteresis_feedforward ? "1" : "0", "hysteresis_feedforward");
+  line("PIEZOTUNE_OBSERVER_MODEL_" + Upper(ToString(v.observer_model)), "observer_model");
+  line("PIEZOTUNE_DISCRETIZATION_" + Upper(ToString(v.discretization)), "discretization");
+  line(std::to_string(v.substeps), "substeps");
+  line("PIEZOTUNE_DELAY_COMPENSATION_" + Upper(ToString(v.delay_compensation)),
+       "delay_compensation");
+  line(Number(v.compensated_delay, "compensated_delay"), "compensated_delay");
+  line(std::to_string(c.harmonics), "harmonics");
+  line(c.harmonic_gain, "harmonic_gain");
+  line("{" + c.Phases(", ", kMaxHarmonics) + "}", "harmonic_phase");
+  line(c.frequency, "frequency");
+  out << "};\n";
+}
+
+std::string CHeader(const GainTable& table, const std::string& source) {
+  const TableValues values = Values(table);
+  std::ostringstream out;
+  CHeaderPreamble(out, table, source);
+  CHeaderTypes(out);
+  out << "#define PIEZOTUNE_NUM_COLUMNS " << values.columns.size() << "\n";
+  for (const ColumnValues& c : values.columns)
+    CHeaderColumn(out, c, table.variant_of(*c.column), values);
   out << "\nstatic const piezotune_gains *const piezotune_gain_columns[PIEZOTUNE_NUM_COLUMNS] "
          "PIEZOTUNE_UNUSED = {\n";
-  for (std::size_t i = 0; i < columns.size(); ++i)
-    out << "  &" << kPrefix << columns[i].identifier << (i + 1 < columns.size() ? "," : "") << "\n";
+  for (std::size_t i = 0; i < values.columns.size(); ++i)
+    out << "  &" << kPrefix << values.columns[i].identifier
+        << (i + 1 < values.columns.size() ? "," : "") << "\n";
   out << "};\n\n#endif /* PIEZOTUNE_GAINS_H_ */\n";
   return out.str();
 }

@@ -1,4 +1,4 @@
-// Atomic writes (issue 6): a reader never sees a half-written file, even when the
+// Atomic writes: a reader never sees a half-written file, even when the
 // writer is killed with SIGKILL at any moment, and a failed write leaves the old file.
 #include "piezotune/io/atomic_file.hpp"
 
@@ -62,7 +62,7 @@ TEST(AtomicFileTest, AFailedWriteNamesThePathAndKeepsWhatWasThere) {
 TEST(AtomicFileTest, SigkillAtAnyMomentLeavesOneWholeVersion) {
   const TempDir dir;
   const auto target = dir / "table.json";
-  // Two versions of 8 MiB each: one write takes milliseconds, so the kills below land
+  // Two versions of 8 MiB each, large enough that the kills below land
   // inside writes, fsyncs and renames as well as between them.
   const std::string a(8u << 20, 'a'), b(8u << 20, 'b');
   WriteFileAtomically(target, a);

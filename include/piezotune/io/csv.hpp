@@ -1,5 +1,5 @@
 #pragma once
-// Recorded data from CSV (docs/design.md section 10; issue 3 item 1), converted to SI once, here.
+// Recorded data from CSV (docs/design.md, "Files"), converted to SI once, here.
 //
 // Format. A header row, then one row per sample. Delimiter ',' ';' or tab, detected
 // from the header (with ';' or tab a decimal comma in a cell is accepted). CRLF or LF,

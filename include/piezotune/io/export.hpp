@@ -1,5 +1,5 @@
 #pragma once
-// Gain-table exports for real-time targets (issue 5 item 4). Every format carries, per
+// Gain-table exports for real-time targets. Every format carries, per
 // column, the gains (beta, alpha, lambda1, lambda2, gamma, theta_max), Ts, U and the
 // variant switches, in SI units, with numbers written in their shortest form that
 // reads back to the identical double (FormatNumber, std::to_chars), so a value survives the round

@@ -13,14 +13,15 @@
 //   double PREFIX_step_at(PREFIX_state* s, double y, double xd, double xd_dot, double xd_ddot,
 //                         double xd_fb, double xd_fb_dot);
 //
-// One call is one controller sample, in the simulator's order (docs/design.md section 6):
-// u_k from y_k, the observer at t_k and theta_hat_k; theta_hat_k+1; v_k = the amplifier
-// limit of u_k; the controller's model follows v_k; the observer integrates to t_k+1 with
-// y_k and v_k held. It returns v_k [V]; u_k stays in the state (u_cmd). PREFIX_step_at
-// takes the feedback reference of an aligned delay compensation, xd(t_k - d_c Ts) and its
-// rate, from the caller; PREFIX_step computes it from the references of earlier calls (the
-// sample itself for an integer d_c; cubic Hermite interpolation between two samples for a
-// fractional one), and for a column without compensation it is the reference at t_k.
+// One call is one controller sample, in the simulator's order (docs/design.md, "Scenarios
+// and metrics"): u_k from y_k, the observer at t_k and theta_hat_k; theta_hat_k+1; v_k =
+// the amplifier limit of u_k; the controller's model follows v_k; the observer integrates
+// to t_k+1 with y_k and v_k held. It returns v_k [V]; u_k stays in the state (u_cmd).
+// PREFIX_step_at takes the feedback reference of an aligned delay compensation, xd(t_k -
+// d_c Ts) and its rate, from the caller; PREFIX_step computes it from the references of
+// earlier calls (the sample itself for an integer d_c; cubic Hermite interpolation between
+// two samples for a fractional one), and for a column without compensation it is the
+// reference at t_k.
 //
 // The constants of every column (Ts, the limits, the gains, the variant, the nominal model
 // and its exact ZOH discretisation) are computed here with the functions the simulator

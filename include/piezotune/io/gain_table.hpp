@@ -1,5 +1,5 @@
 #pragma once
-// gains.json, the gain table (docs/design.md section 10): schema id and version; the model's
+// gains.json, the gain table (docs/design.md, "Files"): schema id and version; the model's
 // file and checksum; Ts, U, the variant and discretisation; one column per reference
 // with its gains and the metrics achieved; the settings and seed that reproduce it;
 // the toolkit's version; and "complete" (false for an interrupted tune).
@@ -7,10 +7,11 @@
 // variant fields delay_compensation and compensated_delay, and a per-column
 // "feasibility" object (the feasibility bound and the plants a tune excluded). Version 1
 // tables still read: their columns use the table's variant, with no delay compensation.
-// A sine column with the internal model of the period has "harmonics": H in its own
-// variant and "harmonic_gain" and H "harmonic_phase" in its gains (docs/design.md section
-// 5b); both are written only when the term is on, so a reader that predates them refuses
-// such a table by its unknown key instead of running it without the term.
+// A sine column with the internal model of the period has "harmonics": H in its own variant
+// and "harmonic_gain" and H "harmonic_phase" in its gains (docs/design.md, "The internal
+// model of the period"); both are written only when the term is on, so a reader that
+// predates them refuses such a table by its unknown key instead of running it without the
+// term.
 //
 //   {"schema": "piezotune.gains", "version": 2, "complete": true,
 //    "model": {"file": "...", "sha256": "..."},

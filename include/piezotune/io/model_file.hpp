@@ -1,5 +1,5 @@
 #pragma once
-// model.json (docs/design.md section 10): plant parameters in SI units, their covariance and
+// model.json (docs/design.md, "Files"): plant parameters in SI units, their covariance and
 // fit report, and the source files with their checksums.
 //
 //   {"schema": "piezotune.model", "version": 1,

@@ -1,5 +1,5 @@
 #pragma once
-// Progress of long work on stderr (issue 5 item 5). Results go to files or stdout;
+// Progress of long work on stderr. Results go to files or stdout;
 // progress never does.
 //
 // On a terminal: one line redrawn in place (carriage return), at most every

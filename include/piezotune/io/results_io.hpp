@@ -89,9 +89,9 @@ class ProgressTraceSink final : public TraceSink {
   std::int64_t rows_ = 0;
 };
 
-// Limits of one run, checked before it starts: at most kMaxRunSamples samples (about
-// two minutes of one core), and a trace file of at most kMaxTraceBytes that fits in the
-// free space of its folder. Sizes are estimated at kTraceBytesPerValue per CSV value.
+// Limits of one run, checked before it starts: at most kMaxRunSamples samples, and a trace
+// file of at most kMaxTraceBytes that fits in the free space of its folder. Sizes are
+// estimated at kTraceBytesPerValue per CSV value.
 inline constexpr std::int64_t kMaxRunSamples = 1'000'000'000;
 inline constexpr std::int64_t kMaxTraceBytes = std::int64_t{8} << 30;  // 8 GiB
 inline constexpr std::int64_t kTraceBytesPerValue = 20;                // "-1.2345678901234e-05,"
