@@ -11,6 +11,7 @@ add_library(piezotune_identification
   src/grey_box.cpp
   src/fit_report.cpp
   src/split_check.cpp
+  src/identify_inputs.cpp
 )
 add_library(piezotune::identification ALIAS piezotune_identification)
 set_target_properties(piezotune_identification PROPERTIES

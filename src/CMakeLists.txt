@@ -65,6 +65,7 @@ add_library(piezotune_io
   io/results_io.cpp
   io/csv.cpp
   io/csv_columns.cpp
+  io/scenario_overrides.cpp
 )
 add_library(piezotune::io ALIAS piezotune_io)
 set_target_properties(piezotune_io PROPERTIES EXPORT_NAME io OUTPUT_NAME piezotune_io
