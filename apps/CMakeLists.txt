@@ -1,6 +1,7 @@
 add_executable(piezotune
   main.cpp
   shared.cpp
+  field_flags.cpp
   generate_command.cpp
   simulate_command.cpp
   export_command.cpp

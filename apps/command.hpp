@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "piezotune/error.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
@@ -72,6 +73,10 @@ template <typename T>
 CLI::Option* AddHiddenAlias(CLI::App& command, const std::string& old_name, T& variable) {
   return command.add_option(old_name, variable, "Former name")->group("");
 }
+
+// The message of a bad input, each library field a flag sets named by that flag
+// (field_flags.cpp): "--max-delay 9: expected 0 <= max_delay <= 8".
+std::string FlagMessage(const InputError& error);
 
 // Validators with one-line messages ("expected a number > 0, got -1").
 const CLI::Validator& Positive();

@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
     try {
       return run();
     } catch (const piezotune::InputError& e) {
-      return Fail(2, "piezotune " + command->get_name() + ": error: " + e.what());
+      return Fail(2, "piezotune " + command->get_name() + ": error: " + piezotune::app::FlagMessage(e));
     } catch (const std::exception& e) {
       return Fail(3, "piezotune " + command->get_name() + ": internal error: " + e.what());
     }

@@ -101,21 +101,25 @@ Structure ParseStructure(std::string_view text, std::string_view what) {
 }
 
 void IdentificationOptions::Validate() const {
-  if (max_delay < 0 || max_delay > kMaxInputDelay)
-    throw InputError("--max-delay " + std::to_string(max_delay) + ": expected 0.." + std::to_string(kMaxInputDelay));
-  if (num_creep < 0 || num_creep > kMaxCreepElements)
-    throw InputError("--creep " + std::to_string(num_creep) + ": expected 0.." + std::to_string(kMaxCreepElements));
-  if (initial && num_creep != 0 && num_creep != initial->num_creep())
-    throw InputError("--creep " + std::to_string(num_creep) + ": conflicts with the " +
-                     std::to_string(initial->num_creep()) + " creep elements of --model");
-  if (max_iterations < 1) throw InputError("max_iterations must be >= 1");
+  detail::RequireInRange(max_delay, 0, kMaxInputDelay, "IdentificationOptions::max_delay");
+  detail::RequireInRange(num_creep, 0, kMaxCreepElements, "IdentificationOptions::num_creep");
+  if (initial) {
+    const int given = initial->num_creep();
+    // 0 takes the initial model's creep elements; another count must be theirs.
+    const std::string rule =
+        given == 0 ? "num_creep = 0" : "num_creep = 0 or num_creep = " + std::to_string(given);
+    detail::Require(num_creep == 0 || num_creep == given, "IdentificationOptions::num_creep",
+                    num_creep, rule + ", the initial model's creep elements");
+  }
+  detail::RequireAtLeast(max_iterations, 1, "IdentificationOptions::max_iterations");
   const int creep = initial ? initial->num_creep() : num_creep;
   std::vector<std::string> allowed = PlantUnknownNames(creep);
   allowed.push_back("offset");
   allowed.push_back("h0");
   for (const auto& name : fixed)
     if (!Contains(allowed, name))
-      throw InputError("--fix: unknown parameter '" + name + "' (expected some of " + Join(allowed) + ")");
+      throw InputError("IdentificationOptions::fixed: unknown parameter '" + name +
+                       "' (expected some of " + Join(allowed) + ")");
   armax.Validate();
   if (initial) initial->Validate();
 }

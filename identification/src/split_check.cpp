@@ -57,7 +57,7 @@ std::string Percent(double value) {
 
 SplitCheck CheckSplit(std::span<const Record> fit, const IdentificationOptions& options,
                       const IdentificationResult& full) {
-  if (fit.empty()) throw InputError("--split-check: no fitting records");
+  if (fit.empty()) throw InputError("CheckSplit: no fitting records");
   std::vector<Record> halves[2];
   for (const Record& r : fit)
     for (int h = 0; h < 2; ++h) halves[h].push_back(Half(r, h == 1));
@@ -68,7 +68,7 @@ SplitCheck CheckSplit(std::span<const Record> fit, const IdentificationOptions& 
     try {
       result[h] = Identify(halves[h], {}, o);
     } catch (const InputError& e) {
-      throw InputError(std::string("--split-check: the ") + (h ? "second" : "first") + " halves cannot be fitted: " +
+      throw InputError(std::string("CheckSplit: the ") + (h ? "second" : "first") + " halves cannot be fitted: " +
                        e.what());
     }
   }

@@ -56,6 +56,16 @@ def test_identify_bad_arrays():
         pt.identify([(tt, np.zeros(100), np.zeros(100))])
 
 
+def test_identify_errors_name_the_field_the_command_line_its_flag(binary, tmp_path):
+    with pytest.raises(pt.InputError,
+                       match=r"^IdentificationOptions::fixed: unknown parameter 'alpha' \(expected some of a, b, dp"):
+        pt.identify(RECORDS, fixed=["alpha"])
+    code, _, stderr = run_cli(binary, "identify", "--data", RECORDS[0], "--fix", "alpha", "--out", tmp_path / "m.json",
+                              check=False)
+    assert code == 2
+    assert stderr.startswith("piezotune identify: error: --fix: unknown parameter 'alpha' (expected some of a, b, dp")
+
+
 @pytest.fixture(scope="module")
 def model():
     return pt.Model.read(DATA / "paper_model.json")

@@ -129,6 +129,7 @@ namespace piezotune::identification {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::StrEq;
 using ::testing::ThrowsMessage;
 using testing::GenerateAdcRecord;
 using testing::GenerateRecord;
@@ -219,13 +220,23 @@ TEST(GreyBoxTest, BadOptionsAreInputErrors) {
   IdentificationOptions o;
   o.fixed = {"alpha"};
   EXPECT_THAT([&] { Identify(fit, {}, o); },
-              ThrowsMessage<InputError>(HasSubstr("--fix: unknown parameter 'alpha' (expected some of a, b, dp")));
+              ThrowsMessage<InputError>(
+                  HasSubstr("IdentificationOptions::fixed: unknown parameter 'alpha' (expected some of a, b, dp")));
   o.fixed = {"tau1"};  // no creep element
   EXPECT_THAT([&] { Identify(fit, {}, o); }, ThrowsMessage<InputError>(HasSubstr("'tau1'")));
   o.fixed = {};
   o.max_delay = 100;
-  EXPECT_THAT([&] { Identify(fit, {}, o); }, ThrowsMessage<InputError>(HasSubstr("--max-delay 100")));
+  EXPECT_THAT([&] { Identify(fit, {}, o); },
+              ThrowsMessage<InputError>(
+                  StrEq("IdentificationOptions::max_delay = 100. Violated constraint: 0 <= max_delay <= 64")));
   o.max_delay = 0;
+  o.initial = PlantParameters{};  // no creep element
+  o.num_creep = 2;
+  EXPECT_THAT([&] { Identify(fit, {}, o); },
+              ThrowsMessage<InputError>(StrEq("IdentificationOptions::num_creep = 2. Violated constraint: "
+                                              "num_creep = 0, the initial model's creep elements")));
+  o.initial.reset();
+  o.num_creep = 0;
   EXPECT_THAT([&] { Identify({}, {}, o); }, ThrowsMessage<InputError>(HasSubstr("no fitting records")));
   EXPECT_THAT([] { ParseStructure("full", "--structure"); },
               ThrowsMessage<InputError>(HasSubstr("--structure 'full': expected armax, dynamics, hysteresis or joint")));
