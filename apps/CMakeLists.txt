@@ -17,5 +17,5 @@ target_link_libraries(piezotune PRIVATE piezotune::report)
 target_sources(piezotune PRIVATE identify_command.cpp validate_command.cpp)
 target_link_libraries(piezotune PRIVATE piezotune::identification)
 # Issue 4: tune.
-target_sources(piezotune PRIVATE tune_command.cpp)
+target_sources(piezotune PRIVATE tune_command.cpp tune_outcome.cpp stop_on_signal.cpp)
 target_link_libraries(piezotune PRIVATE piezotune::tuning)

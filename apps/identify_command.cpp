@@ -7,6 +7,7 @@
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
+#include "piezotune/identification/identify_inputs.hpp"
 #include "piezotune/identification/split_check.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -26,57 +27,59 @@ struct IdentifyOptions {
   CsvOptions csv;
 };
 
+// The records to fit and the held-out ones, read as --data and --validate give them.
+identification::IdentifyRecords ReadRecords(const IdentifyOptions& o) {
+  identification::IdentifyRecords records;
+  for (const auto& [files, set] :
+       {std::pair{&o.data, &records.fit}, std::pair{&o.validate, &records.held_out}})
+    for (const std::string& file : *files) {
+      set->push_back(ReadRecord(file, o.csv));
+      records.checksums.push_back(Sha256OfFile(file));
+    }
+  return records;
+}
+
 int RunIdentify(const IdentifyOptions& o) {
   std::vector<NamedPath> inputs{{"--model", o.model_in}};
   for (const std::string& d : o.data) inputs.push_back({"--data", d});
   for (const std::string& v : o.validate) inputs.push_back({"--validate", v});
   CheckOutputs(inputs, {{"--out", o.out}});
-  IdentificationOptions options;
-  options.structure = identification::ParseStructure(o.structure, "--structure");
-  options.armax = identification::ParseArmaxOrders(o.armax, "--armax");
-  options.fixed = o.fixed;
-  options.num_creep = o.creep;
-  options.max_delay = o.max_delay;
-  options.threads = o.threads;
-  std::vector<SourceFile> sources;
+  IdentificationOptions options = identification::ToIdentificationOptions(
+      {o.structure, o.armax, o.fixed, o.creep, o.max_delay, o.threads});
+  std::optional<SourceFile> initial;
   if (!o.model_in.empty()) {
     options.initial = ReadModelFile(o.model_in).parameters;
-    sources.push_back({o.model_in, Sha256OfFile(o.model_in), {}, ""});
+    initial = SourceFile{o.model_in, Sha256OfFile(o.model_in), {}, ""};
   }
-  std::vector<Record> fit, held_out;
-  for (const std::string& file : o.data) fit.push_back(ReadRecord(file, o.csv));
-  for (const std::string& file : o.validate) held_out.push_back(ReadRecord(file, o.csv));
-  std::vector<Record*> all;
-  for (auto* records : {&fit, &held_out})
-    for (Record& r : *records) all.push_back(&r);
-  ApplyIntersample(o.intersample, all, "--intersample");
-  for (const Record* r : all)
-    sources.push_back({r->file, Sha256OfFile(r->file),
-                       {{"time", r->time_column, r->time_unit},
-                        {"input", r->input_column, r->input_unit},
-                        {"output", r->output_column, r->output_unit}},
-                       IntersampleName(r->intersample)});
+  identification::IdentifyRecords records = ReadRecords(o);
+  const std::vector<SourceFile> sources =
+      identification::IdentifySources(records, o.intersample, initial);
+  const std::vector<Record>& fit = records.fit;
   for (const Record& r : fit)
-    if (r.resampled) std::cerr << "piezotune identify: " << r.file << ": resampled to a uniform grid (--resample)\n";
-  const identification::IdentificationResult result = identification::Identify(fit, held_out, options);
+    if (r.resampled)
+      std::cerr << "piezotune identify: " << r.file
+                << ": resampled to a uniform grid (--resample)\n";
+  const identification::IdentificationResult result =
+      identification::Identify(fit, records.held_out, options);
   std::cout << identification::FormatFitReport(result);
   std::optional<identification::SplitCheck> split;
   if (o.split_check) {
     split = identification::CheckSplit(fit, options, result);
     std::cout << identification::FormatSplitCheck(*split);
   }
-  if (options.structure == identification::Structure::kArmax && result.armax && !result.armax->continuous.valid) {
+  if (!identification::HasModel(result)) {
     std::cerr << "piezotune identify: no model written: " << result.identifiability << "\n";
     return 1;
   }
-  std::string description = "identified by piezotune identify --structure " + o.structure + " from";
-  for (const std::string& file : o.data) description += " " + file;
-  ModelFile model = identification::ToModelFile(result, sources, description);
+  const std::string by = "piezotune identify --structure " + o.structure;
+  ModelFile model =
+      identification::ToModelFile(result, sources, identification::IdentifiedDescription(by, fit));
   if (split) {
     model.fit_report["split_check"] = identification::SplitCheckToJson(*split);
     model.warnings.insert(model.warnings.end(), split->warnings.begin(), split->warnings.end());
   }
-  for (const std::string& w : model.warnings) std::cerr << "piezotune identify: warning: " << w << "\n";
+  for (const std::string& w : model.warnings)
+    std::cerr << "piezotune identify: warning: " << w << "\n";
   WriteModelFile(o.out, model);
   std::cerr << "piezotune identify: wrote " << o.out << "\n";
   return 0;

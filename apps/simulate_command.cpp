@@ -12,6 +12,7 @@
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
+#include "piezotune/io/scenario_overrides.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/batch.hpp"
 
@@ -29,6 +30,84 @@ struct SimulateOptions {
   CsvOptions csv;  // columns and units of a csv: reference
 };
 
+// The table's scenario for the column with the flags' overrides.
+Scenario BaseScenario(const SimulateOptions& o, const ModelFile& model, const GainTable& table,
+                      const GainColumn& column) {
+  Scenario base = ScenarioForColumn(model.parameters, table, column);
+  ScenarioOverrides overrides{o.sample_time, o.quantization, o.noise_std, o.delay, {}, "--variant"};
+  if (!o.variant.empty()) {
+    // Merged over the table's variant, as a spec's variant_candidates over its variant.
+    const nlohmann::json patch =
+        nlohmann::json::parse(o.variant, nullptr, /*allow_exceptions=*/false);
+    if (patch.is_discarded() || !patch.is_object())
+      throw InputError(
+          "--variant: expected a JSON object such as {\"control_law\": \"lyapunov\"}, got " +
+          o.variant);
+    overrides.variant = patch;
+  }
+  ApplyOverrides(overrides, base);
+  base.seed = o.seed;
+  return base;
+}
+
+// One run per sine of the sweep, in a batch: the gain and phase at each frequency and the
+// bandwidth.
+void RunSweep(const SimulateOptions& o, const Scenario& base, const Signal& reference,
+              nlohmann::json& out) {
+  std::vector<Scenario> scenarios;
+  for (const Signal& sine : ExpandSweep(reference)) {
+    Scenario s = base;
+    s.reference = sine;
+    s.duration = o.duration ? *o.duration : DefaultDuration(sine);
+    scenarios.push_back(s);
+  }
+  const auto results = RunBatch(scenarios, {o.threads});
+  std::vector<double> frequencies, gains;
+  nlohmann::json points = nlohmann::json::array();
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    frequencies.push_back(scenarios[i].reference.frequency);
+    gains.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
+    points.push_back({{"frequency_hz", frequencies.back()},
+                      {"gain", NumberOrNull(gains.back())},
+                      {"phase_rad", NumberOrNull(results[i].metrics.fundamental_phase)},
+                      {"max_error_percent", NumberOrNull(results[i].metrics.max_error_percent)},
+                      {"max_abs_u_cmd_V", results[i].metrics.max_abs_u_cmd},
+                      {"diverged", results[i].diverged}});
+  }
+  out["sweep"] = points;
+  out["bandwidth_hz"] = NumberOrNull(BandwidthFromSweep(frequencies, gains));
+  out["bandwidth_note"] = "first frequency where the fundamental of x over xd falls below -3 dB";
+}
+
+// One run, its trace streamed to --trace as simulated (put in place at the end); without
+// one, a long run still shows its progress.
+void RunSingle(const SimulateOptions& o, Scenario base, const std::string& column,
+               nlohmann::json& out) {
+  base.duration = o.duration ? *o.duration : DefaultDuration(base.reference);
+  CheckRunSize("--duration " + FormatNumber(base.run_length()) +
+                   " s at Ts = " + FormatNumber(base.sample_time) + " s",
+               base.num_samples(), o.trace, "--trace", TraceColumns::kTrace);
+  std::optional<CsvTraceWriter> writer;
+  std::optional<ProgressTraceSink> counter;
+  TraceSink* sink = nullptr;
+  const ProgressOptions progress = LongRunProgress(base.num_samples(), o.quiet);
+  if (!o.trace.empty())
+    sink = &writer.emplace(o.trace, TraceColumns::kTrace, "simulate", progress);
+  else if (base.num_samples() >= kLongRunSamples)
+    sink = &counter.emplace("simulate", progress);
+  const ScenarioResult result = SimulateScenario(base, sink);
+  out["duration_s"] = base.run_length();
+  out["result"] = ResultToJson(result);
+  const ScenarioMetrics& m = result.metrics;
+  std::fprintf(stderr,
+               "piezotune simulate: %s, %s: steady-state max error %.3g %% (RMS %.3g %%), "
+               "max |u_cmd| %.3g V, saturated %.1f %% of samples%s\n",
+               column.c_str(), base.reference.ToString().c_str(), m.max_error_percent,
+               m.rms_error_percent, m.max_abs_u_cmd, 100.0 * m.saturated_fraction,
+               result.diverged ? ", DIVERGED" : "");
+  if (writer) writer->Commit();
+}
+
 int RunSimulate(const SimulateOptions& o) {
   std::vector<NamedPath> inputs{{"--model", o.model}, {"--gains", o.gains}};
   if (o.reference.rfind("csv:", 0) == 0) inputs.push_back({"--reference", o.reference.substr(4)});
@@ -41,74 +120,19 @@ int RunSimulate(const SimulateOptions& o) {
   Signal reference = column.reference;
   if (!o.reference.empty()) reference = ParseSignal(o.reference, "--reference");
   if (reference.kind == SignalKind::kCsv) LoadCsvReference(reference, o.csv);
-  Scenario base = ScenarioForColumn(model.parameters, table, column);
-  if (o.sample_time) base.sample_time = *o.sample_time;
-  if (o.quantization) base.measurement.quantization = *o.quantization;
-  if (o.noise_std) base.measurement.noise_std = *o.noise_std;
-  if (o.delay) base.measurement.delay = *o.delay;
-  if (!o.variant.empty()) {
-    // Merged over the table's variant, as a spec's variant_candidates over its variant.
-    const nlohmann::json patch = nlohmann::json::parse(o.variant, nullptr, /*allow_exceptions=*/false);
-    if (patch.is_discarded() || !patch.is_object())
-      throw InputError("--variant: expected a JSON object such as {\"control_law\": \"lyapunov\"}, got " +
-                       o.variant);
-    base.variant = PatchedVariant(VariantToJson(base.variant), JsonView(patch, "--variant"));
-  }
-  base.seed = o.seed;
-
-  nlohmann::json out = {{"model", o.model}, {"gains", o.gains}, {"column", column.name},
-                        {"reference", reference.ToString()}, {"sample_time_s", base.sample_time},
+  Scenario base = BaseScenario(o, model, table, column);
+  nlohmann::json out = {{"model", o.model},
+                        {"gains", o.gains},
+                        {"column", column.name},
+                        {"reference", reference.ToString()},
+                        {"sample_time_s", base.sample_time},
                         {"variant", VariantToJson(base.variant)},
                         {"gains_used", GainSetToJson(base.gains)}};
-  if (reference.kind == SignalKind::kSweep) {
-    std::vector<Scenario> scenarios;
-    for (const Signal& sine : ExpandSweep(reference)) {
-      Scenario s = base;
-      s.reference = sine;
-      s.duration = o.duration ? *o.duration : DefaultDuration(sine);
-      scenarios.push_back(s);
-    }
-    const auto results = RunBatch(scenarios, {o.threads});
-    std::vector<double> frequencies, gains;
-    nlohmann::json points = nlohmann::json::array();
-    for (std::size_t i = 0; i < results.size(); ++i) {
-      frequencies.push_back(scenarios[i].reference.frequency);
-      gains.push_back(results[i].diverged ? kNotMeasured : results[i].metrics.fundamental_gain);
-      points.push_back({{"frequency_hz", frequencies.back()},
-                        {"gain", NumberOrNull(gains.back())},
-                        {"phase_rad", NumberOrNull(results[i].metrics.fundamental_phase)},
-                        {"max_error_percent", NumberOrNull(results[i].metrics.max_error_percent)},
-                        {"max_abs_u_cmd_V", results[i].metrics.max_abs_u_cmd},
-                        {"diverged", results[i].diverged}});
-    }
-    out["sweep"] = points;
-    out["bandwidth_hz"] = NumberOrNull(BandwidthFromSweep(frequencies, gains));
-    out["bandwidth_note"] = "first frequency where the fundamental of x over xd falls below -3 dB";
-  } else {
-    base.reference = reference;
-    base.duration = o.duration ? *o.duration : DefaultDuration(reference);
-    CheckRunSize("--duration " + FormatNumber(base.run_length()) + " s at Ts = " +
-                     FormatNumber(base.sample_time) + " s",
-                 base.num_samples(), o.trace, "--trace", TraceColumns::kTrace);
-    // The trace is streamed to its file as simulated (put in place at the end); without
-    // one, a long run still shows its progress.
-    std::optional<CsvTraceWriter> writer;
-    std::optional<ProgressTraceSink> counter;
-    TraceSink* sink = nullptr;
-    if (!o.trace.empty()) sink = &writer.emplace(o.trace, TraceColumns::kTrace, "simulate", LongRunProgress(base.num_samples(), o.quiet));
-    else if (base.num_samples() >= kLongRunSamples) sink = &counter.emplace("simulate", LongRunProgress(base.num_samples(), o.quiet));
-    const ScenarioResult result = SimulateScenario(base, sink);
-    out["duration_s"] = base.run_length();
-    out["result"] = ResultToJson(result);
-    const ScenarioMetrics& m = result.metrics;
-    std::fprintf(stderr,
-                 "piezotune simulate: %s, %s: steady-state max error %.3g %% (RMS %.3g %%), "
-                 "max |u_cmd| %.3g V, saturated %.1f %% of samples%s\n",
-                 column.name.c_str(), reference.ToString().c_str(), m.max_error_percent,
-                 m.rms_error_percent, m.max_abs_u_cmd, 100.0 * m.saturated_fraction,
-                 result.diverged ? ", DIVERGED" : "");
-    if (writer) writer->Commit();
-  }
+  base.reference = reference;
+  if (reference.kind == SignalKind::kSweep)
+    RunSweep(o, base, reference, out);
+  else
+    RunSingle(o, base, column.name, out);
   std::cout << out.dump(2) << "\n";
   return 0;
 }
