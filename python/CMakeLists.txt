@@ -2,7 +2,13 @@
 # with the extension piezotune/_piezotune, built with pybind11 for the system python3
 # and laid out in the build tree exactly as installed, so that
 # PYTHONPATH=<build>/python python3 -c "import piezotune" works without an install.
-pybind11_add_module(piezotune_python MODULE src/module.cpp)
+pybind11_add_module(piezotune_python MODULE
+  src/module.cpp
+  src/convert.cpp
+  src/files.cpp
+  src/simulation.cpp
+  src/identification.cpp
+  src/tuning.cpp)
 set_target_properties(piezotune_python PROPERTIES
   OUTPUT_NAME _piezotune
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/piezotune)
