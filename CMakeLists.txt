@@ -86,7 +86,8 @@ endif()
 # The installed package (cmake/piezotuneConfig.cmake.in): one export set and targets file
 # per library component, so find_package(piezotune COMPONENTS core) reads no file that
 # names Ceres or NLopt.
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The library's own internal headers (include/piezotune/internal/) are not part of the API.
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "internal" EXCLUDE)
 set(piezotune_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/piezotune)
 foreach(component IN ITEMS Core Io Identification Tuning Report)
   install(EXPORT piezotune${component}Targets NAMESPACE piezotune:: DESTINATION ${piezotune_cmake_dir})

@@ -99,8 +99,8 @@ void RegisterGenerate(CLI::App& root, CommandTable& table) {
   c->add_option("--noise-std", o->noise_std, "Sensor noise standard deviation [m]")->check(NonNegative());
   c->add_flag("--noise-before-quantization", o->noise_first,
               "Add the noise ahead of the quantiser, as in an ADC (default: quantise, then add noise)");
-  c->add_option("--measurement-delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, 64));
-  AddHiddenAlias(*c, "--delay", o->delay)->check(CLI::Range(0, 64));  // the name before 0.2
+  c->add_option("--measurement-delay", o->delay, "Measurement delay [samples]")->check(CLI::Range(0, kMaxMeasurementDelay));
+  AddHiddenAlias(*c, "--delay", o->delay)->check(CLI::Range(0, kMaxMeasurementDelay));  // the name before 0.2
   c->add_option("--intersample", o->intersample,
                 "The input between samples: zoh (held, as from a DAC; the plant starts at rest at 0 V) | "
                 "foh (linear to the next sample; the plant starts at rest at the first sample's input)")

@@ -71,7 +71,7 @@ BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(b
 // chains (README, Speed), same machine kind, two rounds against 34e7a23 in one run:
 // tuned 11.9-16.0 -> 20.7-28.9 M/s, euler N = 20 7.6-8.8 -> 8.1-9.9 M/s, scalar tuned
 // 3.1-3.7 -> 3.7-5.3 M/s (the machine's speed drifts by a third between runs). With AVX2
-// as two batches of 4 in one group (src/sim/lanes_twin.hpp) and the plant's state in
+// as two batches of 4 in one group (include/piezotune/internal/sim/lanes_twin.hpp) and the plant's state in
 // registers, same machine kind, two rounds against 56e8b5f in one run: tuned 22.6-30.4 ->
 // 34.4-40.7 M/s at 64 and 1024 (29.8-43.6 over five runs), euler N = 20 8.7-10.2 ->
 // 14.3-16.5 M/s, scalar tuned 4.4-5.9 M/s.

@@ -22,7 +22,6 @@ set_target_properties(piezotune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME pie
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_include_directories(piezotune_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(piezotune_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # The lane path (src/sim/lanes*.cpp) on xsimd, header-only, instruction set chosen at run
 # time; its results are bit-identical to the scalar loop only without FMA contraction.
 # Headers only (the xsimd target would also link xtl, which the lanes do not use).
@@ -42,7 +41,7 @@ endif()
 # The kernels inline the loop's functions whole (GCC's default limit left the Bouc-Wen
 # jump, exp and tanh as calls, and a call spills every live vector register): faster in
 # each of three interleaved A/B runs of simulator_benchmark on AVX2 (by 3 to 12 %). The
-# AVX2 kernel's twin batches (src/sim/lanes_twin.hpp) double the kernel's size, past
+# AVX2 kernel's twin batches (piezotune/internal/sim/lanes_twin.hpp) double the kernel's size, past
 # GCC's growth limits for a large function, which left the jump a call again: the twin
 # was 1.03x one batch so, 1.15-1.24x inlined (simulator_benchmark, tuned variant). And no
 # loop becomes a libc call: GCC made PlantUpdate::Step's copy of the state a memcpy, twice

@@ -31,10 +31,8 @@ piezotune_add_test(core_test
     sim/harmonic_term_test.cpp
     sim/fields_test.cpp
   LIBS piezotune::core piezotune::io)
-# lane_ops_test.cpp tests the lane kernel's internal header (src/sim/lanes_kernel.hpp).
-target_include_directories(core_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
-# The lane kernels share no inline code with the baseline (src/sim/lanes_group.hpp).
+# The lane kernels share no inline code with the baseline (piezotune/internal/sim/lanes_group.hpp).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   add_test(NAME lane_symbols_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/lane_symbols_test.sh $<TARGET_OBJECTS:piezotune_core>

@@ -1,4 +1,4 @@
-#include "cmaes.hpp"
+#include "piezotune/internal/tuning/cmaes.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -6,9 +6,9 @@
 
 #include <Eigen/Core>
 
-#include "cmaes.hpp"
+#include "piezotune/internal/tuning/cmaes.hpp"
 #include "piezotune/sim/random.hpp"
-#include "search_internal.hpp"
+#include "piezotune/internal/tuning/search.hpp"
 
 namespace piezotune::internal {
 

@@ -1,4 +1,4 @@
-#include "lockstep.hpp"
+#include "piezotune/internal/tuning/lockstep.hpp"
 
 #include <condition_variable>
 #include <exception>

@@ -8,7 +8,7 @@
 
 #include "piezotune/error.hpp"
 #include "piezotune/sim/random.hpp"
-#include "search_internal.hpp"
+#include "piezotune/internal/tuning/search.hpp"
 
 namespace piezotune {
 

@@ -5,10 +5,7 @@
 namespace piezotune {
 
 std::int64_t PlannedEvaluations(const TuningSpec& spec) {
-  const AlgorithmSpec& a = spec.algorithm;
-  const int per_column = (a.global == GlobalAlgorithm::kNone ? 0 : a.global_evaluations) +
-                         (a.local == LocalAlgorithm::kNone ? 0 : a.local_evaluations);
-  return static_cast<std::int64_t>(per_column) *
+  return static_cast<std::int64_t>(spec.algorithm.column_budget()) *
          static_cast<std::int64_t>(spec.columns.size() * spec.variants_to_search().size());
 }
 

@@ -19,7 +19,7 @@
 #include "piezotune/sim/random.hpp"
 #include "piezotune/tuning/checkpoint.hpp"
 #include "piezotune/tuning/worst_case.hpp"
-#include "search_internal.hpp"
+#include "piezotune/internal/tuning/search.hpp"
 
 namespace piezotune {
 
@@ -136,8 +136,7 @@ void ValidateColumnRuns(const TuningSpec& spec, std::size_t c, const std::vector
 Task MakeTask(const TuningSpec& spec, const ScenarioFactory& factory, const ReferenceFeasibility& feasibility,
               const std::optional<GainSet>& start, const Variant& variant, std::size_t v, std::size_t c) {
   const AlgorithmSpec& algorithm = spec.algorithm;
-  const int budget = (algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations) +
-                     (algorithm.local == LocalAlgorithm::kNone ? 0 : algorithm.local_evaluations);
+  const int budget = algorithm.column_budget();
   const SpecColumn& column = spec.columns[c];
   const Variant& run_variant = column.variant ? *column.variant : variant;
   Task t(GainSpace(spec.bounds, run_variant.harmonics));

@@ -11,7 +11,7 @@
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
-#include "covariance.hpp"
+#include "piezotune/internal/identification/covariance.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/identification/record_model.hpp"
 #include "piezotune/error.hpp"

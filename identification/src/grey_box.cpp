@@ -12,9 +12,9 @@
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
-#include "identifiability.hpp"
-#include "output_error_fit.hpp"
-#include "start.hpp"
+#include "piezotune/internal/identification/identifiability.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
+#include "piezotune/internal/identification/start.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"

@@ -1,7 +1,7 @@
 // Identifiability of identify's unknowns: relative standard errors from the sandwich
 // covariance, null directions and their partners, and an aliased resonance.
-#include "identifiability.hpp"
-#include "start.hpp"
+#include "piezotune/internal/identification/identifiability.hpp"
+#include "piezotune/internal/identification/start.hpp"
 
 #include <algorithm>
 #include <array>
@@ -15,7 +15,7 @@
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
-#include "output_error_fit.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"

@@ -1,9 +1,9 @@
-#include "output_error_fit.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "covariance.hpp"
+#include "piezotune/internal/identification/covariance.hpp"
 
 namespace piezotune::identification {
 

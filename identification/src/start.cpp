@@ -1,6 +1,6 @@
 // The start of identify's output-error fit: automatic (ARMAX or the paper's dynamics,
 // hysteresis by variable projection on a grid, creep) or from --model.
-#include "start.hpp"
+#include "piezotune/internal/identification/start.hpp"
 
 #include <algorithm>
 #include <array>
@@ -14,7 +14,7 @@
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
-#include "output_error_fit.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"

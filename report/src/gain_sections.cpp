@@ -5,7 +5,7 @@
 #include <memory>
 #include <sstream>
 
-#include "page.hpp"
+#include "piezotune/internal/report/page.hpp"
 #include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/sim/batch.hpp"

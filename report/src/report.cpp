@@ -5,7 +5,7 @@
 #include <memory>
 #include <sstream>
 
-#include "page.hpp"
+#include "piezotune/internal/report/page.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"

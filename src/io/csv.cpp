@@ -15,7 +15,7 @@
 #include <string_view>
 #include <system_error>
 
-#include "csv_columns.hpp"
+#include "piezotune/internal/io/csv_columns.hpp"
 #include "piezotune/error.hpp"
 
 namespace piezotune {

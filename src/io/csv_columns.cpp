@@ -5,7 +5,7 @@
 #include <limits>
 #include <optional>
 
-#include "csv_columns.hpp"
+#include "piezotune/internal/io/csv_columns.hpp"
 #include "piezotune/error.hpp"
 
 namespace piezotune::csv_detail {

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <vector>
 
-#include "export_c_templates.hpp"
+#include "piezotune/internal/io/export_c_templates.hpp"
 #include "piezotune/control/bounded_backstepping.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/io/export.hpp"

@@ -13,8 +13,8 @@
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
-#include "sim/lanes_group.hpp"
-#include "sim/lanes_internal.hpp"
+#include "piezotune/internal/sim/lanes_group.hpp"
+#include "piezotune/internal/sim/lanes_internal.hpp"
 
 namespace piezotune {
 

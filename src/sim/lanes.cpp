@@ -11,9 +11,9 @@
 #include <xsimd/xsimd.hpp>
 
 #include "piezotune/sim/random.hpp"
-#include "sim/lanes_group.hpp"
-#include "sim/lanes_internal.hpp"
-#include "sim/metrics_accumulator.hpp"
+#include "piezotune/internal/sim/lanes_group.hpp"
+#include "piezotune/internal/sim/lanes_internal.hpp"
+#include "piezotune/internal/sim/metrics_accumulator.hpp"
 
 namespace piezotune {
 

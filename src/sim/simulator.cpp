@@ -5,8 +5,8 @@
 #include <limits>
 
 #include "piezotune/sim/measurement.hpp"
-#include "sim/closed_loop.hpp"
-#include "sim/metrics_accumulator.hpp"
+#include "piezotune/internal/sim/closed_loop.hpp"
+#include "piezotune/internal/sim/metrics_accumulator.hpp"
 
 namespace piezotune {
 

@@ -1,7 +1,7 @@
 // The output-error problem (internal): Jets through the core's DiscretePlant against
 // central differences of the double simulation, and the Bartlett score covariance
 // against its direct definition.
-#include "../../identification/src/output_error_fit.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
 
 #include <cmath>
 #include <numeric>

@@ -129,15 +129,17 @@ TEST(FieldsTest, FingerprintEqualityAndLaneGroupSeeEveryField) {
   int leaves = 0;
   for (int k = 0;; ++k) {
     Scenario changed = base;
-    ChangeLeaf change{k};
+    ChangeLeaf change;
+    change.target = k;
     change.Leaf(changed);
     if (change.name.empty()) break;
     ++leaves;
     EXPECT_NE(ScenarioFingerprint(changed), ScenarioFingerprint(base)) << change.name;
     EXPECT_FALSE(FieldsEqual(changed, base)) << change.name;
     // A lane group shares every field but the per-lane ones (when both still run in lanes).
-    if (Laneable(changed) && change.name.find("creep") == std::string::npos)
+    if (Laneable(changed) && change.name.find("creep") == std::string::npos) {
       EXPECT_EQ(SameLaneGroup(changed, base), PerLane(change.name)) << change.name;
+    }
   }
   // plant 9 (U: 2), model 9, reference 12, input, measurement 4, sample_time, duration,
   // gains 8, variant 9, mode, seed.

@@ -1,4 +1,4 @@
-// The lane kernel's vocabulary (src/sim/lanes_kernel.hpp, Ops on xsimd batches and on twins)
+// The lane kernel's vocabulary (include/piezotune/internal/sim/lanes_kernel.hpp, Ops on xsimd batches and on twins)
 // against Ops<double> on the values a run's sums start from or can meet: signed zeros,
 // infinities and NaN, where min/max instructions and a compare-and-select can differ. On
 // SSE2, the baseline every x86-64 test machine runs; the wider sets run the same templates.
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "sim/lanes_kernel.hpp"
+#include "piezotune/internal/sim/lanes_kernel.hpp"
 
 namespace piezotune {
 namespace {

@@ -2,7 +2,7 @@
 # The lane kernels are compiled with -mavx2 / -mavx512f. An inline function (a weak code
 # symbol) that a kernel object emits and another object emits too may be the copy the
 # linker keeps, and would then run AVX instructions on a CPU without them
-# (src/sim/lanes_group.hpp). So every weak code symbol of a kernel object must
+# (include/piezotune/internal/sim/lanes_group.hpp). So every weak code symbol of a kernel object must
 #  1. name an xsimd architecture that only that kernel is compiled for (AVX-512: avx512*;
 #     AVX2: avx2 and the SSE3-SSE4.2 levels it is built on; never sse2, the baseline's), and
 #  2. be emitted by no other object of the library.

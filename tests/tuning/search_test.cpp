@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../tuning/lockstep.hpp"
+#include "piezotune/internal/tuning/lockstep.hpp"
 #include "piezotune/tuning/tuner.hpp"
 
 namespace piezotune {

@@ -31,7 +31,7 @@
 // Input delay: every delay 0..max_delay samples is fitted; the smallest cost wins.
 //
 // Uncertainty. (J^T J)^-1 from the SVD of the column-equilibrated J (EquilibratedInverse,
-// identification/src/covariance.hpp), so no unit of the record's numbers changes the
+// include/piezotune/internal/identification/covariance.hpp), so no unit of the record's numbers changes the
 // relative standard errors. The white-noise covariance
 // sigma^2 (J^T J)^-1, sigma^2 = SSR / (N - p), is reported as std_error_white; the
 // reported std_error is the sandwich (J^T J)^-1 S (J^T J)^-1 with S the Bartlett

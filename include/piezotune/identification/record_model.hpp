@@ -21,10 +21,11 @@
 #include "piezotune/io/csv.hpp"
 #include "piezotune/model/discrete_plant.hpp"
 #include "piezotune/model/plant_parameters.hpp"
+#include "piezotune/sim/measurement.hpp"
 
 namespace piezotune::identification {
 
-inline constexpr int kMaxInputDelay = 64;  // [samples], as the sensor model's delay limit
+inline constexpr int kMaxInputDelay = kMaxMeasurementDelay;  // [samples], the sensor model's limit
 
 // The per-record quantities that are not plant parameters.
 struct RecordState {

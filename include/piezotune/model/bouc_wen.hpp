@@ -13,7 +13,7 @@
 // starting branch (its sign), so the logarithm is taken only in the one sample of a
 // reversal where h crosses 0, not in every sample until then.
 // Templated on the scalar so Ceres differentiates the same code the simulator runs, and
-// the lane path (src/sim/lanes_kernel.hpp) runs it on SIMD batches (Ops, scalar.hpp).
+// the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) runs it on SIMD batches (Ops, scalar.hpp).
 
 #include <cmath>
 

@@ -72,12 +72,12 @@ struct PlantState {
 };
 
 // One sample's propagation: h jumps (BoucWenJump), then q_k+1 = Phi*q_k + gamma_v*v +
-// gamma_h*h. DiscretePlant computes it; the lane path (src/sim/lanes_kernel.hpp) gathers
+// gamma_h*h. DiscretePlant computes it; the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) gathers
 // W plants' into one PlantUpdate of SIMD batches and runs this same Step.
 template <typename T>
 struct PlantUpdate {
   // Plain arrays: the lane kernels read the double coefficients of W plants without
-  // calling any inline function (src/sim/lanes_group.hpp says why).
+  // calling any inline function (include/piezotune/internal/sim/lanes_group.hpp says why).
   int n = 2;  // linear states: x, x', creep
   T phi[kMaxLinearStates * kMaxLinearStates] = {};
   T gamma_v[kMaxLinearStates] = {}, gamma_h[kMaxLinearStates] = {};

@@ -3,7 +3,7 @@
 // in the controller, log, sin and cos in the sensor's Box-Muller noise), written once over
 // the equations' vocabulary Ops<T> (piezotune/model/scalar.hpp): +, -, *, /, Select and
 // two exact bit operations (Pow2, SplitExponent). So the scalar loop on double
-// and the lane path on SIMD batches (src/sim/lanes_kernel.hpp) run the same operations in
+// and the lane path on SIMD batches (include/piezotune/internal/sim/lanes_kernel.hpp) run the same operations in
 // the same order and agree bit for bit, and the lanes need no call out per lane.
 //
 // Why not a library: SLEEF and xsimd's own exp/log/tanh are accurate to about 1 ulp but

@@ -1,7 +1,7 @@
 #pragma once
 // Scalar helpers shared by every templated model equation, so the same code runs on
 // double in the simulator, on ceres::Jet in the identification and on SIMD batches in
-// the lane path (src/sim/lanes_kernel.hpp) without the core depending on Ceres or xsimd.
+// the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) without the core depending on Ceres or xsimd.
 
 #include <bit>
 #include <cmath>
@@ -27,7 +27,7 @@ double ScalarValue(const T& x) {
 // The branch-free vocabulary of the equations that both the scalar loop and the lane
 // path run (Bouc-Wen, plant, observer, controller, sensor, metrics). A condition is
 // whatever `a < b` returns: a bool for double and ceres::Jet, a per-lane mask for a SIMD
-// batch, for which src/sim/lanes_kernel.hpp specialises Ops. Select picks a value per
+// batch, for which include/piezotune/internal/sim/lanes_kernel.hpp specialises Ops. Select picks a value per
 // lane; Any says whether some lane needs a costly side at all (for scalars: the branch).
 // Clamp and Max are std::clamp and std::max, written so that NaN propagates the same way
 // on every width. Ops<T>::Value is the type decisions are taken on: double for double and

@@ -13,7 +13,7 @@ namespace piezotune {
 // One step of xoshiro256** (Blackman and Vigna) on the state s[0..3]: the next 64 bits.
 // Written with shifts and adds only (x*5 = (x << 2) + x, x*9 = (x << 3) + x, the same bits
 // mod 2^64), so that the lane path runs it on a SIMD batch of words, one stream per lane
-// (src/sim/lanes_kernel.hpp), and draws what each lane's own Random would.
+// (include/piezotune/internal/sim/lanes_kernel.hpp), and draws what each lane's own Random would.
 template <typename U>
 U XoshiroNext(U* s) {
   auto rotl = [](const U& x, int k) { return (x << k) | (x >> (64 - k)); };
@@ -32,7 +32,7 @@ U XoshiroNext(U* s) {
 
 // The Box-Muller pair of the uniforms u1 in (0, 1] and u2 in [0, 1):
 // sqrt(-2 ln u1) * (cos 2 pi u2, sin 2 pi u2). One definition for the scalar Random and the
-// lane path's noise (src/sim/lanes_kernel.hpp), on double or a SIMD batch.
+// lane path's noise (include/piezotune/internal/sim/lanes_kernel.hpp), on double or a SIMD batch.
 template <typename T, typename O = Ops<T>>
 void BoxMuller(const T& u1, const T& u2, T& first, T& second) {
   const T radius = O::Sqrt(T(-2.0) * math::Log<T, O>(u1));

@@ -222,6 +222,12 @@ struct AlgorithmSpec {
   int local_evaluations = 150;
   double local_step = 0.3;  // initial step of the polish [log10 units]
   double xtol = 1e-3;       // absolute tolerance on the decision vector [log10 units]
+
+  // The evaluations one column's search plans: the budgets of the stages it runs.
+  int column_budget() const {
+    return (global == GlobalAlgorithm::kNone ? 0 : global_evaluations) +
+           (local == LocalAlgorithm::kNone ? 0 : local_evaluations);
+  }
 };
 
 template <typename F, typename... P>

@@ -1,12 +1,12 @@
 #pragma once
 // Internal: the plain data one lockstep group of the lane path hands to the kernel
-// (src/sim/lanes_kernel.hpp), and what the kernel hands back.
+// (include/piezotune/internal/sim/lanes_kernel.hpp), and what the kernel hands back.
 //
 // The kernel translation units are compiled with wider instruction sets (-mavx2,
 // -mavx512f). An inline function they share with the rest of the library would be
 // emitted there with those instructions, and the linker could pick that copy for every
 // caller, on a CPU without them. So the kernels instantiate the loop's templates
-// (src/sim/closed_loop.hpp, AddMetrics, SensorReading) on SIMD batch types only, and
+// (include/piezotune/internal/sim/closed_loop.hpp, AddMetrics, SensorReading) on SIMD batch types only, and
 // read and write the double data below with built-in operations alone (plain arrays,
 // no std::array, no member functions). tests/sim/lane_symbols_test.sh checks the object
 // files: every weak symbol there must name the kernel's instruction set.
@@ -15,8 +15,8 @@
 
 #include "piezotune/sim/measurement.hpp"
 #include "piezotune/sim/signal.hpp"
-#include "sim/closed_loop.hpp"
-#include "sim/metrics_accumulator.hpp"
+#include "piezotune/internal/sim/closed_loop.hpp"
+#include "piezotune/internal/sim/metrics_accumulator.hpp"
 
 namespace piezotune::internal {
 

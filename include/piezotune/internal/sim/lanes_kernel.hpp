@@ -2,7 +2,7 @@
 // Internal: the lockstep kernel of the lane path (include/piezotune/sim/lanes.hpp),
 // templated on the batch type (an xsimd batch, or a Twin of two, lanes_twin.hpp) and
 // compiled once per instruction set (lanes_sse2.cpp, lanes_avx2.cpp -mavx2,
-// lanes_avx512.cpp -mavx512f). It runs the loop's own templates (src/sim/closed_loop.hpp:
+// lanes_avx512.cpp -mavx512f). It runs the loop's own templates (include/piezotune/internal/sim/closed_loop.hpp:
 // Command, Saturate, Advance; SensorReading; AddMetrics) on the batches, one scenario per
 // lane; what is its own is the lockstep bookkeeping: the sensors' delay lines and noise
 // streams, and stopping lanes that diverge. Ops below makes the equations' branches masks
@@ -19,8 +19,8 @@
 #include <cstdint>
 
 #include "piezotune/sim/random.hpp"
-#include "sim/lanes_group.hpp"
-#include "sim/lanes_twin.hpp"
+#include "piezotune/internal/sim/lanes_group.hpp"
+#include "piezotune/internal/sim/lanes_twin.hpp"
 
 namespace piezotune {
 namespace internal {

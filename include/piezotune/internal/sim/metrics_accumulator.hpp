@@ -1,6 +1,6 @@
 #pragma once
 // Internal: the online metrics of one run (docs/design.md "Scenarios and metrics"), shared by the
-// scalar loop (SimulateScenario) and the lane path (src/sim/lanes_kernel.hpp), which
+// scalar loop (SimulateScenario) and the lane path (include/piezotune/internal/sim/lanes_kernel.hpp), which
 // runs the same AddMetrics on a batch of lanes and finishes each lane through Finish().
 
 #include <algorithm>

@@ -15,7 +15,7 @@
 
 #include <nlopt.hpp>
 
-#include "lockstep.hpp"
+#include "piezotune/internal/tuning/lockstep.hpp"
 #include "piezotune/tuning/checkpoint.hpp"
 #include "piezotune/tuning/tuner.hpp"
 

@@ -1,6 +1,6 @@
 #pragma once
 // Internal: the closed loop's sample, written once over the scalar type. SimulateScenario
-// (src/sim/simulator.cpp) runs it on double, the lane path (src/sim/lanes_kernel.hpp) on a
+// (src/sim/simulator.cpp) runs it on double, the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) on a
 // SIMD batch with one scenario per lane; Ops (piezotune/model/scalar.hpp) turns the
 // branches into masks there. Order within sample k (docs/design.md "Scenarios and metrics"):
 //   y_k measured (the caller: delay, quantisation, noise; SensorReading)
@@ -11,7 +11,7 @@
 //             observer integrates from t_k to t_k+1 with y_k and v_k held, the plant
 //             propagates exactly with v_k.
 // Only templates (and one declaration) live here: the lane kernels are compiled with wider instruction sets,
-// and they instantiate these on batch types alone (src/sim/lanes_group.hpp says why).
+// and they instantiate these on batch types alone (include/piezotune/internal/sim/lanes_group.hpp says why).
 
 #include "piezotune/control/bounded_backstepping.hpp"
 #include "piezotune/model/discrete_plant.hpp"

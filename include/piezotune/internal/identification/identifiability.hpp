@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "output_error_fit.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/model/plant_parameters.hpp"
 

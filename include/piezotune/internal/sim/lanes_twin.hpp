@@ -1,5 +1,5 @@
 #pragma once
-// Internal: two SIMD batches run as one lane group (src/sim/lanes_kernel.hpp). Every
+// Internal: two SIMD batches run as one lane group (include/piezotune/internal/sim/lanes_kernel.hpp). Every
 // operation is issued on both halves back to back, so the group carries two independent
 // dependency chains through each sample and the core overlaps them. The loop's sample is
 // one long chain (y, u, v, the jump of h, x, and the observer behind the model's jump),
