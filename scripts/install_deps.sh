@@ -4,7 +4,7 @@
 # Usage: bash scripts/install_deps.sh [sanitizers]   (sanitizers: also clang and its
 # sanitizer and libFuzzer runtimes, for scripts/asan_build.sh)
 set -euo pipefail
-packages=(cmake ninja-build g++ pkg-config
+packages=(cmake ninja-build g++ pkg-config clang-format
           libeigen3-dev libxsimd-dev libceres-dev libnlopt-cxx-dev libtbb-dev
           nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
           gnuplot-nox chromium openmpi-bin libopenmpi-dev

@@ -15,6 +15,7 @@ add_library(piezotune_tuning
   tuner.cpp
   gain_table_export.cpp
   spec_file.cpp
+  spec_validate.cpp
   tune_summary.cpp
   checkpoint.cpp
   tune_run.cpp

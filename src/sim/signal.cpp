@@ -117,9 +117,12 @@ SignalSample Signal::Evaluate(double t) const {
 
 double Signal::scale() const {
   switch (kind) {
-    case SignalKind::kStep: return std::abs(height);
-    case SignalKind::kCsv: return samples ? samples->max_abs() : 0.0;
-    default: return std::abs(amplitude);
+    case SignalKind::kStep:
+      return std::abs(height);
+    case SignalKind::kCsv:
+      return samples ? samples->max_abs() : 0.0;
+    default:
+      return std::abs(amplitude);
   }
 }
 
@@ -163,16 +166,18 @@ void Signal::Validate(std::string_view what) const {
   const std::string w(what);
   auto finite = [](double v) { return std::isfinite(v); };
   detail::Require(finite(offset), w + ".offset", offset, "finite");
-  detail::Require(finite(duration) && duration >= 0.0, w + ".duration", duration, "duration >= 0 [s]");
+  detail::Require(finite(duration) && duration >= 0.0, w + ".duration", duration,
+                  "duration >= 0 [s]");
   switch (kind) {
     case SignalKind::kSine:
       detail::Require(finite(amplitude), w + ".amplitude", amplitude, "finite");
       detail::Require(finite(frequency) && frequency > 0.0, w + ".frequency", frequency,
-              "frequency > 0 [Hz]");
+                      "frequency > 0 [Hz]");
       break;
     case SignalKind::kStep:
       detail::Require(finite(height), w + ".height", height, "finite");
-      detail::Require(finite(step_time) && step_time >= 0.0, w + ".time", step_time, "time >= 0 [s]");
+      detail::Require(finite(step_time) && step_time >= 0.0, w + ".time", step_time,
+                      "time >= 0 [s]");
       break;
     case SignalKind::kSweep:
     case SignalKind::kMultisine:
@@ -192,37 +197,45 @@ void Signal::Validate(std::string_view what) const {
   }
 }
 
-Signal ParseSignal(std::string_view text, std::string_view what) {
-  const std::string context = std::string(what) + " '" + std::string(text) + "'";
-  const auto colon = text.find(':');
-  const std::string kind(text.substr(0, colon));
-  Signal s;
-  if (kind == "csv") {
-    if (colon == std::string_view::npos || colon + 1 >= text.size())
-      throw InputError(context + ": expected csv:PATH");
-    s.kind = SignalKind::kCsv;
-    s.csv_path = std::string(text.substr(colon + 1));
-    return s;
-  }
-  struct KindInfo { SignalKind kind; std::vector<std::string> keys; std::vector<std::string> required; };
+namespace {
+
+struct KindInfo {
+  SignalKind kind;
+  std::vector<std::string> keys;
+  std::vector<std::string> required;
+};
+
+const KindInfo& FindKind(const std::string& kind, const std::string& context) {
   static const std::map<std::string, KindInfo> kKinds = {
-      {"sine", {SignalKind::kSine, {"amplitude", "frequency", "offset", "duration"}, {"amplitude", "frequency"}}},
+      {"sine",
+       {SignalKind::kSine,
+        {"amplitude", "frequency", "offset", "duration"},
+        {"amplitude", "frequency"}}},
       {"step", {SignalKind::kStep, {"height", "time", "duration"}, {"height"}}},
-      {"sweep", {SignalKind::kSweep, {"from", "to", "points", "amplitude", "duration"}, {"from", "to", "points"}}},
-      {"multisine", {SignalKind::kMultisine, {"amplitude", "from", "to", "points", "offset", "duration"},
-                     {"amplitude", "from", "to", "points"}}},
-      {"chirp", {SignalKind::kChirp, {"amplitude", "from", "to", "offset", "duration"},
-                 {"amplitude", "from", "to", "duration"}}},
+      {"sweep",
+       {SignalKind::kSweep,
+        {"from", "to", "points", "amplitude", "duration"},
+        {"from", "to", "points"}}},
+      {"multisine",
+       {SignalKind::kMultisine,
+        {"amplitude", "from", "to", "points", "offset", "duration"},
+        {"amplitude", "from", "to", "points"}}},
+      {"chirp",
+       {SignalKind::kChirp,
+        {"amplitude", "from", "to", "offset", "duration"},
+        {"amplitude", "from", "to", "duration"}}},
   };
   const auto found = kKinds.find(kind);
   if (found == kKinds.end())
     throw InputError(context + ": unknown kind '" + kind +
-                                "' (expected sine, step, sweep, multisine, chirp or csv:PATH)");
-  const KindInfo& info = found->second;
-  s.kind = info.kind;
-  if (s.kind == SignalKind::kSweep) s.amplitude = 50e-6;  // the paper's reference amplitude
+                     "' (expected sine, step, sweep, multisine, chirp or csv:PATH)");
+  return found->second;
+}
+
+// The key=value pairs after the colon: each key one of the kind's, a finite number, once.
+std::map<std::string, double> KeyValues(std::string_view rest, const KindInfo& info,
+                                        const std::string& context) {
   std::map<std::string, double> values;
-  std::string_view rest = colon == std::string_view::npos ? std::string_view{} : text.substr(colon + 1);
   while (!rest.empty()) {
     const auto comma = rest.find(',');
     const std::string_view item = rest.substr(0, comma);
@@ -238,31 +251,64 @@ Signal ParseSignal(std::string_view text, std::string_view what) {
       throw InputError(context + ": unknown key '" + key + "' (expected " + list + ")");
     }
     double value = 0.0;
-    const auto [ptr, ec] = std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
+    const auto [ptr, ec] =
+        std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
     if (ec != std::errc() || ptr != value_text.data() + value_text.size() || !std::isfinite(value))
       throw InputError(context + ": " + key + " = '" + std::string(value_text) +
-                                  "' is not a finite number");
+                       "' is not a finite number");
     if (values.count(key)) throw InputError(context + ": key '" + key + "' given twice");
     values[key] = value;
   }
   for (const auto& key : info.required)
     if (!values.count(key)) throw InputError(context + ": missing key '" + key + "'");
-  for (const auto& [key, value] : values) {
-    if (key == "amplitude") s.amplitude = value;
-    else if (key == "frequency") s.frequency = value;
-    else if (key == "offset") s.offset = value;
-    else if (key == "height") s.height = value;
-    else if (key == "time") s.step_time = value;
-    else if (key == "from") s.from = value;
-    else if (key == "to") s.to = value;
-    else if (key == "duration") s.duration = value;
-    else if (key == "points") {
-      // A whole number an int holds (Signal::Validate bounds it).
-      if (value != std::floor(value) || std::abs(value) > std::numeric_limits<int>::max())
-        throw InputError(context + ": points = " + FormatNumber(value) + " must be a whole number");
-      s.points = static_cast<int>(value);
-    }
+  return values;
+}
+
+void SetKey(Signal& s, const std::string& key, double value, const std::string& context) {
+  if (key == "amplitude") {
+    s.amplitude = value;
+  } else if (key == "frequency") {
+    s.frequency = value;
+  } else if (key == "offset") {
+    s.offset = value;
+  } else if (key == "height") {
+    s.height = value;
+  } else if (key == "time") {
+    s.step_time = value;
+  } else if (key == "from") {
+    s.from = value;
+  } else if (key == "to") {
+    s.to = value;
+  } else if (key == "duration") {
+    s.duration = value;
+  } else if (key == "points") {
+    // A whole number an int holds (Signal::Validate bounds it).
+    if (value != std::floor(value) || std::abs(value) > std::numeric_limits<int>::max())
+      throw InputError(context + ": points = " + FormatNumber(value) + " must be a whole number");
+    s.points = static_cast<int>(value);
   }
+}
+
+}  // namespace
+
+Signal ParseSignal(std::string_view text, std::string_view what) {
+  const std::string context = std::string(what) + " '" + std::string(text) + "'";
+  const auto colon = text.find(':');
+  const std::string kind(text.substr(0, colon));
+  Signal s;
+  if (kind == "csv") {
+    if (colon == std::string_view::npos || colon + 1 >= text.size())
+      throw InputError(context + ": expected csv:PATH");
+    s.kind = SignalKind::kCsv;
+    s.csv_path = std::string(text.substr(colon + 1));
+    return s;
+  }
+  const KindInfo& info = FindKind(kind, context);
+  s.kind = info.kind;
+  if (s.kind == SignalKind::kSweep) s.amplitude = 50e-6;  // the paper's reference amplitude
+  const std::string_view rest =
+      colon == std::string_view::npos ? std::string_view{} : text.substr(colon + 1);
+  for (const auto& [key, value] : KeyValues(rest, info, context)) SetKey(s, key, value, context);
   s.Validate(what);
   return s;
 }
