@@ -3,11 +3,10 @@
 // file, registers its CLI11 options and a runner returning the exit code:
 // 0 success, 1 a negative verdict (verify fails, tune infeasible), 2 bad input.
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <map>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 #include "piezotune/error.hpp"
 #include "piezotune/io/gain_table.hpp"
@@ -52,7 +51,8 @@ ModelFile ReadModelForCommand(const std::string& path, const std::string& comman
 
 // "g.json was made for another model (m0.json, another checksum); used with m.json as
 // given", or "" when the table names no model or this one.
-std::string OtherModelNote(const GainTable& table, const std::string& gains_path, const std::string& model_path);
+std::string OtherModelNote(const GainTable& table, const std::string& gains_path,
+                           const std::string& model_path);
 
 // Progress for a single run of `samples`: shown (ProgressMode::kAuto) from
 // kLongRunSamples on, silent below, where the run takes under a second or so, and
@@ -62,8 +62,10 @@ ProgressOptions LongRunProgress(std::int64_t samples, bool quiet);
 
 // Adds the required --model (model.json, SI units), --gains and --spec inputs.
 void AddModelOption(CLI::App& command, std::string& path);
-void AddGainsOption(CLI::App& command, std::string& path, const std::string& help = "gains.json gain table");
-void AddSpecOption(CLI::App& command, std::string& path, const std::string& help = "spec.json tuning specification");
+void AddGainsOption(CLI::App& command, std::string& path,
+                    const std::string& help = "gains.json gain table");
+void AddSpecOption(CLI::App& command, std::string& path,
+                   const std::string& help = "spec.json tuning specification");
 
 // Adds --quiet: no progress on stderr (tune, verify, report, simulate, generate).
 void AddQuietOption(CLI::App& command, bool& quiet);

@@ -3,9 +3,9 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/export.hpp"
-#include "piezotune/error.hpp"
 #include "piezotune/io/export_c.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -21,21 +21,25 @@ struct ExportOptions {
 // --format c: the controller as FILE.c and FILE.h beside it (docs/target.md), both put in
 // place only when both are written.
 int ExportControllerCode(const ExportOptions& o, const GainTable& table) {
-  if (o.model.empty()) throw InputError("--format c: --model is required (the controller's nominal model)");
+  if (o.model.empty())
+    throw InputError("--format c: --model is required (the controller's nominal model)");
   const std::filesystem::path source(o.out);
-  if (source.extension() != ".c") throw InputError("--out: '" + o.out + "': --format c writes FILE.c (and FILE.h)");
+  if (source.extension() != ".c")
+    throw InputError("--out: '" + o.out + "': --format c writes FILE.c (and FILE.h)");
   const std::filesystem::path header = std::filesystem::path(source).replace_extension(".h");
-  CheckOutputs({{"--gains", o.gains}, {"--model", o.model}}, {{"--out", o.out}, {"--out (header)", header.string()}});
+  CheckOutputs({{"--gains", o.gains}, {"--model", o.model}},
+               {{"--out", o.out}, {"--out (header)", header.string()}});
   const ModelFile model = ReadModelForCommand(o.model, "export");
-  const ControllerCode code =
-      ExportController(table, model.parameters, o.prefix, header.filename().string(), o.gains, o.model);
+  const ControllerCode code = ExportController(table, model.parameters, o.prefix,
+                                               header.filename().string(), o.gains, o.model);
   AtomicFile header_file(header), source_file(source);
   header_file.Write(code.header);
   source_file.Write(code.source);
   header_file.Commit();
   source_file.Commit();
-  std::cerr << "piezotune export: wrote " << source.string() << " and " << header.string() << " (prefix " << o.prefix
-            << ", " << table.columns.size() << " column" << (table.columns.size() == 1 ? "" : "s") << ")\n";
+  std::cerr << "piezotune export: wrote " << source.string() << " and " << header.string()
+            << " (prefix " << o.prefix << ", " << table.columns.size() << " column"
+            << (table.columns.size() == 1 ? "" : "s") << ")\n";
   return 0;
 }
 
@@ -61,7 +65,8 @@ int RunExport(const ExportOptions& o) {
   } else {
     WriteFileAtomically(o.out, text);
     std::cerr << "piezotune export: wrote " << o.out << " (" << o.format << ", "
-              << table.columns.size() << " column" << (table.columns.size() == 1 ? "" : "s") << ")\n";
+              << table.columns.size() << " column" << (table.columns.size() == 1 ? "" : "s")
+              << ")\n";
   }
   return 0;
 }
@@ -71,20 +76,24 @@ int RunExport(const ExportOptions& o) {
 void RegisterExport(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<ExportOptions>();
   CLI::App* c = root.add_subcommand(
-      "export", "Export a gain table as the controller in C, JSON, a C99/C++ gains header, a MATLAB/Octave "
-                "script or CSV");
+      "export",
+      "Export a gain table as the controller in C, JSON, a C99/C++ gains header, a MATLAB/Octave "
+      "script or CSV");
   AddGainsOption(*c, options->gains);
-  c->add_option("--format", options->format,
-                "c (the controller: FILE.c and FILE.h, needs --model) | json | c-header (the gains only; "
-                "deprecated, use c) | matlab | csv")
+  c->add_option(
+       "--format", options->format,
+       "c (the controller: FILE.c and FILE.h, needs --model) | json | c-header (the gains only; "
+       "deprecated, use c) | matlab | csv")
       ->required()
       ->check(CLI::IsMember({"c", "json", "c-header", "matlab", "csv"}));
-  c->add_option("--model", options->model, "--format c: model.json, the controller's nominal model");
+  c->add_option("--model", options->model,
+                "--format c: model.json, the controller's nominal model");
   c->add_option("--prefix", options->prefix,
                 "--format c: the C identifier every exported name starts with (default piezotune)");
   c->add_option("--column", options->column, "Export only this column (name or 0-based index)");
   c->add_option("--out", options->out,
-                "Output file, written atomically (default: stdout); --format c: DIR/FILE.c, FILE.h beside it");
+                "Output file, written atomically (default: stdout); --format c: DIR/FILE.c, FILE.h "
+                "beside it");
   table[c] = [options] { return RunExport(*options); };
 }
 

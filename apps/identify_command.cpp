@@ -4,11 +4,11 @@
 #include <optional>
 
 #include "command.hpp"
-#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/identification/identify_inputs.hpp"
 #include "piezotune/identification/split_check.hpp"
+#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/sha256.hpp"
@@ -90,24 +90,30 @@ int RunIdentify(const IdentifyOptions& o) {
 void RegisterIdentify(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<IdentifyOptions>();
   CLI::App* c = root.add_subcommand(
-      "identify", "Identify the plant (a, b, dp, A, B, C, creep) from recorded CSV; writes model.json");
-  c->add_option("--data", o->data, "Recorded CSV to fit (t, u, y); repeat for several records")->required();
+      "identify",
+      "Identify the plant (a, b, dp, A, B, C, creep) from recorded CSV; writes model.json");
+  c->add_option("--data", o->data, "Recorded CSV to fit (t, u, y); repeat for several records")
+      ->required();
   c->add_option("--validate", o->validate, "Held-out CSV, scored but not fitted; repeatable");
   c->add_option("--structure", o->structure,
                 "armax | dynamics (a, b, dp) | hysteresis (dp, A, B, C, creep) | joint (all)")
       ->capture_default_str();
-  c->add_option("--fix", o->fixed, "Parameters held at their initial values: a,b,dp,A,B,C,tau1,k1,...,offset,h0")
+  c->add_option("--fix", o->fixed,
+                "Parameters held at their initial values: a,b,dp,A,B,C,tau1,k1,...,offset,h0")
       ->delimiter(',');
-  c->add_option("--armax", o->armax, "ARMAX orders na,nb,nc,nk (structure armax)")->capture_default_str();
+  c->add_option("--armax", o->armax, "ARMAX orders na,nb,nc,nk (structure armax)")
+      ->capture_default_str();
   c->add_option("--model", o->model_in, "Initial model.json: start values and held parameters");
   AddHiddenAlias(*c, "--model-in", o->model_in);  // the name before 0.2
-  c->add_option("--creep", o->creep, "Creep elements to fit without --model")->check(CLI::Range(0, kMaxCreepElements));
+  c->add_option("--creep", o->creep, "Creep elements to fit without --model")
+      ->check(CLI::Range(0, kMaxCreepElements));
   c->add_option("--max-delay", o->max_delay, "Try input delays 0..N samples")
       ->check(CLI::Range(0, identification::kMaxInputDelay));
   c->add_option("--out", o->out, "Output model.json (written atomically)")->required();
   AddThreadsOption(*c, o->threads);
   c->add_flag("--split-check", o->split_check,
-              "Refit on the first and the second half of every record and warn about each parameter that moves "
+              "Refit on the first and the second half of every record and warn about each "
+              "parameter that moves "
               "more than its interval allows (fit_report.split_check)");
   AddIntersampleOption(*c, o->intersample);
   AddCsvOptions(*c, o->csv);

@@ -61,7 +61,8 @@ std::string UnknownWord(CLI::App& root, int argc, char** argv) {
   }
   if (!command) {
     const std::string near = Nearest(name, commands);
-    return "unknown command '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?");
+    return "unknown command '" + name + "'" +
+           (near.empty() ? "" : "; did you mean '" + near + "'?");
   }
   std::vector<std::string> options{"--help"};
   for (const CLI::Option* option : command->get_options({}))
@@ -73,7 +74,8 @@ std::string UnknownWord(CLI::App& root, int argc, char** argv) {
     const std::string option = word.substr(0, word.find('='));
     if (std::find(options.begin(), options.end(), option) != options.end()) continue;
     const std::string near = Nearest(option, options);
-    return "unknown option " + option + " for '" + name + "'" + (near.empty() ? "" : "; did you mean " + near + "?");
+    return "unknown option " + option + " for '" + name + "'" +
+           (near.empty() ? "" : "; did you mean " + near + "?");
   }
   return "";
 }
@@ -88,7 +90,8 @@ void KeepErrorStream() {
   if (g_error_fd < 0) g_error_fd = 2;
   std::fflush(stdout);
   std::fflush(stderr);
-  if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) g_error_fd = 2;
+  if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr))
+    g_error_fd = 2;
 }
 
 // An error ends the command with `code`. In an MPI job it ends every rank (the others may
@@ -105,7 +108,8 @@ int Fail(int code, const std::string& message) {
   if (!piezotune::cluster::IsOutputRank()) {
     std::this_thread::sleep_for(std::chrono::seconds(2));
     const std::string ranked = "(rank " + std::to_string(piezotune::cluster::Rank()) + ") " + line;
-    if (::write(g_error_fd, ranked.data(), ranked.size()) < 0) {}
+    if (::write(g_error_fd, ranked.data(), ranked.size()) < 0) {
+    }
   } else {
     std::cerr << line << std::flush;
   }
@@ -124,8 +128,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   KeepErrorStream();
-  CLI::App root{"piezotune: identification, simulation and gain tuning for piezoelectric "
-                "cantilever actuators (super-twisting observer + bounded adaptive backstepping)"};
+  CLI::App root{
+      "piezotune: identification, simulation and gain tuning for piezoelectric "
+      "cantilever actuators (super-twisting observer + bounded adaptive backstepping)"};
   root.require_subcommand(1);
   root.set_version_flag("--version", std::string(PIEZOTUNE_VERSION));
   piezotune::app::CommandTable table;
@@ -158,7 +163,8 @@ int main(int argc, char** argv) {
     try {
       return run();
     } catch (const piezotune::InputError& e) {
-      return Fail(2, "piezotune " + command->get_name() + ": error: " + piezotune::app::FlagMessage(e));
+      return Fail(
+          2, "piezotune " + command->get_name() + ": error: " + piezotune::app::FlagMessage(e));
     } catch (const std::exception& e) {
       return Fail(3, "piezotune " + command->get_name() + ": internal error: " + e.what());
     }

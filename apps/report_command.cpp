@@ -4,8 +4,8 @@
 #include "command.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
-#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/report/report.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune::app {
 
@@ -57,7 +57,8 @@ int RunReport(const ReportCommandOptions& o) {
   }
   const std::string html = report::BuildReport(in, options);
   WriteFileAtomically(o.out, html);
-  if (!o.quiet) std::cerr << "piezotune report: wrote " << o.out << " (" << html.size() / 1024 << " KiB)\n";
+  if (!o.quiet)
+    std::cerr << "piezotune report: wrote " << o.out << " (" << html.size() / 1024 << " KiB)\n";
   return 0;
 }
 
@@ -66,7 +67,8 @@ int RunReport(const ReportCommandOptions& o) {
 void RegisterReport(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<ReportCommandOptions>();
   CLI::App* c = root.add_subcommand(
-      "report", "Write one self-contained HTML report (model, records, gain table, closed-loop plots)");
+      "report",
+      "Write one self-contained HTML report (model, records, gain table, closed-loop plots)");
   AddModelOption(*c, options->model);
   c->add_option("--gains", options->gains, "gains.json gain table: adds the closed-loop sections");
   c->add_option("--spec", options->spec,

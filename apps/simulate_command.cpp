@@ -5,10 +5,10 @@
 #include <optional>
 
 #include "command.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/gain_table.hpp"
-#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/results_io.hpp"
@@ -141,7 +141,8 @@ int RunSimulate(const SimulateOptions& o) {
 
 void RegisterSimulate(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<SimulateOptions>();
-  CLI::App* c = root.add_subcommand("simulate", "Simulate one gain-table column in closed loop and print its metrics as JSON");
+  CLI::App* c = root.add_subcommand(
+      "simulate", "Simulate one gain-table column in closed loop and print its metrics as JSON");
   AddModelOption(*c, options->model);
   AddGainsOption(*c, options->gains);
   c->add_option("--column", options->column, "Column name or 0-based index (default 0)");
@@ -150,17 +151,20 @@ void RegisterSimulate(CLI::App& root, CommandTable& table) {
                 "sweep:from=1,to=1000,points=30 | csv:FILE (default: the column's reference)");
   c->add_option("--duration", options->duration, "Run length [s] (default max(1 s, 10 periods))")
       ->check(Positive());
-  c->add_option("--sample-time", options->sample_time, "Controller sample time Ts [s] (default: the table's)")
+  c->add_option("--sample-time", options->sample_time,
+                "Controller sample time Ts [s] (default: the table's)")
       ->check(Positive());
   c->add_option("--quantization", options->quantization, "Sensor quantisation step [m]")
       ->check(NonNegative());
   c->add_option("--noise-std", options->noise_std, "Sensor noise standard deviation [m]")
       ->check(NonNegative());
-  c->add_option("--delay", options->delay, "Measurement delay d [controller samples]: y_k reads x_{k-d} (default 0)")
+  c->add_option("--delay", options->delay,
+                "Measurement delay d [controller samples]: y_k reads x_{k-d} (default 0)")
       ->check(CLI::Range(0, kMaxMeasurementDelay));
-  c->add_option("--variant", options->variant,
-                "JSON fields over the table's variant, e.g. '{\"control_law\": \"lyapunov\"}' (control_law, "
-                "nominal_term, hysteresis_feedforward, observer_model, discretization, substeps)");
+  c->add_option(
+      "--variant", options->variant,
+      "JSON fields over the table's variant, e.g. '{\"control_law\": \"lyapunov\"}' (control_law, "
+      "nominal_term, hysteresis_feedforward, observer_model, discretization, substeps)");
   c->add_option("--seed", options->seed, "Noise seed");
   AddThreadsOption(*c, options->threads);
   c->add_option("--trace", options->trace, "Write the per-sample trace to this CSV");

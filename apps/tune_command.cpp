@@ -10,11 +10,9 @@
 #include <optional>
 
 #include "command.hpp"
-#include "stop_on_signal.hpp"
-#include "tune_outcome.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/gain_table.hpp"
-#include "piezotune/error.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/io/sha256.hpp"
@@ -24,6 +22,8 @@
 #include "piezotune/tuning/tune_run.hpp"
 #include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/tuning/tuner.hpp"
+#include "stop_on_signal.hpp"
+#include "tune_outcome.hpp"
 
 namespace piezotune::app {
 
@@ -133,27 +133,36 @@ int RunTune(const TuneCommandOptions& o) {
 void RegisterTune(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<TuneCommandOptions>();
   CLI::App* c = root.add_subcommand(
-      "tune", "Tune the observer and controller gains of every spec reference (robust, |u| <= U) "
-              "and write a gain table");
+      "tune",
+      "Tune the observer and controller gains of every spec reference (robust, |u| <= U) "
+      "and write a gain table");
   AddModelOption(*c, options->model);
   AddSpecOption(*c, options->spec, "spec.json tuning specification");
   c->add_option("--out", options->out, "gains.json to write (atomically)")->required();
   AddThreadsOption(*c, options->threads);
   c->add_option("--seed", options->seed, "Override the spec's seed");
-  c->add_flag("--time", options->time, "Print timing: evaluations/s and the share of time in RunBatch");
+  c->add_flag("--time", options->time,
+              "Print timing: evaluations/s and the share of time in RunBatch");
   AddQuietOption(*c, options->quiet);
   c->add_option("--checkpoint", options->checkpoint,
-                "Where the tune records its evaluations as it runs (default: beside --out, NAME.checkpoint.jsonl; "
+                "Where the tune records its evaluations as it runs (default: beside --out, "
+                "NAME.checkpoint.jsonl; "
                 "removed when the table is written)");
   c->add_flag("--resume", options->resume,
-              "Continue an interrupted tune (SIGINT, SIGTERM, kill -9, the end of an allocation) from its checkpoint: "
+              "Continue an interrupted tune (SIGINT, SIGTERM, kill -9, the end of an allocation) "
+              "from its checkpoint: "
               "the same inputs end with the table an uninterrupted run writes");
-  c->add_flag("--search-variants", options->search_variants,
-              "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
-  c->footer("Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains keep "
-            "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best feasible "
-            "gains so far are written beside --out as NAME.partial.json, for the columns that have some, with "
-            "\"complete\": false; --out is left as it was; the checkpoint is kept for --resume).");
+  c->add_flag(
+      "--search-variants", options->search_variants,
+      "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");
+  c->footer(
+      "Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains "
+      "keep "
+      "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best "
+      "feasible "
+      "gains so far are written beside --out as NAME.partial.json, for the columns that have some, "
+      "with "
+      "\"complete\": false; --out is left as it was; the checkpoint is kept for --resume).");
   table[c] = [options] { return RunTune(*options); };
 }
 

@@ -4,10 +4,10 @@
 #include <optional>
 
 #include "command.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/csv.hpp"
-#include "piezotune/error.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 
@@ -26,14 +26,18 @@ int RunValidate(const ValidateOptions& o) {
   const ModelFile model = ReadModelForCommand(o.model, "validate");
   identification::ValidationOptions options;
   for (const std::string& name : o.refit) {
-    if (name == "offset") options.refit_offset = true;
-    else if (name == "h0") options.refit_h0 = true;
-    else throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0)");
+    if (name == "offset")
+      options.refit_offset = true;
+    else if (name == "h0")
+      options.refit_h0 = true;
+    else
+      throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0)");
   }
   // The delay the identification chose, unless given.
   options.delay = 0;
   if (model.fit_report.is_object() && model.fit_report.contains("input_delay_samples")) {
-    const JsonView delay(model.fit_report.at("input_delay_samples"), o.model, "/fit_report/input_delay_samples");
+    const JsonView delay(model.fit_report.at("input_delay_samples"), o.model,
+                         "/fit_report/input_delay_samples");
     options.delay = static_cast<int>(delay.integer());
     if (options.delay < 0 || options.delay > identification::kMaxInputDelay)
       delay.Fail("expected 0.." + std::to_string(identification::kMaxInputDelay));
@@ -41,7 +45,8 @@ int RunValidate(const ValidateOptions& o) {
   if (o.delay) options.delay = *o.delay;
   Record record = ReadRecord(o.data, o.csv);
   ApplyIntersample(o.intersample, {&record}, "--intersample");
-  const identification::RecordFit fit = identification::ValidateRecord(model.parameters, record, options);
+  const identification::RecordFit fit =
+      identification::ValidateRecord(model.parameters, record, options);
   nlohmann::json out = identification::RecordFitToJson(fit);
   out.erase("role");
   out["model"] = o.model;
@@ -55,14 +60,18 @@ int RunValidate(const ValidateOptions& o) {
 void RegisterValidate(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<ValidateOptions>();
   CLI::App* c = root.add_subcommand(
-      "validate", "Score a model on recorded CSV: fit %, RMSE, max error (free-run and one-step), as JSON");
+      "validate",
+      "Score a model on recorded CSV: fit %, RMSE, max error (free-run and one-step), as JSON");
   AddModelOption(*c, o->model);
   c->add_option("--data", o->data, "Recorded CSV (t, u, y)")->required();
-  c->add_option("--refit", o->refit, "Fit these record quantities first: offset, h0 (default: both 0)")
+  c->add_option("--refit", o->refit,
+                "Fit these record quantities first: offset, h0 (default: both 0)")
       ->delimiter(',');
-  c->add_option("--input-delay", o->delay, "Input delay [samples] (default: the model's fit_report, else 0)")
+  c->add_option("--input-delay", o->delay,
+                "Input delay [samples] (default: the model's fit_report, else 0)")
       ->check(CLI::Range(0, identification::kMaxInputDelay));
-  AddHiddenAlias(*c, "--delay", o->delay)->check(CLI::Range(0, identification::kMaxInputDelay));  // before 0.2
+  AddHiddenAlias(*c, "--delay", o->delay)
+      ->check(CLI::Range(0, identification::kMaxInputDelay));  // before 0.2
   AddIntersampleOption(*c, o->intersample);
   AddCsvOptions(*c, o->csv);
   table[c] = [o] { return RunValidate(*o); };

@@ -25,9 +25,11 @@ int RunVerify(const VerifyCommandOptions& o) {
   options.threads = o.threads;
   options.progress = ProgressForCommand(o.quiet);
   report::VerifyResult result = report::VerifyGainTable(model, o.model, table, spec, options);
-  if (const std::string note = OtherModelNote(table, o.gains, o.model); !note.empty()) result.notes.push_back(note);
+  if (const std::string note = OtherModelNote(table, o.gains, o.model); !note.empty())
+    result.notes.push_back(note);
   if (!delay_source.empty()) result.notes.push_back("measurement delay " + delay_source);
-  if (!table.complete) result.notes.push_back(o.gains + " is marked incomplete (an interrupted tune)");
+  if (!table.complete)
+    result.notes.push_back(o.gains + " is marked incomplete (an interrupted tune)");
 
   if (o.json) {
     nlohmann::json j = report::VerifyToJson(result);
@@ -39,15 +41,17 @@ int RunVerify(const VerifyCommandOptions& o) {
     std::cout << report::VerifyTable(result);
     for (const auto& c : result.robustness) {
       std::cout << c.column << ": worst error at " << c.worst_plant << "; feasibility bound "
-                << c.feasibility.value("worst_bound_V", 0.0) << " V worst (" << c.feasibility.value("worst_bound_plant", "")
-                << ")";
+                << c.feasibility.value("worst_bound_V", 0.0) << " V worst ("
+                << c.feasibility.value("worst_bound_plant", "") << ")";
       if (std::isfinite(c.velocity_estimate_rms_percent))
-        std::cout << "; observer RMS error " << c.position_estimate_rms_percent << " % of the amplitude (x1), "
-                  << c.velocity_estimate_rms_percent << " % of the peak rate (x2 against the mean velocity)";
+        std::cout << "; observer RMS error " << c.position_estimate_rms_percent
+                  << " % of the amplitude (x1), " << c.velocity_estimate_rms_percent
+                  << " % of the peak rate (x2 against the mean velocity)";
       const auto& infeasible = c.feasibility.at("infeasible_plants");
       if (!infeasible.empty())
         std::cout << "; " << infeasible.size() << " plants above U "
-                  << (c.feasibility.value("policy", "") == "exclude" ? "excluded" : "included (and failing)");
+                  << (c.feasibility.value("policy", "") == "exclude" ? "excluded"
+                                                                     : "included (and failing)");
       std::cout << "\n";
       for (const auto& p : infeasible) {
         std::cout << "  " << p.at("plant").get<std::string>() << ": needs ";
@@ -58,16 +62,19 @@ int RunVerify(const VerifyCommandOptions& o) {
       }
     }
   }
-  for (const std::string& note : result.notes) std::cerr << "piezotune verify: note: " << note << "\n";
+  for (const std::string& note : result.notes)
+    std::cerr << "piezotune verify: note: " << note << "\n";
   const auto failures = result.failures();
-  std::cerr << "piezotune verify: " << (result.all_pass ? "PASS" : "FAIL") << ": " << o.gains << " against "
-            << o.spec << " on " << o.model << ", " << result.rows.size() - failures.size() << " of "
-            << result.rows.size() << " rows pass (worst case over " << result.plants << " plant"
-            << (result.plants == 1 ? "" : "s") << " x " << result.delays << " delay" << (result.delays == 1 ? "" : "s")
-            << " x " << result.noise_seeds << " noise seed"
+  std::cerr << "piezotune verify: " << (result.all_pass ? "PASS" : "FAIL") << ": " << o.gains
+            << " against " << o.spec << " on " << o.model << ", "
+            << result.rows.size() - failures.size() << " of " << result.rows.size()
+            << " rows pass (worst case over " << result.plants << " plant"
+            << (result.plants == 1 ? "" : "s") << " x " << result.delays << " delay"
+            << (result.delays == 1 ? "" : "s") << " x " << result.noise_seeds << " noise seed"
             << (result.noise_seeds == 1 ? "" : "s") << ", " << result.scenarios << " runs, "
             << FormatDuration(result.seconds) << ", "
-            << (result.seconds > 0 ? 1e-6 * static_cast<double>(result.samples) / result.seconds : 0.0)
+            << (result.seconds > 0 ? 1e-6 * static_cast<double>(result.samples) / result.seconds
+                                   : 0.0)
             << " M samples/s)";
   if (!failures.empty()) {
     std::cerr << "; failing:";
@@ -83,8 +90,9 @@ int RunVerify(const VerifyCommandOptions& o) {
 void RegisterVerify(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<VerifyCommandOptions>();
   CLI::App* c = root.add_subcommand(
-      "verify", "Check every gain-table column against the spec's requirements over its robust set "
-                "(exit 0 pass, 1 fail, 2 bad input)");
+      "verify",
+      "Check every gain-table column against the spec's requirements over its robust set "
+      "(exit 0 pass, 1 fail, 2 bad input)");
   AddModelOption(*c, options->model);
   AddGainsOption(*c, options->gains);
   AddSpecOption(*c, options->spec, "spec.json with the requirements and the robust set");

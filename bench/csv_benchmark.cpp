@@ -39,9 +39,10 @@ constexpr std::size_t kWriteChunk = std::size_t{1} << 20;
 class GeneratedCsv {
  public:
   explicit GeneratedCsv(std::size_t rows)
-      : path_(fs::temp_directory_path() /
-              ("piezotune_csv_benchmark_" + std::to_string(::getpid()) + "_" + std::to_string(rows) + ".csv")) {
-    std::unique_ptr<std::FILE, decltype(&std::fclose)> out(std::fopen(path_.c_str(), "wb"), &std::fclose);
+      : path_(fs::temp_directory_path() / ("piezotune_csv_benchmark_" + std::to_string(::getpid()) +
+                                           "_" + std::to_string(rows) + ".csv")) {
+    std::unique_ptr<std::FILE, decltype(&std::fclose)> out(std::fopen(path_.c_str(), "wb"),
+                                                           &std::fclose);
     if (!out) throw std::runtime_error("cannot write " + path_.string());
     std::string text = "t_s,u_V,y_m\n";
     char number[32];
@@ -51,9 +52,9 @@ class GeneratedCsv {
     };
     for (std::size_t k = 0; k < rows; ++k) {
       const double t = static_cast<double>(k) * kSampleTime;
-      const double u = 5.0 * std::sin(2.0 * 3.141592653589793 * 10.0 * t);   // 10 Hz, 5 V [V]
+      const double u = 5.0 * std::sin(2.0 * 3.141592653589793 * 10.0 * t);  // 10 Hz, 5 V [V]
       const double y = 3.4e-5 * std::sin(2.0 * 3.141592653589793 * 10.0 * t - 0.3) +
-                       2e-8 * std::cos(1.7e4 * t);                              // [m]
+                       2e-8 * std::cos(1.7e4 * t);  // [m]
       append(t, ',');
       append(u, ',');
       append(y, '\n');
@@ -142,7 +143,10 @@ std::vector<std::int64_t> RowCounts() {
 
 const bool kRegistered = [] {
   for (const std::int64_t rows : RowCounts())
-    benchmark::RegisterBenchmark("CsvRead", BM_CsvRead)->Arg(rows)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("CsvRead", BM_CsvRead)
+        ->Arg(rows)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   return true;
 }();
 

@@ -19,23 +19,25 @@ namespace piezotune::identification {
 namespace {
 
 // A record as `piezotune generate` makes it, with the paper's sensor.
-Record Generate(const std::string& experiment, double sample_time, double duration, std::uint64_t seed) {
+Record Generate(const std::string& experiment, double sample_time, double duration,
+                std::uint64_t seed) {
   Trace trace;
-  SimulateScenario(OpenLoopScenario(PlantParameters{}, ParseSignal(experiment, "bench"), sample_time, duration,
-                                    {50e-9, 20e-9, 0}, seed),
+  SimulateScenario(OpenLoopScenario(PlantParameters{}, ParseSignal(experiment, "bench"),
+                                    sample_time, duration, {50e-9, 20e-9, 0}, seed),
                    &trace);
   return RecordFromTrace(trace, experiment, sample_time);
 }
 
 // The record of `experiment` with its input linear between samples, as `piezotune
 // generate --intersample foh` makes it: the plant at rest at the first input, the same sensor.
-Record GenerateFoh(const std::string& experiment, double sample_time, double duration, std::uint64_t seed) {
+Record GenerateFoh(const std::string& experiment, double sample_time, double duration,
+                   std::uint64_t seed) {
   Record r = Generate(experiment, sample_time, duration, seed);
   const PlantParameters truth;
   std::vector<double> x;
   x.reserve(r.size());
-  ModelDeflection(PlantCoefficients<double>::FromParameters(truth), sample_time, Intersample::kFoh, r.u, 0.0,
-                  std::back_inserter(x));
+  ModelDeflection(PlantCoefficients<double>::FromParameters(truth), sample_time, Intersample::kFoh,
+                  r.u, 0.0, std::back_inserter(x));
   Sensor sensor({50e-9, 20e-9, 0}, seed);
   for (std::size_t k = 0; k < r.size(); ++k) r.y[k] = sensor.Measure(x[k]);
   r.intersample = Intersample::kFoh;
@@ -94,7 +96,8 @@ void BM_JointFit200kAutomaticStart(benchmark::State& state) {
       Generate("step:height=5,time=0.002", 1e-5, 0.02, 3),
       Generate("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
   static const std::vector<Record> foh_records = {
-      zoh_records[0], GenerateFoh("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
+      zoh_records[0],
+      GenerateFoh("chirp:amplitude=10,from=0.5,to=3000,duration=1.98", 1e-5, 1.98, 4)};
   const std::vector<Record>& records = foh ? foh_records : zoh_records;
   state.SetLabel(foh ? "step zoh, chirp foh" : "zoh");
   IdentificationOptions o;
@@ -107,7 +110,11 @@ void BM_JointFit200kAutomaticStart(benchmark::State& state) {
   }
   ReportErrors(state, r);
 }
-BENCHMARK(BM_JointFit200kAutomaticStart)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_JointFit200kAutomaticStart)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // 50k samples at 100 kHz: a 5 V step at 2 ms, 0.5 s long.
 void BM_Armax50k(benchmark::State& state) {

@@ -26,7 +26,9 @@
 namespace piezotune {
 namespace {
 
-std::string Data(const std::string& name) { return std::string(PIEZOTUNE_SOURCE_DIR) + "/data/" + name; }
+std::string Data(const std::string& name) {
+  return std::string(PIEZOTUNE_SOURCE_DIR) + "/data/" + name;
+}
 
 AlgorithmSpec Before() {
   AlgorithmSpec a;
@@ -49,13 +51,16 @@ void BM_Search(benchmark::State& state) {
   const ReferenceFeasibility f = factory.Feasibility(column.reference);
   std::vector<std::size_t> plants{0};  // nominal, then the hardest three
   std::vector<std::size_t> rest(f.included.begin() + 1, f.included.end());
-  std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) { return f.excess[a] > f.excess[b]; });
+  std::stable_sort(rest.begin(), rest.end(),
+                   [&](std::size_t a, std::size_t b) { return f.excess[a] > f.excess[b]; });
   plants.insert(plants.end(), rest.begin(), rest.begin() + 3);
-  const ColumnObjective objective(factory.Robust(column.reference, spec.variant, space.ToGains(space.center()), plants),
-                                  {}, column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, threads);
+  const ColumnObjective objective(
+      factory.Robust(column.reference, spec.variant, space.ToGains(space.center()), plants), {},
+      column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, threads);
   const auto runs_per_point = static_cast<double>(objective.robust().size());
   const int width = LaneWidth();
-  const int workers = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int workers =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   double runs = 0.0, lane_slots = 0.0, worker_slots = 0.0, batches = 0.0;
   const DecisionBatchEvaluator evaluate = [&](const std::vector<std::vector<double>>& points) {
     std::vector<GainSet> gains;
@@ -76,10 +81,12 @@ void BM_Search(benchmark::State& state) {
   }
   char cost[32];
   std::snprintf(cost, sizeof cost, "%.4g", out.best.cost);
-  state.SetLabel(std::string(batched ? "after: " : "before: ") + out.global.algorithm + " + " + out.local.algorithm +
-                 ", best cost " + cost + (out.feasible ? "" : " (infeasible)"));
+  state.SetLabel(std::string(batched ? "after: " : "before: ") + out.global.algorithm + " + " +
+                 out.local.algorithm + ", best cost " + cost +
+                 (out.feasible ? "" : " (infeasible)"));
   state.counters["evaluations"] = out.evaluations;
-  state.counters["evaluations_per_s"] = benchmark::Counter(out.evaluations, benchmark::Counter::kIsRate);
+  state.counters["evaluations_per_s"] =
+      benchmark::Counter(out.evaluations, benchmark::Counter::kIsRate);
   state.counters["points_per_batch"] = out.evaluations / batches;
   state.counters["lane_fill"] = runs / lane_slots;
   state.counters["worker_fill"] = runs / worker_slots;

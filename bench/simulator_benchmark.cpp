@@ -33,9 +33,15 @@ void BM_ClosedLoopSingleThread(benchmark::State& state) {
     benchmark::DoNotOptimize(r.metrics.max_error);
     samples += r.samples;
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ClosedLoopSingleThread)->ArgName("substeps")->Arg(1)->Arg(20)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedLoopSingleThread)
+    ->ArgName("substeps")
+    ->Arg(1)
+    ->Arg(20)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 void BM_Batch64(benchmark::State& state) {
   std::vector<Scenario> batch;
@@ -51,9 +57,15 @@ void BM_Batch64(benchmark::State& state) {
     for (const auto& r : results) samples += r.samples;
     benchmark::DoNotOptimize(results.data());
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Batch64)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Issue 12: the robust set in SIMD lanes. A batch of `size` scenarios that share the
 // 10 Hz reference and the variant, with plants drawn in a +-10 % box, delays 0 and 1 and
@@ -71,8 +83,8 @@ BENCHMARK(BM_Batch64)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(b
 // chains (README, Speed), same machine kind, two rounds against 34e7a23 in one run:
 // tuned 11.9-16.0 -> 20.7-28.9 M/s, euler N = 20 7.6-8.8 -> 8.1-9.9 M/s, scalar tuned
 // 3.1-3.7 -> 3.7-5.3 M/s (the machine's speed drifts by a third between runs). With AVX2
-// as two batches of 4 in one group (include/piezotune/internal/sim/lanes_twin.hpp) and the plant's state in
-// registers, same machine kind, two rounds against 56e8b5f in one run: tuned 22.6-30.4 ->
+// as two batches of 4 in one group (include/piezotune/internal/sim/lanes_twin.hpp) and the plant's
+// state in registers, same machine kind, two rounds against 56e8b5f in one run: tuned 22.6-30.4 ->
 // 34.4-40.7 M/s at 64 and 1024 (29.8-43.6 over five runs), euler N = 20 8.7-10.2 ->
 // 14.3-16.5 M/s, scalar tuned 4.4-5.9 M/s.
 std::vector<Scenario> RobustBatch(int size, bool tuned) {
@@ -82,8 +94,14 @@ std::vector<Scenario> RobustBatch(int size, bool tuned) {
     Scenario s = PaperScenario(tuned ? 1 : 20);
     s.duration = 0.5;  // 2500 samples
     if (tuned) {
-      s.variant = {ControlLawForm::kLyapunov, NominalTerm::kReference, true, ObserverModel::kPaper,
-                   ObserverDiscretization::kImplicit, 1, DelayCompensation::kAligned, 0.5};
+      s.variant = {ControlLawForm::kLyapunov,
+                   NominalTerm::kReference,
+                   true,
+                   ObserverModel::kPaper,
+                   ObserverDiscretization::kImplicit,
+                   1,
+                   DelayCompensation::kAligned,
+                   0.5};
     }
     for (double* p : {&s.plant.a, &s.plant.b, &s.plant.dp, &s.plant.A, &s.plant.B, &s.plant.C})
       *p *= 0.9 + 0.2 * random.Uniform();
@@ -106,9 +124,11 @@ void BM_RobustBatch(benchmark::State& state) {
     for (const auto& r : results) samples += r.samples;
     benchmark::DoNotOptimize(results.data());
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
   state.counters["lanes"] = lanes ? LaneWidth() : 1;
-  state.SetLabel(std::string(tuned ? "tuned implicit N=1" : "euler N=20") + (lanes ? ", lanes " + ToString(ResolveLaneIsa(LaneIsa::kAuto)) : ", scalar"));
+  state.SetLabel(std::string(tuned ? "tuned implicit N=1" : "euler N=20") +
+                 (lanes ? ", lanes " + ToString(ResolveLaneIsa(LaneIsa::kAuto)) : ", scalar"));
 }
 BENCHMARK(BM_RobustBatch)
     ->ArgNames({"size", "variant", "lanes"})

@@ -9,14 +9,16 @@
 #include <string>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/tuner.hpp"
 
 namespace piezotune {
 namespace {
 
-std::string Data(const std::string& name) { return std::string(PIEZOTUNE_SOURCE_DIR) + "/data/" + name; }
+std::string Data(const std::string& name) {
+  return std::string(PIEZOTUNE_SOURCE_DIR) + "/data/" + name;
+}
 
 void TuneSpec(benchmark::State& state, const std::string& spec_name) {
   const ModelFile model = ReadModelFile(Data("paper_model.json"));
@@ -32,13 +34,15 @@ void TuneSpec(benchmark::State& state, const std::string& spec_name) {
   state.counters["assessment_s"] = result.assessment_seconds;
   state.counters["evaluations"] = result.evaluations;
   state.counters["evaluations_per_s"] = result.evaluations / result.wall_seconds;
-  state.counters["Msamples_per_s"] = 1e-6 * static_cast<double>(result.samples) / result.wall_seconds;
+  state.counters["Msamples_per_s"] =
+      1e-6 * static_cast<double>(result.samples) / result.wall_seconds;
   state.counters["runbatch_share"] = result.batch_seconds / result.column_seconds;
   state.counters["feasible"] = result.feasible ? 1 : 0;
   for (const ColumnOutcome& c : result.variants[static_cast<std::size_t>(result.winner)].columns)
     state.counters["evaluations_" + c.name] = c.evaluations;
   int met = 0;
-  for (const ColumnAssessment& a : result.variants[static_cast<std::size_t>(result.winner)].assessments)
+  for (const ColumnAssessment& a :
+       result.variants[static_cast<std::size_t>(result.winner)].assessments)
     met += a.meets ? 1 : 0;
   state.counters["columns_meeting_requirements"] = met;
 }
@@ -46,8 +50,14 @@ void TuneSpec(benchmark::State& state, const std::string& spec_name) {
 void BM_TunePaperSpec(benchmark::State& state) { TuneSpec(state, "paper_spec.json"); }
 BENCHMARK(BM_TunePaperSpec)->Arg(0)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
-void BM_TunePaperSimulationSpec(benchmark::State& state) { TuneSpec(state, "paper_spec_simulation.json"); }
-BENCHMARK(BM_TunePaperSimulationSpec)->Arg(0)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+void BM_TunePaperSimulationSpec(benchmark::State& state) {
+  TuneSpec(state, "paper_spec_simulation.json");
+}
+BENCHMARK(BM_TunePaperSimulationSpec)
+    ->Arg(0)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 // One objective evaluation (one RunBatch call over the robust set) per column.
 void BM_ObjectiveEvaluation(benchmark::State& state) {
@@ -60,8 +70,9 @@ void BM_ObjectiveEvaluation(benchmark::State& state) {
                                   column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0);
   for (auto _ : state) benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
   state.SetLabel(column.name);
-  state.counters["samples_per_s"] = benchmark::Counter(
-      static_cast<double>(objective.samples_per_evaluation()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(objective.samples_per_evaluation()),
+                         benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_ObjectiveEvaluation)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -27,20 +27,30 @@ void VerifyPaperSpec(benchmark::State& state, const char* gains) {
   options.threads = static_cast<int>(state.range(0));
   std::size_t runs = 0;
   for (auto _ : state) {
-    const report::VerifyResult r = report::VerifyGainTable(model, "paper_model.json", table, spec, options);
+    const report::VerifyResult r =
+        report::VerifyGainTable(model, "paper_model.json", table, spec, options);
     runs = r.scenarios;
     benchmark::DoNotOptimize(r.all_pass);
   }
   state.counters["runs"] = static_cast<double>(runs);
-  state.counters["runs_per_s"] = benchmark::Counter(static_cast<double>(runs), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["runs_per_s"] =
+      benchmark::Counter(static_cast<double>(runs), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // The paper's Table 2 (fails; euler N = 20) and the table `tune` made for the spec
 // (passes; implicit N = 1), each on all threads (0) and on one.
 BENCHMARK_CAPTURE(VerifyPaperSpec, table2, "data/paper_table2.json")
-    ->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(VerifyPaperSpec, tuned, "tests/report/data/paper_spec_tuned.json")
-    ->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace piezotune

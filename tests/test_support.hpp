@@ -27,7 +27,8 @@ class TempDir {
     const auto base = std::filesystem::temp_directory_path();
     // Unique per process and instance; no global random state involved.
     static int counter = 0;
-    path_ = base / ("piezotune_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    path_ =
+        base / ("piezotune_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
@@ -73,7 +74,8 @@ inline CommandResult RunPiezotune(const std::string& arguments) {
 
 // Starts `piezotune <arguments>` (no shell) with stdout and stderr both going to `log`
 // and stdin from /dev/null; returns its pid, to be waited for by the caller.
-inline pid_t SpawnPiezotune(const std::vector<std::string>& arguments, const std::filesystem::path& log) {
+inline pid_t SpawnPiezotune(const std::vector<std::string>& arguments,
+                            const std::filesystem::path& log) {
   std::vector<std::string> words{PIEZOTUNE_BINARY};
   words.insert(words.end(), arguments.begin(), arguments.end());
   std::vector<char*> argv;
@@ -111,8 +113,8 @@ inline ChildOutcome WaitForChild(pid_t pid) {
 }
 
 // Polls `log` every 20 ms until `ready(text)` holds; false after `seconds`.
-inline bool WaitForLog(const std::filesystem::path& log, const std::function<bool(const std::string&)>& ready,
-                       double seconds) {
+inline bool WaitForLog(const std::filesystem::path& log,
+                       const std::function<bool(const std::string&)>& ready, double seconds) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < deadline) {
     if (ready(ReadText(log))) return true;

@@ -17,17 +17,19 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 nlohmann::json AggregateToJson(const AggregateMetrics& m) {
-  return {{"runs", m.runs},
-          {"diverged", m.diverged},
-          {"worst_error_percent", NumberOrNull(m.worst_error_percent)},
-          {"mean_error_percent", NumberOrNull(m.mean_error_percent)},
-          {"max_abs_u_cmd_V", m.max_abs_u_cmd},
-          {"u_cmd_range_V", nlohmann::json::array({NumberOrNull(m.min_u_cmd), NumberOrNull(m.max_u_cmd)})},
-          {"worst_settling_time_s", NumberOrNull(m.worst_settling_time)},
-          {"worst_overshoot_percent", NumberOrNull(m.worst_overshoot_percent)},
-          {"worst_observer_convergence_s", NumberOrNull(m.worst_observer_convergence)},
-          {"worst_position_estimate_rms_percent", NumberOrNull(m.worst_position_estimate_rms_percent)},
-          {"worst_velocity_estimate_rms_percent", NumberOrNull(m.worst_velocity_estimate_rms_percent)}};
+  return {
+      {"runs", m.runs},
+      {"diverged", m.diverged},
+      {"worst_error_percent", NumberOrNull(m.worst_error_percent)},
+      {"mean_error_percent", NumberOrNull(m.mean_error_percent)},
+      {"max_abs_u_cmd_V", m.max_abs_u_cmd},
+      {"u_cmd_range_V",
+       nlohmann::json::array({NumberOrNull(m.min_u_cmd), NumberOrNull(m.max_u_cmd)})},
+      {"worst_settling_time_s", NumberOrNull(m.worst_settling_time)},
+      {"worst_overshoot_percent", NumberOrNull(m.worst_overshoot_percent)},
+      {"worst_observer_convergence_s", NumberOrNull(m.worst_observer_convergence)},
+      {"worst_position_estimate_rms_percent", NumberOrNull(m.worst_position_estimate_rms_percent)},
+      {"worst_velocity_estimate_rms_percent", NumberOrNull(m.worst_velocity_estimate_rms_percent)}};
 }
 
 }  // namespace
@@ -71,24 +73,33 @@ struct Achieved {
 
 // The column's checks, in one order for the whole set and for each plant. The bound is
 // checked when the spec keeps infeasible plants in (they then fail the column).
-std::vector<RequirementCheck> MakeChecks(const TuningSpec& spec, const ColumnRequirements& q, const Achieved& m,
-                                         bool check_bound) {
+std::vector<RequirementCheck> MakeChecks(const TuningSpec& spec, const ColumnRequirements& q,
+                                         const Achieved& m, bool check_bound) {
   std::vector<RequirementCheck> checks;
-  if (q.max_error_percent) checks.push_back({"max_error_percent", *q.max_error_percent, m.reference.worst_error_percent, true});
-  if (spec.u_range.symmetric()) checks.push_back({"max_abs_u", spec.u_range.max, m.reference.max_abs_u_cmd, true});
-  else checks.push_back({"u_range_excess", 0.0, m.reference.range_excess(spec.u_range), true});
-  if (q.settling_time) checks.push_back({"settling_time", *q.settling_time, m.step.worst_settling_time, true});
+  if (q.max_error_percent)
+    checks.push_back(
+        {"max_error_percent", *q.max_error_percent, m.reference.worst_error_percent, true});
+  if (spec.u_range.symmetric())
+    checks.push_back({"max_abs_u", spec.u_range.max, m.reference.max_abs_u_cmd, true});
+  else
+    checks.push_back({"u_range_excess", 0.0, m.reference.range_excess(spec.u_range), true});
+  if (q.settling_time)
+    checks.push_back({"settling_time", *q.settling_time, m.step.worst_settling_time, true});
   if (q.max_overshoot_percent)
-    checks.push_back({"max_overshoot_percent", *q.max_overshoot_percent, m.step.worst_overshoot_percent, true});
+    checks.push_back(
+        {"max_overshoot_percent", *q.max_overshoot_percent, m.step.worst_overshoot_percent, true});
   if (q.min_bandwidth) checks.push_back({"min_bandwidth", *q.min_bandwidth, m.bandwidth, false});
   if (q.max_peaking_db) checks.push_back({"max_peaking_db", *q.max_peaking_db, m.peaking_db, true});
   if (q.max_velocity_estimate_error_percent)
     checks.push_back({"max_velocity_estimate_error_percent", *q.max_velocity_estimate_error_percent,
                       m.reference.worst_velocity_estimate_rms_percent, true});
-  if (check_bound && spec.saturation.symmetric()) checks.push_back({"feasibility_bound", spec.saturation.max, m.bound, true});
-  else if (check_bound) checks.push_back({"feasibility_excess", 0.0, m.excess, true});
+  if (check_bound && spec.saturation.symmetric())
+    checks.push_back({"feasibility_bound", spec.saturation.max, m.bound, true});
+  else if (check_bound)
+    checks.push_back({"feasibility_excess", 0.0, m.excess, true});
   for (RequirementCheck& c : checks)
-    c.met = !std::isnan(c.achieved) && (c.upper_bound ? c.achieved <= c.required : c.achieved >= c.required);
+    c.met = !std::isnan(c.achieved) &&
+            (c.upper_bound ? c.achieved <= c.required : c.achieved >= c.required);
   return checks;
 }
 
@@ -100,7 +111,9 @@ struct SweepExtremes {
   double Add(const std::vector<double>& f, const std::vector<double>& g) {
     any = true;
     for (const double gain : g)
-      peaking_db = std::isnan(gain) || std::isnan(peaking_db) ? kNotMeasured : std::max(peaking_db, 20.0 * std::log10(gain));
+      peaking_db = std::isnan(gain) || std::isnan(peaking_db)
+                       ? kNotMeasured
+                       : std::max(peaking_db, 20.0 * std::log10(gain));
     const double bw = BandwidthFromSweep(f, g);
     bandwidth = std::isnan(bw) || std::isnan(bandwidth) ? kNotMeasured : std::min(bandwidth, bw);
     return bw;
@@ -109,8 +122,11 @@ struct SweepExtremes {
   void Merge(const SweepExtremes& o) {
     if (!o.any) return;
     any = true;
-    peaking_db = std::isnan(o.peaking_db) || std::isnan(peaking_db) ? kNotMeasured : std::max(peaking_db, o.peaking_db);
-    bandwidth = std::isnan(o.bandwidth) || std::isnan(bandwidth) ? kNotMeasured : std::min(bandwidth, o.bandwidth);
+    peaking_db = std::isnan(o.peaking_db) || std::isnan(peaking_db)
+                     ? kNotMeasured
+                     : std::max(peaking_db, o.peaking_db);
+    bandwidth = std::isnan(o.bandwidth) || std::isnan(bandwidth) ? kNotMeasured
+                                                                 : std::min(bandwidth, o.bandwidth);
   }
   double Bandwidth() const { return any ? bandwidth : kNotMeasured; }
   double Peaking() const { return any ? peaking_db : kNotMeasured; }
@@ -149,10 +165,12 @@ double WorstErrorConvergence(const std::vector<Scenario>& runs, double percent, 
   return worst;
 }
 
-double MisalignmentFloor(const Signal& reference, const Variant& variant, const std::vector<int>& delays, double ts) {
+double MisalignmentFloor(const Signal& reference, const Variant& variant,
+                         const std::vector<int>& delays, double ts) {
   if (!reference.periodic() || delays.empty()) return kNotMeasured;
   double worst = 0.0;
-  for (const int d : delays) worst = std::max(worst, std::abs(static_cast<double>(d) - variant.feedback_shift()));
+  for (const int d : delays)
+    worst = std::max(worst, std::abs(static_cast<double>(d) - variant.feedback_shift()));
   return 200.0 * std::abs(std::sin(std::numbers::pi * reference.frequency * worst * ts));
 }
 
@@ -163,7 +181,12 @@ class ColumnAssessor {
  public:
   ColumnAssessor(const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column,
                  const GainSet& gains, const Variant& variant, int threads)
-      : spec_(spec), factory_(factory), column_(column), variant_(variant), gains_(gains), threads_(threads),
+      : spec_(spec),
+        factory_(factory),
+        column_(column),
+        variant_(variant),
+        gains_(gains),
+        threads_(threads),
         is_step_(column.reference.kind == SignalKind::kStep),
         own_(factory.Feasibility(column.reference)),
         step_feasibility_(factory.Feasibility(spec.step_test)),
@@ -178,7 +201,8 @@ class ColumnAssessor {
     a_.excluded = spec.infeasible == InfeasiblePolicy::kExclude;
     check_bound_ = !a_.excluded && !own_.infeasible.empty();
     if (q_.max_error_percent) a_.error_convergence = 0.0;
-    a_.misalignment_floor = MisalignmentFloor(column.reference, variant, factory.delays(), spec.sample_time);
+    a_.misalignment_floor =
+        MisalignmentFloor(column.reference, variant, factory.delays(), spec.sample_time);
   }
 
   ColumnAssessment Assess() {
@@ -197,7 +221,8 @@ class ColumnAssessor {
       return out;
     };
     const std::vector<std::size_t> own_part = part(own_.included, own_at_);
-    const std::vector<std::size_t> step_part = is_step_ ? std::vector<std::size_t>{} : part(step_plants_, step_at_);
+    const std::vector<std::size_t> step_part =
+        is_step_ ? std::vector<std::size_t>{} : part(step_plants_, step_at_);
     std::vector<Scenario> batch = factory_.Robust(column_.reference, variant_, gains_, own_part);
     const std::size_t own_end = batch.size();
     const auto step_runs = factory_.Robust(spec_.step_test, variant_, gains_, step_part);
@@ -210,11 +235,13 @@ class ColumnAssessor {
     if (q_.max_error_percent)
       a_.error_convergence =
           std::max(a_.error_convergence,
-                   WorstErrorConvergence({batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(own_end)},
-                                         *q_.max_error_percent, threads_));
+                   WorstErrorConvergence(
+                       {batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(own_end)},
+                       *q_.max_error_percent, threads_));
     a_.runs += batch.size();
     for (const ScenarioResult& r : results) a_.samples += r.samples;
-    for (std::size_t i = 0; i < own_end; ++i) reference_.Add(batch[i], results[i], own_at_ * per_plant_ + i);
+    for (std::size_t i = 0; i < own_end; ++i)
+      reference_.Add(batch[i], results[i], own_at_ * per_plant_ + i);
     for (std::size_t i = own_end; i < step_end; ++i)
       step_.Add(batch[i], results[i], step_at_ * per_plant_ + (i - own_end));
     const Part p{batch, results, own_part, step_part, own_end, step_end};
@@ -235,7 +262,8 @@ class ColumnAssessor {
   void CountPlant(const Part& p, std::size_t k) {
     Achieved plant;
     RunAggregator own_runs;
-    for (std::size_t i = k * per_plant_; i < (k + 1) * per_plant_; ++i) own_runs.Add(p.batch[i], p.results[i], i);
+    for (std::size_t i = k * per_plant_; i < (k + 1) * per_plant_; ++i)
+      own_runs.Add(p.batch[i], p.results[i], i);
     plant.reference = own_runs.Result();
     plant.bound = own_.bounds[p.own_part[k]].peak_voltage;
     plant.excess = own_.excess[p.own_part[k]];
@@ -245,8 +273,10 @@ class ColumnAssessor {
       const auto at = std::find(p.step_part.begin(), p.step_part.end(), p.own_part[k]);
       if (at != p.step_part.end()) {
         RunAggregator step_runs_of_plant;
-        const std::size_t first = p.own_end + static_cast<std::size_t>(at - p.step_part.begin()) * per_plant_;
-        for (std::size_t i = first; i < first + per_plant_; ++i) step_runs_of_plant.Add(p.batch[i], p.results[i], i);
+        const std::size_t first =
+            p.own_end + static_cast<std::size_t>(at - p.step_part.begin()) * per_plant_;
+        for (std::size_t i = first; i < first + per_plant_; ++i)
+          step_runs_of_plant.Add(p.batch[i], p.results[i], i);
         plant.step = step_runs_of_plant.Result();
       }
     }
@@ -259,7 +289,8 @@ class ColumnAssessor {
         g.push_back(p.results[i].diverged ? kNotMeasured : p.results[i].metrics.fundamental_gain);
       }
       const double bw = sweep_of_plant.Add(f, g);
-      if (d == 0 && p.own_part[k] == 0 && spec_.robustness.include_nominal) a_.nominal_bandwidth = bw;
+      if (d == 0 && p.own_part[k] == 0 && spec_.robustness.include_nominal)
+        a_.nominal_bandwidth = bw;
     }
     sweep_all_.Merge(sweep_of_plant);
     plant.bandwidth = points_ > 0 ? sweep_of_plant.Bandwidth() : kNotMeasured;
@@ -284,7 +315,8 @@ class ColumnAssessor {
     whole.excess = own_.bounds.empty() ? kNotMeasured : own_.excess[own_.worst];
     a_.reference = whole.reference;
     a_.step = whole.step;
-    if (!own_.included.empty()) a_.worst_plant = RunLabel(factory_, own_.included, a_.reference.worst_run);
+    if (!own_.included.empty())
+      a_.worst_plant = RunLabel(factory_, own_.included, a_.reference.worst_run);
     a_.bandwidth = whole.bandwidth;
     a_.peaking_db = whole.peaking_db;
     auto plant_bound = [&](std::size_t i) {

@@ -1,10 +1,9 @@
 #include "piezotune/tuning/checkpoint.hpp"
 
 #include <bit>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <type_traits>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/error.hpp"
 #include "piezotune/io/atomic_file.hpp"
@@ -19,21 +18,28 @@ namespace {
 // A field as one unsigned number: a double by its bits, an integer or a bool by its value.
 template <class T>
 std::uint64_t Encode(const T& v) {
-  if constexpr (std::is_same_v<T, double>) return std::bit_cast<std::uint64_t>(v);
-  else if constexpr (std::is_same_v<T, bool>) return v ? 1 : 0;
-  else return static_cast<std::uint64_t>(static_cast<std::int64_t>(v));
+  if constexpr (std::is_same_v<T, double>)
+    return std::bit_cast<std::uint64_t>(v);
+  else if constexpr (std::is_same_v<T, bool>)
+    return v ? 1 : 0;
+  else
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(v));
 }
 
 template <class T>
 void Decode(std::uint64_t bits, T& v) {
-  if constexpr (std::is_same_v<T, double>) v = std::bit_cast<double>(bits);
-  else if constexpr (std::is_same_v<T, bool>) v = bits != 0;
-  else v = static_cast<T>(static_cast<std::int64_t>(bits));
+  if constexpr (std::is_same_v<T, double>)
+    v = std::bit_cast<double>(bits);
+  else if constexpr (std::is_same_v<T, bool>)
+    v = bits != 0;
+  else
+    v = static_cast<T>(static_cast<std::int64_t>(bits));
 }
 
 nlohmann::json EvaluationToJson(const Evaluation& e) {
   nlohmann::json fields = nlohmann::json::array();
-  VisitEvaluationFields(e, [&](const char*, const auto& field) { fields.push_back(Encode(field)); });
+  VisitEvaluationFields(e,
+                        [&](const char*, const auto& field) { fields.push_back(Encode(field)); });
   return fields;
 }
 
@@ -41,7 +47,8 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
 Evaluation EvaluationFromJson(const nlohmann::json& fields) {
   Evaluation e;
   std::size_t i = 0;
-  VisitEvaluationFields(e, [&](const char*, auto& field) { Decode(fields.at(i++).get<std::uint64_t>(), field); });
+  VisitEvaluationFields(
+      e, [&](const char*, auto& field) { Decode(fields.at(i++).get<std::uint64_t>(), field); });
   if (i != fields.size()) throw std::out_of_range("checkpoint record: extra fields");
   return e;
 }
@@ -49,7 +56,8 @@ Evaluation EvaluationFromJson(const nlohmann::json& fields) {
 std::string RecordLine(std::size_t task, const RecordedBatch& batch) {
   nlohmann::json evaluations = nlohmann::json::array();
   for (const Evaluation& e : batch.evaluations) evaluations.push_back(EvaluationToJson(e));
-  return nlohmann::json{{"task", task}, {"points", batch.points_hash}, {"evaluations", evaluations}}.dump();
+  return nlohmann::json{{"task", task}, {"points", batch.points_hash}, {"evaluations", evaluations}}
+      .dump();
 }
 
 [[noreturn]] void Refuse(const std::filesystem::path& path, const std::string& why) {
@@ -58,12 +66,15 @@ std::string RecordLine(std::size_t task, const RecordedBatch& batch) {
 
 // Rank 0's answer on every rank (each rank reads the same shared file; this keeps them
 // from acting on different readings).
-std::uint64_t RankZeroValue(std::uint64_t mine) { return cluster::AllGatherValues<std::uint64_t>({mine}).front().front(); }
+std::uint64_t RankZeroValue(std::uint64_t mine) {
+  return cluster::AllGatherValues<std::uint64_t>({mine}).front().front();
+}
 
 }  // namespace
 
 std::string CheckpointFingerprint(const TuningSpec& spec, const std::string& model_sha256) {
-  std::string text = SpecToJson(spec).dump() + "\nmodel " + model_sha256 + "\nversion " + ToolkitVersion();
+  std::string text =
+      SpecToJson(spec).dump() + "\nmodel " + model_sha256 + "\nversion " + ToolkitVersion();
   if (spec.baseline) text += "\nbaseline " + Sha256OfFile(spec.baseline->file);
   return Sha256Hex(text);
 }
@@ -79,7 +90,10 @@ std::uint64_t PointsHash(const std::vector<std::vector<double>>& points) {
 }
 
 TuneCheckpoint::TuneCheckpoint(std::filesystem::path path, std::string fingerprint, int ranks)
-    : path_(std::move(path)), fingerprint_(std::move(fingerprint)), ranks_(ranks), writer_(cluster::IsOutputRank()) {}
+    : path_(std::move(path)),
+      fingerprint_(std::move(fingerprint)),
+      ranks_(ranks),
+      writer_(cluster::IsOutputRank()) {}
 
 TuneCheckpoint::~TuneCheckpoint() = default;
 
@@ -104,7 +118,9 @@ void TuneCheckpoint::Open(bool append) {
 std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Create(const std::filesystem::path& path,
                                                        const std::string& fingerprint, int ranks) {
   if (RankZeroValue(std::filesystem::exists(path) ? 1 : 0))
-    Refuse(path, "a checkpoint of an unfinished tune is there: continue it with --resume, or remove it to start over");
+    Refuse(path,
+           "a checkpoint of an unfinished tune is there: continue it with --resume, or remove it "
+           "to start over");
   // The file is made with the first record: a run refused at its first batch (ranks that
   // disagree, which MPI_Abort ends without unwinding) leaves none behind.
   return std::unique_ptr<TuneCheckpoint>(new TuneCheckpoint(path, fingerprint, ranks));
@@ -116,22 +132,28 @@ std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Resume(const std::filesystem::pa
   std::string text;
   if (std::filesystem::exists(path)) text = ReadWholeFile(path);
   if (RankZeroValue(text.empty() ? 0 : 1) == 0)
-    Refuse(path, "no checkpoint to resume (tune writes it beside --out as it runs and removes it when the table is written)");
+    Refuse(path,
+           "no checkpoint to resume (tune writes it beside --out as it runs and removes it when "
+           "the table is written)");
   std::istringstream lines(text);
   std::string line;
   nlohmann::json header;
   if (std::getline(lines, line)) header = nlohmann::json::parse(line, nullptr, false);
   if (!header.is_object() || header.value("schema", "") != kCheckpointSchema)
-    Refuse(path, "not a piezotune checkpoint (its first line is no {\"schema\": \"piezotune.checkpoint\"} header)");
+    Refuse(path,
+           "not a piezotune checkpoint (its first line is no {\"schema\": "
+           "\"piezotune.checkpoint\"} header)");
   if (header.value("version", 0) != kCheckpointSchemaVersion)
-    Refuse(path, "/version: checkpoint version " + header["version"].dump() + ", this piezotune reads " +
-                     std::to_string(kCheckpointSchemaVersion));
+    Refuse(path, "/version: checkpoint version " + header["version"].dump() +
+                     ", this piezotune reads " + std::to_string(kCheckpointSchemaVersion));
   if (header.value("fingerprint", "") != fingerprint)
-    Refuse(path, "/fingerprint: the checkpoint is of another spec, model, seed, option or piezotune version than this "
-                 "run; resume with the same inputs, or remove it to start over");
+    Refuse(path,
+           "/fingerprint: the checkpoint is of another spec, model, seed, option or piezotune "
+           "version than this "
+           "run; resume with the same inputs, or remove it to start over");
   if (header.value("ranks", 0) != ranks)
-    Refuse(path, "/ranks: the checkpoint was written by a run on " + header["ranks"].dump() + " MPI rank(s), this one has " +
-                     std::to_string(ranks) + "; resume on as many");
+    Refuse(path, "/ranks: the checkpoint was written by a run on " + header["ranks"].dump() +
+                     " MPI rank(s), this one has " + std::to_string(ranks) + "; resume on as many");
   // Records up to the first one that is cut short or malformed (a kill mid-write).
   std::string kept = c->Header() + "\n";
   std::size_t count = 0;
@@ -141,7 +163,8 @@ std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Resume(const std::filesystem::pa
       const nlohmann::json record = nlohmann::json::parse(line);
       const auto task = record.at("task").get<std::size_t>();
       RecordedBatch batch{record.at("points").get<std::uint64_t>(), {}};
-      for (const nlohmann::json& e : record.at("evaluations")) batch.evaluations.push_back(EvaluationFromJson(e));
+      for (const nlohmann::json& e : record.at("evaluations"))
+        batch.evaluations.push_back(EvaluationFromJson(e));
       if (c->recorded_.size() <= task) c->recorded_.resize(task + 1);
       c->recorded_[task].push_back(std::move(batch));
     } catch (const std::exception&) {
@@ -150,7 +173,8 @@ std::unique_ptr<TuneCheckpoint> TuneCheckpoint::Resume(const std::filesystem::pa
     kept += line + "\n";
     ++count;
   }
-  if (RankZeroValue(count) != count) Refuse(path, "the ranks read different checkpoints (is the folder shared by every node?)");
+  if (RankZeroValue(count) != count)
+    Refuse(path, "the ranks read different checkpoints (is the folder shared by every node?)");
   WriteFileAtomically(path, kept);
   c->Open(true);
   return c;

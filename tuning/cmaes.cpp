@@ -24,7 +24,8 @@ CmaEs::CmaEs(const Eigen::VectorXd& mean, double sigma, int lambda, std::uint64_
   cc_ = (4.0 + mueff_ / n) / (n + 4.0 + 2.0 * mueff_ / n);
   cs_ = (mueff_ + 2.0) / (n + mueff_ + 5.0);
   c1_ = 2.0 / ((n + 1.3) * (n + 1.3) + mueff_);
-  cmu_ = std::min(1.0 - c1_, 2.0 * (mueff_ - 2.0 + 1.0 / mueff_) / ((n + 2.0) * (n + 2.0) + mueff_));
+  cmu_ =
+      std::min(1.0 - c1_, 2.0 * (mueff_ - 2.0 + 1.0 / mueff_) / ((n + 2.0) * (n + 2.0) + mueff_));
   damps_ = 1.0 + 2.0 * std::max(0.0, std::sqrt((mueff_ - 1.0) / (n + 1.0)) - 1.0) + cs_;
   chi_n_ = std::sqrt(n) * (1.0 - 1.0 / (4.0 * n) + 1.0 / (21.0 * n * n));
   pc_ = Eigen::VectorXd::Zero(n_);
@@ -38,7 +39,8 @@ void CmaEs::Decompose() {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(c_);
   b_ = eigen.eigenvectors();
   eigenvalues_ = eigen.eigenvalues();
-  degenerate_ = eigen.info() != Eigen::Success || !eigenvalues_.allFinite() || eigenvalues_.minCoeff() < kMinEigenvalue;
+  degenerate_ = eigen.info() != Eigen::Success || !eigenvalues_.allFinite() ||
+                eigenvalues_.minCoeff() < kMinEigenvalue;
   if (degenerate_) eigenvalues_ = eigenvalues_.cwiseMax(kMinEigenvalue);
   inverse_sqrt_c_ = b_ * eigenvalues_.cwiseSqrt().cwiseInverse().asDiagonal() * b_.transpose();
 }
@@ -57,26 +59,31 @@ const std::vector<Eigen::VectorXd>& CmaEs::Ask() {
 void CmaEs::Tell(const std::vector<int>& order) {
   const Eigen::VectorXd old = mean_;
   mean_.setZero();
-  for (int i = 0; i < mu_; ++i) mean_ += weights_[i] * points_[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])];
+  for (int i = 0; i < mu_; ++i)
+    mean_ += weights_[i] * points_[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])];
   const Eigen::VectorXd step = (mean_ - old) / sigma_;
   ps_ = (1.0 - cs_) * ps_ + std::sqrt(cs_ * (2.0 - cs_) * mueff_) * (inverse_sqrt_c_ * step);
   const double ps_norm = ps_.norm();
-  const bool hsig = ps_norm / std::sqrt(1.0 - std::pow(1.0 - cs_, 2.0 * (generation_ + 1))) / chi_n_ <
-                    1.4 + 2.0 / (n_ + 1.0);
+  const bool hsig =
+      ps_norm / std::sqrt(1.0 - std::pow(1.0 - cs_, 2.0 * (generation_ + 1))) / chi_n_ <
+      1.4 + 2.0 / (n_ + 1.0);
   pc_ = (1.0 - cc_) * pc_ + (hsig ? std::sqrt(cc_ * (2.0 - cc_) * mueff_) : 0.0) * step;
   Eigen::MatrixXd rank_mu = Eigen::MatrixXd::Zero(n_, n_);
   for (int i = 0; i < mu_; ++i) {
-    const Eigen::VectorXd y = (points_[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])] - old) / sigma_;
+    const Eigen::VectorXd y =
+        (points_[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])] - old) / sigma_;
     rank_mu += weights_[i] * y * y.transpose();
   }
-  c_ = (1.0 - c1_ - cmu_) * c_ + c1_ * (pc_ * pc_.transpose() + (hsig ? 0.0 : cc_ * (2.0 - cc_)) * c_) + cmu_ * rank_mu;
+  c_ = (1.0 - c1_ - cmu_) * c_ +
+       c1_ * (pc_ * pc_.transpose() + (hsig ? 0.0 : cc_ * (2.0 - cc_)) * c_) + cmu_ * rank_mu;
   sigma_ = std::min(sigma_ * std::exp((cs_ / damps_) * (ps_norm / chi_n_ - 1.0)), kMaxSigma);
   ++generation_;
   Decompose();
 }
 
 bool CmaEs::Converged(double tolerance) const {
-  return degenerate_ || !std::isfinite(sigma_) || sigma_ * std::sqrt(eigenvalues_.maxCoeff()) < tolerance;
+  return degenerate_ || !std::isfinite(sigma_) ||
+         sigma_ * std::sqrt(eigenvalues_.maxCoeff()) < tolerance;
 }
 
 }  // namespace piezotune::internal

@@ -16,7 +16,7 @@ void AddDimension(const std::string& name, const Range& range, std::vector<std::
   auto ok = [](double v) { return std::isfinite(v) && v > 0.0; };
   detail::Require(ok(range.lower), "GainBounds::" + name + ".lower", range.lower, "finite and > 0");
   detail::Require(ok(range.upper) && range.upper >= range.lower, "GainBounds::" + name + ".upper",
-          range.upper, "finite and >= lower");
+                  range.upper, "finite and >= lower");
   names.push_back("log10_" + name);
   lower.push_back(std::log10(range.lower));
   upper.push_back(std::log10(range.upper));
@@ -25,7 +25,9 @@ void AddDimension(const std::string& name, const Range& range, std::vector<std::
 }  // namespace
 
 GainSpace::GainSpace(const GainBounds& b, int harmonics)
-    : tied_lambdas_(b.lambda1_equals_lambda2), has_theta_(b.theta_max.has_value()), harmonics_(harmonics) {
+    : tied_lambdas_(b.lambda1_equals_lambda2),
+      has_theta_(b.theta_max.has_value()),
+      harmonics_(harmonics) {
   detail::Require(harmonics >= 0 && harmonics <= kMaxHarmonics, "GainSpace::harmonics", harmonics,
                   "0 <= harmonics <= kMaxHarmonics");
   AddDimension("beta", b.beta, names_, lower_, upper_);
@@ -53,7 +55,7 @@ std::vector<double> GainSpace::center() const {
 GainSet GainSpace::ToGains(const std::vector<double>& x) const {
   if (x.size() != lower_.size())
     throw InputError("GainSpace::ToGains: expected " + std::to_string(lower_.size()) +
-                                " coordinates, got " + std::to_string(x.size()));
+                     " coordinates, got " + std::to_string(x.size()));
   std::size_t i = 0;
   auto next = [&] { return std::pow(10.0, x[i++]); };
   GainSet g;
@@ -89,8 +91,9 @@ std::vector<double> GainSpace::FromGains(const GainSet& g) const {
   push(g.harmonic_gain > 0.0 ? g.harmonic_gain : std::pow(10.0, lower_[x.size()]));
   for (int h = 0; h < harmonics_; ++h) {
     const std::size_t i = x.size();
-    const double phase = static_cast<std::size_t>(h) < g.harmonic_phase.size() ? g.harmonic_phase[static_cast<std::size_t>(h)]
-                                                                               : 0.5 * (lower_[i] + upper_[i]);
+    const double phase = static_cast<std::size_t>(h) < g.harmonic_phase.size()
+                             ? g.harmonic_phase[static_cast<std::size_t>(h)]
+                             : 0.5 * (lower_[i] + upper_[i]);
     x.push_back(std::clamp(phase, lower_[i], upper_[i]));
   }
   return x;

@@ -7,7 +7,8 @@ namespace piezotune {
 namespace {
 
 nlohmann::json StageToJson(const StageReport& s) {
-  return {{"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"termination", s.termination}};
+  return {
+      {"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"termination", s.termination}};
 }
 
 }  // namespace
@@ -28,7 +29,8 @@ nlohmann::json AgreementToJson(const SearchAgreement& a) {
 std::optional<SearchAgreement> AgreementOf(const GainColumn& column) {
   if (!column.metrics.is_object() || !column.metrics.contains("tuning")) return std::nullopt;
   const nlohmann::json& tuning = column.metrics["tuning"];
-  if (!tuning.is_object() || !tuning.contains("search") || !tuning["search"].is_object()) return std::nullopt;
+  if (!tuning.is_object() || !tuning.contains("search") || !tuning["search"].is_object())
+    return std::nullopt;
   // The counts follow from the starts' costs (null: no feasible point), by the tuner's rule.
   const nlohmann::json& s = tuning["search"];
   std::vector<double> costs;
@@ -42,19 +44,19 @@ namespace {
 
 nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
   nlohmann::json out = {{"cost", NumberOrNull(o.best.cost)},
-          {"violation", NumberOrNull(o.best.violation)},
-          {"feasible", o.feasible},
-          {"evaluations", o.evaluations},
-          {"global", StageToJson(o.global)},
-          {"local", StageToJson(o.local)},
-          {"interrupted", o.interrupted},
-          {"worst_case_analysis",
-           {{"rounds", o.analysis.rounds},
-            {"box_search_plants", o.analysis.search_evaluations},
-            {"added_to_active_set", o.analysis.added},
-            {"active_plants", o.analysis.active_plants},
-            {"worst_plant", o.analysis.worst_plant},
-            {"worst_cost", NumberOrNull(o.analysis.worst_badness)}}}};
+                        {"violation", NumberOrNull(o.best.violation)},
+                        {"feasible", o.feasible},
+                        {"evaluations", o.evaluations},
+                        {"global", StageToJson(o.global)},
+                        {"local", StageToJson(o.local)},
+                        {"interrupted", o.interrupted},
+                        {"worst_case_analysis",
+                         {{"rounds", o.analysis.rounds},
+                          {"box_search_plants", o.analysis.search_evaluations},
+                          {"added_to_active_set", o.analysis.added},
+                          {"active_plants", o.analysis.active_plants},
+                          {"worst_plant", o.analysis.worst_plant},
+                          {"worst_cost", NumberOrNull(o.analysis.worst_badness)}}}};
   if (o.agreement.starts > 0) out["search"] = AgreementToJson(o.agreement);
   return out;
 }
@@ -107,13 +109,14 @@ GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
                         {"score", NumberOrNull(v.score)},
                         {"columns", columns}});
   }
-  table.settings = {{"spec", SpecToJson(spec)},
-                    {"spec_file", spec.file},
-                    {"winner", result.winner},
-                    {"variants_searched", searched},
-                    {"evaluations", result.evaluations},
-                    {"columns_without_feasible_gains", left_out},
-                    {"score_note", "score = worst requirement ratio (achieved/required; <= 1 meets)"}};
+  table.settings = {
+      {"spec", SpecToJson(spec)},
+      {"spec_file", spec.file},
+      {"winner", result.winner},
+      {"variants_searched", searched},
+      {"evaluations", result.evaluations},
+      {"columns_without_feasible_gains", left_out},
+      {"score_note", "score = worst requirement ratio (achieved/required; <= 1 meets)"}};
   table.seed = spec.seed;
   table.complete = result.complete;
   table.toolkit_version = ToolkitVersion();

@@ -21,7 +21,8 @@ struct Slot {
 
 }  // namespace
 
-void RunInLockstep(std::size_t count, const std::function<void(std::size_t k, const PointEvaluator& evaluate)>& search,
+void RunInLockstep(std::size_t count,
+                   const std::function<void(std::size_t k, const PointEvaluator& evaluate)>& search,
                    const BatchEvaluator& evaluate_batch) {
   if (count == 0) return;
   std::mutex mutex;
@@ -75,7 +76,8 @@ void RunInLockstep(std::size_t count, const std::function<void(std::size_t k, co
       lock.unlock();
       try {
         answers = evaluate_batch(points);
-        if (answers.size() != points.size()) throw std::logic_error("RunInLockstep: the batch evaluator's answer count");
+        if (answers.size() != points.size())
+          throw std::logic_error("RunInLockstep: the batch evaluator's answer count");
       } catch (...) {
         batch_error = std::current_exception();
       }

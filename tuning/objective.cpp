@@ -100,7 +100,8 @@ Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<Scena
   if (w.observer_convergence > 0.0) {
     // Not measured without a peak reference rate (steps); the term is absent there.
     const double t = worst ? m.worst_observer_convergence : m.mean_observer_convergence;
-    if (!std::isnan(t)) cost += w.observer_convergence * kMillisecondsPerSecond * finite_or(t, longest);
+    if (!std::isnan(t))
+      cost += w.observer_convergence * kMillisecondsPerSecond * finite_or(t, longest);
   }
   if (w.overshoot > 0.0) {
     // Measured on step references only; the term is absent elsewhere.
@@ -111,7 +112,8 @@ Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<Scena
   if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / u.scale();
   e.cost = std::min(cost, kInfeasibleCost);
   // +-U: max |u_cmd|/U - 1 (as it always was); a range: the excess over its half-width.
-  double violation = u.symmetric() ? m.max_abs_u_cmd / u.max - 1.0 : m.range_excess(u) / (0.5 * (u.max - u.min));
+  double violation =
+      u.symmetric() ? m.max_abs_u_cmd / u.max - 1.0 : m.range_excess(u) / (0.5 * (u.max - u.min));
   if (constraints.max_overshoot_percent && !std::isnan(m.worst_overshoot_percent)) {
     const double limit = *constraints.max_overshoot_percent;
     violation = std::max(violation, limit > 0.0 ? m.worst_overshoot_percent / limit - 1.0
@@ -125,15 +127,22 @@ Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<Scena
 ColumnObjective::ColumnObjective(std::vector<Scenario> robust, std::vector<Scenario> sweep,
                                  ObjectiveSpec objective, ColumnConstraints constraints,
                                  double required_bandwidth, int threads)
-    : robust_(std::move(robust)), sweep_(std::move(sweep)), objective_(objective),
-      constraints_(constraints), required_bandwidth_(required_bandwidth), threads_(threads) {
+    : robust_(std::move(robust)),
+      sweep_(std::move(sweep)),
+      objective_(objective),
+      constraints_(constraints),
+      required_bandwidth_(required_bandwidth),
+      threads_(threads) {
   for (const auto* set : {&robust_, &sweep_})
     for (const Scenario& s : *set) samples_ += s.num_samples();
 }
 
-Evaluation ColumnObjective::Evaluate(const GainSet& gains) const { return EvaluateMany({gains}).front(); }
+Evaluation ColumnObjective::Evaluate(const GainSet& gains) const {
+  return EvaluateMany({gains}).front();
+}
 
-std::vector<Evaluation> ColumnObjective::EvaluateMany(const std::vector<GainSet>& candidates) const {
+std::vector<Evaluation> ColumnObjective::EvaluateMany(
+    const std::vector<GainSet>& candidates) const {
   const std::size_t per_candidate = robust_.size() + sweep_.size();
   std::vector<Scenario> batch;
   batch.reserve(candidates.size() * per_candidate);
@@ -145,7 +154,8 @@ std::vector<Evaluation> ColumnObjective::EvaluateMany(const std::vector<GainSet>
       }
   const auto start = std::chrono::steady_clock::now();
   const std::vector<ScenarioResult> results = RunBatch(batch, {threads_});
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::vector<Evaluation> out;
   out.reserve(candidates.size());
   for (std::size_t c = 0; c < candidates.size(); ++c) {
@@ -155,7 +165,8 @@ std::vector<Evaluation> ColumnObjective::EvaluateMany(const std::vector<GainSet>
   return out;
 }
 
-Evaluation ColumnObjective::Score(const std::vector<Scenario>& batch, const std::vector<ScenarioResult>& results,
+Evaluation ColumnObjective::Score(const std::vector<Scenario>& batch,
+                                  const std::vector<ScenarioResult>& results,
                                   std::size_t first) const {
   const std::size_t sweep_begin = first + robust_.size(), sweep_end = sweep_begin + sweep_.size();
   Evaluation e = ScoreRuns(batch, results, first, sweep_begin, objective_, constraints_);
@@ -180,8 +191,10 @@ Evaluation ColumnObjective::Score(const std::vector<Scenario>& batch, const std:
   const double w = objective_.weights.bandwidth;
   if (w > 0.0 && required_bandwidth_ > 0.0) {
     const double bw = e.nominal_bandwidth;
-    const double shortfall = bw > 0.0 ? std::max(0.0, required_bandwidth_ / bw - 1.0) : kInfeasibleCost;
-    e.cost = std::min(e.cost + w * kPercent * std::min(shortfall, kInfeasibleCost), kInfeasibleCost);
+    const double shortfall =
+        bw > 0.0 ? std::max(0.0, required_bandwidth_ / bw - 1.0) : kInfeasibleCost;
+    e.cost =
+        std::min(e.cost + w * kPercent * std::min(shortfall, kInfeasibleCost), kInfeasibleCost);
   }
   return e;
 }

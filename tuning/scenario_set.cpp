@@ -1,24 +1,23 @@
 #include "piezotune/tuning/scenario_set.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numeric>
 #include <stdexcept>
 
-#include <Eigen/Dense>
-
 #include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
-#include "piezotune/sim/feasibility.hpp"
 #include "piezotune/sim/cluster.hpp"
+#include "piezotune/sim/feasibility.hpp"
 #include "piezotune/sim/random.hpp"
 
 namespace piezotune {
 
 namespace {
 
-constexpr std::uint64_t kPlantStream = 0x504c414e54ULL;  // "PLANT": the robust-set draws
+constexpr std::uint64_t kPlantStream = 0x504c414e54ULL;   // "PLANT": the robust-set draws
 constexpr std::uint64_t kSearchStream = 0x5345415243ULL;  // "SEARC": worst-case search plants
 constexpr int kMaxDrawAttempts = 1000;  // redraws of a sample that violates Validate()
 // Relative size of a negative covariance eigenvalue still taken as round-off.
@@ -54,7 +53,8 @@ std::vector<RobustPlant> BoxDraws(const PlantParameters& nominal, const Robustne
                          "% gives no valid plant (PlantParameters::Validate) in " +
                          std::to_string(kMaxDrawAttempts) + " draws");
       std::vector<double> offsets;
-      for (std::size_t j = 0; j < r.parameters.size(); ++j) offsets.push_back(half * (2.0 * random.Uniform() - 1.0));
+      for (std::size_t j = 0; j < r.parameters.size(); ++j)
+        offsets.push_back(half * (2.0 * random.Uniform() - 1.0));
       RobustPlant p = BoxPlant(nominal, r, offsets, "draw " + std::to_string(i + 1));
       if (Valid(p.parameters)) {
         out.push_back(std::move(p));
@@ -97,8 +97,7 @@ std::vector<RobustPlant> CovarianceDraws(const ModelFile& model, const std::stri
     throw InputError(model_file + ": /covariance/matrix: not positive semi-definite (eigenvalue " +
                      FormatNumber(values.minCoeff()) + ")");
   // P = V diag(max(l, 0)) V^T = S S^T with S = V diag(sqrt(max(l, 0))).
-  const Eigen::MatrixXd s =
-      eigen.eigenvectors() * values.cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  const Eigen::MatrixXd s = eigen.eigenvectors() * values.cwiseMax(0.0).cwiseSqrt().asDiagonal();
   std::vector<RobustPlant> out;
   PlantParameters nominal_copy = nominal;  // Field() takes a mutable plant
   for (int k = 0; k < r.samples; ++k) {
@@ -117,7 +116,8 @@ std::vector<RobustPlant> CovarianceDraws(const ModelFile& model, const std::stri
         std::string label = "draw " + std::to_string(k + 1);
         for (int i = 0; i < n; ++i) {
           char deviation[32];
-          std::snprintf(deviation, sizeof deviation, "%+.2g %%", 100.0 * d(i) / *Field(nominal_copy, names[i]));
+          std::snprintf(deviation, sizeof deviation, "%+.2g %%",
+                        100.0 * d(i) / *Field(nominal_copy, names[i]));
           label += (i == 0 ? " " : ", ") + names[i] + " " + deviation;
         }
         out.push_back({q, label, {}});
@@ -167,8 +167,8 @@ RobustPlant BoxPlant(const PlantParameters& nominal, const RobustnessSpec& robus
 }
 
 std::vector<RobustPlant> SamplePlants(const ModelFile& model, const std::string& model_file,
-                                      const RobustnessSpec& robustness, const VoltageRange& saturation,
-                                      std::uint64_t seed) {
+                                      const RobustnessSpec& robustness,
+                                      const VoltageRange& saturation, std::uint64_t seed) {
   PlantParameters nominal = model.parameters;
   nominal.U = saturation;
   std::vector<RobustPlant> plants;
@@ -188,9 +188,13 @@ std::vector<RobustPlant> SamplePlants(const ModelFile& model, const std::string&
 
 ScenarioFactory::ScenarioFactory(const TuningSpec& spec, const ModelFile& model,
                                  const std::string& model_file, int threads)
-    : sample_time_(spec.sample_time), measurement_(spec.measurement), delays_(spec.delays),
-      seed_(spec.seed), noise_seeds_(spec.robustness.noise_seeds),
-      exclude_infeasible_(spec.infeasible == InfeasiblePolicy::kExclude), threads_(threads),
+    : sample_time_(spec.sample_time),
+      measurement_(spec.measurement),
+      delays_(spec.delays),
+      seed_(spec.seed),
+      noise_seeds_(spec.robustness.noise_seeds),
+      exclude_infeasible_(spec.infeasible == InfeasiblePolicy::kExclude),
+      threads_(threads),
       nominal_(model.parameters),
       plants_(SamplePlants(model, model_file, spec.robustness, spec.saturation, spec.seed)) {
   nominal_.U = spec.saturation;
@@ -213,12 +217,14 @@ ReferenceFeasibility ScenarioFactory::ComputeFeasibility(const Signal& reference
   inputs.Add(sample_time_);
   inputs.Add(duration);
   for (const RobustPlant& p : plants_)
-    for (const double v : {p.parameters.a, p.parameters.b, p.parameters.dp, p.parameters.A, p.parameters.B,
-                           p.parameters.C, p.parameters.U.min, p.parameters.U.max})
+    for (const double v : {p.parameters.a, p.parameters.b, p.parameters.dp, p.parameters.A,
+                           p.parameters.B, p.parameters.C, p.parameters.U.min, p.parameters.U.max})
       inputs.Add(v);
   f.bounds = cluster::Map<FeasibilityBound>(
       plants_.size(), threads_,
-      [&](std::size_t i) { return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration); },
+      [&](std::size_t i) {
+        return InverseVoltageBound(plants_[i].parameters, reference, sample_time_, duration);
+      },
       inputs.value);
   for (std::size_t i = 0; i < plants_.size(); ++i) {
     f.excess.push_back(nominal_.U.excess(f.bounds[i].min_voltage, f.bounds[i].max_voltage));
@@ -290,21 +296,22 @@ std::vector<Scenario> ScenarioFactory::Nominal(const Signal& reference, const Va
   return {Base(nominal_, reference, variant, gains, delays_.front(), Random::Derive(seed_, 0))};
 }
 
-std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust, const Variant& variant,
-                                             const GainSet& gains) const {
+std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust,
+                                             const Variant& variant, const GainSet& gains) const {
   std::vector<std::size_t> all(plants_.size());
   std::iota(all.begin(), all.end(), std::size_t{0});
   return Sweep(sweep, robust, variant, gains, all);
 }
 
-std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust, const Variant& variant,
-                                             const GainSet& gains,
+std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust,
+                                             const Variant& variant, const GainSet& gains,
                                              const std::vector<std::size_t>& plants) const {
   std::vector<Scenario> out;
   const std::vector<Signal> sines = ExpandSweep(sweep);
   if (!robust) {
     for (const Signal& sine : sines)
-      out.push_back(Base(nominal_, sine, variant, gains, delays_.front(), Random::Derive(seed_, 0)));
+      out.push_back(
+          Base(nominal_, sine, variant, gains, delays_.front(), Random::Derive(seed_, 0)));
     return out;
   }
   for (const std::size_t p : plants) {
@@ -312,7 +319,8 @@ std::vector<Scenario> ScenarioFactory::Sweep(const Signal& sweep, bool robust, c
     for (const int delay : delays_) {
       const std::uint64_t seed = Random::Derive(seed_, index);
       index += static_cast<std::uint64_t>(noise_seeds_);
-      for (const Signal& sine : sines) out.push_back(Base(plants_.at(p).parameters, sine, variant, gains, delay, seed));
+      for (const Signal& sine : sines)
+        out.push_back(Base(plants_.at(p).parameters, sine, variant, gains, delay, seed));
     }
   }
   return out;

@@ -1,14 +1,14 @@
+#include "piezotune/internal/tuning/search.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <nlopt.hpp>
 #include <string>
 #include <vector>
 
-#include <nlopt.hpp>
-
 #include "piezotune/error.hpp"
 #include "piezotune/sim/random.hpp"
-#include "piezotune/internal/tuning/search.hpp"
 
 namespace piezotune {
 
@@ -24,8 +24,9 @@ std::vector<std::vector<double>> StartsOf(const std::vector<BestPoint>& found) {
   std::vector<const BestPoint*> ranked;
   for (const BestPoint& b : found)
     if (b.has_any()) ranked.push_back(&b);
-  std::stable_sort(ranked.begin(), ranked.end(),
-                   [](const BestPoint* a, const BestPoint* b) { return RanksBefore(a->best(), b->best()); });
+  std::stable_sort(ranked.begin(), ranked.end(), [](const BestPoint* a, const BestPoint* b) {
+    return RanksBefore(a->best(), b->best());
+  });
   std::vector<std::vector<double>> out;
   for (const BestPoint* b : ranked)
     if (std::find(out.begin(), out.end(), b->best_x()) == out.end()) out.push_back(b->best_x());
@@ -42,8 +43,9 @@ std::vector<double> CostsOf(const std::vector<BestPoint>& found) {
 // The polish: a local search from each start, in lockstep, local_evaluations each. The
 // column's candidates are the polished points, best first; its agreement is theirs.
 void PolishCandidates(const GainSpace& space, const AlgorithmSpec& algorithm,
-                      const std::vector<std::vector<double>>& starts, const std::vector<double>& found_costs,
-                      std::uint64_t seed, StopFlags stop, ColumnEvaluations& column, ColumnOutcome& out) {
+                      const std::vector<std::vector<double>>& starts,
+                      const std::vector<double>& found_costs, std::uint64_t seed, StopFlags stop,
+                      ColumnEvaluations& column, ColumnOutcome& out) {
   out.local.algorithm = ToString(algorithm.local);
   if (stop.requested() || starts.empty()) {
     out.local.termination = "interrupted";
@@ -55,8 +57,9 @@ void PolishCandidates(const GainSpace& space, const AlgorithmSpec& algorithm,
     out.agreement = AgreementOfStarts(found_costs);
     return;
   }
-  const std::vector<BestPoint> polished = LocalSearchesInLockstep(
-      space, algorithm, starts, algorithm.local_evaluations, Random::Derive(seed, kPolishStream), stop, column, out.local);
+  const std::vector<BestPoint> polished =
+      LocalSearchesInLockstep(space, algorithm, starts, algorithm.local_evaluations,
+                              Random::Derive(seed, kPolishStream), stop, column, out.local);
   out.agreement = AgreementOfStarts(CostsOf(polished));
   out.candidates = StartsOf(polished);
 }
@@ -70,9 +73,11 @@ DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const
     if (journal && journal->replay && journal->next < journal->replay->size()) {
       const RecordedBatch& recorded = (*journal->replay)[journal->next++];
       if (recorded.points_hash != hash || recorded.evaluations.size() != points.size())
-        throw InputError(journal->checkpoint->path().string() + ": batch " + std::to_string(journal->next) +
-                         " of task " + std::to_string(journal->task) +
-                         " was recorded for other points than this run asks for (the checkpoint does not fit this "
+        throw InputError(journal->checkpoint->path().string() + ": batch " +
+                         std::to_string(journal->next) + " of task " +
+                         std::to_string(journal->task) +
+                         " was recorded for other points than this run asks for (the checkpoint "
+                         "does not fit this "
                          "run); remove it to start over");
       return recorded.evaluations;
     }
@@ -92,7 +97,8 @@ DecisionBatchEvaluator ObjectiveOnPoints(const ColumnObjective& objective, const
 ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace& space,
                          const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
                          const EvaluationCallback& on_evaluation, const std::vector<double>* start,
-                         const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts) {
+                         const EvaluationObserver& on_point,
+                         const std::vector<std::vector<double>>& starts) {
   const auto started = Clock::now();
   // NLopt's RNG is thread-local: seeding here makes this column's stochastic stages
   // reproducible whatever else runs on other threads.
@@ -112,7 +118,8 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
     PolishCandidates(space, algorithm, starts, {}, seed, stop, column, out);
   } else {
     Search search(column.Single(), stop);
-    int global_budget = algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
+    int global_budget =
+        algorithm.global == GlobalAlgorithm::kNone ? 0 : algorithm.global_evaluations;
     int start_evaluations = 0;
     double start_cost = kInf;
     if (start && !stop.requested()) {
@@ -123,7 +130,8 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
     }
     GlobalStage(space, algorithm, x0, global_budget, search, out.global);
     out.global.evaluations += start_evaluations;
-    const std::vector<double> polish_start = column.best().has_any() ? column.best().best_x() : space.center();
+    const std::vector<double> polish_start =
+        column.best().has_any() ? column.best().best_x() : space.center();
     if (stop.requested()) {
       out.local.algorithm = ToString(algorithm.local);
       out.local.termination = "interrupted";
@@ -141,7 +149,8 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
       if (!stop.requested()) LocalStage(space, half, search, x0, second);
       out.local.algorithm = first.algorithm + " from the global best, then from the start";
       out.local.evaluations = first.evaluations + second.evaluations;
-      out.local.termination = first.termination + "; " + (second.termination.empty() ? "interrupted" : second.termination);
+      out.local.termination = first.termination + "; " +
+                              (second.termination.empty() ? "interrupted" : second.termination);
     }
   }
   out.interrupted = stop.requested();
@@ -162,11 +171,11 @@ ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace
 
 ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
                              const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
-                             const EvaluationCallback& on_evaluation, const std::vector<double>* start,
-                             const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts,
-                             TaskJournal* journal) {
-  ColumnOutcome out = SearchImpl(ObjectiveOnPoints(objective, space, journal), space, algorithm, seed, stop,
-                                 on_evaluation, start, on_point, starts);
+                             const EvaluationCallback& on_evaluation,
+                             const std::vector<double>* start, const EvaluationObserver& on_point,
+                             const std::vector<std::vector<double>>& starts, TaskJournal* journal) {
+  ColumnOutcome out = SearchImpl(ObjectiveOnPoints(objective, space, journal), space, algorithm,
+                                 seed, stop, on_evaluation, start, on_point, starts);
   out.samples = static_cast<std::int64_t>(out.evaluations) * objective.samples_per_evaluation();
   return out;
 }
@@ -175,7 +184,8 @@ ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& 
 
 std::string SearchAgreement::warning() const {
   if (!warn()) return "";
-  return "fewer than " + std::to_string(kMinAgreeingStarts) + " starts agree: the optimum may not be the global one";
+  return "fewer than " + std::to_string(kMinAgreeingStarts) +
+         " starts agree: the optimum may not be the global one";
 }
 
 SearchAgreement AgreementOfStarts(std::vector<double> costs) {
@@ -199,14 +209,16 @@ ColumnOutcome TuneColumn(const ColumnObjective& objective, const GainSpace& spac
                          const std::atomic<bool>* stop,
                          const std::function<void(int, const Evaluation&, bool)>& on_evaluation,
                          const std::vector<double>* start, const EvaluationObserver& on_point) {
-  return internal::TuneColumnImpl(objective, space, algorithm, seed, internal::StopFlags{stop, nullptr}, on_evaluation, start,
-                        on_point);
+  return internal::TuneColumnImpl(objective, space, algorithm, seed,
+                                  internal::StopFlags{stop, nullptr}, on_evaluation, start,
+                                  on_point);
 }
 
 ColumnOutcome SearchGains(const DecisionBatchEvaluator& evaluate, const GainSpace& space,
-                          const AlgorithmSpec& algorithm, std::uint64_t seed, const std::atomic<bool>* stop,
-                          const std::vector<double>* start) {
-  return internal::SearchImpl(evaluate, space, algorithm, seed, internal::StopFlags{stop, nullptr}, {}, start, {});
+                          const AlgorithmSpec& algorithm, std::uint64_t seed,
+                          const std::atomic<bool>* stop, const std::vector<double>* start) {
+  return internal::SearchImpl(evaluate, space, algorithm, seed, internal::StopFlags{stop, nullptr},
+                              {}, start, {});
 }
 
 }  // namespace piezotune

@@ -1,14 +1,13 @@
 #include <algorithm>
 #include <map>
 #include <memory>
+#include <nlopt.hpp>
 #include <numeric>
 #include <string>
 #include <vector>
 
-#include <nlopt.hpp>
-
-#include "piezotune/sim/random.hpp"
 #include "piezotune/internal/tuning/search.hpp"
+#include "piezotune/sim/random.hpp"
 
 namespace piezotune::internal {
 
@@ -21,13 +20,20 @@ constexpr std::uint64_t kStartStream = 0x5354415254ULL;  // "START": the multist
 
 std::string ResultName(nlopt::result r) {
   switch (r) {
-    case nlopt::SUCCESS: return "success";
-    case nlopt::STOPVAL_REACHED: return "stopval reached";
-    case nlopt::FTOL_REACHED: return "ftol reached";
-    case nlopt::XTOL_REACHED: return "xtol reached";
-    case nlopt::MAXEVAL_REACHED: return "budget";
-    case nlopt::MAXTIME_REACHED: return "maxtime reached";
-    default: return "nlopt result " + std::to_string(static_cast<int>(r));
+    case nlopt::SUCCESS:
+      return "success";
+    case nlopt::STOPVAL_REACHED:
+      return "stopval reached";
+    case nlopt::FTOL_REACHED:
+      return "ftol reached";
+    case nlopt::XTOL_REACHED:
+      return "xtol reached";
+    case nlopt::MAXEVAL_REACHED:
+      return "budget";
+    case nlopt::MAXTIME_REACHED:
+      return "maxtime reached";
+    default:
+      return "nlopt result " + std::to_string(static_cast<int>(r));
   }
 }
 
@@ -68,7 +74,8 @@ void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, const std::vect
     return;
   }
   if (a.global == GlobalAlgorithm::kIsres || a.global == GlobalAlgorithm::kOrigDirectL) {
-    nlopt::opt opt(a.global == GlobalAlgorithm::kIsres ? nlopt::GN_ISRES : nlopt::GN_ORIG_DIRECT_L, n);
+    nlopt::opt opt(a.global == GlobalAlgorithm::kIsres ? nlopt::GN_ISRES : nlopt::GN_ORIG_DIRECT_L,
+                   n);
     SetBounds(opt, space);
     if (a.population > 0 && a.global == GlobalAlgorithm::kIsres)
       opt.set_population(static_cast<unsigned>(a.population));
@@ -139,24 +146,29 @@ bool RanksBefore(const Evaluation& x, const Evaluation& y) {
 }
 
 // The points e[begin, begin + count) in Deb's order (equals keep their order).
-std::vector<int> RankPoints(const std::vector<Evaluation>& e, std::size_t begin, std::size_t count) {
+std::vector<int> RankPoints(const std::vector<Evaluation>& e, std::size_t begin,
+                            std::size_t count) {
   std::vector<int> order(count);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return RanksBefore(e[begin + static_cast<std::size_t>(a)], e[begin + static_cast<std::size_t>(b)]);
+    return RanksBefore(e[begin + static_cast<std::size_t>(a)],
+                       e[begin + static_cast<std::size_t>(b)]);
   });
   return order;
 }
 
 // The global stages whose rounds are batches of many points (and whose polish runs from
 // several candidates in lockstep).
-bool Batched(GlobalAlgorithm g) { return g == GlobalAlgorithm::kMultistart || g == GlobalAlgorithm::kCmaes; }
+bool Batched(GlobalAlgorithm g) {
+  return g == GlobalAlgorithm::kMultistart || g == GlobalAlgorithm::kCmaes;
+}
 
 // `count` points of the log-gain box: the given start (the baseline) first, then a Latin
 // hypercube (each dimension cut into as many strata as points, one point in each, at a
 // uniform place), drawn from the column's seed.
-std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int count, std::uint64_t seed,
-                                                  const std::vector<double>* start) {
+std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int count,
+                                                std::uint64_t seed,
+                                                const std::vector<double>* start) {
   std::vector<std::vector<double>> out;
   if (start) out.push_back(*start);
   const std::size_t cube = static_cast<std::size_t>(count) - out.size();
@@ -173,7 +185,8 @@ std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int coun
     }
     const double lo = space.lower()[d], width = space.upper()[d] - lo;
     for (std::size_t k = 0; k < cube; ++k)
-      points[k][d] = lo + width * (static_cast<double>(strata[k]) + random.Uniform()) / static_cast<double>(cube);
+      points[k][d] = lo + width * (static_cast<double>(strata[k]) + random.Uniform()) /
+                              static_cast<double>(cube);
   }
   out.insert(out.end(), points.begin(), points.end());
   return out;
@@ -183,10 +196,11 @@ std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int coun
 // in lockstep: each round of theirs is one batch of every waiting search's point. Returns
 // each search's best, in start order; `report` gets the summed evaluations and the count
 // of each termination.
-std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space, const AlgorithmSpec& algorithm,
-                                               const std::vector<std::vector<double>>& starts, int budget,
-                                               std::uint64_t seed, StopFlags stop, ColumnEvaluations& column,
-                                               StageReport& report) {
+std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space,
+                                               const AlgorithmSpec& algorithm,
+                                               const std::vector<std::vector<double>>& starts,
+                                               int budget, std::uint64_t seed, StopFlags stop,
+                                               ColumnEvaluations& column, StageReport& report) {
   AlgorithmSpec each = algorithm;
   each.local = algorithm.local == LocalAlgorithm::kNone ? LocalAlgorithm::kCobyla : algorithm.local;
   each.local_evaluations = std::max(budget, 1);
@@ -196,7 +210,8 @@ std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space, const Alg
   internal::RunInLockstep(
       starts.size(),
       [&](std::size_t k, const internal::PointEvaluator& evaluate) {
-        nlopt::srand(static_cast<unsigned long>(Random::Derive(seed, k)));  // this thread's NLopt RNG
+        nlopt::srand(
+            static_cast<unsigned long>(Random::Derive(seed, k)));  // this thread's NLopt RNG
         searches[k] = std::make_unique<Search>(evaluate, stop);
         LocalStage(space, each, *searches[k], starts[k], reports[k]);
       },
@@ -211,20 +226,25 @@ std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space, const Alg
   }
   report.termination.clear();
   for (const auto& [reason, n] : terminations)
-    report.termination += (report.termination.empty() ? "" : ", ") + std::to_string(n) + " " + reason;
+    report.termination +=
+        (report.termination.empty() ? "" : ", ") + std::to_string(n) + " " + reason;
   std::vector<BestPoint> out;
-  for (const std::unique_ptr<Search>& search : searches) out.push_back(search ? search->points() : BestPoint{});
+  for (const std::unique_ptr<Search>& search : searches)
+    out.push_back(search ? search->points() : BestPoint{});
   return out;
 }
 
 // The multistart stage: a local search from each of the multistart's points, with
 // global_evaluations / starts evaluations each.
-std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
-                                       const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
+std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSpec& algorithm,
+                                       std::uint64_t seed, const std::vector<double>* start,
+                                       StopFlags stop, ColumnEvaluations& column,
                                        StageReport& report) {
-  const std::vector<std::vector<double>> starts = LatinHypercube(space, algorithm.starts, seed, start);
-  std::vector<BestPoint> out = LocalSearchesInLockstep(space, algorithm, starts, algorithm.global_evaluations / algorithm.starts,
-                                                       seed, stop, column, report);
+  const std::vector<std::vector<double>> starts =
+      LatinHypercube(space, algorithm.starts, seed, start);
+  std::vector<BestPoint> out = LocalSearchesInLockstep(
+      space, algorithm, starts, algorithm.global_evaluations / algorithm.starts, seed, stop, column,
+      report);
   report.algorithm = "multistart(" + report.algorithm + ")";
   return out;
 }

@@ -29,7 +29,6 @@ std::string Sci(double v) {
   return text;
 }
 
-
 std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
   if (std::isinf(a.bandwidth)) return ">" + FixedText(sweep.to, 0);
   return FixedText(a.bandwidth, 1);
@@ -37,35 +36,39 @@ std::string BandwidthText(const ColumnAssessment& a, const Signal& sweep) {
 
 void PrintHeader(std::ostream& out) {
   char line[256];
-  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
-                "column", "beta", "alpha", "lambda1", "lambda2", "gamma", "error %", "max|u| V", "settling ms",
-                "overshoot %", "step|u| V", "bandwidth Hz", "meets");
+  std::snprintf(line, sizeof line,
+                "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n", "column",
+                "beta", "alpha", "lambda1", "lambda2", "gamma", "error %", "max|u| V",
+                "settling ms", "overshoot %", "step|u| V", "bandwidth Hz", "meets");
   out << line;
 }
 
 void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment& a) {
   const SpecColumn& c = spec.column(a.name);
   std::string error = FixedText(a.reference.worst_error_percent, 3);
-  if (c.requirements.max_error_percent) error += "/" + FixedText(*c.requirements.max_error_percent, 1);
+  if (c.requirements.max_error_percent)
+    error += "/" + FixedText(*c.requirements.max_error_percent, 1);
   std::string settling = FixedText(1e3 * a.step.worst_settling_time, 2);
-  if (c.requirements.settling_time) settling += "/" + FixedText(1e3 * *c.requirements.settling_time, 1);
+  if (c.requirements.settling_time)
+    settling += "/" + FixedText(1e3 * *c.requirements.settling_time, 1);
   std::string overshoot = FixedText(a.step.worst_overshoot_percent, 1);
-  if (c.requirements.max_overshoot_percent) overshoot += "/" + FixedText(*c.requirements.max_overshoot_percent, 1);
+  if (c.requirements.max_overshoot_percent)
+    overshoot += "/" + FixedText(*c.requirements.max_overshoot_percent, 1);
   std::string bandwidth = BandwidthText(a, spec.sweep);
   if (c.requirements.min_bandwidth) bandwidth += "/" + FixedText(*c.requirements.min_bandwidth, 0);
   std::string failed = a.reference.finite() && a.step.diverged == 0 ? "" : "diverged";
   for (const RequirementCheck& check : a.checks)
     if (!check.met) failed += (failed.empty() ? "" : ",") + check.name;
   char line[320];
-  std::snprintf(line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
-                a.name.c_str(), Sci(a.gains.beta).c_str(), Sci(a.gains.alpha).c_str(),
-                Sci(a.gains.lambda1).c_str(), Sci(a.gains.lambda2).c_str(),
-                Sci(a.gains.gamma).c_str(), error.c_str(), FixedText(a.reference.max_abs_u_cmd, 2).c_str(),
-                settling.c_str(), overshoot.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
-                a.meets ? "yes" : ("no: " + failed).c_str());
+  std::snprintf(
+      line, sizeof line, "  %-8s %-9s %-9s %-9s %-9s %-9s %11s %9s %11s %11s %10s %12s  %s\n",
+      a.name.c_str(), Sci(a.gains.beta).c_str(), Sci(a.gains.alpha).c_str(),
+      Sci(a.gains.lambda1).c_str(), Sci(a.gains.lambda2).c_str(), Sci(a.gains.gamma).c_str(),
+      error.c_str(), FixedText(a.reference.max_abs_u_cmd, 2).c_str(), settling.c_str(),
+      overshoot.c_str(), Sci(a.step.max_abs_u_cmd).c_str(), bandwidth.c_str(),
+      a.meets ? "yes" : ("no: " + failed).c_str());
   out << line;
 }
-
 
 // "10.00" for +-10 V, "[0.00, 10.00]" for a range (FixedText digits).
 std::string RangeText(const VoltageRange& u, int digits) {
@@ -78,25 +81,28 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
   out << "\nfeasibility bound (peak |u| of the plant's exact inverse) and worst case found:\n";
   for (std::size_t c = 0; c < winner.assessments.size(); ++c) {
     const ColumnAssessment& a = winner.assessments[c];
-    out << "  " << a.name << ": bound " << FixedText(a.nominal_bound, 2) << " V nominal, " << FixedText(a.worst_bound.bound, 2)
-        << " V worst (" << a.worst_bound.plant << ")";
+    out << "  " << a.name << ": bound " << FixedText(a.nominal_bound, 2) << " V nominal, "
+        << FixedText(a.worst_bound.bound, 2) << " V worst (" << a.worst_bound.plant << ")";
     if (!spec.saturation.symmetric())
-      out << ", which needs " << RangeText({a.worst_bound.min_voltage, a.worst_bound.max_voltage}, 2) << " V";
+      out << ", which needs "
+          << RangeText({a.worst_bound.min_voltage, a.worst_bound.max_voltage}, 2) << " V";
     if (!a.infeasible.empty())
-      out << "; " << a.infeasible.size() << " plant" << (a.infeasible.size() == 1 ? "" : "s") << " above U = "
-          << RangeText(spec.saturation, 2) << " V " << (a.excluded ? "excluded" : "NOT excluded");
+      out << "; " << a.infeasible.size() << " plant" << (a.infeasible.size() == 1 ? "" : "s")
+          << " above U = " << RangeText(spec.saturation, 2) << " V "
+          << (a.excluded ? "excluded" : "NOT excluded");
     out << "\n    worst error at " << a.worst_plant;
     for (const ColumnOutcome& o : winner.columns) {
       if (o.name != a.name) continue;
-      out << "; analysis: " << o.analysis.rounds << " round" << (o.analysis.rounds == 1 ? "" : "s") << ", "
-          << o.analysis.search_evaluations << " box-search plants, active set " << o.analysis.active_plants
-          << " plants";
+      out << "; analysis: " << o.analysis.rounds << " round" << (o.analysis.rounds == 1 ? "" : "s")
+          << ", " << o.analysis.search_evaluations << " box-search plants, active set "
+          << o.analysis.active_plants << " plants";
       if (!o.analysis.worst_plant.empty()) out << ", worst plant found: " << o.analysis.worst_plant;
       if (o.agreement.starts > 0) out << "\n    search: " << AgreementText(o.agreement);
     }
     const SpecColumn& sc = spec.column(a.name);
-    const std::string tracking = TrackingText(a.reference.worst_error_percent, a.misalignment_floor, a.error_convergence,
-                                              sc.requirements.max_error_percent.value_or(kNotMeasured));
+    const std::string tracking =
+        TrackingText(a.reference.worst_error_percent, a.misalignment_floor, a.error_convergence,
+                     sc.requirements.max_error_percent.value_or(kNotMeasured));
     if (!tracking.empty()) out << "\n    tracking: " << tracking;
     out << "\n";
   }
@@ -106,9 +112,13 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
 
 std::string AgreementText(const SearchAgreement& a) {
   std::ostringstream s;
-  s << a.agreeing << " of " << a.starts << " starts agree within " << 100.0 * kAgreementTolerance << "% (cost ";
-  if (a.feasible == 0) s << "none feasible";
-  else s << Sci(a.best_cost) << " best, " << Sci(a.worst_cost) << " worst of " << a.feasible << " feasible";
+  s << a.agreeing << " of " << a.starts << " starts agree within " << 100.0 * kAgreementTolerance
+    << "% (cost ";
+  if (a.feasible == 0)
+    s << "none feasible";
+  else
+    s << Sci(a.best_cost) << " best, " << Sci(a.worst_cost) << " worst of " << a.feasible
+      << " feasible";
   s << ")";
   if (a.warn()) s << "; WARNING: " << a.warning();
   return s.str();
@@ -118,14 +128,18 @@ std::string TrackingText(double worst, double floor, double convergence, double 
   std::ostringstream s;
   s << std::setprecision(3);
   if (!std::isnan(floor))
-    s << "worst " << worst << " % against a misalignment floor of " << floor << " % (the compensated delay's "
+    s << "worst " << worst << " % against a misalignment floor of " << floor
+      << " % (the compensated delay's "
       << "largest |d - d_c| at the reference's frequency)";
   if (!std::isnan(convergence)) {
     if (!s.str().empty()) s << "; ";
     s << "within " << required << " % ";
-    if (std::isinf(convergence)) s << "NOT reached by every run";
-    else if (convergence == 0.0) s << "from the first sample in every run";
-    else s << "after " << convergence << " s in every run";
+    if (std::isinf(convergence))
+      s << "NOT reached by every run";
+    else if (convergence == 0.0)
+      s << "from the first sample in every run";
+    else
+      s << "after " << convergence << " s in every run";
   }
   return s.str();
 }
@@ -141,43 +155,48 @@ std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory
   }
   if (r.kind == RobustnessKind::kCovariance) s << " (covariance draws at " << r.scale << " sigma)";
   s << " x delay" << (factory.delays().size() == 1 ? " " : "s {");
-  for (std::size_t i = 0; i < factory.delays().size(); ++i) s << (i ? ", " : "") << factory.delays()[i];
-  s << (factory.delays().size() == 1 ? "" : "}") << " samples x " << factory.noise_seeds() << " noise seed"
-    << (factory.noise_seeds() == 1 ? "" : "s");
+  for (std::size_t i = 0; i < factory.delays().size(); ++i)
+    s << (i ? ", " : "") << factory.delays()[i];
+  s << (factory.delays().size() == 1 ? "" : "}") << " samples x " << factory.noise_seeds()
+    << " noise seed" << (factory.noise_seeds() == 1 ? "" : "s");
   return s.str();
 }
 
 std::string VariantText(const Variant& v) {
   return ToString(v.control_law) + ", n=" + ToString(v.nominal_term) +
          (v.hysteresis_feedforward ? ", hysteresis ff" : "") + ", observer " +
-         ToString(v.observer_model) + ", " + ToString(v.discretization) + " N=" +
-         std::to_string(v.substeps);
+         ToString(v.observer_model) + ", " + ToString(v.discretization) +
+         " N=" + std::to_string(v.substeps);
 }
 
-
 void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile& model,
-                      const std::string& spec_path, const std::string& model_path, const TuneResult& result,
-                      const TuneSummaryOptions& o) {
+                      const std::string& spec_path, const std::string& model_path,
+                      const TuneResult& result, const TuneSummaryOptions& o) {
   const ScenarioFactory factory(spec, model, model_path);
   const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
-  out << "piezotune tune: " << spec_path << " on " << model_path << (o.interrupted ? " (INTERRUPTED)" : "") << "\n";
+  out << "piezotune tune: " << spec_path << " on " << model_path
+      << (o.interrupted ? " (INTERRUPTED)" : "") << "\n";
   out << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation.text()
-            << " V, quantisation " << spec.measurement.quantization << " m, noise " << spec.measurement.noise_std
-            << " m; robust set: " << RobustSetText(spec, factory) << "; seed " << spec.seed << "\n";
-  if (!o.delay_source.empty()) out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
+      << " V, quantisation " << spec.measurement.quantization << " m, noise "
+      << spec.measurement.noise_std << " m; robust set: " << RobustSetText(spec, factory)
+      << "; seed " << spec.seed << "\n";
+  if (!o.delay_source.empty())
+    out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
   out << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
-               "reference scale; settling (2%) and overshoot: of " << spec.step_test.ToString()
-            << "; bandwidth = -3 dB of " << spec.sweep.ToString() << "; a/b = achieved/required\n";
+         "reference scale; settling (2%) and overshoot: of "
+      << spec.step_test.ToString() << "; bandwidth = -3 dB of " << spec.sweep.ToString()
+      << "; a/b = achieved/required\n";
   if (result.variants.size() > 1) {
-    out << "\nvariants searched (score = worst achieved/required ratio over the error, settling and bandwidth "
-                 "requirements, <= 1 meets them):\n";
+    out << "\nvariants searched (score = worst achieved/required ratio over the error, settling "
+           "and bandwidth "
+           "requirements, <= 1 meets them):\n";
     for (std::size_t v = 0; v < result.variants.size(); ++v) {
       const VariantOutcome& vo = result.variants[v];
       const auto meeting = std::count_if(vo.assessments.begin(), vo.assessments.end(),
                                          [](const ColumnAssessment& a) { return a.meets; });
       out << (static_cast<int>(v) == result.winner ? "  * " : "    ") << VariantText(vo.variant)
-                << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << ", " << meeting << "/"
-                << spec.columns.size() << " columns meet; error %";
+          << ": score " << Sci(vo.score) << (vo.feasible ? "" : " (infeasible)") << ", " << meeting
+          << "/" << spec.columns.size() << " columns meet; error %";
       for (const ColumnAssessment& a : vo.assessments)
         out << " " << a.name << " " << FixedText(a.reference.worst_error_percent, 3);
       out << "\n";
@@ -192,7 +211,7 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
     const GainTable baseline = ReadGainTable(spec.baseline->file);
     const Variant variant = spec.baseline->use_spec_variant ? spec.variant : baseline.variant;
     out << "\nbaseline " << spec.baseline->file.string() << " (" << VariantText(variant)
-              << ", in this spec's setting):\n";
+        << ", in this spec's setting):\n";
     PrintHeader(out);
     for (const SpecColumn& c : spec.columns) {
       for (const GainColumn& b : baseline.columns) {
@@ -201,36 +220,42 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
       }
     }
   }
-
 }
 
 void PrintTuneTiming(std::ostream& out, const TuneResult& result) {
   const VariantOutcome& winner = result.variants[static_cast<std::size_t>(result.winner)];
-    const double evals_per_second = result.wall_seconds > 0 ? result.evaluations / result.wall_seconds : 0.0;
-  const double share = result.column_seconds > 0 ? result.batch_seconds / result.column_seconds : 0.0;
+  const double evals_per_second =
+      result.wall_seconds > 0 ? result.evaluations / result.wall_seconds : 0.0;
+  const double share =
+      result.column_seconds > 0 ? result.batch_seconds / result.column_seconds : 0.0;
   char line[512];
   std::snprintf(line, sizeof line,
                 "\ntiming: wall %.2f s (assessment %.2f s), %d evaluations, %.1f evaluations/s, "
-                "%.1f Msamples simulated (%.1f Msamples/s), %.1f%% of the optimisers' thread time inside RunBatch\n",
-                result.wall_seconds, result.assessment_seconds, result.evaluations, evals_per_second,
-                1e-6 * static_cast<double>(result.samples),
-                result.wall_seconds > 0 ? 1e-6 * static_cast<double>(result.samples) / result.wall_seconds : 0.0,
+                "%.1f Msamples simulated (%.1f Msamples/s), %.1f%% of the optimisers' thread time "
+                "inside RunBatch\n",
+                result.wall_seconds, result.assessment_seconds, result.evaluations,
+                evals_per_second, 1e-6 * static_cast<double>(result.samples),
+                result.wall_seconds > 0
+                    ? 1e-6 * static_cast<double>(result.samples) / result.wall_seconds
+                    : 0.0,
                 100.0 * share);
   out << line;
   for (const ColumnOutcome& c : winner.columns)
     out << "  " << c.name << ": " << c.evaluations << " evaluations (" << c.global.algorithm << " "
-              << c.global.evaluations << ", " << c.global.termination << "; " << c.local.algorithm << " "
-              << c.local.evaluations << ", " << c.local.termination << "), " << FixedText(c.seconds, 2) << " s, "
-              << FixedText(c.seconds > 0 ? 100.0 * c.batch_seconds / c.seconds : 0.0, 1) << "% in RunBatch\n";
-  }
+        << c.global.evaluations << ", " << c.global.termination << "; " << c.local.algorithm << " "
+        << c.local.evaluations << ", " << c.local.termination << "), " << FixedText(c.seconds, 2)
+        << " s, " << FixedText(c.seconds > 0 ? 100.0 * c.batch_seconds / c.seconds : 0.0, 1)
+        << "% in RunBatch\n";
+}
 
 void PrintInfeasiblePlants(std::ostream& out, const TuningSpec& spec, const TuneResult& result) {
-    for (const InfeasiblePlant& p : result.infeasible)
+  for (const InfeasiblePlant& p : result.infeasible)
     if (spec.saturation.symmetric())
-      out << "  " << p.column << ": " << p.plant << ": needs " << FixedText(p.bound, 2) << " V > U = "
-          << RangeText(spec.saturation, 2) << " V\n";
+      out << "  " << p.column << ": " << p.plant << ": needs " << FixedText(p.bound, 2)
+          << " V > U = " << RangeText(spec.saturation, 2) << " V\n";
     else
-      out << "  " << p.column << ": " << p.plant << ": needs " << RangeText({p.min_voltage, p.max_voltage}, 2)
+      out << "  " << p.column << ": " << p.plant << ": needs "
+          << RangeText({p.min_voltage, p.max_voltage}, 2)
           << " V, outside U = " << RangeText(spec.saturation, 2) << " V\n";
 }
 

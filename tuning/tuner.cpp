@@ -11,15 +11,15 @@
 #include <optional>
 #include <sstream>
 
-#include "piezotune/io/gain_table.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/internal/tuning/search.hpp"
+#include "piezotune/io/gain_table.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
 #include "piezotune/tuning/checkpoint.hpp"
 #include "piezotune/tuning/worst_case.hpp"
-#include "piezotune/internal/tuning/search.hpp"
 
 namespace piezotune {
 
@@ -86,25 +86,31 @@ std::vector<std::size_t> FirstActiveSet(const ReferenceFeasibility& f, const Ana
   if (analysis.rounds == 0) return f.included;
   std::vector<std::size_t> rest, out;
   for (const std::size_t p : f.included) {
-    if (has_nominal && p == 0) out.push_back(p);
-    else rest.push_back(p);
+    if (has_nominal && p == 0)
+      out.push_back(p);
+    else
+      rest.push_back(p);
   }
-  std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) { return f.excess[a] > f.excess[b]; });
-  rest.resize(std::min<std::size_t>(rest.size(), static_cast<std::size_t>(analysis.initial_plants)));
+  std::stable_sort(rest.begin(), rest.end(),
+                   [&](std::size_t a, std::size_t b) { return f.excess[a] > f.excess[b]; });
+  rest.resize(
+      std::min<std::size_t>(rest.size(), static_cast<std::size_t>(analysis.initial_plants)));
   out.insert(out.end(), rest.begin(), rest.end());
   std::sort(out.begin(), out.end());
   return out;
 }
 
 // Plants no controller can track under U, per column; each joins result.infeasible.
-std::vector<ReferenceFeasibility> CheckFeasibility(const TuningSpec& spec, const ScenarioFactory& factory,
+std::vector<ReferenceFeasibility> CheckFeasibility(const TuningSpec& spec,
+                                                   const ScenarioFactory& factory,
                                                    TuneResult& result) {
   std::vector<ReferenceFeasibility> feasibility;
   for (const SpecColumn& column : spec.columns) {
     feasibility.push_back(factory.Feasibility(column.reference));
     for (const std::size_t p : feasibility.back().infeasible) {
       const FeasibilityBound& b = feasibility.back().bounds[p];
-      result.infeasible.push_back({{factory.plants()[p].label, b.peak_voltage, b.min_voltage, b.max_voltage}, column.name});
+      result.infeasible.push_back(
+          {{factory.plants()[p].label, b.peak_voltage, b.min_voltage, b.max_voltage}, column.name});
     }
   }
   return feasibility;
@@ -133,8 +139,9 @@ void ValidateColumnRuns(const TuningSpec& spec, std::size_t c, const std::vector
 }
 
 // Column c tuned for variant v (the column's own variant, if it has one).
-Task MakeTask(const TuningSpec& spec, const ScenarioFactory& factory, const ReferenceFeasibility& feasibility,
-              const std::optional<GainSet>& start, const Variant& variant, std::size_t v, std::size_t c) {
+Task MakeTask(const TuningSpec& spec, const ScenarioFactory& factory,
+              const ReferenceFeasibility& feasibility, const std::optional<GainSet>& start,
+              const Variant& variant, std::size_t v, std::size_t c) {
   const AlgorithmSpec& algorithm = spec.algorithm;
   const int budget = algorithm.column_budget();
   const SpecColumn& column = spec.columns[c];
@@ -146,18 +153,24 @@ Task MakeTask(const TuningSpec& spec, const ScenarioFactory& factory, const Refe
   t.probe = t.space.ToGains(t.space.center());
   if (start) t.start = t.space.FromGains(*start);
   t.constraints.u_range = spec.u_range;
-  if (column.reference.kind == SignalKind::kStep) t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
+  if (column.reference.kind == SignalKind::kStep)
+    t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
   t.whole = feasibility.included;
   t.active = FirstActiveSet(feasibility, spec.analysis, spec.robustness.include_nominal);
-  if (column.objective.weights.bandwidth > 0.0) t.sweep = factory.Sweep(spec.sweep, false, t.run_variant, t.probe);
-  const std::vector<Scenario> whole = factory.Robust(column.reference, t.run_variant, t.probe, t.whole);
+  if (column.objective.weights.bandwidth > 0.0)
+    t.sweep = factory.Sweep(spec.sweep, false, t.run_variant, t.probe);
+  const std::vector<Scenario> whole =
+      factory.Robust(column.reference, t.run_variant, t.probe, t.whole);
   ValidateColumnRuns(spec, c, whole);
   ValidateColumnRuns(spec, c, t.sweep);
   const std::int64_t whole_samples = CountSamples(whole);
-  const std::int64_t per_plant = whole.empty() ? 0 : whole_samples / static_cast<std::int64_t>(t.whole.size());
-  const std::int64_t active = per_plant * static_cast<std::int64_t>(t.active.size()) + CountSamples(t.sweep);
-  t.planned = budget * active + spec.analysis.rounds * (whole_samples + spec.analysis.search_evaluations * per_plant +
-                                                        algorithm.local_evaluations * (active + per_plant));
+  const std::int64_t per_plant =
+      whole.empty() ? 0 : whole_samples / static_cast<std::int64_t>(t.whole.size());
+  const std::int64_t active =
+      per_plant * static_cast<std::int64_t>(t.active.size()) + CountSamples(t.sweep);
+  t.planned = budget * active +
+              spec.analysis.rounds * (whole_samples + spec.analysis.search_evaluations * per_plant +
+                                      algorithm.local_evaluations * (active + per_plant));
   return t;
 }
 
@@ -165,15 +178,17 @@ Task MakeTask(const TuningSpec& spec, const ScenarioFactory& factory, const Refe
 std::vector<std::size_t> LongestFirst(const std::vector<Task>& tasks) {
   std::vector<std::size_t> order(tasks.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return tasks[a].planned > tasks[b].planned; });
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return tasks[a].planned > tasks[b].planned;
+  });
   return order;
 }
 
 // The progress of every column, serialised: samples done, evaluations, each column's best.
 class TuneProgressReport {
  public:
-  TuneProgressReport(const TuningSpec& spec, const TuneOptions& options, const std::vector<Task>& tasks)
+  TuneProgressReport(const TuningSpec& spec, const TuneOptions& options,
+                     const std::vector<Task>& tasks)
       : spec_(spec), options_(options), best_per_column_(spec.columns.size()) {
     for (const Task& t : tasks) progress_.work_total += t.planned;
   }
@@ -184,7 +199,8 @@ class TuneProgressReport {
     if (best) {
       ++progress_.evaluations;
       Best& b = best_per_column_[task.column];
-      if (!b.seen || (feasible && (!b.feasible || best->cost < b.cost)) || (!b.feasible && !feasible && best->cost < b.cost)) {
+      if (!b.seen || (feasible && (!b.feasible || best->cost < b.cost)) ||
+          (!b.feasible && !feasible && best->cost < b.cost)) {
         b.cost = best->cost;
         b.feasible = feasible;
         b.seen = true;
@@ -195,7 +211,8 @@ class TuneProgressReport {
     for (std::size_t c = 0; c < spec_.columns.size(); ++c) {
       if (!detail.empty()) detail += " | ";
       const Best& bc = best_per_column_[c];
-      detail += spec_.columns[c].name + " " + (bc.seen ? ShortNumber(bc.cost) + (bc.feasible ? "" : "*") : "-");
+      detail += spec_.columns[c].name + " " +
+                (bc.seen ? ShortNumber(bc.cost) + (bc.feasible ? "" : "*") : "-");
     }
     progress_.detail = detail;
     options_.progress(progress_);
@@ -222,36 +239,42 @@ ColumnOutcome RunTask(const Task& task, const TuningSpec& spec, const ScenarioFa
   polish.global = GlobalAlgorithm::kNone;
   // Per column, not per variant: a variant tuned inside a search gets the same
   // gains as when it is the spec's only variant.
-  const std::uint64_t seed = Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
+  const std::uint64_t seed =
+      Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
   const GainSpace& space = task.space;
-  std::vector<Scenario> active = factory.Robust(column.reference, task.run_variant, task.probe, task.active);
+  std::vector<Scenario> active =
+      factory.Robust(column.reference, task.run_variant, task.probe, task.active);
   const std::size_t task_index = task.variant * spec.columns.size() + task.column;
   TaskJournal journal{options.checkpoint, task_index, nullptr, 0};
   if (options.checkpoint && task_index < options.checkpoint->recorded().size())
     journal.replay = &options.checkpoint->recorded()[task_index];
   TaskJournal* const journal_if_any = options.checkpoint ? &journal : nullptr;
-  auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a, const std::vector<double>* x0,
+  auto tune_on = [&](const std::vector<Scenario>& set, const AlgorithmSpec& a,
+                     const std::vector<double>* x0,
                      const std::vector<std::vector<double>>& candidates) {
     const ColumnObjective objective(set, task.sweep, column.objective, task.constraints,
-                                    column.requirements.min_bandwidth.value_or(0.0), options.threads);
+                                    column.requirements.min_bandwidth.value_or(0.0),
+                                    options.threads);
     const std::int64_t samples = objective.samples_per_evaluation();
-    return TuneColumnImpl(objective, space, a, seed, stop,
-                          [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
-                          x0, {}, candidates, journal_if_any);
+    return TuneColumnImpl(
+        objective, space, a, seed, stop,
+        [&](int, const Evaluation& best, bool feasible) { report(task, samples, &best, feasible); },
+        x0, {}, candidates, journal_if_any);
   };
   ColumnOutcome outcome = tune_on(active, algorithm, task.start ? &*task.start : nullptr, {});
   // Then the worst-case rounds: analyse the whole set and the box at the gains, grow
   // the active set by the worst plant if it is significantly worse, polish again.
-  WorstCaseRounds(spec, factory, column, task.run_variant, task.constraints, task.whole, task.active,
-                  std::move(active),
-                  [&](const std::vector<Scenario>& set, const ColumnOutcome& current) {
-                    // A batched search polishes all its candidates again, in lockstep.
-                    if (Batched(algorithm.global)) return tune_on(set, polish, nullptr, current.candidates);
-                    return tune_on(set, polish, &current.x, {});
-                  },
-                  [&] { return stop.requested(); },
-                  [&](std::int64_t samples) { report(task, samples, nullptr, false); },
-                  [&](const std::vector<double>& x) { return space.ToGains(x); }, options.threads, outcome);
+  WorstCaseRounds(
+      spec, factory, column, task.run_variant, task.constraints, task.whole, task.active,
+      std::move(active),
+      [&](const std::vector<Scenario>& set, const ColumnOutcome& current) {
+        // A batched search polishes all its candidates again, in lockstep.
+        if (Batched(algorithm.global)) return tune_on(set, polish, nullptr, current.candidates);
+        return tune_on(set, polish, &current.x, {});
+      },
+      [&] { return stop.requested(); },
+      [&](std::int64_t samples) { report(task, samples, nullptr, false); },
+      [&](const std::vector<double>& x) { return space.ToGains(x); }, options.threads, outcome);
   outcome.interrupted = outcome.interrupted || stop.requested();
   outcome.name = column.name;
   return outcome;
@@ -262,8 +285,8 @@ ColumnOutcome RunTask(const Task& task, const TuningSpec& spec, const ScenarioFa
 // run one after the other, since every rank must reach RunBatch's collectives in the same
 // order; each batch is split across the ranks instead (sim/cluster.hpp), on the threads
 // of each. The first task to fail stops the others, and its exception is rethrown.
-void RunTasks(const std::vector<Task>& tasks, const TuningSpec& spec, const ScenarioFactory& factory,
-              const TuneOptions& options, TuneResult& result) {
+void RunTasks(const std::vector<Task>& tasks, const TuningSpec& spec,
+              const ScenarioFactory& factory, const TuneOptions& options, TuneResult& result) {
   TuneProgressReport report(spec, options, tasks);
   const std::vector<std::size_t> order = LongestFirst(tasks);
   std::atomic<bool> abort{false};
@@ -275,7 +298,8 @@ void RunTasks(const std::vector<Task>& tasks, const TuningSpec& spec, const Scen
     if (abort) return;
     const Task& task = tasks[order[k]];
     try {
-      result.variants[task.variant].columns[task.column] = RunTask(task, spec, factory, options, stop, report);
+      result.variants[task.variant].columns[task.column] =
+          RunTask(task, spec, factory, options, stop, report);
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
@@ -286,7 +310,8 @@ void RunTasks(const std::vector<Task>& tasks, const TuningSpec& spec, const Scen
 }
 
 // Each variant's columns assessed over the whole robust set; its score is the worst.
-void AssessVariants(const TuningSpec& spec, const ScenarioFactory& factory, int threads, TuneResult& result) {
+void AssessVariants(const TuningSpec& spec, const ScenarioFactory& factory, int threads,
+                    TuneResult& result) {
   for (VariantOutcome& v : result.variants) {
     v.feasible = true;
     v.score = 0.0;
@@ -299,7 +324,8 @@ void AssessVariants(const TuningSpec& spec, const ScenarioFactory& factory, int 
       result.column_seconds += o.seconds;
       if (o.evaluations == 0) continue;
       const Variant& run_variant = spec.columns[c].variant ? *spec.columns[c].variant : v.variant;
-      v.assessments.push_back(AssessColumn(spec, factory, spec.columns[c], o.gains, run_variant, threads));
+      v.assessments.push_back(
+          AssessColumn(spec, factory, spec.columns[c], o.gains, run_variant, threads));
       v.score = std::max(v.score, v.assessments.back().score());
     }
     if (v.assessments.size() != spec.columns.size()) v.score = kInf;
@@ -342,7 +368,8 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   AssessVariants(spec, factory, options.threads, result);
   result.assessment_seconds = Since(assess_start);
   for (std::size_t v = 1; v < result.variants.size(); ++v)
-    if (Better(result.variants[v], result.variants[result.winner])) result.winner = static_cast<int>(v);
+    if (Better(result.variants[v], result.variants[result.winner]))
+      result.winner = static_cast<int>(v);
   result.feasible = result.variants[result.winner].feasible;
   result.wall_seconds = Since(start);
   return result;

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-
 #include <nlopt.hpp>
+#include <stdexcept>
 
 #include "piezotune/sim/feasibility.hpp"
 
@@ -43,16 +42,18 @@ double SearchBadness(unsigned n, const double* x, double* gradient, void* data) 
     return 0.0;
   }
   if (s.spec->infeasible == InfeasiblePolicy::kExclude) {
-    const FeasibilityBound b =
-        InverseVoltageBound(plant.parameters, *s.reference, s.spec->sample_time, DefaultDuration(*s.reference));
+    const FeasibilityBound b = InverseVoltageBound(
+        plant.parameters, *s.reference, s.spec->sample_time, DefaultDuration(*s.reference));
     if (!s.factory->saturation().contains(b.min_voltage, b.max_voltage)) return 0.0;
   }
   const std::uint64_t index = s.plant_index + static_cast<std::uint64_t>(s.evaluations);
-  const std::vector<Scenario> runs = s.factory->ForPlant(plant.parameters, index, *s.reference, *s.variant, *s.gains);
+  const std::vector<Scenario> runs =
+      s.factory->ForPlant(plant.parameters, index, *s.reference, *s.variant, *s.gains);
   ++s.evaluations;
   const std::vector<ScenarioResult> results = RunBatch(runs, {s.threads});
   for (const ScenarioResult& r : results) s.samples += r.samples;
-  PlantScore score{std::move(plant), ScoreRuns(runs, results, 0, runs.size(), *s.objective, *s.constraints), 0.0,
+  PlantScore score{std::move(plant),
+                   ScoreRuns(runs, results, 0, runs.size(), *s.objective, *s.constraints), 0.0,
                    index};
   score.badness = Badness(score.evaluation);
   if (!s.worst || score.badness > s.worst->badness) s.worst = score;
@@ -96,7 +97,8 @@ double Badness(const Evaluation& e) {
 WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& factory,
                                  const Signal& reference, const Variant& variant,
                                  const GainSet& gains, const std::vector<std::size_t>& plants,
-                                 const ObjectiveSpec& objective, const ColumnConstraints& constraints,
+                                 const ObjectiveSpec& objective,
+                                 const ColumnConstraints& constraints,
                                  const WorstCaseSearch& search, int threads) {
   WorstCaseResult out;
   const std::vector<Scenario> runs = factory.Robust(reference, variant, gains, plants);
@@ -105,23 +107,28 @@ WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& 
   for (const ScenarioResult& r : results) out.samples += r.samples;
   const std::size_t per_plant = factory.runs_per_plant();
   for (std::size_t i = 0; i < plants.size(); ++i) {
-    PlantScore score{factory.plants()[plants[i]],
-                     ScoreRuns(runs, results, i * per_plant, (i + 1) * per_plant, objective, constraints), 0.0, 0};
+    PlantScore score{
+        factory.plants()[plants[i]],
+        ScoreRuns(runs, results, i * per_plant, (i + 1) * per_plant, objective, constraints), 0.0,
+        0};
     score.badness = Badness(score.evaluation);
     out.plants.push_back(std::move(score));
   }
   const RobustnessSpec& box = spec.robustness;
-  if (search.evaluations <= 0 || box.kind != RobustnessKind::kBox || box.parameters.empty() || box.percent <= 0.0)
+  if (search.evaluations <= 0 || box.kind != RobustnessKind::kBox || box.parameters.empty() ||
+      box.percent <= 0.0)
     return out;
   // Start from the worst plant of the set that lies in the box (corners and draws).
   const PlantScore* start = nullptr;
   for (const PlantScore& p : out.plants)
-    if (p.plant.offsets.size() == box.parameters.size() && (!start || p.badness > start->badness)) start = &p;
+    if (p.plant.offsets.size() == box.parameters.size() && (!start || p.badness > start->badness))
+      start = &p;
   if (!start) return out;
   const unsigned n = static_cast<unsigned>(box.parameters.size());
   const double half = box.percent / 100.0;
-  SearchState state{&spec, &factory, &reference, &variant, &gains, &objective, &constraints,
-                    search.plant_index, threads, 0, std::nullopt, 0};
+  SearchState state{&spec,   &factory,   &reference,   &variant,
+                    &gains,  &objective, &constraints, search.plant_index,
+                    threads, 0,          std::nullopt, 0};
   nlopt::opt opt(nlopt::LN_BOBYQA, n);
   opt.set_lower_bounds(std::vector<double>(n, -half));
   opt.set_upper_bounds(std::vector<double>(n, half));
@@ -149,7 +156,8 @@ const PlantScore* WorstOutside(const WorstCaseResult& w, const std::vector<std::
   const PlantScore* worst_outside = nullptr;
   for (std::size_t i = 0; i < w.plants.size(); ++i) {
     const PlantScore& p = w.plants[i];
-    const bool is_active = std::find(active_plants.begin(), active_plants.end(), whole[i]) != active_plants.end();
+    const bool is_active =
+        std::find(active_plants.begin(), active_plants.end(), whole[i]) != active_plants.end();
     if (!is_active && (!worst_outside || p.badness > worst_outside->badness)) worst_outside = &p;
   }
   return worst_outside;
@@ -184,13 +192,16 @@ void Keep(const Candidate& kept, ColumnOutcome& outcome) {
 
 }  // namespace
 
-void WorstCaseRounds(
-    const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
-    const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
-    std::vector<std::size_t> active_plants, std::vector<Scenario> active,
-    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const ColumnOutcome& current)>& polish,
-    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress,
-    const std::function<GainSet(const std::vector<double>& x)>& to_gains, int threads, ColumnOutcome& outcome) {
+void WorstCaseRounds(const TuningSpec& spec, const ScenarioFactory& factory,
+                     const SpecColumn& column, const Variant& variant,
+                     const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
+                     std::vector<std::size_t> active_plants, std::vector<Scenario> active,
+                     const std::function<ColumnOutcome(const std::vector<Scenario>& active,
+                                                       const ColumnOutcome& current)>& polish,
+                     const std::function<bool()>& stopped,
+                     const std::function<void(std::int64_t samples)>& progress,
+                     const std::function<GainSet(const std::vector<double>& x)>& to_gains,
+                     int threads, ColumnOutcome& outcome) {
   WorstCaseAnalysis& analysis = outcome.analysis;
   analysis.active_plants = active_plants.size();
   std::optional<Candidate> kept;
@@ -199,8 +210,9 @@ void WorstCaseRounds(
     const bool last = round == rounds;  // the final gains on the whole set, no search
     const WorstCaseSearch search{last ? 0 : spec.analysis.search_evaluations,
                                  static_cast<std::uint64_t>(round) * kSearchPlantsPerRound};
-    const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, variant, outcome.gains, whole,
-                                               column.objective, constraints, search, threads);
+    const WorstCaseResult w =
+        AnalyzeWorstCase(spec, factory, column.reference, variant, outcome.gains, whole,
+                         column.objective, constraints, search, threads);
     progress(w.samples);
     ++analysis.rounds;
     analysis.search_evaluations += w.search_evaluations;
@@ -215,14 +227,17 @@ void WorstCaseRounds(
     if (worst_outside && worst_outside->badness > threshold) {
       const std::size_t index = whole[static_cast<std::size_t>(worst_outside - w.plants.data())];
       active_plants.push_back(index);
-      const std::vector<Scenario> more = factory.Robust(column.reference, variant, outcome.gains, {index});
+      const std::vector<Scenario> more =
+          factory.Robust(column.reference, variant, outcome.gains, {index});
       active.insert(active.end(), more.begin(), more.end());
       analysis.added.push_back(worst_outside->plant.label);
       grew = true;
     }
-    if (w.searched && w.searched->badness > std::max(threshold, worst_outside ? worst_outside->badness : 0.0)) {
+    if (w.searched &&
+        w.searched->badness > std::max(threshold, worst_outside ? worst_outside->badness : 0.0)) {
       const std::vector<Scenario> more =
-          factory.ForPlant(w.searched->plant.parameters, w.searched->run_index, column.reference, variant, outcome.gains);
+          factory.ForPlant(w.searched->plant.parameters, w.searched->run_index, column.reference,
+                           variant, outcome.gains);
       active.insert(active.end(), more.begin(), more.end());
       analysis.added.push_back(w.searched->plant.label);
       grew = true;
@@ -236,8 +251,9 @@ void WorstCaseRounds(
   for (const std::vector<double>& x : outcome.candidates) {
     if (stopped() || x == kept->x) continue;
     const GainSet gains = to_gains(x);
-    const WorstCaseResult w = AnalyzeWorstCase(spec, factory, column.reference, variant, gains, whole, column.objective,
-                                               constraints, WorstCaseSearch{0, 0}, threads);
+    const WorstCaseResult w =
+        AnalyzeWorstCase(spec, factory, column.reference, variant, gains, whole, column.objective,
+                         constraints, WorstCaseSearch{0, 0}, threads);
     progress(w.samples);
     const Candidate candidate = Scored(gains, x, w);
     if (Better(candidate, *kept)) kept = candidate;

@@ -1,5 +1,8 @@
 #include "piezotune/identification/armax.hpp"
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -8,13 +11,10 @@
 #include <memory>
 #include <stdexcept>
 
-#include <Eigen/Dense>
-#include <ceres/ceres.h>
-
-#include "piezotune/internal/identification/covariance.hpp"
+#include "piezotune/error.hpp"
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/identification/record_model.hpp"
-#include "piezotune/error.hpp"
+#include "piezotune/internal/identification/covariance.hpp"
 #include "piezotune/model/constraint.hpp"
 
 namespace piezotune::identification {
@@ -22,7 +22,7 @@ namespace piezotune::identification {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kArmaxStride = 8;  // Jet width of the dynamic autodiff passes
+constexpr int kArmaxStride = 8;         // Jet width of the dynamic autodiff passes
 constexpr int kInstrumentalPasses = 3;  // Steiglitz-McBride passes of the linear start
 // Pseudo-inverse cut for the coefficient covariance: directions whose eigenvalue is below
 // this fraction of the largest carry no information from the record.
@@ -100,7 +100,8 @@ double RestLevel(const ScaledRecord& r, int nk) {
       first_change = k;
       break;
     }
-  const std::size_t last = std::min(r.y.size(), first_change + static_cast<std::size_t>(std::max(nk, 1)));
+  const std::size_t last =
+      std::min(r.y.size(), first_change + static_cast<std::size_t>(std::max(nk, 1)));
   double sum = 0.0;
   for (std::size_t k = 0; k < last; ++k) sum += r.y[k];
   return last > 0 ? sum / static_cast<double>(last) : 0.0;
@@ -113,8 +114,8 @@ struct ContinuousT {
 
 // The inverse ZOH map of the header, on any scalar; returns false with a reason.
 template <typename T>
-bool ContinuousFromDiscrete(const T& a1, const T& a2, const T& b_sum, double ts, ContinuousT<T>& out,
-                            std::string& reason) {
+bool ContinuousFromDiscrete(const T& a1, const T& a2, const T& b_sum, double ts,
+                            ContinuousT<T>& out, std::string& reason) {
   using std::acos;
   using std::log;
   using std::sqrt;
@@ -158,14 +159,19 @@ bool ContinuousFromDiscrete(const T& a1, const T& a2, const T& b_sum, double ts,
 }  // namespace
 
 void ArmaxOrders::Validate() const {
-  detail::Require(na >= 1 && na <= kMaxArmaxOrder, "ArmaxOrders::na", na, "1 <= na <= " + std::to_string(kMaxArmaxOrder));
-  detail::Require(nb >= 1 && nb <= kMaxArmaxOrder, "ArmaxOrders::nb", nb, "1 <= nb <= " + std::to_string(kMaxArmaxOrder));
-  detail::Require(nc >= 0 && nc <= kMaxArmaxOrder, "ArmaxOrders::nc", nc, "0 <= nc <= " + std::to_string(kMaxArmaxOrder));
-  detail::Require(nk >= 0 && nk <= kMaxInputDelay, "ArmaxOrders::nk", nk, "0 <= nk <= " + std::to_string(kMaxInputDelay));
+  detail::Require(na >= 1 && na <= kMaxArmaxOrder, "ArmaxOrders::na", na,
+                  "1 <= na <= " + std::to_string(kMaxArmaxOrder));
+  detail::Require(nb >= 1 && nb <= kMaxArmaxOrder, "ArmaxOrders::nb", nb,
+                  "1 <= nb <= " + std::to_string(kMaxArmaxOrder));
+  detail::Require(nc >= 0 && nc <= kMaxArmaxOrder, "ArmaxOrders::nc", nc,
+                  "0 <= nc <= " + std::to_string(kMaxArmaxOrder));
+  detail::Require(nk >= 0 && nk <= kMaxInputDelay, "ArmaxOrders::nk", nk,
+                  "0 <= nk <= " + std::to_string(kMaxInputDelay));
 }
 
 std::string ArmaxOrders::ToString() const {
-  return std::to_string(na) + "," + std::to_string(nb) + "," + std::to_string(nc) + "," + std::to_string(nk);
+  return std::to_string(na) + "," + std::to_string(nb) + "," + std::to_string(nc) + "," +
+         std::to_string(nk);
 }
 
 ArmaxOrders ParseArmaxOrders(std::string_view text, std::string_view what) {
@@ -178,7 +184,8 @@ ArmaxOrders ParseArmaxOrders(std::string_view text, std::string_view what) {
     int value = 0;
     const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
     if (field.empty() || ec != std::errc() || ptr != field.data() + field.size())
-      throw InputError(prefix + "expected four integers na,nb,nc,nk, got '" + std::string(field) + "'");
+      throw InputError(prefix + "expected four integers na,nb,nc,nk, got '" + std::string(field) +
+                       "'");
     values.push_back(value);
     start = comma + 1;
   }
@@ -247,14 +254,16 @@ namespace {
 void RequireArmaxRecords(std::span<const Record> records, const ArmaxOrders& orders) {
   if (records.empty()) throw InputError("ARMAX: no records");
   const double ts = records.front().sample_time;
-  const std::size_t min_samples = static_cast<std::size_t>(4 * (orders.num_coefficients() + orders.nk) + 10);
+  const std::size_t min_samples =
+      static_cast<std::size_t>(4 * (orders.num_coefficients() + orders.nk) + 10);
   for (const Record& r : records) {
     if (std::abs(r.sample_time - ts) > 1e-9 * ts)
-      throw InputError(r.file + ": ARMAX needs one sample time for all records: " + FormatNumber(r.sample_time) +
-                       " s here, " + FormatNumber(ts) + " s in " + records.front().file);
+      throw InputError(
+          r.file + ": ARMAX needs one sample time for all records: " + FormatNumber(r.sample_time) +
+          " s here, " + FormatNumber(ts) + " s in " + records.front().file);
     if (r.size() < min_samples)
-      throw InputError(r.file + ": ARMAX " + orders.ToString() + " needs at least " + std::to_string(min_samples) +
-                       " samples, got " + std::to_string(r.size()));
+      throw InputError(r.file + ": ARMAX " + orders.ToString() + " needs at least " +
+                       std::to_string(min_samples) + " samples, got " + std::to_string(r.size()));
   }
 }
 
@@ -517,8 +526,10 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
 
   const ArmaxPolynomials& poly = result.polynomials;
   for (std::size_t r = 0; r < records.size(); ++r) {
-    result.simulation.push_back(ComputeFit(records[r].y, SimulateArmax(poly, records[r], result.y_offsets[r])));
-    result.one_step.push_back(ComputeFit(records[r].y, PredictArmaxOneStep(poly, records[r], result.y_offsets[r])));
+    result.simulation.push_back(
+        ComputeFit(records[r].y, SimulateArmax(poly, records[r], result.y_offsets[r])));
+    result.one_step.push_back(
+        ComputeFit(records[r].y, PredictArmaxOneStep(poly, records[r], result.y_offsets[r])));
   }
   result.termination = best.summary.message;
   result.converged = best.summary.termination_type == ceres::CONVERGENCE;
@@ -527,7 +538,8 @@ ArmaxResult FitArmax(std::span<const Record> records, const ArmaxOrders& orders,
   return result;
 }
 
-std::vector<double> SimulateArmax(const ArmaxPolynomials& p, const Record& record, double y_offset) {
+std::vector<double> SimulateArmax(const ArmaxPolynomials& p, const Record& record,
+                                  double y_offset) {
   const double unit = LengthUnit(std::span<const Record>(&record, 1));
   const ScaledRecord s = Scale(record, unit);
   const auto n = static_cast<std::ptrdiff_t>(s.y.size());
@@ -547,10 +559,12 @@ std::vector<double> SimulateArmax(const ArmaxPolynomials& p, const Record& recor
   return y_hat;
 }
 
-std::vector<double> PredictArmaxOneStep(const ArmaxPolynomials& p, const Record& record, double y_offset) {
+std::vector<double> PredictArmaxOneStep(const ArmaxPolynomials& p, const Record& record,
+                                        double y_offset) {
   const double unit = LengthUnit(std::span<const Record>(&record, 1));
   const ScaledRecord s = Scale(record, unit);
-  ArmaxOrders o{static_cast<int>(p.a.size()), static_cast<int>(p.b.size()), static_cast<int>(p.c.size()), p.nk};
+  ArmaxOrders o{static_cast<int>(p.a.size()), static_cast<int>(p.b.size()),
+                static_cast<int>(p.c.size()), p.nk};
   std::vector<double> b_scaled(p.b.size());
   for (std::size_t j = 0; j < p.b.size(); ++j) b_scaled[j] = p.b[j] / unit;
   std::vector<double> e(s.y.size());

@@ -10,11 +10,10 @@
 
 namespace piezotune::identification {
 
-FitMetrics ComputeFit(std::span<const double> y, std::span<const double> y_hat,
-                      std::size_t first) {
+FitMetrics ComputeFit(std::span<const double> y, std::span<const double> y_hat, std::size_t first) {
   if (y.size() != y_hat.size())
-    throw InputError("ComputeFit: y has " + std::to_string(y.size()) +
-                                " samples, y_hat " + std::to_string(y_hat.size()));
+    throw InputError("ComputeFit: y has " + std::to_string(y.size()) + " samples, y_hat " +
+                     std::to_string(y_hat.size()));
   if (first >= y.size()) throw InputError("ComputeFit: empty range");
   const std::size_t n = y.size() - first;
   double mean = 0.0;
@@ -31,8 +30,9 @@ FitMetrics ComputeFit(std::span<const double> y, std::span<const double> y_hat,
   m.samples = n;
   m.rmse = std::sqrt(error_squares / static_cast<double>(n));
   m.max_error = max_error;
-  m.fit_percent = spread_squares > 0.0 ? 100.0 * (1.0 - std::sqrt(error_squares / spread_squares))
-                                       : (error_squares == 0.0 ? 100.0 : std::numeric_limits<double>::quiet_NaN());
+  m.fit_percent = spread_squares > 0.0
+                      ? 100.0 * (1.0 - std::sqrt(error_squares / spread_squares))
+                      : (error_squares == 0.0 ? 100.0 : std::numeric_limits<double>::quiet_NaN());
   return m;
 }
 

@@ -38,7 +38,8 @@ std::string Length(double metres) {
 
 std::string Method(Structure s) {
   if (s == Structure::kArmax)
-    return "ARMAX by prediction-error minimisation (Ceres, autodiff through C(q)), ZOH pole map to a, b, dp";
+    return "ARMAX by prediction-error minimisation (Ceres, autodiff through C(q)), ZOH pole map to "
+           "a, b, dp";
   return "output-error least squares (Ceres Levenberg-Marquardt, DiscretePlant<Jet> autodiff), "
          "covariance sigma^2 (J^T J)^-1";
 }
@@ -66,7 +67,8 @@ nlohmann::json RecordFitToJson(const RecordFit& f) {
 
 nlohmann::json ArmaxToJson(const ArmaxResult& a) {
   nlohmann::json std_errors = nlohmann::json::object();
-  for (std::size_t i = 0; i < a.names.size(); ++i) std_errors[a.names[i]] = NumberOrNull(a.std_errors[i]);
+  for (std::size_t i = 0; i < a.names.size(); ++i)
+    std_errors[a.names[i]] = NumberOrNull(a.std_errors[i]);
   nlohmann::json records = nlohmann::json::array();
   for (std::size_t r = 0; r < a.simulation.size(); ++r)
     records.push_back({{"y_offset_m", a.y_offsets[r]},
@@ -81,7 +83,8 @@ nlohmann::json ArmaxToJson(const ArmaxResult& a) {
     continuous["a_std_error"] = NumberOrNull(c.a_std_error);
     continuous["b_std_error"] = NumberOrNull(c.b_std_error);
     continuous["dp_std_error"] = NumberOrNull(c.dp_std_error);
-    continuous["dp_note"] = "small-signal static gain of the record (dp minus the hysteresis slope)";
+    continuous["dp_note"] =
+        "small-signal static gain of the record (dp minus the hysteresis slope)";
   } else {
     continuous["reason"] = c.reason;
   }
@@ -90,33 +93,28 @@ nlohmann::json ArmaxToJson(const ArmaxResult& a) {
     for (double x : v) out.push_back(NumberOrNull(x));
     return out;
   };
-  return {{"orders", a.orders.ToString()},
-          {"sample_time_s", a.polynomials.sample_time},
-          {"a", numbers(a.polynomials.a)},
-          {"b_m_per_V", numbers(a.polynomials.b)},
-          {"c", numbers(a.polynomials.c)},
-          {"std_errors", std_errors},
-          {"noise_std_m", a.noise_std},
-          {"termination", a.termination},
-          {"converged", a.converged},
-          {"iterations", a.iterations},
-          {"continuous", continuous},
-          {"records", records}};
+  return {{"orders", a.orders.ToString()}, {"sample_time_s", a.polynomials.sample_time},
+          {"a", numbers(a.polynomials.a)}, {"b_m_per_V", numbers(a.polynomials.b)},
+          {"c", numbers(a.polynomials.c)}, {"std_errors", std_errors},
+          {"noise_std_m", a.noise_std},    {"termination", a.termination},
+          {"converged", a.converged},      {"iterations", a.iterations},
+          {"continuous", continuous},      {"records", records}};
 }
 
 nlohmann::json FitReportToJson(const IdentificationResult& r) {
   nlohmann::json parameters = nlohmann::json::array();
   for (const ParameterEstimate& e : r.estimates) {
-    nlohmann::json p = {{"name", e.name},
-                        {"unit", e.unit},
-                        {"value", e.value},
-                        {"initial", NumberOrNull(e.initial)},
-                        {"std_error", NumberOrNull(e.std_error)},
-                        {"std_error_white", NumberOrNull(e.std_error_white)},
-                        {"relative_std_error", NumberOrNull(e.value != 0.0 ? e.std_error / std::abs(e.value)
-                                                                          : kNotAvailable)},
-                        {"free", e.free},
-                        {"identifiable", e.identifiable}};
+    nlohmann::json p = {
+        {"name", e.name},
+        {"unit", e.unit},
+        {"value", e.value},
+        {"initial", NumberOrNull(e.initial)},
+        {"std_error", NumberOrNull(e.std_error)},
+        {"std_error_white", NumberOrNull(e.std_error_white)},
+        {"relative_std_error",
+         NumberOrNull(e.value != 0.0 ? e.std_error / std::abs(e.value) : kNotAvailable)},
+        {"free", e.free},
+        {"identifiable", e.identifiable}};
     if (e.record >= 0) p["record"] = e.record;
     if (!e.note.empty()) p["note"] = e.note;
     parameters.push_back(p);
@@ -141,7 +139,8 @@ nlohmann::json FitReportToJson(const IdentificationResult& r) {
       {"residual_std_m", NumberOrNull(r.residual_std)},
       {"residual_correlation_factor", NumberOrNull(r.residual_correlation_factor)},
       {"std_error_method",
-       "sandwich (J'J)^-1 S (J'J)^-1, S the Bartlett long-run covariance of the scores (bandwidth sqrt(N)); "
+       "sandwich (J'J)^-1 S (J'J)^-1, S the Bartlett long-run covariance of the scores (bandwidth "
+       "sqrt(N)); "
        "std_error_white = sigma^2 (J'J)^-1 with sigma^2 = SSR/(N-p); "
        "(J'J)^-1 by SVD of the column-equilibrated J"},
       {"num_residuals", r.num_residuals},
@@ -169,7 +168,8 @@ std::string SummaryLines(const IdentificationResult& r) {
     }
   out += "structure ";
   out += StructureName(r.structure) + ": " + std::to_string(fit_records) + " fitting record(s), " +
-         std::to_string(samples) + " samples, input delay " + std::to_string(r.delay) + " samples\n";
+         std::to_string(samples) + " samples, input delay " + std::to_string(r.delay) +
+         " samples\n";
   out += "start: ";
   out += r.start + "\n";
   out += "solver: ";
@@ -179,8 +179,8 @@ std::string SummaryLines(const IdentificationResult& r) {
   out += "residual std: ";
   out += Length(r.residual_std);
   if (std::isfinite(r.residual_correlation_factor))
-    out += "; standard errors allow for residual correlation: x" + Format("%.2f", r.residual_correlation_factor) +
-           " the white-noise ones";
+    out += "; standard errors allow for residual correlation: x" +
+           Format("%.2f", r.residual_correlation_factor) + " the white-noise ones";
   out += "\n\n";
   return out;
 }
@@ -190,12 +190,15 @@ std::string ParameterTable(const IdentificationResult& r) {
   std::string out = Pad("parameter", 12) + PadLeft("value", 14) + "  " + Pad("unit", 5) +
                     PadLeft("std error", 12) + PadLeft("rel.", 10) + "  status\n";
   for (const ParameterEstimate& e : r.estimates) {
-    std::string status = !e.free ? "held" : (e.identifiable ? "estimated" : "NOT IDENTIFIABLE: " + e.note);
+    std::string status =
+        !e.free ? "held" : (e.identifiable ? "estimated" : "NOT IDENTIFIABLE: " + e.note);
     if (e.free && e.identifiable && !e.note.empty()) status += " (" + e.note + ")";
     // Relative errors of the plant's parameters only: offsets and h0 are near zero.
-    const double relative = e.record < 0 && e.value != 0.0 ? 100.0 * e.std_error / std::abs(e.value) : kNotAvailable;
+    const double relative =
+        e.record < 0 && e.value != 0.0 ? 100.0 * e.std_error / std::abs(e.value) : kNotAvailable;
     out += Pad(e.name, 12) + PadLeft(Format("%.6g", e.value), 14) + "  " + Pad(e.unit, 5) +
-           PadLeft(Format("%.2g", e.std_error), 12) + PadLeft(Format("%.2g%%", relative), 10) + "  " + status + "\n";
+           PadLeft(Format("%.2g", e.std_error), 12) + PadLeft(Format("%.2g%%", relative), 10) +
+           "  " + status + "\n";
   }
   out += '\n';
   out += r.identifiability;
@@ -223,18 +226,21 @@ std::string CorrelationTable(const IdentificationResult& r) {
 std::string RecordTable(const IdentificationResult& r) {
   std::string out = "\n";
   out += Pad("record", 40) + Pad("role", 9) + PadLeft("samples", 8) + PadLeft("sim fit", 10) +
-         PadLeft("sim RMSE", 11) + PadLeft("sim max", 11) + PadLeft("1-step fit", 12) + PadLeft("1-step RMSE", 13) +
-         "\n";
+         PadLeft("sim RMSE", 11) + PadLeft("sim max", 11) + PadLeft("1-step fit", 12) +
+         PadLeft("1-step RMSE", 13) + "\n";
   for (const RecordFit& f : r.records) {
     std::string name = f.file;
     if (name.size() > 38) name = "..." + name.substr(name.size() - 35);
-    out += Pad(name, 40) + Pad(f.held_out ? "held-out" : "fit", 9) + PadLeft(std::to_string(f.samples), 8) +
-           PadLeft(Format("%.3f%%", f.simulation.fit_percent), 10) + PadLeft(Length(f.simulation.rmse), 11) +
-           PadLeft(Length(f.simulation.max_error), 11) + PadLeft(Format("%.3f%%", f.one_step.fit_percent), 12) +
+    out += Pad(name, 40) + Pad(f.held_out ? "held-out" : "fit", 9) +
+           PadLeft(std::to_string(f.samples), 8) +
+           PadLeft(Format("%.3f%%", f.simulation.fit_percent), 10) +
+           PadLeft(Length(f.simulation.rmse), 11) + PadLeft(Length(f.simulation.max_error), 11) +
+           PadLeft(Format("%.3f%%", f.one_step.fit_percent), 12) +
            PadLeft(Length(f.one_step.rmse), 13) + "\n";
   }
-  out += "(sim: free-run simulation from the input alone; 1-step: one-step-ahead prediction from the "
-         "measured outputs)\n";
+  out +=
+      "(sim: free-run simulation from the input alone; 1-step: one-step-ahead prediction from the "
+      "measured outputs)\n";
   return out;
 }
 
@@ -269,17 +275,18 @@ std::string FormatFitReport(const IdentificationResult& r) {
 std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
   // Ranges of piezo actuators (stacks, benders, cantilevers): wide enough for any real
   // one, narrow enough to catch data read in the wrong unit (a factor 1e3 or 1e6).
-  constexpr double kMinGain = 1e-10, kMaxGain = 1e-3;              // dp [m/V]
-  constexpr double kMinResonance = 10.0, kMaxResonance = 1e6;      // [Hz]
-  constexpr double kMaxDamping = 2.0;                              // zeta [-]
-  constexpr double kMinFitPercent = 50.0;                          // free-run fit [%]
+  constexpr double kMinGain = 1e-10, kMaxGain = 1e-3;          // dp [m/V]
+  constexpr double kMinResonance = 10.0, kMaxResonance = 1e6;  // [Hz]
+  constexpr double kMaxDamping = 2.0;                          // zeta [-]
+  constexpr double kMinFitPercent = 50.0;                      // free-run fit [%]
   std::vector<std::string> out;
   const PlantParameters& q = r.parameters;
   const double resonance = q.natural_frequency() / (2.0 * std::numbers::pi);  // [Hz]
   const double damping = q.damping_ratio();
   if (!(q.dp >= kMinGain && q.dp <= kMaxGain))
-    out.push_back("dp = " + Format("%.3g", q.dp) + " m/V is outside the range of piezo actuators (" +
-                  Format("%.0e", kMinGain) + ".." + Format("%.0e", kMaxGain) +
+    out.push_back("dp = " + Format("%.3g", q.dp) +
+                  " m/V is outside the range of piezo actuators (" + Format("%.0e", kMinGain) +
+                  ".." + Format("%.0e", kMaxGain) +
                   " m/V): check the output unit of the records (--output-unit)");
   // a and b held: by the structure or --fix, or because identify found them not
   // identifiable (its note says why, e.g. a resonance above every record's Nyquist
@@ -294,23 +301,29 @@ std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
   if (resonance_held) {
     out.push_back("a and b were not identified (held at their start values): the resonance " +
                   Format("%.4g", resonance) + " Hz and damping " + Format("%.3g", damping) +
-                  " are assumed, not measured" + why + "; record a step or chirp that excites them");
+                  " are assumed, not measured" + why +
+                  "; record a step or chirp that excites them");
   } else {
     if (!(resonance >= kMinResonance && resonance <= kMaxResonance))
-      out.push_back("resonance " + Format("%.4g", resonance) + " Hz is outside the range of piezo actuators (" +
-                    Format("%.0f", kMinResonance) + " Hz..1 MHz): check the time unit of the records (--time-unit)");
+      out.push_back("resonance " + Format("%.4g", resonance) +
+                    " Hz is outside the range of piezo actuators (" +
+                    Format("%.0f", kMinResonance) +
+                    " Hz..1 MHz): check the time unit of the records (--time-unit)");
     if (damping > kMaxDamping)
-      out.push_back("damping ratio " + Format("%.3g", damping) + " is above " + Format("%.0f", kMaxDamping) +
+      out.push_back("damping ratio " + Format("%.3g", damping) + " is above " +
+                    Format("%.0f", kMaxDamping) +
                     ": implausible for a piezo actuator; the records may not excite the resonance");
   }
   for (const RecordFit& f : r.records)
-    if (!f.held_out && std::isfinite(f.simulation.fit_percent) && f.simulation.fit_percent < kMinFitPercent)
+    if (!f.held_out && std::isfinite(f.simulation.fit_percent) &&
+        f.simulation.fit_percent < kMinFitPercent)
       out.push_back(f.file + ": free-run fit " + Format("%.3g", f.simulation.fit_percent) +
                     " % is below 50 %: the model explains little of this record");
   return out;
 }
 
-ModelFile ToModelFile(const IdentificationResult& r, std::vector<SourceFile> sources, std::string description) {
+ModelFile ToModelFile(const IdentificationResult& r, std::vector<SourceFile> sources,
+                      std::string description) {
   ModelFile m;
   m.parameters = r.parameters;
   m.covariance = r.covariance;

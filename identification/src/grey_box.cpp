@@ -1,5 +1,8 @@
 #include "piezotune/identification/grey_box.hpp"
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -9,18 +12,14 @@
 #include <numeric>
 #include <set>
 
-#include <Eigen/Dense>
-#include <ceres/ceres.h>
-
+#include "piezotune/error.hpp"
+#include "piezotune/identification/parameterization.hpp"
 #include "piezotune/internal/identification/identifiability.hpp"
 #include "piezotune/internal/identification/output_error_fit.hpp"
 #include "piezotune/internal/identification/start.hpp"
-#include "piezotune/identification/parameterization.hpp"
-#include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
-
 
 namespace piezotune::identification {
 
@@ -36,7 +35,6 @@ bool Contains(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-
 // Which unknowns are estimated: structure minus --fix. Order as OutputErrorFit.
 std::vector<bool> FreeMask(const IdentificationOptions& o, int num_creep, std::size_t num_records) {
   const std::vector<std::string> plant = PlantUnknownNames(num_creep);
@@ -46,10 +44,18 @@ std::vector<bool> FreeMask(const IdentificationOptions& o, int num_creep, std::s
     const bool dynamics = n == "a" || n == "b";
     bool on = false;
     switch (o.structure) {
-      case Structure::kDynamics: on = dynamics || n == "dp"; break;
-      case Structure::kHysteresis: on = !dynamics; break;
-      case Structure::kJoint: on = true; break;
-      case Structure::kArmax: on = false; break;
+      case Structure::kDynamics:
+        on = dynamics || n == "dp";
+        break;
+      case Structure::kHysteresis:
+        on = !dynamics;
+        break;
+      case Structure::kJoint:
+        on = true;
+        break;
+      case Structure::kArmax:
+        on = false;
+        break;
     }
     free[i] = on && !Contains(o.fixed, n);
   }
@@ -71,11 +77,12 @@ double CostToSquareMicrometres(const OutputErrorFit& fit) {
   return ratio * ratio;
 }
 
-Fitted FitOnce(const Start& start, std::span<const Record> records, int delay, const std::vector<bool>& free,
-               const IdentificationOptions& o) {
+Fitted FitOnce(const Start& start, std::span<const Record> records, int delay,
+               const std::vector<bool>& free, const IdentificationOptions& o) {
   const bool c_within_fixed_b = !free[4] && free[5];
   Fitted f;
-  f.fit = std::make_unique<OutputErrorFit>(start.plant, start.states, c_within_fixed_b, records, delay);
+  f.fit =
+      std::make_unique<OutputErrorFit>(start.plant, start.states, c_within_fixed_b, records, delay);
   f.fit->SetFree(free);
   f.summary = f.fit->Solve(o.max_iterations);
   return f;
@@ -85,16 +92,21 @@ Fitted FitOnce(const Start& start, std::span<const Record> records, int delay, c
 
 std::string StructureName(Structure s) {
   switch (s) {
-    case Structure::kArmax: return "armax";
-    case Structure::kDynamics: return "dynamics";
-    case Structure::kHysteresis: return "hysteresis";
-    case Structure::kJoint: return "joint";
+    case Structure::kArmax:
+      return "armax";
+    case Structure::kDynamics:
+      return "dynamics";
+    case Structure::kHysteresis:
+      return "hysteresis";
+    case Structure::kJoint:
+      return "joint";
   }
   return "?";
 }
 
 Structure ParseStructure(std::string_view text, std::string_view what) {
-  for (Structure s : {Structure::kArmax, Structure::kDynamics, Structure::kHysteresis, Structure::kJoint})
+  for (Structure s :
+       {Structure::kArmax, Structure::kDynamics, Structure::kHysteresis, Structure::kJoint})
     if (text == StructureName(s)) return s;
   throw InputError(std::string(what) + " '" + std::string(text) +
                    "': expected armax, dynamics, hysteresis or joint");
@@ -124,7 +136,8 @@ void IdentificationOptions::Validate() const {
   if (initial) initial->Validate();
 }
 
-RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record, const ValidationOptions& options) {
+RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record,
+                         const ValidationOptions& options) {
   if (record.size() < kMinRecordSamples)
     throw InputError(record.file + ": " + std::to_string(record.size()) + " samples, at least " +
                      std::to_string(kMinRecordSamples) + " needed");
@@ -297,7 +310,8 @@ DelaySearch SearchDelay(const Start& start, std::span<const Record> records,
     });
     for (std::size_t i = 0; i < fits.size(); ++i) {
       const ceres::Solver::Summary& summary = fits[i].summary;
-      const double cost = summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
+      const double cost =
+          summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
       search.costs.push_back(cost * CostToSquareMicrometres(*fits[i].fit));
       if (cost < best_cost) {
         best_cost = cost;
@@ -324,7 +338,8 @@ std::vector<Flag> HoldUnidentifiable(Fitted& best, const Start& initial,
     const std::vector<int> set = EstimatedSet(free);
     std::vector<Flag> flags = UnresolvedResonance(best.fit->parameters(), records, free);
     const bool reset_dynamics = !flags.empty();
-    if (flags.empty()) flags = FindUnidentifiable(*best.fit, set, UnknownScales(best.fit->parameters(), records));
+    if (flags.empty())
+      flags = FindUnidentifiable(*best.fit, set, UnknownScales(best.fit->parameters(), records));
     if (flags.empty()) break;
     for (Flag& f : flags) {
       f.note += reset_dynamics ? "; held at the initial value" : "; held at the fitted value";
@@ -391,7 +406,8 @@ std::vector<ParameterEstimate> OutputErrorEstimates(const OutputErrorFit& fit, c
                                                     const PlantParameters& fitted) {
   const int plant_size = fit.plant_size();
   const std::vector<double> values = fit.SiValues();
-  const std::vector<double> initial_values = OutputErrorFit::SiValuesOf(initial.plant, initial.states);
+  const std::vector<double> initial_values =
+      OutputErrorFit::SiValuesOf(initial.plant, initial.states);
   std::vector<ParameterEstimate> estimates;
   for (int unknown = 0; unknown < fit.num_unknowns(); ++unknown) {
     ParameterEstimate e;

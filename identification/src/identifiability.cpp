@@ -1,8 +1,10 @@
 // Identifiability of identify's unknowns: relative standard errors from the sandwich
 // covariance, null directions and their partners, and an aliased resonance.
 #include "piezotune/internal/identification/identifiability.hpp"
-#include "piezotune/internal/identification/start.hpp"
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -12,16 +14,13 @@
 #include <numeric>
 #include <set>
 
-#include <Eigen/Dense>
-#include <ceres/ceres.h>
-
-#include "piezotune/internal/identification/output_error_fit.hpp"
-#include "piezotune/identification/parameterization.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/identification/parameterization.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
+#include "piezotune/internal/identification/start.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
-
 
 namespace piezotune::identification {
 
@@ -61,7 +60,8 @@ double DofFactor(std::size_t n, std::size_t p) {
 // One pass of the identifiability test of the header over `set` (unknown indices), with
 // the sandwich covariance (J'J)^-1 S (J'J)^-1 (output_error_fit.hpp). Returns the flagged
 // unknowns, in the order found.
-std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, const std::vector<double>& scales) {
+std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set,
+                                     const std::vector<double>& scales) {
   std::vector<Flag> flags;
   if (set.empty()) return flags;
   Eigen::VectorXd residuals;
@@ -93,7 +93,8 @@ std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, 
       flag(zero_column, "the output does not depend on it");
       continue;
     }
-    const Eigen::MatrixXd normalized = scale.cwiseInverse().asDiagonal() * information * scale.cwiseInverse().asDiagonal();
+    const Eigen::MatrixXd normalized =
+        scale.cwiseInverse().asDiagonal() * information * scale.cwiseInverse().asDiagonal();
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(normalized);
     const double ratio = eigen.eigenvalues()(0) / eigen.eigenvalues()(m - 1);
     if (ratio < kRankTolerance) {
@@ -102,7 +103,8 @@ std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, 
       direction.cwiseAbs().maxCoeff(&worst);
       std::vector<std::string> partners;
       for (int c = 0; c < m; ++c)
-        if (c != worst && std::abs(direction(c)) > kPartnerComponent) partners.push_back(fit.name(set[columns[c]]));
+        if (c != worst && std::abs(direction(c)) > kPartnerComponent)
+          partners.push_back(fit.name(set[columns[c]]));
       flag(worst, "J^T J singular (eigenvalue ratio " + FormatNumber(ratio) + ")" +
                       (partners.empty() ? "" : ", confounded with " + Join(partners)));
       continue;
@@ -126,7 +128,8 @@ std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, 
       }
     }
     if (worst >= 0) {
-      flag(worst, "standard error " + FormatNumber(std::round(100.0 * worst_ratio)) + "% of its scale");
+      flag(worst,
+           "standard error " + FormatNumber(std::round(100.0 * worst_ratio)) + "% of its scale");
       continue;
     }
     break;
@@ -142,7 +145,7 @@ std::vector<Flag> UnresolvedResonance(const PlantParameters& p, std::span<const 
   double fastest = records.front().sample_time;
   for (const Record& r : records) fastest = std::min(fastest, r.sample_time);
   const double resonance = p.natural_frequency() / (2.0 * std::numbers::pi);  // [Hz]
-  const double nyquist = 0.5 / fastest;                                      // [Hz]
+  const double nyquist = 0.5 / fastest;                                       // [Hz]
   if (resonance < nyquist) return flags;
   const std::string note = "the fitted resonance, " + FormatNumber(std::round(resonance)) +
                            " Hz, is above the Nyquist frequency of every record (at most " +

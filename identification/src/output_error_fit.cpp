@@ -39,8 +39,8 @@ OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<R
   problem_ = std::make_unique<ceres::Problem>();
   for (std::size_t r = 0; r < records.size(); ++r) {
     auto* cost = new ceres::DynamicAutoDiffCostFunction<OutputErrorResidual, kOutputErrorStride>(
-        new OutputErrorResidual{&map_, &inputs_[r], &records[r].y, records[r].scored_from, records[r].sample_time,
-                                records[r].intersample, length_unit_});
+        new OutputErrorResidual{&map_, &inputs_[r], &records[r].y, records[r].scored_from,
+                                records[r].sample_time, records[r].intersample, length_unit_});
     std::vector<double*> blocks;
     for (int i = 0; i < p; ++i) blocks.push_back(&theta_[i]);
     blocks.push_back(&theta_[p + 2 * r]);
@@ -56,8 +56,10 @@ OutputErrorFit::OutputErrorFit(const PlantParameters& start, const std::vector<R
 void OutputErrorFit::SetFree(const std::vector<bool>& free) {
   free_ = free;
   for (std::size_t u = 0; u < theta_.size(); ++u) {
-    if (free[u]) problem_->SetParameterBlockVariable(&theta_[u]);
-    else problem_->SetParameterBlockConstant(&theta_[u]);
+    if (free[u])
+      problem_->SetParameterBlockVariable(&theta_[u]);
+    else
+      problem_->SetParameterBlockConstant(&theta_[u]);
   }
 }
 
@@ -89,7 +91,8 @@ std::vector<RecordState> OutputErrorFit::states() const {
   return out;
 }
 
-std::vector<double> OutputErrorFit::SiValuesOf(const PlantParameters& p, const std::vector<RecordState>& states) {
+std::vector<double> OutputErrorFit::SiValuesOf(const PlantParameters& p,
+                                               const std::vector<RecordState>& states) {
   std::vector<double> v = {p.a, p.b, p.dp, p.A, p.B, p.C};
   for (const auto& c : p.creep) {
     v.push_back(c.tau);
@@ -104,7 +107,8 @@ std::vector<double> OutputErrorFit::SiValuesOf(const PlantParameters& p, const s
 
 std::vector<double> OutputErrorFit::SiValues() const { return SiValuesOf(parameters(), states()); }
 
-Eigen::MatrixXd OutputErrorFit::Jacobian(const std::vector<int>& unknowns, Eigen::VectorXd* residuals) {
+Eigen::MatrixXd OutputErrorFit::Jacobian(const std::vector<int>& unknowns,
+                                         Eigen::VectorXd* residuals) {
   ceres::Problem::EvaluateOptions eo;
   for (int u : unknowns) eo.parameter_blocks.push_back(&theta_[u]);
   eo.apply_loss_function = false;
@@ -113,14 +117,17 @@ Eigen::MatrixXd OutputErrorFit::Jacobian(const std::vector<int>& unknowns, Eigen
   double cost = 0.0;
   std::vector<double> values;
   problem_->Evaluate(eo, &cost, residuals ? &values : nullptr, nullptr, &crs);
-  if (residuals) *residuals = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+  if (residuals)
+    *residuals =
+        Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
   Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int r = 0; r < crs.num_rows; ++r)
     for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) j(r, crs.cols[i]) = crs.values[i];
   return j;
 }
 
-Eigen::MatrixXd OutputErrorFit::ScoreCovariance(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& residuals) const {
+Eigen::MatrixXd OutputErrorFit::ScoreCovariance(const Eigen::MatrixXd& jacobian,
+                                                const Eigen::VectorXd& residuals) const {
   const Eigen::Index m = jacobian.cols();
   Eigen::MatrixXd s = Eigen::MatrixXd::Zero(m, m);
   Eigen::Index start = 0;

@@ -1,10 +1,10 @@
 #include "piezotune/identification/parameterization.hpp"
 
+#include <ceres/jet.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include <ceres/jet.h>
 
 #include "piezotune/error.hpp"
 
@@ -33,7 +33,8 @@ double LengthUnit(std::span<const Record> records) {
   if (!(spread > kConstantSpread * peak)) spread = peak;  // a constant record: its level
   if (!(spread > 0.0) || !std::isfinite(spread)) return kLengthScale;
   const double decades = std::log10(spread / (kSpreadPerUnit * kLengthScale));
-  const int n = std::clamp(static_cast<int>(std::lround(decades / 3.0)), -kMaxExponent, kMaxExponent);
+  const int n =
+      std::clamp(static_cast<int>(std::lround(decades / 3.0)), -kMaxExponent, kMaxExponent);
   // n = 0 returns the constant itself: records of um strokes keep their coordinates bit for
   // bit. Otherwise 10^k in one rounding (1e-6 * 1e6 in two need not be 1).
   if (n == 0) return kLengthScale;
@@ -44,7 +45,8 @@ std::vector<std::string> PlantUnknownNames(int num_creep) {
   std::vector<std::string> names = {"a", "b", "dp", "A", "B", "C"};
   for (int i = 1; i <= num_creep; ++i) {
     const std::string index = std::to_string(i);
-    names.push_back(std::string("tau").append(index));  // append: GCC 12 -Wrestrict false positive on "tau" + s
+    names.push_back(
+        std::string("tau").append(index));  // append: GCC 12 -Wrestrict false positive on "tau" + s
     names.push_back(std::string("k").append(index));
   }
   return names;
@@ -60,7 +62,8 @@ std::string UnitOf(const std::string& name) {
   return "m";  // offset, h0
 }
 
-PlantParameterization::PlantParameterization(const PlantParameters& reference, bool c_within_fixed_b)
+PlantParameterization::PlantParameterization(const PlantParameters& reference,
+                                             bool c_within_fixed_b)
     : reference_(reference), c_within_fixed_b_(c_within_fixed_b) {
   reference_.Validate();
   c_scale_ = reference_.B;
@@ -81,7 +84,8 @@ std::vector<double> PlantParameterization::ToInternal(const PlantParameters& p) 
   if (c_within_fixed_b_) {
     theta[4] = 0.0;
     constexpr double kMaxTanh = 1.0 - 1e-12;  // atanh finite for a C at the edge
-    theta[5] = std::atanh(std::clamp(p.C / ((1.0 - kMinMarginFraction) * reference_.B), -kMaxTanh, kMaxTanh));
+    theta[5] = std::atanh(
+        std::clamp(p.C / ((1.0 - kMinMarginFraction) * reference_.B), -kMaxTanh, kMaxTanh));
   } else {
     theta[5] = p.C / c_scale_;
     theta[4] = std::log((p.B - std::abs(p.C) - b_floor_) / b_margin_);
@@ -98,7 +102,12 @@ PlantParameters PlantParameterization::ToParameters(const std::vector<double>& t
   for (std::size_t i = 0; i < theta.size(); ++i) blocks[i] = &theta[i];
   const PlantCoefficients<double> c = Coefficients(blocks.data());
   PlantParameters p = reference_;
-  p.a = c.a; p.b = c.b; p.dp = c.dp; p.A = c.A; p.B = c.B; p.C = c.C;
+  p.a = c.a;
+  p.b = c.b;
+  p.dp = c.dp;
+  p.A = c.A;
+  p.B = c.B;
+  p.C = c.C;
   for (int i = 0; i < c.num_creep; ++i) p.creep[i] = {c.tau[i], c.k[i]};
   return p;
 }

@@ -1,10 +1,9 @@
 #include "piezotune/identification/record_model.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Dense>
 
 #include "piezotune/error.hpp"
 #include "piezotune/model/bouc_wen.hpp"
@@ -14,7 +13,7 @@ namespace piezotune::identification {
 std::vector<double> PlantInput(const Record& record, const VoltageRange& saturation, int delay) {
   if (delay < 0 || delay > kMaxInputDelay)
     throw InputError("RecordState::delay = " + std::to_string(delay) +
-                                ". Violated constraint: 0 <= delay <= " + std::to_string(kMaxInputDelay));
+                     ". Violated constraint: 0 <= delay <= " + std::to_string(kMaxInputDelay));
   const std::size_t n = record.u.size();
   std::vector<double> v(n);
   const auto d = static_cast<std::size_t>(delay);
@@ -31,14 +30,16 @@ std::vector<double> SimulateRecord(const PlantParameters& parameters, const Reco
   const std::vector<double> v = PlantInput(record, parameters.U, state.delay);
   std::vector<double> y_hat;
   y_hat.reserve(v.size());
-  ModelDeflection(c, record.sample_time, record.intersample, v, state.h0, std::back_inserter(y_hat));
+  ModelDeflection(c, record.sample_time, record.intersample, v, state.h0,
+                  std::back_inserter(y_hat));
   for (double& y : y_hat) y += state.offset;
   return y_hat;
 }
 
 DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sample_time,
                                     Intersample intersample) {
-  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(parameters), sample_time, intersample);
+  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(parameters),
+                                    sample_time, intersample);
   const PlantUpdate<double>& u = plant.update();
   const int n = u.n;
   Eigen::MatrixXd phi(n, n);
@@ -71,15 +72,16 @@ DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sa
   return t;
 }
 
-std::vector<double> PredictRecordOneStep(const PlantParameters& parameters, const RecordState& state,
-                                         const Record& record) {
+std::vector<double> PredictRecordOneStep(const PlantParameters& parameters,
+                                         const RecordState& state, const Record& record) {
   const std::vector<double> v = PlantInput(record, parameters.U, state.delay);
   const std::size_t count = v.size();
   std::vector<double> y_hat(count);
   if (count == 0) return y_hat;
 
   const PlantCoefficients<double> c = PlantCoefficients<double>::FromParameters(parameters);
-  const DiscreteTransfer transfer = DiscreteTransferOf(parameters, record.sample_time, record.intersample);
+  const DiscreteTransfer transfer =
+      DiscreteTransferOf(parameters, record.sample_time, record.intersample);
   const int n = static_cast<int>(transfer.alpha.size());
   const std::vector<double>& beta_v = transfer.beta_v;
   const std::vector<double>& beta_h = transfer.beta_h;

@@ -68,8 +68,8 @@ SplitCheck CheckSplit(std::span<const Record> fit, const IdentificationOptions& 
     try {
       result[h] = Identify(halves[h], {}, o);
     } catch (const InputError& e) {
-      throw InputError(std::string("CheckSplit: the ") + (h ? "second" : "first") + " halves cannot be fitted: " +
-                       e.what());
+      throw InputError(std::string("CheckSplit: the ") + (h ? "second" : "first") +
+                       " halves cannot be fitted: " + e.what());
     }
   }
   SplitCheck check;
@@ -102,17 +102,20 @@ SplitCheck CheckSplit(std::span<const Record> fit, const IdentificationOptions& 
     // A half that cannot estimate the parameter (no standard error) is not a stable fit either.
     p.exceeds = !(p.spread_percent <= p.allowed_percent);
     if (p.exceeds)
-      check.warnings.push_back(
-          p.name + " moves " + Percent(p.spread_percent) + " % between the halves of the records, " +
-          (std::isfinite(p.allowed_percent) ? "its interval allows " + Percent(p.allowed_percent) + " %"
-                                            : std::string("and a half gives it no interval")) +
-          ": the model does not describe these records within its stated uncertainty (check the delay, the "
-          "input's inter-sample behaviour, creep)");
+      check.warnings.push_back(p.name + " moves " + Percent(p.spread_percent) +
+                               " % between the halves of the records, " +
+                               (std::isfinite(p.allowed_percent)
+                                    ? "its interval allows " + Percent(p.allowed_percent) + " %"
+                                    : std::string("and a half gives it no interval")) +
+                               ": the model does not describe these records within its stated "
+                               "uncertainty (check the delay, the "
+                               "input's inter-sample behaviour, creep)");
     check.parameters.push_back(p);
   }
   if (check.first_delay != check.second_delay)
-    check.warnings.push_back("the input delay moves from " + std::to_string(check.first_delay) + " to " +
-                             std::to_string(check.second_delay) + " samples between the halves of the records");
+    check.warnings.push_back("the input delay moves from " + std::to_string(check.first_delay) +
+                             " to " + std::to_string(check.second_delay) +
+                             " samples between the halves of the records");
   return check;
 }
 
@@ -131,39 +134,45 @@ nlohmann::json SplitCheckToJson(const SplitCheck& check) {
                           {"spread_percent", NumberOrNull(p.spread_percent)},
                           {"allowed_percent", NumberOrNull(p.allowed_percent)},
                           {"exceeds", p.exceeds}});
-  return {{"method",
-           "the fit repeated on the first and the second half of every fitting record (the second half's "
-           "residuals only, the plant carried into it by the input before); a parameter exceeds when "
-           "|first - second| > z sqrt(se_first^2 + se_second^2), sandwich (HAC) standard errors, z the "
-           "two-sided 95 % point Bonferroni-corrected for the parameters compared; std_error_white: "
-           "sigma^2 (J'J)^-1, for comparison"},
-          {"z", check.z},
-          {"input_delay_samples", {check.first_delay, check.second_delay}},
-          {"parameters", parameters},
-          {"warnings", check.warnings}};
+  return {
+      {"method",
+       "the fit repeated on the first and the second half of every fitting record (the second "
+       "half's "
+       "residuals only, the plant carried into it by the input before); a parameter exceeds when "
+       "|first - second| > z sqrt(se_first^2 + se_second^2), sandwich (HAC) standard errors, z the "
+       "two-sided 95 % point Bonferroni-corrected for the parameters compared; std_error_white: "
+       "sigma^2 (J'J)^-1, for comparison"},
+      {"z", check.z},
+      {"input_delay_samples", {check.first_delay, check.second_delay}},
+      {"parameters", parameters},
+      {"warnings", check.warnings}};
 }
 
 std::string FormatSplitCheck(const SplitCheck& check) {
   std::ostringstream out;
   char line[256];
-  out << "\nsplit check: the fit on each half of the records (delay " << check.first_delay << " and "
-      << check.second_delay << " samples), spread against z = " << Percent(check.z)
+  out << "\nsplit check: the fit on each half of the records (delay " << check.first_delay
+      << " and " << check.second_delay << " samples), spread against z = " << Percent(check.z)
       << " x the standard error of the difference\n";
-  std::snprintf(line, sizeof line, "  %-6s %12s %12s %9s %9s %12s %9s %9s %9s %9s\n", "", "full", "first half",
-                "se", "se white", "second half", "se", "se white", "spread %", "allowed %");
+  std::snprintf(line, sizeof line, "  %-6s %12s %12s %9s %9s %12s %9s %9s %9s %9s\n", "", "full",
+                "first half", "se", "se white", "second half", "se", "se white", "spread %",
+                "allowed %");
   out << line;
   for (const SplitParameter& p : check.parameters) {
-    std::snprintf(line, sizeof line, "  %-6s %12.6g %12.6g %9.2g %9.2g %12.6g %9.2g %9.2g %9s %9s%s\n",
-                  p.name.c_str(), p.full, p.first, p.first_std_error, p.first_std_error_white, p.second,
+    std::snprintf(line, sizeof line,
+                  "  %-6s %12.6g %12.6g %9.2g %9.2g %12.6g %9.2g %9.2g %9s %9s%s\n", p.name.c_str(),
+                  p.full, p.first, p.first_std_error, p.first_std_error_white, p.second,
                   p.second_std_error, p.second_std_error_white,
                   std::isfinite(p.spread_percent) ? Percent(p.spread_percent).c_str() : "-",
                   std::isfinite(p.allowed_percent) ? Percent(p.allowed_percent).c_str() : "-",
                   p.exceeds ? "  MOVES" : "");
     out << line;
   }
-  out << "  se: sandwich (HAC) standard error, allowing for correlated residuals; se white: assuming white "
+  out << "  se: sandwich (HAC) standard error, allowing for correlated residuals; se white: "
+         "assuming white "
          "residuals\n";
-  out << (check.warnings.empty() ? "  stable: every parameter within what its interval allows\n" : "");
+  out << (check.warnings.empty() ? "  stable: every parameter within what its interval allows\n"
+                                 : "");
   return out.str();
 }
 

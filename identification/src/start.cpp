@@ -2,6 +2,9 @@
 // hysteresis by variable projection on a grid, creep) or from --model.
 #include "piezotune/internal/identification/start.hpp"
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -11,16 +14,12 @@
 #include <numeric>
 #include <set>
 
-#include <Eigen/Dense>
-#include <ceres/ceres.h>
-
-#include "piezotune/internal/identification/output_error_fit.hpp"
-#include "piezotune/identification/parameterization.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/identification/parameterization.hpp"
+#include "piezotune/internal/identification/output_error_fit.hpp"
 #include "piezotune/model/bouc_wen.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/parallel.hpp"
-
 
 namespace piezotune::identification {
 
@@ -29,8 +28,8 @@ namespace {
 constexpr double kCreepStartGain = 0.05;  // k_i start as a fraction of dp [-]
 // Creep time constants start at a third of the longest record, then a decade apart each.
 constexpr double kCreepStartFraction = 1.0 / 3.0;
-constexpr double kMinCreepStart = 1e-6;   // [s], floor for the record length above
-constexpr double kMinHalfRange = 1e-12;   // [V], a constant input still gives a finite grid
+constexpr double kMinCreepStart = 1e-6;  // [s], floor for the record length above
+constexpr double kMinHalfRange = 1e-12;  // [V], a constant input still gives a finite grid
 // Hysteresis start grid: B times the input half-range (B*U: the paper's 2.6 at 10 V)
 // and C/B; together they span narrow to wide and fat to thin loops.
 constexpr std::array<double, 5> kGridBTimesHalfRange = {0.3, 1.0, 2.5, 5.0, 10.0};
@@ -234,8 +233,9 @@ void HysteresisStart(std::span<const Record> records, const std::vector<bool>& f
   p.C = grid[*best].second;
   for (std::size_t i = 0; i < unknowns.offset_free.size(); ++i)
     start.states[unknowns.offset_free[i]].offset = solution(col + i);
-  start.description += "; hysteresis start: linear least squares on a (B, C) grid, B = " +
-                       FormatNumber(p.B) + " 1/V, C = " + FormatNumber(p.C) + " 1/V";
+  start.description +=
+      "; hysteresis start: linear least squares on a (B, C) grid, B = " + FormatNumber(p.B) +
+      " 1/V, C = " + FormatNumber(p.C) + " 1/V";
 }
 
 }  // namespace
@@ -263,8 +263,10 @@ Start AutomaticStart(std::span<const Record> records, const IdentificationOption
     try {
       ArmaxResult armax = FitArmax(records.subspan(fastest, 1), ArmaxOrders{});
       const ContinuousDynamics& c = armax.continuous;
-      if (!c.valid) why = c.reason;
-      else if (!(c.b < 2.0 * std::sqrt(c.a))) why = "over-damped poles";
+      if (!c.valid)
+        why = c.reason;
+      else if (!(c.b < 2.0 * std::sqrt(c.a)))
+        why = "over-damped poles";
       else if (!(armax.simulation.front().fit_percent >= kArmaxStartMinFit))
         why = "free-run fit " + FormatNumber(armax.simulation.front().fit_percent) + "% < " +
               FormatNumber(kArmaxStartMinFit) + "%";
@@ -277,14 +279,16 @@ Start AutomaticStart(std::span<const Record> records, const IdentificationOption
     } catch (const InputError& e) {
       why = e.what();
     }
-    if (!why.empty()) start.description += "; a, b: seed paper values (ARMAX start rejected: " + why + ")";
+    if (!why.empty())
+      start.description += "; a, b: seed paper values (ARMAX start rejected: " + why + ")";
   } else {
     start.description += "; a, b: seed paper values";
   }
   double length = 0.0;
   for (const Record& r : records) length = std::max(length, r.t.back() - r.t.front());
   for (int i = 0; i < o.num_creep; ++i)
-    p.creep.push_back({std::max(length, kMinCreepStart) * kCreepStartFraction * std::pow(10.0, -i), 0.0});
+    p.creep.push_back(
+        {std::max(length, kMinCreepStart) * kCreepStartFraction * std::pow(10.0, -i), 0.0});
   HysteresisStart(records, free, o.threads, start);
   for (auto& element : p.creep) element.k = kCreepStartGain * p.dp;
   p.Validate();
@@ -302,13 +306,13 @@ Start GivenStart(std::span<const Record> records, const PlantParameters& initial
     if (free[plant_size + 2 * r]) {
       const std::vector<double> y_hat = SimulateRecord(initial, s, records[r]);
       double sum = 0.0;
-      for (std::size_t k = records[r].scored_from; k < y_hat.size(); ++k) sum += records[r].y[k] - y_hat[k];
+      for (std::size_t k = records[r].scored_from; k < y_hat.size(); ++k)
+        sum += records[r].y[k] - y_hat[k];
       s.offset = sum / static_cast<double>(records[r].scored_size());
     }
     start.states.push_back(s);
   }
   return start;
 }
-
 
 }  // namespace piezotune::identification

@@ -5,16 +5,14 @@
 #include <memory>
 #include <sstream>
 
-#include "piezotune/internal/report/page.hpp"
-#include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/internal/report/page.hpp"
 #include "piezotune/sim/batch.hpp"
+#include "piezotune/tuning/tune_summary.hpp"
 
 namespace piezotune::report::detail {
 
 // ---------------------------------------------------------------- gain-table sections
-
-
 
 void GainTableSection(Page& page, const GainTable& table, const std::string& path,
                       const std::vector<ColumnRuns>& runs) {
@@ -26,41 +24,49 @@ void GainTableSection(Page& page, const GainTable& table, const std::string& pat
     << (table.saturation.symmetric() ? FormatScaled(table.saturation.max, 1.0, "V")
                                      : "[" + FormatValue(table.saturation.min, 4) + ", " +
                                            FormatValue(table.saturation.max, 4) + "] V")
-    << "; control law <b>" << ToString(v.control_law)
-    << "</b>, nominal term <b>" << ToString(v.nominal_term) << "</b>, hysteresis feed-forward <b>"
-    << (v.hysteresis_feedforward ? "on" : "off") << "</b>, observer <b>" << ToString(v.observer_model)
-    << "</b>, " << ToString(v.discretization) << " with " << v.substeps << " sub-step"
-    << (v.substeps == 1 ? "" : "s") << " per Ts; delay compensation <b>" << ToString(v.delay_compensation)
-    << "</b>" << (v.delay_compensation == DelayCompensation::kAligned ? " (d<sub>c</sub> = " + FormatValue(v.compensated_delay) + " samples)" : "")
+    << "; control law <b>" << ToString(v.control_law) << "</b>, nominal term <b>"
+    << ToString(v.nominal_term) << "</b>, hysteresis feed-forward <b>"
+    << (v.hysteresis_feedforward ? "on" : "off") << "</b>, observer <b>"
+    << ToString(v.observer_model) << "</b>, " << ToString(v.discretization) << " with "
+    << v.substeps << " sub-step" << (v.substeps == 1 ? "" : "s")
+    << " per Ts; delay compensation <b>" << ToString(v.delay_compensation) << "</b>"
+    << (v.delay_compensation == DelayCompensation::kAligned
+            ? " (d<sub>c</sub> = " + FormatValue(v.compensated_delay) + " samples)"
+            : "")
     << ".</p>\n";
   for (const GainColumn& c : table.columns) {
     if (!c.variant) continue;
     const Variant& own = *c.variant;
-    h << "<p>Column <b>" << HtmlEscape(c.name) << "</b> runs its own variant: control law " << ToString(own.control_law)
-      << ", nominal term " << ToString(own.nominal_term) << ", hysteresis feed-forward "
-      << (own.hysteresis_feedforward ? "on" : "off") << ", observer " << ToString(own.observer_model) << ", "
-      << ToString(own.discretization) << " with " << own.substeps << " sub-step" << (own.substeps == 1 ? "" : "s")
-      << ", delay compensation " << ToString(own.delay_compensation) << " (d<sub>c</sub> = "
-      << FormatValue(own.compensated_delay) << ").</p>\n";
+    h << "<p>Column <b>" << HtmlEscape(c.name) << "</b> runs its own variant: control law "
+      << ToString(own.control_law) << ", nominal term " << ToString(own.nominal_term)
+      << ", hysteresis feed-forward " << (own.hysteresis_feedforward ? "on" : "off")
+      << ", observer " << ToString(own.observer_model) << ", " << ToString(own.discretization)
+      << " with " << own.substeps << " sub-step" << (own.substeps == 1 ? "" : "s")
+      << ", delay compensation " << ToString(own.delay_compensation)
+      << " (d<sub>c</sub> = " << FormatValue(own.compensated_delay) << ").</p>\n";
   }
   std::vector<std::vector<std::string>> rows;
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const GainColumn& c = table.columns[i];
     const ScenarioMetrics& m = runs[i].result.metrics;
-    rows.push_back({"<b>" + HtmlEscape(c.name) + "</b>", HtmlEscape(c.reference.ToString()),
-                    FormatValue(c.gains.beta), FormatValue(c.gains.alpha), FormatValue(c.gains.lambda1),
-                    FormatValue(c.gains.lambda2), FormatValue(c.gains.gamma),
-                    std::isfinite(c.gains.theta_max) ? FormatScaled(c.gains.theta_max, kMicrometre, "µm") : "none",
-                    runs[i].result.diverged ? "<b>diverged</b>" : FormatValue(m.max_error_percent, 3),
-                    FormatValue(m.max_abs_u_cmd, 3), FormatValue(m.observer_convergence_time * kMillisecond, 3),
-                    FormatValue(runs[i].step_result.metrics.settling_time * kMillisecond, 3),
-                    std::isinf(runs[i].bandwidth) && runs[i].bandwidth > 0 && !runs[i].frequencies.empty()
-                        ? "&gt; " + FormatValue(runs[i].frequencies.back(), 4)
-                        : FormatValue(runs[i].bandwidth, 3)});
+    rows.push_back(
+        {"<b>" + HtmlEscape(c.name) + "</b>", HtmlEscape(c.reference.ToString()),
+         FormatValue(c.gains.beta), FormatValue(c.gains.alpha), FormatValue(c.gains.lambda1),
+         FormatValue(c.gains.lambda2), FormatValue(c.gains.gamma),
+         std::isfinite(c.gains.theta_max) ? FormatScaled(c.gains.theta_max, kMicrometre, "µm")
+                                          : "none",
+         runs[i].result.diverged ? "<b>diverged</b>" : FormatValue(m.max_error_percent, 3),
+         FormatValue(m.max_abs_u_cmd, 3),
+         FormatValue(m.observer_convergence_time * kMillisecond, 3),
+         FormatValue(runs[i].step_result.metrics.settling_time * kMillisecond, 3),
+         std::isinf(runs[i].bandwidth) && runs[i].bandwidth > 0 && !runs[i].frequencies.empty()
+             ? "&gt; " + FormatValue(runs[i].frequencies.back(), 4)
+             : FormatValue(runs[i].bandwidth, 3)});
   }
   h << HtmlTable({"column", "reference", "β [m<sup>½</sup>/s]", "α [m/s²]", "λ<sub>1</sub> [1/s]",
-                  "λ<sub>2</sub> [1/s]", "γ [1/s]", "θ<sub>max</sub>", "max error [%]", "max |u<sub>cmd</sub>| [V]",
-                  "observer conv. [ms]", "step settling [ms]", "bandwidth [Hz]"},
+                  "λ<sub>2</sub> [1/s]", "γ [1/s]", "θ<sub>max</sub>", "max error [%]",
+                  "max |u<sub>cmd</sub>| [V]", "observer conv. [ms]", "step settling [ms]",
+                  "bandwidth [Hz]"},
                  rows, "numbers left2")
     << "<p class=\"note\">Right of the gains: what this report's nominal simulation of each column "
        "achieves on the model (steady-state max |x − xd| in % of the amplitude, the 2% settling "
@@ -83,18 +89,21 @@ void ColumnSummary(std::ostringstream& h, const GainColumn& column, const Column
   h << "<section class=\"column\" id=\"column-" << HtmlEscape(column.name) << "\"><h2>Column "
     << HtmlEscape(column.name) << " — " << HtmlEscape(column.reference.ToString()) << "</h2>\n";
   if (runs.result.diverged)
-    h << "<p class=\"fail\">The closed loop diverged after " << runs.result.samples << " samples.</p>\n";
-  h << HtmlTable({"max error", "RMS error", "max |u<sub>cmd</sub>|", "saturated", "observer conv.",
-                  "step rise 10–90%", "step settling 2%", "overshoot", "bandwidth −3 dB"},
-                 {{FormatScaled(m.max_error, kMicrometre, "µm") + " (" + FormatValue(m.max_error_percent, 3) + " %)",
-                   FormatScaled(m.rms_error, kMicrometre, "µm"), FormatScaled(m.max_abs_u_cmd, 1.0, "V"),
-                   FormatValue(100.0 * m.saturated_fraction, 3) + " %",
-                   FormatScaled(m.observer_convergence_time, kMillisecond, "ms"),
-                   FormatScaled(runs.step_result.metrics.rise_time, kMillisecond, "ms"),
-                   FormatScaled(runs.step_result.metrics.settling_time, kMillisecond, "ms"),
-                   FormatValue(runs.step_result.metrics.overshoot_percent, 3) + " %",
-                   BandwidthText(runs.bandwidth, runs.frequencies)}},
-                 "numbers");
+    h << "<p class=\"fail\">The closed loop diverged after " << runs.result.samples
+      << " samples.</p>\n";
+  h << HtmlTable(
+      {"max error", "RMS error", "max |u<sub>cmd</sub>|", "saturated", "observer conv.",
+       "step rise 10–90%", "step settling 2%", "overshoot", "bandwidth −3 dB"},
+      {{FormatScaled(m.max_error, kMicrometre, "µm") + " (" + FormatValue(m.max_error_percent, 3) +
+            " %)",
+        FormatScaled(m.rms_error, kMicrometre, "µm"), FormatScaled(m.max_abs_u_cmd, 1.0, "V"),
+        FormatValue(100.0 * m.saturated_fraction, 3) + " %",
+        FormatScaled(m.observer_convergence_time, kMillisecond, "ms"),
+        FormatScaled(runs.step_result.metrics.rise_time, kMillisecond, "ms"),
+        FormatScaled(runs.step_result.metrics.settling_time, kMillisecond, "ms"),
+        FormatValue(runs.step_result.metrics.overshoot_percent, 3) + " %",
+        BandwidthText(runs.bandwidth, runs.frequencies)}},
+      "numbers");
 }
 
 // Reference and deflection, and the tracking error, over the whole run.
@@ -123,7 +132,8 @@ void TrackingFigures(const ColumnFigures& f, const TimeAxis& axis, const std::ve
     error.vertical.push_back({start * axis.scale, "steady-state window", kGrey, true});
   }
   if (std::isfinite(m.max_error)) {
-    error.horizontal.push_back({m.max_error * kMicrometre, "±max steady-state error", kPurple, true});
+    error.horizontal.push_back(
+        {m.max_error * kMicrometre, "±max steady-state error", kPurple, true});
     error.horizontal.push_back({-m.max_error * kMicrometre, "", kPurple, true});
   }
   f.page.Figure(
@@ -154,8 +164,9 @@ void VoltageFigure(const ColumnFigures& f, const TimeAxis& axis, const std::vect
   const double view_lo = middle - kVoltageView * half, view_hi = middle + kVoltageView * half;
   if (m.max_u_cmd > view_hi || m.min_u_cmd < view_lo) {
     voltage.y_range = std::pair(view_lo, view_hi);
-    clipped = " The view is clipped to [" + FormatValue(view_lo, 3) + ", " + FormatValue(view_hi, 3) +
-              "] V; u_cmd spans [" + FormatValue(m.min_u_cmd, 3) + ", " + FormatValue(m.max_u_cmd, 3) + "] V.";
+    clipped = " The view is clipped to [" + FormatValue(view_lo, 3) + ", " +
+              FormatValue(view_hi, 3) + "] V; u_cmd spans [" + FormatValue(m.min_u_cmd, 3) + ", " +
+              FormatValue(m.max_u_cmd, 3) + "] V.";
   }
   f.page.Figure(voltage, std::string("Commanded and applied voltage with the amplifier limits ") +
                              (symmetric ? "±U" : u_limit.text() + " V") + "; saturated " +
@@ -197,39 +208,50 @@ void ObserverFigures(const ColumnFigures& f) {
   const std::size_t n = f.max_points;
   const std::string& name = f.column.name;
   double window = kObserverWindow;
-  if (std::isfinite(m.observer_convergence_time)) window = std::max(window, 2.0 * m.observer_convergence_time);
+  if (std::isfinite(m.observer_convergence_time))
+    window = std::max(window, 2.0 * m.observer_convergence_time);
   window = std::min(window, tr.t.back());
-  const std::size_t count = static_cast<std::size_t>(
-      std::upper_bound(tr.t.begin(), tr.t.end(), window) - tr.t.begin());
+  const std::size_t count =
+      static_cast<std::size_t>(std::upper_bound(tr.t.begin(), tr.t.end(), window) - tr.t.begin());
   const TimeAxis obs_axis = TimeAxisFor(window);
   const std::vector<double> t_obs = Scaled(tr.t, obs_axis.scale, count);
   Plot position;
   position.title = name + ": observer position estimate";
   position.x_label = obs_axis.label;
   position.y_label = "deflection [µm]";
-  position.series.push_back(MakeSeries("true x", t_obs, Scaled(tr.x, kMicrometre, count), n, kBlue));
-  position.series.push_back(MakeSeries("estimate x̂₁", t_obs, Scaled(tr.x1_hat, kMicrometre, count), n, kOrange));
+  position.series.push_back(
+      MakeSeries("true x", t_obs, Scaled(tr.x, kMicrometre, count), n, kBlue));
+  position.series.push_back(
+      MakeSeries("estimate x̂₁", t_obs, Scaled(tr.x1_hat, kMicrometre, count), n, kOrange));
   position.series.back().dashed = true;
-  position.series.push_back(MakeSeries("measured y", t_obs, Scaled(tr.y, kMicrometre, count), n, kGrey));
+  position.series.push_back(
+      MakeSeries("measured y", t_obs, Scaled(tr.y, kMicrometre, count), n, kGrey));
   position.series.back().line_width = 0.8;
   Plot velocity;
   velocity.title = name + ": observer velocity estimate";
   velocity.x_label = obs_axis.label;
   velocity.y_label = "velocity [mm/s]";
-  velocity.series.push_back(MakeSeries("sampled x'(t_k)", t_obs, Scaled(tr.x_dot, kMillimetre, count), n, kGrey));
+  velocity.series.push_back(
+      MakeSeries("sampled x'(t_k)", t_obs, Scaled(tr.x_dot, kMillimetre, count), n, kGrey));
   velocity.series.back().line_width = 0.8;
-  velocity.series.push_back(MakeSeries("mean velocity (x_{k+1} − x_k)/Ts", t_obs, Scaled(tr.x_dot_mean, kMillimetre, count), n, kBlue));
-  velocity.series.push_back(MakeSeries("estimate x̂₂", t_obs, Scaled(tr.x2_hat, kMillimetre, count), n, kOrange));
+  velocity.series.push_back(MakeSeries("mean velocity (x_{k+1} − x_k)/Ts", t_obs,
+                                       Scaled(tr.x_dot_mean, kMillimetre, count), n, kBlue));
+  velocity.series.push_back(
+      MakeSeries("estimate x̂₂", t_obs, Scaled(tr.x2_hat, kMillimetre, count), n, kOrange));
   velocity.series.back().dashed = true;
   if (std::isfinite(m.observer_convergence_time) && m.observer_convergence_time <= window) {
-    position.vertical.push_back({m.observer_convergence_time * obs_axis.scale, "converged", kGreen, true});
-    velocity.vertical.push_back({m.observer_convergence_time * obs_axis.scale, "converged", kGreen, true});
+    position.vertical.push_back(
+        {m.observer_convergence_time * obs_axis.scale, "converged", kGreen, true});
+    velocity.vertical.push_back(
+        {m.observer_convergence_time * obs_axis.scale, "converged", kGreen, true});
   }
-  const std::string convergence = "Observer convergence (|x̂₁ − x| ≤ 1% of the amplitude and |x̂₂ − x̄'| ≤ 2% "
-                                  "of the peak rate for the rest of the run, x̄' the mean velocity over the sample): " +
-                                  FormatScaled(m.observer_convergence_time, kMillisecond, "ms") + ". Steady-state RMS of x̂₁ − x: " +
-                                  FormatValue(m.observer_position_rms_percent, 3) + " % of the amplitude; of x̂₂ − x̄': " +
-                                  FormatValue(m.observer_velocity_rms_percent, 3) + " % of the peak rate.";
+  const std::string convergence =
+      "Observer convergence (|x̂₁ − x| ≤ 1% of the amplitude and |x̂₂ − x̄'| ≤ 2% "
+      "of the peak rate for the rest of the run, x̄' the mean velocity over the sample): " +
+      FormatScaled(m.observer_convergence_time, kMillisecond, "ms") +
+      ". Steady-state RMS of x̂₁ − x: " + FormatValue(m.observer_position_rms_percent, 3) +
+      " % of the amplitude; of x̂₂ − x̄': " + FormatValue(m.observer_velocity_rms_percent, 3) +
+      " % of the peak rate.";
   f.page.Figure(position,
                 "The first " + FormatScaled(window, kMillisecond, "ms") + ". " + convergence);
   f.page.Figure(velocity, "The first " + FormatScaled(window, kMillisecond, "ms") +
@@ -366,13 +388,14 @@ std::string RequirementTable(const VerifyResult& v) {
     const bool seconds = r.unit == "s";
     const double scale = seconds ? kMillisecond : 1.0;
     const std::string unit = seconds ? "ms" : r.unit;
-    rows.push_back({HtmlEscape(r.column), HtmlEscape(r.requirement),
-                    HtmlEscape(r.comparison) + " " + FormatScaled(r.required, scale, unit),
-                    r.requirement == "min_bandwidth" && std::isinf(r.achieved) && r.achieved > 0
-                        ? "above the sweep"
-                        : FormatScaled(r.achieved, scale, unit),
-                    FormatScaled(r.margin, scale, unit),
-                    r.pass ? "<span class=\"pass\">pass</span>" : "<span class=\"fail\">FAIL</span>"});
+    rows.push_back(
+        {HtmlEscape(r.column), HtmlEscape(r.requirement),
+         HtmlEscape(r.comparison) + " " + FormatScaled(r.required, scale, unit),
+         r.requirement == "min_bandwidth" && std::isinf(r.achieved) && r.achieved > 0
+             ? "above the sweep"
+             : FormatScaled(r.achieved, scale, unit),
+         FormatScaled(r.margin, scale, unit),
+         r.pass ? "<span class=\"pass\">pass</span>" : "<span class=\"fail\">FAIL</span>"});
   }
   return HtmlTable({"column", "requirement", "required", "achieved (worst case)", "margin", ""},
                    rows, "numbers left2");
@@ -386,14 +409,15 @@ void SearchAndTrackingNotes(std::ostringstream& h, const VerifyResult& v) {
       << FormatValue(100.0 * kAgreementTolerance, 2) << " %):";
     for (const VerifyResult::ColumnSearch& c : v.searches)
       h << "<br>" << HtmlEscape(c.column) << ": "
-        << (c.agreement.warn() ? "<span class=\"fail\">" + HtmlEscape(AgreementText(c.agreement)) + "</span>"
-                               : HtmlEscape(AgreementText(c.agreement)));
+        << (c.agreement.warn()
+                ? "<span class=\"fail\">" + HtmlEscape(AgreementText(c.agreement)) + "</span>"
+                : HtmlEscape(AgreementText(c.agreement)));
     h << "</p>\n";
   }
   std::string tracking;
   for (const auto& c : v.robustness) {
-    const std::string t = TrackingText(c.worst_error_percent, c.misalignment_floor_percent, c.error_convergence_s,
-                                       c.required_error_percent);
+    const std::string t = TrackingText(c.worst_error_percent, c.misalignment_floor_percent,
+                                       c.error_convergence_s, c.required_error_percent);
     if (!t.empty()) tracking += "<br>" + HtmlEscape(c.column) + ": " + HtmlEscape(t);
   }
   if (!tracking.empty()) h << "<p class=\"note\">Tracking:" << tracking << "</p>\n";
@@ -406,21 +430,31 @@ void RobustnessTable(std::ostringstream& h, const VerifyResult& v) {
     const nlohmann::json& f = c.feasibility;
     std::string infeasible;
     for (const auto& p : f.at("infeasible_plants"))
-      infeasible += (infeasible.empty() ? "" : "<br>") + HtmlEscape(p.at("plant").get<std::string>()) + ": " +
+      infeasible += (infeasible.empty() ? "" : "<br>") +
+                    HtmlEscape(p.at("plant").get<std::string>()) + ": " +
                     FormatValue(p.at("bound_V").get<double>(), 4) + " V";
     if (!infeasible.empty())
-      infeasible = (f.value("policy", "") == "exclude" ? "excluded from the runs:<br>" : "<b>not excluded</b>:<br>") + infeasible;
+      infeasible = (f.value("policy", "") == "exclude" ? "excluded from the runs:<br>"
+                                                       : "<b>not excluded</b>:<br>") +
+                   infeasible;
     robustness.push_back({HtmlEscape(c.column), HtmlEscape(c.worst_plant),
-                          f.at("nominal_bound_V").is_number() ? FormatValue(f.at("nominal_bound_V").get<double>(), 4) : "",
-                          FormatValue(f.value("worst_bound_V", 0.0), 4) + " (" + HtmlEscape(f.value("worst_bound_plant", "")) + ")",
+                          f.at("nominal_bound_V").is_number()
+                              ? FormatValue(f.at("nominal_bound_V").get<double>(), 4)
+                              : "",
+                          FormatValue(f.value("worst_bound_V", 0.0), 4) + " (" +
+                              HtmlEscape(f.value("worst_bound_plant", "")) + ")",
                           infeasible.empty() ? "none" : infeasible});
   }
   if (!robustness.empty())
-    h << HtmlTable({"column", "worst error at", "bound nominal [V]", "bound worst [V]", "plants above U"}, robustness,
-                   "left2")
-      << "<p class=\"note\">The feasibility bound is the peak voltage the exact inverse of the plant needs to "
-         "track the column's reference from rest, hysteresis included: no controller tracks it with less. "
-         "A plant whose bound exceeds U cannot be tracked by any controller under the amplifier's limit.</p>\n";
+    h << HtmlTable(
+             {"column", "worst error at", "bound nominal [V]", "bound worst [V]", "plants above U"},
+             robustness, "left2")
+      << "<p class=\"note\">The feasibility bound is the peak voltage the exact inverse of the "
+         "plant needs to "
+         "track the column's reference from rest, hysteresis included: no controller tracks it "
+         "with less. "
+         "A plant whose bound exceeds U cannot be tracked by any controller under the amplifier's "
+         "limit.</p>\n";
 }
 
 }  // namespace

@@ -10,12 +10,23 @@ std::string HtmlEscape(const std::string& text) {
   out.reserve(text.size());
   for (const char ch : text) {
     switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += ch;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += ch;
     }
   }
   return out;
@@ -35,8 +46,10 @@ std::string FormatScaled(double value, double scale, const std::string& unit, in
 }
 
 std::string HtmlTable(const std::vector<std::string>& header,
-                      const std::vector<std::vector<std::string>>& rows, const std::string& classes) {
-  std::string out = "<table" + (classes.empty() ? std::string() : " class=\"" + classes + "\"") + ">\n<thead><tr>";
+                      const std::vector<std::vector<std::string>>& rows,
+                      const std::string& classes) {
+  std::string out = "<table" + (classes.empty() ? std::string() : " class=\"" + classes + "\"") +
+                    ">\n<thead><tr>";
   for (const auto& cell : header) out += "<th>" + cell + "</th>";
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& row : rows) {

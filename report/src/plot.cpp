@@ -54,10 +54,17 @@ std::string XmlEscape(const std::string& text) {
   std::string out;
   for (const char ch : text) {
     switch (ch) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      default: out += ch;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      default:
+        out += ch;
     }
   }
   return out;
@@ -160,11 +167,15 @@ std::string GnuplotScript(const std::vector<Plot>& plots, const std::string& fol
       << "set border lc rgb '#404040'\n"
       << "set tics nomirror\n"
       << "set format y '%g'\n";
-    if (plot.key == "off") g << "unset key\n";
-    else g << "set key " << plot.key << " box opaque samplen 2.5 spacing 1.1\n";
+    if (plot.key == "off")
+      g << "unset key\n";
+    else
+      g << "set key " << plot.key << " box opaque samplen 2.5 spacing 1.1\n";
     if (plot.log_x) g << "set logscale x\nset format x '%g'\n";
-    if (plot.x_range) g << "set xrange [" << Num(plot.x_range->first) << ":" << Num(plot.x_range->second) << "]\n";
-    if (plot.y_range) g << "set yrange [" << Num(plot.y_range->first) << ":" << Num(plot.y_range->second) << "]\n";
+    if (plot.x_range)
+      g << "set xrange [" << Num(plot.x_range->first) << ":" << Num(plot.x_range->second) << "]\n";
+    if (plot.y_range)
+      g << "set yrange [" << Num(plot.y_range->first) << ":" << Num(plot.y_range->second) << "]\n";
     std::vector<std::string> items;
     for (std::size_t s = 0; s < plot.series.size(); ++s) {
       const Series& series = plot.series[s];
@@ -172,8 +183,10 @@ std::string GnuplotScript(const std::vector<Plot>& plots, const std::string& fol
       const std::string color = series.color.empty() ? kPalette[s % kPaletteSize] : series.color;
       std::ostringstream item;
       item << "$d" << p << "_" << s << " using 1:2 with "
-           << (series.points ? "points pt 7 ps " + Num(0.5 * series.line_width) : "lines lw " + Num(series.line_width))
-           << (series.dashed ? " dt 2" : "") << " lc rgb '" << color << "' title " << Quote(series.title);
+           << (series.points ? "points pt 7 ps " + Num(0.5 * series.line_width)
+                             : "lines lw " + Num(series.line_width))
+           << (series.dashed ? " dt 2" : "") << " lc rgb '" << color << "' title "
+           << Quote(series.title);
       items.push_back(item.str());
     }
     for (const ReferenceLine& line : plot.horizontal) {
@@ -207,8 +220,10 @@ std::vector<std::string> RenderSvg(const std::vector<Plot>& plots, const std::st
     throw std::runtime_error(
         "gnuplot not found on PATH: the report draws its plots with gnuplot "
         "(Debian: apt-get install gnuplot-nox, or run scripts/install_deps.sh)");
-  std::string pattern = (std::filesystem::temp_directory_path() / "piezotune_report_XXXXXX").string();
-  if (!::mkdtemp(pattern.data())) throw std::runtime_error("cannot create a temporary folder for gnuplot");
+  std::string pattern =
+      (std::filesystem::temp_directory_path() / "piezotune_report_XXXXXX").string();
+  if (!::mkdtemp(pattern.data()))
+    throw std::runtime_error("cannot create a temporary folder for gnuplot");
   const std::filesystem::path folder = pattern;
   struct Cleanup {
     std::filesystem::path path;

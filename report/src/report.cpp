@@ -5,8 +5,8 @@
 #include <memory>
 #include <sstream>
 
-#include "piezotune/internal/report/page.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/internal/report/page.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/report/html.hpp"
@@ -29,7 +29,8 @@ void ModelHeading(std::ostringstream& h, const ReportInputs& in) {
   h << "</p>\n";
   if (!in.model.warnings.empty() || !in.notes.empty()) {
     h << "<ul class=\"warnings\">\n";
-    for (const std::string& w : in.model.warnings) h << "<li>Warning: " << HtmlEscape(w) << "</li>\n";
+    for (const std::string& w : in.model.warnings)
+      h << "<li>Warning: " << HtmlEscape(w) << "</li>\n";
     for (const std::string& n : in.notes) h << "<li>Note: " << HtmlEscape(n) << "</li>\n";
     h << "</ul>\n";
   }
@@ -74,15 +75,20 @@ void ParameterTables(std::ostringstream& h, const ReportInputs& in) {
 
   const double fn = p.natural_frequency() / (2.0 * kPi);
   h << "<h3>Derived</h3>\n"
-    << HtmlTable({"quantity", "value"},
-                 {{"resonance 1/(2π√a)", FormatScaled(fn, 1.0, "Hz")},
-                  {"damping ratio b/(2√a)", FormatValue(p.damping_ratio(), 3)},
-                  {"hysteresis saturation A/(B+C)", FormatScaled(p.hysteresis_saturation(), kMicrometre, "µm")},
-                  p.U.symmetric() ? std::vector<std::string>{"static range dp·U", FormatScaled(p.dp * p.U.max, kMicrometre, "µm")}
-                                  : std::vector<std::string>{"static span dp·(U<sub>max</sub> − U<sub>min</sub>)",
-                                                             FormatScaled(p.dp * (p.U.max - p.U.min), kMicrometre, "µm")},
-                  {"Bouc-Wen bounded (B &gt; |C|)", p.B > std::abs(p.C) ? "yes" : "<b>no</b>"}},
-                 "numbers")
+    << HtmlTable(
+           {"quantity", "value"},
+           {{"resonance 1/(2π√a)", FormatScaled(fn, 1.0, "Hz")},
+            {"damping ratio b/(2√a)", FormatValue(p.damping_ratio(), 3)},
+            {"hysteresis saturation A/(B+C)",
+             FormatScaled(p.hysteresis_saturation(), kMicrometre, "µm")},
+            p.U.symmetric()
+                ? std::vector<std::string>{"static range dp·U",
+                                           FormatScaled(p.dp * p.U.max, kMicrometre, "µm")}
+                : std::vector<std::string>{"static span dp·(U<sub>max</sub> − U<sub>min</sub>)",
+                                           FormatScaled(p.dp * (p.U.max - p.U.min), kMicrometre,
+                                                        "µm")},
+            {"Bouc-Wen bounded (B &gt; |C|)", p.B > std::abs(p.C) ? "yes" : "<b>no</b>"}},
+           "numbers")
     << "</div>\n";
 }
 
@@ -132,24 +138,29 @@ void CorrelationColumn(std::ostringstream& h, const ReportInputs& in) {
 void ModelLoopFigure(Page& page, const PlantParameters& p, const ReportOptions& options) {
   const Scenario loop = OpenLoopScenario(
       p,
-      ParseSignal("sine:amplitude=" + FormatNumber(0.5 * (p.U.max - p.U.min)) + ",frequency=" + FormatNumber(kLoopFrequency) +
+      ParseSignal("sine:amplitude=" + FormatNumber(0.5 * (p.U.max - p.U.min)) +
+                      ",frequency=" + FormatNumber(kLoopFrequency) +
                       (p.U.symmetric() ? "" : ",offset=" + FormatNumber(0.5 * (p.U.max + p.U.min))),
                   "loop input"),
       kLoopSampleTime, 2.0 / kLoopFrequency);
   Trace trace;
   SimulateScenario(loop, &trace);
   const std::size_t half = trace.t.size() / 2;
-  const std::vector<double> u(trace.u_applied.begin() + static_cast<long>(half), trace.u_applied.end());
+  const std::vector<double> u(trace.u_applied.begin() + static_cast<long>(half),
+                              trace.u_applied.end());
   const std::vector<double> x(trace.x.begin() + static_cast<long>(half), trace.x.end());
   Plot plot;
   plot.title = "Hysteresis loop: deflection against voltage";
   plot.x_label = "u [V]";
   plot.y_label = "y [µm]";
   plot.key = "top left";
-  plot.series.push_back(MakeSeries(p.U.symmetric() ? "model, ±U sine at 1 Hz" : "model, full-range sine at 1 Hz", u, Scaled(x, kMicrometre), options.max_points, kGrey));
+  plot.series.push_back(
+      MakeSeries(p.U.symmetric() ? "model, ±U sine at 1 Hz" : "model, full-range sine at 1 Hz", u,
+                 Scaled(x, kMicrometre), options.max_points, kGrey));
   page.html << "<div class=\"plots\">\n";
-  page.Figure(plot, "The model's loop under a quasi-static sine of amplitude U (second period); "
-                    "each record's measured loop is under Records.");
+  page.Figure(plot,
+              "The model's loop under a quasi-static sine of amplitude U (second period); "
+              "each record's measured loop is under Records.");
   page.html << "</div></section>\n";
 }
 
@@ -172,7 +183,8 @@ RecordComparison CompareRecord(const PlantParameters& p, const Record& record) {
   input.kind = SignalKind::kCsv;
   input.csv_path = record.file;
   input.samples = std::make_shared<CubicSpline>(t, record.u);
-  const Scenario s = OpenLoopScenario(p, input, record.sample_time, static_cast<double>(n) * record.sample_time);
+  const Scenario s =
+      OpenLoopScenario(p, input, record.sample_time, static_cast<double>(n) * record.sample_time);
   Trace trace;
   RecordComparison c;
   c.diverged = SimulateScenario(s, &trace).diverged;
@@ -254,29 +266,33 @@ void RecordFigures(Page& page, const Record& rec, const RecordComparison& c,
 }
 
 void RecordsSection(Page& page, const std::vector<Record>& records,
-                    const std::vector<RecordComparison>& comparisons, const ReportOptions& options) {
+                    const std::vector<RecordComparison>& comparisons,
+                    const ReportOptions& options) {
   if (records.empty()) return;
   auto& h = page.html;
   h << "<section id=\"records\"><h2>Records: measured against simulated</h2>\n"
-    << "<p class=\"note\">Simulated: the model's free run on the record's input from rest, plus the "
+    << "<p class=\"note\">Simulated: the model's free run on the record's input from rest, plus "
+       "the "
        "constant output offset that fits the record best (stated per record). Fit % = "
        "100·(1 − ‖y − ŷ‖/‖y − mean y‖).</p>\n";
   std::vector<std::vector<std::string>> rows;
   for (std::size_t r = 0; r < records.size(); ++r) {
     const Record& rec = records[r];
     const RecordComparison& c = comparisons[r];
-    rows.push_back({HtmlEscape(rec.file), std::to_string(rec.size()), FormatScaled(rec.sample_time, kMillisecond, "ms"),
+    rows.push_back({HtmlEscape(rec.file), std::to_string(rec.size()),
+                    FormatScaled(rec.sample_time, kMillisecond, "ms"),
                     c.diverged ? "<b>diverged</b>" : FormatValue(c.fit_percent, 4),
-                    FormatScaled(c.rmse, kNanometre, "nm"), FormatScaled(c.max_error, kNanometre, "nm"),
+                    FormatScaled(c.rmse, kNanometre, "nm"),
+                    FormatScaled(c.max_error, kNanometre, "nm"),
                     FormatScaled(c.offset, kNanometre, "nm")});
   }
-  h << HtmlTable({"record", "samples", "Ts", "fit [%]", "RMSE", "max |error|", "offset"}, rows, "numbers");
+  h << HtmlTable({"record", "samples", "Ts", "fit [%]", "RMSE", "max |error|", "offset"}, rows,
+                 "numbers");
   h << "<div class=\"plots\">\n";
   for (std::size_t r = 0; r < records.size(); ++r)
     RecordFigures(page, records[r], comparisons[r], options);
   h << "</div></section>\n";
 }
-
 
 const char* kStyle = R"(
 body{font-family:"DejaVu Sans",Helvetica,Arial,sans-serif;margin:0 auto;max-width:1340px;padding:16px 24px;color:#222;background:#fafafa}
@@ -377,7 +393,8 @@ std::string Document(const ReportInputs& in, std::size_t num_plots, const std::s
       << ". Model <code>" << HtmlEscape(in.model_path) << "</code>";
   if (in.gains) out << ", gain table <code>" << HtmlEscape(in.gains_path) << "</code>";
   if (!in.spec_path.empty()) out << ", spec <code>" << HtmlEscape(in.spec_path) << "</code>";
-  if (!in.records.empty()) out << ", " << in.records.size() << " record" << (in.records.size() == 1 ? "" : "s");
+  if (!in.records.empty())
+    out << ", " << in.records.size() << " record" << (in.records.size() == 1 ? "" : "s");
   out << ". SI units inside; plots in µm, V, ms or s as labelled. Plots drawn by gnuplot (SVG); "
          "this file needs no network.</p>\n<nav><a href=\"#model\">Model</a>";
   if (!in.records.empty()) out << "<a href=\"#records\">Records</a>";

@@ -11,8 +11,8 @@
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/tuning/assessment.hpp"
 #include "piezotune/tuning/gain_table_export.hpp"
-#include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
+#include "piezotune/tuning/tune_summary.hpp"
 
 namespace piezotune::report {
 
@@ -24,8 +24,11 @@ std::string UnitOf(const std::string& requirement) {
   if (requirement == "settling_time") return "s";
   if (requirement == "min_bandwidth") return "Hz";
   if (requirement == "max_peaking_db") return "dB";
-  if (requirement == "max_velocity_estimate_error_percent" || requirement == "max_overshoot_percent") return "%";
-  if (requirement == "feasibility_bound" || requirement == "feasibility_excess" || requirement == "u_range_excess")
+  if (requirement == "max_velocity_estimate_error_percent" ||
+      requirement == "max_overshoot_percent")
+    return "%";
+  if (requirement == "feasibility_bound" || requirement == "feasibility_excess" ||
+      requirement == "u_range_excess")
     return "V";
   return "";
 }
@@ -40,7 +43,8 @@ VerifyRow RowFrom(const std::string& column, const RequirementCheck& check) {
   row.achieved = check.achieved;
   // inf - inf is NaN: an infinite bandwidth against a finite requirement is an infinite
   // margin, which the plain difference gives; a NaN achievement gives a NaN margin.
-  row.margin = check.upper_bound ? check.required - check.achieved : check.achieved - check.required;
+  row.margin =
+      check.upper_bound ? check.required - check.achieved : check.achieved - check.required;
   row.pass = check.met;
   row.plants = check.plants;
   row.plants_met = check.plants_met;
@@ -52,9 +56,12 @@ std::string Show(double value, const std::string& unit) {
   if (std::isnan(value)) return "n/a";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
   char text[48];
-  if (unit == "s") std::snprintf(text, sizeof text, "%.4g ms", value * 1e3);
-  else if (unit.empty()) std::snprintf(text, sizeof text, "%.4g", value);
-  else std::snprintf(text, sizeof text, "%.4g %s", value, unit.c_str());
+  if (unit == "s")
+    std::snprintf(text, sizeof text, "%.4g ms", value * 1e3);
+  else if (unit.empty())
+    std::snprintf(text, sizeof text, "%.4g", value);
+  else
+    std::snprintf(text, sizeof text, "%.4g %s", value, unit.c_str());
   return text;
 }
 
@@ -87,7 +94,8 @@ std::vector<const SpecColumn*> MatchSpecColumns(const GainTable& table, const Tu
       std::string names;
       for (const SpecColumn& c : spec.columns) names += (names.empty() ? "" : ", ") + c.name;
       throw InputError(spec.file + ": no reference named '" + column.name +
-                       "' for the gain table's column of that name (spec references: " + names + ")");
+                       "' for the gain table's column of that name (spec references: " + names +
+                       ")");
     }
     spec_columns.push_back(match);
   }
@@ -174,15 +182,16 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
 std::string VerifyTable(const VerifyResult& r) {
   std::ostringstream out;
   char line[256];
-  std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %-6s %s\n", "column", "requirement",
-                "required", "achieved", "margin", "result", "plants meeting it");
+  std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %-6s %s\n", "column",
+                "requirement", "required", "achieved", "margin", "result", "plants meeting it");
   out << line;
   for (const VerifyRow& row : r.rows) {
     const std::string required = row.comparison + " " + Show(row.required, row.unit);
     // An infinite bandwidth means the gain never fell below -3 dB within the sweep.
-    const std::string achieved = row.requirement == "min_bandwidth" && std::isinf(row.achieved) && row.achieved > 0
-                                     ? "above sweep"
-                                     : Show(row.achieved, row.unit);
+    const std::string achieved =
+        row.requirement == "min_bandwidth" && std::isinf(row.achieved) && row.achieved > 0
+            ? "above sweep"
+            : Show(row.achieved, row.unit);
     char plants[64] = "";
     if (row.plants > 0)
       std::snprintf(plants, sizeof plants, "%d of %d (%.2f %%)", row.plants_met, row.plants,
@@ -195,8 +204,8 @@ std::string VerifyTable(const VerifyResult& r) {
   for (const VerifyResult::ColumnSearch& c : r.searches)
     out << "search " << c.column << ": " << AgreementText(c.agreement) << "\n";
   for (const auto& c : r.robustness) {
-    const std::string tracking = TrackingText(c.worst_error_percent, c.misalignment_floor_percent, c.error_convergence_s,
-                                              c.required_error_percent);
+    const std::string tracking = TrackingText(c.worst_error_percent, c.misalignment_floor_percent,
+                                              c.error_convergence_s, c.required_error_percent);
     if (!tracking.empty()) out << "tracking " << c.column << ": " << tracking << "\n";
   }
   return out.str();
@@ -205,48 +214,45 @@ std::string VerifyTable(const VerifyResult& r) {
 nlohmann::json VerifyToJson(const VerifyResult& r) {
   nlohmann::json rows = nlohmann::json::array();
   for (const VerifyRow& row : r.rows)
-    rows.push_back({{"column", row.column},
-                    {"requirement", row.requirement},
-                    {"comparison", row.comparison},
-                    {"unit", row.unit},
-                    {"required", row.required},
-                    {"achieved", NumberOrNull(row.achieved)},
-                    {"achieved_is_infinite", std::isinf(row.achieved)},
-                    {"margin", NumberOrNull(row.margin)},
-                    {"pass", row.pass},
-                    {"plants", row.plants},
-                    {"plants_meeting", row.plants_met},
-                    {"plants_meeting_fraction", row.plants > 0 ? nlohmann::json(static_cast<double>(row.plants_met) / row.plants)
-                                                               : nlohmann::json(nullptr)}});
+    rows.push_back(
+        {{"column", row.column},
+         {"requirement", row.requirement},
+         {"comparison", row.comparison},
+         {"unit", row.unit},
+         {"required", row.required},
+         {"achieved", NumberOrNull(row.achieved)},
+         {"achieved_is_infinite", std::isinf(row.achieved)},
+         {"margin", NumberOrNull(row.margin)},
+         {"pass", row.pass},
+         {"plants", row.plants},
+         {"plants_meeting", row.plants_met},
+         {"plants_meeting_fraction",
+          row.plants > 0 ? nlohmann::json(static_cast<double>(row.plants_met) / row.plants)
+                         : nlohmann::json(nullptr)}});
   nlohmann::json failing = nlohmann::json::array();
   for (const VerifyRow* row : r.failures()) failing.push_back(row->column + "/" + row->requirement);
   nlohmann::json robustness = nlohmann::json::array();
   for (const auto& c : r.robustness)
-    robustness.push_back({{"column", c.column},
-                          {"worst_plant", c.worst_plant},
-                          {"feasibility", c.feasibility},
-                          {"observer_position_rms_percent", NumberOrNull(c.position_estimate_rms_percent)},
-                          {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)},
-                          {"misalignment_floor_percent", NumberOrNull(c.misalignment_floor_percent)},
-                          {"error_convergence_s", NumberOrNull(c.error_convergence_s)}});
+    robustness.push_back(
+        {{"column", c.column},
+         {"worst_plant", c.worst_plant},
+         {"feasibility", c.feasibility},
+         {"observer_position_rms_percent", NumberOrNull(c.position_estimate_rms_percent)},
+         {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)},
+         {"misalignment_floor_percent", NumberOrNull(c.misalignment_floor_percent)},
+         {"error_convergence_s", NumberOrNull(c.error_convergence_s)}});
   nlohmann::json searches = nlohmann::json::array();
   for (const VerifyResult::ColumnSearch& c : r.searches) {
     nlohmann::json s = AgreementToJson(c.agreement);
     s["column"] = c.column;
     searches.push_back(s);
   }
-  return {{"pass", r.all_pass},
-          {"robustness", robustness},
-          {"search", searches},
-          {"rows", rows},
-          {"failing", failing},
-          {"scope", "worst case over the spec's robust set"},
-          {"plants", r.plants},
-          {"noise_seeds", r.noise_seeds},
-          {"delays", r.delays},
-          {"scenarios", r.scenarios},
-          {"samples", r.samples},
-          {"seconds", r.seconds},
+  return {{"pass", r.all_pass},   {"robustness", robustness},
+          {"search", searches},   {"rows", rows},
+          {"failing", failing},   {"scope", "worst case over the spec's robust set"},
+          {"plants", r.plants},   {"noise_seeds", r.noise_seeds},
+          {"delays", r.delays},   {"scenarios", r.scenarios},
+          {"samples", r.samples}, {"seconds", r.seconds},
           {"notes", r.notes}};
 }
 

@@ -31,8 +31,8 @@ AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
   name.push_back('\0');
   fd_ = ::mkstemp(name.data());
   if (fd_ < 0)
-    throw InputError(path_.string() + ": cannot create a temporary file in '" + folder.string() + "' (" +
-                     std::strerror(errno) + ")");
+    throw InputError(path_.string() + ": cannot create a temporary file in '" + folder.string() +
+                     "' (" + std::strerror(errno) + ")");
   temporary_ = name.data();
 }
 
@@ -71,7 +71,8 @@ void AtomicFile::Commit() {
   // A replaced file keeps its mode; a new one is rw-r--r--.
   mode_t mode = 0644;
   struct stat existing {};
-  if (::stat(path_.c_str(), &existing) == 0 && S_ISREG(existing.st_mode)) mode = existing.st_mode & 07777;
+  if (::stat(path_.c_str(), &existing) == 0 && S_ISREG(existing.st_mode))
+    mode = existing.st_mode & 07777;
   if (::fchmod(fd_, mode) != 0) Fail("cannot set permissions");
   if (::fsync(fd_) != 0) Fail("fsync failed");
   const int fd = fd_;
@@ -117,9 +118,10 @@ void CheckOutputs(const std::vector<NamedPath>& inputs, const std::vector<NamedP
     for (const NamedPath& in : inputs) {
       if (in.path.empty()) continue;
       std::error_code same_ec;
-      const bool same = exists && fs::exists(in.path, same_ec) ? fs::equivalent(out.path, in.path, same_ec)
-                                                               : fs::weakly_canonical(out.path, same_ec) ==
-                                                                     fs::weakly_canonical(in.path, same_ec);
+      const bool same =
+          exists && fs::exists(in.path, same_ec)
+              ? fs::equivalent(out.path, in.path, same_ec)
+              : fs::weakly_canonical(out.path, same_ec) == fs::weakly_canonical(in.path, same_ec);
       if (same)
         refuse(out, "is also the input " + in.option + " " + in.path.string() +
                         "; refusing to overwrite it (choose another output file)");
@@ -135,7 +137,8 @@ void CheckOutputs(const std::vector<NamedPath>& inputs, const std::vector<NamedP
     if (!fs::exists(folder, ec)) refuse(out, "folder '" + folder.string() + "' does not exist");
     if (!fs::is_directory(folder, ec)) refuse(out, "'" + folder.string() + "' is not a folder");
     if (::access(folder.c_str(), W_OK | X_OK) != 0)
-      refuse(out, "folder '" + folder.string() + "' is not writable (" + std::strerror(errno) + ")");
+      refuse(out,
+             "folder '" + folder.string() + "' is not writable (" + std::strerror(errno) + ")");
     if (exists) {
       struct stat st {};
       const bool readable_stat = ::stat(out.path.c_str(), &st) == 0;

@@ -15,8 +15,8 @@
 #include <string_view>
 #include <system_error>
 
-#include "piezotune/internal/io/csv_columns.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/internal/io/csv_columns.hpp"
 
 namespace piezotune {
 
@@ -24,12 +24,12 @@ namespace {
 
 using namespace csv_detail;
 
-constexpr std::size_t kChunkBytes = std::size_t{1} << 20;     // one read; lines may span two
-constexpr std::size_t kMaxLineBytes = std::size_t{1} << 24;   // a longer line is not CSV data
-constexpr std::size_t kRowsBeforeEstimate = 4096;             // rows sampled for bytes/row
-constexpr double kCapacitySlack = 1.05;                       // margin on the row estimate
-constexpr std::size_t kMinRecordSamples = 2;                  // a sample time needs two
-constexpr std::size_t kMinReferenceSamples = 2;               // a spline needs two knots
+constexpr std::size_t kChunkBytes = std::size_t{1} << 20;    // one read; lines may span two
+constexpr std::size_t kMaxLineBytes = std::size_t{1} << 24;  // a longer line is not CSV data
+constexpr std::size_t kRowsBeforeEstimate = 4096;            // rows sampled for bytes/row
+constexpr double kCapacitySlack = 1.05;                      // margin on the row estimate
+constexpr std::size_t kMinRecordSamples = 2;                 // a sample time needs two
+constexpr std::size_t kMinReferenceSamples = 2;              // a spline needs two knots
 
 // ---- streaming ------------------------------------------------------------------------
 
@@ -81,16 +81,19 @@ class LineReader {
     const std::size_t left = end_ - begin_;
     if (left == buffer_.size()) {  // one line fills the buffer
       if (buffer_.size() >= kMaxLineBytes)
-        Fail(file_, line_number_ + 1, "line longer than " + std::to_string(kMaxLineBytes >> 20) +
-                                          " MiB (not a CSV text file?)");
+        Fail(file_, line_number_ + 1,
+             "line longer than " + std::to_string(kMaxLineBytes >> 20) +
+                 " MiB (not a CSV text file?)");
       buffer_.resize(buffer_.size() * 2);
     }
     std::memmove(buffer_.data(), buffer_.data() + begin_, left);
     begin_ = 0;
     end_ = left;
-    const std::size_t got = std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, stream_.get());
+    const std::size_t got =
+        std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, stream_.get());
     if (got == 0) {
-      if (std::ferror(stream_.get())) Fail(file_, "read error (" + std::string(std::strerror(errno)) + ")");
+      if (std::ferror(stream_.get()))
+        Fail(file_, "read error (" + std::string(std::strerror(errno)) + ")");
       eof_ = true;
     }
     if (first_read_) {
@@ -154,7 +157,8 @@ struct Table {
 // The header row; fails on an empty file or one of blank lines only.
 Header ReadHeader(LineReader& reader, const std::string& file) {
   std::string_view line;
-  constexpr std::string_view kExpected = "expected a header row such as t_s,u_V,y_um, then data rows";
+  constexpr std::string_view kExpected =
+      "expected a header row such as t_s,u_V,y_um, then data rows";
   if (!reader.Next(line)) Fail(file, "empty file (" + std::string(kExpected) + ")");
   if (Trim(line).empty()) {
     std::string_view next;
@@ -172,9 +176,10 @@ std::vector<int> PickColumns(const std::string& file, const Header& header,
   for (const ColumnSpec& spec : specs) {
     ColumnPick pick = PickColumn(file, header, spec);
     if (slot_of_field[pick.index] >= 0)
-      Fail(file, 1, "column '" + pick.name + "' cannot be both the " +
-                        std::string(specs[static_cast<std::size_t>(slot_of_field[pick.index])].role) +
-                        " and the " + std::string(spec.role));
+      Fail(file, 1,
+           "column '" + pick.name + "' cannot be both the " +
+               std::string(specs[static_cast<std::size_t>(slot_of_field[pick.index])].role) +
+               " and the " + std::string(spec.role));
     slot_of_field[pick.index] = static_cast<int>(table.picks.size());
     table.picks.push_back(std::move(pick));
   }
@@ -295,7 +300,8 @@ Table ReadTable(const std::filesystem::path& path, const std::string& file,
   const std::size_t rows = table.columns[0].size();
   if (rows == 0) Fail(file, "no data rows after the header");
   if (rows < min_samples)
-    Fail(file, std::to_string(rows) + " samples, at least " + std::to_string(min_samples) + " needed");
+    Fail(file,
+         std::to_string(rows) + " samples, at least " + std::to_string(min_samples) + " needed");
   for (auto& column : table.columns)
     if (column.capacity() > column.size() + column.size() / 4) column.shrink_to_fit();
   return table;
@@ -310,7 +316,9 @@ ColumnSpec Spec(std::string_view role, Quantity quantity, std::span<const std::s
 void ResampleUniform(Record& r) {
   const std::size_t n = r.t.size();
   const double t0 = r.t.front(), ts = r.sample_time;
-  auto grid = [&](std::size_t k) { return k + 1 == n ? r.t.back() : t0 + static_cast<double>(k) * ts; };
+  auto grid = [&](std::size_t k) {
+    return k + 1 == n ? r.t.back() : t0 + static_cast<double>(k) * ts;
+  };
   for (std::vector<double>* values : {&r.u, &r.y}) {
     std::vector<double> out(n);
     std::size_t j = 0;
@@ -333,7 +341,8 @@ struct Interval {
 
 // Sets the record's mean sample time and jitter from its extreme intervals, then fails on
 // non-uniform sampling above the tolerance, or resamples if asked.
-void CheckSampling(Record& r, const Interval& shortest, const Interval& longest, const CsvOptions& options) {
+void CheckSampling(Record& r, const Interval& shortest, const Interval& longest,
+                   const CsvOptions& options) {
   const std::size_t n = r.t.size();
   r.sample_time = (r.t.back() - r.t.front()) / static_cast<double>(n - 1);
   const double above = (longest.dt - r.sample_time) / r.sample_time;
@@ -343,9 +352,9 @@ void CheckSampling(Record& r, const Interval& shortest, const Interval& longest,
     if (!options.resample) {
       const Interval& worst = above >= below ? longest : shortest;
       throw InputError(r.file, worst.where,
-                       "non-uniform sampling: interval " + Short(worst.dt) + " s vs mean " + Short(r.sample_time) +
-                           " s (jitter " + Short(100.0 * r.jitter) + "% > jitter_tolerance " +
-                           Short(100.0 * options.jitter_tolerance) +
+                       "non-uniform sampling: interval " + Short(worst.dt) + " s vs mean " +
+                           Short(r.sample_time) + " s (jitter " + Short(100.0 * r.jitter) +
+                           "% > jitter_tolerance " + Short(100.0 * options.jitter_tolerance) +
                            "%; set resample to interpolate onto a uniform grid)");
     }
     ResampleUniform(r);
@@ -395,26 +404,30 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) 
   return r;
 }
 
-Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u, std::vector<double> y,
-                         const CsvOptions& options) {
+Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u,
+                         std::vector<double> y, const CsvOptions& options) {
   CheckJitterTolerance(name, options);
   if (u.size() != t.size() || y.size() != t.size())
-    Fail(name, "t, u and y have " + std::to_string(t.size()) + ", " + std::to_string(u.size()) + " and " +
-                   std::to_string(y.size()) + " samples; they must be equal");
+    Fail(name, "t, u and y have " + std::to_string(t.size()) + ", " + std::to_string(u.size()) +
+                   " and " + std::to_string(y.size()) + " samples; they must be equal");
   const std::size_t min_samples = std::max(options.min_samples, kMinRecordSamples);
   if (t.size() < min_samples)
-    Fail(name, std::to_string(t.size()) + " samples, at least " + std::to_string(min_samples) + " needed");
+    Fail(name, std::to_string(t.size()) + " samples, at least " + std::to_string(min_samples) +
+                   " needed");
   Interval shortest{std::numeric_limits<double>::infinity(), ""}, longest{0.0, ""};
   for (std::size_t k = 0; k < t.size(); ++k) {
-    for (const auto& [column, values] : {std::pair{"t", &t}, std::pair{"u", &u}, std::pair{"y", &y}})
+    for (const auto& [column, values] :
+         {std::pair{"t", &t}, std::pair{"u", &u}, std::pair{"y", &y}})
       if (!std::isfinite((*values)[k]))
-        throw InputError(name, std::string(column) + "[" + std::to_string(k) + "]", "is not finite");
+        throw InputError(name, std::string(column) + "[" + std::to_string(k) + "]",
+                         "is not finite");
     if (k == 0) continue;
     const double dt = t[k] - t[k - 1];
     const std::string where = "t[" + std::to_string(k) + "]";
     if (!(dt > 0.0))
-      throw InputError(name, where, Short(t[k]) + " s is not after t[" + std::to_string(k - 1) + "] = " +
-                                        Short(t[k - 1]) + " s (time must increase strictly)");
+      throw InputError(name, where,
+                       Short(t[k]) + " s is not after t[" + std::to_string(k - 1) +
+                           "] = " + Short(t[k - 1]) + " s (time must increase strictly)");
     if (dt < shortest.dt) shortest = {dt, where};
     if (dt > longest.dt) longest = {dt, where};
   }
@@ -432,7 +445,8 @@ void LoadCsvReference(Signal& signal, const CsvOptions& options) {
   if (signal.csv_path.empty()) throw InputError("csv reference: no file given (expected csv:PATH)");
   const std::filesystem::path path(signal.csv_path);
   const std::array<ColumnSpec, 2> specs = {
-      ColumnSpec{"time", "time", Quantity::kTime, kTimeNames, options.time_column, options.time_unit},
+      ColumnSpec{"time", "time", Quantity::kTime, kTimeNames, options.time_column,
+                 options.time_unit},
       ColumnSpec{"reference", "output", Quantity::kLength, kReferenceNames, options.output_column,
                  options.output_unit}};
   Table table = ReadTable(path, path.string(), specs, kMinReferenceSamples);
@@ -455,7 +469,8 @@ void ApplyIntersample(const std::vector<std::string>& values, const std::vector<
                       const std::string& what) {
   if (values.empty()) return;
   if (values.size() != 1 && values.size() != records.size())
-    throw InputError(what + ": " + std::to_string(values.size()) + " values for " + std::to_string(records.size()) +
+    throw InputError(what + ": " + std::to_string(values.size()) + " values for " +
+                     std::to_string(records.size()) +
                      " records; give one for all or one per record");
   for (std::size_t r = 0; r < records.size(); ++r)
     records[r]->intersample = ParseIntersample(values[values.size() == 1 ? 0 : r], what);

@@ -1,11 +1,12 @@
 // The CSV header: columns found by name, units from the name or an option, never guessed.
+#include "piezotune/internal/io/csv_columns.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cstdio>
 #include <limits>
 #include <optional>
 
-#include "piezotune/internal/io/csv_columns.hpp"
 #include "piezotune/error.hpp"
 
 namespace piezotune::csv_detail {
@@ -49,53 +50,58 @@ std::string Quote(std::string_view text) {
 
 // ---- names and units ------------------------------------------------------------------
 
-
-
-
-
-constexpr Unit kTimeUnits[] = {{"s", 1.0},     {"sec", 1.0},      {"ms", 1e-3},
-                               {"us", 1e-6},   {"\xC2\xB5s", 1e-6}, {"\xCE\xBCs", 1e-6},
-                               {"ns", 1e-9}};
+constexpr Unit kTimeUnits[] = {{"s", 1.0},          {"sec", 1.0},        {"ms", 1e-3}, {"us", 1e-6},
+                               {"\xC2\xB5s", 1e-6}, {"\xCE\xBCs", 1e-6}, {"ns", 1e-9}};
 constexpr Unit kVoltageUnits[] = {{"V", 1.0}, {"mV", 1e-3}, {"kV", 1e3}};
-constexpr Unit kLengthUnits[] = {{"m", 1.0},
-                                 {"mm", 1e-3},
-                                 {"um", 1e-6},
-                                 {"\xC2\xB5m", 1e-6},  // µm (micro sign)
-                                 {"\xCE\xBCm", 1e-6},  // μm (Greek mu)
+constexpr Unit kLengthUnits[] = {{"m", 1.0},          {"mm", 1e-3},
+                                 {"um", 1e-6},        {"\xC2\xB5m", 1e-6},  // µm (micro sign)
+                                 {"\xCE\xBCm", 1e-6},                       // μm (Greek mu)
                                  {"nm", 1e-9}};
 
 std::span<const Unit> UnitsOf(Quantity q) {
   switch (q) {
-    case Quantity::kTime: return kTimeUnits;
-    case Quantity::kVoltage: return kVoltageUnits;
-    case Quantity::kLength: return kLengthUnits;
+    case Quantity::kTime:
+      return kTimeUnits;
+    case Quantity::kVoltage:
+      return kVoltageUnits;
+    case Quantity::kLength:
+      return kLengthUnits;
   }
   return {};
 }
 
 std::string_view QuantityName(Quantity q) {
   switch (q) {
-    case Quantity::kTime: return "time";
-    case Quantity::kVoltage: return "voltage";
-    case Quantity::kLength: return "length";
+    case Quantity::kTime:
+      return "time";
+    case Quantity::kVoltage:
+      return "voltage";
+    case Quantity::kLength:
+      return "length";
   }
   return "";
 }
 
 std::string UnitList(Quantity q) {
   switch (q) {
-    case Quantity::kTime: return "s, ms, us, ns";
-    case Quantity::kVoltage: return "V, mV, kV";
-    case Quantity::kLength: return "m, mm, um, nm";
+    case Quantity::kTime:
+      return "s, ms, us, ns";
+    case Quantity::kVoltage:
+      return "V, mV, kV";
+    case Quantity::kLength:
+      return "m, mm, um, nm";
   }
   return "";
 }
 
 std::string_view ExampleUnit(Quantity q) {
   switch (q) {
-    case Quantity::kTime: return "ms";
-    case Quantity::kVoltage: return "mV";
-    case Quantity::kLength: return "um";
+    case Quantity::kTime:
+      return "ms";
+    case Quantity::kVoltage:
+      return "mV";
+    case Quantity::kLength:
+      return "um";
   }
   return "";
 }
@@ -173,11 +179,10 @@ bool MatchesBase(std::string_view name, std::string_view base, NameParts& parts)
 NameParts SplitExplicit(std::string_view name) {
   if (const auto bracket = BracketParts(name)) return *bracket;
   const std::size_t underscore = name.rfind('_');
-  if (underscore == std::string_view::npos || underscore + 1 == name.size()) return {name, {}, false};
+  if (underscore == std::string_view::npos || underscore + 1 == name.size())
+    return {name, {}, false};
   return {name.substr(0, underscore), name.substr(underscore + 1), true};
 }
-
-
 
 std::string NameList(std::span<const std::string_view> names) {
   std::string out;
@@ -185,16 +190,10 @@ std::string NameList(std::span<const std::string_view> names) {
   return out;
 }
 
-
-
 // "--time-unit" for messages.
 std::string Option(const ColumnSpec& spec, std::string_view field) {
   return "--" + std::string(spec.option) + "-" + std::string(field);
 }
-
-
-
-
 
 std::string HeaderList(const Header& header) {
   std::string out;
@@ -216,7 +215,8 @@ Header ParseHeader(const std::string& file, std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t end = line.find(header.delimiter, start);
-    const std::string_view field = line.substr(start, end == std::string_view::npos ? end : end - start);
+    const std::string_view field =
+        line.substr(start, end == std::string_view::npos ? end : end - start);
     header.names.emplace_back(Unquote(field));
     header.lower.push_back(Lower(header.names.back()));
     if (end == std::string_view::npos) break;
@@ -226,8 +226,9 @@ Header ParseHeader(const std::string& file, std::string_view line) {
     if (header.lower[i].empty()) continue;
     for (std::size_t j = 0; j < i; ++j)
       if (header.lower[j] == header.lower[i])
-        Fail(file, 1, "duplicate column name '" + header.names[i] + "' (columns " +
-                          std::to_string(j + 1) + " and " + std::to_string(i + 1) + ")");
+        Fail(file, 1,
+             "duplicate column name '" + header.names[i] + "' (columns " + std::to_string(j + 1) +
+                 " and " + std::to_string(i + 1) + ")");
   }
   return header;
 }
@@ -238,30 +239,35 @@ const Unit* ResolveUnit(const std::string& file, const ColumnSpec& spec, const H
                         std::size_t index, const NameParts& parts) {
   const std::string& column = header.names[index];
   // The unit as written (lower-casing keeps positions).
-  const std::string unit_text(parts.has_unit ? std::string_view(column).substr(
-                                                   static_cast<std::size_t>(parts.unit.data() - header.lower[index].data()),
-                                                   parts.unit.size())
-                                             : std::string_view());
+  const std::string unit_text(
+      parts.has_unit ? std::string_view(column).substr(
+                           static_cast<std::size_t>(parts.unit.data() - header.lower[index].data()),
+                           parts.unit.size())
+                     : std::string_view());
   const Unit* from_name = parts.has_unit ? FindUnit(spec.quantity, unit_text) : nullptr;
   if (!spec.unit.empty()) {
     const Unit* given = FindUnit(spec.quantity, spec.unit);
     if (!given)
-      Fail(file, Option(spec, "unit") + " '" + spec.unit + "' is not a " + std::string(QuantityName(spec.quantity)) +
-                     " unit (" + UnitList(spec.quantity) + CaseHint(spec.quantity, spec.unit) + ")");
+      Fail(file, Option(spec, "unit") + " '" + spec.unit + "' is not a " +
+                     std::string(QuantityName(spec.quantity)) + " unit (" +
+                     UnitList(spec.quantity) + CaseHint(spec.quantity, spec.unit) + ")");
     if (parts.has_unit && from_name && from_name->to_si != given->to_si)
-      Fail(file, 1, "column '" + column + "' is in " + unit_text + " but " + Option(spec, "unit") + " is '" +
-                        spec.unit + "' (rename the column or drop the option)");
+      Fail(file, 1,
+           "column '" + column + "' is in " + unit_text + " but " + Option(spec, "unit") + " is '" +
+               spec.unit + "' (rename the column or drop the option)");
     return given;
   }
   if (!parts.has_unit)
-    Fail(file, 1, "column '" + column + "' (" + std::string(spec.role) + ") has no unit: write it in the header, as " +
-                      column + "_" +
-                      std::string(ExampleUnit(spec.quantity)) + " or '" + column + " [" +
-                      std::string(ExampleUnit(spec.quantity)) + "]', or give " + Option(spec, "unit"));
+    Fail(file, 1,
+         "column '" + column + "' (" + std::string(spec.role) +
+             ") has no unit: write it in the header, as " + column + "_" +
+             std::string(ExampleUnit(spec.quantity)) + " or '" + column + " [" +
+             std::string(ExampleUnit(spec.quantity)) + "]', or give " + Option(spec, "unit"));
   if (!from_name)
-    Fail(file, 1, "column '" + column + "': unit '" + unit_text + "' is not a " +
-                      std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) +
-                      CaseHint(spec.quantity, unit_text) + "; or give " + Option(spec, "unit") + ")");
+    Fail(file, 1,
+         "column '" + column + "': unit '" + unit_text + "' is not a " +
+             std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) +
+             CaseHint(spec.quantity, unit_text) + "; or give " + Option(spec, "unit") + ")");
   return from_name;
 }
 
@@ -270,9 +276,12 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
     const std::string wanted = Lower(Unquote(spec.column));
     for (std::size_t i = 0; i < header.lower.size(); ++i) {
       if (header.lower[i] != wanted) continue;
-      return {i, header.names[i], ResolveUnit(file, spec, header, i, SplitExplicit(header.lower[i]))};
+      return {i, header.names[i],
+              ResolveUnit(file, spec, header, i, SplitExplicit(header.lower[i]))};
     }
-    Fail(file, 1, "no column '" + spec.column + "' (" + Option(spec, "col") + "); header: " + HeaderList(header));
+    Fail(file, 1,
+         "no column '" + spec.column + "' (" + Option(spec, "col") +
+             "); header: " + HeaderList(header));
   }
   // Best-ranked column whose name is an accepted name with a unit of its quantity (or
   // none); a column that matches a name but carries a foreign suffix is only reported
@@ -285,9 +294,10 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
       NameParts parts;
       if (!MatchesBase(header.lower[i], spec.names[rank], parts)) continue;
       if (parts.has_unit && spec.unit.empty() &&
-          !FindUnit(spec.quantity, std::string_view(header.names[i]).substr(
-                                       static_cast<std::size_t>(parts.unit.data() - header.lower[i].data()),
-                                       parts.unit.size()))) {
+          !FindUnit(spec.quantity, std::string_view(header.names[i])
+                                       .substr(static_cast<std::size_t>(parts.unit.data() -
+                                                                        header.lower[i].data()),
+                                               parts.unit.size()))) {
         if (!rejected) rejected.emplace(i, parts);
         continue;
       }
@@ -303,18 +313,18 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
   }
   if (best_rank != kNoRank) {
     if (tied != kNoRank)
-      Fail(file, 1, "columns '" + header.names[best] + "' and '" + header.names[tied] +
-                        "' both name the " + std::string(spec.role) + " (rename one; or give " +
-                        Option(spec, "col") + ")");
+      Fail(file, 1,
+           "columns '" + header.names[best] + "' and '" + header.names[tied] + "' both name the " +
+               std::string(spec.role) + " (rename one; or give " + Option(spec, "col") + ")");
     NameParts parts;
     MatchesBase(header.lower[best], spec.names[best_rank], parts);
     return {best, header.names[best], ResolveUnit(file, spec, header, best, parts)};
   }
   if (rejected) ResolveUnit(file, spec, header, rejected->first, rejected->second);  // throws
-  Fail(file, 1, "no " + std::string(spec.role) + " column (accepted names: " + NameList(spec.names) +
-                    ", with a unit suffix such as _" + std::string(ExampleUnit(spec.quantity)) + "; or give " +
-                    Option(spec, "col") + "); header: " + HeaderList(header));
+  Fail(file, 1,
+       "no " + std::string(spec.role) + " column (accepted names: " + NameList(spec.names) +
+           ", with a unit suffix such as _" + std::string(ExampleUnit(spec.quantity)) +
+           "; or give " + Option(spec, "col") + "); header: " + HeaderList(header));
 }
-
 
 }  // namespace piezotune::csv_detail

@@ -32,7 +32,8 @@ constexpr std::pair<const char*, ExportFormat> kFormats[] = {{"json", ExportForm
 
 const char* kUnitsNote =
     "Units (SI): beta [m^(1/2)/s], alpha [m/s^2], lambda1, lambda2 [1/s], gamma [1/s], "
-    "theta_max [m], sample_time Ts [s], saturation U [V] (the largest |v|), amplifier range [u_min, u_max] [V], "
+    "theta_max [m], sample_time Ts [s], saturation U [V] (the largest |v|), amplifier range "
+    "[u_min, u_max] [V], "
     "harmonic_gain [1/s], harmonic_phase [rad], frequency [Hz].";
 
 std::string Number(double value, const std::string& where) {
@@ -57,7 +58,8 @@ struct ColumnValues {
   std::string Phases(const char* separator, std::size_t count = 0) const {
     std::string out;
     for (std::size_t h = 0; h < std::max(count, harmonic_phase.size()); ++h)
-      out += (h ? separator : "") + (h < harmonic_phase.size() ? harmonic_phase[h] : std::string("0"));
+      out +=
+          (h ? separator : "") + (h < harmonic_phase.size() ? harmonic_phase[h] : std::string("0"));
     return out;
   }
 };
@@ -91,13 +93,17 @@ TableValues Values(const GainTable& table) {
     v.lambda2 = Number(c.gains.lambda2, where + "lambda2");
     v.gamma = Number(c.gains.gamma, where + "gamma");
     v.bounded = std::isfinite(c.gains.theta_max);
-    if (v.bounded) v.theta_max = Number(c.gains.theta_max, where + "theta_max");
-    else if (std::isnan(c.gains.theta_max)) Number(c.gains.theta_max, where + "theta_max");
+    if (v.bounded)
+      v.theta_max = Number(c.gains.theta_max, where + "theta_max");
+    else if (std::isnan(c.gains.theta_max))
+      Number(c.gains.theta_max, where + "theta_max");
     v.harmonics = table.variant_of(c).harmonics;
     v.harmonic_gain = Number(c.gains.harmonic_gain, where + "harmonic_gain");
     for (std::size_t h = 0; h < c.gains.harmonic_phase.size(); ++h)
-      v.harmonic_phase.push_back(Number(c.gains.harmonic_phase[h], where + "harmonic_phase/" + std::to_string(h)));
-    v.frequency = Number(c.reference.periodic() ? c.reference.frequency : 0.0, "/columns/" + std::to_string(i) + "/reference");
+      v.harmonic_phase.push_back(
+          Number(c.gains.harmonic_phase[h], where + "harmonic_phase/" + std::to_string(h)));
+    v.frequency = Number(c.reference.periodic() ? c.reference.frequency : 0.0,
+                         "/columns/" + std::to_string(i) + "/reference");
     out.push_back(std::move(v));
   }
   return values;
@@ -163,7 +169,8 @@ std::string Provenance(const GainTable& table, const std::string& source) {
   out << "gain table " << source << ", exported by piezotune " << ToolkitVersion() << ".\n"
       << "model: " << (table.model_file.empty() ? "(not named)" : table.model_file);
   if (!table.model_sha256.empty()) out << " (sha256 " << table.model_sha256 << ")";
-  out << "; seed " << table.seed << "; complete: " << (table.complete ? "yes" : "NO (interrupted tune)");
+  out << "; seed " << table.seed
+      << "; complete: " << (table.complete ? "yes" : "NO (interrupted tune)");
   return out.str();
 }
 
@@ -177,7 +184,8 @@ void CHeaderPreamble(std::ostringstream& out, const GainTable& table, const std:
   for (std::string text; std::getline(provenance, text);) out << " * " << CommentText(text) << "\n";
   out << " * Generated file: edit the gain table and export again instead.\n"
       << " * " << kUnitsNote << "\n"
-      << " * Controller: docs/design.md section 5 (bounded adaptive backstepping); observer: section 4\n"
+      << " * Controller: docs/design.md section 5 (bounded adaptive backstepping); observer: "
+         "section 4\n"
       << " * (modified super-twisting). Numbers are the shortest text of the exact double.\n"
       << " */\n"
       << "#ifndef PIEZOTUNE_GAINS_H_\n#define PIEZOTUNE_GAINS_H_\n\n"
@@ -192,7 +200,8 @@ void CHeaderTypes(std::ostringstream& out) {
   auto enumeration = [&](const std::string& name, const std::vector<std::string>& values) {
     out << "enum piezotune_" << name << " {";
     for (std::size_t i = 0; i < values.size(); ++i)
-      out << (i ? "," : "") << "\n  PIEZOTUNE_" << Upper(name) << "_" << Upper(values[i]) << " = " << i;
+      out << (i ? "," : "") << "\n  PIEZOTUNE_" << Upper(name) << "_" << Upper(values[i]) << " = "
+          << i;
     out << "\n};\n";
   };
   enumeration("control_law", {"paper", "lyapunov"});
@@ -348,20 +357,22 @@ std::string Matlab(const GainTable& table, const std::string& source) {
 std::string Csv(const GainTable& table) {
   const auto [columns, sample_time, saturation, u_min, u_max] = Values(table);
   std::ostringstream out;
-  out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_min_V,u_max_V,"
+  out << "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_"
+         "min_V,u_max_V,"
          "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
-         "delay_compensation,compensated_delay,harmonics,harmonic_gain,harmonic_phase,frequency_Hz\n";
+         "delay_compensation,compensated_delay,harmonics,harmonic_gain,harmonic_phase,frequency_"
+         "Hz\n";
   for (const ColumnValues& c : columns) {
     const Variant& v = table.variant_of(*c.column);
     out << CsvField(c.column->name) << ',' << CsvField(c.column->reference.ToString()) << ','
         << c.beta << ',' << c.alpha << ',' << c.lambda1 << ',' << c.lambda2 << ',' << c.gamma << ','
-        << (c.bounded ? c.theta_max : "inf") << ',' << sample_time << ',' << saturation << ',' << u_min << ','
-        << u_max << ','
-        << ToString(v.control_law) << ',' << ToString(v.nominal_term) << ','
-        << (v.hysteresis_feedforward ? 1 : 0) << ',' << ToString(v.observer_model) << ','
-        << ToString(v.discretization) << ',' << v.substeps << ',' << ToString(v.delay_compensation) << ','
-        << Number(v.compensated_delay, "compensated_delay") << ',' << c.harmonics << ',' << c.harmonic_gain << ','
-        << c.Phases(" ") << ',' << c.frequency << '\n';
+        << (c.bounded ? c.theta_max : "inf") << ',' << sample_time << ',' << saturation << ','
+        << u_min << ',' << u_max << ',' << ToString(v.control_law) << ','
+        << ToString(v.nominal_term) << ',' << (v.hysteresis_feedforward ? 1 : 0) << ','
+        << ToString(v.observer_model) << ',' << ToString(v.discretization) << ',' << v.substeps
+        << ',' << ToString(v.delay_compensation) << ','
+        << Number(v.compensated_delay, "compensated_delay") << ',' << c.harmonics << ','
+        << c.harmonic_gain << ',' << c.Phases(" ") << ',' << c.frequency << '\n';
   }
   return out.str();
 }
@@ -378,9 +389,12 @@ std::string ToString(ExportFormat format) { return NameOf(format, kFormats); }
 int ExportCode(ControlLawForm value) { return value == ControlLawForm::kPaper ? 0 : 1; }
 int ExportCode(NominalTerm value) {
   switch (value) {
-    case NominalTerm::kNone: return 0;
-    case NominalTerm::kState: return 1;
-    case NominalTerm::kReference: return 2;
+    case NominalTerm::kNone:
+      return 0;
+    case NominalTerm::kState:
+      return 1;
+    case NominalTerm::kReference:
+      return 2;
   }
   return -1;
 }
@@ -393,18 +407,24 @@ int ExportCode(ObserverDiscretization value) {
 std::string ColumnIdentifier(const std::string& name) {
   std::string out = name;
   for (char& ch : out) {
-    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_';
+    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+                    (ch >= '0' && ch <= '9') || ch == '_';
     if (!ok) ch = '_';
   }
   return out.empty() ? "_" : out;
 }
 
-std::string ExportGainTable(const GainTable& table, ExportFormat format, const std::string& source) {
+std::string ExportGainTable(const GainTable& table, ExportFormat format,
+                            const std::string& source) {
   switch (format) {
-    case ExportFormat::kJson: return GainTableToJson(table).dump(2) + "\n";
-    case ExportFormat::kCHeader: return CHeader(table, source);
-    case ExportFormat::kMatlab: return Matlab(table, source);
-    case ExportFormat::kCsv: return Csv(table);
+    case ExportFormat::kJson:
+      return GainTableToJson(table).dump(2) + "\n";
+    case ExportFormat::kCHeader:
+      return CHeader(table, source);
+    case ExportFormat::kMatlab:
+      return Matlab(table, source);
+    case ExportFormat::kCsv:
+      return Csv(table);
   }
   throw InputError("unknown export format");
 }

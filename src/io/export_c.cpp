@@ -6,9 +6,9 @@
 #include <sstream>
 #include <vector>
 
-#include "piezotune/internal/io/export_c_templates.hpp"
 #include "piezotune/control/bounded_backstepping.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/internal/io/export_c_templates.hpp"
 #include "piezotune/io/export.hpp"
 #include "piezotune/io/json_util.hpp"
 #include "piezotune/model/constraint.hpp"
@@ -23,13 +23,16 @@ namespace {
 using namespace export_c_detail;
 
 bool IsIdentifier(const std::string& text) {
-  if (text.empty() || !(std::isalpha(static_cast<unsigned char>(text[0])) || text[0] == '_')) return false;
-  return std::all_of(text.begin(), text.end(),
-                     [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; });
+  if (text.empty() || !(std::isalpha(static_cast<unsigned char>(text[0])) || text[0] == '_'))
+    return false;
+  return std::all_of(text.begin(), text.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_';
+  });
 }
 
 std::string Replace(std::string text, const std::string& key, const std::string& value) {
-  for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size()))
+  for (std::size_t at = text.find(key); at != std::string::npos;
+       at = text.find(key, at + value.size()))
     text.replace(at, key.size(), value);
   return text;
 }
@@ -64,12 +67,13 @@ std::string PortableMathConstants() {
   out << "\n/* The coefficients of the simulator's exp, log and tanh (portable_math.hpp). */\n"
       << "static const struct {\n  double log2e, ln2_hi, ln2_lo, sqrt_half;\n"
       << "  double inverse_factorial[14], atanh[11], tanh_series[2];\n} @P@_pt = {\n  "
-      << hex(math::detail::kLog2e) << ", " << hex(math::detail::kLn2Hi) << ", " << hex(math::detail::kLn2Lo) << ", "
-      << hex(math::detail::kSqrtHalf) << ",\n  {";
+      << hex(math::detail::kLog2e) << ", " << hex(math::detail::kLn2Hi) << ", "
+      << hex(math::detail::kLn2Lo) << ", " << hex(math::detail::kSqrtHalf) << ",\n  {";
   for (int n = 0; n < 14; ++n) out << (n ? ", " : "") << hex(math::detail::kInverseFactorial.c[n]);
   out << "},\n  {";
   for (int j = 0; j < 11; ++j) out << (j ? ", " : "") << hex(math::detail::kAtanh.c[j]);
-  out << "},\n  {" << hex(math::detail::kTanhSeries.c[0]) << ", " << hex(math::detail::kTanhSeries.c[1]) << "}};\n";
+  out << "},\n  {" << hex(math::detail::kTanhSeries.c[0]) << ", "
+      << hex(math::detail::kTanhSeries.c[1]) << "}};\n";
   return out.str();
 }
 
@@ -179,9 +183,9 @@ struct Placeholders {
 
 }  // namespace
 
-ControllerCode ExportController(const GainTable& table, const PlantParameters& model_in, const std::string& prefix,
-                                const std::string& header_name, const std::string& source,
-                                const std::string& model_source) {
+ControllerCode ExportController(const GainTable& table, const PlantParameters& model_in,
+                                const std::string& prefix, const std::string& header_name,
+                                const std::string& source, const std::string& model_source) {
   if (!IsIdentifier(prefix))
     throw InputError("--prefix: '" + prefix + "' is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
   if (table.columns.empty()) throw InputError(source + ": no columns to export");

@@ -34,10 +34,8 @@ void WriteVariantField(nlohmann::json& out, const char* key, bool v) { out[key] 
 void WriteVariantField(nlohmann::json& out, const char* key, int v) { out[key] = v; }
 void WriteVariantField(nlohmann::json& out, const char* key, double v) { out[key] = v; }
 template <typename E>
-  requires std::is_enum_v<E>
-void WriteVariantField(nlohmann::json& out, const char* key, E v) {
-  out[key] = ToString(v);
-}
+requires std::is_enum_v<E>
+void WriteVariantField(nlohmann::json& out, const char* key, E v) { out[key] = ToString(v); }
 
 void ReadVariantField(const JsonView& f, bool& v) { v = f.boolean(); }
 void ReadVariantField(const JsonView& f, int& v) { v = f.count(); }
@@ -69,8 +67,9 @@ nlohmann::json VariantToJson(const Variant& v) {
   const Variant defaults;
   VisitFields(
       [&](const char* key, const auto& field, const auto& default_value) {
-        const bool when_set = std::any_of(std::begin(kWrittenWhenSet), std::end(kWrittenWhenSet),
-                                          [&](const char* k) { return std::string_view(k) == key; });
+        const bool when_set =
+            std::any_of(std::begin(kWrittenWhenSet), std::end(kWrittenWhenSet),
+                        [&](const char* k) { return std::string_view(k) == key; });
         if (!when_set || field != default_value) WriteVariantField(out, key, field);
       },
       v, defaults);
@@ -89,7 +88,8 @@ Variant VariantFromJson(const JsonView& view) {
       },
       v);
   // The implicit form takes one sub-step (Variant::Validate), and that is its default.
-  if (v.discretization == ObserverDiscretization::kImplicit && !view.has("substeps")) v.substeps = 1;
+  if (v.discretization == ObserverDiscretization::kImplicit && !view.has("substeps"))
+    v.substeps = 1;
   ValidateAt(view, [&] { v.Validate(); });
   return v;
 }
@@ -102,8 +102,9 @@ Variant PatchedVariant(const nlohmann::json& base, const JsonView& patch) {
 }
 
 nlohmann::json GainSetToJson(const GainSet& g) {
-  nlohmann::json out = {{"beta", g.beta}, {"alpha", g.alpha}, {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
-                        {"gamma", g.gamma}, {"theta_max", NumberOrNull(g.theta_max)}};
+  nlohmann::json out = {{"beta", g.beta},       {"alpha", g.alpha},
+                        {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
+                        {"gamma", g.gamma},     {"theta_max", NumberOrNull(g.theta_max)}};
   if (!g.harmonic_phase.empty()) {  // the internal model of the period, only when on
     out["harmonic_gain"] = g.harmonic_gain;
     out["harmonic_phase"] = g.harmonic_phase;
@@ -112,8 +113,8 @@ nlohmann::json GainSetToJson(const GainSet& g) {
 }
 
 GainSet GainSetFromJson(const JsonView& view) {
-  CheckUnknownKeys(view, {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max", "harmonic_gain",
-                          "harmonic_phase"});
+  CheckUnknownKeys(view, {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max",
+                          "harmonic_gain", "harmonic_phase"});
   GainSet g;
   g.beta = view.positive("beta");
   g.alpha = view.positive("alpha");
@@ -126,10 +127,12 @@ GainSet GainSetFromJson(const JsonView& view) {
   if (auto f = view.find("harmonic_phase")) {
     const std::vector<JsonView> phases = f->elements();
     if (phases.size() > static_cast<std::size_t>(kMaxHarmonics))
-      f->Fail("expected at most " + std::to_string(kMaxHarmonics) + " phases, got " + std::to_string(phases.size()));
+      f->Fail("expected at most " + std::to_string(kMaxHarmonics) + " phases, got " +
+              std::to_string(phases.size()));
     for (const JsonView& phase : phases)
       g.harmonic_phase.push_back(
-          phase.number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase, "|phase| <= " + std::to_string(kMaxHarmonicPhase) + " rad"));
+          phase.number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase,
+                          "|phase| <= " + std::to_string(kMaxHarmonicPhase) + " rad"));
   }
   return g;
 }
@@ -154,8 +157,9 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
   const JsonView root(doc, file);
   RequireSchema(root, kGainTableSchema, kGainTableSchemaVersion);
   // A typo in an optional field must not pass as its default (docs/formats.md lists them).
-  CheckUnknownKeys(root, {"schema", "version", "complete", "description", "units", "model", "sample_time",
-                          "saturation", "variant", "columns", "settings", "seed", "toolkit_version"});
+  CheckUnknownKeys(root,
+                   {"schema", "version", "complete", "description", "units", "model", "sample_time",
+                    "saturation", "variant", "columns", "settings", "seed", "toolkit_version"});
   GainTable table;
   if (auto model = root.find("model")) {
     CheckUnknownKeys(*model, {"file", "sha256"});
@@ -173,14 +177,16 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
     // Version 2 added a column's own variant and feasibility: a version-1 table with them
     // is a file edited by hand or written by something else, not one piezotune wrote.
     for (const char* v2 : {"variant", "feasibility"})
-      if (version < 2 && c.has(v2)) c.at(v2).Fail("a version-1 gain table has no per-column " + std::string(v2) +
-                                                 " (version 2 added it: set \"version\": 2)");
+      if (version < 2 && c.has(v2))
+        c.at(v2).Fail("a version-1 gain table has no per-column " + std::string(v2) +
+                      " (version 2 added it: set \"version\": 2)");
     GainColumn column;
     column.name = c.string("name");
     // verify, export and --column find a column by its name: it must name one column.
     if (column.name.empty()) c.at("name").Fail("expected a non-empty column name");
     for (const GainColumn& before : table.columns)
-      if (before.name == column.name) c.at("name").Fail("column name '" + column.name + "' is used twice");
+      if (before.name == column.name)
+        c.at("name").Fail("column name '" + column.name + "' is used twice");
     const JsonView ref = c.at("reference");
     column.reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
     column.gains = GainSetFromJson(c.at("gains"));
@@ -188,7 +194,8 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
     const int harmonics = (column.variant ? *column.variant : table.variant).harmonics;
     if (static_cast<int>(column.gains.harmonic_phase.size()) != harmonics)
       c.at("gains").Fail("expected one harmonic_phase per harmonic of the column's variant (" +
-                         std::to_string(harmonics) + "), got " + std::to_string(column.gains.harmonic_phase.size()));
+                         std::to_string(harmonics) + "), got " +
+                         std::to_string(column.gains.harmonic_phase.size()));
     if (c.has("metrics")) column.metrics = c.value().at("metrics");
     if (c.has("feasibility")) column.feasibility = c.value().at("feasibility");
     table.columns.push_back(std::move(column));
@@ -205,7 +212,8 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
 
 nlohmann::json GainTableToJson(const GainTable& table) {
   auto refuse = [](double v, const std::string& where) {
-    if (!std::isfinite(v)) throw InputError("gain table: " + where + ": refusing to write a non-finite value");
+    if (!std::isfinite(v))
+      throw InputError("gain table: " + where + ": refusing to write a non-finite value");
   };
   refuse(table.sample_time, "/sample_time");
   refuse(table.saturation.min, "/saturation");
@@ -220,26 +228,27 @@ nlohmann::json GainTableToJson(const GainTable& table) {
     refuse(c.gains.lambda2, where + "lambda2");
     refuse(c.gains.gamma, where + "gamma");
     if (std::isnan(c.gains.theta_max)) refuse(c.gains.theta_max, where + "theta_max");
-    nlohmann::json column = {{"name", c.name},
-                             {"reference", c.reference.ToString()},
-                             {"gains", GainSetToJson(c.gains)}};
+    nlohmann::json column = {
+        {"name", c.name}, {"reference", c.reference.ToString()}, {"gains", GainSetToJson(c.gains)}};
     if (c.variant) column["variant"] = VariantToJson(*c.variant);
     if (!c.metrics.is_null()) column["metrics"] = c.metrics;
     if (!c.feasibility.is_null()) column["feasibility"] = c.feasibility;
     columns.push_back(column);
   }
-  nlohmann::json doc = {{"schema", kGainTableSchema},
-          {"version", kGainTableSchemaVersion},
-          {"complete", table.complete},
-          {"model", {{"file", table.model_file}, {"sha256", table.model_sha256}}},
-          {"units", "SI: sample_time [s], saturation [V], gains as in docs/design.md sections 4-5"},
-          {"sample_time", table.sample_time},
-          {"saturation", VoltageRangeJson(table.saturation)},
-          {"variant", VariantToJson(table.variant)},
-          {"columns", columns},
-          {"settings", table.settings},
-          {"seed", table.seed},
-          {"toolkit_version", table.toolkit_version.empty() ? ToolkitVersion() : table.toolkit_version}};
+  nlohmann::json doc = {
+      {"schema", kGainTableSchema},
+      {"version", kGainTableSchemaVersion},
+      {"complete", table.complete},
+      {"model", {{"file", table.model_file}, {"sha256", table.model_sha256}}},
+      {"units", "SI: sample_time [s], saturation [V], gains as in docs/design.md sections 4-5"},
+      {"sample_time", table.sample_time},
+      {"saturation", VoltageRangeJson(table.saturation)},
+      {"variant", VariantToJson(table.variant)},
+      {"columns", columns},
+      {"settings", table.settings},
+      {"seed", table.seed},
+      {"toolkit_version",
+       table.toolkit_version.empty() ? ToolkitVersion() : table.toolkit_version}};
   if (!table.description.empty()) doc["description"] = table.description;
   return doc;
 }
@@ -272,11 +281,12 @@ Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
   return s;
 }
 
-std::string OtherModelNote(const GainTable& table, const std::string& gains_name, const std::string& model_name,
-                           const std::string& model_sha256) {
-  if (table.model_sha256.empty() || model_sha256.empty() || table.model_sha256 == model_sha256) return "";
-  return gains_name + " was made for another model (" + table.model_file + ", another checksum); used with " +
-         model_name + " as given";
+std::string OtherModelNote(const GainTable& table, const std::string& gains_name,
+                           const std::string& model_name, const std::string& model_sha256) {
+  if (table.model_sha256.empty() || model_sha256.empty() || table.model_sha256 == model_sha256)
+    return "";
+  return gains_name + " was made for another model (" + table.model_file +
+         ", another checksum); used with " + model_name + " as given";
 }
 
 }  // namespace piezotune

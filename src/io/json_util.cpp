@@ -30,7 +30,12 @@ nlohmann::json ParseJsonFile(const std::filesystem::path& path) {
     std::size_t line = 1, column = 1;
     const std::size_t end = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
     for (std::size_t i = 0; i < end; ++i) {
-      if (text[i] == '\n') { ++line; column = 1; } else { ++column; }
+      if (text[i] == '\n') {
+        ++line;
+        column = 1;
+      } else {
+        ++column;
+      }
     }
     std::string what = e.what();
     const auto pos = what.find("syntax error");
@@ -98,10 +103,12 @@ double JsonView::positive() const {
 VoltageRange JsonView::voltage_range() const {
   if (!value_->is_array()) return VoltageRange(positive());
   const std::vector<JsonView> ends = elements();
-  if (ends.size() != 2) Fail("expected a number U > 0 or [min, max], got an array of " + std::to_string(ends.size()));
+  if (ends.size() != 2)
+    Fail("expected a number U > 0 or [min, max], got an array of " + std::to_string(ends.size()));
   const VoltageRange range(ends[0].number(), ends[1].number());
   if (!range.valid())
-    Fail("expected [min, max] with min < max, got [" + FormatNumber(range.min) + ", " + FormatNumber(range.max) + "]");
+    Fail("expected [min, max] with min < max, got [" + FormatNumber(range.min) + ", " +
+         FormatNumber(range.max) + "]");
   return range;
 }
 
@@ -168,13 +175,15 @@ std::vector<std::string> FieldParts(std::string_view field) {
 }
 }  // namespace
 
-void ValidateAt(const JsonView& view, const std::function<void()>& validate, std::initializer_list<FieldPath> paths) {
+void ValidateAt(const JsonView& view, const std::function<void()>& validate,
+                std::initializer_list<FieldPath> paths) {
   try {
     validate();
   } catch (const InputError& e) {
     if (e.field().empty()) throw;
     std::string field;  // "a/b/2/c"
-    for (const std::string& part : FieldParts(e.field())) field += (field.empty() ? "" : "/") + part;
+    for (const std::string& part : FieldParts(e.field()))
+      field += (field.empty() ? "" : "/") + part;
     std::string path = view.path();
     bool renamed = false;
     for (const FieldPath& p : paths) {
@@ -186,7 +195,8 @@ void ValidateAt(const JsonView& view, const std::function<void()>& validate, std
       }
     }
     if (!renamed && !field.empty()) path += "/" + field;
-    throw InputError(view.file(), path.empty() ? "/" : path, "expected " + e.condition() + ", got " + e.value());
+    throw InputError(view.file(), path.empty() ? "/" : path,
+                     "expected " + e.condition() + ", got " + e.value());
   }
 }
 

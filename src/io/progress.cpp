@@ -42,7 +42,9 @@ std::string FormatDuration(double seconds) {
 }
 
 Progress::Progress(std::string label, std::int64_t total, ProgressOptions options)
-    : label_(std::move(label)), total_(std::max<std::int64_t>(total, 0)), options_(std::move(options)) {
+    : label_(std::move(label)),
+      total_(std::max<std::int64_t>(total, 0)),
+      options_(std::move(options)) {
   stream_ = options_.stream ? options_.stream : &std::cerr;
   mode_ = options_.mode;
   if (mode_ == ProgressMode::kAuto)
@@ -50,7 +52,8 @@ Progress::Progress(std::string label, std::int64_t total, ProgressOptions option
   start_ = Now();
   // A terminal shows the first update at once; plain lines wait one interval, so
   // work shorter than that prints only its final line.
-  last_print_ = mode_ == ProgressMode::kTerminal ? -std::numeric_limits<double>::infinity() : start_;
+  last_print_ =
+      mode_ == ProgressMode::kTerminal ? -std::numeric_limits<double>::infinity() : start_;
 }
 
 Progress::~Progress() { Finish(); }
@@ -122,7 +125,8 @@ std::string Progress::TextLocked(bool terminal) const {
     if (!detail_.empty()) out << "  " << detail_;
   } else {
     out << label_ << ": " << done_;
-    if (known) out << '/' << total_ << " (" << static_cast<int>(std::floor(100.0 * fraction)) << "%)";
+    if (known)
+      out << '/' << total_ << " (" << static_cast<int>(std::floor(100.0 * fraction)) << "%)";
     out << ", " << FormatDuration(elapsed) << " elapsed";
     if (known) out << ", ETA " << eta;
     if (!detail_.empty()) out << ", " << detail_;

@@ -5,8 +5,8 @@
 #include <span>
 #include <string>
 
-#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/json_util.hpp"
 
 namespace piezotune {
@@ -18,7 +18,9 @@ nlohmann::json MetricsToJson(const ScenarioMetrics& m) {
 }
 
 nlohmann::json ResultToJson(const ScenarioResult& r) {
-  return {{"diverged", r.diverged}, {"samples", r.samples}, {"seed", r.seed},
+  return {{"diverged", r.diverged},
+          {"samples", r.samples},
+          {"seed", r.seed},
           {"metrics", MetricsToJson(r.metrics)}};
 }
 
@@ -28,10 +30,10 @@ constexpr std::size_t kFlushBytes = std::size_t{1} << 20;
 constexpr std::int64_t kProgressEvery = 1 << 16;  // rows between progress updates
 
 const char* Header(TraceColumns columns) {
-  return columns == TraceColumns::kTrace
-             ? "t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,x_dot_mean_m_per_s,u_cmd_V,u_applied_V,h_m,"
-               "theta_hat_m,harmonic_p_m,harmonic_q_m"
-             : "t_s,u_V,y_m";
+  return columns == TraceColumns::kTrace ? "t_s,xd_m,x_m,y_m,x1_hat_m,x2_hat_m_per_s,x_dot_m_per_s,"
+                                           "x_dot_mean_m_per_s,u_cmd_V,u_applied_V,h_m,"
+                                           "theta_hat_m,harmonic_p_m,harmonic_q_m"
+                                         : "t_s,u_V,y_m";
 }
 
 int ValuesPerRow(TraceColumns columns) { return columns == TraceColumns::kTrace ? 14 : 3; }
@@ -50,9 +52,12 @@ std::string Gigabytes(double bytes) {
 
 }  // namespace
 
-CsvTraceWriter::CsvTraceWriter(const std::filesystem::path& path, TraceColumns columns, std::string label,
-                               ProgressOptions progress)
-    : file_(path), columns_(columns), label_(std::move(label)), progress_options_(std::move(progress)) {
+CsvTraceWriter::CsvTraceWriter(const std::filesystem::path& path, TraceColumns columns,
+                               std::string label, ProgressOptions progress)
+    : file_(path),
+      columns_(columns),
+      label_(std::move(label)),
+      progress_options_(std::move(progress)) {
   buffer_.reserve(kFlushBytes + 4096);
   buffer_ = Header(columns_);
   buffer_ += '\n';
@@ -65,11 +70,13 @@ void CsvTraceWriter::Begin(std::int64_t planned_samples) {
 }
 
 void CsvTraceWriter::Append(const TraceRow& r) {
-  const double all[] = {r.t, r.xd, r.x, r.y, r.x1_hat, r.x2_hat, r.x_dot, r.x_dot_mean, r.u_cmd, r.u_applied,
-                        r.h, r.theta_hat, r.harmonic_p, r.harmonic_q};
+  const double all[] = {r.t,      r.xd,        r.x,          r.y,         r.x1_hat,
+                        r.x2_hat, r.x_dot,     r.x_dot_mean, r.u_cmd,     r.u_applied,
+                        r.h,      r.theta_hat, r.harmonic_p, r.harmonic_q};
   const double record[] = {r.t, r.u_applied, r.y};
-  const std::span<const double> values = columns_ == TraceColumns::kTrace ? std::span<const double>(all)
-                                                                          : std::span<const double>(record);
+  const std::span<const double> values = columns_ == TraceColumns::kTrace
+                                             ? std::span<const double>(all)
+                                             : std::span<const double>(record);
   for (std::size_t i = 0; i < values.size(); ++i) {
     if (i) buffer_ += ',';
     AppendNumber(buffer_, values[i]);
@@ -112,20 +119,23 @@ void CheckRunSize(const std::string& what, std::int64_t samples, const std::file
                   const std::string& trace_option, TraceColumns columns) {
   if (samples > kMaxRunSamples)
     throw InputError(what + ": " + std::to_string(samples) + " samples; a run is limited to " +
-                     std::to_string(kMaxRunSamples) + " (shorten the duration or lengthen the sample time)");
+                     std::to_string(kMaxRunSamples) +
+                     " (shorten the duration or lengthen the sample time)");
   if (trace.empty()) return;
   const double bytes = static_cast<double>(samples) * ValuesPerRow(columns) * kTraceBytesPerValue;
   if (bytes > static_cast<double>(kMaxTraceBytes))
-    throw InputError(trace_option + " " + trace.string() + ": the trace of " + std::to_string(samples) +
-                     " samples would need about " + Gigabytes(bytes) + ", more than the " +
-                     Gigabytes(static_cast<double>(kMaxTraceBytes)) + " a trace is limited to");
+    throw InputError(trace_option + " " + trace.string() + ": the trace of " +
+                     std::to_string(samples) + " samples would need about " + Gigabytes(bytes) +
+                     ", more than the " + Gigabytes(static_cast<double>(kMaxTraceBytes)) +
+                     " a trace is limited to");
   std::error_code ec;
   const std::filesystem::path folder = trace.has_parent_path() ? trace.parent_path() : ".";
   const std::filesystem::space_info space = std::filesystem::space(folder, ec);
   if (!ec && bytes > static_cast<double>(space.available))
-    throw InputError(trace_option + " " + trace.string() + ": the trace of " + std::to_string(samples) +
-                     " samples would need about " + Gigabytes(bytes) + "; its folder has " +
-                     Gigabytes(static_cast<double>(space.available)) + " free");
+    throw InputError(trace_option + " " + trace.string() + ": the trace of " +
+                     std::to_string(samples) + " samples would need about " + Gigabytes(bytes) +
+                     "; its folder has " + Gigabytes(static_cast<double>(space.available)) +
+                     " free");
 }
 
 namespace {

@@ -27,7 +27,8 @@ void detail::Require(bool ok, std::string_view field, double value, std::string_
   throw InputError::Field(std::string(field), FormatLimit(value), std::string(condition));
 }
 
-void detail::RequireText(bool ok, std::string_view field, std::string_view value_text, std::string_view condition) {
+void detail::RequireText(bool ok, std::string_view field, std::string_view value_text,
+                         std::string_view condition) {
   if (ok) return;
   throw InputError::Field(std::string(field), std::string(value_text), std::string(condition));
 }
@@ -40,7 +41,8 @@ void detail::Within(std::string_view owner, const std::function<void()>& validat
     std::string_view member = e.field();
     const std::size_t colons = member.find("::");
     if (colons != std::string_view::npos) member.remove_prefix(colons + 2);
-    throw InputError::Field(std::string(owner) + "." + std::string(member), e.value(), e.condition());
+    throw InputError::Field(std::string(owner) + "." + std::string(member), e.value(),
+                            e.condition());
   }
 }
 
@@ -60,12 +62,16 @@ std::string WithUnit(std::string condition, std::string_view unit) {
 }
 }  // namespace
 
-void detail::RequireInRange(double value, double lo, double hi, std::string_view field, std::string_view unit) {
-  Require(lo <= value && value <= hi, field, value,
-          WithUnit(FormatLimit(lo) + " <= " + std::string(ShortName(field)) + " <= " + FormatLimit(hi), unit));
+void detail::RequireInRange(double value, double lo, double hi, std::string_view field,
+                            std::string_view unit) {
+  Require(
+      lo <= value && value <= hi, field, value,
+      WithUnit(FormatLimit(lo) + " <= " + std::string(ShortName(field)) + " <= " + FormatLimit(hi),
+               unit));
 }
 
-void detail::RequireAtLeast(double value, double lo, std::string_view field, std::string_view unit) {
+void detail::RequireAtLeast(double value, double lo, std::string_view field,
+                            std::string_view unit) {
   Require(std::isfinite(value) && lo <= value, field, value,
           WithUnit(std::string(ShortName(field)) + " >= " + FormatLimit(lo) + " (finite)", unit));
 }

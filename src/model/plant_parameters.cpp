@@ -19,8 +19,9 @@ void PlantParameters::Validate() const {
   if (U.symmetric()) detail::RequirePositive(U.max, "PlantParameters::U", "V");
   detail::Require(U.valid(), "PlantParameters::U.min", U.min,
                   "U.min < U.max = " + FormatNumber(U.max) + " (finite) [V]");
-  detail::Require(num_creep() <= kMaxCreepElements, "PlantParameters::creep", num_creep(),
-                  "at most " + std::to_string(kMaxCreepElements) + " creep elements (kMaxCreepElements)");
+  detail::Require(
+      num_creep() <= kMaxCreepElements, "PlantParameters::creep", num_creep(),
+      "at most " + std::to_string(kMaxCreepElements) + " creep elements (kMaxCreepElements)");
   for (int i = 0; i < num_creep(); ++i) {
     const std::string name = "PlantParameters::creep[" + std::to_string(i) + "]";
     detail::RequirePositive(creep[i].tau, name + ".tau", "s");

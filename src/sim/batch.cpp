@@ -10,11 +10,11 @@
 #include <type_traits>
 
 #include "piezotune/error.hpp"
+#include "piezotune/internal/sim/lanes_group.hpp"
+#include "piezotune/internal/sim/lanes_internal.hpp"
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/cluster.hpp"
 #include "piezotune/sim/parallel.hpp"
-#include "piezotune/internal/sim/lanes_group.hpp"
-#include "piezotune/internal/sim/lanes_internal.hpp"
 
 namespace piezotune {
 
@@ -31,12 +31,12 @@ struct FingerprintFields {
   }
   void Add(double v) { h.Add(v); }
   template <typename T>
-    requires(std::is_integral_v<T> || std::is_enum_v<T>)
-  void Add(T v) {
+  requires(std::is_integral_v<T> || std::is_enum_v<T>) void Add(T v) {
     h.Add(static_cast<std::uint64_t>(v));
   }
   void Add(const std::string& text) { h.Add(text); }
-  void Add(const std::shared_ptr<const CubicSpline>& samples) {  // a csv signal: its extent and peak
+  void Add(
+      const std::shared_ptr<const CubicSpline>& samples) {  // a csv signal: its extent and peak
     Add(samples != nullptr);
     if (!samples) return;
     h.Add(samples->start());
@@ -120,8 +120,10 @@ std::vector<int> SplitAcrossRanks(std::vector<std::vector<const Scenario*>>& ite
     if (items[largest].size() < 2) break;
     const auto half = static_cast<std::ptrdiff_t>((items[largest].size() + 1) / 2);
     const auto after = static_cast<std::ptrdiff_t>(largest) + 1;
-    items.insert(items.begin() + after, std::vector<const Scenario*>(items[largest].begin() + half, items[largest].end()));
-    slots.insert(slots.begin() + after, std::vector<std::size_t>(slots[largest].begin() + half, slots[largest].end()));
+    items.insert(items.begin() + after,
+                 std::vector<const Scenario*>(items[largest].begin() + half, items[largest].end()));
+    slots.insert(slots.begin() + after,
+                 std::vector<std::size_t>(slots[largest].begin() + half, slots[largest].end()));
     items[largest].resize(static_cast<std::size_t>(half));
     slots[largest].resize(static_cast<std::size_t>(half));
   }
@@ -130,7 +132,8 @@ std::vector<int> SplitAcrossRanks(std::vector<std::vector<const Scenario*>>& ite
   for (std::size_t i = 0; i < items.size(); ++i) cost[i] = ItemCost(items[i]);
   std::vector<std::size_t> order(items.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
   for (const std::size_t i : order) {
     const auto least = std::min_element(load.begin(), load.end());
     owner[i] = static_cast<int>(least - load.begin());
@@ -141,8 +144,9 @@ std::vector<int> SplitAcrossRanks(std::vector<std::vector<const Scenario*>>& ite
 
 // Every rank's results, in its items' order, to every rank (results holds this rank's).
 void GatherFromRanks(const std::vector<std::vector<const Scenario*>>& items,
-                     const std::vector<std::vector<std::size_t>>& slots, const std::vector<int>& owner,
-                     const std::vector<std::size_t>& mine, int ranks, std::vector<ScenarioResult>& results) {
+                     const std::vector<std::vector<std::size_t>>& slots,
+                     const std::vector<int>& owner, const std::vector<std::size_t>& mine, int ranks,
+                     std::vector<ScenarioResult>& results) {
   std::vector<ScenarioResult> part;
   for (const std::size_t i : mine)
     for (const std::size_t slot : slots[i]) part.push_back(results[slot]);
@@ -153,11 +157,13 @@ void GatherFromRanks(const std::vector<std::vector<const Scenario*>>& items,
     for (std::size_t i = 0; i < items.size(); ++i) {
       if (owner[i] != r) continue;
       for (const std::size_t slot : slots[i]) {
-        if (at == theirs.size()) throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
+        if (at == theirs.size())
+          throw std::logic_error("RunBatch: a rank sent fewer results than it owns");
         results[slot] = theirs[at++];
       }
     }
-    if (at != theirs.size()) throw std::logic_error("RunBatch: a rank sent more results than it owns");
+    if (at != theirs.size())
+      throw std::logic_error("RunBatch: a rank sent more results than it owns");
   }
 }
 
@@ -218,8 +224,8 @@ struct CollectiveGuard {
 // Each item's rank: on R > 1 ranks (cluster.hpp) every rank holds the same batch (checked
 // against rank 0's fingerprint; the grouping depends on the lane width, so the ranks must
 // share it too) and runs its share of the items.
-std::vector<int> OwnersOfItems(const std::vector<Scenario>& scenarios, int width, WorkItems& w, int ranks,
-                               CollectiveGuard& guard) {
+std::vector<int> OwnersOfItems(const std::vector<Scenario>& scenarios, int width, WorkItems& w,
+                               int ranks, CollectiveGuard& guard) {
   std::vector<int> owner(w.items.size(), 0);
   if (ranks <= 1) return owner;
   if (collective_in_flight.exchange(true))
@@ -229,7 +235,8 @@ std::vector<int> OwnersOfItems(const std::vector<Scenario>& scenarios, int width
   fingerprint.Add(static_cast<std::uint64_t>(scenarios.size()));
   fingerprint.Add(static_cast<std::uint64_t>(width));
   for (const Scenario& s : scenarios) fingerprint.Add(ScenarioFingerprint(s));
-  if (cluster::AgreeOnBatch(fingerprint.value) != fingerprint.value) cluster::ThrowDifferentInputs("batch");
+  if (cluster::AgreeOnBatch(fingerprint.value) != fingerprint.value)
+    cluster::ThrowDifferentInputs("batch");
   return SplitAcrossRanks(w.items, w.slots, ranks);
 }
 
@@ -249,7 +256,8 @@ void RunItems(const WorkItems& w, const std::vector<std::size_t>& mine, const Ba
       return;
     }
     ScenarioResult out[internal::kMaxLanes];
-    internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes, *tables[i]);
+    internal::SimulateLanes(group.data(), static_cast<int>(group.size()), out, options.lanes,
+                            *tables[i]);
     for (std::size_t l = 0; l < group.size(); ++l) results[w.slots[i][l]] = out[l];
   });
 }
@@ -259,7 +267,8 @@ void RunItems(const WorkItems& w, const std::vector<std::size_t>& mine, const Ba
 // Every scenario writes only its own results[i], and a lane's result does not depend on
 // its group (lanes.hpp), nor on its rank, so results are bit-identical for any thread
 // count, width, grouping and rank count; every rank gathers every result.
-std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios, const BatchOptions& options) {
+std::vector<ScenarioResult> RunBatch(const std::vector<Scenario>& scenarios,
+                                     const BatchOptions& options) {
   options.Validate();
   for (const Scenario& s : scenarios) s.Validate();
   std::vector<ScenarioResult> results(scenarios.size());

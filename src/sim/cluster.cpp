@@ -28,7 +28,9 @@ bool LaunchedByMpi() {
 }
 
 void Check(int code, const char* what) {
-  if (code != MPI_SUCCESS) throw std::runtime_error(std::string("MPI: ") + what + " failed (code " + std::to_string(code) + ")");
+  if (code != MPI_SUCCESS)
+    throw std::runtime_error(std::string("MPI: ") + what + " failed (code " + std::to_string(code) +
+                             ")");
 }
 #endif
 }  // namespace
@@ -82,7 +84,8 @@ std::uint64_t AgreeOnBatch(std::uint64_t fingerprint) {
   return values[0];
 }
 
-std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std::vector<std::size_t>& offsets) {
+std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine,
+                                     std::vector<std::size_t>& offsets) {
   offsets.assign(static_cast<std::size_t>(size) + 1, 0);
   if (size == 1) {
     offsets[1] = mine.size();
@@ -92,8 +95,10 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
   if (mine.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw std::runtime_error("MPI: a rank's part of a batch exceeds 2 GB");
   const int count = static_cast<int>(mine.size());
-  std::vector<int> counts(static_cast<std::size_t>(size)), displacements(static_cast<std::size_t>(size));
-  Check(MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Allgather");
+  std::vector<int> counts(static_cast<std::size_t>(size)),
+      displacements(static_cast<std::size_t>(size));
+  Check(MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD),
+        "MPI_Allgather");
   std::size_t total = 0;
   for (int r = 0; r < size; ++r) {
     offsets[static_cast<std::size_t>(r)] = total;
@@ -104,8 +109,8 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
   }
   offsets.back() = total;
   std::vector<unsigned char> all(total);
-  Check(MPI_Allgatherv(mine.data(), count, MPI_UNSIGNED_CHAR, all.data(), counts.data(), displacements.data(),
-                       MPI_UNSIGNED_CHAR, MPI_COMM_WORLD),
+  Check(MPI_Allgatherv(mine.data(), count, MPI_UNSIGNED_CHAR, all.data(), counts.data(),
+                       displacements.data(), MPI_UNSIGNED_CHAR, MPI_COMM_WORLD),
         "MPI_Allgatherv");
   return all;
 #else
@@ -114,10 +119,11 @@ std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std
 }
 
 void ThrowDifferentInputs(const std::string& what) {
-  throw InputError("rank " + std::to_string(rank) + " holds another " + what +
-                   " than rank 0: the ranks read different inputs (every rank must see the same files) or "
-                   "run another SIMD lane width (PIEZOTUNE_LANES, or a CPU without AVX2 among them: set "
-                   "PIEZOTUNE_LANES=sse2 on every rank)");
+  throw InputError(
+      "rank " + std::to_string(rank) + " holds another " + what +
+      " than rank 0: the ranks read different inputs (every rank must see the same files) or "
+      "run another SIMD lane width (PIEZOTUNE_LANES, or a CPU without AVX2 among them: set "
+      "PIEZOTUNE_LANES=sse2 on every rank)");
 }
 
 void AgreeOnMap(std::size_t count, std::uint64_t fingerprint) {

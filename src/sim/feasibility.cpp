@@ -12,8 +12,8 @@ namespace piezotune {
 
 namespace {
 
-constexpr int kMaxBracketDoublings = 60;  // bracket growth from 1 V: up to ~1e18 V
-constexpr int kMaxIterations = 200;       // safeguarded Newton/bisection steps per sample
+constexpr int kMaxBracketDoublings = 60;     // bracket growth from 1 V: up to ~1e18 V
+constexpr int kMaxIterations = 200;          // safeguarded Newton/bisection steps per sample
 constexpr double kVoltageTolerance = 1e-12;  // relative to max(1 V, |u|)
 
 // g(u) = dp*u - h(u), h the Bouc-Wen state after the jump from u_prev to u.
@@ -50,7 +50,8 @@ bool Solve(const Inverse& f, double target, double& u) {
   int side = 0;
   for (int i = 0; i < kMaxIterations; ++i) {
     double mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);  // regula falsi
-    if (!(std::isfinite(mid)) || mid <= std::min(lo, hi) || mid >= std::max(lo, hi)) mid = 0.5 * (lo + hi);
+    if (!(std::isfinite(mid)) || mid <= std::min(lo, hi) || mid >= std::max(lo, hi))
+      mid = 0.5 * (lo + hi);
     const double f_mid = f.Residual(mid, target);
     if (f_mid == 0.0 || std::abs(hi - lo) <= kVoltageTolerance * std::max(1.0, std::abs(mid))) {
       u = mid;
@@ -83,7 +84,8 @@ FeasibilityBound InverseVoltageBound(const PlantParameters& plant, const Signal&
     throw InputError("InverseVoltageBound: sample_time and duration must be > 0");
   PlantParameters unlimited = plant;
   unlimited.U = std::numeric_limits<double>::max();  // +-max
-  const DiscretePlant<double> discrete(PlantCoefficients<double>::FromParameters(unlimited), sample_time);
+  const DiscretePlant<double> discrete(PlantCoefficients<double>::FromParameters(unlimited),
+                                       sample_time);
   const BoucWenBranches<double>& hysteresis = discrete.update().hysteresis;
   PlantState<double> state;
   const auto n = static_cast<std::int64_t>(std::llround(duration / sample_time));

@@ -3,17 +3,16 @@
 #include <algorithm>
 #include <cstdlib>
 #include <memory>
-#include <vector>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-
+#include <vector>
 #include <xsimd/xsimd.hpp>
 
-#include "piezotune/sim/random.hpp"
 #include "piezotune/internal/sim/lanes_group.hpp"
 #include "piezotune/internal/sim/lanes_internal.hpp"
 #include "piezotune/internal/sim/metrics_accumulator.hpp"
+#include "piezotune/sim/random.hpp"
 
 namespace piezotune {
 
@@ -24,8 +23,9 @@ bool SameSharedFields(const Scenario& a, const Scenario& b) {
   bool same = true;
   VisitFields(
       [&](const char* name, const auto& x, const auto& y) {
-        const bool per_lane = std::any_of(std::begin(kPerLaneScenarioFields), std::end(kPerLaneScenarioFields),
-                                          [&](const char* lane) { return std::string_view(lane) == name; });
+        const bool per_lane =
+            std::any_of(std::begin(kPerLaneScenarioFields), std::end(kPerLaneScenarioFields),
+                        [&](const char* lane) { return std::string_view(lane) == name; });
         same = same && (per_lane || FieldsEqual(x, y));
       },
       a, b);
@@ -43,8 +43,8 @@ LaneIsa Best() {
 }
 
 // One group through the kernel of `isa`; results[i] as SimulateScenario(*scenarios[i]).
-void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa, int width,
-              const std::vector<double>& table) {
+void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa,
+              int width, const std::vector<double>& table) {
   using internal::MetricsAccumulator;
   // A group of up to 4 on AVX2 (a batch's remainder) runs in one batch of 4 rather than a
   // twin of 8 half empty: 0.6 of the twin's time per sample (simulator_benchmark).
@@ -74,9 +74,15 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   internal::LaneStop stops[internal::kMaxLanes];
 #if defined(PIEZOTUNE_X86_LANES)
   switch (isa) {
-    case LaneIsa::kAvx512: internal::RunLanesAvx512(g, stops); break;
-    case LaneIsa::kAvx2: half ? internal::RunLanesAvx2Half(g, stops) : internal::RunLanesAvx2(g, stops); break;
-    default: internal::RunLanesSse2(g, stops); break;
+    case LaneIsa::kAvx512:
+      internal::RunLanesAvx512(g, stops);
+      break;
+    case LaneIsa::kAvx2:
+      half ? internal::RunLanesAvx2Half(g, stops) : internal::RunLanesAvx2(g, stops);
+      break;
+    default:
+      internal::RunLanesSse2(g, stops);
+      break;
   }
 #else
   (void)isa;
@@ -122,21 +128,30 @@ LaneIsa ResolveLaneIsa(LaneIsa isa) {
 
 std::string ToString(LaneIsa isa) {
   switch (isa) {
-    case LaneIsa::kAuto: return "auto";
-    case LaneIsa::kScalar: return "scalar";
-    case LaneIsa::kSse2: return "sse2";
-    case LaneIsa::kAvx2: return "avx2";
-    case LaneIsa::kAvx512: return "avx512";
+    case LaneIsa::kAuto:
+      return "auto";
+    case LaneIsa::kScalar:
+      return "scalar";
+    case LaneIsa::kSse2:
+      return "sse2";
+    case LaneIsa::kAvx2:
+      return "avx2";
+    case LaneIsa::kAvx512:
+      return "avx512";
   }
   return "?";
 }
 
 int LaneWidth(LaneIsa isa) {
   switch (ResolveLaneIsa(isa)) {
-    case LaneIsa::kAvx512: return 8;
-    case LaneIsa::kAvx2: return 8;
-    case LaneIsa::kSse2: return 2;
-    default: return 1;
+    case LaneIsa::kAvx512:
+      return 8;
+    case LaneIsa::kAvx2:
+      return 8;
+    case LaneIsa::kSse2:
+      return 2;
+    default:
+      return 1;
   }
 }
 
@@ -146,11 +161,12 @@ bool Laneable(const Scenario& s) {
 
 bool SameLaneGroup(const Scenario& a, const Scenario& b) {
   // Each lane's plant and model may differ in value, not in their state count (the kernel's).
-  return Laneable(a) && Laneable(b) && SameSharedFields(a, b) && a.plant.num_creep() == b.plant.num_creep() &&
-         a.model.num_creep() == b.model.num_creep();
+  return Laneable(a) && Laneable(b) && SameSharedFields(a, b) &&
+         a.plant.num_creep() == b.plant.num_creep() && a.model.num_creep() == b.model.num_creep();
 }
 
-void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa) {
+void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results,
+                   LaneIsa isa) {
   internal::SimulateLanes(scenarios, count, results, isa, {});
 }
 
@@ -171,10 +187,14 @@ std::vector<double> ReferenceTable(const Scenario& s) {
     // As the kernel (and SimulateScenario) compute them at sample k.
     const double t = static_cast<double>(k) * ts;
     const SignalSample r = s.reference.Evaluate(t);
-    const SignalSample feedback = feedback_shift > 0.0 ? s.reference.Evaluate(t - feedback_shift) : r;
+    const SignalSample feedback =
+        feedback_shift > 0.0 ? s.reference.Evaluate(t - feedback_shift) : r;
     double* row = table.data() + static_cast<std::size_t>(k) * kReferenceRow;
-    row[0] = r.value; row[1] = r.rate; row[2] = r.acceleration;
-    row[3] = feedback.value; row[4] = feedback.rate;
+    row[0] = r.value;
+    row[1] = r.rate;
+    row[2] = r.acceleration;
+    row[3] = feedback.value;
+    row[4] = feedback.rate;
     const bool basis = sine && k >= metrics.window().window_start;
     row[5] = basis ? std::sin(omega * t) : 0.0;
     row[6] = basis ? std::cos(omega * t) : 0.0;
@@ -182,18 +202,18 @@ std::vector<double> ReferenceTable(const Scenario& s) {
   return table;
 }
 
-void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa,
-                   const std::vector<double>& table) {
+void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results,
+                   LaneIsa isa, const std::vector<double>& table) {
   const LaneIsa resolved = ResolveLaneIsa(isa);
   const int width = LaneWidth(resolved);
   if (count < 1 || count > width)
     throw std::logic_error("SimulateLanes: count = " + std::to_string(count) + ", expected 1.." +
-                                std::to_string(width));
+                           std::to_string(width));
   for (int i = 0; i < count; ++i) {
     scenarios[i]->Validate();
     if (!SameLaneGroup(*scenarios[0], *scenarios[i]))
       throw std::logic_error("SimulateLanes: scenario " + std::to_string(i) +
-                                  " cannot share a lane group with scenario 0");
+                             " cannot share a lane group with scenario 0");
   }
   if (resolved == LaneIsa::kScalar) {
     for (int i = 0; i < count; ++i) results[i] = SimulateScenario(*scenarios[i]);

@@ -4,6 +4,10 @@
 #include "piezotune/internal/sim/lanes_kernel.hpp"
 
 namespace piezotune::internal {
-void RunLanesAvx2(const LaneGroup& group, LaneStop* stops) { LaneKernel<Twin<xsimd::batch<double, xsimd::avx2>>>::Run(group, stops); }
-void RunLanesAvx2Half(const LaneGroup& group, LaneStop* stops) { LaneKernel<xsimd::batch<double, xsimd::avx2>>::Run(group, stops); }
+void RunLanesAvx2(const LaneGroup& group, LaneStop* stops) {
+  LaneKernel<Twin<xsimd::batch<double, xsimd::avx2>>>::Run(group, stops);
+}
+void RunLanesAvx2Half(const LaneGroup& group, LaneStop* stops) {
+  LaneKernel<xsimd::batch<double, xsimd::avx2>>::Run(group, stops);
+}
 }  // namespace piezotune::internal

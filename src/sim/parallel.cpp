@@ -1,13 +1,13 @@
 #include "piezotune/sim/parallel.hpp"
 
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
+
 #include <algorithm>
 #include <atomic>
 #include <vector>
 
 #include "piezotune/model/constraint.hpp"
-
-#include <tbb/task_arena.h>
-#include <tbb/task_group.h>
 
 // ThreadSanitizer cannot see the happens-before edges of Debian's uninstrumented TBB
 // (task spawn and wait), so under TSan they are stated explicitly: the caller releases
@@ -42,7 +42,8 @@ int ResolveThreads(int threads) { return threads > 0 ? threads : tbb::info::defa
 
 void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& body) {
   threads = ResolveThreads(threads);
-  const int workers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), count));
+  const int workers =
+      static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), count));
   if (workers <= 1) {
     for (std::size_t i = 0; i < count; ++i) body(i);
     return;

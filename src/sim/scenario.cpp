@@ -26,19 +26,20 @@ void Scenario::Validate() const {
         "Scenario::reference is a sweep: expand it into one sine scenario per frequency");
   const double length = run_length();
   detail::Require(std::isfinite(length) && length >= sample_time, "Scenario::duration", length,
-          "duration >= sample_time [s]");
-  detail::Require(length / sample_time <= kMaxScenarioSamples, "Scenario::duration", length,
-                  "at most " + FormatNumber(kMaxScenarioSamples) + " samples (kMaxScenarioSamples)");
+                  "duration >= sample_time [s]");
+  detail::Require(
+      length / sample_time <= kMaxScenarioSamples, "Scenario::duration", length,
+      "at most " + FormatNumber(kMaxScenarioSamples) + " samples (kMaxScenarioSamples)");
   reference.Validate("Scenario::reference");
   if (input) {
-    if (input->kind == SignalKind::kSweep)
-      throw InputError("Scenario::input cannot be a sweep");
+    if (input->kind == SignalKind::kSweep) throw InputError("Scenario::input cannot be a sweep");
     input->Validate("Scenario::input");
   }
 }
 
 Scenario OpenLoopScenario(const PlantParameters& plant, const Signal& input, double sample_time,
-                          double duration, const MeasurementModel& measurement, std::uint64_t seed) {
+                          double duration, const MeasurementModel& measurement,
+                          std::uint64_t seed) {
   Scenario s;
   s.plant = s.model = plant;
   s.mode = LoopMode::kOpenLoop;

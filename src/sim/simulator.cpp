@@ -4,31 +4,39 @@
 #include <cmath>
 #include <limits>
 
-#include "piezotune/sim/measurement.hpp"
 #include "piezotune/internal/sim/closed_loop.hpp"
 #include "piezotune/internal/sim/metrics_accumulator.hpp"
+#include "piezotune/sim/measurement.hpp"
 
 namespace piezotune {
 
 void Trace::Reserve(std::size_t n) {
-  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &x_dot_mean, &u_cmd, &u_applied, &h, &theta_hat, &harmonic_p,
-                  &harmonic_q})
+  for (auto* v : {&t, &xd, &x, &y, &x1_hat, &x2_hat, &x_dot, &x_dot_mean, &u_cmd, &u_applied, &h,
+                  &theta_hat, &harmonic_p, &harmonic_q})
     v->reserve(n);
 }
 
 void Trace::Append(const TraceRow& r) {
-  t.push_back(r.t); xd.push_back(r.xd); x.push_back(r.x); y.push_back(r.y);
-  x1_hat.push_back(r.x1_hat); x2_hat.push_back(r.x2_hat); x_dot.push_back(r.x_dot);
-  x_dot_mean.push_back(r.x_dot_mean); u_cmd.push_back(r.u_cmd); u_applied.push_back(r.u_applied);
-  h.push_back(r.h); theta_hat.push_back(r.theta_hat);
-  harmonic_p.push_back(r.harmonic_p); harmonic_q.push_back(r.harmonic_q);
+  t.push_back(r.t);
+  xd.push_back(r.xd);
+  x.push_back(r.x);
+  y.push_back(r.y);
+  x1_hat.push_back(r.x1_hat);
+  x2_hat.push_back(r.x2_hat);
+  x_dot.push_back(r.x_dot);
+  x_dot_mean.push_back(r.x_dot_mean);
+  u_cmd.push_back(r.u_cmd);
+  u_applied.push_back(r.u_applied);
+  h.push_back(r.h);
+  theta_hat.push_back(r.theta_hat);
+  harmonic_p.push_back(r.harmonic_p);
+  harmonic_q.push_back(r.harmonic_q);
 }
 
 TraceRow Trace::row(std::size_t k) const {
-  return {t[k], xd[k], x[k], y[k], x1_hat[k], x2_hat[k], x_dot[k], x_dot_mean[k], u_cmd[k], u_applied[k], h[k],
-          theta_hat[k], harmonic_p[k], harmonic_q[k]};
+  return {t[k],          xd[k],    x[k],         y[k], x1_hat[k],    x2_hat[k],     x_dot[k],
+          x_dot_mean[k], u_cmd[k], u_applied[k], h[k], theta_hat[k], harmonic_p[k], harmonic_q[k]};
 }
-
 
 using internal::kInf;
 using internal::kRunawayVoltage;
@@ -65,7 +73,8 @@ PlantUpdate<double> SampledPlant(const PlantParameters& p, double ts) {
       return kept[i].update;
     }
   }
-  const PlantUpdate<double> update = DiscretePlant<double>(PlantCoefficients<double>::FromParameters(p), ts).update();
+  const PlantUpdate<double> update =
+      DiscretePlant<double>(PlantCoefficients<double>::FromParameters(p), ts).update();
   const int slot = count < 2 ? count++ : oldest;
   oldest = count < 2 ? 0 : 1 - slot;
   kept[slot] = {p, ts, update};
@@ -81,10 +90,12 @@ LoopCoefficients<double> ScenarioLoop(const Scenario& scenario) {
   c.plant = SampledPlant(scenario.plant, ts);
   // The controller's own model of hysteresis and creep, driven by the applied voltage.
   c.model = SampledPlant(model, ts);
-  c.observer = MakeObserverCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant.discretization,
-                                        scenario.variant.substeps, ts);
-  c.controller = MakeControllerCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts,
-                                            PeriodFrequency(scenario.reference), model.U.scale());
+  c.observer =
+      MakeObserverCoefficients(model.a, model.b, model.dp, scenario.gains,
+                               scenario.variant.discretization, scenario.variant.substeps, ts);
+  c.controller =
+      MakeControllerCoefficients(model.a, model.b, model.dp, scenario.gains, scenario.variant, ts,
+                                 PeriodFrequency(scenario.reference), model.U.scale());
   c.u_min = scenario.plant.U.min;
   c.u_max = scenario.plant.U.max;
   c.model_based = scenario.variant.observer_model == ObserverModel::kModelBased;
@@ -120,7 +131,8 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
     double u_cmd;
     if (closed_loop) {
       // Aligned delay compensation: the feedback terms see the reference at t_{k-d_c}.
-      const SignalSample feedback = feedback_shift > 0.0 ? scenario.reference.Evaluate(t - feedback_shift) : r;
+      const SignalSample feedback =
+          feedback_shift > 0.0 ? scenario.reference.Evaluate(t - feedback_shift) : r;
       u_cmd = internal::Command(loop, s, y, feedback, r);
     } else {
       u_cmd = scenario.input ? scenario.input->Evaluate(t).value : r.value * inv_model_dp;
@@ -136,8 +148,8 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
     const double x_dot_mean = (s.plant.q[0] - x) / ts;
     metrics.Add(k, x, x_dot_mean, r.value, obs_k.x1_hat, obs_k.x2_hat, u_cmd, v);
     if (trace)
-      trace->Append(
-          {t, r.value, x, y, obs_k.x1_hat, obs_k.x2_hat, x_dot, x_dot_mean, u_cmd, v, h_k, theta_k, harmonic_p, harmonic_q});
+      trace->Append({t, r.value, x, y, obs_k.x1_hat, obs_k.x2_hat, x_dot, x_dot_mean, u_cmd, v, h_k,
+                     theta_k, harmonic_p, harmonic_q});
     if (!(std::abs(s.plant.q[0]) < kDivergenceLimit) || !std::isfinite(s.observer.x2_hat)) {
       result.diverged = true;
       ++k;

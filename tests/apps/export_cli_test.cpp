@@ -1,6 +1,7 @@
 // The `export` subcommand through the real binary.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
 
 #include "../test_support.hpp"
@@ -19,10 +20,13 @@ TEST(ExportCliTest, PrintsToStdoutOrWritesTheFile) {
   auto r = RunPiezotune("export --gains " + kTable + " --format csv");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1 + 3);  // header + 3 columns
-  EXPECT_THAT(r.out, HasSubstr("\n10Hz,\"sine:amplitude=5e-05,frequency=10\",2000,9e+05,3000,3000,0.3,inf,"));
+  EXPECT_THAT(
+      r.out,
+      HasSubstr("\n10Hz,\"sine:amplitude=5e-05,frequency=10\",2000,9e+05,3000,3000,0.3,inf,"));
 
   const auto header = dir / "gains.h";
-  r = RunPiezotune("export --gains " + kTable + " --format c-header --column 30Hz --out " + header.string());
+  r = RunPiezotune("export --gains " + kTable + " --format c-header --column 30Hz --out " +
+                   header.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, "");  // the file, not stdout
   EXPECT_THAT(r.err, HasSubstr("wrote " + header.string()));
@@ -49,11 +53,13 @@ TEST(ExportCliTest, BadInputIsExitCode2AndLeavesNoFile) {
   auto r = RunPiezotune("export --gains " + kTable + " --format xml --out " + out.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("--format"));
-  r = RunPiezotune("export --gains " + kTable + " --format c-header --column 99Hz --out " + out.string());
+  r = RunPiezotune("export --gains " + kTable + " --format c-header --column 99Hz --out " +
+                   out.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("no column '99Hz'"));
   WriteText(dir / "bad.json", R"({"schema": "piezotune.gains", "version": 1, "sample_time": -1})");
-  r = RunPiezotune("export --gains " + (dir / "bad.json").string() + " --format csv --out " + out.string());
+  r = RunPiezotune("export --gains " + (dir / "bad.json").string() + " --format csv --out " +
+                   out.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("bad.json: /sample_time"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
@@ -67,8 +73,8 @@ TEST(ExportCliTest, TheControllerAsCIsTwoFilesOrNothing) {
   const TempDir dir;
   const std::string model = DataFile("paper_model.json");
   const auto source = dir / "stage.c";
-  auto r = RunPiezotune("export --gains " + kTable + " --model " + model + " --format c --prefix stage --out " +
-                        source.string());
+  auto r = RunPiezotune("export --gains " + kTable + " --model " + model +
+                        " --format c --prefix stage --out " + source.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("wrote " + source.string() + " and " + (dir / "stage.h").string()));
   EXPECT_THAT(ReadText(source), HasSubstr("#include \"stage.h\""));
@@ -78,11 +84,12 @@ TEST(ExportCliTest, TheControllerAsCIsTwoFilesOrNothing) {
   const TempDir empty;
   const auto out = empty / "x.c";
   for (const std::string& args : {
-           " --format c --out " + out.string(),                                   // no --model
-           " --model " + model + " --format c --prefix 9x --out " + out.string(),  // not an identifier
+           " --format c --out " + out.string(),  // no --model
+           " --model " + model + " --format c --prefix 9x --out " +
+               out.string(),  // not an identifier
            " --model " + model + " --format c --out " + (empty / "x.txt").string(),  // not FILE.c
-           " --model " + model + " --format c",                                   // no --out
-           " --model " + model + " --format json",                                // --model without c
+           " --model " + model + " --format c",                                      // no --out
+           " --model " + model + " --format json",  // --model without c
        }) {
     SCOPED_TRACE(args);
     r = RunPiezotune("export --gains " + kTable + args);

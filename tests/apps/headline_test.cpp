@@ -7,15 +7,15 @@
 //    through SimulateScenario, with the scenario built from the spec's own text: each
 //    column's requirement holds, and the step column's sweep gives its bandwidth.
 // CTest label `headline` (README: `ctest --test-dir build -L headline`); ~30 s of tuning.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "../test_support.hpp"
 #include "piezotune/io/gain_table.hpp"
@@ -29,16 +29,18 @@ using namespace testing_support;
 
 // README "Results": with the internal model of the period every column meets the paper's
 // targets (run.sh's table, harmonics 3: 30 Hz piezotune 2.262 %, the independent numpy
-// re-implementation 2.295 %; this test's table, on paper_model.json: 2.246 %). The 30 Hz column must also stay within 10 % of the independent figure, and
-// above its misalignment floor (no controller aligned to one d_c goes under it).
+// re-implementation 2.295 %; this test's table, on paper_model.json: 2.246 %). The 30 Hz column
+// must also stay within 10 % of the independent figure, and above its misalignment floor (no
+// controller aligned to one d_c goes under it).
 constexpr double kThirtyHertzKnownBound = 1.1 * 2.295;  // [%]
-constexpr double kThirtyHertzFloor = 1.885;            // [%], 2 sin(pi 30 Hz 0.5 Ts)
+constexpr double kThirtyHertzFloor = 1.885;             // [%], 2 sin(pi 30 Hz 0.5 Ts)
 
 TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
   const TempDir dir;
   const std::string model = DataFile("paper_model.json"), spec_file = DataFile("paper_spec.json");
   const auto gains = dir / "gains.json";
-  const auto tuned = RunPiezotune("tune --quiet --model " + model + " --spec " + spec_file + " --out " + gains.string());
+  const auto tuned = RunPiezotune("tune --quiet --model " + model + " --spec " + spec_file +
+                                  " --out " + gains.string());
   ASSERT_EQ(tuned.exit_code, 0) << tuned.out << tuned.err;
   ASSERT_TRUE(std::filesystem::exists(gains));
 
@@ -48,13 +50,14 @@ TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
   for (const auto& reference : spec["references"]) {
     for (const auto& [name, value] : reference["requirements"].items())
       required[{reference["name"].get<std::string>(), name}] = value.get<double>();
-    required[{reference["name"].get<std::string>(), "max_abs_u"}] = spec["requirements"]["max_abs_u"].get<double>();
+    required[{reference["name"].get<std::string>(), "max_abs_u"}] =
+        spec["requirements"]["max_abs_u"].get<double>();
   }
   ASSERT_EQ(required.size(), 10u);  // 3 sine columns x 2, the step column x 4
 
   // verify on the fresh table: every spec requirement is a row with the spec's number.
-  const auto verified = RunPiezotune("verify --json --quiet --model " + model + " --gains " + gains.string() +
-                                     " --spec " + spec_file);
+  const auto verified = RunPiezotune("verify --json --quiet --model " + model + " --gains " +
+                                     gains.string() + " --spec " + spec_file);
   EXPECT_EQ(verified.exit_code, 0) << "every column meets the paper's targets\n" << verified.err;
   const nlohmann::json rows = nlohmann::json::parse(verified.out)["rows"];
   std::set<std::pair<std::string, std::string>> seen, failing;
@@ -69,12 +72,14 @@ TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
     const double achieved = row["achieved"].get<double>();
     const bool lower_bound = key.second.rfind("min_", 0) == 0;
     const bool met = lower_bound ? achieved >= it->second : achieved <= it->second;
-    EXPECT_EQ(row["pass"].get<bool>(), met) << key.first << "/" << key.second << " achieved " << achieved;
+    EXPECT_EQ(row["pass"].get<bool>(), met)
+        << key.first << "/" << key.second << " achieved " << achieved;
     if (key == std::pair<std::string, std::string>{"30Hz", "max_error_percent"}) {
       EXPECT_LE(achieved, kThirtyHertzKnownBound);
       EXPECT_GT(achieved, kThirtyHertzFloor);
     }
-    EXPECT_TRUE(met) << key.first << "/" << key.second << ": achieved " << achieved << ", required " << it->second;
+    EXPECT_TRUE(met) << key.first << "/" << key.second << ": achieved " << achieved << ", required "
+                     << it->second;
   }
   EXPECT_EQ(seen.size(), required.size());
   EXPECT_TRUE(failing.empty());
@@ -126,7 +131,8 @@ TEST(HeadlineTest, TuneOfThePaperSpecMeetsItsRequirements) {
       const std::vector<ScenarioResult> results = RunBatch(runs);
       std::vector<double> gains_at;
       for (const ScenarioResult& run : results) gains_at.push_back(run.metrics.fundamental_gain);
-      EXPECT_GE(BandwidthFromSweep(sweep.frequencies(), gains_at), req["min_bandwidth"].get<double>());
+      EXPECT_GE(BandwidthFromSweep(sweep.frequencies(), gains_at),
+                req["min_bandwidth"].get<double>());
     }
   }
 }

@@ -21,12 +21,15 @@ TEST(ReportCliTest, WritesOneHtmlFileFromModelGainsAndData) {
   if (!HaveGnuplot()) GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
   const TempDir dir;
   const auto record = dir / "sine.csv";
-  auto r = RunPiezotune("generate --model " + kModel + " --experiment sine:amplitude=10,frequency=2,duration=1 "
-                        "--sample-time 1e-4 --quantization 50e-9 --noise-std 20e-9 --seed 5 --out " + record.string());
+  auto r =
+      RunPiezotune("generate --model " + kModel +
+                   " --experiment sine:amplitude=10,frequency=2,duration=1 "
+                   "--sample-time 1e-4 --quantization 50e-9 --noise-std 20e-9 --seed 5 --out " +
+                   record.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto out = dir / "report.html";
-  r = RunPiezotune("report --model " + kModel + " --gains " + kTable + " --data " + record.string() +
-                   " --out " + out.string());
+  r = RunPiezotune("report --model " + kModel + " --gains " + kTable + " --data " +
+                   record.string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, "");  // results go to the file, progress to stderr
   EXPECT_THAT(r.err, HasSubstr("report: 11/11 (100%)"));  // plain lines: stderr is not a terminal
@@ -52,7 +55,8 @@ TEST(ReportCliTest, BadInputIsExitCode2AndNoFile) {
   const TempDir dir;
   const auto out = dir / "report.html";
   WriteText(dir / "bad.csv", "t_s,u_V,y_m\n0,0,0\n0.001,1,x\n");
-  auto r = RunPiezotune("report --model " + kModel + " --data " + (dir / "bad.csv").string() + " --out " + out.string());
+  auto r = RunPiezotune("report --model " + kModel + " --data " + (dir / "bad.csv").string() +
+                        " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("bad.csv: line 3"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);

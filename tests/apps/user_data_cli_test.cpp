@@ -2,14 +2,14 @@
 // what the model does not know is said wherever it is used, the identified input delay
 // reaches tune, and runs too large for memory or disk are refused before they start.
 // Every refusal exits 2 with one line on stderr and leaves the user's files as they were.
-#include <algorithm>
-#include <filesystem>
-#include <string>
-#include <vector>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "../test_support.hpp"
 #include "../tuning/small_spec.hpp"
@@ -34,7 +34,8 @@ const std::string kYan9aUnits = " --time-unit s --input-unit V --output-unit um"
 long Lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
 
 // The refusal every case below must show: exit 2, one line containing `expect`.
-void ExpectRefused(const testing_support::CommandResult& r, const std::string& expect, const std::string& what) {
+void ExpectRefused(const testing_support::CommandResult& r, const std::string& expect,
+                   const std::string& what) {
   EXPECT_EQ(r.exit_code, 2) << what << "\n" << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr(expect)) << what;
   EXPECT_EQ(Lines(r.err), 1) << what << "\n" << r.err;
@@ -53,37 +54,44 @@ TEST(UserDataCliTest, AHeaderWithoutUnitsIsRefusedByEveryCommandThatReadsRecords
     std::string arguments, expect;
   } cases[] = {
       {"identify --data " + Quote(record) + " --out " + Quote(dir / "m.json"),
-       "column 't' (time) has no unit: write it in the header, as t_ms or 't [ms]', or give --time-unit"},
+       "column 't' (time) has no unit: write it in the header, as t_ms or 't [ms]', or give "
+       "--time-unit"},
       {"identify --data " + Quote(record) + " --time-unit s --out " + Quote(dir / "m.json"),
        "column 'u' (input) has no unit"},
-      {"identify --data " + Quote(record) + " --time-unit s --input-unit V --out " + Quote(dir / "m.json"),
-       "column 'y' (output) has no unit: write it in the header, as y_um or 'y [um]', or give --output-unit"},
+      {"identify --data " + Quote(record) + " --time-unit s --input-unit V --out " +
+           Quote(dir / "m.json"),
+       "column 'y' (output) has no unit: write it in the header, as y_um or 'y [um]', or give "
+       "--output-unit"},
       {"validate --model " + model + " --data " + Quote(record), "column 't' (time) has no unit"},
       {"report --model " + model + " --data " + Quote(record) + " --out " + Quote(dir / "r.html"),
        "column 't' (time) has no unit"},
-      {"simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) + " --reference csv:" +
-           reference.string() + " --trace " + Quote(dir / "trace.csv"),
+      {"simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
+           " --reference csv:" + reference.string() + " --trace " + Quote(dir / "trace.csv"),
        "column 't' (time) has no unit"},
       // Prefixes are case-sensitive: MV would be megavolts, never millivolts.
-      {"identify --data " + Quote(record) + " --time-unit s --input-unit MV --output-unit um --out " +
-           Quote(dir / "m.json"),
-       "--input-unit 'MV' is not a voltage unit (V, mV, kV; prefixes are case-sensitive: did you mean mV?)"},
+      {"identify --data " + Quote(record) +
+           " --time-unit s --input-unit MV --output-unit um --out " + Quote(dir / "m.json"),
+       "--input-unit 'MV' is not a voltage unit (V, mV, kV; prefixes are case-sensitive: did you "
+       "mean mV?)"},
   };
   for (const auto& c : cases) ExpectRefused(RunPiezotune(c.arguments), c.expect, c.arguments);
   EXPECT_EQ(ReadText(record), before);
-  for (const char* output : {"m.json", "r.html", "trace.csv"}) EXPECT_FALSE(fs::exists(dir / output)) << output;
+  for (const char* output : {"m.json", "r.html", "trace.csv"})
+    EXPECT_FALSE(fs::exists(dir / output)) << output;
 
   // The same options on every command: the reference's columns take --time-unit and
   // --output-unit.
-  const auto simulated = RunPiezotune("simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
-                                      " --reference csv:" + reference.string() + " --time-unit s --output-unit um");
+  const auto simulated = RunPiezotune(
+      "simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
+      " --reference csv:" + reference.string() + " --time-unit s --output-unit um");
   EXPECT_EQ(simulated.exit_code, 0) << simulated.err;
 }
 
 TEST(UserDataCliTest, TheModelKeepsTheColumnsUnitsAndInputDelayItWasIdentifiedWith) {
   TempDir dir;
   const fs::path out = dir / "m.json";
-  const auto r = RunPiezotune("identify --data " + Quote(kYan9a) + kYan9aUnits + " --max-delay 2 --out " + Quote(out));
+  const auto r = RunPiezotune("identify --data " + Quote(kYan9a) + kYan9aUnits +
+                              " --max-delay 2 --out " + Quote(out));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json model = nlohmann::json::parse(ReadText(out));
   const nlohmann::json& columns = model.at("sources").at(0).at("columns");
@@ -91,20 +99,24 @@ TEST(UserDataCliTest, TheModelKeepsTheColumnsUnitsAndInputDelayItWasIdentifiedWi
   EXPECT_EQ(columns.at("input"), (nlohmann::json{{"name", "u"}, {"unit", "V"}}));
   EXPECT_EQ(columns.at("output"), (nlohmann::json{{"name", "y"}, {"unit", "um"}}));
   EXPECT_EQ(model.at("input_delay").at("sample_time").get<double>(), 5e-3);
-  EXPECT_EQ(model.at("input_delay").at("samples").get<int>(), model.at("fit_report").at("input_delay_samples").get<int>());
+  EXPECT_EQ(model.at("input_delay").at("samples").get<int>(),
+            model.at("fit_report").at("input_delay_samples").get<int>());
 }
 
 TEST(UserDataCliTest, WhatTheModelDoesNotKnowIsSaidWhereverItIsUsed) {
   TempDir dir;
   const fs::path model = dir / "metres.json";
   // The um record declared as metres: the fit runs, and the tool says dp is no piezo's.
-  const auto r = RunPiezotune("identify --data " + Quote(kYan9a) +
-                              " --time-unit s --input-unit V --output-unit m --out " + Quote(model));
+  const auto r =
+      RunPiezotune("identify --data " + Quote(kYan9a) +
+                   " --time-unit s --input-unit V --output-unit m --out " + Quote(model));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("piezotune identify: warning: dp = "));
   EXPECT_THAT(r.err, HasSubstr("m/V is outside the range of piezo actuators"));
   // This record is a 1 Hz sine at 5 ms: a and b cannot be identified from it.
-  EXPECT_THAT(r.err, HasSubstr("a and b were not identified (held at their start values): the resonance 2394 Hz"));
+  EXPECT_THAT(
+      r.err,
+      HasSubstr("a and b were not identified (held at their start values): the resonance 2394 Hz"));
   const nlohmann::json doc = nlohmann::json::parse(ReadText(model));
   ASSERT_EQ(doc.at("warnings").size(), 2u) << doc.at("warnings");
 
@@ -112,21 +124,24 @@ TEST(UserDataCliTest, WhatTheModelDoesNotKnowIsSaidWhereverItIsUsed) {
   const std::string gains = Quote(DataFile("../tests/report/data/paper_spec_tuned.json"));
   const auto simulated = RunPiezotune("simulate --model " + Quote(model) + " --gains " + gains);
   EXPECT_EQ(simulated.exit_code, 0) << simulated.err;
-  EXPECT_THAT(simulated.err, HasSubstr("piezotune simulate: warning: " + model.string() + ": a and b were not identified"));
+  EXPECT_THAT(simulated.err, HasSubstr("piezotune simulate: warning: " + model.string() +
+                                       ": a and b were not identified"));
   // ... and simulate and report name a gain table made for another model.
-  EXPECT_THAT(simulated.err, HasSubstr("paper_spec_tuned.json was made for another model (data/paper_model.json"));
-  const auto report = RunPiezotune("report --quiet --model " + Quote(model) + " --gains " + gains + " --out " +
-                                   Quote(dir / "r.html"));
+  EXPECT_THAT(simulated.err,
+              HasSubstr("paper_spec_tuned.json was made for another model (data/paper_model.json"));
+  const auto report = RunPiezotune("report --quiet --model " + Quote(model) + " --gains " + gains +
+                                   " --out " + Quote(dir / "r.html"));
   EXPECT_EQ(report.exit_code, 0) << report.err;
   EXPECT_THAT(report.err, HasSubstr("piezotune report: warning: "));
   EXPECT_THAT(report.err, HasSubstr("was made for another model"));
   const std::string html = ReadText(dir / "r.html");
   EXPECT_THAT(html, HasSubstr("<ul class=\"warnings\">"));
   EXPECT_THAT(html, HasSubstr("Warning: dp = "));
-  EXPECT_THAT(html, HasSubstr("Note: " ));
+  EXPECT_THAT(html, HasSubstr("Note: "));
 
   // A model without warnings says nothing.
-  const auto clean = RunPiezotune("simulate --model " + Quote(DataFile("paper_model.json")) + " --gains " + gains);
+  const auto clean =
+      RunPiezotune("simulate --model " + Quote(DataFile("paper_model.json")) + " --gains " + gains);
   EXPECT_EQ(clean.exit_code, 0) << clean.err;
   EXPECT_THAT(clean.err, Not(HasSubstr("warning")));
   EXPECT_THAT(clean.err, Not(HasSubstr("another model")));
@@ -135,7 +150,8 @@ TEST(UserDataCliTest, WhatTheModelDoesNotKnowIsSaidWhereverItIsUsed) {
 TEST(UserDataCliTest, TheIdentifiedInputDelayIsTunesDefaultMeasurementDelay) {
   TempDir dir;
   nlohmann::json model = nlohmann::json::parse(ReadText(DataFile("paper_model.json")));
-  model["input_delay"] = {{"samples", 2}, {"sample_time", 1e-4}};  // 0.2 ms: 1 sample at Ts = 0.2 ms
+  model["input_delay"] = {{"samples", 2},
+                          {"sample_time", 1e-4}};  // 0.2 ms: 1 sample at Ts = 0.2 ms
   WriteText(dir / "model.json", model.dump(2));
   nlohmann::json spec = testing_support::SmallSpecJson();  // gives no measurement delay
   spec["references"].erase(1);
@@ -143,26 +159,31 @@ TEST(UserDataCliTest, TheIdentifiedInputDelayIsTunesDefaultMeasurementDelay) {
   const auto r = RunPiezotune("tune --quiet --model " + Quote(dir / "model.json") + " --spec " +
                               Quote(dir / "spec.json") + " --out " + Quote(dir / "gains.json"));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_THAT(r.out, HasSubstr("measurement delay: 1 sample, from " + (dir / "model.json").string() +
-                               "'s identified input delay 0.2 ms (the spec gives none)"));
+  EXPECT_THAT(r.out,
+              HasSubstr("measurement delay: 1 sample, from " + (dir / "model.json").string() +
+                        "'s identified input delay 0.2 ms (the spec gives none)"));
   EXPECT_THAT(r.out, HasSubstr("x delay 1 samples"));
   const nlohmann::json table = nlohmann::json::parse(ReadText(dir / "gains.json"));
-  EXPECT_EQ(table.at("settings").at("spec").at("measurement").at("delay"), nlohmann::json::array({1}));
+  EXPECT_EQ(table.at("settings").at("spec").at("measurement").at("delay"),
+            nlohmann::json::array({1}));
 
   // A spec that gives its delay keeps it.
   spec["measurement"]["delay"] = 0;
   WriteText(dir / "spec0.json", spec.dump(2));
-  const auto given = RunPiezotune("tune --quiet --model " + Quote(dir / "model.json") + " --spec " +
-                                  Quote(dir / "spec0.json") + " --out " + Quote(dir / "gains0.json"));
+  const auto given =
+      RunPiezotune("tune --quiet --model " + Quote(dir / "model.json") + " --spec " +
+                   Quote(dir / "spec0.json") + " --out " + Quote(dir / "gains0.json"));
   ASSERT_EQ(given.exit_code, 0) << given.err;
   EXPECT_THAT(given.out, Not(HasSubstr("measurement delay:")));
 
   // A delay the sensor model cannot hold is refused naming the model's field.
   model["input_delay"] = {{"samples", 1}, {"sample_time", 0.5}};
   WriteText(dir / "slow.json", model.dump(2));
-  ExpectRefused(RunPiezotune("tune --quiet --model " + Quote(dir / "slow.json") + " --spec " +
-                             Quote(dir / "spec.json") + " --out " + Quote(dir / "g.json")),
-                "slow.json: /input_delay: the identified input delay 0.5 s is 2500 controller samples", "slow");
+  ExpectRefused(
+      RunPiezotune("tune --quiet --model " + Quote(dir / "slow.json") + " --spec " +
+                   Quote(dir / "spec.json") + " --out " + Quote(dir / "g.json")),
+      "slow.json: /input_delay: the identified input delay 0.5 s is 2500 controller samples",
+      "slow");
   EXPECT_FALSE(fs::exists(dir / "g.json"));
 }
 
@@ -187,32 +208,42 @@ TEST(UserDataCliTest, RunsTooLargeAreRefusedBeforeTheyStartAndTheTargetIsKept) {
   const fs::path trace = dir / "trace.csv";
   WriteText(trace, "what the user had\n");
   const std::string model = Quote(DataFile("paper_model.json"));
-  ExpectRefused(RunPiezotune("simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
-                             " --duration 9e6 --trace " + Quote(trace)),
-                "--duration 9e+06 s at Ts = 2e-04 s: 45000000000 samples; a run is limited to 1000000000",
-                "simulate 9e6 s");
+  ExpectRefused(
+      RunPiezotune("simulate --model " + model + " --gains " +
+                   Quote(DataFile("paper_table2.json")) + " --duration 9e6 --trace " +
+                   Quote(trace)),
+      "--duration 9e+06 s at Ts = 2e-04 s: 45000000000 samples; a run is limited to 1000000000",
+      "simulate 9e6 s");
   // Within the sample limit but not the trace limit: 5e8 samples x 14 values.
-  ExpectRefused(RunPiezotune("simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
-                             " --duration 1e5 --trace " + Quote(trace)),
-                "--trace " + trace.string() + ": the trace of 500000000 samples would need about 140 GB",
-                "simulate trace");
+  ExpectRefused(
+      RunPiezotune("simulate --model " + model + " --gains " +
+                   Quote(DataFile("paper_table2.json")) + " --duration 1e5 --trace " +
+                   Quote(trace)),
+      "--trace " + trace.string() + ": the trace of 500000000 samples would need about 140 GB",
+      "simulate trace");
   EXPECT_EQ(ReadText(trace), "what the user had\n");
-  ExpectRefused(RunPiezotune("generate --model " + model +
-                             " --experiment sine:amplitude=5,frequency=10 --sample-time 1e-5 --duration 1e5 --out " +
-                             Quote(trace)),
-                "10000000000 samples; a run is limited to", "generate");
+  ExpectRefused(
+      RunPiezotune(
+          "generate --model " + model +
+          " --experiment sine:amplitude=5,frequency=10 --sample-time 1e-5 --duration 1e5 --out " +
+          Quote(trace)),
+      "10000000000 samples; a run is limited to", "generate");
   EXPECT_EQ(ReadText(trace), "what the user had\n");
   std::vector<std::string> left;
-  for (const auto& entry : fs::directory_iterator(dir.path())) left.push_back(entry.path().filename().string());
+  for (const auto& entry : fs::directory_iterator(dir.path()))
+    left.push_back(entry.path().filename().string());
   EXPECT_THAT(left, ::testing::ElementsAre("trace.csv"));
 }
 
 // Renamed options keep their old spelling for one version, hidden from --help.
 TEST(UserDataCliTest, RenamedOptionsStillWorkUnderTheirOldNamesAndAreHiddenFromHelp) {
   TempDir dir;
-  const std::string generate = "generate --quiet --model " + Quote(DataFile("paper_model.json")) +
-                               " --experiment step:height=5,duration=0.002 --sample-time 1e-5 --noise-std 1e-8 ";
-  ASSERT_EQ(RunPiezotune(generate + "--measurement-delay 2 --out " + Quote(dir / "new.csv")).exit_code, 0);
+  const std::string generate =
+      "generate --quiet --model " + Quote(DataFile("paper_model.json")) +
+      " --experiment step:height=5,duration=0.002 --sample-time 1e-5 --noise-std 1e-8 ";
+  ASSERT_EQ(
+      RunPiezotune(generate + "--measurement-delay 2 --out " + Quote(dir / "new.csv")).exit_code,
+      0);
   ASSERT_EQ(RunPiezotune(generate + "--delay 2 --out " + Quote(dir / "old.csv")).exit_code, 0);
   ASSERT_EQ(RunPiezotune(generate + "--out " + Quote(dir / "none.csv")).exit_code, 0);
   EXPECT_EQ(ReadText(dir / "new.csv"), ReadText(dir / "old.csv"));

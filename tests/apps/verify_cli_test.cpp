@@ -1,9 +1,9 @@
 // The `verify` subcommand through the real binary: exit 0 pass, 1 fail, 2 bad input.
-#include <cmath>
-#include <filesystem>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "../test_support.hpp"
@@ -23,7 +23,8 @@ std::string LooseSpec(double max_error_percent) {
   return R"({"schema": "piezotune.spec", "version": 1, "sample_time": 2e-4, "saturation": 10,
     "measurement": {"quantization": 0, "noise_std": 0, "delay": 0},
     "references": [{"name": "1Hz", "reference": "sine:amplitude=5e-05,frequency=1",
-                    "requirements": {"max_error_percent": )" + std::to_string(max_error_percent) + R"(}}],
+                    "requirements": {"max_error_percent": )" +
+         std::to_string(max_error_percent) + R"(}}],
     "robustness": {"kind": "nominal"}, "requirements": {"max_abs_u": 10},
     "sweep": "sweep:from=1,to=100,points=3,amplitude=5e-05",
     "step_test": "step:height=5e-05,duration=0.05"})";
@@ -31,12 +32,14 @@ std::string LooseSpec(double max_error_percent) {
 
 TEST(VerifyCliTest, PaperTable2FailsThePaperSpecNamingTheFailingRows) {
   const std::string spec = DataFile("paper_spec.json");
-  const auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + spec);
+  const auto r =
+      RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + spec);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   // Table 2 misses the error targets at every frequency (docs/design.md "Reference numbers").
   for (const std::string column : {"1Hz", "10Hz", "30Hz"}) {
     EXPECT_THAT(r.err, HasSubstr(column + "/max_error_percent")) << r.err;
-    EXPECT_THAT(r.out, ::testing::ContainsRegex(column + " +max_error_percent +<= [0-9.]+ % .* FAIL"));
+    EXPECT_THAT(r.out,
+                ::testing::ContainsRegex(column + " +max_error_percent +<= [0-9.]+ % .* FAIL"));
   }
   EXPECT_THAT(r.err, HasSubstr("piezotune verify: FAIL"));
   EXPECT_THAT(r.out, HasSubstr("column       requirement        required"));
@@ -48,11 +51,12 @@ TEST(VerifyCliTest, TheTunedTablePassesThePaperSpecWithTheTunersOwnNumbers) {
   // the tuner's assessment.
   const std::string data = std::string(PIEZOTUNE_SOURCE_DIR) + "/tests/report/data/";
   const std::string tuned = data + "paper_spec_tuned.json";
-  const auto r = RunPiezotune("verify --json --model " + kModel + " --gains " + tuned + " --spec " + data +
-                              "paper_spec_v1.json");
+  const auto r = RunPiezotune("verify --json --model " + kModel + " --gains " + tuned + " --spec " +
+                              data + "paper_spec_v1.json");
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr("piezotune verify: PASS"));
-  EXPECT_THAT(r.err, HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 delay x 1 noise seed"));
+  EXPECT_THAT(r.err,
+              HasSubstr("9 of 9 rows pass (worst case over 17 plants x 1 delay x 1 noise seed"));
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["pass"]);
   // Row by row, verify's worst case is the number the tuner stored: both come from the
@@ -69,9 +73,11 @@ TEST(VerifyCliTest, TheTunedTablePassesThePaperSpecWithTheTunersOwnNumbers) {
         if (row["column"] == column["name"] && row["requirement"] == stored["name"]) {
           if (stored["achieved"].is_number() && row["achieved"].is_number()) {
             const double achieved = row["achieved"], expected = stored["achieved"];
-            EXPECT_NEAR(achieved, expected, kRelative * std::abs(expected)) << row["column"] << "/" << row["requirement"];
+            EXPECT_NEAR(achieved, expected, kRelative * std::abs(expected))
+                << row["column"] << "/" << row["requirement"];
           } else {
-            EXPECT_EQ(row["achieved"], stored["achieved"]) << row["column"] << "/" << row["requirement"];
+            EXPECT_EQ(row["achieved"], stored["achieved"])
+                << row["column"] << "/" << row["requirement"];
           }
           EXPECT_EQ(row["required"], stored["required"]);
           ++compared;
@@ -88,14 +94,15 @@ TEST(VerifyCliTest, PassesWhenEveryRequirementHoldsAndPrintsJson) {
   const auto one = dir / "one.json";
   auto r = RunPiezotune("export " + table + " --format json --column 1Hz --out " + one.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunPiezotune("verify --model " + kModel + " --gains " + one.string() + " --spec " + (dir / "loose.json").string());
+  r = RunPiezotune("verify --model " + kModel + " --gains " + one.string() + " --spec " +
+                   (dir / "loose.json").string());
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr("piezotune verify: PASS"));
   EXPECT_THAT(r.err, HasSubstr("2 of 2 rows pass"));
   EXPECT_THAT(r.out, Not(HasSubstr("FAIL")));
 
-  r = RunPiezotune("verify --json --quiet --model " + kModel + " --gains " + one.string() + " --spec " +
-                   (dir / "tight.json").string());
+  r = RunPiezotune("verify --json --quiet --model " + kModel + " --gains " + one.string() +
+                   " --spec " + (dir / "tight.json").string());
   EXPECT_EQ(r.exit_code, 1);
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_FALSE(j["pass"]);
@@ -109,15 +116,18 @@ TEST(VerifyCliTest, BadInputIsExitCode2) {
   const TempDir dir;
   WriteText(dir / "loose.json", LooseSpec(30));
   // The full Table 2 has 10Hz and 30Hz columns the one-column spec does not know.
-  auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + (dir / "loose.json").string());
+  auto r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " +
+                        (dir / "loose.json").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("no reference named '10Hz'"));
   WriteText(dir / "wrong.json", R"({"schema": "piezotune.gains", "version": 1})");
-  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + (dir / "wrong.json").string());
+  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " +
+                   (dir / "wrong.json").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("wrong.json: /schema"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
-  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " + (dir / "absent.json").string());
+  r = RunPiezotune("verify --model " + kModel + " --gains " + kTable + " --spec " +
+                   (dir / "absent.json").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("absent.json"));
   r = RunPiezotune("verify --model " + kModel + " --gains " + kTable);

@@ -1,14 +1,14 @@
 // The bad-input corpus (issue 6): every case in cases.json through the real binary.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <set>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "../test_support.hpp"
 
@@ -20,7 +20,8 @@ using namespace testing_support;
 const std::string kCorpus = std::string(PIEZOTUNE_SOURCE_DIR) + "/tests/bad_input";
 
 std::string Substitute(std::string text, const std::string& key, const std::string& value) {
-  for (auto pos = text.find(key); pos != std::string::npos; pos = text.find(key, pos + value.size()))
+  for (auto pos = text.find(key); pos != std::string::npos;
+       pos = text.find(key, pos + value.size()))
     text.replace(pos, key.size(), value);
   return text;
 }
@@ -38,7 +39,8 @@ TEST_P(BadInputTest, OneLineNamingTheProblemAndNoOutput) {
   const auto r = RunPiezotune(command);
   EXPECT_EQ(r.exit_code, c.value("exit", 2)) << command << "\n" << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  for (const auto& expect : c["expect"]) EXPECT_THAT(r.err, ::testing::HasSubstr(expect.get<std::string>()));
+  for (const auto& expect : c["expect"])
+    EXPECT_THAT(r.err, ::testing::HasSubstr(expect.get<std::string>()));
   EXPECT_FALSE(std::filesystem::exists(out)) << "a failed run wrote " << out;
   EXPECT_TRUE(r.out.empty()) << r.out;
 }
@@ -56,15 +58,19 @@ TEST_P(BadRecordTest, GivenToACommandThatWritesLeavesNoFileAndTheTargetUnchanged
     SCOPED_TRACE(target_exists ? "target exists" : "no target");
     const TempDir dir;
     const auto out = dir / "model.json";
-    const std::string previous = ReadText(std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_model.json");
+    const std::string previous =
+        ReadText(std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_model.json");
     if (target_exists) WriteText(out, previous);
     const auto r = RunPiezotune("identify --data " + data + " --out " + out.string());
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    for (const auto& expect : c["expect"]) EXPECT_THAT(r.err, ::testing::HasSubstr(expect.get<std::string>()));
+    for (const auto& expect : c["expect"])
+      EXPECT_THAT(r.err, ::testing::HasSubstr(expect.get<std::string>()));
     std::vector<std::string> left;
-    for (const auto& entry : std::filesystem::directory_iterator(dir.path())) left.push_back(entry.path().filename());
-    EXPECT_EQ(left, target_exists ? std::vector<std::string>{"model.json"} : std::vector<std::string>{});
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path()))
+      left.push_back(entry.path().filename());
+    EXPECT_EQ(left,
+              target_exists ? std::vector<std::string>{"model.json"} : std::vector<std::string>{});
     if (target_exists) {
       EXPECT_EQ(ReadText(out), previous);
     }
@@ -97,10 +103,13 @@ INSTANTIATE_TEST_SUITE_P(Corpus, BadRecordTest, ::testing::ValuesIn(CsvCases()),
 TEST(BadInputCorpusTest, CountsEveryFileOnce) {
   // Every corpus file is used by exactly one case, so nothing is left untested.
   std::set<std::string> used;
-  for (const auto& c : Cases()) EXPECT_TRUE(used.insert(c["file"].get<std::string>()).second) << c["file"];
+  for (const auto& c : Cases())
+    EXPECT_TRUE(used.insert(c["file"].get<std::string>()).second) << c["file"];
   std::size_t files = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(kCorpus))
-    if (entry.is_regular_file() && (entry.path().extension() == ".csv" || entry.path().parent_path().filename() == "json")) ++files;
+    if (entry.is_regular_file() &&
+        (entry.path().extension() == ".csv" || entry.path().parent_path().filename() == "json"))
+      ++files;
   EXPECT_EQ(files, used.size());
 }
 
@@ -168,15 +177,16 @@ TEST(LargeFileTest, TenMillionRowsFinishWithBoundedMemoryAndALastRowErrorNamesIt
   const auto log = dir / "log.txt";
   const std::string model = std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_model.json";
 
-  const ChildOutcome good = WaitForChild(SpawnPiezotune({"validate", "--model", model, "--data", file}, log));
+  const ChildOutcome good =
+      WaitForChild(SpawnPiezotune({"validate", "--model", model, "--data", file}, log));
   ASSERT_EQ(good.exit_code, 0) << ReadText(log);
   const std::string text = ReadText(log);
   const auto report = nlohmann::json::parse(text.substr(text.find('{')));
   EXPECT_EQ(report.at("samples").get<long>(), kRows);
   EXPECT_EQ(report.at("simulation").at("samples").get<long>(), kRows);
   const double good_mib = good.max_rss_kib / 1024.0;
-  std::printf("validate, %ld rows: peak RSS %.0f MiB (numeric data %.0f MiB, text %.0f MiB)\n", kRows, good_mib,
-              numeric_mib, std::filesystem::file_size(file) / double(1 << 20));
+  std::printf("validate, %ld rows: peak RSS %.0f MiB (numeric data %.0f MiB, text %.0f MiB)\n",
+              kRows, good_mib, numeric_mib, std::filesystem::file_size(file) / double(1 << 20));
 
   {
     std::FILE* out = std::fopen(file.c_str(), "ab");
@@ -184,7 +194,8 @@ TEST(LargeFileTest, TenMillionRowsFinishWithBoundedMemoryAndALastRowErrorNamesIt
     std::fprintf(out, "%ld,0,nan\n", 20 * kRows);
     ASSERT_EQ(std::fclose(out), 0);
   }
-  const ChildOutcome bad = WaitForChild(SpawnPiezotune({"validate", "--model", model, "--data", file}, log));
+  const ChildOutcome bad =
+      WaitForChild(SpawnPiezotune({"validate", "--model", model, "--data", file}, log));
   EXPECT_EQ(bad.exit_code, 2);
   const std::string error = ReadText(log);
   EXPECT_EQ(std::count(error.begin(), error.end(), '\n'), 1) << error;
@@ -192,7 +203,8 @@ TEST(LargeFileTest, TenMillionRowsFinishWithBoundedMemoryAndALastRowErrorNamesIt
   EXPECT_THAT(error, ::testing::HasSubstr("y_m"));
   const double bad_mib = bad.max_rss_kib / 1024.0;
   std::printf("validate, NaN in row %ld: peak RSS %.0f MiB\n", kRows + 1, bad_mib);
-  if (kUnderSanitizer) GTEST_SKIP() << "memory bound not checked under a sanitizer (shadow memory, quarantine)";
+  if (kUnderSanitizer)
+    GTEST_SKIP() << "memory bound not checked under a sanitizer (shadow memory, quarantine)";
   // The record (t, u, y) and the two model outputs of the same length, plus slack.
   EXPECT_LT(good_mib, 2.5 * numeric_mib);
   EXPECT_LT(bad_mib, 2.5 * numeric_mib);

@@ -10,12 +10,13 @@
 #include <fstream>
 #include <string>
 
-#include "piezotune/io/csv.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/io/csv.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::string path =
-      (std::filesystem::temp_directory_path() / ("piezotune_csv_fuzz_" + std::to_string(::getpid()) + ".csv")).string();
+  static const std::string path = (std::filesystem::temp_directory_path() /
+                                   ("piezotune_csv_fuzz_" + std::to_string(::getpid()) + ".csv"))
+                                      .string();
   {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));

@@ -4,8 +4,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "piezotune/io/gain_table.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/io/gain_table.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -19,6 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   model.parameters.Validate();  // must not throw once read
   const auto back = piezotune::ModelFromJson(piezotune::ModelToJson(model), "round-trip");
-  if (back.parameters.a != model.parameters.a || back.parameters.C != model.parameters.C) std::abort();
+  if (back.parameters.a != model.parameters.a || back.parameters.C != model.parameters.C)
+    std::abort();
   return 0;
 }

@@ -21,7 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const piezotune::Signal again = piezotune::ParseSignal(signal.ToString(), "fuzz");
   if (again.ToString() != signal.ToString()) std::abort();
   if (signal.kind == piezotune::SignalKind::kSweep) return 0;
-  if (signal.kind == piezotune::SignalKind::kMultisine && signal.points > 64) return 0;  // cost only
+  if (signal.kind == piezotune::SignalKind::kMultisine && signal.points > 64)
+    return 0;  // cost only
   for (double t : {0.0, 1e-3, 0.37, 2.0}) {
     const auto s = signal.Evaluate(t);
     // Finite inputs within double range give finite values unless the product of

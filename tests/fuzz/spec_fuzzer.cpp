@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   const nlohmann::json written = piezotune::SpecToJson(spec);
-  const nlohmann::json again = piezotune::SpecToJson(piezotune::SpecFromJson(written, "round-trip"));
+  const nlohmann::json again =
+      piezotune::SpecToJson(piezotune::SpecFromJson(written, "round-trip"));
   if (written != again) std::abort();
   return 0;
 }

@@ -1,20 +1,20 @@
 #include "piezotune/identification/armax.hpp"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "generated_records.hpp"
-#include "piezotune/identification/record_model.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/identification/record_model.hpp"
 
 namespace piezotune::identification {
 namespace {
 
+using testing::GenerateRecord;
 using ::testing::HasSubstr;
 using ::testing::ThrowsMessage;
-using testing::GenerateRecord;
 
 // The round trip continuous -> ZOH -> continuous loses only rounding: the poles near
 // z = 1 (Ts/sqrt(a) = 0.15 at 100 kHz) cost about 1/(1 - |z|) ~ 1e3 of double precision.
@@ -26,10 +26,10 @@ TEST(ArmaxTest, ZohPoleMapRoundTripsUnderDampedAndOverDamped) {
   struct Case {
     double a, b, dp, ts;
   };
-  for (const Case& c : {Case{4.4209e-9, 3.7378e-6, 6.8e-6, 1e-5},   // the paper, 100 kHz
-                        Case{4.4209e-9, 3.7378e-6, 6.8e-6, 1e-4},   // 10 kHz, wd*Ts = 1.5
-                        Case{1e-8, 5e-5, 5e-6, 2e-5},               // zeta = 0.25
-                        Case{1e-8, 1e-3, 5e-6, 1e-5}}) {            // over-damped, real poles
+  for (const Case& c : {Case{4.4209e-9, 3.7378e-6, 6.8e-6, 1e-5},  // the paper, 100 kHz
+                        Case{4.4209e-9, 3.7378e-6, 6.8e-6, 1e-4},  // 10 kHz, wd*Ts = 1.5
+                        Case{1e-8, 5e-5, 5e-6, 2e-5},              // zeta = 0.25
+                        Case{1e-8, 1e-3, 5e-6, 1e-5}}) {           // over-damped, real poles
     const ArmaxPolynomials p = DiscretizeZoh(c.a, c.b, c.dp, c.ts);
     ASSERT_EQ(p.a.size(), 2u);
     ASSERT_EQ(p.b.size(), 2u);
@@ -79,7 +79,7 @@ TEST(ArmaxTest, StepRecordGivesContinuousDynamicsWithinOnePercent) {
 TEST(ArmaxTest, OtherResonanceAndOrders) {
   PlantParameters p;
   p.a = 1.0 / std::pow(2 * M_PI * 1200.0, 2);  // 1.2 kHz
-  p.b = 2 * 0.05 * std::sqrt(p.a);            // zeta = 0.05
+  p.b = 2 * 0.05 * std::sqrt(p.a);             // zeta = 0.05
   const Record r = GenerateRecord(p, "step:height=-4,time=0.001", 1e-5, 0.03, 11);
   const ArmaxResult result = FitArmax(std::span<const Record>(&r, 1), ArmaxOrders{2, 2, 2, 1});
   ASSERT_TRUE(result.continuous.valid);
@@ -100,7 +100,8 @@ TEST(ArmaxTest, OrdersParseAndReportErrors) {
   EXPECT_EQ(o.ToString(), "3,2,1,4");
   EXPECT_THAT([] { ParseArmaxOrders("2,2,2", "--armax"); },
               ThrowsMessage<InputError>(HasSubstr("--armax '2,2,2': expected four integers")));
-  EXPECT_THAT([] { ParseArmaxOrders("2,x,2,1", "--armax"); }, ThrowsMessage<InputError>(HasSubstr("'x'")));
+  EXPECT_THAT([] { ParseArmaxOrders("2,x,2,1", "--armax"); },
+              ThrowsMessage<InputError>(HasSubstr("'x'")));
   EXPECT_THAT([] { ParseArmaxOrders("0,2,2,1", "--armax"); },
               ThrowsMessage<InputError>(HasSubstr("ArmaxOrders::na = 0. Violated constraint")));
 }
@@ -109,7 +110,8 @@ TEST(ArmaxTest, RecordsMustShareTheSampleTime) {
   const PlantParameters p;
   const std::vector<Record> records = {GenerateRecord(p, "step:height=1", 1e-5, 0.005, 1),
                                        GenerateRecord(p, "step:height=1", 2e-5, 0.005, 2)};
-  EXPECT_THAT([&] { FitArmax(records, ArmaxOrders{}); }, ThrowsMessage<InputError>(HasSubstr("one sample time")));
+  EXPECT_THAT([&] { FitArmax(records, ArmaxOrders{}); },
+              ThrowsMessage<InputError>(HasSubstr("one sample time")));
 }
 
 }  // namespace

@@ -1,10 +1,10 @@
 #include "piezotune/identification/fit_metrics.hpp"
 
-#include <cmath>
-#include <vector>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
 
 namespace piezotune::identification {
 namespace {
@@ -23,7 +23,7 @@ TEST(FitMetricsTest, PerfectModelScores100AndTheMeanScores0) {
 }
 
 TEST(FitMetricsTest, FormulasOnAKnownExample) {
-  const std::vector<double> y = {0.0, 2.0, 4.0, 6.0};  // mean 3, ||y - mean|| = sqrt(20)
+  const std::vector<double> y = {0.0, 2.0, 4.0, 6.0};      // mean 3, ||y - mean|| = sqrt(20)
   const std::vector<double> y_hat = {1.0, 2.0, 4.0, 4.0};  // errors -1, 0, 0, 2
   const FitMetrics m = ComputeFit(y, y_hat);
   EXPECT_NEAR(m.fit_percent, 100.0 * (1.0 - std::sqrt(5.0 / 20.0)), 1e-12);
@@ -43,8 +43,10 @@ TEST(FitMetricsTest, ConstantRecordHasNoFitPercent) {
 
 TEST(FitMetricsTest, RejectsMismatchedLengths) {
   const std::vector<double> y(5, 1.0), y_hat(4, 1.0);
-  EXPECT_THAT([&] { ComputeFit(y, y_hat); }, ThrowsMessage<std::invalid_argument>(HasSubstr("5 samples")));
-  EXPECT_THAT([&] { ComputeFit(y, y, 5); }, ThrowsMessage<std::invalid_argument>(HasSubstr("empty")));
+  EXPECT_THAT([&] { ComputeFit(y, y_hat); },
+              ThrowsMessage<std::invalid_argument>(HasSubstr("5 samples")));
+  EXPECT_THAT([&] { ComputeFit(y, y, 5); },
+              ThrowsMessage<std::invalid_argument>(HasSubstr("empty")));
 }
 
 }  // namespace

@@ -14,12 +14,13 @@ namespace piezotune::identification::testing {
 inline constexpr double kPaperQuantization = 50e-9;  // [m], Keyence LC2420
 inline constexpr double kPaperNoise = 20e-9;         // [m]
 
-inline Record GenerateRecord(const PlantParameters& plant, const std::string& experiment, double sample_time,
-                             double duration, std::uint64_t seed,
+inline Record GenerateRecord(const PlantParameters& plant, const std::string& experiment,
+                             double sample_time, double duration, std::uint64_t seed,
                              MeasurementModel sensor = {kPaperQuantization, kPaperNoise, 0}) {
   Trace trace;
-  SimulateScenario(OpenLoopScenario(plant, ParseSignal(experiment, "test"), sample_time, duration, sensor, seed),
-                   &trace);
+  SimulateScenario(
+      OpenLoopScenario(plant, ParseSignal(experiment, "test"), sample_time, duration, sensor, seed),
+      &trace);
   return RecordFromTrace(trace, experiment, sample_time);
 }
 
@@ -28,8 +29,8 @@ inline Record GenerateRecord(const PlantParameters& plant, const std::string& ex
 // order quantises first and adds the noise after, which makes the quantisation error a
 // fixed function of the deflection, the same for every seed; here it is dithered by the
 // noise and varies with the seed.
-inline Record GenerateAdcRecord(const PlantParameters& plant, const std::string& experiment, double sample_time,
-                                double duration, std::uint64_t seed) {
+inline Record GenerateAdcRecord(const PlantParameters& plant, const std::string& experiment,
+                                double sample_time, double duration, std::uint64_t seed) {
   return GenerateRecord(plant, experiment, sample_time, duration, seed,
                         MeasurementModel{kPaperQuantization, kPaperNoise, 0, true});
 }

@@ -1,22 +1,22 @@
 #include "piezotune/identification/grey_box.hpp"
 
-#include <cmath>
-#include <numbers>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "generated_records.hpp"
-#include "unit_equivariance.hpp"
 #include "piezotune/error.hpp"
+#include "unit_equivariance.hpp"
 
 namespace piezotune::identification {
 namespace {
 
-using ::testing::HasSubstr;
-using ::testing::ThrowsMessage;
 using testing::GenerateAdcRecord;
 using testing::GenerateRecord;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 // The joint fit recovers a, b, dp, A, B, C within 1% and within 3 standard
 // errors; held-out generated records score a free-run fit of at least 99%.
@@ -31,8 +31,9 @@ const ParameterEstimate& Estimate(const IdentificationResult& r, const std::stri
 }
 
 void ExpectRecovered(const IdentificationResult& r, const PlantParameters& truth) {
-  const std::vector<std::pair<std::string, double>> expected = {
-      {"a", truth.a}, {"b", truth.b}, {"dp", truth.dp}, {"A", truth.A}, {"B", truth.B}, {"C", truth.C}};
+  const std::vector<std::pair<std::string, double>> expected = {{"a", truth.a},   {"b", truth.b},
+                                                                {"dp", truth.dp}, {"A", truth.A},
+                                                                {"B", truth.B},   {"C", truth.C}};
   for (const auto& [name, value] : expected) {
     const ParameterEstimate& e = Estimate(r, name);
     ASSERT_TRUE(e.free && e.identifiable) << name << ": " << e.note;
@@ -70,14 +71,16 @@ GeneratedSet Generate(const PlantParameters& p, std::uint64_t seed) {
   s.fit = {GenerateAdcRecord(p, "step:height=5,time=0.002", 1e-5, 0.02, seed),
            GenerateAdcRecord(p, "sine:amplitude=10,frequency=0.1", 2e-3, 10, seed + 1),
            GenerateAdcRecord(p, "sine:amplitude=10,frequency=1", 1e-3, 2, seed + 2)};
-  s.held_out = {GenerateAdcRecord(p, "sine:amplitude=6,frequency=0.3", 2e-3, 3.4, seed + 3),
-                GenerateAdcRecord(p, "chirp:amplitude=5,from=10,to=800,duration=0.1", 5e-5, 0.1, seed + 4)};
+  s.held_out = {
+      GenerateAdcRecord(p, "sine:amplitude=6,frequency=0.3", 2e-3, 3.4, seed + 3),
+      GenerateAdcRecord(p, "chirp:amplitude=5,from=10,to=800,duration=0.1", 5e-5, 0.1, seed + 4)};
   return s;
 }
 
 TEST(GreyBoxTest, JointFitRecoversThePaperModelFromTheBundledRecords) {
   const std::string dir = PIEZOTUNE_SOURCE_DIR "/data/";
-  const std::vector<Record> fit = {ReadRecord(dir + "step_5V_100kHz.csv"), ReadRecord(dir + "sine_10V_0.1Hz.csv"),
+  const std::vector<Record> fit = {ReadRecord(dir + "step_5V_100kHz.csv"),
+                                   ReadRecord(dir + "sine_10V_0.1Hz.csv"),
                                    ReadRecord(dir + "sine_10V_1Hz.csv")};
   const std::vector<Record> held_out = {ReadRecord(dir + "heldout_sine_7V_0.5Hz.csv"),
                                         ReadRecord(dir + "heldout_chirp_5V_10Hz-1kHz.csv")};
@@ -91,7 +94,7 @@ TEST(GreyBoxTest, JointFitRecoversThePaperModelFromTheBundledRecords) {
 TEST(GreyBoxTest, JointFitRecoversALowResonanceNarrowLoopPlant) {
   PlantParameters p;
   p.a = 1.0 / std::pow(2 * std::numbers::pi * 1200.0, 2);  // 1.2 kHz
-  p.b = 2 * 0.05 * std::sqrt(p.a);                          // zeta = 0.05
+  p.b = 2 * 0.05 * std::sqrt(p.a);                         // zeta = 0.05
   p.dp = 5e-6;
   p.A = 1.2e-6;  // A/(B+C) = 3.4 um
   p.B = 0.5;
@@ -105,7 +108,7 @@ TEST(GreyBoxTest, JointFitRecoversALowResonanceNarrowLoopPlant) {
 TEST(GreyBoxTest, JointFitRecoversAHighResonanceWideLoopPlantWithCreep) {
   PlantParameters p;
   p.a = 1.0 / std::pow(2 * std::numbers::pi * 3500.0, 2);  // 3.5 kHz
-  p.b = 2 * 0.02 * std::sqrt(p.a);                          // zeta = 0.02
+  p.b = 2 * 0.02 * std::sqrt(p.a);                         // zeta = 0.02
   p.dp = 9e-6;
   p.A = 5e-6;  // A/(B+C) = 21.7 um
   p.B = 0.15;
@@ -128,16 +131,17 @@ TEST(GreyBoxTest, JointFitRecoversAHighResonanceWideLoopPlantWithCreep) {
 namespace piezotune::identification {
 namespace {
 
+using testing::GenerateAdcRecord;
+using testing::GenerateRecord;
 using ::testing::HasSubstr;
 using ::testing::StrEq;
 using ::testing::ThrowsMessage;
-using testing::GenerateAdcRecord;
-using testing::GenerateRecord;
 
 TEST(GreyBoxTest, DynamicsAreNotIdentifiableFromQuasiStaticRecords) {
   // 1 kHz sampling: Nyquist 500 Hz, the resonance at 2.39 kHz is not in the data.
   const PlantParameters p;
-  const std::vector<Record> fit = {GenerateAdcRecord(p, "sine:amplitude=10,frequency=0.5", 1e-3, 2, 31)};
+  const std::vector<Record> fit = {
+      GenerateAdcRecord(p, "sine:amplitude=10,frequency=0.5", 1e-3, 2, 31)};
   const IdentificationResult r = Identify(fit, {}, IdentificationOptions{});
   EXPECT_THAT(r.identifiability, HasSubstr("dynamics not identifiable from these records"));
   EXPECT_THAT(r.not_identifiable, ::testing::IsSupersetOf({"a", "b"}));
@@ -153,7 +157,8 @@ TEST(GreyBoxTest, OneStepRecordCannotSeparateGainAndHysteresis) {
   // A single 0 -> 5 V step shows one static level: dp*5 - h(5) with h(5) set by A, B and
   // C together. The dynamics are in the record; the hysteresis shape is not.
   const PlantParameters p;
-  const std::vector<Record> fit = {GenerateAdcRecord(p, "step:height=5,time=0.002", 1e-5, 0.02, 41)};
+  const std::vector<Record> fit = {
+      GenerateAdcRecord(p, "step:height=5,time=0.002", 1e-5, 0.02, 41)};
   const IdentificationResult r = Identify(fit, {}, IdentificationOptions{});
   EXPECT_FALSE(r.not_identifiable.empty());
   for (const auto& name : r.not_identifiable) EXPECT_NE(name, "a");
@@ -166,7 +171,8 @@ TEST(GreyBoxTest, OneStepRecordCannotSeparateGainAndHysteresis) {
 
 TEST(GreyBoxTest, FixedParametersKeepTheirInitialValues) {
   const PlantParameters p;
-  const std::vector<Record> fit = {GenerateAdcRecord(p, "sine:amplitude=10,frequency=0.5", 1e-3, 2, 51)};
+  const std::vector<Record> fit = {
+      GenerateAdcRecord(p, "sine:amplitude=10,frequency=0.5", 1e-3, 2, 51)};
   PlantParameters start = p;
   start.B = 0.3;  // held at a wrong value: C must stay inside |C| < B
   start.C = 0.05;
@@ -187,8 +193,8 @@ TEST(GreyBoxTest, FixedParametersKeepTheirInitialValues) {
 TEST(GreyBoxTest, InputDelaySearchFindsTheDelay) {
   // The sensor delays by 2 samples; from rest at 0 V that is an input delay of 2.
   const PlantParameters p;
-  const std::vector<Record> fit = {
-      GenerateRecord(p, "sine:amplitude=10,frequency=20", 1e-4, 0.1, 61, MeasurementModel{50e-9, 20e-9, 2})};
+  const std::vector<Record> fit = {GenerateRecord(p, "sine:amplitude=10,frequency=20", 1e-4, 0.1,
+                                                  61, MeasurementModel{50e-9, 20e-9, 2})};
   IdentificationOptions o;
   o.structure = Structure::kHysteresis;
   o.max_delay = 4;
@@ -204,42 +210,50 @@ TEST(GreyBoxTest, InputDelaySearchFindsTheDelay) {
 
 TEST(GreyBoxTest, SameInputsGiveTheSameResult) {
   const PlantParameters p;
-  const std::vector<Record> fit = {GenerateAdcRecord(p, "step:height=5,time=0.002", 1e-5, 0.01, 71),
-                                   GenerateAdcRecord(p, "sine:amplitude=10,frequency=1", 1e-3, 1, 72)};
+  const std::vector<Record> fit = {
+      GenerateAdcRecord(p, "step:height=5,time=0.002", 1e-5, 0.01, 71),
+      GenerateAdcRecord(p, "sine:amplitude=10,frequency=1", 1e-3, 1, 72)};
   const IdentificationResult first = Identify(fit, {}, IdentificationOptions{});
   const IdentificationResult second = Identify(fit, {}, IdentificationOptions{});
   ASSERT_EQ(first.estimates.size(), second.estimates.size());
   for (std::size_t i = 0; i < first.estimates.size(); ++i) {
     EXPECT_EQ(first.estimates[i].value, second.estimates[i].value) << first.estimates[i].name;
-    EXPECT_EQ(first.estimates[i].std_error, second.estimates[i].std_error) << first.estimates[i].name;
+    EXPECT_EQ(first.estimates[i].std_error, second.estimates[i].std_error)
+        << first.estimates[i].name;
   }
 }
 
 TEST(GreyBoxTest, BadOptionsAreInputErrors) {
-  const std::vector<Record> fit = {GenerateRecord(PlantParameters{}, "sine:amplitude=1,frequency=1", 1e-3, 0.1, 1)};
+  const std::vector<Record> fit = {
+      GenerateRecord(PlantParameters{}, "sine:amplitude=1,frequency=1", 1e-3, 0.1, 1)};
   IdentificationOptions o;
   o.fixed = {"alpha"};
-  EXPECT_THAT([&] { Identify(fit, {}, o); },
-              ThrowsMessage<InputError>(
-                  HasSubstr("IdentificationOptions::fixed: unknown parameter 'alpha' (expected some of a, b, dp")));
+  EXPECT_THAT(
+      [&] { Identify(fit, {}, o); },
+      ThrowsMessage<InputError>(HasSubstr(
+          "IdentificationOptions::fixed: unknown parameter 'alpha' (expected some of a, b, dp")));
   o.fixed = {"tau1"};  // no creep element
   EXPECT_THAT([&] { Identify(fit, {}, o); }, ThrowsMessage<InputError>(HasSubstr("'tau1'")));
   o.fixed = {};
   o.max_delay = 100;
-  EXPECT_THAT([&] { Identify(fit, {}, o); },
-              ThrowsMessage<InputError>(
-                  StrEq("IdentificationOptions::max_delay = 100. Violated constraint: 0 <= max_delay <= 64")));
+  EXPECT_THAT(
+      [&] { Identify(fit, {}, o); },
+      ThrowsMessage<InputError>(StrEq(
+          "IdentificationOptions::max_delay = 100. Violated constraint: 0 <= max_delay <= 64")));
   o.max_delay = 0;
   o.initial = PlantParameters{};  // no creep element
   o.num_creep = 2;
-  EXPECT_THAT([&] { Identify(fit, {}, o); },
-              ThrowsMessage<InputError>(StrEq("IdentificationOptions::num_creep = 2. Violated constraint: "
-                                              "num_creep = 0, the initial model's creep elements")));
+  EXPECT_THAT(
+      [&] { Identify(fit, {}, o); },
+      ThrowsMessage<InputError>(StrEq("IdentificationOptions::num_creep = 2. Violated constraint: "
+                                      "num_creep = 0, the initial model's creep elements")));
   o.initial.reset();
   o.num_creep = 0;
-  EXPECT_THAT([&] { Identify({}, {}, o); }, ThrowsMessage<InputError>(HasSubstr("no fitting records")));
+  EXPECT_THAT([&] { Identify({}, {}, o); },
+              ThrowsMessage<InputError>(HasSubstr("no fitting records")));
   EXPECT_THAT([] { ParseStructure("full", "--structure"); },
-              ThrowsMessage<InputError>(HasSubstr("--structure 'full': expected armax, dynamics, hysteresis or joint")));
+              ThrowsMessage<InputError>(
+                  HasSubstr("--structure 'full': expected armax, dynamics, hysteresis or joint")));
 }
 
 TEST(GreyBoxTest, ArmaxStructureWritesContinuousDynamics) {
@@ -268,9 +282,11 @@ std::vector<Record> Scaled(std::vector<Record> records, double factor) {
 TEST(GreyBoxTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
   const std::string dir = PIEZOTUNE_SOURCE_DIR "/data/";
   const std::vector<Record> fit = {ReadRecord(dir + "step_5V_100kHz.csv"),
-                                   ReadRecord(dir + "sine_10V_0.1Hz.csv"), ReadRecord(dir + "sine_10V_1Hz.csv")};
+                                   ReadRecord(dir + "sine_10V_0.1Hz.csv"),
+                                   ReadRecord(dir + "sine_10V_1Hz.csv")};
   const IdentificationResult r = Identify(fit, {}, IdentificationOptions{});
-  const IdentificationResult small = Identify(Scaled(fit, kMicroFactor), {}, IdentificationOptions{});
+  const IdentificationResult small =
+      Identify(Scaled(fit, kMicroFactor), {}, IdentificationOptions{});
   testing::ExpectEstimatesEquivariant(r, small, kMicroFactor);
 }
 
@@ -280,7 +296,8 @@ TEST(GreyBoxTest, ArmaxRelativeStandardErrorsDoNotDependOnTheLengthUnit) {
                                    ReadRecord(dir + "sine_10V_1Hz.csv")};
   IdentificationOptions o;
   o.structure = Structure::kArmax;
-  for (const std::vector<Record>& records : {std::vector<Record>{fit[0]}, std::vector<Record>{fit[1]}}) {
+  for (const std::vector<Record>& records :
+       {std::vector<Record>{fit[0]}, std::vector<Record>{fit[1]}}) {
     const IdentificationResult r = Identify(records, {}, o);
     const IdentificationResult small = Identify(Scaled(records, kMicroFactor), {}, o);
     ASSERT_TRUE(r.armax && small.armax);
@@ -290,12 +307,13 @@ TEST(GreyBoxTest, ArmaxRelativeStandardErrorsDoNotDependOnTheLengthUnit) {
     ASSERT_EQ(a.std_errors.size(), b.std_errors.size());
     for (std::size_t i = 0; i < a.names.size(); ++i) {
       const bool length = a.names[i].starts_with("b");
-      const double value = i < a.polynomials.a.size()       ? a.polynomials.a[i]
-                           : length                         ? a.polynomials.b[i - a.polynomials.a.size()]
-                                                            : a.polynomials.c[i - a.polynomials.a.size() -
-                                                                              a.polynomials.b.size()];
+      const double value =
+          i < a.polynomials.a.size() ? a.polynomials.a[i]
+          : length                   ? a.polynomials.b[i - a.polynomials.a.size()]
+                   : a.polynomials.c[i - a.polynomials.a.size() - a.polynomials.b.size()];
       const double relative = a.std_errors[i] / std::abs(value);
-      const double relative_small = b.std_errors[i] / (std::abs(value) * (length ? kMicroFactor : 1.0));
+      const double relative_small =
+          b.std_errors[i] / (std::abs(value) * (length ? kMicroFactor : 1.0));
       EXPECT_NEAR(relative_small / relative, 1.0, testing::kEquivariantErrorTolerance)
           << records.front().file << " " << a.names[i] << ": " << 100.0 * relative << "% against "
           << 100.0 * relative_small << "%";

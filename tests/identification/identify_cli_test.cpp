@@ -1,13 +1,13 @@
 // `piezotune identify` and `piezotune validate` through the real binary.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "../test_support.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -61,8 +61,8 @@ std::string WithoutSolverTime(const std::string& report) {
 TEST(IdentifyCliTest, ByteIdenticalModelAndReportOnOneAndTwoThreadsAndAcrossRuns) {
   const TempDir dir;
   // The parallel parts: the hysteresis start grid and one fit per input delay.
-  const std::string common = "identify --structure hysteresis --max-delay 2 --data " + kSlow + " --data " + kFast +
-                             " --validate " + kHeldOut;
+  const std::string common = "identify --structure hysteresis --max-delay 2 --data " + kSlow +
+                             " --data " + kFast + " --validate " + kHeldOut;
   std::vector<std::string> models, reports;
   for (const std::string threads : {"1", "2", "2"}) {
     const auto out = dir / ("model_" + std::to_string(models.size()) + ".json");
@@ -84,7 +84,10 @@ TEST(IdentifyCliTest, ByteIdenticalModelAndReportOnOneAndTwoThreadsAndAcrossRuns
 TEST(IdentifyCliTest, ValidatePrintsScoresAsJson) {
   const TempDir dir;
   const auto model = dir / "model.json";
-  ASSERT_EQ(RunPiezotune("identify --structure hysteresis --data " + kSlow + " --out " + model.string()).exit_code, 0);
+  ASSERT_EQ(
+      RunPiezotune("identify --structure hysteresis --data " + kSlow + " --out " + model.string())
+          .exit_code,
+      0);
   const auto r = RunPiezotune("validate --model " + model.string() + " --data " + kHeldOut);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -93,8 +96,10 @@ TEST(IdentifyCliTest, ValidatePrintsScoresAsJson) {
   EXPECT_GT(j["simulation"]["max_error_m"].get<double>(), j["simulation"]["rmse_m"].get<double>());
   EXPECT_TRUE(j["one_step_prediction"].contains("fit_percent"));
   EXPECT_EQ(j["offset_m"].get<double>(), 0.0);  // no --refit
-  const auto refit = nlohmann::json::parse(
-      RunPiezotune("validate --model " + model.string() + " --data " + kHeldOut + " --refit offset,h0").out);
+  const auto refit =
+      nlohmann::json::parse(RunPiezotune("validate --model " + model.string() + " --data " +
+                                         kHeldOut + " --refit offset,h0")
+                                .out);
   EXPECT_NE(refit["offset_m"].get<double>(), 0.0);
   EXPECT_EQ(refit["refit"], (nlohmann::json{"offset", "h0"}));
 }
@@ -102,7 +107,8 @@ TEST(IdentifyCliTest, ValidatePrintsScoresAsJson) {
 TEST(IdentifyCliTest, ArmaxStructureFromTheStepRecord) {
   const TempDir dir;
   const auto out = dir / "model.json";
-  const auto r = RunPiezotune("identify --structure armax --armax 2,2,2,1 --data " + kStep + " --out " + out.string());
+  const auto r = RunPiezotune("identify --structure armax --armax 2,2,2,1 --data " + kStep +
+                              " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("ARMAX 2,2,2,1"));
   const ModelFile model = ReadModelFile(out);
@@ -122,9 +128,11 @@ TEST(IdentifyCliTest, BadInputExitsWith2AndWritesNothing) {
       {"--data " + (dir / "missing.csv").string(), "missing.csv"},
       {"--data " + (dir / "nan.csv").string(), "nan.csv: line 3"},
       {"--data " + (dir / "unit.csv").string(), "unit.csv"},
-      {"--data " + kSlow + " --fix alpha", "--fix: unknown parameter 'alpha' (expected some of a, b, dp, A, B, C"},
+      {"--data " + kSlow + " --fix alpha",
+       "--fix: unknown parameter 'alpha' (expected some of a, b, dp, A, B, C"},
       {"--data " + kSlow + " --model " + DataFile("paper_model.json") + " --creep 2",
-       "piezotune identify: error: --creep 2: expected num_creep = 0, the initial model's creep elements\n"},
+       "piezotune identify: error: --creep 2: expected num_creep = 0, the initial model's creep "
+       "elements\n"},
       {"--data " + kSlow + " --structure full", "--structure 'full'"},
       {"--data " + kSlow + " --armax 2,2", "--armax '2,2'"},
       {"--data " + kSlow + " --model-in " + (dir / "missing.json").string(), "missing.json"},
@@ -139,7 +147,8 @@ TEST(IdentifyCliTest, BadInputExitsWith2AndWritesNothing) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << c.arguments;
   }
-  const auto v = RunPiezotune("validate --model " + DataFile("paper_model.json") + " --data " + kSlow + " --refit gain");
+  const auto v = RunPiezotune("validate --model " + DataFile("paper_model.json") + " --data " +
+                              kSlow + " --refit gain");
   EXPECT_EQ(v.exit_code, 2);
   EXPECT_THAT(v.err, HasSubstr("--refit: unknown quantity 'gain'"));
 }
@@ -150,15 +159,18 @@ TEST(IdentifyCliTest, IntersamplePerRecordIsHonouredAndRecorded) {
   const TempDir dir;
   const std::string model = DataFile("paper_model.json");
   const auto sine = (dir / "sine_foh.csv").string();
-  const auto g = RunPiezotune("generate --model " + model +
-                              " --experiment sine:amplitude=9,frequency=0.5,duration=2 --sample-time 1e-3 "
-                              "--intersample foh --quantization 50e-9 --noise-std 20e-9 --seed 3 --out " + sine);
+  const auto g =
+      RunPiezotune("generate --model " + model +
+                   " --experiment sine:amplitude=9,frequency=0.5,duration=2 --sample-time 1e-3 "
+                   "--intersample foh --quantization 50e-9 --noise-std 20e-9 --seed 3 --out " +
+                   sine);
   ASSERT_EQ(g.exit_code, 0) << g.err;
   const auto foh = dir / "foh.json", zoh = dir / "zoh.json";
-  const auto a = RunPiezotune("identify --data " + kStep + " --data " + sine + " --intersample zoh,foh --out " +
-                              foh.string());
+  const auto a = RunPiezotune("identify --data " + kStep + " --data " + sine +
+                              " --intersample zoh,foh --out " + foh.string());
   ASSERT_EQ(a.exit_code, 0) << a.err;
-  const auto b = RunPiezotune("identify --data " + kStep + " --data " + sine + " --out " + zoh.string());
+  const auto b =
+      RunPiezotune("identify --data " + kStep + " --data " + sine + " --out " + zoh.string());
   ASSERT_EQ(b.exit_code, 0) << b.err;
   const ModelFile with = ReadModelFile(foh), without = ReadModelFile(zoh);
   ASSERT_EQ(with.sources.size(), 2u);
@@ -171,7 +183,8 @@ TEST(IdentifyCliTest, IntersamplePerRecordIsHonouredAndRecorded) {
   EXPECT_GT(std::abs(without.parameters.dp - dp), 1e-3 * dp) << without.parameters.dp;
   // validate scores the sine better when told how it was recorded.
   auto fit = [&](const std::string& extra) {
-    const auto v = RunPiezotune("validate --model " + foh.string() + " --data " + sine + " --refit offset,h0" + extra);
+    const auto v = RunPiezotune("validate --model " + foh.string() + " --data " + sine +
+                                " --refit offset,h0" + extra);
     EXPECT_EQ(v.exit_code, 0) << v.err;
     return nlohmann::json::parse(v.out)["simulation"]["rmse_m"].get<double>();
   };
@@ -188,12 +201,21 @@ TEST(IdentifyCliTest, SplitCheckIsQuietOnConsistentRecordsAndFlagsAQuantiserBias
   const std::string model = DataFile("paper_model.json");
   const auto step = (dir / "step.csv").string(), sine = (dir / "sine.csv").string();
   const std::string sensor = " --quantization 50e-9 --noise-std 20e-9 --noise-before-quantization";
-  ASSERT_EQ(RunPiezotune("generate --model " + model + " --experiment step:height=5,time=0.002 --sample-time 1e-5 "
-                         "--duration 0.03 --seed 1 --out " + step + sensor).exit_code, 0);
-  ASSERT_EQ(RunPiezotune("generate --model " + model + " --experiment sine:amplitude=10,frequency=0.1 "
-                         "--sample-time 1e-3 --duration 10 --seed 2 --out " + sine + sensor).exit_code, 0);
+  ASSERT_EQ(RunPiezotune("generate --model " + model +
+                         " --experiment step:height=5,time=0.002 --sample-time 1e-5 "
+                         "--duration 0.03 --seed 1 --out " +
+                         step + sensor)
+                .exit_code,
+            0);
+  ASSERT_EQ(RunPiezotune("generate --model " + model +
+                         " --experiment sine:amplitude=10,frequency=0.1 "
+                         "--sample-time 1e-3 --duration 10 --seed 2 --out " +
+                         sine + sensor)
+                .exit_code,
+            0);
   const auto out = dir / "model.json";
-  const auto r = RunPiezotune("identify --data " + step + " --data " + sine + " --split-check --out " + out.string());
+  const auto r = RunPiezotune("identify --data " + step + " --data " + sine +
+                              " --split-check --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("split check: the fit on each half of the records"));
   EXPECT_THAT(r.out, HasSubstr("stable: every parameter within what its interval allows"));
@@ -203,13 +225,14 @@ TEST(IdentifyCliTest, SplitCheckIsQuietOnConsistentRecordsAndFlagsAQuantiserBias
   for (const auto& p : check["parameters"]) EXPECT_FALSE(p["exceeds"].get<bool>()) << p.dump();
 
   const auto bundled = dir / "bundled.json";
-  const auto q = RunPiezotune("identify --data " + kStep + " --data " + kSlow + " --split-check --out " +
-                              bundled.string());
+  const auto q = RunPiezotune("identify --data " + kStep + " --data " + kSlow +
+                              " --split-check --out " + bundled.string());
   ASSERT_EQ(q.exit_code, 0) << q.err;
   EXPECT_THAT(q.err, HasSubstr("warning: b moves "));
   const ModelFile flagged = ReadModelFile(bundled);
   bool in_warnings = false;
-  for (const std::string& w : flagged.warnings) in_warnings = in_warnings || w.rfind("b moves ", 0) == 0;
+  for (const std::string& w : flagged.warnings)
+    in_warnings = in_warnings || w.rfind("b moves ", 0) == 0;
   EXPECT_TRUE(in_warnings) << "model.json's warnings carry the split check's";
 }
 

@@ -8,6 +8,8 @@
 //
 // The fits are the two records of the issue: a 4 V step at 50 kHz (a DAC's: the input
 // really jumps at a sample instant, zoh) and a 9 V, 0.5 Hz sine at 1 kHz, fitted jointly.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -15,8 +17,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/identification/record_model.hpp"
@@ -54,13 +54,15 @@ struct Oracle {
     const State k2 = Derivative(Add(s, k1, dt / 2), v(t + dt / 2), v_dot(t + dt / 2));
     const State k3 = Derivative(Add(s, k2, dt / 2), v(t + dt / 2), v_dot(t + dt / 2));
     const State k4 = Derivative(Add(s, k3, dt), v(t + dt), v_dot(t + dt));
-    return {s.x + dt / 6 * (k1.x + 2 * k2.x + 2 * k3.x + k4.x), s.xd + dt / 6 * (k1.xd + 2 * k2.xd + 2 * k3.xd + k4.xd),
+    return {s.x + dt / 6 * (k1.x + 2 * k2.x + 2 * k3.x + k4.x),
+            s.xd + dt / 6 * (k1.xd + 2 * k2.xd + 2 * k3.xd + k4.xd),
             s.h + dt / 6 * (k1.h + 2 * k2.h + 2 * k3.h + k4.h)};
   }
 
   // Deflections at t_k = k*ts, the plant at rest at v(0) with h = 0 before t_0.
-  std::vector<double> Continuous(const std::function<double(double)>& v, const std::function<double(double)>& v_dot,
-                                 double ts, std::size_t n, int substeps) const {
+  std::vector<double> Continuous(const std::function<double(double)>& v,
+                                 const std::function<double(double)>& v_dot, double ts,
+                                 std::size_t n, int substeps) const {
     State s{p.dp * v(0.0), 0.0, 0.0};
     std::vector<double> x(n);
     const double dt = ts / substeps;
@@ -89,8 +91,8 @@ struct Oracle {
         constexpr int kJumpSteps = 200;
         const double step = dv / kJumpSteps;
         for (int j = 0; j < kJumpSteps; ++j) {
-          const double k1 = slope(s.h), k2 = slope(s.h + step / 2 * k1), k3 = slope(s.h + step / 2 * k2),
-                       k4 = slope(s.h + step * k3);
+          const double k1 = slope(s.h), k2 = slope(s.h + step / 2 * k1),
+                       k3 = slope(s.h + step / 2 * k2), k4 = slope(s.h + step * k3);
           s.h += step / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
         }
       }
@@ -107,7 +109,8 @@ std::vector<double> Adc(const std::vector<double>& x, std::uint64_t seed) {
   std::mt19937_64 engine(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::vector<double> y(x.size());
-  for (std::size_t k = 0; k < x.size(); ++k) y[k] = kQuantization * std::round((x[k] + kNoise * normal(engine)) / kQuantization);
+  for (std::size_t k = 0; k < x.size(); ++k)
+    y[k] = kQuantization * std::round((x[k] + kNoise * normal(engine)) / kQuantization);
   return y;
 }
 
@@ -131,7 +134,9 @@ Record StepRecord(const Oracle& oracle, std::uint64_t seed) {
   return r;
 }
 
-double Sine(double t) { return kSineAmplitude * std::sin(2.0 * std::numbers::pi * kSineFrequency * t); }
+double Sine(double t) {
+  return kSineAmplitude * std::sin(2.0 * std::numbers::pi * kSineFrequency * t);
+}
 double SineRate(double t) {
   const double w = 2.0 * std::numbers::pi * kSineFrequency;
   return kSineAmplitude * w * std::cos(w * t);
@@ -168,13 +173,16 @@ const std::vector<std::string> kNames = {"a", "b", "dp", "A", "B", "C"};
 
 Coverage Fit(bool continuous_sine, Intersample sine_intersample) {
   const Oracle oracle{PlantParameters{}};
-  const std::vector<double> truth = {oracle.p.a, oracle.p.b, oracle.p.dp, oracle.p.A, oracle.p.B, oracle.p.C};
+  const std::vector<double> truth = {oracle.p.a, oracle.p.b, oracle.p.dp,
+                                     oracle.p.A, oracle.p.B, oracle.p.C};
   Coverage out;
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    std::vector<Record> records = {StepRecord(oracle, 2 * seed), SineRecord(oracle, 2 * seed + 1, continuous_sine)};
+    std::vector<Record> records = {StepRecord(oracle, 2 * seed),
+                                   SineRecord(oracle, 2 * seed + 1, continuous_sine)};
     records[1].intersample = sine_intersample;
     IdentificationOptions options;
-    options.max_delay = 2;  // the integer delay search is on: it cannot absorb the half-sample shift
+    options.max_delay =
+        2;  // the integer delay search is on: it cannot absorb the half-sample shift
     options.threads = 1;
     const IdentificationResult r = Identify(records, {}, options);
     EXPECT_EQ(r.delay, 0) << "seed " << seed;
@@ -193,7 +201,8 @@ Coverage Fit(bool continuous_sine, Intersample sine_intersample) {
 }
 
 std::string Describe(const Coverage& c) {
-  std::string s = "covered " + std::to_string(c.covered) + " of 60; per parameter (covered of 10, mean z):";
+  std::string s =
+      "covered " + std::to_string(c.covered) + " of 60; per parameter (covered of 10, mean z):";
   for (std::size_t i = 0; i < kNames.size(); ++i)
     s += " " + kNames[i] + " " + std::to_string(c.CoveredOf(static_cast<int>(i))) + " " +
          std::to_string(c.MeanZ(static_cast<int>(i)));
@@ -221,7 +230,8 @@ TEST(IntersampleTest, FirstOrderHoldFollowsAContinuousInputWhereTheHoldDoesNot) 
   EXPECT_GT(zoh, 100.0 * foh) << "foh " << foh << " m, zoh " << zoh << " m";
   // The held input lags the continuous one by half a sample: zoh's error is about
   // x'*Ts/2 at the sine's zero crossings.
-  const double half_sample = 0.5 * kSineTime * kSineAmplitude * 2.0 * std::numbers::pi * kSineFrequency * oracle.p.dp;
+  const double half_sample =
+      0.5 * kSineTime * kSineAmplitude * 2.0 * std::numbers::pi * kSineFrequency * oracle.p.dp;
   EXPECT_GT(zoh, 0.5 * half_sample);
 }
 
@@ -230,7 +240,8 @@ TEST(IntersampleTest, FirstOrderHoldFollowsAContinuousInputWhereTheHoldDoesNot) 
 TEST(IntersampleTest, OneStepPredictorOfTheFirstOrderHoldIsExactOnItsOwnModel) {
   const PlantParameters p;
   const auto n = static_cast<std::size_t>(std::llround(kSineDuration / kSineTime));
-  Record record = RecordFromSamples("sine", Times(kSineTime, n), std::vector<double>(n), std::vector<double>(n));
+  Record record = RecordFromSamples("sine", Times(kSineTime, n), std::vector<double>(n),
+                                    std::vector<double>(n));
   for (std::size_t k = 0; k < n; ++k) record.u[k] = Sine(record.t[k]);
   record.intersample = Intersample::kFoh;
   record.y = SimulateRecord(p, RecordState{}, record);
@@ -241,7 +252,8 @@ TEST(IntersampleTest, OneStepPredictorOfTheFirstOrderHoldIsExactOnItsOwnModel) {
   record.intersample = Intersample::kZoh;
   const std::vector<double> zoh = PredictRecordOneStep(p, RecordState{}, record);
   double zoh_worst = 0.0;
-  for (std::size_t k = 0; k < n; ++k) zoh_worst = std::max(zoh_worst, std::abs(zoh[k] - record.y[k]));
+  for (std::size_t k = 0; k < n; ++k)
+    zoh_worst = std::max(zoh_worst, std::abs(zoh[k] - record.y[k]));
   EXPECT_GT(zoh_worst, 1e-9);
 }
 

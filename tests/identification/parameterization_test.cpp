@@ -1,8 +1,8 @@
 #include "piezotune/identification/parameterization.hpp"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "piezotune/sim/random.hpp"
 
@@ -81,7 +81,8 @@ TEST(ParameterizationTest, JacobianMatchesCentralDifferences) {
 }
 
 TEST(ParameterizationTest, NamesAndUnits) {
-  EXPECT_EQ(PlantUnknownNames(1), (std::vector<std::string>{"a", "b", "dp", "A", "B", "C", "tau1", "k1"}));
+  EXPECT_EQ(PlantUnknownNames(1),
+            (std::vector<std::string>{"a", "b", "dp", "A", "B", "C", "tau1", "k1"}));
   EXPECT_EQ(UnitOf("a"), "s^2");
   EXPECT_EQ(UnitOf("B"), "1/V");
   EXPECT_EQ(UnitOf("k1"), "m/V");

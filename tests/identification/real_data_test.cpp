@@ -1,11 +1,11 @@
 // Identification on measured data: the PICMA P-885 stack of data/yan9a (bundled, MIT
 // licence; see its README): 40 cycles of a 1 Hz sine, 0..3.6 V, y in um, 200 Hz.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/identification/split_check.hpp"
@@ -16,10 +16,12 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const char* const kYan9aFile = PIEZOTUNE_SOURCE_DIR "/data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
-constexpr double kSplitTime = 20.0;      // [s]: fit on [0, 20), free-run on [20, 40.13]
-constexpr double kTargetRmse = 0.6e-6;   // [m] (README: about 0.6 um for Bouc-Wen)
-constexpr double kLinearRmseFloor = 3e-6;  // [m], README: about 3.4 um for the best linear static fit
+const char* const kYan9aFile =
+    PIEZOTUNE_SOURCE_DIR "/data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
+constexpr double kSplitTime = 20.0;     // [s]: fit on [0, 20), free-run on [20, 40.13]
+constexpr double kTargetRmse = 0.6e-6;  // [m] (README: about 0.6 um for Bouc-Wen)
+constexpr double kLinearRmseFloor =
+    3e-6;  // [m], README: about 3.4 um for the best linear static fit
 // README: the output lags the input by about one sample; the cost is smallest at 3 samples
 // (15 ms) on top of the model's own sample of ZOH lag, inside this range.
 constexpr int kMaxDelay = 5;
@@ -41,7 +43,8 @@ Record Slice(const Record& r, double t0, double t1) {
 class Yan9aTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_TRUE(std::filesystem::exists(kYan9aFile)) << kYan9aFile << " is bundled with the project";
+    ASSERT_TRUE(std::filesystem::exists(kYan9aFile))
+        << kYan9aFile << " is bundled with the project";
     CsvOptions csv;
     csv.time_unit = "s";  // the file's header carries no units: t in s, u in V, y in um
     csv.input_unit = "V";
@@ -80,8 +83,8 @@ TEST_F(Yan9aTest, HysteresisFitOnTheFirstHalfPredictsTheSecondHalf) {
   RecordProperty("linear_rmse_um", std::to_string(linear.rmse * 1e6));
   std::cout << "yan9a: Bouc-Wen free-run RMSE on the last 20 s " << unseen.rmse * 1e6 << " um (fit "
             << unseen.fit_percent << "%, max " << unseen.max_error * 1e6 << " um), fitted part "
-            << r.records.front().simulation.rmse * 1e6 << " um, delay " << r.delay << "; linear static fit "
-            << linear.rmse * 1e6 << " um\n";
+            << r.records.front().simulation.rmse * 1e6 << " um, delay " << r.delay
+            << "; linear static fit " << linear.rmse * 1e6 << " um\n";
   EXPECT_LE(unseen.rmse, kTargetRmse);
   EXPECT_GE(linear.rmse, kLinearRmseFloor);
   EXPECT_GT(r.parameters.B, std::abs(r.parameters.C));
@@ -139,8 +142,9 @@ TEST_F(Yan9aTest, RelativeStandardErrorsDoNotDependOnTheLengthUnit) {
   const IdentificationResult m = Identify(std::span<const Record>(&metres, 1), {}, o);
   for (std::size_t i = 0; i < um.estimates.size() && i < m.estimates.size(); ++i) {
     const ParameterEstimate &a = um.estimates[i], &b = m.estimates[i];
-    std::cout << "yan9a " << a.name << ": relative standard error " << 100.0 * a.std_error / std::abs(a.value)
-              << "% read as um, " << 100.0 * b.std_error / std::abs(b.value) << "% read as m\n";
+    std::cout << "yan9a " << a.name << ": relative standard error "
+              << 100.0 * a.std_error / std::abs(a.value) << "% read as um, "
+              << 100.0 * b.std_error / std::abs(b.value) << "% read as m\n";
   }
   testing::ExpectEstimatesEquivariant(um, m, 1e6);
 }

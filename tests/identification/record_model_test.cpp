@@ -1,9 +1,9 @@
 #include "piezotune/identification/record_model.hpp"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <gtest/gtest.h>
 
 #include "generated_records.hpp"
 
@@ -32,8 +32,8 @@ double MaxAbsDifference(const std::vector<double>& x, const std::vector<double>&
 
 TEST(RecordModelTest, SimulationReproducesANoiseFreeGeneratedRecord) {
   for (const PlantParameters& p : {PlantParameters{}, CreepPlant()}) {
-    const Record r = GenerateRecord(p, "chirp:amplitude=8,from=1,to=2000,duration=0.05", 1e-5, 0.05, 1,
-                                    MeasurementModel{});
+    const Record r = GenerateRecord(p, "chirp:amplitude=8,from=1,to=2000,duration=0.05", 1e-5, 0.05,
+                                    1, MeasurementModel{});
     const std::vector<double> y_hat = SimulateRecord(p, RecordState{}, r);
     EXPECT_LT(MaxAbsDifference(y_hat, r.y), kExactTolerance) << p.num_creep() << " creep elements";
   }
@@ -43,7 +43,8 @@ TEST(RecordModelTest, InputDelayMatchesTheSensorDelayOfAGeneratedRecord) {
   // From rest at 0 V, a sensor delay of d samples and an input delay of d samples give
   // the same output.
   const PlantParameters p;
-  const Record r = GenerateRecord(p, "sine:amplitude=5,frequency=50", 1e-4, 0.05, 1, MeasurementModel{0, 0, 3});
+  const Record r =
+      GenerateRecord(p, "sine:amplitude=5,frequency=50", 1e-4, 0.05, 1, MeasurementModel{0, 0, 3});
   RecordState s;
   s.delay = 3;
   EXPECT_LT(MaxAbsDifference(SimulateRecord(p, s, r), r.y), kExactTolerance);
@@ -53,8 +54,8 @@ TEST(RecordModelTest, InputDelayMatchesTheSensorDelayOfAGeneratedRecord) {
 
 TEST(RecordModelTest, OneStepPredictionOfNoiseFreeDataIsExact) {
   for (const PlantParameters& p : {PlantParameters{}, CreepPlant()}) {
-    const Record r = GenerateRecord(p, "chirp:amplitude=8,from=1,to=3000,duration=0.02", 1e-5, 0.02, 1,
-                                    MeasurementModel{});
+    const Record r = GenerateRecord(p, "chirp:amplitude=8,from=1,to=3000,duration=0.02", 1e-5, 0.02,
+                                    1, MeasurementModel{});
     EXPECT_LT(MaxAbsDifference(PredictRecordOneStep(p, RecordState{}, r), r.y), kPredictorTolerance)
         << p.num_creep() << " creep elements";
   }
@@ -66,7 +67,8 @@ TEST(RecordModelTest, OneStepPredictionUsesTheMeasurements) {
   const PlantParameters truth;
   PlantParameters wrong = truth;
   wrong.dp *= 1.2;
-  const Record r = GenerateRecord(truth, "sine:amplitude=5,frequency=200", 1e-5, 0.02, 1, MeasurementModel{});
+  const Record r =
+      GenerateRecord(truth, "sine:amplitude=5,frequency=200", 1e-5, 0.02, 1, MeasurementModel{});
   const double simulation = MaxAbsDifference(SimulateRecord(wrong, RecordState{}, r), r.y);
   const double one_step = MaxAbsDifference(PredictRecordOneStep(wrong, RecordState{}, r), r.y);
   EXPECT_GT(simulation, 1e-6);

@@ -2,18 +2,18 @@
 // records, a warning naming the parameter when the plant changes halfway.
 #include "piezotune/identification/split_check.hpp"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "generated_records.hpp"
 
 namespace piezotune::identification {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::GenerateAdcRecord;
+using ::testing::HasSubstr;
 
 std::vector<Record> PaperRecords() {
   const PlantParameters p;
@@ -40,7 +40,8 @@ TEST(SplitCheckTest, RecordsOfOnePlantAreStable) {
   // The second halves start mid-record, not at rest: their fit is as good as the first's.
   for (const SplitParameter& p : check.parameters) {
     EXPECT_TRUE(std::isfinite(p.first_std_error) && std::isfinite(p.second_std_error)) << p.name;
-    EXPECT_TRUE(std::isfinite(p.first_std_error_white) && std::isfinite(p.second_std_error_white)) << p.name;
+    EXPECT_TRUE(std::isfinite(p.first_std_error_white) && std::isfinite(p.second_std_error_white))
+        << p.name;
     EXPECT_LE(p.spread_percent, p.allowed_percent) << p.name;
   }
 }

@@ -4,10 +4,10 @@
 // a, b, B, C, tau_i unchanged, so every relative standard error must be the same. Held
 // unknowns keep their start values and are not compared.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/identification/grey_box.hpp"
 
@@ -18,8 +18,8 @@ inline constexpr double kEquivariantValueTolerance = 1e-6;
 // Relative standard errors agree to this fraction (1%).
 inline constexpr double kEquivariantErrorTolerance = 0.01;
 
-inline void ExpectEstimatesEquivariant(const IdentificationResult& r, const IdentificationResult& scaled,
-                                       double factor) {
+inline void ExpectEstimatesEquivariant(const IdentificationResult& r,
+                                       const IdentificationResult& scaled, double factor) {
   ASSERT_EQ(r.estimates.size(), scaled.estimates.size());
   int compared = 0;
   for (std::size_t i = 0; i < r.estimates.size(); ++i) {

@@ -2,6 +2,8 @@
 // writer is killed with SIGKILL at any moment, and a failed write leaves the old file.
 #include "piezotune/io/atomic_file.hpp"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -12,12 +14,9 @@
 #include <string>
 #include <thread>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "../test_support.hpp"
-#include "piezotune/io/gain_table.hpp"
 #include "piezotune/error.hpp"
+#include "piezotune/io/gain_table.hpp"
 
 namespace piezotune {
 namespace {
@@ -35,7 +34,8 @@ TEST(AtomicFileTest, ReplacesTheTargetWithReadableContentAndLeavesNoTemporary) {
   ASSERT_EQ(::stat(target.c_str(), &info), 0);
   EXPECT_EQ(info.st_mode & 0777, 0644u);
   int entries = 0;
-  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir.path())) ++entries;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir.path()))
+    ++entries;
   EXPECT_EQ(entries, 1);
 }
 
@@ -46,7 +46,8 @@ TEST(AtomicFileTest, AFailedWriteNamesThePathAndKeepsWhatWasThere) {
     WriteFileAtomically(missing, "x");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr(missing.string() + ": cannot create a temporary file"));
+    EXPECT_THAT(e.what(),
+                ::testing::HasSubstr(missing.string() + ": cannot create a temporary file"));
   }
   // A target that is a folder: the rename fails, the temporary is removed, the folder stays.
   const auto folder = dir / "taken";
@@ -55,7 +56,8 @@ TEST(AtomicFileTest, AFailedWriteNamesThePathAndKeepsWhatWasThere) {
   EXPECT_THROW(WriteFileAtomically(folder, "x"), InputError);
   EXPECT_EQ(ReadText(folder / "inside.txt"), "kept");
   int entries = 0;
-  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir.path())) ++entries;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir.path()))
+    ++entries;
   EXPECT_EQ(entries, 1);  // only the folder: no temporary left behind
 }
 
@@ -79,7 +81,8 @@ TEST(AtomicFileTest, SigkillAtAnyMomentLeavesOneWholeVersion) {
     ASSERT_EQ(::waitpid(pid, &status, 0), pid);
     if (WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) ++kills_inside_a_run;
     const std::string now = ReadText(target);
-    ASSERT_TRUE(now == a || now == b) << "round " << round << ": " << now.size() << " bytes, mixed or truncated";
+    ASSERT_TRUE(now == a || now == b)
+        << "round " << round << ": " << now.size() << " bytes, mixed or truncated";
   }
   EXPECT_EQ(kills_inside_a_run, 12);
 }
@@ -97,15 +100,18 @@ TEST(AtomicFileTest, TheGainTableWriterRefusesNonFiniteGainsAndKeepsTheOldTable)
   table.columns.push_back(column);
   WriteGainTable(target, table);
   const std::string good = ReadText(target);
-  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+  for (const double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
     GainTable broken = table;
     broken.columns[0].gains.gamma = bad;
     EXPECT_THAT([&] { WriteGainTable(target, broken); },
-                ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("/columns/0/gains/gamma: refusing")));
+                ::testing::ThrowsMessage<InputError>(
+                    ::testing::HasSubstr("/columns/0/gains/gamma: refusing")));
     broken = table;
     broken.sample_time = bad;
-    EXPECT_THAT([&] { WriteGainTable(target, broken); },
-                ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("/sample_time: refusing")));
+    EXPECT_THAT(
+        [&] { WriteGainTable(target, broken); },
+        ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("/sample_time: refusing")));
   }
   EXPECT_EQ(ReadText(target), good);
   EXPECT_EQ(ReadGainTable(target).columns.at(0).gains.gamma, 0.5);

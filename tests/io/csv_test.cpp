@@ -1,16 +1,15 @@
 #include "piezotune/io/csv.hpp"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "piezotune/error.hpp"
 #include "piezotune/io/results_io.hpp"
@@ -32,9 +31,8 @@ class TempCsv {
  public:
   explicit TempCsv(const std::string& content, const std::string& name = "record") {
     static std::atomic<int> counter{0};
-    path_ = fs::temp_directory_path() /
-            ("piezotune_csv_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + "_" +
-             name + ".csv");
+    path_ = fs::temp_directory_path() / ("piezotune_csv_test_" + std::to_string(::getpid()) + "_" +
+                                         std::to_string(counter++) + "_" + name + ".csv");
     std::ofstream out(path_, std::ios::binary);
     out << content;
   }
@@ -71,10 +69,12 @@ void ExpectNear(double actual, double expected) {
 // Reads `content` with `options` and expects an InputError containing the file name
 // and every fragment.
 template <typename... Fragments>
-void ExpectError(const std::string& content, const CsvOptions& options, const Fragments&... fragments) {
+void ExpectError(const std::string& content, const CsvOptions& options,
+                 const Fragments&... fragments) {
   const TempCsv csv(content);
-  EXPECT_THAT([&] { ReadRecord(csv.path(), options); },
-              ThrowsMessage<InputError>(AllOf(HasSubstr(csv.file() + ": "), HasSubstr(fragments)...)))
+  EXPECT_THAT(
+      [&] { ReadRecord(csv.path(), options); },
+      ThrowsMessage<InputError>(AllOf(HasSubstr(csv.file() + ": "), HasSubstr(fragments)...)))
       << content.substr(0, 200);
 }
 
@@ -115,13 +115,12 @@ TEST(CsvReadRecordTest, AcceptsEveryUnitOfEachQuantity) {
     const char* header;
     double time_scale, input_scale, output_scale;
   };
-  for (const Case& c : {Case{"time_s,voltage_V,displacement_m", 1, 1, 1},
-                        Case{"t_us,u_kV,y_nm", 1e-6, 1e3, 1e-9},
-                        Case{"t_ns,input_V,output_mm", 1e-9, 1, 1e-3},
-                        Case{"TIME_ms,VOLTAGE_mV,Y_um", 1e-3, 1e-3, 1e-6},
-                        Case{"t_sec,v_V,x_m", 1, 1, 1},
-                        Case{"t_\xC2\xB5s,u_V,deflection_\xC2\xB5m", 1e-6, 1, 1e-6},
-                        Case{"time_s,u_applied_V,position_um", 1, 1, 1e-6}}) {
+  for (const Case& c :
+       {Case{"time_s,voltage_V,displacement_m", 1, 1, 1}, Case{"t_us,u_kV,y_nm", 1e-6, 1e3, 1e-9},
+        Case{"t_ns,input_V,output_mm", 1e-9, 1, 1e-3},
+        Case{"TIME_ms,VOLTAGE_mV,Y_um", 1e-3, 1e-3, 1e-6}, Case{"t_sec,v_V,x_m", 1, 1, 1},
+        Case{"t_\xC2\xB5s,u_V,deflection_\xC2\xB5m", 1e-6, 1, 1e-6},
+        Case{"time_s,u_applied_V,position_um", 1, 1, 1e-6}}) {
     SCOPED_TRACE(c.header);
     const TempCsv csv(std::string(c.header) + "\n" + Rows(12, 1.0));
     const Record r = ReadRecord(csv.path());
@@ -132,7 +131,9 @@ TEST(CsvReadRecordTest, AcceptsEveryUnitOfEachQuantity) {
 }
 
 TEST(CsvReadRecordTest, ReadsSemicolonsCrlfBomBracketUnitsAndDecimalCommas) {
-  std::string content = "\xEF\xBB\xBF" "Time [ms];Voltage (V);Displacement [um]\r\n";
+  std::string content =
+      "\xEF\xBB\xBF"
+      "Time [ms];Voltage (V);Displacement [um]\r\n";
   for (int k = 0; k < 12; ++k)
     content += std::to_string(k) + ",5;" + std::to_string(k) + ",25;-" + std::to_string(k) + "\r\n";
   const TempCsv csv(content);
@@ -162,7 +163,8 @@ TEST(CsvReadRecordTest, ReadsTabsQuotesSpacesPlusSignsAndTextColumns) {
 }
 
 TEST(CsvReadRecordTest, AcceptsTrailingBlankLinesAndAMissingFinalNewline) {
-  for (const std::string& tail : {std::string("\n\n"), std::string("\r\n  \r\n"), std::string("")}) {
+  for (const std::string& tail :
+       {std::string("\n\n"), std::string("\r\n  \r\n"), std::string("")}) {
     std::string rows = Rows(12);
     if (tail.empty()) rows.pop_back();  // no newline after the last row
     const TempCsv csv("t_s,u_V,y_m\n" + rows + tail);
@@ -220,8 +222,9 @@ TEST(CsvReadRecordTest, ReadsBackWhatResultsIoWrites) {
   Trace trace;
   for (int k = 0; k < 50; ++k) {
     const double t = 2e-4 * k;
-    for (auto* v : {&trace.xd, &trace.x, &trace.x1_hat, &trace.x2_hat, &trace.x_dot, &trace.x_dot_mean,
-                    &trace.u_cmd, &trace.h, &trace.theta_hat, &trace.harmonic_p, &trace.harmonic_q})
+    for (auto* v :
+         {&trace.xd, &trace.x, &trace.x1_hat, &trace.x2_hat, &trace.x_dot, &trace.x_dot_mean,
+          &trace.u_cmd, &trace.h, &trace.theta_hat, &trace.harmonic_p, &trace.harmonic_q})
       v->push_back(-1.0);
     trace.t.push_back(t);
     trace.u_applied.push_back(std::sin(1e3 * t) * 7.0);
@@ -256,7 +259,8 @@ TEST(CsvReadRecordTest, StreamsAcrossChunkBoundariesAndLongLines) {
   const TempCsv csv("t_us,u_V,y_nm," + long_name + "\n" + [] {
     std::string out;
     for (int k = 0; k < kRows; ++k)
-      out += std::to_string(10 * k) + "," + std::to_string(k % 977) + "," + std::to_string(k) + ",\n";
+      out +=
+          std::to_string(10 * k) + "," + std::to_string(k % 977) + "," + std::to_string(k) + ",\n";
     return out;
   }());
   const Record r = ReadRecord(csv.path());
@@ -288,8 +292,9 @@ TEST(CsvReadRecordTest, ResamplesNonUniformDataOnlyOnRequest) {
   // Non-uniform times; u and y linear in t, so linear resampling reproduces them exactly.
   const std::vector<double> times = {0.0, 1.0, 2.5, 3.0, 4.0, 5.5, 6.0, 7.0, 8.2, 9.0, 10.0};
   std::string content = "t_s,u_V,y_um\n";
-  for (double t : times) content += std::to_string(t) + "," + std::to_string(2 * t + 1) + "," +
-                                    std::to_string(-3 * t) + "\n";
+  for (double t : times)
+    content +=
+        std::to_string(t) + "," + std::to_string(2 * t + 1) + "," + std::to_string(-3 * t) + "\n";
   const TempCsv csv(content);
   CsvOptions options;
   options.resample = true;
@@ -326,30 +331,36 @@ TEST(CsvReadRecordErrorTest, TooFewSamples) {
 }
 
 TEST(CsvReadRecordErrorTest, MissingColumns) {
-  ExpectError("t_s,u_V\n" + Rows(12), {}, "line 1: no output column (accepted names: y, displacement",
-              "or give --output-col", "header: t_s, u_V");
+  ExpectError("t_s,u_V\n" + Rows(12), {},
+              "line 1: no output column (accepted names: y, displacement", "or give --output-col",
+              "header: t_s, u_V");
   ExpectError("time_s,y_m,x_m\n" + Rows(12), {}, "line 1: no input column");
   ExpectError("stamp,u_V,y_m\n" + Rows(12), {}, "line 1: no time column");
   CsvOptions options;
   options.output_column = "pos";
-  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "line 1: no column 'pos' (--output-col); header: t_s, u_V, y_m");
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options,
+              "line 1: no column 'pos' (--output-col); header: t_s, u_V, y_m");
 }
 
 TEST(CsvReadRecordErrorTest, DuplicateAndAmbiguousColumns) {
-  ExpectError("t_s,u_V,y,Y\n" + Rows(12), {}, "line 1: duplicate column name 'Y' (columns 3 and 4)");
-  ExpectError("t_s,u_V,y_m,y_um\n" + Rows(12), {}, "line 1: columns 'y_m' and 'y_um' both name the output",
-              "--output-col");
+  ExpectError("t_s,u_V,y,Y\n" + Rows(12), {},
+              "line 1: duplicate column name 'Y' (columns 3 and 4)");
+  ExpectError("t_s,u_V,y_m,y_um\n" + Rows(12), {},
+              "line 1: columns 'y_m' and 'y_um' both name the output", "--output-col");
   CsvOptions options;
   options.time_column = "y_m";
   options.time_unit = "s";
-  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "line 1: column 'y_m' cannot be both the time and the output");
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options,
+              "line 1: column 'y_m' cannot be both the time and the output");
 }
 
 TEST(CsvReadRecordErrorTest, AColumnWithoutAUnitIsRefusedNamingBothWaysToGiveIt) {
   // A bare header used to be read as SI: a um record gave dp 22.3 m/V and exit 0.
-  ExpectError("t,u,y\n" + Rows(12), {}, "line 1: column 't' (time) has no unit: write it in the header, as t_ms or "
+  ExpectError("t,u,y\n" + Rows(12), {},
+              "line 1: column 't' (time) has no unit: write it in the header, as t_ms or "
               "'t [ms]', or give --time-unit");
-  ExpectError("t_s,u,y_m\n" + Rows(12), {}, "column 'u' (input) has no unit", "u_mV", "--input-unit");
+  ExpectError("t_s,u,y_m\n" + Rows(12), {}, "column 'u' (input) has no unit", "u_mV",
+              "--input-unit");
   ExpectError("t_s,u_V,Displacement\n" + Rows(12), {}, "column 'Displacement' (output) has no unit",
               "Displacement_um", "'Displacement [um]'", "--output-unit");
   // Either way gives it.
@@ -366,33 +377,42 @@ TEST(CsvReadRecordErrorTest, AColumnWithoutAUnitIsRefusedNamingBothWaysToGiveIt)
 
 TEST(CsvReadRecordErrorTest, UnitPrefixesAreCaseSensitive) {
   // M is mega, m is milli: 'MV' is not mV, and a header in capitals is not guessed.
-  ExpectError("t_s,u_MV,y_m\n" + Rows(12), {}, "column 'u_MV': unit 'MV' is not a voltage unit (V, mV, kV",
+  ExpectError("t_s,u_MV,y_m\n" + Rows(12), {},
+              "column 'u_MV': unit 'MV' is not a voltage unit (V, mV, kV",
               "prefixes are case-sensitive: did you mean mV?");
-  ExpectError("T_MS,u_V,y_m\n" + Rows(12), {}, "column 'T_MS': unit 'MS' is not a time unit", "did you mean ms?");
-  ExpectError("t_s,u_V,y_UM\n" + Rows(12), {}, "unit 'UM' is not a length unit", "did you mean um?");
+  ExpectError("T_MS,u_V,y_m\n" + Rows(12), {}, "column 'T_MS': unit 'MS' is not a time unit",
+              "did you mean ms?");
+  ExpectError("t_s,u_V,y_UM\n" + Rows(12), {}, "unit 'UM' is not a length unit",
+              "did you mean um?");
   CsvOptions options;
   options.input_unit = "MV";
-  ExpectError("t_s,u,y_m\n" + Rows(12), options, "--input-unit 'MV' is not a voltage unit", "did you mean mV?");
+  ExpectError("t_s,u,y_m\n" + Rows(12), options, "--input-unit 'MV' is not a voltage unit",
+              "did you mean mV?");
   options.input_unit = "mV";
   const TempCsv csv("t_s,u,y_m\n" + Rows(12));
   ExpectNear(ReadRecord(csv.path(), options).u[3], 4e-3);
 }
 
 TEST(CsvReadRecordErrorTest, UnknownUnits) {
-  ExpectError("t_s,u_V,y_furlong\n" + Rows(12), {},
-              "line 1: column 'y_furlong': unit 'furlong' is not a length unit (m, mm, um, nm; or give "
-              "--output-unit)");
-  ExpectError("t_s,u_mA,y_m\n" + Rows(12), {}, "line 1: column 'u_mA': unit 'mA' is not a voltage unit");
+  ExpectError(
+      "t_s,u_V,y_furlong\n" + Rows(12), {},
+      "line 1: column 'y_furlong': unit 'furlong' is not a length unit (m, mm, um, nm; or give "
+      "--output-unit)");
+  ExpectError("t_s,u_mA,y_m\n" + Rows(12), {},
+              "line 1: column 'u_mA': unit 'mA' is not a voltage unit");
   ExpectError("t_s,u_V,y_ms\n" + Rows(12), {}, "column 'y_ms': unit 'ms' is not a length unit");
-  ExpectError("time [h],u_V,y_m\n" + Rows(12), {}, "column 'time [h]': unit 'h' is not a time unit");
+  ExpectError("time [h],u_V,y_m\n" + Rows(12), {},
+              "column 'time [h]': unit 'h' is not a time unit");
   CsvOptions options;
   options.output_unit = "parsec";
   ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "--output-unit 'parsec' is not a length unit");
   options.output_unit = "um";
-  ExpectError("t_s,u_V,y_nm\n" + Rows(12), options, "line 1: column 'y_nm' is in nm but --output-unit is 'um'");
+  ExpectError("t_s,u_V,y_nm\n" + Rows(12), options,
+              "line 1: column 'y_nm' is in nm but --output-unit is 'um'");
   CsvOptions by_name;
   by_name.input_column = "cmd_x";
-  ExpectError("t_s,cmd_x,y_m\n" + Rows(12), by_name, "column 'cmd_x': unit 'x' is not a voltage unit");
+  ExpectError("t_s,cmd_x,y_m\n" + Rows(12), by_name,
+              "column 'cmd_x': unit 'x' is not a voltage unit");
 }
 
 TEST(CsvReadRecordErrorTest, BadCellsNameLineAndColumn) {
@@ -403,8 +423,10 @@ TEST(CsvReadRecordErrorTest, BadCellsNameLineAndColumn) {
   ExpectError(head + "0.003,4,\n" + tail, {}, "line 5: column 'y_m': empty cell");
   ExpectError(head + "0.003,4,nan\n" + tail, {}, "line 5: column 'y_m': 'nan' is not finite");
   ExpectError(head + "0.003,inf,6\n" + tail, {}, "line 5: column 'u_V': 'inf' is not finite");
-  ExpectError(head + "0.003,4,-Infinity\n" + tail, {}, "line 5: column 'y_m': '-Infinity' is not finite");
-  ExpectError(head + "0.003,4,1e999\n" + tail, {}, "line 5: column 'y_m': '1e999' is out of the range");
+  ExpectError(head + "0.003,4,-Infinity\n" + tail, {},
+              "line 5: column 'y_m': '-Infinity' is not finite");
+  ExpectError(head + "0.003,4,1e999\n" + tail, {},
+              "line 5: column 'y_m': '1e999' is out of the range");
   ExpectError(head + "x,4,6\n" + tail, {}, "line 5: column 't_s': 'x' is not a number");
   ExpectError(head + "0.003,+-4,6\n" + tail, {}, "line 5: column 'u_V': '+-4' is not a number");
   ExpectError(head + "0.003,4\r,6\n" + tail, {}, "line 5: column 'u_V': '4\\x0D' is not a number");
@@ -423,7 +445,8 @@ TEST(CsvReadRecordErrorTest, WrongFieldCountsAndBlankLines) {
 
 TEST(CsvReadRecordErrorTest, TimeMustIncreaseStrictly) {
   ExpectError("t_s,u_V,y_m\n0,0,0\n0.002,0,0\n0.001,0,0\n" + Rows(12).substr(Rows(3).size()), {},
-              "line 4: time 0.001 s is not after 0.002 s on the previous row (time must increase strictly)");
+              "line 4: time 0.001 s is not after 0.002 s on the previous row (time must increase "
+              "strictly)");
   ExpectError("t_ms,u_V,y_m\n0,0,0\n1,0,0\n1,0,0\n" + Rows(12).substr(Rows(3).size()), {},
               "line 4: time 0.001 s is not after 0.001 s");
 }
@@ -433,8 +456,9 @@ TEST(CsvReadRecordErrorTest, NonUniformSamplingNamesTheWorstIntervalAndItsLine) 
   std::string content = "t_ms,u_V,y_m\n";
   for (int k = 0; k < 19; ++k) content += std::to_string(k < 6 ? k : k + 2) + ",0,0\n";
   CsvOptions options;
-  ExpectError(content, options, "line 8: non-uniform sampling: interval 0.003 s vs mean 0.00111111 s",
-              "(jitter 170% > jitter_tolerance 1%; set resample to interpolate onto a uniform grid)");
+  ExpectError(
+      content, options, "line 8: non-uniform sampling: interval 0.003 s vs mean 0.00111111 s",
+      "(jitter 170% > jitter_tolerance 1%; set resample to interpolate onto a uniform grid)");
   // A raised tolerance accepts it and reports the jitter.
   options.jitter_tolerance = 2.0;
   const TempCsv csv(content);
@@ -443,15 +467,17 @@ TEST(CsvReadRecordErrorTest, NonUniformSamplingNamesTheWorstIntervalAndItsLine) 
 
 TEST(CsvReadRecordErrorTest, MissingFile) {
   const fs::path missing = fs::temp_directory_path() / "piezotune_csv_test_does_not_exist.csv";
-  EXPECT_THAT([&] { ReadRecord(missing); },
-              ThrowsMessage<InputError>(HasSubstr(missing.string() + ": cannot open (No such file")));
+  EXPECT_THAT(
+      [&] { ReadRecord(missing); },
+      ThrowsMessage<InputError>(HasSubstr(missing.string() + ": cannot open (No such file")));
 }
 
 // ---- csv references ---------------------------------------------------------------------
 
 TEST(CsvReferenceTest, LoadsTimeAndReferenceIntoASpline) {
   std::string content = "t_ms,note,xd_um\n";
-  for (int k = 0; k <= 10; ++k) content += std::to_string(k * k) + ",a," + std::to_string(5 * k) + "\n";
+  for (int k = 0; k <= 10; ++k)
+    content += std::to_string(k * k) + ",a," + std::to_string(5 * k) + "\n";
   const TempCsv csv(content, "reference");
   Signal s = ParseSignal("csv:" + csv.file(), "--reference");
   LoadCsvReference(s);
@@ -477,8 +503,9 @@ TEST(CsvReferenceTest, AcceptsOtherReferenceNames) {
 TEST(CsvReferenceTest, TakesTheTimeAndOutputOptionsForItsColumnsAndUnits) {
   const TempCsv csv("stamp,xd\n0,1\n1,2\n2,3\n", "reference");
   Signal s = ParseSignal("csv:" + csv.file(), "--reference");
-  EXPECT_THAT([&] { LoadCsvReference(s); },
-              ThrowsMessage<InputError>(AllOf(HasSubstr("no time column"), HasSubstr("--time-col"))));
+  EXPECT_THAT(
+      [&] { LoadCsvReference(s); },
+      ThrowsMessage<InputError>(AllOf(HasSubstr("no time column"), HasSubstr("--time-col"))));
   CsvOptions options;
   options.time_column = "stamp";
   EXPECT_THAT([&] { LoadCsvReference(s, options); },
@@ -497,16 +524,19 @@ TEST(CsvReferenceTest, ReportsBadFilesWithFileAndLine) {
   const TempCsv missing_column("t_s,u_V\n0,1\n1,2\n", "reference");
   Signal s = ParseSignal("csv:" + missing_column.file(), "--reference");
   EXPECT_THAT([&] { LoadCsvReference(s); },
-              ThrowsMessage<InputError>(AllOf(HasSubstr(missing_column.file() + ": line 1: no reference column"),
-                                              HasSubstr("xd, x_d, reference"))));
+              ThrowsMessage<InputError>(
+                  AllOf(HasSubstr(missing_column.file() + ": line 1: no reference column"),
+                        HasSubstr("xd, x_d, reference"))));
   const TempCsv backwards("t_s,xd_m\n0,1\n2,2\n1,3\n", "reference");
   s = ParseSignal("csv:" + backwards.file(), "--reference");
   EXPECT_THAT([&] { LoadCsvReference(s); },
-              ThrowsMessage<InputError>(HasSubstr(backwards.file() + ": line 4: time 1 s is not after 2 s")));
+              ThrowsMessage<InputError>(
+                  HasSubstr(backwards.file() + ": line 4: time 1 s is not after 2 s")));
   const TempCsv one_row("t_s,xd_m\n0,1\n", "reference");
   s = ParseSignal("csv:" + one_row.file(), "--reference");
-  EXPECT_THAT([&] { LoadCsvReference(s); },
-              ThrowsMessage<InputError>(HasSubstr(one_row.file() + ": 1 samples, at least 2 needed")));
+  EXPECT_THAT(
+      [&] { LoadCsvReference(s); },
+      ThrowsMessage<InputError>(HasSubstr(one_row.file() + ": 1 samples, at least 2 needed")));
   Signal empty;
   empty.kind = SignalKind::kCsv;
   EXPECT_THROW(LoadCsvReference(empty), InputError);
@@ -515,7 +545,8 @@ TEST(CsvReferenceTest, ReportsBadFilesWithFileAndLine) {
 // ---- real data ---------------------------------------------------------------------------
 
 TEST(CsvRealDataTest, ReadsTheYan9aPiezoRecord) {
-  const fs::path file = fs::path(PIEZOTUNE_SOURCE_DIR) / "data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
+  const fs::path file =
+      fs::path(PIEZOTUNE_SOURCE_DIR) / "data/yan9a/piezo_yan9a_P885_identification_1Hz.csv";
   ASSERT_TRUE(fs::exists(file)) << file << " is bundled with the project";
   CsvOptions options;
   options.time_unit = "s";  // the README: t in s, u in V, y in um, no units in the header

@@ -4,12 +4,12 @@
 // -pedantic (tests/CMakeLists.txt). Here it drives the project's own plant in closed loop,
 // through the project's sensor, and its commands are compared sample by sample with
 // SimulateScenario's over 10^5 samples.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -47,25 +47,29 @@ struct Comparison {
 // Runs the C controller in the loop: step_at with the reference at t_k - d_c Ts for the
 // first `given` samples, then step (which takes it from the earlier samples' references).
 Comparison RunC(const Scenario& s, int column, const Trace& simulated, std::int64_t given) {
-  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(s.plant), s.sample_time);
+  const DiscretePlant<double> plant(PlantCoefficients<double>::FromParameters(s.plant),
+                                    s.sample_time);
   PlantState<double> x;
   Sensor sensor(s.measurement, s.seed);
   variants_state c;
   variants_init(&c, column);
   const double shift = s.variant.feedback_shift() * s.sample_time;
   Comparison out;
-  for (std::int64_t k = 0; k < s.num_samples() && k < static_cast<std::int64_t>(simulated.size()); ++k) {
+  for (std::int64_t k = 0; k < s.num_samples() && k < static_cast<std::int64_t>(simulated.size());
+       ++k) {
     const double t = static_cast<double>(k) * s.sample_time;
     const SignalSample r = s.reference.Evaluate(t);
     const SignalSample fb = shift > 0.0 ? s.reference.Evaluate(t - shift) : r;
     const double y = sensor.Measure(x.q[0]);
-    const double v = k < given
-                         ? variants_step_at(&c, y, r.value, r.rate, r.acceleration, fb.value, fb.rate)
-                         : variants_step(&c, y, r.value, r.rate, r.acceleration);
+    const double v =
+        k < given ? variants_step_at(&c, y, r.value, r.rate, r.acceleration, fb.value, fb.rate)
+                  : variants_step(&c, y, r.value, r.rate, r.acceleration);
     const auto index = static_cast<std::size_t>(k);
-    out.max_relative_u_cmd = std::max(out.max_relative_u_cmd, std::abs(c.u_cmd - simulated.u_cmd[index]) /
-                                                                  std::max(std::abs(simulated.u_cmd[index]), 1.0));
-    out.max_abs_u_applied = std::max(out.max_abs_u_applied, std::abs(v - simulated.u_applied[index]));
+    out.max_relative_u_cmd =
+        std::max(out.max_relative_u_cmd, std::abs(c.u_cmd - simulated.u_cmd[index]) /
+                                             std::max(std::abs(simulated.u_cmd[index]), 1.0));
+    out.max_abs_u_applied =
+        std::max(out.max_abs_u_applied, std::abs(v - simulated.u_applied[index]));
     plant.Step(x, v);
     ++out.samples;
   }
@@ -121,9 +125,10 @@ TEST_F(ExportCTest, StepTakesTheFeedbackReferenceFromEarlierSamples) {
     Trace trace;
     SimulateScenario(s, &trace);
     const double d = s.variant.feedback_shift();
-    const Comparison c = RunC(s, static_cast<int>(i), trace, static_cast<std::int64_t>(std::ceil(d)));
-    std::printf("%-46s d_c %-4g max |du_cmd|/max(|u|,1 V) %.3g, max |dv| %.3g V\n", column.name.c_str(), d,
-                c.max_relative_u_cmd, c.max_abs_u_applied);
+    const Comparison c =
+        RunC(s, static_cast<int>(i), trace, static_cast<std::int64_t>(std::ceil(d)));
+    std::printf("%-46s d_c %-4g max |du_cmd|/max(|u|,1 V) %.3g, max |dv| %.3g V\n",
+                column.name.c_str(), d, c.max_relative_u_cmd, c.max_abs_u_applied);
     if (d == 0.0 || s.reference.kind == SignalKind::kStep) {
       EXPECT_LE(c.max_relative_u_cmd, 1e-12) << "d_c = " << d;
     } else if (d == std::floor(d)) {
@@ -155,7 +160,8 @@ TEST_F(ExportCTest, TheApiNamesColumnsAndLimits) {
 // Two exports with different prefixes in one program: the paper's Table 2 (second_*) beside
 // the variants, each with its own constants.
 TEST(ExportCTwoPrefixesTest, TwoExportsLinkIntoOneProgram) {
-  const GainTable paper = ReadGainTable(std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_table2.json");
+  const GainTable paper =
+      ReadGainTable(std::string(PIEZOTUNE_SOURCE_DIR) + "/data/paper_table2.json");
   ASSERT_EQ(SECOND_NUM_COLUMNS, static_cast<int>(paper.columns.size()));
   EXPECT_EQ(second_column_index("10Hz"), 1);
   second_state a;

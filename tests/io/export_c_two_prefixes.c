@@ -18,13 +18,17 @@ int main(void) {
   variants_init(&b, variants_column_index("lyapunov_reference_ff_implicit_aligned_half"));
   for (k = 0; k < 1000; ++k) {
     const double w = 2.0 * pi * 10.0, t = k * ts;
-    const double xd = 5e-5 * sin(w * t), xd1 = 5e-5 * w * cos(w * t), xd2 = -5e-5 * w * w * sin(w * t);
+    const double xd = 5e-5 * sin(w * t), xd1 = 5e-5 * w * cos(w * t),
+                 xd2 = -5e-5 * w * w * sin(w * t);
     va = second_step(&a, ya, xd, xd1, xd2);
     vb = variants_step(&b, yb, xd, xd1, xd2);
     ya += 0.2 * (6.8e-6 * va - ya);
     yb += 0.2 * (6.8e-6 * vb - yb);
   }
-  printf("second: %d columns, v = %.6g V; variants: %d columns, v = %.6g V\n", SECOND_NUM_COLUMNS, va,
-         VARIANTS_NUM_COLUMNS, vb);
-  return isfinite(va) && isfinite(vb) && fabs(va) <= second_u_max(0) && fabs(vb) <= variants_u_max(0) ? 0 : 1;
+  printf("second: %d columns, v = %.6g V; variants: %d columns, v = %.6g V\n", SECOND_NUM_COLUMNS,
+         va, VARIANTS_NUM_COLUMNS, vb);
+  return isfinite(va) && isfinite(vb) && fabs(va) <= second_u_max(0) &&
+                 fabs(vb) <= variants_u_max(0)
+             ? 0
+             : 1;
 }

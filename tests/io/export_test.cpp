@@ -3,15 +3,15 @@
 // header, MATLAB and CSV texts parse back to the same numbers.
 #include "piezotune/io/export.hpp"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <map>
 #include <regex>
 #include <sstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "../test_support.hpp"
 #include "piezotune/error.hpp"
@@ -57,10 +57,11 @@ GainTable ThroughFile(const GainTable& table, const TempDir& dir) {
 }
 
 std::map<std::string, double> Numbers(const GainTable& t, const GainColumn& c) {
-  return {{"beta", c.gains.beta},       {"alpha", c.gains.alpha}, {"lambda1", c.gains.lambda1},
-          {"lambda2", c.gains.lambda2}, {"gamma", c.gains.gamma}, {"theta_max", c.gains.theta_max},
-          {"sample_time", t.sample_time}, {"saturation", t.saturation.scale()}, {"u_min", t.saturation.min},
-          {"u_max", t.saturation.max}};
+  return {{"beta", c.gains.beta},         {"alpha", c.gains.alpha},
+          {"lambda1", c.gains.lambda1},   {"lambda2", c.gains.lambda2},
+          {"gamma", c.gains.gamma},       {"theta_max", c.gains.theta_max},
+          {"sample_time", t.sample_time}, {"saturation", t.saturation.scale()},
+          {"u_min", t.saturation.min},    {"u_max", t.saturation.max}};
 }
 
 // Bit-exact comparison of doubles (EXPECT_EQ on doubles is exact; this names the field).
@@ -87,7 +88,8 @@ TEST(ExportTest, HeaderNumbersParseBackToTheJsonValuesBitForBit) {
   const std::string header = ExportGainTable(table, ExportFormat::kCHeader, "gains.json");
   // Each struct: "static const piezotune_gains piezotune_gains_<id> ... = {", then one
   // "  <value>,  /* <field> */" line per field, then "};".
-  const std::regex open(R"(static const piezotune_gains (piezotune_gains_\w+) PIEZOTUNE_UNUSED = \{)");
+  const std::regex open(
+      R"(static const piezotune_gains (piezotune_gains_\w+) PIEZOTUNE_UNUSED = \{)");
   const std::regex field(R"(^  (.*),\s*/\* (\w+) \*/$)");
   std::istringstream in(header);
   std::vector<std::map<std::string, std::string>> blocks;
@@ -191,12 +193,11 @@ void CheckCompiledOutput(const std::string& output, const GainTable& table) {
   }
   ASSERT_EQ(values.size(), 12u * table.columns.size()) << output;
   const Variant& v = table.variant;
-  const std::string codes = std::to_string(ExportCode(v.control_law)) + " " +
-                            std::to_string(ExportCode(v.nominal_term)) + " " +
-                            (v.hysteresis_feedforward ? "1 " : "0 ") +
-                            std::to_string(ExportCode(v.observer_model)) + " " +
-                            std::to_string(ExportCode(v.discretization)) + " " +
-                            std::to_string(v.substeps);
+  const std::string codes =
+      std::to_string(ExportCode(v.control_law)) + " " + std::to_string(ExportCode(v.nominal_term)) +
+      " " + (v.hysteresis_feedforward ? "1 " : "0 ") +
+      std::to_string(ExportCode(v.observer_model)) + " " +
+      std::to_string(ExportCode(v.discretization)) + " " + std::to_string(v.substeps);
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const int index = static_cast<int>(i);
     EXPECT_EQ(values[std::pair(index, std::string("name"))], table.columns[i].name);
@@ -218,10 +219,14 @@ TEST(ExportTest, HeaderCompilesAsC99AndCxxWithWarningsAsErrorsAndCarriesExactVal
     WriteText(dir / "print.c", kPrintProgram);
     WriteText(dir / "print.cpp", kPrintProgram);
     // Two inclusions in one unit: the include guard must hold.
-    WriteText(dir / "twice.c", "#include \"gains.h\"\n#include \"gains.h\"\nint main(void) { return 0; }\n");
+    WriteText(dir / "twice.c",
+              "#include \"gains.h\"\n#include \"gains.h\"\nint main(void) { return 0; }\n");
     const std::string strict = "-Wall -Wextra -Werror -pedantic";
-    CheckCompiledOutput(CompileAndRun(PIEZOTUNE_C_COMPILER, "-std=c99 " + strict, dir / "print.c", dir), table);
-    CheckCompiledOutput(CompileAndRun(PIEZOTUNE_CXX_COMPILER, "-std=c++11 " + strict, dir / "print.cpp", dir), table);
+    CheckCompiledOutput(
+        CompileAndRun(PIEZOTUNE_C_COMPILER, "-std=c99 " + strict, dir / "print.c", dir), table);
+    CheckCompiledOutput(
+        CompileAndRun(PIEZOTUNE_CXX_COMPILER, "-std=c++11 " + strict, dir / "print.cpp", dir),
+        table);
     // Unused constants must not warn even with the strictest unused-variable level.
     CompileAndRun(PIEZOTUNE_C_COMPILER, "-std=c99 " + strict + " -Wunused-const-variable=2",
                   dir / "twice.c", dir);
@@ -262,7 +267,9 @@ TEST(ExportTest, MatlabScriptDefinesTheSameValues) {
   EXPECT_EQ(fields[ids[0]]["has_theta_bound"], "true");
   EXPECT_EQ(fields[ids[1]]["has_theta_bound"], "false");
   EXPECT_EQ(fields[ids[1]]["name"], "'30 Hz \"fast\"?'");
-  EXPECT_THAT(script, HasSubstr("piezotune_gain_columns = {piezotune_gains_1Hz, piezotune_gains_30_Hz__fast__};"));
+  EXPECT_THAT(
+      script,
+      HasSubstr("piezotune_gain_columns = {piezotune_gains_1Hz, piezotune_gains_30_Hz__fast__};"));
 }
 
 TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
@@ -275,20 +282,28 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
   std::getline(in, row1);
   std::getline(in, row2);
   EXPECT_FALSE(std::getline(in, extra));
-  EXPECT_EQ(header,
-            "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_min_V,u_max_V,"
-            "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
-            "delay_compensation,compensated_delay,harmonics,harmonic_gain,harmonic_phase,frequency_Hz");
+  EXPECT_EQ(
+      header,
+      "name,reference,beta,alpha,lambda1,lambda2,gamma,theta_max_m,sample_time_s,saturation_V,u_"
+      "min_V,u_max_V,"
+      "control_law,nominal_term,hysteresis_feedforward,observer_model,discretization,substeps,"
+      "delay_compensation,compensated_delay,harmonics,harmonic_gain,harmonic_phase,frequency_Hz");
   auto split = [](const std::string& line) {
     std::vector<std::string> cells;
     std::string cell;
     bool quoted = false;
     for (std::size_t i = 0; i < line.size(); ++i) {
       const char ch = line[i];
-      if (quoted && ch == '"' && i + 1 < line.size() && line[i + 1] == '"') { cell += '"'; ++i; }
-      else if (ch == '"') quoted = !quoted;
-      else if (ch == ',' && !quoted) { cells.push_back(cell); cell.clear(); }
-      else cell += ch;
+      if (quoted && ch == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (ch == '"')
+        quoted = !quoted;
+      else if (ch == ',' && !quoted) {
+        cells.push_back(cell);
+        cell.clear();
+      } else
+        cell += ch;
     }
     cells.push_back(cell);
     return cells;
@@ -303,7 +318,8 @@ TEST(ExportTest, CsvHasOneRowPerColumnWithTheSameValues) {
   for (std::size_t i = 0; i < 2; ++i) {
     const auto& cells = i == 0 ? first : second;
     const auto want = Numbers(table, table.columns[i]);
-    for (std::size_t k = 0; k < 10; ++k) ExpectSameBits(ParseNumber(cells[2 + k]), want.at(keys[k]), keys[k]);
+    for (std::size_t k = 0; k < 10; ++k)
+      ExpectSameBits(ParseNumber(cells[2 + k]), want.at(keys[k]), keys[k]);
     EXPECT_EQ(cells[12], "lyapunov");
     EXPECT_EQ(cells[17], "1");
   }
@@ -327,8 +343,9 @@ TEST(ExportTest, RefusesClashingIdentifiersAndNonFiniteGains) {
   t.columns[1].name = "1Hz?";  // -> 1Hz_
   t.columns.push_back(t.columns[1]);
   t.columns[2].name = "1Hz!";  // -> 1Hz_ as well
-  EXPECT_THAT([&] { ExportGainTable(t, ExportFormat::kCHeader, "g.json"); },
-              ::testing::ThrowsMessage<InputError>(HasSubstr("columns '1Hz?' and '1Hz!' both export")));
+  EXPECT_THAT(
+      [&] { ExportGainTable(t, ExportFormat::kCHeader, "g.json"); },
+      ::testing::ThrowsMessage<InputError>(HasSubstr("columns '1Hz?' and '1Hz!' both export")));
   GainTable n = AwkwardTable();
   n.columns[0].gains.alpha = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THAT([&] { ExportGainTable(n, ExportFormat::kCsv, "g.json"); },
@@ -337,8 +354,8 @@ TEST(ExportTest, RefusesClashingIdentifiersAndNonFiniteGains) {
   c.columns[0].name = "tab\there";
   EXPECT_THAT([&] { ExportGainTable(c, ExportFormat::kMatlab, "g.json"); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("control character")));
-  EXPECT_THAT([] { ParseExportFormat("xml"); },
-              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("json, c-header, matlab, csv")));
+  EXPECT_THAT([] { ParseExportFormat("xml"); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                                    HasSubstr("json, c-header, matlab, csv")));
 }
 
 }  // namespace
@@ -376,8 +393,10 @@ TEST(GainTableVersionTest, AVersionOneTableStillReadsAndAColumnVariantRoundTrips
   EXPECT_EQ(back.variant_of(back.columns[1]).nominal_term, NominalTerm::kNone);
   EXPECT_EQ(back.variant_of(back.columns[1]).delay_compensation, DelayCompensation::kAligned);
   EXPECT_EQ(back.variant_of(back.columns[1]).compensated_delay, 1);
-  EXPECT_EQ(ScenarioForColumn(PlantParameters{}, back, back.columns[1]).variant.compensated_delay, 1);
-  EXPECT_EQ(ScenarioForColumn(PlantParameters{}, back, back.columns[0]).variant.nominal_term, NominalTerm::kReference);
+  EXPECT_EQ(ScenarioForColumn(PlantParameters{}, back, back.columns[1]).variant.compensated_delay,
+            1);
+  EXPECT_EQ(ScenarioForColumn(PlantParameters{}, back, back.columns[0]).variant.nominal_term,
+            NominalTerm::kReference);
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 #include "piezotune/io/progress.hpp"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 namespace piezotune {
 namespace {
@@ -35,7 +35,7 @@ TEST(ProgressTest, PlainLinesArePeriodicWithEtaFromTheMeanRate) {
     clock.now += 1.0;
     progress.Update(4);  // before line_interval (5 s): nothing
     EXPECT_EQ(out.str(), "");
-    clock.now += 9.0;    // 10 s elapsed, 10 of 40 done: 30 s to go at the mean rate
+    clock.now += 9.0;  // 10 s elapsed, 10 of 40 done: 30 s to go at the mean rate
     progress.Update(10, "best 1.2e-02");
     EXPECT_EQ(out.str(), "tune: 10/40 (25%), 10.0 s elapsed, ETA 30.0 s, best 1.2e-02\n");
     clock.now += 1.0;
@@ -57,7 +57,7 @@ TEST(ProgressTest, TerminalRedrawsOneLineWithABar) {
   const std::string text = out.str();
   EXPECT_THAT(text, HasSubstr("\rverify [#####-----]  50%"));
   EXPECT_EQ(text.back(), '\n');  // Finish ends the terminal line
-  progress.Finish();            // once only
+  progress.Finish();             // once only
   EXPECT_EQ(out.str(), text);
 }
 

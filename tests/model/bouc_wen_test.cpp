@@ -1,10 +1,10 @@
 #include "piezotune/model/bouc_wen.hpp"
 
-#include <cmath>
-#include <numbers>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
 
 #include "piezotune/model/plant_parameters.hpp"
 
@@ -19,7 +19,8 @@ double IntegrateJump(double h, double dv, double A, double B, double C) {
   const double dw = dv / kSteps;
   auto f = [&](double hh) { return A - B * s * hh - C * std::abs(hh); };
   for (int i = 0; i < kSteps; ++i) {
-    const double k1 = f(h), k2 = f(h + 0.5 * dw * k1), k3 = f(h + 0.5 * dw * k2), k4 = f(h + dw * k3);
+    const double k1 = f(h), k2 = f(h + 0.5 * dw * k1), k3 = f(h + 0.5 * dw * k2),
+                 k4 = f(h + dw * k3);
     h += dw / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
   }
   return h;
@@ -32,7 +33,8 @@ TEST(BoucWenJumpTest, MatchesFineIntegrationOnBothBranchesAndAcrossZero) {
   constexpr double kTolerance = 1e-13;  // [m]
   for (double h0 : {0.0, 3e-6, -3e-6, 9e-6, -9e-6}) {
     for (double dv : {0.5, -0.5, 4.0, -4.0, 20.0, -20.0}) {
-      EXPECT_NEAR(BoucWenJump(h0, dv, p.A, p.B, p.C), IntegrateJump(h0, dv, p.A, p.B, p.C), kTolerance)
+      EXPECT_NEAR(BoucWenJump(h0, dv, p.A, p.B, p.C), IntegrateJump(h0, dv, p.A, p.B, p.C),
+                  kTolerance)
           << "h0 = " << h0 << ", dv = " << dv;
     }
   }
@@ -89,8 +91,8 @@ TEST(BoucWenJumpTest, LoopClosesUnderPeriodicInput) {
   for (int i = 0; i < kPerCycle; ++i) worst = std::max(worst, std::abs(cycle2[i] - cycle3[i]));
   // Loop width at v = 0: ascending (k = 0) vs descending (k = N/2) branch.
   width = std::abs(cycle3[0] - cycle3[kPerCycle / 2]);
-  EXPECT_LT(worst, 1e-15);          // closed to rounding
-  EXPECT_GT(width, 1e-6);           // and it is a real loop, not a line
+  EXPECT_LT(worst, 1e-15);  // closed to rounding
+  EXPECT_GT(width, 1e-6);   // and it is a real loop, not a line
 }
 
 }  // namespace

@@ -1,13 +1,12 @@
 #include "piezotune/model/discrete_plant.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <numbers>
 #include <vector>
-
-#include <gtest/gtest.h>
-
 
 namespace piezotune {
 namespace {
@@ -48,7 +47,8 @@ void OracleStep(OracleState& s, const PlantParameters& p, double v, double ts) {
     return r;
   };
   std::vector<double> q(n);
-  q[0] = s.x; q[1] = s.xd;
+  q[0] = s.x;
+  q[1] = s.xd;
   for (int i = 0; i < nc; ++i) q[2 + i] = s.c[i];
   const double dt = ts / kOracleSubsteps;
   std::vector<double> tmp(n);
@@ -62,7 +62,8 @@ void OracleStep(OracleState& s, const PlantParameters& p, double v, double ts) {
     const auto k4 = rate(tmp);
     for (int i = 0; i < n; ++i) q[i] += dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
   }
-  s.x = q[0]; s.xd = q[1];
+  s.x = q[0];
+  s.xd = q[1];
   for (int i = 0; i < nc; ++i) s.c[i] = q[2 + i];
 }
 
@@ -84,7 +85,8 @@ Comparison Compare(const PlantParameters& p, const std::vector<double>& v, doubl
     max_dh = std::max(max_dh, std::abs(exact.h - oracle.h));
     max_h = std::max(max_h, std::abs(oracle.h));
   }
-  std::printf("exact vs RK4 oracle: max relative error x %.2e, h %.2e\n", max_dx / max_x, max_dh / max_h);
+  std::printf("exact vs RK4 oracle: max relative error x %.2e, h %.2e\n", max_dx / max_x,
+              max_dh / max_h);
   return {max_dx / max_x, max_dh / max_h};
 }
 
@@ -122,7 +124,8 @@ TEST(DiscretePlantTest, MatchesOracleOnSaturatingChatteringInput) {
   const PlantParameters plant;
   std::vector<double> u_applied(kOneSecond);
   for (int k = 0; k < kOneSecond; ++k)
-    u_applied[k] = plant.U.clamp(12.0 * std::sin(2 * std::numbers::pi * 10.0 * k * kTs) + (k % 2 ? 3.0 : -3.0));
+    u_applied[k] = plant.U.clamp(12.0 * std::sin(2 * std::numbers::pi * 10.0 * k * kTs) +
+                                 (k % 2 ? 3.0 : -3.0));
   // Chatter: the voltage reverses direction from one sample to the next many times per
   // reference period (a smooth 10 Hz input reverses 20 times a second).
   int reversals = 0, saturated = 0;
@@ -143,7 +146,8 @@ TEST(DiscretePlantTest, NonFiniteCoefficientsGiveNaNNotUndefinedBehaviour) {
   // What an optimiser's trial point can hand the plant (a = 0, inf or NaN):
   // the propagation is then undefined, and the state must come out NaN (diverged, a
   // failed residual), not from an integer overflow in the scaling (found by UBSan).
-  for (const double a : {0.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+  for (const double a :
+       {0.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
     PlantCoefficients<double> c = PlantCoefficients<double>::FromParameters(PlantParameters{});
     c.a = a;
     const DiscretePlant<double> plant(c, 2e-4);

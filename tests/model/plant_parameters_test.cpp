@@ -21,7 +21,8 @@ TEST(PlantParametersTest, RejectsUnboundedBoucWen) {
   p.B = 0.04;
   p.C = 0.0411;
   EXPECT_THAT([&] { p.Validate(); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr("PlantParameters::B = 0.04. Violated constraint: B > |C|")));
+              ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("PlantParameters::B = 0.04. Violated constraint: B > |C|")));
   p.B = 0.0411;  // equality is unbounded too
   EXPECT_THAT([&] { p.Validate(); }, ThrowsMessage<std::invalid_argument>(HasSubstr("B > |C|")));
   p.B = 0.05;
@@ -32,17 +33,19 @@ TEST(PlantParametersTest, RejectsUnboundedBoucWen) {
 TEST(PlantParametersTest, RejectsNonPositiveFieldsByName) {
   for (const char* field : {"a", "b", "dp", "U"}) {
     PlantParameters p;
-    double* target = std::string(field) == "a" ? &p.a : std::string(field) == "b" ? &p.b
-                   : std::string(field) == "dp" ? &p.dp : nullptr;
+    double* target = std::string(field) == "a"    ? &p.a
+                     : std::string(field) == "b"  ? &p.b
+                     : std::string(field) == "dp" ? &p.dp
+                                                  : nullptr;
     if (!target) p.U = 0.0;
     if (target) *target = 0.0;
-    EXPECT_THAT([&] { p.Validate(); },
-                ThrowsMessage<std::invalid_argument>(HasSubstr(std::string("PlantParameters::") + field + " = 0")));
+    EXPECT_THAT([&] { p.Validate(); }, ThrowsMessage<std::invalid_argument>(HasSubstr(
+                                           std::string("PlantParameters::") + field + " = 0")));
   }
   PlantParameters p;
   p.creep = {{-1.0, 1e-7}};
-  EXPECT_THAT([&] { p.Validate(); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr("PlantParameters::creep[0].tau = -1")));
+  EXPECT_THAT([&] { p.Validate(); }, ThrowsMessage<std::invalid_argument>(
+                                         HasSubstr("PlantParameters::creep[0].tau = -1")));
 }
 
 }  // namespace

@@ -2,6 +2,10 @@
 // ulps against glibc's long double functions (64-bit significands, so the reference is
 // 2^-11 ulp of a double from the true value) over 10^6 arguments each, spread over the
 // ranges the loop uses, and the special values.
+#include "piezotune/model/portable_math.hpp"
+
+#include <gtest/gtest.h>
+
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -11,9 +15,6 @@
 #include <random>
 #include <string>
 
-#include <gtest/gtest.h>
-
-#include "piezotune/model/portable_math.hpp"
 #include "piezotune/model/scalar.hpp"
 #include "piezotune/sim/random.hpp"
 
@@ -59,10 +60,14 @@ auto LogUniform(double lo, double hi, bool signed_) {
 TEST(PortableMathTest, ExpIsWithinTwoUlps) {
   auto ours = [](double x) { return math::Exp<double, O>(x); };
   auto theirs = [](long double x) { return std::exp(x); };
-  EXPECT_LE(MaxUlps("exp, |x| in [1e-12, 700]", LogUniform(-12, std::log10(700.0), true), ours, theirs), 2.0);
-  EXPECT_LE(MaxUlps("exp, x in [-1, 1]", [](auto& r) { return std::uniform_real_distribution<double>(-1, 1)(r); },
-                    ours, theirs),
-            2.0);
+  EXPECT_LE(
+      MaxUlps("exp, |x| in [1e-12, 700]", LogUniform(-12, std::log10(700.0), true), ours, theirs),
+      2.0);
+  EXPECT_LE(
+      MaxUlps(
+          "exp, x in [-1, 1]",
+          [](auto& r) { return std::uniform_real_distribution<double>(-1, 1)(r); }, ours, theirs),
+      2.0);
   EXPECT_EQ(ours(0.0), 1.0);
   EXPECT_EQ(ours(-kInf), 0.0);
   EXPECT_EQ(ours(kInf), kInf);
@@ -85,7 +90,8 @@ TEST(PortableMathTest, ExpShortcutGivesTheGeneralPathsBits) {
               std::bit_cast<std::uint64_t>(math::detail::ExpReduced<double, O>(x)))
         << "x = " << x;
   }
-  for (const double x : {0.0, -0.0, std::nextafter(0.34, 0.0), -std::nextafter(0.34, 0.0), 4.9e-324})
+  for (const double x :
+       {0.0, -0.0, std::nextafter(0.34, 0.0), -std::nextafter(0.34, 0.0), 4.9e-324})
     EXPECT_EQ(std::bit_cast<std::uint64_t>(math::Exp<double, O>(x)),
               std::bit_cast<std::uint64_t>(math::detail::ExpReduced<double, O>(x)));
 }
@@ -98,7 +104,8 @@ TEST(PortableMathTest, RoundFromATruncationIsStdRound) {
     static double CopySign(double m, double s) { return std::copysign(m, s); }
   };
   auto same = [](double x) {
-    return std::bit_cast<std::uint64_t>(math::Round<double, TruncOps>(x)) == std::bit_cast<std::uint64_t>(std::round(x));
+    return std::bit_cast<std::uint64_t>(math::Round<double, TruncOps>(x)) ==
+           std::bit_cast<std::uint64_t>(std::round(x));
   };
   std::mt19937_64 random(29);
   for (int i = 0; i < kArguments; ++i) {
@@ -107,9 +114,9 @@ TEST(PortableMathTest, RoundFromATruncationIsStdRound) {
     for (const double v : {x, half, std::nextafter(half, 0.0), std::nextafter(half, kInf), -half})
       ASSERT_TRUE(same(v)) << "x = " << v;
   }
-  for (const double v : {0.0, -0.0, 0.5, -0.5, 0x1.fffffffffffffp-2, -0x1.fffffffffffffp-2, 1.5, 2.5, -2.5,
-                         0x1p51 + 0.5, 0x1p52 - 0.5, 0x1p52 + 1.0, 0x1p53 + 2.0, kInf, -kInf,
-                         std::numeric_limits<double>::max(), 4.9e-324, -0.3})
+  for (const double v : {0.0, -0.0, 0.5, -0.5, 0x1.fffffffffffffp-2, -0x1.fffffffffffffp-2, 1.5,
+                         2.5, -2.5, 0x1p51 + 0.5, 0x1p52 - 0.5, 0x1p52 + 1.0, 0x1p53 + 2.0, kInf,
+                         -kInf, std::numeric_limits<double>::max(), 4.9e-324, -0.3})
     EXPECT_TRUE(same(v)) << "x = " << v;
   EXPECT_TRUE(std::isnan(math::Round<double, TruncOps>(std::nan(""))));
 }
@@ -118,13 +125,17 @@ TEST(PortableMathTest, LogIsWithinOneUlp) {
   auto ours = [](double x) { return math::Log<double, O>(x); };
   auto theirs = [](long double x) { return std::log(x); };
   EXPECT_LE(MaxUlps("log, x in [1e-300, 1e300]", LogUniform(-300, 300, false), ours, theirs), 1.0);
-  EXPECT_LE(MaxUlps("log, x in [0.5, 2]", [](auto& r) { return std::uniform_real_distribution<double>(0.5, 2)(r); },
-                    ours, theirs),
-            1.0);
+  EXPECT_LE(
+      MaxUlps(
+          "log, x in [0.5, 2]",
+          [](auto& r) { return std::uniform_real_distribution<double>(0.5, 2)(r); }, ours, theirs),
+      1.0);
   // Box-Muller's u1 = 1 - k 2^-53.
-  EXPECT_LE(MaxUlps("log, x = 1 - k 2^-53",
-                    [](auto& r) { return 1.0 - static_cast<double>(r() >> 11) * 0x1.0p-53; }, ours, theirs),
-            1.0);
+  EXPECT_LE(
+      MaxUlps(
+          "log, x = 1 - k 2^-53",
+          [](auto& r) { return 1.0 - static_cast<double>(r() >> 11) * 0x1.0p-53; }, ours, theirs),
+      1.0);
   EXPECT_EQ(ours(1.0), 0.0);
   EXPECT_FALSE(std::signbit(ours(1.0)));
   EXPECT_EQ(ours(0.0), -kInf);
@@ -138,9 +149,11 @@ TEST(PortableMathTest, LogIsWithinOneUlp) {
 TEST(PortableMathTest, Log1pIsWithinThreeUlps) {
   auto ours = [](double x) { return math::Log1p<double, O>(x); };
   auto theirs = [](long double x) { return std::log1p(x); };
-  EXPECT_LE(MaxUlps("log1p, x in [-1, 1]", [](auto& r) { return std::uniform_real_distribution<double>(-1, 1)(r); },
-                    ours, theirs),
-            3.0);
+  EXPECT_LE(
+      MaxUlps(
+          "log1p, x in [-1, 1]",
+          [](auto& r) { return std::uniform_real_distribution<double>(-1, 1)(r); }, ours, theirs),
+      3.0);
   EXPECT_LE(MaxUlps("log1p, |x| in [1e-20, 1]", LogUniform(-20, 0, true), ours, theirs), 3.0);
   EXPECT_LE(MaxUlps("log1p, x in [1, 1e300]", LogUniform(0, 300, false), ours, theirs), 3.0);
   EXPECT_EQ(ours(0.0), 0.0);
@@ -153,15 +166,21 @@ TEST(PortableMathTest, Log1pIsWithinThreeUlps) {
 TEST(PortableMathTest, TanhIsWithinThreeAndAHalfUlps) {
   auto ours = [](double x) { return math::Tanh<double, O>(x); };
   auto theirs = [](long double x) { return std::tanh(x); };
-  EXPECT_LE(MaxUlps("tanh, x in [-3, 3]", [](auto& r) { return std::uniform_real_distribution<double>(-3, 3)(r); },
-                    ours, theirs),
-            3.5);
-  EXPECT_LE(MaxUlps("tanh, |x| in [1e-300, 30]", LogUniform(-300, std::log10(30.0), true), ours, theirs), 3.5);
+  EXPECT_LE(
+      MaxUlps(
+          "tanh, x in [-3, 3]",
+          [](auto& r) { return std::uniform_real_distribution<double>(-3, 3)(r); }, ours, theirs),
+      3.5);
+  EXPECT_LE(
+      MaxUlps("tanh, |x| in [1e-300, 30]", LogUniform(-300, std::log10(30.0), true), ours, theirs),
+      3.5);
   // The series below 2^-10 (the controller's argument, a tracking error in metres), and
   // both sides of where it takes over.
-  EXPECT_LE(MaxUlps("tanh, |x| in [1e-12, 2^-10]", LogUniform(-12, std::log10(0x1p-10), true), ours, theirs), 1.0);
-  EXPECT_LE(MaxUlps("tanh, |x| in [2^-12, 2^-8]", LogUniform(std::log10(0x1p-12), std::log10(0x1p-8), true), ours,
+  EXPECT_LE(MaxUlps("tanh, |x| in [1e-12, 2^-10]", LogUniform(-12, std::log10(0x1p-10), true), ours,
                     theirs),
+            1.0);
+  EXPECT_LE(MaxUlps("tanh, |x| in [2^-12, 2^-8]",
+                    LogUniform(std::log10(0x1p-12), std::log10(0x1p-8), true), ours, theirs),
             3.5);
   EXPECT_EQ(ours(0.0), 0.0);
   EXPECT_FALSE(std::signbit(ours(0.0)));
@@ -182,8 +201,10 @@ TEST(PortableMathTest, SinCosOfTurnsAreWithinOneUlpOfOne) {
     double s, c;
     math::SinCosTurns<double, O>(u, s, c);
     const long double angle = two_pi * static_cast<long double>(u);
-    worst_sin = std::max(worst_sin, static_cast<double>(std::abs(s - std::sin(angle)) / 0x1.0p-52L));
-    worst_cos = std::max(worst_cos, static_cast<double>(std::abs(c - std::cos(angle)) / 0x1.0p-52L));
+    worst_sin =
+        std::max(worst_sin, static_cast<double>(std::abs(s - std::sin(angle)) / 0x1.0p-52L));
+    worst_cos =
+        std::max(worst_cos, static_cast<double>(std::abs(c - std::cos(angle)) / 0x1.0p-52L));
   }
   std::cout << "sin, cos of 2 pi u: max " << worst_sin << ", " << worst_cos << " ulp of 1\n";
   EXPECT_LE(worst_sin, 1.0);

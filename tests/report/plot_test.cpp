@@ -1,10 +1,10 @@
 #include "piezotune/report/plot.hpp"
 
-#include <algorithm>
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 
 namespace piezotune::report {
 namespace {
@@ -57,11 +57,13 @@ TEST(GnuplotScriptTest, InlinesDataAndDescribesAxesAndLines) {
   EXPECT_THAT(script, HasSubstr("set xlabel \"t [ms]\""));
   EXPECT_THAT(script, HasSubstr("set logscale x"));
   EXPECT_THAT(script, HasSubstr("(10) with lines"));
-  EXPECT_THAT(script, HasSubstr("set arrow 1 from first 1.5, graph 0 to first 1.5, graph 1 nohead"));
+  EXPECT_THAT(script,
+              HasSubstr("set arrow 1 from first 1.5, graph 0 to first 1.5, graph 1 nohead"));
 }
 
 TEST(RenderSvgTest, OneSvgPerPlotWithPrefixedIds) {
-  if (!GnuplotAvailable()) GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
+  if (!GnuplotAvailable())
+    GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
   Plot second = ExamplePlot();
   second.title = "second";
   second.log_x = false;

@@ -1,10 +1,10 @@
 #include "piezotune/report/report.hpp"
 
-#include <cmath>
-#include <regex>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <regex>
 
 #include "../test_support.hpp"
 #include "piezotune/report/html.hpp"
@@ -22,9 +22,11 @@ using namespace testing_support;
 // An open-loop record of `plant` under a +-10 V, 1 Hz sine sampled at 0.1 ms, 1 s.
 Record MakeRecord(const PlantParameters& plant) {
   Trace trace;
-  EXPECT_FALSE(SimulateScenario(OpenLoopScenario(plant, ParseSignal("sine:amplitude=10,frequency=1", "test"), 1e-4, 1.0),
-                                &trace)
-                   .diverged);
+  EXPECT_FALSE(
+      SimulateScenario(
+          OpenLoopScenario(plant, ParseSignal("sine:amplitude=10,frequency=1", "test"), 1e-4, 1.0),
+          &trace)
+          .diverged);
   Record r = RecordFromTrace(trace, "generated.csv", 1e-4);
   r.y = trace.x;  // noise-free: the true deflection
   return r;
@@ -65,7 +67,8 @@ std::size_t Count(const std::string& text, const std::string& what) {
 }
 
 TEST(BuildReportTest, SelfContainedPageWithEveryPlotAndTheSimulatorsNumbers) {
-  if (!GnuplotAvailable()) GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
+  if (!GnuplotAvailable())
+    GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
   ReportInputs in;
   in.model_path = DataFile("paper_model.json");
   in.model = ReadModelFile(in.model_path);
@@ -74,13 +77,16 @@ TEST(BuildReportTest, SelfContainedPageWithEveryPlotAndTheSimulatorsNumbers) {
   in.records.push_back(MakeRecord(in.model.parameters));
   in.spec_path = "spec.json";
   in.verification = VerifyResult{};
-  in.verification->rows.push_back({"10Hz", "max_error_percent", "<=", "%", 2.0, 225.0, -223.0, false});
+  in.verification->rows.push_back(
+      {"10Hz", "max_error_percent", "<=", "%", 2.0, 225.0, -223.0, false});
   ReportOptions options;
   options.progress.mode = ProgressMode::kSilent;
   const std::string html = BuildReport(in, options);
 
-  EXPECT_THAT(html, HasSubstr("Verification against spec.json: <span class=\"fail\">FAILED</span>"));
-  EXPECT_THAT(html, HasSubstr("<td>10Hz</td><td>max_error_percent</td><td>&lt;= 2 %</td><td>225 %</td>"));
+  EXPECT_THAT(html,
+              HasSubstr("Verification against spec.json: <span class=\"fail\">FAILED</span>"));
+  EXPECT_THAT(html,
+              HasSubstr("<td>10Hz</td><td>max_error_percent</td><td>&lt;= 2 %</td><td>225 %</td>"));
   // 1 model loop + 3 per record (output, residual, loop) + 7 per column (tracking,
   // error, voltage, two observer plots, step, sweep).
   const std::size_t plots = 1 + 3 * in.records.size() + 7 * in.gains->columns.size();
@@ -99,7 +105,8 @@ TEST(BuildReportTest, SelfContainedPageWithEveryPlotAndTheSimulatorsNumbers) {
   for (const GainColumn& column : in.gains->columns) {
     const Scenario s = ScenarioForColumn(in.model.parameters, *in.gains, column);
     const ScenarioResult r = SimulateScenario(s);
-    EXPECT_THAT(html, HasSubstr(FormatValue(r.metrics.max_error_percent, 3) + " %)")) << column.name;
+    EXPECT_THAT(html, HasSubstr(FormatValue(r.metrics.max_error_percent, 3) + " %)"))
+        << column.name;
     std::vector<double> f, g;
     std::vector<Scenario> sweep;
     for (const Signal& sine : ExpandSweep(ParseSignal(options.sweep, "test"))) {
@@ -109,20 +116,22 @@ TEST(BuildReportTest, SelfContainedPageWithEveryPlotAndTheSimulatorsNumbers) {
       sweep.push_back(k);
       f.push_back(sine.frequency);
     }
-    for (const ScenarioResult& k : RunBatch(sweep)) g.push_back(k.diverged ? kNotMeasured : k.metrics.fundamental_gain);
+    for (const ScenarioResult& k : RunBatch(sweep))
+      g.push_back(k.diverged ? kNotMeasured : k.metrics.fundamental_gain);
     EXPECT_THAT(html, HasSubstr("Bandwidth (first crossing of −3 dB): " +
                                 FormatScaled(BandwidthFromSweep(f, g), 1.0, "Hz")))
         << column.name;
   }
   EXPECT_THAT(html, HasSubstr("Column 30Hz"));
-  EXPECT_THAT(html, HasSubstr(">+U<"));      // the voltage limit lines are in the legends
+  EXPECT_THAT(html, HasSubstr(">+U<"));  // the voltage limit lines are in the legends
   EXPECT_THAT(html, HasSubstr(">−3 dB<"));
   EXPECT_THAT(html, HasSubstr("settled: "));
   EXPECT_THAT(html, HasSubstr("resonance 1/(2π√a)</td><td>2394 Hz"));
 }
 
 TEST(BuildReportTest, ModelOnlyReportHasTheLoopAndNoClosedLoopSections) {
-  if (!GnuplotAvailable()) GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
+  if (!GnuplotAvailable())
+    GTEST_SKIP() << "gnuplot not installed (scripts/install_deps.sh installs it)";
   ReportInputs in;
   in.model_path = DataFile("paper_model.json");
   in.model = ReadModelFile(in.model_path);
@@ -133,7 +142,7 @@ TEST(BuildReportTest, ModelOnlyReportHasTheLoopAndNoClosedLoopSections) {
   const std::string html = BuildReport(in, options);
   EXPECT_EQ(Count(html, "<svg"), 1u);
   EXPECT_THAT(html, Not(HasSubstr("id=\"gains\"")));
-  EXPECT_THAT(html, HasSubstr("<b>-0.95</b>"));  // strong correlation in bold
+  EXPECT_THAT(html, HasSubstr("<b>-0.95</b>"));    // strong correlation in bold
   EXPECT_THAT(html, HasSubstr("<td>2e-11</td>"));  // std error of a = sqrt(4e-22)
 }
 

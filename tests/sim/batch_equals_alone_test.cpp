@@ -3,13 +3,13 @@
 // gives run alone through SimulateScenario, and that in turn is what its own trace says.
 // Scenarios that differ only in their seed must see different noise, so a batch that
 // reused one scenario's seed (or state) for another cannot pass.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/sim/batch.hpp"
 #include "piezotune/sim/random.hpp"
@@ -64,7 +64,8 @@ void ExpectBatchEqualsAlone(const std::string& reference) {
     double max_u = 0.0;
     for (double u : traces[i].u_cmd) max_u = std::max(max_u, std::abs(u));
     EXPECT_EQ(alone[i].metrics.max_abs_u_cmd, max_u) << i;
-    EXPECT_TRUE(Difference(SimulateScenario(batch[i]), alone[i]).empty()) << "a trace changed the run " << i;
+    EXPECT_TRUE(Difference(SimulateScenario(batch[i]), alone[i]).empty())
+        << "a trace changed the run " << i;
   }
   // Pairs that differ only in seed see different noise, so their y and metrics differ.
   for (std::size_t i = 0; i + 1 < batch.size(); i += 2) {
@@ -81,8 +82,8 @@ void ExpectBatchEqualsAlone(const std::string& reference) {
       ASSERT_EQ(results.size(), batch.size());
       for (std::size_t i = 0; i < batch.size(); ++i)
         EXPECT_EQ(Difference(results[i], alone[i]), "")
-            << reference << ", scenario " << i << ", lanes " << (isa == LaneIsa::kAuto ? "auto" : "scalar")
-            << ", threads " << threads;
+            << reference << ", scenario " << i << ", lanes "
+            << (isa == LaneIsa::kAuto ? "auto" : "scalar") << ", threads " << threads;
     }
   }
 }

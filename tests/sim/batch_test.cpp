@@ -1,8 +1,8 @@
 #include "piezotune/sim/batch.hpp"
 
-#include <cstring>
-
 #include <gtest/gtest.h>
+
+#include <cstring>
 
 #include "piezotune/sim/random.hpp"
 
@@ -16,7 +16,8 @@ std::vector<Scenario> RandomBatch(int n) {
   std::vector<Scenario> batch;
   for (int i = 0; i < n; ++i) {
     Scenario s;
-    s.reference = ParseSignal("sine:amplitude=50e-6,frequency=" + std::to_string(5 + 40 * random.Uniform()), "t");
+    s.reference = ParseSignal(
+        "sine:amplitude=50e-6,frequency=" + std::to_string(5 + 40 * random.Uniform()), "t");
     s.duration = 0.1 + 0.2 * random.Uniform();  // uneven lengths, so threads steal work
     s.plant.a *= 0.9 + 0.2 * random.Uniform();
     s.plant.A *= 0.9 + 0.2 * random.Uniform();
@@ -39,7 +40,8 @@ TEST(BatchTest, IdenticalResultsOnOneAndTwoThreadsAndCarrySeeds) {
     EXPECT_TRUE(BitIdentical(one[i].metrics.max_error, two[i].metrics.max_error)) << i;
     EXPECT_TRUE(BitIdentical(one[i].metrics.rms_error, two[i].metrics.rms_error)) << i;
     EXPECT_TRUE(BitIdentical(one[i].metrics.max_abs_u_cmd, two[i].metrics.max_abs_u_cmd)) << i;
-    EXPECT_TRUE(BitIdentical(one[i].metrics.fundamental_gain, two[i].metrics.fundamental_gain)) << i;
+    EXPECT_TRUE(BitIdentical(one[i].metrics.fundamental_gain, two[i].metrics.fundamental_gain))
+        << i;
   }
   // And the batch equals the scenarios run one by one.
   EXPECT_TRUE(BitIdentical(SimulateScenario(batch[5]).metrics.max_error, two[5].metrics.max_error));

@@ -1,13 +1,13 @@
 // The control law (docs/design.md "Controller") against the equations written out again here
 // from the design text, on values where every term matters (xi1 of order 1, so tanh is
 // not linear; every nominal term and feed-forward choice; both forms of K).
-#include "piezotune/control/bounded_backstepping.hpp"
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include <gtest/gtest.h>
+#include "piezotune/control/bounded_backstepping.hpp"
 
 namespace piezotune {
 namespace {
@@ -25,7 +25,8 @@ TEST(ControlLawTest, EveryFormAndTermMatchesTheDesignEquations) {
         v.control_law = form;
         v.nominal_term = nominal;
         v.hysteresis_feedforward = feedforward;
-        const ControllerCoefficients<double> c = MakeControllerCoefficients(a, b, dp, gains, v, ts, 0.0, 10.0);
+        const ControllerCoefficients<double> c =
+            MakeControllerCoefficients(a, b, dp, gains, v, ts, 0.0, 10.0);
         const ControlOutputOf<double> out = ControlLaw(c, y, x2_hat, feedback, r, theta, h_hat);
 
         const double xi1 = y - feedback.value, xi2 = x2_hat - feedback.rate;
@@ -39,7 +40,8 @@ TEST(ControlLawTest, EveryFormAndTermMatchesTheDesignEquations) {
                                                               : 0.0;
         const double f = feedforward ? h_hat : 0.0;
         const double u = (-theta + n + f + a * (r.acceleration - k)) / dp;
-        const std::string what = ToString(form) + "/" + ToString(nominal) + (feedforward ? "/ff" : "");
+        const std::string what =
+            ToString(form) + "/" + ToString(nominal) + (feedforward ? "/ff" : "");
         EXPECT_NEAR(out.u_cmd, u, 1e-12 * std::abs(u)) << what;
         EXPECT_NEAR(out.z, z, 1e-15) << what;
         // theta_hat_{k+1} = theta_hat_k + Ts*gamma*z, projected onto |theta| <= theta_max.

@@ -1,8 +1,8 @@
 #include "piezotune/sim/feasibility.hpp"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "piezotune/model/bouc_wen.hpp"
 
@@ -10,15 +10,16 @@ namespace piezotune {
 namespace {
 
 constexpr double kTs = 2e-4;
-// docs/design.md "Delay, amplifier range, feasibility"'s figures are given to 3 significant digits; the issue asks for 1 %.
+// docs/design.md "Delay, amplifier range, feasibility"'s figures are given to 3 significant digits;
+// the issue asks for 1 %.
 constexpr double kBoundTolerance = 0.01;
 
 Signal Sine(double frequency) {
   return ParseSignal("sine:amplitude=5e-05,frequency=" + std::to_string(frequency), "test");
 }
 
-// dp -10 %, A +10 %, B -10 % (with a, b at -10 % and C at +10 %: docs/design.md "Delay, amplifier range, feasibility" quotes
-// 10.10 V for the step when C is at -10 % as well).
+// dp -10 %, A +10 %, B -10 % (with a, b at -10 % and C at +10 %: docs/design.md "Delay, amplifier
+// range, feasibility" quotes 10.10 V for the step when C is at -10 % as well).
 PlantParameters HardCorner() {
   PlantParameters p;
   p.a *= 0.9;

@@ -1,14 +1,14 @@
 // One field list per struct (piezotune/model/fields.hpp): every struct's VisitFields lists
 // each of its members, and what is derived from the lists (the MPI fingerprint of a
 // batch, equality, the lanes' grouping) sees a change in any one field.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/sim/batch.hpp"
 #include "piezotune/sim/lanes.hpp"
@@ -22,7 +22,9 @@ struct AnyMember {
   constexpr operator T&() const&& noexcept;  // NOLINT: only in unevaluated contexts
 };
 template <class T, class... A>
-concept BraceInitializable = requires { T{std::declval<A>()...}; };
+concept BraceInitializable = requires {
+  T{std::declval<A>()...};
+};
 template <class T, class... A>
 constexpr std::size_t MemberCount() {
   if constexpr (BraceInitializable<T, A..., AnyMember>)
@@ -76,7 +78,7 @@ struct ChangeLeaf {
     if (Hit()) v = v == 1.5 ? 2.5 : 1.5;
   }
   template <class T>
-    requires std::is_integral_v<T>
+  requires std::is_integral_v<T>
   void Leaf(T& v) {
     if (Hit()) v = static_cast<T>(v == 1 ? 2 : 1);
   }
@@ -84,7 +86,7 @@ struct ChangeLeaf {
     if (Hit()) v = !v;
   }
   template <class T>
-    requires std::is_enum_v<T>
+  requires std::is_enum_v<T>
   void Leaf(T& v) {
     if (Hit()) v = static_cast<T>(static_cast<int>(v) ^ 1);
   }
@@ -92,7 +94,9 @@ struct ChangeLeaf {
     if (Hit()) v += "x";
   }
   void Leaf(std::shared_ptr<const CubicSpline>& v) {
-    if (Hit()) v = v ? nullptr : std::make_shared<const CubicSpline>(std::vector{0.0, 1.0}, std::vector{0.0, 1.0});
+    if (Hit())
+      v = v ? nullptr
+            : std::make_shared<const CubicSpline>(std::vector{0.0, 1.0}, std::vector{0.0, 1.0});
   }
   template <class T>
   void Leaf(std::optional<T>& v) {

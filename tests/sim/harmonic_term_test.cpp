@@ -1,13 +1,13 @@
-// The internal model of the period (docs/design.md "The internal model of the period") and the constants of the
-// observer and controller (sections 4, 5 and 5b), each recomputed here from the design
-// text's formulas, written out again; and a closed-form case: a linear plant whose gain is
+// The internal model of the period (docs/design.md "The internal model of the period") and the
+// constants of the observer and controller (sections 4, 5 and 5b), each recomputed here from the
+// design text's formulas, written out again; and a closed-form case: a linear plant whose gain is
 // 20 % above the model's, so that the model-based feed-forward leaves a sinusoidal input
 // disturbance of known amplitude at the reference's frequency, which the term must cancel.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/control/bounded_backstepping.hpp"
 #include "piezotune/observer/super_twisting.hpp"
@@ -26,8 +26,10 @@ TEST(HarmonicTermTest, ObserverAndControllerConstantsAreTheDesignFormulas) {
   Variant v;
   v.harmonics = 3;
   for (const int substeps : {1, 7}) {
-    const auto disc = substeps == 1 ? ObserverDiscretization::kImplicit : ObserverDiscretization::kEuler;
-    const ObserverCoefficients<double> o = MakeObserverCoefficients(a, b, dp, g, disc, substeps, ts);
+    const auto disc =
+        substeps == 1 ? ObserverDiscretization::kImplicit : ObserverDiscretization::kEuler;
+    const ObserverCoefficients<double> o =
+        MakeObserverCoefficients(a, b, dp, g, disc, substeps, ts);
     const double dt = ts / substeps;
     EXPECT_EQ(o.inv_a, 1.0 / a);
     EXPECT_EQ(o.b, b);
@@ -41,7 +43,8 @@ TEST(HarmonicTermTest, ObserverAndControllerConstantsAreTheDesignFormulas) {
     EXPECT_NEAR(o.q, (1.0 / (1.0 + dt * b / a)) * dt * g.alpha, 1e-9 * o.q);
   }
   const double f = 30.0, w = 2.0 * kPi * f, u_limit = 10.0;
-  const ControllerCoefficients<double> k = MakeControllerCoefficients(a, b, dp, g, v, ts, w, u_limit);
+  const ControllerCoefficients<double> k =
+      MakeControllerCoefficients(a, b, dp, g, v, ts, w, u_limit);
   EXPECT_EQ(k.a, a);
   EXPECT_EQ(k.b, b);
   EXPECT_EQ(k.inv_dp, 1.0 / dp);
@@ -62,7 +65,9 @@ TEST(HarmonicTermTest, ObserverAndControllerConstantsAreTheDesignFormulas) {
   // No period (w = 0) or no harmonics: the term is off.
   EXPECT_EQ(MakeControllerCoefficients(a, b, dp, g, v, ts, 0.0, u_limit).harmonics, 0);
   Variant off;
-  EXPECT_EQ(MakeControllerCoefficients(a, b, dp, GainSet{1, 1, 1, 1, 1}, off, ts, w, u_limit).harmonics, 0);
+  EXPECT_EQ(
+      MakeControllerCoefficients(a, b, dp, GainSet{1, 1, 1, 1, 1}, off, ts, w, u_limit).harmonics,
+      0);
 }
 
 TEST(HarmonicTermTest, OneSampleIsTheDesignTextsOrderOfOperations) {
@@ -72,7 +77,8 @@ TEST(HarmonicTermTest, OneSampleIsTheDesignTextsOrderOfOperations) {
   g.harmonic_phase = {1.2, -0.7};
   Variant v;
   v.harmonics = 2;
-  const ControllerCoefficients<double> k = MakeControllerCoefficients(1e-9, 1e-6, dp, g, v, ts, w, 10.0);
+  const ControllerCoefficients<double> k =
+      MakeControllerCoefficients(1e-9, 1e-6, dp, g, v, ts, w, 10.0);
   HarmonicState<double> h;
   // After n samples the rotation is (cos, sin)(i w n Ts) to rounding.
   const double z = 3e-4;
@@ -82,11 +88,16 @@ TEST(HarmonicTermTest, OneSampleIsTheDesignTextsOrderOfOperations) {
     const double t = n * ts;
     // The design text: theta_k, then p_i, q_i along cos/sin(i w t_k + phi_i), clamped.
     double sum = 0.0;
-    for (int i = 0; i < 2; ++i) sum += p[i] * std::cos((i + 1) * w * t) + q[i] * std::sin((i + 1) * w * t);
+    for (int i = 0; i < 2; ++i)
+      sum += p[i] * std::cos((i + 1) * w * t) + q[i] * std::sin((i + 1) * w * t);
     ASSERT_NEAR(AdaptiveTerm(k, h, 0.25), 0.25 + sum, 1e-12) << n;
     for (int i = 0; i < 2; ++i) {
-      p[i] = std::clamp(p[i] + ts * g.harmonic_gain * z * std::cos((i + 1) * w * t + g.harmonic_phase[i]), -h_max, h_max);
-      q[i] = std::clamp(q[i] + ts * g.harmonic_gain * z * std::sin((i + 1) * w * t + g.harmonic_phase[i]), -h_max, h_max);
+      p[i] = std::clamp(
+          p[i] + ts * g.harmonic_gain * z * std::cos((i + 1) * w * t + g.harmonic_phase[i]), -h_max,
+          h_max);
+      q[i] = std::clamp(
+          q[i] + ts * g.harmonic_gain * z * std::sin((i + 1) * w * t + g.harmonic_phase[i]), -h_max,
+          h_max);
     }
     UpdateHarmonics(k, h, z);
     for (int i = 0; i < 2; ++i) {

@@ -1,14 +1,14 @@
-// The lane kernel's vocabulary (include/piezotune/internal/sim/lanes_kernel.hpp, Ops on xsimd batches and on twins)
-// against Ops<double> on the values a run's sums start from or can meet: signed zeros,
-// infinities and NaN, where min/max instructions and a compare-and-select can differ. On
-// SSE2, the baseline every x86-64 test machine runs; the wider sets run the same templates.
+// The lane kernel's vocabulary (include/piezotune/internal/sim/lanes_kernel.hpp, Ops on xsimd
+// batches and on twins) against Ops<double> on the values a run's sums start from or can meet:
+// signed zeros, infinities and NaN, where min/max instructions and a compare-and-select can differ.
+// On SSE2, the baseline every x86-64 test machine runs; the wider sets run the same templates.
+#include <gtest/gtest.h>
+
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/internal/sim/lanes_kernel.hpp"
 
@@ -19,7 +19,11 @@ using Batch = xsimd::batch<double, xsimd::sse2>;
 using TwinBatch = internal::Twin<Batch>;
 using S = Ops<double>;
 
-const std::vector<double> kValues = {-std::numeric_limits<double>::infinity(), -1.5, -0.0, 0.0, 2.0,
+const std::vector<double> kValues = {-std::numeric_limits<double>::infinity(),
+                                     -1.5,
+                                     -0.0,
+                                     0.0,
+                                     2.0,
                                      std::numeric_limits<double>::infinity(),
                                      std::numeric_limits<double>::quiet_NaN()};
 
@@ -37,10 +41,12 @@ void ExpectLikeTheScalar(double a, double b, double lo, double hi) {
   using O = Ops<B>;
   const std::vector<std::uint64_t> min(B::size, std::bit_cast<std::uint64_t>(S::Min(a, b)));
   const std::vector<std::uint64_t> max(B::size, std::bit_cast<std::uint64_t>(S::Max(a, b)));
-  const std::vector<std::uint64_t> clamp(B::size, std::bit_cast<std::uint64_t>(S::Clamp(a, lo, hi)));
+  const std::vector<std::uint64_t> clamp(B::size,
+                                         std::bit_cast<std::uint64_t>(S::Clamp(a, lo, hi)));
   EXPECT_EQ(LaneBits(O::Min(B(a), B(b))), min) << "Min(" << a << ", " << b << ")";
   EXPECT_EQ(LaneBits(O::Max(B(a), B(b))), max) << "Max(" << a << ", " << b << ")";
-  EXPECT_EQ(LaneBits(O::Clamp(B(a), B(lo), B(hi))), clamp) << "Clamp(" << a << ", " << lo << ", " << hi << ")";
+  EXPECT_EQ(LaneBits(O::Clamp(B(a), B(lo), B(hi))), clamp)
+      << "Clamp(" << a << ", " << lo << ", " << hi << ")";
 }
 
 TEST(LaneOpsTest, MinMaxAndClampAreTheScalarsBitForBit) {

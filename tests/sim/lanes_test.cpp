@@ -3,11 +3,11 @@
 // instruction set this machine has, and whatever lane or group a scenario lands in.
 #include "piezotune/sim/lanes.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cstring>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/sim/batch.hpp"
 #include "piezotune/sim/random.hpp"
@@ -28,24 +28,25 @@ std::vector<VariantCase> Variants() {
   for (auto discretization : {ObserverDiscretization::kEuler, ObserverDiscretization::kImplicit})
     for (int substeps : {1, 20})
       if (discretization == ObserverDiscretization::kEuler || substeps == 1)
-      for (auto law : {ControlLawForm::kPaper, ControlLawForm::kLyapunov})
-        for (auto nominal : {NominalTerm::kNone, NominalTerm::kState, NominalTerm::kReference})
-          for (int extras = 0; extras < 4; ++extras) {
-            Variant v;
-            v.discretization = discretization;
-            v.substeps = substeps;
-            v.control_law = law;
-            v.nominal_term = nominal;
-            v.hysteresis_feedforward = extras & 1;
-            v.observer_model = extras & 2 ? ObserverModel::kModelBased : ObserverModel::kPaper;
-            if (extras == 3) {
-              v.delay_compensation = DelayCompensation::kAligned;
-              v.compensated_delay = 1.5;
+        for (auto law : {ControlLawForm::kPaper, ControlLawForm::kLyapunov})
+          for (auto nominal : {NominalTerm::kNone, NominalTerm::kState, NominalTerm::kReference})
+            for (int extras = 0; extras < 4; ++extras) {
+              Variant v;
+              v.discretization = discretization;
+              v.substeps = substeps;
+              v.control_law = law;
+              v.nominal_term = nominal;
+              v.hysteresis_feedforward = extras & 1;
+              v.observer_model = extras & 2 ? ObserverModel::kModelBased : ObserverModel::kPaper;
+              if (extras == 3) {
+                v.delay_compensation = DelayCompensation::kAligned;
+                v.compensated_delay = 1.5;
+              }
+              out.push_back({ToString(discretization) + std::to_string(substeps) + "_" +
+                                 ToString(law) + "_" + ToString(nominal) + "_" +
+                                 std::to_string(extras),
+                             v});
             }
-            out.push_back({ToString(discretization) + std::to_string(substeps) + "_" + ToString(law) + "_" +
-                               ToString(nominal) + "_" + std::to_string(extras),
-                           v});
-          }
   return out;
 }
 
@@ -90,10 +91,12 @@ std::vector<LaneIsa> Isas() {
   return out;
 }
 
-void ExpectLanesMatchScalar(const std::vector<Scenario>& group, LaneIsa isa, const std::string& what) {
+void ExpectLanesMatchScalar(const std::vector<Scenario>& group, LaneIsa isa,
+                            const std::string& what) {
   const int width = LaneWidth(isa);
   for (std::size_t start = 0; start < group.size(); start += static_cast<std::size_t>(width)) {
-    const int count = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(width), group.size() - start));
+    const int count = static_cast<int>(
+        std::min<std::size_t>(static_cast<std::size_t>(width), group.size() - start));
     std::vector<const Scenario*> pointers;
     for (int l = 0; l < count; ++l) pointers.push_back(&group[start + static_cast<std::size_t>(l)]);
     std::vector<ScenarioResult> results(static_cast<std::size_t>(count));
@@ -110,12 +113,14 @@ void ExpectLanesMatchScalar(const std::vector<Scenario>& group, LaneIsa isa, con
 // one-batch kernel that takes groups of up to 4).
 TEST(LanesTest, EveryVariantBitIdenticalToScalarOnSine) {
   for (const VariantCase& c : Variants())
-    ExpectLanesMatchScalar(Group(c.variant, "sine:amplitude=50e-6,frequency=20", 11, 11), LaneIsa::kAuto, c.name);
+    ExpectLanesMatchScalar(Group(c.variant, "sine:amplitude=50e-6,frequency=20", 11, 11),
+                           LaneIsa::kAuto, c.name);
 }
 
 TEST(LanesTest, EveryVariantBitIdenticalToScalarOnStepWithCreep) {
   for (const VariantCase& c : Variants())
-    ExpectLanesMatchScalar(Group(c.variant, "step:height=30e-6,time=0.01", 11, 12, 2), LaneIsa::kAuto, c.name);
+    ExpectLanesMatchScalar(Group(c.variant, "step:height=30e-6,time=0.01", 11, 12, 2),
+                           LaneIsa::kAuto, c.name);
 }
 
 // The internal model of the period (Variant::harmonics): per-lane gains and phases, one lane
@@ -127,7 +132,8 @@ std::vector<Scenario> WithHarmonics(std::vector<Scenario> group, int harmonics) 
     s.variant.harmonics = harmonics;
     s.gains.harmonic_gain = i % 4 == 2 ? 1e4 : 0.01 * static_cast<double>(i + 1);
     s.gains.harmonic_phase.clear();
-    for (int h = 0; h < harmonics; ++h) s.gains.harmonic_phase.push_back(0.3 * static_cast<double>(i) - 1.2 + 0.5 * h);
+    for (int h = 0; h < harmonics; ++h)
+      s.gains.harmonic_phase.push_back(0.3 * static_cast<double>(i) - 1.2 + 0.5 * h);
   }
   return group;
 }
@@ -138,10 +144,13 @@ TEST(LanesTest, HarmonicTermBitIdenticalToScalarOnEveryInstructionSet) {
     for (const int harmonics : {1, 3}) {
       const std::string what = cases[c].name + "_H" + std::to_string(harmonics);
       for (LaneIsa isa : Isas()) {
-        ExpectLanesMatchScalar(WithHarmonics(Group(cases[c].variant, "sine:amplitude=50e-6,frequency=30", 11, 31), harmonics),
-                               isa, what);
-        ExpectLanesMatchScalar(WithHarmonics(Group(cases[c].variant, "step:height=30e-6,time=0.01", 5, 32), harmonics), isa,
-                               what + "_step");
+        ExpectLanesMatchScalar(
+            WithHarmonics(Group(cases[c].variant, "sine:amplitude=50e-6,frequency=30", 11, 31),
+                          harmonics),
+            isa, what);
+        ExpectLanesMatchScalar(
+            WithHarmonics(Group(cases[c].variant, "step:height=30e-6,time=0.01", 5, 32), harmonics),
+            isa, what + "_step");
       }
     }
   }
@@ -166,9 +175,11 @@ TEST(LanesTest, ChirpAndMultisineOnEveryInstructionSet) {
   tuned.discretization = ObserverDiscretization::kImplicit;
   tuned.substeps = 1;
   for (LaneIsa isa : Isas()) {
-    ExpectLanesMatchScalar(Group(tuned, "chirp:amplitude=40e-6,from=1,to=200,duration=0.05", 11, 13), isa, "chirp");
-    ExpectLanesMatchScalar(Group(Variant{}, "multisine:amplitude=40e-6,from=1,to=100,points=5", 9, 14), isa,
-                           "multisine");
+    ExpectLanesMatchScalar(
+        Group(tuned, "chirp:amplitude=40e-6,from=1,to=200,duration=0.05", 11, 13), isa, "chirp");
+    ExpectLanesMatchScalar(
+        Group(Variant{}, "multisine:amplitude=40e-6,from=1,to=100,points=5", 9, 14), isa,
+        "multisine");
   }
 }
 
@@ -219,12 +230,14 @@ TEST(LanesTest, AsymmetricRangesPerLaneMatchScalar) {
   for (LaneIsa isa : Isas()) {
     auto group = Group(tuned, "sine:amplitude=20e-6,frequency=10,offset=34e-6", 8, 17);
     for (std::size_t l = 0; l < group.size(); ++l) {
-      group[l].plant.U = VoltageRange(l % 3 == 0 ? 0.0 : -1.0 + 0.25 * static_cast<double>(l), 6.0 + static_cast<double>(l));
+      group[l].plant.U = VoltageRange(l % 3 == 0 ? 0.0 : -1.0 + 0.25 * static_cast<double>(l),
+                                      6.0 + static_cast<double>(l));
       group[l].model.U = group[l].plant.U;
     }
     ExpectLanesMatchScalar(group, isa, "asymmetric");
     int saturating = 0;
-    for (const Scenario& s : group) saturating += SimulateScenario(s).metrics.saturated_fraction > 0.0;
+    for (const Scenario& s : group)
+      saturating += SimulateScenario(s).metrics.saturated_fraction > 0.0;
     EXPECT_GE(saturating, 1) << "some lanes should reach their range's ends";
   }
 }
@@ -256,7 +269,8 @@ TEST(LanesTest, GroupsOnlyCompatibleScenarios) {
   b.variant.substeps = a.variant.substeps;
   b.reference.frequency = 11;
   EXPECT_FALSE(SameLaneGroup(a, b));
-  EXPECT_FALSE(Laneable(OpenLoopScenario(PlantParameters{}, ParseSignal("sine:amplitude=1,frequency=5", "t"), 2e-4, 0.1)));
+  EXPECT_FALSE(Laneable(OpenLoopScenario(
+      PlantParameters{}, ParseSignal("sine:amplitude=1,frequency=5", "t"), 2e-4, 0.1)));
 }
 
 TEST(LanesTest, RunBatchMixesGroupsAndScalarFallbackBitIdenticallyOnOneAndTwoThreads) {
@@ -266,9 +280,11 @@ TEST(LanesTest, RunBatchMixesGroupsAndScalarFallbackBitIdenticallyOnOneAndTwoThr
   std::vector<Scenario> batch;
   for (const auto& part : {Group(tuned, "sine:amplitude=50e-6,frequency=10", 13, 21),
                            Group(Variant{}, "sine:amplitude=50e-6,frequency=10", 5, 22),
-                           Group(tuned, "step:height=20e-6", 3, 23), Group(tuned, "sine:amplitude=20e-6,frequency=7", 1, 24)})
+                           Group(tuned, "step:height=20e-6", 3, 23),
+                           Group(tuned, "sine:amplitude=20e-6,frequency=7", 1, 24)})
     batch.insert(batch.end(), part.begin(), part.end());
-  batch.push_back(OpenLoopScenario(PlantParameters{}, ParseSignal("sine:amplitude=1,frequency=5", "t"), 2e-4, 0.05));
+  batch.push_back(OpenLoopScenario(PlantParameters{},
+                                   ParseSignal("sine:amplitude=1,frequency=5", "t"), 2e-4, 0.05));
   // Interleave, so groups fill out of order.
   std::vector<Scenario> mixed;
   for (std::size_t i = 0; i < batch.size(); ++i) mixed.push_back(batch[(i * 7) % batch.size()]);
@@ -278,7 +294,8 @@ TEST(LanesTest, RunBatchMixesGroupsAndScalarFallbackBitIdenticallyOnOneAndTwoThr
     for (LaneIsa isa : Isas()) {
       const auto lanes = RunBatch(mixed, {threads, isa});
       for (std::size_t i = 0; i < mixed.size(); ++i)
-        EXPECT_EQ(Difference(lanes[i], scalar[i]), "") << ToString(isa) << " threads " << threads << " scenario " << i;
+        EXPECT_EQ(Difference(lanes[i], scalar[i]), "")
+            << ToString(isa) << " threads " << threads << " scenario " << i;
     }
 }
 

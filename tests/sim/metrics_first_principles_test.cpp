@@ -8,14 +8,14 @@
 // last W = round(2 / (f Ts)) samples k = n - W .. n - 1; else the last 20 % of the run,
 // W = round(0.2 n). Each test also checks that a window one sample earlier or later gives
 // a measurably different expected value, so a shifted window cannot pass.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdint>
 #include <memory>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/sim/simulator.hpp"
 
@@ -90,7 +90,8 @@ TEST(MetricsFirstPrinciplesTest, SineErrorIsOverExactlyTheLastTwoPeriods) {
   for (int i = 0; i < 4000 && frequency == 0.0; ++i) {
     const double f = 40.0 + 0.01 * i;
     const std::int64_t w = std::llround(2.0 / (f * ts));
-    for (std::int64_t k = 0; k < n; ++k) e[k] = -amplitude * std::sin(2.0 * kPi * f * static_cast<double>(k) * ts);
+    for (std::int64_t k = 0; k < n; ++k)
+      e[k] = -amplitude * std::sin(2.0 * kPi * f * static_cast<double>(k) * ts);
     const double inside = Errors(e, n - w, n).max;
     if (std::abs(e[n - w - 1]) > inside * (1.0 + 1e-3)) {
       frequency = f;
@@ -155,7 +156,8 @@ TEST(MetricsFirstPrinciplesTest, NonPeriodicErrorIsOverExactlyTheLastFifthOfTheR
 
   EXPECT_EQ(r.metrics.max_error, expected.max);
   EXPECT_NEAR(r.metrics.rms_error, expected.rms, 1e-12 * expected.rms);
-  EXPECT_NEAR(r.metrics.max_error_percent, 100.0 * expected.max / 9e-6, 1e-10);  // scale: the csv peak
+  EXPECT_NEAR(r.metrics.max_error_percent, 100.0 * expected.max / 9e-6,
+              1e-10);  // scale: the csv peak
 }
 
 // The same window holds in closed loop with noise, where e_k comes from the dynamics.
@@ -202,7 +204,8 @@ Zoh Discretise(double a, double b, double dp, double ts) {
   const double e = std::exp(sigma * ts), c = std::cos(wd * ts), s = std::sin(wd * ts) / wd;
   Zoh z;
   for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j) z.phi[i][j] = e * ((i == j ? c : 0.0) + s * (f[i][j] - (i == j ? sigma : 0.0)));
+    for (int j = 0; j < 2; ++j)
+      z.phi[i][j] = e * ((i == j ? c : 0.0) + s * (f[i][j] - (i == j ? sigma : 0.0)));
   // F^{-1} = [[-b, -a], [1, 0]] (det F = 1/a); g = [0, dp/a].
   const double m0 = z.phi[0][1] * dp / a, m1 = (z.phi[1][1] - 1.0) * dp / a;  // (Phi - I) g
   z.gamma[0] = -b * m0 - a * m1;
@@ -212,7 +215,8 @@ Zoh Discretise(double a, double b, double dp, double ts) {
 
 std::complex<double> FrequencyResponse(const Zoh& z, double omega, double ts) {
   const std::complex<double> q = std::polar(1.0, omega * ts);
-  const std::complex<double> m00 = q - z.phi[0][0], m01 = -z.phi[0][1], m10 = -z.phi[1][0], m11 = q - z.phi[1][1];
+  const std::complex<double> m00 = q - z.phi[0][0], m01 = -z.phi[0][1], m10 = -z.phi[1][0],
+                             m11 = q - z.phi[1][1];
   const std::complex<double> det = m00 * m11 - m01 * m10;
   return (m11 * z.gamma[0] - m01 * z.gamma[1]) / det;  // first row of the inverse times Gamma
 }
@@ -225,7 +229,8 @@ TEST(MetricsFirstPrinciplesTest, FundamentalMatchesTheAnalyticZohFrequencyRespon
     SCOPED_TRACE(frequency);
     const PlantParameters plant = LinearPlant(paper.a, paper.b, paper.dp);
     // Default length max(1 s, 10 periods): the free modes (e^{-b t / 2a}, 2.4 ms) are gone.
-    Scenario s = OpenLoopScenario(plant, Sine(volts, frequency), ts, DefaultDuration(Sine(volts, frequency)));
+    Scenario s = OpenLoopScenario(plant, Sine(volts, frequency), ts,
+                                  DefaultDuration(Sine(volts, frequency)));
     s.reference = Sine(paper.dp * volts, frequency);  // the fundamental is over this amplitude
     const ScenarioResult r = SimulateScenario(s);
     const std::complex<double> g = FrequencyResponse(zoh, 2.0 * kPi * frequency, ts) / paper.dp;
@@ -258,7 +263,8 @@ TEST(MetricsFirstPrinciplesTest, FundamentalMatchesTheAnalyticZohFrequencyRespon
   const Zoh fine = Discretise(paper.a, paper.b, paper.dp, fast);
   for (double w : {2.0 * kPi * 10.0, 2.0 * kPi * 1000.0, 2.0 * kPi * 2000.0}) {
     const std::complex<double> g = FrequencyResponse(fine, w, fast) / paper.dp;
-    const std::complex<double> continuous = 1.0 / std::complex<double>(1.0 - paper.a * w * w, paper.b * w);
+    const std::complex<double> continuous =
+        1.0 / std::complex<double>(1.0 - paper.a * w * w, paper.b * w);
     EXPECT_NEAR(std::arg(g), -w * fast / 2.0 + std::arg(continuous), 1e-6) << w;
     EXPECT_NEAR(std::abs(g), std::abs(continuous), 1e-4 * std::abs(continuous)) << w;
   }
@@ -282,7 +288,8 @@ double Crossing(double a, double b, double level, double lo, double hi) {
 TEST(MetricsFirstPrinciplesTest, StepMetricsMatchTheAnalyticSecondOrderStep) {
   // omega_n = 2 pi 100 rad/s, damping 0.2: overshoot exp(-pi z / sqrt(1 - z^2)) = 52.7 %,
   // 2 % settling about 4 / (z omega_n) = 32 ms. Input 5 V at t = 0, ZOH exact for a step.
-  const double zeta = 0.2, wn = 2.0 * kPi * 100.0, dp = 1e-6, volts = 5.0, ts = 1e-5, duration = 0.1;
+  const double zeta = 0.2, wn = 2.0 * kPi * 100.0, dp = 1e-6, volts = 5.0, ts = 1e-5,
+               duration = 0.1;
   const double a = 1.0 / (wn * wn), b = 2.0 * zeta / wn, height = dp * volts;
   Scenario s = OpenLoopScenario(LinearPlant(a, b, dp), Step(volts), ts, duration);
   s.reference = Step(height);
@@ -307,7 +314,8 @@ TEST(MetricsFirstPrinciplesTest, StepMetricsMatchTheAnalyticSecondOrderStep) {
   EXPECT_NEAR(r.metrics.rise_time, static_cast<double>(k90 - k10) * ts, 1e-12);
   EXPECT_NEAR(r.metrics.settling_time, static_cast<double>(last_unsettled + 1) * ts, 1e-12);
   EXPECT_NEAR(r.metrics.overshoot_percent, 100.0 * (peak - 1.0), 1e-7);
-  EXPECT_NEAR(r.metrics.final_error, height * (UnitStep(a, b, static_cast<double>(n - 1) * ts) - 1.0), 1e-15);
+  EXPECT_NEAR(r.metrics.final_error,
+              height * (UnitStep(a, b, static_cast<double>(n - 1) * ts) - 1.0), 1e-15);
 
   // And the continuous-time closed forms, within a sample.
   const double overshoot = 100.0 * std::exp(-kPi * zeta / std::sqrt(1.0 - zeta * zeta));

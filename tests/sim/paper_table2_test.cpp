@@ -1,5 +1,5 @@
-// The seed paper's Table 2 gains, simulated per docs/design.md "Reference numbers", against the errors an
-// independent implementation measured. They are a baseline, not a target: the published
+// The seed paper's Table 2 gains, simulated per docs/design.md "Reference numbers", against the
+// errors an independent implementation measured. They are a baseline, not a target: the published
 // gains do not meet the published < 1% claim, and this test pins that our simulator
 // agrees with the independent one about it.
 #include <gtest/gtest.h>
@@ -31,8 +31,8 @@ std::vector<double> SimulateTable(double sample_time, int substeps) {
   return errors;
 }
 
-// docs/design.md "Reference numbers" reports 22-24%, 215-228% and 216% at Ts = 0.2 ms, N = 20. These chattering
-// runs depend on rounding: four algebraically identical forms of the Bouc-Wen jump
+// docs/design.md "Reference numbers" reports 22-24%, 215-228% and 216% at Ts = 0.2 ms, N = 20.
+// These chattering runs depend on rounding: four algebraically identical forms of the Bouc-Wen jump
 // (exp or expm1 for the branch, log or log1p for the zero crossing) gave 21.4, 22.2,
 // 23.4 and 25.7 % at 1 Hz and 225-229 % at 10 Hz. The bands are that measured spread.
 TEST(PaperTable2Test, ReproducesTheIndependentErrorsAtTs200us) {

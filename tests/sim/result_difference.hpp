@@ -15,12 +15,14 @@ inline bool BitIdentical(double a, double b) { return std::memcmp(&a, &b, sizeof
 // Compares every field; returns "" or the first difference.
 inline std::string Difference(const ScenarioResult& lane, const ScenarioResult& scalar) {
   if (lane.diverged != scalar.diverged) return "diverged";
-  if (lane.samples != scalar.samples) return "samples " + std::to_string(lane.samples) + " vs " + std::to_string(scalar.samples);
+  if (lane.samples != scalar.samples)
+    return "samples " + std::to_string(lane.samples) + " vs " + std::to_string(scalar.samples);
   if (lane.seed != scalar.seed) return "seed";
   // kMetricFields: every metric, so a field added to ScenarioMetrics is compared too.
   for (const auto& [name, member] : kMetricFields) {
     const double a = lane.metrics.*member, b = scalar.metrics.*member;
-    if (!BitIdentical(a, b)) return std::string(name) + " " + std::to_string(a) + " vs " + std::to_string(b);
+    if (!BitIdentical(a, b))
+      return std::string(name) + " " + std::to_string(a) + " vs " + std::to_string(b);
   }
   return "";
 }

@@ -1,10 +1,10 @@
 #include "piezotune/sim/signal.hpp"
 
-#include <cmath>
-#include <numbers>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
 
 namespace piezotune {
 namespace {
@@ -24,11 +24,13 @@ TEST(SignalTest, ParsesEveryKindAndRoundTripsThroughText) {
 
 TEST(SignalTest, RejectsBadTextWithTheReason) {
   EXPECT_THAT([] { ParseSignal("sine:freq=1,amplitude=1", "--reference"); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr("--reference 'sine:freq=1,amplitude=1': unknown key 'freq'")));
+              ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("--reference 'sine:freq=1,amplitude=1': unknown key 'freq'")));
   EXPECT_THAT([] { ParseSignal("sine:frequency=1", "--reference"); },
               ThrowsMessage<std::invalid_argument>(HasSubstr("missing key 'amplitude'")));
-  EXPECT_THAT([] { ParseSignal("sine:frequency=x,amplitude=1", "r"); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr("frequency = 'x' is not a finite number")));
+  EXPECT_THAT(
+      [] { ParseSignal("sine:frequency=x,amplitude=1", "r"); },
+      ThrowsMessage<std::invalid_argument>(HasSubstr("frequency = 'x' is not a finite number")));
   EXPECT_THAT([] { ParseSignal("sine:frequency=-1,amplitude=1", "r"); },
               ThrowsMessage<std::invalid_argument>(HasSubstr("frequency > 0")));
   EXPECT_THAT([] { ParseSignal("square:height=1", "r"); },
@@ -52,7 +54,8 @@ void ExpectConsistentDerivatives(const Signal& s, double t) {
 TEST(SignalTest, DerivativesAreExact) {
   ExpectConsistentDerivatives(ParseSignal("sine:amplitude=5e-05,frequency=10", "t"), 0.0123);
   ExpectConsistentDerivatives(ParseSignal("chirp:amplitude=1,from=1,to=50,duration=2", "t"), 0.7);
-  ExpectConsistentDerivatives(ParseSignal("multisine:amplitude=2,from=1,to=100,points=8", "t"), 0.31);
+  ExpectConsistentDerivatives(ParseSignal("multisine:amplitude=2,from=1,to=100,points=8", "t"),
+                              0.31);
   const Signal sine = ParseSignal("sine:amplitude=5e-05,frequency=10", "t");
   EXPECT_NEAR(sine.peak_rate(), 2 * std::numbers::pi * 10 * 5e-5, 1e-15);
   EXPECT_DOUBLE_EQ(DefaultDuration(sine), 1.0);
@@ -69,7 +72,8 @@ TEST(SignalTest, CubicSplineInterpolatesAndHasConsistentDerivatives) {
   for (int i = 0; i <= 100; ++i) EXPECT_NEAR(spline.Evaluate(t[i]).value, s[i], 1e-15);
   // A natural spline of a smooth function: within O(h^4) of it and of its derivative O(h^3).
   EXPECT_NEAR(spline.Evaluate(0.505).value, std::sin(2 * std::numbers::pi * 0.505), 1e-7);
-  EXPECT_NEAR(spline.Evaluate(0.505).rate, 2 * std::numbers::pi * std::cos(2 * std::numbers::pi * 0.505), 1e-4);
+  EXPECT_NEAR(spline.Evaluate(0.505).rate,
+              2 * std::numbers::pi * std::cos(2 * std::numbers::pi * 0.505), 1e-4);
 }
 
 }  // namespace

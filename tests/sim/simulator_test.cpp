@@ -1,9 +1,9 @@
 #include "piezotune/sim/simulator.hpp"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "piezotune/sim/random.hpp"
 
@@ -28,12 +28,14 @@ TEST(SimulatorTest, AppliedVoltageNeverLeavesTheLimitOverARandomBatch) {
     s.duration = 0.2;
     // Half the runs on +-U, half on a range that need not hold 0 (a unipolar amplifier and beyond).
     const double u = 1.0 + 20.0 * random.Uniform();
-    s.plant.U = i % 2 == 0 ? VoltageRange(u) : VoltageRange(-0.5 * u + u * random.Uniform(), 1.0 + u);
+    s.plant.U =
+        i % 2 == 0 ? VoltageRange(u) : VoltageRange(-0.5 * u + u * random.Uniform(), 1.0 + u);
     s.model.U = s.plant.U;
     s.gains = {std::pow(10.0, 1 + 4 * random.Uniform()), std::pow(10.0, 2 + 6 * random.Uniform()),
                std::pow(10.0, 2 + 3 * random.Uniform()), std::pow(10.0, 2 + 3 * random.Uniform()),
                random.Uniform()};
-    s.variant.control_law = random.Uniform() < 0.5 ? ControlLawForm::kPaper : ControlLawForm::kLyapunov;
+    s.variant.control_law =
+        random.Uniform() < 0.5 ? ControlLawForm::kPaper : ControlLawForm::kLyapunov;
     s.variant.hysteresis_feedforward = random.Uniform() < 0.5;
     s.variant.substeps = 1 + static_cast<int>(20 * random.Uniform());
     s.measurement = {50e-9, 20e-9, static_cast<int>(3 * random.Uniform())};
@@ -58,7 +60,8 @@ TEST(SimulatorTest, AppliedVoltageNeverLeavesTheLimitOverARandomBatch) {
     }
     EXPECT_EQ(r.metrics.min_u_cmd, lowest) << "scenario " << i;
     EXPECT_EQ(r.metrics.max_u_cmd, highest) << "scenario " << i;
-    EXPECT_EQ(r.metrics.saturated_fraction, outside / static_cast<double>(samples)) << "scenario " << i;
+    EXPECT_EQ(r.metrics.saturated_fraction, outside / static_cast<double>(samples))
+        << "scenario " << i;
   }
 }
 
@@ -110,8 +113,12 @@ TEST(SimulatorTest, StepMetrics) {
   s.reference = ParseSignal("step:height=50e-6", "test");
   s.duration = 0.1;
   s.sample_time = 1e-5;
-  s.variant = {ControlLawForm::kLyapunov, NominalTerm::kState, true, ObserverModel::kModelBased,
-               ObserverDiscretization::kImplicit, 1};
+  s.variant = {ControlLawForm::kLyapunov,
+               NominalTerm::kState,
+               true,
+               ObserverModel::kModelBased,
+               ObserverDiscretization::kImplicit,
+               1};
   s.gains = {5e2, 5e3, 2e3, 2e3, 0.3};
   const ScenarioResult r = SimulateScenario(s);
   ASSERT_FALSE(r.diverged);

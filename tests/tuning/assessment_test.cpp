@@ -1,10 +1,10 @@
 #include "piezotune/tuning/assessment.hpp"
 
-#include <algorithm>
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 
 #include "small_spec.hpp"
 
@@ -37,7 +37,8 @@ TEST(AssessmentTest, PeakingAndVelocityEstimateRequirementsCheckTheRunsWorstCase
   const std::vector<Scenario> sweep = factory.Sweep(spec.sweep, true, spec.variant, kGains);
   ASSERT_EQ(sweep.size(), factory.plants().size() * 2 * ExpandSweep(spec.sweep).size());
   double peak = -INFINITY;
-  for (const ScenarioResult& r : RunBatch(sweep, {1})) peak = std::max(peak, 20.0 * std::log10(r.metrics.fundamental_gain));
+  for (const ScenarioResult& r : RunBatch(sweep, {1}))
+    peak = std::max(peak, 20.0 * std::log10(r.metrics.fundamental_gain));
   EXPECT_EQ(a.peaking_db, peak);
   const RequirementCheck* peaking = Find(a, "max_peaking_db");
   ASSERT_NE(peaking, nullptr);
@@ -45,7 +46,8 @@ TEST(AssessmentTest, PeakingAndVelocityEstimateRequirementsCheckTheRunsWorstCase
   EXPECT_EQ(peaking->met, peak <= 0.5);
 
   double worst_velocity = 0.0;
-  for (const ScenarioResult& r : RunBatch(factory.Robust(column.reference, spec.variant, kGains), {1}))
+  for (const ScenarioResult& r :
+       RunBatch(factory.Robust(column.reference, spec.variant, kGains), {1}))
     worst_velocity = std::max(worst_velocity, r.metrics.observer_velocity_rms_percent);
   const RequirementCheck* velocity = Find(a, "max_velocity_estimate_error_percent");
   ASSERT_NE(velocity, nullptr);
@@ -63,7 +65,8 @@ TEST(AssessmentTest, PlantsAboveUFailTheColumnUnlessExcluded) {
   for (InfeasiblePolicy policy : {InfeasiblePolicy::kError, InfeasiblePolicy::kExclude}) {
     spec.infeasible = policy;
     const ScenarioFactory factory(spec, PaperModel(), "m.json");
-    const ColumnAssessment a = AssessColumn(spec, factory, spec.columns[0], kGains, spec.variant, 0);
+    const ColumnAssessment a =
+        AssessColumn(spec, factory, spec.columns[0], kGains, spec.variant, 0);
     EXPECT_EQ(a.infeasible.size(), 8u);
     EXPECT_NEAR(a.worst_bound.bound, 10.22, 0.01 * 10.22);
     EXPECT_NEAR(a.nominal_bound, 8.86, 0.01 * 8.86);
@@ -159,9 +162,11 @@ TEST(AssessmentTest, ASetLargerThanOneBatchGivesTheWholeSetsNumbersAndCountsEach
   const GainSet gains{3e3, 1e8, 3e3, 3e3, 0.3};
 
   const std::vector<std::size_t> included = factory.Feasibility(column.reference).included;
-  const std::vector<Scenario> runs = factory.Robust(column.reference, spec.variant, gains, included);
+  const std::vector<Scenario> runs =
+      factory.Robust(column.reference, spec.variant, gains, included);
   const std::vector<ScenarioResult> results = RunBatch(runs, {2});
-  const std::vector<Scenario> sweep = factory.Sweep(spec.sweep, true, spec.variant, gains, included);
+  const std::vector<Scenario> sweep =
+      factory.Sweep(spec.sweep, true, spec.variant, gains, included);
   const std::vector<ScenarioResult> sweep_results = RunBatch(sweep, {2});
   // Per plant: the worst error of its runs (every delay) and the lowest bandwidth of its
   // sweep curves.
@@ -171,7 +176,8 @@ TEST(AssessmentTest, ASetLargerThanOneBatchGivesTheWholeSetsNumbersAndCountsEach
   for (std::size_t p = 0; p < included.size(); ++p) {
     double worst = 0.0;
     for (std::size_t i = p * per_plant; i < (p + 1) * per_plant; ++i)
-      worst = results[i].diverged ? INFINITY : std::max(worst, results[i].metrics.max_error_percent);
+      worst =
+          results[i].diverged ? INFINITY : std::max(worst, results[i].metrics.max_error_percent);
     plant_error.push_back(worst);
     double lowest = INFINITY;
     for (std::size_t d = 0; d < spec.delays.size(); ++d) {
@@ -199,7 +205,8 @@ TEST(AssessmentTest, ASetLargerThanOneBatchGivesTheWholeSetsNumbersAndCountsEach
   }
   ASSERT_GT(error_met, 0);
   ASSERT_LT(error_met, static_cast<int>(included.size()));
-  ASSERT_LT(bandwidth_met, static_cast<int>(included.size())) << "bandwidth " << median(plant_bandwidth);
+  ASSERT_LT(bandwidth_met, static_cast<int>(included.size()))
+      << "bandwidth " << median(plant_bandwidth);
 
   const ColumnAssessment a = AssessColumn(spec, factory, column, gains, spec.variant, 2);
   const AggregateMetrics whole = AggregateRuns(runs, results, 0, runs.size());

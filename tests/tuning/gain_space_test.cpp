@@ -1,9 +1,9 @@
 #include "piezotune/tuning/gain_space.hpp"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace piezotune {
 namespace {

@@ -27,7 +27,8 @@ TEST(MakeGainTableTest, WritesTheWinnerWithItsMetricsAndReadsBack) {
   EXPECT_EQ(VariantToJson(back.variant), VariantToJson(spec.variant));
   for (std::size_t c = 0; c < 2; ++c) {
     EXPECT_EQ(back.columns[c].name, spec.columns[c].name);
-    EXPECT_EQ(GainSetToJson(back.columns[c].gains), GainSetToJson(result.variants[0].columns[c].gains));
+    EXPECT_EQ(GainSetToJson(back.columns[c].gains),
+              GainSetToJson(result.variants[0].columns[c].gains));
     EXPECT_EQ(back.columns[c].metrics.at("reference").at("worst_error_percent").get<double>(),
               result.variants[0].assessments[c].reference.worst_error_percent);
   }

@@ -1,9 +1,9 @@
 #include "piezotune/tuning/objective.hpp"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/tuning/scenario_set.hpp"
 #include "small_spec.hpp"
@@ -29,7 +29,8 @@ struct Fixture {
 TEST(ColumnObjectiveTest, WorstCaseCostAndViolationAreThoseOfOneBatch) {
   const Fixture f;
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
-  const ColumnObjective objective(f.Robust(gains), {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1);
+  const ColumnObjective objective(f.Robust(gains), {}, f.spec.objective,
+                                  ColumnConstraints{10.0, {}}, 0.0, 1);
   const Evaluation e = objective.Evaluate(gains);
 
   const auto results = RunBatch(f.Robust(gains), {1});
@@ -103,7 +104,9 @@ TEST(ColumnObjectiveTest, MeanAggregateAveragesTheRuns) {
   ObjectiveSpec mean = f.spec.objective;
   mean.aggregate = Aggregate::kMean;
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
-  const Evaluation e = ColumnObjective(f.Robust(gains), {}, mean, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
+  const Evaluation e =
+      ColumnObjective(f.Robust(gains), {}, mean, ColumnConstraints{10.0, {}}, 0.0, 1)
+          .Evaluate(gains);
   double sum = 0.0;
   for (const ScenarioResult& r : RunBatch(f.Robust(gains), {1})) sum += r.metrics.max_error_percent;
   EXPECT_NEAR(e.cost, sum / 4.0, 1e-12 * sum);
@@ -114,7 +117,8 @@ TEST(ColumnObjectiveTest, VoltageAboveTheLimitIsAViolationNotAClamp) {
   const Fixture f;
   // Table 2's 30 Hz gains in the paper's own form chatter far beyond 10 V at
   // Ts = 0.2 ms (docs/design.md "Reference numbers").
-  const Evaluation e = ColumnObjective(f.Robust(kTable2At30Hz, &f.paper), {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1)
+  const Evaluation e = ColumnObjective(f.Robust(kTable2At30Hz, &f.paper), {}, f.spec.objective,
+                                       ColumnConstraints{10.0, {}}, 0.0, 1)
                            .Evaluate(kTable2At30Hz);
   EXPECT_FALSE(e.feasible);
   EXPECT_GT(e.metrics.max_abs_u_cmd, 10.0);
@@ -134,10 +138,12 @@ TEST(ColumnObjectiveTest, ARangeConstrainsTheSignedExtremesOfTheCommand) {
     highest = std::max(highest, r.metrics.max_u_cmd);
   }
   ASSERT_LT(lowest, 0.0) << "a sine about zero commands both signs";
-  for (const VoltageRange range : {VoltageRange(lowest - 1.0, highest + 2.0), VoltageRange(0.0, highest + 2.0),
-                                   VoltageRange(lowest - 1.0, 0.5 * highest)}) {
-    const Evaluation e = ColumnObjective(f.Robust(gains), {}, f.spec.objective, ColumnConstraints{range, {}}, 0.0, 1)
-                             .Evaluate(gains);
+  for (const VoltageRange range :
+       {VoltageRange(lowest - 1.0, highest + 2.0), VoltageRange(0.0, highest + 2.0),
+        VoltageRange(lowest - 1.0, 0.5 * highest)}) {
+    const Evaluation e =
+        ColumnObjective(f.Robust(gains), {}, f.spec.objective, ColumnConstraints{range, {}}, 0.0, 1)
+            .Evaluate(gains);
     EXPECT_EQ(e.metrics.min_u_cmd, lowest);
     EXPECT_EQ(e.metrics.max_u_cmd, highest);
     const double excess = std::max(highest - range.max, range.min - lowest);
@@ -152,9 +158,12 @@ TEST(ColumnObjectiveTest, DivergingRunsAreInfeasibleNotErrors) {
   const GainSet wild{1e6, 1e10, 1e6, 1e6, 1e4};
   const auto scenarios = f.Robust(wild, &f.paper);
   const auto results = RunBatch(scenarios, {1});
-  ASSERT_TRUE(std::any_of(results.begin(), results.end(), [](const ScenarioResult& r) { return r.diverged; }))
-      << "precondition: these gains must make some run diverge";
-  const Evaluation e = ColumnObjective(scenarios, {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(wild);
+  ASSERT_TRUE(std::any_of(results.begin(), results.end(), [](const ScenarioResult& r) {
+    return r.diverged;
+  })) << "precondition: these gains must make some run diverge";
+  const Evaluation e =
+      ColumnObjective(scenarios, {}, f.spec.objective, ColumnConstraints{10.0, {}}, 0.0, 1)
+          .Evaluate(wild);
   EXPECT_FALSE(e.feasible);
   EXPECT_EQ(e.violation, kDivergedViolation);
   EXPECT_EQ(e.cost, kInfeasibleCost);
@@ -166,10 +175,13 @@ TEST(ColumnObjectiveTest, SettlingWeightCountsMillisecondsOnSteps) {
   const SpecColumn& step = f.spec.columns[1];
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
   const auto scenarios = f.factory.Robust(step.reference, f.spec.variant, gains);
-  const Evaluation e = ColumnObjective(scenarios, {}, step.objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
+  const Evaluation e =
+      ColumnObjective(scenarios, {}, step.objective, ColumnConstraints{10.0, {}}, 0.0, 1)
+          .Evaluate(gains);
   ASSERT_TRUE(e.metrics.finite());
-  const double settling = std::isfinite(e.metrics.worst_settling_time) ? e.metrics.worst_settling_time
-                                                                        : scenarios[0].run_length();
+  const double settling = std::isfinite(e.metrics.worst_settling_time)
+                              ? e.metrics.worst_settling_time
+                              : scenarios[0].run_length();
   EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 1e3 * settling, 1e-9 * e.cost);
 }
 
@@ -181,13 +193,17 @@ TEST(ColumnObjectiveTest, OvershootWeightCountsPercentOnSteps) {
   objective.weights.overshoot = 0.5;
   const GainSet gains{50.0, 3e3, 300.0, 30.0, 0.01};
   const auto scenarios = f.factory.Robust(step.reference, f.spec.variant, gains);
-  const Evaluation e = ColumnObjective(scenarios, {}, objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
+  const Evaluation e =
+      ColumnObjective(scenarios, {}, objective, ColumnConstraints{10.0, {}}, 0.0, 1)
+          .Evaluate(gains);
   ASSERT_TRUE(e.metrics.finite());
   ASSERT_TRUE(std::isfinite(e.metrics.worst_overshoot_percent));
-  EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 0.5 * e.metrics.worst_overshoot_percent, 1e-9 * e.cost);
+  EXPECT_NEAR(e.cost, e.metrics.worst_error_percent + 0.5 * e.metrics.worst_overshoot_percent,
+              1e-9 * e.cost);
   // On a sine the overshoot is not measured and the term is absent.
   const auto sines = f.Robust(gains);
-  const Evaluation sine = ColumnObjective(sines, {}, objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
+  const Evaluation sine =
+      ColumnObjective(sines, {}, objective, ColumnConstraints{10.0, {}}, 0.0, 1).Evaluate(gains);
   EXPECT_EQ(sine.cost, sine.metrics.worst_error_percent);
 }
 

@@ -1,10 +1,10 @@
 #include "piezotune/tuning/scenario_set.hpp"
 
-#include <cmath>
-#include <set>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
 
 #include "piezotune/error.hpp"
 #include "small_spec.hpp"
@@ -39,7 +39,8 @@ TEST(SamplePlantsTest, BoxDrawsStayInTheBoxAroundTheNominalFirst) {
   double max_deviation = 0.0;
   for (const RobustPlant& plant : plants) {
     const PlantParameters& p = plant.parameters;
-    for (auto [value, nominal] : {std::pair{p.a, n.a}, std::pair{p.dp, n.dp}, std::pair{p.B, n.B}}) {
+    for (auto [value, nominal] :
+         {std::pair{p.a, n.a}, std::pair{p.dp, n.dp}, std::pair{p.B, n.B}}) {
       EXPECT_LE(std::abs(value / nominal - 1.0), 0.1 + 1e-15);
       max_deviation = std::max(max_deviation, std::abs(value / nominal - 1.0));
     }
@@ -75,7 +76,8 @@ TEST(SamplePlantsTest, TheBoxCornersAreAllInTheSetAfterTheNominal) {
     signs.insert(sign);
   }
   EXPECT_EQ(signs.size(), 64u);  // every corner once
-  EXPECT_EQ(plants[1 + 0b010110].label, "corner a -10 %, b +10 %, dp +10 %, A -10 %, B +10 %, C -10 %");
+  EXPECT_EQ(plants[1 + 0b010110].label,
+            "corner a -10 %, b +10 %, dp +10 %, A -10 %, B +10 %, C -10 %");
   EXPECT_THAT(plants[65].label, HasSubstr("draw 1"));
 }
 
@@ -110,7 +112,11 @@ TEST(SamplePlantsTest, CovarianceDrawsHaveTheModelsCovariance) {
   for (const RobustPlant& plant : plants) {
     const PlantParameters& p = plant.parameters;
     const double d = p.dp - model.parameters.dp, e = p.a - model.parameters.a;
-    s_dp += d; s_a += e; s_dp2 += d * d; s_a2 += e * e; s_cross += d * e;
+    s_dp += d;
+    s_a += e;
+    s_dp2 += d * d;
+    s_a2 += e * e;
+    s_cross += d * e;
     EXPECT_EQ(p.B, model.parameters.B);
   }
   const double n = 4000.0;
@@ -161,14 +167,16 @@ TEST(ScenarioFactoryTest, EveryListedDelayIsInTheRobustSet) {
   TuningSpec spec = SmallSpec();
   spec.delays = {0, 1, 3};
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
-  const auto scenarios = factory.Robust(spec.columns[0].reference, spec.variant, GainSet{1, 1, 1, 1, 1});
+  const auto scenarios =
+      factory.Robust(spec.columns[0].reference, spec.variant, GainSet{1, 1, 1, 1, 1});
   ASSERT_EQ(scenarios.size(), 4u * 3u);  // plants x delays
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     EXPECT_EQ(scenarios[i].measurement.delay, spec.delays[i % 3]);
     EXPECT_EQ(scenarios[i].plant.a, factory.plants()[i / 3].parameters.a);
   }
   // A run's seed depends on its plant and delay, not on which other plants are asked for.
-  const auto one = factory.Robust(spec.columns[0].reference, spec.variant, GainSet{1, 1, 1, 1, 1}, {2});
+  const auto one =
+      factory.Robust(spec.columns[0].reference, spec.variant, GainSet{1, 1, 1, 1, 1}, {2});
   ASSERT_EQ(one.size(), 3u);
   for (std::size_t d = 0; d < 3; ++d) EXPECT_EQ(one[d].seed, scenarios[2 * 3 + d].seed);
 }

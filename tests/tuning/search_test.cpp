@@ -3,18 +3,18 @@
 // basin beside a wide decoy from every seed, where the serial ISRES + COBYLA search does
 // not; a batched search's result does not depend on the thread count; the agreement
 // count is that of its starts; the lockstep runner returns the searches' own answers.
-#include <atomic>
+#include <gtest/gtest.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
-#include <string>
 #include <mutex>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/internal/tuning/lockstep.hpp"
 #include "piezotune/tuning/tuner.hpp"
@@ -28,7 +28,8 @@ const GainSpace& Space() {
   return space;
 }
 
-double CubeDistanceSquared(const std::vector<double>& x, const std::vector<double>& centre_in_cube) {
+double CubeDistanceSquared(const std::vector<double>& x,
+                           const std::vector<double>& centre_in_cube) {
   double sum = 0.0;
   for (std::size_t d = 0; d < x.size(); ++d) {
     const double u = (x[d] - Space().lower()[d]) / (Space().upper()[d] - Space().lower()[d]);
@@ -45,7 +46,7 @@ double CubeDistanceSquared(const std::vector<double>& x, const std::vector<doubl
 const std::vector<double> kDecoyCentre{0.3, 0.35, 0.3, 0.25, 0.4};
 const std::vector<double> kGlobalCentre{0.8, 0.75, 0.85, 0.8, 0.7};
 constexpr double kDecoyFloor = 1.0;
-constexpr double kDecoyCurvature = 0.5;    // per squared cube unit
+constexpr double kDecoyCurvature = 0.5;  // per squared cube unit
 constexpr double kGlobalCurvature = 12.0;
 
 double TwoBasins(const std::vector<double>& x) {
@@ -53,7 +54,8 @@ double TwoBasins(const std::vector<double>& x) {
                   kGlobalCurvature * CubeDistanceSquared(x, kGlobalCentre));
 }
 
-DecisionBatchEvaluator Unconstrained(double (*f)(const std::vector<double>&), std::atomic<int>* batches = nullptr) {
+DecisionBatchEvaluator Unconstrained(double (*f)(const std::vector<double>&),
+                                     std::atomic<int>* batches = nullptr) {
   return [f, batches](const std::vector<std::vector<double>>& points) {
     if (batches) ++*batches;
     std::vector<Evaluation> out;
@@ -87,7 +89,8 @@ AlgorithmSpec SerialIsres() {  // the search of data/paper_spec.json before the 
 
 TEST(SearchTest, BatchedSearchFindsTheGlobalBasinFromEverySeed) {
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    const ColumnOutcome out = SearchGains(Unconstrained(TwoBasins), Space(), Batched(), static_cast<std::uint64_t>(seed));
+    const ColumnOutcome out =
+        SearchGains(Unconstrained(TwoBasins), Space(), Batched(), static_cast<std::uint64_t>(seed));
     EXPECT_LT(out.best.cost, kInGlobalBasin) << "seed " << seed;
     EXPECT_LT(CubeDistanceSquared(out.x, kGlobalCentre), 1e-4) << "seed " << seed;
   }
@@ -96,8 +99,8 @@ TEST(SearchTest, BatchedSearchFindsTheGlobalBasinFromEverySeed) {
 TEST(SearchTest, SerialIsresAndCobylaEndInTheDecoyFromSomeSeed) {
   int decoy = 0;
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    const ColumnOutcome out =
-        SearchGains(Unconstrained(TwoBasins), Space(), SerialIsres(), static_cast<std::uint64_t>(seed));
+    const ColumnOutcome out = SearchGains(Unconstrained(TwoBasins), Space(), SerialIsres(),
+                                          static_cast<std::uint64_t>(seed));
     if (out.best.cost >= kInGlobalBasin) ++decoy;
   }
   EXPECT_GE(decoy, 1) << "the serial search found the global basin from all " << kSeeds << " seeds";
@@ -108,9 +111,11 @@ TEST(SearchTest, SerialIsresAndCobylaEndInTheDecoyFromSomeSeed) {
 TEST(SearchTest, CmaesEvaluatesAGenerationOfEveryStartPerBatch) {
   std::atomic<int> batches{0};
   const ColumnOutcome out = SearchGains(Unconstrained(TwoBasins), Space(), Batched(), 3);
-  const ColumnOutcome counted = SearchGains(Unconstrained(TwoBasins, &batches), Space(), Batched(), 3);
+  const ColumnOutcome counted =
+      SearchGains(Unconstrained(TwoBasins, &batches), Space(), Batched(), 3);
   EXPECT_EQ(out.x, counted.x);
-  EXPECT_LE(out.global.evaluations, Batched().global_evaluations) << "a generation runs only if all of it fits";
+  EXPECT_LE(out.global.evaluations, Batched().global_evaluations)
+      << "a generation runs only if all of it fits";
   // The design in batches of 128, then a generation of at least 8 points of every start in each.
   EXPECT_LE(out.global.batches, Batched().global_evaluations / (Batched().starts * 8) + 1);
   EXPECT_EQ(out.evaluations, out.global.evaluations + out.local.evaluations);
@@ -137,7 +142,9 @@ TEST(SearchTest, AgreementCountsTheStartsThatReachTheBest) {
 }
 
 // A decoy-only function (one basin): every start agrees.
-double OneBasin(const std::vector<double>& x) { return kDecoyFloor + kDecoyCurvature * CubeDistanceSquared(x, kDecoyCentre); }
+double OneBasin(const std::vector<double>& x) {
+  return kDecoyFloor + kDecoyCurvature * CubeDistanceSquared(x, kDecoyCentre);
+}
 
 TEST(SearchTest, EveryStartAgreesOnASingleBasin) {
   AlgorithmSpec multistart;
@@ -177,7 +184,8 @@ TEST(SearchTest, TheBestPointIsFeasibleWhenSomeAre) {
 TEST(SearchTest, AgreementOfStartsCountsWithinOnePercentOfTheBest) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double best = 2.0, edge = best * (1.0 + kAgreementTolerance);
-  const SearchAgreement a = AgreementOfStarts({2.5, edge, best, kInf, std::nextafter(edge, kInf), 2.01});
+  const SearchAgreement a =
+      AgreementOfStarts({2.5, edge, best, kInf, std::nextafter(edge, kInf), 2.01});
   EXPECT_EQ(a.starts, 6);
   EXPECT_EQ(a.feasible, 5);
   EXPECT_EQ(a.agreeing, 3);  // best, 2.01 and the edge
@@ -198,10 +206,12 @@ TEST(SearchTest, TheBaselineIsAStart) {
   std::vector<double> baseline(kGlobalCentre.size());
   for (std::size_t d = 0; d < baseline.size(); ++d)
     baseline[d] = Space().lower()[d] + kGlobalCentre[d] * (Space().upper()[d] - Space().lower()[d]);
-  const ColumnOutcome from_baseline = SearchGains(Unconstrained(NeedleAt), Space(), Batched(), 1, nullptr, &baseline);
+  const ColumnOutcome from_baseline =
+      SearchGains(Unconstrained(NeedleAt), Space(), Batched(), 1, nullptr, &baseline);
   EXPECT_LT(from_baseline.best.cost, 1e-6);
   const ColumnOutcome without = SearchGains(Unconstrained(NeedleAt), Space(), Batched(), 1);
-  EXPECT_GT(without.best.cost, kInGlobalBasin) << "the needle is found without the baseline: the test proves nothing";
+  EXPECT_GT(without.best.cost, kInGlobalBasin)
+      << "the needle is found without the baseline: the test proves nothing";
 }
 
 // IPOP: an instance that converges starts again (here on a single basin, with a loose
@@ -253,7 +263,8 @@ TEST(LockstepTest, EachSearchGetsItsOwnAnswersInBatchesOfTheWaiting) {
       [&](const std::vector<std::vector<double>>& points) {
         batch_sizes.push_back(points.size());
         std::vector<Evaluation> out(points.size());
-        for (std::size_t i = 0; i < points.size(); ++i) out[i].cost = 100.0 * points[i][0] + points[i][1];
+        for (std::size_t i = 0; i < points.size(); ++i)
+          out[i].cost = 100.0 * points[i][0] + points[i][1];
         return out;
       });
   for (std::size_t k = 0; k < kSearches; ++k) {

@@ -3,9 +3,8 @@
 // a robust set of the nominal plant and 3 box draws (no corners), tiny budgets, one
 // worst-case analysis round and a 4-point sweep.
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/tuning/spec_file.hpp"

@@ -1,14 +1,13 @@
 // `piezotune tune` through the real binary: outputs, exit codes, determinism across
 // thread counts, bad input, infeasible specs, SIGINT and SIGKILL.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "../test_support.hpp"
 #include "piezotune/io/gain_table.hpp"
@@ -20,15 +19,15 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::Not;
+using testing_support::ChildOutcome;
 using testing_support::DataFile;
 using testing_support::ReadText;
 using testing_support::RunPiezotune;
-using testing_support::ChildOutcome;
 using testing_support::SmallSpecJson;
 using testing_support::SpawnPiezotune;
+using testing_support::TempDir;
 using testing_support::WaitForChild;
 using testing_support::WaitForLog;
-using testing_support::TempDir;
 using testing_support::WriteText;
 
 std::string Quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
@@ -75,7 +74,8 @@ TEST(TuneCliTest, SameSeedByteIdenticalGainTablesOnOneAndTwoThreadsAndAcrossRuns
   CliFixture f;
   const auto spec = f.Spec(SmallSpecJson());
   const auto a = f.dir / "a.json", b = f.dir / "b.json", c = f.dir / "c.json";
-  const std::string common = "tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) + " --seed 11";
+  const std::string common =
+      "tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) + " --seed 11";
   ASSERT_EQ(RunPiezotune(common + " --threads 1 --out " + Quote(a)).exit_code, 0);
   ASSERT_EQ(RunPiezotune(common + " --threads 2 --out " + Quote(b)).exit_code, 0);
   ASSERT_EQ(RunPiezotune(common + " --threads 2 --out " + Quote(c)).exit_code, 0);
@@ -93,8 +93,8 @@ TEST(TuneCliTest, SearchVariantsTunesEveryCandidateAndKeepsTheWinner) {
   doc["variant_candidates"] = {{{"control_law", "paper"}}, nlohmann::json::object()};
   const auto spec = f.Spec(doc);
   const auto out = f.dir / "gains.json";
-  const auto r = RunPiezotune("tune --quiet --search-variants --model " + Quote(f.model) + " --spec " +
-                              Quote(spec) + " --out " + Quote(out));
+  const auto r = RunPiezotune("tune --quiet --search-variants --model " + Quote(f.model) +
+                              " --spec " + Quote(spec) + " --out " + Quote(out));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("variants searched"));
   EXPECT_THAT(r.out, HasSubstr("    paper, n=none"));
@@ -106,8 +106,9 @@ TEST(TuneCliTest, SearchVariantsTunesEveryCandidateAndKeepsTheWinner) {
   EXPECT_EQ(VariantToJson(table.variant), searched.at(winner).at("variant"));
 
   doc.erase("variant_candidates");
-  const auto r2 = RunPiezotune("tune --quiet --search-variants --model " + Quote(f.model) + " --spec " +
-                               Quote(f.Spec(doc, "plain.json")) + " --out " + Quote(f.dir / "x.json"));
+  const auto r2 =
+      RunPiezotune("tune --quiet --search-variants --model " + Quote(f.model) + " --spec " +
+                   Quote(f.Spec(doc, "plain.json")) + " --out " + Quote(f.dir / "x.json"));
   EXPECT_EQ(r2.exit_code, 2);
   EXPECT_THAT(r2.err, HasSubstr("/variant_candidates: --search-variants needs"));
 }
@@ -122,8 +123,8 @@ TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
   doc["requirements"] = {{"max_abs_u", 5.0}};  // U stays 10 V, above every plant's bound
   doc["references"].erase(1);
   const auto out = f.dir / "gains.json";
-  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(f.Spec(doc)) +
-                              " --out " + Quote(out));
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " +
+                              Quote(f.Spec(doc)) + " --out " + Quote(out));
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("infeasible: column 30Hz"));
   EXPECT_THAT(r.out, HasSubstr("no gain table written"));
@@ -132,8 +133,9 @@ TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
 
 // The paper plant's +-10 % box: the 8 corners with dp -10 %, A +10 %, B -10 % need more
 // than U = 10 V for the exact inverse of a 50 um sine (10.22 V with C -10 %, 10.16 V with
-// C +10 %; docs/design.md "Delay, amplifier range, feasibility", checked by an independent implementation) or step (10.10 and
-// 10.05 V). Under "infeasible": "error", tune names them and writes nothing.
+// C +10 %; docs/design.md "Delay, amplifier range, feasibility", checked by an independent
+// implementation) or step (10.10 and 10.05 V). Under "infeasible": "error", tune names them and
+// writes nothing.
 TEST(TuneCliTest, PlantsNoControllerCanTrackUnderUAreNamedAndRefusedUnderError) {
   CliFixture f;
   nlohmann::json doc = SmallSpecJson();
@@ -142,15 +144,21 @@ TEST(TuneCliTest, PlantsNoControllerCanTrackUnderUAreNamedAndRefusedUnderError) 
   const auto out = f.dir / "gains.json";
   std::filesystem::copy_file(DataFile("paper_table2.json"), out);
   const std::string before = ReadText(out);
-  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(f.Spec(doc)) +
-                              " --out " + Quote(out));
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " +
+                              Quote(f.Spec(doc)) + " --out " + Quote(out));
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
-  EXPECT_THAT(r.out, HasSubstr("30Hz: corner a -10 %, b -10 %, dp -10 %, A +10 %, B -10 %, C -10 %: needs 10.22 V > U = 10.00 V"));
-  EXPECT_THAT(r.out, HasSubstr("step: corner a -10 %, b -10 %, dp -10 %, A +10 %, B -10 %, C +10 %: needs 10.05 V"));
+  EXPECT_THAT(r.out, HasSubstr("30Hz: corner a -10 %, b -10 %, dp -10 %, A +10 %, B -10 %, C -10 "
+                               "%: needs 10.22 V > U = 10.00 V"));
+  EXPECT_THAT(
+      r.out,
+      HasSubstr(
+          "step: corner a -10 %, b -10 %, dp -10 %, A +10 %, B -10 %, C +10 %: needs 10.05 V"));
   EXPECT_THAT(r.out, HasSubstr("no gain table written"));
   std::size_t lines = 0;
-  for (std::size_t at = r.out.find("needs "); at != std::string::npos; at = r.out.find("needs ", at + 1)) ++lines;
-  EXPECT_EQ(lines, 16u);  // 8 corners x 2 columns
+  for (std::size_t at = r.out.find("needs "); at != std::string::npos;
+       at = r.out.find("needs ", at + 1))
+    ++lines;
+  EXPECT_EQ(lines, 16u);             // 8 corners x 2 columns
   EXPECT_EQ(ReadText(out), before);  // what the user had is untouched
 }
 
@@ -160,7 +168,8 @@ TEST(TuneCliTest, BadSpecExitsTwoWithOneLineNamingFileAndPath) {
   doc["algorithm"]["global"] = "simplex";
   const auto spec = f.Spec(doc, "bad.json");
   const auto out = f.dir / "gains.json";
-  const auto r = RunPiezotune("tune --model " + Quote(f.model) + " --spec " + Quote(spec) + " --out " + Quote(out));
+  const auto r = RunPiezotune("tune --model " + Quote(f.model) + " --spec " + Quote(spec) +
+                              " --out " + Quote(out));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr(spec.string() + ": /algorithm/global: 'simplex' is not one of"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -236,20 +245,27 @@ TEST(OutputCheckTest, OutputsThatWouldLoseTheUsersFilesAreRefusedBeforeAnyWork) 
   const std::string gains_text = ReadText(gains);
   const auto read_only = f.dir / "read_only.json";
   std::filesystem::copy_file(DataFile("paper_table2.json"), read_only);
-  std::filesystem::permissions(read_only, std::filesystem::perms::owner_read | std::filesystem::perms::group_read);
+  std::filesystem::permissions(
+      read_only, std::filesystem::perms::owner_read | std::filesystem::perms::group_read);
   struct Case {
     std::string arguments, expect;
   };
   const std::vector<Case> cases = {
-      {"identify --data " + Quote(record) + " --out " + Quote(record), "--out " + record.string() + ": is also the input --data"},
-      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(model_copy),
+      {"identify --data " + Quote(record) + " --out " + Quote(record),
+       "--out " + record.string() + ": is also the input --data"},
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " +
+           Quote(model_copy),
        "is also the input --model"},
-      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(link),
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " +
+           Quote(link),
        "is also the input --model"},
-      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(hard),
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " +
+           Quote(hard),
        "is also the input --model"},
-      {"export --gains " + Quote(gains) + " --format json --out " + Quote(gains), "is also the input --gains"},
-      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " + Quote(f.dir / "nodir/g.json"),
+      {"export --gains " + Quote(gains) + " --format json --out " + Quote(gains),
+       "is also the input --gains"},
+      {"tune --quiet --model " + Quote(model_copy) + " --spec " + Quote(spec) + " --out " +
+           Quote(f.dir / "nodir/g.json"),
        "does not exist"},
       {"identify --data " + Quote(record) + " --out " + Quote(f.dir / ""), "is a folder"},
       {"export --gains " + Quote(gains) + " --format csv --out " + Quote(read_only), "read-only"},
@@ -273,13 +289,16 @@ TEST(OutputCheckTest, AReplacedFileKeepsItsMode) {
   CliFixture f;
   const auto out = f.dir / "gains.csv";
   WriteText(out, "old\n");
-  std::filesystem::permissions(out, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+  std::filesystem::permissions(out, std::filesystem::perms::owner_read |
+                                        std::filesystem::perms::owner_write |
                                         std::filesystem::perms::group_read);  // 0640
-  const auto r = RunPiezotune("export --gains " + Quote(DataFile("paper_table2.json")) + " --format csv --out " + Quote(out));
+  const auto r = RunPiezotune("export --gains " + Quote(DataFile("paper_table2.json")) +
+                              " --format csv --out " + Quote(out));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(ReadText(out), "old\n");
   EXPECT_EQ(std::filesystem::status(out).permissions() & std::filesystem::perms::all,
-            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write | std::filesystem::perms::group_read);
+            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+                std::filesystem::perms::group_read);
 }
 
 TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
@@ -295,15 +314,19 @@ TEST(TuneCliTest, SigkillMidRunLeavesThePreviousGainTableUntouched) {
     left.push_back(entry.path().filename().string());
   std::sort(left.begin(), left.end());
   // What the tune had evaluated stays, for --resume.
-  EXPECT_THAT(left, ::testing::ElementsAre("gains.checkpoint.jsonl", "gains.json", "log.txt", "spec.json"));
+  EXPECT_THAT(
+      left, ::testing::ElementsAre("gains.checkpoint.jsonl", "gains.json", "log.txt", "spec.json"));
 }
 
 // A batched search on the small spec (CMA-ES and lockstep polishes through two rounds):
 // a few seconds of work in some hundred batches.
 nlohmann::json ResumableSpecJson() {
   nlohmann::json doc = SmallSpecJson();
-  doc["algorithm"] = {{"global", "cmaes"}, {"global_evaluations", 480}, {"starts", 4},
-                      {"local", "cobyla"}, {"local_evaluations", 60}};
+  doc["algorithm"] = {{"global", "cmaes"},
+                      {"global_evaluations", 480},
+                      {"starts", 4},
+                      {"local", "cobyla"},
+                      {"local_evaluations", 60}};
   doc["analysis"]["rounds"] = 2;
   return doc;
 }
@@ -320,9 +343,11 @@ TEST(TuneResumeTest, KilledAtThreeRoundsEachResumeWritesTheUninterruptedTable) {
   CliFixture f;
   const auto spec = f.Spec(ResumableSpecJson());
   const auto whole = f.dir / "whole.json";
-  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) + " --out " + Quote(whole));
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " + Quote(spec) +
+                              " --out " + Quote(whole));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_FALSE(std::filesystem::exists(f.dir / "whole.checkpoint.jsonl")) << "a finished tune removes its checkpoint";
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "whole.checkpoint.jsonl"))
+      << "a finished tune removes its checkpoint";
   const std::string expected = ReadText(whole);
   for (const std::size_t records : {10u, 60u, 200u}) {
     SCOPED_TRACE("killed after " + std::to_string(records) + " batches");
@@ -330,17 +355,21 @@ TEST(TuneResumeTest, KilledAtThreeRoundsEachResumeWritesTheUninterruptedTable) {
     const auto checkpoint = f.dir / ("resumed_" + std::to_string(records) + ".checkpoint.jsonl");
     WriteText(out, "previous\n");
     const auto log = f.dir / "log.txt";
-    const pid_t pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", spec, "--out", out}, log);
+    const pid_t pid =
+        SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", spec, "--out", out}, log);
     ASSERT_GT(pid, 0);
     const bool reached = WaitForLog(
-        log, [&](const std::string&) { return std::filesystem::exists(checkpoint) && LineCount(checkpoint) > records; },
+        log,
+        [&](const std::string&) {
+          return std::filesystem::exists(checkpoint) && LineCount(checkpoint) > records;
+        },
         120.0);
     kill(pid, SIGKILL);
     EXPECT_EQ(WaitForChild(pid).signal, SIGKILL);
     ASSERT_TRUE(reached) << ReadText(log);
     EXPECT_EQ(ReadText(out), "previous\n");
-    const auto resumed = RunPiezotune("tune --quiet --resume --model " + Quote(f.model) + " --spec " + Quote(spec) +
-                                      " --out " + Quote(out));
+    const auto resumed = RunPiezotune("tune --quiet --resume --model " + Quote(f.model) +
+                                      " --spec " + Quote(spec) + " --out " + Quote(out));
     ASSERT_EQ(resumed.exit_code, 0) << resumed.out << resumed.err;
     EXPECT_EQ(ReadText(out), expected);
     EXPECT_FALSE(std::filesystem::exists(checkpoint));
@@ -359,7 +388,8 @@ TEST(TuneResumeTest, MissingMismatchedAndUnfinishedCheckpointsAreRefused) {
   const auto out = f.dir / "gains.json";
   const auto checkpoint = f.dir / "gains.checkpoint.jsonl";
   WriteText(out, "previous\n");
-  const std::string tune = "tune --quiet --model " + Quote(f.model) + " --out " + Quote(out) + " --spec ";
+  const std::string tune =
+      "tune --quiet --model " + Quote(f.model) + " --out " + Quote(out) + " --spec ";
 
   const auto missing = RunPiezotune(tune + Quote(spec) + " --resume");
   EXPECT_EQ(missing.exit_code, 2);
@@ -367,11 +397,14 @@ TEST(TuneResumeTest, MissingMismatchedAndUnfinishedCheckpointsAreRefused) {
   EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
 
   // An unfinished tune's checkpoint: the header and some batches (a kill after 20).
-  const pid_t pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", spec, "--out", out},
-                                   f.dir / "log.txt");
+  const pid_t pid = SpawnPiezotune(
+      {"tune", "--quiet", "--model", f.model, "--spec", spec, "--out", out}, f.dir / "log.txt");
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(WaitForLog(
-      f.dir / "log.txt", [&](const std::string&) { return std::filesystem::exists(checkpoint) && LineCount(checkpoint) > 20; },
+      f.dir / "log.txt",
+      [&](const std::string&) {
+        return std::filesystem::exists(checkpoint) && LineCount(checkpoint) > 20;
+      },
       120.0));
   kill(pid, SIGKILL);
   WaitForChild(pid);
@@ -379,15 +412,18 @@ TEST(TuneResumeTest, MissingMismatchedAndUnfinishedCheckpointsAreRefused) {
 
   const auto mismatched = RunPiezotune(tune + Quote(other) + " --resume");
   EXPECT_EQ(mismatched.exit_code, 2);
-  EXPECT_THAT(mismatched.err, HasSubstr(checkpoint.string() + ": /fingerprint: the checkpoint is of another spec"));
+  EXPECT_THAT(mismatched.err,
+              HasSubstr(checkpoint.string() + ": /fingerprint: the checkpoint is of another spec"));
   EXPECT_EQ(std::count(mismatched.err.begin(), mismatched.err.end(), '\n'), 1) << mismatched.err;
 
   const auto fresh = RunPiezotune(tune + Quote(spec));
   EXPECT_EQ(fresh.exit_code, 2);
-  EXPECT_THAT(fresh.err, HasSubstr(checkpoint.string() + ": a checkpoint of an unfinished tune is there"));
+  EXPECT_THAT(fresh.err,
+              HasSubstr(checkpoint.string() + ": a checkpoint of an unfinished tune is there"));
 
   WriteText(f.dir / "not_a_checkpoint.jsonl", "{\"schema\": \"piezotune.gains\"}\n");
-  const auto foreign = RunPiezotune(tune + Quote(spec) + " --resume --checkpoint " + Quote(f.dir / "not_a_checkpoint.jsonl"));
+  const auto foreign = RunPiezotune(tune + Quote(spec) + " --resume --checkpoint " +
+                                    Quote(f.dir / "not_a_checkpoint.jsonl"));
   EXPECT_EQ(foreign.exit_code, 2);
   EXPECT_THAT(foreign.err, HasSubstr("not_a_checkpoint.jsonl: not a piezotune checkpoint"));
 
@@ -395,21 +431,26 @@ TEST(TuneResumeTest, MissingMismatchedAndUnfinishedCheckpointsAreRefused) {
   // together): the first replayed batch asks for other points, and is refused.
   const auto other_out = f.dir / "pieced.json";
   const auto other_checkpoint = f.dir / "pieced.checkpoint.jsonl";
-  const pid_t other_pid = SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", other, "--out", other_out},
-                                         f.dir / "log.txt");
+  const pid_t other_pid =
+      SpawnPiezotune({"tune", "--quiet", "--model", f.model, "--spec", other, "--out", other_out},
+                     f.dir / "log.txt");
   ASSERT_GT(other_pid, 0);
   ASSERT_TRUE(WaitForLog(
       f.dir / "log.txt",
-      [&](const std::string&) { return std::filesystem::exists(other_checkpoint) && LineCount(other_checkpoint) > 2; },
+      [&](const std::string&) {
+        return std::filesystem::exists(other_checkpoint) && LineCount(other_checkpoint) > 2;
+      },
       120.0));
   kill(other_pid, SIGKILL);
   WaitForChild(other_pid);
   const std::string other_text = ReadText(other_checkpoint);
-  WriteText(other_checkpoint, other_text.substr(0, other_text.find('\n') + 1) + recorded.substr(recorded.find('\n') + 1));
-  const auto pieced = RunPiezotune("tune --quiet --resume --model " + Quote(f.model) + " --spec " + Quote(other) +
-                                   " --out " + Quote(other_out));
+  WriteText(other_checkpoint, other_text.substr(0, other_text.find('\n') + 1) +
+                                  recorded.substr(recorded.find('\n') + 1));
+  const auto pieced = RunPiezotune("tune --quiet --resume --model " + Quote(f.model) + " --spec " +
+                                   Quote(other) + " --out " + Quote(other_out));
   EXPECT_EQ(pieced.exit_code, 2);
-  EXPECT_THAT(pieced.err, HasSubstr("was recorded for other points than this run asks for")) << pieced.err;
+  EXPECT_THAT(pieced.err, HasSubstr("was recorded for other points than this run asks for"))
+      << pieced.err;
   EXPECT_FALSE(std::filesystem::exists(other_out));
 
   EXPECT_EQ(ReadText(out), "previous\n");
@@ -426,10 +467,12 @@ TEST(UnknownWordTest, MistypedCommandsAndOptionsAreNamedWithTheNearestValidName)
   const struct {
     std::string arguments, expect;
   } cases[] = {
-      {"identify --dat x.csv --out m.json", "unknown option --dat for 'identify'; did you mean --data?"},
+      {"identify --dat x.csv --out m.json",
+       "unknown option --dat for 'identify'; did you mean --data?"},
       {"validte", "unknown command 'validte'; did you mean 'validate'?"},
       {"tune --model m.json --spec s.json --out g.json --thread 1", "did you mean --threads?"},
-      {"export --gains g.json --format=json --outt g.h", "unknown option --outt for 'export'; did you mean --out?"},
+      {"export --gains g.json --format=json --outt g.h",
+       "unknown option --outt for 'export'; did you mean --out?"},
   };
   for (const auto& c : cases) {
     const auto r = testing_support::RunPiezotune(c.arguments);

@@ -3,11 +3,11 @@
 // one, it is no worse than the start point, and it clears thresholds that do not come
 // from the tuner: the error of doing nothing, Table 2's gains in the same setting and the
 // paper's own 10 Hz target.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <limits>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "piezotune/tuning/tuner.hpp"
 #include "small_spec.hpp"
@@ -28,7 +28,8 @@ TuningSpec TenHertzSpec() {
      "requirements": {"max_error_percent": 2}}])");
   j["variant"] = nlohmann::json::parse(R"({"control_law": "lyapunov", "nominal_term": "reference",
     "hysteresis_feedforward": true, "observer_model": "paper", "discretization": "implicit", "substeps": 1})");
-  j["algorithm"] = nlohmann::json::parse(R"({"global": "isres", "global_evaluations": 300, "population": 40,
+  j["algorithm"] =
+      nlohmann::json::parse(R"({"global": "isres", "global_evaluations": 300, "population": 40,
     "local": "cobyla", "local_evaluations": 150, "local_step": 0.3, "xtol": 1e-3})");
   return SpecFromJson(j, "ten_hertz_spec.json");
 }
@@ -42,14 +43,21 @@ struct Column {
   TuningSpec spec = TenHertzSpec();
   GainSpace space{spec.bounds};
   ScenarioFactory factory{spec, PaperModel(), "m.json"};
-  ColumnObjective objective{factory.Robust(spec.columns[0].reference, spec.variant, space.ToGains(space.center())),
-                            {}, spec.columns[0].objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0};
+  ColumnObjective objective{
+      factory.Robust(spec.columns[0].reference, spec.variant, space.ToGains(space.center())),
+      {},
+      spec.columns[0].objective,
+      ColumnConstraints{spec.u_range, {}},
+      0.0,
+      0};
 };
 
 ColumnOutcome TuneLogged(const Column& s, std::uint64_t seed, std::vector<Logged>& log,
                          const std::vector<double>* start = nullptr) {
   return TuneColumn(s.objective, s.space, s.spec.algorithm, seed, nullptr, {}, start,
-                    [&](const std::vector<double>& x, const Evaluation& e) { log.push_back({x, e}); });
+                    [&](const std::vector<double>& x, const Evaluation& e) {
+                      log.push_back({x, e});
+                    });
 }
 
 TEST(TunerOptimalityTest, ResultIsTheBestFeasiblePointEvaluated) {

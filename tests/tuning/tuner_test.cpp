@@ -1,14 +1,14 @@
 #include "piezotune/tuning/tuner.hpp"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <limits>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "piezotune/error.hpp"
 #include "small_spec.hpp"
@@ -93,8 +93,8 @@ TEST(TunerTest, TunedGainsAreFeasibleAndBeatTable2InTheSameSetting) {
   // Table 2's 30 Hz column in the same setting (variant of the paper, Euler N = 20).
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
   Variant paper;
-  const ColumnAssessment table2 =
-      AssessColumn(spec, factory, spec.columns[0], GainSet{6.0e3, 5.8e6, 6.5e3, 6.5e3, 0.4}, paper, 0);
+  const ColumnAssessment table2 = AssessColumn(spec, factory, spec.columns[0],
+                                               GainSet{6.0e3, 5.8e6, 6.5e3, 6.5e3, 0.4}, paper, 0);
   EXPECT_LT(tuned.reference.worst_error_percent, table2.reference.worst_error_percent);
   // The tuner's own best cost is the assessed worst-case error (same runs).
   EXPECT_EQ(v.columns[0].best.cost, tuned.reference.worst_error_percent);
@@ -105,12 +105,14 @@ TEST(TunerTest, EveryAlgorithmRunsWithinItsBudgetAndBounds) {
   const GainSpace space(base.bounds);
   const ScenarioFactory factory(base, PaperModel(), "m.json");
   const SpecColumn& column = base.columns[0];
-  const ColumnObjective objective(factory.Robust(column.reference, base.variant, space.ToGains(space.center())),
-                                  {}, column.objective, ColumnConstraints{base.u_range, {}}, 0.0, 0);
-  for (GlobalAlgorithm g : {GlobalAlgorithm::kIsres, GlobalAlgorithm::kOrigDirectL, GlobalAlgorithm::kDirectL,
-                            GlobalAlgorithm::kCrs2, GlobalAlgorithm::kMlslLds}) {
-    for (LocalAlgorithm l : {LocalAlgorithm::kCobyla, LocalAlgorithm::kBobyqa, LocalAlgorithm::kSbplx,
-                             LocalAlgorithm::kNelderMead}) {
+  const ColumnObjective objective(
+      factory.Robust(column.reference, base.variant, space.ToGains(space.center())), {},
+      column.objective, ColumnConstraints{base.u_range, {}}, 0.0, 0);
+  for (GlobalAlgorithm g :
+       {GlobalAlgorithm::kIsres, GlobalAlgorithm::kOrigDirectL, GlobalAlgorithm::kDirectL,
+        GlobalAlgorithm::kCrs2, GlobalAlgorithm::kMlslLds}) {
+    for (LocalAlgorithm l : {LocalAlgorithm::kCobyla, LocalAlgorithm::kBobyqa,
+                             LocalAlgorithm::kSbplx, LocalAlgorithm::kNelderMead}) {
       SCOPED_TRACE(ToString(g) + " + " + ToString(l));
       AlgorithmSpec a;
       a.global = g;
@@ -132,8 +134,9 @@ TEST(TunerTest, StartPointIsEvaluatedFirstAndKeptIfNothingBeatsIt) {
   const GainSpace space(spec.bounds);
   const ScenarioFactory factory(spec, PaperModel(), "m.json");
   const SpecColumn& column = spec.columns[0];
-  const ColumnObjective objective(factory.Robust(column.reference, spec.variant, space.ToGains(space.center())),
-                                  {}, column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0);
+  const ColumnObjective objective(
+      factory.Robust(column.reference, spec.variant, space.ToGains(space.center())), {},
+      column.objective, ColumnConstraints{spec.u_range, {}}, 0.0, 0);
   // A good feasible point from a normal run, then a run that starts there with a
   // budget too small to find anything better by chance.
   const ColumnOutcome tuned = TuneColumn(objective, space, spec.algorithm, 1, nullptr);
@@ -268,8 +271,9 @@ TEST(DelayCompensationTest, AlignedBeatsNoneAt30HzWithOneSampleOfDelay) {
       errors.push_back(worst_error(compensation));
     }
     std::sort(errors.begin(), errors.end());
-    std::printf("30 Hz, delay 1, %s: %.3f %.3f %.3f %.3f %%\n", compensation == DelayCompensation::kAligned ? "aligned" : "none",
-                errors[0], errors[1], errors[2], errors[3]);
+    std::printf("30 Hz, delay 1, %s: %.3f %.3f %.3f %.3f %%\n",
+                compensation == DelayCompensation::kAligned ? "aligned" : "none", errors[0],
+                errors[1], errors[2], errors[3]);
     return 0.5 * (errors[1] + errors[2]);
   };
   const double aligned = median_error(DelayCompensation::kAligned);
@@ -296,13 +300,15 @@ TEST(ValidatedOptionsTest, BadSettingsAreRefusedNamingTheField) {
     std::string field;
   };
   const std::vector<Case> cases = {
-      {[](TuningSpec& s) { s.algorithm.global_evaluations = -5; }, "TuningSpec::algorithm.global_evaluations"},
+      {[](TuningSpec& s) { s.algorithm.global_evaluations = -5; },
+       "TuningSpec::algorithm.global_evaluations"},
       {[](TuningSpec& s) { s.columns.clear(); }, "TuningSpec::columns"},
       {[](TuningSpec& s) { s.delays.clear(); }, "TuningSpec::delays"},
       {[](TuningSpec& s) { s.sample_time = 0.0; }, "TuningSpec::sample_time"},
       {[](TuningSpec& s) { s.analysis.rounds = -1; }, "TuningSpec::analysis.rounds"},
       {[](TuningSpec& s) { s.robustness.noise_seeds = 0; }, "TuningSpec::robustness.noise_seeds"},
-      {[](TuningSpec& s) { s.variant.compensated_delay = -1.0; }, "TuningSpec::variant.compensated_delay"},
+      {[](TuningSpec& s) { s.variant.compensated_delay = -1.0; },
+       "TuningSpec::variant.compensated_delay"},
   };
   for (const Case& c : cases) {
     TuningSpec spec = good;

@@ -1,11 +1,11 @@
 // One rule, one place: every rule of a Validate() names its field and states its bound
 // from the bound's own constant, and a reader reports it at the field's place in the file.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "piezotune/error.hpp"
 #include "piezotune/model/constraint.hpp"
@@ -60,48 +60,61 @@ T With(F edit) {
 
 TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
   const std::vector<Rule> rules = {
-      {"Ts", Spec([](TuningSpec& s) { s.sample_time = 0; }), "TuningSpec::sample_time", "sample_time > 0"},
-      {"delay", Spec([](TuningSpec& s) { s.delays = {kMaxMeasurementDelay + 1}; }), "TuningSpec::delays[0]",
-       N(kMaxMeasurementDelay)},
-      {"delay twice", Spec([](TuningSpec& s) { s.delays = {1, 1}; }), "TuningSpec::delays[1]", "once"},
-      {"no delay", Spec([](TuningSpec& s) { s.delays.clear(); }), "TuningSpec::delays", "at least one"},
+      {"Ts", Spec([](TuningSpec& s) { s.sample_time = 0; }), "TuningSpec::sample_time",
+       "sample_time > 0"},
+      {"delay", Spec([](TuningSpec& s) { s.delays = {kMaxMeasurementDelay + 1}; }),
+       "TuningSpec::delays[0]", N(kMaxMeasurementDelay)},
+      {"delay twice", Spec([](TuningSpec& s) {
+         s.delays = {1, 1};
+       }),
+       "TuningSpec::delays[1]", "once"},
+      {"no delay", Spec([](TuningSpec& s) { s.delays.clear(); }), "TuningSpec::delays",
+       "at least one"},
       {"quantization", Spec([](TuningSpec& s) { s.measurement.quantization = -1; }),
        "TuningSpec::measurement.quantization", "quantization >= 0"},
-      {"measured delay", Spec([](TuningSpec& s) { s.measurement.delay = kMaxMeasurementDelay + 1; }),
+      {"measured delay",
+       Spec([](TuningSpec& s) { s.measurement.delay = kMaxMeasurementDelay + 1; }),
        "TuningSpec::measurement.delay", N(kMaxMeasurementDelay)},
-      {"substeps", Spec([](TuningSpec& s) { s.variant.substeps = kMaxSubsteps + 1; }), "TuningSpec::variant.substeps",
-       N(kMaxSubsteps)},
-      {"spec-wide harmonics", Spec([](TuningSpec& s) { s.variant.harmonics = 1; }), "TuningSpec::variant.harmonics",
-       "harmonics = 0"},
-      {"candidates", Spec([](TuningSpec& s) { s.search_variants = true; }), "TuningSpec::search_variants",
-       "variant_candidates"},
-      {"empty name", Spec([](TuningSpec& s) { s.columns[0].name = ""; }), "TuningSpec::columns[0].name", "non-empty"},
-      {"same name", Spec([](TuningSpec& s) { s.columns[1].name = s.columns[0].name; }), "TuningSpec::columns[1].name",
-       "no other"},
+      {"substeps", Spec([](TuningSpec& s) { s.variant.substeps = kMaxSubsteps + 1; }),
+       "TuningSpec::variant.substeps", N(kMaxSubsteps)},
+      {"spec-wide harmonics", Spec([](TuningSpec& s) { s.variant.harmonics = 1; }),
+       "TuningSpec::variant.harmonics", "harmonics = 0"},
+      {"candidates", Spec([](TuningSpec& s) { s.search_variants = true; }),
+       "TuningSpec::search_variants", "variant_candidates"},
+      {"empty name", Spec([](TuningSpec& s) { s.columns[0].name = ""; }),
+       "TuningSpec::columns[0].name", "non-empty"},
+      {"same name", Spec([](TuningSpec& s) { s.columns[1].name = s.columns[0].name; }),
+       "TuningSpec::columns[1].name", "no other"},
       {"sweep column", Spec([](TuningSpec& s) { s.columns[0].reference = s.sweep; }),
        "TuningSpec::columns[0].reference", "sine, step"},
       {"error target", Spec([](TuningSpec& s) { s.columns[0].requirements.max_error_percent = 0; }),
        "TuningSpec::columns[0].requirements.max_error_percent", "max_error_percent > 0"},
-      {"peaking", Spec([](TuningSpec& s) { s.columns[0].requirements.max_peaking_db = 2 * kMaxPeakingDb; }),
+      {"peaking",
+       Spec([](TuningSpec& s) { s.columns[0].requirements.max_peaking_db = 2 * kMaxPeakingDb; }),
        "TuningSpec::columns[0].requirements.max_peaking_db", N(kMaxPeakingDb)},
-      {"step harmonics", Spec([](TuningSpec& s) { s.columns[1].variant = With<Variant>([](Variant& v) { v.harmonics = 1; }); }),
+      {"step harmonics", Spec([](TuningSpec& s) {
+         s.columns[1].variant = With<Variant>([](Variant& v) { v.harmonics = 1; });
+       }),
        "TuningSpec::columns[1].variant.harmonics", "without a period"},
-      {"column variant", Spec([](TuningSpec& s) { s.columns[1].variant = With<Variant>([](Variant& v) { v.substeps = 0; }); }),
+      {"column variant", Spec([](TuningSpec& s) {
+         s.columns[1].variant = With<Variant>([](Variant& v) { v.substeps = 0; });
+       }),
        "TuningSpec::columns[1].variant.substeps", "1 <= substeps"},
-      {"bandwidth weight", Spec([](TuningSpec& s) { s.columns[0].objective.weights.bandwidth = 1; }),
+      {"bandwidth weight",
+       Spec([](TuningSpec& s) { s.columns[0].objective.weights.bandwidth = 1; }),
        "TuningSpec::columns[0].requirements.min_bandwidth", "bandwidth"},
-      {"weight", Spec([](TuningSpec& s) { s.objective.weights.error = -1; }), "TuningSpec::objective.weights.error",
-       "error >= 0"},
-      {"no weight", Spec([](TuningSpec& s) { s.objective.weights.error = 0; }), "TuningSpec::objective.weights",
-       "at least one"},
+      {"weight", Spec([](TuningSpec& s) { s.objective.weights.error = -1; }),
+       "TuningSpec::objective.weights.error", "error >= 0"},
+      {"no weight", Spec([](TuningSpec& s) { s.objective.weights.error = 0; }),
+       "TuningSpec::objective.weights", "at least one"},
       {"percent", Spec([](TuningSpec& s) { s.robustness.percent = kMaxBoxPercent + 1; }),
        "TuningSpec::robustness.percent", N(kMaxBoxPercent)},
       {"parameter", Spec([](TuningSpec& s) { s.robustness.parameters = {"x"}; }),
        "TuningSpec::robustness.parameters[0]", "one of a, b"},
       {"samples", Spec([](TuningSpec& s) { s.robustness.samples = kMaxSamples + 1; }),
        "TuningSpec::robustness.samples", N(kMaxSamples)},
-      {"draws", Spec([](TuningSpec& s) { s.robustness.samples = 0; }), "TuningSpec::robustness.samples",
-       "1 <= samples"},
+      {"draws", Spec([](TuningSpec& s) { s.robustness.samples = 0; }),
+       "TuningSpec::robustness.samples", "1 <= samples"},
       {"scale", Spec([](TuningSpec& s) { s.robustness.scale = 2 * kMaxCovarianceScale; }),
        "TuningSpec::robustness.scale", N(kMaxCovarianceScale)},
       {"noise seeds", Spec([](TuningSpec& s) { s.robustness.noise_seeds = kMaxNoiseSeeds + 1; }),
@@ -111,19 +124,22 @@ TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
          s.robustness.include_nominal = false;
        }),
        "TuningSpec::robustness.include_nominal", "include_nominal = true"},
-      {"evaluations", Spec([](TuningSpec& s) { s.algorithm.global_evaluations = kMaxEvaluations + 1; }),
+      {"evaluations",
+       Spec([](TuningSpec& s) { s.algorithm.global_evaluations = kMaxEvaluations + 1; }),
        "TuningSpec::algorithm.global_evaluations", N(kMaxEvaluations)},
       {"local evaluations", Spec([](TuningSpec& s) { s.algorithm.local_evaluations = -1; }),
        "TuningSpec::algorithm.local_evaluations", N(kMaxEvaluations)},
       {"population", Spec([](TuningSpec& s) { s.algorithm.population = kMaxEvaluations + 1; }),
        "TuningSpec::algorithm.population", N(kMaxEvaluations)},
-      {"starts", Spec([](TuningSpec& s) { s.algorithm.starts = kMaxStarts + 1; }), "TuningSpec::algorithm.starts",
-       N(kMaxStarts)},
+      {"starts", Spec([](TuningSpec& s) { s.algorithm.starts = kMaxStarts + 1; }),
+       "TuningSpec::algorithm.starts", N(kMaxStarts)},
       {"local step", Spec([](TuningSpec& s) { s.algorithm.local_step = 2 * kMaxLocalStep; }),
        "TuningSpec::algorithm.local_step", N(kMaxLocalStep)},
-      {"xtol", Spec([](TuningSpec& s) { s.algorithm.xtol = 2 * kMaxXtol; }), "TuningSpec::algorithm.xtol",
-       N(kMaxXtol)},
-      {"no stage", Spec([](TuningSpec& s) { s.algorithm.global_evaluations = s.algorithm.local_evaluations = 0; }),
+      {"xtol", Spec([](TuningSpec& s) { s.algorithm.xtol = 2 * kMaxXtol; }),
+       "TuningSpec::algorithm.xtol", N(kMaxXtol)},
+      {"no stage", Spec([](TuningSpec& s) {
+         s.algorithm.global_evaluations = s.algorithm.local_evaluations = 0;
+       }),
        "TuningSpec::algorithm", "a global or a local stage"},
       {"rounds", Spec([](TuningSpec& s) { s.analysis.rounds = kMaxAnalysisRounds + 1; }),
        "TuningSpec::analysis.rounds", N(kMaxAnalysisRounds)},
@@ -131,15 +147,22 @@ TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
        "TuningSpec::analysis.initial_plants", N(kMaxSamples)},
       {"significance", Spec([](TuningSpec& s) { s.analysis.significance = 2 * kMaxSignificance; }),
        "TuningSpec::analysis.significance", N(kMaxSignificance)},
-      {"box evaluations", Spec([](TuningSpec& s) { s.analysis.search_evaluations = kMaxEvaluations + 1; }),
+      {"box evaluations",
+       Spec([](TuningSpec& s) { s.analysis.search_evaluations = kMaxEvaluations + 1; }),
        "TuningSpec::analysis.search_evaluations", N(kMaxEvaluations)},
-      {"gain bound", Spec([](TuningSpec& s) { s.bounds.alpha = {10, 1}; }), "TuningSpec::bounds.alpha",
-       "lower <= upper = 1"},
-      {"phase bound", Spec([](TuningSpec& s) { s.bounds.harmonic_phase = Range{-20, 0}; }),
+      {"gain bound", Spec([](TuningSpec& s) {
+         s.bounds.alpha = {10, 1};
+       }),
+       "TuningSpec::bounds.alpha", "lower <= upper = 1"},
+      {"phase bound", Spec([](TuningSpec& s) {
+         s.bounds.harmonic_phase = Range{-20, 0};
+       }),
        "TuningSpec::bounds.harmonic_phase", N(kMaxHarmonicPhase)},
-      {"start", Spec([](TuningSpec& s) { s.start = StartPoint::kBaseline; }), "TuningSpec::start", "baseline"},
+      {"start", Spec([](TuningSpec& s) { s.start = StartPoint::kBaseline; }), "TuningSpec::start",
+       "baseline"},
       {"sweep", Spec([](TuningSpec& s) { s.sweep = s.step_test; }), "TuningSpec::sweep", "sweep:"},
-      {"step test", Spec([](TuningSpec& s) { s.step_test = s.sweep; }), "TuningSpec::step_test", "step:"},
+      {"step test", Spec([](TuningSpec& s) { s.step_test = s.sweep; }), "TuningSpec::step_test",
+       "step:"},
   };
   for (const Rule& rule : rules) ExpectRule(rule);
 }
@@ -147,30 +170,57 @@ TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
 TEST(ValidateMessagesTest, TheCoreStructsNameTheirFieldsAndBounds) {
   GainSet gains{1, 1, 1, 1, 1};
   const std::vector<Rule> rules = {
-      {"batch threads", [] { With<BatchOptions>([](BatchOptions& o) { o.threads = kMaxThreads + 1; }).Validate(); }, "BatchOptions::threads",
-       N(kMaxThreads)},
-      {"tune threads", [] { With<TuneOptions>([](TuneOptions& o) { o.threads = -1; }).Validate(); }, "TuneOptions::threads", N(kMaxThreads)},
-      {"beta", [=]() mutable { gains.beta = 0; gains.Validate(); }, "GainSet::beta", "beta > 0"},
-      {"phases", [=]() mutable { gains.harmonic_phase.assign(kMaxHarmonics + 1, 0.0); gains.Validate(); },
+      {"batch threads",
+       [] { With<BatchOptions>([](BatchOptions& o) { o.threads = kMaxThreads + 1; }).Validate(); },
+       "BatchOptions::threads", N(kMaxThreads)},
+      {"tune threads", [] { With<TuneOptions>([](TuneOptions& o) { o.threads = -1; }).Validate(); },
+       "TuneOptions::threads", N(kMaxThreads)},
+      {"beta",
+       [=]() mutable {
+         gains.beta = 0;
+         gains.Validate();
+       },
+       "GainSet::beta", "beta > 0"},
+      {"phases",
+       [=]() mutable {
+         gains.harmonic_phase.assign(kMaxHarmonics + 1, 0.0);
+         gains.Validate();
+       },
        "GainSet::harmonic_phase", std::to_string(kMaxHarmonics)},
-      {"phase", [=]() mutable { gains.harmonic_phase = {2 * kMaxHarmonicPhase}; gains.Validate(); },
+      {"phase",
+       [=]() mutable {
+         gains.harmonic_phase = {2 * kMaxHarmonicPhase};
+         gains.Validate();
+       },
        "GainSet::harmonic_phase[0]", N(kMaxHarmonicPhase)},
-      {"harmonics", [] { With<Variant>([](Variant& v) { v.harmonics = kMaxHarmonics + 1; }).Validate(); }, "Variant::harmonics",
-       N(kMaxHarmonics)},
-      {"compensated delay", [] { With<Variant>([](Variant& v) { v.compensated_delay = kMaxMeasurementDelay + 1; }).Validate(); },
+      {"harmonics",
+       [] { With<Variant>([](Variant& v) { v.harmonics = kMaxHarmonics + 1; }).Validate(); },
+       "Variant::harmonics", N(kMaxHarmonics)},
+      {"compensated delay",
+       [] {
+         With<Variant>([](Variant& v) {
+           v.compensated_delay = kMaxMeasurementDelay + 1;
+         }).Validate();
+       },
        "Variant::compensated_delay", N(kMaxMeasurementDelay)},
-      {"sensor delay", [] { With<MeasurementModel>([](MeasurementModel& m) { m.delay = -1; }).Validate(); }, "MeasurementModel::delay",
-       N(kMaxMeasurementDelay)},
-      {"noise", [] { With<MeasurementModel>([](MeasurementModel& m) { m.noise_std = -1; }).Validate(); }, "MeasurementModel::noise_std", "noise_std >= 0"},
-      {"B", [] { With<PlantParameters>([](PlantParameters& p) { p.B = 0.01, p.C = 0.02; }).Validate(); }, "PlantParameters::B", "B > |C| = 0.02"},
-      {"creep", [] {
+      {"sensor delay",
+       [] { With<MeasurementModel>([](MeasurementModel& m) { m.delay = -1; }).Validate(); },
+       "MeasurementModel::delay", N(kMaxMeasurementDelay)},
+      {"noise",
+       [] { With<MeasurementModel>([](MeasurementModel& m) { m.noise_std = -1; }).Validate(); },
+       "MeasurementModel::noise_std", "noise_std >= 0"},
+      {"B",
+       [] { With<PlantParameters>([](PlantParameters& p) { p.B = 0.01, p.C = 0.02; }).Validate(); },
+       "PlantParameters::B", "B > |C| = 0.02"},
+      {"creep",
+       [] {
          PlantParameters p;
          p.creep.resize(kMaxCreepElements + 1);
          p.Validate();
        },
        "PlantParameters::creep", std::to_string(kMaxCreepElements)},
-      {"points", [] { ParseSignal("sweep:from=1,to=10,points=10001,amplitude=1", "sweep"); }, "sweep.points",
-       N(kMaxSignalPoints)},
+      {"points", [] { ParseSignal("sweep:from=1,to=10,points=10001,amplitude=1", "sweep"); },
+       "sweep.points", N(kMaxSignalPoints)},
   };
   for (const Rule& rule : rules) ExpectRule(rule);
 }
@@ -190,15 +240,22 @@ TEST(ValidateMessagesTest, SpecFileReportsARuleAtItsJsonPath) {
       {[](nlohmann::json& j) { j["references"][1]["name"] = "30Hz"; },
        "small_spec.json: /references/1/name: expected a name no other reference has, got '30Hz'"},
       {[](nlohmann::json& j) { j["references"][0]["requirements"]["max_error_percent"] = -1; },
-       "small_spec.json: /references/0/requirements/max_error_percent: expected max_error_percent > 0 (finite), "
+       "small_spec.json: /references/0/requirements/max_error_percent: expected max_error_percent "
+       "> 0 (finite), "
        "got -1"},
-      {[](nlohmann::json& j) { j["references"][1]["variant"] = {{"harmonics", 2}}; },
-       "small_spec.json: /references/1/variant/harmonics: expected harmonics = 0 for a reference without a period"},
+      {[](nlohmann::json& j) {
+         j["references"][1]["variant"] = {{"harmonics", 2}};
+       },
+       "small_spec.json: /references/1/variant/harmonics: expected harmonics = 0 for a reference "
+       "without a period"},
       {[](nlohmann::json& j) { j["variant"]["substeps"] = 2; },
-       "small_spec.json: /variant/substeps: expected substeps = 1 with the implicit discretization"},
+       "small_spec.json: /variant/substeps: expected substeps = 1 with the implicit "
+       "discretization"},
       {[](nlohmann::json& j) { j["algorithm"]["starts"] = 0; },
        "small_spec.json: /algorithm/starts: expected 1 <= starts <= 256, got 0"},
-      {[](nlohmann::json& j) { j["bounds"]["beta"] = {5, 1}; },
+      {[](nlohmann::json& j) {
+         j["bounds"]["beta"] = {5, 1};
+       },
        "small_spec.json: /bounds/beta: expected 0 < lower <= upper = 1, got 5"},
   };
   for (const Case& c : cases) {

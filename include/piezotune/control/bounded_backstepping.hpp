@@ -12,7 +12,8 @@
 //
 // xi1 is in metres, so tanh(xi1) is the paper's bounded function of a tiny argument.
 // The feedback reference xd_fb is the reference at t_k, or at t_{k - d_c} with
-// delay_compensation aligned (docs/design.md "Delay, amplifier range, feasibility"); a*xd'', n and f use the reference at t_k.
+// delay_compensation aligned (docs/design.md "Delay, amplifier range, feasibility"); a*xd'', n and
+// f use the reference at t_k.
 //
 // The internal model of the reference's period (Variant::harmonics = H > 0 on a sine of
 // angular frequency w; docs/design.md "The internal model of the period"): theta_hat is
@@ -69,15 +70,16 @@ struct ControlOutputOf {
 // feedback: the reference the feedback terms compare with; r: the reference at t_k.
 template <typename T>
 ControlOutputOf<T> ControlLaw(const ControllerCoefficients<T>& c, const T& y, const T& x2_hat,
-                              const SignalSample& feedback, const SignalSample& r, const T& theta_hat,
-                              const T& h_hat) {
+                              const SignalSample& feedback, const SignalSample& r,
+                              const T& theta_hat, const T& h_hat) {
   using O = Ops<T>;
   const T xi1 = y - T(feedback.value);
   const T xi2 = x2_hat - T(feedback.rate);
   const T s1 = O::Tanh(xi1);
   const T z = xi2 + c.lambda1 * s1;
-  const T k = c.form == ControlLawForm::kPaper ? c.lambda1 * (z + c.lambda1 * s1) + s1 + c.lambda2 * z
-                                               : c.lambda1 * (T(1.0) - s1 * s1) * xi2 + s1 + c.lambda2 * z;
+  const T k = c.form == ControlLawForm::kPaper
+                  ? c.lambda1 * (z + c.lambda1 * s1) + s1 + c.lambda2 * z
+                  : c.lambda1 * (T(1.0) - s1 * s1) * xi2 + s1 + c.lambda2 * z;
   T n(0.0);
   if (c.nominal == NominalTerm::kState) n = y + c.b * x2_hat;
   if (c.nominal == NominalTerm::kReference) n = T(r.value) + c.b * T(r.rate);
@@ -125,18 +127,28 @@ inline double PeriodFrequency(const Signal& reference) {
 // The controller's constants: a, b, dp its (nominal) model, the gains, the variant's law;
 // w the reference's angular frequency (PeriodFrequency) and u_limit = max|U| [V]
 // (VoltageRange::scale), for the internal model of the period.
-inline ControllerCoefficients<double> MakeControllerCoefficients(double a, double b, double dp, const GainSet& gains,
-                                                                 const Variant& variant, double sample_time,
-                                                                 double w, double u_limit) {
-  ControllerCoefficients<double> k{a, b, 1.0 / dp, gains.lambda1, gains.lambda2, gains.gamma * sample_time,
-                                   gains.theta_max, variant.control_law, variant.nominal_term,
+inline ControllerCoefficients<double> MakeControllerCoefficients(double a, double b, double dp,
+                                                                 const GainSet& gains,
+                                                                 const Variant& variant,
+                                                                 double sample_time, double w,
+                                                                 double u_limit) {
+  ControllerCoefficients<double> k{a,
+                                   b,
+                                   1.0 / dp,
+                                   gains.lambda1,
+                                   gains.lambda2,
+                                   gains.gamma * sample_time,
+                                   gains.theta_max,
+                                   variant.control_law,
+                                   variant.nominal_term,
                                    variant.hysteresis_feedforward};
   if (variant.harmonics == 0 || !(w > 0.0)) return k;
   k.harmonics = variant.harmonics;
   k.harmonic_gain_ts = gains.harmonic_gain * sample_time;
   k.harmonic_max = dp * u_limit;
   for (int i = 0; i < k.harmonics; ++i) {
-    const double phase = gains.harmonic_phase.at(static_cast<std::size_t>(i));  // Scenario::Validate: one per harmonic
+    const double phase = gains.harmonic_phase.at(
+        static_cast<std::size_t>(i));  // Scenario::Validate: one per harmonic
     k.cos_phase[i] = std::cos(phase);
     k.sin_phase[i] = std::sin(phase);
     const double step = static_cast<double>(i + 1) * w * sample_time;

@@ -37,8 +37,7 @@ struct GainSet {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, GainSet> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, GainSet>&&...) void VisitFields(F&& f, P&... p) {
   f("beta", p.beta...);
   f("alpha", p.alpha...);
   f("lambda1", p.lambda1...);
@@ -49,12 +48,16 @@ void VisitFields(F&& f, P&... p) {
   f("harmonic_phase", p.harmonic_phase...);
 }
 
-enum class ControlLawForm { kPaper, kLyapunov };             // docs/design.md "Controller": K as printed / derived
-enum class NominalTerm { kNone, kState, kReference };         // n = 0, y + b*x2_hat, xd + b*xd'
-enum class ObserverModel { kPaper, kModelBased };             // m = 0, m = -h_hat + c_hat
-enum class ObserverDiscretization { kEuler, kImplicit };      // explicit sub-steps, implicit
-// How the controller accounts for a measurement delay (docs/design.md "Delay, amplifier range, feasibility"): none, or the feedback
-// terms (xi1, xi2, z) compare y_k and x2_hat with the reference at t_{k - d_c}.
+enum class ControlLawForm {
+  kPaper,
+  kLyapunov
+};  // docs/design.md "Controller": K as printed / derived
+enum class NominalTerm { kNone, kState, kReference };     // n = 0, y + b*x2_hat, xd + b*xd'
+enum class ObserverModel { kPaper, kModelBased };         // m = 0, m = -h_hat + c_hat
+enum class ObserverDiscretization { kEuler, kImplicit };  // explicit sub-steps, implicit
+// How the controller accounts for a measurement delay (docs/design.md "Delay, amplifier range,
+// feasibility"): none, or the feedback terms (xi1, xi2, z) compare y_k and x2_hat with the
+// reference at t_{k - d_c}.
 enum class DelayCompensation { kNone, kAligned };
 
 struct Variant {
@@ -81,8 +84,7 @@ struct Variant {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, Variant> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, Variant>&&...) void VisitFields(F&& f, P&... p) {
   f("control_law", p.control_law...);
   f("nominal_term", p.nominal_term...);
   f("hysteresis_feedforward", p.hysteresis_feedforward...);

@@ -30,12 +30,11 @@
 // hysteresis in the record, dp is the record's small-signal static gain (dp minus the
 // Bouc-Wen slope), not the plant's dp.
 
+#include <Eigen/Core>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "piezotune/identification/fit_metrics.hpp"
 #include "piezotune/io/csv.hpp"
@@ -46,7 +45,7 @@ inline constexpr int kMaxArmaxOrder = 8;
 
 struct ArmaxOrders {
   int na = 2, nb = 2, nc = 2, nk = 1;
-  void Validate() const;  // throws InputError "ArmaxOrders::na = 0. Violated ..."
+  void Validate() const;         // throws InputError "ArmaxOrders::na = 0. Violated ..."
   std::string ToString() const;  // "2,2,2,1"
   int num_coefficients() const { return na + nb + nc; }
 };
@@ -68,7 +67,7 @@ ArmaxPolynomials DiscretizeZoh(double a, double b, double dp, double sample_time
 
 struct ContinuousDynamics {
   bool valid = false;
-  std::string reason;  // why not, when !valid
+  std::string reason;                 // why not, when !valid
   double a = 0.0, b = 0.0, dp = 0.0;  // [s^2], [s], [m/V]
   // Delta-method standard errors from the coefficient covariance; NaN without one.
   double a_std_error = 0.0, b_std_error = 0.0, dp_std_error = 0.0;
@@ -86,15 +85,15 @@ struct ArmaxOptions {
 struct ArmaxResult {
   ArmaxOrders orders;
   ArmaxPolynomials polynomials;
-  std::vector<double> y_offsets;        // per record [m]
-  std::vector<std::string> names;       // a1 .. b1 .. c1 ..
-  std::vector<double> std_errors;       // of `names`, SI (NaN when the covariance failed)
-  Eigen::MatrixXd covariance;           // of `names`, SI, scaled by the residual variance
-  double noise_std = 0.0;               // std of e [m]
+  std::vector<double> y_offsets;   // per record [m]
+  std::vector<std::string> names;  // a1 .. b1 .. c1 ..
+  std::vector<double> std_errors;  // of `names`, SI (NaN when the covariance failed)
+  Eigen::MatrixXd covariance;      // of `names`, SI, scaled by the residual variance
+  double noise_std = 0.0;          // std of e [m]
   ContinuousDynamics continuous;
-  std::vector<FitMetrics> simulation;   // per record: free-run B/A du
-  std::vector<FitMetrics> one_step;     // per record: y_hat_k|k-1 = y_k - e_k
-  std::string termination;              // Ceres' termination message
+  std::vector<FitMetrics> simulation;  // per record: free-run B/A du
+  std::vector<FitMetrics> one_step;    // per record: y_hat_k|k-1 = y_k - e_k
+  std::string termination;             // Ceres' termination message
   bool converged = false;
   int iterations = 0;
   double final_cost = 0.0;  // 0.5 sum e^2 in um^2

@@ -17,10 +17,9 @@
 //                 "one_step_prediction": {...}}],
 //    "armax": {...}}                                  (structure armax or ARMAX start)
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/model_file.hpp"

@@ -31,16 +31,14 @@
 // Input delay: every delay 0..max_delay samples is fitted; the smallest cost wins.
 //
 // Uncertainty. (J^T J)^-1 from the SVD of the column-equilibrated J (EquilibratedInverse,
-// include/piezotune/internal/identification/covariance.hpp), so no unit of the record's numbers changes the
-// relative standard errors. The white-noise covariance
-// sigma^2 (J^T J)^-1, sigma^2 = SSR / (N - p), is reported as std_error_white; the
-// reported std_error is the sandwich (J^T J)^-1 S (J^T J)^-1 with S the Bartlett
-// (Newey-West) long-run covariance of the scores g_k = J_k' r_k, bandwidth ceil(sqrt(N))
-// samples in each record, which equals the former for
-// white residuals and stays right when they are correlated: a 50 nm quantiser holds its
-// error for tens of samples near the turning points of a slow sine, and model error on
-// real data is correlated over a cycle. Both are mapped to SI by the delta method. An
-// unknown is "not identifiable from these records" when
+// include/piezotune/internal/identification/covariance.hpp), so no unit of the record's numbers
+// changes the relative standard errors. The white-noise covariance sigma^2 (J^T J)^-1, sigma^2 =
+// SSR / (N - p), is reported as std_error_white; the reported std_error is the sandwich (J^T J)^-1
+// S (J^T J)^-1 with S the Bartlett (Newey-West) long-run covariance of the scores g_k = J_k' r_k,
+// bandwidth ceil(sqrt(N)) samples in each record, which equals the former for white residuals and
+// stays right when they are correlated: a 50 nm quantiser holds its error for tens of samples near
+// the turning points of a slow sine, and model error on real data is correlated over a cycle. Both
+// are mapped to SI by the delta method. An unknown is "not identifiable from these records" when
 //  - (a, b) the model's resonance 1/(2 pi sqrt(a)) is above the Nyquist frequency of
 //    every fitting record: the samples alias it, whatever the fit makes of a, b;
 //  - the column-scaled J^T J is numerically singular (an eigenvalue below kRankTolerance
@@ -85,9 +83,9 @@ struct IdentificationOptions {
   // Unknowns held at their initial values: a b dp A B C tau1 k1 ... offset h0.
   std::vector<std::string> fixed;
   std::optional<PlantParameters> initial;  // start and held values; none: automatic
-  int num_creep = 0;       // creep elements to fit when `initial` is unset
-  int max_delay = 0;       // input delays 0..max_delay are tried [samples]
-  ArmaxOrders armax;       // structure armax
+  int num_creep = 0;                       // creep elements to fit when `initial` is unset
+  int max_delay = 0;                       // input delays 0..max_delay are tried [samples]
+  ArmaxOrders armax;                       // structure armax
   int max_iterations = 200;
   // Threads for the independent parts (start grid, one fit per delay); every Ceres solve
   // runs on one thread, so the result is bit-identical for any count. 0: all cores.
@@ -100,28 +98,28 @@ inline constexpr double kNotAvailable = std::numeric_limits<double>::quiet_NaN()
 
 struct ParameterEstimate {
   std::string name, unit;
-  int record = -1;              // -1: plant parameter; else the fitting record's index
-  double value = 0.0;           // SI
-  double initial = 0.0;         // SI
-  double std_error = kNotAvailable;  // SI, sandwich form; NaN when held or not identifiable
+  int record = -1;                         // -1: plant parameter; else the fitting record's index
+  double value = 0.0;                      // SI
+  double initial = 0.0;                    // SI
+  double std_error = kNotAvailable;        // SI, sandwich form; NaN when held or not identifiable
   double std_error_white = kNotAvailable;  // SI, sigma^2 (J'J)^-1 (white residuals assumed)
-  bool free = false;            // estimated (not held by structure or --fix)
-  bool identifiable = true;     // false: held at `initial` because the data cannot tell
-  std::string note;             // why not identifiable
+  bool free = false;                       // estimated (not held by structure or --fix)
+  bool identifiable = true;                // false: held at `initial` because the data cannot tell
+  std::string note;                        // why not identifiable
 };
 
 struct RecordFit {
   std::string file;
   bool held_out = false;
   std::size_t samples = 0;
-  double sample_time = 0.0;     // [s]
-  RecordState state;            // fitted (fit records) or refitted (held-out) offset, h0
-  FitMetrics simulation;        // free-run
-  FitMetrics one_step;          // one-step-ahead prediction
+  double sample_time = 0.0;  // [s]
+  RecordState state;         // fitted (fit records) or refitted (held-out) offset, h0
+  FitMetrics simulation;     // free-run
+  FitMetrics one_step;       // one-step-ahead prediction
 };
 
 struct SolverReport {
-  std::string termination;      // Ceres' message
+  std::string termination;  // Ceres' message
   bool converged = false;
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;  // 0.5 sum r^2 [um^2]
@@ -131,24 +129,24 @@ struct SolverReport {
 struct IdentificationResult {
   Structure structure = Structure::kJoint;
   PlantParameters parameters;
-  std::vector<ParameterEstimate> estimates;  // plant unknowns, then offset/h0 per record
-  ParameterCovariance covariance;            // SI, identifiable free plant unknowns
+  std::vector<ParameterEstimate> estimates;    // plant unknowns, then offset/h0 per record
+  ParameterCovariance covariance;              // SI, identifiable free plant unknowns
   std::vector<std::string> correlation_names;  // identifiable free unknowns
   std::vector<std::vector<double>> correlation;
   std::vector<std::string> not_identifiable;
-  std::string identifiability;               // one-line verdict
-  double residual_std = 0.0;                 // sigma [m]
+  std::string identifiability;  // one-line verdict
+  double residual_std = 0.0;    // sigma [m]
   // sqrt(trace Cov_sandwich / trace Cov_white) over the estimated unknowns [-]: 1 for
   // white residuals, above 1 when they are correlated (quantisation, model error).
   double residual_correlation_factor = kNotAvailable;
   std::size_t num_residuals = 0;
-  int num_estimated = 0;                     // p in sigma^2 = SSR / (N - p)
-  int delay = 0;                             // chosen input delay [samples]
-  std::vector<double> delay_costs;           // final cost for each delay tried
-  std::vector<RecordFit> records;            // fitting records, then held-out ones
+  int num_estimated = 0;            // p in sigma^2 = SSR / (N - p)
+  int delay = 0;                    // chosen input delay [samples]
+  std::vector<double> delay_costs;  // final cost for each delay tried
+  std::vector<RecordFit> records;   // fitting records, then held-out ones
   SolverReport solver;
-  std::optional<ArmaxResult> armax;          // structure armax, or the automatic start
-  std::string start;                         // how the start was found
+  std::optional<ArmaxResult> armax;  // structure armax, or the automatic start
+  std::string start;                 // how the start was found
 };
 
 // Fits the plant to `fit` and scores it on `fit` and `held_out` (held-out records get

@@ -28,13 +28,12 @@
 // so the solver sees spreads of 0.3 .. 300 in any unit: nm, um, mm, m read alike, and
 // records of um strokes keep L = 1 um exactly.
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "piezotune/io/csv.hpp"
 #include "piezotune/model/discrete_plant.hpp"

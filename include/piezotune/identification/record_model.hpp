@@ -94,7 +94,7 @@ DiscreteTransfer DiscreteTransferOf(const PlantParameters& parameters, double sa
 // is the model's equation-error predictor; at sample rates far above the resonance it
 // scores near 100% for any reasonable model, which is why the free-run simulation is the
 // test of a model and both are reported apart.
-std::vector<double> PredictRecordOneStep(const PlantParameters& parameters, const RecordState& state,
-                                         const Record& record);
+std::vector<double> PredictRecordOneStep(const PlantParameters& parameters,
+                                         const RecordState& state, const Record& record);
 
 }  // namespace piezotune::identification

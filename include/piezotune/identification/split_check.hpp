@@ -14,11 +14,10 @@
 // the full fit's values, with the same options. The first half is the record cut at its
 // middle; the second is the whole record scored from its middle on (Record::scored_from),
 // so the plant enters it in the state the input before left it, not at rest.
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/identification/grey_box.hpp"
 
@@ -26,11 +25,12 @@ namespace piezotune::identification {
 
 struct SplitParameter {
   std::string name, unit;
-  double full = 0.0, first = 0.0, second = 0.0;  // estimates [SI]
+  double full = 0.0, first = 0.0, second = 0.0;                              // estimates [SI]
   double first_std_error = kNotAvailable, second_std_error = kNotAvailable;  // sandwich [SI]
-  double first_std_error_white = kNotAvailable, second_std_error_white = kNotAvailable;  // white [SI]
-  double spread_percent = kNotAvailable;   // |first - second| / |full| [%]
-  double allowed_percent = kNotAvailable;  // z sqrt(se_1^2 + se_2^2) / |full| [%]
+  double first_std_error_white = kNotAvailable,
+         second_std_error_white = kNotAvailable;  // white [SI]
+  double spread_percent = kNotAvailable;          // |first - second| / |full| [%]
+  double allowed_percent = kNotAvailable;         // z sqrt(se_1^2 + se_2^2) / |full| [%]
   bool exceeds = false;
 };
 

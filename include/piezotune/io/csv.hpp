@@ -89,8 +89,8 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options =
 // the checks and the resampling of ReadRecord (equal lengths, options.min_samples, finite
 // values, strictly increasing time, jitter_tolerance), errors naming `name` and the
 // element ("name: t[12]: ..."). Columns are named t, u, y.
-Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u, std::vector<double> y,
-                         const CsvOptions& options = {});
+Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u,
+                         std::vector<double> y, const CsvOptions& options = {});
 
 // The record an open-loop run would have produced: t, the applied voltage and the
 // measured output y of `trace`, named `file`, sampled at `sample_time`.

@@ -35,18 +35,17 @@ ExportFormat ParseExportFormat(const std::string& text);
 std::string ToString(ExportFormat format);
 
 // The integer codes of the variant enums in the C header and the MATLAB script.
-int ExportCode(ControlLawForm value);        // paper 0, lyapunov 1
-int ExportCode(NominalTerm value);           // none 0, state 1, reference 2
-int ExportCode(ObserverModel value);         // paper 0, model_based 1
+int ExportCode(ControlLawForm value);          // paper 0, lyapunov 1
+int ExportCode(NominalTerm value);             // none 0, state 1, reference 2
+int ExportCode(ObserverModel value);           // paper 0, model_based 1
 int ExportCode(ObserverDiscretization value);  // euler 0, implicit 1
-int ExportCode(DelayCompensation value);     // none 0, aligned 1
+int ExportCode(DelayCompensation value);       // none 0, aligned 1
 
 // The identifier suffix for a column name ("1Hz" -> "1Hz", "30 Hz/a" -> "30_Hz_a").
 std::string ColumnIdentifier(const std::string& name);
 
 // Renders `table` (all its columns) in `format`. `source` names the gain-table file in
 // the generated comments. Throws InputError for a non-finite gain or clashing names.
-std::string ExportGainTable(const GainTable& table, ExportFormat format,
-                            const std::string& source);
+std::string ExportGainTable(const GainTable& table, ExportFormat format, const std::string& source);
 
 }  // namespace piezotune

@@ -8,9 +8,10 @@
 //                                             (h_hat, creep), the last unlimited command
 //   int    PREFIX_column_index(const char* name);              -1 if unknown
 //   void   PREFIX_init(PREFIX_state* s, int column);
-//   int    PREFIX_state_size(void);                            sizeof(PREFIX_state), for FFI callers
-//   double PREFIX_step(PREFIX_state* s, double y, double xd, double xd_dot, double xd_ddot);
-//   double PREFIX_step_at(PREFIX_state* s, double y, double xd, double xd_dot, double xd_ddot,
+//   int    PREFIX_state_size(void);                            sizeof(PREFIX_state), for FFI
+//   callers double PREFIX_step(PREFIX_state* s, double y, double xd, double xd_dot, double
+//   xd_ddot); double PREFIX_step_at(PREFIX_state* s, double y, double xd, double xd_dot, double
+//   xd_ddot,
 //                         double xd_fb, double xd_fb_dot);
 //
 // One call is one controller sample, in the simulator's order (docs/design.md, "Scenarios
@@ -42,8 +43,8 @@ struct ControllerCode {
 // `prefix`: a C identifier ([A-Za-z_][A-Za-z0-9_]*, InputError otherwise); `header_name`:
 // the name FILE.c includes ("gains.h"); `model` the controller's (nominal) model, whose U
 // the table's saturation replaces; `source` and `model_source` name the files in comments.
-ControllerCode ExportController(const GainTable& table, const PlantParameters& model, const std::string& prefix,
-                                const std::string& header_name, const std::string& source,
-                                const std::string& model_source);
+ControllerCode ExportController(const GainTable& table, const PlantParameters& model,
+                                const std::string& prefix, const std::string& header_name,
+                                const std::string& source, const std::string& model_source);
 
 }  // namespace piezotune

@@ -29,11 +29,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/control/gain_set.hpp"
 #include "piezotune/model/plant_parameters.hpp"
@@ -46,24 +45,24 @@ inline constexpr int kGainTableSchemaVersion = 2;
 
 struct GainColumn {
   std::string name;
-  Signal reference;        // xd(t) the column was tuned for
+  Signal reference;  // xd(t) the column was tuned for
   GainSet gains;
   std::optional<Variant> variant;  // this column's own variant; unset: the table's
-  nlohmann::json metrics;      // what these gains achieved (object; may be null)
-  nlohmann::json feasibility;  // bound, worst plant and excluded plants (may be null)
+  nlohmann::json metrics;          // what these gains achieved (object; may be null)
+  nlohmann::json feasibility;      // bound, worst plant and excluded plants (may be null)
 };
 
 struct GainTable {
   std::string model_file, model_sha256;
-  double sample_time = 2e-4;  // Ts [s]
+  double sample_time = 2e-4;       // Ts [s]
   VoltageRange saturation = 10.0;  // the amplifier range [V]: U (+-U) or [u_min, u_max]
   Variant variant;
   std::vector<GainColumn> columns;
-  nlohmann::json settings;    // what reproduces the table (spec, budget, ...)
+  nlohmann::json settings;  // what reproduces the table (spec, budget, ...)
   std::uint64_t seed = 0;
   bool complete = true;
   std::string toolkit_version;
-  std::string description;    // free text kept from the file ("" when absent)
+  std::string description;  // free text kept from the file ("" when absent)
 
   // Selects a column by name, or by 0-based index given as digits; throws InputError.
   const GainColumn& column(const std::string& name_or_index) const;
@@ -104,7 +103,7 @@ Scenario ScenarioForColumn(const PlantParameters& model, const GainTable& table,
 
 // The note that `table` (named gains_name) was made for another model than model_name,
 // whose checksum is model_sha256; "" when the checksums agree or either is unknown.
-std::string OtherModelNote(const GainTable& table, const std::string& gains_name, const std::string& model_name,
-                           const std::string& model_sha256);
+std::string OtherModelNote(const GainTable& table, const std::string& gains_name,
+                           const std::string& model_name, const std::string& model_sha256);
 
 }  // namespace piezotune

@@ -6,12 +6,11 @@
 #include <filesystem>
 #include <functional>
 #include <initializer_list>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/error.hpp"
 #include "piezotune/model/plant_parameters.hpp"
@@ -31,9 +30,9 @@ class JsonView {
   const std::string& file() const { return file_; }
   const std::string& path() const { return path_; }
   bool has(const std::string& key) const;
-  JsonView at(const std::string& key) const;         // required member
+  JsonView at(const std::string& key) const;                   // required member
   std::optional<JsonView> find(const std::string& key) const;  // optional member
-  std::vector<JsonView> elements() const;            // array elements
+  std::vector<JsonView> elements() const;                      // array elements
   std::size_t size() const;
 
   double number() const;  // finite number

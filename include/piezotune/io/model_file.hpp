@@ -20,11 +20,10 @@
 // every command that reads the model repeats them.
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/model/plant_parameters.hpp"
 
@@ -67,7 +66,6 @@ struct ModelFile {
   std::vector<std::string> warnings;
   std::string description;
 };
-
 
 // Reads and validates; throws InputError "<file>: /parameters/B: ..." on bad input.
 ModelFile ReadModelFile(const std::filesystem::path& path);

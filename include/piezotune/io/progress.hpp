@@ -34,9 +34,9 @@ enum class ProgressMode {
 
 struct ProgressOptions {
   ProgressMode mode = ProgressMode::kAuto;
-  double redraw_interval = 0.1;  // [s] between redraws on a terminal: smooth, not busy
-  double line_interval = 5.0;    // [s] between plain lines: a readable CI log
-  int bar_width = 24;            // [characters]
+  double redraw_interval = 0.1;    // [s] between redraws on a terminal: smooth, not busy
+  double line_interval = 5.0;      // [s] between plain lines: a readable CI log
+  int bar_width = 24;              // [characters]
   std::ostream* stream = nullptr;  // nullptr: std::cerr
   // Seconds since an arbitrary origin; empty: std::chrono::steady_clock. Tests inject
   // a fake clock here.

@@ -5,10 +5,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/io/atomic_file.hpp"
 #include "piezotune/io/progress.hpp"
@@ -55,7 +54,8 @@ enum class TraceColumns { kTrace, kRecord };
 // written under `label` (ProgressMode::kSilent for none).
 class CsvTraceWriter final : public TraceSink {
  public:
-  CsvTraceWriter(const std::filesystem::path& path, TraceColumns columns, std::string label = "trace",
+  CsvTraceWriter(const std::filesystem::path& path, TraceColumns columns,
+                 std::string label = "trace",
                  ProgressOptions progress = ProgressForCommand(/*quiet=*/true));
   ~CsvTraceWriter() override;
   void Begin(std::int64_t planned_samples) override;

@@ -13,7 +13,8 @@
 // starting branch (its sign), so the logarithm is taken only in the one sample of a
 // reversal where h crosses 0, not in every sample until then.
 // Templated on the scalar so Ceres differentiates the same code the simulator runs, and
-// the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) runs it on SIMD batches (Ops, scalar.hpp).
+// the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) runs it on SIMD batches (Ops,
+// scalar.hpp).
 
 #include <cmath>
 
@@ -51,7 +52,8 @@ T BoucWenJump(const T& h0, const T& dv, const BoucWenBranches<T>& branches) {
   const auto opposite = O::ValueOf(h0) * s < V(0.0);
   const T& k = branches.k;  // s*r = +1
   const T h_inf = s * branches.h_inf;
-  if (!OV::Any((!zero) & opposite)) return O::Select(zero, h0, h_inf + (h0 - h_inf) * O::Exp(-k * w));
+  if (!OV::Any((!zero) & opposite))
+    return O::Select(zero, h0, h_inf + (h0 - h_inf) * O::Exp(-k * w));
   // h0 is on the branch opposite to the input direction: s*r = -1 until h reaches 0 at
   // progress w0, then s*r = +1. First the whole jump on each lane's starting branch.
   const T& k_back = branches.k_back;
@@ -63,7 +65,7 @@ T BoucWenJump(const T& h0, const T& dv, const BoucWenBranches<T>& branches) {
   const auto crossed = opposite & (O::ValueOf(h) * s > V(0.0)) & (!zero);
   if (!OV::Any(crossed)) return O::Select(zero, h0, h);
   const T w0 = O::Log1p(-h0 / h_inf_back, crossed) / k_back;  // evaluated where crossed
-  const T e_after = O::Exp(-k * O::Max(w - w0, T(0.0)));       // w0 rounded past w: from 0
+  const T e_after = O::Exp(-k * O::Max(w - w0, T(0.0)));      // w0 rounded past w: from 0
   return O::Select(zero, h0, O::Select(crossed, h_inf * (T(1.0) - e_after), h));
 }
 

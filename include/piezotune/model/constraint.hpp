@@ -20,11 +20,15 @@ void Require(bool ok, std::string_view field, double value, std::string_view con
 // The same with the condition written from the bounds themselves, so that a message cannot
 // drift from its check: "lo <= name <= hi" (name: the field's last part) and a unit
 // ("[samples]") when given. RequireInRange also refuses NaN.
-void RequireInRange(double value, double lo, double hi, std::string_view field, std::string_view unit = "");
-void RequireAtLeast(double value, double lo, std::string_view field, std::string_view unit = "");  // finite
-void RequirePositive(double value, std::string_view field, std::string_view unit = "");  // finite, > 0
+void RequireInRange(double value, double lo, double hi, std::string_view field,
+                    std::string_view unit = "");
+void RequireAtLeast(double value, double lo, std::string_view field,
+                    std::string_view unit = "");  // finite
+void RequirePositive(double value, std::string_view field,
+                     std::string_view unit = "");  // finite, > 0
 // A rule whose value is not a number: "<field> = <value_text>. Violated constraint: ...".
-void RequireText(bool ok, std::string_view field, std::string_view value_text, std::string_view condition);
+void RequireText(bool ok, std::string_view field, std::string_view value_text,
+                 std::string_view condition);
 // Runs `validate` (a member's Validate()) and names a broken rule's field from its owner:
 // "Variant::substeps" within "TuningSpec::variant" is "TuningSpec::variant.substeps".
 void Within(std::string_view owner, const std::function<void()>& validate);

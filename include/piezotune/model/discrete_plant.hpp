@@ -49,12 +49,16 @@ struct PlantCoefficients {
 
   static PlantCoefficients FromParameters(const PlantParameters& p) {
     PlantCoefficients c;
-    c.a = T(p.a); c.b = T(p.b); c.dp = T(p.dp);
-    c.A = T(p.A); c.B = T(p.B); c.C = T(p.C);
+    c.a = T(p.a);
+    c.b = T(p.b);
+    c.dp = T(p.dp);
+    c.A = T(p.A);
+    c.B = T(p.B);
+    c.C = T(p.C);
     c.num_creep = p.num_creep();
     if (c.num_creep > kMaxCreepElements) {
-      throw InputError("PlantParameters::creep has more than " +
-                                  std::to_string(kMaxCreepElements) + " elements");
+      throw InputError("PlantParameters::creep has more than " + std::to_string(kMaxCreepElements) +
+                       " elements");
     }
     for (int i = 0; i < c.num_creep; ++i) {
       c.tau[i] = T(p.creep[i].tau);
@@ -67,13 +71,14 @@ struct PlantCoefficients {
 template <typename T>
 struct PlantState {
   std::array<T, kMaxLinearStates> q{};  // [x (m), x' (m/s), c_1..c_N (m)]
-  T h = T(0.0);       // Bouc-Wen state [m]
-  T v_prev = T(0.0);  // voltage applied over the previous sample [V]
+  T h = T(0.0);                         // Bouc-Wen state [m]
+  T v_prev = T(0.0);                    // voltage applied over the previous sample [V]
 };
 
 // One sample's propagation: h jumps (BoucWenJump), then q_k+1 = Phi*q_k + gamma_v*v +
-// gamma_h*h. DiscretePlant computes it; the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) gathers
-// W plants' into one PlantUpdate of SIMD batches and runs this same Step.
+// gamma_h*h. DiscretePlant computes it; the lane path
+// (include/piezotune/internal/sim/lanes_kernel.hpp) gathers W plants' into one PlantUpdate of SIMD
+// batches and runs this same Step.
 template <typename T>
 struct PlantUpdate {
   // Plain arrays: the lane kernels read the double coefficients of W plants without
@@ -172,7 +177,8 @@ SmallMatrix<T, N> Expm(SmallMatrix<T, N> x) {
 template <typename T>
 class DiscretePlant {
  public:
-  DiscretePlant(const PlantCoefficients<T>& c, double sample_time, Intersample intersample = Intersample::kZoh)
+  DiscretePlant(const PlantCoefficients<T>& c, double sample_time,
+                Intersample intersample = Intersample::kZoh)
       : coefficients_(c), intersample_(intersample) {
     using std::sqrt;
     const int n_ = 2 + c.num_creep;
@@ -185,11 +191,11 @@ class DiscretePlant {
     const T w = T(1.0) / sqrt(c.a);
     internal::SmallMatrix<T, kMaxLinearStates + 4> aug;
     aug.n = m;
-    aug(0, 1) = w;                 // x' = w*x'_b
-    aug(1, 0) = -w;                // x'_b' = (1/(a w)) (-x - b w x'_b + dp v - h + sum c)
-    aug(1, 1) = -c.b * w * w;      //       with 1/(a w) = w
-    aug(1, n_) = c.dp * w;         // v
-    aug(1, n_ + 1) = -w;           // h
+    aug(0, 1) = w;             // x' = w*x'_b
+    aug(1, 0) = -w;            // x'_b' = (1/(a w)) (-x - b w x'_b + dp v - h + sum c)
+    aug(1, 1) = -c.b * w * w;  //       with 1/(a w) = w
+    aug(1, n_) = c.dp * w;     // v
+    aug(1, n_ + 1) = -w;       // h
     for (int i = 0; i < c.num_creep; ++i) {
       aug(1, 2 + i) = w;
       aug(2 + i, 2 + i) = T(-1.0) / c.tau[i];
@@ -201,7 +207,8 @@ class DiscretePlant {
     // Undo the balancing: Phi = D*Phib*D^-1, Gamma = D*Gammab.
     auto scale = [&](int i) { return i == 1 ? w : T(1.0); };
     for (int i = 0; i < n_; ++i) {
-      for (int j = 0; j < n_; ++j) update_.phi[i * kMaxLinearStates + j] = scale(i) * e(i, j) / scale(j);
+      for (int j = 0; j < n_; ++j)
+        update_.phi[i * kMaxLinearStates + j] = scale(i) * e(i, j) / scale(j);
       update_.gamma_v[i] = scale(i) * e(i, n_);
       update_.gamma_h[i] = scale(i) * e(i, n_ + 1);
       if (ramp) {
@@ -234,7 +241,8 @@ class DiscretePlant {
     const T dv = v - s.v_prev, dh = s.h - h_start;
     std::array<T, kMaxLinearStates> next{};
     for (int i = 0; i < update_.n; ++i) {
-      T sum = update_.gamma_v[i] * s.v_prev + update_.gamma_h[i] * h_start + ramp_v_[i] * dv + ramp_h_[i] * dh;
+      T sum = update_.gamma_v[i] * s.v_prev + update_.gamma_h[i] * h_start + ramp_v_[i] * dv +
+              ramp_h_[i] * dh;
       for (int j = 0; j < update_.n; ++j) sum += update_.phi[i * kMaxLinearStates + j] * s.q[j];
       next[i] = sum;
     }

@@ -13,7 +13,9 @@
 namespace piezotune {
 
 template <typename T>
-concept HasFields = requires(const T& t) { VisitFields([](const char*, const auto&) {}, t); };
+concept HasFields = requires(const T& t) {
+  VisitFields([](const char*, const auto&) {}, t);
+};
 
 template <typename T>
 struct IsOptional : std::false_type {};
@@ -30,7 +32,9 @@ template <typename T>
 bool FieldsEqual(const T& a, const T& b) {
   if constexpr (HasFields<T>) {
     bool equal = true;
-    VisitFields([&](const char*, const auto& x, const auto& y) { equal = equal && FieldsEqual(x, y); }, a, b);
+    VisitFields(
+        [&](const char*, const auto& x, const auto& y) { equal = equal && FieldsEqual(x, y); }, a,
+        b);
     return equal;
   } else if constexpr (IsOptional<T>::value) {
     return a.has_value() == b.has_value() && (!a || FieldsEqual(*a, *b));

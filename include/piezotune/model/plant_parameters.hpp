@@ -51,8 +51,8 @@ struct VoltageRange {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, VoltageRange> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, VoltageRange>&&...) void VisitFields(F&& f,
+                                                                                     P&... p) {
   f("min", p.min...);
   f("max", p.max...);
 }
@@ -65,35 +65,35 @@ struct CreepElement {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, CreepElement> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, CreepElement>&&...) void VisitFields(F&& f,
+                                                                                     P&... p) {
   f("tau", p.tau...);
   f("k", p.k...);
 }
 
 struct PlantParameters {
-  double a = 4.4209e-9;   // inertia coefficient [s^2]            (seed paper, sec. 4)
-  double b = 3.7378e-6;   // damping coefficient [s]              (seed paper, sec. 4)
-  double dp = 6.8e-6;     // piezoelectric gain [m/V]             (seed paper, Table 1)
-  double A = 3.08e-6;     // Bouc-Wen A [m/V]                     (seed paper, Table 1)
-  double B = 0.2556;      // Bouc-Wen B [1/V]                     (seed paper, Table 1)
-  double C = 0.0411;      // Bouc-Wen C [1/V]                     (seed paper, Table 1)
-  VoltageRange U = 10.0;  // amplifier output range [V]; +-10 V   (seed paper, sec. 5)
+  double a = 4.4209e-9;             // inertia coefficient [s^2]            (seed paper, sec. 4)
+  double b = 3.7378e-6;             // damping coefficient [s]              (seed paper, sec. 4)
+  double dp = 6.8e-6;               // piezoelectric gain [m/V]             (seed paper, Table 1)
+  double A = 3.08e-6;               // Bouc-Wen A [m/V]                     (seed paper, Table 1)
+  double B = 0.2556;                // Bouc-Wen B [1/V]                     (seed paper, Table 1)
+  double C = 0.0411;                // Bouc-Wen C [1/V]                     (seed paper, Table 1)
+  VoltageRange U = 10.0;            // amplifier output range [V]; +-10 V   (seed paper, sec. 5)
   std::vector<CreepElement> creep;  // off by default: the paper gives no creep figures
 
   // Throws InputError naming the field and the violated condition, e.g.
   // "PlantParameters::B = 0.01. Violated constraint: B > |C| (Bouc-Wen boundedness)".
   void Validate() const;
 
-  double natural_frequency() const;  // 1/sqrt(a) [rad/s]
-  double damping_ratio() const;      // b/(2 sqrt(a)) [-]
+  double natural_frequency() const;      // 1/sqrt(a) [rad/s]
+  double damping_ratio() const;          // b/(2 sqrt(a)) [-]
   double hysteresis_saturation() const;  // A/(B+C) [m], |h| limit under monotone input
   int num_creep() const { return static_cast<int>(creep.size()); }
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, PlantParameters> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, PlantParameters>&&...) void VisitFields(F&& f,
+                                                                                        P&... p) {
   f("a", p.a...);
   f("b", p.b...);
   f("dp", p.dp...);

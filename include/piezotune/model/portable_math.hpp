@@ -3,8 +3,8 @@
 // in the controller, log, sin and cos in the sensor's Box-Muller noise), written once over
 // the equations' vocabulary Ops<T> (piezotune/model/scalar.hpp): +, -, *, /, Select and
 // two exact bit operations (Pow2, SplitExponent). So the scalar loop on double
-// and the lane path on SIMD batches (include/piezotune/internal/sim/lanes_kernel.hpp) run the same operations in
-// the same order and agree bit for bit, and the lanes need no call out per lane.
+// and the lane path on SIMD batches (include/piezotune/internal/sim/lanes_kernel.hpp) run the same
+// operations in the same order and agree bit for bit, and the lanes need no call out per lane.
 //
 // Why not a library: SLEEF and xsimd's own exp/log/tanh are accurate to about 1 ulp but
 // use FMA where the instruction set has it, so their results differ between an AVX2, an
@@ -192,8 +192,9 @@ T Log1p(const T& x) {
 template <typename T, typename O>
 T Tanh(const T& x) {
   const T x2 = x * x;
-  const T series = O::Select(x == T(0.0), x,  // -0 + 0 would give +0
-                             x + x * x2 * (T(detail::kTanhSeries.c[0]) + x2 * T(detail::kTanhSeries.c[1])));
+  const T series =
+      O::Select(x == T(0.0), x,  // -0 + 0 would give +0
+                x + x * x2 * (T(detail::kTanhSeries.c[0]) + x2 * T(detail::kTanhSeries.c[1])));
   const auto small = O::Abs(x) < T(0x1p-10);
   if (O::All(small)) return series;
   const T e = detail::Expm1Bounded<T, O>(O::Max(T(-2.0) * O::Abs(x), T(-40.0)));  // tanh 20 = 1

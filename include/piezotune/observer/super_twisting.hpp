@@ -38,7 +38,8 @@ struct ObserverCoefficients {
 
 // Integrates over one controller sample with y, v and m held (the equations above).
 template <typename T>
-void ObserverSample(const ObserverCoefficients<T>& c, ObserverEstimate<T>& s, const T& y, const T& v, const T& m) {
+void ObserverSample(const ObserverCoefficients<T>& c, ObserverEstimate<T>& s, const T& y,
+                    const T& v, const T& m) {
   using O = Ops<T>;
   const T dt(c.dt), zero(0.0), one(1.0);
   const T r = -y + c.dp * v + m;
@@ -75,9 +76,10 @@ void ObserverSample(const ObserverCoefficients<T>& c, ObserverEstimate<T>& s, co
 
 // The observer's constants: a, b, dp its (nominal) model, beta and alpha from the gains,
 // N sub-steps of Ts/N.
-inline ObserverCoefficients<double> MakeObserverCoefficients(double a, double b, double dp, const GainSet& gains,
-                                                             ObserverDiscretization discretization, int substeps,
-                                                             double sample_time) {
+inline ObserverCoefficients<double> MakeObserverCoefficients(double a, double b, double dp,
+                                                             const GainSet& gains,
+                                                             ObserverDiscretization discretization,
+                                                             int substeps, double sample_time) {
   ObserverCoefficients<double> c;
   c.inv_a = 1.0 / a;
   c.b = b;

@@ -12,12 +12,12 @@
 namespace piezotune::report {
 
 struct Series {
-  std::string title;           // legend entry
-  std::vector<double> x, y;    // same length; non-finite points are skipped by gnuplot
-  std::string color;           // "#rrggbb"; empty: the palette colour of its index
-  bool points = false;         // markers instead of a line (size 0.5 * line_width)
+  std::string title;         // legend entry
+  std::vector<double> x, y;  // same length; non-finite points are skipped by gnuplot
+  std::string color;         // "#rrggbb"; empty: the palette colour of its index
+  bool points = false;       // markers instead of a line (size 0.5 * line_width)
   bool dashed = false;
-  double line_width = 1.5;     // [px]
+  double line_width = 1.5;  // [px]
 };
 
 // A horizontal (y = value) or vertical (x = value) reference line with its legend.
@@ -56,7 +56,8 @@ bool GnuplotAvailable();
 // order. The element ids inside each SVG are prefixed with "<id_prefix><index>_" so
 // that many plots can be inlined into one HTML page. Throws std::runtime_error naming
 // gnuplot's message if gnuplot is missing or fails.
-std::vector<std::string> RenderSvg(const std::vector<Plot>& plots, const std::string& id_prefix = "p");
+std::vector<std::string> RenderSvg(const std::vector<Plot>& plots,
+                                   const std::string& id_prefix = "p");
 
 // The gnuplot script RenderSvg runs (for tests and debugging); outputs are
 // "<folder>/plot_<i>.svg".

@@ -40,13 +40,13 @@ namespace piezotune::report {
 struct ReportInputs {
   std::string model_path;
   ModelFile model;
-  std::string gains_path;            // empty: no gain-table sections
+  std::string gains_path;  // empty: no gain-table sections
   std::optional<GainTable> gains;
-  std::string spec_path;             // empty: no verification section
+  std::string spec_path;  // empty: no verification section
   std::optional<VerifyResult> verification;
-  MeasurementModel measurement;      // sensor of the closed-loop runs (the spec's, else ideal)
-  std::vector<Record> records;       // --data
-  std::vector<std::string> notes;    // said at the top with the model's warnings
+  MeasurementModel measurement;    // sensor of the closed-loop runs (the spec's, else ideal)
+  std::vector<Record> records;     // --data
+  std::vector<std::string> notes;  // said at the top with the model's warnings
 };
 
 struct ReportOptions {
@@ -56,7 +56,7 @@ struct ReportOptions {
   // "Scenarios and metrics"); `report --spec` uses the spec's step test and sweep.
   std::string step = "step:height=5e-05";
   std::string sweep = "sweep:from=1,to=1000,points=16,amplitude=5e-05";
-  ProgressOptions progress;       // stderr progress of the simulations and the drawing
+  ProgressOptions progress;  // stderr progress of the simulations and the drawing
 };
 
 // A record against the model: the free run on the record's input from rest
@@ -65,7 +65,8 @@ struct ReportOptions {
 struct RecordComparison {
   std::vector<double> y_hat;  // model output incl. offset [m], one per sample
   double offset = 0.0;        // [m]
-  double fit_percent = kNotMeasured, rmse = kNotMeasured, max_error = kNotMeasured;  // [%], [m], [m]
+  double fit_percent = kNotMeasured, rmse = kNotMeasured,
+         max_error = kNotMeasured;  // [%], [m], [m]
   bool diverged = false;
 };
 RecordComparison CompareRecord(const PlantParameters& model, const Record& record);

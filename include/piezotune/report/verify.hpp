@@ -35,8 +35,8 @@ struct VerifyRow {
   std::string comparison;   // "<=" (achieved must not exceed) or ">=" (must reach)
   std::string unit;         // of required and achieved ("%", "V", "s", "Hz")
   double required = 0.0;
-  double achieved = 0.0;    // worst case over the robust set; +inf (or -inf) when diverged
-  double margin = 0.0;      // positive when met: required - achieved (<=), achieved - required (>=)
+  double achieved = 0.0;  // worst case over the robust set; +inf (or -inf) when diverged
+  double margin = 0.0;    // positive when met: required - achieved (<=), achieved - required (>=)
   bool pass = false;
   // Plants where the requirement is measured, and how many of them meet it on their own
   // (every delay and noise seed): the share of the set behind the worst case.
@@ -46,12 +46,12 @@ struct VerifyRow {
 struct VerifyResult {
   std::vector<VerifyRow> rows;
   bool all_pass = false;
-  std::size_t scenarios = 0;  // closed-loop runs simulated
-  std::int64_t samples = 0;   // controller samples simulated
-  std::size_t plants = 0;     // plants in the robust set
-  int noise_seeds = 0;        // sensor-noise realisations per plant
-  std::size_t delays = 1;     // measurement delays per plant
-  double seconds = 0.0;       // wall time of the simulations
+  std::size_t scenarios = 0;       // closed-loop runs simulated
+  std::int64_t samples = 0;        // controller samples simulated
+  std::size_t plants = 0;          // plants in the robust set
+  int noise_seeds = 0;             // sensor-noise realisations per plant
+  std::size_t delays = 1;          // measurement delays per plant
+  double seconds = 0.0;            // wall time of the simulations
   std::vector<std::string> notes;  // e.g. a Ts that differs between table and spec
   // Per column: the worst plant (and delay) of the error, and the feasibility bound with
   // the plants above U (left out of the runs when the spec says "infeasible": "exclude").

@@ -16,7 +16,7 @@
 namespace piezotune {
 
 struct BatchOptions {
-  int threads = 0;  // 0: all hardware threads
+  int threads = 0;                 // 0: all hardware threads
   LaneIsa lanes = LaneIsa::kAuto;  // kScalar: every scenario through SimulateScenario
 
   // Throws InputError naming the field ("BatchOptions::threads = -1. ...").

@@ -53,7 +53,8 @@ void ShareStop(const std::atomic<bool>* raw, std::atomic<bool>* agreed);
 std::uint64_t AgreeOnBatch(std::uint64_t fingerprint);
 // Every rank's bytes, concatenated in rank order, on every rank; offsets[r] is where rank
 // r's part starts (offsets has Size() + 1 entries).
-std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine, std::vector<std::size_t>& offsets);
+std::vector<unsigned char> AllGather(const std::vector<unsigned char>& mine,
+                                     std::vector<std::size_t>& offsets);
 
 // Every rank's values (trivially copyable), by rank, on every rank.
 template <class T>
@@ -66,7 +67,8 @@ std::vector<std::vector<T>> AllGatherValues(const std::vector<T>& mine) {
   std::vector<std::vector<T>> out(offsets.size() - 1);
   for (std::size_t r = 0; r + 1 < offsets.size(); ++r) {
     const std::size_t n = offsets[r + 1] - offsets[r];
-    if (n % sizeof(T) != 0) throw std::logic_error("cluster::AllGatherValues: a part of another type");
+    if (n % sizeof(T) != 0)
+      throw std::logic_error("cluster::AllGatherValues: a part of another type");
     out[r].resize(n / sizeof(T));
     if (n > 0) std::memcpy(out[r].data(), all.data() + offsets[r], n);
   }
@@ -78,7 +80,8 @@ std::vector<std::vector<T>> AllGatherValues(const std::vector<T>& mine) {
 // `fingerprint` hashes what f computes from (Hash64); it is checked against rank 0's
 // first, as a batch is, and a rank that differs throws InputError.
 template <class T>
-std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::size_t)>& f, std::uint64_t fingerprint);
+std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::size_t)>& f,
+                   std::uint64_t fingerprint);
 
 // Map's check that every rank computes the same set.
 void AgreeOnMap(std::size_t count, std::uint64_t fingerprint);
@@ -102,7 +105,8 @@ struct Hash64 {
 [[noreturn]] void ThrowDifferentInputs(const std::string& what);
 
 template <class T>
-std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::size_t)>& f, std::uint64_t fingerprint) {
+std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::size_t)>& f,
+                   std::uint64_t fingerprint) {
   static_assert(std::is_trivially_copyable_v<T>);
   const auto ranks = static_cast<std::size_t>(Size()), me = static_cast<std::size_t>(Rank());
   if (ranks > 1) AgreeOnMap(count, fingerprint);
@@ -115,7 +119,8 @@ std::vector<T> Map(std::size_t count, int threads, const std::function<T(std::si
   for (std::size_t r = 0; r < ranks; ++r) {
     const std::size_t theirs = count > r ? (count - r + ranks - 1) / ranks : 0;
     if (parts[r].size() != theirs)
-      throw std::logic_error("cluster::Map: rank " + std::to_string(r) + " sent another number of values");
+      throw std::logic_error("cluster::Map: rank " + std::to_string(r) +
+                             " sent another number of values");
     for (std::size_t k = 0; k < theirs; ++k) values[r + k * ranks] = parts[r][k];
   }
   return values;

@@ -1,6 +1,6 @@
 #pragma once
-// The feasibility bound of a plant and a reference (docs/design.md "Delay, amplifier range, feasibility"): the peak |u| of the exact
-// continuous-time inverse of the plant,
+// The feasibility bound of a plant and a reference (docs/design.md "Delay, amplifier range,
+// feasibility"): the peak |u| of the exact continuous-time inverse of the plant,
 //
 //   dp*u(t) - h(t) + c(t) = a*xd''(t) + b*xd'(t) + xd(t),   h: Bouc-Wen driven by u,
 //

@@ -19,17 +19,17 @@ namespace piezotune {
 inline constexpr int kMaxMeasurementDelay = 64;  // samples
 
 struct MeasurementModel {
-  double quantization = 0.0;  // q [m]; the paper's Keyence LC2420: 50e-9
-  double noise_std = 0.0;     // sigma_y [m]
-  int delay = 0;              // d [samples], 0..kMaxMeasurementDelay
+  double quantization = 0.0;               // q [m]; the paper's Keyence LC2420: 50e-9
+  double noise_std = 0.0;                  // sigma_y [m]
+  int delay = 0;                           // d [samples], 0..kMaxMeasurementDelay
   bool noise_before_quantization = false;  // ADC order, see above
 
   void Validate() const;  // throws InputError naming the field
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, MeasurementModel> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, MeasurementModel>&&...) void VisitFields(F&& f,
+                                                                                         P&... p) {
   f("quantization", p.quantization...);
   f("noise_std", p.noise_std...);
   f("delay", p.delay...);
@@ -47,7 +47,9 @@ T SensorReading(const T& delayed, const T& draw, const T& noise_std, const T& qu
   const auto has_quantization = quantization > zero;
   T y = O::Select(noise_first & has_noise, delayed + noise_std * draw, delayed);
   if (O::Any(has_quantization))  // a lane without a quantiser divides by 1 and keeps y
-    y = O::Select(has_quantization, quantization * O::Round(y / O::Select(has_quantization, quantization, T(1.0))), y);
+    y = O::Select(has_quantization,
+                  quantization * O::Round(y / O::Select(has_quantization, quantization, T(1.0))),
+                  y);
   return O::Select((!noise_first) & has_noise, y + noise_std * draw, y);
 }
 
@@ -67,7 +69,8 @@ class Sensor {
     }
     ++count_;
     const double draw = model_.noise_std > 0.0 ? random_.Normal() : 0.0;
-    return SensorReading(delayed, draw, model_.noise_std, model_.quantization, model_.noise_before_quantization);
+    return SensorReading(delayed, draw, model_.noise_std, model_.quantization,
+                         model_.noise_before_quantization);
   }
 
  private:

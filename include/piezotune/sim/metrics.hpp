@@ -1,5 +1,6 @@
 #pragma once
-// Metrics of one run (docs/design.md "Scenarios and metrics"), all on the true deflection x, not on y.
+// Metrics of one run (docs/design.md "Scenarios and metrics"), all on the true deflection x, not on
+// y.
 
 #include <cstdint>
 #include <limits>
@@ -19,7 +20,7 @@ struct ScenarioMetrics {
   double max_abs_u_applied = 0.0;           // after saturation [V]
   double min_u_cmd = 0.0;                   // signed extremes of u_cmd, before saturation [V]
   double max_u_cmd = 0.0;
-  double saturated_fraction = 0.0;          // samples with u_cmd outside the range U [-]
+  double saturated_fraction = 0.0;  // samples with u_cmd outside the range U [-]
   // Observer health. The velocity estimate is compared with the mean velocity over the
   // sample, (x_{k+1} - x_k)/Ts, not with the sampled x'(t_k): the plant rings at its
   // resonance (2.39 kHz for the paper's plant, just below the 2.5 kHz Nyquist rate at
@@ -45,7 +46,7 @@ struct ScenarioMetrics {
 
 struct ScenarioResult {
   ScenarioMetrics metrics;
-  bool diverged = false;   // a non-finite or runaway state: the run is infeasible
+  bool diverged = false;     // a non-finite or runaway state: the run is infeasible
   std::int64_t samples = 0;  // samples simulated (less than planned if diverged)
   std::uint64_t seed = 0;    // the scenario's seed, which reproduces it
 };
@@ -54,7 +55,6 @@ struct ScenarioResult {
 // falls below -3 dB (1/sqrt(2)), interpolated linearly in log frequency and dB
 // between the bracketing points. +inf if never below, the first frequency if already
 // below there; NaN if any gain is not finite.
-double BandwidthFromSweep(const std::vector<double>& frequencies,
-                          const std::vector<double>& gains);
+double BandwidthFromSweep(const std::vector<double>& frequencies, const std::vector<double>& gains);
 
 }  // namespace piezotune

@@ -1,6 +1,6 @@
 #pragma once
-// A scenario: everything one run needs (docs/design.md "Scenarios and metrics"): the simulated plant, the
-// model the observer and controller believe, the reference, the sensor, Ts, gains,
+// A scenario: everything one run needs (docs/design.md "Scenarios and metrics"): the simulated
+// plant, the model the observer and controller believe, the reference, the sensor, Ts, gains,
 // variant, duration and seed. A plain value; a batch of scenarios shares nothing mutable.
 
 #include <cstdint>
@@ -14,8 +14,8 @@
 
 namespace piezotune {
 
-inline constexpr double kDefaultSampleTime = 2e-4;  // [s], the paper's dSPACE Ts
-inline constexpr double kMaxScenarioSamples = 1e10;      // samples of one run: a sanity bound
+inline constexpr double kDefaultSampleTime = 2e-4;   // [s], the paper's dSPACE Ts
+inline constexpr double kMaxScenarioSamples = 1e10;  // samples of one run: a sanity bound
 
 enum class LoopMode {
   kClosedLoop,  // observer + controller drive the plant
@@ -24,9 +24,9 @@ enum class LoopMode {
 };
 
 struct Scenario {
-  PlantParameters plant;  // the simulated truth (U is the amplifier's limit)
-  PlantParameters model;  // what the observer and controller know (nominal)
-  Signal reference;       // xd(t) [m]; sine, step, multisine, chirp or csv
+  PlantParameters plant;        // the simulated truth (U is the amplifier's limit)
+  PlantParameters model;        // what the observer and controller know (nominal)
+  Signal reference;             // xd(t) [m]; sine, step, multisine, chirp or csv
   std::optional<Signal> input;  // open loop: voltage u(t) [V]
   MeasurementModel measurement;
   double sample_time = kDefaultSampleTime;  // Ts [s]
@@ -45,8 +45,7 @@ struct Scenario {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, Scenario> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, Scenario>&&...) void VisitFields(F&& f, P&... p) {
   f("plant", p.plant...);
   f("model", p.model...);
   f("reference", p.reference...);
@@ -62,7 +61,8 @@ void VisitFields(F&& f, P&... p) {
 
 // The fields each lane of a SIMD group has its own of; the lanes of a group share every
 // other field (the kernel takes those from the group's first scenario: sim/lanes.hpp).
-inline constexpr const char* kPerLaneScenarioFields[] = {"plant", "model", "measurement", "gains", "seed"};
+inline constexpr const char* kPerLaneScenarioFields[] = {"plant", "model", "measurement", "gains",
+                                                         "seed"};
 
 // An open-loop experiment: `plant` (also the observer's model) driven from rest by the
 // voltage `input` [V], sensed by `measurement`; no reference (a zero step). What

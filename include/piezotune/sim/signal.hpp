@@ -43,11 +43,11 @@ enum class SignalKind { kSine, kStep, kSweep, kMultisine, kChirp, kCsv };
 
 struct Signal {
   SignalKind kind = SignalKind::kSine;
-  double amplitude = 0.0;  // sine/multisine/chirp/sweep amplitude [unit of the signal]
-  double frequency = 0.0;  // sine frequency [Hz]
-  double offset = 0.0;     // added to sine, multisine, chirp [unit]
-  double height = 0.0;     // step height [unit]
-  double step_time = 0.0;  // step instant [s]
+  double amplitude = 0.0;       // sine/multisine/chirp/sweep amplitude [unit of the signal]
+  double frequency = 0.0;       // sine frequency [Hz]
+  double offset = 0.0;          // added to sine, multisine, chirp [unit]
+  double height = 0.0;          // step height [unit]
+  double step_time = 0.0;       // step instant [s]
   double from = 0.0, to = 0.0;  // sweep/multisine/chirp frequency range [Hz]
   int points = 0;               // sweep/multisine number of frequencies
   double duration = 0.0;        // optional run length carried by the text [s], 0 = unset
@@ -69,8 +69,7 @@ struct Signal {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, Signal> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, Signal>&&...) void VisitFields(F&& f, P&... p) {
   f("kind", p.kind...);
   f("amplitude", p.amplitude...);
   f("frequency", p.frequency...);

@@ -2,8 +2,8 @@
 // The one simulation loop of piezotune. Tuning, verify, report, generate and the
 // benchmarks all run scenarios through SimulateScenario.
 //
-// Order within sample k (docs/design.md "Scenarios and metrics"): measure y_k; compute u_k from y_k, the
-// observer state at t_k and theta_hat_k; theta_hat_k+1 = theta_hat_k + Ts*gamma*z_k;
+// Order within sample k (docs/design.md "Scenarios and metrics"): measure y_k; compute u_k from
+// y_k, the observer state at t_k and theta_hat_k; theta_hat_k+1 = theta_hat_k + Ts*gamma*z_k;
 // integrate the observer from t_k to t_k+1 with y_k and v_k = sat(u_k) held; propagate
 // the plant exactly with v_k. Metrics use the samples x_k.
 
@@ -35,10 +35,12 @@ class TraceSink {
 
 // Per-sample signals of one run in memory, filled only when asked for.
 struct Trace final : TraceSink {
-  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, x_dot_mean, u_cmd, u_applied, h, theta_hat, harmonic_p,
-      harmonic_q;
+  std::vector<double> t, xd, x, y, x1_hat, x2_hat, x_dot, x_dot_mean, u_cmd, u_applied, h,
+      theta_hat, harmonic_p, harmonic_q;
   void Reserve(std::size_t n);
-  void Begin(std::int64_t planned_samples) override { Reserve(static_cast<std::size_t>(planned_samples)); }
+  void Begin(std::int64_t planned_samples) override {
+    Reserve(static_cast<std::size_t>(planned_samples));
+  }
   void Append(const TraceRow& row) override;
   std::size_t size() const { return t.size(); }
   TraceRow row(std::size_t k) const;

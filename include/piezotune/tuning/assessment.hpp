@@ -17,10 +17,9 @@
 // The step test and the sweep show what the column's gains do on other references;
 // only the requirements the spec gives the column are checked.
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/tuning/objective.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
@@ -46,7 +45,7 @@ struct RequirementCheck {
 // A plant of the robust set and its feasibility bound for a reference.
 struct PlantBound {
   std::string plant;
-  double bound = 0.0;  // peak |u| [V]
+  double bound = 0.0;                           // peak |u| [V]
   double min_voltage = 0.0, max_voltage = 0.0;  // the range it needs [V]
 };
 
@@ -54,9 +53,9 @@ struct ColumnAssessment {
   std::string name;
   GainSet gains;
   Variant variant;
-  AggregateMetrics reference;  // the column's own reference, robust set
-  AggregateMetrics step;       // the step test, robust set
-  std::string worst_plant;     // plant and delay of the largest reference error
+  AggregateMetrics reference;               // the column's own reference, robust set
+  AggregateMetrics step;                    // the step test, robust set
+  std::string worst_plant;                  // plant and delay of the largest reference error
   double bandwidth = kNotMeasured;          // worst over the robust set [Hz]
   double nominal_bandwidth = kNotMeasured;  // nominal plant [Hz]
   double peaking_db = kNotMeasured;         // max sweep gain over the robust set [dB]
@@ -65,16 +64,17 @@ struct ColumnAssessment {
   double error_convergence = kNotMeasured;
   // A sine column's floor for any controller aligned to one compensated delay d_c: the error
   // a pure misalignment of max |d - d_c| samples over the set's delays leaves,
-  // 2 sin(pi f |d - d_c| Ts) in % of the amplitude (docs/design.md "The internal model of the period").
+  // 2 sin(pi f |d - d_c| Ts) in % of the amplitude (docs/design.md "The internal model of the
+  // period").
   double misalignment_floor = kNotMeasured;
   // Feasibility bound of the column's reference: nominal, the worst plant, and the
   // plants above U (excluded from the runs with "infeasible": "exclude").
   double nominal_bound = kNotMeasured;  // [V]
   PlantBound worst_bound;
   std::vector<PlantBound> infeasible;
-  bool excluded = false;  // the infeasible plants were left out
-  std::size_t runs = 0;       // closed-loop runs simulated for this assessment
-  std::int64_t samples = 0;   // controller samples simulated (diverged runs stop early)
+  bool excluded = false;     // the infeasible plants were left out
+  std::size_t runs = 0;      // closed-loop runs simulated for this assessment
+  std::int64_t samples = 0;  // controller samples simulated (diverged runs stop early)
   std::vector<RequirementCheck> checks;
   bool meets = false;  // every check met (and nothing diverged)
   // Max ratio over the checks other than max_abs_u/u_range_excess (the hard constraint, counted in
@@ -92,7 +92,8 @@ ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& fac
 
 nlohmann::json AssessmentToJson(const ColumnAssessment& assessment);
 // The feasibility part of an assessment, as stored in a gain table's column.
-nlohmann::json FeasibilityToJson(const ColumnAssessment& assessment, const VoltageRange& saturation);
+nlohmann::json FeasibilityToJson(const ColumnAssessment& assessment,
+                                 const VoltageRange& saturation);
 
 // "plant label, delay d" of run `run` of factory.Robust(reference, ..., plants).
 std::string RunLabel(const ScenarioFactory& factory, const std::vector<std::size_t>& plants,

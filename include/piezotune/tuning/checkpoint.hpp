@@ -51,14 +51,14 @@ class TuneCheckpoint {
  public:
   // A new checkpoint at `path`, replacing none: throws InputError if the file exists. The
   // file is made with the first batch recorded.
-  static std::unique_ptr<TuneCheckpoint> Create(const std::filesystem::path& path, const std::string& fingerprint,
-                                                int ranks);
+  static std::unique_ptr<TuneCheckpoint> Create(const std::filesystem::path& path,
+                                                const std::string& fingerprint, int ranks);
   // The checkpoint at `path`, for --resume: throws InputError (one line naming the file)
   // if it is missing, not a checkpoint, or from another fingerprint (spec, model, seed,
   // toolkit version) or rank count. The records are kept for Replay; the file is
   // rewritten without a torn last line and then appended to.
-  static std::unique_ptr<TuneCheckpoint> Resume(const std::filesystem::path& path, const std::string& fingerprint,
-                                                int ranks);
+  static std::unique_ptr<TuneCheckpoint> Resume(const std::filesystem::path& path,
+                                                const std::string& fingerprint, int ranks);
   ~TuneCheckpoint();
 
   // The recorded batches of each task (tasks are numbered variant * columns + column).

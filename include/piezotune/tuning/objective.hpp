@@ -19,12 +19,12 @@
 // kDivergedViolation and cost kInfeasibleCost, never an exception.
 
 #include <cstdint>
-#include <optional>
 #include <limits>
+#include <optional>
 #include <vector>
 
-#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/sim/batch.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune {
 
@@ -38,14 +38,17 @@ struct AggregateMetrics {
   double worst_error_percent = kNotMeasured;  // max over runs [%]
   double mean_error_percent = kNotMeasured;   // [%]
   double max_abs_u_cmd = 0.0;                 // max over runs [V]
-  double min_u_cmd = std::numeric_limits<double>::infinity();  // signed extremes of u_cmd over runs [V]
+  double min_u_cmd =
+      std::numeric_limits<double>::infinity();  // signed extremes of u_cmd over runs [V]
   double max_u_cmd = -std::numeric_limits<double>::infinity();
   // Volts by which u_cmd left `range` (<= 0: it stayed inside).
-  double range_excess(const VoltageRange& range) const { return range.excess(min_u_cmd, max_u_cmd); }
-  double worst_settling_time = kNotMeasured;  // [s], +inf if a run never settles
-  double mean_settling_time = kNotMeasured;   // [s]
-  double worst_overshoot_percent = kNotMeasured;  // [%]
-  double mean_overshoot_percent = kNotMeasured;   // [%]
+  double range_excess(const VoltageRange& range) const {
+    return range.excess(min_u_cmd, max_u_cmd);
+  }
+  double worst_settling_time = kNotMeasured;         // [s], +inf if a run never settles
+  double mean_settling_time = kNotMeasured;          // [s]
+  double worst_overshoot_percent = kNotMeasured;     // [%]
+  double mean_overshoot_percent = kNotMeasured;      // [%]
   double worst_observer_convergence = kNotMeasured;  // [s], +inf if never
   double mean_observer_convergence = kNotMeasured;   // [s]
   // Steady-state RMS of x1_hat - x [% of scale] and x2_hat - (x_{k+1}-x_k)/Ts [% of the
@@ -125,7 +128,7 @@ void VisitEvaluationFields(E& e, F&& f) {
 
 // The hard constraints of a column's runs.
 struct ColumnConstraints {
-  VoltageRange u_range = 10.0;               // u_min <= u_cmd <= u_max (+-U: max |u_cmd| <= U) [V]
+  VoltageRange u_range = 10.0;  // u_min <= u_cmd <= u_max (+-U: max |u_cmd| <= U) [V]
   std::optional<double> max_overshoot_percent;  // step references only [%]
 };
 

@@ -6,8 +6,8 @@
 // every measurement delay of the spec, with `noise_seeds` sensor noise realisations.
 // For every reference the factory knows the feasibility bound of each plant
 // (sim/feasibility.hpp); with the spec's "infeasible": "exclude", plants whose bound
-// exceeds U are left out of that reference's runs. In every scenario the plant is the drawn truth and the model
-// (what the observer and controller know) is the nominal one; both use the spec's
+// exceeds U are left out of that reference's runs. In every scenario the plant is the drawn truth
+// and the model (what the observer and controller know) is the nominal one; both use the spec's
 // saturation U. All draws come from seeded Random streams: same spec and seed, same set.
 
 #include <cstdint>
@@ -15,15 +15,15 @@
 #include <vector>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/sim/feasibility.hpp"
 #include "piezotune/sim/scenario.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune {
 
 struct RobustPlant {
   PlantParameters parameters;
-  std::string label;  // "nominal", "corner dp -10 %, A +10 %, ...", "draw 3", ...
+  std::string label;            // "nominal", "corner dp -10 %, A +10 %, ...", "draw 3", ...
   std::vector<double> offsets;  // box plants: relative offset per box parameter
 };
 
@@ -35,8 +35,8 @@ RobustPlant BoxPlant(const PlantParameters& nominal, const RobustnessSpec& robus
 // Draws the robust set. Throws InputError (naming `model_file`) if the spec asks for
 // covariance draws and the model has no usable covariance.
 std::vector<RobustPlant> SamplePlants(const ModelFile& model, const std::string& model_file,
-                                      const RobustnessSpec& robustness, const VoltageRange& saturation,
-                                      std::uint64_t seed);
+                                      const RobustnessSpec& robustness,
+                                      const VoltageRange& saturation, std::uint64_t seed);
 
 // The feasibility bounds of the robust set's plants for one reference.
 struct ReferenceFeasibility {
@@ -59,7 +59,9 @@ class ScenarioFactory {
   int noise_seeds() const { return noise_seeds_; }
   const VoltageRange& saturation() const { return nominal_.U; }
   // Runs per plant: delays x noise seeds.
-  std::size_t runs_per_plant() const { return delays_.size() * static_cast<std::size_t>(noise_seeds_); }
+  std::size_t runs_per_plant() const {
+    return delays_.size() * static_cast<std::size_t>(noise_seeds_);
+  }
 
   // The bounds of every plant for `reference` (run length DefaultDuration); computed at
   // construction for the spec's columns and step test, on demand for others.

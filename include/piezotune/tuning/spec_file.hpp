@@ -60,12 +60,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "piezotune/control/gain_set.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -83,7 +82,8 @@ inline constexpr int kMaxStarts = 256;           // lockstep searches per column
 inline constexpr int kMaxSamples = 100000;       // robust draws, and plants of an active set
 inline constexpr int kMaxNoiseSeeds = 1000;      // sensor-noise realisations per plant
 inline constexpr double kMaxBoxPercent = 99.0;   // half width of the box [% of nominal]
-inline constexpr double kMinCovarianceScale = 1e-6, kMaxCovarianceScale = 10.0;  // [standard deviations]
+inline constexpr double kMinCovarianceScale = 1e-6,
+                        kMaxCovarianceScale = 10.0;  // [standard deviations]
 inline constexpr int kMaxAnalysisRounds = 100;
 inline constexpr double kMaxSignificance = 10.0;
 inline constexpr double kMinLocalStep = 1e-6, kMaxLocalStep = 10.0;  // [log10 units]
@@ -101,7 +101,16 @@ enum class RobustnessKind { kNominal, kBox, kCovariance };
 // simulator batch of all their points (tuner.hpp).
 // cmaes: `starts` CMA-ES instances (population `population`, 0: 4 + 3 ln n) with IPOP
 // restarts, in lockstep: one batch per generation of all of them.
-enum class GlobalAlgorithm { kNone, kIsres, kOrigDirectL, kDirectL, kCrs2, kMlslLds, kMultistart, kCmaes };
+enum class GlobalAlgorithm {
+  kNone,
+  kIsres,
+  kOrigDirectL,
+  kDirectL,
+  kCrs2,
+  kMlslLds,
+  kMultistart,
+  kCmaes
+};
 // Local polish: cobyla natively; bobyqa, sbplx, neldermead inside AUGLAG.
 enum class LocalAlgorithm { kNone, kCobyla, kBobyqa, kSbplx, kNelderMead };
 
@@ -120,8 +129,8 @@ struct ObjectiveWeights {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, ObjectiveWeights> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, ObjectiveWeights>&&...) void VisitFields(F&& f,
+                                                                                         P&... p) {
   f("error", p.error...);
   f("observer_convergence", p.observer_convergence...);
   f("settling_time", p.settling_time...);
@@ -136,18 +145,18 @@ struct ObjectiveSpec {
 };
 
 struct ColumnRequirements {
-  std::optional<double> max_error_percent;  // [%]
-  std::optional<double> settling_time;      // [s]
-  std::optional<double> max_overshoot_percent;  // [%]
-  std::optional<double> min_bandwidth;      // [Hz]
-  std::optional<double> max_peaking_db;     // [dB]
+  std::optional<double> max_error_percent;                    // [%]
+  std::optional<double> settling_time;                        // [s]
+  std::optional<double> max_overshoot_percent;                // [%]
+  std::optional<double> min_bandwidth;                        // [Hz]
+  std::optional<double> max_peaking_db;                       // [dB]
   std::optional<double> max_velocity_estimate_error_percent;  // [%]
-  bool empty() const;  // no requirement set
+  bool empty() const;                                         // no requirement set
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, ColumnRequirements> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, ColumnRequirements>&&...) void VisitFields(
+    F&& f, P&... p) {
   f("max_error_percent", p.max_error_percent...);
   f("settling_time", p.settling_time...);
   f("max_overshoot_percent", p.max_overshoot_percent...);
@@ -167,13 +176,13 @@ struct SpecColumn {
 
 struct RobustnessSpec {
   RobustnessKind kind = RobustnessKind::kNominal;
-  double percent = 0.0;  // box: half width in % of each nominal value
+  double percent = 0.0;                 // box: half width in % of each nominal value
   std::vector<std::string> parameters;  // box: which of a, b, dp, A, B, C
-  int samples = 0;              // box / covariance draws
-  double scale = 1.0;           // covariance: standard deviations (draws of scale*N(0, P))
-  bool include_nominal = true;  // the nominal plant is scenario 0
-  int noise_seeds = 1;          // sensor-noise realisations per plant
-  bool corners = true;          // box: every corner of the box joins the set
+  int samples = 0;                      // box / covariance draws
+  double scale = 1.0;                   // covariance: standard deviations (draws of scale*N(0, P))
+  bool include_nominal = true;          // the nominal plant is scenario 0
+  int noise_seeds = 1;                  // sensor-noise realisations per plant
+  bool corners = true;                  // box: every corner of the box joins the set
 };
 
 // What tune does with plants whose feasibility bound exceeds U (sim/feasibility.hpp).
@@ -182,15 +191,15 @@ std::string ToString(InfeasiblePolicy v);
 
 // The worst-case analysis after a column is tuned (tuner.hpp).
 struct AnalysisSpec {
-  int rounds = 3;            // analysis + retune rounds at most (0: tune on the whole set)
-  int initial_plants = 3;    // hardest plants (highest bound) in the first active set
-  double significance = 0.05;  // a plant joins when its cost exceeds the set's by this fraction
+  int rounds = 3;               // analysis + retune rounds at most (0: tune on the whole set)
+  int initial_plants = 3;       // hardest plants (highest bound) in the first active set
+  double significance = 0.05;   // a plant joins when its cost exceeds the set's by this fraction
   int search_evaluations = 40;  // NLopt evaluations of the box search per round
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, AnalysisSpec> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, AnalysisSpec>&&...) void VisitFields(F&& f,
+                                                                                     P&... p) {
   f("rounds", p.rounds...);
   f("initial_plants", p.initial_plants...);
   f("significance", p.significance...);
@@ -202,22 +211,24 @@ struct Range {
 };
 
 struct GainBounds {
-  Range beta{1e0, 1e6}, alpha{1e1, 1e10}, lambda1{1e0, 1e6}, lambda2{1e0, 1e6},
-      gamma{1e-4, 1e4};
+  Range beta{1e0, 1e6}, alpha{1e1, 1e10}, lambda1{1e0, 1e6}, lambda2{1e0, 1e6}, gamma{1e-4, 1e4};
   bool lambda1_equals_lambda2 = false;
   std::optional<Range> theta_max;  // [m]; unset: no bound (theta_max = inf)
   // The internal model of the period, for a column whose variant has harmonics > 0: its
   // adaptation gain [1/s] (log10) and each harmonic's phase [rad] (linear). Unset: the defaults.
   std::optional<Range> harmonic_gain, harmonic_phase;
   Range harmonic_gain_or_default() const { return harmonic_gain.value_or(Range{1e-4, 1e2}); }
-  Range harmonic_phase_or_default() const { return harmonic_phase.value_or(Range{-std::numbers::pi, std::numbers::pi}); }
+  Range harmonic_phase_or_default() const {
+    return harmonic_phase.value_or(Range{-std::numbers::pi, std::numbers::pi});
+  }
 };
 
 struct AlgorithmSpec {
   GlobalAlgorithm global = GlobalAlgorithm::kCmaes;
   int global_evaluations = 1600;
   int population = 0;  // isres/crs2 population, 0: NLopt's default
-  int starts = 8;      // cmaes: instances; multistart: local searches (global_evaluations / starts each)
+  int starts =
+      8;  // cmaes: instances; multistart: local searches (global_evaluations / starts each)
   LocalAlgorithm local = LocalAlgorithm::kCobyla;
   int local_evaluations = 150;
   double local_step = 0.3;  // initial step of the polish [log10 units]
@@ -231,8 +242,8 @@ struct AlgorithmSpec {
 };
 
 template <typename F, typename... P>
-  requires(std::is_same_v<std::remove_const_t<P>, AlgorithmSpec> && ...)
-void VisitFields(F&& f, P&... p) {
+requires(std::is_same_v<std::remove_const_t<P>, AlgorithmSpec>&&...) void VisitFields(F&& f,
+                                                                                      P&... p) {
   f("global", p.global...);
   f("global_evaluations", p.global_evaluations...);
   f("population", p.population...);
@@ -251,8 +262,8 @@ enum class StartPoint { kCenter, kBaseline };
 std::string ToString(StartPoint v);
 
 struct BaselineSpec {
-  std::filesystem::path file;  // resolved against the spec's folder
-  std::string file_text;       // as written in the spec
+  std::filesystem::path file;     // resolved against the spec's folder
+  std::string file_text;          // as written in the spec
   bool use_spec_variant = false;  // "spec": the spec's variant, "table": the table's
 };
 
@@ -260,10 +271,11 @@ struct TuningSpec {
   std::string file;  // where it was read from ("" if built in code)
   std::string description;
   double sample_time = 2e-4;  // Ts [s]
-  VoltageRange saturation = 10.0;  // U [V] (+-U) or [u_min, u_max], the amplifier's range in every scenario
-  MeasurementModel measurement;       // its delay is the first of `delays`
-  std::vector<int> delays{0};         // measurement delays in the robust set [samples]
-  bool delays_given = false;          // the spec's file gave measurement.delay
+  VoltageRange saturation =
+      10.0;  // U [V] (+-U) or [u_min, u_max], the amplifier's range in every scenario
+  MeasurementModel measurement;  // its delay is the first of `delays`
+  std::vector<int> delays{0};    // measurement delays in the robust set [samples]
+  bool delays_given = false;     // the spec's file gave measurement.delay
   InfeasiblePolicy infeasible = InfeasiblePolicy::kError;
   AnalysisSpec analysis;
   Variant variant;
@@ -276,9 +288,10 @@ struct TuningSpec {
   AlgorithmSpec algorithm;
   std::uint64_t seed = 1;
   StartPoint start = StartPoint::kCenter;
-  VoltageRange u_range = 10.0;  // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
-  Signal sweep;             // bandwidth sweep
-  Signal step_test;         // step for the settling of every column
+  VoltageRange u_range =
+      10.0;          // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
+  Signal sweep;      // bandwidth sweep
+  Signal step_test;  // step for the settling of every column
   std::optional<BaselineSpec> baseline;
 
   // The variants `tune` searches: the candidates if searching, else `variant`.
@@ -294,8 +307,10 @@ struct TuningSpec {
 // the input delay identify found, that delay becomes the spec's, in controller samples
 // (rounded to the nearest sample). Returns how the delay was set, for the setting line
 // ("1 sample, from m.json's identified input delay 0.2 ms"), or "" when unchanged.
-// Throws InputError when the converted delay exceeds the kMaxMeasurementDelay samples the sensor model holds.
-std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model, const std::string& model_file);
+// Throws InputError when the converted delay exceeds the kMaxMeasurementDelay samples the sensor
+// model holds.
+std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model,
+                            const std::string& model_file);
 
 // Reads and validates; throws InputError "<file>: <JSON path>: <what>".
 TuningSpec ReadSpecFile(const std::filesystem::path& path);

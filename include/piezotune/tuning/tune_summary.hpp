@@ -39,8 +39,8 @@ std::string VariantText(const Variant& variant);
 // Setting, variants searched, the tuned table, robustness, and the baseline (assessed
 // here in the spec's setting) when the spec names one.
 void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile& model,
-                      const std::string& spec_path, const std::string& model_path, const TuneResult& result,
-                      const TuneSummaryOptions& options);
+                      const std::string& spec_path, const std::string& model_path,
+                      const TuneResult& result, const TuneSummaryOptions& options);
 // Wall time, evaluations and samples per second, per column (tune --time).
 void PrintTuneTiming(std::ostream& out, const TuneResult& result);
 // The plants whose feasibility bound exceeds U (a refused tune, "infeasible": "error").

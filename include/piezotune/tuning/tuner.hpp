@@ -38,29 +38,29 @@
 #include <vector>
 
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/assessment.hpp"
 #include "piezotune/tuning/gain_space.hpp"
 #include "piezotune/tuning/objective.hpp"
+#include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune {
 
 struct StageReport {
   std::string algorithm;  // e.g. "isres", "auglag(bobyqa)", "multistart(16 x cobyla)"
   int evaluations = 0;
-  int batches = 0;  // simulator batches of the multistart stage (0 for the serial stages)
+  int batches = 0;          // simulator batches of the multistart stage (0 for the serial stages)
   std::string termination;  // NLopt's reason, "budget", "interrupted" or "skipped"
 };
 
 // What the worst-case analysis of a column did and found.
 struct WorstCaseAnalysis {
-  int rounds = 0;                   // analysis steps run
-  int search_evaluations = 0;       // plants simulated by the box searches
-  std::vector<std::string> added;   // plants that joined the active set, in order
-  std::size_t active_plants = 0;    // plants in the final active set
-  std::string worst_plant;          // the worst plant found at the final gains ("" if none)
-  double worst_badness = 0.0;       // its cost (kInfeasibleCost * (1 + violation) if violating)
-  Evaluation whole_set;             // the final gains on the whole robust set
+  int rounds = 0;                  // analysis steps run
+  int search_evaluations = 0;      // plants simulated by the box searches
+  std::vector<std::string> added;  // plants that joined the active set, in order
+  std::size_t active_plants = 0;   // plants in the final active set
+  std::string worst_plant;         // the worst plant found at the final gains ("" if none)
+  double worst_badness = 0.0;      // its cost (kInfeasibleCost * (1 + violation) if violating)
+  Evaluation whole_set;            // the final gains on the whole robust set
 };
 
 // How far the multistart's independent searches agree: a start agrees when its best
@@ -69,10 +69,10 @@ inline constexpr double kAgreementTolerance = 0.01;
 // Fewer agreeing starts than this: the column's optimum may not be the global one (warned).
 inline constexpr int kMinAgreeingStarts = 2;
 struct SearchAgreement {
-  int starts = 0;     // K (0: no multistart stage ran)
-  int feasible = 0;   // starts that found a feasible point
-  int agreeing = 0;   // k
-  double best_cost = std::numeric_limits<double>::infinity();   // over the feasible starts
+  int starts = 0;                                              // K (0: no multistart stage ran)
+  int feasible = 0;                                            // starts that found a feasible point
+  int agreeing = 0;                                            // k
+  double best_cost = std::numeric_limits<double>::infinity();  // over the feasible starts
   double worst_cost = std::numeric_limits<double>::infinity();  // the spread's other end
   std::vector<double> costs;  // each start's best feasible cost (+inf: none), start order
   bool warn() const { return starts > 0 && agreeing < kMinAgreeingStarts; }
@@ -85,8 +85,8 @@ SearchAgreement AgreementOfStarts(std::vector<double> costs);
 
 struct ColumnOutcome {
   std::string name;
-  GainSet gains;               // best feasible (or least violating if none)
-  std::vector<double> x;       // its decision vector (log10)
+  GainSet gains;          // best feasible (or least violating if none)
+  std::vector<double> x;  // its decision vector (log10)
   // A batched search's polished points, best first (the rounds polish each again).
   std::vector<std::vector<double>> candidates;
   Evaluation best;
@@ -106,7 +106,7 @@ struct VariantOutcome {
   Variant variant;
   std::vector<ColumnOutcome> columns;         // spec order
   std::vector<ColumnAssessment> assessments;  // spec order (empty if interrupted early)
-  bool feasible = false;                       // every column feasible
+  bool feasible = false;                      // every column feasible
   double score = 0.0;  // max requirement ratio over the columns (<= 1: all met)
 };
 
@@ -155,7 +155,8 @@ struct TuneResult {
 // Sees every point a column's search evaluates, in order (the start point, then each
 // new point of the global and local stages; a point NLopt asks for again is not
 // re-evaluated and not reported again): its decision vector and its evaluation.
-using EvaluationObserver = std::function<void(const std::vector<double>& x, const Evaluation& evaluation)>;
+using EvaluationObserver =
+    std::function<void(const std::vector<double>& x, const Evaluation& evaluation)>;
 
 // One column: global stage then polish. `seed` seeds the NLopt RNG of this thread.
 // `start` (a decision vector inside the bounds) is evaluated first and given to the

@@ -31,18 +31,19 @@ struct WorstCaseResult {
   std::vector<PlantScore> plants;      // per plant, in the order of `plants`
   std::optional<PlantScore> searched;  // the box search's worst plant, if it searched
   int search_evaluations = 0;
-  std::int64_t samples = 0;            // controller samples simulated (set and search)
+  std::int64_t samples = 0;  // controller samples simulated (set and search)
 };
 
 struct WorstCaseSearch {
-  int evaluations = 0;             // 0: no box search
-  std::uint64_t plant_index = 0;   // numbers the search's plants (their noise stream)
+  int evaluations = 0;            // 0: no box search
+  std::uint64_t plant_index = 0;  // numbers the search's plants (their noise stream)
 };
 
 WorstCaseResult AnalyzeWorstCase(const TuningSpec& spec, const ScenarioFactory& factory,
                                  const Signal& reference, const Variant& variant,
                                  const GainSet& gains, const std::vector<std::size_t>& plants,
-                                 const ObjectiveSpec& objective, const ColumnConstraints& constraints,
+                                 const ObjectiveSpec& objective,
+                                 const ColumnConstraints& constraints,
                                  const WorstCaseSearch& search, int threads);
 
 // The cost by which the analysis ranks plants: the cost if feasible, else
@@ -58,12 +59,15 @@ double Badness(const Evaluation& evaluation);
 // candidate (outcome.candidates, decision vectors mapped by `to_gains`) that does better
 // there, and fill outcome.analysis. `stopped` ends the rounds early (the outcome keeps what
 // it has); `progress` is told the samples each analysis ran.
-void WorstCaseRounds(
-    const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column, const Variant& variant,
-    const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
-    std::vector<std::size_t> active_plants, std::vector<Scenario> active,
-    const std::function<ColumnOutcome(const std::vector<Scenario>& active, const ColumnOutcome& current)>& polish,
-    const std::function<bool()>& stopped, const std::function<void(std::int64_t samples)>& progress,
-    const std::function<GainSet(const std::vector<double>& x)>& to_gains, int threads, ColumnOutcome& outcome);
+void WorstCaseRounds(const TuningSpec& spec, const ScenarioFactory& factory,
+                     const SpecColumn& column, const Variant& variant,
+                     const ColumnConstraints& constraints, const std::vector<std::size_t>& whole,
+                     std::vector<std::size_t> active_plants, std::vector<Scenario> active,
+                     const std::function<ColumnOutcome(const std::vector<Scenario>& active,
+                                                       const ColumnOutcome& current)>& polish,
+                     const std::function<bool()>& stopped,
+                     const std::function<void(std::int64_t samples)>& progress,
+                     const std::function<GainSet(const std::vector<double>& x)>& to_gains,
+                     int threads, ColumnOutcome& outcome);
 
 }  // namespace piezotune

@@ -31,7 +31,8 @@ inline bool EquilibratedInverse(const Eigen::MatrixXd& jacobian, double min_reci
   if (!(s(0) > 0.0)) return false;
   Eigen::VectorXd inverse_eigenvalues = Eigen::VectorXd::Zero(m);
   for (Eigen::Index i = 0; i < s.size(); ++i)
-    if (s(i) * s(i) >= min_reciprocal_condition * s(0) * s(0)) inverse_eigenvalues(i) = 1.0 / (s(i) * s(i));
+    if (s(i) * s(i) >= min_reciprocal_condition * s(0) * s(0))
+      inverse_eigenvalues(i) = 1.0 / (s(i) * s(i));
   const Eigen::MatrixXd& v = svd.matrixV();
   out = d.asDiagonal() * (v * inverse_eigenvalues.asDiagonal() * v.transpose()) * d.asDiagonal();
   return out.allFinite();

@@ -27,7 +27,8 @@ std::vector<double> UnknownScales(const PlantParameters& p, std::span<const Reco
 double DofFactor(std::size_t n, std::size_t p);
 // One pass of the identifiability test over `set` (unknown indices); the flagged
 // unknowns, in the order found.
-std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set, const std::vector<double>& scales);
+std::vector<Flag> FindUnidentifiable(OutputErrorFit& fit, std::vector<int> set,
+                                     const std::vector<double>& scales);
 // a and b when the model's resonance is above the Nyquist frequency of every record.
 std::vector<Flag> UnresolvedResonance(const PlantParameters& p, std::span<const Record> records,
                                       const std::vector<bool>& free);

@@ -5,13 +5,13 @@
 // (y_k - x_k - offset) / L, x_k from DiscretePlant<Jet> via ModelDeflection, L the length
 // unit of the records (LengthUnit, parameterization.hpp), also that of offset and h0.
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <ceres/ceres.h>
 
 #include "piezotune/identification/parameterization.hpp"
 #include "piezotune/identification/record_model.hpp"
@@ -23,13 +23,16 @@ namespace piezotune::identification {
 template <typename T>
 class ResidualWriter {
  public:
-  ResidualWriter(T* residual, const double* y, const T* offset, double inverse_unit, std::size_t skip)
+  ResidualWriter(T* residual, const double* y, const T* offset, double inverse_unit,
+                 std::size_t skip)
       : residual_(residual), y_(y), offset_(offset), inverse_unit_(inverse_unit), skip_(skip) {}
   ResidualWriter& operator*() { return *this; }
   ResidualWriter& operator++() {
     ++y_;
-    if (skip_ > 0) --skip_;
-    else ++residual_;
+    if (skip_ > 0)
+      --skip_;
+    else
+      ++residual_;
     return *this;
   }
   ResidualWriter operator++(int) {
@@ -66,8 +69,9 @@ struct OutputErrorResidual {
     const PlantCoefficients<T> c = map->Coefficients(blocks);
     const T offset = blocks[p][0] * length_unit;
     const T h0 = blocks[p + 1][0] * length_unit;
-    ModelDeflection(c, sample_time, intersample, *input, h0,
-                    ResidualWriter<T>(residuals, output->data(), &offset, 1.0 / length_unit, scored_from));
+    ModelDeflection(
+        c, sample_time, intersample, *input, h0,
+        ResidualWriter<T>(residuals, output->data(), &offset, 1.0 / length_unit, scored_from));
     return std::isfinite(ScalarValue(residuals[input->size() - scored_from - 1]));
   }
 };
@@ -76,8 +80,8 @@ inline constexpr int kOutputErrorStride = 8;  // Jet width: the 6 plant unknowns
 
 class OutputErrorFit {
  public:
-  OutputErrorFit(const PlantParameters& start, const std::vector<RecordState>& states, bool c_within_fixed_b,
-                 std::span<const Record> records, int delay);
+  OutputErrorFit(const PlantParameters& start, const std::vector<RecordState>& states,
+                 bool c_within_fixed_b, std::span<const Record> records, int delay);
   OutputErrorFit(const OutputErrorFit&) = delete;
   OutputErrorFit& operator=(const OutputErrorFit&) = delete;
 
@@ -93,7 +97,8 @@ class OutputErrorFit {
   PlantParameters parameters() const;
   std::vector<RecordState> states() const;
   std::vector<double> SiValues() const;  // every unknown in SI, solver order
-  static std::vector<double> SiValuesOf(const PlantParameters& p, const std::vector<RecordState>& states);
+  static std::vector<double> SiValuesOf(const PlantParameters& p,
+                                        const std::vector<RecordState>& states);
 
   // d residual / d theta at the current point, dense, columns in the order of `unknowns`;
   // rows record by record. `residuals`, when given, receives the residuals.
@@ -104,7 +109,8 @@ class OutputErrorFit {
   // (J'J)^-1 S (J'J)^-1 is the usual sigma^2 (J'J)^-1; for correlated residuals (model
   // error, or a quantised output that stays within one step for tens of samples near
   // the turning points of a slow sine) it is the covariance that holds.
-  Eigen::MatrixXd ScoreCovariance(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& residuals) const;
+  Eigen::MatrixXd ScoreCovariance(const Eigen::MatrixXd& jacobian,
+                                  const Eigen::VectorXd& residuals) const;
   // d SI / d theta over all unknowns (square).
   Eigen::MatrixXd SiJacobian() const;
   // (J^T J)^-1 over `unknowns` by EquilibratedInverse (covariance.hpp), the other unknowns

@@ -19,19 +19,20 @@ struct Unit {
 };
 
 constexpr std::string_view kTimeNames[] = {"t", "time"};
-constexpr std::string_view kInputNames[] = {"u", "voltage", "input", "v", "u_applied", "u_in", "v_in"};
-constexpr std::string_view kOutputNames[] = {"y", "displacement", "output", "x", "deflection",
-                                             "position"};
+constexpr std::string_view kInputNames[] = {"u",         "voltage", "input", "v",
+                                            "u_applied", "u_in",    "v_in"};
+constexpr std::string_view kOutputNames[] = {"y", "displacement", "output",
+                                             "x", "deflection",   "position"};
 constexpr std::string_view kReferenceNames[] = {"xd", "x_d", "reference", "ref", "r", "y_ref", "y"};
 
 // What the caller wants from the header: one column of a quantity.
 struct ColumnSpec {
-  std::string_view role;     // "time", "input", "output", "reference"
-  std::string_view option;   // the CLI option stem ("time": --time-col, --time-unit)
+  std::string_view role;    // "time", "input", "output", "reference"
+  std::string_view option;  // the CLI option stem ("time": --time-col, --time-unit)
   Quantity quantity;
   std::span<const std::string_view> names;  // accepted names, best first
-  std::string column;        // chosen by option, empty: by name
-  std::string unit;          // given by option, empty: from the name's suffix
+  std::string column;                       // chosen by option, empty: by name
+  std::string unit;                         // given by option, empty: from the name's suffix
 };
 
 struct ColumnPick {
@@ -49,7 +50,7 @@ struct Header {
 // ---- messages (csv_columns.cpp) ----------------------------------------------------------
 [[noreturn]] void Fail(const std::string& file, const std::string& what);
 [[noreturn]] void Fail(const std::string& file, std::uint64_t line, const std::string& what);
-std::string Short(double value);      // compact number: "0.005", "1.2e-05"
+std::string Short(double value);           // compact number: "0.005", "1.2e-05"
 std::string Quote(std::string_view text);  // 'text', shortened, control characters visible
 std::string_view Trim(std::string_view s);
 std::string_view Unquote(std::string_view s);

@@ -26,20 +26,20 @@ inline constexpr double kNanometre = 1e9;    // m -> nm
 inline constexpr double kMillisecond = 1e3;  // s -> ms
 // Quasi-static loop: 1 Hz is three decades below the resonance (2.4 kHz for the paper's
 // plant), so the loop shows hysteresis, not dynamics; two periods, the second drawn.
-inline constexpr double kLoopFrequency = 1.0;     // [Hz]
-inline constexpr double kLoopSampleTime = 1e-4;   // [s], 10^4 points per period
+inline constexpr double kLoopFrequency = 1.0;    // [Hz]
+inline constexpr double kLoopSampleTime = 1e-4;  // [s], 10^4 points per period
 // Observer plots: the first part of the run, where convergence happens (the paper
 // claims < 6 ms), at least this long and at least twice the convergence time.
 inline constexpr double kObserverWindow = 0.02;  // [s]
 // Step plots: long enough to show settling: at least this, at least 3x the settling time.
-inline constexpr double kStepWindow = 0.01;      // [s]
+inline constexpr double kStepWindow = 0.01;  // [s]
 // Voltage plots: when |u_cmd| exceeds this multiple of U, the view is clipped to it so
 // the +-U lines and the applied voltage stay readable.
 inline constexpr double kVoltageView = 1.6;
 inline constexpr double kMinusThreeDb = -3.0103;  // 20 log10(1/sqrt(2)) [dB]
 // Magnitude plots stop here: below it a closed loop has long stopped following, and a
 // few near-zero gains (failing gains) would squash the readable part of the curve.
-inline constexpr double kSweepFloor = -60.0;      // [dB]
+inline constexpr double kSweepFloor = -60.0;  // [dB]
 
 inline constexpr const char* kBlue = "#1f77b4";
 inline constexpr const char* kOrange = "#ff7f0e";
@@ -57,7 +57,8 @@ inline TimeAxis TimeAxisFor(double span) {
   return span < 2.0 ? TimeAxis{kMillisecond, "t [ms]"} : TimeAxis{1.0, "t [s]"};
 }
 
-inline std::vector<double> Scaled(const std::vector<double>& v, double scale, std::size_t count = SIZE_MAX) {
+inline std::vector<double> Scaled(const std::vector<double>& v, double scale,
+                                  std::size_t count = SIZE_MAX) {
   std::vector<double> out;
   const std::size_t n = std::min(count, v.size());
   out.reserve(n);
@@ -65,7 +66,8 @@ inline std::vector<double> Scaled(const std::vector<double>& v, double scale, st
   return out;
 }
 
-inline std::vector<double> Difference(const std::vector<double>& a, const std::vector<double>& b, double scale) {
+inline std::vector<double> Difference(const std::vector<double>& a, const std::vector<double>& b,
+                                      double scale) {
   std::vector<double> out(std::min(a.size(), b.size()));
   for (std::size_t i = 0; i < out.size(); ++i) out[i] = (a[i] - b[i]) * scale;
   return out;
@@ -78,12 +80,14 @@ class Page {
 
   // Adds a figure; its SVG replaces the placeholder after rendering.
   void Figure(Plot plot, const std::string& caption) {
-    html << "<figure class=\"plot\" data-plot=\"" << plots_.size() << "\">" << Placeholder(plots_.size())
-         << "<figcaption>" << caption << "</figcaption></figure>\n";
+    html << "<figure class=\"plot\" data-plot=\"" << plots_.size() << "\">"
+         << Placeholder(plots_.size()) << "<figcaption>" << caption << "</figcaption></figure>\n";
     plots_.push_back(std::move(plot));
   }
   const std::vector<Plot>& plots() const { return plots_; }
-  static std::string Placeholder(std::size_t i) { return "@@PIEZOTUNE_PLOT_" + std::to_string(i) + "@@"; }
+  static std::string Placeholder(std::size_t i) {
+    return "@@PIEZOTUNE_PLOT_" + std::to_string(i) + "@@";
+  }
 
  private:
   std::vector<Plot> plots_;
@@ -95,9 +99,9 @@ struct ParameterInfo {
   const char* meaning;
 };
 inline constexpr ParameterInfo kParameters[] = {
-    {"a", "s²", "inertia coefficient"},   {"b", "s", "damping coefficient"},
-    {"dp", "m/V", "piezoelectric gain"},  {"A", "m/V", "Bouc-Wen A"},
-    {"B", "1/V", "Bouc-Wen B"},           {"C", "1/V", "Bouc-Wen C"}};
+    {"a", "s²", "inertia coefficient"},  {"b", "s", "damping coefficient"},
+    {"dp", "m/V", "piezoelectric gain"}, {"A", "m/V", "Bouc-Wen A"},
+    {"B", "1/V", "Bouc-Wen B"},          {"C", "1/V", "Bouc-Wen C"}};
 
 inline double ParameterValue(const PlantParameters& p, const std::string& name) {
   if (name == "a") return p.a;
@@ -126,7 +130,7 @@ struct ColumnRuns {
   Trace step_trace;
   ScenarioResult step_result;
   std::vector<double> frequencies, gains;  // sweep: fundamental gain x/xd [-]
-  double bandwidth = kNotMeasured;          // [Hz]
+  double bandwidth = kNotMeasured;         // [Hz]
   int sweep_diverged = 0;
 };
 
@@ -135,7 +139,7 @@ struct ColumnRuns {
 void GainTableSection(Page& page, const GainTable& table, const std::string& path,
                       const std::vector<ColumnRuns>& runs);
 void VerifySection(Page& page, const std::string& spec_path, const VerifyResult& v);
-void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs, const GainTable& table,
-                   const ReportOptions& options);
+void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
+                   const GainTable& table, const ReportOptions& options);
 
 }  // namespace piezotune::report::detail

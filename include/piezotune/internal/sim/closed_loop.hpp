@@ -1,8 +1,9 @@
 #pragma once
 // Internal: the closed loop's sample, written once over the scalar type. SimulateScenario
-// (src/sim/simulator.cpp) runs it on double, the lane path (include/piezotune/internal/sim/lanes_kernel.hpp) on a
-// SIMD batch with one scenario per lane; Ops (piezotune/model/scalar.hpp) turns the
-// branches into masks there. Order within sample k (docs/design.md "Scenarios and metrics"):
+// (src/sim/simulator.cpp) runs it on double, the lane path
+// (include/piezotune/internal/sim/lanes_kernel.hpp) on a SIMD batch with one scenario per lane; Ops
+// (piezotune/model/scalar.hpp) turns the branches into masks there. Order within sample k
+// (docs/design.md "Scenarios and metrics"):
 //   y_k measured (the caller: delay, quantisation, noise; SensorReading)
 //   Command:  u_k from y_k, the observer at t_k, theta_hat_k and the internal model's
 //             theta_h_k; theta_hat_k+1, then the internal model's coefficients and phase
@@ -10,8 +11,9 @@
 //   Advance:  the controller's own plant model follows v_k (its h_hat and creep), the
 //             observer integrates from t_k to t_k+1 with y_k and v_k held, the plant
 //             propagates exactly with v_k.
-// Only templates (and one declaration) live here: the lane kernels are compiled with wider instruction sets,
-// and they instantiate these on batch types alone (include/piezotune/internal/sim/lanes_group.hpp says why).
+// Only templates (and one declaration) live here: the lane kernels are compiled with wider
+// instruction sets, and they instantiate these on batch types alone
+// (include/piezotune/internal/sim/lanes_group.hpp says why).
 
 #include "piezotune/control/bounded_backstepping.hpp"
 #include "piezotune/model/discrete_plant.hpp"
@@ -28,7 +30,7 @@ struct LoopCoefficients {
   PlantUpdate<T> model;  // the controller's model of it (hysteresis, creep)
   ObserverCoefficients<T> observer;
   ControllerCoefficients<T> controller;
-  T u_min, u_max;        // amplifier range: v = clamp(u, u_min, u_max) [V]
+  T u_min, u_max;            // amplifier range: v = clamp(u, u_min, u_max) [V]
   bool model_based = false;  // observer with m = -h_hat + c_hat
   bool track_model = false;  // the model is run (model-based observer or feed-forward)
 };
@@ -50,7 +52,8 @@ template <typename T>
 T Command(const LoopCoefficients<T>& c, LoopState<T>& s, const T& y, const SignalSample& feedback,
           const SignalSample& r) {
   const T theta = AdaptiveTerm(c.controller, s.harmonic, s.theta_hat);
-  const ControlOutputOf<T> out = ControlLaw(c.controller, y, s.observer.x2_hat, feedback, r, theta, s.model.h);
+  const ControlOutputOf<T> out =
+      ControlLaw(c.controller, y, s.observer.x2_hat, feedback, r, theta, s.model.h);
   s.theta_hat = UpdateTheta(c.controller, s.theta_hat, out.z);
   UpdateHarmonics(c.controller, s.harmonic, out.z);
   return out.u_cmd;

@@ -6,17 +6,17 @@
 // -mavx512f). An inline function they share with the rest of the library would be
 // emitted there with those instructions, and the linker could pick that copy for every
 // caller, on a CPU without them. So the kernels instantiate the loop's templates
-// (include/piezotune/internal/sim/closed_loop.hpp, AddMetrics, SensorReading) on SIMD batch types only, and
-// read and write the double data below with built-in operations alone (plain arrays,
-// no std::array, no member functions). tests/sim/lane_symbols_test.sh checks the object
-// files: every weak symbol there must name the kernel's instruction set.
+// (include/piezotune/internal/sim/closed_loop.hpp, AddMetrics, SensorReading) on SIMD batch types
+// only, and read and write the double data below with built-in operations alone (plain arrays, no
+// std::array, no member functions). tests/sim/lane_symbols_test.sh checks the object files: every
+// weak symbol there must name the kernel's instruction set.
 
 #include <cstdint>
 
-#include "piezotune/sim/measurement.hpp"
-#include "piezotune/sim/signal.hpp"
 #include "piezotune/internal/sim/closed_loop.hpp"
 #include "piezotune/internal/sim/metrics_accumulator.hpp"
+#include "piezotune/sim/measurement.hpp"
+#include "piezotune/sim/signal.hpp"
 
 namespace piezotune::internal {
 
@@ -32,8 +32,8 @@ struct LaneGroup {
   double ts = 0.0;
   std::int64_t n = 0;
   const Signal* reference = nullptr;
-  const double* reference_table = nullptr;  // n rows of kReferenceRow, or null: evaluate
-  double feedback_shift = 0.0;              // [s], Variant::feedback_shift() * Ts
+  const double* reference_table = nullptr;   // n rows of kReferenceRow, or null: evaluate
+  double feedback_shift = 0.0;               // [s], Variant::feedback_shift() * Ts
   LoopCoefficients<double> loop[kMaxLanes];  // ScenarioLoop of each lane's scenario
   MeasurementModel sensor[kMaxLanes];
   MetricWindow window;  // shared: it depends on the reference, Ts and n only

@@ -11,7 +11,7 @@ namespace piezotune::internal {
 std::vector<double> ReferenceTable(const Scenario& s);
 
 // SimulateLanes with an optional table from ReferenceTable(*scenarios[0]) (or empty).
-void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results, LaneIsa isa,
-                   const std::vector<double>& table);
+void SimulateLanes(const Scenario* const* scenarios, int count, ScenarioResult* results,
+                   LaneIsa isa, const std::vector<double>& table);
 
 }  // namespace piezotune::internal

@@ -2,25 +2,23 @@
 // Internal: the lockstep kernel of the lane path (include/piezotune/sim/lanes.hpp),
 // templated on the batch type (an xsimd batch, or a Twin of two, lanes_twin.hpp) and
 // compiled once per instruction set (lanes_sse2.cpp, lanes_avx2.cpp -mavx2,
-// lanes_avx512.cpp -mavx512f). It runs the loop's own templates (include/piezotune/internal/sim/closed_loop.hpp:
-// Command, Saturate, Advance; SensorReading; AddMetrics) on the batches, one scenario per
-// lane; what is its own is the lockstep bookkeeping: the sensors' delay lines and noise
-// streams, and stopping lanes that diverge. Ops below makes the equations' branches masks
-// (both sides computed where the lanes disagree, the scalar's side selected) and runs the
-// scalar loop's own portable exp, log1p and tanh (piezotune/model/portable_math.hpp) and
-// its Box-Muller (Random) on the batches, so each lane's result is bit-identical to
-// SimulateScenario of its scenario.
-// Built with -ffp-contract=off: no FMA contraction. tests/sim/lanes_test.cpp checks
-// every variant.
-
-#include <xsimd/xsimd.hpp>
+// lanes_avx512.cpp -mavx512f). It runs the loop's own templates
+// (include/piezotune/internal/sim/closed_loop.hpp: Command, Saturate, Advance; SensorReading;
+// AddMetrics) on the batches, one scenario per lane; what is its own is the lockstep bookkeeping:
+// the sensors' delay lines and noise streams, and stopping lanes that diverge. Ops below makes the
+// equations' branches masks (both sides computed where the lanes disagree, the scalar's side
+// selected) and runs the scalar loop's own portable exp, log1p and tanh
+// (piezotune/model/portable_math.hpp) and its Box-Muller (Random) on the batches, so each lane's
+// result is bit-identical to SimulateScenario of its scenario. Built with -ffp-contract=off: no FMA
+// contraction. tests/sim/lanes_test.cpp checks every variant.
 
 #include <cmath>
 #include <cstdint>
+#include <xsimd/xsimd.hpp>
 
-#include "piezotune/sim/random.hpp"
 #include "piezotune/internal/sim/lanes_group.hpp"
 #include "piezotune/internal/sim/lanes_twin.hpp"
+#include "piezotune/sim/random.hpp"
 
 namespace piezotune {
 namespace internal {
@@ -60,9 +58,12 @@ struct Ops<xsimd::batch<double, Arch>>
   }
   static B FromBits(const U& bits) { return xsimd::bitwise_cast<B>(bits); }
   static unsigned Bits(const M& m) {  // lane l's mask in bit l
-    if constexpr (W == 8) return static_cast<unsigned>(m.data);  // AVX-512: a k-mask
-    else if constexpr (W == 4) return static_cast<unsigned>(_mm256_movemask_pd(m.data));
-    else return static_cast<unsigned>(_mm_movemask_pd(m.data));
+    if constexpr (W == 8)
+      return static_cast<unsigned>(m.data);  // AVX-512: a k-mask
+    else if constexpr (W == 4)
+      return static_cast<unsigned>(_mm256_movemask_pd(m.data));
+    else
+      return static_cast<unsigned>(_mm_movemask_pd(m.data));
   }
   static B Trunc(const B& x) { return xsimd::trunc(x); }
   static B CopySign(const B& magnitude, const B& sign) { return xsimd::copysign(magnitude, sign); }
@@ -99,7 +100,8 @@ struct LaneKernel {
     for (int l = 0; l < W; ++l) a[l] = f(l);
     return B::load_aligned(a);
   }
-  static void Gather(PlantUpdate<B>& out, const LoopCoefficients<double>* in, PlantUpdate<double> LoopCoefficients<double>::*member) {
+  static void Gather(PlantUpdate<B>& out, const LoopCoefficients<double>* in,
+                     PlantUpdate<double> LoopCoefficients<double>::*member) {
     const PlantUpdate<double>& p0 = in[0].*member;
     out.n = p0.n;
     auto lanes = [&](auto field) { return Make([&](int l) { return field(in[l].*member); }); };
@@ -114,7 +116,8 @@ struct LaneKernel {
     out.hysteresis.k = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.k; });
     out.hysteresis.k_back = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.k_back; });
     out.hysteresis.h_inf = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.h_inf; });
-    out.hysteresis.h_inf_back = lanes([](const PlantUpdate<double>& p) { return p.hysteresis.h_inf_back; });
+    out.hysteresis.h_inf_back =
+        lanes([](const PlantUpdate<double>& p) { return p.hysteresis.h_inf_back; });
   }
 
   // W scenarios' loop constants as batches (lanes share the group's variant).
@@ -188,7 +191,9 @@ struct LaneKernel {
     explicit Sensors(const LaneGroup& grp)
         : quantization(Make([&](int l) { return grp.sensor[l].quantization; })),
           noise_std(Make([&](int l) { return grp.sensor[l].noise_std; })),
-          noise_first(Make([&](int l) { return grp.sensor[l].noise_before_quantization ? 1.0 : 0.0; }) != B(0.0)) {
+          noise_first(Make([&](int l) {
+                        return grp.sensor[l].noise_before_quantization ? 1.0 : 0.0;
+                      }) != B(0.0)) {
       // The delay lines: each distinct delay d > 0 of the group, and its lanes.
       unsigned noisy = 0;
       for (int l = 0; l < W; ++l) {
@@ -196,7 +201,8 @@ struct LaneKernel {
         bool seen = d == 0;
         for (int i = 0; i < delays; ++i) seen |= delay_of[i] == d;
         if (!seen) {
-          delayed_by[delays] = Make([&](int j) { return grp.sensor[j].delay == d ? 1.0 : 0.0; }) != B(0.0);
+          delayed_by[delays] =
+              Make([&](int j) { return grp.sensor[j].delay == d ? 1.0 : 0.0; }) != B(0.0);
           delay_of[delays++] = d;
         }
         if (l < grp.count && grp.sensor[l].noise_std > 0.0) noisy |= 1U << l;
@@ -218,7 +224,8 @@ struct LaneKernel {
         x.store_aligned(ring[slot]);
         x.store_aligned(ring[slot + kRing]);
         for (int i = 0; i < delays; ++i)
-          delayed = O::Select(delayed_by[i], B::load_aligned(ring[slot + kRing - delay_of[i]]), delayed);
+          delayed =
+              O::Select(delayed_by[i], B::load_aligned(ring[slot + kRing - delay_of[i]]), delayed);
       }
       B draw(0.0);
       if (any_noise) {
@@ -247,8 +254,10 @@ struct LaneKernel {
   // creep (PlantUpdate::Step: their states then stay in registers; simulator_benchmark
   // measures it), else taken as the plants give it.
   static void Run(const LaneGroup& grp, LaneStop* stops) {
-    if (grp.loop[0].plant.n == 2 && grp.loop[0].model.n == 2) RunWith<2>(grp, stops);
-    else RunWith<0>(grp, stops);
+    if (grp.loop[0].plant.n == 2 && grp.loop[0].model.n == 2)
+      RunWith<2>(grp, stops);
+    else
+      RunWith<0>(grp, stops);
   }
 
   template <int kStates>
@@ -285,9 +294,10 @@ struct LaneKernel {
       const double* row = grp.reference_table ? grp.reference_table + kReferenceRow * k : nullptr;
       const SignalSample r = row ? SignalSample{row[0], row[1], row[2]} : reference.Evaluate(t);
       const B y = sensors.Measure(k, x);
-      const SignalSample feedback = row                        ? SignalSample{row[3], row[4], 0.0}
-                                    : grp.feedback_shift > 0.0 ? reference.Evaluate(t - grp.feedback_shift)
-                                                               : r;
+      const SignalSample feedback = row ? SignalSample{row[3], row[4], 0.0}
+                                    : grp.feedback_shift > 0.0
+                                        ? reference.Evaluate(t - grp.feedback_shift)
+                                        : r;
       const B u_cmd = Command(c, s, y, feedback, r);
       const unsigned runaway = O::Bits(!(O::Abs(u_cmd) < B(grp.runaway_voltage))) & active;
       if (runaway) stop(runaway, k, true);
@@ -296,11 +306,12 @@ struct LaneKernel {
       const ObserverEstimate<B> observer_k = s.observer;
       Advance<B, kStates>(c, s, y, v);
       const B x_dot_mean = (s.plant.q[0] - x) / B(ts);
-      AddMetrics(sums, grp.window, k, x, x_dot_mean, r.value, observer_k.x1_hat, observer_k.x2_hat, u_cmd, v,
-                 c.u_min, c.u_max, row ? row + 5 : nullptr);
+      AddMetrics(sums, grp.window, k, x, x_dot_mean, r.value, observer_k.x1_hat, observer_k.x2_hat,
+                 u_cmd, v, c.u_min, c.u_max, row ? row + 5 : nullptr);
       const B x2 = s.observer.x2_hat;
       const unsigned diverged =
-          O::Bits((!(O::Abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) & active;
+          O::Bits((!(O::Abs(s.plant.q[0]) < B(grp.divergence_limit))) | (!((x2 - x2) == B(0.0)))) &
+          active;
       if (diverged) stop(diverged, k + 1, true);
     }
     if (active) stop(active, k, false);

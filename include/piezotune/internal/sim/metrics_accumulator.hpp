@@ -1,7 +1,8 @@
 #pragma once
 // Internal: the online metrics of one run (docs/design.md "Scenarios and metrics"), shared by the
-// scalar loop (SimulateScenario) and the lane path (include/piezotune/internal/sim/lanes_kernel.hpp), which
-// runs the same AddMetrics on a batch of lanes and finishes each lane through Finish().
+// scalar loop (SimulateScenario) and the lane path
+// (include/piezotune/internal/sim/lanes_kernel.hpp), which runs the same AddMetrics on a batch of
+// lanes and finishes each lane through Finish().
 
 #include <algorithm>
 #include <cmath>
@@ -15,11 +16,14 @@
 namespace piezotune::internal {
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
-inline constexpr double kObserverPositionTolerance = 0.01;  // of the reference scale (docs/design.md "Scenarios and metrics")
-inline constexpr double kObserverVelocityTolerance = 0.02;  // of the peak reference rate (docs/design.md "Scenarios and metrics")
-inline constexpr double kSettlingBand = 0.02;                // 2% settling (docs/design.md "Scenarios and metrics")
-inline constexpr double kNonPeriodicWindow = 0.2;            // last 20% of a non-periodic run
-inline constexpr double kRunawayVoltage = 1e12;              // |u_cmd| beyond this: diverged [V]
+inline constexpr double kObserverPositionTolerance =
+    0.01;  // of the reference scale (docs/design.md "Scenarios and metrics")
+inline constexpr double kObserverVelocityTolerance =
+    0.02;  // of the peak reference rate (docs/design.md "Scenarios and metrics")
+inline constexpr double kSettlingBand =
+    0.02;  // 2% settling (docs/design.md "Scenarios and metrics")
+inline constexpr double kNonPeriodicWindow = 0.2;  // last 20% of a non-periodic run
+inline constexpr double kRunawayVoltage = 1e12;    // |u_cmd| beyond this: diverged [V]
 inline constexpr double kPi = 3.14159265358979323846;
 
 // What is accumulated over a run, sample by sample (nothing is stored), in the scalar
@@ -28,7 +32,7 @@ inline constexpr double kPi = 3.14159265358979323846;
 template <typename T>
 struct MetricSums {
   T max_u_cmd = T(0.0), max_u_applied = T(0.0), saturated = T(0.0);  // max |u_cmd|, max |v|
-  T lowest_u_cmd = T(kInf), highest_u_cmd = T(-kInf);                 // signed extremes of u_cmd
+  T lowest_u_cmd = T(kInf), highest_u_cmd = T(-kInf);                // signed extremes of u_cmd
   T last_observer_violation = T(-1.0);
   T max_error = T(0.0), sum_squared_error = T(0.0);
   T sum_squared_position_error = T(0.0), sum_squared_velocity_error = T(0.0);
@@ -40,16 +44,25 @@ struct MetricSums {
   // f(this field, the same field of `to`) for every field: the lane path's per-lane copy.
   template <typename U, typename F>
   void Zip(MetricSums<U>& to, F f) const {
-    f(max_u_cmd, to.max_u_cmd); f(max_u_applied, to.max_u_applied); f(saturated, to.saturated);
-    f(lowest_u_cmd, to.lowest_u_cmd); f(highest_u_cmd, to.highest_u_cmd);
-    f(last_observer_violation, to.last_observer_violation); f(max_error, to.max_error);
-    f(sum_squared_error, to.sum_squared_error); f(sum_squared_position_error, to.sum_squared_position_error);
-    f(sum_squared_velocity_error, to.sum_squared_velocity_error); f(window_count, to.window_count);
+    f(max_u_cmd, to.max_u_cmd);
+    f(max_u_applied, to.max_u_applied);
+    f(saturated, to.saturated);
+    f(lowest_u_cmd, to.lowest_u_cmd);
+    f(highest_u_cmd, to.highest_u_cmd);
+    f(last_observer_violation, to.last_observer_violation);
+    f(max_error, to.max_error);
+    f(sum_squared_error, to.sum_squared_error);
+    f(sum_squared_position_error, to.sum_squared_position_error);
+    f(sum_squared_velocity_error, to.sum_squared_velocity_error);
+    f(window_count, to.window_count);
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) f(normal[i][j], to.normal[i][j]);
       f(rhs[i], to.rhs[i]);
     }
-    f(t10, to.t10); f(t90, to.t90); f(peak_fraction, to.peak_fraction); f(last_x, to.last_x);
+    f(t10, to.t10);
+    f(t90, to.t90);
+    f(peak_fraction, to.peak_fraction);
+    f(last_x, to.last_x);
     f(last_unsettled, to.last_unsettled);
   }
 };
@@ -66,12 +79,12 @@ struct MetricWindow {
 // MetricsAccumulator::Add for a scalar or a batch of lanes. x_dot_mean = (x_{k+1} - x_k)/Ts,
 // the mean velocity over sample k: what the observer's x2_hat is compared with (the
 // sampled x'(t_k) carries the resonance's ringing, which no observer at this Ts can or
-// should follow; docs/design.md "Scenarios and metrics"). basis: sin and cos(omega t_k) if tabulated, or
-// null (computed here when the fit needs them).
+// should follow; docs/design.md "Scenarios and metrics"). basis: sin and cos(omega t_k) if
+// tabulated, or null (computed here when the fit needs them).
 template <typename T>
-void AddMetrics(MetricSums<T>& a, const MetricWindow& w, std::int64_t k, const T& x, const T& x_dot_mean,
-                double xd, const T& x1_hat, const T& x2_hat, const T& u_cmd, const T& v, const T& u_min,
-                const T& u_max, const double* basis) {
+void AddMetrics(MetricSums<T>& a, const MetricWindow& w, std::int64_t k, const T& x,
+                const T& x_dot_mean, double xd, const T& x1_hat, const T& x2_hat, const T& u_cmd,
+                const T& v, const T& u_min, const T& u_max, const double* basis) {
   using O = Ops<T>;
   const T one(1.0), sample(static_cast<double>(k));
   const double t = static_cast<double>(k) * w.ts;
@@ -93,7 +106,8 @@ void AddMetrics(MetricSums<T>& a, const MetricWindow& w, std::int64_t k, const T
     a.sum_squared_velocity_error += velocity_error * velocity_error;
     a.window_count += one;
     if (w.sine) {
-      const double sn = basis ? basis[0] : std::sin(w.omega * t), cs = basis ? basis[1] : std::cos(w.omega * t);
+      const double sn = basis ? basis[0] : std::sin(w.omega * t),
+                   cs = basis ? basis[1] : std::cos(w.omega * t);
       const double b[3] = {sn, cs, 1.0};
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) a.normal[i][j] += T(b[i] * b[j]);
@@ -106,7 +120,8 @@ void AddMetrics(MetricSums<T>& a, const MetricWindow& w, std::int64_t k, const T
     a.t10 = O::Select((a.t10 < T(0.0)) & (fraction >= T(0.1)), T(t), a.t10);
     a.t90 = O::Select((a.t90 < T(0.0)) & (fraction >= T(0.9)), T(t), a.t90);
     a.peak_fraction = O::Max(a.peak_fraction, fraction);
-    a.last_unsettled = O::Select(O::Abs(fraction - one) > T(kSettlingBand), sample, a.last_unsettled);
+    a.last_unsettled =
+        O::Select(O::Abs(fraction - one) > T(kSettlingBand), sample, a.last_unsettled);
     a.last_x = x;
   }
 }
@@ -117,7 +132,8 @@ class MetricsAccumulator {
  public:
   using Sums = MetricSums<double>;
 
-  MetricsAccumulator(const Scenario& s, std::int64_t n) : reference_(s.reference), n_(n), u_min_(s.plant.U.min), u_max_(s.plant.U.max) {
+  MetricsAccumulator(const Scenario& s, std::int64_t n)
+      : reference_(s.reference), n_(n), u_min_(s.plant.U.min), u_max_(s.plant.U.max) {
     const double period = reference_.period();
     const double ts = s.sample_time;
     std::int64_t window = period > 0.0 ? std::llround(2.0 * period / ts)
@@ -141,7 +157,8 @@ class MetricsAccumulator {
 
   void Add(std::int64_t k, double x, double x_dot_mean, double xd, double x1_hat, double x2_hat,
            double u_cmd, double v) {
-    AddMetrics(sums_, window_, k, x, x_dot_mean, xd, x1_hat, x2_hat, u_cmd, v, u_min_, u_max_, nullptr);
+    AddMetrics(sums_, window_, k, x, x_dot_mean, xd, x1_hat, x2_hat, u_cmd, v, u_min_, u_max_,
+               nullptr);
   }
 
   ScenarioMetrics Finish(std::int64_t samples_done) const {
@@ -161,30 +178,40 @@ class MetricsAccumulator {
       if (scale_ > 0.0) {
         m.max_error_percent = 100.0 * m.max_error / scale_;
         m.rms_error_percent = 100.0 * m.rms_error / scale_;
-        m.observer_position_rms_percent = 100.0 * std::sqrt(a.sum_squared_position_error / count) / scale_;
+        m.observer_position_rms_percent =
+            100.0 * std::sqrt(a.sum_squared_position_error / count) / scale_;
       }
       if (peak_rate_ > 0.0)
-        m.observer_velocity_rms_percent = 100.0 * std::sqrt(a.sum_squared_velocity_error / count) / peak_rate_;
+        m.observer_velocity_rms_percent =
+            100.0 * std::sqrt(a.sum_squared_velocity_error / count) / peak_rate_;
     }
     const double last_sample = static_cast<double>(n_ - 1);
     if (window_.velocity_tolerance > 0.0) {
-      if (a.last_observer_violation < 0) m.observer_convergence_time = 0.0;
-      else if (a.last_observer_violation >= last_sample) m.observer_convergence_time = kInf;
-      else m.observer_convergence_time = (a.last_observer_violation + 1.0) * window_.ts;
+      if (a.last_observer_violation < 0)
+        m.observer_convergence_time = 0.0;
+      else if (a.last_observer_violation >= last_sample)
+        m.observer_convergence_time = kInf;
+      else
+        m.observer_convergence_time = (a.last_observer_violation + 1.0) * window_.ts;
     }
     if (reference_.kind == SignalKind::kStep && reference_.height != 0.0) {
       m.rise_time = (a.t10 >= 0.0 && a.t90 >= 0.0) ? a.t90 - a.t10 : kInf;
-      if (a.last_unsettled < 0) m.settling_time = 0.0;
-      else if (a.last_unsettled >= last_sample) m.settling_time = kInf;
-      else m.settling_time = (a.last_unsettled + 1.0) * window_.ts - reference_.step_time;
+      if (a.last_unsettled < 0)
+        m.settling_time = 0.0;
+      else if (a.last_unsettled >= last_sample)
+        m.settling_time = kInf;
+      else
+        m.settling_time = (a.last_unsettled + 1.0) * window_.ts - reference_.step_time;
       m.overshoot_percent = 100.0 * std::max(0.0, a.peak_fraction - 1.0);
       m.final_error = a.last_x - reference_.height;
     }
-    if (reference_.kind == SignalKind::kSine && a.window_count >= 3 && reference_.amplitude != 0.0) {
+    if (reference_.kind == SignalKind::kSine && a.window_count >= 3 &&
+        reference_.amplitude != 0.0) {
       double coeff[3];
       if (Solve3(coeff)) {
         m.fundamental_gain = std::hypot(coeff[0], coeff[1]) / std::abs(reference_.amplitude);
-        m.fundamental_phase = std::atan2(coeff[1], coeff[0]) - (reference_.amplitude < 0 ? kPi : 0.0);
+        m.fundamental_phase =
+            std::atan2(coeff[1], coeff[0]) - (reference_.amplitude < 0 ? kPi : 0.0);
       }
     }
     return m;

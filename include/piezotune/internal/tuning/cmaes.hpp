@@ -10,10 +10,9 @@
 // infeasible ones by violation), so the constraint handling stays the objective's.
 // Deterministic: the draws come from the instance's own Random stream.
 
+#include <Eigen/Dense>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Dense>
 
 #include "piezotune/sim/random.hpp"
 

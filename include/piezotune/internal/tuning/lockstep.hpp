@@ -28,12 +28,14 @@ struct LockstepAborted : std::runtime_error {
 };
 
 using PointEvaluator = std::function<Evaluation(const std::vector<double>& x)>;
-using BatchEvaluator = std::function<std::vector<Evaluation>(const std::vector<std::vector<double>>& points)>;
+using BatchEvaluator =
+    std::function<std::vector<Evaluation>(const std::vector<std::vector<double>>& points)>;
 
 // Runs search(k, evaluate) for k in [0, count), each on its own thread; `evaluate` blocks
 // until the batch holding its point is evaluated. Returns when every search has returned;
 // rethrows the first exception (the evaluator's, else the lowest k's).
-void RunInLockstep(std::size_t count, const std::function<void(std::size_t k, const PointEvaluator& evaluate)>& search,
+void RunInLockstep(std::size_t count,
+                   const std::function<void(std::size_t k, const PointEvaluator& evaluate)>& search,
                    const BatchEvaluator& evaluate_batch);
 
 }  // namespace piezotune::internal

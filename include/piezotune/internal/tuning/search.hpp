@@ -10,10 +10,9 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <nlopt.hpp>
 #include <string>
 #include <vector>
-
-#include <nlopt.hpp>
 
 #include "piezotune/internal/tuning/lockstep.hpp"
 #include "piezotune/tuning/checkpoint.hpp"
@@ -58,7 +57,9 @@ class BestPoint {
   bool has_any() const { return count_ > 0; }
   int count() const { return count_; }
   const Evaluation& best() const { return has_feasible_ ? best_feasible_ : least_violating_; }
-  const std::vector<double>& best_x() const { return has_feasible_ ? best_feasible_x_ : least_violating_x_; }
+  const std::vector<double>& best_x() const {
+    return has_feasible_ ? best_feasible_x_ : least_violating_x_;
+  }
 
  private:
   int count_ = 0;
@@ -78,7 +79,8 @@ class ColumnEvaluations {
 
   std::vector<Evaluation> Evaluate(const std::vector<std::vector<double>>& points) {
     std::vector<Evaluation> out = evaluate_(points);
-    if (out.size() != points.size()) throw std::logic_error("ColumnEvaluations: the evaluator's answer count");
+    if (out.size() != points.size())
+      throw std::logic_error("ColumnEvaluations: the evaluator's answer count");
     ++batches_;
     for (std::size_t i = 0; i < points.size(); ++i) {
       batch_seconds_ += out[i].batch_seconds;
@@ -113,7 +115,8 @@ class ColumnEvaluations {
 // and the best point of this search.
 class Search {
  public:
-  Search(internal::PointEvaluator evaluate, StopFlags stop) : evaluate_(std::move(evaluate)), stop_(stop) {}
+  Search(internal::PointEvaluator evaluate, StopFlags stop)
+      : evaluate_(std::move(evaluate)), stop_(stop) {}
 
   void BeginStage(int budget) {
     stage_budget_ = budget;
@@ -189,26 +192,29 @@ bool RanksBefore(const Evaluation& x, const Evaluation& y);
 std::vector<int> RankPoints(const std::vector<Evaluation>& e, std::size_t begin, std::size_t count);
 // The global stages whose rounds are batches of many points (multistart, cmaes).
 bool Batched(GlobalAlgorithm g);
-std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int count, std::uint64_t seed,
-                                                  const std::vector<double>* start);
+std::vector<std::vector<double>> LatinHypercube(const GainSpace& space, int count,
+                                                std::uint64_t seed,
+                                                const std::vector<double>* start);
 
 // The serial NLopt stages of one search.
-void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, const std::vector<double>& x0, int budget,
-                 Search& search, StageReport& report);
-void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search, std::vector<double> start,
-                StageReport& report);
+void GlobalStage(const GainSpace& space, const AlgorithmSpec& a, const std::vector<double>& x0,
+                 int budget, Search& search, StageReport& report);
+void LocalStage(const GainSpace& space, const AlgorithmSpec& a, Search& search,
+                std::vector<double> start, StageReport& report);
 
 // The batched stages: each search's best, in start order.
-std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space, const AlgorithmSpec& algorithm,
-                                               const std::vector<std::vector<double>>& starts, int budget,
-                                               std::uint64_t seed, StopFlags stop, ColumnEvaluations& column,
-                                               StageReport& report);
-std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
-                                       const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
+std::vector<BestPoint> LocalSearchesInLockstep(const GainSpace& space,
+                                               const AlgorithmSpec& algorithm,
+                                               const std::vector<std::vector<double>>& starts,
+                                               int budget, std::uint64_t seed, StopFlags stop,
+                                               ColumnEvaluations& column, StageReport& report);
+std::vector<BestPoint> MultistartStage(const GainSpace& space, const AlgorithmSpec& algorithm,
+                                       std::uint64_t seed, const std::vector<double>* start,
+                                       StopFlags stop, ColumnEvaluations& column,
                                        StageReport& report);
-std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& algorithm, std::uint64_t seed,
-                                  const std::vector<double>* start, StopFlags stop, ColumnEvaluations& column,
-                                  StageReport& report);
+std::vector<BestPoint> CmaesStage(const GainSpace& space, const AlgorithmSpec& algorithm,
+                                  std::uint64_t seed, const std::vector<double>* start,
+                                  StopFlags stop, ColumnEvaluations& column, StageReport& report);
 
 // A column task's part of the checkpoint: the batches to replay, and where to record.
 struct TaskJournal {
@@ -222,12 +228,14 @@ struct TaskJournal {
 ColumnOutcome SearchImpl(const DecisionBatchEvaluator& evaluate, const GainSpace& space,
                          const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
                          const EvaluationCallback& on_evaluation, const std::vector<double>* start,
-                         const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts = {});
+                         const EvaluationObserver& on_point,
+                         const std::vector<std::vector<double>>& starts = {});
 // The same over a column objective, with the column's checkpoint journal when there is one.
 ColumnOutcome TuneColumnImpl(const ColumnObjective& objective, const GainSpace& space,
                              const AlgorithmSpec& algorithm, std::uint64_t seed, StopFlags stop,
-                             const EvaluationCallback& on_evaluation, const std::vector<double>* start,
-                             const EvaluationObserver& on_point, const std::vector<std::vector<double>>& starts = {},
+                             const EvaluationCallback& on_evaluation,
+                             const std::vector<double>* start, const EvaluationObserver& on_point,
+                             const std::vector<std::vector<double>>& starts = {},
                              TaskJournal* journal = nullptr);
 
 }  // namespace piezotune::internal
