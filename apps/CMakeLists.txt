@@ -13,9 +13,9 @@ target_compile_definitions(piezotune PRIVATE PIEZOTUNE_VERSION="${PROJECT_VERSIO
 piezotune_configure_target(piezotune)
 install(TARGETS piezotune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 target_link_libraries(piezotune PRIVATE piezotune::report)
-# Issue 3: identify and validate.
+# identify and validate.
 target_sources(piezotune PRIVATE identify_command.cpp validate_command.cpp)
 target_link_libraries(piezotune PRIVATE piezotune::identification)
-# Issue 4: tune.
+# tune.
 target_sources(piezotune PRIVATE tune_command.cpp tune_outcome.cpp stop_on_signal.cpp)
 target_link_libraries(piezotune PRIVATE piezotune::tuning)

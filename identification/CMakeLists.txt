@@ -1,5 +1,5 @@
 # piezotune::identification: ARMAX and grey-box output-error fits of the plant in Ceres,
-# with covariance, identifiability and fit scores (issue 3). Depends on the core and io.
+# with covariance, identifiability and fit scores. Depends on the core and io.
 add_library(piezotune_identification
   src/fit_metrics.cpp
   src/record_model.cpp

@@ -78,7 +78,7 @@ install(TARGETS piezotune_core EXPORT piezotuneCoreTargets
 install(TARGETS piezotune_io EXPORT piezotuneIoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
-# Progress display on stderr (issue 5).
+# Progress display on stderr.
 target_sources(piezotune_io PRIVATE io/progress.cpp)
 target_sources(piezotune_io PRIVATE io/export.cpp io/export_c.cpp)
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string_view>
 #include <type_traits>
 #include <vector>
@@ -101,39 +102,51 @@ Variant PatchedVariant(const nlohmann::json& base, const JsonView& patch) {
   return VariantFromJson(JsonView(merged, patch.file(), patch.path()));
 }
 
+namespace {
+
+// The gains' JSON, field by field from GainSet's VisitFields list. theta_max is written as
+// null when infinite (no bound) and may be absent; the internal model's fields are written
+// only when it is on, and are absent otherwise.
+bool OptionalGainKey(std::string_view key) {
+  return key == "theta_max" || key == "harmonic_gain" || key == "harmonic_phase";
+}
+bool HarmonicKey(std::string_view key) { return key == "harmonic_gain" || key == "harmonic_phase"; }
+
+void ReadGainField(const JsonView& f, double& v) { v = f.number(); }
+void ReadGainField(const JsonView& f, std::vector<double>& v) {
+  for (const JsonView& x : f.elements()) v.push_back(x.number());
+}
+
+}  // namespace
+
 nlohmann::json GainSetToJson(const GainSet& g) {
-  nlohmann::json out = {{"beta", g.beta},       {"alpha", g.alpha},
-                        {"lambda1", g.lambda1}, {"lambda2", g.lambda2},
-                        {"gamma", g.gamma},     {"theta_max", NumberOrNull(g.theta_max)}};
-  if (!g.harmonic_phase.empty()) {  // the internal model of the period, only when on
-    out["harmonic_gain"] = g.harmonic_gain;
-    out["harmonic_phase"] = g.harmonic_phase;
-  }
+  nlohmann::json out = nlohmann::json::object();
+  VisitFields(
+      [&](const char* key, const auto& field) {
+        if (HarmonicKey(key) && g.harmonic_phase.empty()) return;
+        if constexpr (std::is_same_v<std::decay_t<decltype(field)>, double>)
+          out[key] =
+              std::string_view(key) == "theta_max" ? NumberOrNull(field) : nlohmann::json(field);
+        else
+          out[key] = field;
+      },
+      g);
   return out;
 }
 
+// The shape here, the rules in GainSet::Validate (reported at their JSON path).
 GainSet GainSetFromJson(const JsonView& view) {
-  CheckUnknownKeys(view, {"beta", "alpha", "lambda1", "lambda2", "gamma", "theta_max",
-                          "harmonic_gain", "harmonic_phase"});
   GainSet g;
-  g.beta = view.positive("beta");
-  g.alpha = view.positive("alpha");
-  g.lambda1 = view.positive("lambda1");
-  g.lambda2 = view.positive("lambda2");
-  g.gamma = view.at("gamma").number_in(0.0, std::numeric_limits<double>::max(), "gamma >= 0");
-  if (auto t = view.find("theta_max")) g.theta_max = t->positive();
-  if (auto f = view.find("harmonic_gain"))
-    g.harmonic_gain = f->number_in(0.0, std::numeric_limits<double>::max(), "harmonic_gain >= 0");
-  if (auto f = view.find("harmonic_phase")) {
-    const std::vector<JsonView> phases = f->elements();
-    if (phases.size() > static_cast<std::size_t>(kMaxHarmonics))
-      f->Fail("expected at most " + std::to_string(kMaxHarmonics) + " phases, got " +
-              std::to_string(phases.size()));
-    for (const JsonView& phase : phases)
-      g.harmonic_phase.push_back(
-          phase.number_in(-kMaxHarmonicPhase, kMaxHarmonicPhase,
-                          "|phase| <= " + std::to_string(kMaxHarmonicPhase) + " rad"));
-  }
+  std::vector<const char*> keys;
+  VisitFields([&](const char* key, const auto&) { keys.push_back(key); }, g);
+  CheckUnknownKeys(view, keys);
+  VisitFields(
+      [&](const char* key, auto& field) {
+        if (auto f = OptionalGainKey(key) ? view.find(key) : std::optional<JsonView>(view.at(key)))
+          ReadGainField(*f, field);
+      },
+      g);
+  ValidateAt(view, [&] { g.Validate(); });
   return g;
 }
 
