@@ -16,10 +16,10 @@ piezotune_add_benchmark(csv_benchmark SOURCES csv_benchmark.cpp LIBS piezotune::
 
 piezotune_add_benchmark(verify_benchmark SOURCES verify_benchmark.cpp LIBS piezotune::report)
 
-# Issue 4: tuning speed (whole data/paper_spec.json; one objective evaluation per column).
+# Tuning speed (whole data/paper_spec.json; one objective evaluation per column).
 piezotune_add_benchmark(tuning_benchmark SOURCES tuning_benchmark.cpp LIBS piezotune::tuning)
 
-# Issue 3: identification speed (joint fit on 200k samples, ARMAX on 50k).
+# Identification speed (joint fit on 200k samples, ARMAX on 50k).
 piezotune_add_benchmark(identification_benchmark SOURCES identification_benchmark.cpp LIBS piezotune::identification)
 
 # The column search before and after batching: evaluations per second and batch fill.

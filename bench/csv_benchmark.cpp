@@ -1,4 +1,4 @@
-// CSV reader throughput and memory (issue 3: parsing >= 50 MB/s; a 10-million-row file
+// CSV reader throughput and memory (parsing >= 50 MB/s; a 10-million-row file
 // must not need more than a few times its numeric size in memory).
 //
 // Rows per case: PIEZOTUNE_CSV_BENCH_ROWS (comma-separated, default 1000000,10000000).

@@ -1,6 +1,6 @@
-// Identification speed (issue 3). Targets on the 2-core reference machine:
+// Identification speed. Targets on the 2-core reference machine:
 //  - joint 6-parameter output-error fit (a, b, dp, A, B, C) on 200k samples <= 10 s,
-//  - the same with the chirp's input linear between samples (--intersample foh, issue 17),
+//  - the same with the chirp's input linear between samples (--intersample foh),
 //  - ARMAX(2,2,2,1) on 50k samples <= 1 s.
 // The whole pipeline is timed: start, fit, identifiability, covariance and the scores.
 #include <benchmark/benchmark.h>

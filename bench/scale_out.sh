@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 13's figures (docs/scale-out.md): wall time of one process against R MPI ranks,
+# The scale-out figures (docs/scale-out.md): wall time of one process against R MPI ranks,
 # one thread each, in this run, and whether the outputs are byte-identical:
 #  1. `tune` of data/paper_spec.json on data/paper_model.json;
 #  2. `verify` of the 10 Hz column over DRAWS draws of the identified covariance

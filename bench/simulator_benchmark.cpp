@@ -1,4 +1,4 @@
-// Closed-loop simulator throughput (issue 2): controller samples per second for the
+// Closed-loop simulator throughput: controller samples per second for the
 // paper variant at euler N = 1 and N = 20 on one thread, and a batch of 64 scenarios
 // on 1 and 2 threads. Targets on the 2-core reference machine: >= 10 M samples/s per
 // core at N = 1, >= 3 M at N = 20, >= 1.8x from 1 to 2 threads.
@@ -67,7 +67,7 @@ BENCHMARK(BM_Batch64)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
-// Issue 12: the robust set in SIMD lanes. A batch of `size` scenarios that share the
+// The robust set in SIMD lanes. A batch of `size` scenarios that share the
 // 10 Hz reference and the variant, with plants drawn in a +-10 % box, delays 0 and 1 and
 // their own noise seeds, run on one thread through SimulateScenario one by one (lanes
 // off) and through the lane path. Variant 0: the tuned variant of data/paper_spec.json

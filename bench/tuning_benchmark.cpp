@@ -1,4 +1,4 @@
-// Speed of tuning (issue 4): the whole data/paper_spec.json tuned end to end (target:
+// Speed of tuning: the whole data/paper_spec.json tuned end to end (target:
 // <= 120 s wall on the 2-core machine), with evaluations per second and the share of
 // the optimisers' thread time spent inside RunBatch; and one objective evaluation per
 // column of that spec (the unit the budget is made of).

@@ -1,4 +1,4 @@
-// Speed of `verify` (issue 5: the bundled paper spec verifies in under 10 s on this
+// Speed of `verify` (the bundled paper spec verifies in under 10 s on this
 // 2-core machine). One iteration = the whole VerifyGainTable call that `piezotune verify`
 // makes: every gain-table column over the spec's robust set (reference, step test and
 // sweep per plant), all threads.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 12's verify figure: `verify --threads 1` of the 10 Hz column over a 300-plant box
+# The verify figure of docs/robust-tuning.md: `verify --threads 1` of the 10 Hz column over a 300-plant box
 # set (bench/data/spec_10hz_300_plants.json, each plant at delays 0 and 1, with the step
 # test and the 25-point sweep per plant), run with the lanes (PIEZOTUNE_LANES unset: the
 # best instruction set) and with the scalar loop (PIEZOTUNE_LANES=scalar), one after the

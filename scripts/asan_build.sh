@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ASan+UBSan build (issue 6), shared by the sanitizer run and the fuzzers: clang,
+# The ASan+UBSan build, shared by the sanitizer run and the fuzzers: clang,
 # everything instrumented for libFuzzer as well (fuzzer-no-link), so one build serves
 # `scripts/sanitize.sh address` (the whole test suite) and `scripts/fuzz.sh`.
 # -O1 with line tables only: reports name file and line; assertions stay on.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# libFuzzer runs (issue 6): builds the fuzz targets in the ASan+UBSan build
+# libFuzzer runs: builds the fuzz targets in the ASan+UBSan build
 # (scripts/asan_build.sh, shared with `scripts/sanitize.sh address`) and runs each for
 # SECONDS (default 30, the CI smoke; 600 for a real session) on its seed corpus.
 # Findings are written to build-asan/findings/. Usage: bash scripts/fuzz.sh [SECONDS]

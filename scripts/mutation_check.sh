@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Mutation check (issue 18): does the test suite catch plausible one-line bugs?
+# Mutation check: does the test suite catch plausible one-line bugs?
 #
 # Copies the repository's files (tracked and untracked-not-ignored, as they are in the
 # working tree) to a scratch folder, builds it once, then for each mutation of

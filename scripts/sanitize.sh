@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sanitizer runs (issue 6): the whole test suite under ASan+UBSan (clang, the build that
+# Sanitizer runs: the whole test suite under ASan+UBSan (clang, the build that
 # the fuzzers share: scripts/asan_build.sh), and the batch-runner and tuning tests under
 # TSan. Usage: bash scripts/sanitize.sh [address|thread|all]
 set -euo pipefail

@@ -44,7 +44,7 @@ piezotune_add_test(apps_test
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(apps_test piezotune)
 
-# Issue 5: progress display, exports, report, verify.
+# Progress display, exports, report, verify.
 piezotune_add_test(progress_test SOURCES io/progress_test.cpp LIBS piezotune::io)
 
 piezotune_add_test(io_test SOURCES io/csv_test.cpp io/atomic_file_test.cpp LIBS piezotune::io)
@@ -57,7 +57,7 @@ target_compile_definitions(export_test PRIVATE
 piezotune_add_test(export_cli_test SOURCES apps/export_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(export_cli_test piezotune)
 
-# Issue 3: identification (ARMAX, grey-box output error, uncertainty, CLI).
+# Identification (ARMAX, grey-box output error, uncertainty, CLI).
 piezotune_add_test(identification_test
   SOURCES
     identification/fit_metrics_test.cpp
@@ -88,7 +88,7 @@ add_test(NAME report_browser_test
           $<TARGET_FILE:piezotune> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser)
 set_tests_properties(report_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
-# Issue 4: tuning (spec.json, decision space, robust scenario set, objective, tuner, CLI).
+# Tuning (spec.json, decision space, robust scenario set, objective, tuner, CLI).
 piezotune_add_test(tuning_test
   SOURCES
     tuning/spec_file_test.cpp
@@ -110,11 +110,11 @@ piezotune_add_test(identify_cli_test
 add_dependencies(identify_cli_test piezotune)
 piezotune_add_test(verify_cli_test SOURCES apps/verify_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(verify_cli_test piezotune)
-# Issue 11: the user's own files (units, warnings, identified delay, size limits).
+# The user's own files (units, warnings, identified delay, size limits).
 piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)
 
-# Issue 18: the headline end to end. `tune` of data/paper_spec.json, then the spec's
+# The headline end to end. `tune` of data/paper_spec.json, then the spec's
 # requirements checked on the fresh table (~30 s of tuning on 2 cores). Label `headline`:
 # `ctest --test-dir build -L headline` runs it alone.
 add_executable(headline_test apps/headline_test.cpp)
@@ -125,7 +125,7 @@ piezotune_configure_target(headline_test)
 add_dependencies(headline_test piezotune)
 gtest_discover_tests(headline_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
 
-# Issue 13: tune and verify across MPI ranks (tests/cluster/mpi_test.sh), when built with MPI.
+# Tune and verify across MPI ranks (tests/cluster/mpi_test.sh), when built with MPI.
 if(PIEZOTUNE_WITH_MPI)
   add_test(NAME mpi_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/mpi_test.sh $<TARGET_FILE:piezotune>
@@ -133,11 +133,11 @@ if(PIEZOTUNE_WITH_MPI)
   set_tests_properties(mpi_test PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS mpi)
 endif()
 
-# Issue 14: docs/formats.md is checked against the keys of the project's files (label docs).
+# docs/formats.md is checked against the keys of the project's files (label docs).
 add_subdirectory(docs)
-add_subdirectory(package)  # Issue 14: the installed package, per component (package_test.sh)
+add_subdirectory(package)  # The installed package, per component (package_test.sh)
 
-# Issue 15: the controller exported as C (export --format c). Generated at build time by
+# The controller exported as C (export --format c). Generated at build time by
 # the binary, compiled as C99 with warnings as errors and without FMA contraction (as the
 # library), then driven against the simulator (export_c_test) and linked twice, with two
 # prefixes, into one C program (export_c_two_prefixes).

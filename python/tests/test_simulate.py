@@ -110,7 +110,7 @@ def test_batch_is_bit_identical_for_any_threads_and_lanes(model, gains):
 def test_batch_bad_input(model, gains):
     with pytest.raises(pt.InputError, match=r"plants\['b'\]: 3 values, the batch has 2"):
         pt.batch(model, gains, plants={"a": [4e-9, 5e-9], "b": [1e-6, 2e-6, 3e-6]})
-    with pytest.raises(pt.InputError, match=r"^run 1: .*PlantParameters::a"):
+    with pytest.raises(pt.InputError, match=r"^run 1: Scenario::plant\.a = -1"):
         pt.batch(model, gains, plants={"a": [4e-9, -1.0]})
     with pytest.raises(pt.InputError, match="lanes: 'avx1024'"):
         pt.batch(model, gains, lanes="avx1024")

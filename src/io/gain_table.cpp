@@ -150,6 +150,46 @@ GainSet GainSetFromJson(const JsonView& view) {
   return g;
 }
 
+namespace {
+
+// A column's fields in its JSON, by type: the name as text, the reference as its signal
+// text, the gains and a variant as their objects; metrics and feasibility as they are,
+// both absent when null, as a variant is when unset. name, reference and gains are required.
+void ReadColumnField(const JsonView& c, const char* key, std::string& name) {
+  name = c.string(key);
+}
+void ReadColumnField(const JsonView& c, const char* key, Signal& reference) {
+  const JsonView ref = c.at(key);
+  reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
+}
+void ReadColumnField(const JsonView& c, const char* key, GainSet& gains) {
+  gains = GainSetFromJson(c.at(key));
+}
+void ReadColumnField(const JsonView& c, const char* key, std::optional<Variant>& variant) {
+  if (auto v = c.find(key)) variant = VariantFromJson(*v);
+}
+void ReadColumnField(const JsonView& c, const char* key, nlohmann::json& value) {
+  if (c.has(key)) value = c.value().at(key);
+}
+
+void WriteColumnField(nlohmann::json& out, const char* key, const std::string& name) {
+  out[key] = name;
+}
+void WriteColumnField(nlohmann::json& out, const char* key, const Signal& reference) {
+  out[key] = reference.ToString();
+}
+void WriteColumnField(nlohmann::json& out, const char* key, const GainSet& gains) {
+  out[key] = GainSetToJson(gains);
+}
+void WriteColumnField(nlohmann::json& out, const char* key, const std::optional<Variant>& variant) {
+  if (variant) out[key] = VariantToJson(*variant);
+}
+void WriteColumnField(nlohmann::json& out, const char* key, const nlohmann::json& value) {
+  if (!value.is_null()) out[key] = value;
+}
+
+}  // namespace
+
 const GainColumn& GainTable::column(const std::string& key) const {
   for (const auto& c : columns)
     if (c.name == key) return c;
@@ -186,31 +226,27 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
   if (columns.empty()) root.at("columns").Fail("expected at least one column");
   const std::int64_t version = root.at("version").integer();
   for (const JsonView& c : columns) {
-    CheckUnknownKeys(c, {"name", "reference", "gains", "variant", "metrics", "feasibility"});
+    GainColumn column;
+    std::vector<const char*> keys;
+    VisitFields([&](const char* key, const auto&) { keys.push_back(key); }, column);
+    CheckUnknownKeys(c, keys);
     // Version 2 added a column's own variant and feasibility: a version-1 table with them
     // is a file edited by hand or written by something else, not one piezotune wrote.
     for (const char* v2 : {"variant", "feasibility"})
       if (version < 2 && c.has(v2))
         c.at(v2).Fail("a version-1 gain table has no per-column " + std::string(v2) +
                       " (version 2 added it: set \"version\": 2)");
-    GainColumn column;
-    column.name = c.string("name");
+    VisitFields([&](const char* key, auto& field) { ReadColumnField(c, key, field); }, column);
     // verify, export and --column find a column by its name: it must name one column.
     if (column.name.empty()) c.at("name").Fail("expected a non-empty column name");
     for (const GainColumn& before : table.columns)
       if (before.name == column.name)
         c.at("name").Fail("column name '" + column.name + "' is used twice");
-    const JsonView ref = c.at("reference");
-    column.reference = Translate(ref, [&] { return ParseSignal(ref.string(), "reference"); });
-    column.gains = GainSetFromJson(c.at("gains"));
-    if (auto v = c.find("variant")) column.variant = VariantFromJson(*v);
     const int harmonics = (column.variant ? *column.variant : table.variant).harmonics;
     if (static_cast<int>(column.gains.harmonic_phase.size()) != harmonics)
       c.at("gains").Fail("expected one harmonic_phase per harmonic of the column's variant (" +
                          std::to_string(harmonics) + "), got " +
                          std::to_string(column.gains.harmonic_phase.size()));
-    if (c.has("metrics")) column.metrics = c.value().at("metrics");
-    if (c.has("feasibility")) column.feasibility = c.value().at("feasibility");
     table.columns.push_back(std::move(column));
   }
   if (root.has("settings")) table.settings = doc.at("settings");
@@ -241,11 +277,9 @@ nlohmann::json GainTableToJson(const GainTable& table) {
     refuse(c.gains.lambda2, where + "lambda2");
     refuse(c.gains.gamma, where + "gamma");
     if (std::isnan(c.gains.theta_max)) refuse(c.gains.theta_max, where + "theta_max");
-    nlohmann::json column = {
-        {"name", c.name}, {"reference", c.reference.ToString()}, {"gains", GainSetToJson(c.gains)}};
-    if (c.variant) column["variant"] = VariantToJson(*c.variant);
-    if (!c.metrics.is_null()) column["metrics"] = c.metrics;
-    if (!c.feasibility.is_null()) column["feasibility"] = c.feasibility;
+    nlohmann::json column = nlohmann::json::object();
+    VisitFields([&](const char* key, const auto& field) { WriteColumnField(column, key, field); },
+                c);
     columns.push_back(column);
   }
   nlohmann::json doc = {

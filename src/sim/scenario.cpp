@@ -9,12 +9,12 @@
 namespace piezotune {
 
 void Scenario::Validate() const {
-  plant.Validate();
-  model.Validate();
-  measurement.Validate();
-  variant.Validate();
+  detail::Within("Scenario::plant", [&] { plant.Validate(); });
+  detail::Within("Scenario::model", [&] { model.Validate(); });
+  detail::Within("Scenario::measurement", [&] { measurement.Validate(); });
+  detail::Within("Scenario::variant", [&] { variant.Validate(); });
   if (mode == LoopMode::kClosedLoop) {
-    gains.Validate();
+    detail::Within("Scenario::gains", [&] { gains.Validate(); });
     const auto phases = static_cast<int>(gains.harmonic_phase.size());
     detail::Require(phases == variant.harmonics, "Scenario::gains.harmonic_phase", phases,
                     "one phase per harmonic of the variant (Variant::harmonics = " +

@@ -1,4 +1,4 @@
-// A lab user's own files through the real binary (issue 11): units are never guessed,
+// A lab user's own files through the real binary: units are never guessed,
 // what the model does not know is said wherever it is used, the identified input delay
 // reaches tune, and runs too large for memory or disk are refused before they start.
 // Every refusal exits 2 with one line on stderr and leaves the user's files as they were.

@@ -1,4 +1,4 @@
-// The bad-input corpus (issue 6): every case in cases.json through the real binary.
+// The bad-input corpus: every case in cases.json through the real binary.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Browser test of the HTML report (issue 5 item 3). Headless Chromium loads the report of
+# Browser test of the HTML report. Headless Chromium loads the report of
 # the bundled data, a probe script measures every plot in the live page (layout box of
 # each <svg>, its drawn content and data paths), and a full-page screenshot is taken.
 #

@@ -1,4 +1,4 @@
-# Issue 14: docs/formats.md documents every key path of the project's own JSON files and of
+# docs/formats.md documents every key path of the project's own JSON files and of
 # what the binary writes (tests/docs/formats_keys_test.py, about 5 s). The standard library's
 # json is all it needs; /usr/bin/python3, not a pyenv on PATH. Label `docs`:
 # `ctest --test-dir build -L docs` runs it alone.

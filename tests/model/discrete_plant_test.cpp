@@ -14,7 +14,7 @@ namespace {
 // Fine-step oracle of the continuous model, independent of the closed forms: the
 // Bouc-Wen jump at each sample instant is integrated as dh/dv with RK4 in v, and the
 // linear part (x, x', creep) with RK4 in time at step Ts/kOracleSubsteps.
-constexpr int kOracleSubsteps = 1000;  // RK4 step Ts/1000 (issue 2)
+constexpr int kOracleSubsteps = 1000;  // RK4 step Ts/1000
 constexpr int kJumpSubsteps = 200;
 
 struct OracleState {
@@ -90,7 +90,7 @@ Comparison Compare(const PlantParameters& p, const std::vector<double>& v, doubl
   return {max_dx / max_x, max_dh / max_h};
 }
 
-// Issue 2: exact propagation within 1e-6 relative of the fine-step oracle over 1 s.
+// Exact propagation within 1e-6 relative of the fine-step oracle over 1 s.
 constexpr double kRelativeTolerance = 1e-6;
 constexpr double kTs = 2e-4;
 constexpr int kOneSecond = 5000;

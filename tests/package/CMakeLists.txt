@@ -1,4 +1,4 @@
-# The installed package (issue 14): install this build tree into a temporary prefix and
+# The installed package: install this build tree into a temporary prefix and
 # build examples/consumer and a probe against it, per component (package_test.sh). It only
 # reads the build tree (and writes its install_manifest.txt); RUN_SERIAL because it builds.
 add_test(NAME package_test

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The installed package (issue 14), against a temporary prefix:
+# The installed package, against a temporary prefix:
 #   (a) cmake --install of the build tree: one targets file per library component, the NLopt
 #       helper, no Debian path baked in, core and io naming neither Ceres nor NLopt;
 #   (b) examples/consumer with COMPONENTS core, Ceres and NLopt disabled: builds, runs, and

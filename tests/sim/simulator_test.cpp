@@ -168,7 +168,7 @@ TEST(SimulatorTest, InvalidScenarioThrowsNamingTheField) {
   s = SineScenario(10.0);
   s.gains.alpha = -1;
   EXPECT_THAT([&] { SimulateScenario(s); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr("GainSet::alpha = -1")));
+              ThrowsMessage<std::invalid_argument>(HasSubstr("Scenario::gains.alpha = -1")));
   s = SineScenario(10.0);
   s.reference = ParseSignal("sweep:from=1,to=10,points=3", "t");
   EXPECT_THAT([&] { SimulateScenario(s); },

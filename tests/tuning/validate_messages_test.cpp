@@ -11,6 +11,7 @@
 #include "piezotune/model/constraint.hpp"
 #include "piezotune/sim/batch.hpp"
 #include "piezotune/sim/parallel.hpp"
+#include "piezotune/sim/scenario.hpp"
 #include "piezotune/tuning/tuner.hpp"
 #include "small_spec.hpp"
 
@@ -81,6 +82,8 @@ TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
        "TuningSpec::variant.harmonics", "harmonics = 0"},
       {"candidates", Spec([](TuningSpec& s) { s.search_variants = true; }),
        "TuningSpec::search_variants", "variant_candidates"},
+      {"no column", Spec([](TuningSpec& s) { s.columns.clear(); }), "TuningSpec::columns",
+       "at least one column"},
       {"empty name", Spec([](TuningSpec& s) { s.columns[0].name = ""; }),
        "TuningSpec::columns[0].name", "non-empty"},
       {"same name", Spec([](TuningSpec& s) { s.columns[1].name = s.columns[0].name; }),
@@ -163,6 +166,57 @@ TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
       {"sweep", Spec([](TuningSpec& s) { s.sweep = s.step_test; }), "TuningSpec::sweep", "sweep:"},
       {"step test", Spec([](TuningSpec& s) { s.step_test = s.sweep; }), "TuningSpec::step_test",
        "step:"},
+      {"saturation", Spec([](TuningSpec& s) { s.saturation = VoltageRange(1, -1); }),
+       "TuningSpec::saturation", "min < max"},
+      {"u range", Spec([](TuningSpec& s) { s.u_range = VoltageRange(0.0); }), "TuningSpec::u_range",
+       "max_abs_u > 0"},
+      {"candidate", Spec([](TuningSpec& s) {
+         s.variant_candidates = {With<Variant>([](Variant& v) { v.substeps = 0; })};
+       }),
+       "TuningSpec::variant_candidates[0].substeps", "1 <= substeps"},
+      {"candidate harmonics", Spec([](TuningSpec& s) {
+         s.variant_candidates = {With<Variant>([](Variant& v) { v.harmonics = 1; })};
+       }),
+       "TuningSpec::variant_candidates[0].harmonics", "harmonics = 0"},
+      {"settling", Spec([](TuningSpec& s) { s.columns[1].requirements.settling_time = -1; }),
+       "TuningSpec::columns[1].requirements.settling_time", "settling_time > 0"},
+      {"overshoot",
+       Spec([](TuningSpec& s) { s.columns[1].requirements.max_overshoot_percent = -1; }),
+       "TuningSpec::columns[1].requirements.max_overshoot_percent", "max_overshoot_percent >= 0"},
+      {"bandwidth", Spec([](TuningSpec& s) { s.columns[1].requirements.min_bandwidth = 0; }),
+       "TuningSpec::columns[1].requirements.min_bandwidth", "min_bandwidth > 0"},
+      {"velocity estimate", Spec([](TuningSpec& s) {
+         s.columns[0].requirements.max_velocity_estimate_error_percent = 0;
+       }),
+       "TuningSpec::columns[0].requirements.max_velocity_estimate_error_percent",
+       "max_velocity_estimate_error_percent > 0"},
+      {"column weight",
+       Spec([](TuningSpec& s) { s.columns[1].objective.weights.settling_time = -1; }),
+       "TuningSpec::columns[1].objective.weights.settling_time", "settling_time >= 0"},
+      {"beta bound", Spec([](TuningSpec& s) {
+         s.bounds.beta = {0, 1};
+       }),
+       "TuningSpec::bounds.beta", "0 < lower"},
+      {"lambda1 bound", Spec([](TuningSpec& s) {
+         s.bounds.lambda1 = {2, 1};
+       }),
+       "TuningSpec::bounds.lambda1", "lower <= upper = 1"},
+      {"lambda2 bound", Spec([](TuningSpec& s) {
+         s.bounds.lambda2 = {-1, 1};
+       }),
+       "TuningSpec::bounds.lambda2", "0 < lower"},
+      {"gamma bound", Spec([](TuningSpec& s) {
+         s.bounds.gamma = {1, 0.5};
+       }),
+       "TuningSpec::bounds.gamma", "lower <= upper = 0.5"},
+      {"theta bound", Spec([](TuningSpec& s) {
+         s.bounds.theta_max = Range{0, 1};
+       }),
+       "TuningSpec::bounds.theta_max", "0 < lower"},
+      {"harmonic gain bound", Spec([](TuningSpec& s) {
+         s.bounds.harmonic_gain = Range{1, 0.1};
+       }),
+       "TuningSpec::bounds.harmonic_gain", "lower <= upper = 0.1"},
   };
   for (const Rule& rule : rules) ExpectRule(rule);
 }
@@ -221,6 +275,85 @@ TEST(ValidateMessagesTest, TheCoreStructsNameTheirFieldsAndBounds) {
        "PlantParameters::creep", std::to_string(kMaxCreepElements)},
       {"points", [] { ParseSignal("sweep:from=1,to=10,points=10001,amplitude=1", "sweep"); },
        "sweep.points", N(kMaxSignalPoints)},
+      {"frequency", [] { ParseSignal("sine:amplitude=1,frequency=0", "reference"); },
+       "reference.frequency", "frequency > 0"},
+      {"alpha",
+       [=]() mutable {
+         gains.alpha = -1;
+         gains.Validate();
+       },
+       "GainSet::alpha", "alpha > 0"},
+      {"lambda1",
+       [=]() mutable {
+         gains.lambda1 = 0;
+         gains.Validate();
+       },
+       "GainSet::lambda1", "lambda1 > 0"},
+      {"lambda2",
+       [=]() mutable {
+         gains.lambda2 = 0;
+         gains.Validate();
+       },
+       "GainSet::lambda2", "lambda2 > 0"},
+      {"gamma",
+       [=]() mutable {
+         gains.gamma = -1;
+         gains.Validate();
+       },
+       "GainSet::gamma", "gamma >= 0"},
+      {"theta_max",
+       [=]() mutable {
+         gains.theta_max = 0;
+         gains.Validate();
+       },
+       "GainSet::theta_max", "theta_max > 0"},
+      {"harmonic gain",
+       [=]() mutable {
+         gains.harmonic_gain = -1;
+         gains.Validate();
+       },
+       "GainSet::harmonic_gain", "harmonic_gain >= 0"},
+      {"substeps",
+       [] { With<Variant>([](Variant& v) { v.substeps = kMaxSubsteps + 1; }).Validate(); },
+       "Variant::substeps", N(kMaxSubsteps)},
+      {"quantization",
+       [] { With<MeasurementModel>([](MeasurementModel& m) { m.quantization = -1; }).Validate(); },
+       "MeasurementModel::quantization", "quantization >= 0"},
+      {"a", [] { With<PlantParameters>([](PlantParameters& p) { p.a = 0; }).Validate(); },
+       "PlantParameters::a", "a > 0"},
+      {"b", [] { With<PlantParameters>([](PlantParameters& p) { p.b = -1; }).Validate(); },
+       "PlantParameters::b", "b > 0"},
+      {"dp", [] { With<PlantParameters>([](PlantParameters& p) { p.dp = 0; }).Validate(); },
+       "PlantParameters::dp", "dp > 0"},
+      {"A", [] { With<PlantParameters>([](PlantParameters& p) { p.A = 0; }).Validate(); },
+       "PlantParameters::A", "A > 0"},
+      {"U",
+       [] {
+         With<PlantParameters>([](PlantParameters& p) { p.U = VoltageRange(-1.0); }).Validate();
+       },
+       "PlantParameters::U", "U > 0"},
+      {"creep tau",
+       [] {
+         With<PlantParameters>([](PlantParameters& p) { p.creep = {{0.0, 1e-7}}; }).Validate();
+       },
+       "PlantParameters::creep[0].tau", "tau > 0"},
+      {"scenario Ts",
+       [] {
+         With<Scenario>([](Scenario& s) {
+           s.gains = {1, 1, 1, 1, 1};
+           s.sample_time = 0;
+         }).Validate();
+       },
+       "Scenario::sample_time", "sample_time > 0"},
+      {"scenario phases",
+       [] {
+         With<Scenario>([](Scenario& s) {
+           s.gains = {1, 1, 1, 1, 1};
+           s.variant.harmonics = 1;
+           s.reference = ParseSignal("sine:amplitude=1e-6,frequency=10", "reference");
+         }).Validate();
+       },
+       "Scenario::gains.harmonic_phase", "one phase per harmonic"},
   };
   for (const Rule& rule : rules) ExpectRule(rule);
 }

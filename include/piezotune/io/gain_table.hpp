@@ -32,6 +32,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "piezotune/control/gain_set.hpp"
@@ -51,6 +52,17 @@ struct GainColumn {
   nlohmann::json metrics;          // what these gains achieved (object; may be null)
   nlohmann::json feasibility;      // bound, worst plant and excluded plants (may be null)
 };
+
+// A column's JSON keys are these fields' names (gain_table.cpp reads and writes it from here).
+template <typename F, typename... P>
+requires(std::is_same_v<std::remove_const_t<P>, GainColumn>&&...) void VisitFields(F&& f, P&... p) {
+  f("name", p.name...);
+  f("reference", p.reference...);
+  f("gains", p.gains...);
+  f("variant", p.variant...);
+  f("metrics", p.metrics...);
+  f("feasibility", p.feasibility...);
+}
 
 struct GainTable {
   std::string model_file, model_sha256;
