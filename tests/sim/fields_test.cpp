@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,7 +20,9 @@ namespace {
 // The number of members of an aggregate: the most initialisers T{...} takes.
 struct AnyMember {
   template <class T>
-  constexpr operator T&() const&& noexcept;  // NOLINT: only in unevaluated contexts
+  operator T&() const&& noexcept {  // NOLINT: named only in unevaluated contexts
+    std::abort();
+  }
 };
 template <class T, class... A>
 concept BraceInitializable = requires {
