@@ -59,13 +59,6 @@ constexpr std::pair<const char*, LocalAlgorithm> kLocals[] = {
 
 // A section whose JSON keys are its fields' names (VisitFields): read and written from
 // the one field list.
-template <typename T>
-std::vector<const char*> FieldNames() {
-  std::vector<const char*> names;
-  T section{};
-  VisitFields([&](const char* name, const auto&) { names.push_back(name); }, section);
-  return names;
-}
 
 void Read(const JsonView& v, double& out) { out = v.number(); }
 void Read(const JsonView& v, int& out) { out = v.count(); }

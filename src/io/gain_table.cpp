@@ -79,10 +79,8 @@ nlohmann::json VariantToJson(const Variant& v) {
 
 Variant VariantFromJson(const JsonView& view) {
   view.require_object();
-  std::vector<const char*> keys;
   Variant v;
-  VisitFields([&](const char* key, const auto&) { keys.push_back(key); }, v);
-  CheckUnknownKeys(view, keys);
+  CheckUnknownKeys(view, FieldNames<Variant>());
   VisitFields(
       [&](const char* key, auto& field) {
         if (auto f = view.find(key)) ReadVariantField(*f, field);
@@ -137,9 +135,7 @@ nlohmann::json GainSetToJson(const GainSet& g) {
 // The shape here, the rules in GainSet::Validate (reported at their JSON path).
 GainSet GainSetFromJson(const JsonView& view) {
   GainSet g;
-  std::vector<const char*> keys;
-  VisitFields([&](const char* key, const auto&) { keys.push_back(key); }, g);
-  CheckUnknownKeys(view, keys);
+  CheckUnknownKeys(view, FieldNames<GainSet>());
   VisitFields(
       [&](const char* key, auto& field) {
         if (auto f = OptionalGainKey(key) ? view.find(key) : std::optional<JsonView>(view.at(key)))
@@ -227,9 +223,7 @@ GainTable GainTableFromJson(const nlohmann::json& doc, const std::string& file) 
   const std::int64_t version = root.at("version").integer();
   for (const JsonView& c : columns) {
     GainColumn column;
-    std::vector<const char*> keys;
-    VisitFields([&](const char* key, const auto&) { keys.push_back(key); }, column);
-    CheckUnknownKeys(c, keys);
+    CheckUnknownKeys(c, FieldNames<GainColumn>());
     // Version 2 added a column's own variant and feasibility: a version-1 table with them
     // is a file edited by hand or written by something else, not one piezotune wrote.
     for (const char* v2 : {"variant", "feasibility"})

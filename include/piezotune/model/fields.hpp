@@ -26,6 +26,15 @@ struct IsVector : std::false_type {};
 template <typename T, typename A>
 struct IsVector<std::vector<T, A>> : std::true_type {};
 
+// The fields' names, in list order (a JSON object's keys, where they are the names).
+template <HasFields T>
+std::vector<const char*> FieldNames() {
+  std::vector<const char*> names;
+  const T value{};
+  VisitFields([&](const char* name, const auto&) { names.push_back(name); }, value);
+  return names;
+}
+
 // Field-by-field equality through VisitFields (optionals and vectors element-wise, every
 // other field by ==, so a shared pointer by identity).
 template <typename T>
