@@ -60,11 +60,9 @@ constexpr std::pair<const char*, LocalAlgorithm> kLocals[] = {
 // A section whose JSON keys are its fields' names (VisitFields): read and written from
 // the one field list.
 
-void Read(const JsonView& v, double& out) { out = v.number(); }
-void Read(const JsonView& v, int& out) { out = v.count(); }
-void Read(const JsonView& v, std::optional<double>& out) { out = v.number(); }
-void Read(const JsonView& v, GlobalAlgorithm& out) { out = Choose(v, kGlobals); }
-void Read(const JsonView& v, LocalAlgorithm& out) { out = Choose(v, kLocals); }
+using piezotune::ReadValue;
+void ReadValue(const JsonView& v, GlobalAlgorithm& out) { out = Choose(v, kGlobals); }
+void ReadValue(const JsonView& v, LocalAlgorithm& out) { out = Choose(v, kLocals); }
 
 // The fields `view` gives, over `section`'s defaults; an unknown key fails.
 template <typename T>
@@ -72,14 +70,16 @@ T SectionFrom(const JsonView& view, T section) {
   CheckUnknownKeys(view, FieldNames<T>());
   VisitFields(
       [&](const char* key, auto& field) {
-        if (auto v = view.find(key)) Read(*v, field);
+        if (auto v = view.find(key)) ReadValue(*v, field);
       },
       section);
   return section;
 }
 
-void Write(nlohmann::json& out, const char* key, double v) { out[key] = v; }
-void Write(nlohmann::json& out, const char* key, int v) { out[key] = v; }
+template <typename T>
+void Write(nlohmann::json& out, const char* key, const T& v) {
+  out[key] = v;
+}
 void Write(nlohmann::json& out, const char* key, const std::optional<double>& v) {
   if (v) out[key] = *v;  // only what is set
 }

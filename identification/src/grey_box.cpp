@@ -136,6 +136,29 @@ void IdentificationOptions::Validate() const {
   if (initial) initial->Validate();
 }
 
+namespace {
+
+// A record's fit, its identity filled in: the file, its length and its sample time.
+RecordFit FitOfRecord(const Record& record) {
+  RecordFit f;
+  f.file = record.file;
+  f.samples = record.size();
+  f.sample_time = record.sample_time;
+  return f;
+}
+
+// The model's free-run and one-step fit of a record from its state.
+RecordFit ScoredFit(const Record& record, const PlantParameters& parameters,
+                    const RecordState& state) {
+  RecordFit f = FitOfRecord(record);
+  f.state = state;
+  f.simulation = ComputeFit(record.y, SimulateRecord(parameters, state, record));
+  f.one_step = ComputeFit(record.y, PredictRecordOneStep(parameters, state, record));
+  return f;
+}
+
+}  // namespace
+
 RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record,
                          const ValidationOptions& options) {
   if (record.size() < kMinRecordSamples)
@@ -156,14 +179,8 @@ RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record
     fit.Solve(kValidationIterations);
     state = fit.states().front();
   }
-  RecordFit out;
-  out.file = record.file;
+  RecordFit out = ScoredFit(record, parameters, state);
   out.held_out = true;
-  out.samples = record.size();
-  out.sample_time = record.sample_time;
-  out.state = state;
-  out.simulation = ComputeFit(record.y, SimulateRecord(parameters, state, record));
-  out.one_step = ComputeFit(record.y, PredictRecordOneStep(parameters, state, record));
   return out;
 }
 
@@ -230,10 +247,7 @@ ParameterCovariance ArmaxCovariance(const ContinuousDynamics& c) {
 std::vector<RecordFit> ArmaxRecordFits(std::span<const Record> records, const ArmaxResult& armax) {
   std::vector<RecordFit> fits;
   for (std::size_t r = 0; r < records.size(); ++r) {
-    RecordFit f;
-    f.file = records[r].file;
-    f.samples = records[r].size();
-    f.sample_time = records[r].sample_time;
+    RecordFit f = FitOfRecord(records[r]);
     f.state.offset = armax.y_offsets[r];
     f.simulation = armax.simulation[r];
     f.one_step = armax.one_step[r];
@@ -481,14 +495,7 @@ std::vector<RecordFit> OutputErrorRecordFits(std::span<const Record> records,
                                              const std::vector<RecordState>& states) {
   std::vector<RecordFit> fits;
   for (std::size_t r = 0; r < records.size(); ++r) {
-    RecordFit f;
-    f.file = records[r].file;
-    f.samples = records[r].size();
-    f.sample_time = records[r].sample_time;
-    f.state = states[r];
-    f.simulation = ComputeFit(records[r].y, SimulateRecord(parameters, f.state, records[r]));
-    f.one_step = ComputeFit(records[r].y, PredictRecordOneStep(parameters, f.state, records[r]));
-    fits.push_back(f);
+    fits.push_back(ScoredFit(records[r], parameters, states[r]));
   }
   return fits;
 }

@@ -31,29 +31,28 @@ namespace {
 
 // A variant's JSON, field by field from its VisitFields list: its keys are its fields'
 // names, its enums their names (ToString, Parse*).
-void WriteVariantField(nlohmann::json& out, const char* key, bool v) { out[key] = v; }
-void WriteVariantField(nlohmann::json& out, const char* key, int v) { out[key] = v; }
-void WriteVariantField(nlohmann::json& out, const char* key, double v) { out[key] = v; }
+template <typename T>
+void WriteVariantField(nlohmann::json& out, const char* key, const T& v) {
+  out[key] = v;
+}
 template <typename E>
 requires std::is_enum_v<E>
-void WriteVariantField(nlohmann::json& out, const char* key, E v) { out[key] = ToString(v); }
+void WriteVariantField(nlohmann::json& out, const char* key, const E& v) { out[key] = ToString(v); }
 
-void ReadVariantField(const JsonView& f, bool& v) { v = f.boolean(); }
-void ReadVariantField(const JsonView& f, int& v) { v = f.count(); }
-void ReadVariantField(const JsonView& f, double& v) { v = f.number(); }
-void ReadVariantField(const JsonView& f, ControlLawForm& v) {
+using piezotune::ReadValue;
+void ReadValue(const JsonView& f, ControlLawForm& v) {
   v = Translate(f, [&] { return ParseControlLawForm(f.string()); });
 }
-void ReadVariantField(const JsonView& f, NominalTerm& v) {
+void ReadValue(const JsonView& f, NominalTerm& v) {
   v = Translate(f, [&] { return ParseNominalTerm(f.string()); });
 }
-void ReadVariantField(const JsonView& f, ObserverModel& v) {
+void ReadValue(const JsonView& f, ObserverModel& v) {
   v = Translate(f, [&] { return ParseObserverModel(f.string()); });
 }
-void ReadVariantField(const JsonView& f, ObserverDiscretization& v) {
+void ReadValue(const JsonView& f, ObserverDiscretization& v) {
   v = Translate(f, [&] { return ParseObserverDiscretization(f.string()); });
 }
-void ReadVariantField(const JsonView& f, DelayCompensation& v) {
+void ReadValue(const JsonView& f, DelayCompensation& v) {
   v = Translate(f, [&] { return ParseDelayCompensation(f.string()); });
 }
 
@@ -83,7 +82,7 @@ Variant VariantFromJson(const JsonView& view) {
   CheckUnknownKeys(view, FieldNames<Variant>());
   VisitFields(
       [&](const char* key, auto& field) {
-        if (auto f = view.find(key)) ReadVariantField(*f, field);
+        if (auto f = view.find(key)) ReadValue(*f, field);
       },
       v);
   // The implicit form takes one sub-step (Variant::Validate), and that is its default.
@@ -110,11 +109,6 @@ bool OptionalGainKey(std::string_view key) {
 }
 bool HarmonicKey(std::string_view key) { return key == "harmonic_gain" || key == "harmonic_phase"; }
 
-void ReadGainField(const JsonView& f, double& v) { v = f.number(); }
-void ReadGainField(const JsonView& f, std::vector<double>& v) {
-  for (const JsonView& x : f.elements()) v.push_back(x.number());
-}
-
 }  // namespace
 
 nlohmann::json GainSetToJson(const GainSet& g) {
@@ -139,7 +133,7 @@ GainSet GainSetFromJson(const JsonView& view) {
   VisitFields(
       [&](const char* key, auto& field) {
         if (auto f = OptionalGainKey(key) ? view.find(key) : std::optional<JsonView>(view.at(key)))
-          ReadGainField(*f, field);
+          ReadValue(*f, field);
       },
       g);
   ValidateAt(view, [&] { g.Validate(); });

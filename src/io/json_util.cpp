@@ -157,6 +157,14 @@ std::int64_t JsonView::integer_or(const std::string& key, std::int64_t fallback)
   return v ? v->integer() : fallback;
 }
 
+void ReadValue(const JsonView& v, double& out) { out = v.number(); }
+void ReadValue(const JsonView& v, int& out) { out = v.count(); }
+void ReadValue(const JsonView& v, bool& out) { out = v.boolean(); }
+void ReadValue(const JsonView& v, std::optional<double>& out) { out = v.number(); }
+void ReadValue(const JsonView& v, std::vector<double>& out) {
+  for (const JsonView& x : v.elements()) out.push_back(x.number());
+}
+
 namespace {
 // "Struct::a.b[2].c" -> {"a", "b", "2", "c"}
 std::vector<std::string> FieldParts(std::string_view field) {

@@ -67,6 +67,15 @@ class JsonView {
 void CheckUnknownKeys(const JsonView& view, std::initializer_list<const char*> known);
 void CheckUnknownKeys(const JsonView& view, std::span<const char* const> known);
 
+// A field's value by its type, for the readers that go through a struct's field list
+// (VisitFields): a finite number, an int, a boolean, a list of numbers. Enums are read by
+// their own overloads beside the reader.
+void ReadValue(const JsonView& v, double& out);
+void ReadValue(const JsonView& v, int& out);
+void ReadValue(const JsonView& v, bool& out);
+void ReadValue(const JsonView& v, std::optional<double>& out);
+void ReadValue(const JsonView& v, std::vector<double>& out);
+
 // A struct field that a reader fills from another place of the file than its name says:
 // {"delays", "/measurement/delay"}, {"columns", "/references"}; `field` is the field's
 // path in the struct, parts joined by "/" ("delays/0": the first delay).
