@@ -1,5 +1,10 @@
 cmake_minimum_required(VERSION 3.22)
-project(piezotune VERSION 0.1.0 LANGUAGES CXX)
+project(piezotune VERSION 0.1.0
+        DESCRIPTION "Identification, simulation and gain tuning of piezoelectric actuators in closed loop"
+        LANGUAGES CXX)
+# The project's licence (LICENSE; docs/library.md lists each dependency's). The package
+# config sets piezotune_LICENSE, the Python package __license__.
+set(PIEZOTUNE_LICENSE "Apache-2.0")
 
 option(PIEZOTUNE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PIEZOTUNE_BUILD_BENCHMARKS "Build the Google Benchmark programs under bench/" OFF)
@@ -123,6 +128,7 @@ configure_package_config_file(cmake/piezotuneConfig.cmake.in
   INSTALL_DESTINATION ${piezotune_cmake_dir})
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/piezotuneConfigVersion.cmake
               cmake/piezotuneNLopt.cmake

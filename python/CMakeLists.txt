@@ -19,10 +19,12 @@ piezotune_configure_target(piezotune_python)
 # pybind11 hides the module's symbols; the libraries' -fvisibility stays the default.
 add_custom_command(TARGET piezotune_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/piezotune/__init__.py
-          ${CMAKE_CURRENT_BINARY_DIR}/piezotune/__init__.py)
+          ${CMAKE_CURRENT_BINARY_DIR}/piezotune/__init__.py
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${PROJECT_SOURCE_DIR}/LICENSE
+          ${CMAKE_CURRENT_BINARY_DIR}/piezotune/LICENSE)
 
 install(TARGETS piezotune_python LIBRARY DESTINATION ${PIEZOTUNE_PYTHON_INSTALL_DIR}/piezotune)
-install(FILES piezotune/__init__.py DESTINATION ${PIEZOTUNE_PYTHON_INSTALL_DIR}/piezotune)
+install(FILES piezotune/__init__.py ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION ${PIEZOTUNE_PYTHON_INSTALL_DIR}/piezotune)
 
 if(PIEZOTUNE_BUILD_TESTS)
   # pytest on the built package, against the real binary for the command-line comparisons.

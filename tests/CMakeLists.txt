@@ -179,3 +179,10 @@ add_test(NAME independent_unipolar
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/independent/unipolar_test.sh $<TARGET_FILE:piezotune>
                  ${PIEZOTUNE_NUMPY_PYTHON} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/independent_unipolar)
 set_tests_properties(independent_unipolar PROPERTIES TIMEOUT 600 LABELS "headline;independent")
+# The results tables of README.md and docs/results.md against a fresh run of the main job's
+# steps (scripts/main_job.sh: identify, two tunes, verify, the independent check, the
+# report), and a hand-edited number refused (a few minutes on 2 cores).
+add_test(NAME results_tables
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/results_tables_test.sh $<TARGET_FILE:piezotune>
+                 ${CMAKE_CURRENT_BINARY_DIR}/results_tables)
+set_tests_properties(results_tables PROPERTIES TIMEOUT 1800 LABELS headline)

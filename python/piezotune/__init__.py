@@ -11,8 +11,10 @@ The library's own C++ code behind a Python face (docs/python.md):
 Bad input raises piezotune.InputError (a ValueError) with the message the command
 line prints.
 """
+__license__ = "Apache-2.0"  # LICENSE, beside this file when installed
 from ._piezotune import (InputError, Model, GainTable, Spec, Identification, TuneOutcome,
                          VerifyOutcome, simulate, batch, identify, tune, verify, __version__)
 
 __all__ = ["InputError", "Model", "GainTable", "Spec", "Identification", "TuneOutcome",
-           "VerifyOutcome", "simulate", "batch", "identify", "tune", "verify", "__version__"]
+           "VerifyOutcome", "simulate", "batch", "identify", "tune", "verify", "__version__",
+           "__license__"]
