@@ -80,7 +80,7 @@ BENCHMARK(BM_Batch64)
 // loop's own functions on the batches (piezotune/model/portable_math.hpp), on an
 // AVX2-only machine in one run against the glibc build: tuned 8.9-9.1 -> 12.6-13.5 M/s,
 // euler N = 20 5.8-6.1 -> 8.5-8.8 M/s, scalar 4.7 -> 4.3-4.4 M/s. With the shorter
-// chains (README, Speed), same machine kind, two rounds against 34e7a23 in one run:
+// chains (docs/speed.md), same machine kind, two rounds against 34e7a23 in one run:
 // tuned 11.9-16.0 -> 20.7-28.9 M/s, euler N = 20 7.6-8.8 -> 8.1-9.9 M/s, scalar tuned
 // 3.1-3.7 -> 3.7-5.3 M/s (the machine's speed drifts by a third between runs). With AVX2
 // as two batches of 4 in one group (include/piezotune/internal/sim/lanes_twin.hpp) and the plant's

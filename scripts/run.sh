@@ -24,7 +24,7 @@ echo "model:       $out/model.json"
 echo "report:      $out/report.html"
 echo "results:     $out/results.md (README.md \"Results\" and docs/results.md are these tables)"
 if [ "$verify_status" -eq 1 ]; then
-  echo "verify:      FAIL: the table misses a requirement of data/paper_spec.json (the rows above; README: Results)"
+  echo "verify:      FAIL: the table misses a requirement of data/paper_spec.json (the rows above; out/results.md)"
   if [ "${PIEZOTUNE_STRICT:-0}" = 1 ]; then exit 1; fi
 else
   echo "verify:      PASS"

@@ -1,12 +1,13 @@
-// The headline, end to end (README "Results"): `piezotune tune` on data/paper_spec.json
+// The headline, end to end (docs/results.md): `piezotune tune` on data/paper_spec.json
 // and data/paper_model.json, then the spec's requirements checked against what comes out,
 // with the numbers read from the spec file itself, never from a stored result:
 //  - `verify --json` on the fresh table: every row's requirement is the spec's number,
-//    every row passes except the 30 Hz error row, the one README says misses its 3 %;
+//    every row passes;
 //  - the nominal plant at delay 0 (a member of the spec's robust set) simulated here
 //    through SimulateScenario, with the scenario built from the spec's own text: each
 //    column's requirement holds, and the step column's sweep gives its bandwidth.
-// CTest label `headline` (README: `ctest --test-dir build -L headline`); ~30 s of tuning.
+// CTest label `headline` (docs/reliability.md: `ctest --test-dir build -L headline`); ~30 s of
+// tuning.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -27,7 +28,7 @@ namespace {
 
 using namespace testing_support;
 
-// README "Results": with the internal model of the period every column meets the paper's
+// docs/results.md: with the internal model of the period every column meets the paper's
 // targets (run.sh's table, harmonics 3: 30 Hz piezotune 2.262 %, the independent numpy
 // re-implementation 2.295 %; this test's table, on paper_model.json: 2.246 %). The 30 Hz column
 // must also stay within 10 % of the independent figure, and above its misalignment floor (no

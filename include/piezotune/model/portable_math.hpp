@@ -9,8 +9,8 @@
 // Why not a library: SLEEF and xsimd's own exp/log/tanh are accurate to about 1 ulp but
 // use FMA where the instruction set has it, so their results differ between an AVX2, an
 // AVX-512 and a scalar build; the simulator's outputs must not depend on the lane width
-// or the machine (README, determinism). These are plain series with correctly rounded
-// Taylor coefficients after an exact range reduction, every operation an IEEE one; with
+// or the machine (docs/reliability.md, "Determinism"). These are plain series with correctly
+// rounded Taylor coefficients after an exact range reduction, every operation an IEEE one; with
 // -ffp-contract=off (src/CMakeLists.txt) nothing is fused. Accuracy against glibc's long
 // double functions over 10^6 arguments each (tests/model/portable_math_test.cpp): exp
 // 1.47, log 0.95, log1p 2.32, tanh 3.09 ulp, sin and cos 0.77 ulp of 1; specified there as
