@@ -39,6 +39,7 @@ void ValidateSetting(const TuningSpec& s) {
   }
   RequireText(s.sweep.kind == SignalKind::kSweep, "TuningSpec::sweep", s.sweep.ToString(),
               "a sweep:from=..,to=..,points=.. signal");
+  RequireBelowNyquist(s.sweep, s.sample_time, "TuningSpec::sweep");
   RequireText(s.step_test.kind == SignalKind::kStep, "TuningSpec::step_test",
               s.step_test.ToString(), "a step:height=.. signal");
   RequireText(s.start != StartPoint::kBaseline || s.baseline.has_value(), "TuningSpec::start",
@@ -103,6 +104,7 @@ void ValidateColumn(const TuningSpec& s, std::size_t i) {
   RequireText(c.reference.kind != SignalKind::kSweep && c.reference.kind != SignalKind::kCsv,
               field + ".reference", c.reference.ToString(),
               "a sine, step, multisine or chirp reference (one column each)");
+  RequireBelowNyquist(c.reference, s.sample_time, field + ".reference");
   ValidateRequirements(c.requirements, field + ".requirements");
   if (c.objective_overridden) ValidateObjective(c.objective, field + ".objective");
   RequireText(c.objective.weights.bandwidth == 0.0 || c.requirements.min_bandwidth.has_value(),

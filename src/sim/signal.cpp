@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -128,6 +129,36 @@ double Signal::scale() const {
 
 double Signal::peak_rate() const {
   return kind == SignalKind::kSine ? kTwoPi * frequency * std::abs(amplitude) : 0.0;
+}
+
+double Signal::highest_frequency() const {
+  switch (kind) {
+    case SignalKind::kSine:
+      return frequency;
+    case SignalKind::kSweep:
+    case SignalKind::kMultisine:
+    case SignalKind::kChirp:
+      return std::max(from, to);
+    default:
+      return 0.0;
+  }
+}
+
+namespace {
+// "0.0002", not FormatNumber's "2e-04": a sample time as people write it.
+std::string SecondsText(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", seconds);
+  return text;
+}
+}  // namespace
+
+void RequireBelowNyquist(const Signal& signal, double sample_time, std::string_view field) {
+  const double nyquist = 0.5 / sample_time;
+  detail::RequireText(
+      signal.highest_frequency() < nyquist, field, signal.ToString(),
+      "frequencies < " + FormatNumber(nyquist) +
+          " Hz, the Nyquist frequency 1/(2 Ts) at Ts = " + SecondsText(sample_time) + " s");
 }
 
 std::string Signal::ToString() const {

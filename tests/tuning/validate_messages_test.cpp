@@ -90,6 +90,16 @@ TEST(ValidateMessagesTest, EveryTuningSpecRuleNamesItsFieldAndBound) {
        "TuningSpec::columns[1].name", "no other"},
       {"sweep column", Spec([](TuningSpec& s) { s.columns[0].reference = s.sweep; }),
        "TuningSpec::columns[0].reference", "sine, step"},
+      {"sine at Nyquist",
+       Spec([](TuningSpec& s) { s.columns[0].reference.frequency = 0.5 / s.sample_time; }),
+       "TuningSpec::columns[0].reference", "frequencies < 2500 Hz, the Nyquist frequency"},
+      {"chirp above Nyquist", Spec([](TuningSpec& s) {
+         s.columns[0].reference =
+             ParseSignal("chirp:amplitude=5e-05,from=1,to=3000,duration=1", "t");
+       }),
+       "TuningSpec::columns[0].reference", "Nyquist"},
+      {"sweep above Nyquist", Spec([](TuningSpec& s) { s.sweep.to = 3000; }), "TuningSpec::sweep",
+       "Nyquist"},
       {"error target", Spec([](TuningSpec& s) { s.columns[0].requirements.max_error_percent = 0; }),
        "TuningSpec::columns[0].requirements.max_error_percent", "max_error_percent > 0"},
       {"peaking",

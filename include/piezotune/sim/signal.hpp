@@ -62,6 +62,9 @@ struct Signal {
   double scale() const;
   // Peak |s'| (sine: 2*pi*f*amplitude), 0 where not defined.
   double peak_rate() const;
+  // The highest frequency the signal holds [Hz]: a sine's, the top of a sweep, multisine or
+  // chirp; 0 for a step and a csv record.
+  double highest_frequency() const;
   // Frequencies of a sweep or multisine, log spaced from `from` to `to`.
   std::vector<double> frequencies() const;
   std::string ToString() const;
@@ -83,6 +86,11 @@ requires(std::is_same_v<std::remove_const_t<P>, Signal>&&...) void VisitFields(F
   f("csv_path", p.csv_path...);
   f("samples", p.samples...);
 }
+
+// A signal sampled every `sample_time` s holds no frequency at or above the Nyquist
+// frequency 1/(2 sample_time): throws InputError::Field(field, the signal's text, "frequencies
+// < 2500 Hz, the Nyquist frequency 1/(2 Ts) at Ts = 0.0002 s") otherwise.
+void RequireBelowNyquist(const Signal& signal, double sample_time, std::string_view field);
 
 // Parses the text form above. `what` names the source in messages ("--reference").
 // Throws InputError: "--reference 'sine:freq=1': unknown key 'freq' (...)".
