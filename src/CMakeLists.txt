@@ -64,6 +64,7 @@ add_library(piezotune_io
   io/results_io.cpp
   io/csv.cpp
   io/csv_columns.cpp
+  io/units.cpp
   io/scenario_overrides.cpp
 )
 add_library(piezotune::io ALIAS piezotune_io)

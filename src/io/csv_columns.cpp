@@ -50,50 +50,6 @@ std::string Quote(std::string_view text) {
 
 // ---- names and units ------------------------------------------------------------------
 
-constexpr Unit kTimeUnits[] = {{"s", 1.0},          {"sec", 1.0},        {"ms", 1e-3}, {"us", 1e-6},
-                               {"\xC2\xB5s", 1e-6}, {"\xCE\xBCs", 1e-6}, {"ns", 1e-9}};
-constexpr Unit kVoltageUnits[] = {{"V", 1.0}, {"mV", 1e-3}, {"kV", 1e3}};
-constexpr Unit kLengthUnits[] = {{"m", 1.0},          {"mm", 1e-3},
-                                 {"um", 1e-6},        {"\xC2\xB5m", 1e-6},  // µm (micro sign)
-                                 {"\xCE\xBCm", 1e-6},                       // μm (Greek mu)
-                                 {"nm", 1e-9}};
-
-std::span<const Unit> UnitsOf(Quantity q) {
-  switch (q) {
-    case Quantity::kTime:
-      return kTimeUnits;
-    case Quantity::kVoltage:
-      return kVoltageUnits;
-    case Quantity::kLength:
-      return kLengthUnits;
-  }
-  return {};
-}
-
-std::string_view QuantityName(Quantity q) {
-  switch (q) {
-    case Quantity::kTime:
-      return "time";
-    case Quantity::kVoltage:
-      return "voltage";
-    case Quantity::kLength:
-      return "length";
-  }
-  return "";
-}
-
-std::string UnitList(Quantity q) {
-  switch (q) {
-    case Quantity::kTime:
-      return "s, ms, us, ns";
-    case Quantity::kVoltage:
-      return "V, mV, kV";
-    case Quantity::kLength:
-      return "m, mm, um, nm";
-  }
-  return "";
-}
-
 std::string_view ExampleUnit(Quantity q) {
   switch (q) {
     case Quantity::kTime:
@@ -102,6 +58,8 @@ std::string_view ExampleUnit(Quantity q) {
       return "mV";
     case Quantity::kLength:
       return "um";
+    case Quantity::kFrequency:
+      return "kHz";
   }
   return "";
 }
@@ -111,20 +69,6 @@ std::string Lower(std::string_view text) {  // ASCII only: leaves UTF-8 bytes al
   for (char& c : out)
     if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
   return out;
-}
-
-const Unit* FindUnit(Quantity q, std::string_view unit) {
-  for (const Unit& u : UnitsOf(q))
-    if (u.name == unit) return &u;
-  return nullptr;
-}
-
-// ", and prefixes are case-sensitive: 'MV' is not mV" when only the case is wrong.
-std::string CaseHint(Quantity q, std::string_view unit) {
-  for (const Unit& u : UnitsOf(q))
-    if (Lower(u.name) == Lower(unit))
-      return "; prefixes are case-sensitive: did you mean " + std::string(u.name) + "?";
-  return "";
 }
 
 std::string_view Trim(std::string_view s) {

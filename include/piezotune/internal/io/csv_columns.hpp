@@ -9,14 +9,12 @@
 #include <string_view>
 #include <vector>
 
+#include "piezotune/io/units.hpp"
+
 namespace piezotune::csv_detail {
 
-enum class Quantity { kTime, kVoltage, kLength };
-
-struct Unit {
-  std::string_view name;  // as written: prefixes are case-sensitive (M is mega, m is milli)
-  double to_si;
-};
+using piezotune::Quantity;
+using piezotune::Unit;
 
 constexpr std::string_view kTimeNames[] = {"t", "time"};
 constexpr std::string_view kInputNames[] = {"u",         "voltage", "input", "v",
