@@ -91,18 +91,20 @@ int RunTune(const TuneCommandOptions& o) {
   StopOnSignal signals;
   std::atomic<bool>& stop = signals.flag();
   const std::int64_t planned = PlannedEvaluations(spec);
-  Progress progress("tune", planned, ProgressForCommand(o.quiet));
+  // Shown from the search's first report: a refusal before the search is one line.
+  std::optional<Progress> progress;
   TuneOptions options;
   options.threads = o.threads;
   options.stop = &stop;
   options.checkpoint = checkpoint.get();
   options.progress = [&](const TuneProgress& p) {
+    if (!progress) progress.emplace("tune", planned, ProgressForCommand(o.quiet));
     // Shown as the planned evaluations' share of the work done, so the ETA is honest.
-    progress.Update(static_cast<std::int64_t>(WorkShare(p) * static_cast<double>(planned)),
-                    ProgressText(p));
+    progress->Update(static_cast<std::int64_t>(WorkShare(p) * static_cast<double>(planned)),
+                     ProgressText(p));
   };
   const TuneResult result = Tune(spec, model, o.model, options);
-  progress.Finish();
+  if (progress) progress->Finish();
   const bool interrupted = stop.load();
   if (result.refused) {
     PrintRefusal(o.spec, spec, result);

@@ -40,9 +40,11 @@ int RunVerify(const VerifyCommandOptions& o) {
   } else {
     std::cout << report::VerifyTable(result);
     for (const auto& c : result.robustness) {
-      std::cout << c.column << ": worst error at " << c.worst_plant << "; feasibility bound "
-                << c.feasibility.value("worst_bound_V", 0.0) << " V worst ("
-                << c.feasibility.value("worst_bound_plant", "") << ")";
+      std::cout << c.column << ": worst error at "
+                << (c.worst_plant.empty() ? "- (no run: every plant needs more than U)"
+                                          : c.worst_plant)
+                << "; feasibility bound " << c.feasibility.value("worst_bound_V", 0.0)
+                << " V worst (" << c.feasibility.value("worst_bound_plant", "") << ")";
       if (std::isfinite(c.velocity_estimate_rms_percent))
         std::cout << "; observer RMS error " << c.position_estimate_rms_percent
                   << " % of the amplitude (x1), " << c.velocity_estimate_rms_percent

@@ -19,6 +19,7 @@ add_library(piezotune_tuning
   tune_summary.cpp
   checkpoint.cpp
   tune_run.cpp
+  reachability.cpp
 )
 add_library(piezotune::tuning ALIAS piezotune_tuning)
 set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning

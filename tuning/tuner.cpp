@@ -19,6 +19,7 @@
 #include "piezotune/sim/parallel.hpp"
 #include "piezotune/sim/random.hpp"
 #include "piezotune/tuning/checkpoint.hpp"
+#include "piezotune/tuning/reachability.hpp"
 #include "piezotune/tuning/worst_case.hpp"
 
 namespace piezotune {
@@ -343,6 +344,7 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   const auto start = Clock::now();
   const ScenarioFactory factory(spec, model, model_file, options.threads);
   const std::vector<Variant> variants = spec.variants_to_search();
+  RequireReachableColumns(spec, factory);  // before any search: the unreachable is bad input
   TuneResult result;
   // Plants no controller can track under U: refused, or excluded from the column's runs.
   const std::vector<ReferenceFeasibility> feasibility = CheckFeasibility(spec, factory, result);
