@@ -16,6 +16,6 @@ target_link_libraries(piezotune PRIVATE piezotune::report)
 # identify and validate.
 target_sources(piezotune PRIVATE identify_command.cpp validate_command.cpp)
 target_link_libraries(piezotune PRIVATE piezotune::identification)
-# tune.
-target_sources(piezotune PRIVATE tune_command.cpp tune_outcome.cpp stop_on_signal.cpp)
+# tune and spec.
+target_sources(piezotune PRIVATE tune_command.cpp tune_outcome.cpp stop_on_signal.cpp spec_command.cpp)
 target_link_libraries(piezotune PRIVATE piezotune::tuning)

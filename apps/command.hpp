@@ -26,6 +26,7 @@ void RegisterIdentify(CLI::App& root, CommandTable& table);
 void RegisterValidate(CLI::App& root, CommandTable& table);
 void RegisterGenerate(CLI::App& root, CommandTable& table);
 void RegisterTune(CLI::App& root, CommandTable& table);
+void RegisterSpec(CLI::App& root, CommandTable& table);
 void RegisterVerify(CLI::App& root, CommandTable& table);
 void RegisterSimulate(CLI::App& root, CommandTable& table);
 void RegisterExport(CLI::App& root, CommandTable& table);

@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterValidate(root, table);
   piezotune::app::RegisterReport(root, table);
   piezotune::app::RegisterVerify(root, table);
+  piezotune::app::RegisterSpec(root, table);
   piezotune::app::RegisterTune(root, table);
   if (const std::string unknown = UnknownWord(root, argc, argv); !unknown.empty()) {
     std::cerr << "piezotune: error: " << unknown << " (see --help)\n";

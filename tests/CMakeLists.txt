@@ -113,6 +113,9 @@ add_dependencies(verify_cli_test piezotune)
 # The user's own files (units, warnings, identified delay, size limits).
 piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)
+# `piezotune spec` and the refusals of what no controller can track.
+piezotune_add_test(spec_cli_test SOURCES apps/spec_cli_test.cpp LIBS piezotune::tuning)
+add_dependencies(spec_cli_test piezotune)
 
 # The headline end to end. `tune` of data/paper_spec.json, then the spec's
 # requirements checked on the fresh table (~30 s of tuning on 2 cores). Label `headline`:
@@ -124,6 +127,16 @@ target_compile_definitions(headline_test PRIVATE
 piezotune_configure_target(headline_test)
 add_dependencies(headline_test piezotune)
 gtest_discover_tests(headline_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
+
+# A new user's first hour: identify, spec, tune, verify and export on the bundled records
+# (~15 s on 2 cores). Label `headline`: the sanitizer runs skip it.
+add_executable(first_hour_test apps/first_hour_test.cpp)
+target_link_libraries(first_hour_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(first_hour_test PRIVATE
+  PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PIEZOTUNE_BINARY="$<TARGET_FILE:piezotune>")
+piezotune_configure_target(first_hour_test)
+add_dependencies(first_hour_test piezotune)
+gtest_discover_tests(first_hour_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
 
 # Tune and verify across MPI ranks (tests/cluster/mpi_test.sh), when built with MPI.
 if(PIEZOTUNE_WITH_MPI)

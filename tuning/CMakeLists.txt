@@ -20,6 +20,7 @@ add_library(piezotune_tuning
   checkpoint.cpp
   tune_run.cpp
   reachability.cpp
+  spec_template.cpp
 )
 add_library(piezotune::tuning ALIAS piezotune_tuning)
 set_target_properties(piezotune_tuning PROPERTIES EXPORT_NAME tuning OUTPUT_NAME piezotune_tuning
