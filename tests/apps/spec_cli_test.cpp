@@ -202,5 +202,33 @@ TEST(SpecCliTest, TuneRefusesAReferenceTheModelCannotReachBeforeTheSearch) {
                                       "than U); feasibility bound"));
 }
 
+// A robust set whose every plant needs more than U, the nominal plant left out: nothing is left
+// to tune on. One covariance draw of dp -2.9 % (seed 3) needs 10.05 V for a 56 um sine that the
+// nominal plant tracks under U.
+TEST(SpecCliTest, TuneRefusesARobustSetWithNoPlantUnderU) {
+  TempDir dir;
+  nlohmann::json model = nlohmann::json::parse(ReadText(DataFile("paper_model.json")));
+  const double dp_sigma = 0.05 * model["parameters"]["dp"].get<double>();
+  model["covariance"] = {{"parameters", {"dp"}}, {"matrix", {{dp_sigma * dp_sigma}}}};
+  WriteText(dir / "model.json", model.dump(2));
+  nlohmann::json spec = testing_support::SmallSpecJson();
+  spec["references"] = {{{"name", "1Hz"},
+                         {"reference", "sine:amplitude=5.6e-05,frequency=1"},
+                         {"requirements", {{"max_error_percent", 50}}}}};
+  spec["robustness"] = {
+      {"kind", "covariance"}, {"samples", 1}, {"include_nominal", false}, {"scale", 1}};
+  spec["infeasible"] = "exclude";
+  spec["seed"] = 3;
+  WriteText(dir / "spec.json", spec.dump(2));
+  ExpectRefused(RunPiezotune("tune --model " + Quote(dir / "model.json") + " --spec " +
+                             Quote(dir / "spec.json") + " --out " + Quote(dir / "gains.json")),
+                "piezotune tune: error: " + (dir / "spec.json").string() +
+                    ": /references/0 (1Hz): sine:amplitude=5.6e-05,frequency=1 (peak 56 um) needs "
+                    "10.05 V on every plant of the robust set (the least: draw 1 dp -2.9 %), more "
+                    "than U = 10 V: no controller can track it\n",
+                "no plant left");
+  EXPECT_FALSE(fs::exists(dir / "gains.json"));
+}
+
 }  // namespace
 }  // namespace piezotune
