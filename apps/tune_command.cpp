@@ -73,9 +73,11 @@ int RunTune(const TuneCommandOptions& o) {
   const ModelFile model = ReadModelForCommand(o.model, "tune");
   TuningSpec spec = ReadSpecFile(o.spec);
   const std::string delay_source = ApplyModelDelay(spec, model, o.model);
-  if (spec.baseline)
+  if (spec.baseline) {
+    ReadBaseline(spec);  // a missing or unmatched baseline is refused before any work
     CheckOutputs({{"--spec baseline", spec.baseline->file}},
                  {{"--out", o.out}, {"--out (partial)", PartialPath(o.out)}});
+  }
   ApplyCommandOptions(o, spec);
 
   // Every evaluated batch goes to the checkpoint; --resume replays what it holds.

@@ -26,26 +26,7 @@ void PrintRefusal(const std::string& spec_path, const TuningSpec& spec, const Tu
 }
 
 void PrintColumnWithoutGains(const TuningSpec& spec, const ColumnOutcome& c, bool interrupted) {
-  if (interrupted)
-    std::cout << "\ninterrupted: column " << c.name << ": no feasible gains yet (" << c.evaluations
-              << " evaluations)";
-  else if (spec.u_range.symmetric())
-    std::cout << "\ninfeasible: column " << c.name
-              << ": no gains found that keep max |u_cmd| <= " << spec.u_range.max
-              << " V over the robust set";
-  else
-    std::cout << "\ninfeasible: column " << c.name << ": no gains found that keep u_cmd in "
-              << spec.u_range.text() << " V over the robust set";
-  if (c.evaluations > 0) {
-    const AggregateMetrics& m = c.best.metrics;
-    if (spec.u_range.symmetric())
-      std::cout << " (least violating: max |u_cmd| = " << FixedText(m.max_abs_u_cmd, 2) << " V";
-    else
-      std::cout << " (least violating: u_cmd in [" << FixedText(m.min_u_cmd, 2) << ", "
-                << FixedText(m.max_u_cmd, 2) << "] V";
-    std::cout << (m.diverged > 0 ? ", diverged runs" : "") << ")";
-  }
-  std::cout << "\n";
+  std::cout << "\n" << ColumnWithoutGainsText(spec, c, interrupted) << "\n";
 }
 
 void WriteTable(const std::string& model_path, const std::string& out, const TuningSpec& spec,

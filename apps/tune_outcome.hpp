@@ -14,8 +14,7 @@ std::string PartialPath(const std::string& out);
 // ("infeasible": "error"), with those plants.
 void PrintRefusal(const std::string& spec_path, const TuningSpec& spec, const TuneResult& result);
 
-// Why a column has no gains: interrupted before it found feasible ones, or none keep u_cmd
-// within the limit; with the least violating point's voltage when it has one.
+// Why a column has no gains (ColumnWithoutGainsText), as its own paragraph.
 void PrintColumnWithoutGains(const TuningSpec& spec, const ColumnOutcome& c, bool interrupted);
 
 // Writes the gain table to `out`, or beside it as NAME.partial.json when interrupted, and

@@ -113,6 +113,9 @@ add_dependencies(verify_cli_test piezotune)
 # The user's own files (units, warnings, identified delay, size limits).
 piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)
+# A new user's first tune: the defaults it says it applied, and what it names when it fails.
+piezotune_add_test(first_tune_cli_test SOURCES apps/first_tune_cli_test.cpp LIBS piezotune::tuning)
+add_dependencies(first_tune_cli_test piezotune)
 
 # The headline end to end. `tune` of data/paper_spec.json, then the spec's
 # requirements checked on the fresh table (~30 s of tuning on 2 cores). Label `headline`:

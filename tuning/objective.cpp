@@ -75,6 +75,35 @@ AggregateMetrics AggregateRuns(const std::vector<Scenario>& scenarios,
   return a;
 }
 
+ColumnConstraints ConstraintsOfColumn(const TuningSpec& spec, const SpecColumn& column) {
+  ColumnConstraints c;
+  c.u_range = spec.u_range;
+  if (column.reference.kind == SignalKind::kStep)
+    c.max_overshoot_percent = column.requirements.max_overshoot_percent;
+  return c;
+}
+
+std::vector<ConstraintCheck> CheckConstraints(const AggregateMetrics& m,
+                                              const ColumnConstraints& constraints) {
+  const VoltageRange& u = constraints.u_range;
+  // +-U: max |u_cmd|/U - 1; a range: the volts outside it over its half-width.
+  std::vector<ConstraintCheck> checks;
+  if (u.symmetric())
+    checks.push_back(
+        {ConstraintCheck::Kind::kMaxAbsU, u.max, m.max_abs_u_cmd, m.max_abs_u_cmd / u.max - 1.0});
+  else
+    checks.push_back({ConstraintCheck::Kind::kURange, 0.0, m.range_excess(u),
+                      m.range_excess(u) / (0.5 * (u.max - u.min))});
+  if (constraints.max_overshoot_percent && !std::isnan(m.worst_overshoot_percent)) {
+    // A zero limit: the overshoot itself, in units of 100 %.
+    const double limit = *constraints.max_overshoot_percent;
+    const double p = m.worst_overshoot_percent;
+    checks.push_back({ConstraintCheck::Kind::kOvershoot, limit, p,
+                      limit > 0.0 ? p / limit - 1.0 : p / kPercent});
+  }
+  return checks;
+}
+
 Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<ScenarioResult>& results,
                      std::size_t begin, std::size_t end, const ObjectiveSpec& objective,
                      const ColumnConstraints& constraints) {
@@ -111,14 +140,10 @@ Evaluation ScoreRuns(const std::vector<Scenario>& batch, const std::vector<Scena
   const VoltageRange& u = constraints.u_range;
   if (w.voltage > 0.0) cost += w.voltage * kPercent * m.max_abs_u_cmd / u.scale();
   e.cost = std::min(cost, kInfeasibleCost);
-  // +-U: max |u_cmd|/U - 1 (as it always was); a range: the excess over its half-width.
-  double violation =
-      u.symmetric() ? m.max_abs_u_cmd / u.max - 1.0 : m.range_excess(u) / (0.5 * (u.max - u.min));
-  if (constraints.max_overshoot_percent && !std::isnan(m.worst_overshoot_percent)) {
-    const double limit = *constraints.max_overshoot_percent;
-    violation = std::max(violation, limit > 0.0 ? m.worst_overshoot_percent / limit - 1.0
-                                                : m.worst_overshoot_percent / kPercent);
-  }
+  const std::vector<ConstraintCheck> checks = CheckConstraints(m, constraints);
+  double violation = checks.front().violation;  // u_cmd's, always checked
+  for (std::size_t i = 1; i < checks.size(); ++i)
+    violation = std::max(violation, checks[i].violation);
   e.violation = std::min(violation, kDivergedViolation);
   e.feasible = e.violation <= 0.0;
   return e;

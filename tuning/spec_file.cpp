@@ -264,6 +264,7 @@ BaselineSpec BaselineFrom(const JsonView& b, const std::filesystem::path& folder
   BaselineSpec baseline;
   baseline.file_text = b.string("file");
   baseline.file = std::filesystem::path(baseline.file_text);
+  baseline.folder = folder;
   if (baseline.file.is_relative() && !folder.empty()) baseline.file = folder / baseline.file;
   const std::string which = b.string_or("variant", "table");
   if (which != "table" && which != "spec")
@@ -338,6 +339,42 @@ std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model,
   spec.measurement.delay = delay;
   return std::to_string(delay) + (delay == 1 ? " sample" : " samples") + ", from " + model_file +
          "'s identified input delay " + FormatNumber(seconds * 1e3) + " ms";
+}
+
+namespace {
+
+std::string Names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+}  // namespace
+
+GainTable ReadBaseline(const TuningSpec& spec) {
+  const BaselineSpec& b = *spec.baseline;
+  const std::string at = spec.file + ": /baseline/file: ";
+  if (!std::filesystem::exists(b.file)) {
+    if (!std::filesystem::path(b.file_text).is_relative())
+      throw InputError(at + "no file '" + b.file_text + "'");
+    const std::filesystem::path folder =
+        b.folder.empty() ? std::filesystem::current_path() : std::filesystem::absolute(b.folder);
+    throw InputError(at + "no file '" + b.file_text + "' in " + folder.string() +
+                     " (a relative baseline.file is read from the spec's folder)");
+  }
+  GainTable table = ReadGainTable(b.file);
+  std::vector<std::string> table_names, spec_names;
+  bool any = false;
+  for (const GainColumn& t : table.columns) table_names.push_back(t.name);
+  for (const SpecColumn& c : spec.columns) {
+    spec_names.push_back(c.name);
+    any = any || std::find(table_names.begin(), table_names.end(), c.name) != table_names.end();
+  }
+  if (!any)
+    throw InputError(at + "none of the columns of '" + b.file_text + "' (" + Names(table_names) +
+                     ") is a reference of the spec (" + Names(spec_names) +
+                     "); baseline columns are matched to references by name");
+  return table;
 }
 
 TuningSpec ReadSpecFile(const std::filesystem::path& path) {

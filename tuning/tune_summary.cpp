@@ -20,6 +20,13 @@ std::string FixedText(double v, int digits) {
   return text;
 }
 
+std::string RequirementText(double v) {
+  if (!std::isfinite(v)) return FixedText(v, 0);
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*g", kRequirementDigits, v);
+  return text;
+}
+
 namespace {
 
 std::string Sci(double v) {
@@ -47,15 +54,16 @@ void PrintRow(std::ostream& out, const TuningSpec& spec, const ColumnAssessment&
   const SpecColumn& c = spec.column(a.name);
   std::string error = FixedText(a.reference.worst_error_percent, 3);
   if (c.requirements.max_error_percent)
-    error += "/" + FixedText(*c.requirements.max_error_percent, 1);
+    error += "/" + RequirementText(*c.requirements.max_error_percent);
   std::string settling = FixedText(1e3 * a.step.worst_settling_time, 2);
   if (c.requirements.settling_time)
-    settling += "/" + FixedText(1e3 * *c.requirements.settling_time, 1);
+    settling += "/" + RequirementText(1e3 * *c.requirements.settling_time);
   std::string overshoot = FixedText(a.step.worst_overshoot_percent, 1);
   if (c.requirements.max_overshoot_percent)
-    overshoot += "/" + FixedText(*c.requirements.max_overshoot_percent, 1);
+    overshoot += "/" + RequirementText(*c.requirements.max_overshoot_percent);
   std::string bandwidth = BandwidthText(a, spec.sweep);
-  if (c.requirements.min_bandwidth) bandwidth += "/" + FixedText(*c.requirements.min_bandwidth, 0);
+  if (c.requirements.min_bandwidth)
+    bandwidth += "/" + RequirementText(*c.requirements.min_bandwidth);
   std::string failed = a.reference.finite() && a.step.diverged == 0 ? "" : "diverged";
   for (const RequirementCheck& check : a.checks)
     if (!check.met) failed += (failed.empty() ? "" : ",") + check.name;
@@ -133,7 +141,7 @@ std::string TrackingText(double worst, double floor, double convergence, double 
       << "largest |d - d_c| at the reference's frequency)";
   if (!std::isnan(convergence)) {
     if (!s.str().empty()) s << "; ";
-    s << "within " << required << " % ";
+    s << "within " << RequirementText(required) << " % ";
     if (std::isinf(convergence))
       s << "NOT reached by every run";
     else if (convergence == 0.0)
@@ -183,9 +191,9 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
   if (!o.delay_source.empty())
     out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
   out << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
-         "reference scale; settling (2%) and overshoot: of "
-      << spec.step_test.ToString() << "; bandwidth = -3 dB of " << spec.sweep.ToString()
-      << "; a/b = achieved/required\n";
+         "reference scale; settling (2%) and overshoot: of a step column's own reference, of "
+      << spec.step_test.ToString() << " for the others; bandwidth = -3 dB of "
+      << spec.sweep.ToString() << "; a/b = achieved/required\n";
   if (result.variants.size() > 1) {
     out << "\nvariants searched (score = worst achieved/required ratio over the error, settling "
            "and bandwidth "
@@ -208,7 +216,7 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
   PrintRobustness(out, spec, winner);
 
   if (spec.baseline) {
-    const GainTable baseline = ReadGainTable(spec.baseline->file);
+    const GainTable baseline = ReadBaseline(spec);
     const Variant variant = spec.baseline->use_spec_variant ? spec.variant : baseline.variant;
     out << "\nbaseline " << spec.baseline->file.string() << " (" << VariantText(variant)
         << ", in this spec's setting):\n";
@@ -220,6 +228,51 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
       }
     }
   }
+}
+
+namespace {
+
+// "keep max |u_cmd| <= 10 V over the robust set (requirements.max_abs_u; least violating:
+// 12.34 V)" for the constraint `c` of column `name`.
+std::string ConstraintText(const TuningSpec& spec, const ConstraintCheck& c,
+                           const AggregateMetrics& m) {
+  const std::string over = " over the robust set (";
+  switch (c.kind) {
+    case ConstraintCheck::Kind::kMaxAbsU:
+      return "keep max |u_cmd| <= " + RequirementText(c.limit) + " V" + over +
+             "requirements.max_abs_u; least violating: " + FixedText(c.achieved, 2) + " V)";
+    case ConstraintCheck::Kind::kURange:
+      return "keep u_cmd in " + spec.u_range.text() + " V" + over +
+             "requirements.u_range; least violating: u_cmd in [" + FixedText(m.min_u_cmd, 2) +
+             ", " + FixedText(m.max_u_cmd, 2) + "] V)";
+    case ConstraintCheck::Kind::kOvershoot:
+      return "keep the overshoot <= " + RequirementText(c.limit) + " %" + over +
+             "max_overshoot_percent; least violating: " + FixedText(c.achieved, 2) + " %)";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string ColumnWithoutGainsText(const TuningSpec& spec, const ColumnOutcome& column,
+                                   bool interrupted) {
+  if (interrupted)
+    return "interrupted: column " + column.name + ": no feasible gains yet (" +
+           std::to_string(column.evaluations) + " evaluations)";
+  const std::string head = "infeasible: column " + column.name + ": no gains found that ";
+  if (column.evaluations == 0) return "infeasible: column " + column.name + ": no gains evaluated";
+  const AggregateMetrics& m = column.best.metrics;
+  if (m.diverged > 0)
+    return head + "keep every run bounded over the robust set (least violating: " +
+           std::to_string(m.diverged) + " of " + std::to_string(m.runs) + " runs diverged)";
+  const std::vector<ConstraintCheck> checks =
+      CheckConstraints(m, ConstraintsOfColumn(spec, spec.column(column.name)));
+  const auto binding = std::max_element(
+      checks.begin(), checks.end(),
+      [](const ConstraintCheck& a, const ConstraintCheck& b) { return a.violation < b.violation; });
+  if (binding->violation <= 0.0)
+    return head + "keep the nominal bandwidth sweep bounded (least violating: the sweep diverged)";
+  return head + ConstraintText(spec, *binding, m);
 }
 
 void PrintTuneTiming(std::ostream& out, const TuneResult& result) {

@@ -120,7 +120,7 @@ std::vector<ReferenceFeasibility> CheckFeasibility(const TuningSpec& spec,
 std::vector<std::optional<GainSet>> BaselineStarts(const TuningSpec& spec) {
   std::vector<std::optional<GainSet>> starts(spec.columns.size());
   if (spec.start != StartPoint::kBaseline) return starts;
-  const GainTable baseline = ReadGainTable(spec.baseline->file);
+  const GainTable baseline = ReadBaseline(spec);
   for (std::size_t c = 0; c < spec.columns.size(); ++c)
     for (const GainColumn& b : baseline.columns)
       if (b.name == spec.columns[c].name) starts[c] = b.gains;
@@ -152,9 +152,7 @@ Task MakeTask(const TuningSpec& spec, const ScenarioFactory& factory,
   t.run_variant = run_variant;
   t.probe = t.space.ToGains(t.space.center());
   if (start) t.start = t.space.FromGains(*start);
-  t.constraints.u_range = spec.u_range;
-  if (column.reference.kind == SignalKind::kStep)
-    t.constraints.max_overshoot_percent = column.requirements.max_overshoot_percent;
+  t.constraints = ConstraintsOfColumn(spec, column);
   t.whole = feasibility.included;
   t.active = FirstActiveSet(feasibility, spec.analysis, spec.robustness.include_nominal);
   if (column.objective.weights.bandwidth > 0.0)

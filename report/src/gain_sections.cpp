@@ -390,7 +390,7 @@ std::string RequirementTable(const VerifyResult& v) {
     const std::string unit = seconds ? "ms" : r.unit;
     rows.push_back(
         {HtmlEscape(r.column), HtmlEscape(r.requirement),
-         HtmlEscape(r.comparison) + " " + FormatScaled(r.required, scale, unit),
+         HtmlEscape(r.comparison) + " " + FormatScaled(r.required, scale, unit, kRequirementDigits),
          r.requirement == "min_bandwidth" && std::isinf(r.achieved) && r.achieved > 0
              ? "above the sweep"
              : FormatScaled(r.achieved, scale, unit),

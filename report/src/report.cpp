@@ -337,9 +337,10 @@ std::vector<Scenario> SimulateColumns(const ReportInputs& in, const ReportOption
                        column.reference.ToString());
     r.result = SimulateScenario(r.nominal, &r.trace);
     progress.Increment("column " + column.name);
+    // A step column's step is its own reference (as tune and verify measure it).
     r.step = r.nominal;
-    r.step.reference = step;
-    r.step.duration = DefaultDuration(step);
+    r.step.reference = column.reference.kind == SignalKind::kStep ? column.reference : step;
+    r.step.duration = DefaultDuration(r.step.reference);
     r.step_result = SimulateScenario(r.step, &r.step_trace);
     progress.Increment("column " + column.name + " step");
     for (const Signal& sine : ExpandSweep(sweep)) {

@@ -51,17 +51,18 @@ VerifyRow RowFrom(const std::string& column, const RequirementCheck& check) {
   return row;
 }
 
-// Display of one number in the text table: settling in ms, others in their unit.
-std::string Show(double value, const std::string& unit) {
+// Display of one number in the text table: settling in ms, others in their unit; with
+// `digits` significant digits (a requirement with all of its own, kRequirementDigits).
+std::string Show(double value, const std::string& unit, int digits = 4) {
   if (std::isnan(value)) return "n/a";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  char text[48];
+  char text[64];
   if (unit == "s")
-    std::snprintf(text, sizeof text, "%.4g ms", value * 1e3);
+    std::snprintf(text, sizeof text, "%.*g ms", digits, value * 1e3);
   else if (unit.empty())
-    std::snprintf(text, sizeof text, "%.4g", value);
+    std::snprintf(text, sizeof text, "%.*g", digits, value);
   else
-    std::snprintf(text, sizeof text, "%.4g %s", value, unit.c_str());
+    std::snprintf(text, sizeof text, "%.*g %s", digits, value, unit.c_str());
   return text;
 }
 
@@ -186,7 +187,8 @@ std::string VerifyTable(const VerifyResult& r) {
                 "requirement", "required", "achieved", "margin", "result", "plants meeting it");
   out << line;
   for (const VerifyRow& row : r.rows) {
-    const std::string required = row.comparison + " " + Show(row.required, row.unit);
+    const std::string required =
+        row.comparison + " " + Show(row.required, row.unit, kRequirementDigits);
     // An infinite bandwidth means the gain never fell below -3 dB within the sweep.
     const std::string achieved =
         row.requirement == "min_bandwidth" && std::isinf(row.achieved) && row.achieved > 0

@@ -53,7 +53,8 @@ struct ReportOptions {
   std::size_t max_points = 1600;  // per drawn series: smooth at 620 px, a few MB per report
   int threads = 0;                // RunBatch threads (0: all); the report does not depend on it
   // The step of the step responses and the sweep of the magnitude plots (docs/design.md,
-  // "Scenarios and metrics"); `report --spec` uses the spec's step test and sweep.
+  // "Scenarios and metrics"); `report --spec` uses the spec's step test and sweep. A step
+  // column's step response is of its own reference.
   std::string step = "step:height=5e-05";
   std::string sweep = "sweep:from=1,to=1000,points=16,amplitude=5e-05";
   ProgressOptions progress;  // stderr progress of the simulations and the drawing

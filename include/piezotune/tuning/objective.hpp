@@ -12,8 +12,9 @@
 // as the spec says (worst case or mean); a run that never settles or never converges
 // counts its whole run length.
 //   violation = max over runs of max|u_cmd| / U_max - 1     (feasible iff <= 0)
+//               (a range [u_min, u_max]: the volts u_cmd leaves it by / its half-width)
 //               and, for a column with a step reference and max_overshoot_percent P_max,
-//               max over runs of overshoot / P_max - 1 (overshoot - 1 % if P_max = 0)
+//               max over runs of overshoot / P_max - 1 (overshoot / 100 % if P_max = 0)
 // The hard constraint |u_cmd| <= U_max is left to the optimiser (never clamped). A
 // diverged run or a non-finite metric makes the point infeasible with violation
 // kDivergedViolation and cost kInfeasibleCost, never an exception.
@@ -131,6 +132,26 @@ struct ColumnConstraints {
   VoltageRange u_range = 10.0;  // u_min <= u_cmd <= u_max (+-U: max |u_cmd| <= U) [V]
   std::optional<double> max_overshoot_percent;  // step references only [%]
 };
+
+// A column's hard constraints as the spec sets them: the spec's u_range and, for a column
+// whose reference is a step, its max_overshoot_percent.
+ColumnConstraints ConstraintsOfColumn(const TuningSpec& spec, const SpecColumn& column);
+
+// One hard constraint on a set of runs: the runs' value against the limit, and its violation
+// normalised by the limit (<= 0: met), as the search weighs it (the header's formula).
+struct ConstraintCheck {
+  enum class Kind {
+    kMaxAbsU,    // max |u_cmd| <= U [V] (requirements.max_abs_u)
+    kURange,     // u_min <= u_cmd <= u_max (requirements.u_range); achieved: volts outside [V]
+    kOvershoot,  // worst overshoot <= max_overshoot_percent [%]
+  } kind;
+  double limit = 0.0, achieved = 0.0, violation = 0.0;
+};
+
+// The constraints that apply to aggregated runs with finite metrics: u_cmd's, then the
+// overshoot's when it is constrained and measured.
+std::vector<ConstraintCheck> CheckConstraints(const AggregateMetrics& metrics,
+                                              const ColumnConstraints& constraints);
 
 // Cost and violation of the runs [begin, end) of a batch, without the bandwidth term
 // (which needs the sweep): what Evaluate computes for the column's robust runs, and what

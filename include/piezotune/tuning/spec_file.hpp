@@ -42,13 +42,14 @@
 //    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V], or
 //                    {"u_range": [0, 10]},     u_min <= u_cmd <= u_max (default: saturation)
 //    "sweep": "sweep:from=1,to=1000,points=25,amplitude=5e-05",   bandwidth sweep
-//    "step_test": "step:height=5e-05,duration=0.1",               settling of every column
+//    "step_test": "step:height=5e-05,duration=0.1",   settling of every non-step column
 //    "baseline": {"file": "paper_table2.json", "variant": "table" | "spec"}}
 //
 // Column requirements: max_error_percent (steady-state error of the column's own
-// reference, worst case over the robust set), settling_time [s] (2% settling of the
-// step test with the column's gains), max_overshoot_percent (of that step; also a hard
-// constraint of the tuner on the column's own runs when its reference is a step),
+// reference, worst case over the robust set), settling_time [s] (2% settling with the
+// column's gains of its own reference when that is a step, else of the step test),
+// max_overshoot_percent (of that step; also a hard constraint of the tuner on the
+// column's own runs when its reference is a step),
 // min_bandwidth [Hz] (-3 dB point of the sweep with the column's gains), max_peaking_db
 // (the largest gain of that sweep over every plant, in dB) and
 // max_velocity_estimate_error_percent (steady-state RMS of x2_hat - (x_{k+1}-x_k)/Ts in %
@@ -67,6 +68,7 @@
 #include <vector>
 
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/sim/measurement.hpp"
 #include "piezotune/sim/signal.hpp"
@@ -264,6 +266,7 @@ std::string ToString(StartPoint v);
 struct BaselineSpec {
   std::filesystem::path file;     // resolved against the spec's folder
   std::string file_text;          // as written in the spec
+  std::filesystem::path folder;   // the spec's folder ("": the working folder)
   bool use_spec_variant = false;  // "spec": the spec's variant, "table": the table's
 };
 
@@ -291,7 +294,7 @@ struct TuningSpec {
   VoltageRange u_range =
       10.0;          // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
   Signal sweep;      // bandwidth sweep
-  Signal step_test;  // step for the settling of every column
+  Signal step_test;  // step for the settling of every column whose reference is not a step
   std::optional<BaselineSpec> baseline;
 
   // The variants `tune` searches: the candidates if searching, else `variant`.
@@ -311,6 +314,12 @@ struct TuningSpec {
 // model holds.
 std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model,
                             const std::string& model_file);
+
+// The spec's baseline table (spec.baseline set), its columns matched to the spec's by name.
+// Throws InputError naming /baseline/file when the file does not exist (the path as written,
+// and for a relative one the spec's folder it was looked for in) or when none of its columns
+// has the name of one of the spec's (both lists).
+GainTable ReadBaseline(const TuningSpec& spec);
 
 // Reads and validates; throws InputError "<file>: <JSON path>: <what>".
 TuningSpec ReadSpecFile(const std::filesystem::path& path);

@@ -32,6 +32,12 @@ std::string TrackingText(double worst_error_percent, double floor_percent, doubl
 std::string RobustSetText(const TuningSpec& spec, const ScenarioFactory& factory);
 // v with `digits` decimals; "-" for NaN, "inf" for infinity.
 std::string FixedText(double v, int digits);
+// The significant digits a requirement is printed with: every decimal a spec can hold in a
+// double (DBL_DIG), so that it reads back as the number the spec gave.
+inline constexpr int kRequirementDigits = 15;
+// A requirement as the spec wrote it, also in a scaled unit: 0.05 -> "0.05", 7.5e-3 s in ms
+// -> "7.5" (kRequirementDigits, no trailing zeros).
+std::string RequirementText(double v);
 
 // "lyapunov, n=none, observer paper, implicit N=1".
 std::string VariantText(const Variant& variant);
@@ -41,6 +47,12 @@ std::string VariantText(const Variant& variant);
 void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile& model,
                       const std::string& spec_path, const std::string& model_path,
                       const TuneResult& result, const TuneSummaryOptions& options);
+// Why a column has no gains: interrupted before it found feasible ones, or none found that
+// meet the hard constraint its least violating point violates most (CheckConstraints'
+// normalised violation: max |u_cmd|, the u_cmd range, or a step column's overshoot), with
+// that point's value and the limit; or runs that diverged.
+std::string ColumnWithoutGainsText(const TuningSpec& spec, const ColumnOutcome& column,
+                                   bool interrupted);
 // Wall time, evaluations and samples per second, per column (tune --time).
 void PrintTuneTiming(std::ostream& out, const TuneResult& result);
 // The plants whose feasibility bound exceeds U (a refused tune, "infeasible": "error").
