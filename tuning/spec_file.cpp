@@ -23,6 +23,8 @@ namespace {
 
 constexpr const char* kDefaultSweep = "sweep:from=1,to=1000,points=25,amplitude=5e-05";
 constexpr const char* kDefaultStepTest = "step:height=5e-05,duration=0.1";
+// Where the defaults a spec may leave out are described, for the lines that say so.
+constexpr const char* kDefaultsDoc = "docs/formats.md \"The default variant and search\"";
 
 template <typename E, std::size_t N>
 E Choose(const JsonView& view, const NameTable<E, N>& choices) {
@@ -172,10 +174,14 @@ void MeasurementFrom(const JsonView& m, TuningSpec& spec) {
 // The spec-wide variant, the candidates (each a patch of it) and whether to search them;
 // returns the spec-wide variant's JSON, which each column's variant patches.
 nlohmann::json VariantsFrom(const JsonView& root, TuningSpec& spec) {
-  nlohmann::json variant_json = nlohmann::json::object();
+  nlohmann::json variant_json = VariantToJson(spec.variant);
   if (auto v = root.find("variant")) {
     spec.variant = VariantFromJson(*v);
     variant_json = v->value();
+  } else {
+    spec.defaults_applied.push_back(std::string("variant: not in the spec; using the default "
+                                                "tuned variant (") +
+                                    kDefaultsDoc + "): " + variant_json.dump());
   }
   if (auto list = root.find("variant_candidates"))
     for (const JsonView& c : list->elements())
@@ -184,8 +190,10 @@ nlohmann::json VariantsFrom(const JsonView& root, TuningSpec& spec) {
   return variant_json;
 }
 
-SpecColumn ColumnFrom(const JsonView& r, const TuningSpec& spec,
-                      const nlohmann::json& variant_json) {
+// Column `index` of the spec; a step column of a spec without "variant" that gives none of
+// its own runs kDefaultStepVariant (said in spec.defaults_applied).
+SpecColumn ColumnFrom(const JsonView& r, std::size_t index, TuningSpec& spec,
+                      const nlohmann::json& variant_json, bool variant_given) {
   CheckUnknownKeys(r, {"name", "reference", "requirements", "objective", "variant"});
   SpecColumn c;
   c.name = r.string("name");
@@ -196,7 +204,15 @@ SpecColumn ColumnFrom(const JsonView& r, const TuningSpec& spec,
     c.objective = ObjectiveFrom(*o, spec.objective);
     c.objective_overridden = true;
   }
-  if (auto v = r.find("variant")) c.variant = PatchedVariant(variant_json, *v);
+  if (auto v = r.find("variant")) {
+    c.variant = PatchedVariant(variant_json, *v);
+  } else if (!variant_given && c.reference.kind == SignalKind::kStep) {
+    c.variant = kDefaultStepVariant;
+    spec.defaults_applied.push_back(
+        "references[" + std::to_string(index) + "].variant (step column " + c.name +
+        "): not in the spec; using the default step variant (" + kDefaultsDoc +
+        "): the default tuned variant with \"nominal_term\": \"none\"");
+  }
   return c;
 }
 
@@ -302,10 +318,16 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   const nlohmann::json variant_json = VariantsFrom(root, spec);
   if (auto o = root.find("objective")) spec.objective = ObjectiveFrom(*o, spec.objective);
   for (const JsonView& r : root.at("references").elements())
-    spec.columns.push_back(ColumnFrom(r, spec, variant_json));
+    spec.columns.push_back(
+        ColumnFrom(r, spec.columns.size(), spec, variant_json, root.has("variant")));
   if (auto rb = root.find("robustness")) spec.robustness = RobustnessFrom(*rb);
   if (auto b = root.find("bounds")) spec.bounds = BoundsFrom(*b);
-  if (auto a = root.find("algorithm")) spec.algorithm = SectionFrom(*a, AlgorithmSpec{});
+  if (auto a = root.find("algorithm"))
+    spec.algorithm = SectionFrom(*a, AlgorithmSpec{});
+  else
+    spec.defaults_applied.push_back(std::string("algorithm: not in the spec; using the default "
+                                                "search (") +
+                                    kDefaultsDoc + "): " + SectionToJson(spec.algorithm).dump());
   if (auto s = root.find("seed")) spec.seed = SeedFrom(*s);
   spec.u_range = spec.saturation;
   if (auto q = root.find("requirements")) spec.u_range = URangeFrom(*q, spec.saturation);

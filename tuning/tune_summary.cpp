@@ -190,6 +190,7 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
       << "; seed " << spec.seed << "\n";
   if (!o.delay_source.empty())
     out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
+  for (const std::string& line : spec.defaults_applied) out << line << "\n";
   out << "numbers: worst case over the robust set; error = steady-state max |x - xd| in % of the "
          "reference scale; settling (2%) and overshoot: of a step column's own reference, of "
       << spec.step_test.ToString() << " for the others; bandwidth = -3 dB of "

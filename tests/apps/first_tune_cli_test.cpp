@@ -1,7 +1,7 @@
-// A new user's first `tune` through the real binary, on a small spec of their own: a step
-// column is measured on its own step, requirements print with their own digits, and what
-// goes wrong is named: the hard constraint that binds, a missing baseline file, a baseline
-// of other columns.
+// A new user's first `tune` through the real binary, on a small spec of their own: the
+// defaults it applies are data/paper_spec.json's and are said, a step column is measured on
+// its own step, requirements print with their own digits, and what goes wrong is named:
+// the hard constraint that binds, a missing baseline file, a baseline of other columns.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -32,22 +32,17 @@ std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
 long Lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
 
 // The user's spec, cut down to tune in under a second with the default search: 20 um at
-// 20 Hz and a 20 um step on the nominal plant, short runs, no worst-case rounds, and
-// data/paper_spec.json's variants (the step column's without the nominal term).
+// 20 Hz and a 20 um step on the nominal plant, short runs, no worst-case rounds; no
+// "variant" and no "algorithm".
 nlohmann::json UserSpec() {
   return nlohmann::json::parse(R"({
     "schema": "piezotune.spec", "version": 1,
     "sample_time": 2e-4, "saturation": 10,
-    "variant": {"control_law": "lyapunov", "nominal_term": "reference",
-                "hysteresis_feedforward": true, "observer_model": "paper",
-                "discretization": "implicit", "delay_compensation": "aligned",
-                "compensated_delay": 0.5},
     "references": [
       {"name": "20Hz", "reference": "sine:amplitude=2e-05,frequency=20,duration=0.1",
        "requirements": {"max_error_percent": 0.05}},
       {"name": "step", "reference": "step:height=2e-05,duration=0.02",
-       "requirements": {"settling_time": 0.012345, "max_overshoot_percent": 5},
-       "variant": {"nominal_term": "none"}}
+       "requirements": {"settling_time": 0.012345, "max_overshoot_percent": 5}}
     ],
     "robustness": {"kind": "nominal"},
     "analysis": {"rounds": 0},
@@ -68,6 +63,55 @@ struct UserTune {
                         Quote(spec) + " --out " + Quote(out));
   }
 };
+
+TEST(FirstTuneCliTest, ASpecWithoutVariantOrAlgorithmTunesPaperSpecsAndSaysSo) {
+  UserTune run;
+  const auto r = run.Tune(UserSpec());
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::string doc = "(docs/formats.md \"The default variant and search\"): ";
+  EXPECT_THAT(r.out,
+              HasSubstr("\nvariant: not in the spec; using the default tuned variant " + doc +
+                        R"({"compensated_delay":0.5,"control_law":"lyapunov",)"
+                        R"("delay_compensation":"aligned","discretization":"implicit",)"
+                        R"("hysteresis_feedforward":true,"nominal_term":"reference",)"
+                        R"("observer_model":"paper","substeps":1})"
+                        "\n"));
+  EXPECT_THAT(r.out, HasSubstr("\nreferences[1].variant (step column step): not in the spec; "
+                               "using the default step variant " +
+                               doc +
+                               R"(the default tuned variant with "nominal_term": "none")"
+                               "\n"));
+  EXPECT_THAT(r.out, HasSubstr("\nalgorithm: not in the spec; using the default search " + doc +
+                               R"({"global":"cmaes","global_evaluations":1600,"local":"cobyla",)"
+                               R"("local_evaluations":150,"local_step":0.3,"population":0,)"
+                               R"("starts":8,"xtol":0.001})"
+                               "\n"));
+  // The defaults are paper_spec's: its spec-wide variant, its step column's and its search.
+  const TuningSpec paper = ReadSpecFile(DataFile("paper_spec.json"));
+  const GainTable table = ReadGainTable(run.out);
+  EXPECT_EQ(VariantToJson(table.variant), VariantToJson(paper.variant));
+  ASSERT_EQ(table.columns.size(), 2u);
+  EXPECT_FALSE(table.columns[0].variant.has_value());
+  ASSERT_TRUE(table.columns[1].variant.has_value());
+  EXPECT_EQ(VariantToJson(*table.columns[1].variant), VariantToJson(*paper.column("step").variant));
+  const nlohmann::json& algorithm = table.settings.at("spec").at("algorithm");
+  const nlohmann::json paper_algorithm = SpecToJson(paper).at("algorithm");
+  EXPECT_EQ(algorithm, paper_algorithm);
+  // The paper's law, asked for by name, tracks the 20 Hz sine tens of times worse (33 %
+  // against 0.71 % here).
+  UserTune paper_law;
+  nlohmann::json spec = UserSpec();
+  spec["variant"] = {{"control_law", "paper"}};
+  const auto p = paper_law.Tune(spec);
+  ASSERT_EQ(p.exit_code, 0) << p.out << p.err;
+  EXPECT_THAT(p.out, Not(HasSubstr("variant: not in the spec")));
+  const GainTable paper_table = ReadGainTable(paper_law.out);
+  EXPECT_EQ(VariantToJson(paper_table.variant), VariantToJson(Variant{}));
+  auto error = [](const GainTable& t) {
+    return t.columns[0].metrics.at("reference").at("worst_error_percent").get<double>();
+  };
+  EXPECT_GT(error(paper_table), 10.0 * error(table));
+}
 
 TEST(FirstTuneCliTest, AStepColumnIsMeasuredOnItsOwnStepAndRequirementsKeepTheirDigits) {
   UserTune run;
@@ -105,7 +149,7 @@ TEST(FirstTuneCliTest, NoFeasibleGainsNamesTheConstraintThatBindsWithItsLeastVio
   nlohmann::json spec = UserSpec();
   spec["algorithm"] = kTinySearch;
   spec["references"].erase(0);
-  spec["references"][0].erase("variant");
+  spec["references"][0]["variant"] = {{"nominal_term", "reference"}};
   auto r = overshoot.Tune(spec);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_THAT(r.out, ContainsRegex("\ninfeasible: column step: no gains found that keep the "

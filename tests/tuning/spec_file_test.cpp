@@ -126,6 +126,42 @@ TEST(SpecFileTest, TheImplicitObserverDefaultsToOneSubStepAndRoundTrips) {
   EXPECT_EQ(SpecFromJson(doc, "v.json").variant.substeps, Variant{}.substeps);
 }
 
+// A spec without "variant" and "algorithm" tunes data/paper_spec.json's, and its step
+// columns without a variant run paper_spec's step column's; each default is said once.
+TEST(SpecFileTest, WithoutVariantOrAlgorithmTheDefaultsArePaperSpecsAndAreSaid) {
+  const TuningSpec paper = ReadSpecFile(DataFile("paper_spec.json"));
+  EXPECT_TRUE(paper.defaults_applied.empty());
+  nlohmann::json doc = SmallSpecJson();
+  doc.erase("variant");
+  doc.erase("algorithm");
+  doc["references"].push_back({{"name", "own"},
+                               {"reference", "step:height=5e-05,duration=0.05"},
+                               {"variant", {{"observer_model", "model_based"}}}});
+  const TuningSpec spec = SpecFromJson(doc, "defaults.json");
+  EXPECT_EQ(VariantToJson(spec.variant), VariantToJson(paper.variant));
+  EXPECT_EQ(VariantToJson(kDefaultTunedVariant), VariantToJson(paper.variant));
+  EXPECT_FALSE(spec.columns[0].variant.has_value());  // the sine column: the spec-wide one
+  ASSERT_TRUE(spec.columns[1].variant.has_value());
+  EXPECT_EQ(VariantToJson(*spec.columns[1].variant), VariantToJson(*paper.column("step").variant));
+  // A step column's own variant is patched over the default tuned variant.
+  Variant own = kDefaultTunedVariant;
+  own.observer_model = ObserverModel::kModelBased;
+  EXPECT_EQ(VariantToJson(*spec.columns[2].variant), VariantToJson(own));
+  EXPECT_EQ(SpecToJson(spec).at("algorithm"), SpecToJson(paper).at("algorithm"));
+  ASSERT_EQ(spec.defaults_applied.size(), 3u);
+  EXPECT_THAT(spec.defaults_applied[0], StartsWith("variant: not in the spec; "));
+  EXPECT_THAT(spec.defaults_applied[1],
+              StartsWith("references[1].variant (step column step): not in the spec; "));
+  EXPECT_THAT(spec.defaults_applied[2], StartsWith("algorithm: not in the spec; "));
+  // A spec that gives a variant keeps its step columns on it: nothing is defaulted.
+  const TuningSpec given = SpecFromJson(SmallSpecJson(), "given.json");
+  EXPECT_TRUE(given.defaults_applied.empty());
+  EXPECT_FALSE(given.columns[1].variant.has_value());
+  // The paper's law is asked for by name; its other fields are the variant object's.
+  doc["variant"] = {{"control_law", "paper"}};
+  EXPECT_EQ(VariantToJson(SpecFromJson(doc, "paper.json").variant), VariantToJson(Variant{}));
+}
+
 struct BadSpecCase {
   const char* pointer;  // JSON pointer to change
   const char* value;    // new value as JSON text ("<remove>" to delete)

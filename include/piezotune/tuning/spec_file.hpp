@@ -8,7 +8,8 @@
 //                  (delay: one value or a list; every listed delay is in the robust set)
 //    "infeasible": "error" | "exclude",     plants whose feasibility bound exceeds U:
 //                  exit 1 / tune over the feasible part and record the excluded plants
-//    "variant": {...},                        as in gains.json (VariantFromJson)
+//    "variant": {...},                        as in gains.json (VariantFromJson); absent:
+//                                             kDefaultTunedVariant
 //    "variant_candidates": [{...}, ...],      optional: overrides of "variant" to search
 //    "search_variants": false,                tune all candidates and keep the best
 //    "references": [                          one gain-table column each
@@ -18,7 +19,9 @@
 //      {"name": "step", "reference": "step:height=5e-05,duration=0.1",
 //       "requirements": {"settling_time": 7.5e-3, "min_bandwidth": 72},
 //       "variant": {...}}],                   optional: this column's own variant, patched
-//                                             over "variant" (then no variant search)
+//                                             over "variant" (then no variant search); a
+//                                             step column without it in a spec without
+//                                             "variant": kDefaultStepVariant
 //    "robustness": {"kind": "box", "percent": 10, "parameters": ["a","b","dp","A","B","C"],
 //                   "samples": 16, "include_nominal": true, "noise_seeds": 1,
 //                   "corners": true},        box: all 2^p corners join the set (p <= 6: 64)
@@ -256,6 +259,28 @@ requires(std::is_same_v<std::remove_const_t<P>, AlgorithmSpec>&&...) void VisitF
   f("xtol", p.xtol...);
 }
 
+// The variant a spec without "variant" tunes (docs/formats.md "The default variant and
+// search"): data/paper_spec.json's, the winner of its variant search: the Lyapunov law with
+// the reference's nominal term and the hysteresis feed-forward, the paper observer
+// discretised implicitly, the feedback terms aligned with the reference half a sample back.
+// A spec that wants another form, the paper's own law among them, writes "variant".
+inline constexpr Variant kDefaultTunedVariant{.control_law = ControlLawForm::kLyapunov,
+                                              .nominal_term = NominalTerm::kReference,
+                                              .hysteresis_feedforward = true,
+                                              .observer_model = ObserverModel::kPaper,
+                                              .discretization = ObserverDiscretization::kImplicit,
+                                              .substeps = 1,
+                                              .delay_compensation = DelayCompensation::kAligned,
+                                              .compensated_delay = 0.5,
+                                              .harmonics = 0};
+// A step column's own variant in such a spec, when it gives none: the default without the
+// nominal term (through which the reference's jump rings the resonance), as paper_spec's.
+inline constexpr Variant kDefaultStepVariant = [] {
+  Variant v = kDefaultTunedVariant;
+  v.nominal_term = NominalTerm::kNone;
+  return v;
+}();
+
 // Where each column's search starts: the centre of the (log10) bounds, or the
 // baseline table's column of the same name (clamped into the bounds), which is then
 // evaluated first, seeds the global stage's first population (isres, crs2; DIRECT
@@ -281,14 +306,14 @@ struct TuningSpec {
   bool delays_given = false;     // the spec's file gave measurement.delay
   InfeasiblePolicy infeasible = InfeasiblePolicy::kError;
   AnalysisSpec analysis;
-  Variant variant;
+  Variant variant = kDefaultTunedVariant;
   std::vector<Variant> variant_candidates;  // empty: just `variant`
   bool search_variants = false;
   std::vector<SpecColumn> columns;
   RobustnessSpec robustness;
   ObjectiveSpec objective;
   GainBounds bounds;
-  AlgorithmSpec algorithm;
+  AlgorithmSpec algorithm;  // its defaults: data/paper_spec.json's search
   std::uint64_t seed = 1;
   StartPoint start = StartPoint::kCenter;
   VoltageRange u_range =
@@ -296,6 +321,9 @@ struct TuningSpec {
   Signal sweep;      // bandwidth sweep
   Signal step_test;  // step for the settling of every column whose reference is not a step
   std::optional<BaselineSpec> baseline;
+  // One line per default the reader chose that the user should know of (the variant, a step
+  // column's variant, the search): "variant: not in the spec; using ...". tune prints them.
+  std::vector<std::string> defaults_applied;
 
   // The variants `tune` searches: the candidates if searching, else `variant`.
   std::vector<Variant> variants_to_search() const;
