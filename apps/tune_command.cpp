@@ -1,9 +1,10 @@
 // piezotune tune: robust, voltage-limited gain tuning of every spec reference (one
 // gain-table column each), written as a gain table. Exit 0: tuned (the table says
-// whether the requirements are met), 1: infeasible (no gains keep |u| within the
-// limit), 2: bad input, 130: interrupted (the best feasible gains so far are written
-// beside the target as NAME.partial.json, for the columns that have some, with
-// "complete": false; the target itself is never replaced by an interrupted run).
+// whether the requirements are met), 1: infeasible (no gains meet the hard constraints:
+// |u| within the limit, a step column's overshoot), 2: bad input, 130: interrupted (the
+// best feasible gains so far are written beside the target as NAME.partial.json, for the
+// columns that have some, with "complete": false; the target itself is never replaced by
+// an interrupted run).
 #include <atomic>
 #include <filesystem>
 #include <iostream>
@@ -160,7 +161,8 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   c->footer(
       "Exit codes: 0 tuned (the table says which requirements are met), 1 infeasible (no gains "
       "keep "
-      "max |u_cmd| <= U; nothing written), 2 bad input, 130 interrupted by SIGINT (the best "
+      "max |u_cmd| <= U and a step column's overshoot within its limit; nothing written), 2 bad "
+      "input, 130 interrupted by SIGINT (the best "
       "feasible "
       "gains so far are written beside --out as NAME.partial.json, for the columns that have some, "
       "with "
