@@ -8,7 +8,8 @@
 //                  (delay: one value or a list; every listed delay is in the robust set)
 //    "infeasible": "error" | "exclude",     plants whose feasibility bound exceeds U:
 //                  exit 1 / tune over the feasible part and record the excluded plants
-//    "variant": {...},                        as in gains.json (VariantFromJson)
+//    "variant": {...},                        as in gains.json (VariantFromJson); absent:
+//                                             kDefaultTunedVariant
 //    "variant_candidates": [{...}, ...],      optional: overrides of "variant" to search
 //    "search_variants": false,                tune all candidates and keep the best
 //    "references": [                          one gain-table column each
@@ -18,7 +19,9 @@
 //      {"name": "step", "reference": "step:height=5e-05,duration=0.1",
 //       "requirements": {"settling_time": 7.5e-3, "min_bandwidth": 72},
 //       "variant": {...}}],                   optional: this column's own variant, patched
-//                                             over "variant" (then no variant search)
+//                                             over "variant" (then no variant search); a
+//                                             step column without it in a spec without
+//                                             "variant": kDefaultStepVariant
 //    "robustness": {"kind": "box", "percent": 10, "parameters": ["a","b","dp","A","B","C"],
 //                   "samples": 16, "include_nominal": true, "noise_seeds": 1,
 //                   "corners": true},        box: all 2^p corners join the set (p <= 6: 64)
@@ -42,13 +45,14 @@
 //    "requirements": {"max_abs_u": 10},       max |u_cmd| over every run [V], or
 //                    {"u_range": [0, 10]},     u_min <= u_cmd <= u_max (default: saturation)
 //    "sweep": "sweep:from=1,to=1000,points=25,amplitude=5e-05",   bandwidth sweep
-//    "step_test": "step:height=5e-05,duration=0.1",               settling of every column
+//    "step_test": "step:height=5e-05,duration=0.1",   settling of every non-step column
 //    "baseline": {"file": "paper_table2.json", "variant": "table" | "spec"}}
 //
 // Column requirements: max_error_percent (steady-state error of the column's own
-// reference, worst case over the robust set), settling_time [s] (2% settling of the
-// step test with the column's gains), max_overshoot_percent (of that step; also a hard
-// constraint of the tuner on the column's own runs when its reference is a step),
+// reference, worst case over the robust set), settling_time [s] (2% settling with the
+// column's gains of its own reference when that is a step, else of the step test),
+// max_overshoot_percent (of that step; also a hard constraint of the tuner on the
+// column's own runs when its reference is a step),
 // min_bandwidth [Hz] (-3 dB point of the sweep with the column's gains), max_peaking_db
 // (the largest gain of that sweep over every plant, in dB) and
 // max_velocity_estimate_error_percent (steady-state RMS of x2_hat - (x_{k+1}-x_k)/Ts in %
@@ -67,6 +71,7 @@
 #include <vector>
 
 #include "piezotune/control/gain_set.hpp"
+#include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/sim/measurement.hpp"
 #include "piezotune/sim/signal.hpp"
@@ -254,6 +259,28 @@ requires(std::is_same_v<std::remove_const_t<P>, AlgorithmSpec>&&...) void VisitF
   f("xtol", p.xtol...);
 }
 
+// The variant a spec without "variant" tunes (docs/formats.md "The default variant and
+// search"): data/paper_spec.json's, the winner of its variant search: the Lyapunov law with
+// the reference's nominal term and the hysteresis feed-forward, the paper observer
+// discretised implicitly, the feedback terms aligned with the reference half a sample back.
+// A spec that wants another form, the paper's own law among them, writes "variant".
+inline constexpr Variant kDefaultTunedVariant{.control_law = ControlLawForm::kLyapunov,
+                                              .nominal_term = NominalTerm::kReference,
+                                              .hysteresis_feedforward = true,
+                                              .observer_model = ObserverModel::kPaper,
+                                              .discretization = ObserverDiscretization::kImplicit,
+                                              .substeps = 1,
+                                              .delay_compensation = DelayCompensation::kAligned,
+                                              .compensated_delay = 0.5,
+                                              .harmonics = 0};
+// A step column's own variant in such a spec, when it gives none: the default without the
+// nominal term (through which the reference's jump rings the resonance), as paper_spec's.
+inline constexpr Variant kDefaultStepVariant = [] {
+  Variant v = kDefaultTunedVariant;
+  v.nominal_term = NominalTerm::kNone;
+  return v;
+}();
+
 // Where each column's search starts: the centre of the (log10) bounds, or the
 // baseline table's column of the same name (clamped into the bounds), which is then
 // evaluated first, seeds the global stage's first population (isres, crs2; DIRECT
@@ -264,6 +291,7 @@ std::string ToString(StartPoint v);
 struct BaselineSpec {
   std::filesystem::path file;     // resolved against the spec's folder
   std::string file_text;          // as written in the spec
+  std::filesystem::path folder;   // the spec's folder ("": the working folder)
   bool use_spec_variant = false;  // "spec": the spec's variant, "table": the table's
 };
 
@@ -278,21 +306,24 @@ struct TuningSpec {
   bool delays_given = false;     // the spec's file gave measurement.delay
   InfeasiblePolicy infeasible = InfeasiblePolicy::kError;
   AnalysisSpec analysis;
-  Variant variant;
+  Variant variant = kDefaultTunedVariant;
   std::vector<Variant> variant_candidates;  // empty: just `variant`
   bool search_variants = false;
   std::vector<SpecColumn> columns;
   RobustnessSpec robustness;
   ObjectiveSpec objective;
   GainBounds bounds;
-  AlgorithmSpec algorithm;
+  AlgorithmSpec algorithm;  // its defaults: data/paper_spec.json's search
   std::uint64_t seed = 1;
   StartPoint start = StartPoint::kCenter;
   VoltageRange u_range =
       10.0;          // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
   Signal sweep;      // bandwidth sweep
-  Signal step_test;  // step for the settling of every column
+  Signal step_test;  // step for the settling of every column whose reference is not a step
   std::optional<BaselineSpec> baseline;
+  // One line per default the reader chose that the user should know of (the variant, a step
+  // column's variant, the search): "variant: not in the spec; using ...". tune prints them.
+  std::vector<std::string> defaults_applied;
 
   // The variants `tune` searches: the candidates if searching, else `variant`.
   std::vector<Variant> variants_to_search() const;
@@ -311,6 +342,12 @@ struct TuningSpec {
 // model holds.
 std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model,
                             const std::string& model_file);
+
+// The spec's baseline table (spec.baseline set), its columns matched to the spec's by name.
+// Throws InputError naming /baseline/file when the file does not exist (the path as written,
+// and for a relative one the spec's folder it was looked for in) or when none of its columns
+// has the name of one of the spec's (both lists).
+GainTable ReadBaseline(const TuningSpec& spec);
 
 // Reads and validates; throws InputError "<file>: <JSON path>: <what>".
 TuningSpec ReadSpecFile(const std::filesystem::path& path);
