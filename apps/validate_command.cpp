@@ -1,5 +1,6 @@
 // piezotune validate: scores a model on a recorded CSV (free-run simulation and one-step
-// prediction: fit %, RMSE, max error) and prints the scores as JSON.
+// prediction: fit %, RMSE, max error) and prints the scores as JSON, with the sensor offset
+// fitted on the record first (as identify scores its held-out records) unless --refit none.
 #include <iostream>
 #include <optional>
 
@@ -17,7 +18,7 @@ namespace {
 
 struct ValidateOptions {
   std::string model, data;
-  std::vector<std::string> refit, intersample;
+  std::vector<std::string> refit{"offset"}, intersample;
   std::optional<int> delay;
   CsvOptions csv;
 };
@@ -25,13 +26,19 @@ struct ValidateOptions {
 int RunValidate(const ValidateOptions& o) {
   const ModelFile model = ReadModelForCommand(o.model, "validate");
   identification::ValidationOptions options;
+  options.refit_offset = false;    // as --refit says
+  std::vector<std::string> refit;  // as fitted: offset, h0 or none of them
   for (const std::string& name : o.refit) {
+    if (name == "none" && o.refit.size() > 1)
+      throw InputError("--refit: none fits nothing; give it alone, not with offset or h0");
+    if (name == "none") continue;
     if (name == "offset")
       options.refit_offset = true;
     else if (name == "h0")
       options.refit_h0 = true;
     else
-      throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0)");
+      throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0 or none)");
+    refit.push_back(name);
   }
   // The delay the identification chose, unless given.
   options.delay = 0;
@@ -50,7 +57,7 @@ int RunValidate(const ValidateOptions& o) {
   nlohmann::json out = identification::RecordFitToJson(fit);
   out.erase("role");
   out["model"] = o.model;
-  out["refit"] = o.refit;
+  out["refit"] = refit;
   std::cout << out.dump(2) << "\n";
   return 0;
 }
@@ -65,8 +72,10 @@ void RegisterValidate(CLI::App& root, CommandTable& table) {
   AddModelOption(*c, o->model);
   c->add_option("--data", o->data, "Recorded CSV (t, u, y)")->required();
   c->add_option("--refit", o->refit,
-                "Fit these record quantities first: offset, h0 (default: both 0)")
-      ->delimiter(',');
+                "Fit these record quantities first, the plant held: offset (the sensor's), h0, "
+                "or none (then both 0)")
+      ->delimiter(',')
+      ->capture_default_str();
   c->add_option("--input-delay", o->delay,
                 "Input delay [samples] (default: the model's fit_report, else 0)")
       ->check(CLI::Range(0, identification::kMaxInputDelay));

@@ -166,7 +166,9 @@ RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record
                      std::to_string(kMinRecordSamples) + " needed");
   RecordState state;
   state.delay = options.delay;
-  if (options.refit_offset || options.refit_h0) {
+  if (options.refit_offset && !options.refit_h0) {
+    state.offset = LeastSquaresOffset(parameters, state, record);  // linear: no solver needed
+  } else if (options.refit_h0) {
     const std::size_t plant_size = 6 + 2 * parameters.creep.size();
     std::vector<bool> free(plant_size + 2, false);
     free[plant_size] = options.refit_offset;

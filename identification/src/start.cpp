@@ -295,6 +295,15 @@ Start AutomaticStart(std::span<const Record> records, const IdentificationOption
   return start;
 }
 
+double LeastSquaresOffset(const PlantParameters& parameters, RecordState state,
+                          const Record& record) {
+  state.offset = 0.0;
+  const std::vector<double> y_hat = SimulateRecord(parameters, state, record);
+  double sum = 0.0;
+  for (std::size_t k = record.scored_from; k < y_hat.size(); ++k) sum += record.y[k] - y_hat[k];
+  return sum / static_cast<double>(record.scored_size());
+}
+
 Start GivenStart(std::span<const Record> records, const PlantParameters& initial,
                  const std::vector<bool>& free) {
   Start start;
@@ -303,13 +312,7 @@ Start GivenStart(std::span<const Record> records, const PlantParameters& initial
   const std::size_t plant_size = 6 + 2 * initial.creep.size();
   for (std::size_t r = 0; r < records.size(); ++r) {
     RecordState s;
-    if (free[plant_size + 2 * r]) {
-      const std::vector<double> y_hat = SimulateRecord(initial, s, records[r]);
-      double sum = 0.0;
-      for (std::size_t k = records[r].scored_from; k < y_hat.size(); ++k)
-        sum += records[r].y[k] - y_hat[k];
-      s.offset = sum / static_cast<double>(records[r].scored_size());
-    }
+    if (free[plant_size + 2 * r]) s.offset = LeastSquaresOffset(initial, s, records[r]);
     start.states.push_back(s);
   }
   return start;

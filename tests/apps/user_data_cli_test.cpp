@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -85,6 +87,58 @@ TEST(UserDataCliTest, AHeaderWithoutUnitsIsRefusedByEveryCommandThatReadsRecords
       "simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
       " --reference csv:" + reference.string() + " --time-unit s --output-unit um");
   EXPECT_EQ(simulated.exit_code, 0) << simulated.err;
+}
+
+// A bundled record (t_s,u_V,y_m) as a lab writes it: a sample counter, the output in um
+// plus the sensor's offset under `output_name`, the time in ms, then the voltage.
+void WriteLabRecord(const std::string& bundled, const fs::path& out, const std::string& output_name,
+                    double offset_um) {
+  std::istringstream in(ReadText(bundled));
+  std::string line, text = "sample," + output_name + ",time_ms,voltage_V\n";
+  std::getline(in, line);
+  double t = 0.0, u = 0.0, y = 0.0;
+  char row[128];
+  for (long k = 0;
+       std::getline(in, line) && std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &u, &y) == 3; ++k) {
+    std::snprintf(row, sizeof row, "%ld,%.9g,%.9g,%.9g\n", k, y * 1e6 + offset_um, t * 1e3, u);
+    text += row;
+  }
+  WriteText(out, text);
+}
+
+// A sensor with an offset: validate fits it first, as identify does for a held-out record,
+// and scores the record as identify does; --refit none scores it as read.
+TEST(UserDataCliTest, ValidateFitsTheSensorOffsetAndScoresARecordAsIdentifyDoes) {
+  TempDir dir;
+  const fs::path held_out = dir / "held_out.csv";
+  constexpr double kOffsetUm = 25.0;
+  WriteLabRecord(DataFile("heldout_sine_7V_0.5Hz.csv"), held_out, "position_um", kOffsetUm);
+  const fs::path model = dir / "m.json";
+  const auto identified =
+      RunPiezotune("identify --structure hysteresis --data " + Quote(DataFile("sine_10V_1Hz.csv")) +
+                   " --validate " + Quote(held_out) + " --out " + Quote(model));
+  ASSERT_EQ(identified.exit_code, 0) << identified.err;
+  const nlohmann::json scored =
+      nlohmann::json::parse(ReadText(model)).at("fit_report").at("records").at(1);
+  const double identify_fit = scored.at("simulation").at("fit_percent").get<double>();
+  ASSERT_GT(identify_fit, 99.0);
+
+  const auto v = RunPiezotune("validate --model " + Quote(model) + " --data " + Quote(held_out));
+  ASSERT_EQ(v.exit_code, 0) << v.err;
+  const nlohmann::json fitted = nlohmann::json::parse(v.out);
+  EXPECT_EQ(fitted.at("refit"), (nlohmann::json{"offset"}));
+  // The offset to within the quantiser's 50 nm step.
+  EXPECT_NEAR(fitted.at("offset_m").get<double>(), kOffsetUm * 1e-6, 50e-9);
+  // identify also fits h0 on a held-out record; the offset is what matters.
+  EXPECT_NEAR(fitted.at("simulation").at("fit_percent").get<double>(), identify_fit, 0.1);
+
+  const auto none = RunPiezotune("validate --model " + Quote(model) + " --data " + Quote(held_out) +
+                                 " --refit none");
+  ASSERT_EQ(none.exit_code, 0) << none.err;
+  const nlohmann::json as_read = nlohmann::json::parse(none.out);
+  EXPECT_EQ(as_read.at("offset_m").get<double>(), 0.0);
+  EXPECT_EQ(as_read.at("refit"), nlohmann::json::array());
+  EXPECT_LT(as_read.at("simulation").at("fit_percent").get<double>(), 50.0);
 }
 
 TEST(UserDataCliTest, TheModelKeepsTheColumnsUnitsAndInputDelayItWasIdentifiedWith) {

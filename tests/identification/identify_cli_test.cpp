@@ -95,7 +95,12 @@ TEST(IdentifyCliTest, ValidatePrintsScoresAsJson) {
   EXPECT_GT(j["simulation"]["rmse_m"].get<double>(), 0.0);
   EXPECT_GT(j["simulation"]["max_error_m"].get<double>(), j["simulation"]["rmse_m"].get<double>());
   EXPECT_TRUE(j["one_step_prediction"].contains("fit_percent"));
-  EXPECT_EQ(j["offset_m"].get<double>(), 0.0);  // no --refit
+  EXPECT_EQ(j["refit"], (nlohmann::json{"offset"}));  // the default: the sensor's offset fitted
+  const auto none = nlohmann::json::parse(
+      RunPiezotune("validate --model " + model.string() + " --data " + kHeldOut + " --refit none")
+          .out);
+  EXPECT_EQ(none["offset_m"].get<double>(), 0.0);
+  EXPECT_EQ(none["refit"], nlohmann::json::array());
   const auto refit =
       nlohmann::json::parse(RunPiezotune("validate --model " + model.string() + " --data " +
                                          kHeldOut + " --refit offset,h0")
@@ -150,7 +155,12 @@ TEST(IdentifyCliTest, BadInputExitsWith2AndWritesNothing) {
   const auto v = RunPiezotune("validate --model " + DataFile("paper_model.json") + " --data " +
                               kSlow + " --refit gain");
   EXPECT_EQ(v.exit_code, 2);
-  EXPECT_THAT(v.err, HasSubstr("--refit: unknown quantity 'gain'"));
+  EXPECT_THAT(v.err, HasSubstr("--refit: unknown quantity 'gain' (expected offset, h0 or none)\n"));
+  const auto mixed = RunPiezotune("validate --model " + DataFile("paper_model.json") + " --data " +
+                                  kSlow + " --refit none,offset");
+  EXPECT_EQ(mixed.exit_code, 2);
+  EXPECT_THAT(mixed.err,
+              HasSubstr("--refit: none fits nothing; give it alone, not with offset or h0\n"));
 }
 
 // --intersample per record, recorded in model.json's sources; generate makes

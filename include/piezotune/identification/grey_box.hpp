@@ -156,12 +156,14 @@ IdentificationResult Identify(std::span<const Record> fit, std::span<const Recor
                               const IdentificationOptions& options);
 
 struct ValidationOptions {
-  bool refit_offset = false;  // fit the output offset on the record (else 0)
-  bool refit_h0 = false;      // fit the initial Bouc-Wen state (else 0)
-  int delay = 0;              // input delay [samples]
+  bool refit_offset = true;  // fit the output (the sensor's) offset on the record (else 0)
+  bool refit_h0 = false;     // fit the initial Bouc-Wen state (else 0)
+  int delay = 0;             // input delay [samples]
 };
 
-// Scores a model on one record: free-run simulation and one-step prediction.
+// Scores a model on one record: free-run simulation and one-step prediction, the plant
+// held. The offset alone is fitted exactly (the mean of y - x over the record: the output
+// is linear in it); with h0, both by the output-error fit.
 RecordFit ValidateRecord(const PlantParameters& parameters, const Record& record,
                          const ValidationOptions& options);
 

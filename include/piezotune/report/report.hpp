@@ -11,7 +11,7 @@
 //    and its loop y against u, measured and modelled. The simulation is the model's
 //    free run on the record's input (SimulateScenario, LoopMode::kOpenLoop, from rest),
 //    plus the constant output offset that fits the record best (least squares), as
-//    `validate --refit offset` scores it; the offset is stated.
+//    `validate` scores it (its default, --refit offset); the offset is stated.
 //  - Gain table: gains, variant, Ts, U; per column, the closed loop on the model
 //    (ScenarioForColumn): tracking xd and x, the error, the command and applied voltage
 //    with the +-U lines, the observer's estimates against the true x and x'; the step

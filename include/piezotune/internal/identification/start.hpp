@@ -26,7 +26,13 @@ double Spread(const std::vector<double>& y);
 // hysteresis and offsets by variable projection on a (B, C) grid, creep a decade apart.
 Start AutomaticStart(std::span<const Record> records, const IdentificationOptions& o,
                      const std::vector<bool>& free);
-// The start from --model, offsets from the free run.
+// The output offset that fits `record` best with the plant, h0 and the delay of `state`
+// held (its offset ignored): the mean of y - x over the scored samples [m], exact, as the
+// output is linear in it.
+double LeastSquaresOffset(const PlantParameters& parameters, RecordState state,
+                          const Record& record);
+
+// The start from --model, offsets from the free run (LeastSquaresOffset, delay 0, h0 0).
 Start GivenStart(std::span<const Record> records, const PlantParameters& initial,
                  const std::vector<bool>& free);
 
