@@ -264,6 +264,20 @@ std::string ArmaxLines(const ArmaxResult& a) {
   return out;
 }
 
+// "the output column was read as "y" in nm (a.csv): is the unit right?", naming each
+// fitting record's output column and the length unit it was read in.
+std::string OutputUnitQuestion(const IdentificationResult& r) {
+  std::vector<std::string> read;
+  for (const RecordFit& f : r.records)
+    if (!f.held_out)
+      read.push_back("\"" + f.output_column + "\" in " + f.output_unit + " (" + f.file + ")");
+  std::string list;
+  for (std::size_t i = 0; i < read.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == read.size() ? " and " : ", ") + read[i];
+  return read.size() == 1 ? "the output column was read as " + list + ": is the unit right?"
+                          : "the output columns were read as " + list + ": are the units right?";
+}
+
 }  // namespace
 
 std::string FormatFitReport(const IdentificationResult& r) {
@@ -276,6 +290,7 @@ std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
   // Ranges of piezo actuators (stacks, benders, cantilevers): wide enough for any real
   // one, narrow enough to catch data read in the wrong unit (a factor 1e3 or 1e6).
   constexpr double kMinGain = 1e-10, kMaxGain = 1e-3;          // dp [m/V]
+  constexpr double kMinRange = 1e-6, kMaxRange = 1e-3;         // dp * max |U| [m]
   constexpr double kMinResonance = 10.0, kMaxResonance = 1e6;  // [Hz]
   constexpr double kMaxDamping = 2.0;                          // zeta [-]
   constexpr double kMinFitPercent = 50.0;                      // free-run fit [%]
@@ -283,11 +298,17 @@ std::vector<std::string> PlausibilityWarnings(const IdentificationResult& r) {
   const PlantParameters& q = r.parameters;
   const double resonance = q.natural_frequency() / (2.0 * std::numbers::pi);  // [Hz]
   const double damping = q.damping_ratio();
+  const double range = q.dp * q.U.scale();  // the static deflection at the amplifier's limit
   if (!(q.dp >= kMinGain && q.dp <= kMaxGain))
     out.push_back("dp = " + Format("%.3g", q.dp) +
                   " m/V is outside the range of piezo actuators (" + Format("%.0e", kMinGain) +
-                  ".." + Format("%.0e", kMaxGain) +
-                  " m/V): check the output unit of the records (--output-unit)");
+                  ".." + Format("%.0e", kMaxGain) + " m/V); " + OutputUnitQuestion(r));
+  else if (!(range >= kMinRange && range <= kMaxRange))
+    out.push_back("the identified range dp*U = " + Length(range) +
+                  " (dp = " + Format("%.3g", q.dp) + " m/V, U = " + Format("%g", q.U.scale()) +
+                  " V) is outside " + Format("%g um", kMinRange * 1e6) + ".." +
+                  Format("%g mm", kMaxRange * 1e3) + ", the range of piezo actuators; " +
+                  OutputUnitQuestion(r));
   // a and b held: by the structure or --fix, or because identify found them not
   // identifiable (its note says why, e.g. a resonance above every record's Nyquist
   // frequency, which the identifiability test already checks).

@@ -142,6 +142,8 @@ namespace {
 RecordFit FitOfRecord(const Record& record) {
   RecordFit f;
   f.file = record.file;
+  f.output_column = record.output_column;
+  f.output_unit = record.output_unit;
   f.samples = record.size();
   f.sample_time = record.sample_time;
   return f;

@@ -106,6 +106,31 @@ void WriteLabRecord(const std::string& bundled, const fs::path& out, const std::
   WriteText(out, text);
 }
 
+// Data in um declared as nm: dp = 6.8e-9 m/V is inside the range of piezo gains, but no
+// piezo actuator moves 68 nm over its amplifier's range. The warning names the unit.
+TEST(UserDataCliTest, ALengthUnitSlipIsNamedWithTheUnitTheOutputWasReadIn) {
+  TempDir dir;
+  const fs::path lab = dir / "lab.csv";
+  WriteLabRecord(DataFile("sine_10V_1Hz.csv"), lab, "position", 0.0);
+  const fs::path model = dir / "nm.json";
+  const auto slip = RunPiezotune("identify --structure hysteresis --data " + Quote(lab) +
+                                 " --output-unit nm --out " + Quote(model));
+  ASSERT_EQ(slip.exit_code, 0) << slip.err;
+  const std::string warning =
+      "the identified range dp*U = 68 nm (dp = 6.8e-09 m/V, U = 10 V) is outside 1 um..1 mm, "
+      "the range of piezo actuators; the output column was read as \"position\" in nm (" +
+      lab.string() + "): is the unit right?";
+  EXPECT_THAT(slip.err, ::testing::StartsWith("piezotune identify: warning: " + warning + "\n"));
+  const nlohmann::json doc = nlohmann::json::parse(ReadText(model));
+  EXPECT_THAT(doc.at("warnings").get<std::vector<std::string>>(), ::testing::Contains(warning));
+
+  // Read in um, the same record is a plausible actuator.
+  const auto right = RunPiezotune("identify --structure hysteresis --data " + Quote(lab) +
+                                  " --output-unit um --out " + Quote(dir / "um.json"));
+  ASSERT_EQ(right.exit_code, 0) << right.err;
+  EXPECT_THAT(right.err, Not(HasSubstr("dp*U")));
+}
+
 // A sensor with an offset: validate fits it first, as identify does for a held-out record,
 // and scores the record as identify does; --refit none scores it as read.
 TEST(UserDataCliTest, ValidateFitsTheSensorOffsetAndScoresARecordAsIdentifyDoes) {

@@ -37,10 +37,12 @@ std::string FormatFitReport(const IdentificationResult& result);
 
 // What a control engineer must be told about a result before trusting it, one sentence
 // each: a fitted value outside the range of piezo actuators (dp outside 0.1 nm/V..1 mm/V,
-// a resonance outside 10 Hz..1 MHz, a damping ratio above 2), a and b held at their start
-// values (the resonance is assumed, not measured; with the identifiability note, e.g. a
-// resonance above every record's Nyquist frequency), and a free-run fit below 50 % on a
-// fitting record. Empty for a plausible, fully identified model.
+// else the static range dp*max|U| outside 1 um..1 mm, both naming each fitting record's
+// output column and the length unit it was read in; a resonance outside 10 Hz..1 MHz; a
+// damping ratio above 2), a and b held at their start values (the resonance is assumed,
+// not measured; with the identifiability note, e.g. a resonance above every record's
+// Nyquist frequency), and a free-run fit below 50 % on a fitting record. Empty for a
+// plausible, fully identified model.
 std::vector<std::string> PlausibilityWarnings(const IdentificationResult& result);
 
 // model.json content of a result: parameters, covariance, fit report, sources, the input

@@ -110,6 +110,7 @@ struct ParameterEstimate {
 
 struct RecordFit {
   std::string file;
+  std::string output_column, output_unit;  // as read (Record's): "position", "nm"
   bool held_out = false;
   std::size_t samples = 0;
   double sample_time = 0.0;  // [s]
