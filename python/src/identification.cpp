@@ -55,9 +55,7 @@ Record ToRecord(const py::handle& item, std::size_t index, const CsvOptions& csv
 
 // The records to fit and the held-out ones, each with its checksum.
 identification::IdentifyRecords ToRecords(const py::list& data, const py::list& validate,
-                                          bool resample) {
-  CsvOptions csv;
-  csv.resample = resample;
+                                          const CsvOptions& csv) {
   identification::IdentifyRecords records;
   std::size_t index = 0;
   for (const auto& [items, set] :
@@ -78,7 +76,19 @@ struct Identification {
 Identification Identify(const py::list& data, const py::list& validate,
                         const std::string& structure, const std::string& armax,
                         const py::object& initial, const std::vector<std::string>& fixed, int creep,
-                        int max_delay, int threads, bool resample, const py::object& intersample) {
+                        int max_delay, int threads, const py::object& intersample, bool resample,
+                        const std::string& time_column, const std::string& input_column,
+                        const std::string& output_column, const std::string& time_unit,
+                        const std::string& input_unit, const std::string& output_unit) {
+  // The CSV reader's options, named as identify()'s arguments (and as the library's messages).
+  CsvOptions csv;
+  csv.time_column = time_column;
+  csv.input_column = input_column;
+  csv.output_column = output_column;
+  csv.time_unit = time_unit;
+  csv.input_unit = input_unit;
+  csv.output_unit = output_unit;
+  csv.resample = resample;
   identification::IdentificationOptions options =
       identification::ToIdentificationOptions({structure, armax, fixed, creep, max_delay, threads});
   std::optional<SourceFile> initial_source;
@@ -87,7 +97,7 @@ Identification Identify(const py::list& data, const py::list& validate,
     options.initial = start.file.parameters;
     initial_source = SourceFile{start.name, start.sha256, {}, ""};
   }
-  identification::IdentifyRecords records = ToRecords(data, validate, resample);
+  identification::IdentifyRecords records = ToRecords(data, validate, csv);
   const std::vector<SourceFile> sources = identification::IdentifySources(
       records,
       py::isinstance<py::str>(intersample)
@@ -117,13 +127,17 @@ void DefineIdentification(py::module_& m) {
         py::arg("structure") = "joint", py::arg("armax") = "2,2,2,1",
         py::arg("initial") = py::none(), py::arg("fixed") = std::vector<std::string>{},
         py::arg("creep") = 0, py::arg("max_delay") = 0, py::arg("threads") = 0,
-        py::arg("resample") = false, py::arg("intersample") = "zoh",
+        py::arg("intersample") = "zoh", py::arg("resample") = false, py::arg("time_column") = "",
+        py::arg("input_column") = "", py::arg("output_column") = "", py::arg("time_unit") = "",
+        py::arg("input_unit") = "", py::arg("output_unit") = "",
         "Fits the plant (as `piezotune identify`) to records, each a CSV path, a dict {t, u, y} or "
-        "a tuple "
-        "(t, u, y) of arrays in SI units (s, V, m); `validate`: held-out records. `intersample`: "
-        "'zoh' or "
-        "'foh' for all records, or a list with one per record (data, then validate). Returns an "
-        "Identification (model, report).");
+        "a tuple (t, u, y) of arrays in SI units (s, V, m); `validate`: held-out records. "
+        "`intersample`: 'zoh' or 'foh' for all records, or a list with one per record (data, then "
+        "validate). The CSV files' columns and units, as identify's --time-col ... --output-unit: "
+        "`time_column`, `input_column`, `output_column` (the header's name; default: found by "
+        "name), `time_unit` (s, ms, us, ns), `input_unit` (V, mV, kV), `output_unit` (m, mm, um, "
+        "nm), each needed when the header gives no unit. Returns an Identification (model, "
+        "report).");
 }
 
 }  // namespace piezotune::python

@@ -66,6 +66,62 @@ def test_identify_errors_name_the_field_the_command_line_its_flag(binary, tmp_pa
     assert stderr.startswith("piezotune identify: error: --fix: unknown parameter 'alpha' (expected some of a, b, dp")
 
 
+def write_lab_record(path, header, t, u, y_um):
+    """A lab's CSV: a sample counter, the output, the time in ms, the voltage (header's order)."""
+    with open(path, "w") as f:
+        f.write(",".join(header) + "\n")
+        for k in range(len(t)):
+            f.write("%d,%.9g,%.9g,%.9g\n" % (k, y_um[k], t[k] * 1e3, u[k]))
+    return path
+
+
+def test_identify_takes_the_command_lines_columns_and_units(binary, tmp_path):
+    t, u, y = columns(RECORDS[1])
+    lab = write_lab_record(tmp_path / "lab.csv", ["sample", "pos", "time_ms", "voltage_V"], t, u, y * 1e6)
+    with pytest.raises(pt.InputError) as error:
+        pt.identify([lab], structure="hysteresis", output_column="pos")
+    assert str(error.value) == ("%s: line 1: column 'pos' (output) has no unit: write it in the header, as pos_um "
+                                "or 'pos [um]', or give output_unit" % lab)
+    fit = pt.identify([lab], structure="hysteresis", output_column="pos", output_unit="um")
+    out = tmp_path / "m.json"
+    run_cli(binary, "identify", "--data", lab, "--structure", "hysteresis", "--output-col", "pos", "--output-unit",
+            "um", "--out", out)
+    assert json.loads(out.read_text())["parameters"] == fit.model.parameters
+    source = fit.model.to_dict()["sources"][0]["columns"]
+    assert source["output"] == {"name": "pos", "unit": "um"} and source["time"] == {"name": "time_ms", "unit": "ms"}
+
+    # The same file read in nm: dp is still in the range of piezo gains, dp*U is not.
+    slip = pt.identify([lab], structure="hysteresis", output_column="pos", output_unit="nm")
+    assert ("the identified range dp*U = 68 nm (dp = 6.8e-09 m/V, U = 10 V) is outside 1 um..1 mm, the range of "
+            "piezo actuators; the output column was read as \"pos\" in nm (%s): is the unit right?" % lab
+            ) in slip.model.warnings
+
+
+def test_identify_names_every_missing_unit_at_once(binary, tmp_path):
+    t, u, y = columns(RECORDS[1])
+    bare = write_lab_record(tmp_path / "bare.csv", ["sample", "y", "t", "u"], t, u, y * 1e6)
+    with pytest.raises(pt.InputError) as error:
+        pt.identify([bare])
+    assert str(error.value) == ("%s: line 1: columns 't' (time), 'u' (input) and 'y' (output) have no unit: write "
+                                "them in the header, as t_ms, u_mV and y_um, or give time_unit, input_unit and "
+                                "output_unit" % bare)
+    with pytest.raises(pt.InputError) as error:
+        pt.identify([bare], time_unit="ms")
+    assert str(error.value).endswith("columns 'u' (input) and 'y' (output) have no unit: write them in the header, as "
+                                     "u_mV and y_um, or give input_unit and output_unit")
+    # The command line says the same with its flags.
+    code, _, stderr = run_cli(binary, "identify", "--data", bare, "--out", tmp_path / "m.json", check=False)
+    assert code == 2
+    assert stderr == ("piezotune identify: error: %s: line 1: columns 't' (time), 'u' (input) and 'y' (output) have "
+                      "no unit: write them in the header, as t_ms, u_mV and y_um, or give --time-unit, --input-unit "
+                      "and --output-unit\n" % bare)
+    assert pt.identify([bare], structure="hysteresis", time_unit="ms", input_unit="V", output_unit="um").usable
+    # Arrays are in s, V and m: a unit for them is a mistake, not a conversion.
+    with pytest.raises(pt.InputError, match=r"^record 0: time_unit 'ms' is for the columns of a CSV file; arrays are "
+                                            r"in s, V and m$"):
+        pt.identify([(t, u, y)], time_unit="ms")
+
+
 @pytest.fixture(scope="module")
 def model():
     return pt.Model.read(DATA / "paper_model.json")

@@ -183,6 +183,7 @@ std::vector<int> PickColumns(const std::string& file, const Header& header,
     slot_of_field[pick.index] = static_cast<int>(table.picks.size());
     table.picks.push_back(std::move(pick));
   }
+  RequireUnits(file, specs, table.picks);
   table.columns.resize(specs.size());
   return slot_of_field;
 }
@@ -372,6 +373,19 @@ void NameSiColumns(Record& r, const char* time, const char* input, const char* o
   r.output_unit = "m";
 }
 
+// Samples in memory have no header and are in SI units: a column or unit is for a file.
+void RequireNoColumnOptions(const std::string& name, const CsvOptions& options) {
+  for (const auto& [field, value] :
+       {std::pair{"time_column", &options.time_column},
+        std::pair{"input_column", &options.input_column},
+        std::pair{"output_column", &options.output_column},
+        std::pair{"time_unit", &options.time_unit}, std::pair{"input_unit", &options.input_unit},
+        std::pair{"output_unit", &options.output_unit}})
+    if (!value->empty())
+      Fail(name, std::string(field) + " '" + *value +
+                     "' is for the columns of a CSV file; arrays are in s, V and m");
+}
+
 void CheckJitterTolerance(const std::string& file, const CsvOptions& options) {
   if (!(options.jitter_tolerance >= 0.0))
     Fail(file, "jitter_tolerance " + Short(options.jitter_tolerance) + " must be >= 0");
@@ -407,6 +421,7 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options) 
 Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u,
                          std::vector<double> y, const CsvOptions& options) {
   CheckJitterTolerance(name, options);
+  RequireNoColumnOptions(name, options);
   if (u.size() != t.size() || y.size() != t.size())
     Fail(name, "t, u and y have " + std::to_string(t.size()) + ", " + std::to_string(u.size()) +
                    " and " + std::to_string(y.size()) + " samples; they must be equal");

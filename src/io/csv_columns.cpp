@@ -18,10 +18,10 @@ constexpr std::size_t kMaxCellEcho = 40;  // chars of a bad cell quoted back
 // ---- messages -------------------------------------------------------------------------
 
 [[noreturn]] void Fail(const std::string& file, const std::string& what) {
-  throw InputError(file + ": " + what);
+  throw InputError(file, "", what);
 }
 [[noreturn]] void Fail(const std::string& file, std::uint64_t line, const std::string& what) {
-  throw InputError(file + ": line " + std::to_string(line) + ": " + what);
+  throw InputError(file, "line " + std::to_string(line), what);
 }
 
 // Compact number for messages ("0.005", "1.2e-05").
@@ -134,9 +134,9 @@ std::string NameList(std::span<const std::string_view> names) {
   return out;
 }
 
-// "--time-unit" for messages.
+// The CsvOptions field that gives a column or its unit, for messages: "time_unit".
 std::string Option(const ColumnSpec& spec, std::string_view field) {
-  return "--" + std::string(spec.option) + "-" + std::string(field);
+  return std::string(spec.option) + "_" + std::string(field);
 }
 
 std::string HeaderList(const Header& header) {
@@ -178,7 +178,8 @@ Header ParseHeader(const std::string& file, std::string_view line) {
 }
 
 // The unit of column `index` from its name's unit (`parts`, views into the lower-case
-// name) and the option's unit. A column with neither is an error: units are never guessed.
+// name) and the option's unit; nullptr when it has neither (units are never guessed: the
+// caller names every such column at once, FailMissingUnits).
 const Unit* ResolveUnit(const std::string& file, const ColumnSpec& spec, const Header& header,
                         std::size_t index, const NameParts& parts) {
   const std::string& column = header.names[index];
@@ -201,18 +202,42 @@ const Unit* ResolveUnit(const std::string& file, const ColumnSpec& spec, const H
                spec.unit + "' (rename the column or drop the option)");
     return given;
   }
-  if (!parts.has_unit)
-    Fail(file, 1,
-         "column '" + column + "' (" + std::string(spec.role) +
-             ") has no unit: write it in the header, as " + column + "_" +
-             std::string(ExampleUnit(spec.quantity)) + " or '" + column + " [" +
-             std::string(ExampleUnit(spec.quantity)) + "]', or give " + Option(spec, "unit"));
+  if (!parts.has_unit) return nullptr;
   if (!from_name)
     Fail(file, 1,
          "column '" + column + "': unit '" + unit_text + "' is not a " +
              std::string(QuantityName(spec.quantity)) + " unit (" + UnitList(spec.quantity) +
              CaseHint(spec.quantity, unit_text) + "; or give " + Option(spec, "unit") + ")");
   return from_name;
+}
+
+// "a", "a and b", "a, b and c".
+std::string JoinAnd(const std::vector<std::string>& items) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i)
+    out += (i == 0 ? "" : i + 1 == items.size() ? " and " : ", ") + items[i];
+  return out;
+}
+
+void RequireUnits(const std::string& file, std::span<const ColumnSpec> specs,
+                  std::span<const ColumnPick> picks) {
+  std::vector<std::size_t> missing;
+  for (std::size_t i = 0; i < picks.size(); ++i)
+    if (!picks[i].unit) missing.push_back(i);
+  if (missing.empty()) return;
+  const bool one = missing.size() == 1;
+  std::vector<std::string> columns, examples, options;
+  for (const std::size_t i : missing) {
+    const std::string& name = picks[i].name;
+    const std::string unit(ExampleUnit(specs[i].quantity));
+    columns.push_back("'" + name + "' (" + std::string(specs[i].role) + ")");
+    examples.push_back(name + "_" + unit + (one ? " or '" + name + " [" + unit + "]'" : ""));
+    options.push_back(Option(specs[i], "unit"));
+  }
+  Fail(file, 1,
+       (one ? "column " : "columns ") + JoinAnd(columns) + (one ? " has" : " have") +
+           " no unit: write " + (one ? "it" : "them") + " in the header, as " + JoinAnd(examples) +
+           ", or give " + JoinAnd(options));
 }
 
 ColumnPick PickColumn(const std::string& file, const Header& header, const ColumnSpec& spec) {
@@ -224,7 +249,7 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
               ResolveUnit(file, spec, header, i, SplitExplicit(header.lower[i]))};
     }
     Fail(file, 1,
-         "no column '" + spec.column + "' (" + Option(spec, "col") +
+         "no column '" + spec.column + "' (" + Option(spec, "column") +
              "); header: " + HeaderList(header));
   }
   // Best-ranked column whose name is an accepted name with a unit of its quantity (or
@@ -259,7 +284,7 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
     if (tied != kNoRank)
       Fail(file, 1,
            "columns '" + header.names[best] + "' and '" + header.names[tied] + "' both name the " +
-               std::string(spec.role) + " (rename one; or give " + Option(spec, "col") + ")");
+               std::string(spec.role) + " (rename one; or give " + Option(spec, "column") + ")");
     NameParts parts;
     MatchesBase(header.lower[best], spec.names[best_rank], parts);
     return {best, header.names[best], ResolveUnit(file, spec, header, best, parts)};
@@ -268,7 +293,7 @@ ColumnPick PickColumn(const std::string& file, const Header& header, const Colum
   Fail(file, 1,
        "no " + std::string(spec.role) + " column (accepted names: " + NameList(spec.names) +
            ", with a unit suffix such as _" + std::string(ExampleUnit(spec.quantity)) +
-           "; or give " + Option(spec, "col") + "); header: " + HeaderList(header));
+           "; or give " + Option(spec, "column") + "); header: " + HeaderList(header));
 }
 
 }  // namespace piezotune::csv_detail

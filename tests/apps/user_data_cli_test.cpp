@@ -55,21 +55,26 @@ TEST(UserDataCliTest, AHeaderWithoutUnitsIsRefusedByEveryCommandThatReadsRecords
   const struct {
     std::string arguments, expect;
   } cases[] = {
+      // One run names every unit that is missing, each with its flag.
       {"identify --data " + Quote(record) + " --out " + Quote(dir / "m.json"),
-       "column 't' (time) has no unit: write it in the header, as t_ms or 't [ms]', or give "
-       "--time-unit"},
+       "p885.csv: line 1: columns 't' (time), 'u' (input) and 'y' (output) have no unit: write "
+       "them in the header, as t_ms, u_mV and y_um, or give --time-unit, --input-unit and "
+       "--output-unit\n"},
       {"identify --data " + Quote(record) + " --time-unit s --out " + Quote(dir / "m.json"),
-       "column 'u' (input) has no unit"},
+       "columns 'u' (input) and 'y' (output) have no unit: write them in the header, as u_mV "
+       "and y_um, or give --input-unit and --output-unit\n"},
       {"identify --data " + Quote(record) + " --time-unit s --input-unit V --out " +
            Quote(dir / "m.json"),
        "column 'y' (output) has no unit: write it in the header, as y_um or 'y [um]', or give "
-       "--output-unit"},
-      {"validate --model " + model + " --data " + Quote(record), "column 't' (time) has no unit"},
+       "--output-unit\n"},
+      {"validate --model " + model + " --data " + Quote(record),
+       "columns 't' (time), 'u' (input) and 'y' (output) have no unit"},
       {"report --model " + model + " --data " + Quote(record) + " --out " + Quote(dir / "r.html"),
-       "column 't' (time) has no unit"},
+       "columns 't' (time), 'u' (input) and 'y' (output) have no unit"},
       {"simulate --model " + model + " --gains " + Quote(DataFile("paper_table2.json")) +
            " --reference csv:" + reference.string() + " --trace " + Quote(dir / "trace.csv"),
-       "column 't' (time) has no unit"},
+       "columns 't' (time) and 'xd' (reference) have no unit: write them in the header, as t_ms "
+       "and xd_um, or give --time-unit and --output-unit\n"},
       // Prefixes are case-sensitive: MV would be megavolts, never millivolts.
       {"identify --data " + Quote(record) +
            " --time-unit s --input-unit MV --output-unit um --out " + Quote(dir / "m.json"),

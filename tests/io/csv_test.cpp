@@ -332,21 +332,21 @@ TEST(CsvReadRecordErrorTest, TooFewSamples) {
 
 TEST(CsvReadRecordErrorTest, MissingColumns) {
   ExpectError("t_s,u_V\n" + Rows(12), {},
-              "line 1: no output column (accepted names: y, displacement", "or give --output-col",
+              "line 1: no output column (accepted names: y, displacement", "or give output_column",
               "header: t_s, u_V");
   ExpectError("time_s,y_m,x_m\n" + Rows(12), {}, "line 1: no input column");
   ExpectError("stamp,u_V,y_m\n" + Rows(12), {}, "line 1: no time column");
   CsvOptions options;
   options.output_column = "pos";
   ExpectError("t_s,u_V,y_m\n" + Rows(12), options,
-              "line 1: no column 'pos' (--output-col); header: t_s, u_V, y_m");
+              "line 1: no column 'pos' (output_column); header: t_s, u_V, y_m");
 }
 
 TEST(CsvReadRecordErrorTest, DuplicateAndAmbiguousColumns) {
   ExpectError("t_s,u_V,y,Y\n" + Rows(12), {},
               "line 1: duplicate column name 'Y' (columns 3 and 4)");
   ExpectError("t_s,u_V,y_m,y_um\n" + Rows(12), {},
-              "line 1: columns 'y_m' and 'y_um' both name the output", "--output-col");
+              "line 1: columns 'y_m' and 'y_um' both name the output", "output_column");
   CsvOptions options;
   options.time_column = "y_m";
   options.time_unit = "s";
@@ -356,13 +356,22 @@ TEST(CsvReadRecordErrorTest, DuplicateAndAmbiguousColumns) {
 
 TEST(CsvReadRecordErrorTest, AColumnWithoutAUnitIsRefusedNamingBothWaysToGiveIt) {
   // A bare header used to be read as SI: a um record gave dp 22.3 m/V and exit 0.
-  ExpectError("t,u,y\n" + Rows(12), {},
-              "line 1: column 't' (time) has no unit: write it in the header, as t_ms or "
-              "'t [ms]', or give --time-unit");
-  ExpectError("t_s,u,y_m\n" + Rows(12), {}, "column 'u' (input) has no unit", "u_mV",
-              "--input-unit");
+  CsvOptions pos;
+  pos.output_column = "pos";
+  ExpectError("t_s,u_V,pos\n" + Rows(12), pos,
+              "line 1: column 'pos' (output) has no unit: write it in the header, as pos_um or "
+              "'pos [um]', or give output_unit");
+  ExpectError("t_s,u,y_m\n" + Rows(12), {}, "column 'u' (input) has no unit", "u_mV", "input_unit");
   ExpectError("t_s,u_V,Displacement\n" + Rows(12), {}, "column 'Displacement' (output) has no unit",
-              "Displacement_um", "'Displacement [um]'", "--output-unit");
+              "Displacement_um", "'Displacement [um]'", "output_unit");
+  // Every column without one is named in one message, not one a run.
+  ExpectError("t,u,y\n" + Rows(12), {},
+              "line 1: columns 't' (time), 'u' (input) and 'y' (output) have no unit: write them "
+              "in the header, as t_ms, u_mV and y_um, or give time_unit, input_unit and "
+              "output_unit");
+  ExpectError("t,u_V,y\n" + Rows(12), {},
+              "line 1: columns 't' (time) and 'y' (output) have no unit: write them in the "
+              "header, as t_ms and y_um, or give time_unit and output_unit");
   // Either way gives it.
   CsvOptions options;
   options.time_unit = "ms";
@@ -386,7 +395,7 @@ TEST(CsvReadRecordErrorTest, UnitPrefixesAreCaseSensitive) {
               "did you mean um?");
   CsvOptions options;
   options.input_unit = "MV";
-  ExpectError("t_s,u,y_m\n" + Rows(12), options, "--input-unit 'MV' is not a voltage unit",
+  ExpectError("t_s,u,y_m\n" + Rows(12), options, "input_unit 'MV' is not a voltage unit",
               "did you mean mV?");
   options.input_unit = "mV";
   const TempCsv csv("t_s,u,y_m\n" + Rows(12));
@@ -397,7 +406,7 @@ TEST(CsvReadRecordErrorTest, UnknownUnits) {
   ExpectError(
       "t_s,u_V,y_furlong\n" + Rows(12), {},
       "line 1: column 'y_furlong': unit 'furlong' is not a length unit (m, mm, um, nm; or give "
-      "--output-unit)");
+      "output_unit)");
   ExpectError("t_s,u_mA,y_m\n" + Rows(12), {},
               "line 1: column 'u_mA': unit 'mA' is not a voltage unit");
   ExpectError("t_s,u_V,y_ms\n" + Rows(12), {}, "column 'y_ms': unit 'ms' is not a length unit");
@@ -405,10 +414,10 @@ TEST(CsvReadRecordErrorTest, UnknownUnits) {
               "column 'time [h]': unit 'h' is not a time unit");
   CsvOptions options;
   options.output_unit = "parsec";
-  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "--output-unit 'parsec' is not a length unit");
+  ExpectError("t_s,u_V,y_m\n" + Rows(12), options, "output_unit 'parsec' is not a length unit");
   options.output_unit = "um";
   ExpectError("t_s,u_V,y_nm\n" + Rows(12), options,
-              "line 1: column 'y_nm' is in nm but --output-unit is 'um'");
+              "line 1: column 'y_nm' is in nm but output_unit is 'um'");
   CsvOptions by_name;
   by_name.input_column = "cmd_x";
   ExpectError("t_s,cmd_x,y_m\n" + Rows(12), by_name,
@@ -505,15 +514,17 @@ TEST(CsvReferenceTest, TakesTheTimeAndOutputOptionsForItsColumnsAndUnits) {
   Signal s = ParseSignal("csv:" + csv.file(), "--reference");
   EXPECT_THAT(
       [&] { LoadCsvReference(s); },
-      ThrowsMessage<InputError>(AllOf(HasSubstr("no time column"), HasSubstr("--time-col"))));
+      ThrowsMessage<InputError>(AllOf(HasSubstr("no time column"), HasSubstr("time_column"))));
   CsvOptions options;
   options.time_column = "stamp";
   EXPECT_THAT([&] { LoadCsvReference(s, options); },
-              ThrowsMessage<InputError>(HasSubstr("column 'stamp' (time) has no unit")));
+              ThrowsMessage<InputError>(HasSubstr(
+                  "columns 'stamp' (time) and 'xd' (reference) have no unit: write them in the "
+                  "header, as stamp_ms and xd_um, or give time_unit and output_unit")));
   options.time_unit = "ms";
   EXPECT_THAT([&] { LoadCsvReference(s, options); },
               ThrowsMessage<InputError>(AllOf(HasSubstr("column 'xd' (reference) has no unit"),
-                                              HasSubstr("--output-unit"))));
+                                              HasSubstr("output_unit"))));
   options.output_unit = "um";
   LoadCsvReference(s, options);
   ExpectNear(s.samples->end(), 2e-3);

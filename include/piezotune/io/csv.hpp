@@ -18,8 +18,9 @@
 //
 // Units, case-sensitive (M is mega, m is milli): time s, sec, ms, us, µs, ns; voltage V,
 // mV, kV; length m, mm, um, µm, nm. Units are never guessed: a used column needs a unit,
-// from its name or from CsvOptions::*_unit (--time-unit, ...), else an error names the
-// column and both ways to give it. A unit given in CsvOptions::*_unit applies to the column
+// from its name or from CsvOptions::*_unit, else one error names every such column and
+// both ways to give each (messages name the fields, time_unit ...; the command line its
+// flags, --time-unit ...). A unit given in CsvOptions::*_unit applies to the column
 // whatever its name says, except that a name carrying a different known unit is an error.
 // A column whose suffix is not a unit of its quantity is an error naming it.
 //
@@ -88,7 +89,8 @@ Record ReadRecord(const std::filesystem::path& path, const CsvOptions& options =
 // A record from samples in SI units (t [s], u [V], y [m]) held in memory, as from Python:
 // the checks and the resampling of ReadRecord (equal lengths, options.min_samples, finite
 // values, strictly increasing time, jitter_tolerance), errors naming `name` and the
-// element ("name: t[12]: ..."). Columns are named t, u, y.
+// element ("name: t[12]: ..."). Columns are named t, u, y; a column or unit in `options`
+// is refused (it is for a file's header).
 Record RecordFromSamples(std::string name, std::vector<double> t, std::vector<double> u,
                          std::vector<double> y, const CsvOptions& options = {});
 

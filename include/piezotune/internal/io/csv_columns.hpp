@@ -26,7 +26,7 @@ constexpr std::string_view kReferenceNames[] = {"xd", "x_d", "reference", "ref",
 // What the caller wants from the header: one column of a quantity.
 struct ColumnSpec {
   std::string_view role;    // "time", "input", "output", "reference"
-  std::string_view option;  // the CLI option stem ("time": --time-col, --time-unit)
+  std::string_view option;  // the CsvOptions field stem ("time": time_column, time_unit)
   Quantity quantity;
   std::span<const std::string_view> names;  // accepted names, best first
   std::string column;                       // chosen by option, empty: by name
@@ -34,9 +34,9 @@ struct ColumnSpec {
 };
 
 struct ColumnPick {
-  std::size_t index = 0;  // field index in a row
-  std::string name;       // as in the header
-  const Unit* unit = nullptr;
+  std::size_t index = 0;       // field index in a row
+  std::string name;            // as in the header
+  const Unit* unit = nullptr;  // nullptr: neither the name nor the option gives one
 };
 
 struct Header {
@@ -57,9 +57,13 @@ std::string Lower(std::string_view text);  // ASCII only
 // ---- columns (csv_columns.cpp) -----------------------------------------------------------
 // The header row: delimiter detected, names trimmed and unquoted, duplicates refused.
 Header ParseHeader(const std::string& file, std::string_view line);
-// The column `spec` asks for and its unit; throws InputError naming the column and both
-// ways to give a missing unit.
+// The column `spec` asks for and its unit (nullptr when neither its name nor the option
+// gives one); throws InputError on a column missing, ambiguous or with a foreign unit.
 ColumnPick PickColumn(const std::string& file, const Header& header, const ColumnSpec& spec);
+// Throws one InputError naming every picked column without a unit (picks[i] is of
+// specs[i]) and the two ways to give each: in the header or by its CsvOptions field.
+void RequireUnits(const std::string& file, std::span<const ColumnSpec> specs,
+                  std::span<const ColumnPick> picks);
 std::string HeaderList(const Header& header);
 
 }  // namespace piezotune::csv_detail
