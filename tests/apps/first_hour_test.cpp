@@ -15,6 +15,7 @@
 #include <set>
 #include <string>
 
+#include "../cli_support.hpp"
 #include "../test_support.hpp"
 
 namespace piezotune {
@@ -22,8 +23,6 @@ namespace {
 
 using namespace testing_support;
 namespace fs = std::filesystem;
-
-std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
 
 TEST(FirstHourTest, IdentifySpecTuneVerifyAndExportWithoutEditingAFile) {
   const TempDir dir;

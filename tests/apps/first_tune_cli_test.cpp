@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "../cli_support.hpp"
 #include "../test_support.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/tuning/spec_file.hpp"
@@ -22,14 +23,12 @@ using ::testing::ContainsRegex;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using testing_support::DataFile;
+using testing_support::Lines;
+using testing_support::Quote;
 using testing_support::ReadText;
 using testing_support::RunPiezotune;
 using testing_support::TempDir;
 using testing_support::WriteText;
-
-std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
-
-long Lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
 
 // The user's spec, cut down to tune in under a second with the default search: 20 um at
 // 20 Hz and a 20 um step on the nominal plant, short runs, no worst-case rounds; no

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "../cli_support.hpp"
 #include "../test_support.hpp"
 #include "../tuning/small_spec.hpp"
 #include "piezotune/tuning/spec_file.hpp"
@@ -24,21 +25,12 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing_support::DataFile;
+using testing_support::ExpectRefused;
+using testing_support::Quote;
 using testing_support::ReadText;
 using testing_support::RunPiezotune;
 using testing_support::TempDir;
 using testing_support::WriteText;
-
-std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
-long Lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
-
-void ExpectRefused(const testing_support::CommandResult& r, const std::string& expect,
-                   const std::string& what) {
-  EXPECT_EQ(r.exit_code, 2) << what << "\n" << r.out << r.err;
-  EXPECT_THAT(r.err, HasSubstr(expect)) << what;
-  EXPECT_EQ(Lines(r.err), 1) << what << "\n" << r.err;
-  EXPECT_EQ(r.out, "") << what;
-}
 
 // The paper model with its dp 1000 times too small: records in um read as nm.
 fs::path SlippedModel(const TempDir& dir) {

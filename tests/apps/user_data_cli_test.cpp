@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_support.hpp"
 #include "../test_support.hpp"
 #include "../tuning/small_spec.hpp"
 
@@ -23,25 +24,15 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using testing_support::DataFile;
+using testing_support::ExpectRefused;
+using testing_support::Quote;
 using testing_support::ReadText;
 using testing_support::RunPiezotune;
 using testing_support::TempDir;
 using testing_support::WriteText;
 
-std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
-
 const std::string kYan9a = DataFile("yan9a/piezo_yan9a_P885_identification_1Hz.csv");
 const std::string kYan9aUnits = " --time-unit s --input-unit V --output-unit um";
-
-long Lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
-
-// The refusal every case below must show: exit 2, one line containing `expect`.
-void ExpectRefused(const testing_support::CommandResult& r, const std::string& expect,
-                   const std::string& what) {
-  EXPECT_EQ(r.exit_code, 2) << what << "\n" << r.out << r.err;
-  EXPECT_THAT(r.err, HasSubstr(expect)) << what;
-  EXPECT_EQ(Lines(r.err), 1) << what << "\n" << r.err;
-}
 
 TEST(UserDataCliTest, AHeaderWithoutUnitsIsRefusedByEveryCommandThatReadsRecords) {
   TempDir dir;

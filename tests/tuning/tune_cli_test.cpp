@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_support.hpp"
 #include "../test_support.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -21,6 +22,7 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 using testing_support::ChildOutcome;
 using testing_support::DataFile;
+using testing_support::Quote;
 using testing_support::ReadText;
 using testing_support::RunPiezotune;
 using testing_support::SmallSpecJson;
@@ -29,8 +31,6 @@ using testing_support::TempDir;
 using testing_support::WaitForChild;
 using testing_support::WaitForLog;
 using testing_support::WriteText;
-
-std::string Quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
 struct CliFixture {
   TempDir dir;
