@@ -51,16 +51,10 @@ double Percent(std::string_view text, const std::string& source) {
   return value;
 }
 
-// The paper spec's variant, its feedback aligned to the middle of the delays [d, d + 1].
+// The paper spec's variant (the default tuned variant), its feedback aligned to the middle
+// of the delays [d, d + 1].
 Variant PaperVariant(int delay) {
-  Variant v;
-  v.control_law = ControlLawForm::kLyapunov;
-  v.nominal_term = NominalTerm::kReference;
-  v.hysteresis_feedforward = true;
-  v.observer_model = ObserverModel::kPaper;
-  v.discretization = ObserverDiscretization::kImplicit;
-  v.substeps = 1;
-  v.delay_compensation = DelayCompensation::kAligned;
+  Variant v = kDefaultTunedVariant;
   v.compensated_delay = delay + 0.5;
   return v;
 }
@@ -90,7 +84,7 @@ SpecColumn ColumnOf(const ReferenceRequest& r, const TuningSpec& spec) {
   c.variant = spec.variant;
   if (r.reference.kind == SignalKind::kStep) {
     c.name = UniqueName(spec.columns, "step");
-    c.variant->nominal_term = NominalTerm::kNone;
+    c.variant = StepVariantOf(spec.variant);
     c.objective.weights.settling_time = 1.0;
     c.objective.weights.overshoot = 0.05;
     c.objective_overridden = true;

@@ -273,13 +273,14 @@ inline constexpr Variant kDefaultTunedVariant{.control_law = ControlLawForm::kLy
                                               .delay_compensation = DelayCompensation::kAligned,
                                               .compensated_delay = 0.5,
                                               .harmonics = 0};
-// A step column's own variant in such a spec, when it gives none: the default without the
-// nominal term (through which the reference's jump rings the resonance), as paper_spec's.
-inline constexpr Variant kDefaultStepVariant = [] {
-  Variant v = kDefaultTunedVariant;
+// A step column's variant made from a spec's: without the nominal term (through which the
+// reference's jump rings the resonance), as paper_spec's step column.
+constexpr Variant StepVariantOf(Variant v) {
   v.nominal_term = NominalTerm::kNone;
   return v;
-}();
+}
+// A step column's own variant in a spec without "variant", when it gives none.
+inline constexpr Variant kDefaultStepVariant = StepVariantOf(kDefaultTunedVariant);
 
 // Where each column's search starts: the centre of the (log10) bounds, or the
 // baseline table's column of the same name (clamped into the bounds), which is then
