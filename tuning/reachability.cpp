@@ -42,7 +42,8 @@ void RequireReachable(const Signal& reference, const FeasibilityBound& bound,
                    " V: no controller can track it" + UnitHint(bound.peak_voltage / range.scale()));
 }
 
-void RequireReachableColumns(const TuningSpec& spec, const ScenarioFactory& factory) {
+void RequireReachableColumns(const TuningSpec& spec, const ScenarioFactory& factory,
+                             const std::vector<ReferenceFeasibility>& feasibility) {
   for (std::size_t c = 0; c < spec.columns.size(); ++c) {
     const SpecColumn& column = spec.columns[c];
     const std::string where =
@@ -51,7 +52,7 @@ void RequireReachableColumns(const TuningSpec& spec, const ScenarioFactory& fact
                      InverseVoltageBound(factory.nominal(), column.reference, spec.sample_time,
                                          DefaultDuration(column.reference)),
                      factory.saturation(), where, "the nominal plant");
-    const ReferenceFeasibility f = factory.Feasibility(column.reference);
+    const ReferenceFeasibility& f = feasibility[c];
     if (!f.included.empty() || f.excess.empty()) continue;
     const std::size_t least = static_cast<std::size_t>(
         std::min_element(f.excess.begin(), f.excess.end()) - f.excess.begin());

@@ -342,10 +342,10 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
   const auto start = Clock::now();
   const ScenarioFactory factory(spec, model, model_file, options.threads);
   const std::vector<Variant> variants = spec.variants_to_search();
-  RequireReachableColumns(spec, factory);  // before any search: the unreachable is bad input
   TuneResult result;
   // Plants no controller can track under U: refused, or excluded from the column's runs.
   const std::vector<ReferenceFeasibility> feasibility = CheckFeasibility(spec, factory, result);
+  RequireReachableColumns(spec, factory, feasibility);  // before any search: bad input
   if (spec.infeasible == InfeasiblePolicy::kError && !result.infeasible.empty()) {
     result.refused = true;
     result.complete = false;

@@ -5,6 +5,7 @@
 // (docs/workflow.md, "Write spec.json").
 
 #include <string_view>
+#include <vector>
 
 #include "piezotune/sim/feasibility.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
@@ -25,7 +26,9 @@ void RequireReachable(const Signal& reference, const FeasibilityBound& bound,
 
 // Before a tune, for each column "<spec file>: /references/<c> (<name>)": the nominal plant
 // (the model's own) needs no more than U, and with "infeasible": "exclude" some plant of the
-// robust set is left to tune on.
-void RequireReachableColumns(const TuningSpec& spec, const ScenarioFactory& factory);
+// robust set is left to tune on. `feasibility[c]` is column c's, as the tune computed it
+// (ScenarioFactory::Feasibility), so no bound is computed twice.
+void RequireReachableColumns(const TuningSpec& spec, const ScenarioFactory& factory,
+                             const std::vector<ReferenceFeasibility>& feasibility);
 
 }  // namespace piezotune
