@@ -404,6 +404,9 @@ TuningSpec ReadSpecFile(const std::filesystem::path& path) {
   return SpecFromJson(doc, path.string(), path.parent_path());
 }
 
+Signal DefaultSweep() { return ParseSignal(kDefaultSweep, "sweep"); }
+Signal DefaultStepTest() { return ParseSignal(kDefaultStepTest, "step_test"); }
+
 nlohmann::json SpecToJson(const TuningSpec& spec) {
   nlohmann::json refs = nlohmann::json::array();
   for (const SpecColumn& c : spec.columns) {

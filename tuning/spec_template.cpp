@@ -202,7 +202,7 @@ ReferenceRequest ParseStepRequest(std::string_view text, std::string source) {
   r.reference.kind = SignalKind::kStep;
   r.reference.height = ParseQuantity(parts[0], Quantity::kLength, source);
   const double settling = ParseQuantity(parts[1], Quantity::kTime, source);
-  r.reference.duration = std::max(kPaperStepDuration, kStepRunPerSettling * settling);
+  r.reference.duration = std::max(DefaultStepTest().duration, kStepRunPerSettling * settling);
   r.requirements.settling_time = settling;
   r.requirements.max_overshoot_percent = kPaperMaxOvershootPercent;
   r.source = std::move(source);
@@ -239,14 +239,11 @@ SpecDraft DraftSpec(const SpecRequest& request, const ModelFile& model,
   if (request.seed) s.seed = *request.seed;
   for (const ReferenceRequest& r : request.references) s.columns.push_back(ColumnOf(r, s));
   const double amplitude = LargestPeak(request);
-  const double top = std::min(kPaperSweepTop, kSweepTopShareOfNyquist * 0.5 / s.sample_time);
-  s.sweep = ParseSignal("sweep:from=1,to=" + FormatNumber(top) +
-                            ",points=" + std::to_string(kPaperSweepPoints) +
-                            ",amplitude=" + FormatNumber(amplitude),
-                        "sweep");
-  s.step_test.kind = SignalKind::kStep;
+  s.sweep = DefaultSweep();
+  s.sweep.to = std::min(s.sweep.to, kSweepTopShareOfNyquist * 0.5 / s.sample_time);
+  s.sweep.amplitude = amplitude;
+  s.step_test = DefaultStepTest();
   s.step_test.height = amplitude;
-  s.step_test.duration = kPaperStepDuration;
   for (const SpecColumn& c : s.columns)
     if (c.reference.kind == SignalKind::kStep) {
       s.step_test = c.reference;

@@ -355,6 +355,9 @@ TuningSpec ReadSpecFile(const std::filesystem::path& path);
 TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
                         const std::filesystem::path& folder = {});
 nlohmann::json SpecToJson(const TuningSpec& spec);
+// The bandwidth sweep and the step test of a spec that gives none (paper_spec's).
+Signal DefaultSweep();
+Signal DefaultStepTest();
 // Validates by reading the JSON back, then writes atomically.
 void WriteSpecFile(const std::filesystem::path& path, const TuningSpec& spec);
 

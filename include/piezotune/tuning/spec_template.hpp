@@ -24,9 +24,6 @@ inline constexpr double kPaperBoxPercent = 10.0;          // [%] on a, b, dp, A,
 inline constexpr int kPaperBoxSamples = 16;               // draws beside the 64 corners
 inline constexpr int kPaperHarmonics = 3;                 // a sine column's internal model
 inline constexpr double kPaperMaxOvershootPercent = 5.0;  // a step column's limit [%]
-inline constexpr double kPaperStepDuration = 0.1;         // [s], a step run's length
-inline constexpr double kPaperSweepTop = 1000.0;          // [Hz], the bandwidth sweep's top
-inline constexpr int kPaperSweepPoints = 25;
 
 // One reference with its target, and how the caller names it in messages.
 struct ReferenceRequest {
