@@ -12,7 +12,7 @@ namespace {
 
 struct VerifyCommandOptions {
   std::string model, gains, spec;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, margins = false;
   int threads = 0;
 };
 
@@ -23,6 +23,7 @@ int RunVerify(const VerifyCommandOptions& o) {
   const std::string delay_source = ApplyModelDelay(spec, model, o.model);
   report::VerifyOptions options;
   options.threads = o.threads;
+  options.margins = o.margins;
   options.progress = ProgressForCommand(o.quiet);
   report::VerifyResult result = report::VerifyGainTable(model, o.model, table, spec, options);
   if (const std::string note = OtherModelNote(table, o.gains, o.model); !note.empty())
@@ -99,6 +100,9 @@ void RegisterVerify(CLI::App& root, CommandTable& table) {
   AddGainsOption(*c, options->gains);
   AddSpecOption(*c, options->spec, "spec.json with the requirements and the robust set");
   c->add_flag("--json", options->json, "Print the rows as JSON instead of a table");
+  c->add_flag("--margins", options->margins,
+              "Also find every column's delay, gain, uncertainty and noise margins "
+              "(docs/robust-tuning.md#margins)");
   AddThreadsOption(*c, options->threads);
   AddQuietOption(*c, options->quiet);
   table[c] = [options] { return RunVerify(*options); };

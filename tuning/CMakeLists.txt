@@ -6,6 +6,7 @@ add_library(piezotune_tuning
   scenario_set.cpp
   objective.cpp
   assessment.cpp
+  margins.cpp
   worst_case.cpp
   cmaes.cpp
   lockstep.cpp

@@ -180,7 +180,7 @@ double MisalignmentFloor(const Signal& reference, const Variant& variant,
 class ColumnAssessor {
  public:
   ColumnAssessor(const TuningSpec& spec, const ScenarioFactory& factory, const SpecColumn& column,
-                 const GainSet& gains, const Variant& variant, int threads)
+                 const GainSet& gains, const Variant& variant, int threads, AssessmentScope scope)
       : spec_(spec),
         factory_(factory),
         column_(column),
@@ -192,7 +192,11 @@ class ColumnAssessor {
         step_feasibility_(factory.Feasibility(spec.step_test)),
         step_plants_(is_step_ ? own_.included : step_feasibility_.included),
         per_plant_(factory.runs_per_plant()),
-        points_(ExpandSweep(spec.sweep).size()),
+        verdict_only_(scope == AssessmentScope::kVerdict),
+        points_(verdict_only_ && !column.requirements.min_bandwidth &&
+                        !column.requirements.max_peaking_db
+                    ? 0
+                    : ExpandSweep(spec.sweep).size()),
         delays_(factory.delays().size()),
         q_(column.requirements) {
     a_.name = column.name;
@@ -228,11 +232,13 @@ class ColumnAssessor {
     const auto step_runs = factory_.Robust(spec_.step_test, variant_, gains_, step_part);
     batch.insert(batch.end(), step_runs.begin(), step_runs.end());
     const std::size_t step_end = batch.size();
-    const auto sweep = factory_.Sweep(spec_.sweep, true, variant_, gains_, own_part);
-    batch.insert(batch.end(), sweep.begin(), sweep.end());
+    if (points_ > 0) {
+      const auto sweep = factory_.Sweep(spec_.sweep, true, variant_, gains_, own_part);
+      batch.insert(batch.end(), sweep.begin(), sweep.end());
+    }
     if (batch.empty()) return;
     const std::vector<ScenarioResult> results = RunBatch(batch, {threads_});
-    if (q_.max_error_percent)
+    if (q_.max_error_percent && !verdict_only_)
       a_.error_convergence =
           std::max(a_.error_convergence,
                    WorstErrorConvergence(
@@ -281,7 +287,7 @@ class ColumnAssessor {
       }
     }
     SweepExtremes sweep_of_plant;
-    for (std::size_t d = 0; d < delays_; ++d) {
+    for (std::size_t d = 0; d < delays_ && points_ > 0; ++d) {
       std::vector<double> f, g;
       for (std::size_t j = 0; j < points_; ++j) {
         const std::size_t i = p.step_end + (k * delays_ + d) * points_ + j;
@@ -298,9 +304,16 @@ class ColumnAssessor {
     const std::vector<RequirementCheck> checks = MakeChecks(spec_, q_, plant, check_bound_);
     plants_measured_.resize(checks.size(), 0);
     plants_met_.resize(checks.size(), 0);
+    worst_ratio_.resize(checks.size(), -kInf);
+    worst_label_.resize(checks.size());
     for (std::size_t c = 0; c < checks.size(); ++c) {
       plants_measured_[c] += !std::isnan(checks[c].achieved);
       plants_met_[c] += checks[c].met;
+      const double ratio = checks[c].ratio();
+      if (ratio > worst_ratio_[c]) {
+        worst_ratio_[c] = ratio;
+        worst_label_[c] = factory_.plants()[p.own_part[k]].label;
+      }
     }
   }
 
@@ -317,6 +330,8 @@ class ColumnAssessor {
     a_.step = whole.step;
     if (!own_.included.empty())
       a_.worst_plant = RunLabel(factory_, own_.included, a_.reference.worst_run);
+    if (!is_step_ && !step_plants_.empty())
+      a_.step_worst_plant = RunLabel(factory_, step_plants_, a_.step.worst_run);
     a_.bandwidth = whole.bandwidth;
     a_.peaking_db = whole.peaking_db;
     auto plant_bound = [&](std::size_t i) {
@@ -332,6 +347,9 @@ class ColumnAssessor {
       a_.meets = a_.meets && a_.checks[c].met;
       a_.checks[c].plants = c < plants_measured_.size() ? plants_measured_[c] : 0;
       a_.checks[c].plants_met = c < plants_met_.size() ? plants_met_[c] : 0;
+      a_.checks[c].worst_plant = a_.checks[c].name == "max_error_percent" ? a_.worst_plant
+                                 : c < worst_label_.size()                ? worst_label_[c]
+                                                                          : "";
     }
     return a_;
   }
@@ -345,13 +363,17 @@ class ColumnAssessor {
   const bool is_step_;
   const ReferenceFeasibility own_, step_feasibility_;
   const std::vector<std::size_t>& step_plants_;
-  const std::size_t per_plant_, points_, delays_;
+  const std::size_t per_plant_;
+  const bool verdict_only_;
+  const std::size_t points_, delays_;
   const ColumnRequirements& q_;
   bool check_bound_ = false;
   ColumnAssessment a_;
   RunAggregator reference_, step_;
   SweepExtremes sweep_all_;
   std::vector<int> plants_measured_, plants_met_;
+  std::vector<double> worst_ratio_;  // per check: the highest ratio of a plant, and its label
+  std::vector<std::string> worst_label_;
   std::size_t own_at_ = 0, step_at_ = 0;  // positions in own_.included and step_plants_
 };
 
@@ -359,8 +381,8 @@ class ColumnAssessor {
 
 ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
                               const SpecColumn& column, const GainSet& gains,
-                              const Variant& variant, int threads) {
-  return ColumnAssessor(spec, factory, column, gains, variant, threads).Assess();
+                              const Variant& variant, int threads, AssessmentScope scope) {
+  return ColumnAssessor(spec, factory, column, gains, variant, threads, scope).Assess();
 }
 
 nlohmann::json FeasibilityToJson(const ColumnAssessment& a, const VoltageRange& saturation) {

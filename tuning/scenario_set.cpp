@@ -194,6 +194,7 @@ ScenarioFactory::ScenarioFactory(const TuningSpec& spec, const ModelFile& model,
       seed_(spec.seed),
       noise_seeds_(spec.robustness.noise_seeds),
       exclude_infeasible_(spec.infeasible == InfeasiblePolicy::kExclude),
+      actuator_gain_(spec.actuator_gain),
       threads_(threads),
       nominal_(model.parameters),
       plants_(SamplePlants(model, model_file, spec.robustness, spec.saturation, spec.seed)) {
@@ -206,6 +207,14 @@ ScenarioFactory::ScenarioFactory(const TuningSpec& spec, const ModelFile& model,
                                    [&](const auto& entry) { return entry.first == key; });
     if (!known) feasibility_.emplace_back(key, ComputeFeasibility(r));
   }
+}
+
+ScenarioFactory ScenarioFactory::WithSetting(const TuningSpec& setting) const {
+  ScenarioFactory f = *this;
+  f.measurement_ = setting.measurement;
+  f.delays_ = setting.delays;
+  f.actuator_gain_ = setting.actuator_gain;
+  return f;
 }
 
 ReferenceFeasibility ScenarioFactory::ComputeFeasibility(const Signal& reference) const {
@@ -247,7 +256,7 @@ Scenario ScenarioFactory::Base(const PlantParameters& plant, const Signal& refer
                                const Variant& variant, const GainSet& gains, int delay,
                                std::uint64_t seed) const {
   Scenario s;
-  s.plant = plant;
+  s.plant = actuator_gain_ == 1.0 ? plant : WithActuatorGain(plant, actuator_gain_);
   s.model = nominal_;
   s.reference = reference;
   s.measurement = measurement_;

@@ -142,6 +142,10 @@ bool ColumnRequirements::empty() const {
   return none;
 }
 
+bool ColumnRequirements::any_margin() const {
+  return min_delay_margin_samples || min_gain_margin_db || min_uncertainty_scale || min_noise_std;
+}
+
 std::vector<Variant> TuningSpec::variants_to_search() const {
   if (search_variants && !variant_candidates.empty()) return variant_candidates;
   return {variant};
@@ -306,7 +310,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
                           "search_variants", "references",  "robustness",  "objective",
                           "bounds",          "algorithm",   "seed",        "start",
                           "requirements",    "sweep",       "step_test",   "baseline",
-                          "units",           "infeasible",  "analysis"});
+                          "units",           "infeasible",  "analysis",    "actuator_gain"});
   TuningSpec spec;
   spec.file = file;
   spec.description = root.string_or("description", "");
@@ -314,6 +318,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   spec.saturation = root.at("saturation").voltage_range();
   if (auto m = root.find("measurement")) MeasurementFrom(*m, spec);
   if (auto p = root.find("infeasible")) spec.infeasible = Choose(*p, kInfeasible);
+  if (auto k = root.find("actuator_gain")) spec.actuator_gain = k->number();
   if (auto a = root.find("analysis")) spec.analysis = SectionFrom(*a, AnalysisSpec{});
   const nlohmann::json variant_json = VariantsFrom(root, spec);
   if (auto o = root.find("objective")) spec.objective = ObjectiveFrom(*o, spec.objective);
@@ -439,6 +444,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
       {"sweep", spec.sweep.ToString()},
       {"step_test", spec.step_test.ToString()}};
   if (!spec.description.empty()) doc["description"] = spec.description;
+  if (spec.actuator_gain != 1.0) doc["actuator_gain"] = spec.actuator_gain;
   if (!spec.variant_candidates.empty()) {
     nlohmann::json list = nlohmann::json::array();
     for (const Variant& v : spec.variant_candidates) list.push_back(VariantToJson(v));

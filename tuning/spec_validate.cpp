@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "piezotune/model/constraint.hpp"
+#include "piezotune/tuning/margins.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 
 namespace piezotune {
@@ -30,6 +31,7 @@ void ValidateSetting(const TuningSpec& s) {
   Require(s.u_range.valid(), "TuningSpec::u_range", s.u_range.max,
           "max_abs_u > 0, or u_range [min, max] with min < max [V]");
   detail::Within("TuningSpec::measurement", [&] { s.measurement.Validate(); });
+  RequireInRange(s.actuator_gain, kMinActuatorGain, kMaxActuatorGain, "TuningSpec::actuator_gain");
   Require(!s.delays.empty(), "TuningSpec::delays", 0.0, "at least one measurement delay");
   for (std::size_t i = 0; i < s.delays.size(); ++i) {
     const std::string field = Indexed("TuningSpec::delays", i);
@@ -94,6 +96,28 @@ void ValidateRequirements(const ColumnRequirements& r, const std::string& field)
   positive(r.max_velocity_estimate_error_percent, "max_velocity_estimate_error_percent");
 }
 
+// A margin requirement within its margin's grid (tuning/margins.hpp), the delay's in whole
+// samples, the uncertainty's on a set that has uncertainty.
+void ValidateMarginRequirements(const TuningSpec& s, const ColumnRequirements& r,
+                                const std::string& field) {
+  auto within = [&](const std::optional<double>& v, MarginKind kind, double lo, const char* name,
+                    const char* unit) {
+    if (!v) return;
+    const int n = MarginGridPoints(s, kind);
+    Require(n > 0, field + "." + name, *v,
+            "a robust set with uncertainty (a box or covariance with a scale to grow)");
+    RequireInRange(*v, lo, MarginGridValue(s, kind, n - 1), field + "." + name, unit);
+  };
+  within(r.min_delay_margin_samples, MarginKind::kDelay, 0, "min_delay_margin_samples", "samples");
+  if (r.min_delay_margin_samples)
+    Require(*r.min_delay_margin_samples == std::floor(*r.min_delay_margin_samples),
+            field + ".min_delay_margin_samples", *r.min_delay_margin_samples,
+            "a whole number of samples");
+  within(r.min_gain_margin_db, MarginKind::kGainHigh, 0, "min_gain_margin_db", "dB");
+  within(r.min_uncertainty_scale, MarginKind::kUncertainty, 1, "min_uncertainty_scale", "");
+  within(r.min_noise_std, MarginKind::kNoise, 0, "min_noise_std", "m");
+}
+
 void ValidateColumn(const TuningSpec& s, std::size_t i) {
   const SpecColumn& c = s.columns[i];
   const std::string field = Indexed("TuningSpec::columns", i);
@@ -106,6 +130,7 @@ void ValidateColumn(const TuningSpec& s, std::size_t i) {
               "a sine, step, multisine or chirp reference (one column each)");
   RequireBelowNyquist(c.reference, s.sample_time, field + ".reference");
   ValidateRequirements(c.requirements, field + ".requirements");
+  ValidateMarginRequirements(s, c.requirements, field + ".requirements");
   if (c.objective_overridden) ValidateObjective(c.objective, field + ".objective");
   RequireText(c.objective.weights.bandwidth == 0.0 || c.requirements.min_bandwidth.has_value(),
               field + ".requirements.min_bandwidth", "unset",

@@ -30,6 +30,9 @@ std::string UnitOf(const std::string& requirement) {
   if (requirement == "feasibility_bound" || requirement == "feasibility_excess" ||
       requirement == "u_range_excess")
     return "V";
+  if (requirement == "min_delay_margin_samples") return "samples";
+  if (requirement == "min_gain_margin_db") return "dB";
+  if (requirement == "min_noise_std") return "m";
   return "";
 }
 
@@ -59,6 +62,8 @@ std::string Show(double value, const std::string& unit, int digits = 4) {
   char text[64];
   if (unit == "s")
     std::snprintf(text, sizeof text, "%.*g ms", digits, value * 1e3);
+  else if (unit == "m")
+    std::snprintf(text, sizeof text, "%.*g nm", digits, value * 1e9);
   else if (unit.empty())
     std::snprintf(text, sizeof text, "%.*g", digits, value);
   else
@@ -169,6 +174,18 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
                   AssessColumn(setting, factory, spec_column, column.gains,
                                table.variant_of(column), options.threads),
                   setting.saturation, result);
+    if (options.margins || spec_column.requirements.any_margin()) {
+      result.margins.push_back(ComputeMargins(setting, model, model_file, spec_column, column.gains,
+                                              table.variant_of(column), options.threads));
+      result.margin_seconds += result.margins.back().seconds;
+      result.scenarios += result.margins.back().runs;
+      result.samples += result.margins.back().samples;
+      for (const RequirementCheck& check :
+           MarginChecks(spec_column.requirements, result.margins.back())) {
+        result.rows.push_back(RowFrom(column.name, check));
+        result.rows.back().limited_by = check.worst_plant;
+      }
+    }
     progress.Update(static_cast<std::int64_t>(i + 1), "column " + column.name);
   }
   for (const SpecColumn& c : spec.columns)
@@ -194,10 +211,12 @@ std::string VerifyTable(const VerifyResult& r) {
         row.requirement == "min_bandwidth" && std::isinf(row.achieved) && row.achieved > 0
             ? "above sweep"
             : Show(row.achieved, row.unit);
-    char plants[64] = "";
+    char plants[256] = "";
     if (row.plants > 0)
       std::snprintf(plants, sizeof plants, "%d of %d (%.2f %%)", row.plants_met, row.plants,
                     100.0 * row.plants_met / row.plants);
+    else if (!row.limited_by.empty())
+      std::snprintf(plants, sizeof plants, "limited by %s", row.limited_by.c_str());
     std::snprintf(line, sizeof line, "%-12s %-18s %-14s %-14s %-14s %-6s %s\n", row.column.c_str(),
                   row.requirement.c_str(), required.c_str(), achieved.c_str(),
                   Show(row.margin, row.unit).c_str(), row.pass ? "pass" : "FAIL", plants);
@@ -210,6 +229,7 @@ std::string VerifyTable(const VerifyResult& r) {
                                               c.error_convergence_s, c.required_error_percent);
     if (!tracking.empty()) out << "tracking " << c.column << ": " << tracking << "\n";
   }
+  for (const ColumnMargins& m : r.margins) out << MarginsText(m);
   return out.str();
 }
 
@@ -243,19 +263,28 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
          {"observer_velocity_rms_percent", NumberOrNull(c.velocity_estimate_rms_percent)},
          {"misalignment_floor_percent", NumberOrNull(c.misalignment_floor_percent)},
          {"error_convergence_s", NumberOrNull(c.error_convergence_s)}});
+  nlohmann::json margins = nlohmann::json::object();
+  for (const ColumnMargins& m : r.margins) margins[m.column] = MarginsToJson(m);
   nlohmann::json searches = nlohmann::json::array();
   for (const VerifyResult::ColumnSearch& c : r.searches) {
     nlohmann::json s = AgreementToJson(c.agreement);
     s["column"] = c.column;
     searches.push_back(s);
   }
-  return {{"pass", r.all_pass},   {"robustness", robustness},
-          {"search", searches},   {"rows", rows},
-          {"failing", failing},   {"scope", "worst case over the spec's robust set"},
-          {"plants", r.plants},   {"noise_seeds", r.noise_seeds},
-          {"delays", r.delays},   {"scenarios", r.scenarios},
-          {"samples", r.samples}, {"seconds", r.seconds},
-          {"notes", r.notes}};
+  for (std::size_t i = 0; i < r.rows.size(); ++i)
+    if (!r.rows[i].limited_by.empty()) rows[i]["limited_by"] = r.rows[i].limited_by;
+  nlohmann::json out = {{"pass", r.all_pass},   {"robustness", robustness},
+                        {"search", searches},   {"rows", rows},
+                        {"failing", failing},   {"scope", "worst case over the spec's robust set"},
+                        {"plants", r.plants},   {"noise_seeds", r.noise_seeds},
+                        {"delays", r.delays},   {"scenarios", r.scenarios},
+                        {"samples", r.samples}, {"seconds", r.seconds},
+                        {"notes", r.notes}};
+  if (!r.margins.empty()) {
+    out["margins"] = margins;
+    out["margin_seconds"] = r.margin_seconds;
+  }
+  return out;
 }
 
 }  // namespace piezotune::report

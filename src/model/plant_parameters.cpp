@@ -29,6 +29,15 @@ void PlantParameters::Validate() const {
   }
 }
 
+PlantParameters WithActuatorGain(PlantParameters plant, double k) {
+  plant.dp *= k;
+  plant.A *= k;
+  plant.B *= k;
+  plant.C *= k;
+  for (CreepElement& c : plant.creep) c.k *= k;
+  return plant;
+}
+
 std::string VoltageRange::text() const {
   return symmetric() ? FormatNumber(max) : "[" + FormatNumber(min) + ", " + FormatNumber(max) + "]";
 }

@@ -104,4 +104,10 @@ requires(std::is_same_v<std::remove_const_t<P>, PlantParameters>&&...) void Visi
   f("creep", p.creep...);
 }
 
+// The plant behind an amplifier whose applied voltage is k times v = sat(u) (a gain drift of
+// the amplifier or the actuator): exactly the plant of v with dp, A, B, C and every creep
+// gain k_i times k (h' = A k v' - B k |v'| h - C k v' |h| is the Bouc-Wen of k v). U is
+// unchanged: the saturation acts on the command, before the gain. k > 0.
+PlantParameters WithActuatorGain(PlantParameters plant, double k);
+
 }  // namespace piezotune

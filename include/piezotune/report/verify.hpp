@@ -15,7 +15,8 @@
 // Units in rows: max_error_percent [%], max_abs_u [V], settling_time [s],
 // min_bandwidth [Hz], max_peaking_db [dB], max_velocity_estimate_error_percent [%],
 // feasibility_bound [V] (a plant above U that the spec does not exclude), diverged_runs
-// and column_present [-].
+// and column_present [-], and the margins a column requires (min_delay_margin_samples
+// [samples], min_gain_margin_db [dB], min_uncertainty_scale [-], min_noise_std [m]).
 
 #include <cstdint>
 #include <string>
@@ -24,6 +25,7 @@
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
+#include "piezotune/tuning/margins.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/tuner.hpp"
 
@@ -41,6 +43,7 @@ struct VerifyRow {
   // Plants where the requirement is measured, and how many of them meet it on their own
   // (every delay and noise seed): the share of the set behind the worst case.
   int plants = 0, plants_met = 0;
+  std::string limited_by{};  // a margin row: the plant (and delay) at the margin's first failure
 };
 
 struct VerifyResult {
@@ -74,12 +77,19 @@ struct VerifyResult {
     SearchAgreement agreement;
   };
   std::vector<ColumnSearch> searches;
+  // Per column, with --margins or when the spec requires a margin of it (tuning/margins.hpp).
+  std::vector<ColumnMargins> margins;
+  double margin_seconds = 0.0;  // wall time of the margins' simulations
 
   std::vector<const VerifyRow*> failures() const;
 };
 
 struct VerifyOptions {
   int threads = 0;  // RunBatch threads (0: all); the verdict does not depend on it
+  // Every column's margins (else only those of columns whose spec requires one); the margin
+  // requirements are rows: min_delay_margin_samples [samples], min_gain_margin_db [dB],
+  // min_uncertainty_scale [-], min_noise_std [m].
+  bool margins = false;
   ProgressOptions progress;
 };
 

@@ -38,6 +38,8 @@ struct RequirementCheck {
   // on their own (every delay and noise seed of the plant): the share of the set that a
   // worst case hides.
   int plants = 0, plants_met = 0;
+  // The plant farthest from the requirement (the highest ratio; the error's: with its delay).
+  std::string worst_plant{};
   // achieved/required for upper bounds, required/achieved for lower bounds: <= 1 meets.
   double ratio() const;
 };
@@ -56,6 +58,7 @@ struct ColumnAssessment {
   AggregateMetrics reference;               // the column's own reference, robust set
   AggregateMetrics step;                    // the step test, robust set
   std::string worst_plant;                  // plant and delay of the largest reference error
+  std::string step_worst_plant;             // of the step test's (a sine column's; first diverged)
   double bandwidth = kNotMeasured;          // worst over the robust set [Hz]
   double nominal_bandwidth = kNotMeasured;  // nominal plant [Hz]
   double peaking_db = kNotMeasured;         // max sweep gain over the robust set [dB]
@@ -86,9 +89,15 @@ struct ColumnAssessment {
 // covariance set of 10,000 draws runs 40 batches per column).
 inline constexpr std::size_t kPlantsPerBatch = 256;
 
+// kFull: everything above. kVerdict: only the runs the checks and `meets` read (no sweep
+// unless a requirement reads it, no error convergence): the margins' evaluations
+// (tuning/margins.hpp), whose checks and `meets` equal kFull's.
+enum class AssessmentScope { kFull, kVerdict };
+
 ColumnAssessment AssessColumn(const TuningSpec& spec, const ScenarioFactory& factory,
                               const SpecColumn& column, const GainSet& gains,
-                              const Variant& variant, int threads);
+                              const Variant& variant, int threads,
+                              AssessmentScope scope = AssessmentScope::kFull);
 
 nlohmann::json AssessmentToJson(const ColumnAssessment& assessment);
 // The feasibility part of an assessment, as stored in a gain table's column.

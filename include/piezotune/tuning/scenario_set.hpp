@@ -6,9 +6,11 @@
 // every measurement delay of the spec, with `noise_seeds` sensor noise realisations.
 // For every reference the factory knows the feasibility bound of each plant
 // (sim/feasibility.hpp); with the spec's "infeasible": "exclude", plants whose bound
-// exceeds U are left out of that reference's runs. In every scenario the plant is the drawn truth
-// and the model (what the observer and controller know) is the nominal one; both use the spec's
-// saturation U. All draws come from seeded Random streams: same spec and seed, same set.
+// exceeds U are left out of that reference's runs (judged at actuator gain 1: the spec's
+// actuator_gain scales each run's plant, WithActuatorGain, not the set). In every scenario the
+// plant is the drawn truth and the model (what the observer and controller know) is the
+// nominal one; both use the spec's saturation U. All draws come from seeded Random streams: same
+// spec and seed, same set.
 
 #include <cstdint>
 #include <string>
@@ -52,6 +54,12 @@ class ScenarioFactory {
   // threads: for the feasibility bounds computed at construction (0: all).
   ScenarioFactory(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                   int threads = 0);
+
+  // These plants and bounds with the sensor, the delays and the actuator gain of `setting`,
+  // a spec that differs from this factory's only in those: what a factory built from
+  // `setting` would be, without computing the bounds again (the margins' delay, gain and
+  // noise grids).
+  ScenarioFactory WithSetting(const TuningSpec& setting) const;
 
   const PlantParameters& nominal() const { return nominal_; }
   const std::vector<RobustPlant>& plants() const { return plants_; }
@@ -103,6 +111,7 @@ class ScenarioFactory {
   std::uint64_t seed_;
   int noise_seeds_;
   bool exclude_infeasible_;
+  double actuator_gain_;  // applied to each run's plant, not to the feasibility bounds
   int threads_;
   PlantParameters nominal_;
   std::vector<RobustPlant> plants_;

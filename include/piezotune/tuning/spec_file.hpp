@@ -8,6 +8,9 @@
 //                  (delay: one value or a list; every listed delay is in the robust set)
 //    "infeasible": "error" | "exclude",     plants whose feasibility bound exceeds U:
 //                  exit 1 / tune over the feasible part and record the excluded plants
+//    "actuator_gain": 1,                      optional: the amplifier applies k times the
+//                  saturated command in every run (WithActuatorGain); the robust set and
+//                  its exclusions are those of its plants at k = 1 (the gain margin's setting)
 //    "variant": {...},                        as in gains.json (VariantFromJson); absent:
 //                                             kDefaultTunedVariant
 //    "variant_candidates": [{...}, ...],      optional: overrides of "variant" to search
@@ -91,9 +94,10 @@ inline constexpr double kMinCovarianceScale = 1e-6,
                         kMaxCovarianceScale = 10.0;  // [standard deviations]
 inline constexpr int kMaxAnalysisRounds = 100;
 inline constexpr double kMaxSignificance = 10.0;
-inline constexpr double kMinLocalStep = 1e-6, kMaxLocalStep = 10.0;  // [log10 units]
-inline constexpr double kMaxXtol = 1.0;                              // [log10 units]
-inline constexpr double kMaxPeakingDb = 1000.0;                      // |max_peaking_db|
+inline constexpr double kMinLocalStep = 1e-6, kMaxLocalStep = 10.0;       // [log10 units]
+inline constexpr double kMaxXtol = 1.0;                                   // [log10 units]
+inline constexpr double kMaxPeakingDb = 1000.0;                           // |max_peaking_db|
+inline constexpr double kMinActuatorGain = 1e-3, kMaxActuatorGain = 1e3;  // actuator_gain [-]
 // The parameters a box may perturb.
 inline constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
 
@@ -156,7 +160,14 @@ struct ColumnRequirements {
   std::optional<double> min_bandwidth;                        // [Hz]
   std::optional<double> max_peaking_db;                       // [dB]
   std::optional<double> max_velocity_estimate_error_percent;  // [%]
-  bool empty() const;                                         // no requirement set
+  // The margins (tuning/margins.hpp) a column must have: extra delay [samples], the
+  // actuator gain's range [dB] both ways, the uncertainty box's scale [-], sensor noise [m].
+  std::optional<double> min_delay_margin_samples;
+  std::optional<double> min_gain_margin_db;
+  std::optional<double> min_uncertainty_scale;
+  std::optional<double> min_noise_std;
+  bool empty() const;       // no requirement set
+  bool any_margin() const;  // a margin is required
 };
 
 template <typename F, typename... P>
@@ -168,6 +179,10 @@ requires(std::is_same_v<std::remove_const_t<P>, ColumnRequirements>&&...) void V
   f("min_bandwidth", p.min_bandwidth...);
   f("max_peaking_db", p.max_peaking_db...);
   f("max_velocity_estimate_error_percent", p.max_velocity_estimate_error_percent...);
+  f("min_delay_margin_samples", p.min_delay_margin_samples...);
+  f("min_gain_margin_db", p.min_gain_margin_db...);
+  f("min_uncertainty_scale", p.min_uncertainty_scale...);
+  f("min_noise_std", p.min_noise_std...);
 }
 
 struct SpecColumn {
@@ -306,6 +321,9 @@ struct TuningSpec {
   std::vector<int> delays{0};    // measurement delays in the robust set [samples]
   bool delays_given = false;     // the spec's file gave measurement.delay
   InfeasiblePolicy infeasible = InfeasiblePolicy::kError;
+  // The applied voltage is actuator_gain times sat(u) in every run's plant (a drift of the
+  // amplifier the model does not know); feasibility and exclusions are judged at 1.
+  double actuator_gain = 1.0;
   AnalysisSpec analysis;
   Variant variant = kDefaultTunedVariant;
   std::vector<Variant> variant_candidates;  // empty: just `variant`
