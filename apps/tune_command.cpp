@@ -43,7 +43,7 @@ struct TuneCommandOptions {
   int threads = 0;
   std::optional<std::uint64_t> seed;
   std::string checkpoint;  // "" -> CheckpointPath(out)
-  bool time = false, quiet = false, search_variants = false, resume = false;
+  bool time = false, quiet = false, search_variants = false, resume = false, margins = false;
 };
 
 // The command's --seed and --search-variants over the spec's.
@@ -100,6 +100,7 @@ int RunTune(const TuneCommandOptions& o) {
   options.threads = o.threads;
   options.stop = &stop;
   options.checkpoint = checkpoint.get();
+  options.margins = o.margins;
   options.progress = [&](const TuneProgress& p) {
     if (!progress) progress.emplace("tune", planned, ProgressForCommand(o.quiet));
     // Shown as the planned evaluations' share of the work done, so the ETA is honest.
@@ -157,6 +158,9 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
               "Continue an interrupted tune (SIGINT, SIGTERM, kill -9, the end of an allocation) "
               "from its checkpoint: "
               "the same inputs end with the table an uninterrupted run writes");
+  c->add_flag("--margins", options->margins,
+              "Find every column's delay, gain, uncertainty and noise margins after the search "
+              "and store them in the table (columns[].margins; docs/robust-tuning.md#margins)");
   c->add_flag(
       "--search-variants", options->search_variants,
       "Tune every spec variant_candidates entry and keep the best (as \"search_variants\": true)");

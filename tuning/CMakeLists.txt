@@ -7,6 +7,7 @@ add_library(piezotune_tuning
   objective.cpp
   assessment.cpp
   margins.cpp
+  margin_requirements.cpp
   worst_case.cpp
   cmaes.cpp
   lockstep.cpp

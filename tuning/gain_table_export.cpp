@@ -58,6 +58,7 @@ nlohmann::json OutcomeToJson(const ColumnOutcome& o) {
                           {"worst_plant", o.analysis.worst_plant},
                           {"worst_cost", NumberOrNull(o.analysis.worst_badness)}}}};
   if (o.agreement.starts > 0) out["search"] = AgreementToJson(o.agreement);
+  if (!o.margin_repair.empty()) out["margin_repair"] = o.margin_repair;
   return out;
 }
 
@@ -91,6 +92,8 @@ GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
     }
     metrics["tuning"] = OutcomeToJson(winner.columns[c]);
     column.metrics = metrics;
+    for (const ColumnMargins& m : winner.margins)
+      if (m.column == column.name) column.margins = MarginsToJson(m);
     table.columns.push_back(std::move(column));
   }
   nlohmann::json searched = nlohmann::json::array();

@@ -215,6 +215,10 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
   PrintHeader(out);
   for (const ColumnAssessment& a : winner.assessments) PrintRow(out, spec, a);
   PrintRobustness(out, spec, winner);
+  for (const ColumnMargins& m : winner.margins) out << "\n" << MarginsText(m);
+  for (const ColumnOutcome& c : winner.columns)
+    if (!c.margin_repair.empty())
+      out << "margin repair " << c.name << ": " << c.margin_repair << "\n";
 
   if (spec.baseline) {
     const GainTable baseline = ReadBaseline(spec);
@@ -260,6 +264,9 @@ std::string ColumnWithoutGainsText(const TuningSpec& spec, const ColumnOutcome& 
   if (interrupted)
     return "interrupted: column " + column.name + ": no feasible gains yet (" +
            std::to_string(column.evaluations) + " evaluations)";
+  if (!column.margin_failure.empty())
+    return "infeasible: column " + column.name + ": misses a required margin, " +
+           column.margin_failure + " (" + column.margin_repair + ")";
   const std::string head = "infeasible: column " + column.name + ": no gains found that ";
   if (column.evaluations == 0) return "infeasible: column " + column.name + ": no gains evaluated";
   const AggregateMetrics& m = column.best.metrics;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "piezotune/error.hpp"
+#include "piezotune/internal/tuning/margin_requirements.hpp"
 #include "piezotune/internal/tuning/search.hpp"
 #include "piezotune/io/gain_table.hpp"
 #include "piezotune/model/constraint.hpp"
@@ -371,6 +372,9 @@ TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::strin
     if (Better(result.variants[v], result.variants[result.winner]))
       result.winner = static_cast<int>(v);
   result.feasible = result.variants[result.winner].feasible;
+  if (result.complete)
+    MarginsOfWinner({spec, model, model_file, factory, options.threads, options.stop},
+                    options.margins, result);
   result.wall_seconds = Since(start);
   return result;
 }

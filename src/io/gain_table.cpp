@@ -143,8 +143,8 @@ GainSet GainSetFromJson(const JsonView& view) {
 namespace {
 
 // A column's fields in its JSON, by type: the name as text, the reference as its signal
-// text, the gains and a variant as their objects; metrics and feasibility as they are,
-// both absent when null, as a variant is when unset. name, reference and gains are required.
+// text, the gains and a variant as their objects; metrics, feasibility and margins as they
+// are, each absent when null, as a variant is when unset. name, reference and gains are required.
 void ReadColumnField(const JsonView& c, const char* key, std::string& name) {
   name = c.string(key);
 }

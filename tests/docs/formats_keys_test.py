@@ -7,8 +7,8 @@ Usage: formats_keys_test.py BINARY SOURCE_DIR [WORK_DIR]
 The files: the bundled data/paper_model.json, data/paper_spec*.json, data/paper_table2.json,
 the report test's fixtures (tests/report/data/*.json), tests/docs/small_spec.json, and what
 the binary writes here in about 5 s: identify (joint with held-out records, hysteresis with
-a creep element, armax), tune of tests/docs/small_spec.json, export (json and csv), verify
---json, simulate (a column, a sweep, --trace) and validate.
+a creep element, armax), tune --margins of tests/docs/small_spec.json, export (json and
+csv), verify --json --margins, simulate (a column, a sweep, --trace) and validate.
 
 Convention in docs/formats.md (see its section "How this page is checked"):
   <!-- keys: KIND -->                 the tables that follow document KIND (until the next
@@ -133,12 +133,12 @@ def collect(binary, source, work):
                  "--creep", "1", "--out", w("hysteresis.json")] + threads, work)
     run(binary, ["identify", "--data", os.path.join(data, "step_5V_100kHz.csv"),
                  "--structure", "armax", "--out", w("armax.json")] + threads, work)
-    run(binary, ["tune", "--model", model, "--spec", spec, "--out", w("gains.json"), "--quiet"]
-        + threads, work)
+    run(binary, ["tune", "--model", model, "--spec", spec, "--out", w("gains.json"), "--quiet",
+                 "--margins"] + threads, work)
     run(binary, ["export", "--gains", w("gains.json"), "--format", "json", "--out", w("export.json")], work)
     run(binary, ["export", "--gains", w("gains.json"), "--format", "csv", "--out", w("export.csv")], work)
     verify = run(binary, ["verify", "--model", model, "--gains", w("gains.json"), "--spec", spec,
-                          "--json", "--quiet"] + threads, work, allowed=(0, 1))
+                          "--json", "--quiet", "--margins"] + threads, work, allowed=(0, 1))
     simulate = run(binary, ["simulate", "--model", model, "--gains", w("gains.json"),
                             "--trace", w("trace.csv"), "--quiet"] + threads, work)
     sweep = run(binary, ["simulate", "--model", model, "--gains", w("gains.json"), "--reference",

@@ -51,6 +51,7 @@ struct GainColumn {
   std::optional<Variant> variant;  // this column's own variant; unset: the table's
   nlohmann::json metrics;          // what these gains achieved (object; may be null)
   nlohmann::json feasibility;      // bound, worst plant and excluded plants (may be null)
+  nlohmann::json margins;          // delay, gain, uncertainty and noise margins (may be null)
 };
 
 // A column's JSON keys are these fields' names (gain_table.cpp reads and writes it from here).
@@ -62,6 +63,7 @@ requires(std::is_same_v<std::remove_const_t<P>, GainColumn>&&...) void VisitFiel
   f("variant", p.variant...);
   f("metrics", p.metrics...);
   f("feasibility", p.feasibility...);
+  f("margins", p.margins...);
 }
 
 struct GainTable {

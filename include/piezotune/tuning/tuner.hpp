@@ -29,6 +29,12 @@
 // the optimiser returns last). A column with no feasible point is reported infeasible
 // with its least-violating point. A stop request (the flag, e.g. set by SIGINT) ends
 // every stage at its next evaluation; the result then has complete = false.
+//
+// Margin requirements (min_delay_margin_samples, min_gain_margin_db, min_uncertainty_scale,
+// min_noise_std) are hard constraints of their column, checked after the search on the
+// winner's gains by the margin search verify runs (tuning/margins.hpp). A column that
+// misses one is retuned once on WidenedForMargins' setting; if it still misses, the column
+// is infeasible (docs/robust-tuning.md "Margin requirements").
 
 #include <atomic>
 #include <cstdint>
@@ -40,6 +46,7 @@
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/tuning/assessment.hpp"
 #include "piezotune/tuning/gain_space.hpp"
+#include "piezotune/tuning/margins.hpp"
 #include "piezotune/tuning/objective.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 
@@ -100,6 +107,10 @@ struct ColumnOutcome {
   std::int64_t samples = 0;    // simulated samples
   bool interrupted = false;
   WorstCaseAnalysis analysis;
+  // A column whose spec requires margins (tuning/margins.hpp): what their repair did ("": no
+  // repair was needed), and the margin requirement it still misses, which makes the column
+  // infeasible ("": none).
+  std::string margin_repair, margin_failure;
 };
 
 struct VariantOutcome {
@@ -108,6 +119,9 @@ struct VariantOutcome {
   std::vector<ColumnAssessment> assessments;  // spec order (empty if interrupted early)
   bool feasible = false;                      // every column feasible
   double score = 0.0;  // max requirement ratio over the columns (<= 1: all met)
+  // The winner's margins: of every column with TuneOptions::margins, else of the columns
+  // whose spec requires one (spec order).
+  std::vector<ColumnMargins> margins;
 };
 
 struct TuneProgress {
@@ -125,6 +139,9 @@ struct TuneOptions {
   // a resumed tune ends with an uninterrupted one's result, bit for bit.
   TuneCheckpoint* checkpoint = nullptr;
   std::function<void(const TuneProgress&)> progress;  // called from worker threads, serialised
+  // The margins of every column of the winner (MarginsOfWinner), not only of those whose
+  // spec requires one.
+  bool margins = false;
 
   // Throws InputError naming the field ("TuneOptions::threads = -2. ...").
   void Validate() const;
@@ -182,6 +199,16 @@ ColumnOutcome SearchGains(const DecisionBatchEvaluator& evaluate, const GainSpac
                           const AlgorithmSpec& algorithm, std::uint64_t seed,
                           const std::atomic<bool>* stop = nullptr,
                           const std::vector<double>* start = nullptr);
+
+// The spec a column that misses a required margin is retuned on: the column alone (without
+// its margin requirements; `variant` is the spec-wide variant, the winner's, and the column
+// keeps its own), every delay from the smallest to the largest plus
+// min_delay_margin_samples (the worst case over them bounds the verdict at every extra delay
+// up to it), the uncertainty scaled by min_uncertainty_scale, the sensor noise raised to
+// min_noise_std and the actuator gain lowered by min_gain_margin_db (the side the voltage
+// limit binds: tuned gains use U).
+TuningSpec WidenedForMargins(const TuningSpec& spec, const SpecColumn& column,
+                             const Variant& variant);
 
 TuneResult Tune(const TuningSpec& spec, const ModelFile& model, const std::string& model_file,
                 const TuneOptions& options = {});
