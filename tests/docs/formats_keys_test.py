@@ -15,6 +15,7 @@ Convention in docs/formats.md (see its section "How this page is checked"):
                                       keys marker; "none" stops); a row documents the path
                                       in backticks at the start of its first cell
   <!-- nested: KIND PATH = KIND2 -->  in KIND, the fields under PATH are those of KIND2
+                                      (a '*' segment of PATH matches any key)
 Paths: object keys joined by '.', array elements as '[]' (columns[].gains.beta), a '*'
 segment matches any key (fit_report.armax.std_errors.*). CSV kinds list column names.
 
@@ -88,9 +89,11 @@ def is_documented(kind, path, documented, nested, depth=0):
         return False
     if any(matches(p, path) for p in documented.get(kind, ())):
         return True
+    segments = path.split(".")
     for k, prefix, kind2 in nested:
-        if k == kind and path.startswith(prefix + "."):
-            if is_documented(kind2, path[len(prefix) + 1:], documented, nested, depth + 1):
+        n = len(prefix.split("."))  # a '*' segment of the prefix matches any key, as in a row
+        if k == kind and len(segments) > n and matches(prefix, ".".join(segments[:n])):
+            if is_documented(kind2, ".".join(segments[n:]), documented, nested, depth + 1):
                 return True
     return False
 
