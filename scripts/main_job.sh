@@ -2,11 +2,12 @@
 # The main job's steps on the bundled data, with a built piezotune binary (scripts/run.sh
 # builds it, then calls this; the CTest `results_tables` calls it with the test build's):
 #   identify the actuator from the bundled records (Ceres, joint grey-box fit),
-#   tune the observer and controller gains for the paper's experimental spec and for the
-#   same spec with the delay known (batched search against the batch simulator),
+#   tune the observer and controller gains for the paper's experimental spec (and find its
+#   table's margins) and for the same spec with the delay known (batched search against the
+#   batch simulator),
 #   export the gain table for a real-time target, verify both tables (and the paper's own
-#   Table 2 gains) against their specs, check the tuned tables with the independent numpy
-#   closed loop, write the HTML report, and write the results tables (scripts/results.sh).
+#   Table 2 gains) against their specs, check the tuned tables and the delay margins with the
+#   independent numpy closed loop, write the HTML report, and write the results tables (scripts/results.sh).
 # Usage: bash scripts/main_job.sh BINARY OUT_FOLDER
 # Exit 0 when it ran: a requirement a table misses is a result, not an error of the job;
 # the verify status of the paper spec's table is in OUT/verify.status (0 pass, 1 fail).
@@ -30,8 +31,9 @@ verify() {
 echo "== 1/7 identify: joint fit of a, b, dp, A, B, C on the bundled records"
 "$bin" identify "${records[@]}" "${heldout[@]}" --structure joint --out "$out/model.json"
 
-echo "== 2/7 tune: data/paper_spec.json (worst case over the robust set, |u| <= U)"
-"$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json" --time
+echo "== 2/7 tune: data/paper_spec.json (worst case over the robust set, |u| <= U), and the margins"
+"$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json" --time \
+  --margins
 
 echo "== 3/7 export: the controller as C for the real-time target, and a MATLAB script"
 "$bin" export --gains "$out/gains.json" --model "$out/model.json" --format c --out "$out/controller.c"
@@ -57,6 +59,9 @@ echo "== 6/7 independent check: the numpy closed loop (scripts/independent_check
 "$python" scripts/independent_check/closed_loop.py --model "$out/model.json" \
   --gains "$out/known_delay/gains.json" --spec data/paper_spec_known_delay.json --delays 1 \
   --noise 1 --json "$out/known_delay/independent.json" > "$out/known_delay/independent.txt"
+"$python" scripts/independent_check/delay_margin.py --model "$out/model.json" \
+  --gains "$out/gains.json" --spec data/paper_spec.json \
+  --json "$out/independent_delay_margin.json" > "$out/independent_delay_margin.txt"
 
 echo "== 7/7 report and results"
 "$bin" report --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json \

@@ -2,9 +2,10 @@
 
 usage: results.py OUT [--update | --check] [--root DIR]
 
-Reads OUT/gains.json, OUT/verify.json, OUT/verify_table2.json, OUT/independent.json and
-the same under OUT/known_delay/, and writes OUT/results.md: the headline table (README.md,
-"Results") and the requirement tables (docs/results.md). Each table sits in README.md or
+Reads OUT/gains.json (with its columns' margins), OUT/verify.json, OUT/verify_table2.json,
+OUT/independent.json, OUT/independent_delay_margin.json and the same under OUT/known_delay/,
+and writes OUT/results.md: the headline and margins tables (README.md, "Results"), and the
+margins' limits and the requirement tables (docs/results.md). Each table sits in README.md or
 docs/results.md between `<!-- results:NAME begin -->` and `<!-- results:NAME end -->`.
   --update  rewrites those blocks from OUT;
   --check   exit 1, naming each differing line, when a committed block differs from what
@@ -20,6 +21,8 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PAGES = {"headline": ["README.md", "docs/results.md"],
+         "margins": ["README.md", "docs/results.md"],
+         "margin_limits": ["docs/results.md"],
          "requirements": ["docs/results.md"]}
 UNITS = {"max_error_percent": ("%", 1, "{:.3f}"), "max_abs_u": ("V", 1, "{:.2f}"),
          "settling_time": ("ms", 1e3, "{:.1f}"), "max_overshoot_percent": ("%", 1, "{:.1f}"),
@@ -124,10 +127,83 @@ def requirements(title, run):
     return lines
 
 
+SHORT = {"max_error_percent": "error", "max_abs_u": "max \\|u\\|", "settling_time": "settling",
+         "max_overshoot_percent": "overshoot", "min_bandwidth": "bandwidth",
+         "diverged_runs": "diverged"}
+KINDS = (("delay", "extra delay"), ("gain_low", "actuator gain, down"),
+         ("gain_high", "actuator gain, up"), ("uncertainty", "uncertainty box"),
+         ("noise", "sensor noise"))
+
+
+def margin_value(kind, v):
+    if v is None:
+        return "none"
+    if v == 0:
+        return "0 samples" if kind == "delay" else "0 dB"
+    if kind == "delay":
+        return f"+{v:.0f} sample" + ("" if v == 1 else "s")
+    if kind.startswith("gain"):
+        return f"{v:+.1f} dB"
+    if kind == "uncertainty":
+        return f"x{v:.2f}"
+    return f"{v * 1e9:.0f} nm"
+
+
+def margin_cell(kind, m):
+    """The margin and what fails one grid point beyond it."""
+    text = margin_value(kind, m["margin"])
+    if m["beyond_grid"]:
+        return text + " or more"
+    limit = m["limited_by"]
+    return f"{text} ({SHORT.get(limit['requirement'], limit['requirement'])})"
+
+
+def margins(run, independent):
+    """Per column: each margin with the requirement that fails one step beyond, the loop's
+    instability, and the independent loop's verdict at the delay margin and one beyond."""
+    lines = ["| column | " + " | ".join(label for _, label in KINDS) +
+             " | unstable at (delay; gain) | independent loop at +m / +m+1 |",
+             "|---" * (len(KINDS) + 3) + "|"]
+    checked = {c["name"]: c for c in independent["columns"]}
+    for name, column in run.gains.items():
+        m = column["margins"]
+        cells = [margin_cell(kind, m[kind]) for kind, _ in KINDS]
+        unstable = "; ".join(
+            "stable" if m[k]["unstable"] is None else margin_value(k, m[k]["unstable"])
+            for k in ("delay", "gain_low", "gain_high"))
+        c = checked[name]
+        ind = " / ".join(("holds" if c[t]["holds"] else "fails") for t in ("at_margin", "beyond"))
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {unstable} | {ind} |")
+    return lines
+
+
+def margin_limits(run):
+    """What limits each margin: the requirement, its value and the plant one step beyond."""
+    lines = ["| column | margin | first failure | requirement | achieved (required) | plant |",
+             "|---|---|---|---|---|---|"]
+    for name, column in run.gains.items():
+        for kind, label in KINDS:
+            m = column["margins"][kind]
+            if m["beyond_grid"]:
+                lines.append(f"| {name} | {label} | none within the grid | | | |")
+                continue
+            limit = m["limited_by"]
+            r = limit["requirement"]
+            shown = ((lambda x: f"{x:.4g}") if r not in UNITS else
+                     (lambda x: (f"{x * UNITS[r][1]:.4g} " + UNITS[r][0]).strip()))
+            lines.append(f"| {name} | {label} | {margin_value(kind, m['first_failure'])} | "
+                         f"{r} | {shown(limit['achieved'])} ({shown(limit['required'])}) | "
+                         f"{limit['plant']} |")
+    return lines
+
+
 def blocks(out):
     paper = Run(out, table2=True)
     known = Run(out / "known_delay")
+    independent_margins = load(out, "independent_delay_margin.json")
     return {"headline": headline(paper, known),
+            "margins": margins(paper, independent_margins),
+            "margin_limits": margin_limits(paper),
             "requirements": requirements("data/paper_spec.json", paper) + [""] +
                             requirements("data/paper_spec_known_delay.json", known)}
 

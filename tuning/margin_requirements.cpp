@@ -35,7 +35,8 @@ TuningSpec WidenedForMargins(const TuningSpec& spec, const SpecColumn& column,
     if (w.robustness.kind == RobustnessKind::kCovariance)
       w.robustness.scale *= *q.min_uncertainty_scale;
   }
-  if (q.min_noise_std) w.measurement.noise_std = std::max(w.measurement.noise_std, *q.min_noise_std);
+  if (q.min_noise_std)
+    w.measurement.noise_std = std::max(w.measurement.noise_std, *q.min_noise_std);
   if (q.min_gain_margin_db) w.actuator_gain *= std::pow(10.0, -*q.min_gain_margin_db / 20.0);
   return w;
 }
@@ -88,7 +89,8 @@ void Repair(const MarginContext& m, std::size_t c, const Variant& variant, Varia
   try {
     retune = Tune(wide, m.model, m.model_file, options);
   } catch (const InputError& e) {
-    outcome.margin_repair = std::string("not repaired: the widened setting is refused: ") + e.what();
+    outcome.margin_repair =
+        std::string("not repaired: the widened setting is refused: ") + e.what();
     return;
   }
   result.evaluations += retune.evaluations;
@@ -108,7 +110,8 @@ void Repair(const MarginContext& m, std::size_t c, const Variant& variant, Varia
   outcome = fresh;
   outcome.name = column.name;
   outcome.margin_repair = "repaired: the search's gains missed " + before +
-                          "; these are retuned on the widened setting (WidenedForMargins)";
+                          "; these are retuned on the widened setting (docs/robust-tuning.md, "
+                          "\"Margin requirements\")";
   assessment = AssessColumn(m.spec, m.factory, column, fresh.gains, variant, m.threads);
   verdict = std::move(after);
 }
@@ -127,8 +130,7 @@ void MarginsOfWinner(const MarginContext& m, bool all_columns, TuneResult& resul
     if (assessment == winner.assessments.end()) continue;
     const Variant& variant = column.variant ? *column.variant : winner.variant;
     ColumnMarginVerdict verdict = Judge(m, column, winner.columns[c].gains, variant);
-    if (!AllMet(verdict.checks))
-      Repair(m, c, variant, winner, *assessment, verdict, result);
+    if (!AllMet(verdict.checks)) Repair(m, c, variant, winner, *assessment, verdict, result);
     if (!AllMet(verdict.checks)) {
       winner.columns[c].feasible = false;
       winner.columns[c].margin_failure = MissedText(verdict.checks);

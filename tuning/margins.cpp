@@ -20,6 +20,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The stability search's stride on the delay grid: instability, once reached, persists.
 constexpr int kDelayStabilityStride = 4;
+constexpr double kNoiseStepOctaves = 0.25;  // the noise grid's step: a factor 2^(1/4)
+constexpr double kGridRounding = 1e-9;      // of (top - 1) / step, so that a grid ends on its top
 
 bool IsGain(MarginKind kind) {
   return kind == MarginKind::kGainLow || kind == MarginKind::kGainHigh;
@@ -66,7 +68,8 @@ int MarginGridPoints(const TuningSpec& spec, MarginKind kind) {
       return static_cast<int>(std::lround(kMaxGainDb / kGainStepDb)) + 1;
     case MarginKind::kUncertainty: {
       const double top = MaxScale(spec.robustness);
-      return top < 1.0 ? 0 : static_cast<int>(std::floor((top - 1.0) / kScaleStep + 1e-9)) + 1;
+      return top < 1.0 ? 0
+                       : static_cast<int>(std::floor((top - 1.0) / kScaleStep + kGridRounding)) + 1;
     }
     case MarginKind::kNoise:
       return kNoiseGridPoints;
@@ -87,7 +90,7 @@ double MarginGridValue(const TuningSpec& spec, MarginKind kind, int i) {
     case MarginKind::kNoise: {
       const double sigma = spec.measurement.noise_std;
       if (i == 0) return sigma;
-      return (sigma > 0.0 ? sigma : kNoiseGridFloor) * std::exp2(0.25 * i);
+      return (sigma > 0.0 ? sigma : kNoiseGridFloor) * std::exp2(kNoiseStepOctaves * i);
     }
   }
   return kNaN;
@@ -163,6 +166,12 @@ MarginPoint EvaluateMarginPoint(const TuningSpec& setting, const ScenarioFactory
   const int diverged =
       a.reference.diverged + (c.reference.kind == SignalKind::kStep ? 0 : a.step.diverged);
   p.stable = diverged == 0 && !(a.reference.worst_error_percent > kUnstableErrorPercent);
+  if (diverged > 0)
+    p.instability = {"diverged_runs", a.reference.diverged > 0 ? a.worst_plant : a.step_worst_plant,
+                     static_cast<double>(diverged), 0.0};
+  else if (!p.stable)
+    p.instability = {"max_error_percent", a.worst_plant, a.reference.worst_error_percent,
+                     kUnstableErrorPercent};
   if (p.meets) return p;
   if (diverged > 0) {
     p.requirement = "diverged_runs";
@@ -337,15 +346,17 @@ std::vector<RequirementCheck> MarginChecks(const ColumnRequirements& q, const Co
 
 namespace {
 
-nlohmann::json PointToJson(const MarginPoint& p) {
+template <class Cause>  // MarginPoint (its failing check) or MarginCause
+nlohmann::json PointToJson(const Cause& p) {
   return {{"requirement", p.requirement},
           {"plant", p.plant},
           {"achieved", NumberOrNull(p.achieved)},
           {"required", NumberOrNull(p.required)}};
 }
 
-MarginPoint PointFromJson(const nlohmann::json& j) {
-  MarginPoint p;
+template <class Cause>
+Cause PointFromJson(const nlohmann::json& j) {
+  Cause p;
   if (!j.is_object()) return p;
   p.requirement = j.value("requirement", "");
   p.plant = j.value("plant", "");
@@ -381,7 +392,7 @@ nlohmann::json MarginsToJson(const ColumnMargins& margins) {
       if (IsGain(m.kind)) j["margin_factor"] = NumberOrNull(std::pow(10.0, m.margin / 20.0));
       if (m.stability_searched) {
         j["unstable"] = NumberOrNull(m.unstable);
-        if (!std::isnan(m.unstable)) j["unstable_at"] = PointToJson(m.unstable_point);
+        if (!std::isnan(m.unstable)) j["unstable_at"] = PointToJson(m.unstable_point.instability);
       }
     }
     out[ToString(m.kind)] = j;
@@ -410,10 +421,11 @@ ColumnMargins MarginsFromJson(const nlohmann::json& json, const std::string& col
     m.beyond_grid = j.value("beyond_grid", false);
     m.step = number(j, "resolution");
     m.evaluations = j.value("evaluations", 0);
-    if (j.contains("limited_by")) m.limit = PointFromJson(j["limited_by"]);
+    if (j.contains("limited_by")) m.limit = PointFromJson<MarginPoint>(j["limited_by"]);
     m.stability_searched = j.contains("unstable");
     m.unstable = number(j, "unstable");
-    if (j.contains("unstable_at")) m.unstable_point = PointFromJson(j["unstable_at"]);
+    if (j.contains("unstable_at"))
+      m.unstable_point.instability = PointFromJson<MarginCause>(j["unstable_at"]);
     out.margins.push_back(m);
   }
   return out;
@@ -434,14 +446,16 @@ std::string Num(double v, const char* format = "%.4g") {
 
 std::string ValueText(MarginKind kind, double v) {
   if (std::isnan(v)) return "n/a";
-  if (kind == MarginKind::kDelay) return "+" + Num(v, "%.0f") + (v == 1.0 ? " sample" : " samples");
-  if (IsGain(kind)) return Num(v, "%+.1f") + " dB";
+  if (kind == MarginKind::kDelay)
+    return (v == 0.0 ? "0" : "+" + Num(v, "%.0f")) + (v == 1.0 ? " sample" : " samples");
+  if (IsGain(kind)) return v == 0.0 ? "0 dB" : Num(v, "%+.1f") + " dB";
   if (kind == MarginKind::kUncertainty) return "x" + Num(v, "%.2f");
   return FormatQuantity(v, Quantity::kLength);
 }
 
 // "at +2 samples: max_error_percent 2.63 (required 2) at corner ..., delay 1"
-std::string FailText(MarginKind kind, double at, const MarginPoint& p) {
+template <class Cause>
+std::string FailText(MarginKind kind, double at, const Cause& p) {
   std::string text = "at " + ValueText(kind, at) + ": " + p.requirement;
   if (!std::isnan(p.achieved)) text += " " + Num(p.achieved);
   if (!std::isnan(p.required)) text += " (required " + Num(p.required) + ")";
@@ -456,8 +470,9 @@ std::string OneSide(const Margin& m) {
   if (m.beyond_grid) text += " or more (every grid point passes)";
   if (!std::isnan(m.failure)) text += "; fails " + FailText(m.kind, m.failure, m.limit);
   if (m.stability_searched)
-    text += std::isnan(m.unstable) ? "; stable over the grid"
-                                   : "; unstable " + FailText(m.kind, m.unstable, m.unstable_point);
+    text += std::isnan(m.unstable)
+                ? "; stable over the grid"
+                : "; unstable " + FailText(m.kind, m.unstable, m.unstable_point.instability);
   return text;
 }
 

@@ -66,6 +66,14 @@ TuningSpec MarginSetting(const TuningSpec& spec, MarginKind kind, int i);
 // and the first failing one. Each index is asked at most once.
 int FirstFailure(int n, int stride, const std::function<bool(int)>& passes);
 
+// Why a loop is unstable at a grid point: "diverged_runs" (achieved: how many), or
+// "max_error_percent" above kUnstableErrorPercent; with the run's plant (and delay).
+struct MarginCause {
+  std::string requirement, plant;
+  double achieved = std::numeric_limits<double>::quiet_NaN();
+  double required = std::numeric_limits<double>::quiet_NaN();
+};
+
 // What a column does at one grid point.
 struct MarginPoint {
   bool meets = false;
@@ -75,6 +83,7 @@ struct MarginPoint {
   std::string requirement, plant;
   double achieved = std::numeric_limits<double>::quiet_NaN();
   double required = std::numeric_limits<double>::quiet_NaN();
+  MarginCause instability;  // set when not stable
   std::size_t runs = 0;
   std::int64_t samples = 0;
 };
