@@ -15,7 +15,7 @@ struct ReportCommandOptions {
   std::string model, gains, spec, out;
   std::vector<std::string> data;
   CsvOptions csv;
-  bool quiet = false;
+  bool quiet = false, margins = false;
   int threads = 0;
 };
 
@@ -23,6 +23,8 @@ int RunReport(const ReportCommandOptions& o) {
   std::vector<NamedPath> inputs{{"--model", o.model}, {"--gains", o.gains}, {"--spec", o.spec}};
   for (const std::string& d : o.data) inputs.push_back({"--data", d});
   CheckOutputs(inputs, {{"--out", o.out}});
+  if (o.margins && (o.gains.empty() || o.spec.empty()))
+    throw InputError("--margins: needs --gains and --spec (the margins of a gain table on a spec)");
   report::ReportInputs in;
   in.model_path = o.model;
   in.model = ReadModelForCommand(o.model, "report");
@@ -51,6 +53,7 @@ int RunReport(const ReportCommandOptions& o) {
     if (in.gains) {
       report::VerifyOptions verify;
       verify.threads = o.threads;
+      verify.margins = o.margins;
       verify.progress = options.progress;
       in.verification = report::VerifyGainTable(in.model, o.model, *in.gains, spec, verify);
     }
@@ -74,6 +77,9 @@ void RegisterReport(CLI::App& root, CommandTable& table) {
   c->add_option("--spec", options->spec,
                 "spec.json: its sensor, step test and sweep, and with --gains the verify rows");
   c->add_option("--data", options->data, "Recorded CSV (t, u, y); repeat for several records");
+  c->add_flag("--margins", options->margins,
+              "With --gains and --spec: a Margins section, every column's delay, gain, "
+              "uncertainty and noise margins (as verify --margins)");
   AddCsvOptions(*c, options->csv);
   c->add_option("--out", options->out, "Output HTML file, written atomically")->required();
   AddThreadsOption(*c, options->threads);

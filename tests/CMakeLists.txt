@@ -76,7 +76,8 @@ piezotune_add_test(bad_input_test
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(bad_input_test piezotune)
 piezotune_add_test(report_test SOURCES report/plot_test.cpp report/report_test.cpp report/verify_test.cpp
-  LIBS piezotune::report)
+  report/margins_section_test.cpp LIBS piezotune::report)
+add_dependencies(report_test piezotune)  # margins_section_test runs `report --margins`
 piezotune_add_test(report_cli_test SOURCES apps/report_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(report_cli_test piezotune)
 

@@ -13,6 +13,7 @@
 #include "piezotune/io/progress.hpp"
 #include "piezotune/report/verify.hpp"
 #include "piezotune/tuning/gain_table_export.hpp"
+#include "piezotune/tuning/margins.hpp"
 #include "piezotune/tuning/tune_run.hpp"
 #include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/tuning/tuner.hpp"
@@ -81,12 +82,13 @@ TuneOutcome RunTune(const Spec& spec_in, const Model& model, int threads,
 }
 
 VerifyOutcome RunVerify(const Model& model, const Gains& gains, const Spec& spec_in, int threads,
-                        const py::object& progress) {
+                        bool margins, const py::object& progress) {
   TuningSpec spec = spec_in.spec;
   const std::string delay_source = ApplyModelDelay(spec, model.file, model.name);
   Callback callback(progress);
   report::VerifyOptions options;
   options.threads = threads;
+  options.margins = margins;
   options.progress.mode = ProgressMode::kSilent;
   options.progress.listener = [&callback](std::int64_t done, std::int64_t total,
                                           std::string_view detail) {
@@ -144,12 +146,23 @@ void DefineVerify(py::module_& m) {
       .def(
           "to_dict",
           [](const VerifyOutcome& o) { return ToPython(report::VerifyToJson(o.result)); },
-          "the JSON of `piezotune verify --json`, without the file names");
+          "the JSON of `piezotune verify --json`, without the file names")
+      .def_property_readonly(
+          "margins",
+          [](const VerifyOutcome& o) {
+            py::dict out;
+            for (const ColumnMargins& c : o.result.margins)
+              out[py::str(c.column)] = ToPython(MarginsToJson(c));
+            return out;
+          },
+          "per column, its margins as `piezotune verify --margins --json` writes them under "
+          "\"margins\" (empty without margins=True, unless the spec requires a margin)");
   m.def("verify", &RunVerify, py::arg("model"), py::arg("gains"), py::arg("spec"), py::kw_only(),
-        py::arg("threads") = 0, py::arg("progress") = py::none(),
+        py::arg("threads") = 0, py::arg("margins") = false, py::arg("progress") = py::none(),
         "Checks a gain table against a spec over its robust set (as `piezotune verify`). "
-        "`progress(fraction, "
-        "detail)` is told after each column.");
+        "margins=True also finds every column's delay, gain, uncertainty and noise margins "
+        "(as `verify --margins`; .margins). `progress(fraction, detail)` is told after each "
+        "column.");
 }
 
 }  // namespace

@@ -197,6 +197,27 @@ def test_verify_is_the_command_line(binary, model, spec, tmp_path):
     assert told and told[-1] == 1.0
 
 
+def test_verify_margins_are_the_command_lines(binary, model, spec, tmp_path):
+    # The tuned table of this tiny budget misses the spec; its baseline's 10 Hz gains meet it.
+    table = pt.tune(spec, model).table.to_dict()
+    baseline = pt.GainTable.read(DATA / "paper_table2.json").to_dict()
+    table["columns"][0]["gains"] = next(c["gains"] for c in baseline["columns"] if c["name"] == "10Hz")
+    gains_file = tmp_path / "g.json"
+    pt.GainTable.from_dict(table).write(gains_file)
+    gains = pt.GainTable.read(gains_file)
+    plain = pt.verify(model, gains, spec)
+    assert plain.margins == {} and "margins" not in plain.to_dict()
+    result = pt.verify(model, gains, spec, margins=True)
+    cli = cli_json(binary, "verify", "--model", DATA / "paper_model.json", "--gains", gains_file, "--spec",
+                   SMALL_SPEC, "--margins", "--json", "--quiet")
+    assert list(result.margins) == ["10Hz"]
+    assert result.margins == cli["margins"] == result.to_dict()["margins"]
+    assert result.passed
+    delay = result.margins["10Hz"]["delay"]
+    assert delay["unit"] == "samples" and delay["applies"] and delay["margin"] is not None
+    assert result.to_dict()["rows"] == cli["rows"]
+
+
 def test_ctrl_c_stops_a_tune(model):
     spec = pt.Spec.read(DATA / "paper_spec.json")  # about a minute of work
     timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))

@@ -143,6 +143,76 @@ Series MakeSeries(std::string title, const std::vector<double>& x, const std::ve
 
 bool GnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
+namespace {
+
+// One plot's axes, data and items (after `set output`, or as one panel of a multiplot);
+// its datablocks are named "$<data>_<series>".
+void WritePanel(std::ostringstream& g, const Plot& plot, const std::string& data) {
+  for (std::size_t s = 0; s < plot.series.size(); ++s) {
+    const Series& series = plot.series[s];
+    g << "$" << data << "_" << s << " << EOD\n";
+    for (std::size_t i = 0; i < series.x.size() && i < series.y.size(); ++i)
+      g << Num(series.x[i]) << ' ' << Num(series.y[i]) << '\n';
+    g << "EOD\n";
+  }
+  g << "set title " << Quote(plot.title) << " font ',14'\n"
+    << "set xlabel " << Quote(plot.x_label) << "\n"
+    << "set ylabel " << Quote(plot.y_label) << "\n"
+    << "set grid lc rgb '#d0d0d0'\n"
+    << "set border lc rgb '#404040'\n"
+    << "set tics nomirror\n"
+    << "set format y '%g'\n";
+  if (std::any_of(plot.series.begin(), plot.series.end(), [](const Series& s) { return s.bars; }))
+    g << "set boxwidth 0.6 absolute\n";
+  if (!plot.x_tics) g << "unset xtics\n";
+  if (plot.key == "off")
+    g << "unset key\n";
+  else
+    g << "set key " << plot.key << " box opaque samplen 2.5 spacing 1.1\n";
+  if (plot.log_x) g << "set logscale x\nset format x '%g'\n";
+  if (plot.x_range)
+    g << "set xrange [" << Num(plot.x_range->first) << ":" << Num(plot.x_range->second) << "]\n";
+  if (plot.y_range)
+    g << "set yrange [" << Num(plot.y_range->first) << ":" << Num(plot.y_range->second) << "]\n";
+  std::vector<std::string> items;
+  for (std::size_t s = 0; s < plot.series.size(); ++s) {
+    const Series& series = plot.series[s];
+    if (series.x.empty()) continue;
+    const std::string color = series.color.empty() ? kPalette[s % kPaletteSize] : series.color;
+    std::ostringstream item;
+    item << "$" << data << "_" << s << " using 1:2 with "
+         << (series.bars     ? std::string("boxes fs solid 0.7 noborder")
+             : series.points ? "points pt 7 ps " + Num(0.5 * series.line_width)
+                             : "lines lw " + Num(series.line_width))
+         << (series.dashed ? " dt 2" : "") << " lc rgb '" << color << "' title "
+         << Quote(series.title);
+    items.push_back(item.str());
+  }
+  for (const ReferenceLine& line : plot.horizontal) {
+    std::ostringstream item;
+    item << "(" << Num(line.value) << ") with lines lw 1.2" << (line.dashed ? " dt 2" : "")
+         << " lc rgb '" << line.color << "' title " << Quote(line.title);
+    items.push_back(item.str());
+  }
+  for (std::size_t v = 0; v < plot.vertical.size(); ++v) {
+    const ReferenceLine& line = plot.vertical[v];
+    g << "set arrow " << v + 1 << " from first " << Num(line.value) << ", graph 0 to first "
+      << Num(line.value) << ", graph 1 nohead lw 1.2" << (line.dashed ? " dt 2" : "") << " lc rgb '"
+      << line.color << "'\n";
+    // The arrow has no legend entry; an empty series with the same style gives it one.
+    std::ostringstream item;
+    item << "NaN with lines lw 1.2" << (line.dashed ? " dt 2" : "") << " lc rgb '" << line.color
+         << "' title " << Quote(line.title);
+    items.push_back(item.str());
+  }
+  if (items.empty()) items.push_back("NaN notitle");
+  g << "plot ";
+  for (std::size_t i = 0; i < items.size(); ++i) g << (i ? ", \\\n     " : "") << items[i];
+  g << "\n";
+}
+
+}  // namespace
+
 std::string GnuplotScript(const std::vector<Plot>& plots, const std::string& folder) {
   std::ostringstream g;
   g << "set encoding utf8\n";
@@ -153,63 +223,19 @@ std::string GnuplotScript(const std::vector<Plot>& plots, const std::string& fol
       << "set terminal svg size " << plot.width << "," << plot.height
       << " noenhanced font 'DejaVu Sans,13' background '#ffffff'\n"
       << "set output " << Quote(folder + "/plot_" + std::to_string(p) + ".svg") << "\n";
-    for (std::size_t s = 0; s < plot.series.size(); ++s) {
-      const Series& series = plot.series[s];
-      g << "$d" << p << "_" << s << " << EOD\n";
-      for (std::size_t i = 0; i < series.x.size() && i < series.y.size(); ++i)
-        g << Num(series.x[i]) << ' ' << Num(series.y[i]) << '\n';
-      g << "EOD\n";
+    const std::string data = "d" + std::to_string(p);
+    if (plot.panels.empty()) {
+      WritePanel(g, plot, data);
+    } else {
+      g << "set multiplot layout 1," << plot.panels.size() << " title " << Quote(plot.title)
+        << " font ',14'\n";
+      for (std::size_t i = 0; i < plot.panels.size(); ++i) {
+        if (i) g << "reset\n";
+        WritePanel(g, plot.panels[i], data + "_" + std::to_string(i));
+      }
+      g << "unset multiplot\n";
     }
-    g << "set title " << Quote(plot.title) << " font ',14'\n"
-      << "set xlabel " << Quote(plot.x_label) << "\n"
-      << "set ylabel " << Quote(plot.y_label) << "\n"
-      << "set grid lc rgb '#d0d0d0'\n"
-      << "set border lc rgb '#404040'\n"
-      << "set tics nomirror\n"
-      << "set format y '%g'\n";
-    if (plot.key == "off")
-      g << "unset key\n";
-    else
-      g << "set key " << plot.key << " box opaque samplen 2.5 spacing 1.1\n";
-    if (plot.log_x) g << "set logscale x\nset format x '%g'\n";
-    if (plot.x_range)
-      g << "set xrange [" << Num(plot.x_range->first) << ":" << Num(plot.x_range->second) << "]\n";
-    if (plot.y_range)
-      g << "set yrange [" << Num(plot.y_range->first) << ":" << Num(plot.y_range->second) << "]\n";
-    std::vector<std::string> items;
-    for (std::size_t s = 0; s < plot.series.size(); ++s) {
-      const Series& series = plot.series[s];
-      if (series.x.empty()) continue;
-      const std::string color = series.color.empty() ? kPalette[s % kPaletteSize] : series.color;
-      std::ostringstream item;
-      item << "$d" << p << "_" << s << " using 1:2 with "
-           << (series.points ? "points pt 7 ps " + Num(0.5 * series.line_width)
-                             : "lines lw " + Num(series.line_width))
-           << (series.dashed ? " dt 2" : "") << " lc rgb '" << color << "' title "
-           << Quote(series.title);
-      items.push_back(item.str());
-    }
-    for (const ReferenceLine& line : plot.horizontal) {
-      std::ostringstream item;
-      item << "(" << Num(line.value) << ") with lines lw 1.2" << (line.dashed ? " dt 2" : "")
-           << " lc rgb '" << line.color << "' title " << Quote(line.title);
-      items.push_back(item.str());
-    }
-    for (std::size_t v = 0; v < plot.vertical.size(); ++v) {
-      const ReferenceLine& line = plot.vertical[v];
-      g << "set arrow " << v + 1 << " from first " << Num(line.value) << ", graph 0 to first "
-        << Num(line.value) << ", graph 1 nohead lw 1.2" << (line.dashed ? " dt 2" : "")
-        << " lc rgb '" << line.color << "'\n";
-      // The arrow has no legend entry; an empty series with the same style gives it one.
-      std::ostringstream item;
-      item << "NaN with lines lw 1.2" << (line.dashed ? " dt 2" : "") << " lc rgb '" << line.color
-           << "' title " << Quote(line.title);
-      items.push_back(item.str());
-    }
-    if (items.empty()) items.push_back("NaN notitle");
-    g << "plot ";
-    for (std::size_t i = 0; i < items.size(); ++i) g << (i ? ", \\\n     " : "") << items[i];
-    g << "\nunset output\n";
+    g << "unset output\n";
   }
   return g.str();
 }

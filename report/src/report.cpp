@@ -304,6 +304,7 @@ table.numbers td{text-align:right;font-variant-numeric:tabular-nums}table.number
 table.left2 td:nth-child(2){text-align:left}
 span.corr{display:block;padding:1px 4px}
 .plots{display:grid;grid-template-columns:repeat(auto-fill,minmax(600px,1fr));gap:14px;margin-top:10px}
+.plots.wide{grid-template-columns:1fr}
 figure.plot{margin:0;background:#fff;border:1px solid #ddd;padding:6px}
 figure.plot svg{width:100%;height:auto;display:block}
 figcaption{font-size:.85em;color:#444;margin-top:4px}
@@ -402,6 +403,8 @@ std::string Document(const ReportInputs& in, std::size_t num_plots, const std::s
   if (in.gains) {
     out << "<a href=\"#gains\">Gain table</a>";
     if (in.verification) out << "<a href=\"#verify\">Verification</a>";
+    if (in.verification && !in.verification->margins.empty())
+      out << "<a href=\"#margins\">Margins</a>";
     for (const auto& c : in.gains->columns)
       out << "<a href=\"#column-" << HtmlEscape(c.name) << "\">" << HtmlEscape(c.name) << "</a>";
   }
@@ -430,7 +433,10 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
   RecordsSection(page, in.records, comparisons, options);
   if (in.gains) {
     GainTableSection(page, *in.gains, in.gains_path, runs);
-    if (in.verification) VerifySection(page, in.spec_path, *in.verification);
+    if (in.verification) {
+      VerifySection(page, in.spec_path, *in.verification);
+      MarginsSection(page, *in.verification);
+    }
     for (std::size_t i = 0; i < columns; ++i)
       ColumnSection(page, in.gains->columns[i], runs[i], *in.gains, options);
   }

@@ -17,6 +17,7 @@ struct Series {
   std::string color;         // "#rrggbb"; empty: the palette colour of its index
   bool points = false;       // markers instead of a line (size 0.5 * line_width)
   bool dashed = false;
+  bool bars = false;        // a bar (box 0.6 wide) from y = 0 at each x, instead of a line
   double line_width = 1.5;  // [px]
 };
 
@@ -36,7 +37,11 @@ struct Plot {
   bool log_x = false;
   std::optional<std::pair<double, double>> x_range, y_range;
   std::string key = "top right";  // gnuplot `set key` position, "off" for none
+  bool x_tics = true;             // false: no tick marks or numbers on the x axis
   int width = 620, height = 360;  // [px]
+  // Non-empty: the plot is these panels side by side (each its own axes, labels, series
+  // and lines) under `title`; the plot's own series, lines and axes are not drawn.
+  std::vector<Plot> panels;
 };
 
 // Keeps at most about `max_points` of (x, y) for drawing: the first and last sample and,

@@ -19,6 +19,9 @@
 //    closed-loop magnitude of the harmonic sweep (ExpandSweep + RunBatch +
 //    BandwidthFromSweep) with the -3 dB line and the bandwidth.
 //  - Verification (with a spec): the rows of `verify`.
+//  - Margins (when `verify` found them: VerifyOptions::margins, or a spec that requires a
+//    margin): per column a chart of one panel per margin with the requirement's line, and
+//    what limits each margin and where the loop turns unstable (docs/report.md).
 // Long traces are downsampled for drawing (min/max per bucket, report/plot.hpp); the
 // metrics are computed by the simulator on every sample.
 

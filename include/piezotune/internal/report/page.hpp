@@ -135,10 +135,12 @@ struct ColumnRuns {
 };
 
 // The sections of the page, in page order (report.cpp: model and records;
-// gain_sections.cpp: the gain table, verification and one section per column).
+// gain_sections.cpp: the gain table, verification and one section per column;
+// margin_sections.cpp: the margins verify computed, none without them).
 void GainTableSection(Page& page, const GainTable& table, const std::string& path,
                       const std::vector<ColumnRuns>& runs);
 void VerifySection(Page& page, const std::string& spec_path, const VerifyResult& v);
+void MarginsSection(Page& page, const VerifyResult& v);
 void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
                    const GainTable& table, const ReportOptions& options);
 
