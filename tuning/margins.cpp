@@ -444,19 +444,15 @@ std::string Num(double v, const char* format = "%.4g") {
   return text;
 }
 
-std::string ValueText(MarginKind kind, double v) {
-  if (std::isnan(v)) return "n/a";
-  if (kind == MarginKind::kDelay)
-    return (v == 0.0 ? "0" : "+" + Num(v, "%.0f")) + (v == 1.0 ? " sample" : " samples");
-  if (IsGain(kind)) return v == 0.0 ? "0 dB" : Num(v, "%+.1f") + " dB";
-  if (kind == MarginKind::kUncertainty) return "x" + Num(v, "%.2f");
-  return FormatQuantity(v, Quantity::kLength);
-}
-
 // "at +2 samples: max_error_percent 2.63 (required 2) at corner ..., delay 1"
 template <class Cause>
 std::string FailText(MarginKind kind, double at, const Cause& p) {
-  std::string text = "at " + ValueText(kind, at) + ": " + p.requirement;
+  return "at " + MarginValueText(kind, at) + ": " + MarginCauseText(p);
+}
+
+template <class Cause>
+std::string CauseText(const Cause& p) {
+  std::string text = p.requirement;
   if (!std::isnan(p.achieved)) text += " " + Num(p.achieved);
   if (!std::isnan(p.required)) text += " (required " + Num(p.required) + ")";
   if (!p.plant.empty()) text += " at " + p.plant;
@@ -465,8 +461,8 @@ std::string FailText(MarginKind kind, double at, const Cause& p) {
 
 std::string OneSide(const Margin& m) {
   if (!m.applies) return "n/a (the robust set has no uncertainty to scale)";
-  std::string text =
-      std::isnan(m.margin) ? "none: fails at the spec's own setting" : ValueText(m.kind, m.margin);
+  std::string text = std::isnan(m.margin) ? "none: fails at the spec's own setting"
+                                          : MarginValueText(m.kind, m.margin);
   if (m.beyond_grid) text += " or more (every grid point passes)";
   if (!std::isnan(m.failure)) text += "; fails " + FailText(m.kind, m.failure, m.limit);
   if (m.stability_searched)
@@ -477,6 +473,18 @@ std::string OneSide(const Margin& m) {
 }
 
 }  // namespace
+
+std::string MarginValueText(MarginKind kind, double v) {
+  if (std::isnan(v)) return "n/a";
+  if (kind == MarginKind::kDelay)
+    return (v == 0.0 ? "0" : "+" + Num(v, "%.0f")) + (v == 1.0 ? " sample" : " samples");
+  if (IsGain(kind)) return v == 0.0 ? "0 dB" : Num(v, "%+.1f") + " dB";
+  if (kind == MarginKind::kUncertainty) return "x" + Num(v, "%.2f");
+  return Num(v * 1e9, "%.4g") + " nm";
+}
+
+std::string MarginCauseText(const MarginPoint& p) { return CauseText(p); }
+std::string MarginCauseText(const MarginCause& p) { return CauseText(p); }
 
 std::string MarginsText(const ColumnMargins& margins) {
   std::string out = margins.column + " margins (docs/robust-tuning.md#margins; " +

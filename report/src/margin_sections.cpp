@@ -53,37 +53,19 @@ RequirementLine LineOf(const VerifyResult& v, const ColumnMargins& m, MarginKind
   return {0.0, false};
 }
 
-std::string ValueText(MarginKind kind, double value) {
-  const MarginDrawing d = DrawingOf(kind);
-  if (kind == MarginKind::kDelay)
-    return (value > 0 ? "+" : "") + FormatValue(value, 3) + (value == 1.0 ? " sample" : " samples");
-  if (kind == MarginKind::kUncertainty) return "×" + FormatValue(value, 3);
-  if (kind == MarginKind::kNoise) return FormatScaled(value, d.scale, d.unit, 3);
-  return (value > 0 ? "+" : "") + FormatScaled(value, d.scale, d.unit, 3);
-}
-
-// "required ≥ +1 sample", "spec's setting ×1"
+// "required ≥ +1 sample", "spec's setting x1.00"
 std::string LineText(MarginKind kind, const RequirementLine& line) {
-  if (!line.required) return "spec's setting " + ValueText(kind, line.value);
+  if (!line.required) return "spec's setting " + MarginValueText(kind, line.value);
   return (kind == MarginKind::kGainLow ? "required ≤ " : "required ≥ ") +
-         ValueText(kind, line.value);
+         MarginValueText(kind, line.value);
 }
 
 // The margin for people: its value, "none" or "beyond the grid".
 std::string MarginText(const Margin& m) {
   if (!m.applies) return "does not apply (a nominal robust set)";
   if (std::isnan(m.margin)) return "none: fails at the spec's own setting";
-  return (m.beyond_grid ? "≥ " : "") + ValueText(m.kind, m.margin) +
+  return (m.beyond_grid ? "≥ " : "") + MarginValueText(m.kind, m.margin) +
          (m.beyond_grid ? " (beyond the grid: every point passes)" : "");
-}
-
-// "max_error_percent 2.63 (required 2) at corner ..."
-std::string PointText(const MarginPoint& p) {
-  std::string text = p.requirement;
-  if (!std::isnan(p.achieved)) text += " " + FormatValue(p.achieved, 4);
-  if (!std::isnan(p.required)) text += " (required " + FormatValue(p.required, 4) + ")";
-  if (!p.plant.empty()) text += " at " + p.plant;
-  return text;
 }
 
 // One margin's panel: the bar, the requirement's line, the first failure and instability.
@@ -91,9 +73,10 @@ Plot MarginPanel(const Margin& m, const RequirementLine& line) {
   const MarginDrawing d = DrawingOf(m.kind);
   Plot panel;
   // The value in the title: below the panel is the key.
-  panel.title = d.title + ": " +
-                (std::isnan(m.margin) ? (m.applies ? "none" : "does not apply")
-                                      : (m.beyond_grid ? "≥ " : "") + ValueText(m.kind, m.margin));
+  panel.title =
+      d.title + ": " +
+      (std::isnan(m.margin) ? (m.applies ? "none" : "does not apply")
+                            : (m.beyond_grid ? "≥ " : "") + MarginValueText(m.kind, m.margin));
   panel.y_label = d.axis;
   panel.x_tics = false;
   panel.key = "below font ',11'";
@@ -114,12 +97,12 @@ Plot MarginPanel(const Margin& m, const RequirementLine& line) {
   panel.horizontal.push_back({line.value * d.scale, LineText(m.kind, line), kBlue, true});
   if (!std::isnan(m.failure)) {
     panel.horizontal.push_back(
-        {m.failure * d.scale, "fails at " + ValueText(m.kind, m.failure), kOrange, true});
+        {m.failure * d.scale, "fails at " + MarginValueText(m.kind, m.failure), kOrange, true});
     shown.push_back(m.failure * d.scale);
   }
   if (!std::isnan(m.unstable)) {
     panel.horizontal.push_back(
-        {m.unstable * d.scale, "unstable at " + ValueText(m.kind, m.unstable), kRed, false});
+        {m.unstable * d.scale, "unstable at " + MarginValueText(m.kind, m.unstable), kRed, false});
     shown.push_back(m.unstable * d.scale);
   }
   const auto [lo, hi] = std::minmax_element(shown.begin(), shown.end());
@@ -133,9 +116,10 @@ std::vector<std::string> MarginRow(const Margin& m, const RequirementLine& line)
   const MarginDrawing d = DrawingOf(m.kind);
   std::string fails = "—", unstable = m.stability_searched ? "stable over the grid" : "—";
   if (!std::isnan(m.failure))
-    fails = HtmlEscape(ValueText(m.kind, m.failure) + ": " + PointText(m.limit));
+    fails = HtmlEscape(MarginValueText(m.kind, m.failure) + ": " + MarginCauseText(m.limit));
   if (!std::isnan(m.unstable))
-    unstable = HtmlEscape(ValueText(m.kind, m.unstable) + ": " + PointText(m.unstable_point));
+    unstable = HtmlEscape(MarginValueText(m.kind, m.unstable) + ": " +
+                          MarginCauseText(m.unstable_point.instability));
   const std::string margin = HtmlEscape(MarginText(m));
   return {HtmlEscape(d.title),
           std::isnan(m.margin) && m.applies ? "<span class=\"fail\">" + margin + "</span>" : margin,

@@ -50,7 +50,7 @@ VerifyResult Example() {
   delay.limit = Point("max_error_percent", 4.01, 2, "corner dp+10%, delay 1");
   delay.stability_searched = true;
   delay.unstable = 3;
-  delay.unstable_point = Point("diverged_runs", kNaN, kNaN, "nominal");
+  delay.unstable_point.instability = {"diverged_runs", "nominal", kNaN, kNaN};
   Margin low = MakeMargin(MarginKind::kGainLow, kNaN, 0);
   low.limit = Point("max_abs_u", 10.4, 10, "nominal");
   low.stability_searched = true;
@@ -98,10 +98,10 @@ TEST(MarginsSectionTest, OnePanelPerMarginWithTheRequirementsLineAndWhatLimitsIt
   EXPECT_EQ(low.horizontal[0].title, "spec's setting 0 dB");  // no min_gain_margin_db
   EXPECT_EQ(low.horizontal[1].title, "fails at 0 dB");
 
-  EXPECT_EQ(chart.panels[2].title, "gain high: ≥ +20 dB");
+  EXPECT_EQ(chart.panels[2].title, "gain high: ≥ +20.0 dB");
   EXPECT_EQ(chart.panels[2].series.at(0).title, "margin (grid's end)");
   EXPECT_EQ(chart.panels[3].title, "uncertainty: does not apply");
-  EXPECT_EQ(chart.panels[3].horizontal[0].title, "spec's setting ×1");
+  EXPECT_EQ(chart.panels[3].horizontal[0].title, "spec's setting x1.00");
 
   const Plot& noise = chart.panels[4];
   EXPECT_EQ(noise.y_label, "sensor noise std [nm]");
@@ -118,7 +118,7 @@ TEST(MarginsSectionTest, OnePanelPerMarginWithTheRequirementsLineAndWhatLimitsIt
                               "spec&#39;s own setting</span></td><td>spec&#39;s setting 0 dB</td>"
                               "<td>0 dB: max_abs_u 10.4 (required 10) at nominal</td>"
                               "<td>stable over the grid</td>"));
-  EXPECT_THAT(html, HasSubstr("<td>≥ +20 dB (beyond the grid: every point passes)</td>"));
+  EXPECT_THAT(html, HasSubstr("<td>≥ +20.0 dB (beyond the grid: every point passes)</td>"));
   EXPECT_THAT(html, HasSubstr("<td>does not apply (a nominal robust set)</td>"));
   // The caption says which line is a requirement and which the spec's own setting.
   EXPECT_THAT(html, HasSubstr("The blue line is delay: the spec&#39;s min_delay_margin_samples, "

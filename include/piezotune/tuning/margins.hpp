@@ -139,6 +139,11 @@ std::vector<RequirementCheck> MarginChecks(const ColumnRequirements& requirement
 // The margins for people, a line each: the margin, what fails one grid point beyond it
 // (requirement, achieved, required, plant), and where the loop turns unstable.
 std::string MarginsText(const ColumnMargins& margins);
+// One value of a margin's grid: "+2 samples", "-0.1 dB", "x1.40", "80 nm".
+std::string MarginValueText(MarginKind kind, double value);
+// "max_error_percent 2.63 (required 2) at corner ..., delay 1": a failing check, an instability.
+std::string MarginCauseText(const MarginPoint& point);
+std::string MarginCauseText(const MarginCause& cause);
 
 nlohmann::json MarginsToJson(const ColumnMargins& margins);
 // The margins as in a gain table's columns[].margins (MarginsToJson), for the report.
