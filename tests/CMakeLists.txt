@@ -18,6 +18,7 @@ piezotune_add_test(core_test
     model/discrete_plant_test.cpp
     model/plant_parameters_test.cpp
     model/portable_math_test.cpp
+    model/actuator_gain_test.cpp
     sim/signal_test.cpp
     sim/simulator_test.cpp
     sim/feasibility_test.cpp
@@ -101,6 +102,8 @@ piezotune_add_test(tuning_test
     tuning/search_test.cpp
     tuning/assessment_test.cpp
     tuning/gain_table_export_test.cpp
+    tuning/margins_first_failure_test.cpp
+    tuning/margins_brute_force_test.cpp
   LIBS piezotune::tuning)
 piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(tune_cli_test piezotune)
@@ -119,6 +122,10 @@ add_dependencies(spec_cli_test piezotune)
 # A new user's first tune: the defaults it says it applied, and what it names when it fails.
 piezotune_add_test(first_tune_cli_test SOURCES apps/first_tune_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(first_tune_cli_test piezotune)
+
+# Margin requirements through the real binary (a missed margin fails its row; refusals).
+piezotune_add_test(margins_cli_test SOURCES apps/margins_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(margins_cli_test piezotune)
 
 # The headline end to end. `tune` of data/paper_spec.json, then the spec's
 # requirements checked on the fresh table (~30 s of tuning on 2 cores). Label `headline`:
@@ -140,6 +147,16 @@ target_compile_definitions(first_hour_test PRIVATE
 piezotune_configure_target(first_hour_test)
 add_dependencies(first_hour_test piezotune)
 gtest_discover_tests(first_hour_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
+
+# The paper spec's margins pinned through `verify` on specs written at each margin and one
+# grid step beyond (~2 min on 2 cores). Label `headline`.
+add_executable(margins_pinned_test apps/margins_pinned_test.cpp)
+target_link_libraries(margins_pinned_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(margins_pinned_test PRIVATE
+  PIEZOTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PIEZOTUNE_BINARY="$<TARGET_FILE:piezotune>")
+piezotune_configure_target(margins_pinned_test)
+add_dependencies(margins_pinned_test piezotune)
+gtest_discover_tests(margins_pinned_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS headline)
 
 # Tune and verify across MPI ranks (tests/cluster/mpi_test.sh), when built with MPI.
 if(PIEZOTUNE_WITH_MPI)
