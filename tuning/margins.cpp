@@ -21,7 +21,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The stability search's stride on the delay grid: instability, once reached, persists.
 constexpr int kDelayStabilityStride = 4;
 
-bool IsGain(MarginKind kind) { return kind == MarginKind::kGainLow || kind == MarginKind::kGainHigh; }
+bool IsGain(MarginKind kind) {
+  return kind == MarginKind::kGainLow || kind == MarginKind::kGainHigh;
+}
 
 // The largest scale of the spec's uncertainty that its bounds allow (0: it has none).
 double MaxScale(const RobustnessSpec& r) {
@@ -235,7 +237,8 @@ class MarginEvaluator {
     const MarginPoint p =
         kind_ == MarginKind::kUncertainty && i > 0
             ? EvaluateMarginPoint(
-                  setting, ScenarioFactory(OneColumnSpec(setting, column_), model_, model_file_, threads_),
+                  setting,
+                  ScenarioFactory(OneColumnSpec(setting, column_), model_, model_file_, threads_),
                   column_, gains_, variant_, threads_, stability_only)
             : EvaluateMarginPoint(setting, base_.WithSetting(setting), column_, gains_, variant_,
                                   threads_, stability_only);
@@ -297,8 +300,7 @@ ColumnMargins ComputeMargins(const TuningSpec& spec, const ModelFile& model,
     if (kind == MarginKind::kDelay || IsGain(kind)) {
       m.stability_searched = true;
       const int stride = kind == MarginKind::kDelay ? kDelayStabilityStride : MarginStride(kind);
-      const int g =
-          FirstFailure(n, stride, [&](int i) { return grid.ForStability(i).stable; });
+      const int g = FirstFailure(n, stride, [&](int i) { return grid.ForStability(i).stable; });
       if (g < n) {
         m.unstable = value(g);
         m.unstable_point = grid.ForStability(g);
@@ -358,14 +360,14 @@ MarginPoint PointFromJson(const nlohmann::json& j) {
 }  // namespace
 
 nlohmann::json MarginsToJson(const ColumnMargins& margins) {
-  nlohmann::json out = {
-      {"definition", "docs/robust-tuning.md#margins: the last grid point before the first at "
-                     "which the column fails a requirement of its row; null: fails at the "
-                     "spec's own setting"},
-      {"runs", margins.runs},
-      {"samples", margins.samples},
-      {"spec_noise_std", margins.noise_std},
-      {"spec_actuator_gain", margins.actuator_gain}};
+  nlohmann::json out = {{"definition",
+                         "docs/robust-tuning.md#margins: the last grid point before the first at "
+                         "which the column fails a requirement of its row; null: fails at the "
+                         "spec's own setting"},
+                        {"runs", margins.runs},
+                        {"samples", margins.samples},
+                        {"spec_noise_std", margins.noise_std},
+                        {"spec_actuator_gain", margins.actuator_gain}};
   for (const Margin& m : margins.margins) {
     nlohmann::json j = {{"applies", m.applies}, {"unit", UnitOf(m.kind)}};
     if (m.applies) {
@@ -449,8 +451,8 @@ std::string FailText(MarginKind kind, double at, const MarginPoint& p) {
 
 std::string OneSide(const Margin& m) {
   if (!m.applies) return "n/a (the robust set has no uncertainty to scale)";
-  std::string text = std::isnan(m.margin) ? "none: fails at the spec's own setting"
-                                          : ValueText(m.kind, m.margin);
+  std::string text =
+      std::isnan(m.margin) ? "none: fails at the spec's own setting" : ValueText(m.kind, m.margin);
   if (m.beyond_grid) text += " or more (every grid point passes)";
   if (!std::isnan(m.failure)) text += "; fails " + FailText(m.kind, m.failure, m.limit);
   if (m.stability_searched)

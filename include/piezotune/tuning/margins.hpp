@@ -88,7 +88,7 @@ struct Margin {
   bool beyond_grid = false;  // every point passed: the margin is at least the grid's end
   double step = 0.0;         // the grid's resolution at the margin (the next point's distance)
   MarginPoint limit;         // the verdict at `failure` (what limits the margin)
-  bool stability_searched = false;  // delay and gain
+  bool stability_searched = false;                             // delay and gain
   double unstable = std::numeric_limits<double>::quiet_NaN();  // first unstable value; NaN: none
   MarginPoint unstable_point;
   int evaluations = 0;
