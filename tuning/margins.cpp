@@ -174,24 +174,16 @@ MarginPoint EvaluateMarginPoint(const TuningSpec& setting, const ScenarioFactory
                      kUnstableErrorPercent};
   if (p.meets) return p;
   if (diverged > 0) {
-    p.requirement = "diverged_runs";
-    p.plant = a.reference.diverged > 0 ? a.worst_plant : a.step_worst_plant;
-    p.achieved = diverged;
-    p.required = 0.0;
+    p.failure = p.instability;
     return p;
   }
   const RequirementCheck* worst = nullptr;
   for (const RequirementCheck& check : a.checks)
     if (!check.met && (!worst || check.ratio() > worst->ratio())) worst = &check;
-  if (!worst) {  // no run at all: every plant of the set is above U and excluded
-    p.requirement = "runs";
-    p.plant = "every plant (all above U, excluded)";
-    return p;
-  }
-  p.requirement = worst->name;
-  p.plant = worst->worst_plant;
-  p.achieved = worst->achieved;
-  p.required = worst->required;
+  if (!worst)  // no run at all: every plant of the set is above U and excluded
+    p.failure = {"runs", "every plant (all above U, excluded)"};
+  else
+    p.failure = {worst->name, worst->worst_plant, worst->achieved, worst->required};
   return p;
 }
 
@@ -298,7 +290,7 @@ ColumnMargins ComputeMargins(const TuningSpec& spec, const ModelFile& model,
     const int f = FirstFailure(n, MarginStride(kind), [&](int i) { return grid.Full(i).meets; });
     if (f < n) {
       m.failure = value(f);
-      m.limit = grid.Full(f);
+      m.limit = grid.Full(f).failure;
     }
     if (f > 0) m.margin = value(f - 1);
     m.beyond_grid = f == n;
@@ -312,7 +304,7 @@ ColumnMargins ComputeMargins(const TuningSpec& spec, const ModelFile& model,
       const int g = FirstFailure(n, stride, [&](int i) { return grid.ForStability(i).stable; });
       if (g < n) {
         m.unstable = value(g);
-        m.unstable_point = grid.ForStability(g);
+        m.unstable_cause = grid.ForStability(g).instability;
       }
     }
     m.evaluations = grid.evaluations - evaluations_before;
@@ -346,26 +338,11 @@ std::vector<RequirementCheck> MarginChecks(const ColumnRequirements& q, const Co
 
 namespace {
 
-template <class Cause>  // MarginPoint (its failing check) or MarginCause
-nlohmann::json PointToJson(const Cause& p) {
+nlohmann::json CauseToJson(const MarginCause& p) {
   return {{"requirement", p.requirement},
           {"plant", p.plant},
           {"achieved", NumberOrNull(p.achieved)},
           {"required", NumberOrNull(p.required)}};
-}
-
-template <class Cause>
-Cause PointFromJson(const nlohmann::json& j) {
-  Cause p;
-  if (!j.is_object()) return p;
-  p.requirement = j.value("requirement", "");
-  p.plant = j.value("plant", "");
-  auto number = [&](const char* key) {
-    return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN;
-  };
-  p.achieved = number("achieved");
-  p.required = number("required");
-  return p;
 }
 
 }  // namespace
@@ -388,45 +365,14 @@ nlohmann::json MarginsToJson(const ColumnMargins& margins) {
       j["resolution"] = m.step;
       j["stride"] = MarginStride(m.kind);
       j["evaluations"] = m.evaluations;
-      if (!std::isnan(m.failure)) j["limited_by"] = PointToJson(m.limit);
+      if (!std::isnan(m.failure)) j["limited_by"] = CauseToJson(m.limit);
       if (IsGain(m.kind)) j["margin_factor"] = NumberOrNull(std::pow(10.0, m.margin / 20.0));
       if (m.stability_searched) {
         j["unstable"] = NumberOrNull(m.unstable);
-        if (!std::isnan(m.unstable)) j["unstable_at"] = PointToJson(m.unstable_point.instability);
+        if (!std::isnan(m.unstable)) j["unstable_at"] = CauseToJson(m.unstable_cause);
       }
     }
     out[ToString(m.kind)] = j;
-  }
-  return out;
-}
-
-ColumnMargins MarginsFromJson(const nlohmann::json& json, const std::string& column) {
-  ColumnMargins out;
-  out.column = column;
-  out.noise_std = json.value("spec_noise_std", 0.0);
-  out.actuator_gain = json.value("spec_actuator_gain", 1.0);
-  auto number = [](const nlohmann::json& j, const char* key) {
-    return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN;
-  };
-  for (const MarginKind kind : kMarginKinds) {
-    Margin m;
-    m.kind = kind;
-    const std::string key = ToString(kind);
-    if (!json.is_object() || !json.contains(key) || !json[key].is_object())
-      throw InputError("gain table: column '" + column + "': margins." + key + ": missing");
-    const nlohmann::json& j = json[key];
-    m.applies = j.value("applies", false);
-    m.margin = number(j, "margin");
-    m.failure = number(j, "first_failure");
-    m.beyond_grid = j.value("beyond_grid", false);
-    m.step = number(j, "resolution");
-    m.evaluations = j.value("evaluations", 0);
-    if (j.contains("limited_by")) m.limit = PointFromJson<MarginPoint>(j["limited_by"]);
-    m.stability_searched = j.contains("unstable");
-    m.unstable = number(j, "unstable");
-    if (j.contains("unstable_at"))
-      m.unstable_point.instability = PointFromJson<MarginCause>(j["unstable_at"]);
-    out.margins.push_back(m);
   }
   return out;
 }
@@ -445,18 +391,8 @@ std::string Num(double v, const char* format = "%.4g") {
 }
 
 // "at +2 samples: max_error_percent 2.63 (required 2) at corner ..., delay 1"
-template <class Cause>
-std::string FailText(MarginKind kind, double at, const Cause& p) {
+std::string FailText(MarginKind kind, double at, const MarginCause& p) {
   return "at " + MarginValueText(kind, at) + ": " + MarginCauseText(p);
-}
-
-template <class Cause>
-std::string CauseText(const Cause& p) {
-  std::string text = p.requirement;
-  if (!std::isnan(p.achieved)) text += " " + Num(p.achieved);
-  if (!std::isnan(p.required)) text += " (required " + Num(p.required) + ")";
-  if (!p.plant.empty()) text += " at " + p.plant;
-  return text;
 }
 
 std::string OneSide(const Margin& m) {
@@ -466,9 +402,8 @@ std::string OneSide(const Margin& m) {
   if (m.beyond_grid) text += " or more (every grid point passes)";
   if (!std::isnan(m.failure)) text += "; fails " + FailText(m.kind, m.failure, m.limit);
   if (m.stability_searched)
-    text += std::isnan(m.unstable)
-                ? "; stable over the grid"
-                : "; unstable " + FailText(m.kind, m.unstable, m.unstable_point.instability);
+    text += std::isnan(m.unstable) ? "; stable over the grid"
+                                   : "; unstable " + FailText(m.kind, m.unstable, m.unstable_cause);
   return text;
 }
 
@@ -483,8 +418,13 @@ std::string MarginValueText(MarginKind kind, double v) {
   return Num(v * 1e9, "%.4g") + " nm";
 }
 
-std::string MarginCauseText(const MarginPoint& p) { return CauseText(p); }
-std::string MarginCauseText(const MarginCause& p) { return CauseText(p); }
+std::string MarginCauseText(const MarginCause& p) {
+  std::string text = p.requirement;
+  if (!std::isnan(p.achieved)) text += " " + Num(p.achieved);
+  if (!std::isnan(p.required)) text += " (required " + Num(p.required) + ")";
+  if (!p.plant.empty()) text += " at " + p.plant;
+  return text;
+}
 
 std::string MarginsText(const ColumnMargins& margins) {
   std::string out = margins.column + " margins (docs/robust-tuning.md#margins; " +

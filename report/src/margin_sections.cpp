@@ -118,8 +118,8 @@ std::vector<std::string> MarginRow(const Margin& m, const RequirementLine& line)
   if (!std::isnan(m.failure))
     fails = HtmlEscape(MarginValueText(m.kind, m.failure) + ": " + MarginCauseText(m.limit));
   if (!std::isnan(m.unstable))
-    unstable = HtmlEscape(MarginValueText(m.kind, m.unstable) + ": " +
-                          MarginCauseText(m.unstable_point.instability));
+    unstable =
+        HtmlEscape(MarginValueText(m.kind, m.unstable) + ": " + MarginCauseText(m.unstable_cause));
   const std::string margin = HtmlEscape(MarginText(m));
   return {HtmlEscape(d.title),
           std::isnan(m.margin) && m.applies ? "<span class=\"fail\">" + margin + "</span>" : margin,

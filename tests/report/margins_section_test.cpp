@@ -20,9 +20,9 @@ using namespace testing_support;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-MarginPoint Point(const std::string& requirement, double achieved, double required,
+MarginCause Point(const std::string& requirement, double achieved, double required,
                   const std::string& plant) {
-  MarginPoint p;
+  MarginCause p;
   p.requirement = requirement;
   p.achieved = achieved;
   p.required = required;
@@ -50,7 +50,7 @@ VerifyResult Example() {
   delay.limit = Point("max_error_percent", 4.01, 2, "corner dp+10%, delay 1");
   delay.stability_searched = true;
   delay.unstable = 3;
-  delay.unstable_point.instability = {"diverged_runs", "nominal", kNaN, kNaN};
+  delay.unstable_cause = {"diverged_runs", "nominal", kNaN, kNaN};
   Margin low = MakeMargin(MarginKind::kGainLow, kNaN, 0);
   low.limit = Point("max_abs_u", 10.4, 10, "nominal");
   low.stability_searched = true;

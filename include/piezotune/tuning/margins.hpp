@@ -66,8 +66,9 @@ TuningSpec MarginSetting(const TuningSpec& spec, MarginKind kind, int i);
 // and the first failing one. Each index is asked at most once.
 int FirstFailure(int n, int stride, const std::function<bool(int)>& passes);
 
-// Why a loop is unstable at a grid point: "diverged_runs" (achieved: how many), or
-// "max_error_percent" above kUnstableErrorPercent; with the run's plant (and delay).
+// Why a grid point fails or is unstable: a requirement ("diverged_runs" when a run
+// diverged, "max_error_percent" above kUnstableErrorPercent for an instability), what its
+// worst plant (and delay, for the error) achieved, and the bound.
 struct MarginCause {
   std::string requirement, plant;
   double achieved = std::numeric_limits<double>::quiet_NaN();
@@ -77,12 +78,8 @@ struct MarginCause {
 // What a column does at one grid point.
 struct MarginPoint {
   bool meets = false;
-  bool stable = false;  // no run diverged, worst error <= kUnstableErrorPercent
-  // The failing check farthest from its requirement ("diverged_runs" when a run diverged)
-  // and its worst plant (and delay, for the error); empty when it meets.
-  std::string requirement, plant;
-  double achieved = std::numeric_limits<double>::quiet_NaN();
-  double required = std::numeric_limits<double>::quiet_NaN();
+  bool stable = false;      // no run diverged, worst error <= kUnstableErrorPercent
+  MarginCause failure;      // the failing check farthest from its bound; empty when it meets
   MarginCause instability;  // set when not stable
   std::size_t runs = 0;
   std::int64_t samples = 0;
@@ -96,10 +93,10 @@ struct Margin {
   double failure = std::numeric_limits<double>::quiet_NaN();  // first failing value; NaN: none
   bool beyond_grid = false;  // every point passed: the margin is at least the grid's end
   double step = 0.0;         // the grid's resolution at the margin (the next point's distance)
-  MarginPoint limit;         // the verdict at `failure` (what limits the margin)
+  MarginCause limit;         // why the point at `failure` fails (what limits the margin)
   bool stability_searched = false;                             // delay and gain
   double unstable = std::numeric_limits<double>::quiet_NaN();  // first unstable value; NaN: none
-  MarginPoint unstable_point;
+  MarginCause unstable_cause;  // why the point at `unstable` is unstable
   int evaluations = 0;
 };
 
@@ -141,12 +138,9 @@ std::vector<RequirementCheck> MarginChecks(const ColumnRequirements& requirement
 std::string MarginsText(const ColumnMargins& margins);
 // One value of a margin's grid: "+2 samples", "-0.1 dB", "x1.40", "80 nm".
 std::string MarginValueText(MarginKind kind, double value);
-// "max_error_percent 2.63 (required 2) at corner ..., delay 1": a failing check, an instability.
-std::string MarginCauseText(const MarginPoint& point);
+// "max_error_percent 2.63 (required 2) at corner ..., delay 1".
 std::string MarginCauseText(const MarginCause& cause);
 
 nlohmann::json MarginsToJson(const ColumnMargins& margins);
-// The margins as in a gain table's columns[].margins (MarginsToJson), for the report.
-ColumnMargins MarginsFromJson(const nlohmann::json& json, const std::string& column);
 
 }  // namespace piezotune
