@@ -15,7 +15,7 @@ struct ReportCommandOptions {
   std::string model, gains, spec, out;
   std::vector<std::string> data;
   CsvOptions csv;
-  bool quiet = false, margins = false;
+  bool quiet = false, margins = false, sensitivity = false;
   int threads = 0;
 };
 
@@ -25,6 +25,9 @@ int RunReport(const ReportCommandOptions& o) {
   CheckOutputs(inputs, {{"--out", o.out}});
   if (o.margins && (o.gains.empty() || o.spec.empty()))
     throw InputError("--margins: needs --gains and --spec (the margins of a gain table on a spec)");
+  if (o.sensitivity && (o.gains.empty() || o.spec.empty()))
+    throw InputError(
+        "--sensitivity: needs --gains and --spec (the sensitivity of a gain table on a spec)");
   report::ReportInputs in;
   in.model_path = o.model;
   in.model = ReadModelForCommand(o.model, "report");
@@ -54,6 +57,7 @@ int RunReport(const ReportCommandOptions& o) {
       report::VerifyOptions verify;
       verify.threads = o.threads;
       verify.margins = o.margins;
+      verify.sensitivity = o.sensitivity;
       verify.progress = options.progress;
       in.verification = report::VerifyGainTable(in.model, o.model, *in.gains, spec, verify);
     }
@@ -80,6 +84,9 @@ void RegisterReport(CLI::App& root, CommandTable& table) {
   c->add_flag("--margins", options->margins,
               "With --gains and --spec: a Margins section, every column's delay, gain, "
               "uncertainty and noise margins (as verify --margins)");
+  c->add_flag("--sensitivity", options->sensitivity,
+              "With --gains and --spec: a Sensitivity section, the Bode plots of every column's "
+              "S and T over the robust set (as verify --sensitivity)");
   AddCsvOptions(*c, options->csv);
   c->add_option("--out", options->out, "Output HTML file, written atomically")->required();
   AddThreadsOption(*c, options->threads);

@@ -12,7 +12,7 @@ namespace {
 
 struct VerifyCommandOptions {
   std::string model, gains, spec;
-  bool json = false, quiet = false, margins = false;
+  bool json = false, quiet = false, margins = false, sensitivity = false;
   int threads = 0;
 };
 
@@ -24,6 +24,7 @@ int RunVerify(const VerifyCommandOptions& o) {
   report::VerifyOptions options;
   options.threads = o.threads;
   options.margins = o.margins;
+  options.sensitivity = o.sensitivity;
   options.progress = ProgressForCommand(o.quiet);
   report::VerifyResult result = report::VerifyGainTable(model, o.model, table, spec, options);
   if (const std::string note = OtherModelNote(table, o.gains, o.model); !note.empty())
@@ -103,6 +104,9 @@ void RegisterVerify(CLI::App& root, CommandTable& table) {
   c->add_flag("--margins", options->margins,
               "Also find every column's delay, gain, uncertainty and noise margins "
               "(docs/robust-tuning.md#margins)");
+  c->add_flag("--sensitivity", options->sensitivity,
+              "Also measure every column's sensitivity S and complementary sensitivity T by "
+              "stepped sines over the robust set (docs/robust-tuning.md#sensitivity)");
   AddThreadsOption(*c, options->threads);
   AddQuietOption(*c, options->quiet);
   table[c] = [options] { return RunVerify(*options); };

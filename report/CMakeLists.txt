@@ -7,6 +7,7 @@ add_library(piezotune_report
   src/report.cpp
   src/gain_sections.cpp
   src/margin_sections.cpp
+  src/sensitivity_sections.cpp
   src/verify.cpp
 )
 add_library(piezotune::report ALIAS piezotune_report)

@@ -105,6 +105,7 @@ piezotune_add_test(tuning_test
     tuning/gain_table_export_test.cpp
     tuning/margins_first_failure_test.cpp
     tuning/margins_brute_force_test.cpp
+    tuning/sensitivity_test.cpp
   LIBS piezotune::tuning)
 piezotune_add_test(tune_cli_test SOURCES tuning/tune_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(tune_cli_test piezotune)
@@ -213,6 +214,11 @@ add_test(NAME independent_unipolar
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/independent/unipolar_test.sh $<TARGET_FILE:piezotune>
                  ${PIEZOTUNE_NUMPY_PYTHON} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/independent_unipolar)
 set_tests_properties(independent_unipolar PROPERTIES TIMEOUT 600 LABELS "headline;independent")
+# S and T of the nominal loop (verify --sensitivity) against the independent stepped sines.
+add_test(NAME independent_sensitivity
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/independent/sensitivity_test.sh $<TARGET_FILE:piezotune>
+                 ${PIEZOTUNE_NUMPY_PYTHON} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/independent_sensitivity)
+set_tests_properties(independent_sensitivity PROPERTIES TIMEOUT 600 LABELS independent)
 # The results tables of README.md and docs/results.md against a fresh run of the main job's
 # steps (scripts/main_job.sh: identify, two tunes, verify, the independent check, the
 # report), and a hand-edited number refused (a few minutes on 2 cores).

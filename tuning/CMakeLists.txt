@@ -8,6 +8,7 @@ add_library(piezotune_tuning
   assessment.cpp
   margins.cpp
   margin_requirements.cpp
+  sensitivity.cpp
   worst_case.cpp
   cmaes.cpp
   lockstep.cpp

@@ -1,6 +1,7 @@
 // The margins of a tune's winner, and its columns' margin requirements as hard constraints:
 // checked after the search, repaired by one retune on the widened setting
-// (docs/robust-tuning.md "Margin requirements").
+// (docs/robust-tuning.md "Margin requirements"); and max_sensitivity_db, checked after the
+// search (docs/robust-tuning.md "Sensitivity").
 #include "piezotune/internal/tuning/margin_requirements.hpp"
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <cstdio>
 
 #include "piezotune/error.hpp"
+#include "piezotune/tuning/sensitivity.hpp"
 
 namespace piezotune {
 
@@ -53,8 +55,8 @@ std::string MissedText(const std::vector<RequirementCheck>& checks) {
   for (const RequirementCheck& c : checks) {
     if (c.met) continue;
     char line[128];
-    std::snprintf(line, sizeof line, "%s: %.4g (required >= %.4g)", c.name.c_str(), c.achieved,
-                  c.required);
+    std::snprintf(line, sizeof line, "%s: %.4g (required %s %.4g)", c.name.c_str(), c.achieved,
+                  c.upper_bound ? "<=" : ">=", c.required);
     text += (text.empty() ? "" : "; ") + std::string(line);
     if (!c.worst_plant.empty()) text += ", limited by " + c.worst_plant;
   }
@@ -139,6 +141,30 @@ void MarginsOfWinner(const MarginContext& m, bool all_columns, TuneResult& resul
                               verdict.checks.end());
     assessment->meets = assessment->meets && AllMet(verdict.checks);
     winner.margins.push_back(std::move(verdict.margins));
+  }
+  for (std::size_t c = 0; c < m.spec.columns.size(); ++c) {
+    const SpecColumn& column = m.spec.columns[c];
+    ColumnOutcome& outcome = winner.columns[c];
+    const auto assessment =
+        std::find_if(winner.assessments.begin(), winner.assessments.end(),
+                     [&](const ColumnAssessment& a) { return a.name == column.name; });
+    if (!column.requirements.max_sensitivity_db || !outcome.feasible ||
+        assessment == winner.assessments.end())
+      continue;
+    BatchOptions batch;
+    batch.threads = m.threads;
+    const std::vector<RequirementCheck> checks = SensitivityChecks(
+        column.requirements,
+        ComputeSensitivity(m.spec, m.factory, column, outcome.gains,
+                           column.variant ? *column.variant : winner.variant, batch));
+    if (!AllMet(checks)) {
+      outcome.feasible = false;
+      outcome.margin_failure = MissedText(checks);
+      outcome.margin_repair =
+          "not repaired: the search does not see |S|; a looser bound or a slower loop";
+    }
+    assessment->checks.insert(assessment->checks.end(), checks.begin(), checks.end());
+    assessment->meets = assessment->meets && AllMet(checks);
   }
   winner.feasible = std::all_of(winner.columns.begin(), winner.columns.end(),
                                 [](const ColumnOutcome& o) { return o.feasible; });

@@ -305,12 +305,31 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
                         const std::filesystem::path& folder) {
   const JsonView root(doc, file);
   RequireSchema(root, kSpecSchema, kSpecSchemaVersion);
-  CheckUnknownKeys(root, {"schema",          "version",     "description", "sample_time",
-                          "saturation",      "measurement", "variant",     "variant_candidates",
-                          "search_variants", "references",  "robustness",  "objective",
-                          "bounds",          "algorithm",   "seed",        "start",
-                          "requirements",    "sweep",       "step_test",   "baseline",
-                          "units",           "infeasible",  "analysis",    "actuator_gain"});
+  CheckUnknownKeys(root, {"schema",
+                          "version",
+                          "description",
+                          "sample_time",
+                          "saturation",
+                          "measurement",
+                          "variant",
+                          "variant_candidates",
+                          "search_variants",
+                          "references",
+                          "robustness",
+                          "objective",
+                          "bounds",
+                          "algorithm",
+                          "seed",
+                          "start",
+                          "requirements",
+                          "sweep",
+                          "step_test",
+                          "baseline",
+                          "units",
+                          "infeasible",
+                          "analysis",
+                          "actuator_gain",
+                          "sensitivity_sweep"});
   TuningSpec spec;
   spec.file = file;
   spec.description = root.string_or("description", "");
@@ -338,6 +357,8 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
   if (auto q = root.find("requirements")) spec.u_range = URangeFrom(*q, spec.saturation);
   spec.sweep = SignalOr(root, "sweep", kDefaultSweep);
   spec.step_test = SignalOr(root, "step_test", kDefaultStepTest);
+  if (root.has("sensitivity_sweep"))
+    spec.sensitivity_sweep = SignalOr(root, "sensitivity_sweep", kDefaultSweep);
   if (auto b = root.find("baseline")) spec.baseline = BaselineFrom(*b, folder);
   if (auto s = root.find("start")) spec.start = Choose(*s, kStarts);
   // A delay given as one number is delays[0].
@@ -445,6 +466,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
       {"step_test", spec.step_test.ToString()}};
   if (!spec.description.empty()) doc["description"] = spec.description;
   if (spec.actuator_gain != 1.0) doc["actuator_gain"] = spec.actuator_gain;
+  if (spec.sensitivity_sweep) doc["sensitivity_sweep"] = spec.sensitivity_sweep->ToString();
   if (!spec.variant_candidates.empty()) {
     nlohmann::json list = nlohmann::json::array();
     for (const Variant& v : spec.variant_candidates) list.push_back(VariantToJson(v));

@@ -42,6 +42,11 @@ void ValidateSetting(const TuningSpec& s) {
   RequireText(s.sweep.kind == SignalKind::kSweep, "TuningSpec::sweep", s.sweep.ToString(),
               "a sweep:from=..,to=..,points=.. signal");
   RequireBelowNyquist(s.sweep, s.sample_time, "TuningSpec::sweep");
+  if (s.sensitivity_sweep) {
+    RequireText(s.sensitivity_sweep->kind == SignalKind::kSweep, "TuningSpec::sensitivity_sweep",
+                s.sensitivity_sweep->ToString(), "a sweep:from=..,to=..,points=.. signal");
+    RequireBelowNyquist(*s.sensitivity_sweep, s.sample_time, "TuningSpec::sensitivity_sweep");
+  }
   RequireText(s.step_test.kind == SignalKind::kStep, "TuningSpec::step_test",
               s.step_test.ToString(), "a step:height=.. signal");
   RequireText(s.start != StartPoint::kBaseline || s.baseline.has_value(), "TuningSpec::start",
@@ -94,6 +99,9 @@ void ValidateRequirements(const ColumnRequirements& r, const std::string& field)
     RequireInRange(*r.max_peaking_db, -kMaxPeakingDb, kMaxPeakingDb, field + ".max_peaking_db",
                    "dB");
   positive(r.max_velocity_estimate_error_percent, "max_velocity_estimate_error_percent");
+  if (r.max_sensitivity_db)
+    RequireInRange(*r.max_sensitivity_db, 0.0, kMaxSensitivityDb, field + ".max_sensitivity_db",
+                   "dB");
 }
 
 // A margin requirement within its margin's grid (tuning/margins.hpp), the delay's in whole

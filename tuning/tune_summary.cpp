@@ -112,6 +112,11 @@ void PrintRobustness(std::ostream& out, const TuningSpec& spec, const VariantOut
         TrackingText(a.reference.worst_error_percent, a.misalignment_floor, a.error_convergence,
                      sc.requirements.max_error_percent.value_or(kNotMeasured));
     if (!tracking.empty()) out << "\n    tracking: " << tracking;
+    for (const RequirementCheck& check : a.checks)
+      if (check.name == "max_sensitivity_db")
+        out << "\n    sensitivity: peak |S| " << FixedText(check.achieved, 2)
+            << " dB (required <= " << RequirementText(check.required) << " dB"
+            << (check.met ? "" : ": MISSED") << ") at " << check.worst_plant;
     out << "\n";
   }
 }

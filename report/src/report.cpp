@@ -405,6 +405,8 @@ std::string Document(const ReportInputs& in, std::size_t num_plots, const std::s
     if (in.verification) out << "<a href=\"#verify\">Verification</a>";
     if (in.verification && !in.verification->margins.empty())
       out << "<a href=\"#margins\">Margins</a>";
+    if (in.verification && !in.verification->sensitivity.empty())
+      out << "<a href=\"#sensitivity\">Sensitivity</a>";
     for (const auto& c : in.gains->columns)
       out << "<a href=\"#column-" << HtmlEscape(c.name) << "\">" << HtmlEscape(c.name) << "</a>";
   }
@@ -436,6 +438,7 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
     if (in.verification) {
       VerifySection(page, in.spec_path, *in.verification);
       MarginsSection(page, *in.verification);
+      SensitivitySection(page, *in.verification);
     }
     for (std::size_t i = 0; i < columns; ++i)
       ColumnSection(page, in.gains->columns[i], runs[i], *in.gains, options);

@@ -23,7 +23,7 @@ std::string UnitOf(const std::string& requirement) {
   if (requirement == "max_abs_u") return "V";
   if (requirement == "settling_time") return "s";
   if (requirement == "min_bandwidth") return "Hz";
-  if (requirement == "max_peaking_db") return "dB";
+  if (requirement == "max_peaking_db" || requirement == "max_sensitivity_db") return "dB";
   if (requirement == "max_velocity_estimate_error_percent" ||
       requirement == "max_overshoot_percent")
     return "%";
@@ -186,6 +186,20 @@ VerifyResult VerifyGainTable(const ModelFile& model, const std::string& model_fi
         result.rows.back().limited_by = check.worst_plant;
       }
     }
+    if (options.sensitivity || spec_column.requirements.max_sensitivity_db) {
+      BatchOptions batch;
+      batch.threads = options.threads;
+      result.sensitivity.push_back(ComputeSensitivity(setting, factory, spec_column, column.gains,
+                                                      table.variant_of(column), batch));
+      const ColumnSensitivity& s = result.sensitivity.back();
+      result.sensitivity_seconds += s.seconds;
+      result.scenarios += s.runs;
+      result.samples += s.samples;
+      for (const RequirementCheck& check : SensitivityChecks(spec_column.requirements, s)) {
+        result.rows.push_back(RowFrom(column.name, check));
+        result.rows.back().limited_by = check.worst_plant;
+      }
+    }
     progress.Update(static_cast<std::int64_t>(i + 1), "column " + column.name);
   }
   for (const SpecColumn& c : spec.columns)
@@ -230,6 +244,10 @@ std::string VerifyTable(const VerifyResult& r) {
     if (!tracking.empty()) out << "tracking " << c.column << ": " << tracking << "\n";
   }
   for (const ColumnMargins& m : r.margins) out << MarginsText(m);
+  if (!r.sensitivity.empty())
+    out << "sensitivity S and T (docs/robust-tuning.md#sensitivity; the worst of the robust "
+           "set):\n";
+  for (const ColumnSensitivity& s : r.sensitivity) out << SensitivityText(s);
   return out.str();
 }
 
@@ -283,6 +301,12 @@ nlohmann::json VerifyToJson(const VerifyResult& r) {
   if (!r.margins.empty()) {
     out["margins"] = margins;
     out["margin_seconds"] = r.margin_seconds;
+  }
+  if (!r.sensitivity.empty()) {
+    nlohmann::json sensitivity = nlohmann::json::object();
+    for (const ColumnSensitivity& s : r.sensitivity) sensitivity[s.column] = SensitivityToJson(s);
+    out["sensitivity"] = sensitivity;
+    out["sensitivity_seconds"] = r.sensitivity_seconds;
   }
   return out;
 }

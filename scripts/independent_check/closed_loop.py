@@ -101,10 +101,12 @@ def observer_step(x1, x2, y, r, g, nom, v):
     return x1, x2
 
 
-def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
+def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed, dist=None, n=None):
     """One batch closed loop.  plants: dict of arrays (P,), delays: int array (P,), U: (u_min, u_max).
+    dist: None, or an output disturbance d (n, P) [m]: the sensor reads x + d (before its delay).
+    n: samples (default: the reference's run length).
     Returns x samples (n, P), max |u_cmd|, min u_cmd and max u_cmd (P,) and the diverged mask."""
-    n = ref.n_samples(Ts)
+    n = ref.n_samples(Ts) if n is None else n
     t = np.arange(n) * Ts
     xd, xd1, xd2 = ref(t)
     if v["delay_compensation"] == "aligned":
@@ -122,6 +124,7 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
     x = np.zeros(P); z2 = np.zeros(P); h = np.zeros(P); hh = np.zeros(P)
     vprev = np.zeros(P); x1 = np.zeros(P); x2 = np.zeros(P); th = np.zeros(P)
     xs = np.zeros((n, P)); umax = np.zeros(P); ulo = np.full(P, np.inf); uhi = np.full(P, -np.inf)
+    sensed = xs if dist is None else np.zeros((n, P))  # what the sensor reads: x (+ d)
     lyap = v["control_law"] == "lyapunov"
     nterm, hff, mb = v["nominal_term"], bool(v["hysteresis_feedforward"]), v["observer_model"] == "model_based"
     # section 5b: internal model of the period, only for a sine reference (a step has no period)
@@ -140,7 +143,10 @@ def simulate(plants, delays, nom, g, v, ref, Ts, U, q, noise_std, seed):
     with np.errstate(all="ignore"):
         for k in range(n):
             xs[k] = x
-            y = xs[np.maximum(k - delays, 0), cols]  # x_0 = 0, so x_j = 0 for j < 0 too
+            if dist is not None:
+                sensed[k] = x + dist[k]
+            # x_0 = 0 (and d(0) = 0 for a sine), so the reading before the delay's first is 0 too
+            y = sensed[np.maximum(k - delays, 0), cols]
             if q > 0:
                 y = q * np.round(y / q)
             if noise_std > 0:

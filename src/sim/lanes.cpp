@@ -57,6 +57,7 @@ void RunGroup(const Scenario* const* scenarios, int count, ScenarioResult* resul
   g.ts = s0.sample_time;
   g.n = s0.num_samples();
   g.reference = &s0.reference;
+  g.disturbance = s0.output_disturbance ? &*s0.output_disturbance : nullptr;
   g.reference_table = table.empty() ? nullptr : table.data();
   g.feedback_shift = s0.variant.feedback_shift() * g.ts;
   std::vector<MetricsAccumulator> metrics;
@@ -181,7 +182,7 @@ std::vector<double> ReferenceTable(const Scenario& s) {
   const double feedback_shift = s.variant.feedback_shift() * ts;
   const MetricsAccumulator metrics(s, n);
   const double omega = metrics.window().omega;
-  const bool sine = s.reference.kind == SignalKind::kSine;
+  const bool sine = metrics.window().sine;
   table.resize(static_cast<std::size_t>(n) * kReferenceRow);
   for (std::int64_t k = 0; k < n; ++k) {
     // As the kernel (and SimulateScenario) compute them at sample k.

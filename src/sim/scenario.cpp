@@ -35,6 +35,11 @@ void Scenario::Validate() const {
     if (input->kind == SignalKind::kSweep) throw InputError("Scenario::input cannot be a sweep");
     input->Validate("Scenario::input");
   }
+  if (output_disturbance) {
+    if (output_disturbance->kind == SignalKind::kSweep)
+      throw InputError("Scenario::output_disturbance cannot be a sweep");
+    output_disturbance->Validate("Scenario::output_disturbance");
+  }
 }
 
 Scenario OpenLoopScenario(const PlantParameters& plant, const Signal& input, double sample_time,

@@ -126,7 +126,8 @@ ScenarioResult SimulateScenario(const Scenario& scenario, TraceSink* trace) {
     const double t = static_cast<double>(k) * ts;
     const double x = s.plant.q[0], x_dot = s.plant.q[1];
     const SignalSample r = scenario.reference.Evaluate(t);
-    const double y = sensor.Measure(x);
+    const double y = sensor.Measure(
+        scenario.output_disturbance ? x + scenario.output_disturbance->Evaluate(t).value : x);
     const double theta_k = s.theta_hat, harmonic_p = s.harmonic.p[0], harmonic_q = s.harmonic.q[0];
     double u_cmd;
     if (closed_loop) {

@@ -1,6 +1,7 @@
 // Margin requirements through the real binary: a spec that requires a margin the table
 // misses makes `verify` fail that row, naming the plant that limits it (text and JSON);
-// the spec reader refuses bad margin requirements and a bad actuator_gain (exit 2).
+// the spec reader refuses bad margin requirements and a bad actuator_gain (exit 2). The
+// same for the sensitivity's bound, max_sensitivity_db.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -130,6 +131,50 @@ TEST_F(MarginsCliTest, BadMarginRequirementsAndActuatorGainAreRefused) {
         Verify(spec),
         spec_.string() + ": /actuator_gain: expected 0.001 <= actuator_gain <= 1000, got " + k,
         std::string("actuator_gain ") + k);
+  }
+}
+
+// max_sensitivity_db: a bound below the column's peak |S| fails its row naming the run with
+// the peak, one above it passes; out of 0..40 dB it is refused.
+TEST_F(MarginsCliTest, ASensitivityBoundIsARowNamingThePeaksRun) {
+  auto r = Verify(OneColumnSpec(), "--sensitivity --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(r.out)["sensitivity"]["1Hz"];
+  const double peak = s["peak_db"].get<double>();
+  EXPECT_GT(peak, 0.0) << s;  // |S| rises above 1 where the loop hands over
+  std::string run;
+  for (const auto& c : s["curves"])
+    if (c["peak_db"] == peak) run = c["worst_run"].get<std::string>();
+  EXPECT_EQ(run, "nominal, delay 0");
+
+  nlohmann::json spec = OneColumnSpec();
+  spec["references"][0]["requirements"]["max_sensitivity_db"] = peak + 0.01;
+  r = Verify(spec, "--json");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  spec["references"][0]["requirements"]["max_sensitivity_db"] = peak - 0.01;
+  r = Verify(spec, "--json");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["failing"], nlohmann::json::array({"1Hz/max_sensitivity_db"})) << j["rows"];
+  for (const auto& row : j["rows"]) {
+    if (row["requirement"] != "max_sensitivity_db") continue;
+    EXPECT_EQ(row["comparison"], "<=") << row;
+    EXPECT_EQ(row["unit"], "dB") << row;
+    EXPECT_EQ(row["achieved"], peak) << row;
+    EXPECT_EQ(row["limited_by"], run) << row;
+  }
+  r = Verify(spec);
+  EXPECT_THAT(r.out, ContainsRegex("1Hz +max_sensitivity_db +<= .* FAIL")) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("1Hz: peak |S| ")) << r.out;
+
+  for (const char* bad : {"-1", "41"}) {
+    spec["references"][0]["requirements"]["max_sensitivity_db"] = std::stod(bad);
+    ExpectRefused(Verify(spec),
+                  spec_.string() +
+                      ": /references/0/requirements/max_sensitivity_db: expected 0 <= "
+                      "max_sensitivity_db <= 40 [dB], got " +
+                      bad,
+                  bad);
   }
 }
 

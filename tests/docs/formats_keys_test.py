@@ -8,7 +8,7 @@ The files: the bundled data/paper_model.json, data/paper_spec*.json, data/paper_
 the report test's fixtures (tests/report/data/*.json), tests/docs/small_spec.json, and what
 the binary writes here in about 5 s: identify (joint with held-out records, hysteresis with
 a creep element, armax), tune --margins of tests/docs/small_spec.json, export (json and
-csv), verify --json --margins, simulate (a column, a sweep, --trace) and validate.
+csv), verify --json --margins --sensitivity, simulate (a column, a sweep, --trace) and validate.
 
 Convention in docs/formats.md (see its section "How this page is checked"):
   <!-- keys: KIND -->                 the tables that follow document KIND (until the next
@@ -141,7 +141,7 @@ def collect(binary, source, work):
     run(binary, ["export", "--gains", w("gains.json"), "--format", "json", "--out", w("export.json")], work)
     run(binary, ["export", "--gains", w("gains.json"), "--format", "csv", "--out", w("export.csv")], work)
     verify = run(binary, ["verify", "--model", model, "--gains", w("gains.json"), "--spec", spec,
-                          "--json", "--quiet", "--margins"] + threads, work, allowed=(0, 1))
+                          "--json", "--quiet", "--margins", "--sensitivity"] + threads, work, allowed=(0, 1))
     simulate = run(binary, ["simulate", "--model", model, "--gains", w("gains.json"),
                             "--trace", w("trace.csv"), "--quiet"] + threads, work)
     sweep = run(binary, ["simulate", "--model", model, "--gains", w("gains.json"), "--reference",

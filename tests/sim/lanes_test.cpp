@@ -183,6 +183,25 @@ TEST(LanesTest, ChirpAndMultisineOnEveryInstructionSet) {
   }
 }
 
+// The sensitivity's stepped sine: an output disturbance read by each lane's sensor (its
+// delay, quantiser and noise), the fundamental fitted on the disturbance, on a zero sine
+// reference (the internal model's period) and a zero step.
+TEST(LanesTest, OutputDisturbanceOnEveryInstructionSet) {
+  Variant tuned;
+  tuned.discretization = ObserverDiscretization::kImplicit;
+  tuned.substeps = 1;
+  tuned.control_law = ControlLawForm::kLyapunov;
+  for (const std::string& reference :
+       {std::string("sine:amplitude=0,frequency=30"), std::string("step:height=0")}) {
+    std::vector<Scenario> group = WithHarmonics(Group(tuned, reference, 11, 17), 2);
+    for (Scenario& s : group)
+      s.output_disturbance = ParseSignal("sine:amplitude=5e-6,frequency=170", "d");
+    for (LaneIsa isa : Isas()) ExpectLanesMatchScalar(group, isa, "disturbance " + reference);
+    const ScenarioResult r = SimulateScenario(group[0]);
+    EXPECT_GT(r.metrics.fundamental_gain, 0.0) << reference;
+  }
+}
+
 TEST(LanesTest, DivergingLanesStopAloneAndMatchScalar) {
   Variant euler;
   euler.substeps = 1;

@@ -131,6 +131,31 @@ TEST(TuneCliTest, InfeasibleSpecExitsOneAndWritesNothing) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+// max_sensitivity_db is a hard constraint checked after the search: a bound no loop meets
+// (0 dB: |S| of a loop with gain rises above 1 somewhere) makes the column infeasible.
+TEST(TuneCliTest, AMissedSensitivityBoundMakesTheColumnInfeasible) {
+  CliFixture f;
+  nlohmann::json doc = SmallSpecJson();
+  doc["references"].erase(1);
+  doc["references"][0]["requirements"]["max_sensitivity_db"] = 0.0;
+  const auto out = f.dir / "gains.json";
+  const auto r = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " +
+                              Quote(f.Spec(doc)) + " --out " + Quote(out));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_THAT(r.out, ::testing::ContainsRegex(
+                         "infeasible: column 30Hz: misses a required margin, max_sensitivity_db: "
+                         "[0-9.]+ \\(required <= 0\\), limited by .*delay 0"))
+      << r.out;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  doc["references"][0]["requirements"]["max_sensitivity_db"] = 40.0;
+  const auto loose = RunPiezotune("tune --quiet --model " + Quote(f.model) + " --spec " +
+                                  Quote(f.Spec(doc)) + " --out " + Quote(out));
+  EXPECT_EQ(loose.exit_code, 0) << loose.out << loose.err;
+  EXPECT_THAT(loose.out, ::testing::ContainsRegex(
+                             "sensitivity: peak \\|S\\| [0-9.]+ dB \\(required <= 40 dB\\) at "))
+      << loose.out;
+}
+
 // The paper plant's +-10 % box: the 8 corners with dp -10 %, A +10 %, B -10 % need more
 // than U = 10 V for the exact inverse of a 50 um sine (10.22 V with C -10 %, 10.16 V with
 // C +10 %; docs/design.md "Delay, amplifier range, feasibility", checked by an independent

@@ -22,6 +22,8 @@
 //  - Margins (when `verify` found them: VerifyOptions::margins, or a spec that requires a
 //    margin): per column a chart of one panel per margin with the requirement's line, and
 //    what limits each margin and where the loop turns unstable (docs/report.md).
+//  - Sensitivity (when `verify` measured it: VerifyOptions::sensitivity, or a spec that
+//    bounds max_sensitivity_db): per column the Bode plots of S and T over the robust set.
 // Long traces are downsampled for drawing (min/max per bucket, report/plot.hpp); the
 // metrics are computed by the simulator on every sample.
 

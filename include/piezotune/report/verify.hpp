@@ -16,7 +16,8 @@
 // min_bandwidth [Hz], max_peaking_db [dB], max_velocity_estimate_error_percent [%],
 // feasibility_bound [V] (a plant above U that the spec does not exclude), diverged_runs
 // and column_present [-], and the margins a column requires (min_delay_margin_samples
-// [samples], min_gain_margin_db [dB], min_uncertainty_scale [-], min_noise_std [m]).
+// [samples], min_gain_margin_db [dB], min_uncertainty_scale [-], min_noise_std [m]), and
+// max_sensitivity_db [dB], the peak of the loop's |S| (tuning/sensitivity.hpp).
 
 #include <cstdint>
 #include <string>
@@ -26,6 +27,7 @@
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/io/progress.hpp"
 #include "piezotune/tuning/margins.hpp"
+#include "piezotune/tuning/sensitivity.hpp"
 #include "piezotune/tuning/spec_file.hpp"
 #include "piezotune/tuning/tuner.hpp"
 
@@ -80,6 +82,10 @@ struct VerifyResult {
   // Per column, with --margins or when the spec requires a margin of it (tuning/margins.hpp).
   std::vector<ColumnMargins> margins;
   double margin_seconds = 0.0;  // wall time of the margins' simulations
+  // Per column, with --sensitivity or when the spec bounds max_sensitivity_db: S and T of
+  // the loop over the robust set (tuning/sensitivity.hpp).
+  std::vector<ColumnSensitivity> sensitivity;
+  double sensitivity_seconds = 0.0;
 
   std::vector<const VerifyRow*> failures() const;
 };
@@ -90,6 +96,9 @@ struct VerifyOptions {
   // requirements are rows: min_delay_margin_samples [samples], min_gain_margin_db [dB],
   // min_uncertainty_scale [-], min_noise_std [m].
   bool margins = false;
+  // Every column's sensitivity S and T (else only of columns whose spec sets
+  // max_sensitivity_db, a row [dB]).
+  bool sensitivity = false;
   ProgressOptions progress;
 };
 

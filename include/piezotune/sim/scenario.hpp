@@ -28,6 +28,11 @@ struct Scenario {
   PlantParameters model;        // what the observer and controller know (nominal)
   Signal reference;             // xd(t) [m]; sine, step, multisine, chirp or csv
   std::optional<Signal> input;  // open loop: voltage u(t) [V]
+  // An output disturbance d(t) [m] at the plant's output: the sensor reads x + d (before its
+  // delay, quantiser and noise). Set, it is the signal whose fundamental the metrics fit
+  // (ScenarioMetrics::fundamental_gain is |X1| / |D1|): the stepped sine of the loop's
+  // sensitivity (tuning/sensitivity.hpp).
+  std::optional<Signal> output_disturbance;
   MeasurementModel measurement;
   double sample_time = kDefaultSampleTime;  // Ts [s]
   // Run length [s]; unset: DefaultDuration(reference), so that a scenario whose
@@ -50,6 +55,7 @@ requires(std::is_same_v<std::remove_const_t<P>, Scenario>&&...) void VisitFields
   f("model", p.model...);
   f("reference", p.reference...);
   f("input", p.input...);
+  f("output_disturbance", p.output_disturbance...);
   f("measurement", p.measurement...);
   f("sample_time", p.sample_time...);
   f("duration", p.duration...);

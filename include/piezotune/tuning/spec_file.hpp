@@ -49,6 +49,7 @@
 //                    {"u_range": [0, 10]},     u_min <= u_cmd <= u_max (default: saturation)
 //    "sweep": "sweep:from=1,to=1000,points=25,amplitude=5e-05",   bandwidth sweep
 //    "step_test": "step:height=5e-05,duration=0.1",   settling of every non-step column
+//    "sensitivity_sweep": "sweep:from=1,to=2000,points=30",   frequencies of S and T (optional)
 //    "baseline": {"file": "paper_table2.json", "variant": "table" | "spec"}}
 //
 // Column requirements: max_error_percent (steady-state error of the column's own
@@ -94,9 +95,10 @@ inline constexpr double kMinCovarianceScale = 1e-6,
                         kMaxCovarianceScale = 10.0;  // [standard deviations]
 inline constexpr int kMaxAnalysisRounds = 100;
 inline constexpr double kMaxSignificance = 10.0;
-inline constexpr double kMinLocalStep = 1e-6, kMaxLocalStep = 10.0;       // [log10 units]
-inline constexpr double kMaxXtol = 1.0;                                   // [log10 units]
-inline constexpr double kMaxPeakingDb = 1000.0;                           // |max_peaking_db|
+inline constexpr double kMinLocalStep = 1e-6, kMaxLocalStep = 10.0;  // [log10 units]
+inline constexpr double kMaxXtol = 1.0;                              // [log10 units]
+inline constexpr double kMaxSensitivityDb = 40.0;  // max_sensitivity_db: |S| <= 100
+inline constexpr double kMaxPeakingDb = 1000.0;    // |max_peaking_db|
 inline constexpr double kMinActuatorGain = 1e-3, kMaxActuatorGain = 1e3;  // actuator_gain [-]
 // The parameters a box may perturb.
 inline constexpr const char* kBoxParameters[] = {"a", "b", "dp", "A", "B", "C"};
@@ -166,6 +168,9 @@ struct ColumnRequirements {
   std::optional<double> min_gain_margin_db;
   std::optional<double> min_uncertainty_scale;
   std::optional<double> min_noise_std;
+  // The peak of the loop's sensitivity |S| over the frequencies, both amplitudes and the
+  // robust set (tuning/sensitivity.hpp) [dB].
+  std::optional<double> max_sensitivity_db;
   bool empty() const;       // no requirement set
   bool any_margin() const;  // a margin is required
 };
@@ -183,6 +188,7 @@ requires(std::is_same_v<std::remove_const_t<P>, ColumnRequirements>&&...) void V
   f("min_gain_margin_db", p.min_gain_margin_db...);
   f("min_uncertainty_scale", p.min_uncertainty_scale...);
   f("min_noise_std", p.min_noise_std...);
+  f("max_sensitivity_db", p.max_sensitivity_db...);
 }
 
 struct SpecColumn {
@@ -336,8 +342,11 @@ struct TuningSpec {
   std::uint64_t seed = 1;
   StartPoint start = StartPoint::kCenter;
   VoltageRange u_range =
-      10.0;          // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
-  Signal sweep;      // bandwidth sweep
+      10.0;      // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
+  Signal sweep;  // bandwidth sweep
+  // The frequencies of the loop's S and T (tuning/sensitivity.hpp); unset: from the sweep's
+  // first frequency to 0.4 / Ts.
+  std::optional<Signal> sensitivity_sweep;
   Signal step_test;  // step for the settling of every column whose reference is not a step
   std::optional<BaselineSpec> baseline;
   // One line per default the reader chose that the user should know of (the variant, a step

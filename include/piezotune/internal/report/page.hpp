@@ -141,6 +141,8 @@ void GainTableSection(Page& page, const GainTable& table, const std::string& pat
                       const std::vector<ColumnRuns>& runs);
 void VerifySection(Page& page, const std::string& spec_path, const VerifyResult& v);
 void MarginsSection(Page& page, const VerifyResult& v);
+// sensitivity_sections.cpp: S and T verify computed, none without them.
+void SensitivitySection(Page& page, const VerifyResult& v);
 void ColumnSection(Page& page, const GainColumn& column, const ColumnRuns& runs,
                    const GainTable& table, const ReportOptions& options);
 

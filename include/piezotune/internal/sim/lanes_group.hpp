@@ -32,6 +32,7 @@ struct LaneGroup {
   double ts = 0.0;
   std::int64_t n = 0;
   const Signal* reference = nullptr;
+  const Signal* disturbance = nullptr;       // Scenario::output_disturbance, or null
   const double* reference_table = nullptr;   // n rows of kReferenceRow, or null: evaluate
   double feedback_shift = 0.0;               // [s], Variant::feedback_shift() * Ts
   LoopCoefficients<double> loop[kMaxLanes];  // ScenarioLoop of each lane's scenario

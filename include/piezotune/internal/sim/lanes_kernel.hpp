@@ -293,7 +293,8 @@ struct LaneKernel {
       const B x = s.plant.q[0];
       const double* row = grp.reference_table ? grp.reference_table + kReferenceRow * k : nullptr;
       const SignalSample r = row ? SignalSample{row[0], row[1], row[2]} : reference.Evaluate(t);
-      const B y = sensors.Measure(k, x);
+      const B y =
+          sensors.Measure(k, grp.disturbance ? x + B(grp.disturbance->Evaluate(t).value) : x);
       const SignalSample feedback = row ? SignalSample{row[3], row[4], 0.0}
                                     : grp.feedback_shift > 0.0
                                         ? reference.Evaluate(t - grp.feedback_shift)

@@ -22,8 +22,9 @@ inline constexpr double kObserverVelocityTolerance =
     0.02;  // of the peak reference rate (docs/design.md "Scenarios and metrics")
 inline constexpr double kSettlingBand =
     0.02;  // 2% settling (docs/design.md "Scenarios and metrics")
-inline constexpr double kNonPeriodicWindow = 0.2;  // last 20% of a non-periodic run
-inline constexpr double kRunawayVoltage = 1e12;    // |u_cmd| beyond this: diverged [V]
+inline constexpr double kNonPeriodicWindow = 0.2;   // last 20% of a non-periodic run
+inline constexpr double kDisturbanceWindow = 0.25;  // an output disturbance's fit: last 25%
+inline constexpr double kRunawayVoltage = 1e12;     // |u_cmd| beyond this: diverged [V]
 inline constexpr double kPi = 3.14159265358979323846;
 
 // What is accumulated over a run, sample by sample (nothing is stored), in the scalar
@@ -133,11 +134,24 @@ class MetricsAccumulator {
   using Sums = MetricSums<double>;
 
   MetricsAccumulator(const Scenario& s, std::int64_t n)
-      : reference_(s.reference), n_(n), u_min_(s.plant.U.min), u_max_(s.plant.U.max) {
+      : reference_(s.reference),
+        fitted_(s.output_disturbance && s.output_disturbance->kind == SignalKind::kSine
+                    ? *s.output_disturbance
+                    : s.reference),
+        n_(n),
+        u_min_(s.plant.U.min),
+        u_max_(s.plant.U.max) {
     const double period = reference_.period();
     const double ts = s.sample_time;
     std::int64_t window = period > 0.0 ? std::llround(2.0 * period / ts)
                                        : std::llround(kNonPeriodicWindow * static_cast<double>(n));
+    if (&fitted_ != &reference_) {
+      // A disturbance's fundamental: the whole periods of it in the run's last quarter (at
+      // least two), so that its harmonics and the mean fall out of the fit.
+      const double d_period = fitted_.period(), run = static_cast<double>(n) * ts;
+      const double periods = std::max(2.0, std::floor(kDisturbanceWindow * run / d_period));
+      window = std::llround(periods * d_period / ts);
+    }
     window = std::clamp<std::int64_t>(window, 1, n);
     window_.window_start = n - window;
     window_.ts = ts;
@@ -145,8 +159,8 @@ class MetricsAccumulator {
     window_.position_tolerance = kObserverPositionTolerance * scale_;
     peak_rate_ = reference_.peak_rate();
     window_.velocity_tolerance = kObserverVelocityTolerance * peak_rate_;
-    window_.omega = 2.0 * kPi * reference_.frequency;
-    window_.sine = reference_.kind == SignalKind::kSine;
+    window_.omega = 2.0 * kPi * fitted_.frequency;
+    window_.sine = fitted_.kind == SignalKind::kSine;
     window_.step = reference_.kind == SignalKind::kStep && reference_.height != 0.0;
     window_.step_time = reference_.step_time;
     window_.height = reference_.height;
@@ -205,13 +219,11 @@ class MetricsAccumulator {
       m.overshoot_percent = 100.0 * std::max(0.0, a.peak_fraction - 1.0);
       m.final_error = a.last_x - reference_.height;
     }
-    if (reference_.kind == SignalKind::kSine && a.window_count >= 3 &&
-        reference_.amplitude != 0.0) {
+    if (fitted_.kind == SignalKind::kSine && a.window_count >= 3 && fitted_.amplitude != 0.0) {
       double coeff[3];
       if (Solve3(coeff)) {
-        m.fundamental_gain = std::hypot(coeff[0], coeff[1]) / std::abs(reference_.amplitude);
-        m.fundamental_phase =
-            std::atan2(coeff[1], coeff[0]) - (reference_.amplitude < 0 ? kPi : 0.0);
+        m.fundamental_gain = std::hypot(coeff[0], coeff[1]) / std::abs(fitted_.amplitude);
+        m.fundamental_phase = std::atan2(coeff[1], coeff[0]) - (fitted_.amplitude < 0 ? kPi : 0.0);
       }
     }
     return m;
@@ -237,6 +249,7 @@ class MetricsAccumulator {
   }
 
   const Signal& reference_;
+  const Signal& fitted_;  // the sine whose fundamental is fitted: the disturbance's, if any
   std::int64_t n_;
   double u_min_, u_max_;
   MetricWindow window_;

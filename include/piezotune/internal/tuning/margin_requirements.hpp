@@ -24,7 +24,9 @@ struct MarginContext {
 // all_columns): its margins into winner.margins. A column that misses a required margin is
 // retuned once on WidenedForMargins' setting and takes those gains if they meet every
 // margin requirement; if still missed, the column is infeasible (margin_failure). The
-// margin checks join the column's assessment; winner.feasible and result.feasible follow.
+// margin checks join the column's assessment. Then a column whose spec bounds the peak of
+// its sensitivity (max_sensitivity_db, tuning/sensitivity.hpp) and misses it is infeasible
+// (margin_failure; no repair). winner.feasible and result.feasible follow.
 void MarginsOfWinner(const MarginContext& context, bool all_columns, TuneResult& result);
 
 }  // namespace piezotune
