@@ -5,7 +5,7 @@
 #   tune the observer and controller gains for the paper's experimental spec (and find its
 #   table's margins) and for the same spec with the delay known (batched search against the
 #   batch simulator),
-#   export the gain table for a real-time target, verify both tables (and the paper's own
+#   export the gain table for a real-time target (and the model's linear part as ss), verify both tables (and the paper's own
 #   Table 2 gains) against their specs, check the tuned tables and the delay margins with the
 #   independent numpy closed loop, write the HTML report, and write the results tables (scripts/results.sh).
 # Usage: bash scripts/main_job.sh BINARY OUT_FOLDER
@@ -35,9 +35,11 @@ echo "== 2/7 tune: data/paper_spec.json (worst case over the robust set, |u| <= 
 "$bin" tune --model "$out/model.json" --spec data/paper_spec.json --out "$out/gains.json" --time \
   --margins
 
-echo "== 3/7 export: the controller as C for the real-time target, and a MATLAB script"
+echo "== 3/7 export: the controller as C for the real-time target, a MATLAB script, and the model as ss"
 "$bin" export --gains "$out/gains.json" --model "$out/model.json" --format c --out "$out/controller.c"
 "$bin" export --gains "$out/gains.json" --format matlab --out "$out/gains.m"
+"$bin" export --gains "$out/gains.json" --model "$out/model.json" --format ss-matlab --out "$out/model_ss.m"
+"$bin" export --gains "$out/gains.json" --model "$out/model.json" --format ss-python --out "$out/model_ss.py"
 
 echo "== 4/7 verify: the tuned table against the spec, and the paper's Table 2 gains against it"
 verify_status=0

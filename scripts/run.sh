@@ -20,7 +20,7 @@ verify_status=$(cat "$out/verify.status")
 echo
 echo "gain table:  $out/gains.json"
 echo "C controller: $out/controller.c, $out/controller.h    MATLAB: $out/gains.m"
-echo "model:       $out/model.json"
+echo "model:       $out/model.json    as ss: $out/model_ss.m, $out/model_ss.py"
 echo "report:      $out/report.html"
 echo "results:     $out/results.md (README.md \"Results\" and docs/results.md are these tables)"
 if [ "$verify_status" -eq 1 ]; then

@@ -81,5 +81,5 @@ install(TARGETS piezotune_io EXPORT piezotuneIoTargets
 
 # Progress display on stderr.
 target_sources(piezotune_io PRIVATE io/progress.cpp)
-target_sources(piezotune_io PRIVATE io/export.cpp io/export_c.cpp)
+target_sources(piezotune_io PRIVATE io/export.cpp io/export_c.cpp io/export_ss.cpp)
 

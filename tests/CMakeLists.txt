@@ -52,7 +52,7 @@ piezotune_add_test(io_test SOURCES io/csv_test.cpp io/atomic_file_test.cpp LIBS 
 
 # The export test compiles the generated C header with the system's C and C++ compilers.
 find_program(PIEZOTUNE_TEST_C_COMPILER NAMES gcc cc clang)
-piezotune_add_test(export_test SOURCES io/export_test.cpp LIBS piezotune::io)
+piezotune_add_test(export_test SOURCES io/export_test.cpp io/export_ss_test.cpp LIBS piezotune::io)
 target_compile_definitions(export_test PRIVATE
   PIEZOTUNE_C_COMPILER="${PIEZOTUNE_TEST_C_COMPILER}" PIEZOTUNE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 piezotune_add_test(export_cli_test SOURCES apps/export_cli_test.cpp LIBS nlohmann_json::nlohmann_json)

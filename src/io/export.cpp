@@ -109,14 +109,6 @@ TableValues Values(const GainTable& table) {
   return values;
 }
 
-// Text that is safe inside a /* */ comment or after a %: no "*/", no line break.
-std::string CommentText(std::string text) {
-  for (char& ch : text)
-    if (ch == '\n' || ch == '\r') ch = ' ';
-  for (std::size_t p; (p = text.find("*/")) != std::string::npos;) text.replace(p, 2, "* /");
-  return text;
-}
-
 std::string CString(const std::string& text) {
   std::string out = "\"";
   for (const unsigned char ch : text) {
@@ -402,6 +394,13 @@ int ExportCode(ObserverModel value) { return value == ObserverModel::kPaper ? 0 
 int ExportCode(DelayCompensation value) { return value == DelayCompensation::kNone ? 0 : 1; }
 int ExportCode(ObserverDiscretization value) {
   return value == ObserverDiscretization::kEuler ? 0 : 1;
+}
+
+std::string CommentText(std::string text) {
+  for (char& ch : text)
+    if (ch == '\n' || ch == '\r') ch = ' ';
+  for (std::size_t p; (p = text.find("*/")) != std::string::npos;) text.replace(p, 2, "* /");
+  return text;
 }
 
 std::string ColumnIdentifier(const std::string& name) {

@@ -100,5 +100,50 @@ TEST(ExportCliTest, TheControllerAsCIsTwoFilesOrNothing) {
   EXPECT_TRUE(std::filesystem::is_empty(empty.path()));
 }
 
+TEST(ExportCliTest, TheModelAsStateSpaceNeedsTheModelAndNoColumn) {
+  const TempDir dir;
+  const std::string model = DataFile("paper_model.json");
+  const auto out = dir / "plant.m";
+  auto r = RunPiezotune("export --gains " + kTable + " --model " + model +
+                        " --format ss-matlab --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "piezotune export: wrote " + out.string() + " (ss-matlab, Ts = 2e-04 s)\n");
+  EXPECT_THAT(ReadText(out), HasSubstr("\nsys_c = ss(A, B, C, D, 'StateName', state_names"));
+  r = RunPiezotune("export --gains " + kTable + " --model " + model + " --format ss-python");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("\nAd = np.array([\n"));
+
+  // Refused: one line, exit 2, the existing output untouched.
+  WriteText(out, "kept");
+  WriteText(dir / "bad_model.json", R"({"schema": "piezotune.model", "version": 1,
+    "parameters": {"a": 4.4209e-9, "b": 3.7378e-6, "dp": 6.8e-6, "A": 3.08e-6, "B": 0.01,
+                   "C": 0.0411, "U": 10}})");
+  const std::string to = " --out " + out.string();
+  const std::pair<std::string, std::string> cases[] = {
+      {" --format ss-python" + to, "--format ss-python: --model is required (the model to export)"},
+      {" --model " + model + " --format ss-matlab --column 1Hz" + to,
+       "--column: --format ss-matlab exports the model at the table's Ts, which every column "
+       "shares; drop --column"},
+      {" --model " + model + " --format ss-matlab --prefix stage" + to,
+       "--prefix is an option of --format c"},
+      {" --model " + model + " --format csv" + to,
+       "--model is an option of --format c, ss-matlab and ss-python"},
+      {" --model " + out.string() + " --format ss-python --out " + out.string(),
+       "--out " + out.string() + ": is also the input --model " + out.string() +
+           "; refusing to overwrite it (choose another output file)"},
+      {" --model " + (dir / "bad_model.json").string() + " --format ss-python" + to,
+       (dir / "bad_model.json").string() + ": /parameters/B"},
+  };
+  for (const auto& [args, message] : cases) {
+    SCOPED_TRACE(args);
+    r = RunPiezotune("export --gains " + kTable + args);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_THAT(r.err, HasSubstr("piezotune export: error: " + message));
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_EQ(ReadText(out), "kept");
+  }
+}
+
 }  // namespace
 }  // namespace piezotune

@@ -44,6 +44,9 @@ int ExportCode(DelayCompensation value);       // none 0, aligned 1
 // The identifier suffix for a column name ("1Hz" -> "1Hz", "30 Hz/a" -> "30_Hz_a").
 std::string ColumnIdentifier(const std::string& name);
 
+// `text` made safe inside a /* */ comment or after a % or #: no "*/", no line break.
+std::string CommentText(std::string text);
+
 // Renders `table` (all its columns) in `format`. `source` names the gain-table file in
 // the generated comments. Throws InputError for a non-finite gain or clashing names.
 std::string ExportGainTable(const GainTable& table, ExportFormat format, const std::string& source);
