@@ -88,12 +88,12 @@ std::vector<Constant> Constants(const PlantParameters& p, const GainTable& table
   };
 }
 
-std::vector<std::string> Header(const ModelFile& model, const GainTable& table,
+std::vector<std::string> Header(const Export& e, const GainTable& table,
                                 const StateSpaceSources& sources, StateSpaceFormat format) {
   const std::string name = detail::NameOf(format, kStateSpaceFormats);
-  std::string states = "x [m], x_dot [m/s]";
-  for (int i = 1; i <= model.parameters.num_creep(); ++i)
-    states += ", c_" + std::to_string(i) + " [m]";
+  std::string states;
+  for (std::size_t i = 0; i < e.state_names.size(); ++i)
+    states += (i ? ", " : "") + e.state_names[i] + " [" + e.state_units[i] + "]";
   return {
       "The identified linear part of " + CommentText(sources.model_file) +
           " as state-space models, continuous and discrete.",
@@ -104,7 +104,7 @@ std::vector<std::string> Header(const ModelFile& model, const GainTable& table,
           Number(table.sample_time, "/sample_time") + " s the discrete model uses",
       "Input v [V]: the applied voltage (after the amplifier's limit). Output x [m]: the tip "
       "deflection.",
-      "States: " + states + " (c_i: creep).",
+      "States: " + states + (e.state_names.size() > 2 ? " (c_i: creep)." : "."),
       "Linear part of a*x'' + b*x' + x = dp*v - h + sum c_i, tau_i*c_i' + c_i = k_i*v with the",
       "Bouc-Wen state h at 0 (docs/design.md, \"Plant\"); h enters as -h/a in x''.",
       "The discrete model is the simulator's exact zero-order hold at Ts (Ad = Phi, Bd = Gamma_v).",
@@ -115,19 +115,20 @@ Export Collect(const ModelFile& model, const GainTable& table, const StateSpaceS
                StateSpaceFormat format) {
   const PlantParameters& p = model.parameters;
   Export e;
-  e.header = Header(model, table, sources, format);
-  if (model.input_delay) {
-    e.input_delay_seconds = model.input_delay->seconds();
-    e.input_delay_samples = static_cast<int>(std::round(e.input_delay_seconds / table.sample_time));
-  }
-  e.constants = Constants(p, table, e);
-  e.matrices = Matrices(ContinuousStateSpace(p), DiscreteStateSpace(p, table.sample_time));
   e.state_names = {"x", "x_dot"};
   e.state_units = {"m", "m/s"};
   for (int i = 1; i <= p.num_creep(); ++i) {
     e.state_names.push_back("c_" + std::to_string(i));
     e.state_units.push_back("m");
   }
+  e.header = Header(e, table, sources, format);
+  if (model.input_delay) {
+    e.input_delay_seconds = model.input_delay->seconds();
+    // To the nearest sample of Ts, as tune rounds the model's delay to controller samples.
+    e.input_delay_samples = static_cast<int>(std::round(e.input_delay_seconds / table.sample_time));
+  }
+  e.constants = Constants(p, table, e);
+  e.matrices = Matrices(ContinuousStateSpace(p), DiscreteStateSpace(p, table.sample_time));
   return e;
 }
 

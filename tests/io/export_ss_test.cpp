@@ -208,6 +208,7 @@ TEST(StateSpaceExportTest, WithoutCreepOrDelayTheModelHasTwoStatesAndNoDelay) {
   EXPECT_EQ(numbers.at("creep_tau"), std::vector<double>{});
   EXPECT_EQ(numbers.at("input_delay_s"), std::vector<double>{0.0});
   EXPECT_THAT(text, HasSubstr("creep_tau = np.array([], dtype=float)"));
+  EXPECT_THAT(text, HasSubstr("# States: x [m], x_dot [m/s].\n"));
 }
 
 TEST(StateSpaceExportTest, NamesItsFormats) {
