@@ -45,7 +45,7 @@ echo "== 4/7 verify: the tuned table against the spec, and the paper's Table 2 g
 verify_status=0
 verify data/paper_spec.json "$out/gains.json" || verify_status=$?
 echo "$verify_status" > "$out/verify.status"
-verify data/paper_spec.json "$out/gains.json" --json > "$out/verify.json" || true
+verify data/paper_spec.json "$out/gains.json" --json --sensitivity > "$out/verify.json" || true
 verify data/paper_spec.json data/paper_table2.json --json > "$out/verify_table2.json" || true
 
 echo "== 5/7 tune and verify: data/paper_spec_known_delay.json (the same spec, delay known)"
@@ -64,9 +64,12 @@ echo "== 6/7 independent check: the numpy closed loop (scripts/independent_check
 "$python" scripts/independent_check/delay_margin.py --model "$out/model.json" \
   --gains "$out/gains.json" --spec data/paper_spec.json \
   --json "$out/independent_delay_margin.json" > "$out/independent_delay_margin.txt"
+"$python" scripts/independent_check/sensitivity.py --model "$out/model.json" \
+  --gains "$out/gains.json" --spec data/paper_spec.json --verify "$out/verify.json" \
+  --json "$out/independent_sensitivity.json" > "$out/independent_sensitivity.txt"
 
 echo "== 7/7 report and results"
 "$bin" report --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json \
   --data data/step_5V_100kHz.csv --data data/sine_10V_1Hz.csv --data data/heldout_sine_7V_0.5Hz.csv \
-  --out "$out/report.html" --quiet --margins
+  --out "$out/report.html" --quiet --margins --sensitivity
 bash scripts/results.sh "$out"

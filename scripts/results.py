@@ -3,9 +3,10 @@
 usage: results.py OUT [--update | --check] [--root DIR]
 
 Reads OUT/gains.json (with its columns' margins), OUT/verify.json, OUT/verify_table2.json,
-OUT/independent.json, OUT/independent_delay_margin.json and the same under OUT/known_delay/,
-and writes OUT/results.md: the headline and margins tables (README.md, "Results"), and the
-margins' limits and the requirement tables (docs/results.md). Each table sits in README.md or
+OUT/independent.json, OUT/independent_delay_margin.json, OUT/independent_sensitivity.json and
+the same under OUT/known_delay/,
+and writes OUT/results.md: the headline, margins and sensitivity tables (README.md,
+"Results"), and the margins' limits and the requirement tables (docs/results.md). Each table sits in README.md or
 docs/results.md between `<!-- results:NAME begin -->` and `<!-- results:NAME end -->`.
   --update  rewrites those blocks from OUT;
   --check   exit 1, naming each differing line, when a committed block differs from what
@@ -23,6 +24,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PAGES = {"headline": ["README.md", "docs/results.md"],
          "margins": ["README.md", "docs/results.md"],
          "margin_limits": ["docs/results.md"],
+         "sensitivity": ["README.md", "docs/results.md"],
          "requirements": ["docs/results.md"]}
 UNITS = {"max_error_percent": ("%", 1, "{:.3f}"), "max_abs_u": ("V", 1, "{:.2f}"),
          "settling_time": ("ms", 1e3, "{:.1f}"), "max_overshoot_percent": ("%", 1, "{:.1f}"),
@@ -197,13 +199,39 @@ def margin_limits(run):
     return lines
 
 
+def sensitivity(run, independent):
+    """Per column: the peak of |S| over the robust set at the reference's amplitude and at a
+    tenth of it (where, and on which run), the nominal run's, and the independent check's
+    largest difference from the nominal S and T."""
+    lines = ["| column | peak \\|S\\|, worst case: at the reference's amplitude | at a tenth of it "
+             "| nominal plant | independent check of the nominal S and T |", "|---|---|---|---|---|"]
+    checked = {(c["column"], c["amplitude_m"]): c for c in independent["columns"]}
+    for name in run.gains:
+        s = run.verify["sensitivity"][name]
+        cells = []
+        for c in s["curves"]:
+            at = f"{c['peak_db']:.1f} dB at {c['peak_frequency_hz']:.0f} Hz"
+            cells.append(at + f" ({c['worst_run']})" if not cells else at)
+        big, small = (checked[(name, c["amplitude_m"])] for c in s["curves"])
+        nominal = max(s["curves"][0]["nominal"]["s_magnitude_db"])
+        diff_db = max(big["max_difference_db"], small["max_difference_db"])
+        diff_deg = max(big["max_difference_deg"], small["max_difference_deg"])
+        # Coarse bounds: the independent loop's last digits follow numpy's math library.
+        agree = ("< 0.001 dB, < 0.01 degrees" if diff_db < 1e-3 and diff_deg < 1e-2 else
+                 f"{diff_db:.2g} dB, {diff_deg:.2g} degrees")
+        lines.append(f"| {name} | {cells[0]} | {cells[1]} | {nominal:.1f} dB | agrees: {agree} |")
+    return lines
+
+
 def blocks(out):
     paper = Run(out, table2=True)
     known = Run(out / "known_delay")
     independent_margins = load(out, "independent_delay_margin.json")
+    independent_sensitivity = load(out, "independent_sensitivity.json")
     return {"headline": headline(paper, known),
             "margins": margins(paper, independent_margins),
             "margin_limits": margin_limits(paper),
+            "sensitivity": sensitivity(paper, independent_sensitivity),
             "requirements": requirements("data/paper_spec.json", paper) + [""] +
                             requirements("data/paper_spec_known_delay.json", known)}
 

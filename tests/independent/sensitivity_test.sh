@@ -32,40 +32,19 @@ status=0
   --gains "$work/gains.json" > "$work/verify.json" || status=$?
 [ "$status" -le 1 ] || { echo "verify failed ($status)"; exit 1; }
 cd "$src/scripts/independent_check"
-"$python" - "$work" "$model" <<'PY'
-import json, subprocess, sys
-work, model = sys.argv[1], sys.argv[2]
-verify = json.load(open(work + "/verify.json"))
-failures, compared, largest = [], 0, {"dB": 0.0, "deg": 0.0}
-for column in ("10Hz", "step"):
-    for curve in verify["sensitivity"][column]["curves"]:
-        assert curve["nominal_run"] == "nominal, delay 1", curve["nominal_run"]
-        freqs = curve["frequency_hz"]
-        out = "%s/independent_%s_%g.json" % (work, column, curve["amplitude_m"])
-        subprocess.run([sys.executable, "sensitivity.py", "--model", model, "--gains",
-                        work + "/gains.json", "--spec", work + "/spec.json", "--column", column,
-                        "--amplitude", repr(curve["amplitude_m"]), "--frequencies",
-                        ",".join(repr(f) for f in freqs), "--json", out],
-                       check=True, stdout=subprocess.DEVNULL)
-        rows = json.load(open(out))["rows"]
-        mine = curve["nominal"]
-        for i, row in enumerate(rows):
-            assert row["frequency_hz"] == freqs[i]
-            for key, tol in (("s_magnitude_db", 0.5), ("t_magnitude_db", 0.5),
-                             ("s_phase_deg", 3.0), ("t_phase_deg", 3.0)):
-                a, b = mine[key][i], row[key]
-                d = a - b
-                if key.endswith("deg"):
-                    d = (d + 180.0) % 360.0 - 180.0
-                compared += 1
-                unit = "deg" if key.endswith("deg") else "dB"
-                largest[unit] = max(largest[unit], abs(d))
-                status = "ok" if abs(d) <= tol else "FAIL"
-                print("%-5s %8.3g um %9.4g Hz %-15s piezotune %9.3f independent %9.3f  diff %7.3f  %s"
-                      % (column, curve["amplitude_m"] * 1e6, freqs[i], key, a, b, d, status))
-                if abs(d) > tol:
-                    failures.append("%s %g Hz %s: %.3f vs %.3f" % (column, freqs[i], key, a, b))
-print("%d comparisons, %d outside 0.5 dB / 3 degrees; largest differences %.2g dB, %.2g degrees"
-      % (compared, len(failures), largest["dB"], largest["deg"]))
-sys.exit(1 if failures else 0)
+"$python" sensitivity.py --model "$model" --gains "$work/gains.json" --spec "$work/spec.json" \
+  --verify "$work/verify.json" --json "$work/independent.json"
+"$python" - "$work/independent.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+checked = sorted({(c["column"], len(c["rows"])) for c in r["columns"]})
+assert checked == [("10Hz", 10), ("step", 10)], checked
+assert len(r["columns"]) == 4, "two amplitudes per column"
+for c in r["columns"]:
+    assert c["delay"] == 1, c
+    freqs = [x["frequency_hz"] for x in c["rows"]]
+    assert abs(freqs[0] - 1) < 1e-12 and abs(freqs[-1] - 1000) < 1e-9, freqs
+print("largest differences: %.2g dB, %.2g degrees (allowed 0.5 dB, 3 degrees)"
+      % (r["max_difference_db"], r["max_difference_deg"]))
+sys.exit(0 if r["max_difference_db"] <= 0.5 and r["max_difference_deg"] <= 3.0 else 1)
 PY
