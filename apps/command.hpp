@@ -31,6 +31,7 @@ void RegisterVerify(CLI::App& root, CommandTable& table);
 void RegisterSimulate(CLI::App& root, CommandTable& table);
 void RegisterExport(CLI::App& root, CommandTable& table);
 void RegisterReport(CLI::App& root, CommandTable& table);
+void RegisterFrf(CLI::App& root, CommandTable& table);
 
 // Shared option groups (shared.cpp), registered the same way by every command.
 // Adds --threads with its check (0: all cores).

@@ -25,6 +25,9 @@ constexpr FieldFlag kFieldFlags[] = {
     {"IdentifySettings::armax", "--armax"},
     {"IdentifyRecords::intersample", "--intersample"},
     {"CheckSplit", "--split-check"},
+    {"FrfOptions::from", "--band"},
+    {"FrfOptions::to", "--band"},
+    {"FrfOptions::resolution", "--resolution"},
 };
 
 // The record reader's fields (CsvOptions), which its messages name within the text

@@ -139,6 +139,7 @@ int main(int argc, char** argv) {
   piezotune::app::RegisterExport(root, table);
   piezotune::app::RegisterIdentify(root, table);
   piezotune::app::RegisterValidate(root, table);
+  piezotune::app::RegisterFrf(root, table);
   piezotune::app::RegisterReport(root, table);
   piezotune::app::RegisterVerify(root, table);
   piezotune::app::RegisterSpec(root, table);

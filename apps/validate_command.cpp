@@ -9,7 +9,6 @@
 #include "piezotune/identification/fit_report.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/csv.hpp"
-#include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 
 namespace piezotune::app {
@@ -40,15 +39,7 @@ int RunValidate(const ValidateOptions& o) {
       throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0 or none)");
     refit.push_back(name);
   }
-  // The delay the identification chose, unless given.
-  options.delay = 0;
-  if (model.fit_report.is_object() && model.fit_report.contains("input_delay_samples")) {
-    const JsonView delay(model.fit_report.at("input_delay_samples"), o.model,
-                         "/fit_report/input_delay_samples");
-    options.delay = static_cast<int>(delay.integer());
-    if (options.delay < 0 || options.delay > identification::kMaxInputDelay)
-      delay.Fail("expected 0.." + std::to_string(identification::kMaxInputDelay));
-  }
+  options.delay = identification::ModelInputDelay(model, o.model);
   if (o.delay) options.delay = *o.delay;
   Record record = ReadRecord(o.data, o.csv);
   ApplyIntersample(o.intersample, {&record}, "--intersample");

@@ -12,6 +12,8 @@ add_library(piezotune_identification
   src/fit_report.cpp
   src/split_check.cpp
   src/identify_inputs.cpp
+  src/frf.cpp
+  src/frf_check.cpp
 )
 add_library(piezotune::identification ALIAS piezotune_identification)
 set_target_properties(piezotune_identification PROPERTIES

@@ -70,6 +70,7 @@ piezotune_add_test(identification_test
     identification/output_error_fit_test.cpp
     identification/intersample_test.cpp
     identification/split_check_test.cpp
+    identification/frf_test.cpp
   LIBS piezotune::identification)
 
 piezotune_add_test(bad_input_test
@@ -117,6 +118,9 @@ add_dependencies(verify_cli_test piezotune)
 # The user's own files (units, warnings, identified delay, size limits).
 piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)
+# `piezotune frf`: the bundled chirp's FRF against the model, and the refusals.
+piezotune_add_test(frf_cli_test SOURCES apps/frf_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(frf_cli_test piezotune)
 # `piezotune spec` and the refusals of what no controller can track.
 piezotune_add_test(spec_cli_test SOURCES apps/spec_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(spec_cli_test piezotune)

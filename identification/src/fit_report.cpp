@@ -46,6 +46,16 @@ std::string Method(Structure s) {
 
 }  // namespace
 
+int ModelInputDelay(const ModelFile& model, const std::string& path) {
+  if (!model.fit_report.is_object() || !model.fit_report.contains("input_delay_samples")) return 0;
+  const JsonView delay(model.fit_report.at("input_delay_samples"), path,
+                       "/fit_report/input_delay_samples");
+  const auto samples = static_cast<int>(delay.integer());
+  if (samples < 0 || samples > kMaxInputDelay)
+    delay.Fail("expected 0.." + std::to_string(kMaxInputDelay));
+  return samples;
+}
+
 nlohmann::json FitMetricsToJson(const FitMetrics& m) {
   return {{"fit_percent", NumberOrNull(m.fit_percent)},
           {"rmse_m", NumberOrNull(m.rmse)},

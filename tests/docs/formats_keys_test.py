@@ -8,7 +8,8 @@ The files: the bundled data/paper_model.json, data/paper_spec*.json, data/paper_
 the report test's fixtures (tests/report/data/*.json), tests/docs/small_spec.json, and what
 the binary writes here in about 5 s: identify (joint with held-out records, hysteresis with
 a creep element, armax), tune --margins of tests/docs/small_spec.json, export (json and
-csv), verify --json --margins, simulate (a column, a sweep, --trace) and validate.
+csv), verify --json --margins, simulate (a column, a sweep, --trace), validate (a sine and
+the chirp) and frf --model of the chirp.
 
 Convention in docs/formats.md (see its section "How this page is checked"):
   <!-- keys: KIND -->                 the tables that follow document KIND (until the next
@@ -148,6 +149,8 @@ def collect(binary, source, work):
                          "sweep:from=1,to=100,points=3", "--duration", "0.2", "--quiet"] + threads, work)
     validate = run(binary, ["validate", "--model", w("joint.json"),
                             "--data", os.path.join(data, "heldout_sine_7V_0.5Hz.csv")], work)
+    chirp = os.path.join(data, "heldout_chirp_5V_10Hz-1kHz.csv")
+    run(binary, ["frf", "--data", chirp, "--model", w("joint.json"), "--out", w("frf.json")], work)
 
     files = []  # (kind, label, set of key paths)
 
@@ -181,6 +184,7 @@ def collect(binary, source, work):
     add_json("simulate.json", "simulate", json.loads(simulate))
     add_json("simulate.json", "simulate --reference sweep:...", json.loads(sweep))
     add_json("validate.json", "validate", json.loads(validate))
+    add_file("frf.json", w("frf.json"))
     add_csv("trace.csv", w("trace.csv"))
     add_csv("export.csv", w("export.csv"))
     return files

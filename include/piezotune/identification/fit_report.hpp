@@ -45,6 +45,11 @@ std::string FormatFitReport(const IdentificationResult& result);
 // plausible, fully identified model.
 std::vector<std::string> PlausibilityWarnings(const IdentificationResult& result);
 
+// The input delay [samples] the identification chose (the fit report's
+// input_delay_samples), else 0; InputError naming `path` and the JSON path when it is
+// not an integer in 0..kMaxInputDelay.
+int ModelInputDelay(const ModelFile& model, const std::string& path);
+
 // model.json content of a result: parameters, covariance, fit report, sources, the input
 // delay (grey-box structures) and the plausibility warnings.
 ModelFile ToModelFile(const IdentificationResult& result, std::vector<SourceFile> sources,
