@@ -1,5 +1,6 @@
 // piezotune validate: scores a model on a recorded CSV (free-run simulation and one-step
-// prediction: fit %, RMSE, max error) and prints the scores as JSON, with the sensor offset
+// prediction: fit %, RMSE, max error; for a broadband record the frequency response too)
+// and prints the scores as JSON, with the sensor offset
 // fitted on the record first (as identify scores its held-out records) unless --refit none.
 #include <iostream>
 #include <optional>
@@ -7,6 +8,7 @@
 #include "command.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/identification/fit_report.hpp"
+#include "piezotune/identification/frf.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/csv.hpp"
 #include "piezotune/io/model_file.hpp"
@@ -49,6 +51,11 @@ int RunValidate(const ValidateOptions& o) {
   out.erase("role");
   out["model"] = o.model;
   out["refit"] = refit;
+  if (const auto frf = identification::BroadbandFrf(record, model.parameters, options.delay)) {
+    out["frequency_response"] = identification::FrfCheckToJson(*frf->model);
+    if (frf->model->misfit)
+      std::cerr << "piezotune validate: warning: " << frf->model->warning << "\n";
+  }
   std::cout << out.dump(2) << "\n";
   return 0;
 }

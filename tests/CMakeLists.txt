@@ -119,7 +119,7 @@ add_dependencies(verify_cli_test piezotune)
 piezotune_add_test(user_data_cli_test SOURCES apps/user_data_cli_test.cpp LIBS piezotune::tuning)
 add_dependencies(user_data_cli_test piezotune)
 # `piezotune frf`: the bundled chirp's FRF against the model, and the refusals.
-piezotune_add_test(frf_cli_test SOURCES apps/frf_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+piezotune_add_test(frf_cli_test SOURCES apps/frf_cli_test.cpp LIBS piezotune::identification)
 add_dependencies(frf_cli_test piezotune)
 # `piezotune spec` and the refusals of what no controller can track.
 piezotune_add_test(spec_cli_test SOURCES apps/spec_cli_test.cpp LIBS piezotune::tuning)

@@ -4,12 +4,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <string>
 
 #include "../cli_support.hpp"
+#include "../identification/generated_records.hpp"
 #include "../test_support.hpp"
+#include "piezotune/identification/record_model.hpp"
+#include "piezotune/io/model_file.hpp"
 
 namespace piezotune {
 namespace {
@@ -90,6 +95,65 @@ TEST(FrfCliTest, ARecordThatCannotGiveTheBandIsRefused) {
     ExpectRefused(r, c.expect, c.arguments);
     EXPECT_FALSE(fs::exists(out)) << c.arguments;
   }
+}
+
+// validate adds the frequency-domain comparison for a broadband record, and not for a sine.
+TEST(FrfCliTest, ValidateComparesTheFrequencyResponseOfABroadbandRecordOnly) {
+  const std::string model = Quote(DataFile("paper_model.json"));
+  const auto chirp = RunPiezotune("validate --model " + model + " --data " + Quote(kChirp));
+  ASSERT_EQ(chirp.exit_code, 0) << chirp.err;
+  EXPECT_EQ(chirp.err, "");
+  const nlohmann::json c = nlohmann::json::parse(chirp.out).at("frequency_response");
+  EXPECT_EQ(c.at("coherent_points"), 75);
+  EXPECT_FALSE(c.at("misfit").get<bool>());
+  const auto sine = RunPiezotune("validate --model " + model + " --data " +
+                                 Quote(DataFile("heldout_sine_7V_0.5Hz.csv")));
+  ASSERT_EQ(sine.exit_code, 0) << sine.err;
+  EXPECT_FALSE(nlohmann::json::parse(sine.out).contains("frequency_response"));
+}
+
+// A record whose output is the paper model's plus a second mode at 1.7 kHz (a tenth of
+// its dp, damping ratio 0.02): frf --model and validate both warn, naming the frequency.
+TEST(FrfCliTest, ASecondModeTheModelLacksIsWarnedAbout) {
+  TempDir dir;
+  const PlantParameters plant = ReadModelFile(DataFile("paper_model.json")).parameters;
+  Record r = identification::testing::GenerateRecord(
+      plant, "multisine:amplitude=5,from=10,to=3000,points=120", 2e-5, 0.5, 7,
+      MeasurementModel{0.0, identification::testing::kPaperNoise, 0});
+  PlantParameters second = plant;
+  const double w2 = 2.0 * std::numbers::pi * 1700.0;
+  second.a = 1.0 / (w2 * w2);
+  second.b = 2.0 * 0.02 / w2;
+  second.dp = 0.1 * plant.dp;
+  second.A = 0.0;
+  const std::vector<double> extra =
+      identification::SimulateRecord(second, identification::RecordState{}, r);
+  std::string csv = "t_s,u_V,y_m\n";
+  char row[128];
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    std::snprintf(row, sizeof(row), "%.17g,%.17g,%.17g\n", r.t[k], r.u[k], r.y[k] + extra[k]);
+    csv += row;
+  }
+  const fs::path record = dir / "two_modes.csv", out = dir / "frf.json";
+  WriteText(record, csv);
+  const std::string model = Quote(DataFile("paper_model.json"));
+  const std::string warning =
+      "two_modes.csv: the model's frequency response misses the measured one by ";
+  const auto frf = RunPiezotune("frf --data " + Quote(record) + " --model " + model +
+                                " --band 10:3000 --out " + Quote(out));
+  ASSERT_EQ(frf.exit_code, 0) << frf.err;
+  EXPECT_THAT(frf.err, HasSubstr("piezotune frf: warning: "));
+  EXPECT_THAT(frf.err, HasSubstr(warning));
+  EXPECT_THAT(frf.err, HasSubstr(" Hz (coherence above 0.9; limits 2 dB, 10 deg): a second "
+                                 "mode or a delay the model lacks?\n"));
+  EXPECT_TRUE(nlohmann::json::parse(ReadText(out)).at("comparison").at("misfit").get<bool>());
+  const auto validate = RunPiezotune("validate --model " + model + " --data " + Quote(record));
+  ASSERT_EQ(validate.exit_code, 0) << validate.err;
+  EXPECT_THAT(validate.err, HasSubstr("piezotune validate: warning: "));
+  EXPECT_THAT(validate.err, HasSubstr(warning));
+  const nlohmann::json v = nlohmann::json::parse(validate.out).at("frequency_response");
+  EXPECT_TRUE(v.at("misfit").get<bool>());
+  EXPECT_NEAR(v.at("against_simulated").at("max_magnitude_error_hz").get<double>(), 1700.0, 100.0);
 }
 
 }  // namespace

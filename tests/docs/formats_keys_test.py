@@ -150,6 +150,7 @@ def collect(binary, source, work):
     validate = run(binary, ["validate", "--model", w("joint.json"),
                             "--data", os.path.join(data, "heldout_sine_7V_0.5Hz.csv")], work)
     chirp = os.path.join(data, "heldout_chirp_5V_10Hz-1kHz.csv")
+    validate_chirp = run(binary, ["validate", "--model", w("joint.json"), "--data", chirp], work)
     run(binary, ["frf", "--data", chirp, "--model", w("joint.json"), "--out", w("frf.json")], work)
 
     files = []  # (kind, label, set of key paths)
@@ -184,6 +185,7 @@ def collect(binary, source, work):
     add_json("simulate.json", "simulate", json.loads(simulate))
     add_json("simulate.json", "simulate --reference sweep:...", json.loads(sweep))
     add_json("validate.json", "validate", json.loads(validate))
+    add_json("validate.json", "validate (chirp)", json.loads(validate_chirp))
     add_file("frf.json", w("frf.json"))
     add_csv("trace.csv", w("trace.csv"))
     add_csv("export.csv", w("export.csv"))
