@@ -66,5 +66,6 @@ echo "== 6/7 independent check: the numpy closed loop (scripts/independent_check
 echo "== 7/7 report and results"
 "$bin" report --model "$out/model.json" --gains "$out/gains.json" --spec data/paper_spec.json \
   --data data/step_5V_100kHz.csv --data data/sine_10V_1Hz.csv --data data/heldout_sine_7V_0.5Hz.csv \
+  --data data/heldout_chirp_5V_10Hz-1kHz.csv \
   --out "$out/report.html" --quiet --margins
 bash scripts/results.sh "$out"

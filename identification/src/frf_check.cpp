@@ -58,10 +58,8 @@ std::string ComparisonText(const FrfComparison& c) {
          Format("%.4g", c.max_phase_error_frequency) + " Hz";
 }
 
-// The points compared: coherence above kCoherentThreshold where the input is excited (its
-// power at least kExcitedPowerFraction of the band's largest). With few averages a bin the
-// input does not reach can read coherent by chance (above 0.9 with probability
-// 0.1^(n_d - 1) for unrelated noise) or through the quantiser, which follows the input.
+}  // namespace
+
 std::vector<bool> ComparedPoints(const FrfEstimate& e) {
   double peak = 0.0;
   for (double p : e.input_power) peak = std::max(peak, p);
@@ -72,7 +70,10 @@ std::vector<bool> ComparedPoints(const FrfEstimate& e) {
   return compared;
 }
 
-}  // namespace
+std::string ComparedPointsRule() {
+  return "coherence above " + Format("%g", kCoherentThreshold) + ", input within " +
+         Format("%g", -10.0 * std::log10(kExcitedPowerFraction)) + " dB of its peak";
+}
 
 FrfComparison CompareFrf(const FrfEstimate& measured, std::span<const std::complex<double>> model) {
   FrfComparison c;
@@ -124,9 +125,9 @@ FrfModelCheck CheckFrfAgainstModel(const PlantParameters& parameters, int delay,
                     Format("%.2f", s.max_magnitude_error_db) + " dB at " +
                     Format("%.4g", s.max_magnitude_error_frequency) + " Hz and " +
                     Format("%.1f", s.max_phase_error_deg) + " deg at " +
-                    Format("%.4g", s.max_phase_error_frequency) +
-                    " Hz (coherence above 0.9; limits " + Format("%g", kMisfitMagnitudeDb) +
-                    " dB, " + Format("%g", kMisfitPhaseDeg) +
+                    Format("%.4g", s.max_phase_error_frequency) + " Hz (" + ComparedPointsRule() +
+                    "; limits " + Format("%g", kMisfitMagnitudeDb) + " dB, " +
+                    Format("%g", kMisfitPhaseDeg) +
                     " deg): a second mode or a delay the model lacks?";
   return check;
 }
@@ -201,8 +202,7 @@ std::string FormatFrfReport(const FrfReport& r) {
                      " Hz, resolution " + Format("%.4g", r.plan.resolution) + " Hz, " +
                      std::to_string(r.plan.averages) + " averages of " +
                      std::to_string(r.plan.segment_length) + " samples; " +
-                     std::to_string(coherent) + " compared (coherence above " +
-                     Format("%g", kCoherentThreshold) + ", input within 20 dB of its peak)\n";
+                     std::to_string(coherent) + " compared (" + ComparedPointsRule() + ")\n";
   if (!r.model) return text;
   text += "  against the linear part:     " + ComparisonText(r.model->against_linear) + "\n";
   text += "  against the simulated model: " + ComparisonText(r.model->against_simulated) + "\n";

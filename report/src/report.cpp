@@ -400,6 +400,8 @@ std::string Document(const ReportInputs& in, std::size_t num_plots, const std::s
   out << ". SI units inside; plots in µm, V, ms or s as labelled. Plots drawn by gnuplot (SVG); "
          "this file needs no network.</p>\n<nav><a href=\"#model\">Model</a>";
   if (!in.records.empty()) out << "<a href=\"#records\">Records</a>";
+  if (body.find("<section id=\"frf\">") != std::string::npos)
+    out << "<a href=\"#frf\">Frequency response</a>";
   if (in.gains) {
     out << "<a href=\"#gains\">Gain table</a>";
     if (in.verification) out << "<a href=\"#verify\">Verification</a>";
@@ -431,6 +433,7 @@ std::string BuildReport(const ReportInputs& in, const ReportOptions& options) {
   Page page;
   ModelSection(page, in, options);
   RecordsSection(page, in.records, comparisons, options);
+  FrfSection(page, in);
   if (in.gains) {
     GainTableSection(page, *in.gains, in.gains_path, runs);
     if (in.verification) {

@@ -144,8 +144,10 @@ TEST(FrfCliTest, ASecondModeTheModelLacksIsWarnedAbout) {
   ASSERT_EQ(frf.exit_code, 0) << frf.err;
   EXPECT_THAT(frf.err, HasSubstr("piezotune frf: warning: "));
   EXPECT_THAT(frf.err, HasSubstr(warning));
-  EXPECT_THAT(frf.err, HasSubstr(" Hz (coherence above 0.9; limits 2 dB, 10 deg): a second "
-                                 "mode or a delay the model lacks?\n"));
+  EXPECT_THAT(frf.err,
+              HasSubstr(" Hz (coherence above 0.9, input within 20 dB of its peak; limits 2 dB, "
+                        "10 deg): a second "
+                        "mode or a delay the model lacks?\n"));
   EXPECT_TRUE(nlohmann::json::parse(ReadText(out)).at("comparison").at("misfit").get<bool>());
   const auto validate = RunPiezotune("validate --model " + model + " --data " + Quote(record));
   ASSERT_EQ(validate.exit_code, 0) << validate.err;

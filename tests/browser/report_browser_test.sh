@@ -73,6 +73,7 @@ window.addEventListener("load", function () {
   var figures = document.querySelectorAll("figure.plot");
   lines.push("figures " + figures.length);
   lines.push("declared " + document.body.dataset.plots);
+  lines.push("frf-figures " + document.querySelectorAll("#frf figure.plot svg").length);
   figures.forEach(function (figure, i) {
     var svg = figure.querySelector("svg");
     if (!svg) { lines.push("plot " + i + " no-svg"); return; }
@@ -119,6 +120,14 @@ awk '$1 == "plot" {
      END { exit bad }' "$out/probe.txt" || fail "a plot did not render"
 plots_ok=$(awk '$1 == "plot"' "$out/probe.txt" | wc -l)
 [ "$plots_ok" = "$figures" ] || fail "measured $plots_ok plots of $figures"
+# The Frequency response section: the chirp's Bode plot (magnitude and phase panels) and
+# its coherence at least, rendered and measured like every plot above.
+frf_figures=$(awk '$1 == "frf-figures" { print $2 }' "$out/probe.txt")
+[ -n "$frf_figures" ] && [ "$frf_figures" -ge 2 ] || fail "${frf_figures:-no} FRF plots (expected the chirp's Bode and coherence)"
+for title in "heldout_chirp_5V_10Hz-1kHz.csv: frequency response, measured and modelled" \
+  "heldout_chirp_5V_10Hz-1kHz.csv: coherence"; do
+  grep -qF "title $title" "$out/probe.txt" || fail "no plot titled '$title'"
+done
 
 # Screenshot of the whole page at the same width (height from the probe, capped where
 # Chromium's surface ends) of the report as it is, without the probe.

@@ -113,6 +113,10 @@ struct FrfComparison {
   double max_phase_error_deg = 0.0, max_phase_error_frequency = 0.0;         // [deg], [Hz]
 };
 FrfComparison CompareFrf(const FrfEstimate& measured, std::span<const std::complex<double>> model);
+// The points CompareFrf compares, one flag per frequency.
+std::vector<bool> ComparedPoints(const FrfEstimate& estimate);
+// Which points those are, as text: "coherence above 0.9, input within 20 dB of its peak".
+std::string ComparedPointsRule();
 
 // The model against one record: both responses, both comparisons and the misfit flag
 // (against the simulated model: magnitude error above kMisfitMagnitudeDb or phase error

@@ -12,6 +12,10 @@
 //    free run on the record's input (SimulateScenario, LoopMode::kOpenLoop, from rest),
 //    plus the constant output offset that fits the record best (least squares), as
 //    `validate` scores it (its default, --refit offset); the offset is stated.
+//  - Frequency response (--data records that are broadband, identification/frf.hpp): the
+//    measured FRF with its 95 % band against the model's linear part and the model
+//    simulated on the record's input and estimated the same way, magnitude and phase; the
+//    coherence; the frequency-domain fit and the misfit warning.
 //  - Gain table: gains, variant, Ts, U; per column, the closed loop on the model
 //    (ScenarioForColumn): tracking xd and x, the error, the command and applied voltage
 //    with the +-U lines, the observer's estimates against the true x and x'; the step

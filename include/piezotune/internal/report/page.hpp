@@ -136,7 +136,9 @@ struct ColumnRuns {
 
 // The sections of the page, in page order (report.cpp: model and records;
 // gain_sections.cpp: the gain table, verification and one section per column;
-// margin_sections.cpp: the margins verify computed, none without them).
+// margin_sections.cpp: the margins verify computed, none without them; frf_section.cpp:
+// the frequency response of each broadband record).
+void FrfSection(Page& page, const ReportInputs& in);
 void GainTableSection(Page& page, const GainTable& table, const std::string& path,
                       const std::vector<ColumnRuns>& runs);
 void VerifySection(Page& page, const std::string& spec_path, const VerifyResult& v);
