@@ -68,7 +68,8 @@ std::string RecordText(const Record& r, double duration) {
 }
 
 // The segment length for the options: the asked resolution, else half the band's lower
-// edge, never finer than the record allows (then the band's lower edge must be resolved).
+// edge, never finer than the record allows (then the band's lower edge must be resolved),
+// else the record's finest up to kMaxDefaultSegment.
 std::size_t SegmentLength(const Record& r, const FrfOptions& o, double ts) {
   const std::size_t longest = LongestSegment(r.size());
   const double finest = 1.0 / (static_cast<double>(longest) * ts);
@@ -91,7 +92,7 @@ std::size_t SegmentLength(const Record& r, const FrfOptions& o, double ts) {
                                 " averages: the record is too short for the band");
   if (o.from > 0.0)
     return std::min(longest, static_cast<std::size_t>(std::ceil(2.0 / (o.from * ts) - 1e-9)));
-  return longest;
+  return std::min(longest, kMaxDefaultSegment);
 }
 
 std::vector<double> HannWindow(std::size_t length) {

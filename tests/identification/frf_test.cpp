@@ -163,6 +163,18 @@ TEST(FrfTest, ASecondResonanceIsFlagged) {
   std::cout << report.model->warning << "\n";
 }
 
+// Without a band, a long record's segments stop at kMaxDefaultSegment samples (a validate
+// of ten million rows would otherwise take spectra of four million).
+TEST(FrfTest, TheDefaultSegmentOfALongRecordIsCapped) {
+  Record r = UniformRecord(400000, 1e-3);
+  for (std::size_t k = 0; k < r.size(); ++k) r.u[k] = std::sin(0.3 * static_cast<double>(k));
+  const FrfPlan plan = PlanFrf(r, FrfOptions{});
+  EXPECT_EQ(plan.segment_length, kMaxDefaultSegment);
+  EXPECT_EQ(plan.averages, 11);
+  EXPECT_EQ(plan.first_bin, 1u);
+  EXPECT_EQ(plan.last_bin, kMaxDefaultSegment / 2 - 1);
+}
+
 TEST(FrfTest, BadRecordsAndBandsAreRefusedNamingTheField) {
   Record r = UniformRecord(1000, 1e-3);
   for (std::size_t k = 0; k < r.size(); ++k) r.u[k] = std::sin(0.3 * static_cast<double>(k));

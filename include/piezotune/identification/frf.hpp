@@ -46,10 +46,15 @@ inline constexpr std::size_t kMinBroadbandPoints =
 // band's largest: a sine's leakage is not, a multisine's tones and a chirp's sweep are.
 inline constexpr double kExcitedPowerFraction = 1e-2;
 
+// The longest segment of the default resolution without a band [samples]: 32768
+// frequencies, where a long record's finest resolution would take segments of millions of
+// samples (and their spectra's memory) for a resolution nobody asked for.
+inline constexpr std::size_t kMaxDefaultSegment = std::size_t{1} << 16;
+
 // What to estimate. A band of 0, 0 is the default: from the resolution to the last bin
 // below the Nyquist frequency. A resolution of 0 is the default: half the band's lower
-// edge (the record's finest resolution without one), but never finer than the record
-// allows with kMinFrfAverages segments.
+// edge, never finer than the record allows with kMinFrfAverages segments; without a band
+// the finest the record allows, in segments of at most kMaxDefaultSegment samples.
 struct FrfOptions {
   double from = 0.0, to = 0.0;  // band [Hz]
   double resolution = 0.0;      // frequency resolution df [Hz]
