@@ -1,5 +1,6 @@
 // piezotune validate: scores a model on a recorded CSV (free-run simulation and one-step
-// prediction: fit %, RMSE, max error) and prints the scores as JSON, with the sensor offset
+// prediction: fit %, RMSE, max error; for a broadband record the frequency response too)
+// and prints the scores as JSON, with the sensor offset
 // fitted on the record first (as identify scores its held-out records) unless --refit none.
 #include <iostream>
 #include <optional>
@@ -7,9 +8,9 @@
 #include "command.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/identification/fit_report.hpp"
+#include "piezotune/identification/frf.hpp"
 #include "piezotune/identification/grey_box.hpp"
 #include "piezotune/io/csv.hpp"
-#include "piezotune/io/json_util.hpp"
 #include "piezotune/io/model_file.hpp"
 
 namespace piezotune::app {
@@ -40,15 +41,7 @@ int RunValidate(const ValidateOptions& o) {
       throw InputError("--refit: unknown quantity '" + name + "' (expected offset, h0 or none)");
     refit.push_back(name);
   }
-  // The delay the identification chose, unless given.
-  options.delay = 0;
-  if (model.fit_report.is_object() && model.fit_report.contains("input_delay_samples")) {
-    const JsonView delay(model.fit_report.at("input_delay_samples"), o.model,
-                         "/fit_report/input_delay_samples");
-    options.delay = static_cast<int>(delay.integer());
-    if (options.delay < 0 || options.delay > identification::kMaxInputDelay)
-      delay.Fail("expected 0.." + std::to_string(identification::kMaxInputDelay));
-  }
+  options.delay = identification::ModelInputDelay(model, o.model);
   if (o.delay) options.delay = *o.delay;
   Record record = ReadRecord(o.data, o.csv);
   ApplyIntersample(o.intersample, {&record}, "--intersample");
@@ -58,6 +51,11 @@ int RunValidate(const ValidateOptions& o) {
   out.erase("role");
   out["model"] = o.model;
   out["refit"] = refit;
+  if (const auto frf = identification::BroadbandFrf(record, model.parameters, options.delay)) {
+    out["frequency_response"] = identification::FrfCheckToJson(*frf->model);
+    if (frf->model->misfit)
+      std::cerr << "piezotune validate: warning: " << frf->model->warning << "\n";
+  }
   std::cout << out.dump(2) << "\n";
   return 0;
 }
