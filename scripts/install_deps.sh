@@ -8,7 +8,8 @@ packages=(cmake ninja-build g++ pkg-config clang-format
           libeigen3-dev libxsimd-dev libceres-dev libnlopt-cxx-dev libtbb-dev
           nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
           gnuplot-nox chromium openmpi-bin libopenmpi-dev
-          pybind11-dev python3-dev python3-numpy python3-pytest)
+          pybind11-dev python3-dev python3-numpy python3-pytest
+          octave octave-control)
 if [ "${1:-}" = sanitizers ]; then packages+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${packages[@]}"; do

@@ -209,6 +209,13 @@ add_test(NAME independent_exported_controller
                  --binary $<TARGET_FILE:piezotune> --cc ${CMAKE_C_COMPILER}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/independent_exported_controller)
 set_tests_properties(independent_exported_controller PROPERTIES TIMEOUT 120)
+# The exported MATLAB model (export --format ss-matlab) run in Octave with its control package:
+# freqresp of sys_c and sys_d against the model's exact response; skipped without Octave.
+add_test(NAME export_ss_octave
+         COMMAND ${PIEZOTUNE_NUMPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/io/export_ss_octave.py
+                 --binary $<TARGET_FILE:piezotune> --source ${PROJECT_SOURCE_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/export_ss_octave)
+set_tests_properties(export_ss_octave PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
 # The unipolar 0-10 V spec, tuned and then checked by the independent closed loop.
 add_test(NAME independent_unipolar
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/independent/unipolar_test.sh $<TARGET_FILE:piezotune>

@@ -2,9 +2,9 @@
 
 The Python file is imported with numpy alone (python-control is not in Debian 12); the MATLAB
 file's matrix literals are parsed here. Both are evaluated as C (jwI - A)^-1 B + D and
-Cd (zI - Ad)^-1 Bd + Dd, z = exp(jw Ts), against the model's response written out below from
-its parameters: the continuous transfer function (dp + sum k_i/(tau_i s + 1)) / (a s^2 + b s + 1)
-and its zero-order hold from the partial fractions, sum (r_i/p_i)(exp(p_i Ts) - 1)/(z - exp(p_i Ts)).
+Cd (zI - Ad)^-1 Bd + Dd, z = exp(jw Ts), against the model's response written out from its
+parameters (plant_response.py): the continuous transfer function and its zero-order hold.
+Octave runs the MATLAB file itself in tests/io/export_ss_octave.py (CTest export_ss_octave).
 """
 import json
 import re
@@ -14,40 +14,14 @@ import numpy as np
 import pytest
 
 from conftest import DATA, run_cli
+from plant_response import CREEP_MODEL, continuous_response, discrete_response
 
-# The paper's plant with two creep elements and an input delay of 4 record samples at 10 kHz.
-PARAMETERS = {"a": 4.4209e-9, "b": 3.7378e-6, "dp": 6.8e-6, "A": 3.08e-6, "B": 0.2556, "C": 0.0411,
-              "U": 10.0, "creep": [{"tau": 0.5, "k": 3e-7}, {"tau": 0.02, "k": 1e-7}]}
-MODEL = {"schema": "piezotune.model", "version": 1, "parameters": PARAMETERS,
-         "input_delay": {"samples": 4, "sample_time": 1e-4}}
+MODEL = CREEP_MODEL  # two creep elements and an input delay of 4 samples at 10 kHz
+PARAMETERS = MODEL["parameters"]
 TABLE = DATA / "paper_table2.json"
 TS = 2e-4  # the table's
 FREQUENCIES = np.logspace(0, np.log10(2000.0), 50)  # Hz
 RELATIVE = 1e-9  # the issue's bound; a 4x4 complex solve, the poles well separated
-
-
-def continuous_response(s):
-    p = PARAMETERS
-    force = p["dp"] + sum(c["k"] / (c["tau"] * s + 1) for c in p["creep"])
-    return force / (p["a"] * s * s + p["b"] * s + 1)
-
-
-def discrete_response(z):
-    """The zero-order hold of continuous_response at TS, by its partial fractions."""
-    p = PARAMETERS
-    root = np.sqrt(complex(p["b"] ** 2 - 4 * p["a"]))
-    poles = [(-p["b"] + root) / (2 * p["a"]), (-p["b"] - root) / (2 * p["a"])]
-    poles += [-1 / c["tau"] for c in p["creep"]]
-    lead = p["a"] * np.prod([c["tau"] for c in p["creep"]])
-    total = 0
-    for i, pole in enumerate(poles):
-        force = p["dp"] * np.prod([c["tau"] * pole + 1 for c in p["creep"]])
-        for j, c in enumerate(p["creep"]):
-            force += c["k"] * np.prod([d["tau"] * pole + 1 for m, d in enumerate(p["creep"]) if m != j])
-        residue = force / (lead * np.prod([pole - q for k, q in enumerate(poles) if k != i]))
-        e = np.exp(pole * TS)
-        total = total + residue / pole * (e - 1) / (z - e)
-    return total
 
 
 def response(a, b, c, d, point):
@@ -59,11 +33,11 @@ def check(matrices, name):
                                   ("A", "B", "C", "D", "Ad", "Bd", "Cd", "Dd"))
     for hz in FREQUENCIES:
         w = 2 * np.pi * hz
-        expected = continuous_response(1j * w)
+        expected = continuous_response(PARAMETERS, 1j * w)
         got = response(a, b, c, d, 1j * w)
         assert abs(got - expected) <= RELATIVE * abs(expected), (name, "continuous", hz, got, expected)
         z = np.exp(1j * w * TS)
-        expected = discrete_response(z)
+        expected = discrete_response(PARAMETERS, TS, z)
         got = response(ad, bd, cd, dd, z)
         assert abs(got - expected) <= RELATIVE * abs(expected), (name, "discrete", hz, got, expected)
 
