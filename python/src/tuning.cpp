@@ -14,6 +14,7 @@
 #include "piezotune/report/verify.hpp"
 #include "piezotune/tuning/gain_table_export.hpp"
 #include "piezotune/tuning/margins.hpp"
+#include "piezotune/tuning/sensitivity.hpp"
 #include "piezotune/tuning/tune_run.hpp"
 #include "piezotune/tuning/tune_summary.hpp"
 #include "piezotune/tuning/tuner.hpp"
@@ -82,13 +83,14 @@ TuneOutcome RunTune(const Spec& spec_in, const Model& model, int threads,
 }
 
 VerifyOutcome RunVerify(const Model& model, const Gains& gains, const Spec& spec_in, int threads,
-                        bool margins, const py::object& progress) {
+                        bool margins, bool sensitivity, const py::object& progress) {
   TuningSpec spec = spec_in.spec;
   const std::string delay_source = ApplyModelDelay(spec, model.file, model.name);
   Callback callback(progress);
   report::VerifyOptions options;
   options.threads = threads;
   options.margins = margins;
+  options.sensitivity = sensitivity;
   options.progress.mode = ProgressMode::kSilent;
   options.progress.listener = [&callback](std::int64_t done, std::int64_t total,
                                           std::string_view detail) {
@@ -105,6 +107,14 @@ VerifyOutcome RunVerify(const Model& model, const Gains& gains, const Spec& spec
     out.result.notes.push_back(note);
   if (!gains.table.complete)
     out.result.notes.push_back(gains.name + " is marked incomplete (an interrupted tune)");
+  return out;
+}
+
+// Column name -> `to_json` of its entry, as `verify --json` writes a per-column block.
+template <class PerColumn, class ToJson>
+py::dict ByColumn(const std::vector<PerColumn>& entries, ToJson to_json) {
+  py::dict out;
+  for (const PerColumn& e : entries) out[py::str(e.column)] = ToPython(to_json(e));
   return out;
 }
 
@@ -149,19 +159,23 @@ void DefineVerify(py::module_& m) {
           "the JSON of `piezotune verify --json`, without the file names")
       .def_property_readonly(
           "margins",
-          [](const VerifyOutcome& o) {
-            py::dict out;
-            for (const ColumnMargins& c : o.result.margins)
-              out[py::str(c.column)] = ToPython(MarginsToJson(c));
-            return out;
-          },
+          [](const VerifyOutcome& o) { return ByColumn(o.result.margins, MarginsToJson); },
           "per column, its margins as `piezotune verify --margins --json` writes them under "
-          "\"margins\" (empty without margins=True, unless the spec requires a margin)");
+          "\"margins\" (empty without margins=True, unless the spec requires a margin)")
+      .def_property_readonly(
+          "sensitivity",
+          [](const VerifyOutcome& o) { return ByColumn(o.result.sensitivity, SensitivityToJson); },
+          "per column, its S and T as `piezotune verify --sensitivity --json` writes them under "
+          "\"sensitivity\" (empty without sensitivity=True, unless the spec bounds "
+          "max_sensitivity_db)");
   m.def("verify", &RunVerify, py::arg("model"), py::arg("gains"), py::arg("spec"), py::kw_only(),
-        py::arg("threads") = 0, py::arg("margins") = false, py::arg("progress") = py::none(),
+        py::arg("threads") = 0, py::arg("margins") = false, py::arg("sensitivity") = false,
+        py::arg("progress") = py::none(),
         "Checks a gain table against a spec over its robust set (as `piezotune verify`). "
         "margins=True also finds every column's delay, gain, uncertainty and noise margins "
-        "(as `verify --margins`; .margins). `progress(fraction, detail)` is told after each "
+        "(as `verify --margins`; .margins), sensitivity=True every column's sensitivity S and "
+        "complementary sensitivity T over the robust set (as `verify --sensitivity`; "
+        ".sensitivity). `progress(fraction, detail)` is told after each "
         "column.");
 }
 

@@ -218,6 +218,27 @@ def test_verify_margins_are_the_command_lines(binary, model, spec, tmp_path):
     assert result.to_dict()["rows"] == cli["rows"]
 
 
+def test_verify_sensitivity_is_the_command_lines(binary, model, spec, tmp_path):
+    gains_file = tmp_path / "g.json"
+    pt.tune(spec, model).table.write(gains_file)
+    gains = pt.GainTable.read(gains_file)
+    plain = pt.verify(model, gains, spec)
+    assert plain.sensitivity == {} and "sensitivity" not in plain.to_dict()
+    result = pt.verify(model, gains, spec, sensitivity=True)
+    cli = cli_json(binary, "verify", "--model", DATA / "paper_model.json", "--gains", gains_file, "--spec",
+                   SMALL_SPEC, "--sensitivity", "--json", "--quiet")
+
+    def untimed(by_column):  # each column's "seconds" is the wall time of its stepped sines
+        return {name: {k: v for k, v in s.items() if k != "seconds"} for name, s in by_column.items()}
+
+    assert list(result.sensitivity) == ["10Hz"]
+    assert untimed(result.sensitivity) == untimed(cli["sensitivity"]) == untimed(result.to_dict()["sensitivity"])
+    column = result.sensitivity["10Hz"]
+    assert column["runs"] > 0 and column["peak_db"] is not None
+    assert len(column["curves"]) == 2  # at the reference's amplitude and at the small one
+    assert result.to_dict()["rows"] == cli["rows"]
+
+
 def test_ctrl_c_stops_a_tune(model):
     spec = pt.Spec.read(DATA / "paper_spec.json")  # about a minute of work
     timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
