@@ -375,7 +375,7 @@ std::string ApplyModelDelay(TuningSpec& spec, const ModelFile& model,
                             const std::string& model_file) {
   if (spec.delays_given || !model.input_delay || model.input_delay->samples == 0) return "";
   const double seconds = model.input_delay->seconds();
-  const double samples = std::round(seconds / spec.sample_time);
+  const double samples = model.input_delay->samples_at(spec.sample_time);
   if (samples > kMaxMeasurementDelay)
     throw InputError(model_file + ": /input_delay: the identified input delay " +
                      FormatNumber(seconds) + " s is " + FormatNumber(samples) +

@@ -37,9 +37,7 @@ const char* kUnitsNote =
     "harmonic_gain [1/s], harmonic_phase [rad], frequency [Hz].";
 
 std::string Number(double value, const std::string& where) {
-  if (!std::isfinite(value))
-    throw InputError("gain table: " + where + ": refusing to export a non-finite value");
-  return FormatNumber(value);
+  return ExportNumber(value, "gain table: " + where);
 }
 
 // Validated numbers of one column, in one place for all formats.
@@ -394,6 +392,11 @@ int ExportCode(ObserverModel value) { return value == ObserverModel::kPaper ? 0 
 int ExportCode(DelayCompensation value) { return value == DelayCompensation::kNone ? 0 : 1; }
 int ExportCode(ObserverDiscretization value) {
   return value == ObserverDiscretization::kEuler ? 0 : 1;
+}
+
+std::string ExportNumber(double value, const std::string& where) {
+  if (!std::isfinite(value)) throw InputError(where + ": refusing to export a non-finite value");
+  return FormatNumber(value);
 }
 
 std::string CommentText(std::string text) {

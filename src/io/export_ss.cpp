@@ -19,9 +19,7 @@ constexpr std::pair<const char*, StateSpaceFormat> kStateSpaceFormats[] = {
 
 // A number as MATLAB and Python read it back: the shortest text of the exact double.
 std::string Number(double value, const std::string& what) {
-  if (!std::isfinite(value))
-    throw InputError("export " + what + ": refusing to export a non-finite value");
-  return FormatNumber(value);
+  return ExportNumber(value, "export " + what);
 }
 
 // A named constant of the export: one number, or an array (the creep elements').
@@ -124,8 +122,7 @@ Export Collect(const ModelFile& model, const GainTable& table, const StateSpaceS
   e.header = Header(e, table, sources, format);
   if (model.input_delay) {
     e.input_delay_seconds = model.input_delay->seconds();
-    // To the nearest sample of Ts, as tune rounds the model's delay to controller samples.
-    e.input_delay_samples = static_cast<int>(std::round(e.input_delay_seconds / table.sample_time));
+    e.input_delay_samples = static_cast<int>(model.input_delay->samples_at(table.sample_time));
   }
   e.constants = Constants(p, table, e);
   e.matrices = Matrices(ContinuousStateSpace(p), DiscreteStateSpace(p, table.sample_time));

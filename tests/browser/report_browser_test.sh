@@ -62,7 +62,7 @@ if [ -z "${PIEZOTUNE_REPORT_MODEL:-}" ]; then
 fi
 data_args=()
 for f in "${fit_records[@]}" "${held_out[@]}"; do data_args+=(--data "$f"); done
-"$bin" report --quiet --model "$model" --gains "$gains" --spec "$spec" "${data_args[@]}" \
+"$bin" report --quiet --sensitivity --model "$model" --gains "$gains" --spec "$spec" "${data_args[@]}" \
   --out "$out/report.html" || fail "report failed"
 
 # The probe: the report itself has no script; a copy gets one that runs after load and
@@ -126,6 +126,11 @@ frf_figures=$(awk '$1 == "frf-figures" { print $2 }' "$out/probe.txt")
 [ -n "$frf_figures" ] && [ "$frf_figures" -ge 2 ] || fail "${frf_figures:-no} FRF plots (expected the chirp's Bode and coherence)"
 for title in "heldout_chirp_5V_10Hz-1kHz.csv: frequency response, measured and modelled" \
   "heldout_chirp_5V_10Hz-1kHz.csv: coherence"; do
+  grep -qF "title $title" "$out/probe.txt" || fail "no plot titled '$title'"
+done
+# The Sensitivity section (--sensitivity): one Bode chart of S and T per gain-table column.
+for column in 1Hz 10Hz 30Hz step; do
+  title="$column: sensitivity and complementary sensitivity"
   grep -qF "title $title" "$out/probe.txt" || fail "no plot titled '$title'"
 done
 

@@ -47,6 +47,10 @@ std::string ColumnIdentifier(const std::string& name);
 // `text` made safe inside a /* */ comment or after a % or #: no "*/", no line break.
 std::string CommentText(std::string text);
 
+// A number as the exports write it: FormatNumber, the shortest text of the exact double.
+// Throws InputError "<where>: refusing to export a non-finite value" for NaN and inf.
+std::string ExportNumber(double value, const std::string& where);
+
 // Renders `table` (all its columns) in `format`. `source` names the gain-table file in
 // the generated comments. Throws InputError for a non-finite gain or clashing names.
 std::string ExportGainTable(const GainTable& table, ExportFormat format, const std::string& source);

@@ -19,6 +19,7 @@
 // measurement delay. "warnings" are what identify found implausible or did not identify;
 // every command that reads the model repeats them.
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -55,6 +56,9 @@ struct InputDelay {
   int samples = 0;
   double sample_time = 0.0;  // of the records it was found on [s]
   double seconds() const { return samples * sample_time; }
+  // The delay in samples of another sample time `ts`, to the nearest: what tune runs and the
+  // state-space exports carry.
+  double samples_at(double ts) const { return std::round(seconds() / ts); }
 };
 
 struct ModelFile {
