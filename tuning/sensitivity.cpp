@@ -14,7 +14,6 @@ namespace piezotune {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double Db(double magnitude) { return 20.0 * std::log10(magnitude); }
@@ -84,10 +83,11 @@ void FindPeak(SensitivityCurve& c) {
 }
 
 nlohmann::json Response(const std::vector<std::complex<double>>& s) {
-  return {{"s_magnitude_db", ArrayOrNulls(SensitivityDb(s, false))},
-          {"s_phase_deg", ArrayOrNulls(SensitivityPhaseDeg(s, false))},
-          {"t_magnitude_db", ArrayOrNulls(SensitivityDb(s, true))},
-          {"t_phase_deg", ArrayOrNulls(SensitivityPhaseDeg(s, true))}};
+  const std::vector<std::complex<double>> t = SOrT(s, true);
+  return {{"s_magnitude_db", ArrayOrNulls(MagnitudeDb(s))},
+          {"s_phase_deg", ArrayOrNulls(UnwrappedPhaseDeg(s))},
+          {"t_magnitude_db", ArrayOrNulls(MagnitudeDb(t))},
+          {"t_phase_deg", ArrayOrNulls(UnwrappedPhaseDeg(t))}};
 }
 
 nlohmann::json CurveToJson(const SensitivityCurve& c) {
@@ -115,26 +115,13 @@ nlohmann::json CurveToJson(const SensitivityCurve& c) {
 
 }  // namespace
 
-std::vector<double> SensitivityDb(const std::vector<std::complex<double>>& s, bool complementary) {
-  std::vector<double> out;
-  for (const std::complex<double>& v : s) out.push_back(Db(std::abs(complementary ? 1.0 - v : v)));
-  return out;
-}
-
-std::vector<double> SensitivityPhaseDeg(const std::vector<std::complex<double>>& s,
-                                        bool complementary) {
-  std::vector<double> out;
-  double previous = 0.0, shift = 0.0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const double phase = std::arg(complementary ? 1.0 - s[i] : s[i]) * 180.0 / kPi;
-    if (i > 0 && std::isfinite(phase)) {
-      while (phase + shift - previous > 180.0) shift -= 360.0;
-      while (phase + shift - previous < -180.0) shift += 360.0;
-    }
-    out.push_back(phase + shift);
-    if (std::isfinite(phase)) previous = phase + shift;
-  }
-  return out;
+std::vector<std::complex<double>> SOrT(const std::vector<std::complex<double>>& s,
+                                       bool complementary) {
+  if (!complementary) return s;
+  std::vector<std::complex<double>> t;
+  t.reserve(s.size());
+  for (const std::complex<double>& v : s) t.push_back(1.0 - v);
+  return t;
 }
 
 void SensitivityBand(const SensitivityCurve& curve, bool complementary, std::vector<double>& lo,

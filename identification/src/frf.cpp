@@ -187,24 +187,6 @@ FrfEstimate EstimateFrf(std::span<const double> u, std::span<const double> y, co
   return e;
 }
 
-std::vector<double> MagnitudeDb(std::span<const std::complex<double>> response) {
-  std::vector<double> m;
-  for (const std::complex<double>& h : response) m.push_back(20.0 * std::log10(std::abs(h)));
-  return m;
-}
-
-std::vector<double> UnwrappedPhaseDeg(std::span<const std::complex<double>> response) {
-  std::vector<double> phase;
-  double previous = 0.0;
-  for (const std::complex<double>& h : response) {
-    double p = std::arg(h);
-    if (!phase.empty()) p = previous + std::remainder(p - previous, kTwoPi);
-    previous = p;
-    phase.push_back(p * 180.0 / std::numbers::pi);
-  }
-  return phase;
-}
-
 FrfBode BodeOf(const FrfEstimate& e) {
   FrfBode b;
   b.magnitude_db = MagnitudeDb(e.response);

@@ -17,18 +17,6 @@ namespace {
 
 namespace id = piezotune::identification;
 
-Series Line(std::string title, const std::vector<double>& f, const std::vector<double>& y,
-            const char* color, bool dashed = false, double width = 1.5) {
-  Series s;
-  s.title = std::move(title);
-  s.x = f;
-  s.y = y;
-  s.color = color;
-  s.dashed = dashed;
-  s.line_width = width;
-  return s;
-}
-
 // The estimate and the model's responses from the first to the last point compared: the
 // band the record excites (a chirp's 10 Hz - 1 kHz), not the noise above it.
 id::FrfReport ExcitedPart(const id::FrfReport& r) {
@@ -72,16 +60,16 @@ Plot BodePlot(const std::string& name, const id::FrfReport& r) {
   Plot magnitude = Panel("magnitude", "|H| [dB re 1 µm/V]");
   Plot phase = Panel("phase", "arg H [deg]");
   auto db = [](const std::vector<double>& v) { return MicrometrePerVoltDb(v); };
-  magnitude.series = {Line("measured H1", f, db(b.magnitude_db), kBlue, false, 3.0),
-                      Line("95 % band", f, db(b.magnitude_low_db), kGrey, true, 0.8),
-                      Line("", f, db(b.magnitude_high_db), kGrey, true, 0.8),
-                      Line("linear part", f, db(id::MagnitudeDb(r.model->linear)), kGreen, true),
-                      Line("simulated model", f, db(id::MagnitudeDb(r.model->simulated)), kOrange)};
-  phase.series = {Line("measured H1", f, b.phase_deg, kBlue, false, 3.0),
-                  Line("95 % band", f, b.phase_low_deg, kGrey, true, 0.8),
-                  Line("", f, b.phase_high_deg, kGrey, true, 0.8),
-                  Line("linear part", f, id::UnwrappedPhaseDeg(r.model->linear), kGreen, true),
-                  Line("simulated model", f, id::UnwrappedPhaseDeg(r.model->simulated), kOrange)};
+  magnitude.series = {Curve("measured H1", f, db(b.magnitude_db), kBlue, false, 3.0),
+                      Curve("95 % band", f, db(b.magnitude_low_db), kGrey, true, 0.8),
+                      Curve("", f, db(b.magnitude_high_db), kGrey, true, 0.8),
+                      Curve("linear part", f, db(MagnitudeDb(r.model->linear)), kGreen, true),
+                      Curve("simulated model", f, db(MagnitudeDb(r.model->simulated)), kOrange)};
+  phase.series = {Curve("measured H1", f, b.phase_deg, kBlue, false, 3.0),
+                  Curve("95 % band", f, b.phase_low_deg, kGrey, true, 0.8),
+                  Curve("", f, b.phase_high_deg, kGrey, true, 0.8),
+                  Curve("linear part", f, UnwrappedPhaseDeg(r.model->linear), kGreen, true),
+                  Curve("simulated model", f, UnwrappedPhaseDeg(r.model->simulated), kOrange)};
   Plot bode;
   bode.title = name + ": frequency response, measured and modelled";
   bode.width = 1240;
@@ -91,7 +79,7 @@ Plot BodePlot(const std::string& name, const id::FrfReport& r) {
 
 Plot CoherencePlot(const std::string& name, const id::FrfReport& r) {
   Plot p = Panel(name + ": coherence", "γ² [-]");
-  p.series = {Line("coherence", r.measured.frequency, r.measured.coherence, kPurple)};
+  p.series = {Curve("coherence", r.measured.frequency, r.measured.coherence, kPurple)};
   p.horizontal.push_back({id::kCoherentThreshold,
                           FormatValue(id::kCoherentThreshold) + ": compared above", kRed, true});
   p.y_range = std::pair{0.0, 1.05};

@@ -18,18 +18,6 @@ std::string Amplitude(double metres) {
   return text;
 }
 
-Series Line(std::string title, const std::vector<double>& x, std::vector<double> y,
-            const char* color, bool dashed, double width = 1.5) {
-  Series s;
-  s.title = std::move(title);
-  s.x = x;
-  s.y = std::move(y);
-  s.color = color;
-  s.dashed = dashed;
-  s.line_width = width;
-  return s;
-}
-
 // |S| or |T| in dB: the band over the plants, the worst and nominal runs at the reference's
 // amplitude, and the small amplitude's worst run.
 Plot MagnitudePanel(const ColumnSensitivity& s, bool complementary, const double* bound) {
@@ -45,14 +33,14 @@ Plot MagnitudePanel(const ColumnSensitivity& s, bool complementary, const double
   std::vector<double> lo, hi;
   SensitivityBand(big, complementary, lo, hi);
   const std::vector<double>& f = big.frequency_hz;
-  p.series.push_back(Line("band of the set (lowest)", f, lo, kGrey, true, 1.0));
-  p.series.push_back(Line("band of the set (highest)", f, hi, kGrey, true, 1.0));
-  p.series.push_back(Line("nominal at " + Amplitude(big.amplitude), f,
-                          SensitivityDb(big.s.front(), complementary), kBlue, false));
-  p.series.push_back(Line("worst plant at " + Amplitude(big.amplitude), f,
-                          SensitivityDb(big.s[big.worst], complementary), kRed, false));
-  p.series.push_back(Line("worst plant at " + Amplitude(small.amplitude), f,
-                          SensitivityDb(small.s[small.worst], complementary), kOrange, true));
+  p.series.push_back(Curve("band of the set (lowest)", f, lo, kGrey, true, 1.0));
+  p.series.push_back(Curve("band of the set (highest)", f, hi, kGrey, true, 1.0));
+  p.series.push_back(Curve("nominal at " + Amplitude(big.amplitude), f,
+                           MagnitudeDb(SOrT(big.s.front(), complementary)), kBlue, false));
+  p.series.push_back(Curve("worst plant at " + Amplitude(big.amplitude), f,
+                           MagnitudeDb(SOrT(big.s[big.worst], complementary)), kRed, false));
+  p.series.push_back(Curve("worst plant at " + Amplitude(small.amplitude), f,
+                           MagnitudeDb(SOrT(small.s[small.worst], complementary)), kOrange, true));
   if (!complementary) {
     char text[64];
     std::snprintf(text, sizeof text, "peak %.2f dB at %.4g Hz", s.peak_db(),
@@ -75,10 +63,14 @@ Plot PhasePanel(const ColumnSensitivity& s) {
   p.log_x = true;
   p.key = "bottom left font ',10'";
   const std::vector<double>& f = big.frequency_hz;
-  p.series.push_back(Line("S nominal", f, SensitivityPhaseDeg(big.s.front(), false), kBlue, false));
-  p.series.push_back(Line("S worst", f, SensitivityPhaseDeg(big.s[big.worst], false), kRed, false));
-  p.series.push_back(Line("T nominal", f, SensitivityPhaseDeg(big.s.front(), true), kBlue, true));
-  p.series.push_back(Line("T worst", f, SensitivityPhaseDeg(big.s[big.worst], true), kRed, true));
+  p.series.push_back(
+      Curve("S nominal", f, UnwrappedPhaseDeg(SOrT(big.s.front(), false)), kBlue, false));
+  p.series.push_back(
+      Curve("S worst", f, UnwrappedPhaseDeg(SOrT(big.s[big.worst], false)), kRed, false));
+  p.series.push_back(
+      Curve("T nominal", f, UnwrappedPhaseDeg(SOrT(big.s.front(), true)), kBlue, true));
+  p.series.push_back(
+      Curve("T worst", f, UnwrappedPhaseDeg(SOrT(big.s[big.worst], true)), kRed, true));
   return p;
 }
 

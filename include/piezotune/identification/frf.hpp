@@ -32,6 +32,7 @@
 
 #include "piezotune/io/csv.hpp"
 #include "piezotune/model/plant_parameters.hpp"
+#include "piezotune/sim/bode.hpp"
 
 namespace piezotune::identification {
 
@@ -95,9 +96,7 @@ struct FrfBode {
   std::vector<double> phase_low_deg, phase_high_deg;
 };
 FrfBode BodeOf(const FrfEstimate& estimate);
-// Magnitude and unwrapped phase of any response.
-std::vector<double> MagnitudeDb(std::span<const std::complex<double>> response);
-std::vector<double> UnwrappedPhaseDeg(std::span<const std::complex<double>> response);
+// Magnitude and unwrapped phase of any response: MagnitudeDb, UnwrappedPhaseDeg (sim/bode.hpp).
 
 // The linear part's exact sampled response at `frequency` [Hz] (see above).
 std::vector<std::complex<double>> LinearResponse(const PlantParameters& parameters,

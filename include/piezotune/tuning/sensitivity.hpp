@@ -23,6 +23,7 @@
 
 #include "piezotune/io/model_file.hpp"
 #include "piezotune/sim/batch.hpp"
+#include "piezotune/sim/bode.hpp"
 #include "piezotune/tuning/assessment.hpp"
 #include "piezotune/tuning/scenario_set.hpp"
 #include "piezotune/tuning/spec_file.hpp"
@@ -84,11 +85,10 @@ ColumnSensitivity ComputeSensitivity(const TuningSpec& spec, const ScenarioFacto
 std::vector<RequirementCheck> SensitivityChecks(const ColumnRequirements& requirements,
                                                 const ColumnSensitivity& sensitivity);
 
-// |S| (or, complementary, |T| = |1 - S|) in dB, and its phase in degrees unwrapped along
-// the frequencies, of one run's S.
-std::vector<double> SensitivityDb(const std::vector<std::complex<double>>& s, bool complementary);
-std::vector<double> SensitivityPhaseDeg(const std::vector<std::complex<double>>& s,
-                                        bool complementary);
+// One run's S, or (complementary) its T = 1 - S: their Bode plots are MagnitudeDb and
+// UnwrappedPhaseDeg (sim/bode.hpp) of it.
+std::vector<std::complex<double>> SOrT(const std::vector<std::complex<double>>& s,
+                                       bool complementary);
 // The lowest and highest |S| (or |T|) over the curve's runs at each frequency [dB] (NaN where
 // every run diverged).
 void SensitivityBand(const SensitivityCurve& curve, bool complementary, std::vector<double>& lo,

@@ -66,6 +66,19 @@ inline std::vector<double> Scaled(const std::vector<double>& v, double scale,
   return out;
 }
 
+// A line of a plot: (x, y) with its legend, colour, dash and width, all points drawn.
+inline Series Curve(std::string title, const std::vector<double>& x, std::vector<double> y,
+                    const char* color, bool dashed = false, double width = 1.5) {
+  Series s;
+  s.title = std::move(title);
+  s.x = x;
+  s.y = std::move(y);
+  s.color = color;
+  s.dashed = dashed;
+  s.line_width = width;
+  return s;
+}
+
 inline std::vector<double> Difference(const std::vector<double>& a, const std::vector<double>& b,
                                       double scale) {
   std::vector<double> out(std::min(a.size(), b.size()));
