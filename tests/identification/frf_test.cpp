@@ -9,11 +9,14 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <tuple>
 
 #include "generated_records.hpp"
 #include "piezotune/error.hpp"
 #include "piezotune/identification/record_model.hpp"
 #include "piezotune/io/model_file.hpp"
+#include "piezotune/model/discrete_plant.hpp"
+#include "piezotune/sim/random.hpp"
 
 namespace piezotune::identification {
 namespace {
@@ -136,6 +139,57 @@ TEST(FrfTest, AMultisineRecordMatchesTheExactZohResponseWhereCoherent) {
   EXPECT_FALSE(check.misfit) << check.warning;
   EXPECT_EQ(check.warning, "");
   EXPECT_TRUE(IsBroadband(e));
+}
+
+// The worst |dB| and |deg| of an estimate against the exact ZOH response where coherent.
+struct Agreement {
+  int coherent = 0;
+  double worst_db = 0.0, worst_deg = 0.0;
+};
+Agreement AgainstExact(const FrfEstimate& e, const std::vector<std::complex<double>>& exact) {
+  Agreement a;
+  for (std::size_t k = 0; k < e.frequency.size(); ++k) {
+    if (!(e.coherence[k] > kCoherentThreshold)) continue;
+    ++a.coherent;
+    const std::complex<double> ratio = e.response[k] / exact[k];
+    a.worst_db = std::max(a.worst_db, std::abs(20.0 * std::log10(std::abs(ratio))));
+    a.worst_deg = std::max(a.worst_deg, std::abs(std::arg(ratio)) * 180.0 / kPi);
+  }
+  return a;
+}
+
+// A white-noise record (a 2 V Gaussian input held per sample, 50 kHz, 1 s) and a chirp
+// record (5 V, 10 Hz-1 kHz, 2 s) of the same plant, 20 nm sensor noise: the other two
+// kinds of broadband record, within the same 1 dB and 5 deg where coherent.
+TEST(FrfTest, NoiseAndChirpRecordsMatchTheExactZohResponseWhereCoherent) {
+  const PlantParameters plant = PaperPlant(1e-15);
+  const double ts = 2e-5;
+  Record noise = UniformRecord(50000, ts);
+  const PlantUpdate<double> u =
+      DiscretePlant<double>(PlantCoefficients<double>::FromParameters(plant), ts).update();
+  Random random(11);
+  PlantState<double> state;
+  for (std::size_t k = 0; k < noise.t.size(); ++k) {
+    noise.u[k] = 2.0 * random.Normal();
+    noise.y[k] = state.q[0] + testing::kPaperNoise * random.Normal();
+    u.Step(state, noise.u[k]);
+  }
+  const Record chirp =
+      testing::GenerateRecord(plant, "chirp:amplitude=5,from=10,to=1000,duration=2", ts, 2.0, 7,
+                              MeasurementModel{0.0, testing::kPaperNoise, 0});
+  using Case = std::tuple<const char*, const Record*, FrfOptions>;
+  for (const auto& [what, record, band] :
+       {Case{"noise", &noise, Band(100.0, 5000.0)}, Case{"chirp", &chirp, Band(20.0, 1000.0)}}) {
+    const FrfPlan plan = PlanFrf(*record, band);
+    const FrfEstimate e = EstimateFrf(record->u, record->y, plan);
+    const Agreement a =
+        AgainstExact(e, LinearResponse(plant, ts, Intersample::kZoh, 0, e.frequency));
+    EXPECT_GE(a.coherent, 10) << what;
+    EXPECT_LE(a.worst_db, 1.0) << what;
+    EXPECT_LE(a.worst_deg, 5.0) << what;
+    std::cout << what << ": " << a.coherent << " coherent points of " << e.frequency.size()
+              << ", max " << a.worst_db << " dB, " << a.worst_deg << " deg\n";
+  }
 }
 
 // The same record with a second mode at 1.7 kHz added to the output: the single-mode
