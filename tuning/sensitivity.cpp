@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "piezotune/io/json_util.hpp"
@@ -228,12 +229,18 @@ std::vector<RequirementCheck> SensitivityChecks(const ColumnRequirements& requir
   check.upper_bound = true;
   check.met = worst.peak_db <= check.required;
   check.worst_plant = worst.runs.empty() ? "" : worst.runs[worst.worst];
-  check.plants = static_cast<int>(worst.runs.size());
-  for (const std::vector<std::complex<double>>& run : worst.s) {
-    bool met = true;
-    for (const std::complex<double>& v : run) met = met && Db(std::abs(v)) <= check.required;
-    check.plants_met += met ? 1 : 0;
+  // A plant meets the bound when every run of it (each delay, both amplitudes) does.
+  std::map<std::string, bool> plants;
+  for (const SensitivityCurve& c : sensitivity.curves) {
+    for (std::size_t r = 0; r < c.runs.size(); ++r) {
+      bool met = true;
+      for (const std::complex<double>& v : c.s[r]) met = met && Db(std::abs(v)) <= check.required;
+      auto [plant, fresh] = plants.emplace(c.runs[r].substr(0, c.runs[r].rfind(", delay ")), true);
+      plant->second = plant->second && met;
+    }
   }
+  check.plants = static_cast<int>(plants.size());
+  for (const auto& [plant, met] : plants) check.plants_met += met ? 1 : 0;
   return {check};
 }
 

@@ -102,9 +102,12 @@ TEST(SensitivityTest, SmallSpecColumnOverItsRobustSet) {
   std::vector<RequirementCheck> checks = SensitivityChecks(bound, a);
   ASSERT_EQ(checks.size(), 1u);
   EXPECT_FALSE(checks[0].met);
+  EXPECT_EQ(checks[0].plants, static_cast<int>(factory.plants().size()));  // plants, not runs
+  EXPECT_LT(checks[0].plants_met, checks[0].plants);  // the peak's plant misses it
   EXPECT_EQ(checks[0].worst_plant, a.worst_curve().runs[a.worst_curve().worst]);
   bound.max_sensitivity_db = a.peak_db() + 0.01;
   EXPECT_TRUE(SensitivityChecks(bound, a)[0].met);
+  EXPECT_EQ(SensitivityChecks(bound, a)[0].plants_met, checks[0].plants);
   EXPECT_TRUE(SensitivityChecks(ColumnRequirements{}, a).empty());
 
   const nlohmann::json j = SensitivityToJson(a);
