@@ -48,7 +48,7 @@ struct TuneCommandOptions {
 
 // The command's --seed and --search-variants over the spec's.
 void ApplyCommandOptions(const TuneCommandOptions& o, TuningSpec& spec) {
-  if (o.seed) spec.seed = *o.seed;
+  if (o.seed) spec.search_seed = *o.seed;
   if (o.search_variants) {
     if (spec.variant_candidates.empty())
       throw InputError(
@@ -146,7 +146,9 @@ void RegisterTune(CLI::App& root, CommandTable& table) {
   AddSpecOption(*c, options->spec, "spec.json tuning specification");
   c->add_option("--out", options->out, "gains.json to write (atomically)")->required();
   AddThreadsOption(*c, options->threads);
-  c->add_option("--seed", options->seed, "Override the spec's seed");
+  c->add_option("--seed", options->seed,
+                "The search's random stream (the spec's search_seed): the same problem searched "
+                "again; the robust set's draws and noise keep the spec's seed");
   c->add_flag("--time", options->time,
               "Print timing: evaluations/s and the share of time in RunBatch");
   AddQuietOption(*c, options->quiet);

@@ -120,7 +120,7 @@ GainTable MakeGainTable(const TuningSpec& spec, const std::string& model_file,
       {"evaluations", result.evaluations},
       {"columns_without_feasible_gains", left_out},
       {"score_note", "score = worst requirement ratio (achieved/required; <= 1 meets)"}};
-  table.seed = spec.seed;
+  table.seed = spec.search_stream_seed();
   table.complete = result.complete;
   table.toolkit_version = ToolkitVersion();
   return table;

@@ -320,6 +320,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
                           "bounds",
                           "algorithm",
                           "seed",
+                          "search_seed",
                           "start",
                           "requirements",
                           "sweep",
@@ -353,6 +354,7 @@ TuningSpec SpecFromJson(const nlohmann::json& doc, const std::string& file,
                                                 "search (") +
                                     kDefaultsDoc + "): " + SectionToJson(spec.algorithm).dump());
   if (auto s = root.find("seed")) spec.seed = SeedFrom(*s);
+  if (auto s = root.find("search_seed")) spec.search_seed = SeedFrom(*s);
   spec.u_range = spec.saturation;
   if (auto q = root.find("requirements")) spec.u_range = URangeFrom(*q, spec.saturation);
   spec.sweep = SignalOr(root, "sweep", kDefaultSweep);
@@ -466,6 +468,7 @@ nlohmann::json SpecToJson(const TuningSpec& spec) {
       {"step_test", spec.step_test.ToString()}};
   if (!spec.description.empty()) doc["description"] = spec.description;
   if (spec.actuator_gain != 1.0) doc["actuator_gain"] = spec.actuator_gain;
+  if (spec.search_seed) doc["search_seed"] = *spec.search_seed;
   if (spec.sensitivity_sweep) doc["sensitivity_sweep"] = spec.sensitivity_sweep->ToString();
   if (!spec.variant_candidates.empty()) {
     nlohmann::json list = nlohmann::json::array();

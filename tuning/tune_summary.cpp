@@ -192,7 +192,9 @@ void PrintTuneSummary(std::ostream& out, const TuningSpec& spec, const ModelFile
   out << "setting: Ts = " << spec.sample_time << " s, U = " << spec.saturation.text()
       << " V, quantisation " << spec.measurement.quantization << " m, noise "
       << spec.measurement.noise_std << " m; robust set: " << RobustSetText(spec, factory)
-      << "; seed " << spec.seed << "\n";
+      << "; seed " << spec.seed;
+  if (spec.search_seed) out << ", search seed " << *spec.search_seed;
+  out << "\n";
   if (!o.delay_source.empty())
     out << "measurement delay: " << o.delay_source << " (the spec gives none)\n";
   for (const std::string& line : spec.defaults_applied) out << line << "\n";

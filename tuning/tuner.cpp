@@ -240,7 +240,7 @@ ColumnOutcome RunTask(const Task& task, const TuningSpec& spec, const ScenarioFa
   // Per column, not per variant: a variant tuned inside a search gets the same
   // gains as when it is the spec's only variant.
   const std::uint64_t seed =
-      Random::Derive(Random::Derive(spec.seed, kOptimizerStream), task.column);
+      Random::Derive(Random::Derive(spec.search_stream_seed(), kOptimizerStream), task.column);
   const GainSpace& space = task.space;
   std::vector<Scenario> active =
       factory.Robust(column.reference, task.run_variant, task.probe, task.active);

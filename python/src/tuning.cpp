@@ -68,7 +68,7 @@ TuneOutcome RunTune(const Spec& spec_in, const Model& model, int threads,
                     std::optional<std::uint64_t> seed, const py::object& progress) {
   TuningSpec spec = spec_in.spec;
   const std::string delay_source = ApplyModelDelay(spec, model.file, model.name);
-  if (seed) spec.seed = *seed;
+  if (seed) spec.search_seed = *seed;
   Callback callback(progress);
   TuneOptions options;
   options.threads = threads;

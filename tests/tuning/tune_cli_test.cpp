@@ -86,6 +86,56 @@ TEST(TuneCliTest, SameSeedByteIdenticalGainTablesOnOneAndTwoThreadsAndAcrossRuns
   EXPECT_EQ(ReadGainTable(a).seed, 11u);
 }
 
+// --seed reseeds the search alone (the spec's search_seed): the robust set's draws and noise
+// stay the spec's. The feasibility lines depend on the plants only, so two search seeds
+// print the same ones and the spec's own seed draws others; "search_seed" in the spec is
+// --seed, byte for byte in the columns.
+TEST(TuneCliTest, SeedReseedsTheSearchAloneOnTheSpecsRobustSet) {
+  CliFixture f;
+  nlohmann::json in_spec = SmallSpecJson();
+  in_spec["search_seed"] = 11;
+  nlohmann::json other_set = SmallSpecJson();
+  other_set["seed"] = 11;
+  struct Run {
+    std::string out;
+    nlohmann::json table;
+  };
+  auto tune = [&](const nlohmann::json& doc, const std::string& name, const std::string& extra) {
+    const auto out = f.dir / (name + ".json");
+    const auto r =
+        RunPiezotune("tune --model " + Quote(f.model) + " --spec " +
+                     Quote(f.Spec(doc, name + "_spec.json")) + " --out " + Quote(out) + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    return Run{r.out, nlohmann::json::parse(ReadText(out))};
+  };
+  auto feasibility = [](const std::string& out) {
+    std::string lines;
+    std::size_t at = 0;
+    while ((at = out.find(": bound ", at)) != std::string::npos) {
+      const std::size_t end = out.find('\n', at);
+      lines += out.substr(at, end - at) + "\n";
+      at = end;
+    }
+    return lines;
+  };
+  const Run a = tune(SmallSpecJson(), "a", " --seed 11");
+  const Run b = tune(SmallSpecJson(), "b", " --seed 12");
+  const Run c = tune(in_spec, "c", "");
+  const Run d = tune(other_set, "d", "");
+  ASSERT_THAT(feasibility(a.out), HasSubstr("worst (draw "));  // a draw, with its parameters
+  EXPECT_EQ(feasibility(a.out), feasibility(b.out));
+  EXPECT_NE(feasibility(a.out), feasibility(d.out));
+  EXPECT_NE(a.table.at("columns"), b.table.at("columns"));  // the search did reseed
+  EXPECT_EQ(a.table.at("columns"), c.table.at("columns"));
+  EXPECT_EQ(a.table.at("settings").at("spec"), c.table.at("settings").at("spec"));
+  EXPECT_THAT(a.out, HasSubstr("; seed 7, search seed 11\n"));
+  EXPECT_EQ(a.table.at("seed"), 11);
+  EXPECT_EQ(a.table.at("settings").at("spec").at("seed"), 7);
+  EXPECT_EQ(a.table.at("settings").at("spec").at("search_seed"), 11);
+  EXPECT_FALSE(d.table.at("settings").at("spec").contains("search_seed"));
+  EXPECT_EQ(d.table.at("seed"), 11);
+}
+
 TEST(TuneCliTest, SearchVariantsTunesEveryCandidateAndKeepsTheWinner) {
   CliFixture f;
   nlohmann::json doc = SmallSpecJson();

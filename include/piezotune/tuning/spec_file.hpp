@@ -339,7 +339,10 @@ struct TuningSpec {
   ObjectiveSpec objective;
   GainBounds bounds;
   AlgorithmSpec algorithm;  // its defaults: data/paper_spec.json's search
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;   // the robust set's draws and noise, and the search unless search_seed
+  // The search's own random stream (its design, CMA-ES and restarts; `tune --seed`): another
+  // value searches the same problem again. Unset: `seed`.
+  std::optional<std::uint64_t> search_seed;
   StartPoint start = StartPoint::kCenter;
   VoltageRange u_range =
       10.0;      // required range of u_cmd [V]: +-max_abs_u or u_range (default: saturation)
@@ -353,6 +356,7 @@ struct TuningSpec {
   // column's variant, the search): "variant: not in the spec; using ...". tune prints them.
   std::vector<std::string> defaults_applied;
 
+  std::uint64_t search_stream_seed() const { return search_seed.value_or(seed); }
   // The variants `tune` searches: the candidates if searching, else `variant`.
   std::vector<Variant> variants_to_search() const;
   // Checks what SpecFromJson checks, for a spec built in code: throws
