@@ -17,8 +17,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double Db(double magnitude) { return 20.0 * std::log10(magnitude); }
-
 std::string Num(double v, const char* format) {
   char text[64];
   std::snprintf(text, sizeof text, format, v);
@@ -47,10 +45,11 @@ Signal ZeroReference(const Signal& reference) {
 // sensitivity runs have no noise, so the other seeds would repeat them), or the nominal one.
 std::vector<Scenario> BaseRuns(const ScenarioFactory& factory, const SpecColumn& column,
                                const GainSet& gains, const Variant& variant, bool nominal_only,
-                               std::vector<std::string>& labels) {
+                               std::vector<std::string>& labels, std::vector<std::size_t>& plant) {
   const Signal zero = ZeroReference(column.reference);
   if (nominal_only) {
     labels = {"nominal, delay " + std::to_string(factory.delays().front())};
+    plant = {0};
     return factory.Nominal(zero, variant, gains);
   }
   const std::vector<std::size_t> plants = factory.Feasibility(column.reference).included;
@@ -60,7 +59,8 @@ std::vector<Scenario> BaseRuns(const ScenarioFactory& factory, const SpecColumn&
   const auto seeds = static_cast<std::size_t>(factory.noise_seeds());
   for (std::size_t i = 0; i < all.size(); i += seeds) {
     runs.push_back(all[i]);
-    labels.push_back(factory.plants()[plants[i / per_plant]].label + ", delay " +
+    plant.push_back(plants[i / per_plant]);
+    labels.push_back(factory.plants()[plant.back()].label + ", delay " +
                      std::to_string(all[i].measurement.delay));
   }
   return runs;
@@ -179,8 +179,9 @@ ColumnSensitivity ComputeSensitivity(const TuningSpec& spec, const ScenarioFacto
   ColumnSensitivity out;
   out.column = column.name;
   std::vector<std::string> labels;
+  std::vector<std::size_t> plant;
   const std::vector<Scenario> runs =
-      BaseRuns(factory, column, gains, variant, nominal_only, labels);
+      BaseRuns(factory, column, gains, variant, nominal_only, labels, plant);
   const std::vector<double> frequencies = SensitivityFrequencies(spec);
   const double scale = column.reference.scale();
   std::vector<Scenario> all;
@@ -194,6 +195,7 @@ ColumnSensitivity ComputeSensitivity(const TuningSpec& spec, const ScenarioFacto
     c.amplitude = amplitude;
     c.frequency_hz = frequencies;
     c.runs = labels;
+    c.plant = plant;
     c.s.assign(runs.size(), std::vector<std::complex<double>>(frequencies.size()));
     std::vector<bool> diverged(runs.size(), false);
     for (std::size_t f = 0; f < frequencies.size(); ++f) {
@@ -230,12 +232,12 @@ std::vector<RequirementCheck> SensitivityChecks(const ColumnRequirements& requir
   check.met = worst.peak_db <= check.required;
   check.worst_plant = worst.runs.empty() ? "" : worst.runs[worst.worst];
   // A plant meets the bound when every run of it (each delay, both amplitudes) does.
-  std::map<std::string, bool> plants;
+  std::map<std::size_t, bool> plants;
   for (const SensitivityCurve& c : sensitivity.curves) {
     for (std::size_t r = 0; r < c.runs.size(); ++r) {
       bool met = true;
       for (const std::complex<double>& v : c.s[r]) met = met && Db(std::abs(v)) <= check.required;
-      auto [plant, fresh] = plants.emplace(c.runs[r].substr(0, c.runs[r].rfind(", delay ")), true);
+      auto [plant, fresh] = plants.emplace(c.plant[r], true);
       plant->second = plant->second && met;
     }
   }

@@ -15,7 +15,6 @@
 #include "piezotune/error.hpp"
 #include "piezotune/identification/record_model.hpp"
 #include "piezotune/io/model_file.hpp"
-#include "piezotune/model/discrete_plant.hpp"
 #include "piezotune/sim/random.hpp"
 
 namespace piezotune::identification {
@@ -165,15 +164,14 @@ TEST(FrfTest, NoiseAndChirpRecordsMatchTheExactZohResponseWhereCoherent) {
   const PlantParameters plant = PaperPlant(1e-15);
   const double ts = 2e-5;
   Record noise = UniformRecord(50000, ts);
-  const PlantUpdate<double> u =
-      DiscretePlant<double>(PlantCoefficients<double>::FromParameters(plant), ts).update();
   Random random(11);
-  PlantState<double> state;
+  std::vector<double> sensor(noise.t.size());
   for (std::size_t k = 0; k < noise.t.size(); ++k) {
     noise.u[k] = 2.0 * random.Normal();
-    noise.y[k] = state.q[0] + testing::kPaperNoise * random.Normal();
-    u.Step(state, noise.u[k]);
+    sensor[k] = testing::kPaperNoise * random.Normal();
   }
+  noise.y = SimulateRecord(plant, RecordState{}, noise);
+  for (std::size_t k = 0; k < noise.y.size(); ++k) noise.y[k] += sensor[k];
   const Record chirp =
       testing::GenerateRecord(plant, "chirp:amplitude=5,from=10,to=1000,duration=2", ts, 2.0, 7,
                               MeasurementModel{0.0, testing::kPaperNoise, 0});

@@ -12,10 +12,12 @@
 
 namespace piezotune {
 
+inline double Db(double magnitude) { return 20.0 * std::log10(magnitude); }
+
 inline std::vector<double> MagnitudeDb(std::span<const std::complex<double>> response) {
   std::vector<double> m;
   m.reserve(response.size());
-  for (const std::complex<double>& h : response) m.push_back(20.0 * std::log10(std::abs(h)));
+  for (const std::complex<double>& h : response) m.push_back(Db(std::abs(h)));
   return m;
 }
 

@@ -55,6 +55,7 @@ struct SensitivityCurve {
   double amplitude = 0.0;  // of the injected sine [m]
   std::vector<double> frequency_hz;
   std::vector<std::string> runs;                     // plant and delay, per run
+  std::vector<std::size_t> plant;                    // per run: its plant (factory.plants())
   std::vector<std::vector<std::complex<double>>> s;  // [run][frequency]; NaN where it diverged
   std::size_t worst = 0;          // the run with the highest peak |S| (the first diverged)
   double peak_db = kNotMeasured;  // max |S| over frequencies and runs [dB]; +inf: diverged
